@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# The one test command: installs what the tests need (Debian packages for software Vulkan,
+# Xvfb and screenshots; the pinned Rerun CLI in a local virtualenv), then runs formatting,
+# clippy and every test target.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+APT_PACKAGES=(
+  mesa-vulkan-drivers libvulkan1          # lavapipe: wgpu's software adapter
+  xvfb xauth x11-utils imagemagick        # a real window under Xvfb and screenshots of it
+  libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2 libwayland-client0 libegl1
+  libudev-dev pkg-config                  # gilrs (gamepads) links libudev
+  fonts-dejavu-core
+)
+missing=()
+for p in "${APT_PACKAGES[@]}"; do
+  dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  if [ "$(id -u)" = 0 ]; then
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  else
+    echo "scripts/test.sh: missing Debian packages (run as root to install): ${missing[*]}" >&2
+    exit 1
+  fi
+fi
+
+RERUN_VERSION=0.36.3
+if ! .venv/bin/rerun --version 2>/dev/null | grep -q "$RERUN_VERSION"; then
+  python3 -m venv .venv
+  .venv/bin/pip install --quiet --disable-pip-version-check "rerun-sdk==$RERUN_VERSION"
+fi
+export PATH="$PWD/.venv/bin:$PATH"
+export RERUN_ANALYTICS=off
+
+cargo fmt --all -- --check
+cargo clippy --all-targets -- -D warnings
+cargo test --all-targets
+# The core and its CLI must build without the GUI, GPU and Rerun stack.
+cargo check --no-default-features --bins --lib

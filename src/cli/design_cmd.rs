@@ -1,0 +1,130 @@
+//! `needlesteer design`: eq. 11, 20, 21 for given or scenario parameters.
+
+use anyhow::Result;
+use clap::Args;
+
+use crate::design::{DesignInput, Verdict, design, suggest};
+use crate::scenario;
+
+/// Arguments of `design`. Explicit flags override the scenario's values.
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// Take the inputs from this scenario ([design], insertion.speed, controller.b/c, target).
+    #[arg(long, short)]
+    pub scenario: Option<String>,
+    /// θ*, maximum tip angle, rad.
+    #[arg(long)]
+    pub theta_max: Option<f64>,
+    /// k0, conservative curvature estimate, 1/mm.
+    #[arg(long)]
+    pub curvature: Option<f64>,
+    /// v, insertion speed, mm/s.
+    #[arg(long)]
+    pub speed: Option<f64>,
+    /// b, s.
+    #[arg(long)]
+    pub b: Option<f64>,
+    /// c.
+    #[arg(long)]
+    pub c: Option<f64>,
+    /// y_d, mm.
+    #[arg(long, allow_hyphen_values = true)]
+    pub target_deflection: Option<f64>,
+    /// y(0), mm.
+    #[arg(long, allow_hyphen_values = true)]
+    pub initial_deflection: Option<f64>,
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn check(name: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
+    anyhow::ensure!(
+        value.is_finite() && value > lo && value < hi,
+        "--{name} = {value}: allowed range ({lo}, {hi}) {unit}"
+    );
+    Ok(())
+}
+
+/// Run `design`.
+pub fn run(args: DesignArgs) -> Result<()> {
+    let mut input = match &args.scenario {
+        Some(spec) => DesignInput::from_scenario(&scenario::load(spec)?.scenario),
+        None => DesignInput {
+            theta_max: 0.03,
+            curvature: 1e-3,
+            speed: 2.0,
+            b: 15.0,
+            c: 1.0,
+            target_deflection: 0.0,
+            initial_deflection: 0.0,
+        },
+    };
+    macro_rules! set {
+        ($field:ident) => {
+            if let Some(v) = args.$field {
+                input.$field = v;
+            }
+        };
+    }
+    set!(theta_max);
+    set!(curvature);
+    set!(speed);
+    set!(b);
+    set!(c);
+    set!(target_deflection);
+    set!(initial_deflection);
+    check("theta-max", input.theta_max, 0.0, std::f64::consts::FRAC_PI_4, "rad")?;
+    check("curvature", input.curvature, 0.0, 1.0, "1/mm")?;
+    check("speed", input.speed, 0.0, 1000.0, "mm/s")?;
+    check("b", input.b, 0.0, 1e6, "s")?;
+    check("c", input.c, 0.0, 1e6, "")?;
+    check("target-deflection", input.target_deflection, -1e3, 1e3, "mm")?;
+    check("initial-deflection", input.initial_deflection, -1e3, 1e3, "mm")?;
+
+    let report = design(input);
+    let suggestion = suggest(input.theta_max, input.curvature, input.speed, input.target_deflection, input.initial_deflection);
+    if args.json {
+        let mut v = serde_json::to_value(report)?;
+        v["suggested"] = serde_json::to_value(suggestion)?;
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    let r = &report;
+    println!(
+        "Design for θ* = {} rad, k0 = {} 1/mm, v = {} mm/s, b = {} s, c = {}, y_d = {} mm, y(0) = {} mm",
+        input.theta_max, input.curvature, input.speed, input.b, input.c, input.target_deflection, input.initial_deflection
+    );
+    println!("  ratio b·k0·v/c           {:.5}", r.ratio);
+    let eq11 = match r.eq11 {
+        Verdict::Holds => "holds".to_string(),
+        Verdict::Marginal => format!(
+            "MARGINAL: fails by {:.3} % (holds in the small-angle form ratio ≥ θ*, as the paper's choice does)",
+            100.0 * (1.0 - r.ratio / r.tan_theta_max)
+        ),
+        Verdict::Violated => format!("VIOLATED: need b > {:.3} s", r.tan_theta_max * input.c / (input.curvature * input.speed)),
+    };
+    println!("  eq. 11  ratio > tan θ* = {:.5}   {eq11}", r.tan_theta_max);
+    println!(
+        "  eq. 20  ratio < 1                 {}",
+        if r.eq20_holds { "holds".to_string() } else { format!("VIOLATED: need b < {:.3} s", input.c / (input.curvature * input.speed)) }
+    );
+    println!("  s(0) = c·(y(0) − y_d)             {:+.4} mm", r.initial_surface);
+    if r.switching_threshold_max > 0.0 {
+        println!("  eq. 21  s_s ≤ {:.4} mm", r.switching_threshold_max);
+    } else {
+        println!(
+            "  eq. 21  no s_s > 0 keeps |θ| ≤ θ*: |s(0)| is {:.4} mm too large (start closer or raise θ*)",
+            -r.switching_threshold_max
+        );
+    }
+    println!("  safe speed band (eq. 11 and 20)   [{:.4}, {:.4}] mm/s", r.speed_min, r.speed_max);
+    match suggestion {
+        Some(s) => println!(
+            "  suggested for θ* = {}:  b = {:.3} s, c = {}, s_s = {:.3} mm (eq. 21 bound {:.3} mm)",
+            input.theta_max, s.b, s.c, s.switching_threshold, s.switching_threshold_max
+        ),
+        None => println!("  no (b, c, s_s) satisfies eq. 11, 20 and 21 for this θ*, k0, v and target"),
+    }
+    Ok(())
+}

@@ -1,0 +1,54 @@
+//! The command line: `needlesteer [SUBCOMMAND]`. With no subcommand the interactive app opens.
+
+mod design_cmd;
+mod progress;
+mod scenarios_cmd;
+mod simulate;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub use progress::progress_bar;
+
+/// needlesteer: image-guided steering of bevel-tip needles (mm, s, rad).
+#[derive(Debug, Parser)]
+#[command(name = "needlesteer", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do; without a subcommand the interactive app opens.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run Monte Carlo trials of a scenario and print a summary.
+    Simulate(simulate::SimulateArgs),
+    /// Check b, c, s_s against eq. 11, 20, 21 and suggest values.
+    Design(design_cmd::DesignArgs),
+    /// List the bundled scenarios (or print one).
+    Scenarios(scenarios_cmd::ScenariosArgs),
+}
+
+/// Parse the command line and run; errors are printed and turned into a non-zero exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Simulate(args)) => simulate::run(args),
+        Some(Command::Design(args)) => design_cmd::run(args),
+        Some(Command::Scenarios(args)) => scenarios_cmd::run(args),
+        None => {
+            use clap::CommandFactory;
+            let _ = Cli::command().print_help();
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

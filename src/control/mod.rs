@@ -1,0 +1,163 @@
+//! Bevel-flip controllers behind one interface: the paper's sliding surface with Table I
+//! hysteresis, and the baselines (none, bang-bang, threshold, duty-cycle). A controller only
+//! decides; the session turns a decision into an axial rotation.
+//!
+//! Bevel convention: `+1` = mode 1 (k > 0, curves toward +y), `−1` = mode 2 (k < 0).
+
+mod baselines;
+mod duty_cycle;
+mod sliding;
+
+pub use baselines::{BangBang, Threshold};
+pub use duty_cycle::DutyCycle;
+pub use sliding::{SlidingController, SlidingSurface};
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{ControllerKind, Scenario};
+
+/// What a controller sees at one tracker sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlInput {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Time since the tracker first saw the tip, s.
+    pub since_sensing: f64,
+    /// Estimated deflection error e = y − y_d, mm.
+    pub e: f64,
+    /// Estimated de/dt, mm/s.
+    pub de_dt: f64,
+    /// Estimated de/dz (dimensionless).
+    pub de_dz: f64,
+    /// The bevel side the needle has, or is rotating to (+1 / −1).
+    pub bevel: i8,
+}
+
+/// What the session should do.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "action")]
+pub enum Action {
+    /// Keep the bevel where it is.
+    Keep,
+    /// Rotate the needle 180°.
+    Flip,
+    /// Spin the needle for this many seconds (whole turns), then hold (duty cycling).
+    Spin {
+        /// Duration, s.
+        duration: f64,
+        /// Number of full 360° turns.
+        turns: u32,
+    },
+}
+
+/// Why a controller decided what it did (shown in the UI and in event logs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum Reason {
+    /// Within the hold-off after sensing started.
+    Holdoff,
+    /// −s_s ≤ s ≤ s_s: no mode change (Table I).
+    InBand,
+    /// s > s_s: mode 2 (k < 0) wanted.
+    AboveUpper,
+    /// s < −s_s: mode 1 (k > 0) wanted.
+    BelowLower,
+    /// The wanted mode is the current one.
+    AlreadyInMode,
+    /// s changed sign (bang-bang).
+    SignChange,
+    /// |e| exceeded the deflection threshold while the bevel drives it further.
+    ThresholdExceeded,
+    /// |e| within the deflection threshold.
+    WithinThreshold,
+    /// This controller never flips.
+    Never,
+    /// Duty-cycle rotation phase starts.
+    DutyCycleSpin,
+    /// Duty-cycle insertion phase.
+    DutyCycleInsert,
+}
+
+/// A controller's output at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    /// What to do.
+    pub action: Action,
+    /// Why.
+    pub reason: Reason,
+    /// The sliding-surface value s (mm) at this sample.
+    pub s: f64,
+}
+
+/// Every controller kind behind one enum (static dispatch on the hot path).
+#[derive(Debug, Clone)]
+pub enum Controller {
+    /// The paper's controller.
+    Sliding(SlidingController),
+    /// Never flip (shows the uncontrolled arc).
+    None(SlidingSurface),
+    /// Flip on every sign change of s.
+    BangBang(BangBang),
+    /// Flip when |e| exceeds a threshold.
+    Threshold(Threshold),
+    /// Duty-cycled spinning.
+    DutyCycle(DutyCycle),
+}
+
+impl Controller {
+    /// The controller a scenario asks for.
+    pub fn for_scenario(sc: &Scenario) -> Self {
+        let surface = SlidingSurface::for_scenario(sc);
+        let holdoff = sc.controller.holdoff;
+        match sc.controller.kind {
+            ControllerKind::Sliding => Controller::Sliding(SlidingController {
+                surface,
+                switching_threshold: sc.controller.switching_threshold,
+                holdoff,
+            }),
+            ControllerKind::None => Controller::None(surface),
+            ControllerKind::BangBang => Controller::BangBang(BangBang { surface, holdoff }),
+            ControllerKind::Threshold => Controller::Threshold(Threshold {
+                surface,
+                threshold: sc.controller.deflection_threshold,
+                holdoff,
+            }),
+            ControllerKind::DutyCycle => Controller::DutyCycle(DutyCycle::new(
+                surface,
+                sc.controller.duty_cycle_curvature,
+                sc.needle.curvature,
+                sc.controller.duty_cycle_period,
+                sc.needle.rotation_speed.rad_per_s(),
+            )),
+        }
+    }
+
+    /// Decide at one tracker sample.
+    #[inline]
+    pub fn decide(&mut self, input: &ControlInput) -> Decision {
+        match self {
+            Controller::Sliding(c) => c.decide(input),
+            Controller::None(surface) => Decision {
+                action: Action::Keep,
+                reason: Reason::Never,
+                s: surface.value(input),
+            },
+            Controller::BangBang(c) => c.decide(input),
+            Controller::Threshold(c) => c.decide(input),
+            Controller::DutyCycle(c) => c.decide(input),
+        }
+    }
+
+    /// The Table I switching threshold s_s (mm) if this controller has one.
+    pub fn switching_threshold(&self) -> Option<f64> {
+        match self {
+            Controller::Sliding(c) => Some(c.switching_threshold),
+            _ => None,
+        }
+    }
+
+    /// True for controllers whose rotations are not 180° flips limited by the flip budget.
+    pub fn spins(&self) -> bool {
+        matches!(self, Controller::DutyCycle(_))
+    }
+}

@@ -1,0 +1,20 @@
+//! needlesteer: image-guided steering of bevel-tip needles with the sliding-based switching
+//! controller of Fallahi et al. (RA-L 2016).
+//!
+//! Units everywhere: lengths in mm, time in s, angles in rad, curvature in 1/mm, speeds in
+//! mm/s, rotation speeds in rad/s.
+//!
+//! The core (`kinematics`, `tissue`, `sensing`, `control`, `design`, `session`, `scenario`,
+//! `montecarlo`, `scene`) has no GUI, GPU or Rerun dependency; the renderer, the app and the
+//! Rerun sink sit on top behind cargo features and only read the core's state.
+
+pub mod control;
+pub mod design;
+pub mod kinematics;
+pub mod montecarlo;
+pub mod scenario;
+pub mod scene;
+pub mod sensing;
+pub mod session;
+pub mod tissue;
+pub mod cli;

@@ -1,0 +1,5 @@
+//! The `needlesteer` binary.
+
+fn main() -> std::process::ExitCode {
+    needlesteer::cli::main()
+}

@@ -1,0 +1,311 @@
+//! The renderer-agnostic scene snapshot: what is to be shown of a session (tissue, needle path,
+//! tip and bevel, target, desired path, ultrasound plane, controller values). Built once per
+//! frame from the session and read by every view: the wgpu renderer, the Rerun sink, the app's
+//! guidance overlay. World axes: x out of plane, y deflection, z insertion depth; all mm.
+
+use glam::{DMat3, DVec3};
+
+use crate::scenario::Scenario;
+use crate::session::{Authority, Event, Observer, Session, Tick};
+
+/// One tissue layer as drawn: a box from `start` to `end` in depth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerView {
+    /// Layer name.
+    pub name: String,
+    /// Start depth, mm.
+    pub start: f64,
+    /// End depth, mm (the block's end for the last layer).
+    pub end: f64,
+    /// Linear RGBA tint (alpha = translucency).
+    pub tint: [f32; 4],
+    /// Curvature scale of the layer (for labels).
+    pub curvature_scale: f64,
+}
+
+/// Everything of a scene that does not change during a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneStatic {
+    /// Tissue layers in depth order.
+    pub layers: Vec<LayerView>,
+    /// Half-width (x) and half-height (y) of the tissue block, mm.
+    pub half_extent: f64,
+    /// Depth of the block's far face, mm.
+    pub block_depth: f64,
+    /// Target position (0, y_d, depth), mm.
+    pub target: DVec3,
+    /// Target radius, mm.
+    pub target_radius: f64,
+    /// The desired straight path: from the entry point to the target, mm.
+    pub desired_path: [DVec3; 2],
+    /// Needle radius, mm.
+    pub needle_radius: f64,
+    /// Half size of the ultrasound image plane, mm.
+    pub ultrasound_half_size: f64,
+    /// θ* of the design, rad.
+    pub theta_max: f64,
+    /// The scenario's title.
+    pub title: String,
+}
+
+/// Tint for a layer, chosen from its name so that gelatin reads as gelatin and pork as tissue.
+pub fn layer_tint(name: &str, index: usize) -> [f32; 4] {
+    let n = name.to_ascii_lowercase();
+    if n.contains("pork") || n.contains("bio") || n.contains("muscle") || n.contains("tissue") {
+        [0.80, 0.38, 0.40, 0.30]
+    } else if n.contains("20") || n.contains("stiff") {
+        [0.86, 0.62, 0.26, 0.28]
+    } else {
+        const PALETTE: [[f32; 4]; 4] = [
+            [0.93, 0.80, 0.45, 0.22],
+            [0.55, 0.75, 0.90, 0.25],
+            [0.60, 0.85, 0.60, 0.25],
+            [0.85, 0.60, 0.85, 0.25],
+        ];
+        PALETTE[index % PALETTE.len()]
+    }
+}
+
+impl SceneStatic {
+    /// The static scene of a scenario.
+    pub fn from_scenario(sc: &Scenario) -> Self {
+        let depth = sc.insertion.depth;
+        let block_depth = depth + 10.0;
+        let layers = sc
+            .tissue
+            .layers
+            .iter()
+            .enumerate()
+            .map(|(i, l)| LayerView {
+                name: l.name.clone(),
+                start: l.start,
+                end: sc.tissue.layers.get(i + 1).map_or(block_depth, |n| n.start).min(block_depth),
+                tint: layer_tint(&l.name, i),
+                curvature_scale: l.curvature_scale,
+            })
+            .filter(|l| l.start < block_depth)
+            .collect();
+        let target = DVec3::new(0.0, sc.target.deflection, depth);
+        Self {
+            layers,
+            half_extent: sc.tissue.half_extent,
+            block_depth,
+            target,
+            target_radius: sc.target.radius,
+            desired_path: [DVec3::ZERO, target],
+            needle_radius: sc.needle.radius,
+            ultrasound_half_size: 15.0_f64.min(sc.tissue.half_extent),
+            theta_max: sc.design.theta_max,
+            title: sc.name.clone(),
+        }
+    }
+}
+
+/// One point of the needle path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathPoint {
+    /// Tip position, mm.
+    pub position: DVec3,
+    /// Simulated time, s.
+    pub time: f64,
+    /// cos of the roll: +1 bevel toward +y (mode 1), −1 toward −y (mode 2), between during a flip.
+    pub bevel: f32,
+    /// Sliding surface s at this point, mm (NaN where the controller did not run).
+    pub surface: f32,
+}
+
+/// Collects the needle path from a session's ticks (one point per tracker tick) plus the exact
+/// flip and end points from events.
+#[derive(Debug, Clone, Default)]
+pub struct PathRecorder {
+    /// The path so far.
+    pub points: Vec<PathPoint>,
+}
+
+impl PathRecorder {
+    /// An empty path starting at the entry point.
+    pub fn new() -> Self {
+        Self {
+            points: vec![PathPoint { position: DVec3::ZERO, time: 0.0, bevel: 1.0, surface: f32::NAN }],
+        }
+    }
+
+    /// Append the session's current tip (e.g. once per frame, between ticks).
+    pub fn push_session(&mut self, s: &Session) {
+        let p = PathPoint {
+            position: s.tip_position(),
+            time: s.time(),
+            bevel: s.roll().cos() as f32,
+            surface: s.last_decision().map_or(f32::NAN, |d| d.s as f32),
+        };
+        if self.points.last().is_none_or(|l| l.time < p.time) {
+            self.points.push(p);
+        }
+    }
+}
+
+impl Observer for PathRecorder {
+    fn on_tick(&mut self, tick: &Tick) {
+        let p = PathPoint {
+            position: tick.position,
+            time: tick.time,
+            bevel: tick.roll.cos() as f32,
+            surface: tick.surface.map_or(f32::NAN, |s| s as f32),
+        };
+        if self.points.last().is_none_or(|l| l.time < p.time) {
+            self.points.push(p);
+        } else if let Some(last) = self.points.last_mut() {
+            *last = p;
+        }
+    }
+
+    fn on_event(&mut self, _event: &Event) {}
+}
+
+/// The tip as drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipView {
+    /// Position, mm.
+    pub position: DVec3,
+    /// Orientation: columns x_b, y_b (bevel side), z_b (tangent).
+    pub frame: DMat3,
+    /// Bevel side the needle has or is rotating to.
+    pub bevel: i8,
+    /// Roll, rad.
+    pub roll: f64,
+    /// Fraction of the current flip done (None when not rotating).
+    pub rotation_progress: Option<f64>,
+}
+
+/// The controller's values, for plots and guidance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerView {
+    /// Sliding surface s, mm.
+    pub surface: Option<f64>,
+    /// Table I threshold s_s, mm.
+    pub switching_threshold: Option<f64>,
+    /// True error e = y − y_d, mm.
+    pub error_true: f64,
+    /// Measured error (last accepted reading − y_d), mm.
+    pub error_measured: Option<f64>,
+    /// Estimated ė, mm/s.
+    pub error_rate: Option<f64>,
+    /// Tip angle θ, rad.
+    pub theta: f64,
+    /// θ*, rad.
+    pub theta_max: f64,
+    /// Flips so far.
+    pub flips: u32,
+    /// Flip budget.
+    pub budget: u32,
+    /// Commanded speed, mm/s.
+    pub speed: f64,
+    /// Who flips.
+    pub authority: Authority,
+    /// A flip waits for the clinician.
+    pub flip_advised: bool,
+    /// Predicted error at the target depth if the bevel is kept (extrapolating the current arc
+    /// from the estimated state), mm.
+    pub predicted_final_error: Option<f64>,
+    /// The tracker sees the tip.
+    pub sensing: bool,
+    /// The run is over.
+    pub finished: bool,
+}
+
+/// What is to be shown at one instant. `path` borrows the recorder's points so views can append
+/// only what is new.
+#[derive(Debug, Clone)]
+pub struct SceneSnapshot<'a> {
+    /// Static parts.
+    pub scene: &'a SceneStatic,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Tip depth, mm.
+    pub depth: f64,
+    /// Needle path so far.
+    pub path: &'a [PathPoint],
+    /// The tip.
+    pub tip: TipView,
+    /// Centre of the transverse ultrasound plane (at the tip depth, on the tissue axis), mm.
+    pub ultrasound_center: DVec3,
+    /// Controller values.
+    pub controller: ControllerView,
+}
+
+/// y at depth `z_target` (mm) if the tip at (z, y) with slope tan θ keeps curvature `k` (1/mm,
+/// signed): the closed-form arc of eq. 13–14. `None` if the arc turns back first.
+pub fn kept_bevel_deflection(z: f64, y: f64, tan_theta: f64, k: f64, z_target: f64) -> Option<f64> {
+    let theta = tan_theta.atan();
+    let dz = z_target - z;
+    if k.abs() < 1e-12 {
+        return Some(y + tan_theta * dz);
+    }
+    let sin1 = theta.sin() + k * dz;
+    if !(-1.0..=1.0).contains(&sin1) {
+        return None;
+    }
+    let theta1 = sin1.asin();
+    Some(y - (theta1.cos() - theta.cos()) / k)
+}
+
+impl<'a> SceneSnapshot<'a> {
+    /// Build the snapshot of `session` now.
+    pub fn build(scene: &'a SceneStatic, session: &Session, path: &'a [PathPoint]) -> Self {
+        let tip = session.tip_position();
+        let rotation_progress = session
+            .rotation()
+            .map(|r| ((session.time() - r.start) / (r.end - r.start)).clamp(0.0, 1.0));
+        let estimate = session.last_estimate();
+        let k = session.current_curvature() * session.bevel() as f64;
+        let predicted_final_error = estimate.and_then(|e| {
+            kept_bevel_deflection(tip.z, e.y, e.dy_dz, k, session.target_depth()).map(|y| y - session.target_deflection())
+        });
+        let advice = session.advice();
+        Self {
+            scene,
+            time: session.time(),
+            depth: tip.z,
+            path,
+            tip: TipView {
+                position: tip,
+                frame: session.tip_frame(),
+                bevel: session.bevel(),
+                roll: session.roll(),
+                rotation_progress,
+            },
+            ultrasound_center: DVec3::new(0.0, 0.0, tip.z),
+            controller: ControllerView {
+                surface: session.last_decision().map(|d| d.s),
+                switching_threshold: session.switching_threshold(),
+                error_true: tip.y - session.target_deflection(),
+                error_measured: session.last_measured().map(|m| m - session.target_deflection()),
+                error_rate: estimate.map(|e| e.dy_dt),
+                theta: session.needle().theta(),
+                theta_max: session.theta_max(),
+                flips: session.flips(),
+                budget: session.max_rotations(),
+                speed: session.speed(),
+                authority: session.authority(),
+                flip_advised: advice.is_some() && session.authority() == Authority::Advisory,
+                predicted_final_error,
+                sensing: session.sensing_since().is_some(),
+                finished: session.is_finished(),
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kept_bevel_prediction_matches_closed_form() {
+        let (k, z_t) = (0.002, 120.0);
+        let y = kept_bevel_deflection(0.0, 0.0, 0.0, k, z_t).unwrap();
+        let theta1 = (k * z_t).asin();
+        assert!((y - (1.0 - theta1.cos()) / k).abs() < 1e-12);
+        assert_eq!(kept_bevel_deflection(0.0, 1.0, 0.1, 0.0, 10.0), Some(2.0));
+    }
+}

@@ -1,0 +1,12 @@
+//! Sensing: the ultrasound tracker's readings and the estimators that turn them into the
+//! deflection and its derivatives the controller uses (mm, s).
+
+mod depthfit;
+mod estimator;
+mod polyfit;
+mod ultrasound;
+
+pub use depthfit::{DepthFitValue, DepthPolyfit};
+pub use estimator::{CaptureTruth, Estimate, Estimator, EstimatorOutput};
+pub use polyfit::{FitValue, MAX_DEGREE, TimePolyfit};
+pub use ultrasound::{Reading, Ultrasound};

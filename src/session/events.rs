@@ -1,0 +1,261 @@
+//! What a session emits: one [`Tick`] per tracker clock slot and [`Event`]s for everything
+//! discrete (flips, dropouts, warnings, the end). Units: mm, s, rad.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::control::Reason;
+use crate::sensing::Estimate;
+
+/// The state at one tracker clock slot (a controller tick once the tracker sees the tip).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tick {
+    /// Simulated time, s.
+    pub time: f64,
+    /// Tip position (x out of plane, y deflection, z depth), mm.
+    pub position: DVec3,
+    /// Tip angle θ in the y–z plane, rad.
+    pub theta: f64,
+    /// Axial roll of the needle, rad (0 = bevel toward +y).
+    pub roll: f64,
+    /// The bevel side the needle has or is rotating to: +1 (mode 1, k > 0) or −1.
+    pub bevel: i8,
+    /// True while an axial rotation is in progress.
+    pub rotating: bool,
+    /// Commanded insertion speed, mm/s.
+    pub speed: f64,
+    /// True error e = y − y_d, mm.
+    pub error: f64,
+    /// True once the tracker sees the tip: this tick is a controller tick.
+    pub sensed: bool,
+    /// The tracker's reading delivered at this tick (None: not sensing yet, dropout or rejected), mm.
+    pub measured: Option<f64>,
+    /// The estimator's output, if it has enough data.
+    pub estimate: Option<Estimate>,
+    /// The sliding surface s, mm, when the controller ran.
+    pub surface: Option<f64>,
+    /// Why the controller decided what it did, when it ran.
+    pub reason: Option<Reason>,
+    /// Flips started so far.
+    pub flips: u32,
+}
+
+impl Tick {
+    /// Insertion depth, mm.
+    pub fn depth(&self) -> f64 {
+        self.position.z
+    }
+}
+
+/// Warnings a clinician must see.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum WarningKind {
+    /// The flip budget is spent: no more flips.
+    BudgetSpent,
+    /// |θ| exceeded θ*.
+    AngleLimit,
+    /// The run hit insertion.max_time before the target depth.
+    TimedOut,
+}
+
+/// A discrete event of a session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "event")]
+pub enum Event {
+    /// The tracker saw the tip for the first time.
+    SensingStarted {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+    },
+    /// The tip entered a tissue layer.
+    LayerEntered {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Layer name.
+        layer: String,
+    },
+    /// An axial rotation started (a 180° flip or a duty-cycle spin).
+    FlipStarted {
+        /// 1-based flip number.
+        number: u32,
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Sliding surface at the decision, mm.
+        surface: f64,
+        /// Bevel side after the flip.
+        to_bevel: i8,
+        /// Rotation angle, rad (signed: +π, −π, or 2π·turns for spins).
+        angle: f64,
+        /// Why.
+        reason: Reason,
+    },
+    /// The rotation finished.
+    FlipFinished {
+        /// Flip number.
+        number: u32,
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+    },
+    /// Advisory mode: the controller asks the clinician to flip.
+    FlipAdvised {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Sliding surface, mm.
+        surface: f64,
+        /// Why.
+        reason: Reason,
+    },
+    /// The tracker did not find the tip in this frame (or gave a non-finite value).
+    Dropout {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// True when a value arrived but was NaN or infinite.
+        non_finite: bool,
+    },
+    /// The outlier gate refused a reading.
+    OutlierRejected {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// The refused reading, mm.
+        value: f64,
+    },
+    /// A warning.
+    Warning {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Which.
+        kind: WarningKind,
+        /// Text for the clinician.
+        message: String,
+    },
+    /// The tip reached the target depth: the run is over.
+    TargetReached {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Signed targeting error y − y_d at the target depth, mm.
+        error: f64,
+        /// Out-of-plane x at the target depth, mm.
+        out_of_plane: f64,
+    },
+}
+
+impl Event {
+    /// Simulated time of the event, s.
+    pub fn time(&self) -> f64 {
+        match self {
+            Event::SensingStarted { time, .. }
+            | Event::LayerEntered { time, .. }
+            | Event::FlipStarted { time, .. }
+            | Event::FlipFinished { time, .. }
+            | Event::FlipAdvised { time, .. }
+            | Event::Dropout { time, .. }
+            | Event::OutlierRejected { time, .. }
+            | Event::Warning { time, .. }
+            | Event::TargetReached { time, .. } => *time,
+        }
+    }
+
+    /// One line of text for logs and the UI's event list.
+    pub fn describe(&self) -> String {
+        match self {
+            Event::SensingStarted { time, depth } => format!("{time:7.2} s  {depth:6.1} mm  tracker sees the tip"),
+            Event::LayerEntered { time, depth, layer } => format!("{time:7.2} s  {depth:6.1} mm  enters layer \"{layer}\""),
+            Event::FlipStarted { number, time, depth, surface, to_bevel, angle, reason } => format!(
+                "{time:7.2} s  {depth:6.1} mm  flip #{number} to mode {} ({:+.0}°), s = {surface:+.3} mm ({reason:?})",
+                if *to_bevel > 0 { 1 } else { 2 },
+                angle.to_degrees()
+            ),
+            Event::FlipFinished { number, time, depth } => format!("{time:7.2} s  {depth:6.1} mm  flip #{number} done"),
+            Event::FlipAdvised { time, depth, surface, reason } => {
+                format!("{time:7.2} s  {depth:6.1} mm  FLIP advised, s = {surface:+.3} mm ({reason:?})")
+            }
+            Event::Dropout { time, depth, non_finite } => format!(
+                "{time:7.2} s  {depth:6.1} mm  tracker {}",
+                if *non_finite { "gave a non-finite value" } else { "dropout" }
+            ),
+            Event::OutlierRejected { time, depth, value } => {
+                format!("{time:7.2} s  {depth:6.1} mm  outlier rejected ({value:+.2} mm)")
+            }
+            Event::Warning { time, depth, message, .. } => format!("{time:7.2} s  {depth:6.1} mm  WARNING: {message}"),
+            Event::TargetReached { time, depth, error, out_of_plane } => format!(
+                "{time:7.2} s  {depth:6.1} mm  target depth reached: error {error:+.3} mm, out of plane {out_of_plane:+.3} mm"
+            ),
+        }
+    }
+}
+
+/// Receives a session's ticks and events. Both default to doing nothing, so Monte Carlo runs
+/// with `()` pay nothing for them.
+pub trait Observer {
+    /// False for observers that ignore ticks, so the session need not build them.
+    const WANTS_TICKS: bool = true;
+    /// Called once per tracker clock slot.
+    #[inline]
+    fn on_tick(&mut self, _tick: &Tick) {}
+    /// Called for every event.
+    #[inline]
+    fn on_event(&mut self, _event: &Event) {}
+}
+
+impl Observer for () {
+    const WANTS_TICKS: bool = false;
+}
+
+/// Keeps every tick and event in memory (for tests, figures, the app's plots).
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// All ticks in order.
+    pub ticks: Vec<Tick>,
+    /// All events in order.
+    pub events: Vec<Event>,
+}
+
+impl Observer for Trace {
+    fn on_tick(&mut self, tick: &Tick) {
+        self.ticks.push(*tick);
+    }
+    fn on_event(&mut self, event: &Event) {
+        self.events.push(event.clone());
+    }
+}
+
+impl<A: Observer, B: Observer> Observer for (A, B) {
+    const WANTS_TICKS: bool = A::WANTS_TICKS || B::WANTS_TICKS;
+    fn on_tick(&mut self, tick: &Tick) {
+        self.0.on_tick(tick);
+        self.1.on_tick(tick);
+    }
+    fn on_event(&mut self, event: &Event) {
+        self.0.on_event(event);
+        self.1.on_event(event);
+    }
+}
+
+impl<O: Observer + ?Sized> Observer for &mut O {
+    const WANTS_TICKS: bool = O::WANTS_TICKS;
+    fn on_tick(&mut self, tick: &Tick) {
+        (**self).on_tick(tick);
+    }
+    fn on_event(&mut self, event: &Event) {
+        (**self).on_event(event);
+    }
+}

@@ -1,0 +1,86 @@
+//! Per-trial metrics (the columns behind the paper's Table II). Errors are the true
+//! e = y − y_d sampled at every controller tick from sensing start to the target depth.
+
+use serde::{Deserialize, Serialize};
+
+/// The metrics of one insertion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct TrialMetrics {
+    /// Trial index within its Monte Carlo run.
+    pub trial: u64,
+    /// True if the tip reached the target depth (false: insertion.max_time ran out).
+    pub reached: bool,
+    /// Number of 180° rotations (a duty-cycle turn counts as two).
+    pub rotations: u32,
+    /// Depth of each flip's start, mm.
+    pub flip_depths_mm: Vec<f64>,
+    /// Signed targeting error y − y_d at the target depth, mm.
+    pub final_error_mm: f64,
+    /// Out-of-plane x at the target depth, mm.
+    pub final_out_of_plane_mm: f64,
+    /// Mean of |e| over the controller ticks, mm.
+    pub mean_abs_error_mm: f64,
+    /// Root mean square of e over the controller ticks, mm.
+    pub rmse_mm: f64,
+    /// Largest |e| over the insertion, mm.
+    pub max_abs_error_mm: f64,
+    /// Largest |θ|, rad.
+    pub max_abs_angle_rad: f64,
+    /// Largest |x| (out of plane), mm.
+    pub max_out_of_plane_mm: f64,
+    /// Sum of |axial rotation angles|, rad (a proxy for tissue trauma).
+    pub total_rotation_rad: f64,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// Controller ticks that contributed to the error statistics.
+    pub samples: u32,
+    /// Missing or non-finite tracker samples.
+    pub dropouts: u32,
+    /// Readings refused by the outlier gate.
+    pub outliers_rejected: u32,
+    /// The trial's initial tip angle, rad.
+    pub initial_angle_rad: f64,
+    /// The trial's curvature scale.
+    pub curvature_scale: f64,
+}
+
+/// Running sums behind [`TrialMetrics`].
+#[derive(Debug, Clone, Default)]
+pub struct MetricsAccumulator {
+    sum_abs: f64,
+    sum_sq: f64,
+    n: u32,
+    max_abs: f64,
+    max_tan_theta: f64,
+    max_x: f64,
+}
+
+impl MetricsAccumulator {
+    /// Record one controller tick's true error (mm).
+    #[inline]
+    pub fn error_sample(&mut self, e: f64) {
+        let a = e.abs();
+        self.sum_abs += a;
+        self.sum_sq += e * e;
+        self.n += 1;
+        self.max_abs = self.max_abs.max(a);
+    }
+
+    /// Record the pose at any instant: |tan θ| of the tip angle and out-of-plane x (mm).
+    #[inline]
+    pub fn pose_sample(&mut self, abs_tan_theta: f64, x: f64) {
+        self.max_tan_theta = self.max_tan_theta.max(abs_tan_theta);
+        self.max_x = self.max_x.max(x.abs());
+    }
+
+    /// Write the accumulated statistics into `m`.
+    pub fn fill(&self, m: &mut TrialMetrics) {
+        let n = self.n.max(1) as f64;
+        m.samples = self.n;
+        m.mean_abs_error_mm = self.sum_abs / n;
+        m.rmse_mm = (self.sum_sq / n).sqrt();
+        m.max_abs_error_mm = self.max_abs;
+        m.max_abs_angle_rad = self.max_tan_theta.atan();
+        m.max_out_of_plane_mm = self.max_x;
+    }
+}

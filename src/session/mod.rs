@@ -1,0 +1,768 @@
+//! A session: needle, tissue, tracker, estimator, controller and actuator advanced together on
+//! simulated time. Between events (tracker ticks, rotation start/end, speed changes, segment
+//! boundaries, the target depth) the tip moves on one exact arc or twist; a boundary inside a
+//! step is solved for, so the run stops exactly at the target depth. Units: mm, s, rad.
+
+mod draw;
+mod events;
+mod metrics;
+mod needle;
+
+use std::collections::VecDeque;
+
+use glam::{DMat3, DVec3};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+pub use draw::{TrialDraw, mix64, stream_seed};
+pub use events::{Event, Observer, Tick, Trace, WarningKind};
+pub use metrics::{MetricsAccumulator, TrialMetrics};
+pub use needle::Needle;
+
+use crate::control::{Action, ControlInput, Controller, Decision, Reason};
+use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
+use crate::scenario::{RotationDirection, RotationSpeed, Scenario, SpeedStep};
+use crate::sensing::{CaptureTruth, Estimate, Estimator, Reading, Ultrasound};
+use crate::tissue::TissueProfile;
+
+/// Who executes the controller's flips.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Authority {
+    /// The controller flips.
+    #[default]
+    Automatic,
+    /// The controller advises; the clinician confirms each flip.
+    Advisory,
+    /// The clinician flips; the controller's advice is only shown.
+    Manual,
+}
+
+/// An axial rotation in progress.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotation {
+    /// Flip number.
+    pub number: u32,
+    /// Start time, s.
+    pub start: f64,
+    /// End time, s.
+    pub end: f64,
+    /// Signed roll rate, rad/s.
+    pub rate: f64,
+}
+
+/// A flip the controller asked for that waits for the clinician (advisory/manual modes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Advice {
+    /// When the controller first asked, s.
+    pub since: f64,
+    /// The decision.
+    pub decision: Decision,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Finish {
+    /// The tip reached the target depth.
+    TargetReached,
+    /// insertion.max_time ran out.
+    TimedOut,
+}
+
+/// The last arc computed: between events the tip keeps the same curvature and arc length per
+/// tracker tick, so the sin/cos of k·s are reused instead of recomputed.
+#[derive(Default)]
+struct ArcCache {
+    key: (f64, f64),
+    arc: Option<ArcStep>,
+}
+
+impl ArcCache {
+    #[inline]
+    fn get(&mut self, k: f64, s: f64) -> &ArcStep {
+        if self.arc.is_none() || self.key != (k, s) {
+            self.key = (k, s);
+            self.arc = Some(arc_displacement(k, s));
+        }
+        self.arc.as_ref().expect("just filled")
+    }
+}
+
+struct Pending {
+    deliver_at: f64,
+    reading: Reading,
+    truth: CaptureTruth,
+}
+
+/// A running insertion.
+pub struct Session {
+    // Configuration.
+    target_depth: f64,
+    target_deflection: f64,
+    pre_insertion: f64,
+    period: f64,
+    latency: f64,
+    max_time: f64,
+    theta_max: f64,
+    tan_theta_max: f64,
+    max_rotations: u32,
+    rotation_rate: f64,
+    direction: RotationDirection,
+    schedule: Vec<SpeedStep>,
+    layer_names: Vec<String>,
+    // State.
+    time: f64,
+    needle: Needle,
+    bevel: i8,
+    roll: f64,
+    rotation: Option<Rotation>,
+    next_direction: f64,
+    profile: TissueProfile,
+    segment: usize,
+    segment_end: f64,
+    speed: f64,
+    scheduled: bool,
+    schedule_index: usize,
+    clock_index: u64,
+    at_clock: bool,
+    sensing_since: Option<f64>,
+    pending: VecDeque<Pending>,
+    sensor: Ultrasound,
+    estimator: Estimator,
+    controller: Controller,
+    authority: Authority,
+    advice: Option<Advice>,
+    last_estimate: Option<Estimate>,
+    last_decision: Option<Decision>,
+    last_measured: Option<f64>,
+    flips: u32,
+    budget_warned: bool,
+    angle_warned: bool,
+    accumulator: MetricsAccumulator,
+    arcs: ArcCache,
+    metrics: TrialMetrics,
+    finish: Option<Finish>,
+}
+
+impl Session {
+    /// A session for one trial of `sc` with the given random draws.
+    pub fn new(sc: &Scenario, draw: &TrialDraw) -> Self {
+        let mut tissue_rng = Xoshiro256PlusPlus::seed_from_u64(draw.tissue_seed);
+        let profile = TissueProfile::build(
+            &sc.tissue,
+            sc.needle.curvature,
+            draw.curvature_scale,
+            sc.insertion.depth,
+            &mut tissue_rng,
+        );
+        let bevel = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
+        let needle = match sc.needle.rotation_speed {
+            RotationSpeed::Instantaneous => Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle)),
+            RotationSpeed::Finite(_) => Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel)),
+        };
+        let segment = profile.index_at(0.0);
+        let segment_end = profile.end_of(segment);
+        let mut schedule = sc.insertion.schedule.clone();
+        schedule.retain(|s| s.at > 0.0 || s.at == 0.0);
+        let initial_speed = sc.scheduled_speed(0.0);
+        Self {
+            target_depth: sc.insertion.depth,
+            target_deflection: sc.target.deflection,
+            pre_insertion: sc.needle.pre_insertion,
+            period: 1.0 / sc.sensing.rate,
+            latency: sc.sensing.latency,
+            max_time: sc.max_time(),
+            theta_max: sc.design.theta_max,
+            tan_theta_max: sc.design.theta_max.tan(),
+            max_rotations: sc.controller.max_rotations,
+            rotation_rate: sc.needle.rotation_speed.rad_per_s(),
+            direction: sc.needle.rotation_direction,
+            schedule,
+            layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
+            time: 0.0,
+            needle,
+            bevel,
+            roll: if bevel > 0 { 0.0 } else { std::f64::consts::PI },
+            rotation: None,
+            next_direction: 1.0,
+            profile,
+            segment,
+            segment_end,
+            speed: initial_speed,
+            scheduled: true,
+            schedule_index: 0,
+            clock_index: 0,
+            at_clock: false,
+            sensing_since: None,
+            pending: VecDeque::with_capacity(((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2),
+            sensor: Ultrasound::new(&sc.sensing, Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed)),
+            estimator: Estimator::for_scenario(sc),
+            controller: Controller::for_scenario(sc),
+            authority: Authority::Automatic,
+            advice: None,
+            last_estimate: None,
+            last_decision: None,
+            last_measured: None,
+            flips: 0,
+            budget_warned: false,
+            angle_warned: false,
+            accumulator: MetricsAccumulator::default(),
+            arcs: ArcCache::default(),
+            metrics: TrialMetrics {
+                trial: draw.index,
+                initial_angle_rad: draw.initial_angle,
+                curvature_scale: draw.curvature_scale,
+                ..TrialMetrics::default()
+            },
+            finish: None,
+        }
+    }
+
+    /// Run trial `index` of `sc` under master seed `seed` to the end and return its metrics.
+    pub fn simulate(sc: &Scenario, seed: u64, index: u64) -> TrialMetrics {
+        Session::new(sc, &TrialDraw::draw(sc, seed, index)).run(&mut ())
+    }
+
+    /// Run to the end with the scenario's speed schedule; returns the trial's metrics.
+    pub fn run<O: Observer>(&mut self, obs: &mut O) -> TrialMetrics {
+        self.scheduled = true;
+        while self.finish.is_none() {
+            let stop = self.max_time + self.period;
+            self.advance_to(stop, obs);
+        }
+        self.metrics()
+    }
+
+    /// Advance by `dt` seconds at the commanded speed `speed` mm/s (the clinician's input);
+    /// the scenario's schedule is ignored from now on.
+    pub fn step<O: Observer>(&mut self, dt: f64, speed: f64, obs: &mut O) {
+        self.scheduled = false;
+        self.speed = if speed.is_finite() { speed.max(0.0) } else { 0.0 };
+        let stop = self.time + dt.max(0.0);
+        self.advance_to(stop, obs);
+    }
+
+    /// Advance simulated time to `t_stop` (s) or until the run ends.
+    pub fn advance_to<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
+        while self.finish.is_none() && self.time < t_stop {
+            if self.time >= self.max_time {
+                self.time_out(obs);
+                break;
+            }
+            let next_clock = self.clock_index as f64 * self.period;
+            let mut t_next = if next_clock < t_stop { next_clock } else { t_stop };
+            let mut whole_period = self.at_clock && t_next == next_clock;
+            let mut earlier = |t: f64| {
+                if t < t_next {
+                    t_next = t;
+                    whole_period = false;
+                }
+            };
+            earlier(self.max_time);
+            if let Some(p) = self.pending.front() {
+                earlier(p.deliver_at);
+            }
+            if let Some(r) = &self.rotation {
+                earlier(r.end);
+            }
+            let next_step = if self.scheduled { self.schedule.get(self.schedule_index).copied() } else { None };
+            if let Some(s) = next_step {
+                earlier(s.at);
+            }
+            // A step from one clock slot to the next uses the exact period, so consecutive ticks
+            // have bit-identical arcs and the arc's sin/cos are computed once.
+            let dt = if whole_period { self.period } else { t_next - self.time };
+            self.at_clock = false;
+            if dt > 0.0 && self.speed > 0.0 && !self.move_or_stop_at_boundary(dt, obs) {
+                continue;
+            }
+            self.time = t_next;
+            if let Some(r) = self.rotation
+                && self.time >= r.end
+            {
+                self.finish_rotation(obs);
+            }
+            if let Some(s) = next_step
+                && self.time >= s.at
+            {
+                self.speed = s.speed;
+                self.schedule_index += 1;
+            }
+            if self.time >= next_clock {
+                self.at_clock = true;
+                self.clock_index += 1;
+                self.on_clock(obs);
+            }
+            while let Some(p) = self.pending.front() {
+                if p.deliver_at > self.time {
+                    break;
+                }
+                let p = self.pending.pop_front().expect("front exists");
+                self.deliver(p.reading, p.truth, obs);
+            }
+        }
+    }
+
+    /// Move `dt` s; returns false (having moved only up to it) if a boundary was met first.
+    #[inline]
+    fn move_or_stop_at_boundary<O: Observer>(&mut self, dt: f64, obs: &mut O) -> bool {
+        let kappa = self.profile.segments()[self.segment].curvature;
+        let roll_rate = self.rotation.map_or(0.0, |r| r.rate);
+        let boundary = self.segment_end.min(self.target_depth);
+        let mut next = self.needle;
+        if roll_rate == 0.0 {
+            let k = match self.needle {
+                Needle::Planar(_) => kappa * self.bevel as f64,
+                Needle::Spatial(_) => kappa,
+            };
+            next.advance_arc(self.arcs.get(k, self.speed * dt));
+        } else {
+            next.advance(kappa, self.bevel, self.speed, roll_rate, dt);
+        }
+        if next.z() < boundary {
+            self.needle = next;
+            self.roll += roll_rate * dt;
+            self.accumulator.pose_sample(self.needle.tan_theta().abs(), self.needle.x());
+            return true;
+        }
+        let tb = self
+            .needle
+            .time_to_depth(kappa, self.bevel, self.speed, roll_rate, dt, boundary)
+            .unwrap_or(dt);
+        self.needle.advance(kappa, self.bevel, self.speed, roll_rate, tb);
+        self.roll += roll_rate * tb;
+        self.time += tb;
+        self.accumulator.pose_sample(self.needle.tan_theta().abs(), self.needle.x());
+        if boundary >= self.target_depth {
+            self.reach_target(obs);
+        } else {
+            let old_layer = self.profile.segments()[self.segment].layer;
+            self.segment += 1;
+            self.segment_end = self.profile.end_of(self.segment);
+            let layer = self.profile.segments()[self.segment].layer;
+            if layer != old_layer {
+                obs.on_event(&Event::LayerEntered {
+                    time: self.time,
+                    depth: self.needle.z(),
+                    layer: self.layer_names[layer].clone(),
+                });
+            }
+        }
+        false
+    }
+
+    fn truth(&self) -> CaptureTruth {
+        CaptureTruth {
+            z: self.needle.z(),
+            y: self.needle.y(),
+            tan_theta: self.needle.tan_theta(),
+            speed: self.speed,
+        }
+    }
+
+    fn on_clock<O: Observer>(&mut self, obs: &mut O) {
+        if self.sensing_since.is_none() && self.needle.z() >= self.pre_insertion {
+            self.sensing_since = Some(self.time);
+            obs.on_event(&Event::SensingStarted {
+                time: self.time,
+                depth: self.needle.z(),
+            });
+        }
+        if self.sensing_since.is_none() {
+            if O::WANTS_TICKS {
+                let tick = self.tick(None, None, None);
+                obs.on_tick(&tick);
+            }
+            return;
+        }
+        let truth = self.truth();
+        let reading = self.sensor.measure(truth.y);
+        if self.latency > 0.0 {
+            self.pending.push_back(Pending {
+                deliver_at: self.time + self.latency,
+                reading,
+                truth,
+            });
+        } else {
+            self.deliver(reading, truth, obs);
+        }
+    }
+
+    /// Feed an externally supplied reading (e.g. a non-finite value from a faulty tracker) as
+    /// if the tracker had delivered it now. Public for tests and for live tracker input.
+    pub fn deliver_reading<O: Observer>(&mut self, reading: Option<f64>, obs: &mut O) {
+        let truth = self.truth();
+        let reading = match reading {
+            Some(y) => Reading::Found { y, outlier: false },
+            None => Reading::Missing,
+        };
+        self.deliver(reading, truth, obs);
+    }
+
+    fn deliver<O: Observer>(&mut self, reading: Reading, captured: CaptureTruth, obs: &mut O) {
+        let value = reading.value();
+        let out = self.estimator.push(value, &captured);
+        let depth = self.needle.z();
+        match value {
+            None => {
+                self.metrics.dropouts += 1;
+                obs.on_event(&Event::Dropout { time: self.time, depth, non_finite: false });
+            }
+            Some(v) if !v.is_finite() => {
+                self.metrics.dropouts += 1;
+                obs.on_event(&Event::Dropout { time: self.time, depth, non_finite: true });
+            }
+            Some(v) if out.rejected => {
+                self.metrics.outliers_rejected += 1;
+                obs.on_event(&Event::OutlierRejected { time: self.time, depth, value: v });
+            }
+            Some(_) => {}
+        }
+        let measured = value.filter(|v| v.is_finite() && !out.rejected);
+        self.last_measured = measured;
+        self.last_estimate = out.estimate;
+        let decision = out.estimate.map(|est| {
+            let input = ControlInput {
+                time: self.time,
+                since_sensing: self.time - self.sensing_since.unwrap_or(self.time),
+                e: est.y - self.target_deflection,
+                de_dt: est.dy_dt,
+                de_dz: est.dy_dz,
+                bevel: self.bevel,
+            };
+            self.controller.decide(&input)
+        });
+        self.last_decision = decision;
+        if let Some(d) = decision {
+            self.apply(d, obs);
+        }
+        let e = self.needle.y() - self.target_deflection;
+        self.accumulator.error_sample(e);
+        self.check_angle(obs);
+        if O::WANTS_TICKS {
+            let tick = self.tick(measured, out.estimate, decision);
+            obs.on_tick(&tick);
+        }
+    }
+
+    fn tick(&self, measured: Option<f64>, estimate: Option<Estimate>, decision: Option<Decision>) -> Tick {
+        Tick {
+            time: self.time,
+            position: self.needle.position(),
+            theta: self.needle.theta(),
+            roll: self.roll,
+            bevel: self.bevel,
+            rotating: self.rotation.is_some(),
+            speed: self.speed,
+            error: self.needle.y() - self.target_deflection,
+            sensed: self.sensing_since.is_some(),
+            measured,
+            estimate,
+            surface: decision.map(|d| d.s),
+            reason: decision.map(|d| d.reason),
+            flips: self.flips,
+        }
+    }
+
+    fn check_angle<O: Observer>(&mut self, obs: &mut O) {
+        let tan = self.needle.tan_theta().abs();
+        if !self.angle_warned && tan > self.tan_theta_max {
+            self.angle_warned = true;
+            let theta = tan.atan();
+            obs.on_event(&Event::Warning {
+                time: self.time,
+                depth: self.needle.z(),
+                kind: WarningKind::AngleLimit,
+                message: format!("|θ| = {theta:.4} rad exceeds θ* = {:.4} rad", self.theta_max),
+            });
+        } else if tan < 0.9 * self.tan_theta_max {
+            self.angle_warned = false;
+        }
+    }
+
+    fn apply<O: Observer>(&mut self, d: Decision, obs: &mut O) {
+        match d.action {
+            Action::Keep => {
+                if self.authority != Authority::Automatic {
+                    self.advice = None;
+                }
+            }
+            Action::Flip => {
+                if self.rotation.is_some() {
+                    return;
+                }
+                match self.authority {
+                    Authority::Automatic => self.start_flip(d.s, d.reason, obs),
+                    Authority::Advisory | Authority::Manual => {
+                        if self.advice.is_none() {
+                            self.advice = Some(Advice { since: self.time, decision: d });
+                            if self.authority == Authority::Advisory {
+                                obs.on_event(&Event::FlipAdvised {
+                                    time: self.time,
+                                    depth: self.needle.z(),
+                                    surface: d.s,
+                                    reason: d.reason,
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+            Action::Spin { duration, turns } => {
+                if self.rotation.is_none() {
+                    self.start_rotation(std::f64::consts::TAU * turns as f64, duration, 2 * turns, self.bevel, d, obs);
+                }
+            }
+        }
+    }
+
+    fn start_flip<O: Observer>(&mut self, surface: f64, reason: Reason, obs: &mut O) {
+        if self.flips >= self.max_rotations {
+            if !self.budget_warned {
+                self.budget_warned = true;
+                obs.on_event(&Event::Warning {
+                    time: self.time,
+                    depth: self.needle.z(),
+                    kind: WarningKind::BudgetSpent,
+                    message: format!("flip budget of {} spent: no more flips", self.max_rotations),
+                });
+            }
+            return;
+        }
+        let direction = match self.direction {
+            RotationDirection::Same => 1.0,
+            RotationDirection::Alternate => self.next_direction,
+        };
+        self.next_direction = -self.next_direction;
+        let decision = Decision { action: Action::Flip, reason, s: surface };
+        let angle = std::f64::consts::PI * direction;
+        self.start_rotation(angle, std::f64::consts::PI / self.rotation_rate, 1, -self.bevel, decision, obs);
+    }
+
+    fn start_rotation<O: Observer>(&mut self, angle: f64, duration: f64, half_turns: u32, to_bevel: i8, d: Decision, obs: &mut O) {
+        self.flips += 1;
+        let number = self.flips;
+        let depth = self.needle.z();
+        self.metrics.rotations += half_turns;
+        self.metrics.flip_depths_mm.push(depth);
+        self.metrics.total_rotation_rad += angle.abs();
+        self.bevel = to_bevel;
+        obs.on_event(&Event::FlipStarted {
+            number,
+            time: self.time,
+            depth,
+            surface: d.s,
+            to_bevel,
+            angle,
+            reason: d.reason,
+        });
+        if duration.is_finite() && duration > 0.0 {
+            self.rotation = Some(Rotation {
+                number,
+                start: self.time,
+                end: self.time + duration,
+                rate: angle / duration,
+            });
+        } else {
+            self.needle.flip_instantly();
+            self.roll += angle;
+            obs.on_event(&Event::FlipFinished { number, time: self.time, depth });
+        }
+    }
+
+    fn finish_rotation<O: Observer>(&mut self, obs: &mut O) {
+        if let Some(r) = self.rotation.take() {
+            obs.on_event(&Event::FlipFinished {
+                number: r.number,
+                time: self.time,
+                depth: self.needle.z(),
+            });
+        }
+    }
+
+    fn reach_target<O: Observer>(&mut self, obs: &mut O) {
+        self.finish = Some(Finish::TargetReached);
+        self.metrics.reached = true;
+        let error = self.needle.y() - self.target_deflection;
+        self.accumulator.error_sample(error);
+        self.close_metrics();
+        obs.on_event(&Event::TargetReached {
+            time: self.time,
+            depth: self.needle.z(),
+            error,
+            out_of_plane: self.needle.x(),
+        });
+    }
+
+    fn time_out<O: Observer>(&mut self, obs: &mut O) {
+        self.finish = Some(Finish::TimedOut);
+        self.close_metrics();
+        obs.on_event(&Event::Warning {
+            time: self.time,
+            depth: self.needle.z(),
+            kind: WarningKind::TimedOut,
+            message: format!(
+                "insertion.max_time = {:.1} s ran out at {:.1} mm of {:.1} mm",
+                self.max_time,
+                self.needle.z(),
+                self.target_depth
+            ),
+        });
+    }
+
+    fn close_metrics(&mut self) {
+        self.metrics.final_error_mm = self.needle.y() - self.target_deflection;
+        self.metrics.final_out_of_plane_mm = self.needle.x();
+        self.metrics.duration_s = self.time;
+        self.accumulator.fill(&mut self.metrics);
+    }
+
+    /// The metrics so far (final once the run has finished).
+    pub fn metrics(&self) -> TrialMetrics {
+        let mut m = self.metrics.clone();
+        if self.finish.is_none() {
+            m.final_error_mm = self.needle.y() - self.target_deflection;
+            m.final_out_of_plane_mm = self.needle.x();
+            m.duration_s = self.time;
+            self.accumulator.fill(&mut m);
+        }
+        m
+    }
+
+    // ----- Clinician-in-the-loop controls -----
+
+    /// Choose who executes flips. Switching clears any pending advice.
+    pub fn set_authority(&mut self, authority: Authority) {
+        self.authority = authority;
+        self.advice = None;
+    }
+
+    /// Who executes flips.
+    pub fn authority(&self) -> Authority {
+        self.authority
+    }
+
+    /// The flip the controller is waiting for the clinician to confirm (advisory) or
+    /// recommends (manual).
+    pub fn advice(&self) -> Option<Advice> {
+        self.advice
+    }
+
+    /// The clinician flips now (confirming advice, or on their own in manual mode). Returns the
+    /// reaction time to the advice (s) if there was one, or `None` when no flip happened
+    /// (a rotation is in progress, the budget is spent or the run is over).
+    pub fn clinician_flip<O: Observer>(&mut self, obs: &mut O) -> Option<Option<f64>> {
+        if self.finish.is_some() || self.rotation.is_some() {
+            return None;
+        }
+        let before = self.flips;
+        let advice = self.advice.take();
+        let s = self.last_decision.map_or(0.0, |d| d.s);
+        let reason = advice.map_or(Reason::Never, |a| a.decision.reason);
+        self.start_flip(s, reason, obs);
+        (self.flips > before).then(|| advice.map(|a| self.time - a.since))
+    }
+
+    // ----- Read-only state for views -----
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    /// The needle model and its pose.
+    pub fn needle(&self) -> &Needle {
+        &self.needle
+    }
+    /// Tip position (x, y, z), mm.
+    pub fn tip_position(&self) -> DVec3 {
+        self.needle.position()
+    }
+    /// Tip frame (columns x_b, y_b = bevel side, z_b = tangent).
+    pub fn tip_frame(&self) -> DMat3 {
+        self.needle.frame(self.bevel)
+    }
+    /// Bevel side the needle has or is rotating to.
+    pub fn bevel(&self) -> i8 {
+        self.bevel
+    }
+    /// Axial roll, rad.
+    pub fn roll(&self) -> f64 {
+        self.roll
+    }
+    /// The rotation in progress.
+    pub fn rotation(&self) -> Option<Rotation> {
+        self.rotation
+    }
+    /// Commanded speed, mm/s.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+    /// Flips started so far.
+    pub fn flips(&self) -> u32 {
+        self.flips
+    }
+    /// The flip budget.
+    pub fn max_rotations(&self) -> u32 {
+        self.max_rotations
+    }
+    /// True once the budget is spent.
+    pub fn budget_spent(&self) -> bool {
+        self.flips >= self.max_rotations
+    }
+    /// The target depth, mm.
+    pub fn target_depth(&self) -> f64 {
+        self.target_depth
+    }
+    /// The desired deflection y_d, mm.
+    pub fn target_deflection(&self) -> f64 {
+        self.target_deflection
+    }
+    /// How the run ended, if it has.
+    pub fn finish(&self) -> Option<Finish> {
+        self.finish
+    }
+    /// True once the run is over.
+    pub fn is_finished(&self) -> bool {
+        self.finish.is_some()
+    }
+    /// The latest estimate.
+    pub fn last_estimate(&self) -> Option<Estimate> {
+        self.last_estimate
+    }
+    /// The latest controller decision.
+    pub fn last_decision(&self) -> Option<Decision> {
+        self.last_decision
+    }
+    /// The latest accepted tracker reading, mm.
+    pub fn last_measured(&self) -> Option<f64> {
+        self.last_measured
+    }
+    /// When the tracker first saw the tip, s.
+    pub fn sensing_since(&self) -> Option<f64> {
+        self.sensing_since
+    }
+    /// The Table I threshold s_s, mm, if the controller has one.
+    pub fn switching_threshold(&self) -> Option<f64> {
+        self.controller.switching_threshold()
+    }
+    /// θ* of the design, rad.
+    pub fn theta_max(&self) -> f64 {
+        self.theta_max
+    }
+    /// The tissue's curvature profile.
+    pub fn profile(&self) -> &TissueProfile {
+        &self.profile
+    }
+    /// Index of the tissue layer at the tip.
+    pub fn current_layer(&self) -> usize {
+        self.profile.segments()[self.segment].layer
+    }
+    /// Curvature at the tip, 1/mm.
+    pub fn current_curvature(&self) -> f64 {
+        self.profile.segments()[self.segment].curvature
+    }
+    /// Tracker period, s.
+    pub fn sensor_period(&self) -> f64 {
+        self.period
+    }
+}
