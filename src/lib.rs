@@ -8,6 +8,7 @@
 //! `montecarlo`, `scene`) has no GUI, GPU or Rerun dependency; the renderer, the app and the
 //! Rerun sink sit on top behind cargo features and only read the core's state.
 
+pub mod cli;
 pub mod control;
 pub mod design;
 pub mod kinematics;
@@ -17,4 +18,3 @@ pub mod scene;
 pub mod sensing;
 pub mod session;
 pub mod tissue;
-pub mod cli;

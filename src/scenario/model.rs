@@ -83,15 +83,19 @@ impl<'de> Deserialize<'de> for RotationSpeed {
     }
 }
 
-/// Which way successive 180° flips turn the needle base.
+/// Which way successive 180° flips turn the needle base. During a flip the bevel sweeps through
+/// ±x, so the tip drifts out of plane toward the side it sweeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum RotationDirection {
-    /// Every flip +180°: out-of-plane drift accumulates, cables wind up.
+    /// Every flip +180°: consecutive flips sweep opposite sides, so drift cancels pairwise, but
+    /// the cable winds up by half a turn per flip.
     Same,
-    /// +180°, −180°, +180°, …: drift cancels pairwise, no wind-up.
-    #[default]
+    /// +180°, −180°, …: no wind-up, but every flip sweeps the same side, so drift accumulates.
     Alternate,
+    /// +180°, +180°, −180°, −180°, …: drift cancels pairwise and wind-up stays within one turn.
+    #[default]
+    Balanced,
 }
 
 /// `[needle]`.

@@ -42,7 +42,7 @@ pub struct EstimatorOutput {
 #[derive(Debug, Clone)]
 enum Kind {
     Exact,
-    Time(TimePolyfit),
+    Time(Box<TimePolyfit>),
     Depth(DepthPolyfit),
 }
 
@@ -63,17 +63,18 @@ impl Estimator {
     pub fn for_scenario(sc: &Scenario) -> Self {
         let s = &sc.sensing;
         let samples = ((s.window * s.rate).round() as usize).max(s.degree as usize + 2);
-        let kind = match (s.derivative, sc.controller.surface) {
-            (DerivativeKind::Exact, _) => Kind::Exact,
-            (DerivativeKind::Polyfit, SurfaceKind::Time) => {
-                Kind::Time(TimePolyfit::new(s.degree as usize, samples, 1.0 / s.rate))
-            }
-            (DerivativeKind::Polyfit, SurfaceKind::Depth) => Kind::Depth(DepthPolyfit::new(
-                s.degree as usize,
-                s.window * sc.insertion.speed,
-                samples * 4,
-            )),
-        };
+        let kind =
+            match (s.derivative, sc.controller.surface) {
+                (DerivativeKind::Exact, _) => Kind::Exact,
+                (DerivativeKind::Polyfit, SurfaceKind::Time) => Kind::Time(Box::new(
+                    TimePolyfit::new(s.degree as usize, samples, 1.0 / s.rate),
+                )),
+                (DerivativeKind::Polyfit, SurfaceKind::Depth) => Kind::Depth(DepthPolyfit::new(
+                    s.degree as usize,
+                    s.window * sc.insertion.speed,
+                    samples * 4,
+                )),
+            };
         Self {
             kind,
             gate: s.outlier_gate,
@@ -86,15 +87,15 @@ impl Estimator {
     pub fn push(&mut self, reading: Option<f64>, truth: &CaptureTruth) -> EstimatorOutput {
         let mut reading = reading.filter(|v| v.is_finite());
         let mut rejected = false;
-        if let (Some(y), true) = (reading, self.gate > 0.0) {
-            if let Some(pred) = self.predict(truth.z) {
-                if (y - pred).abs() > self.gate && self.rejected_in_a_row < MAX_REJECTS_IN_A_ROW {
-                    rejected = true;
-                    reading = None;
-                    self.rejected_in_a_row += 1;
-                } else {
-                    self.rejected_in_a_row = 0;
-                }
+        if let (Some(y), true) = (reading, self.gate > 0.0)
+            && let Some(pred) = self.predict(truth.z)
+        {
+            if (y - pred).abs() > self.gate && self.rejected_in_a_row < MAX_REJECTS_IN_A_ROW {
+                rejected = true;
+                reading = None;
+                self.rejected_in_a_row += 1;
+            } else {
+                self.rejected_in_a_row = 0;
             }
         }
         let speed = truth.speed;

@@ -164,7 +164,10 @@ impl TimePolyfit {
             return None;
         }
         let (c0, c1) = if self.valid == self.n {
-            (dot(&self.full_rows[0], &self.data), dot(&self.full_rows[1], &self.data))
+            (
+                dot(&self.full_rows[0], &self.data),
+                dot(&self.full_rows[1], &self.data),
+            )
         } else {
             let coef = solve_gram(&self.gram, &self.data, d)?;
             (coef[0], coef[1])
@@ -244,6 +247,7 @@ fn dot(a: &[f64; M], b: &[f64; M]) -> f64 {
 }
 
 /// Solve the (d+1)×(d+1) normal equations H c = r with H[a][b] = gram[a+b] by Cholesky.
+#[allow(clippy::needless_range_loop)] // index form mirrors the Cholesky recurrences
 pub(crate) fn solve_gram(gram: &[f64], rhs: &[f64], d: usize) -> Option<[f64; M]> {
     let n = d + 1;
     let mut l = [[0.0; M]; M];
@@ -254,7 +258,8 @@ pub(crate) fn solve_gram(gram: &[f64], rhs: &[f64], d: usize) -> Option<[f64; M]
                 sum -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(sum > 1e-14 * gram[0].abs().max(1e-300)) {
+                let floor = 1e-14 * gram[0].abs().max(1e-300);
+                if sum.is_nan() || sum <= floor {
                     return None;
                 }
                 l[i][i] = sum.sqrt();

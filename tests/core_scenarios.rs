@@ -1,0 +1,117 @@
+//! Every bundled scenario parses and runs; bad scenarios are refused with the file, the key and
+//! the allowed range, by the library and by the CLI (non-zero exit, no panic).
+
+use std::process::Command;
+
+use needlesteer::scenario::{self, BUNDLED, Scenario, ScenarioError};
+use needlesteer::session::Session;
+
+#[test]
+fn every_bundled_scenario_parses_and_runs() {
+    for (name, text) in BUNDLED {
+        let sc = Scenario::from_toml(text, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let m = Session::simulate(&sc, 1, 0);
+        assert!(m.reached, "{name} did not reach the target");
+        assert!(
+            m.final_error_mm.abs() < 3.0,
+            "{name}: final error {}",
+            m.final_error_mm
+        );
+    }
+}
+
+fn base() -> String {
+    scenario::bundled("paper-set1").unwrap().to_string()
+}
+
+fn refused(text: &str) -> String {
+    match Scenario::from_toml(text, "bad.toml") {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn unknown_key_is_named() {
+    let msg = refused(&base().replace("[insertion]", "[insertion]\nsped = 3.0"));
+    assert!(msg.contains("bad.toml") && msg.contains("sped"), "{msg}");
+}
+
+#[test]
+fn wrong_type_is_named() {
+    let msg = refused(&base().replace("speed = 2.0 ", "speed = \"fast\" "));
+    assert!(msg.contains("bad.toml") && msg.contains("speed"), "{msg}");
+}
+
+#[test]
+fn negative_and_zero_speed_give_the_range() {
+    for v in ["-1.0", "0.0"] {
+        let msg = refused(&base().replace("speed = 2.0 ", &format!("speed = {v} ")));
+        assert!(
+            msg.contains("insertion.speed") && msg.contains("(0, 50] mm/s"),
+            "{msg}"
+        );
+    }
+}
+
+#[test]
+fn nan_is_refused() {
+    let msg = refused(&base().replace("noise = 0.05", "noise = nan"));
+    assert!(
+        msg.contains("sensing.noise") && msg.contains("NaN"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn layers_must_go_deeper() {
+    let text = base().replace(
+        "curvature_scale = 1.0",
+        "curvature_scale = 1.0\n\n[[tissue.layers]]\nname = \"b\"\nstart = 50.0\n\n[[tissue.layers]]\nname = \"c\"\nstart = 40.0",
+    );
+    let msg = refused(&text);
+    assert!(
+        msg.contains("tissue.layers[2].start") && msg.contains("deeper"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn missing_file_names_the_path() {
+    match scenario::load("/nonexistent/dir/x.toml") {
+        Err(e @ ScenarioError::Read { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("/nonexistent/dir/x.toml") && msg.contains("paper-set1"),
+                "{msg}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn cli_refuses_bad_scenarios_with_non_zero_exit() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("neg.toml");
+    std::fs::write(&path, base().replace("speed = 2.0 ", "speed = -2.0 ")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+        .args(["simulate", "--scenario"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("neg.toml") && err.contains("insertion.speed") && err.contains("mm/s"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+
+    let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+        .args(["simulate", "--scenario", "/no/such/file.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/file.toml"));
+}
