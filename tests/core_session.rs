@@ -321,3 +321,28 @@ fn speed_schedule_and_clinician_steps_agree() {
     assert!((stepped.final_error_mm - scheduled.final_error_mm).abs() < 1e-9);
     assert!((stepped.duration_s - scheduled.duration_s).abs() < 1e-9);
 }
+
+#[test]
+fn fast_path_gives_bit_identical_results_to_the_general_path() {
+    // `()` wants no ticks, so Monte Carlo runs take the fast path; a Trace forces the general
+    // loop. Both must agree to the last bit, with and without sensing faults.
+    for name in [
+        "paper-set1",
+        "paper-set3",
+        "paper-set6",
+        "clinician-varying-speed",
+    ] {
+        let mut sc = scenario::load(name).unwrap().scenario;
+        for (dropout, outliers, gate) in [(0.0, 0.0, 0.0), (0.1, 0.02, 1.0)] {
+            sc.sensing.dropout = dropout;
+            sc.sensing.outlier_rate = outliers;
+            sc.sensing.outlier_gate = gate;
+            for trial in 0..5 {
+                let draw = TrialDraw::draw(&sc, 9, trial);
+                let fast = Session::new(&sc, &draw).run(&mut ());
+                let general = Session::new(&sc, &draw).run(&mut Trace::default());
+                assert_eq!(fast, general, "{name} trial {trial} dropout {dropout}");
+            }
+        }
+    }
+}

@@ -37,7 +37,8 @@ pub struct TimePolyfit {
     data: [f64; M],
     /// Σ u^j over valid samples, j = 0..=2·degree.
     gram: [f64; G],
-    /// Rows 0 and 1 of the inverse Gram matrix of a full window without holes.
+    /// Row 0 of the inverse Gram matrix of a full window without holes (value) and row 1 scaled
+    /// to give the slope per second.
     full_rows: [[f64; M]; 2],
     /// C(j, k)·h^(j−k): the shift-by-one-slot coefficients.
     coef: [[f64; G]; G],
@@ -90,6 +91,9 @@ impl TimePolyfit {
             e[row] = 1.0;
             *out = solve_gram(&full_gram, &e, degree).expect("full window Gram matrix is regular");
         }
+        // Row 1 gives the slope in u; fold in du/dt = −1/(N·period) once.
+        let to_time = -1.0 / (n as f64 * period);
+        fit.full_rows[1].iter_mut().for_each(|w| *w *= to_time);
         fit
     }
 
@@ -112,6 +116,11 @@ impl TimePolyfit {
     /// at this newest slot once at least degree + 1 valid samples are in the window.
     #[inline]
     pub fn push(&mut self, sample: Option<f64>) -> Option<FitValue> {
+        if self.valid == self.n
+            && let Some(y) = sample.filter(|v| v.is_finite())
+        {
+            return Some(self.push_full(y));
+        }
         // Age every sample by one slot: Σ (u+h)^j y = Σ_k C(j,k) h^(j−k) Σ u^k y.
         shift(&mut self.data, M - 1, &self.coef);
         // The slot the new sample overwrites holds the one leaving the window, now at age N
@@ -157,25 +166,50 @@ impl TimePolyfit {
         self.current()
     }
 
+    /// Steady state: a valid sample replaces a valid one in a full window without holes. The
+    /// same arithmetic as the general path, unrolled.
+    #[inline]
+    fn push_full(&mut self, y: f64) -> FitValue {
+        let [m0, m1, m2, m3] = self.data;
+        let c = &self.coef;
+        let n1 = m1 + c[1][0] * m0;
+        let n2 = m2 + c[2][0] * m0 + c[2][1] * m1;
+        let n3 = m3 + c[3][0] * m0 + c[3][1] * m1 + c[3][2] * m2;
+        self.head += 1;
+        if self.head == self.n {
+            self.head = 0;
+        }
+        let leaving = self.ring[self.head];
+        self.ring[self.head] = y;
+        self.data = [m0 - leaving + y, n1 - leaving, n2 - leaving, n3 - leaving];
+        self.pushes += 1;
+        if self.pushes == self.n * 16 {
+            self.pushes = 0;
+            self.recompute();
+        }
+        FitValue {
+            value: dot(&self.full_rows[0], &self.data),
+            slope: dot(&self.full_rows[1], &self.data),
+        }
+    }
+
     /// The fit at the newest slot, if enough valid samples are in the window.
     pub fn current(&self) -> Option<FitValue> {
         let d = self.degree;
         if self.valid <= d {
             return None;
         }
-        let (c0, c1) = if self.valid == self.n {
-            (
-                dot(&self.full_rows[0], &self.data),
-                dot(&self.full_rows[1], &self.data),
-            )
-        } else {
-            let coef = solve_gram(&self.gram, &self.data, d)?;
-            (coef[0], coef[1])
-        };
+        if self.valid == self.n {
+            return Some(FitValue {
+                value: dot(&self.full_rows[0], &self.data),
+                slope: dot(&self.full_rows[1], &self.data),
+            });
+        }
+        let coef = solve_gram(&self.gram, &self.data, d)?;
         // u grows into the past: t = −u·N·period, so dy/dt = −c1 / (N·period).
         Some(FitValue {
-            value: c0,
-            slope: -c1 / (self.n as f64 * self.period),
+            value: coef[0],
+            slope: -coef[1] / (self.n as f64 * self.period),
         })
     }
 

@@ -3,6 +3,7 @@
 //! boundaries, the target depth) the tip moves on one exact arc or twist; a boundary inside a
 //! step is solved for, so the run stops exactly at the target depth. Units: mm, s, rad.
 
+mod cruise;
 mod draw;
 mod events;
 mod metrics;
@@ -22,7 +23,7 @@ pub use needle::Needle;
 use crate::control::{Action, ControlInput, Controller, Decision, Reason};
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
 use crate::scenario::{RotationDirection, RotationSpeed, Scenario, SpeedStep};
-use crate::sensing::{CaptureTruth, Estimate, Estimator, Reading, Ultrasound};
+use crate::sensing::{CaptureTruth, Estimate, Estimator, EstimatorOutput, Reading, Ultrasound};
 use crate::tissue::TissueProfile;
 
 /// Who executes the controller's flips.
@@ -273,6 +274,7 @@ impl Session {
     /// Advance simulated time to `t_stop` (s) or until the run ends.
     pub fn advance_to<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
         while self.finish.is_none() && self.time < t_stop {
+            self.cruise(t_stop, obs);
             if self.time >= self.max_time {
                 self.time_out(obs);
                 break;
@@ -349,18 +351,27 @@ impl Session {
         let kappa = self.profile.segments()[self.segment].curvature;
         let roll_rate = self.rotation.map_or(0.0, |r| r.rate);
         let boundary = self.segment_end.min(self.target_depth);
-        let mut next = self.needle;
-        if roll_rate == 0.0 {
+        let fits = if roll_rate == 0.0 {
             let k = match self.needle {
                 Needle::Planar(_) => kappa * self.bevel as f64,
                 Needle::Spatial(_) => kappa,
             };
-            next.advance_arc(self.arcs.get(k, self.speed * dt));
+            let arc = *self.arcs.get(k, self.speed * dt);
+            let fits = self.needle.z_after(&arc) < boundary;
+            if fits {
+                self.needle.advance_arc(&arc);
+            }
+            fits
         } else {
+            let mut next = self.needle;
             next.advance(kappa, self.bevel, self.speed, roll_rate, dt);
-        }
-        if next.z() < boundary {
-            self.needle = next;
+            let fits = next.z() < boundary;
+            if fits {
+                self.needle = next;
+            }
+            fits
+        };
+        if fits {
             self.roll += roll_rate * dt;
             self.accumulator
                 .pose_sample(self.needle.tan_theta().abs(), self.needle.x());
@@ -445,6 +456,20 @@ impl Session {
     fn deliver<O: Observer>(&mut self, reading: Reading, captured: CaptureTruth, obs: &mut O) {
         let value = reading.value();
         let out = self.estimator.push(value, &captured);
+        self.deliver_estimated(value, out, obs);
+    }
+
+    /// `deliver` for a reading the estimator has already seen (the fast path's hand-over).
+    fn deliver_pushed<O: Observer>(&mut self, value: f64, out: EstimatorOutput, obs: &mut O) {
+        self.deliver_estimated(Some(value), out, obs);
+    }
+
+    fn deliver_estimated<O: Observer>(
+        &mut self,
+        value: Option<f64>,
+        out: EstimatorOutput,
+        obs: &mut O,
+    ) {
         let depth = self.needle.z();
         match value {
             None => {

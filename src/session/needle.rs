@@ -84,6 +84,18 @@ impl Needle {
         }
     }
 
+    /// Depth (mm) after [`advance_arc`](Self::advance_arc) with `arc`, computed exactly as that
+    /// move computes it.
+    #[inline]
+    pub fn z_after(&self, arc: &ArcStep) -> f64 {
+        match self {
+            Needle::Planar(p) => p.z + (p.cos_theta * arc.along - p.sin_theta * arc.toward),
+            Needle::Spatial(s) => {
+                s.position.z + (s.frame.z_axis.z * arc.along + s.frame.y_axis.z * arc.toward)
+            }
+        }
+    }
+
     /// Move along a precomputed arc without roll: `arc` must be
     /// `arc_displacement(kappa·bevel, s)` for the planar model, `arc_displacement(kappa, s)` for
     /// the spatial one.
