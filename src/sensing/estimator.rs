@@ -84,7 +84,19 @@ impl Estimator {
     }
 
     /// Feed one clock slot: the reading (None if missing or non-finite) and the truth at capture.
+    #[inline]
     pub fn push(&mut self, reading: Option<f64>, truth: &CaptureTruth) -> EstimatorOutput {
+        // The common case on its own: the time-domain fit without an outlier gate.
+        if self.gate == 0.0
+            && let Kind::Time(fit) = &mut self.kind
+        {
+            let estimate = fit.push(reading).map(|f| Estimate {
+                y: f.value,
+                dy_dt: f.slope,
+                dy_dz: if truth.speed > 1e-9 { f.slope / truth.speed } else { 0.0 },
+            });
+            return EstimatorOutput { estimate, rejected: false };
+        }
         let mut reading = reading.filter(|v| v.is_finite());
         let mut rejected = false;
         if let (Some(y), true) = (reading, self.gate > 0.0)
