@@ -93,9 +93,16 @@ impl Estimator {
             let estimate = fit.push(reading).map(|f| Estimate {
                 y: f.value,
                 dy_dt: f.slope,
-                dy_dz: if truth.speed > 1e-9 { f.slope / truth.speed } else { 0.0 },
+                dy_dz: if truth.speed > 1e-9 {
+                    f.slope / truth.speed
+                } else {
+                    0.0
+                },
             });
-            return EstimatorOutput { estimate, rejected: false };
+            return EstimatorOutput {
+                estimate,
+                rejected: false,
+            };
         }
         let mut reading = reading.filter(|v| v.is_finite());
         let mut rejected = false;
