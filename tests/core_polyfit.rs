@@ -8,6 +8,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Ordinary least squares of degree `d` on (t, y), solved by Gaussian elimination on the normal
 /// equations in centred time; returns (value, slope) at `t_eval`.
+#[allow(clippy::needless_range_loop)] // textbook index form on purpose: independent of the code under test
 fn naive_fit(ts: &[f64], ys: &[f64], d: usize, t_eval: f64) -> (f64, f64) {
     let n = d + 1;
     let mut a = vec![vec![0.0; n + 1]; n];
