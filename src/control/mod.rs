@@ -156,6 +156,14 @@ impl Controller {
         }
     }
 
+    /// The sliding controller's parameters, if this is one.
+    pub fn as_sliding(&self) -> Option<SlidingController> {
+        match self {
+            Controller::Sliding(c) => Some(*c),
+            _ => None,
+        }
+    }
+
     /// True for controllers whose rotations are not 180° flips limited by the flip budget.
     pub fn spins(&self) -> bool {
         matches!(self, Controller::DutyCycle(_))

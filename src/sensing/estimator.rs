@@ -141,6 +141,14 @@ impl Estimator {
         EstimatorOutput { estimate, rejected }
     }
 
+    /// The time-domain fit when it is used without an outlier gate (the common Monte Carlo case).
+    pub(crate) fn plain_time_fit(&mut self) -> Option<&mut TimePolyfit> {
+        match &mut self.kind {
+            Kind::Time(fit) if self.gate == 0.0 => Some(fit),
+            _ => None,
+        }
+    }
+
     fn predict(&self, z: f64) -> Option<f64> {
         match &self.kind {
             Kind::Time(fit) => fit.predict_next(),

@@ -97,6 +97,11 @@ impl TimePolyfit {
         fit
     }
 
+    /// True when the window is full and has no holes (the steady state).
+    pub fn is_full(&self) -> bool {
+        self.valid == self.n
+    }
+
     /// Number of samples in the window.
     pub fn window_samples(&self) -> usize {
         self.n
@@ -169,7 +174,7 @@ impl TimePolyfit {
     /// Steady state: a valid sample replaces a valid one in a full window without holes. The
     /// same arithmetic as the general path, unrolled.
     #[inline]
-    fn push_full(&mut self, y: f64) -> FitValue {
+    pub(crate) fn push_full(&mut self, y: f64) -> FitValue {
         let [m0, m1, m2, m3] = self.data;
         let c = &self.coef;
         let n1 = m1 + c[1][0] * m0;

@@ -53,6 +53,12 @@ impl Ultrasound {
         }
     }
 
+    /// For noise-only trackers (no dropouts, no outliers): the noise std (mm) and the generator,
+    /// so a hot loop can draw `y_true + noise·N(0, 1)` exactly as [`measure`](Self::measure) does.
+    pub(crate) fn plain_noise(&mut self) -> Option<(f64, &mut Xoshiro256PlusPlus)> {
+        (self.dropout == 0.0 && self.outlier_rate == 0.0).then_some((self.noise, &mut self.rng))
+    }
+
     /// Image the tip at true deflection `y_true` (mm).
     #[inline]
     pub fn measure(&mut self, y_true: f64) -> Reading {
