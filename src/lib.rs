@@ -8,6 +8,7 @@
 //! `montecarlo`, `scene`) has no GUI, GPU or Rerun dependency; the renderer, the app and the
 //! Rerun sink sit on top behind cargo features and only read the core's state.
 
+pub mod bench;
 pub mod control;
 pub mod design;
 pub mod kinematics;

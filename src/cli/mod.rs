@@ -1,9 +1,11 @@
 //! The command line: `needlesteer [SUBCOMMAND]`. With no subcommand the interactive app opens.
 
+mod bench_cmd;
 mod design_cmd;
 mod progress;
 mod scenarios_cmd;
 mod simulate;
+mod sweep_cmd;
 
 use std::process::ExitCode;
 
@@ -29,6 +31,10 @@ pub enum Command {
     Design(design_cmd::DesignArgs),
     /// List the bundled scenarios (or print one).
     Scenarios(scenarios_cmd::ScenariosArgs),
+    /// Experiment bench: Table II as Monte Carlo next to the paper, or every controller compared.
+    Bench(bench_cmd::BenchArgs),
+    /// Sweep scenario parameters: error/rotation trade-off, Pareto front, heat maps.
+    Sweep(sweep_cmd::SweepArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -38,6 +44,8 @@ pub fn main() -> ExitCode {
         Some(Command::Simulate(args)) => simulate::run(args),
         Some(Command::Design(args)) => design_cmd::run(args),
         Some(Command::Scenarios(args)) => scenarios_cmd::run(args),
+        Some(Command::Bench(args)) => bench_cmd::run(args),
+        Some(Command::Sweep(args)) => sweep_cmd::run(args),
         None => {
             use clap::CommandFactory;
             let _ = Cli::command().print_help();

@@ -1,0 +1,23 @@
+//! The experiment bench: the paper's Table II as Monte Carlo next to the paper's own numbers,
+//! every controller on the same trials, parameter sweeps with their error/rotation trade-off,
+//! and (feature `figures`) Fig. 5-like PNG figures. Core code: no GUI, GPU or Rerun import.
+//! Units everywhere: mm, s, rad.
+
+pub mod compare;
+#[cfg(feature = "figures")]
+pub mod figures;
+pub mod output;
+pub mod paper;
+pub mod param;
+pub mod sets;
+pub mod stats;
+pub mod sweep;
+pub mod table;
+pub mod traces;
+pub mod trends;
+
+pub use compare::{BudgetPolicy, CompareResult, Variant};
+pub use paper::{PaperRow, TABLE_II, paper_row};
+pub use sets::{BenchReport, BenchSet, SetResult, paper_sets, run_sets};
+pub use stats::{BatchStats, SetStats};
+pub use sweep::{Axis, Grid, SweepResult};

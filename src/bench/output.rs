@@ -1,0 +1,301 @@
+//! Files the bench writes: every trial and the table as CSV and JSON, the Markdown table, the
+//! comparison and the sweep. CSV floats are written shortest-round-trip, so they parse back exactly.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use super::compare::CompareResult;
+use super::sets::BenchReport;
+use super::stats::COLUMNS;
+use super::sweep::SweepResult;
+use super::table;
+use crate::session::TrialMetrics;
+
+/// One trial as a CSV row (flip depths joined with `;`). Units: mm, rad, s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialRow {
+    /// Set id.
+    pub set: String,
+    /// Trial index.
+    pub trial: u64,
+    /// Reached the target depth.
+    pub reached: bool,
+    /// 180° rotations.
+    pub rotations: u32,
+    /// Signed targeting error, mm.
+    pub final_error_mm: f64,
+    /// Out-of-plane x at the target, mm.
+    pub final_out_of_plane_mm: f64,
+    /// Mean |e| along the insertion, mm.
+    pub mean_abs_error_mm: f64,
+    /// RMS of e along the insertion, mm.
+    pub rmse_mm: f64,
+    /// Max |e| along the insertion, mm.
+    pub max_abs_error_mm: f64,
+    /// Max |θ|, rad.
+    pub max_abs_angle_rad: f64,
+    /// Max |x|, mm.
+    pub max_out_of_plane_mm: f64,
+    /// Total axial rotation, rad.
+    pub total_rotation_rad: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Controller ticks in the error statistics.
+    pub samples: u32,
+    /// Tracker dropouts.
+    pub dropouts: u32,
+    /// Rejected outliers.
+    pub outliers_rejected: u32,
+    /// Initial tip angle, rad.
+    pub initial_angle_rad: f64,
+    /// Curvature scale.
+    pub curvature_scale: f64,
+    /// Flip depths, mm, `;`-separated.
+    pub flip_depths_mm: String,
+}
+
+impl TrialRow {
+    /// The row of trial `t` of set `set`.
+    pub fn new(set: &str, t: &TrialMetrics) -> Self {
+        Self {
+            set: set.to_string(),
+            trial: t.trial,
+            reached: t.reached,
+            rotations: t.rotations,
+            final_error_mm: t.final_error_mm,
+            final_out_of_plane_mm: t.final_out_of_plane_mm,
+            mean_abs_error_mm: t.mean_abs_error_mm,
+            rmse_mm: t.rmse_mm,
+            max_abs_error_mm: t.max_abs_error_mm,
+            max_abs_angle_rad: t.max_abs_angle_rad,
+            max_out_of_plane_mm: t.max_out_of_plane_mm,
+            total_rotation_rad: t.total_rotation_rad,
+            duration_s: t.duration_s,
+            samples: t.samples,
+            dropouts: t.dropouts,
+            outliers_rejected: t.outliers_rejected,
+            initial_angle_rad: t.initial_angle_rad,
+            curvature_scale: t.curvature_scale,
+            flip_depths_mm: t.flip_depths_mm.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(";"),
+        }
+    }
+}
+
+/// One table row as CSV (the paper's rows have empty cells for what it does not give).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TableRow {
+    /// Set id.
+    pub set: String,
+    /// `paper` or `simulated`.
+    pub source: String,
+    /// Trials.
+    pub trials: u64,
+    /// Fewest rotations.
+    pub min_rotations: u32,
+    /// Most rotations.
+    pub max_rotations: u32,
+    /// Mean rotations (empty for the paper).
+    pub mean_rotations: Option<f64>,
+    /// Pooled mean |e|, mm.
+    pub mean_abs_error_mm: f64,
+    /// Pooled σ of |e|, mm.
+    pub std_abs_error_mm: f64,
+    /// RMSE, mm (the paper's as printed).
+    pub rmse_mm: f64,
+    /// Mean of per-trial max |e|, mm.
+    pub mean_max_error_mm: f64,
+    /// Max |targeting error|, mm.
+    pub max_targeting_error_mm: f64,
+    /// Mean |targeting error|, mm (empty for the paper).
+    pub mean_abs_final_error_mm: Option<f64>,
+    /// Signed mean targeting error, mm (empty for the paper).
+    pub mean_final_error_mm: Option<f64>,
+}
+
+/// The object `bench --json` prints and `table.json` holds.
+pub fn bench_json(report: &BenchReport, elapsed_s: f64) -> Value {
+    let columns: serde_json::Map<String, Value> = COLUMNS.iter().map(|(k, v)| (k.to_string(), json!(v))).collect();
+    json!({
+        "trials_per_set": report.trials_per_set,
+        "seed_override": report.seed_override,
+        "elapsed_s": elapsed_s,
+        "columns": columns,
+        "sets": report.sets,
+        "trends": report.trends,
+    })
+}
+
+/// The table's rows (paper rows first within each set).
+pub fn table_rows(report: &BenchReport) -> Vec<TableRow> {
+    let mut rows = Vec::new();
+    for r in &report.sets {
+        if let Some(p) = &r.paper {
+            rows.push(TableRow {
+                set: r.id.clone(),
+                source: "paper".into(),
+                trials: p.trials as u64,
+                min_rotations: p.min_rotations,
+                max_rotations: p.max_rotations,
+                mean_rotations: None,
+                mean_abs_error_mm: p.mean_abs_error_mm,
+                std_abs_error_mm: p.std_abs_error_mm,
+                rmse_mm: p.rmse_mm,
+                mean_max_error_mm: p.mean_max_error_mm,
+                max_targeting_error_mm: p.max_targeting_error_mm,
+                mean_abs_final_error_mm: None,
+                mean_final_error_mm: None,
+            });
+        }
+        let s = &r.stats;
+        rows.push(TableRow {
+            set: r.id.clone(),
+            source: "simulated".into(),
+            trials: s.trials,
+            min_rotations: s.min_rotations,
+            max_rotations: s.max_rotations,
+            mean_rotations: Some(s.mean_rotations),
+            mean_abs_error_mm: s.mean_abs_error_mm,
+            std_abs_error_mm: s.std_abs_error_mm,
+            rmse_mm: s.rmse_mm,
+            mean_max_error_mm: s.mean_max_error_mm,
+            max_targeting_error_mm: s.max_targeting_error_mm,
+            mean_abs_final_error_mm: Some(s.mean_abs_final_error_mm),
+            mean_final_error_mm: Some(s.mean_final_error_mm),
+        });
+    }
+    rows
+}
+
+fn write_csv<T: Serialize>(path: &Path, rows: impl IntoIterator<Item = T>) -> Result<()> {
+    let mut w = csv::Writer::from_path(path).with_context(|| format!("{}: cannot create", path.display()))?;
+    for row in rows {
+        w.serialize(row).with_context(|| format!("{}: cannot write", path.display()))?;
+    }
+    w.flush().with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(())
+}
+
+fn write_text(path: &Path, text: &str) -> Result<()> {
+    fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+fn create_dir(dir: &Path) -> Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot create the directory", dir.display()))
+}
+
+/// Write trials.csv, trials.json, table.csv, table.json and table.md into `dir`.
+pub fn write_bench(dir: &Path, report: &BenchReport, elapsed_s: f64) -> Result<Vec<PathBuf>> {
+    create_dir(dir)?;
+    let p = |n: &str| dir.join(n);
+    let rows = report.sets.iter().flat_map(|s| s.trials.iter().map(|t| TrialRow::new(&s.id, t)));
+    write_csv(&p("trials.csv"), rows)?;
+    let trials: serde_json::Map<String, Value> = report
+        .sets
+        .iter()
+        .map(|s| (s.id.clone(), serde_json::to_value(&s.trials).unwrap_or(Value::Null)))
+        .collect();
+    write_text(&p("trials.json"), &serde_json::to_string(&trials)?)?;
+    write_csv(&p("table.csv"), table_rows(report))?;
+    write_text(&p("table.json"), &serde_json::to_string_pretty(&bench_json(report, elapsed_s))?)?;
+    write_text(&p("table.md"), &table::markdown(report))?;
+    Ok(["trials.csv", "trials.json", "table.csv", "table.json", "table.md"].iter().map(|n| p(n)).collect())
+}
+
+/// Write compare.csv, compare.json and compare.md into `dir`.
+pub fn write_compare(dir: &Path, result: &CompareResult) -> Result<Vec<PathBuf>> {
+    create_dir(dir)?;
+    let p = |n: &str| dir.join(n);
+    #[derive(Serialize)]
+    struct Row<'a> {
+        controller: &'a str,
+        trials: u64,
+        mean_abs_final_error_mm: f64,
+        p95_targeting_error_mm: f64,
+        max_targeting_error_mm: f64,
+        mean_abs_error_mm: f64,
+        min_rotations: u32,
+        max_rotations: u32,
+        mean_rotations: f64,
+        mean_total_rotation_rad: f64,
+        over_budget_fraction: f64,
+    }
+    let rows = result.rows.iter().map(|r| Row {
+        controller: r.controller,
+        trials: r.stats.trials,
+        mean_abs_final_error_mm: r.stats.mean_abs_final_error_mm,
+        p95_targeting_error_mm: r.stats.p95_targeting_error_mm,
+        max_targeting_error_mm: r.stats.max_targeting_error_mm,
+        mean_abs_error_mm: r.stats.mean_abs_error_mm,
+        min_rotations: r.stats.min_rotations,
+        max_rotations: r.stats.max_rotations,
+        mean_rotations: r.stats.mean_rotations,
+        mean_total_rotation_rad: r.stats.mean_total_rotation_rad,
+        over_budget_fraction: r.over_budget_fraction,
+    });
+    write_csv(&p("compare.csv"), rows)?;
+    write_text(&p("compare.json"), &serde_json::to_string_pretty(result)?)?;
+    write_text(&p("compare.md"), &table::compare_markdown(result))?;
+    Ok(["compare.csv", "compare.json", "compare.md"].iter().map(|n| p(n)).collect())
+}
+
+/// Write sweep.csv (one row per grid point: the parameters, then the table's columns) and
+/// sweep.json into `dir`.
+pub fn write_sweep(dir: &Path, result: &SweepResult) -> Result<Vec<PathBuf>> {
+    create_dir(dir)?;
+    let path = dir.join("sweep.csv");
+    let mut w = csv::Writer::from_path(&path).with_context(|| format!("{}: cannot create", path.display()))?;
+    let mut header: Vec<String> = result.grid.axes.iter().map(|a| a.key.clone()).collect();
+    header.extend(SWEEP_COLUMNS.iter().map(|s| s.to_string()));
+    w.write_record(&header)?;
+    for pt in &result.points {
+        let s = &pt.stats;
+        let mut rec: Vec<String> = pt.values.iter().map(|v| v.to_string()).collect();
+        rec.extend(
+            [
+                s.trials as f64,
+                s.min_rotations as f64,
+                s.max_rotations as f64,
+                s.mean_rotations,
+                s.mean_abs_final_error_mm,
+                s.p95_targeting_error_mm,
+                s.max_targeting_error_mm,
+                s.mean_abs_error_mm,
+                s.std_abs_error_mm,
+                s.rmse_mm,
+                s.mean_max_error_mm,
+                s.mean_total_rotation_rad,
+                s.max_abs_angle_rad,
+            ]
+            .iter()
+            .map(|v| v.to_string()),
+        );
+        rec.push(pt.pareto.to_string());
+        w.write_record(&rec)?;
+    }
+    w.flush()?;
+    let json_path = dir.join("sweep.json");
+    write_text(&json_path, &serde_json::to_string_pretty(result)?)?;
+    Ok(vec![path, json_path])
+}
+
+/// The statistics columns of sweep.csv after the parameter columns.
+pub const SWEEP_COLUMNS: &[&str] = &[
+    "trials",
+    "min_rotations",
+    "max_rotations",
+    "mean_rotations",
+    "mean_abs_final_error_mm",
+    "p95_targeting_error_mm",
+    "max_targeting_error_mm",
+    "mean_abs_error_mm",
+    "std_abs_error_mm",
+    "rmse_mm",
+    "mean_max_error_mm",
+    "mean_total_rotation_rad",
+    "max_abs_angle_rad",
+    "pareto",
+];

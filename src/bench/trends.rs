@@ -1,0 +1,117 @@
+//! The paper's qualitative claims (§IV) checked on simulated sets: does the model reproduce them?
+//! Each check compares the simulated statistics the same way the paper compares its rows.
+
+use serde::Serialize;
+
+use super::sets::{BenchSet, SetResult};
+use super::stats::SetStats;
+
+/// "Similar error" (set 4 vs set 1): mean |e| within this relative difference.
+pub const SIMILAR_ERROR: f64 = 0.25;
+
+/// One of the paper's trends and whether the simulation shows it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Trend {
+    /// Short id, e.g. `set2-vs-set1`.
+    pub id: &'static str,
+    /// The paper's claim.
+    pub claim: &'static str,
+    /// What the paper's Table II shows for it.
+    pub paper: String,
+    /// What the simulation shows.
+    pub simulated: String,
+    /// True when the simulation shows the trend.
+    pub reproduced: bool,
+}
+
+fn find<'a>(results: &'a [SetResult], id: &str) -> Option<&'a SetStats> {
+    results.iter().find(|r| r.id == id).map(|r| &r.stats)
+}
+
+/// The trends whose sets are present in `results` (ids `paper-set1` … `paper-set6`).
+pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
+    let mut out = Vec::new();
+    let s1 = find(results, "paper-set1");
+    if let (Some(a), Some(b)) = (s1, find(results, "paper-set2")) {
+        out.push(Trend {
+            id: "set2-vs-set1",
+            claim: "smaller s_s (0.5 vs 1 mm) → more rotations and less error",
+            paper: "max rotations 9 vs 6; mean |e| 0.47 vs 0.62 mm".into(),
+            simulated: format!(
+                "mean rotations {:.2} vs {:.2}; mean |e| {:.3} vs {:.3} mm",
+                b.mean_rotations, a.mean_rotations, b.mean_abs_error_mm, a.mean_abs_error_mm
+            ),
+            reproduced: b.mean_rotations > a.mean_rotations && b.mean_abs_error_mm < a.mean_abs_error_mm,
+        });
+    }
+    if let (Some(a), Some(b)) = (s1, find(results, "paper-set3")) {
+        out.push(Trend {
+            id: "set3-vs-set1",
+            claim: "v = 4 mm/s with b = 8 s → less error",
+            paper: "mean |e| 0.37 vs 0.62 mm; max targeting 0.89 vs 1.23 mm".into(),
+            simulated: format!(
+                "mean |e| {:.3} vs {:.3} mm; mean targeting {:.3} vs {:.3} mm",
+                b.mean_abs_error_mm, a.mean_abs_error_mm, b.mean_abs_final_error_mm, a.mean_abs_final_error_mm
+            ),
+            reproduced: b.mean_abs_error_mm < a.mean_abs_error_mm,
+        });
+    }
+    if let (Some(a), Some(b)) = (s1, find(results, "paper-set4")) {
+        let rel = (b.mean_abs_error_mm - a.mean_abs_error_mm).abs() / a.mean_abs_error_mm.max(1e-12);
+        out.push(Trend {
+            id: "set4-vs-set1",
+            claim: "stiffer 20 % gelatin → more rotations, similar error",
+            paper: "rotations 5–7 vs 3–6; mean |e| 0.46 vs 0.62 mm".into(),
+            simulated: format!(
+                "mean rotations {:.2} vs {:.2}; mean |e| {:.3} vs {:.3} mm ({:.0} % apart, 'similar' = within {:.0} %)",
+                b.mean_rotations,
+                a.mean_rotations,
+                b.mean_abs_error_mm,
+                a.mean_abs_error_mm,
+                100.0 * rel,
+                100.0 * SIMILAR_ERROR
+            ),
+            reproduced: b.mean_rotations > a.mean_rotations && rel <= SIMILAR_ERROR,
+        });
+    }
+    if let Some(b) = find(results, "paper-set5") {
+        let radius = sets.iter().find(|s| s.id == "paper-set5").map_or(1.0, |s| s.scenario.target.radius);
+        let within = results
+            .iter()
+            .find(|r| r.id == "paper-set5")
+            .map_or(0.0, |r| fraction_within(r, radius));
+        out.push(Trend {
+            id: "set5-reached",
+            claim: "a y_d = −2 mm target is reached",
+            paper: "max targeting error 0.58 mm".into(),
+            simulated: format!(
+                "mean targeting {:.3} mm, 95th percentile {:.3} mm, max {:.3} mm; {:.1} % of trials within the {radius} mm target",
+                b.mean_abs_final_error_mm,
+                b.p95_targeting_error_mm,
+                b.max_targeting_error_mm,
+                100.0 * within
+            ),
+            reproduced: within >= 0.95,
+        });
+    }
+    if let Some(b) = find(results, "paper-set6") {
+        out.push(Trend {
+            id: "set6-under-2mm",
+            claim: "two-layer biological tissue: targeting error still under 2 mm",
+            paper: "max targeting error 1.76 mm".into(),
+            simulated: format!(
+                "max targeting {:.3} mm, 95th percentile {:.3} mm",
+                b.max_targeting_error_mm, b.p95_targeting_error_mm
+            ),
+            reproduced: b.max_targeting_error_mm < 2.0,
+        });
+    }
+    out
+}
+
+fn fraction_within(r: &SetResult, radius: f64) -> f64 {
+    if r.trials.is_empty() {
+        return 0.0;
+    }
+    r.trials.iter().filter(|t| t.final_error_mm.abs() <= radius).count() as f64 / r.trials.len() as f64
+}

@@ -1,0 +1,105 @@
+//! `needlesteer sweep`: a grid over scenario parameters, the same trials at every point, the
+//! error/rotation trade-off with its Pareto front (CSV, JSON and PNG figures).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+
+use super::progress_bar;
+use crate::bench::{Grid, output, sweep};
+use crate::scenario;
+
+/// Arguments of `sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Scenario file, or a bundled name.
+    #[arg(long, short)]
+    pub scenario: String,
+    /// NAME=START:STOP:STEP (inclusive) or NAME=V1,V2,…; repeat for a multi-dimensional grid.
+    /// NAME is a dotted scenario key (controller.b), its unique last part (b,
+    /// switching_threshold) or an alias (s_s, k0, v, y_d, theta_star).
+    #[arg(long = "param", required = true, value_name = "NAME=RANGE")]
+    pub params: Vec<String>,
+    /// Trials per grid point (the same trials at every point).
+    #[arg(long, short = 'n', default_value_t = 200)]
+    pub trials: u64,
+    /// Master seed (default: the scenario's monte_carlo.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Write sweep.csv, sweep.json and the PNG figures into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// With --out, do not draw the PNG figures.
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Worker threads (default: all cores; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// Run `sweep`.
+pub fn run(args: SweepArgs) -> Result<()> {
+    if args.trials == 0 {
+        bail!("--trials must be at least 1");
+    }
+    let loaded = scenario::load(&args.scenario).context("--scenario")?;
+    let sc = &loaded.scenario;
+    let grid = Grid::parse(sc, &args.params).map_err(|e| anyhow!("--param: {e}"))?;
+    let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let total = grid.len() as u64 * args.trials;
+    let bar = progress_bar(total, "sweep");
+    let started = Instant::now();
+    let result = pool
+        .install(|| sweep::run_with_progress(sc, &grid, args.trials, seed, |d| bar.set_position(d)))
+        .map_err(|e| anyhow!("--param: {e}"))?;
+    let elapsed = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        let keys: Vec<String> = grid.axes.iter().map(|a| format!("{:>12}", a.name)).collect();
+        println!("{} ({} points × {} trials, seed {seed})", sc.name, grid.len(), args.trials);
+        println!(
+            "{}  mean rot  mean |e(L)|  p95 |e(L)|  max |e(L)|  mean |e|  total rot [rad]  Pareto",
+            keys.join(" ")
+        );
+        for p in &result.points {
+            let vals: Vec<String> = p.values.iter().map(|v| format!("{v:>12}")).collect();
+            let s = &p.stats;
+            println!(
+                "{}  {:>8.2}  {:>11.3}  {:>10.3}  {:>10.3}  {:>8.3}  {:>15.1}  {}",
+                vals.join(" "),
+                s.mean_rotations,
+                s.mean_abs_final_error_mm,
+                s.p95_targeting_error_mm,
+                s.max_targeting_error_mm,
+                s.mean_abs_error_mm,
+                s.mean_total_rotation_rad,
+                if p.pareto { "*" } else { "" }
+            );
+        }
+        println!(
+            "\n{total} trials in {elapsed:.3} s ({:.0} trials/s, {:.2} µs per trial, {} threads)",
+            total as f64 / elapsed.max(1e-9),
+            1e6 * elapsed / total.max(1) as f64,
+            pool.current_num_threads()
+        );
+    }
+    if let Some(dir) = &args.out {
+        let mut files = output::write_sweep(dir, &result)?;
+        #[cfg(feature = "figures")]
+        if !args.no_figures {
+            files.extend(crate::bench::figures::sweep_figures(dir, &result)?);
+        }
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
