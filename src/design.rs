@@ -68,7 +68,14 @@ pub struct DesignReport {
 /// `D = (c/k0)(1 − cos θ*) + b v sin θ*`; s starts at s(0) and must meet the threshold on the
 /// side it is driven to before |θ| reaches θ*, so `s_s ≤ D − |s(0)|`.
 pub fn switching_threshold_bound(input: &DesignInput) -> f64 {
-    let DesignInput { theta_max, curvature, speed, b, c, .. } = *input;
+    let DesignInput {
+        theta_max,
+        curvature,
+        speed,
+        b,
+        c,
+        ..
+    } = *input;
     let (sin_t, cos_t) = theta_max.sin_cos();
     // m1 = −c/k, m2 = b v for θ(t0) = 0 (eq. 16, 17), taken for the mode s(0) selects.
     let swing = (c / curvature) * (1.0 - cos_t) + b * speed * sin_t;
@@ -119,7 +126,13 @@ pub struct Suggestion {
 /// Suggest (b, c, s_s) for θ*: c = 1, the smallest b with 2 % margin over eq. 11 (the fastest
 /// error dynamics the bound allows, as the paper recommends), capped below eq. 20, and s_s at
 /// 75 % of the eq. 21 bound (the paper picked 1.0 of 1.34). `None` if no b satisfies both.
-pub fn suggest(theta_max: f64, curvature: f64, speed: f64, target_deflection: f64, initial_deflection: f64) -> Option<Suggestion> {
+pub fn suggest(
+    theta_max: f64,
+    curvature: f64,
+    speed: f64,
+    target_deflection: f64,
+    initial_deflection: f64,
+) -> Option<Suggestion> {
     let c = 1.0;
     let b_min = c * theta_max.tan() / (curvature * speed);
     let b_max = c / (curvature * speed);
@@ -136,7 +149,12 @@ pub fn suggest(theta_max: f64, curvature: f64, speed: f64, target_deflection: f6
         target_deflection,
         initial_deflection,
     });
-    (bound > 0.0).then_some(Suggestion { b, c, switching_threshold: 0.75 * bound, switching_threshold_max: bound })
+    (bound > 0.0).then_some(Suggestion {
+        b,
+        c,
+        switching_threshold: 0.75 * bound,
+        switching_threshold_max: bound,
+    })
 }
 
 impl DesignInput {
@@ -159,21 +177,37 @@ mod tests {
     use super::*;
 
     fn paper(theta_max: f64, b: f64, yd: f64) -> DesignInput {
-        DesignInput { theta_max, curvature: 1e-3, speed: 2.0, b, c: 1.0, target_deflection: yd, initial_deflection: 0.0 }
+        DesignInput {
+            theta_max,
+            curvature: 1e-3,
+            speed: 2.0,
+            b,
+            c: 1.0,
+            target_deflection: yd,
+            initial_deflection: 0.0,
+        }
     }
 
     #[test]
     fn paper_bound_1_34() {
         let r = design(paper(0.03, 15.0, 0.0));
         // The paper quotes s_s < 1.34; the exact value is 1.3498 (the paper truncates).
-        assert!((r.switching_threshold_max - 1.3498).abs() < 1e-4, "{}", r.switching_threshold_max);
+        assert!(
+            (r.switching_threshold_max - 1.3498).abs() < 1e-4,
+            "{}",
+            r.switching_threshold_max
+        );
         assert_eq!((r.switching_threshold_max * 100.0).floor() / 100.0, 1.34);
     }
 
     #[test]
     fn paper_bound_1_74() {
         let r = design(paper(0.05, 25.0, -2.0));
-        assert!((r.switching_threshold_max - 1.7487).abs() < 1e-4, "{}", r.switching_threshold_max);
+        assert!(
+            (r.switching_threshold_max - 1.7487).abs() < 1e-4,
+            "{}",
+            r.switching_threshold_max
+        );
         assert_eq!((r.switching_threshold_max * 100.0).floor() / 100.0, 1.74);
     }
 
@@ -199,7 +233,11 @@ mod tests {
     #[test]
     fn suggestion_satisfies_all_bounds() {
         let s = suggest(0.03, 1e-3, 2.0, 0.0, 0.0).unwrap();
-        let r = design(DesignInput { b: s.b, c: s.c, ..paper(0.03, 0.0, 0.0) });
+        let r = design(DesignInput {
+            b: s.b,
+            c: s.c,
+            ..paper(0.03, 0.0, 0.0)
+        });
         assert!(r.eq11_holds && r.eq20_holds);
         assert!(s.switching_threshold < r.switching_threshold_max);
     }

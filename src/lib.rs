@@ -9,6 +9,7 @@
 //! Rerun sink sit on top behind cargo features and only read the core's state.
 
 pub mod bench;
+pub mod cli;
 pub mod control;
 pub mod design;
 pub mod kinematics;
@@ -18,4 +19,3 @@ pub mod scene;
 pub mod sensing;
 pub mod session;
 pub mod tissue;
-pub mod cli;

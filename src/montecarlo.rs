@@ -48,12 +48,21 @@ const CHUNK: u64 = 2048;
 
 /// Run `trials` trials of `sc` with master seed `seed`, in parallel, results in trial order.
 /// `progress` is called with the number of trials done after each chunk.
-pub fn run_trials<F: FnMut(u64)>(sc: &Scenario, seed: u64, trials: u64, mut progress: F) -> Vec<TrialMetrics> {
+pub fn run_trials<F: FnMut(u64)>(
+    sc: &Scenario,
+    seed: u64,
+    trials: u64,
+    mut progress: F,
+) -> Vec<TrialMetrics> {
     let mut out = Vec::with_capacity(trials as usize);
     let mut start = 0;
     while start < trials {
         let end = (start + CHUNK).min(trials);
-        out.par_extend((start..end).into_par_iter().map(|i| Session::simulate(sc, seed, i)));
+        out.par_extend(
+            (start..end)
+                .into_par_iter()
+                .map(|i| Session::simulate(sc, seed, i)),
+        );
         progress(end);
         start = end;
     }
@@ -69,7 +78,11 @@ pub fn summarize(trials: &[TrialMetrics]) -> Summary {
     let nf = n as f64;
     let mean = |f: &dyn Fn(&TrialMetrics) -> f64| trials.iter().map(f).sum::<f64>() / nf;
     let mean_abs_final = mean(&|t| t.final_error_mm.abs());
-    let var = trials.iter().map(|t| (t.final_error_mm.abs() - mean_abs_final).powi(2)).sum::<f64>() / nf;
+    let var = trials
+        .iter()
+        .map(|t| (t.final_error_mm.abs() - mean_abs_final).powi(2))
+        .sum::<f64>()
+        / nf;
     Summary {
         trials: n as u64,
         reached: trials.iter().filter(|t| t.reached).count() as u64,
@@ -79,12 +92,21 @@ pub fn summarize(trials: &[TrialMetrics]) -> Summary {
         mean_abs_final_error_mm: mean_abs_final,
         std_abs_final_error_mm: var.sqrt(),
         mean_final_error_mm: mean(&|t| t.final_error_mm),
-        max_targeting_error_mm: trials.iter().map(|t| t.final_error_mm.abs()).fold(0.0, f64::max),
+        max_targeting_error_mm: trials
+            .iter()
+            .map(|t| t.final_error_mm.abs())
+            .fold(0.0, f64::max),
         mean_abs_error_mm: mean(&|t| t.mean_abs_error_mm),
         mean_rmse_mm: mean(&|t| t.rmse_mm),
         mean_max_error_mm: mean(&|t| t.max_abs_error_mm),
-        max_abs_angle_rad: trials.iter().map(|t| t.max_abs_angle_rad).fold(0.0, f64::max),
-        max_out_of_plane_mm: trials.iter().map(|t| t.max_out_of_plane_mm).fold(0.0, f64::max),
+        max_abs_angle_rad: trials
+            .iter()
+            .map(|t| t.max_abs_angle_rad)
+            .fold(0.0, f64::max),
+        max_out_of_plane_mm: trials
+            .iter()
+            .map(|t| t.max_out_of_plane_mm)
+            .fold(0.0, f64::max),
         mean_total_rotation_rad: mean(&|t| t.total_rotation_rad),
     }
 }

@@ -79,7 +79,12 @@ impl SceneStatic {
             .map(|(i, l)| LayerView {
                 name: l.name.clone(),
                 start: l.start,
-                end: sc.tissue.layers.get(i + 1).map_or(block_depth, |n| n.start).min(block_depth),
+                end: sc
+                    .tissue
+                    .layers
+                    .get(i + 1)
+                    .map_or(block_depth, |n| n.start)
+                    .min(block_depth),
                 tint: layer_tint(&l.name, i),
                 curvature_scale: l.curvature_scale,
             })
@@ -126,7 +131,12 @@ impl PathRecorder {
     /// An empty path starting at the entry point.
     pub fn new() -> Self {
         Self {
-            points: vec![PathPoint { position: DVec3::ZERO, time: 0.0, bevel: 1.0, surface: f32::NAN }],
+            points: vec![PathPoint {
+                position: DVec3::ZERO,
+                time: 0.0,
+                bevel: 1.0,
+                surface: f32::NAN,
+            }],
         }
     }
 
@@ -259,7 +269,8 @@ impl<'a> SceneSnapshot<'a> {
         let estimate = session.last_estimate();
         let k = session.current_curvature() * session.bevel() as f64;
         let predicted_final_error = estimate.and_then(|e| {
-            kept_bevel_deflection(tip.z, e.y, e.dy_dz, k, session.target_depth()).map(|y| y - session.target_deflection())
+            kept_bevel_deflection(tip.z, e.y, e.dy_dz, k, session.target_depth())
+                .map(|y| y - session.target_deflection())
         });
         let advice = session.advice();
         Self {
@@ -279,7 +290,9 @@ impl<'a> SceneSnapshot<'a> {
                 surface: session.last_decision().map(|d| d.s),
                 switching_threshold: session.switching_threshold(),
                 error_true: tip.y - session.target_deflection(),
-                error_measured: session.last_measured().map(|m| m - session.target_deflection()),
+                error_measured: session
+                    .last_measured()
+                    .map(|m| m - session.target_deflection()),
                 error_rate: estimate.map(|e| e.dy_dt),
                 theta: session.needle().theta(),
                 theta_max: session.theta_max(),

@@ -31,9 +31,16 @@ impl TissueProfile {
     /// Build the profile for a needle of curvature `k0` (1/mm) up to `depth` mm.
     /// `trial_scale` multiplies everything (per-trial curvature uncertainty); the smooth
     /// variation (if `spec.variation_std > 0`) is drawn from `rng`.
-    pub fn build<R: Rng>(spec: &TissueSpec, k0: f64, trial_scale: f64, depth: f64, rng: &mut R) -> Self {
+    pub fn build<R: Rng>(
+        spec: &TissueSpec,
+        k0: f64,
+        trial_scale: f64,
+        depth: f64,
+        rng: &mut R,
+    ) -> Self {
         let mut segments = Vec::new();
-        let variation = (spec.variation_std > 0.0).then(|| SmoothField::draw(spec.variation_length, rng));
+        let variation =
+            (spec.variation_std > 0.0).then(|| SmoothField::draw(spec.variation_length, rng));
         for (i, layer) in spec.layers.iter().enumerate() {
             let end = spec.layers.get(i + 1).map_or(f64::INFINITY, |l| l.start);
             let base = k0 * trial_scale * layer.curvature_scale;
@@ -84,7 +91,9 @@ impl TissueProfile {
 
     /// Index of the segment containing depth `z`.
     pub fn index_at(&self, z: f64) -> usize {
-        self.segments.partition_point(|s| s.start <= z).saturating_sub(1)
+        self.segments
+            .partition_point(|s| s.start <= z)
+            .saturating_sub(1)
     }
 
     /// Depth at which segment `i` ends (infinite for the last).
@@ -119,7 +128,10 @@ impl SmoothField {
 
     fn at(&self, z: f64) -> f64 {
         let amp = (2.0 / VARIATION_MODES as f64).sqrt();
-        self.modes.iter().map(|(k, p)| amp * (k * z + p).cos()).sum()
+        self.modes
+            .iter()
+            .map(|(k, p)| amp * (k * z + p).cos())
+            .sum()
     }
 }
 
@@ -133,8 +145,16 @@ mod tests {
     fn two_layers() -> TissueSpec {
         TissueSpec {
             layers: vec![
-                LayerSpec { name: "gel".into(), start: 0.0, curvature_scale: 1.0 },
-                LayerSpec { name: "pork".into(), start: 40.0, curvature_scale: 1.5 },
+                LayerSpec {
+                    name: "gel".into(),
+                    start: 0.0,
+                    curvature_scale: 1.0,
+                },
+                LayerSpec {
+                    name: "pork".into(),
+                    start: 40.0,
+                    curvature_scale: 1.5,
+                },
             ],
             ..TissueSpec::default()
         }

@@ -107,7 +107,12 @@ pub struct CompareResult {
 }
 
 /// The scenario `base` with its controller replaced by `variant`; notes say what was adjusted.
-pub fn variant_scenario(base: &Scenario, variant: Variant, budget: BudgetPolicy, notes: &mut Vec<String>) -> Scenario {
+pub fn variant_scenario(
+    base: &Scenario,
+    variant: Variant,
+    budget: BudgetPolicy,
+    notes: &mut Vec<String>,
+) -> Scenario {
     let mut sc = base.clone();
     let ctl = &mut sc.controller;
     if budget == BudgetPolicy::Unlimited {
@@ -128,8 +133,11 @@ pub fn variant_scenario(base: &Scenario, variant: Variant, budget: BudgetPolicy,
             }
             let k = sc.needle.curvature;
             if sc.controller.duty_cycle_curvature.abs() > k {
-                sc.controller.duty_cycle_curvature = sc.controller.duty_cycle_curvature.clamp(-k, k);
-                notes.push(format!("controller.duty_cycle_curvature clamped to ±needle.curvature = {k} 1/mm."));
+                sc.controller.duty_cycle_curvature =
+                    sc.controller.duty_cycle_curvature.clamp(-k, k);
+                notes.push(format!(
+                    "controller.duty_cycle_curvature clamped to ±needle.curvature = {k} 1/mm."
+                ));
             }
         }
         Variant::SlidingTime => {
@@ -146,7 +154,13 @@ pub fn variant_scenario(base: &Scenario, variant: Variant, budget: BudgetPolicy,
 
 /// Run every controller on trials 0..`trials` of `base` under master seed `seed`.
 /// `progress` gets the total trials done (out of 6 × `trials`).
-pub fn run<F: FnMut(u64)>(base: &Scenario, trials: u64, seed: u64, budget: BudgetPolicy, mut progress: F) -> Result<CompareResult, String> {
+pub fn run<F: FnMut(u64)>(
+    base: &Scenario,
+    trials: u64,
+    seed: u64,
+    budget: BudgetPolicy,
+    mut progress: F,
+) -> Result<CompareResult, String> {
     let mut notes = Vec::new();
     let mut rows = Vec::with_capacity(Variant::ALL.len());
     let mut done = 0;
@@ -154,13 +168,24 @@ pub fn run<F: FnMut(u64)>(base: &Scenario, trials: u64, seed: u64, budget: Budge
         let sc = variant_scenario(base, variant, budget, &mut notes);
         let bad = violations(&sc);
         if !bad.is_empty() {
-            let list: Vec<String> = bad.iter().map(|v| format!("`{}` {}", v.key, v.message)).collect();
-            return Err(format!("controller {}: {}", variant.name(), list.join("; ")));
+            let list: Vec<String> = bad
+                .iter()
+                .map(|v| format!("`{}` {}", v.key, v.message))
+                .collect();
+            return Err(format!(
+                "controller {}: {}",
+                variant.name(),
+                list.join("; ")
+            ));
         }
         let metrics = run_trials(&sc, seed, trials, |d| progress(done + d));
         done += trials;
         let budget_limit = base.controller.max_rotations;
-        let over = metrics.iter().filter(|t| t.rotations > budget_limit).count() as f64 / metrics.len().max(1) as f64;
+        let over = metrics
+            .iter()
+            .filter(|t| t.rotations > budget_limit)
+            .count() as f64
+            / metrics.len().max(1) as f64;
         rows.push(CompareRow {
             variant,
             controller: variant.name(),
@@ -203,13 +228,21 @@ fn depth_vs_time(rows: &[CompareRow]) -> (Option<String>, f64) {
         return (None, 0.0);
     };
     let n = t.targeting_errors_mm.len().min(d.targeting_errors_mm.len());
-    let better = (0..n).filter(|&i| d.targeting_errors_mm[i] < t.targeting_errors_mm[i]).count();
-    let ties = (0..n).filter(|&i| d.targeting_errors_mm[i] == t.targeting_errors_mm[i]).count();
+    let better = (0..n)
+        .filter(|&i| d.targeting_errors_mm[i] < t.targeting_errors_mm[i])
+        .count();
+    let ties = (0..n)
+        .filter(|&i| d.targeting_errors_mm[i] == t.targeting_errors_mm[i])
+        .count();
     let frac = better as f64 / n.max(1) as f64;
     let (ts, ds) = (&t.stats, &d.stats);
-    let verdict = if ds.mean_abs_final_error_mm < ts.mean_abs_final_error_mm && ds.mean_abs_error_mm < ts.mean_abs_error_mm {
+    let verdict = if ds.mean_abs_final_error_mm < ts.mean_abs_final_error_mm
+        && ds.mean_abs_error_mm < ts.mean_abs_error_mm
+    {
         "the depth-based surface BEATS the time-based one"
-    } else if ds.mean_abs_final_error_mm < ts.mean_abs_final_error_mm || ds.mean_abs_error_mm < ts.mean_abs_error_mm {
+    } else if ds.mean_abs_final_error_mm < ts.mean_abs_final_error_mm
+        || ds.mean_abs_error_mm < ts.mean_abs_error_mm
+    {
         "mixed: the depth-based surface wins on one error measure only"
     } else {
         "the depth-based surface does NOT beat the time-based one"

@@ -80,7 +80,12 @@ impl TrialRow {
             outliers_rejected: t.outliers_rejected,
             initial_angle_rad: t.initial_angle_rad,
             curvature_scale: t.curvature_scale,
-            flip_depths_mm: t.flip_depths_mm.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(";"),
+            flip_depths_mm: t
+                .flip_depths_mm
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(";"),
         }
     }
 }
@@ -118,7 +123,10 @@ pub struct TableRow {
 
 /// The object `bench --json` prints and `table.json` holds.
 pub fn bench_json(report: &BenchReport, elapsed_s: f64) -> Value {
-    let columns: serde_json::Map<String, Value> = COLUMNS.iter().map(|(k, v)| (k.to_string(), json!(v))).collect();
+    let columns: serde_json::Map<String, Value> = COLUMNS
+        .iter()
+        .map(|(k, v)| (k.to_string(), json!(v)))
+        .collect();
     json!({
         "trials_per_set": report.trials_per_set,
         "seed_override": report.seed_override,
@@ -171,11 +179,14 @@ pub fn table_rows(report: &BenchReport) -> Vec<TableRow> {
 }
 
 fn write_csv<T: Serialize>(path: &Path, rows: impl IntoIterator<Item = T>) -> Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("{}: cannot create", path.display()))?;
+    let mut w = csv::Writer::from_path(path)
+        .with_context(|| format!("{}: cannot create", path.display()))?;
     for row in rows {
-        w.serialize(row).with_context(|| format!("{}: cannot write", path.display()))?;
+        w.serialize(row)
+            .with_context(|| format!("{}: cannot write", path.display()))?;
     }
-    w.flush().with_context(|| format!("{}: cannot write", path.display()))?;
+    w.flush()
+        .with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(())
 }
 
@@ -184,25 +195,46 @@ fn write_text(path: &Path, text: &str) -> Result<()> {
 }
 
 fn create_dir(dir: &Path) -> Result<()> {
-    fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot create the directory", dir.display()))
+    fs::create_dir_all(dir)
+        .with_context(|| format!("--out {}: cannot create the directory", dir.display()))
 }
 
 /// Write trials.csv, trials.json, table.csv, table.json and table.md into `dir`.
 pub fn write_bench(dir: &Path, report: &BenchReport, elapsed_s: f64) -> Result<Vec<PathBuf>> {
     create_dir(dir)?;
     let p = |n: &str| dir.join(n);
-    let rows = report.sets.iter().flat_map(|s| s.trials.iter().map(|t| TrialRow::new(&s.id, t)));
+    let rows = report
+        .sets
+        .iter()
+        .flat_map(|s| s.trials.iter().map(|t| TrialRow::new(&s.id, t)));
     write_csv(&p("trials.csv"), rows)?;
     let trials: serde_json::Map<String, Value> = report
         .sets
         .iter()
-        .map(|s| (s.id.clone(), serde_json::to_value(&s.trials).unwrap_or(Value::Null)))
+        .map(|s| {
+            (
+                s.id.clone(),
+                serde_json::to_value(&s.trials).unwrap_or(Value::Null),
+            )
+        })
         .collect();
     write_text(&p("trials.json"), &serde_json::to_string(&trials)?)?;
     write_csv(&p("table.csv"), table_rows(report))?;
-    write_text(&p("table.json"), &serde_json::to_string_pretty(&bench_json(report, elapsed_s))?)?;
+    write_text(
+        &p("table.json"),
+        &serde_json::to_string_pretty(&bench_json(report, elapsed_s))?,
+    )?;
     write_text(&p("table.md"), &table::markdown(report))?;
-    Ok(["trials.csv", "trials.json", "table.csv", "table.json", "table.md"].iter().map(|n| p(n)).collect())
+    Ok([
+        "trials.csv",
+        "trials.json",
+        "table.csv",
+        "table.json",
+        "table.md",
+    ]
+    .iter()
+    .map(|n| p(n))
+    .collect())
 }
 
 /// Write compare.csv, compare.json and compare.md into `dir`.
@@ -239,7 +271,10 @@ pub fn write_compare(dir: &Path, result: &CompareResult) -> Result<Vec<PathBuf>>
     write_csv(&p("compare.csv"), rows)?;
     write_text(&p("compare.json"), &serde_json::to_string_pretty(result)?)?;
     write_text(&p("compare.md"), &table::compare_markdown(result))?;
-    Ok(["compare.csv", "compare.json", "compare.md"].iter().map(|n| p(n)).collect())
+    Ok(["compare.csv", "compare.json", "compare.md"]
+        .iter()
+        .map(|n| p(n))
+        .collect())
 }
 
 /// Write sweep.csv (one row per grid point: the parameters, then the table's columns) and
@@ -247,7 +282,8 @@ pub fn write_compare(dir: &Path, result: &CompareResult) -> Result<Vec<PathBuf>>
 pub fn write_sweep(dir: &Path, result: &SweepResult) -> Result<Vec<PathBuf>> {
     create_dir(dir)?;
     let path = dir.join("sweep.csv");
-    let mut w = csv::Writer::from_path(&path).with_context(|| format!("{}: cannot create", path.display()))?;
+    let mut w = csv::Writer::from_path(&path)
+        .with_context(|| format!("{}: cannot create", path.display()))?;
     let mut header: Vec<String> = result.grid.axes.iter().map(|a| a.key.clone()).collect();
     header.extend(SWEEP_COLUMNS.iter().map(|s| s.to_string()));
     w.write_record(&header)?;

@@ -48,7 +48,13 @@ const fn row(
     (b, c, speed_mm_s, switching_threshold_mm, target_deflection_mm): (f64, f64, f64, f64, f64),
     trials: u32,
     (min_rotations, max_rotations): (u32, u32),
-    [mean_abs_error_mm, std_abs_error_mm, rmse_mm, mean_max_error_mm, max_targeting_error_mm]: [f64; 5],
+    [
+        mean_abs_error_mm,
+        std_abs_error_mm,
+        rmse_mm,
+        mean_max_error_mm,
+        max_targeting_error_mm,
+    ]: [f64; 5],
 ) -> PaperRow {
     PaperRow {
         set,
@@ -72,18 +78,68 @@ const fn row(
 
 /// Table II of the paper ("Summary of the experimental results"), as published.
 pub const TABLE_II: [PaperRow; 6] = [
-    row(1, "paper-set1", "gelatin 15%", (15.0, 1.0, 2.0, 1.0, 0.0), 6, (3, 6), [0.62, 0.39, 0.0014, 1.39, 1.23]),
-    row(2, "paper-set2", "gelatin 15%", (15.0, 1.0, 2.0, 0.5, 0.0), 6, (5, 9), [0.47, 0.31, 0.008, 1.14, 0.91]),
-    row(3, "paper-set3", "gelatin 15%", (8.0, 1.0, 4.0, 1.0, 0.0), 6, (4, 5), [0.37, 0.34, 0.002, 1.01, 0.89]),
-    row(4, "paper-set4", "gelatin 20%", (15.0, 1.0, 2.0, 1.0, 0.0), 6, (5, 7), [0.46, 0.33, 0.0005, 1.13, 1.16]),
-    row(5, "paper-set5", "gelatin 15%", (25.0, 1.0, 2.0, 0.8, -2.0), 6, (4, 7), [0.67, 0.75, 0.05, 2.1, 0.58]),
-    row(6, "paper-set6", "biological", (15.0, 1.0, 2.0, 1.0, 0.0), 10, (3, 7), [0.51, 0.32, 0.003, 1.12, 1.76]),
+    row(
+        1,
+        "paper-set1",
+        "gelatin 15%",
+        (15.0, 1.0, 2.0, 1.0, 0.0),
+        6,
+        (3, 6),
+        [0.62, 0.39, 0.0014, 1.39, 1.23],
+    ),
+    row(
+        2,
+        "paper-set2",
+        "gelatin 15%",
+        (15.0, 1.0, 2.0, 0.5, 0.0),
+        6,
+        (5, 9),
+        [0.47, 0.31, 0.008, 1.14, 0.91],
+    ),
+    row(
+        3,
+        "paper-set3",
+        "gelatin 15%",
+        (8.0, 1.0, 4.0, 1.0, 0.0),
+        6,
+        (4, 5),
+        [0.37, 0.34, 0.002, 1.01, 0.89],
+    ),
+    row(
+        4,
+        "paper-set4",
+        "gelatin 20%",
+        (15.0, 1.0, 2.0, 1.0, 0.0),
+        6,
+        (5, 7),
+        [0.46, 0.33, 0.0005, 1.13, 1.16],
+    ),
+    row(
+        5,
+        "paper-set5",
+        "gelatin 15%",
+        (25.0, 1.0, 2.0, 0.8, -2.0),
+        6,
+        (4, 7),
+        [0.67, 0.75, 0.05, 2.1, 0.58],
+    ),
+    row(
+        6,
+        "paper-set6",
+        "biological",
+        (15.0, 1.0, 2.0, 1.0, 0.0),
+        10,
+        (3, 7),
+        [0.51, 0.32, 0.003, 1.12, 1.76],
+    ),
 ];
 
 /// The paper's row for a bundled scenario name (`paper-set1` … `paper-set6`, with or without
 /// `bundled:`), if it is one.
 pub fn paper_row(name: &str) -> Option<&'static PaperRow> {
-    let name = name.trim_start_matches("bundled:").trim_end_matches(".toml");
+    let name = name
+        .trim_start_matches("bundled:")
+        .trim_end_matches(".toml");
     TABLE_II.iter().find(|r| r.scenario == name)
 }
 

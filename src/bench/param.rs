@@ -51,7 +51,11 @@ fn walk(v: &Value, prefix: String, out: &mut Vec<(String, bool)>) {
     match v {
         Value::Table(t) => {
             for (k, child) in t {
-                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
                 walk(child, key, out);
             }
         }
@@ -63,7 +67,9 @@ fn walk(v: &Value, prefix: String, out: &mut Vec<(String, bool)>) {
         Value::Float(_) => out.push((prefix, false)),
         Value::Integer(_) => out.push((prefix, true)),
         // "inf" rotation speed: sweepable as a number of rad/s.
-        Value::String(s) if prefix == "needle.rotation_speed" && s.eq_ignore_ascii_case("inf") => out.push((prefix, false)),
+        Value::String(s) if prefix == "needle.rotation_speed" && s.eq_ignore_ascii_case("inf") => {
+            out.push((prefix, false))
+        }
         _ => {}
     }
 }
@@ -71,18 +77,30 @@ fn walk(v: &Value, prefix: String, out: &mut Vec<(String, bool)>) {
 /// Resolve a user-given name to a parameter of `sc`, or an error listing the allowed names.
 pub fn resolve(sc: &Scenario, name: &str) -> Result<Param, String> {
     let keys = sweepable(sc);
-    let wanted = ALIASES.iter().find(|(a, _)| *a == name).map_or(name, |(_, k)| *k);
+    let wanted = ALIASES
+        .iter()
+        .find(|(a, _)| *a == name)
+        .map_or(name, |(_, k)| *k);
     if let Some((k, integer)) = keys.iter().find(|(k, _)| k == wanted) {
-        return Ok(Param { key: k.clone(), integer: *integer });
+        return Ok(Param {
+            key: k.clone(),
+            integer: *integer,
+        });
     }
     let leaf = |k: &str| k.rsplit('.').next().unwrap_or(k).to_string();
     let matches: Vec<&(String, bool)> = keys.iter().filter(|(k, _)| leaf(k) == wanted).collect();
     match matches.as_slice() {
-        [(k, integer)] => Ok(Param { key: k.clone(), integer: *integer }),
+        [(k, integer)] => Ok(Param {
+            key: k.clone(),
+            integer: *integer,
+        }),
         [] => Err(format!("unknown parameter `{name}`. {}", allowed_names(sc))),
         many => Err(format!(
             "parameter `{name}` is ambiguous: it could be {}; give the full key",
-            many.iter().map(|(k, _)| format!("`{k}`")).collect::<Vec<_>>().join(", ")
+            many.iter()
+                .map(|(k, _)| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
         )),
     }
 }
@@ -100,7 +118,8 @@ pub fn allowed_names(sc: &Scenario) -> String {
 
 /// `sc` with each (parameter, value) applied, re-parsed and validated.
 pub fn apply(sc: &Scenario, values: &[(&Param, f64)]) -> Result<Scenario, String> {
-    let mut tree = Value::try_from(sc).map_err(|e| format!("cannot serialise the scenario: {e}"))?;
+    let mut tree =
+        Value::try_from(sc).map_err(|e| format!("cannot serialise the scenario: {e}"))?;
     for (p, v) in values {
         let value = if p.integer {
             if v.fract() != 0.0 || !v.is_finite() {
@@ -112,12 +131,18 @@ pub fn apply(sc: &Scenario, values: &[(&Param, f64)]) -> Result<Scenario, String
         };
         set(&mut tree, &p.key, value).map_err(|e| format!("`{}`: {e}", p.key))?;
     }
-    let out: Scenario = tree.try_into().map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())?;
+    let out: Scenario = tree
+        .try_into()
+        .map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())?;
     let bad = violations(&out);
     if bad.is_empty() {
         Ok(out)
     } else {
-        Err(bad.iter().map(|v| format!("`{}` {}", v.key, v.message)).collect::<Vec<_>>().join("; "))
+        Err(bad
+            .iter()
+            .map(|v| format!("`{}` {}", v.key, v.message))
+            .collect::<Vec<_>>()
+            .join("; "))
     }
 }
 
@@ -127,18 +152,25 @@ fn set(tree: &mut Value, key: &str, value: Value) -> Result<(), String> {
     for (depth, part) in parts.iter().enumerate() {
         let (name, index) = match part.split_once('[') {
             Some((n, rest)) => {
-                let i = rest.trim_end_matches(']').parse::<usize>().map_err(|_| format!("bad index in `{part}`"))?;
+                let i = rest
+                    .trim_end_matches(']')
+                    .parse::<usize>()
+                    .map_err(|_| format!("bad index in `{part}`"))?;
                 (n, Some(i))
             }
             None => (*part, None),
         };
         let last = depth + 1 == parts.len();
-        let table = node.as_table_mut().ok_or_else(|| format!("`{name}` is not inside a table"))?;
+        let table = node
+            .as_table_mut()
+            .ok_or_else(|| format!("`{name}` is not inside a table"))?;
         if last && index.is_none() {
             table.insert(name.to_string(), value);
             return Ok(());
         }
-        let child = table.entry(name.to_string()).or_insert_with(|| Value::Table(Default::default()));
+        let child = table
+            .entry(name.to_string())
+            .or_insert_with(|| Value::Table(Default::default()));
         node = match index {
             Some(i) => child
                 .as_array_mut()

@@ -32,7 +32,11 @@ impl BenchSet {
                 .file_stem()
                 .map_or_else(|| spec.to_string(), |s| s.to_string_lossy().into_owned()),
         };
-        Ok(Self { id, origin: loaded.origin, scenario: loaded.scenario })
+        Ok(Self {
+            id,
+            origin: loaded.origin,
+            scenario: loaded.scenario,
+        })
     }
 }
 
@@ -80,7 +84,12 @@ pub struct BenchReport {
 /// Run `trials` trials of every set. `seed`: one master seed for every set (common random
 /// numbers: trial i of each set draws the same initial angle, curvature scale and noise), or
 /// `None` for each scenario's own `monte_carlo.seed`. `progress` gets the total trials done.
-pub fn run_sets<F: FnMut(u64)>(sets: &[BenchSet], trials: u64, seed: Option<u64>, mut progress: F) -> BenchReport {
+pub fn run_sets<F: FnMut(u64)>(
+    sets: &[BenchSet],
+    trials: u64,
+    seed: Option<u64>,
+    mut progress: F,
+) -> BenchReport {
     let mut results = Vec::with_capacity(sets.len());
     let mut done = 0;
     for set in sets {
@@ -88,7 +97,7 @@ pub fn run_sets<F: FnMut(u64)>(sets: &[BenchSet], trials: u64, seed: Option<u64>
         let set_seed = seed.unwrap_or(sc.monte_carlo.seed);
         let metrics = run_trials(sc, set_seed, trials, |d| progress(done + d));
         done += trials;
-        let paper = paper_row(&set.origin).copied();
+        let paper = paper_row(&set.id).copied();
         results.push(SetResult {
             id: set.id.clone(),
             name: sc.name.clone(),
@@ -101,5 +110,10 @@ pub fn run_sets<F: FnMut(u64)>(sets: &[BenchSet], trials: u64, seed: Option<u64>
         });
     }
     let trends = paper_trends(sets, &results);
-    BenchReport { trials_per_set: trials, seed_override: seed, sets: results, trends }
+    BenchReport {
+        trials_per_set: trials,
+        seed_override: seed,
+        sets: results,
+        trends,
+    }
 }

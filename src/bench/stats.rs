@@ -131,7 +131,11 @@ impl SetStats {
         let mean_sq = sum_sq / ticks;
         let finals: Vec<f64> = trials.iter().map(|t| t.final_error_mm.abs()).collect();
         let mean_abs_final = finals.iter().sum::<f64>() / nf;
-        let var_final = finals.iter().map(|f| (f - mean_abs_final).powi(2)).sum::<f64>() / nf;
+        let var_final = finals
+            .iter()
+            .map(|f| (f - mean_abs_final).powi(2))
+            .sum::<f64>()
+            / nf;
         let mean = |f: &dyn Fn(&TrialMetrics) -> f64| trials.iter().map(f).sum::<f64>() / nf;
         let max = |f: &dyn Fn(&TrialMetrics) -> f64| trials.iter().map(f).fold(0.0, f64::max);
         Self {
@@ -165,13 +169,17 @@ impl BatchStats {
         if batches.is_empty() {
             return None;
         }
-        let med = |f: &dyn Fn(&[TrialMetrics]) -> f64| median(&batches.iter().map(|b| f(b)).collect::<Vec<_>>());
+        let med = |f: &dyn Fn(&[TrialMetrics]) -> f64| {
+            median(&batches.iter().map(|b| f(b)).collect::<Vec<_>>())
+        };
         Some(Self {
             size,
             batches: batches.len() as u64,
             median_min_rotations: med(&|b| b.iter().map(|t| t.rotations).min().unwrap_or(0) as f64),
             median_max_rotations: med(&|b| b.iter().map(|t| t.rotations).max().unwrap_or(0) as f64),
-            median_max_targeting_error_mm: med(&|b| b.iter().map(|t| t.final_error_mm.abs()).fold(0.0, f64::max)),
+            median_max_targeting_error_mm: med(&|b| {
+                b.iter().map(|t| t.final_error_mm.abs()).fold(0.0, f64::max)
+            }),
         })
     }
 }
@@ -195,5 +203,9 @@ pub fn median(values: &[f64]) -> f64 {
     let mut v = values.to_vec();
     v.sort_by(f64::total_cmp);
     let m = v.len() / 2;
-    if v.len() % 2 == 1 { v[m] } else { 0.5 * (v[m - 1] + v[m]) }
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
 }

@@ -46,10 +46,18 @@ impl Axis {
         let values = parse_values(range.trim()).map_err(|e| format!("`{spec}`: {e}"))?;
         if param.integer {
             if let Some(v) = values.iter().find(|v| v.fract() != 0.0) {
-                return Err(format!("`{spec}`: `{}` takes whole numbers, got {v}", param.key));
+                return Err(format!(
+                    "`{spec}`: `{}` takes whole numbers, got {v}",
+                    param.key
+                ));
             }
         }
-        Ok(Self { name: name.to_string(), key: param.key.clone(), values, param })
+        Ok(Self {
+            name: name.to_string(),
+            key: param.key.clone(),
+            values,
+            param,
+        })
     }
 
     /// An axis from already known values (for library callers).
@@ -58,15 +66,27 @@ impl Axis {
             return Err(format!("`{name}`: values must be finite and non-empty"));
         }
         let param = param::resolve(sc, name)?;
-        Ok(Self { name: name.to_string(), key: param.key.clone(), values, param })
+        Ok(Self {
+            name: name.to_string(),
+            key: param.key.clone(),
+            values,
+            param,
+        })
     }
 }
 
 /// Parse `start:stop:step` (inclusive, rounded to the inputs' decimals) or `v1,v2,…`.
 pub fn parse_values(range: &str) -> Result<Vec<f64>, String> {
     let num = |s: &str| -> Result<f64, String> {
-        let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
-        if v.is_finite() { Ok(v) } else { Err(format!("`{s}` is not finite")) }
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{s}` is not a number"))?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("`{s}` is not finite"))
+        }
     };
     if range.contains(':') {
         let parts: Vec<&str> = range.split(':').collect();
@@ -84,9 +104,15 @@ pub fn parse_values(range: &str) -> Result<Vec<f64>, String> {
         if count > MAX_POINTS {
             return Err(format!("{count} values; at most {MAX_POINTS}"));
         }
-        let decimals = [a, b, c].iter().map(|s| s.trim().split_once('.').map_or(0, |(_, f)| f.len())).max().unwrap_or(0) as i32;
+        let decimals = [a, b, c]
+            .iter()
+            .map(|s| s.trim().split_once('.').map_or(0, |(_, f)| f.len()))
+            .max()
+            .unwrap_or(0) as i32;
         let scale = 10f64.powi(decimals.min(12));
-        Ok((0..count).map(|i| ((start + i as f64 * step) * scale).round() / scale).collect())
+        Ok((0..count)
+            .map(|i| ((start + i as f64 * step) * scale).round() / scale)
+            .collect())
     } else {
         let values = range.split(',').map(num).collect::<Result<Vec<_>, _>>()?;
         if values.is_empty() {
@@ -100,9 +126,15 @@ impl Grid {
     /// Parse `--param` specs against `sc`.
     pub fn parse(sc: &Scenario, specs: &[String]) -> Result<Self, String> {
         if specs.is_empty() {
-            return Err(format!("give at least one --param NAME=START:STOP:STEP. {}", param::allowed_names(sc)));
+            return Err(format!(
+                "give at least one --param NAME=START:STOP:STEP. {}",
+                param::allowed_names(sc)
+            ));
         }
-        let axes = specs.iter().map(|s| Axis::parse(sc, s)).collect::<Result<Vec<_>, _>>()?;
+        let axes = specs
+            .iter()
+            .map(|s| Axis::parse(sc, s))
+            .collect::<Result<Vec<_>, _>>()?;
         for (i, a) in axes.iter().enumerate() {
             if axes[..i].iter().any(|b| b.key == a.key) {
                 return Err(format!("`{}` is given twice", a.key));
@@ -110,7 +142,10 @@ impl Grid {
         }
         let grid = Self { axes };
         if grid.len() > MAX_POINTS {
-            return Err(format!("the grid has {} points; at most {MAX_POINTS}", grid.len()));
+            return Err(format!(
+                "the grid has {} points; at most {MAX_POINTS}",
+                grid.len()
+            ));
         }
         Ok(grid)
     }
@@ -141,15 +176,26 @@ impl Grid {
         (0..self.len())
             .map(|i| {
                 let values = self.point(i);
-                let pairs: Vec<(&Param, f64)> = self.axes.iter().map(|a| &a.param).zip(values.iter().copied()).collect();
-                param::apply(base, &pairs).map_err(|e| format!("at {}: {e}", self.describe(&values)))
+                let pairs: Vec<(&Param, f64)> = self
+                    .axes
+                    .iter()
+                    .map(|a| &a.param)
+                    .zip(values.iter().copied())
+                    .collect();
+                param::apply(base, &pairs)
+                    .map_err(|e| format!("at {}: {e}", self.describe(&values)))
             })
             .collect()
     }
 
     /// `name = value, …` for one point.
     pub fn describe(&self, values: &[f64]) -> String {
-        self.axes.iter().zip(values).map(|(a, v)| format!("{} = {v}", a.name)).collect::<Vec<_>>().join(", ")
+        self.axes
+            .iter()
+            .zip(values)
+            .map(|(a, v)| format!("{} = {v}", a.name))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 }
 
@@ -189,7 +235,13 @@ pub fn run(base: &Scenario, grid: &Grid, trials: u64, seed: u64) -> Result<Sweep
 /// All (point, trial) pairs of a batch of points run in one parallel pass, so small per-point
 /// trial counts still keep every core busy; results are collected in order and summarised per
 /// point, so the sweep is bit-identical whatever the thread count.
-pub fn run_with_progress<F: FnMut(u64)>(base: &Scenario, grid: &Grid, trials: u64, seed: u64, mut progress: F) -> Result<SweepResult, String> {
+pub fn run_with_progress<F: FnMut(u64)>(
+    base: &Scenario,
+    grid: &Grid,
+    trials: u64,
+    seed: u64,
+    mut progress: F,
+) -> Result<SweepResult, String> {
     if trials == 0 {
         return Err("trials must be at least 1".into());
     }
@@ -200,7 +252,13 @@ pub fn run_with_progress<F: FnMut(u64)>(base: &Scenario, grid: &Grid, trials: u6
         let n = chunk.len() * trials as usize;
         let metrics: Vec<TrialMetrics> = (0..n)
             .into_par_iter()
-            .map(|j| Session::simulate(&chunk[j / trials as usize], seed, (j % trials as usize) as u64))
+            .map(|j| {
+                Session::simulate(
+                    &chunk[j / trials as usize],
+                    seed,
+                    (j % trials as usize) as u64,
+                )
+            })
             .collect();
         stats.extend(metrics.chunks(trials as usize).map(SetStats::from_trials));
         progress(((b * per_batch + chunk.len()) as u64) * trials);
@@ -209,9 +267,19 @@ pub fn run_with_progress<F: FnMut(u64)>(base: &Scenario, grid: &Grid, trials: u6
     let points = stats
         .into_iter()
         .enumerate()
-        .map(|(i, s)| SweepPoint { values: grid.point(i), stats: s, pareto: front.contains(&i) })
+        .map(|(i, s)| SweepPoint {
+            values: grid.point(i),
+            stats: s,
+            pareto: front.contains(&i),
+        })
         .collect();
-    Ok(SweepResult { grid: grid.clone(), trials, seed, points, pareto_front: front })
+    Ok(SweepResult {
+        grid: grid.clone(),
+        trials,
+        seed,
+        points,
+        pareto_front: front,
+    })
 }
 
 /// Indices of the points not dominated in (mean rotations, mean |targeting error|), both
@@ -227,6 +295,11 @@ pub fn pareto_front(stats: &[SetStats]) -> Vec<usize> {
             })
         })
         .collect();
-    front.sort_by(|&a, &b| key(&stats[a]).0.total_cmp(&key(&stats[b]).0).then(a.cmp(&b)));
+    front.sort_by(|&a, &b| {
+        key(&stats[a])
+            .0
+            .total_cmp(&key(&stats[b]).0)
+            .then(a.cmp(&b))
+    });
     front
 }

@@ -17,7 +17,9 @@ pub fn markdown(report: &BenchReport) -> String {
         out,
         "## Table II: paper vs simulation ({} trials per set, seed {})\n",
         report.trials_per_set,
-        report.seed_override.map_or_else(|| "per scenario".to_string(), |s| s.to_string())
+        report
+            .seed_override
+            .map_or_else(|| "per scenario".to_string(), |s| s.to_string())
     );
     out.push_str(HEADER);
     for r in &report.sets {
@@ -43,7 +45,11 @@ pub fn markdown(report: &BenchReport) -> String {
         let _ = writeln!(
             out,
             "| {} | simulated | {} | {}–{} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
-            if r.paper.is_some() { "" } else { label.as_str() },
+            if r.paper.is_some() {
+                ""
+            } else {
+                label.as_str()
+            },
             s.trials,
             s.min_rotations,
             s.max_rotations,
@@ -68,7 +74,9 @@ pub fn markdown(report: &BenchReport) -> String {
             );
         }
     }
-    out.push_str("\n† the paper's printed RMSE; not comparable with an RMS of the error (see below).\n");
+    out.push_str(
+        "\n† the paper's printed RMSE; not comparable with an RMS of the error (see below).\n",
+    );
     out.push_str("\n### How each column is computed\n\n");
     out.push_str(
         "e = y − y_d is the TRUE tip deflection error (mm), sampled at every 20 Hz controller tick from the moment the \
@@ -133,5 +141,9 @@ pub fn compare_markdown(result: &CompareResult) -> String {
 }
 
 fn fmt_half(x: f64) -> String {
-    if x.fract() == 0.0 { format!("{x:.0}") } else { format!("{x:.1}") }
+    if x.fract() == 0.0 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.1}")
+    }
 }

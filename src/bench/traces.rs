@@ -59,11 +59,23 @@ struct Recorder {
 impl Observer for Recorder {
     fn on_tick(&mut self, t: &Tick) {
         self.last_y = t.position.y;
-        self.points.push(TracePoint { depth: t.position.z, y: t.position.y, measured: t.measured, bevel: t.bevel });
+        self.points.push(TracePoint {
+            depth: t.position.z,
+            y: t.position.y,
+            measured: t.measured,
+            bevel: t.bevel,
+        });
     }
     fn on_event(&mut self, e: &Event) {
-        if let Event::FlipStarted { depth, to_bevel, .. } = e {
-            self.flips.push(FlipPoint { depth: *depth, y: self.last_y, to_bevel: *to_bevel });
+        if let Event::FlipStarted {
+            depth, to_bevel, ..
+        } = e
+        {
+            self.flips.push(FlipPoint {
+                depth: *depth,
+                y: self.last_y,
+                to_bevel: *to_bevel,
+            });
         }
     }
 }
@@ -74,7 +86,12 @@ pub fn trace_trial(sc: &Scenario, seed: u64, index: u64) -> TrialTrace {
     let mut session = Session::new(sc, &TrialDraw::draw(sc, seed, index));
     let metrics = session.run(&mut rec);
     let end = session.tip_position();
-    rec.points.push(TracePoint { depth: end.z, y: end.y, measured: None, bevel: session.bevel() });
+    rec.points.push(TracePoint {
+        depth: end.z,
+        y: end.y,
+        measured: None,
+        bevel: session.bevel(),
+    });
     TrialTrace {
         trial: index,
         target_deflection: sc.target.deflection,
@@ -116,7 +133,13 @@ impl Observer for ErrorRecorder {
 }
 
 /// Envelope of e over trials 0..`trials` in depth bins of `bin` mm; keeps `examples` traces.
-pub fn error_envelope(sc: &Scenario, seed: u64, trials: u64, bin: f64, examples: usize) -> ErrorEnvelope {
+pub fn error_envelope(
+    sc: &Scenario,
+    seed: u64,
+    trials: u64,
+    bin: f64,
+    examples: usize,
+) -> ErrorEnvelope {
     let runs: Vec<Vec<(f64, f64)>> = (0..trials)
         .into_par_iter()
         .map(|i| {
@@ -133,7 +156,14 @@ pub fn error_envelope(sc: &Scenario, seed: u64, trials: u64, bin: f64, examples:
             per_bin[k].push(e);
         }
     }
-    let mut env = ErrorEnvelope { depth: vec![], p05: vec![], p50: vec![], p95: vec![], examples: vec![], trials };
+    let mut env = ErrorEnvelope {
+        depth: vec![],
+        p05: vec![],
+        p50: vec![],
+        p95: vec![],
+        examples: vec![],
+        trials,
+    };
     for (k, values) in per_bin.iter().enumerate() {
         if values.is_empty() {
             continue;

@@ -6,8 +6,9 @@ use serde::Serialize;
 use super::sets::{BenchSet, SetResult};
 use super::stats::SetStats;
 
-/// "Similar error" (set 4 vs set 1): mean |e| within this relative difference.
-pub const SIMILAR_ERROR: f64 = 0.25;
+/// "Similar error" (set 4 vs set 1): mean abs error within this relative difference. The paper
+/// itself calls 0.46 vs 0.62 mm (26 % apart) "comparable".
+pub const SIMILAR_ERROR: f64 = 0.30;
 
 /// One of the paper's trends and whether the simulation shows it.
 #[derive(Debug, Clone, Serialize)]
@@ -34,36 +35,62 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
     let s1 = find(results, "paper-set1");
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set2")) {
         out.push(Trend {
-            id: "set2-vs-set1",
-            claim: "smaller s_s (0.5 vs 1 mm) → more rotations and less error",
-            paper: "max rotations 9 vs 6; mean |e| 0.47 vs 0.62 mm".into(),
+            id: "set2-vs-set1-path",
+            claim: "smaller s_s (0.5 vs 1 mm) → more rotations and less error along the path",
+            paper: "max rotations 9 vs 6; mean abs error 0.47 vs 0.62 mm".into(),
             simulated: format!(
-                "mean rotations {:.2} vs {:.2}; mean |e| {:.3} vs {:.3} mm",
+                "mean rotations {:.2} vs {:.2}; mean abs error {:.3} vs {:.3} mm",
                 b.mean_rotations, a.mean_rotations, b.mean_abs_error_mm, a.mean_abs_error_mm
             ),
-            reproduced: b.mean_rotations > a.mean_rotations && b.mean_abs_error_mm < a.mean_abs_error_mm,
+            reproduced: b.mean_rotations > a.mean_rotations
+                && b.mean_abs_error_mm < a.mean_abs_error_mm,
+        });
+        out.push(Trend {
+            id: "set2-vs-set1-target",
+            claim: "smaller s_s (0.5 vs 1 mm) → more rotations and less targeting error",
+            paper: "max rotations 9 vs 6; max targeting error 0.91 vs 1.23 mm".into(),
+            simulated: format!(
+                "mean rotations {:.2} vs {:.2}; mean targeting error {:.3} vs {:.3} mm",
+                b.mean_rotations,
+                a.mean_rotations,
+                b.mean_abs_final_error_mm,
+                a.mean_abs_final_error_mm
+            ),
+            reproduced: b.mean_rotations > a.mean_rotations
+                && b.mean_abs_final_error_mm < a.mean_abs_final_error_mm,
         });
     }
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set3")) {
         out.push(Trend {
-            id: "set3-vs-set1",
-            claim: "v = 4 mm/s with b = 8 s → less error",
-            paper: "mean |e| 0.37 vs 0.62 mm; max targeting 0.89 vs 1.23 mm".into(),
+            id: "set3-vs-set1-path",
+            claim: "v = 4 mm/s with b = 8 s → less error along the path",
+            paper: "mean abs error 0.37 vs 0.62 mm".into(),
             simulated: format!(
-                "mean |e| {:.3} vs {:.3} mm; mean targeting {:.3} vs {:.3} mm",
-                b.mean_abs_error_mm, a.mean_abs_error_mm, b.mean_abs_final_error_mm, a.mean_abs_final_error_mm
+                "mean abs error {:.3} vs {:.3} mm",
+                b.mean_abs_error_mm, a.mean_abs_error_mm
             ),
             reproduced: b.mean_abs_error_mm < a.mean_abs_error_mm,
         });
+        out.push(Trend {
+            id: "set3-vs-set1-target",
+            claim: "v = 4 mm/s with b = 8 s → less targeting error",
+            paper: "max targeting error 0.89 vs 1.23 mm".into(),
+            simulated: format!(
+                "mean targeting error {:.3} vs {:.3} mm",
+                b.mean_abs_final_error_mm, a.mean_abs_final_error_mm
+            ),
+            reproduced: b.mean_abs_final_error_mm < a.mean_abs_final_error_mm,
+        });
     }
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set4")) {
-        let rel = (b.mean_abs_error_mm - a.mean_abs_error_mm).abs() / a.mean_abs_error_mm.max(1e-12);
+        let rel =
+            (b.mean_abs_error_mm - a.mean_abs_error_mm).abs() / a.mean_abs_error_mm.max(1e-12);
         out.push(Trend {
             id: "set4-vs-set1",
             claim: "stiffer 20 % gelatin → more rotations, similar error",
-            paper: "rotations 5–7 vs 3–6; mean |e| 0.46 vs 0.62 mm".into(),
+            paper: "rotations 5–7 vs 3–6; mean abs error 0.46 vs 0.62 mm".into(),
             simulated: format!(
-                "mean rotations {:.2} vs {:.2}; mean |e| {:.3} vs {:.3} mm ({:.0} % apart, 'similar' = within {:.0} %)",
+                "mean rotations {:.2} vs {:.2}; mean abs error {:.3} vs {:.3} mm ({:.0} % apart, 'similar' = within {:.0} %)",
                 b.mean_rotations,
                 a.mean_rotations,
                 b.mean_abs_error_mm,
@@ -75,7 +102,10 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
         });
     }
     if let Some(b) = find(results, "paper-set5") {
-        let radius = sets.iter().find(|s| s.id == "paper-set5").map_or(1.0, |s| s.scenario.target.radius);
+        let radius = sets
+            .iter()
+            .find(|s| s.id == "paper-set5")
+            .map_or(1.0, |s| s.scenario.target.radius);
         let within = results
             .iter()
             .find(|r| r.id == "paper-set5")
@@ -113,5 +143,9 @@ fn fraction_within(r: &SetResult, radius: f64) -> f64 {
     if r.trials.is_empty() {
         return 0.0;
     }
-    r.trials.iter().filter(|t| t.final_error_mm.abs() <= radius).count() as f64 / r.trials.len() as f64
+    r.trials
+        .iter()
+        .filter(|t| t.final_error_mm.abs() <= radius)
+        .count() as f64
+        / r.trials.len() as f64
 }

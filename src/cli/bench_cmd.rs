@@ -54,11 +54,15 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.trials > 10_000_000 {
         bail!("--trials is {}, allowed range [1, 10000000]", args.trials);
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
     match (&args.sets, &args.compare) {
         (Some(sets), None) => pool.install(|| run_sets_cmd(&args, sets)),
         (None, Some(file)) => pool.install(|| run_compare_cmd(&args, file)),
-        _ => bail!("give --sets paper (the six Table II sets) or --compare FILE (every controller on one scenario)"),
+        _ => bail!(
+            "give --sets paper (the six Table II sets) or --compare FILE (every controller on one scenario)"
+        ),
     }
 }
 
@@ -66,7 +70,11 @@ fn load_sets(spec: &str) -> Result<Vec<BenchSet>> {
     if spec.trim() == "paper" {
         return Ok(paper_sets()?);
     }
-    let list: Vec<&str> = spec.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+    let list: Vec<&str> = spec
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
     if list.is_empty() {
         bail!("--sets is empty: give `paper` or a comma-separated list of scenarios");
     }
@@ -84,7 +92,10 @@ fn run_sets_cmd(args: &BenchArgs, spec: &str) -> Result<()> {
     let elapsed = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&output::bench_json(&report, elapsed))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&output::bench_json(&report, elapsed))?
+        );
     } else {
         print!("{}", table::markdown(&report));
         println!(
@@ -108,7 +119,11 @@ fn run_sets_cmd(args: &BenchArgs, spec: &str) -> Result<()> {
 }
 
 #[cfg(feature = "figures")]
-fn figures_for_sets(dir: &std::path::Path, sets: &[BenchSet], report: &crate::bench::BenchReport) -> Result<Vec<PathBuf>> {
+fn figures_for_sets(
+    dir: &std::path::Path,
+    sets: &[BenchSet],
+    report: &crate::bench::BenchReport,
+) -> Result<Vec<PathBuf>> {
     let started = Instant::now();
     let files = crate::bench::figures::bench_figures(&dir.join("figures"), sets, report)?;
     eprintln!("figures drawn in {:.2} s", started.elapsed().as_secs_f64());
@@ -116,7 +131,11 @@ fn figures_for_sets(dir: &std::path::Path, sets: &[BenchSet], report: &crate::be
 }
 
 #[cfg(not(feature = "figures"))]
-fn figures_for_sets(_: &std::path::Path, _: &[BenchSet], _: &crate::bench::BenchReport) -> Result<Vec<PathBuf>> {
+fn figures_for_sets(
+    _: &std::path::Path,
+    _: &[BenchSet],
+    _: &crate::bench::BenchReport,
+) -> Result<Vec<PathBuf>> {
     eprintln!("note: built without the `figures` feature: no PNG figures");
     Ok(Vec::new())
 }
@@ -125,7 +144,11 @@ fn run_compare_cmd(args: &BenchArgs, file: &str) -> Result<()> {
     let loaded = scenario::load(file).context("--compare")?;
     let sc = &loaded.scenario;
     let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
-    let budget = if args.keep_budget { BudgetPolicy::Scenario } else { BudgetPolicy::Unlimited };
+    let budget = if args.keep_budget {
+        BudgetPolicy::Scenario
+    } else {
+        BudgetPolicy::Unlimited
+    };
     let bar = progress_bar(args.trials * compare::Variant::ALL.len() as u64, "compare");
     let started = Instant::now();
     let result = compare::run(sc, args.trials, seed, budget, |d| bar.set_position(d))
@@ -136,7 +159,11 @@ fn run_compare_cmd(args: &BenchArgs, file: &str) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {
         print!("{}", table::compare_markdown(&result));
-        println!("\n{} controllers × {} trials in {elapsed:.3} s", result.rows.len(), args.trials);
+        println!(
+            "\n{} controllers × {} trials in {elapsed:.3} s",
+            result.rows.len(),
+            args.trials
+        );
     }
     if let Some(dir) = &args.out {
         let mut files = output::write_compare(dir, &result)?;

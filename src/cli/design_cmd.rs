@@ -74,16 +74,40 @@ pub fn run(args: DesignArgs) -> Result<()> {
     set!(c);
     set!(target_deflection);
     set!(initial_deflection);
-    check("theta-max", input.theta_max, 0.0, std::f64::consts::FRAC_PI_4, "rad")?;
+    check(
+        "theta-max",
+        input.theta_max,
+        0.0,
+        std::f64::consts::FRAC_PI_4,
+        "rad",
+    )?;
     check("curvature", input.curvature, 0.0, 1.0, "1/mm")?;
     check("speed", input.speed, 0.0, 1000.0, "mm/s")?;
     check("b", input.b, 0.0, 1e6, "s")?;
     check("c", input.c, 0.0, 1e6, "")?;
-    check("target-deflection", input.target_deflection, -1e3, 1e3, "mm")?;
-    check("initial-deflection", input.initial_deflection, -1e3, 1e3, "mm")?;
+    check(
+        "target-deflection",
+        input.target_deflection,
+        -1e3,
+        1e3,
+        "mm",
+    )?;
+    check(
+        "initial-deflection",
+        input.initial_deflection,
+        -1e3,
+        1e3,
+        "mm",
+    )?;
 
     let report = design(input);
-    let suggestion = suggest(input.theta_max, input.curvature, input.speed, input.target_deflection, input.initial_deflection);
+    let suggestion = suggest(
+        input.theta_max,
+        input.curvature,
+        input.speed,
+        input.target_deflection,
+        input.initial_deflection,
+    );
     if args.json {
         let mut v = serde_json::to_value(report)?;
         v["suggested"] = serde_json::to_value(suggestion)?;
@@ -93,7 +117,13 @@ pub fn run(args: DesignArgs) -> Result<()> {
     let r = &report;
     println!(
         "Design for θ* = {} rad, k0 = {} 1/mm, v = {} mm/s, b = {} s, c = {}, y_d = {} mm, y(0) = {} mm",
-        input.theta_max, input.curvature, input.speed, input.b, input.c, input.target_deflection, input.initial_deflection
+        input.theta_max,
+        input.curvature,
+        input.speed,
+        input.b,
+        input.c,
+        input.target_deflection,
+        input.initial_deflection
     );
     println!("  ratio b·k0·v/c           {:.5}", r.ratio);
     let eq11 = match r.eq11 {
@@ -102,14 +132,27 @@ pub fn run(args: DesignArgs) -> Result<()> {
             "MARGINAL: fails by {:.3} % (holds in the small-angle form ratio ≥ θ*, as the paper's choice does)",
             100.0 * (1.0 - r.ratio / r.tan_theta_max)
         ),
-        Verdict::Violated => format!("VIOLATED: need b > {:.3} s", r.tan_theta_max * input.c / (input.curvature * input.speed)),
+        Verdict::Violated => format!(
+            "VIOLATED: need b > {:.3} s",
+            r.tan_theta_max * input.c / (input.curvature * input.speed)
+        ),
     };
     println!("  eq. 11  ratio > tan θ* = {:.5}   {eq11}", r.tan_theta_max);
     println!(
         "  eq. 20  ratio < 1                 {}",
-        if r.eq20_holds { "holds".to_string() } else { format!("VIOLATED: need b < {:.3} s", input.c / (input.curvature * input.speed)) }
+        if r.eq20_holds {
+            "holds".to_string()
+        } else {
+            format!(
+                "VIOLATED: need b < {:.3} s",
+                input.c / (input.curvature * input.speed)
+            )
+        }
     );
-    println!("  s(0) = c·(y(0) − y_d)             {:+.4} mm", r.initial_surface);
+    println!(
+        "  s(0) = c·(y(0) − y_d)             {:+.4} mm",
+        r.initial_surface
+    );
     if r.switching_threshold_max > 0.0 {
         println!("  eq. 21  s_s ≤ {:.4} mm", r.switching_threshold_max);
     } else {
@@ -118,13 +161,18 @@ pub fn run(args: DesignArgs) -> Result<()> {
             -r.switching_threshold_max
         );
     }
-    println!("  safe speed band (eq. 11 and 20)   [{:.4}, {:.4}] mm/s", r.speed_min, r.speed_max);
+    println!(
+        "  safe speed band (eq. 11 and 20)   [{:.4}, {:.4}] mm/s",
+        r.speed_min, r.speed_max
+    );
     match suggestion {
         Some(s) => println!(
             "  suggested for θ* = {}:  b = {:.3} s, c = {}, s_s = {:.3} mm (eq. 21 bound {:.3} mm)",
             input.theta_max, s.b, s.c, s.switching_threshold, s.switching_threshold_max
         ),
-        None => println!("  no (b, c, s_s) satisfies eq. 11, 20 and 21 for this θ*, k0, v and target"),
+        None => {
+            println!("  no (b, c, s_s) satisfies eq. 11, 20 and 21 for this θ*, k0, v and target")
+        }
     }
     Ok(())
 }

@@ -27,7 +27,9 @@ pub fn run(args: ScenariosArgs) -> Result<()> {
     }
     println!("Bundled scenarios (use the name wherever a scenario file is expected):");
     for (name, text) in BUNDLED {
-        let title = Scenario::from_toml(text, name).map(|s| s.name).unwrap_or_else(|e| format!("INVALID: {e}"));
+        let title = Scenario::from_toml(text, name)
+            .map(|s| s.name)
+            .unwrap_or_else(|e| format!("INVALID: {e}"));
         println!("  {name:<26} {title}");
     }
     Ok(())

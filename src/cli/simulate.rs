@@ -40,7 +40,9 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     let trials = args.trials.unwrap_or(sc.monte_carlo.trials);
     anyhow::ensure!(trials >= 1, "--trials must be at least 1");
     let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
     let bar = progress_bar(trials, "trials");
     let started = Instant::now();
     let results = pool.install(|| run_trials(sc, seed, trials, |done| bar.set_position(done)));
@@ -64,9 +66,12 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     } else {
         print_summary(&sc.name, seed, &summary);
         if trials <= 20 {
-            println!("\n trial  rotations  final error  mean |e|   RMSE    max |e|  max |θ|    max |x|   flip depths (mm)");
+            println!(
+                "\n trial  rotations  final error  mean |e|   RMSE    max |e|  max |θ|    max |x|   flip depths (mm)"
+            );
             for t in &results {
-                let depths: Vec<String> = t.flip_depths_mm.iter().map(|d| format!("{d:.1}")).collect();
+                let depths: Vec<String> =
+                    t.flip_depths_mm.iter().map(|d| format!("{d:.1}")).collect();
                 println!(
                     "{:>6}  {:>9}  {:>+8.3} mm  {:>6.3}  {:>6.3}  {:>7.3}  {:>7.4}  {:>8.4}   {}",
                     t.trial,
@@ -91,15 +96,39 @@ pub fn run(args: SimulateArgs) -> Result<()> {
 
 fn print_summary(name: &str, seed: u64, s: &Summary) {
     println!("{name} (seed {seed})");
-    println!("  trials                      {} ({} reached the target depth)", s.trials, s.reached);
-    println!("  rotations min / mean / max  {} / {:.2} / {}", s.min_rotations, s.mean_rotations, s.max_rotations);
+    println!(
+        "  trials                      {} ({} reached the target depth)",
+        s.trials, s.reached
+    );
+    println!(
+        "  rotations min / mean / max  {} / {:.2} / {}",
+        s.min_rotations, s.mean_rotations, s.max_rotations
+    );
     println!(
         "  |targeting error|           mean {:.3} ± {:.3} mm, max {:.3} mm (signed mean {:+.3} mm)",
-        s.mean_abs_final_error_mm, s.std_abs_final_error_mm, s.max_targeting_error_mm, s.mean_final_error_mm
+        s.mean_abs_final_error_mm,
+        s.std_abs_final_error_mm,
+        s.max_targeting_error_mm,
+        s.mean_final_error_mm
     );
-    println!("  mean |e| along the path     {:.3} mm (RMSE {:.3} mm)", s.mean_abs_error_mm, s.mean_rmse_mm);
-    println!("  mean of max |e|             {:.3} mm", s.mean_max_error_mm);
-    println!("  max |θ|                     {:.4} rad", s.max_abs_angle_rad);
-    println!("  max out-of-plane |x|        {:.4} mm", s.max_out_of_plane_mm);
-    println!("  mean total rotation         {:.1} rad", s.mean_total_rotation_rad);
+    println!(
+        "  mean |e| along the path     {:.3} mm (RMSE {:.3} mm)",
+        s.mean_abs_error_mm, s.mean_rmse_mm
+    );
+    println!(
+        "  mean of max |e|             {:.3} mm",
+        s.mean_max_error_mm
+    );
+    println!(
+        "  max |θ|                     {:.4} rad",
+        s.max_abs_angle_rad
+    );
+    println!(
+        "  max out-of-plane |x|        {:.4} mm",
+        s.max_out_of_plane_mm
+    );
+    println!(
+        "  mean total rotation         {:.1} rad",
+        s.mean_total_rotation_rad
+    );
 }

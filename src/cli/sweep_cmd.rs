@@ -51,7 +51,9 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let sc = &loaded.scenario;
     let grid = Grid::parse(sc, &args.params).map_err(|e| anyhow!("--param: {e}"))?;
     let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
     let total = grid.len() as u64 * args.trials;
     let bar = progress_bar(total, "sweep");
     let started = Instant::now();
@@ -63,8 +65,17 @@ pub fn run(args: SweepArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {
-        let keys: Vec<String> = grid.axes.iter().map(|a| format!("{:>12}", a.name)).collect();
-        println!("{} ({} points × {} trials, seed {seed})", sc.name, grid.len(), args.trials);
+        let keys: Vec<String> = grid
+            .axes
+            .iter()
+            .map(|a| format!("{:>12}", a.name))
+            .collect();
+        println!(
+            "{} ({} points × {} trials, seed {seed})",
+            sc.name,
+            grid.len(),
+            args.trials
+        );
         println!(
             "{}  mean rot  mean |e(L)|  p95 |e(L)|  max |e(L)|  mean |e|  total rot [rad]  Pareto",
             keys.join(" ")

@@ -15,7 +15,13 @@ impl BangBang {
     /// Decide at one sample.
     pub fn decide(&self, input: &ControlInput) -> Decision {
         let s = self.surface.value(input);
-        let wanted = if s > 0.0 { -1 } else if s < 0.0 { 1 } else { input.bevel };
+        let wanted = if s > 0.0 {
+            -1
+        } else if s < 0.0 {
+            1
+        } else {
+            input.bevel
+        };
         let (action, reason) = if input.since_sensing < self.holdoff {
             (Action::Keep, Reason::Holdoff)
         } else if wanted != input.bevel {
@@ -60,15 +66,29 @@ mod tests {
     use super::*;
     use crate::scenario::SurfaceKind;
 
-    const SURF: SlidingSurface = SlidingSurface { kind: SurfaceKind::Time, b: 1.0, c: 1.0 };
+    const SURF: SlidingSurface = SlidingSurface {
+        kind: SurfaceKind::Time,
+        b: 1.0,
+        c: 1.0,
+    };
 
     fn input(e: f64, bevel: i8) -> ControlInput {
-        ControlInput { time: 5.0, since_sensing: 5.0, e, de_dt: 0.0, de_dz: 0.0, bevel }
+        ControlInput {
+            time: 5.0,
+            since_sensing: 5.0,
+            e,
+            de_dt: 0.0,
+            de_dz: 0.0,
+            bevel,
+        }
     }
 
     #[test]
     fn bang_bang_flips_on_every_sign_change() {
-        let c = BangBang { surface: SURF, holdoff: 0.0 };
+        let c = BangBang {
+            surface: SURF,
+            holdoff: 0.0,
+        };
         let mut bevel = 1;
         let mut flips = 0;
         for s in [0.1, -0.1, 0.1, -0.1, 0.1] {
@@ -82,7 +102,11 @@ mod tests {
 
     #[test]
     fn threshold_flips_only_beyond_and_when_diverging() {
-        let c = Threshold { surface: SURF, threshold: 1.0, holdoff: 0.0 };
+        let c = Threshold {
+            surface: SURF,
+            threshold: 1.0,
+            holdoff: 0.0,
+        };
         assert_eq!(c.decide(&input(0.9, 1)).action, Action::Keep);
         assert_eq!(c.decide(&input(1.1, 1)).action, Action::Flip);
         assert_eq!(c.decide(&input(1.1, -1)).action, Action::Keep);

@@ -23,7 +23,13 @@ pub struct DutyCycle {
 impl DutyCycle {
     /// Duty cycle for k_des (1/mm) with a needle of maximum curvature k_max (1/mm), a period (s)
     /// and the axial rotation speed (rad/s).
-    pub fn new(surface: SlidingSurface, k_des: f64, k_max: f64, period: f64, rotation_speed: f64) -> Self {
+    pub fn new(
+        surface: SlidingSurface,
+        k_des: f64,
+        k_max: f64,
+        period: f64,
+        rotation_speed: f64,
+    ) -> Self {
         let alpha = duty_factor(k_des, k_max);
         let turn_time = std::f64::consts::TAU / rotation_speed;
         let turns = (alpha * period / turn_time).round() as u32;
@@ -48,17 +54,28 @@ impl DutyCycle {
         let s = self.surface.value(input);
         let side = if self.desired_curvature < 0.0 { -1 } else { 1 };
         if self.desired_curvature != 0.0 && input.bevel != side {
-            return Decision { action: Action::Flip, reason: Reason::DutyCycleInsert, s };
+            return Decision {
+                action: Action::Flip,
+                reason: Reason::DutyCycleInsert,
+                s,
+            };
         }
         if input.time >= self.next_period && self.turns > 0 {
             self.next_period = input.time + self.spin_time.max(self.period);
             return Decision {
-                action: Action::Spin { duration: self.spin_time, turns: self.turns },
+                action: Action::Spin {
+                    duration: self.spin_time,
+                    turns: self.turns,
+                },
                 reason: Reason::DutyCycleSpin,
                 s,
             };
         }
-        Decision { action: Action::Keep, reason: Reason::DutyCycleInsert, s }
+        Decision {
+            action: Action::Keep,
+            reason: Reason::DutyCycleInsert,
+            s,
+        }
     }
 }
 

@@ -19,7 +19,11 @@ impl SlidingSurface {
     pub fn for_scenario(sc: &Scenario) -> Self {
         let ctl = &sc.controller;
         match ctl.surface {
-            SurfaceKind::Time => Self { kind: SurfaceKind::Time, b: ctl.b, c: ctl.c },
+            SurfaceKind::Time => Self {
+                kind: SurfaceKind::Time,
+                b: ctl.b,
+                c: ctl.c,
+            },
             SurfaceKind::Depth => Self {
                 kind: SurfaceKind::Depth,
                 b: ctl.depth_b(sc.insertion.speed),
@@ -85,13 +89,24 @@ mod tests {
     use super::*;
 
     fn input(e: f64, bevel: i8) -> ControlInput {
-        ControlInput { time: 10.0, since_sensing: 10.0, e, de_dt: 0.0, de_dz: 0.0, bevel }
+        ControlInput {
+            time: 10.0,
+            since_sensing: 10.0,
+            e,
+            de_dt: 0.0,
+            de_dz: 0.0,
+            bevel,
+        }
     }
 
     #[test]
     fn table_one_on_a_hand_made_sequence() {
         let ctl = SlidingController {
-            surface: SlidingSurface { kind: SurfaceKind::Time, b: 15.0, c: 1.0 },
+            surface: SlidingSurface {
+                kind: SurfaceKind::Time,
+                b: 15.0,
+                c: 1.0,
+            },
             switching_threshold: 1.0,
             holdoff: 0.0,
         };
@@ -113,7 +128,11 @@ mod tests {
     #[test]
     fn holdoff_blocks_flips() {
         let ctl = SlidingController {
-            surface: SlidingSurface { kind: SurfaceKind::Time, b: 15.0, c: 1.0 },
+            surface: SlidingSurface {
+                kind: SurfaceKind::Time,
+                b: 15.0,
+                c: 1.0,
+            },
             switching_threshold: 0.5,
             holdoff: 2.0,
         };

@@ -169,11 +169,21 @@ mod tests {
         let mut tip = SpatialTip::new(DVec3::ZERO, 0.0, 1);
         let rate = 5.0 * std::f64::consts::PI;
         tip.advance_twist(0.002, 2.0, rate, std::f64::consts::PI / rate);
-        assert!((tip.frame.y_axis.y + 1.0).abs() < 1e-6, "{:?}", tip.frame.y_axis);
+        assert!(
+            (tip.frame.y_axis.y + 1.0).abs() < 1e-6,
+            "{:?}",
+            tip.frame.y_axis
+        );
         assert!(tip.position.x.abs() > 1e-6);
         // Frame stays orthonormal.
         let f = tip.frame;
-        assert!((f.transpose() * f - DMat3::IDENTITY).abs().to_cols_array().iter().all(|e| *e < 1e-12));
+        assert!(
+            (f.transpose() * f - DMat3::IDENTITY)
+                .abs()
+                .to_cols_array()
+                .iter()
+                .all(|e| *e < 1e-12)
+        );
     }
 
     #[test]
@@ -192,6 +202,10 @@ mod tests {
             p += r_mid * DVec3::new(0.0, 0.0, v) * h;
             r += r_mid * w * h;
         }
-        assert!((p - exact.position).length() < 1e-8, "{p:?} vs {:?}", exact.position);
+        assert!(
+            (p - exact.position).length() < 1e-8,
+            "{p:?} vs {:?}",
+            exact.position
+        );
     }
 }

@@ -2,14 +2,38 @@
 
 /// (name, TOML text) of every bundled scenario.
 pub const BUNDLED: &[(&str, &str)] = &[
-    ("paper-set1", include_str!("../../assets/scenarios/paper-set1.toml")),
-    ("paper-set2", include_str!("../../assets/scenarios/paper-set2.toml")),
-    ("paper-set3", include_str!("../../assets/scenarios/paper-set3.toml")),
-    ("paper-set4", include_str!("../../assets/scenarios/paper-set4.toml")),
-    ("paper-set5", include_str!("../../assets/scenarios/paper-set5.toml")),
-    ("paper-set6", include_str!("../../assets/scenarios/paper-set6.toml")),
-    ("teaching", include_str!("../../assets/scenarios/teaching.toml")),
-    ("clinician-varying-speed", include_str!("../../assets/scenarios/clinician-varying-speed.toml")),
+    (
+        "paper-set1",
+        include_str!("../../assets/scenarios/paper-set1.toml"),
+    ),
+    (
+        "paper-set2",
+        include_str!("../../assets/scenarios/paper-set2.toml"),
+    ),
+    (
+        "paper-set3",
+        include_str!("../../assets/scenarios/paper-set3.toml"),
+    ),
+    (
+        "paper-set4",
+        include_str!("../../assets/scenarios/paper-set4.toml"),
+    ),
+    (
+        "paper-set5",
+        include_str!("../../assets/scenarios/paper-set5.toml"),
+    ),
+    (
+        "paper-set6",
+        include_str!("../../assets/scenarios/paper-set6.toml"),
+    ),
+    (
+        "teaching",
+        include_str!("../../assets/scenarios/teaching.toml"),
+    ),
+    (
+        "clinician-varying-speed",
+        include_str!("../../assets/scenarios/clinician-varying-speed.toml"),
+    ),
 ];
 
 /// The TOML text of a bundled scenario.

@@ -82,7 +82,9 @@ impl Scenario {
 pub fn load(spec: &str) -> Result<LoadedScenario, ScenarioError> {
     let path = PathBuf::from(spec);
     if !path.exists() {
-        let name = spec.trim_start_matches("bundled:").trim_end_matches(".toml");
+        let name = spec
+            .trim_start_matches("bundled:")
+            .trim_end_matches(".toml");
         if let Some(text) = bundled(name) {
             let origin = format!("bundled:{name}");
             let scenario = Scenario::from_toml(text, &origin)?;

@@ -17,9 +17,7 @@ struct Checker {
 
 impl Checker {
     fn range(&mut self, key: &str, value: f64, lo: f64, hi: f64, lo_open: bool, unit: &str) {
-        let ok = value.is_finite()
-            && if lo_open { value > lo } else { value >= lo }
-            && value <= hi;
+        let ok = value.is_finite() && if lo_open { value > lo } else { value >= lo } && value <= hi;
         if !ok {
             let bracket = if lo_open { "(" } else { "[" };
             self.found.push(Violation {
@@ -42,7 +40,14 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     let mut c = Checker { found: Vec::new() };
     let n = &sc.needle;
     c.range("needle.curvature", n.curvature, 0.0, 0.1, true, "1/mm");
-    c.range("needle.initial_angle", n.initial_angle, -0.5, 0.5, false, "rad");
+    c.range(
+        "needle.initial_angle",
+        n.initial_angle,
+        -0.5,
+        0.5,
+        false,
+        "rad",
+    );
     if n.initial_bevel != 1 && n.initial_bevel != -1 {
         c.fail(
             "needle.initial_bevel",
@@ -50,19 +55,39 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         );
     }
     if let RotationSpeed::Finite(r) = n.rotation_speed {
-        c.range("needle.rotation_speed", r, 0.0, 1e4, true, "rad/s (or \"inf\")");
+        c.range(
+            "needle.rotation_speed",
+            r,
+            0.0,
+            1e4,
+            true,
+            "rad/s (or \"inf\")",
+        );
     }
-    c.range("needle.pre_insertion", n.pre_insertion, 0.0, sc.insertion.depth, false, "mm (below insertion.depth)");
+    c.range(
+        "needle.pre_insertion",
+        n.pre_insertion,
+        0.0,
+        sc.insertion.depth,
+        false,
+        "mm (below insertion.depth)",
+    );
     c.range("needle.radius", n.radius, 0.0, 5.0, true, "mm");
 
     let t = &sc.tissue;
     if t.layers.is_empty() {
-        c.fail("tissue.layers", "is empty, at least one layer is needed".into());
+        c.fail(
+            "tissue.layers",
+            "is empty, at least one layer is needed".into(),
+        );
     }
     for (i, layer) in t.layers.iter().enumerate() {
         let key = format!("tissue.layers[{i}]");
         if i == 0 && layer.start != 0.0 {
-            c.fail(&format!("{key}.start"), format!("is {}, the first layer must start at 0 mm", layer.start));
+            c.fail(
+                &format!("{key}.start"),
+                format!("is {}, the first layer must start at 0 mm", layer.start),
+            );
         }
         if i > 0 && !(layer.start > t.layers[i - 1].start) {
             c.fail(
@@ -74,15 +99,50 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
                 ),
             );
         }
-        c.range(&format!("{key}.start"), layer.start, 0.0, 1000.0, false, "mm");
-        c.range(&format!("{key}.curvature_scale"), layer.curvature_scale, 0.0, 20.0, false, "");
+        c.range(
+            &format!("{key}.start"),
+            layer.start,
+            0.0,
+            1000.0,
+            false,
+            "mm",
+        );
+        c.range(
+            &format!("{key}.curvature_scale"),
+            layer.curvature_scale,
+            0.0,
+            20.0,
+            false,
+            "",
+        );
         if layer.name.trim().is_empty() {
             c.fail(&format!("{key}.name"), "is empty".into());
         }
     }
-    c.range("tissue.variation_std", t.variation_std, 0.0, 0.5, false, "(relative)");
-    c.range("tissue.variation_length", t.variation_length, 0.0, 1000.0, true, "mm");
-    c.range("tissue.variation_step", t.variation_step, 0.1, 100.0, false, "mm");
+    c.range(
+        "tissue.variation_std",
+        t.variation_std,
+        0.0,
+        0.5,
+        false,
+        "(relative)",
+    );
+    c.range(
+        "tissue.variation_length",
+        t.variation_length,
+        0.0,
+        1000.0,
+        true,
+        "mm",
+    );
+    c.range(
+        "tissue.variation_step",
+        t.variation_step,
+        0.1,
+        100.0,
+        false,
+        "mm",
+    );
     c.range("tissue.half_extent", t.half_extent, 1.0, 200.0, false, "mm");
 
     let ins = &sc.insertion;
@@ -94,13 +154,30 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     for (i, step) in ins.schedule.iter().enumerate() {
         let key = format!("insertion.schedule[{i}]");
         c.range(&format!("{key}.at"), step.at, 0.0, 1e5, false, "s");
-        c.range(&format!("{key}.speed"), step.speed, 0.0, 50.0, false, "mm/s");
+        c.range(
+            &format!("{key}.speed"),
+            step.speed,
+            0.0,
+            50.0,
+            false,
+            "mm/s",
+        );
         if i > 0 && !(step.at > ins.schedule[i - 1].at) {
-            c.fail(&format!("{key}.at"), format!("is {} s, schedule times must increase", step.at));
+            c.fail(
+                &format!("{key}.at"),
+                format!("is {} s, schedule times must increase", step.at),
+            );
         }
     }
 
-    c.range("target.deflection", sc.target.deflection, -50.0, 50.0, false, "mm");
+    c.range(
+        "target.deflection",
+        sc.target.deflection,
+        -50.0,
+        50.0,
+        false,
+        "mm",
+    );
     c.range("target.radius", sc.target.radius, 0.0, 20.0, true, "mm");
 
     let ctl = &sc.controller;
@@ -109,11 +186,39 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         c.range("controller.b_depth", bz, 0.0, 1e5, true, "mm");
     }
     c.range("controller.c", ctl.c, 0.0, 1e4, true, "");
-    c.range("controller.switching_threshold", ctl.switching_threshold, 0.0, 1e4, false, "mm");
+    c.range(
+        "controller.switching_threshold",
+        ctl.switching_threshold,
+        0.0,
+        1e4,
+        false,
+        "mm",
+    );
     c.range("controller.holdoff", ctl.holdoff, 0.0, 1e4, false, "s");
-    c.range("controller.deflection_threshold", ctl.deflection_threshold, 0.0, 100.0, true, "mm");
-    c.range("controller.duty_cycle_curvature", ctl.duty_cycle_curvature, -1.0, 1.0, false, "1/mm");
-    c.range("controller.duty_cycle_period", ctl.duty_cycle_period, 0.01, 100.0, false, "s");
+    c.range(
+        "controller.deflection_threshold",
+        ctl.deflection_threshold,
+        0.0,
+        100.0,
+        true,
+        "mm",
+    );
+    c.range(
+        "controller.duty_cycle_curvature",
+        ctl.duty_cycle_curvature,
+        -1.0,
+        1.0,
+        false,
+        "1/mm",
+    );
+    c.range(
+        "controller.duty_cycle_period",
+        ctl.duty_cycle_period,
+        0.01,
+        100.0,
+        false,
+        "s",
+    );
     if ctl.kind == ControllerKind::DutyCycle {
         if n.rotation_speed == RotationSpeed::Instantaneous {
             c.fail(
@@ -136,13 +241,44 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     c.range("sensing.rate", s.rate, 0.0, 1000.0, true, "Hz");
     c.range("sensing.noise", s.noise, 0.0, 10.0, false, "mm");
     c.range("sensing.latency", s.latency, 0.0, 5.0, false, "s");
-    c.range("sensing.dropout", s.dropout, 0.0, 0.95, false, "(probability)");
-    c.range("sensing.outlier_rate", s.outlier_rate, 0.0, 0.5, false, "(probability)");
-    c.range("sensing.outlier_magnitude", s.outlier_magnitude, 0.0, 100.0, false, "mm");
-    c.range("sensing.outlier_gate", s.outlier_gate, 0.0, 100.0, false, "mm (0 = off)");
+    c.range(
+        "sensing.dropout",
+        s.dropout,
+        0.0,
+        0.95,
+        false,
+        "(probability)",
+    );
+    c.range(
+        "sensing.outlier_rate",
+        s.outlier_rate,
+        0.0,
+        0.5,
+        false,
+        "(probability)",
+    );
+    c.range(
+        "sensing.outlier_magnitude",
+        s.outlier_magnitude,
+        0.0,
+        100.0,
+        false,
+        "mm",
+    );
+    c.range(
+        "sensing.outlier_gate",
+        s.outlier_gate,
+        0.0,
+        100.0,
+        false,
+        "mm (0 = off)",
+    );
     c.range("sensing.window", s.window, 0.0, 60.0, true, "s");
     if !(1..=3).contains(&s.degree) {
-        c.fail("sensing.degree", format!("is {}, allowed range [1, 3]", s.degree));
+        c.fail(
+            "sensing.degree",
+            format!("is {}, allowed range [1, 3]", s.degree),
+        );
     }
     if s.window.is_finite() && s.rate.is_finite() && s.window * s.rate < (s.degree + 2) as f64 {
         c.fail(
@@ -156,17 +292,51 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         );
     }
     if s.window * s.rate > 20_000.0 {
-        c.fail("sensing.window", "holds more than 20000 samples; shorten it".into());
+        c.fail(
+            "sensing.window",
+            "holds more than 20000 samples; shorten it".into(),
+        );
     }
 
-    c.range("design.curvature_estimate", sc.design.curvature_estimate, 0.0, 0.1, true, "1/mm");
-    c.range("design.theta_max", sc.design.theta_max, 0.0, std::f64::consts::FRAC_PI_4, true, "rad");
+    c.range(
+        "design.curvature_estimate",
+        sc.design.curvature_estimate,
+        0.0,
+        0.1,
+        true,
+        "1/mm",
+    );
+    c.range(
+        "design.theta_max",
+        sc.design.theta_max,
+        0.0,
+        std::f64::consts::FRAC_PI_4,
+        true,
+        "rad",
+    );
 
     let mc = &sc.monte_carlo;
     if mc.trials == 0 {
-        c.fail("monte_carlo.trials", "is 0, allowed range [1, 10000000]".into());
+        c.fail(
+            "monte_carlo.trials",
+            "is 0, allowed range [1, 10000000]".into(),
+        );
     }
-    c.range("monte_carlo.initial_angle_std", mc.initial_angle_std, 0.0, 0.2, false, "rad");
-    c.range("monte_carlo.curvature_std", mc.curvature_std, 0.0, 0.5, false, "(relative)");
+    c.range(
+        "monte_carlo.initial_angle_std",
+        mc.initial_angle_std,
+        0.0,
+        0.2,
+        false,
+        "rad",
+    );
+    c.range(
+        "monte_carlo.curvature_std",
+        mc.curvature_std,
+        0.0,
+        0.5,
+        false,
+        "(relative)",
+    );
     c.found
 }

@@ -164,7 +164,10 @@ impl TimePolyfit {
             return None;
         }
         let (c0, c1) = if self.valid == self.n {
-            (dot(&self.full_rows[0], &self.data), dot(&self.full_rows[1], &self.data))
+            (
+                dot(&self.full_rows[0], &self.data),
+                dot(&self.full_rows[1], &self.data),
+            )
         } else {
             let coef = solve_gram(&self.gram, &self.data, d)?;
             (coef[0], coef[1])

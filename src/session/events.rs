@@ -177,26 +177,67 @@ impl Event {
     /// One line of text for logs and the UI's event list.
     pub fn describe(&self) -> String {
         match self {
-            Event::SensingStarted { time, depth } => format!("{time:7.2} s  {depth:6.1} mm  tracker sees the tip"),
-            Event::LayerEntered { time, depth, layer } => format!("{time:7.2} s  {depth:6.1} mm  enters layer \"{layer}\""),
-            Event::FlipStarted { number, time, depth, surface, to_bevel, angle, reason } => format!(
+            Event::SensingStarted { time, depth } => {
+                format!("{time:7.2} s  {depth:6.1} mm  tracker sees the tip")
+            }
+            Event::LayerEntered { time, depth, layer } => {
+                format!("{time:7.2} s  {depth:6.1} mm  enters layer \"{layer}\"")
+            }
+            Event::FlipStarted {
+                number,
+                time,
+                depth,
+                surface,
+                to_bevel,
+                angle,
+                reason,
+            } => format!(
                 "{time:7.2} s  {depth:6.1} mm  flip #{number} to mode {} ({:+.0}°), s = {surface:+.3} mm ({reason:?})",
                 if *to_bevel > 0 { 1 } else { 2 },
                 angle.to_degrees()
             ),
-            Event::FlipFinished { number, time, depth } => format!("{time:7.2} s  {depth:6.1} mm  flip #{number} done"),
-            Event::FlipAdvised { time, depth, surface, reason } => {
-                format!("{time:7.2} s  {depth:6.1} mm  FLIP advised, s = {surface:+.3} mm ({reason:?})")
+            Event::FlipFinished {
+                number,
+                time,
+                depth,
+            } => format!("{time:7.2} s  {depth:6.1} mm  flip #{number} done"),
+            Event::FlipAdvised {
+                time,
+                depth,
+                surface,
+                reason,
+            } => {
+                format!(
+                    "{time:7.2} s  {depth:6.1} mm  FLIP advised, s = {surface:+.3} mm ({reason:?})"
+                )
             }
-            Event::Dropout { time, depth, non_finite } => format!(
+            Event::Dropout {
+                time,
+                depth,
+                non_finite,
+            } => format!(
                 "{time:7.2} s  {depth:6.1} mm  tracker {}",
-                if *non_finite { "gave a non-finite value" } else { "dropout" }
+                if *non_finite {
+                    "gave a non-finite value"
+                } else {
+                    "dropout"
+                }
             ),
             Event::OutlierRejected { time, depth, value } => {
                 format!("{time:7.2} s  {depth:6.1} mm  outlier rejected ({value:+.2} mm)")
             }
-            Event::Warning { time, depth, message, .. } => format!("{time:7.2} s  {depth:6.1} mm  WARNING: {message}"),
-            Event::TargetReached { time, depth, error, out_of_plane } => format!(
+            Event::Warning {
+                time,
+                depth,
+                message,
+                ..
+            } => format!("{time:7.2} s  {depth:6.1} mm  WARNING: {message}"),
+            Event::TargetReached {
+                time,
+                depth,
+                error,
+                out_of_plane,
+            } => format!(
                 "{time:7.2} s  {depth:6.1} mm  target depth reached: error {error:+.3} mm, out of plane {out_of_plane:+.3} mm"
             ),
         }

@@ -157,8 +157,12 @@ impl Session {
         );
         let bevel = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
         let needle = match sc.needle.rotation_speed {
-            RotationSpeed::Instantaneous => Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle)),
-            RotationSpeed::Finite(_) => Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel)),
+            RotationSpeed::Instantaneous => {
+                Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle))
+            }
+            RotationSpeed::Finite(_) => {
+                Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
+            }
         };
         let segment = profile.index_at(0.0);
         let segment_end = profile.end_of(segment);
@@ -194,8 +198,13 @@ impl Session {
             clock_index: 0,
             at_clock: false,
             sensing_since: None,
-            pending: VecDeque::with_capacity(((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2),
-            sensor: Ultrasound::new(&sc.sensing, Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed)),
+            pending: VecDeque::with_capacity(
+                ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,
+            ),
+            sensor: Ultrasound::new(
+                &sc.sensing,
+                Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed),
+            ),
             estimator: Estimator::for_scenario(sc),
             controller: Controller::for_scenario(sc),
             authority: Authority::Automatic,
@@ -237,7 +246,11 @@ impl Session {
     /// the scenario's schedule is ignored from now on.
     pub fn step<O: Observer>(&mut self, dt: f64, speed: f64, obs: &mut O) {
         self.scheduled = false;
-        self.speed = if speed.is_finite() { speed.max(0.0) } else { 0.0 };
+        self.speed = if speed.is_finite() {
+            speed.max(0.0)
+        } else {
+            0.0
+        };
         let stop = self.time + dt.max(0.0);
         self.advance_to(stop, obs);
     }
@@ -250,7 +263,11 @@ impl Session {
                 break;
             }
             let next_clock = self.clock_index as f64 * self.period;
-            let mut t_next = if next_clock < t_stop { next_clock } else { t_stop };
+            let mut t_next = if next_clock < t_stop {
+                next_clock
+            } else {
+                t_stop
+            };
             let mut whole_period = self.at_clock && t_next == next_clock;
             let mut earlier = |t: f64| {
                 if t < t_next {
@@ -265,13 +282,21 @@ impl Session {
             if let Some(r) = &self.rotation {
                 earlier(r.end);
             }
-            let next_step = if self.scheduled { self.schedule.get(self.schedule_index).copied() } else { None };
+            let next_step = if self.scheduled {
+                self.schedule.get(self.schedule_index).copied()
+            } else {
+                None
+            };
             if let Some(s) = next_step {
                 earlier(s.at);
             }
             // A step from one clock slot to the next uses the exact period, so consecutive ticks
             // have bit-identical arcs and the arc's sin/cos are computed once.
-            let dt = if whole_period { self.period } else { t_next - self.time };
+            let dt = if whole_period {
+                self.period
+            } else {
+                t_next - self.time
+            };
             self.at_clock = false;
             if dt > 0.0 && self.speed > 0.0 && !self.move_or_stop_at_boundary(dt, obs) {
                 continue;
@@ -322,17 +347,20 @@ impl Session {
         if next.z() < boundary {
             self.needle = next;
             self.roll += roll_rate * dt;
-            self.accumulator.pose_sample(self.needle.tan_theta().abs(), self.needle.x());
+            self.accumulator
+                .pose_sample(self.needle.tan_theta().abs(), self.needle.x());
             return true;
         }
         let tb = self
             .needle
             .time_to_depth(kappa, self.bevel, self.speed, roll_rate, dt, boundary)
             .unwrap_or(dt);
-        self.needle.advance(kappa, self.bevel, self.speed, roll_rate, tb);
+        self.needle
+            .advance(kappa, self.bevel, self.speed, roll_rate, tb);
         self.roll += roll_rate * tb;
         self.time += tb;
-        self.accumulator.pose_sample(self.needle.tan_theta().abs(), self.needle.x());
+        self.accumulator
+            .pose_sample(self.needle.tan_theta().abs(), self.needle.x());
         if boundary >= self.target_depth {
             self.reach_target(obs);
         } else {
@@ -406,15 +434,27 @@ impl Session {
         match value {
             None => {
                 self.metrics.dropouts += 1;
-                obs.on_event(&Event::Dropout { time: self.time, depth, non_finite: false });
+                obs.on_event(&Event::Dropout {
+                    time: self.time,
+                    depth,
+                    non_finite: false,
+                });
             }
             Some(v) if !v.is_finite() => {
                 self.metrics.dropouts += 1;
-                obs.on_event(&Event::Dropout { time: self.time, depth, non_finite: true });
+                obs.on_event(&Event::Dropout {
+                    time: self.time,
+                    depth,
+                    non_finite: true,
+                });
             }
             Some(v) if out.rejected => {
                 self.metrics.outliers_rejected += 1;
-                obs.on_event(&Event::OutlierRejected { time: self.time, depth, value: v });
+                obs.on_event(&Event::OutlierRejected {
+                    time: self.time,
+                    depth,
+                    value: v,
+                });
             }
             Some(_) => {}
         }
@@ -445,7 +485,12 @@ impl Session {
         }
     }
 
-    fn tick(&self, measured: Option<f64>, estimate: Option<Estimate>, decision: Option<Decision>) -> Tick {
+    fn tick(
+        &self,
+        measured: Option<f64>,
+        estimate: Option<Estimate>,
+        decision: Option<Decision>,
+    ) -> Tick {
         Tick {
             time: self.time,
             position: self.needle.position(),
@@ -473,7 +518,10 @@ impl Session {
                 time: self.time,
                 depth: self.needle.z(),
                 kind: WarningKind::AngleLimit,
-                message: format!("|θ| = {theta:.4} rad exceeds θ* = {:.4} rad", self.theta_max),
+                message: format!(
+                    "|θ| = {theta:.4} rad exceeds θ* = {:.4} rad",
+                    self.theta_max
+                ),
             });
         } else if tan < 0.9 * self.tan_theta_max {
             self.angle_warned = false;
@@ -495,7 +543,10 @@ impl Session {
                     Authority::Automatic => self.start_flip(d.s, d.reason, obs),
                     Authority::Advisory | Authority::Manual => {
                         if self.advice.is_none() {
-                            self.advice = Some(Advice { since: self.time, decision: d });
+                            self.advice = Some(Advice {
+                                since: self.time,
+                                decision: d,
+                            });
                             if self.authority == Authority::Advisory {
                                 obs.on_event(&Event::FlipAdvised {
                                     time: self.time,
@@ -510,7 +561,14 @@ impl Session {
             }
             Action::Spin { duration, turns } => {
                 if self.rotation.is_none() {
-                    self.start_rotation(std::f64::consts::TAU * turns as f64, duration, 2 * turns, self.bevel, d, obs);
+                    self.start_rotation(
+                        std::f64::consts::TAU * turns as f64,
+                        duration,
+                        2 * turns,
+                        self.bevel,
+                        d,
+                        obs,
+                    );
                 }
             }
         }
@@ -534,12 +592,31 @@ impl Session {
             RotationDirection::Alternate => self.next_direction,
         };
         self.next_direction = -self.next_direction;
-        let decision = Decision { action: Action::Flip, reason, s: surface };
+        let decision = Decision {
+            action: Action::Flip,
+            reason,
+            s: surface,
+        };
         let angle = std::f64::consts::PI * direction;
-        self.start_rotation(angle, std::f64::consts::PI / self.rotation_rate, 1, -self.bevel, decision, obs);
+        self.start_rotation(
+            angle,
+            std::f64::consts::PI / self.rotation_rate,
+            1,
+            -self.bevel,
+            decision,
+            obs,
+        );
     }
 
-    fn start_rotation<O: Observer>(&mut self, angle: f64, duration: f64, half_turns: u32, to_bevel: i8, d: Decision, obs: &mut O) {
+    fn start_rotation<O: Observer>(
+        &mut self,
+        angle: f64,
+        duration: f64,
+        half_turns: u32,
+        to_bevel: i8,
+        d: Decision,
+        obs: &mut O,
+    ) {
         self.flips += 1;
         let number = self.flips;
         let depth = self.needle.z();
@@ -566,7 +643,11 @@ impl Session {
         } else {
             self.needle.flip_instantly();
             self.roll += angle;
-            obs.on_event(&Event::FlipFinished { number, time: self.time, depth });
+            obs.on_event(&Event::FlipFinished {
+                number,
+                time: self.time,
+                depth,
+            });
         }
     }
 

@@ -97,14 +97,24 @@ impl Needle {
 
     /// Time (s, ≤ `dt`) until the tip reaches depth `z_target` under the same motion as
     /// [`advance`](Self::advance). `None` if it does not within `dt`.
-    pub fn time_to_depth(&self, kappa: f64, bevel: i8, v: f64, roll_rate: f64, dt: f64, z_target: f64) -> Option<f64> {
+    pub fn time_to_depth(
+        &self,
+        kappa: f64,
+        bevel: i8,
+        v: f64,
+        roll_rate: f64,
+        dt: f64,
+        z_target: f64,
+    ) -> Option<f64> {
         if v <= 0.0 {
             return None;
         }
         let arc_time = |s: Option<f64>| s.map(|s| (s / v).min(dt));
         match self {
             Needle::Planar(p) => arc_time(p.arc_length_to_depth(kappa * bevel as f64, z_target)),
-            Needle::Spatial(s) if roll_rate == 0.0 => arc_time(s.arc_length_to_depth(kappa, z_target)),
+            Needle::Spatial(s) if roll_rate == 0.0 => {
+                arc_time(s.arc_length_to_depth(kappa, z_target))
+            }
             Needle::Spatial(s) => {
                 // A roll during the step: bisection with secant steps on the exact closed form.
                 let f = |t: f64| s.after_twist(kappa, v, roll_rate, t).position.z - z_target;

@@ -69,11 +69,21 @@ pub fn draw_set_row<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &SetDa
 fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace) -> Result<()> {
     let h = area.dim_in_pixel().1;
     let (top, bottom) = area.split_vertically((h as f64 * 0.74) as u32);
-    let ys = t.points.iter().map(|p| p.y).chain(t.points.iter().filter_map(|p| p.measured)).chain([t.target_deflection]);
+    let ys = t
+        .points
+        .iter()
+        .map(|p| p.y)
+        .chain(t.points.iter().filter_map(|p| p.measured))
+        .chain([t.target_deflection]);
     let y_range = padded(ys, 1.0);
     let mut chart = ChartBuilder::on(&top)
         .caption(
-            format!("trial {}: deflection, {} flips, |e(L)| = {:.2} mm", t.trial, t.flips.len(), t.metrics.final_error_mm.abs()),
+            format!(
+                "trial {}: deflection, {} flips, |e(L)| = {:.2} mm",
+                t.trial,
+                t.flips.len(),
+                t.metrics.final_error_mm.abs()
+            ),
             (FAMILY, 16),
         )
         .margin(8)
@@ -89,18 +99,19 @@ fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace)
         .draw()
         .map_err(plot_err)?;
     chart
-        .draw_series(
-            t.points
-                .iter()
-                .step_by(4)
-                .filter_map(|p| p.measured.map(|m| Circle::new((p.depth, m), 1, GREY_400.filled()))),
-        )
+        .draw_series(t.points.iter().step_by(4).filter_map(|p| {
+            p.measured
+                .map(|m| Circle::new((p.depth, m), 1, GREY_400.filled()))
+        }))
         .map_err(plot_err)?
         .label("tracker reading")
         .legend(|(x, y)| Circle::new((x + 10, y), 2, GREY_400.filled()));
     chart
         .draw_series(DashedLineSeries::new(
-            [(0.0, t.target_deflection), (t.target_depth, t.target_deflection)],
+            [
+                (0.0, t.target_deflection),
+                (t.target_depth, t.target_deflection),
+            ],
             6,
             4,
             BLACK.stroke_width(1),
@@ -109,12 +120,19 @@ fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace)
         .label("desired y_d")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
     chart
-        .draw_series(LineSeries::new(t.points.iter().map(|p| (p.depth, p.y)), BLUE.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            t.points.iter().map(|p| (p.depth, p.y)),
+            BLUE.stroke_width(2),
+        ))
         .map_err(plot_err)?
         .label("tip deflection")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
     chart
-        .draw_series(t.flips.iter().map(|f| TriangleMarker::new((f.depth, f.y), 7, RED.filled())))
+        .draw_series(
+            t.flips
+                .iter()
+                .map(|f| TriangleMarker::new((f.depth, f.y), 7, RED.filled())),
+        )
         .map_err(plot_err)?
         .label("flip (180° rotation)")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RED.filled()));
@@ -140,7 +158,15 @@ fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace)
         .x_desc("depth z [mm]")
         .y_desc("bevel")
         .y_labels(3)
-        .y_label_formatter(&|v| if *v > 0.5 { "+1".into() } else if *v < -0.5 { "−1".into() } else { "".into() })
+        .y_label_formatter(&|v| {
+            if *v > 0.5 {
+                "+1".into()
+            } else if *v < -0.5 {
+                "−1".into()
+            } else {
+                "".into()
+            }
+        })
         .label_style((FAMILY, 13))
         .x_labels(7)
         .disable_y_mesh()
@@ -157,15 +183,28 @@ fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace)
         steps.push((p.depth, p.bevel as f64));
         last = Some((p.depth, p.bevel));
     }
-    pattern.draw_series(LineSeries::new(steps, ORANGE_700.stroke_width(2))).map_err(plot_err)?;
+    pattern
+        .draw_series(LineSeries::new(steps, ORANGE_700.stroke_width(2)))
+        .map_err(plot_err)?;
     Ok(())
 }
 
-fn draw_envelope<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, env: &ErrorEnvelope) -> Result<()> {
+fn draw_envelope<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    env: &ErrorEnvelope,
+) -> Result<()> {
     let depth_max = env.depth.last().copied().unwrap_or(1.0) + 0.5;
-    let ys = env.p05.iter().chain(&env.p95).copied().chain(env.examples.iter().flatten().map(|p| p.1));
+    let ys = env
+        .p05
+        .iter()
+        .chain(&env.p95)
+        .copied()
+        .chain(env.examples.iter().flatten().map(|p| p.1));
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("error e = y − y_d over {} trials", env.trials), (FAMILY, 16))
+        .caption(
+            format!("error e = y − y_d over {} trials", env.trials),
+            (FAMILY, 16),
+        )
         .margin(8)
         .x_label_area_size(34)
         .y_label_area_size(52)
@@ -194,14 +233,19 @@ fn draw_envelope<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, env: &ErrorE
     let palette = [GREEN, MAGENTA, CYAN, ORANGE_700, GREY_600, RED];
     for (i, ex) in env.examples.iter().enumerate() {
         let style = palette[i % palette.len()].mix(0.7).stroke_width(1);
-        let s = chart.draw_series(LineSeries::new(ex.iter().copied(), style)).map_err(plot_err)?;
+        let s = chart
+            .draw_series(LineSeries::new(ex.iter().copied(), style))
+            .map_err(plot_err)?;
         if i == 0 {
             s.label(format!("trials 0–{}", env.examples.len().saturating_sub(1)))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         }
     }
     chart
-        .draw_series(LineSeries::new(env.depth.iter().copied().zip(env.p50.iter().copied()), BLUE.stroke_width(2)))
+        .draw_series(LineSeries::new(
+            env.depth.iter().copied().zip(env.p50.iter().copied()),
+            BLUE.stroke_width(2),
+        ))
         .map_err(plot_err)?
         .label("median")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
@@ -216,8 +260,17 @@ fn draw_envelope<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, env: &ErrorE
     Ok(())
 }
 
-fn draw_histogram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, finals: &[f64], paper_max: Option<f64>) -> Result<()> {
-    let extent = finals.iter().fold(0.0f64, |m, e| m.max(e.abs())).max(paper_max.unwrap_or(0.0)).max(0.1) * 1.08;
+fn draw_histogram<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    finals: &[f64],
+    paper_max: Option<f64>,
+) -> Result<()> {
+    let extent = finals
+        .iter()
+        .fold(0.0f64, |m, e| m.max(e.abs()))
+        .max(paper_max.unwrap_or(0.0))
+        .max(0.1)
+        * 1.08;
     let bins = 41usize;
     let width = 2.0 * extent / bins as f64;
     let mut counts = vec![0u32; bins];
@@ -228,7 +281,14 @@ fn draw_histogram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, finals: &[f
     let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.15;
     let mean_abs = finals.iter().map(|e| e.abs()).sum::<f64>() / finals.len().max(1) as f64;
     let mut chart = ChartBuilder::on(area)
-        .caption(format!("targeting error e(L), {} trials, mean |e| {:.2} mm", finals.len(), mean_abs), (FAMILY, 16))
+        .caption(
+            format!(
+                "targeting error e(L), {} trials, mean |e| {:.2} mm",
+                finals.len(),
+                mean_abs
+            ),
+            (FAMILY, 16),
+        )
         .margin(8)
         .x_label_area_size(34)
         .y_label_area_size(52)
@@ -244,7 +304,10 @@ fn draw_histogram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, finals: &[f
     chart
         .draw_series(counts.iter().enumerate().map(|(k, c)| {
             let x0 = -extent + k as f64 * width;
-            Rectangle::new([(x0, 0.0), (x0 + width * 0.92, *c as f64)], BLUE.mix(0.6).filled())
+            Rectangle::new(
+                [(x0, 0.0), (x0 + width * 0.92, *c as f64)],
+                BLUE.mix(0.6).filled(),
+            )
         }))
         .map_err(plot_err)?
         .label("simulated")
@@ -252,11 +315,18 @@ fn draw_histogram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, finals: &[f
     if let Some(m) = paper_max {
         for x in [-m, m] {
             let s = chart
-                .draw_series(DashedLineSeries::new([(x, 0.0), (x, top)], 6, 4, RED.stroke_width(2)))
+                .draw_series(DashedLineSeries::new(
+                    [(x, 0.0), (x, top)],
+                    6,
+                    4,
+                    RED.stroke_width(2),
+                ))
                 .map_err(plot_err)?;
             if x > 0.0 {
                 s.label(format!("paper's max targeting error ±{m:.2} mm"))
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2))
+                    });
             }
         }
     }

@@ -43,12 +43,19 @@ pub const ENVELOPE_TRIALS: u64 = 400;
 /// sets, one row each. Returns the files written.
 pub fn bench_figures(dir: &Path, sets: &[BenchSet], report: &BenchReport) -> Result<Vec<PathBuf>> {
     ensure_font()?;
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create the directory", dir.display()))?;
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("{}: cannot create the directory", dir.display()))?;
     let mut written = Vec::new();
     let data: Vec<fig5::SetData> = sets
         .iter()
         .zip(&report.sets)
-        .map(|(set, result)| fig5::SetData::compute(set, result, ENVELOPE_TRIALS.min(report.trials_per_set.max(1))))
+        .map(|(set, result)| {
+            fig5::SetData::compute(
+                set,
+                result,
+                ENVELOPE_TRIALS.min(report.trials_per_set.max(1)),
+            )
+        })
         .collect();
     for d in &data {
         let path = dir.join(format!("{}.png", d.id));

@@ -27,8 +27,12 @@ pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
     out.push(path);
     if r.grid.axes.len() == 2 {
         let metrics: [(&str, &str, fn(&SetStats) -> f64); 2] = [
-            ("heatmap-error.png", "mean targeting error [mm]", |s| s.mean_abs_final_error_mm),
-            ("heatmap-rotations.png", "mean rotations", |s| s.mean_rotations),
+            ("heatmap-error.png", "mean targeting error [mm]", |s| {
+                s.mean_abs_final_error_mm
+            }),
+            ("heatmap-rotations.png", "mean rotations", |s| {
+                s.mean_rotations
+            }),
         ];
         for (file, label, f) in metrics {
             let path = dir.join(file);
@@ -46,11 +50,19 @@ pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
 
 fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepResult) -> Result<()> {
     let xs = padded(r.points.iter().map(|p| p.stats.mean_rotations), 1.0);
-    let ys = padded(r.points.iter().map(|p| p.stats.mean_abs_final_error_mm), 0.05);
+    let ys = padded(
+        r.points.iter().map(|p| p.stats.mean_abs_final_error_mm),
+        0.05,
+    );
     let names: Vec<&str> = r.grid.axes.iter().map(|a| a.name.as_str()).collect();
     let mut chart = ChartBuilder::on(area)
         .caption(
-            format!("trade-off over {} ({} trials per point, seed {})", names.join(" × "), r.trials, r.seed),
+            format!(
+                "trade-off over {} ({} trials per point, seed {})",
+                names.join(" × "),
+                r.trials,
+                r.seed
+            ),
             (FAMILY, 20),
         )
         .margin(14)
@@ -66,14 +78,25 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
         .draw()
         .map_err(plot_err)?;
     chart
-        .draw_series(r.points.iter().map(|p| Circle::new((p.stats.mean_rotations, p.stats.mean_abs_final_error_mm), 4, GREY_400.filled())))
+        .draw_series(r.points.iter().map(|p| {
+            Circle::new(
+                (p.stats.mean_rotations, p.stats.mean_abs_final_error_mm),
+                4,
+                GREY_400.filled(),
+            )
+        }))
         .map_err(plot_err)?
         .label("grid point")
         .legend(|(x, y)| Circle::new((x + 10, y), 4, GREY_400.filled()));
     let front: Vec<(f64, f64)> = r
         .pareto_front
         .iter()
-        .map(|&i| (r.points[i].stats.mean_rotations, r.points[i].stats.mean_abs_final_error_mm))
+        .map(|&i| {
+            (
+                r.points[i].stats.mean_rotations,
+                r.points[i].stats.mean_abs_final_error_mm,
+            )
+        })
         .collect();
     chart
         .draw_series(LineSeries::new(front.iter().copied(), RED.stroke_width(2)))
@@ -89,12 +112,19 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
         if !(label_all || p.pareto) {
             continue;
         }
-        let text = p.values.iter().map(|v| format!("{v}")).collect::<Vec<_>>().join(", ");
+        let text = p
+            .values
+            .iter()
+            .map(|v| format!("{v}"))
+            .collect::<Vec<_>>()
+            .join(", ");
         chart
             .draw_series(std::iter::once(Text::new(
                 text,
                 (p.stats.mean_rotations, p.stats.mean_abs_final_error_mm),
-                (FAMILY, 12).into_font().color(if p.pareto { &RED } else { &GREY_600 }),
+                (FAMILY, 12)
+                    .into_font()
+                    .color(if p.pareto { &RED } else { &GREY_600 }),
             )))
             .map_err(plot_err)?;
         let _ = i;
@@ -112,7 +142,13 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
 
 /// A blue → yellow colour map for t in [0, 1].
 fn colour(t: f64) -> RGBColor {
-    let stops = [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let stops = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
     let t = t.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
     let k = (t.floor() as usize).min(stops.len() - 2);
     let f = t - k as f64;
@@ -121,7 +157,12 @@ fn colour(t: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepResult, label: &str, f: fn(&SetStats) -> f64) -> Result<()> {
+fn draw_heatmap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    r: &SweepResult,
+    label: &str,
+    f: fn(&SetStats) -> f64,
+) -> Result<()> {
     let (ax, ay) = (&r.grid.axes[0], &r.grid.axes[1]);
     let (nx, ny) = (ax.values.len(), ay.values.len());
     let values: Vec<f64> = r.points.iter().map(|p| f(&p.stats)).collect();
@@ -130,7 +171,10 @@ fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepResu
     let span = (hi - lo).max(1e-12);
     let (plot, bar) = area.split_horizontally(area.dim_in_pixel().0 - 130);
     let mut chart = ChartBuilder::on(&plot)
-        .caption(format!("{label} ({} trials per cell)", r.trials), (FAMILY, 20))
+        .caption(
+            format!("{label} ({} trials per cell)", r.trials),
+            (FAMILY, 20),
+        )
         .margin(14)
         .x_label_area_size(48)
         .y_label_area_size(70)
@@ -145,25 +189,46 @@ fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepResu
         .y_desc(ay.key.as_str())
         .x_labels(nx.min(12))
         .y_labels(ny.min(12))
-        .x_label_formatter(&|x| xv.get(x.floor() as usize).map_or(String::new(), |v| format!("{v}")))
-        .y_label_formatter(&|y| yv.get(y.floor() as usize).map_or(String::new(), |v| format!("{v}")))
+        .x_label_formatter(&|x| {
+            xv.get(x.floor() as usize)
+                .map_or(String::new(), |v| format!("{v}"))
+        })
+        .y_label_formatter(&|y| {
+            yv.get(y.floor() as usize)
+                .map_or(String::new(), |v| format!("{v}"))
+        })
         .label_style((FAMILY, 13))
         .draw()
         .map_err(plot_err)?;
     // Point index = i * ny + j (first axis slowest).
     chart
-        .draw_series((0..nx).flat_map(|i| (0..ny).map(move |j| (i, j))).map(|(i, j)| {
-            let v = values[i * ny + j];
-            Rectangle::new([(i as f64, j as f64), (i as f64 + 1.0, j as f64 + 1.0)], colour((v - lo) / span).filled())
-        }))
+        .draw_series(
+            (0..nx)
+                .flat_map(|i| (0..ny).map(move |j| (i, j)))
+                .map(|(i, j)| {
+                    let v = values[i * ny + j];
+                    Rectangle::new(
+                        [(i as f64, j as f64), (i as f64 + 1.0, j as f64 + 1.0)],
+                        colour((v - lo) / span).filled(),
+                    )
+                }),
+        )
         .map_err(plot_err)?;
     if nx * ny <= 150 {
         chart
-            .draw_series((0..nx).flat_map(|i| (0..ny).map(move |j| (i, j))).map(|(i, j)| {
-                let v = values[i * ny + j];
-                let c = if (v - lo) / span > 0.6 { BLACK } else { WHITE };
-                Text::new(format!("{v:.2}"), (i as f64 + 0.2, j as f64 + 0.6), (FAMILY, 11).into_font().color(&c))
-            }))
+            .draw_series(
+                (0..nx)
+                    .flat_map(|i| (0..ny).map(move |j| (i, j)))
+                    .map(|(i, j)| {
+                        let v = values[i * ny + j];
+                        let c = if (v - lo) / span > 0.6 { BLACK } else { WHITE };
+                        Text::new(
+                            format!("{v:.2}"),
+                            (i as f64 + 0.2, j as f64 + 0.6),
+                            (FAMILY, 11).into_font().color(&c),
+                        )
+                    }),
+            )
             .map_err(plot_err)?;
     }
     let mut scale = ChartBuilder::on(&bar)
@@ -186,7 +251,10 @@ fn draw_heatmap<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepResu
         .draw_series((0..steps).map(|k| {
             let a = lo + span * k as f64 / steps as f64;
             let b = lo + span * (k + 1) as f64 / steps as f64;
-            Rectangle::new([(0.0, a), (1.0, b)], colour(k as f64 / steps as f64).filled())
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colour(k as f64 / steps as f64).filled(),
+            )
         }))
         .map_err(plot_err)?;
     Ok(())
@@ -199,10 +267,26 @@ pub fn compare_figure(dir: &Path, r: &CompareResult) -> Result<PathBuf> {
     {
         let root = BitMapBackend::new(&path, (1100, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
-        let xmax = r.rows.iter().map(|row| row.stats.mean_rotations).fold(1.0, f64::max) * 2.0;
-        let ymax = r.rows.iter().map(|row| row.stats.p95_targeting_error_mm).fold(0.1, f64::max) * 1.15;
+        let xmax = r
+            .rows
+            .iter()
+            .map(|row| row.stats.mean_rotations)
+            .fold(1.0, f64::max)
+            * 2.0;
+        let ymax = r
+            .rows
+            .iter()
+            .map(|row| row.stats.p95_targeting_error_mm)
+            .fold(0.1, f64::max)
+            * 1.15;
         let mut chart = ChartBuilder::on(&root)
-            .caption(format!("controllers on the same {} trials: {}", r.trials, r.scenario_name), (FAMILY, 18))
+            .caption(
+                format!(
+                    "controllers on the same {} trials: {}",
+                    r.trials, r.scenario_name
+                ),
+                (FAMILY, 18),
+            )
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(64)
@@ -217,12 +301,22 @@ pub fn compare_figure(dir: &Path, r: &CompareResult) -> Result<PathBuf> {
             .map_err(plot_err)?;
         for row in &r.rows {
             let x = row.stats.mean_rotations.max(0.5);
-            let (m, p) = (row.stats.mean_abs_final_error_mm, row.stats.p95_targeting_error_mm);
-            chart.draw_series(LineSeries::new([(x, m), (x, p)], BLUE.stroke_width(2))).map_err(plot_err)?;
-            chart.draw_series(std::iter::once(Circle::new((x, m), 6, BLUE.filled()))).map_err(plot_err)?;
+            let (m, p) = (
+                row.stats.mean_abs_final_error_mm,
+                row.stats.p95_targeting_error_mm,
+            );
+            chart
+                .draw_series(LineSeries::new([(x, m), (x, p)], BLUE.stroke_width(2)))
+                .map_err(plot_err)?;
+            chart
+                .draw_series(std::iter::once(Circle::new((x, m), 6, BLUE.filled())))
+                .map_err(plot_err)?;
             chart
                 .draw_series(std::iter::once(Text::new(
-                    format!("{} ({:.0} rad)", row.controller, row.stats.mean_total_rotation_rad),
+                    format!(
+                        "{} ({:.0} rad)",
+                        row.controller, row.stats.mean_total_rotation_rad
+                    ),
                     (x * 1.08, m),
                     (FAMILY, 13).into_font(),
                 )))
