@@ -298,6 +298,7 @@ fn draw_histogram<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc("e at the target depth [mm]")
         .y_desc("trials")
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .label_style((FAMILY, 13))
         .draw()
         .map_err(plot_err)?;
