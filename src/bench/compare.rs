@@ -236,22 +236,30 @@ fn depth_vs_time(rows: &[CompareRow]) -> (Option<String>, f64) {
         .count();
     let frac = better as f64 / n.max(1) as f64;
     let (ts, ds) = (&t.stats, &d.stats);
-    let verdict = if ds.mean_abs_final_error_mm < ts.mean_abs_final_error_mm
-        && ds.mean_abs_error_mm < ts.mean_abs_error_mm
-    {
+    // Paired difference of |targeting error| (time − depth) over the same trials, and its
+    // standard error: "beats" only when the mean difference exceeds two standard errors.
+    let diffs: Vec<f64> = (0..n)
+        .map(|i| t.targeting_errors_mm[i] - d.targeting_errors_mm[i])
+        .collect();
+    let nf = n.max(1) as f64;
+    let mean = diffs.iter().sum::<f64>() / nf;
+    let var = diffs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (nf - 1.0).max(1.0);
+    let se = (var / nf).sqrt();
+    let verdict = if mean > 2.0 * se {
         "the depth-based surface BEATS the time-based one"
-    } else if ds.mean_abs_final_error_mm < ts.mean_abs_final_error_mm
-        || ds.mean_abs_error_mm < ts.mean_abs_error_mm
-    {
-        "mixed: the depth-based surface wins on one error measure only"
+    } else if mean < -2.0 * se {
+        "the depth-based surface is WORSE than the time-based one"
     } else {
-        "the depth-based surface does NOT beat the time-based one"
+        "no significant difference between the depth- and time-based surfaces"
     };
     let text = format!(
-        "{verdict}: mean targeting error {:.3} vs {:.3} mm, mean |e| along the path {:.3} vs {:.3} mm, mean rotations \
-         {:.2} vs {:.2}; paired over the same trials the depth-based error is smaller in {:.1} % of trials ({} ties).",
+        "{verdict} on targeting error: mean {:.3} vs {:.3} mm (paired difference {:+.3} ± {:.3} mm, 2 standard errors \
+         decide); mean abs error along the path {:.3} vs {:.3} mm; mean rotations {:.2} vs {:.2}; the depth-based error \
+         is smaller in {:.1} % of the same trials ({} ties).",
         ds.mean_abs_final_error_mm,
         ts.mean_abs_final_error_mm,
+        mean,
+        2.0 * se,
         ds.mean_abs_error_mm,
         ts.mean_abs_error_mm,
         ds.mean_rotations,

@@ -44,13 +44,13 @@ impl Axis {
         let name = name.trim();
         let param = param::resolve(sc, name)?;
         let values = parse_values(range.trim()).map_err(|e| format!("`{spec}`: {e}"))?;
-        if param.integer {
-            if let Some(v) = values.iter().find(|v| v.fract() != 0.0) {
-                return Err(format!(
-                    "`{spec}`: `{}` takes whole numbers, got {v}",
-                    param.key
-                ));
-            }
+        if param.integer
+            && let Some(v) = values.iter().find(|v| v.fract() != 0.0)
+        {
+            return Err(format!(
+                "`{spec}`: `{}` takes whole numbers, got {v}",
+                param.key
+            ));
         }
         Ok(Self {
             name: name.to_string(),

@@ -13,6 +13,9 @@ use crate::bench::compare::CompareResult;
 use crate::bench::stats::SetStats;
 use crate::bench::sweep::SweepResult;
 
+/// A statistic drawn in a heat map.
+type Metric = fn(&SetStats) -> f64;
+
 /// Write `tradeoff.png` and, for 2-D grids, `heatmap-error.png` and `heatmap-rotations.png`.
 pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
     ensure_font()?;
@@ -26,7 +29,7 @@ pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
     }
     out.push(path);
     if r.grid.axes.len() == 2 {
-        let metrics: [(&str, &str, fn(&SetStats) -> f64); 2] = [
+        let metrics: [(&str, &str, Metric); 2] = [
             ("heatmap-error.png", "mean targeting error [mm]", |s| {
                 s.mean_abs_final_error_mm
             }),
@@ -178,7 +181,7 @@ fn draw_heatmap<DB: DrawingBackend>(
         .margin(14)
         .x_label_area_size(48)
         .y_label_area_size(70)
-        .build_cartesian_2d(0.0..nx as f64, 0.0..ny as f64)
+        .build_cartesian_2d(-0.5..nx as f64 - 0.5, -0.5..ny as f64 - 0.5)
         .map_err(plot_err)?;
     let xv = ax.values.clone();
     let yv = ay.values.clone();
@@ -189,14 +192,8 @@ fn draw_heatmap<DB: DrawingBackend>(
         .y_desc(ay.key.as_str())
         .x_labels(nx.min(12))
         .y_labels(ny.min(12))
-        .x_label_formatter(&|x| {
-            xv.get(x.floor() as usize)
-                .map_or(String::new(), |v| format!("{v}"))
-        })
-        .y_label_formatter(&|y| {
-            yv.get(y.floor() as usize)
-                .map_or(String::new(), |v| format!("{v}"))
-        })
+        .x_label_formatter(&|x| cell_label(&xv, *x))
+        .y_label_formatter(&|y| cell_label(&yv, *y))
         .label_style((FAMILY, 13))
         .draw()
         .map_err(plot_err)?;
@@ -208,7 +205,10 @@ fn draw_heatmap<DB: DrawingBackend>(
                 .map(|(i, j)| {
                     let v = values[i * ny + j];
                     Rectangle::new(
-                        [(i as f64, j as f64), (i as f64 + 1.0, j as f64 + 1.0)],
+                        [
+                            (i as f64 - 0.5, j as f64 - 0.5),
+                            (i as f64 + 0.5, j as f64 + 0.5),
+                        ],
                         colour((v - lo) / span).filled(),
                     )
                 }),
@@ -224,7 +224,7 @@ fn draw_heatmap<DB: DrawingBackend>(
                         let c = if (v - lo) / span > 0.6 { BLACK } else { WHITE };
                         Text::new(
                             format!("{v:.2}"),
-                            (i as f64 + 0.2, j as f64 + 0.6),
+                            (i as f64 - 0.3, j as f64 + 0.1),
                             (FAMILY, 11).into_font().color(&c),
                         )
                     }),
@@ -258,6 +258,17 @@ fn draw_heatmap<DB: DrawingBackend>(
         }))
         .map_err(plot_err)?;
     Ok(())
+}
+
+/// The grid value at an integer cell position (labels only at cell centres).
+fn cell_label(values: &[f64], x: f64) -> String {
+    let k = x.round();
+    if (x - k).abs() > 1e-6 || k < 0.0 {
+        return String::new();
+    }
+    values
+        .get(k as usize)
+        .map_or(String::new(), |v| format!("{v}"))
 }
 
 /// `compare.png`: every controller's mean targeting error against its mean rotations (log scale).
