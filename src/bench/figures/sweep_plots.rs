@@ -111,7 +111,7 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
         .map_err(plot_err)?;
     // Label the Pareto points (every point for small 1-D grids) with their parameter values.
     let label_all = r.grid.axes.len() == 1 && r.points.len() <= 25;
-    for (i, p) in r.points.iter().enumerate() {
+    for p in &r.points {
         if !(label_all || p.pareto) {
             continue;
         }
@@ -121,16 +121,16 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
             .map(|v| format!("{v}"))
             .collect::<Vec<_>>()
             .join(", ");
+        // Offset the label a few pixels up-right of its marker.
+        let at = (p.stats.mean_rotations, p.stats.mean_abs_final_error_mm);
+        let font = (FAMILY, 12)
+            .into_font()
+            .color(if p.pareto { &RED } else { &GREY_600 });
         chart
-            .draw_series(std::iter::once(Text::new(
-                text,
-                (p.stats.mean_rotations, p.stats.mean_abs_final_error_mm),
-                (FAMILY, 12)
-                    .into_font()
-                    .color(if p.pareto { &RED } else { &GREY_600 }),
-            )))
+            .draw_series(std::iter::once(
+                EmptyElement::at(at) + Text::new(text, (8, -16), font),
+            ))
             .map_err(plot_err)?;
-        let _ = i;
     }
     chart
         .configure_series_labels()
@@ -283,7 +283,7 @@ pub fn compare_figure(dir: &Path, r: &CompareResult) -> Result<PathBuf> {
             .iter()
             .map(|row| row.stats.mean_rotations)
             .fold(1.0, f64::max)
-            * 2.0;
+            * 6.0;
         let ymax = r
             .rows
             .iter()
@@ -310,8 +310,10 @@ pub fn compare_figure(dir: &Path, r: &CompareResult) -> Result<PathBuf> {
             .label_style((FAMILY, 14))
             .draw()
             .map_err(plot_err)?;
-        for row in &r.rows {
+        for (k, row) in r.rows.iter().enumerate() {
             let x = row.stats.mean_rotations.max(0.5);
+            // Alternate label heights so that neighbours (the two sliding rows) do not overlap.
+            let dy = if k % 2 == 0 { 0.03 } else { -0.03 } * ymax;
             let (m, p) = (
                 row.stats.mean_abs_final_error_mm,
                 row.stats.p95_targeting_error_mm,
@@ -328,7 +330,7 @@ pub fn compare_figure(dir: &Path, r: &CompareResult) -> Result<PathBuf> {
                         "{} ({:.0} rad)",
                         row.controller, row.stats.mean_total_rotation_rad
                     ),
-                    (x * 1.08, m),
+                    (x * 1.08, m + dy),
                     (FAMILY, 13).into_font(),
                 )))
                 .map_err(plot_err)?;
