@@ -167,13 +167,23 @@ fn run_compare_cmd(args: &BenchArgs, file: &str) -> Result<()> {
     }
     if let Some(dir) = &args.out {
         let mut files = output::write_compare(dir, &result)?;
-        #[cfg(feature = "figures")]
         if !args.no_figures {
-            files.push(crate::bench::figures::compare_figure(dir, &result)?);
+            files.extend(compare_figure(dir, &result)?);
         }
         for f in files {
             eprintln!("wrote {}", f.display());
         }
     }
     Ok(())
+}
+
+#[cfg(feature = "figures")]
+fn compare_figure(dir: &std::path::Path, result: &compare::CompareResult) -> Result<Vec<PathBuf>> {
+    Ok(vec![crate::bench::figures::compare_figure(dir, result)?])
+}
+
+#[cfg(not(feature = "figures"))]
+fn compare_figure(_: &std::path::Path, _: &compare::CompareResult) -> Result<Vec<PathBuf>> {
+    eprintln!("note: built without the `figures` feature: no PNG figures");
+    Ok(Vec::new())
 }

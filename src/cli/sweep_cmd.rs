@@ -104,13 +104,23 @@ pub fn run(args: SweepArgs) -> Result<()> {
     }
     if let Some(dir) = &args.out {
         let mut files = output::write_sweep(dir, &result)?;
-        #[cfg(feature = "figures")]
         if !args.no_figures {
-            files.extend(crate::bench::figures::sweep_figures(dir, &result)?);
+            files.extend(sweep_figures(dir, &result)?);
         }
         for f in files {
             eprintln!("wrote {}", f.display());
         }
     }
     Ok(())
+}
+
+#[cfg(feature = "figures")]
+fn sweep_figures(dir: &std::path::Path, result: &sweep::SweepResult) -> Result<Vec<PathBuf>> {
+    crate::bench::figures::sweep_figures(dir, result)
+}
+
+#[cfg(not(feature = "figures"))]
+fn sweep_figures(_: &std::path::Path, _: &sweep::SweepResult) -> Result<Vec<PathBuf>> {
+    eprintln!("note: built without the `figures` feature: no PNG figures");
+    Ok(Vec::new())
 }
