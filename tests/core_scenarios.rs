@@ -24,6 +24,22 @@ fn base() -> String {
     scenario::bundled("paper-set1").unwrap().to_string()
 }
 
+/// `text` with the first line assigning `key` replaced by `key = value`.
+fn set_key(text: &str, key: &str, value: &str) -> String {
+    let mut done = false;
+    text.lines()
+        .map(|line| {
+            if !done && line.trim_start().starts_with(&format!("{key} =")) {
+                done = true;
+                format!("{key} = {value}")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 fn refused(text: &str) -> String {
     match Scenario::from_toml(text, "bad.toml") {
         Ok(_) => panic!("accepted:\n{text}"),
@@ -39,14 +55,14 @@ fn unknown_key_is_named() {
 
 #[test]
 fn wrong_type_is_named() {
-    let msg = refused(&base().replace("speed = 2.0 ", "speed = \"fast\" "));
+    let msg = refused(&set_key(&base(), "speed", "\"fast\""));
     assert!(msg.contains("bad.toml") && msg.contains("speed"), "{msg}");
 }
 
 #[test]
 fn negative_and_zero_speed_give_the_range() {
     for v in ["-1.0", "0.0"] {
-        let msg = refused(&base().replace("speed = 2.0 ", &format!("speed = {v} ")));
+        let msg = refused(&set_key(&base(), "speed", v));
         assert!(
             msg.contains("insertion.speed") && msg.contains("(0, 50] mm/s"),
             "{msg}"
@@ -56,7 +72,7 @@ fn negative_and_zero_speed_give_the_range() {
 
 #[test]
 fn nan_is_refused() {
-    let msg = refused(&base().replace("noise = 0.05", "noise = nan"));
+    let msg = refused(&set_key(&base(), "noise", "nan"));
     assert!(
         msg.contains("sensing.noise") && msg.contains("NaN"),
         "{msg}"
@@ -94,7 +110,7 @@ fn missing_file_names_the_path() {
 fn cli_refuses_bad_scenarios_with_non_zero_exit() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("neg.toml");
-    std::fs::write(&path, base().replace("speed = 2.0 ", "speed = -2.0 ")).unwrap();
+    std::fs::write(&path, set_key(&base(), "speed", "-2.0")).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
         .args(["simulate", "--scenario"])
         .arg(&path)

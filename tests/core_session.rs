@@ -278,6 +278,8 @@ fn flip_budget_is_enforced_with_one_warning() {
 fn latency_delays_the_decisions() {
     let mut sc = ideal(paper_set1());
     sc.needle.rotation_speed = RotationSpeed::Instantaneous;
+    // No hold-off, so the first flip is decided by s reaching s_s, not by the hold-off ending.
+    sc.controller.holdoff = 0.0;
     let draw = TrialDraw::draw(&sc, 1, 0);
     let base = Session::new(&sc, &draw).run(&mut ());
     sc.sensing.latency = 0.5;
