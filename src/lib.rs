@@ -14,6 +14,8 @@ pub mod kinematics;
 pub mod montecarlo;
 pub mod scenario;
 pub mod scene;
+#[cfg(feature = "rerun-sink")]
+pub mod rerun_sink;
 pub mod sensing;
 pub mod session;
 pub mod tissue;

@@ -1,6 +1,8 @@
 //! The command line: `needlesteer [SUBCOMMAND]`. With no subcommand the interactive app opens.
 
 mod design_cmd;
+#[cfg(feature = "rerun-sink")]
+mod headless;
 mod progress;
 mod scenarios_cmd;
 mod simulate;
@@ -29,6 +31,9 @@ pub enum Command {
     Design(design_cmd::DesignArgs),
     /// List the bundled scenarios (or print one).
     Scenarios(scenarios_cmd::ScenariosArgs),
+    /// Stream one insertion to a Rerun viewer (--connect, --spawn) or recording (--save, --stdout).
+    #[cfg(feature = "rerun-sink")]
+    Headless(headless::HeadlessArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -38,6 +43,8 @@ pub fn main() -> ExitCode {
         Some(Command::Simulate(args)) => simulate::run(args),
         Some(Command::Design(args)) => design_cmd::run(args),
         Some(Command::Scenarios(args)) => scenarios_cmd::run(args),
+        #[cfg(feature = "rerun-sink")]
+        Some(Command::Headless(args)) => headless::run(args),
         None => {
             use clap::CommandFactory;
             let _ = Cli::command().print_help();

@@ -1,0 +1,210 @@
+//! `needlesteer headless`: run one insertion with no window and stream it to Rerun viewers
+//! (`--connect`, `--spawn`) and/or recordings (`--save`, `--stdout`).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use crate::rerun_sink::{self, DEFAULT_CONNECT_URL, Pacing, RunOutcome, RunSpec, SinkRequest, SpeedProfile};
+use crate::scenario;
+
+/// Arguments of `headless`.
+#[derive(Debug, Args)]
+pub struct HeadlessArgs {
+    /// Scenario file, or a bundled name (see `needlesteer scenarios`).
+    #[arg(long, short)]
+    pub scenario: String,
+    /// Stream over gRPC to a running Rerun viewer (default rerun+http://127.0.0.1:9876/proxy);
+    /// may be given more than once.
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = DEFAULT_CONNECT_URL)]
+    pub connect: Vec<String>,
+    /// Start a Rerun viewer (`rerun` on PATH) and stream to it.
+    #[arg(long)]
+    pub spawn: bool,
+    /// Port of the viewer started by --spawn (an existing viewer there is reused).
+    #[arg(long, default_value_t = 9876, requires = "spawn")]
+    pub port: u16,
+    /// Write the recording to this .rrd file (checked before the run starts).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub save: Option<PathBuf>,
+    /// Write the stream to standard output, e.g. `needlesteer headless … --stdout | rerun -`.
+    #[arg(long)]
+    pub stdout: bool,
+    /// Advance at wall-clock speed (the default when only viewers are given).
+    #[arg(long, conflicts_with = "fast")]
+    pub realtime: bool,
+    /// Run as fast as possible (the default with --save or --stdout).
+    #[arg(long)]
+    pub fast: bool,
+    /// With real-time pacing: simulated seconds per wall-clock second, in (0, 1000] (implies --realtime).
+    #[arg(long, value_name = "X", conflicts_with = "fast")]
+    pub speedup: Option<f64>,
+    /// Commanded insertion speed over time, `seconds:mm_per_s` pairs, e.g. "0:2,10:4,20:0.5";
+    /// replaces the scenario's [[insertion.schedule]].
+    #[arg(long, value_name = "T:V,…")]
+    pub speed_profile: Option<String>,
+    /// Run to the end even if a viewer cannot be reached; report what it missed.
+    #[arg(long)]
+    pub keep_going: bool,
+    /// Master seed (default: the scenario's monte_carlo.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Trial index under the seed (the same draws as trial N of `simulate`).
+    #[arg(long, default_value_t = 0)]
+    pub trial: u64,
+    /// Seconds to wait for a viewer to accept the connection, in (0, 60].
+    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    pub connect_timeout: f64,
+    /// Print benchmark figures: speed-up over real time, .rrd size per minute of insertion, peak memory.
+    #[arg(long)]
+    pub report: bool,
+}
+
+/// Run `headless`.
+pub fn run(args: HeadlessArgs) -> Result<()> {
+    let loaded = scenario::load(&args.scenario)?;
+    let mut sc = loaded.scenario.clone();
+    let mut text = loaded.source.clone();
+    if let Some(profile) = &args.speed_profile {
+        let profile = SpeedProfile::parse(profile).map_err(anyhow::Error::msg)?;
+        profile.apply_to(&mut sc).map_err(anyhow::Error::msg)?;
+        let found = scenario::violations(&sc);
+        if !found.is_empty() {
+            let lines: Vec<String> = found.iter().map(|v| format!("  `{}` {}", v.key, v.message)).collect();
+            bail!("--speed-profile makes {} invalid:\n{}", loaded.origin, lines.join("\n"));
+        }
+        // The recording describes the scenario that actually ran.
+        text = format!("# {} with --speed-profile \"{}\"\n{}", loaded.origin, args.speed_profile.as_deref().unwrap_or(""), sc.to_toml());
+    }
+    if !(args.connect_timeout > 0.0 && args.connect_timeout <= 60.0) {
+        bail!("--connect-timeout is {} s, allowed range (0, 60] s", args.connect_timeout);
+    }
+    let req = SinkRequest {
+        connect: args.connect.clone(),
+        spawn: args.spawn.then_some(args.port),
+        save: args.save.clone(),
+        stdout: args.stdout,
+        keep_going: args.keep_going,
+        connect_timeout: Duration::from_secs_f64(args.connect_timeout),
+        ..SinkRequest::default()
+    };
+    let pacing = match (args.fast, args.realtime, args.speedup) {
+        (_, _, Some(x)) if !(x.is_finite() && x > 0.0 && x <= 1000.0) => {
+            bail!("--speedup is {x}, allowed range (0, 1000] simulated seconds per second")
+        }
+        (true, _, _) => Pacing::AsFastAsPossible,
+        (false, _, Some(x)) => Pacing::Realtime { speedup: x },
+        (false, true, None) => Pacing::Realtime { speedup: 1.0 },
+        (false, false, None) if req.has_viewer() && !req.has_file() => Pacing::Realtime { speedup: 1.0 },
+        (false, false, None) => Pacing::AsFastAsPossible,
+    };
+    // Refuse bad paths and URLs before connecting anywhere.
+    rerun_sink::preflight(&req).map_err(anyhow::Error::msg)?;
+    let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
+    let pacing_text = match pacing {
+        Pacing::AsFastAsPossible => "as fast as possible".to_string(),
+        Pacing::Realtime { speedup } if speedup == 1.0 => "real time".to_string(),
+        Pacing::Realtime { speedup } => format!("{speedup}× real time"),
+    };
+    eprintln!("headless: {} ({}), seed {seed}, trial {}, {pacing_text}", sc.name, loaded.origin, args.trial);
+    let sinks = rerun_sink::open(&req).map_err(anyhow::Error::msg)?;
+    for v in &sinks.viewers {
+        match v.loss() {
+            Some(loss) => eprintln!("warning: {}: {loss}; running anyway (--keep-going)", v.label),
+            None => eprintln!("  streaming to {}", v.label),
+        }
+    }
+    let spec = RunSpec {
+        scenario: &sc,
+        scenario_text: &text,
+        origin: &loaded.origin,
+        seed,
+        trial: args.trial,
+        pacing,
+    };
+    let outcome = rerun_sink::run(&spec, sinks).map_err(anyhow::Error::msg)?;
+    print_outcome(&outcome, &args);
+    Ok(())
+}
+
+fn print_outcome(o: &RunOutcome, args: &HeadlessArgs) {
+    let m = &o.metrics;
+    let speedup = o.sim_time / o.wall_s.max(1e-9);
+    eprintln!(
+        "  simulated {:.2} s in {:.2} s ({speedup:.1}× real time): {} ticks, {} controller ticks, {} events",
+        o.sim_time, o.wall_s, o.ticks, o.controller_ticks, o.events
+    );
+    eprintln!(
+        "  {}: error {:+.3} mm, {} rotations, mean |e| {:.3} mm, max |e| {:.3} mm",
+        if m.reached { "target depth reached" } else { "timed out" },
+        m.final_error_mm,
+        m.rotations,
+        m.mean_abs_error_mm,
+        m.max_abs_error_mm
+    );
+    let size = args.save.as_ref().and_then(|p| std::fs::metadata(p).ok()).map(|md| md.len());
+    let minutes = o.sim_time / 60.0;
+    if let (Some(path), Some(bytes)) = (&args.save, size) {
+        eprintln!(
+            "  saved {} ({:.3} MB, {:.3} MB per minute of insertion)",
+            path.display(),
+            bytes as f64 / 1e6,
+            bytes as f64 / 1e6 / minutes.max(1e-9)
+        );
+    }
+    let mut viewer_trouble = false;
+    for v in &o.viewers {
+        match (&v.loss, v.noticed_at) {
+            (None, _) => eprintln!("  {}: {} messages delivered", v.label, v.handed_over),
+            (Some(loss), noticed) => {
+                viewer_trouble = true;
+                let when = match noticed {
+                    Some((t, d)) if v.handed_over > 0 => format!(" at t ≈ {t:.2} s ({d:.1} mm)"),
+                    _ => String::new(),
+                };
+                let copy = if o.files.is_empty() {
+                    "no complete copy was written (add --save FILE.rrd to keep one)".to_string()
+                } else {
+                    format!("the complete recording is in {}", o.files.join(" and "))
+                };
+                eprintln!(
+                    "warning: {} stopped receiving{when}: {loss}; it missed {} of {} messages; {copy}",
+                    v.label,
+                    v.missed,
+                    v.missed + v.handed_over
+                );
+            }
+        }
+    }
+    if let Err(e) = &o.flush
+        && !viewer_trouble
+    {
+        eprintln!("warning: not every sink confirmed the end of the stream: {e}");
+    }
+    if args.report {
+        let mut lines = vec![
+            format!("speed-up: {speedup:.1}× real time ({:.2} s simulated in {:.3} s wall)", o.sim_time, o.wall_s),
+            format!("ticks: {} ({} controller ticks), events: {}", o.ticks, o.controller_ticks, o.events),
+        ];
+        if let Some(bytes) = size {
+            lines.push(format!(
+                "rrd size: {bytes} bytes = {:.3} MB per minute of insertion",
+                bytes as f64 / 1e6 / minutes.max(1e-9)
+            ));
+        }
+        if let Some(kb) = peak_memory_kib() {
+            lines.push(format!("peak memory (VmHWM): {:.1} MiB", kb as f64 / 1024.0));
+        }
+        let text = lines.join("\n");
+        if args.stdout { eprintln!("{text}") } else { println!("{text}") }
+    }
+}
+
+/// Peak resident memory of this process (Linux `VmHWM`), KiB.
+fn peak_memory_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}

@@ -1,0 +1,240 @@
+//! Runs one session and streams it: the session advances from one tracker tick to the next
+//! (exactly the steps of `Session::run`), and after each step the scene snapshot is built and
+//! logged, the events of the step are logged, the viewers' health is checked and the pacer
+//! holds the run to wall-clock time if asked. Units: mm, s, rad.
+
+use std::time::{Duration, Instant};
+
+use rerun::components::TextLogLevel;
+use rerun::{AnyValues, RecordingStreamBuilder};
+
+use super::blueprint::send_default_layout;
+use super::pacing::{Pacer, Pacing};
+use super::scene_log::SceneLogger;
+use super::setup::OpenSinks;
+use super::viewer_sink::ViewerLoss;
+use crate::scenario::Scenario;
+use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
+use crate::session::{Event, Observer, Session, Tick, TrialDraw, TrialMetrics};
+
+/// The application id of needlesteer recordings (the viewer keys layouts by it).
+pub const APPLICATION_ID: &str = "needlesteer";
+/// How long the end of a run waits for the sinks to take the last data.
+pub const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// One headless run.
+#[derive(Debug, Clone)]
+pub struct RunSpec<'a> {
+    /// The effective scenario (a speed profile already applied).
+    pub scenario: &'a Scenario,
+    /// Its TOML text, logged as the recording's `scenario` document.
+    pub scenario_text: &'a str,
+    /// Where the scenario came from (a path or `bundled:<name>`).
+    pub origin: &'a str,
+    /// Master seed.
+    pub seed: u64,
+    /// Trial index under that seed.
+    pub trial: u64,
+    /// Wall-clock pacing.
+    pub pacing: Pacing,
+}
+
+/// What happened to one viewer.
+#[derive(Debug, Clone)]
+pub struct ViewerReport {
+    /// Which viewer.
+    pub label: String,
+    /// Messages handed to its connection.
+    pub handed_over: u64,
+    /// Messages it missed.
+    pub missed: u64,
+    /// Why it stopped receiving, if it did.
+    pub loss: Option<ViewerLoss>,
+    /// Simulated time (s) and depth (mm) at which the run noticed the loss.
+    pub noticed_at: Option<(f64, f64)>,
+}
+
+/// The result of a headless run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The trial's metrics.
+    pub metrics: TrialMetrics,
+    /// Simulated duration, s.
+    pub sim_time: f64,
+    /// Wall-clock time from opening the stream to closing every sink, s.
+    pub wall_s: f64,
+    /// Tracker ticks.
+    pub ticks: u64,
+    /// Ticks at which the controller evaluated s (= samples of `plots/sliding_surface`).
+    pub controller_ticks: u64,
+    /// Session events logged.
+    pub events: u64,
+    /// The final flush of all sinks: `Err` says which did not take everything.
+    pub flush: Result<(), String>,
+    /// Per viewer.
+    pub viewers: Vec<ViewerReport>,
+    /// Complete copies written (file paths or `standard output`).
+    pub files: Vec<String>,
+}
+
+/// Collects a step's ticks and events for logging after the step.
+#[derive(Default)]
+struct StepLog {
+    ticks: Vec<Tick>,
+    events: Vec<Event>,
+}
+
+impl Observer for StepLog {
+    fn on_tick(&mut self, tick: &Tick) {
+        self.ticks.push(*tick);
+    }
+    fn on_event(&mut self, event: &Event) {
+        self.events.push(event.clone());
+    }
+}
+
+/// The next instant after `t` (s) at which the session can emit a tick: a tracker clock slot
+/// `k·period` or a delivery `k·period + latency`, computed exactly as the session does.
+pub fn next_tick_time(t: f64, period: f64, latency: f64) -> f64 {
+    let after = |offset: f64| {
+        let mut k = ((t - offset) / period).floor().max(0.0) as u64;
+        while k as f64 * period + offset <= t {
+            k += 1;
+        }
+        k as f64 * period + offset
+    };
+    if latency > 0.0 { after(0.0).min(after(latency)) } else { after(0.0) }
+}
+
+/// Run trial `spec.trial` of the scenario, logging into `sinks`. Fails only if the recording
+/// stream cannot be created or written (never because a viewer went away).
+pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
+    let sc = spec.scenario;
+    let started = Instant::now();
+    let OpenSinks { sinks, viewers, files } = sinks;
+    let rec = RecordingStreamBuilder::new(APPLICATION_ID)
+        .enabled(true)
+        .recording_name(format!("{} · seed {} trial {}", sc.name, spec.seed, spec.trial))
+        .set_sinks(sinks)
+        .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
+    let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
+
+    let scene = SceneStatic::from_scenario(sc);
+    send_default_layout(&rec, APPLICATION_ID, &scene).map_err(fail)?;
+    rec.send_property(
+        "needlesteer",
+        &AnyValues::default()
+            .with_component::<rerun::components::Text>("scenario", [sc.name.as_str()])
+            .with_component::<rerun::components::Text>("origin", [spec.origin])
+            .with_component::<rerun::components::Text>("seed", [spec.seed.to_string()])
+            .with_component::<rerun::components::Text>("trial", [spec.trial.to_string()])
+            .with_component::<rerun::components::Text>("version", [env!("CARGO_PKG_VERSION")]),
+    )
+    .map_err(fail)?;
+    let mut logger = SceneLogger::new(rec.clone());
+    logger.log_static(&scene, spec.scenario_text).map_err(fail)?;
+
+    let mut session = Session::new(sc, &TrialDraw::draw(sc, spec.seed, spec.trial));
+    let period = session.sensor_period();
+    let latency = sc.sensing.latency;
+    let mut path = PathRecorder::new();
+    let mut step = StepLog::default();
+    let mut noticed: Vec<Option<(f64, f64)>> = vec![None; viewers.len()];
+    let (mut ticks, mut controller_ticks, mut events) = (0u64, 0u64, 0u64);
+
+    logger.log_snapshot(&SceneSnapshot::build(&scene, &session, &path.points), false).map_err(fail)?;
+    let pacer = Pacer::start(spec.pacing);
+    while !session.is_finished() {
+        let before = session.time();
+        let stop = next_tick_time(before, period, latency);
+        session.advance_to(stop, &mut (&mut path, &mut step));
+        if session.time() <= before && !session.is_finished() {
+            return Err(format!("internal error: the session did not advance past t = {before} s"));
+        }
+        for event in step.events.drain(..) {
+            logger.log_event(&event).map_err(fail)?;
+            events += 1;
+        }
+        // The exact end point (and any instant a step ends between ticks) joins the path.
+        path.push_session(&session);
+        let now = session.time();
+        let snap = SceneSnapshot::build(&scene, &session, &path.points);
+        let mut ticked_now = false;
+        for tick in step.ticks.drain(..) {
+            ticks += 1;
+            controller_ticks += u64::from(tick.surface.is_some());
+            if tick.time == now {
+                ticked_now = true;
+            } else {
+                // A tick before the end of the step (only the t = 0 clock slot, which the
+                // first step covers): its values are the session's own record of that instant.
+                logger.log_tick(&tick, snap.controller.switching_threshold).map_err(fail)?;
+            }
+        }
+        logger.log_snapshot(&snap, ticked_now).map_err(fail)?;
+        for (i, v) in viewers.iter().enumerate() {
+            if noticed[i].is_none()
+                && let Some(loss) = v.loss()
+            {
+                noticed[i] = Some((now, snap.depth));
+                let rest = if files.is_empty() { String::new() } else { format!("; the rest is only in {}", files.join(" and ")) };
+                logger
+                    .note(now, snap.depth, TextLogLevel::WARN, format!("{now:7.2} s  {:6.1} mm  {} lost: {loss}{rest}", snap.depth, v.label))
+                    .map_err(fail)?;
+            }
+        }
+        pacer.wait_for(now);
+    }
+    let metrics = session.metrics();
+    let end = session.tip_position();
+    logger.log_summary(&metrics, session.time(), end.z).map_err(fail)?;
+
+    let flush = rec.flush_with_timeout(FLUSH_TIMEOUT).map_err(|e| e.to_string());
+    drop(logger);
+    drop(rec);
+    let viewers = viewers
+        .iter()
+        .zip(noticed)
+        .map(|(v, noticed_at)| ViewerReport {
+            label: v.label.clone(),
+            handed_over: v.stats.handed_over(),
+            missed: v.stats.missed(),
+            loss: v.loss(),
+            noticed_at,
+        })
+        .collect();
+    Ok(RunOutcome {
+        sim_time: session.time(),
+        wall_s: started.elapsed().as_secs_f64(),
+        metrics,
+        ticks,
+        controller_ticks,
+        events,
+        flush,
+        viewers,
+        files,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn next_tick_time_hits_clock_slots_and_deliveries_exactly() {
+        let p = 1.0 / 20.0;
+        assert_eq!(next_tick_time(0.0, p, 0.0), p);
+        assert_eq!(next_tick_time(p, p, 0.0), 2.0 * p);
+        assert_eq!(next_tick_time(0.5 * p, p, 0.0), p);
+        for k in 0..10_000u64 {
+            let t = k as f64 * p;
+            assert_eq!(next_tick_time(t, p, 0.0), (k + 1) as f64 * p);
+        }
+        let l = 0.08;
+        assert_eq!(next_tick_time(0.0, p, l), p);
+        assert_eq!(next_tick_time(p, p, l), l);
+        assert_eq!(next_tick_time(l, p, l), 2.0 * p);
+        assert_eq!(next_tick_time(2.0 * p, p, l), p + l);
+        assert_eq!(next_tick_time(p + l, p, l), 3.0 * p);
+    }
+}

@@ -1,0 +1,108 @@
+//! Entity paths and timeline names of a needlesteer recording: one place, so the logger, the
+//! blueprint, the docs and the tests agree.
+
+/// Timeline of simulated time (a duration timeline, s).
+pub const TIMELINE_TIME: &str = "time";
+/// Timeline of insertion depth (a sequence timeline in integer micrometres).
+pub const TIMELINE_DEPTH: &str = "depth";
+
+/// Root of the 3D scene; carries the view coordinates (x forward/out of plane, y up, z right).
+pub const WORLD: &str = "world";
+/// Prefix of the tissue layer boxes: `world/tissue/<layer>`.
+pub const TISSUE: &str = "world/tissue";
+/// The target point (with a label).
+pub const TARGET: &str = "world/target";
+/// The desired straight path from the entry point to the target.
+pub const DESIRED_PATH: &str = "world/desired_path";
+/// The needle path: one new segment per tick.
+pub const NEEDLE_PATH: &str = "world/needle/path";
+/// The needle tip: its pose (translation + frame) and arrows for the bevel side and tangent.
+pub const NEEDLE_TIP: &str = "world/needle/tip";
+/// The transverse ultrasound imaging plane at the tip depth.
+pub const ULTRASOUND: &str = "world/ultrasound";
+
+/// Sliding surface s, mm.
+pub const PLOT_SURFACE: &str = "plots/sliding_surface";
+/// +s_s, mm.
+pub const PLOT_THRESHOLD_UPPER: &str = "plots/switching_threshold/upper";
+/// −s_s, mm.
+pub const PLOT_THRESHOLD_LOWER: &str = "plots/switching_threshold/lower";
+/// True deflection error e = y − y_d, mm.
+pub const PLOT_ERROR_TRUE: &str = "plots/deflection_error/truth";
+/// Measured deflection error (last accepted tracker reading − y_d), mm.
+pub const PLOT_ERROR_MEASURED: &str = "plots/deflection_error/measured";
+/// Tip angle θ, rad.
+pub const PLOT_TIP_ANGLE: &str = "plots/tip_angle";
+/// Commanded insertion speed, mm/s.
+pub const PLOT_SPEED: &str = "plots/insertion_speed";
+/// Bevel side, ±1.
+pub const PLOT_BEVEL: &str = "plots/bevel";
+/// Out-of-plane tip position x, mm.
+pub const PLOT_OUT_OF_PLANE: &str = "plots/out_of_plane";
+
+/// Text log of flips, dropouts, warnings and the final metrics.
+pub const EVENTS: &str = "events";
+/// The scenario's TOML text (static).
+pub const SCENARIO: &str = "scenario";
+/// The summary metrics of the run (static, markdown).
+pub const SUMMARY: &str = "summary";
+
+/// Every time-series entity, in the order of the plots.
+pub const PLOTS: [&str; 9] = [
+    PLOT_SURFACE,
+    PLOT_THRESHOLD_UPPER,
+    PLOT_THRESHOLD_LOWER,
+    PLOT_ERROR_TRUE,
+    PLOT_ERROR_MEASURED,
+    PLOT_TIP_ANGLE,
+    PLOT_SPEED,
+    PLOT_BEVEL,
+    PLOT_OUT_OF_PLANE,
+];
+
+/// The entity path part for a tissue layer name: lower case ASCII letters, digits and `_`
+/// (so `gelatin 15 %` becomes `gelatin_15`), never empty (`layer_<index>` instead).
+pub fn layer_part(name: &str, index: usize) -> String {
+    let mut out = String::with_capacity(name.len());
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.is_empty() && !out.ends_with('_') {
+            out.push('_');
+        }
+    }
+    while out.ends_with('_') {
+        out.pop();
+    }
+    if out.is_empty() { format!("layer_{index}") } else { out }
+}
+
+/// The entity path of tissue layer `index` named `name`: `world/tissue/<part>`.
+pub fn layer_entity(name: &str, index: usize) -> String {
+    format!("{TISSUE}/{}", layer_part(name, index))
+}
+
+/// Every entity path a recording of `layer_names` holds (tissue layers first).
+pub fn all_entities(layer_names: &[String]) -> Vec<String> {
+    let mut v: Vec<String> = layer_names.iter().enumerate().map(|(i, n)| layer_entity(n, i)).collect();
+    v.extend(
+        [WORLD, TARGET, DESIRED_PATH, NEEDLE_PATH, NEEDLE_TIP, ULTRASOUND, EVENTS, SCENARIO, SUMMARY]
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    v.extend(PLOTS.iter().map(|s| s.to_string()));
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layer_names_become_clean_path_parts() {
+        assert_eq!(layer_part("gelatin 15 %", 0), "gelatin_15");
+        assert_eq!(layer_part("Pork (biological)", 1), "pork_biological");
+        assert_eq!(layer_part("%%", 2), "layer_2");
+        assert_eq!(layer_entity("gelatin 20 %", 1), "world/tissue/gelatin_20");
+    }
+}

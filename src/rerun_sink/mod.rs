@@ -1,0 +1,19 @@
+//! Headless streaming of a live session to a Rerun viewer (feature `rerun-sink`): connect to a
+//! running viewer, spawn one, save an .rrd file or write the stream to standard output, all
+//! from the same [`crate::scene::SceneSnapshot`] the GPU renderer draws. Sits on top of the
+//! core and only reads its state. Units: mm, s, rad.
+
+mod blueprint;
+mod drive;
+pub mod entities;
+mod pacing;
+mod scene_log;
+mod setup;
+mod viewer_sink;
+
+pub use blueprint::send_default_layout;
+pub use drive::{APPLICATION_ID, FLUSH_TIMEOUT, RunOutcome, RunSpec, ViewerReport, next_tick_time, run};
+pub use pacing::{MAX_SPEED_MM_S, Pacer, Pacing, SpeedProfile};
+pub use scene_log::{SceneLogger, depth_um, event_depth};
+pub use setup::{DEFAULT_CONNECT_URL, OpenSinks, SinkRequest, ViewerHandle, check_writable, open, preflight};
+pub use viewer_sink::{STALL_TIMEOUT, ViewerLoss, ViewerSink, ViewerStats};

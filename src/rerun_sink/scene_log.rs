@@ -1,0 +1,315 @@
+//! Logs a session to a Rerun recording from the renderer-agnostic [`SceneSnapshot`]: the static
+//! scene once, then per tracker tick the tip pose, the new path segment, the ultrasound plane and
+//! the controller's time series, and every event as a text-log line. Lengths in mm, time in s,
+//! angles in rad.
+
+use rerun::components::{FillMode, InterpolationMode, MediaType, TextLogLevel};
+use rerun::{
+    AnyValues, Arrows3D, Boxes3D, Color, LineStrips3D, Points3D, RecordingStream, RecordingStreamResult, Scalars,
+    SeriesLines, SeriesPoints, TextDocument, TextLog, Transform3D, ViewCoordinates,
+};
+
+use super::entities as e;
+use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::{Event, Tick, TrialMetrics};
+
+/// Length of the bevel arrow drawn at the tip, mm.
+const BEVEL_ARROW_MM: f32 = 4.0;
+/// Length of the tangent arrow drawn at the tip, mm.
+const TANGENT_ARROW_MM: f32 = 6.0;
+/// Half thickness of the ultrasound plane box, mm.
+const ULTRASOUND_HALF_THICKNESS_MM: f32 = 0.05;
+
+const MODE1: Color = Color::from_rgb(255, 140, 40);
+const MODE2: Color = Color::from_rgb(40, 170, 255);
+const TARGET: Color = Color::from_rgb(230, 40, 60);
+const DESIRED: Color = Color::from_rgb(60, 200, 90);
+const THRESHOLD: Color = Color::from_rgb(150, 150, 150);
+const ULTRASOUND: Color = Color::from_unmultiplied_rgba(120, 200, 255, 70);
+
+/// Colour of a bevel side: mode 1 (k > 0) orange, mode 2 blue.
+fn bevel_color(bevel: f32) -> Color {
+    if bevel >= 0.0 { MODE1 } else { MODE2 }
+}
+
+/// The scene's linear RGBA tint as an sRGB colour.
+fn srgb(tint: [f32; 4]) -> Color {
+    let enc = |c: f32| {
+        let c = c.clamp(0.0, 1.0);
+        let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+        (s * 255.0).round() as u8
+    };
+    Color::from_unmultiplied_rgba(enc(tint[0]), enc(tint[1]), enc(tint[2]), (tint[3].clamp(0.0, 1.0) * 255.0).round() as u8)
+}
+
+fn v3(p: glam::DVec3) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
+}
+
+/// Depth on the `depth` timeline: integer micrometres.
+pub fn depth_um(depth_mm: f64) -> i64 {
+    (depth_mm * 1000.0).round() as i64
+}
+
+/// Depth of an event, mm.
+pub fn event_depth(event: &Event) -> f64 {
+    match event {
+        Event::SensingStarted { depth, .. }
+        | Event::LayerEntered { depth, .. }
+        | Event::FlipStarted { depth, .. }
+        | Event::FlipFinished { depth, .. }
+        | Event::FlipAdvised { depth, .. }
+        | Event::Dropout { depth, .. }
+        | Event::OutlierRejected { depth, .. }
+        | Event::Warning { depth, .. }
+        | Event::TargetReached { depth, .. } => *depth,
+    }
+}
+
+/// Writes one session into a recording stream. Only reads the snapshot.
+pub struct SceneLogger {
+    rec: RecordingStream,
+    /// Path points already sent; the next segment starts at the last of them.
+    sent_path: usize,
+}
+
+/// The time-series values of one tracker tick.
+struct Series {
+    surface: Option<f64>,
+    threshold: Option<f64>,
+    error_true: f64,
+    error_measured: Option<f64>,
+    theta: f64,
+    speed: f64,
+    bevel: i8,
+    out_of_plane: f64,
+}
+
+impl SceneLogger {
+    /// A logger writing into `rec`.
+    pub fn new(rec: RecordingStream) -> Self {
+        Self { rec, sent_path: 0 }
+    }
+
+    /// The recording stream.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    fn at(&self, time: f64, depth: f64) {
+        self.rec.set_duration_secs(e::TIMELINE_TIME, time);
+        self.rec.set_time_sequence(e::TIMELINE_DEPTH, depth_um(depth));
+    }
+
+    /// Log everything that does not change during the run: view coordinates, tissue, target,
+    /// desired path, the tip's arrows and the ultrasound plane (moved by a transform per tick),
+    /// series styles, and the scenario text.
+    pub fn log_static(&mut self, scene: &SceneStatic, scenario_toml: &str) -> RecordingStreamResult<()> {
+        let rec = &self.rec;
+        // x out of plane (into the screen), y deflection up, z depth to the right: right-handed.
+        rec.log_static(e::WORLD, &ViewCoordinates::FUR())?;
+        let h = scene.half_extent as f32;
+        for (i, layer) in scene.layers.iter().enumerate() {
+            let half_len = ((layer.end - layer.start) / 2.0) as f32;
+            let mid = ((layer.end + layer.start) / 2.0) as f32;
+            rec.log_static(
+                e::layer_entity(&layer.name, i),
+                &Boxes3D::from_centers_and_half_sizes([(0.0, 0.0, mid)], [(h, h, half_len)])
+                    .with_colors([srgb(layer.tint)])
+                    .with_fill_mode(FillMode::Solid)
+                    .with_labels([format!("{} (k × {:.2})", layer.name, layer.curvature_scale)]),
+            )?;
+        }
+        let t = scene.target;
+        rec.log_static(
+            e::TARGET,
+            &Points3D::new([v3(t)])
+                .with_radii([scene.target_radius as f32])
+                .with_colors([TARGET])
+                .with_labels([format!("target: y_d = {:+.1} mm at {:.0} mm", t.y, t.z)]),
+        )?;
+        rec.log_static(
+            e::DESIRED_PATH,
+            &LineStrips3D::new([[v3(scene.desired_path[0]), v3(scene.desired_path[1])]])
+                .with_colors([DESIRED])
+                .with_radii([0.15])
+                .with_labels(["desired path"]),
+        )?;
+        // In the tip's own frame (columns x_b, y_b = bevel side, z_b = tangent), moved per tick.
+        rec.log_static(
+            e::NEEDLE_TIP,
+            &Arrows3D::from_vectors([[0.0, BEVEL_ARROW_MM, 0.0], [0.0, 0.0, TANGENT_ARROW_MM]])
+                .with_colors([MODE1, Color::from_rgb(220, 220, 220)])
+                .with_radii([0.25, 0.15])
+                .with_labels(["bevel", "tip"]),
+        )?;
+        let u = scene.ultrasound_half_size as f32;
+        rec.log_static(
+            e::ULTRASOUND,
+            &Boxes3D::from_half_sizes([(u, u, ULTRASOUND_HALF_THICKNESS_MM)])
+                .with_colors([ULTRASOUND])
+                .with_fill_mode(FillMode::Solid)
+                .with_labels(["ultrasound plane"]),
+        )?;
+
+        let line = |name: &str, color: Color| SeriesLines::new().with_names([name]).with_colors([color]).with_widths([1.5]);
+        rec.log_static(e::PLOT_SURFACE, &line("s (mm)", MODE1))?;
+        rec.log_static(e::PLOT_THRESHOLD_UPPER, &line("+s_s (mm)", THRESHOLD))?;
+        rec.log_static(e::PLOT_THRESHOLD_LOWER, &line("−s_s (mm)", THRESHOLD))?;
+        rec.log_static(e::PLOT_ERROR_TRUE, &line("e true (mm)", TARGET))?;
+        rec.log_static(
+            e::PLOT_ERROR_MEASURED,
+            &SeriesPoints::new().with_names(["e measured (mm)"]).with_colors([MODE2]).with_marker_sizes([1.5]),
+        )?;
+        rec.log_static(e::PLOT_TIP_ANGLE, &line("θ (rad)", DESIRED))?;
+        rec.log_static(e::PLOT_SPEED, &line("v (mm/s)", Color::from_rgb(200, 200, 80)))?;
+        rec.log_static(e::PLOT_BEVEL, &line("bevel (±1)", MODE1).with_interpolation_mode(InterpolationMode::StepAfter))?;
+        rec.log_static(e::PLOT_OUT_OF_PLANE, &line("x (mm)", MODE2))?;
+
+        rec.log_static(
+            e::SCENARIO,
+            &TextDocument::new(format!("# {}\n\n```toml\n{}\n```\n", scene.title, scenario_toml.trim_end()))
+                .with_media_type(MediaType::markdown()),
+        )?;
+        Ok(())
+    }
+
+    /// Log the snapshot at its instant. `ticked`: a tracker tick happened at this instant, so
+    /// the time series get a sample (s only where the controller ran). The path sends only the
+    /// points added since the last call.
+    pub fn log_snapshot(&mut self, snap: &SceneSnapshot<'_>, ticked: bool) -> RecordingStreamResult<()> {
+        self.at(snap.time, snap.depth);
+        let rec = &self.rec;
+        let tip = &snap.tip;
+        rec.log(
+            e::NEEDLE_TIP,
+            &Transform3D::from_translation_mat3x3(v3(tip.position), tip.frame.as_mat3()),
+        )?;
+        rec.log(e::ULTRASOUND, &Transform3D::from_translation(v3(snap.ultrasound_center)))?;
+        let start = self.sent_path.saturating_sub(1);
+        if snap.path.len() >= start + 2 {
+            let new = &snap.path[start..];
+            let bevel = new.last().map_or(1.0, |p| p.bevel);
+            rec.log(
+                e::NEEDLE_PATH,
+                &LineStrips3D::new([new.iter().map(|p| v3(p.position))])
+                    .with_colors([bevel_color(bevel)])
+                    .with_radii([snap.scene.needle_radius as f32]),
+            )?;
+            self.sent_path = snap.path.len();
+        }
+        if !ticked {
+            return Ok(());
+        }
+        let c = &snap.controller;
+        self.log_series(&Series {
+            surface: c.surface,
+            threshold: c.switching_threshold,
+            error_true: c.error_true,
+            error_measured: c.error_measured,
+            theta: c.theta,
+            speed: c.speed,
+            bevel: tip.bevel,
+            out_of_plane: tip.position.x,
+        })
+    }
+
+    /// Log the time series of a tick that a step passed over (the session's record of that
+    /// instant), with the controller's threshold `switching_threshold` (s_s, mm).
+    pub fn log_tick(&mut self, tick: &Tick, switching_threshold: Option<f64>) -> RecordingStreamResult<()> {
+        self.at(tick.time, tick.depth());
+        self.log_series(&Series {
+            surface: tick.surface,
+            threshold: switching_threshold,
+            error_true: tick.error,
+            error_measured: tick.measured.map(|m| tick.error + (m - tick.position.y)),
+            theta: tick.theta,
+            speed: tick.speed,
+            bevel: tick.bevel,
+            out_of_plane: tick.position.x,
+        })
+    }
+
+    fn log_series(&self, v: &Series) -> RecordingStreamResult<()> {
+        let rec = &self.rec;
+        if let Some(s) = v.surface {
+            rec.log(e::PLOT_SURFACE, &Scalars::single(s))?;
+            if let Some(ss) = v.threshold {
+                rec.log(e::PLOT_THRESHOLD_UPPER, &Scalars::single(ss))?;
+                rec.log(e::PLOT_THRESHOLD_LOWER, &Scalars::single(-ss))?;
+            }
+        }
+        rec.log(e::PLOT_ERROR_TRUE, &Scalars::single(v.error_true))?;
+        if let Some(m) = v.error_measured {
+            rec.log(e::PLOT_ERROR_MEASURED, &Scalars::single(m))?;
+        }
+        rec.log(e::PLOT_TIP_ANGLE, &Scalars::single(v.theta))?;
+        rec.log(e::PLOT_SPEED, &Scalars::single(v.speed))?;
+        rec.log(e::PLOT_BEVEL, &Scalars::single(f64::from(v.bevel)))?;
+        rec.log(e::PLOT_OUT_OF_PLANE, &Scalars::single(v.out_of_plane))?;
+        Ok(())
+    }
+
+    /// Log one session event as a line of the `events` text log, at the event's own instant.
+    pub fn log_event(&mut self, event: &Event) -> RecordingStreamResult<()> {
+        let level = match event {
+            Event::Warning { .. } => TextLogLevel::WARN,
+            Event::Dropout { .. } | Event::OutlierRejected { .. } => TextLogLevel::DEBUG,
+            _ => TextLogLevel::INFO,
+        };
+        self.note(event.time(), event_depth(event), level, event.describe())
+    }
+
+    /// Log a line of text of the given level (`TextLogLevel::…`) into `events` at (time s, depth mm).
+    pub fn note(&mut self, time: f64, depth: f64, level: &str, text: String) -> RecordingStreamResult<()> {
+        self.at(time, depth);
+        self.rec.log(e::EVENTS, &TextLog::new(text).with_level(level))
+    }
+
+    /// Log the final metrics: a line in `events`, the static `summary` document and a
+    /// `metrics` recording property.
+    pub fn log_summary(&mut self, m: &TrialMetrics, time: f64, depth: f64) -> RecordingStreamResult<()> {
+        let flips: Vec<String> = m.flip_depths_mm.iter().map(|d| format!("{d:.1}")).collect();
+        self.note(
+            time,
+            depth,
+            TextLogLevel::INFO,
+            format!(
+                "{time:7.2} s  {depth:6.1} mm  final: error {:+.3} mm, {} rotations, mean |e| {:.3} mm, RMSE {:.3} mm, max |e| {:.3} mm",
+                m.final_error_mm, m.rotations, m.mean_abs_error_mm, m.rmse_mm, m.max_abs_error_mm
+            ),
+        )?;
+        let rows = [
+            ("reached the target depth", if m.reached { "yes".to_string() } else { "no (timed out)".to_string() }),
+            ("targeting error y − y_d", format!("{:+.3} mm", m.final_error_mm)),
+            ("out of plane at the target", format!("{:+.3} mm", m.final_out_of_plane_mm)),
+            ("rotations (180°)", m.rotations.to_string()),
+            ("flip depths", if flips.is_empty() { "—".to_string() } else { format!("{} mm", flips.join(", ")) }),
+            ("mean |e|", format!("{:.3} mm", m.mean_abs_error_mm)),
+            ("RMSE", format!("{:.3} mm", m.rmse_mm)),
+            ("max |e|", format!("{:.3} mm", m.max_abs_error_mm)),
+            ("max |θ|", format!("{:.4} rad", m.max_abs_angle_rad)),
+            ("max |x| (out of plane)", format!("{:.4} mm", m.max_out_of_plane_mm)),
+            ("total rotation", format!("{:.2} rad", m.total_rotation_rad)),
+            ("duration", format!("{:.2} s", m.duration_s)),
+            ("controller ticks", m.samples.to_string()),
+            ("dropouts / outliers rejected", format!("{} / {}", m.dropouts, m.outliers_rejected)),
+        ];
+        let mut md = String::from("# Summary\n\n| metric | value |\n|---|---|\n");
+        for (k, v) in rows {
+            md.push_str(&format!("| {k} | {v} |\n"));
+        }
+        self.rec.log_static(e::SUMMARY, &TextDocument::new(md).with_media_type(MediaType::markdown()))?;
+        let scalar = |v: f64| [rerun::components::Scalar::from(v)];
+        self.rec.send_property(
+            "metrics",
+            &AnyValues::default()
+                .with_component::<rerun::components::Scalar>("final_error_mm", scalar(m.final_error_mm))
+                .with_component::<rerun::components::Scalar>("rotations", scalar(f64::from(m.rotations)))
+                .with_component::<rerun::components::Scalar>("mean_abs_error_mm", scalar(m.mean_abs_error_mm))
+                .with_component::<rerun::components::Scalar>("rmse_mm", scalar(m.rmse_mm))
+                .with_component::<rerun::components::Scalar>("max_abs_error_mm", scalar(m.max_abs_error_mm))
+                .with_component::<rerun::components::Scalar>("duration_s", scalar(m.duration_s)),
+        )
+    }
+}
