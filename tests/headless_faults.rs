@@ -1,5 +1,6 @@
 //! Faults of `needlesteer headless`: no viewer listening, a viewer that goes away mid-stream, an
 //! unwritable `--save` path and bad flags: clear messages, bounded time, never a hang or panic.
+#![cfg(feature = "rerun-sink")]
 
 mod headless_support;
 

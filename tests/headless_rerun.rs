@@ -1,6 +1,7 @@
 //! `needlesteer headless` against the real Rerun CLI 0.36.3, on loopback only: a recording
 //! streamed to `rerun --serve-grpc --save`, one written with `--save` and one written to
 //! standard output all verify and hold the same, complete data.
+#![cfg(feature = "rerun-sink")]
 
 mod headless_support;
 

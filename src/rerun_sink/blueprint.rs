@@ -136,7 +136,7 @@ impl Writer<'_> {
                     path.as_str(),
                     &ViewBlueprint::new(ViewClass((*class).into()))
                         .with_display_name(name.as_str())
-                        .with_space_origin(origin.as_str()),
+                        .with_space_origin(origin.clone()),
                 )?;
                 if props.history {
                     let everything = |timeline: &str| datatypes::VisibleTimeRange {
@@ -151,7 +151,7 @@ impl Writer<'_> {
                 if let Some((position, target)) = props.eye {
                     self.bp.log(
                         format!("{path}/EyeControls3D"),
-                        &EyeControls3D::new().with_position(position).with_look_target(target).with_eye_up([0.0, 1.0, 0.0]),
+                        &EyeControls3D::new().with_position(position).with_look_target(target).with_eye_up([0.0_f32, 1.0, 0.0]),
                     )?;
                 }
                 Ok((path, id))

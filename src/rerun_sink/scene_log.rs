@@ -5,7 +5,7 @@
 
 use rerun::components::{FillMode, InterpolationMode, MediaType, TextLogLevel};
 use rerun::{
-    AnyValues, Arrows3D, Boxes3D, Color, LineStrips3D, Points3D, RecordingStream, RecordingStreamResult, Scalars,
+    AnyValues, Arrows3D, Boxes3D, LineStrips3D, Points3D, RecordingStream, RecordingStreamResult, Rgba32, Scalars,
     SeriesLines, SeriesPoints, TextDocument, TextLog, Transform3D, ViewCoordinates,
 };
 
@@ -20,26 +20,26 @@ const TANGENT_ARROW_MM: f32 = 6.0;
 /// Half thickness of the ultrasound plane box, mm.
 const ULTRASOUND_HALF_THICKNESS_MM: f32 = 0.05;
 
-const MODE1: Color = Color::from_rgb(255, 140, 40);
-const MODE2: Color = Color::from_rgb(40, 170, 255);
-const TARGET: Color = Color::from_rgb(230, 40, 60);
-const DESIRED: Color = Color::from_rgb(60, 200, 90);
-const THRESHOLD: Color = Color::from_rgb(150, 150, 150);
-const ULTRASOUND: Color = Color::from_unmultiplied_rgba(120, 200, 255, 70);
+const MODE1: Rgba32 = Rgba32::from_rgb(255, 140, 40);
+const MODE2: Rgba32 = Rgba32::from_rgb(40, 170, 255);
+const TARGET: Rgba32 = Rgba32::from_rgb(230, 40, 60);
+const DESIRED: Rgba32 = Rgba32::from_rgb(60, 200, 90);
+const THRESHOLD: Rgba32 = Rgba32::from_rgb(150, 150, 150);
+const ULTRASOUND: Rgba32 = Rgba32::from_unmultiplied_rgba(120, 200, 255, 70);
 
 /// Colour of a bevel side: mode 1 (k > 0) orange, mode 2 blue.
-fn bevel_color(bevel: f32) -> Color {
+fn bevel_color(bevel: f32) -> Rgba32 {
     if bevel >= 0.0 { MODE1 } else { MODE2 }
 }
 
 /// The scene's linear RGBA tint as an sRGB colour.
-fn srgb(tint: [f32; 4]) -> Color {
+fn srgb(tint: [f32; 4]) -> Rgba32 {
     let enc = |c: f32| {
         let c = c.clamp(0.0, 1.0);
         let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
         (s * 255.0).round() as u8
     };
-    Color::from_unmultiplied_rgba(enc(tint[0]), enc(tint[1]), enc(tint[2]), (tint[3].clamp(0.0, 1.0) * 255.0).round() as u8)
+    Rgba32::from_unmultiplied_rgba(enc(tint[0]), enc(tint[1]), enc(tint[2]), (tint[3].clamp(0.0, 1.0) * 255.0).round() as u8)
 }
 
 fn v3(p: glam::DVec3) -> [f32; 3] {
@@ -130,17 +130,17 @@ impl SceneLogger {
         )?;
         rec.log_static(
             e::DESIRED_PATH,
-            &LineStrips3D::new([[v3(scene.desired_path[0]), v3(scene.desired_path[1])]])
+            &LineStrips3D::new([vec![v3(scene.desired_path[0]), v3(scene.desired_path[1])]])
                 .with_colors([DESIRED])
-                .with_radii([0.15])
+                .with_radii([0.15_f32])
                 .with_labels(["desired path"]),
         )?;
         // In the tip's own frame (columns x_b, y_b = bevel side, z_b = tangent), moved per tick.
         rec.log_static(
             e::NEEDLE_TIP,
             &Arrows3D::from_vectors([[0.0, BEVEL_ARROW_MM, 0.0], [0.0, 0.0, TANGENT_ARROW_MM]])
-                .with_colors([MODE1, Color::from_rgb(220, 220, 220)])
-                .with_radii([0.25, 0.15])
+                .with_colors([MODE1, Rgba32::from_rgb(220, 220, 220)])
+                .with_radii([0.25_f32, 0.15])
                 .with_labels(["bevel", "tip"]),
         )?;
         let u = scene.ultrasound_half_size as f32;
@@ -152,17 +152,17 @@ impl SceneLogger {
                 .with_labels(["ultrasound plane"]),
         )?;
 
-        let line = |name: &str, color: Color| SeriesLines::new().with_names([name]).with_colors([color]).with_widths([1.5]);
+        let line = |name: &str, color: Rgba32| SeriesLines::new().with_names([name]).with_colors([color]).with_widths([1.5_f32]);
         rec.log_static(e::PLOT_SURFACE, &line("s (mm)", MODE1))?;
         rec.log_static(e::PLOT_THRESHOLD_UPPER, &line("+s_s (mm)", THRESHOLD))?;
         rec.log_static(e::PLOT_THRESHOLD_LOWER, &line("−s_s (mm)", THRESHOLD))?;
         rec.log_static(e::PLOT_ERROR_TRUE, &line("e true (mm)", TARGET))?;
         rec.log_static(
             e::PLOT_ERROR_MEASURED,
-            &SeriesPoints::new().with_names(["e measured (mm)"]).with_colors([MODE2]).with_marker_sizes([1.5]),
+            &SeriesPoints::new().with_names(["e measured (mm)"]).with_colors([MODE2]).with_marker_sizes([1.5_f32]),
         )?;
         rec.log_static(e::PLOT_TIP_ANGLE, &line("θ (rad)", DESIRED))?;
-        rec.log_static(e::PLOT_SPEED, &line("v (mm/s)", Color::from_rgb(200, 200, 80)))?;
+        rec.log_static(e::PLOT_SPEED, &line("v (mm/s)", Rgba32::from_rgb(200, 200, 80)))?;
         rec.log_static(e::PLOT_BEVEL, &line("bevel (±1)", MODE1).with_interpolation_mode(InterpolationMode::StepAfter))?;
         rec.log_static(e::PLOT_OUT_OF_PLANE, &line("x (mm)", MODE2))?;
 
@@ -192,7 +192,7 @@ impl SceneLogger {
             let bevel = new.last().map_or(1.0, |p| p.bevel);
             rec.log(
                 e::NEEDLE_PATH,
-                &LineStrips3D::new([new.iter().map(|p| v3(p.position))])
+                &LineStrips3D::new([new.iter().map(|p| v3(p.position)).collect::<Vec<_>>()])
                     .with_colors([bevel_color(bevel)])
                     .with_radii([snap.scene.needle_radius as f32]),
             )?;
