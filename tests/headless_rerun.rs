@@ -18,25 +18,73 @@ const LIMIT: Duration = Duration::from_secs(180);
 /// Everything the issue asks of a recording of paper set 1, trial 0.
 fn check_complete(rec: &Recording, exp: &Expected, what: &str) {
     for entity in e::all_entities(&exp.layer_names) {
-        assert!(rec.rows(&entity) > 0, "{what}: entity `{entity}` missing; have {:?}", rec.rows.keys());
+        assert!(
+            rec.rows(&entity) > 0,
+            "{what}: entity `{entity}` missing; have {:?}",
+            rec.rows.keys()
+        );
     }
     for timeline in [e::TIMELINE_TIME, e::TIMELINE_DEPTH] {
-        assert!(rec.timelines.iter().any(|t| t == timeline), "{what}: timeline `{timeline}` missing; have {:?}", rec.timelines);
+        assert!(
+            rec.timelines.iter().any(|t| t == timeline),
+            "{what}: timeline `{timeline}` missing; have {:?}",
+            rec.timelines
+        );
     }
-    assert!(exp.controller_ticks > 100, "paper set 1 has many controller ticks");
-    assert_eq!(rec.rows(e::PLOT_SURFACE), exp.controller_ticks, "{what}: one s sample per controller tick");
-    assert_eq!(rec.rows(e::PLOT_THRESHOLD_UPPER), exp.controller_ticks, "{what}: +s_s beside every s");
-    assert_eq!(rec.rows(e::PLOT_THRESHOLD_LOWER), exp.controller_ticks, "{what}: −s_s beside every s");
-    assert_eq!(rec.rows(e::PLOT_ERROR_TRUE), exp.trace.ticks.len() as u64, "{what}: one true error per tick");
-    let measured = exp.trace.ticks.iter().filter(|t| t.measured.is_some()).count() as u64;
-    assert_eq!(rec.rows(e::PLOT_ERROR_MEASURED), measured, "{what}: one measured error per accepted reading");
+    assert!(
+        exp.controller_ticks > 100,
+        "paper set 1 has many controller ticks"
+    );
+    assert_eq!(
+        rec.rows(e::PLOT_SURFACE),
+        exp.controller_ticks,
+        "{what}: one s sample per controller tick"
+    );
+    assert_eq!(
+        rec.rows(e::PLOT_THRESHOLD_UPPER),
+        exp.controller_ticks,
+        "{what}: +s_s beside every s"
+    );
+    assert_eq!(
+        rec.rows(e::PLOT_THRESHOLD_LOWER),
+        exp.controller_ticks,
+        "{what}: −s_s beside every s"
+    );
+    assert_eq!(
+        rec.rows(e::PLOT_ERROR_TRUE),
+        exp.trace.ticks.len() as u64,
+        "{what}: one true error per tick"
+    );
+    let measured = exp
+        .trace
+        .ticks
+        .iter()
+        .filter(|t| t.measured.is_some())
+        .count() as u64;
+    assert_eq!(
+        rec.rows(e::PLOT_ERROR_MEASURED),
+        measured,
+        "{what}: one measured error per accepted reading"
+    );
     // Every flip is in the event log with its number, depth and s, exactly as the session describes it.
     assert!(exp.flips > 0, "paper set 1 flips");
-    for ev in exp.trace.events.iter().filter(|e| matches!(e, Event::FlipStarted { .. })) {
+    for ev in exp
+        .trace
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::FlipStarted { .. }))
+    {
         let line = ev.describe();
-        assert!(rec.event_lines.iter().any(|l| l == &line), "{what}: event log lacks `{line}`; have {:#?}", rec.event_lines);
+        assert!(
+            rec.event_lines.iter().any(|l| l == &line),
+            "{what}: event log lacks `{line}`; have {:#?}",
+            rec.event_lines
+        );
     }
-    assert!(rec.event_lines.iter().any(|l| l.contains("final: error")), "{what}: final metrics line missing");
+    assert!(
+        rec.event_lines.iter().any(|l| l.contains("final: error")),
+        "{what}: final metrics line missing"
+    );
     assert!(
         rec.rows(e::EVENTS) > exp.trace.events.len() as u64,
         "{what}: every session event plus the final metrics in `events`"
@@ -45,11 +93,20 @@ fn check_complete(rec: &Recording, exp: &Expected, what: &str) {
 
 /// The data rows of a recording, without per-run metadata.
 fn data_rows(rec: &Recording) -> Vec<(String, u64)> {
-    rec.rows.iter().filter(|(k, _)| !k.starts_with("__")).map(|(k, v)| (k.clone(), *v)).collect()
+    rec.rows
+        .iter()
+        .filter(|(k, _)| !k.starts_with("__"))
+        .map(|(k, v)| (k.clone(), *v))
+        .collect()
 }
 
 fn assert_ok(run: &Run, what: &str) {
-    assert!(run.status.success(), "{what} failed ({:?}):\n{}", run.status, run.stderr);
+    assert!(
+        run.status.success(),
+        "{what} failed ({:?}):\n{}",
+        run.status,
+        run.stderr
+    );
 }
 
 #[test]
@@ -61,9 +118,24 @@ fn connect_save_and_stdout_recordings_verify_and_hold_the_same_complete_data() {
     let got = dir.join("got.rrd");
     let mut server = RerunServer::start(&got, &dir.join("server.log"));
     let url = server.url();
-    let run = needlesteer(&["headless", "--scenario", PAPER_SET1, "--connect", &url, "--fast"], &dir, LIMIT);
+    let run = needlesteer(
+        &[
+            "headless",
+            "--scenario",
+            PAPER_SET1,
+            "--connect",
+            &url,
+            "--fast",
+        ],
+        &dir,
+        LIMIT,
+    );
     assert_ok(&run, "headless --connect");
-    assert!(run.stderr.contains("messages delivered"), "delivery report missing:\n{}", run.stderr);
+    assert!(
+        run.stderr.contains("messages delivered"),
+        "delivery report missing:\n{}",
+        run.stderr
+    );
     server.stop();
     // The server streams to disk until it is killed, so its file cannot have the RRD footer
     // (the chunk manifest written when a file is closed); the data itself must verify.
@@ -73,14 +145,28 @@ fn connect_save_and_stdout_recordings_verify_and_hold_the_same_complete_data() {
 
     // --save: our own file sink writes the footer too.
     let saved = dir.join("saved.rrd");
-    let run = needlesteer(&["headless", "--scenario", PAPER_SET1, "--save", saved.to_str().unwrap()], &dir, LIMIT);
+    let run = needlesteer(
+        &[
+            "headless",
+            "--scenario",
+            PAPER_SET1,
+            "--save",
+            saved.to_str().unwrap(),
+        ],
+        &dir,
+        LIMIT,
+    );
     assert_ok(&run, "headless --save");
     verify(&saved, true);
     let saved_rec = Recording::read(&saved);
     check_complete(&saved_rec, &exp, "--save");
 
     // --stdout into a file.
-    let run = needlesteer(&["headless", "--scenario", PAPER_SET1, "--stdout"], &dir, LIMIT);
+    let run = needlesteer(
+        &["headless", "--scenario", PAPER_SET1, "--stdout"],
+        &dir,
+        LIMIT,
+    );
     assert_ok(&run, "headless --stdout");
     let piped = dir.join("stdout.rrd");
     std::fs::rename(&run.stdout, &piped).expect("keep the stdout recording");
@@ -88,8 +174,16 @@ fn connect_save_and_stdout_recordings_verify_and_hold_the_same_complete_data() {
     let stdout_rec = Recording::read(&piped);
     check_complete(&stdout_rec, &exp, "--stdout");
 
-    assert_eq!(data_rows(&saved_rec), data_rows(&streamed), "--save and --connect hold the same rows per entity");
-    assert_eq!(data_rows(&saved_rec), data_rows(&stdout_rec), "--save and --stdout hold the same rows per entity");
+    assert_eq!(
+        data_rows(&saved_rec),
+        data_rows(&streamed),
+        "--save and --connect hold the same rows per entity"
+    );
+    assert_eq!(
+        data_rows(&saved_rec),
+        data_rows(&stdout_rec),
+        "--save and --stdout hold the same rows per entity"
+    );
 }
 
 #[test]
@@ -111,7 +205,11 @@ fn stdout_pipes_into_the_rerun_cli() {
         .output()
         .expect("run rerun rrd verify on the pipe");
     let status = producer.wait().expect("wait needlesteer");
-    assert!(status.success(), "needlesteer --stdout failed: {}", std::fs::read_to_string(dir.join("stderr")).unwrap_or_default());
+    assert!(
+        status.success(),
+        "needlesteer --stdout failed: {}",
+        std::fs::read_to_string(dir.join("stderr")).unwrap_or_default()
+    );
     assert!(
         consumer.status.success(),
         "`needlesteer headless --stdout | rerun rrd verify` failed:\n{}{}",
@@ -125,7 +223,15 @@ fn a_speed_profile_drives_the_commanded_speed_and_is_recorded() {
     let dir = scratch("profile");
     let out = dir.join("profile.rrd");
     let run = needlesteer(
-        &["headless", "--scenario", PAPER_SET1, "--speed-profile", "0:2,10:4,20:1", "--save", out.to_str().unwrap()],
+        &[
+            "headless",
+            "--scenario",
+            PAPER_SET1,
+            "--speed-profile",
+            "0:2,10:4,20:1",
+            "--save",
+            out.to_str().unwrap(),
+        ],
         &dir,
         LIMIT,
     );
@@ -133,11 +239,25 @@ fn a_speed_profile_drives_the_commanded_speed_and_is_recorded() {
     verify(&out, true);
     let speeds = scalar_values(&out, e::PLOT_SPEED);
     for v in [2.0, 4.0, 1.0] {
-        assert!(speeds.iter().any(|s| (s - v).abs() < 1e-9), "speed {v} mm/s never commanded; saw {:?}", dedup(&speeds));
+        assert!(
+            speeds.iter().any(|s| (s - v).abs() < 1e-9),
+            "speed {v} mm/s never commanded; saw {:?}",
+            dedup(&speeds)
+        );
     }
-    assert!(speeds.iter().all(|s| [2.0, 4.0, 1.0].iter().any(|v| (s - v).abs() < 1e-9)), "unexpected speeds {:?}", dedup(&speeds));
+    assert!(
+        speeds
+            .iter()
+            .all(|s| [2.0, 4.0, 1.0].iter().any(|v| (s - v).abs() < 1e-9)),
+        "unexpected speeds {:?}",
+        dedup(&speeds)
+    );
     // 10 s at 2 mm/s + 10 s at 4 mm/s = 60 mm; the last 60 mm at 1 mm/s take 60 s more.
-    assert!(run.stderr.contains("simulated 80."), "an 80 s insertion expected:\n{}", run.stderr);
+    assert!(
+        run.stderr.contains("simulated 80."),
+        "an 80 s insertion expected:\n{}",
+        run.stderr
+    );
 }
 
 fn dedup(v: &[f64]) -> Vec<f64> {

@@ -7,7 +7,9 @@ use std::time::Duration;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use crate::rerun_sink::{self, DEFAULT_CONNECT_URL, Pacing, RunOutcome, RunSpec, SinkRequest, SpeedProfile};
+use crate::rerun_sink::{
+    self, DEFAULT_CONNECT_URL, Pacing, RunOutcome, RunSpec, SinkRequest, SpeedProfile,
+};
 use crate::scenario;
 
 /// Arguments of `headless`.
@@ -72,14 +74,29 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
         profile.apply_to(&mut sc).map_err(anyhow::Error::msg)?;
         let found = scenario::violations(&sc);
         if !found.is_empty() {
-            let lines: Vec<String> = found.iter().map(|v| format!("  `{}` {}", v.key, v.message)).collect();
-            bail!("--speed-profile makes {} invalid:\n{}", loaded.origin, lines.join("\n"));
+            let lines: Vec<String> = found
+                .iter()
+                .map(|v| format!("  `{}` {}", v.key, v.message))
+                .collect();
+            bail!(
+                "--speed-profile makes {} invalid:\n{}",
+                loaded.origin,
+                lines.join("\n")
+            );
         }
         // The recording describes the scenario that actually ran.
-        text = format!("# {} with --speed-profile \"{}\"\n{}", loaded.origin, args.speed_profile.as_deref().unwrap_or(""), sc.to_toml());
+        text = format!(
+            "# {} with --speed-profile \"{}\"\n{}",
+            loaded.origin,
+            args.speed_profile.as_deref().unwrap_or(""),
+            sc.to_toml()
+        );
     }
     if !(args.connect_timeout > 0.0 && args.connect_timeout <= 60.0) {
-        bail!("--connect-timeout is {} s, allowed range (0, 60] s", args.connect_timeout);
+        bail!(
+            "--connect-timeout is {} s, allowed range (0, 60] s",
+            args.connect_timeout
+        );
     }
     let req = SinkRequest {
         connect: args.connect.clone(),
@@ -97,7 +114,9 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
         (true, _, _) => Pacing::AsFastAsPossible,
         (false, _, Some(x)) => Pacing::Realtime { speedup: x },
         (false, true, None) => Pacing::Realtime { speedup: 1.0 },
-        (false, false, None) if req.has_viewer() && !req.has_file() => Pacing::Realtime { speedup: 1.0 },
+        (false, false, None) if req.has_viewer() && !req.has_file() => {
+            Pacing::Realtime { speedup: 1.0 }
+        }
         (false, false, None) => Pacing::AsFastAsPossible,
     };
     // Refuse bad paths and URLs before connecting anywhere.
@@ -108,11 +127,17 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
         Pacing::Realtime { speedup } if speedup == 1.0 => "real time".to_string(),
         Pacing::Realtime { speedup } => format!("{speedup}× real time"),
     };
-    eprintln!("headless: {} ({}), seed {seed}, trial {}, {pacing_text}", sc.name, loaded.origin, args.trial);
+    eprintln!(
+        "headless: {} ({}), seed {seed}, trial {}, {pacing_text}",
+        sc.name, loaded.origin, args.trial
+    );
     let sinks = rerun_sink::open(&req).map_err(anyhow::Error::msg)?;
     for v in &sinks.viewers {
         match v.loss() {
-            Some(loss) => eprintln!("warning: {}: {loss}; running anyway (--keep-going)", v.label),
+            Some(loss) => eprintln!(
+                "warning: {}: {loss}; running anyway (--keep-going)",
+                v.label
+            ),
             None => eprintln!("  streaming to {}", v.label),
         }
     }
@@ -138,13 +163,21 @@ fn print_outcome(o: &RunOutcome, args: &HeadlessArgs) {
     );
     eprintln!(
         "  {}: error {:+.3} mm, {} rotations, mean |e| {:.3} mm, max |e| {:.3} mm",
-        if m.reached { "target depth reached" } else { "timed out" },
+        if m.reached {
+            "target depth reached"
+        } else {
+            "timed out"
+        },
         m.final_error_mm,
         m.rotations,
         m.mean_abs_error_mm,
         m.max_abs_error_mm
     );
-    let size = args.save.as_ref().and_then(|p| std::fs::metadata(p).ok()).map(|md| md.len());
+    let size = args
+        .save
+        .as_ref()
+        .and_then(|p| std::fs::metadata(p).ok())
+        .map(|md| md.len());
     let minutes = o.sim_time / 60.0;
     if let (Some(path), Some(bytes)) = (&args.save, size) {
         eprintln!(
@@ -185,8 +218,14 @@ fn print_outcome(o: &RunOutcome, args: &HeadlessArgs) {
     }
     if args.report {
         let mut lines = vec![
-            format!("speed-up: {speedup:.1}× real time ({:.2} s simulated in {:.3} s wall)", o.sim_time, o.wall_s),
-            format!("ticks: {} ({} controller ticks), events: {}", o.ticks, o.controller_ticks, o.events),
+            format!(
+                "speed-up: {speedup:.1}× real time ({:.2} s simulated in {:.3} s wall)",
+                o.sim_time, o.wall_s
+            ),
+            format!(
+                "ticks: {} ({} controller ticks), events: {}",
+                o.ticks, o.controller_ticks, o.events
+            ),
         ];
         if let Some(bytes) = size {
             lines.push(format!(
@@ -195,10 +234,17 @@ fn print_outcome(o: &RunOutcome, args: &HeadlessArgs) {
             ));
         }
         if let Some(kb) = peak_memory_kib() {
-            lines.push(format!("peak memory (VmHWM): {:.1} MiB", kb as f64 / 1024.0));
+            lines.push(format!(
+                "peak memory (VmHWM): {:.1} MiB",
+                kb as f64 / 1024.0
+            ));
         }
         let text = lines.join("\n");
-        if args.stdout { eprintln!("{text}") } else { println!("{text}") }
+        if args.stdout {
+            eprintln!("{text}")
+        } else {
+            println!("{text}")
+        }
     }
 }
 

@@ -9,12 +9,12 @@
 
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    ContainerBlueprint, EyeControls3D, TimePanelBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint,
-    VisibleTimeRanges,
+    ContainerBlueprint, EyeControls3D, TimePanelBlueprint, ViewBlueprint, ViewContents,
+    ViewportBlueprint, VisibleTimeRanges,
 };
 use rerun::external::re_sdk_types::blueprint::components::{
-    AutoLayout, AutoViews, ColumnShare, ContainerKind, IncludedContent, PlayState, QueryExpression, RootContainer, RowShare,
-    TimelineName, ViewClass,
+    AutoLayout, AutoViews, ColumnShare, ContainerKind, IncludedContent, PlayState, QueryExpression,
+    RootContainer, RowShare, TimelineName, ViewClass,
 };
 use rerun::external::re_sdk_types::datatypes::{self, Bool, Float32, TimeRange, TimeRangeBoundary};
 use rerun::external::re_sdk_types::external::uuid::Uuid;
@@ -25,8 +25,18 @@ use crate::scene::SceneStatic;
 
 /// A view or container of the layout.
 enum Node {
-    View { class: &'static str, name: String, origin: String, contents: Vec<String>, props: Props },
-    Container { kind: ContainerKind, shares: Vec<f32>, children: Vec<Node> },
+    View {
+        class: &'static str,
+        name: String,
+        origin: String,
+        contents: Vec<String>,
+        props: Props,
+    },
+    Container {
+        kind: ContainerKind,
+        shares: Vec<f32>,
+        children: Vec<Node>,
+    },
 }
 
 /// View properties this layout sets.
@@ -53,7 +63,11 @@ fn plot(name: &str, contents: &[&str]) -> Node {
 }
 
 fn split(kind: ContainerKind, shares: &[f32], children: Vec<Node>) -> Node {
-    Node::Container { kind, shares: shares.to_vec(), children }
+    Node::Container {
+        kind,
+        shares: shares.to_vec(),
+        children,
+    }
 }
 
 /// The layout for a scene: the eye looks at the middle of the block from the side, slightly
@@ -69,7 +83,10 @@ fn layout(scene: &SceneStatic) -> Node {
         contents: vec!["$origin/**".to_string()],
         props: Props {
             history: true,
-            eye: Some(([-0.95 * reach, 0.35 * reach, mid - 0.25 * reach], [0.0, 0.0, mid])),
+            eye: Some((
+                [-0.95 * reach, 0.35 * reach, mid - 0.25 * reach],
+                [0.0, 0.0, mid],
+            )),
         },
     };
     let texts = split(
@@ -86,7 +103,13 @@ fn layout(scene: &SceneStatic) -> Node {
         ContainerKind::Vertical,
         &[1.6, 1.3, 1.0, 1.0],
         vec![
-            plot("Sliding surface s and ±s_s (mm)", &[&format!("/{}", e::PLOT_SURFACE), "/plots/switching_threshold/**"]),
+            plot(
+                "Sliding surface s and ±s_s (mm)",
+                &[
+                    &format!("/{}", e::PLOT_SURFACE),
+                    "/plots/switching_threshold/**",
+                ],
+            ),
             plot("Deflection error e (mm)", &["/plots/deflection_error/**"]),
             split(
                 ContainerKind::Horizontal,
@@ -101,7 +124,10 @@ fn layout(scene: &SceneStatic) -> Node {
                 &[],
                 vec![
                     plot("Bevel (±1)", &[&format!("/{}", e::PLOT_BEVEL)]),
-                    plot("Out of plane x (mm)", &[&format!("/{}", e::PLOT_OUT_OF_PLANE)]),
+                    plot(
+                        "Out of plane x (mm)",
+                        &[&format!("/{}", e::PLOT_OUT_OF_PLANE)],
+                    ),
                 ],
             ),
         ],
@@ -125,7 +151,13 @@ impl Writer<'_> {
     /// Log `node`; returns its blueprint path (`view/<id>` or `container/<id>`) and id.
     fn write(&mut self, node: &Node) -> RecordingStreamResult<(String, Uuid)> {
         match node {
-            Node::View { class, name, origin, contents, props } => {
+            Node::View {
+                class,
+                name,
+                origin,
+                contents,
+                props,
+            } => {
                 let id = self.id();
                 let path = format!("view/{id}");
                 self.bp.log(
@@ -141,30 +173,46 @@ impl Writer<'_> {
                 if props.history {
                     let everything = |timeline: &str| datatypes::VisibleTimeRange {
                         timeline: timeline.into(),
-                        range: TimeRange { start: TimeRangeBoundary::Infinite, end: TimeRangeBoundary::AT_CURSOR },
+                        range: TimeRange {
+                            start: TimeRangeBoundary::Infinite,
+                            end: TimeRangeBoundary::AT_CURSOR,
+                        },
                     };
                     self.bp.log(
                         format!("{path}/VisibleTimeRanges"),
-                        &VisibleTimeRanges::new([everything(e::TIMELINE_TIME), everything(e::TIMELINE_DEPTH)]),
+                        &VisibleTimeRanges::new([
+                            everything(e::TIMELINE_TIME),
+                            everything(e::TIMELINE_DEPTH),
+                        ]),
                     )?;
                 }
                 if let Some((position, target)) = props.eye {
                     self.bp.log(
                         format!("{path}/EyeControls3D"),
-                        &EyeControls3D::new().with_position(position).with_look_target(target).with_eye_up([0.0_f32, 1.0, 0.0]),
+                        &EyeControls3D::new()
+                            .with_position(position)
+                            .with_look_target(target)
+                            .with_eye_up([0.0_f32, 1.0, 0.0]),
                     )?;
                 }
                 Ok((path, id))
             }
-            Node::Container { kind, shares, children } => {
+            Node::Container {
+                kind,
+                shares,
+                children,
+            } => {
                 let mut paths = Vec::with_capacity(children.len());
                 for child in children {
                     paths.push(self.write(child)?.0);
                 }
                 let id = self.id();
                 let path = format!("container/{id}");
-                let mut arch = ContainerBlueprint::new(*kind)
-                    .with_contents(paths.iter().map(|p| IncludedContent(datatypes::EntityPath::from(p.as_str()))));
+                let mut arch = ContainerBlueprint::new(*kind).with_contents(
+                    paths
+                        .iter()
+                        .map(|p| IncludedContent(datatypes::EntityPath::from(p.as_str()))),
+                );
                 if !shares.is_empty() {
                     let s = shares.iter().map(|&s| Float32(s));
                     arch = match kind {
@@ -206,7 +254,11 @@ fn messages(application_id: &str, scene: &SceneStatic) -> RecordingStreamResult<
 }
 
 /// Send the default layout to `rec` and make it active (and the application's default).
-pub fn send_default_layout(rec: &RecordingStream, application_id: &str, scene: &SceneStatic) -> RecordingStreamResult<()> {
+pub fn send_default_layout(
+    rec: &RecordingStream,
+    application_id: &str,
+    scene: &SceneStatic,
+) -> RecordingStreamResult<()> {
     let msgs = messages(application_id, scene)?;
     let Some(blueprint_id) = msgs.iter().find_map(|m| match m {
         LogMsg::SetStoreInfo(info) => Some(info.info.store_id.clone()),

@@ -103,7 +103,11 @@ pub fn next_tick_time(t: f64, period: f64, latency: f64) -> f64 {
         }
         k as f64 * period + offset
     };
-    if latency > 0.0 { after(0.0).min(after(latency)) } else { after(0.0) }
+    if latency > 0.0 {
+        after(0.0).min(after(latency))
+    } else {
+        after(0.0)
+    }
 }
 
 /// Run trial `spec.trial` of the scenario, logging into `sinks`. Fails only if the recording
@@ -111,10 +115,17 @@ pub fn next_tick_time(t: f64, period: f64, latency: f64) -> f64 {
 pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     let sc = spec.scenario;
     let started = Instant::now();
-    let OpenSinks { sinks, viewers, files } = sinks;
+    let OpenSinks {
+        sinks,
+        viewers,
+        files,
+    } = sinks;
     let rec = RecordingStreamBuilder::new(APPLICATION_ID)
         .enabled(true)
-        .recording_name(format!("{} · seed {} trial {}", sc.name, spec.seed, spec.trial))
+        .recording_name(format!(
+            "{} · seed {} trial {}",
+            sc.name, spec.seed, spec.trial
+        ))
         .set_sinks(sinks)
         .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
     let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
@@ -132,7 +143,9 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     )
     .map_err(fail)?;
     let mut logger = SceneLogger::new(rec.clone());
-    logger.log_static(&scene, spec.scenario_text).map_err(fail)?;
+    logger
+        .log_static(&scene, spec.scenario_text)
+        .map_err(fail)?;
 
     let mut session = Session::new(sc, &TrialDraw::draw(sc, spec.seed, spec.trial));
     let period = session.sensor_period();
@@ -142,14 +155,18 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     let mut noticed: Vec<Option<(f64, f64)>> = vec![None; viewers.len()];
     let (mut ticks, mut controller_ticks, mut events) = (0u64, 0u64, 0u64);
 
-    logger.log_snapshot(&SceneSnapshot::build(&scene, &session, &path.points), false).map_err(fail)?;
+    logger
+        .log_snapshot(&SceneSnapshot::build(&scene, &session, &path.points), false)
+        .map_err(fail)?;
     let pacer = Pacer::start(spec.pacing);
     while !session.is_finished() {
         let before = session.time();
         let stop = next_tick_time(before, period, latency);
         session.advance_to(stop, &mut (&mut path, &mut step));
         if session.time() <= before && !session.is_finished() {
-            return Err(format!("internal error: the session did not advance past t = {before} s"));
+            return Err(format!(
+                "internal error: the session did not advance past t = {before} s"
+            ));
         }
         for event in step.events.drain(..) {
             logger.log_event(&event).map_err(fail)?;
@@ -168,7 +185,9 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
             } else {
                 // A tick before the end of the step (only the t = 0 clock slot, which the
                 // first step covers): its values are the session's own record of that instant.
-                logger.log_tick(&tick, snap.controller.switching_threshold).map_err(fail)?;
+                logger
+                    .log_tick(&tick, snap.controller.switching_threshold)
+                    .map_err(fail)?;
             }
         }
         logger.log_snapshot(&snap, ticked_now).map_err(fail)?;
@@ -177,9 +196,21 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
                 && let Some(loss) = v.loss()
             {
                 noticed[i] = Some((now, snap.depth));
-                let rest = if files.is_empty() { String::new() } else { format!("; the rest is only in {}", files.join(" and ")) };
+                let rest = if files.is_empty() {
+                    String::new()
+                } else {
+                    format!("; the rest is only in {}", files.join(" and "))
+                };
                 logger
-                    .note(now, snap.depth, TextLogLevel::WARN, format!("{now:7.2} s  {:6.1} mm  {} lost: {loss}{rest}", snap.depth, v.label))
+                    .note(
+                        now,
+                        snap.depth,
+                        TextLogLevel::WARN,
+                        format!(
+                            "{now:7.2} s  {:6.1} mm  {} lost: {loss}{rest}",
+                            snap.depth, v.label
+                        ),
+                    )
                     .map_err(fail)?;
             }
         }
@@ -187,9 +218,13 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     }
     let metrics = session.metrics();
     let end = session.tip_position();
-    logger.log_summary(&metrics, session.time(), end.z).map_err(fail)?;
+    logger
+        .log_summary(&metrics, session.time(), end.z)
+        .map_err(fail)?;
 
-    let flush = rec.flush_with_timeout(FLUSH_TIMEOUT).map_err(|e| e.to_string());
+    let flush = rec
+        .flush_with_timeout(FLUSH_TIMEOUT)
+        .map_err(|e| e.to_string());
     drop(logger);
     drop(rec);
     let viewers = viewers

@@ -74,7 +74,11 @@ pub fn layer_part(name: &str, index: usize) -> String {
     while out.ends_with('_') {
         out.pop();
     }
-    if out.is_empty() { format!("layer_{index}") } else { out }
+    if out.is_empty() {
+        format!("layer_{index}")
+    } else {
+        out
+    }
 }
 
 /// The entity path of tissue layer `index` named `name`: `world/tissue/<part>`.
@@ -84,11 +88,25 @@ pub fn layer_entity(name: &str, index: usize) -> String {
 
 /// Every entity path a recording of `layer_names` holds (tissue layers first).
 pub fn all_entities(layer_names: &[String]) -> Vec<String> {
-    let mut v: Vec<String> = layer_names.iter().enumerate().map(|(i, n)| layer_entity(n, i)).collect();
+    let mut v: Vec<String> = layer_names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| layer_entity(n, i))
+        .collect();
     v.extend(
-        [WORLD, TARGET, DESIRED_PATH, NEEDLE_PATH, NEEDLE_TIP, ULTRASOUND, EVENTS, SCENARIO, SUMMARY]
-            .iter()
-            .map(|s| s.to_string()),
+        [
+            WORLD,
+            TARGET,
+            DESIRED_PATH,
+            NEEDLE_PATH,
+            NEEDLE_TIP,
+            ULTRASOUND,
+            EVENTS,
+            SCENARIO,
+            SUMMARY,
+        ]
+        .iter()
+        .map(|s| s.to_string()),
     );
     v.extend(PLOTS.iter().map(|s| s.to_string()));
     v

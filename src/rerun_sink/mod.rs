@@ -12,8 +12,12 @@ mod setup;
 mod viewer_sink;
 
 pub use blueprint::send_default_layout;
-pub use drive::{APPLICATION_ID, FLUSH_TIMEOUT, RunOutcome, RunSpec, ViewerReport, next_tick_time, run};
+pub use drive::{
+    APPLICATION_ID, FLUSH_TIMEOUT, RunOutcome, RunSpec, ViewerReport, next_tick_time, run,
+};
 pub use pacing::{MAX_SPEED_MM_S, Pacer, Pacing, SpeedProfile};
 pub use scene_log::{SceneLogger, depth_um, event_depth};
-pub use setup::{DEFAULT_CONNECT_URL, OpenSinks, SinkRequest, ViewerHandle, check_writable, open, preflight};
+pub use setup::{
+    DEFAULT_CONNECT_URL, OpenSinks, SinkRequest, ViewerHandle, check_writable, open, preflight,
+};
 pub use viewer_sink::{STALL_TIMEOUT, ViewerLoss, ViewerSink, ViewerStats};

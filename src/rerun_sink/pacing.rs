@@ -31,13 +31,21 @@ impl SpeedProfile {
                 format!("--speed-profile: entry {n} `{entry}` is not `seconds:mm_per_s` (e.g. \"0:2,10:4,20:0.5\")")
             })?;
             let at: f64 = t.trim().parse().map_err(|_| {
-                format!("--speed-profile: entry {n} `{entry}`: time `{}` is not a number of seconds", t.trim())
+                format!(
+                    "--speed-profile: entry {n} `{entry}`: time `{}` is not a number of seconds",
+                    t.trim()
+                )
             })?;
             let speed: f64 = v.trim().parse().map_err(|_| {
-                format!("--speed-profile: entry {n} `{entry}`: speed `{}` is not a number of mm/s", v.trim())
+                format!(
+                    "--speed-profile: entry {n} `{entry}`: speed `{}` is not a number of mm/s",
+                    v.trim()
+                )
             })?;
             if !(at.is_finite() && (0.0..=MAX_TIME_S).contains(&at)) {
-                return Err(format!("--speed-profile: entry {n} `{entry}`: time is {at} s, allowed range [0, {MAX_TIME_S}] s"));
+                return Err(format!(
+                    "--speed-profile: entry {n} `{entry}`: time is {at} s, allowed range [0, {MAX_TIME_S}] s"
+                ));
             }
             if !(speed.is_finite() && (0.0..=MAX_SPEED_MM_S).contains(&speed)) {
                 return Err(format!(
@@ -59,7 +67,11 @@ impl SpeedProfile {
 
     /// Commanded speed at time `t` (s), mm/s; `nominal` before the first entry.
     pub fn speed_at(&self, t: f64, nominal: f64) -> f64 {
-        self.steps.iter().take_while(|s| s.at <= t).last().map_or(nominal, |s| s.speed)
+        self.steps
+            .iter()
+            .take_while(|s| s.at <= t)
+            .last()
+            .map_or(nominal, |s| s.speed)
     }
 
     /// Time (s) at which an insertion following this profile has advanced `depth` mm along its
@@ -124,7 +136,10 @@ pub struct Pacer {
 impl Pacer {
     /// A pacer whose simulated time 0 is now.
     pub fn start(pacing: Pacing) -> Self {
-        Self { pacing, start: Instant::now() }
+        Self {
+            pacing,
+            start: Instant::now(),
+        }
     }
 
     /// The pacing.
@@ -168,7 +183,10 @@ mod tests {
     #[test]
     fn bad_profiles_name_the_entry_and_range() {
         let e = SpeedProfile::parse("0:2,x:4").unwrap_err();
-        assert!(e.contains("--speed-profile") && e.contains("entry 2"), "{e}");
+        assert!(
+            e.contains("--speed-profile") && e.contains("entry 2"),
+            "{e}"
+        );
         let e = SpeedProfile::parse("0:2,10:60").unwrap_err();
         assert!(e.contains("allowed range [0, 50] mm/s"), "{e}");
         let e = SpeedProfile::parse("0:2,10:1,5:1").unwrap_err();

@@ -5,8 +5,9 @@
 
 use rerun::components::{FillMode, InterpolationMode, MediaType, TextLogLevel};
 use rerun::{
-    AnyValues, Arrows3D, Boxes3D, LineStrips3D, Points3D, RecordingStream, RecordingStreamResult, Rgba32, Scalars,
-    SeriesLines, SeriesPoints, TextDocument, TextLog, Transform3D, ViewCoordinates,
+    AnyValues, Arrows3D, Boxes3D, LineStrips3D, Points3D, RecordingStream, RecordingStreamResult,
+    Rgba32, Scalars, SeriesLines, SeriesPoints, TextDocument, TextLog, Transform3D,
+    ViewCoordinates,
 };
 
 use super::entities as e;
@@ -36,10 +37,19 @@ fn bevel_color(bevel: f32) -> Rgba32 {
 fn srgb(tint: [f32; 4]) -> Rgba32 {
     let enc = |c: f32| {
         let c = c.clamp(0.0, 1.0);
-        let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
+        let s = if c <= 0.003_130_8 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
         (s * 255.0).round() as u8
     };
-    Rgba32::from_unmultiplied_rgba(enc(tint[0]), enc(tint[1]), enc(tint[2]), (tint[3].clamp(0.0, 1.0) * 255.0).round() as u8)
+    Rgba32::from_unmultiplied_rgba(
+        enc(tint[0]),
+        enc(tint[1]),
+        enc(tint[2]),
+        (tint[3].clamp(0.0, 1.0) * 255.0).round() as u8,
+    )
 }
 
 fn v3(p: glam::DVec3) -> [f32; 3] {
@@ -98,13 +108,18 @@ impl SceneLogger {
 
     fn at(&self, time: f64, depth: f64) {
         self.rec.set_duration_secs(e::TIMELINE_TIME, time);
-        self.rec.set_time_sequence(e::TIMELINE_DEPTH, depth_um(depth));
+        self.rec
+            .set_time_sequence(e::TIMELINE_DEPTH, depth_um(depth));
     }
 
     /// Log everything that does not change during the run: view coordinates, tissue, target,
     /// desired path, the tip's arrows and the ultrasound plane (moved by a transform per tick),
     /// series styles, and the scenario text.
-    pub fn log_static(&mut self, scene: &SceneStatic, scenario_toml: &str) -> RecordingStreamResult<()> {
+    pub fn log_static(
+        &mut self,
+        scene: &SceneStatic,
+        scenario_toml: &str,
+    ) -> RecordingStreamResult<()> {
         let rec = &self.rec;
         // x out of plane (into the screen), y deflection up, z depth to the right: right-handed.
         rec.log_static(e::WORLD, &ViewCoordinates::FUR())?;
@@ -152,24 +167,42 @@ impl SceneLogger {
                 .with_labels(["ultrasound plane"]),
         )?;
 
-        let line = |name: &str, color: Rgba32| SeriesLines::new().with_names([name]).with_colors([color]).with_widths([1.5_f32]);
+        let line = |name: &str, color: Rgba32| {
+            SeriesLines::new()
+                .with_names([name])
+                .with_colors([color])
+                .with_widths([1.5_f32])
+        };
         rec.log_static(e::PLOT_SURFACE, &line("s (mm)", MODE1))?;
         rec.log_static(e::PLOT_THRESHOLD_UPPER, &line("+s_s (mm)", THRESHOLD))?;
         rec.log_static(e::PLOT_THRESHOLD_LOWER, &line("−s_s (mm)", THRESHOLD))?;
         rec.log_static(e::PLOT_ERROR_TRUE, &line("e true (mm)", TARGET))?;
         rec.log_static(
             e::PLOT_ERROR_MEASURED,
-            &SeriesPoints::new().with_names(["e measured (mm)"]).with_colors([MODE2]).with_marker_sizes([1.5_f32]),
+            &SeriesPoints::new()
+                .with_names(["e measured (mm)"])
+                .with_colors([MODE2])
+                .with_marker_sizes([1.5_f32]),
         )?;
         rec.log_static(e::PLOT_TIP_ANGLE, &line("θ (rad)", DESIRED))?;
-        rec.log_static(e::PLOT_SPEED, &line("v (mm/s)", Rgba32::from_rgb(200, 200, 80)))?;
-        rec.log_static(e::PLOT_BEVEL, &line("bevel (±1)", MODE1).with_interpolation_mode(InterpolationMode::StepAfter))?;
+        rec.log_static(
+            e::PLOT_SPEED,
+            &line("v (mm/s)", Rgba32::from_rgb(200, 200, 80)),
+        )?;
+        rec.log_static(
+            e::PLOT_BEVEL,
+            &line("bevel (±1)", MODE1).with_interpolation_mode(InterpolationMode::StepAfter),
+        )?;
         rec.log_static(e::PLOT_OUT_OF_PLANE, &line("x (mm)", MODE2))?;
 
         rec.log_static(
             e::SCENARIO,
-            &TextDocument::new(format!("# {}\n\n```toml\n{}\n```\n", scene.title, scenario_toml.trim_end()))
-                .with_media_type(MediaType::markdown()),
+            &TextDocument::new(format!(
+                "# {}\n\n```toml\n{}\n```\n",
+                scene.title,
+                scenario_toml.trim_end()
+            ))
+            .with_media_type(MediaType::markdown()),
         )?;
         Ok(())
     }
@@ -177,7 +210,11 @@ impl SceneLogger {
     /// Log the snapshot at its instant. `ticked`: a tracker tick happened at this instant, so
     /// the time series get a sample (s only where the controller ran). The path sends only the
     /// points added since the last call.
-    pub fn log_snapshot(&mut self, snap: &SceneSnapshot<'_>, ticked: bool) -> RecordingStreamResult<()> {
+    pub fn log_snapshot(
+        &mut self,
+        snap: &SceneSnapshot<'_>,
+        ticked: bool,
+    ) -> RecordingStreamResult<()> {
         self.at(snap.time, snap.depth);
         let rec = &self.rec;
         let tip = &snap.tip;
@@ -185,7 +222,10 @@ impl SceneLogger {
             e::NEEDLE_TIP,
             &Transform3D::from_translation_mat3x3(v3(tip.position), tip.frame.as_mat3()),
         )?;
-        rec.log(e::ULTRASOUND, &Transform3D::from_translation(v3(snap.ultrasound_center)))?;
+        rec.log(
+            e::ULTRASOUND,
+            &Transform3D::from_translation(v3(snap.ultrasound_center)),
+        )?;
         let start = self.sent_path.saturating_sub(1);
         if snap.path.len() >= start + 2 {
             let new = &snap.path[start..];
@@ -216,7 +256,11 @@ impl SceneLogger {
 
     /// Log the time series of a tick that a step passed over (the session's record of that
     /// instant), with the controller's threshold `switching_threshold` (s_s, mm).
-    pub fn log_tick(&mut self, tick: &Tick, switching_threshold: Option<f64>) -> RecordingStreamResult<()> {
+    pub fn log_tick(
+        &mut self,
+        tick: &Tick,
+        switching_threshold: Option<f64>,
+    ) -> RecordingStreamResult<()> {
         self.at(tick.time, tick.depth());
         self.log_series(&Series {
             surface: tick.surface,
@@ -261,14 +305,26 @@ impl SceneLogger {
     }
 
     /// Log a line of text of the given level (`TextLogLevel::…`) into `events` at (time s, depth mm).
-    pub fn note(&mut self, time: f64, depth: f64, level: &str, text: String) -> RecordingStreamResult<()> {
+    pub fn note(
+        &mut self,
+        time: f64,
+        depth: f64,
+        level: &str,
+        text: String,
+    ) -> RecordingStreamResult<()> {
         self.at(time, depth);
-        self.rec.log(e::EVENTS, &TextLog::new(text).with_level(level))
+        self.rec
+            .log(e::EVENTS, &TextLog::new(text).with_level(level))
     }
 
     /// Log the final metrics: a line in `events`, the static `summary` document and a
     /// `metrics` recording property.
-    pub fn log_summary(&mut self, m: &TrialMetrics, time: f64, depth: f64) -> RecordingStreamResult<()> {
+    pub fn log_summary(
+        &mut self,
+        m: &TrialMetrics,
+        time: f64,
+        depth: f64,
+    ) -> RecordingStreamResult<()> {
         let flips: Vec<String> = m.flip_depths_mm.iter().map(|d| format!("{d:.1}")).collect();
         self.note(
             time,
@@ -280,35 +336,76 @@ impl SceneLogger {
             ),
         )?;
         let rows = [
-            ("reached the target depth", if m.reached { "yes".to_string() } else { "no (timed out)".to_string() }),
-            ("targeting error y − y_d", format!("{:+.3} mm", m.final_error_mm)),
-            ("out of plane at the target", format!("{:+.3} mm", m.final_out_of_plane_mm)),
+            (
+                "reached the target depth",
+                if m.reached {
+                    "yes".to_string()
+                } else {
+                    "no (timed out)".to_string()
+                },
+            ),
+            (
+                "targeting error y − y_d",
+                format!("{:+.3} mm", m.final_error_mm),
+            ),
+            (
+                "out of plane at the target",
+                format!("{:+.3} mm", m.final_out_of_plane_mm),
+            ),
             ("rotations (180°)", m.rotations.to_string()),
-            ("flip depths", if flips.is_empty() { "—".to_string() } else { format!("{} mm", flips.join(", ")) }),
+            (
+                "flip depths",
+                if flips.is_empty() {
+                    "—".to_string()
+                } else {
+                    format!("{} mm", flips.join(", "))
+                },
+            ),
             ("mean |e|", format!("{:.3} mm", m.mean_abs_error_mm)),
             ("RMSE", format!("{:.3} mm", m.rmse_mm)),
             ("max |e|", format!("{:.3} mm", m.max_abs_error_mm)),
             ("max |θ|", format!("{:.4} rad", m.max_abs_angle_rad)),
-            ("max |x| (out of plane)", format!("{:.4} mm", m.max_out_of_plane_mm)),
+            (
+                "max |x| (out of plane)",
+                format!("{:.4} mm", m.max_out_of_plane_mm),
+            ),
             ("total rotation", format!("{:.2} rad", m.total_rotation_rad)),
             ("duration", format!("{:.2} s", m.duration_s)),
             ("controller ticks", m.samples.to_string()),
-            ("dropouts / outliers rejected", format!("{} / {}", m.dropouts, m.outliers_rejected)),
+            (
+                "dropouts / outliers rejected",
+                format!("{} / {}", m.dropouts, m.outliers_rejected),
+            ),
         ];
         let mut md = String::from("# Summary\n\n| metric | value |\n|---|---|\n");
         for (k, v) in rows {
             md.push_str(&format!("| {k} | {v} |\n"));
         }
-        self.rec.log_static(e::SUMMARY, &TextDocument::new(md).with_media_type(MediaType::markdown()))?;
+        self.rec.log_static(
+            e::SUMMARY,
+            &TextDocument::new(md).with_media_type(MediaType::markdown()),
+        )?;
         let scalar = |v: f64| [rerun::components::Scalar::from(v)];
         self.rec.send_property(
             "metrics",
             &AnyValues::default()
-                .with_component::<rerun::components::Scalar>("final_error_mm", scalar(m.final_error_mm))
-                .with_component::<rerun::components::Scalar>("rotations", scalar(f64::from(m.rotations)))
-                .with_component::<rerun::components::Scalar>("mean_abs_error_mm", scalar(m.mean_abs_error_mm))
+                .with_component::<rerun::components::Scalar>(
+                    "final_error_mm",
+                    scalar(m.final_error_mm),
+                )
+                .with_component::<rerun::components::Scalar>(
+                    "rotations",
+                    scalar(f64::from(m.rotations)),
+                )
+                .with_component::<rerun::components::Scalar>(
+                    "mean_abs_error_mm",
+                    scalar(m.mean_abs_error_mm),
+                )
                 .with_component::<rerun::components::Scalar>("rmse_mm", scalar(m.rmse_mm))
-                .with_component::<rerun::components::Scalar>("max_abs_error_mm", scalar(m.max_abs_error_mm))
+                .with_component::<rerun::components::Scalar>(
+                    "max_abs_error_mm",
+                    scalar(m.max_abs_error_mm),
+                )
                 .with_component::<rerun::components::Scalar>("duration_s", scalar(m.duration_s)),
         )
     }

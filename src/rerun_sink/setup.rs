@@ -95,7 +95,10 @@ impl LogSink for Unreachable {
 /// standard output is not a terminal, that there is at least one sink.
 pub fn preflight(req: &SinkRequest) -> Result<Vec<ProxyUri>, String> {
     if req.connect.is_empty() && req.spawn.is_none() && req.save.is_none() && !req.stdout {
-        return Err("no sink: give at least one of --connect [URL], --spawn, --save FILE.rrd, --stdout".to_string());
+        return Err(
+            "no sink: give at least one of --connect [URL], --spawn, --save FILE.rrd, --stdout"
+                .to_string(),
+        );
     }
     let uris = req
         .connect
@@ -122,13 +125,21 @@ pub fn preflight(req: &SinkRequest) -> Result<Vec<ProxyUri>, String> {
 pub fn check_writable(path: &Path) -> Result<(), String> {
     let shown = path.display();
     if path.extension().and_then(|x| x.to_str()) != Some("rrd") {
-        return Err(format!("--save: `{shown}` must end in .rrd (the Rerun recording format)"));
+        return Err(format!(
+            "--save: `{shown}` must end in .rrd (the Rerun recording format)"
+        ));
     }
     if path.is_dir() {
-        return Err(format!("--save: `{shown}` is a directory; give a file name ending in .rrd"));
+        return Err(format!(
+            "--save: `{shown}` is a directory; give a file name ending in .rrd"
+        ));
     }
     let existed = path.exists();
-    let opened = std::fs::OpenOptions::new().write(true).create(true).truncate(false).open(path);
+    let opened = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path);
     match opened {
         Ok(_) => {
             if !existed {
@@ -147,25 +158,36 @@ pub fn open(req: &SinkRequest) -> Result<OpenSinks, String> {
     let mut viewers: Vec<(String, Result<ViewerSink, String>)> = Vec::new();
     for uri in &uris {
         let label = format!("viewer at {uri}");
-        let sink = viewer_sink::connect(uri, req.connect_timeout)
-            .and_then(|g| ViewerSink::new(g).map_err(|e| format!("cannot start the viewer sink thread: {e}")));
+        let sink = viewer_sink::connect(uri, req.connect_timeout).and_then(|g| {
+            ViewerSink::new(g).map_err(|e| format!("cannot start the viewer sink thread: {e}"))
+        });
         viewers.push((label, sink));
     }
     if let Some(port) = req.spawn {
         let label = format!("spawned viewer on port {port}");
         viewers.push((label, spawn(port, req)));
     }
-    let mut out = OpenSinks { sinks: Vec::new(), viewers: Vec::new(), files: Vec::new() };
+    let mut out = OpenSinks {
+        sinks: Vec::new(),
+        viewers: Vec::new(),
+        files: Vec::new(),
+    };
     for (label, sink) in viewers {
         match sink {
             Ok(sink) => {
-                out.viewers.push(ViewerHandle { label, stats: sink.stats() });
+                out.viewers.push(ViewerHandle {
+                    label,
+                    stats: sink.stats(),
+                });
                 out.sinks.push(Box::new(sink));
             }
             Err(why) if req.keep_going => {
                 let stats = Arc::new(ViewerStats::default());
                 stats.mark_unreachable(why);
-                out.viewers.push(ViewerHandle { label, stats: stats.clone() });
+                out.viewers.push(ViewerHandle {
+                    label,
+                    stats: stats.clone(),
+                });
                 out.sinks.push(Box::new(Unreachable(stats)));
             }
             Err(why) => {
@@ -179,7 +201,8 @@ pub fn open(req: &SinkRequest) -> Result<OpenSinks, String> {
         }
     }
     if let Some(path) = &req.save {
-        let sink = FileSink::new(path).map_err(|e| format!("--save: cannot write `{}`: {e}", path.display()))?;
+        let sink = FileSink::new(path)
+            .map_err(|e| format!("--save: cannot write `{}`: {e}", path.display()))?;
         out.files.push(path.display().to_string());
         out.sinks.insert(0, Box::new(sink));
     }

@@ -3,8 +3,8 @@
 //! reports it disconnected) or stalled (no progress for [`STALL_TIMEOUT`]) only costs the
 //! messages it misses, which are counted. The run, and any file sink beside it, go on.
 
-use std::sync::{Arc, Mutex, MutexGuard};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -35,7 +35,9 @@ impl std::fmt::Display for ViewerLoss {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ViewerLoss::Disconnected(why) => write!(f, "the connection closed ({why})"),
-            ViewerLoss::Stalled => write!(f, "it accepted no data for {} s", STALL_TIMEOUT.as_secs()),
+            ViewerLoss::Stalled => {
+                write!(f, "it accepted no data for {} s", STALL_TIMEOUT.as_secs())
+            }
             ViewerLoss::Unreachable(why) => write!(f, "it could not be reached ({why})"),
         }
     }
@@ -61,7 +63,11 @@ impl ViewerStats {
     }
     /// Why the viewer stopped receiving, if it did.
     pub fn loss(&self) -> Option<ViewerLoss> {
-        if self.lost.load(Ordering::Acquire) { lock(&self.loss).clone() } else { None }
+        if self.lost.load(Ordering::Acquire) {
+            lock(&self.loss).clone()
+        } else {
+            None
+        }
     }
     /// Mark a viewer that was never reached.
     pub fn mark_unreachable(&self, why: String) {
@@ -111,16 +117,23 @@ pub fn connect(uri: &ProxyUri, timeout: Duration) -> Result<GrpcSink, String> {
             }
             GrpcSinkConnectionState::Connecting { .. } if start.elapsed() >= timeout => {
                 discard(sink);
-                return Err(format!("nothing accepted a connection within {:.0} s", timeout.as_secs_f64()));
+                return Err(format!(
+                    "nothing accepted a connection within {:.0} s",
+                    timeout.as_secs_f64()
+                ));
             }
-            GrpcSinkConnectionState::Connecting { .. } => std::thread::sleep(Duration::from_millis(20)),
+            GrpcSinkConnectionState::Connecting { .. } => {
+                std::thread::sleep(Duration::from_millis(20))
+            }
         }
     }
 }
 
 /// Drop a gRPC sink without waiting for it (its shutdown may wait for a connect timeout).
 fn discard(sink: GrpcSink) {
-    let _detached = std::thread::Builder::new().name("viewer-discard".into()).spawn(move || drop(sink));
+    let _detached = std::thread::Builder::new()
+        .name("viewer-discard".into())
+        .spawn(move || drop(sink));
 }
 
 /// A connected viewer as a non-blocking [`LogSink`].
@@ -137,10 +150,12 @@ impl ViewerSink {
         let (done_tx, done_rx) = channel::bounded::<()>(1);
         let stats = Arc::new(ViewerStats::default());
         let worker_stats = stats.clone();
-        let handle = std::thread::Builder::new().name("viewer-sink".into()).spawn(move || {
-            worker(grpc, rx, &worker_stats);
-            let _ = done_tx.send(());
-        })?;
+        let handle = std::thread::Builder::new()
+            .name("viewer-sink".into())
+            .spawn(move || {
+                worker(grpc, rx, &worker_stats);
+                let _ = done_tx.send(());
+            })?;
         Ok(Self {
             tx: Mutex::new(Some(tx)),
             stats,
@@ -237,7 +252,12 @@ impl LogSink for ViewerSink {
         }
         let (reply_tx, reply_rx) = channel::bounded(1);
         if !self.enqueue(Cmd::Flush(timeout, reply_tx)) {
-            let why = self.stats.loss().map_or("viewer sink closed".to_string(), |l| format!("viewer lost: {l}"));
+            let why = self
+                .stats
+                .loss()
+                .map_or("viewer sink closed".to_string(), |l| {
+                    format!("viewer lost: {l}")
+                });
             return Err(SinkFlushError::failed(why));
         }
         match reply_rx.recv_timeout(timeout.saturating_add(Duration::from_secs(1))) {

@@ -23,7 +23,9 @@ pub const PAPER_SET1: &str = "assets/scenarios/paper-set1.toml";
 /// these tests must fail, not pass silently, where the CLI is absent.
 pub fn rerun_cli() -> PathBuf {
     let path = std::env::var_os("PATH").unwrap_or_default();
-    let found = std::env::split_paths(&path).map(|d| d.join("rerun")).find(|p| p.is_file());
+    let found = std::env::split_paths(&path)
+        .map(|d| d.join("rerun"))
+        .find(|p| p.is_file());
     let Some(cli) = found else {
         panic!(
             "the Rerun CLI `rerun` {RERUN_VERSION} is not on PATH; run the tests through scripts/test.sh \
@@ -31,7 +33,11 @@ pub fn rerun_cli() -> PathBuf {
              `pip install rerun-sdk=={RERUN_VERSION}` and add its bin/ to PATH"
         );
     };
-    let out = Command::new(&cli).arg("--version").env("RERUN_ANALYTICS", "off").output().expect("run rerun --version");
+    let out = Command::new(&cli)
+        .arg("--version")
+        .env("RERUN_ANALYTICS", "off")
+        .output()
+        .expect("run rerun --version");
     let version = String::from_utf8_lossy(&out.stdout);
     assert!(
         version.contains(RERUN_VERSION),
@@ -63,7 +69,11 @@ pub fn wait_for_port(port: u16, limit: Duration) -> bool {
 
 /// Signal a whole process group (the `rerun` launcher and the binary it starts).
 fn kill_group(pgid: u32, signal: &str) {
-    let _ = Command::new("kill").arg(format!("-{signal}")).arg("--").arg(format!("-{pgid}")).status();
+    let _ = Command::new("kill")
+        .arg(format!("-{signal}"))
+        .arg("--")
+        .arg(format!("-{pgid}"))
+        .status();
 }
 
 /// A process in its own process group, killed (the whole group) when dropped.
@@ -78,8 +88,14 @@ impl Guarded {
     /// Start `cmd` in a new process group.
     pub fn spawn(mut cmd: Command, name: &str) -> Self {
         cmd.process_group(0).stdin(Stdio::null());
-        let child = cmd.spawn().unwrap_or_else(|e| panic!("cannot start {name}: {e}"));
-        Self { child, name: name.to_string(), reaped: false }
+        let child = cmd
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {name}: {e}"));
+        Self {
+            child,
+            name: name.to_string(),
+            reaped: false,
+        }
     }
 
     /// Stop the group (SIGTERM, then SIGKILL after `grace`), waiting at most `grace` + 5 s.
@@ -128,14 +144,28 @@ impl RerunServer {
         let cli = rerun_cli();
         let port = free_port();
         let mut cmd = Command::new(cli);
-        cmd.args(["--serve-grpc", "--bind", "127.0.0.1", "--port", &port.to_string(), "--save"])
-            .arg(save)
-            .env("RERUN_ANALYTICS", "off")
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(log).expect("server log file"));
+        cmd.args([
+            "--serve-grpc",
+            "--bind",
+            "127.0.0.1",
+            "--port",
+            &port.to_string(),
+            "--save",
+        ])
+        .arg(save)
+        .env("RERUN_ANALYTICS", "off")
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(log).expect("server log file"));
         let process = Guarded::spawn(cmd, "rerun --serve-grpc");
-        assert!(wait_for_port(port, Duration::from_secs(30)), "the Rerun server did not listen on port {port} within 30 s");
-        Self { process, port, save: save.to_path_buf() }
+        assert!(
+            wait_for_port(port, Duration::from_secs(30)),
+            "the Rerun server did not listen on port {port} within 30 s"
+        );
+        Self {
+            process,
+            port,
+            save: save.to_path_buf(),
+        }
     }
 
     /// The URL to `--connect` to.
@@ -254,7 +284,11 @@ fn rrd(args: &[&str], path: &Path) -> Output {
 
 /// `rerun rrd verify` (footers required unless `footers` is false) must pass.
 pub fn verify(path: &Path, footers: bool) {
-    let flag = if footers { "--check-footers=true" } else { "--check-footers=false" };
+    let flag = if footers {
+        "--check-footers=true"
+    } else {
+        "--check-footers=false"
+    };
     let out = rrd(&["verify", flag], path);
     assert!(
         out.status.success(),
@@ -269,22 +303,42 @@ impl Recording {
     /// Read a recording's per-entity row counts, timelines and event lines.
     pub fn read(path: &Path) -> Self {
         let out = rrd(&["print", "-v"], path);
-        assert!(out.status.success(), "rerun rrd print {}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "rerun rrd print {}: {}",
+            path.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
         let mut rec = Recording::default();
         for line in String::from_utf8_lossy(&out.stdout).lines() {
             // Chunk(chunk_…) with 16 rows (1.8 KiB) - /world/needle/path - data columns: […]
-            let Some(rest) = line.strip_prefix("Chunk(") else { continue };
-            let Some((_, after)) = rest.split_once(" with ") else { continue };
-            let Some((n, after)) = after.split_once(" rows") else { continue };
-            let Some(entity) = after.split(" - ").nth(1) else { continue };
-            let n: u64 = n.trim().parse().unwrap_or_else(|_| panic!("row count in `{line}`"));
-            *rec.rows.entry(entity.trim_start_matches('/').to_string()).or_default() += n;
+            let Some(rest) = line.strip_prefix("Chunk(") else {
+                continue;
+            };
+            let Some((_, after)) = rest.split_once(" with ") else {
+                continue;
+            };
+            let Some((n, after)) = after.split_once(" rows") else {
+                continue;
+            };
+            let Some(entity) = after.split(" - ").nth(1) else {
+                continue;
+            };
+            let n: u64 = n
+                .trim()
+                .parse()
+                .unwrap_or_else(|_| panic!("row count in `{line}`"));
+            *rec.rows
+                .entry(entity.trim_start_matches('/').to_string())
+                .or_default() += n;
         }
         let out = rrd(&["print", "-vv"], path);
         for line in String::from_utf8_lossy(&out.stdout).lines() {
             for part in line.split('┆') {
                 if let Some(i) = part.find("index_name: ") {
-                    let name = part[i + "index_name: ".len()..].trim_matches(|c: char| c.is_whitespace() || c == '│').to_string();
+                    let name = part[i + "index_name: ".len()..]
+                        .trim_matches(|c: char| c.is_whitespace() || c == '│')
+                        .to_string();
                     if !rec.timelines.contains(&name) {
                         rec.timelines.push(name);
                     }
@@ -324,7 +378,11 @@ pub fn expected(spec: &str) -> Expected {
     let mut trace = Trace::default();
     Session::new(&sc, &TrialDraw::draw(&sc, sc.monte_carlo.seed, 0)).run(&mut trace);
     let controller_ticks = trace.ticks.iter().filter(|t| t.surface.is_some()).count() as u64;
-    let flips = trace.events.iter().filter(|e| matches!(e, Event::FlipStarted { .. })).count() as u64;
+    let flips = trace
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::FlipStarted { .. }))
+        .count() as u64;
     Expected {
         layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
         trace,
@@ -335,7 +393,9 @@ pub fn expected(spec: &str) -> Expected {
 
 /// A scratch directory under the target dir (kept for inspection, cleaned at start).
 pub fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("headless").join(name);
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("headless")
+        .join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("create scratch dir");
     dir
