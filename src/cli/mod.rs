@@ -2,6 +2,8 @@
 
 mod bench_cmd;
 mod design_cmd;
+#[cfg(feature = "rerun-sink")]
+mod headless;
 mod progress;
 mod scenarios_cmd;
 mod simulate;
@@ -35,6 +37,9 @@ pub enum Command {
     Bench(bench_cmd::BenchArgs),
     /// Sweep scenario parameters: error/rotation trade-off, Pareto front, heat maps.
     Sweep(sweep_cmd::SweepArgs),
+    /// Stream one insertion to a Rerun viewer (--connect, --spawn) or recording (--save, --stdout).
+    #[cfg(feature = "rerun-sink")]
+    Headless(headless::HeadlessArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -46,6 +51,8 @@ pub fn main() -> ExitCode {
         Some(Command::Scenarios(args)) => scenarios_cmd::run(args),
         Some(Command::Bench(args)) => bench_cmd::run(args),
         Some(Command::Sweep(args)) => sweep_cmd::run(args),
+        #[cfg(feature = "rerun-sink")]
+        Some(Command::Headless(args)) => headless::run(args),
         None => {
             use clap::CommandFactory;
             let _ = Cli::command().print_help();
