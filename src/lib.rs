@@ -12,6 +12,8 @@ pub mod control;
 pub mod design;
 pub mod kinematics;
 pub mod montecarlo;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod scenario;
 pub mod scene;
 pub mod sensing;

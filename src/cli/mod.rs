@@ -2,6 +2,8 @@
 
 mod design_cmd;
 mod progress;
+#[cfg(feature = "render")]
+mod render_cmd;
 mod scenarios_cmd;
 mod simulate;
 
@@ -29,6 +31,9 @@ pub enum Command {
     Design(design_cmd::DesignArgs),
     /// List the bundled scenarios (or print one).
     Scenarios(scenarios_cmd::ScenariosArgs),
+    /// Draw the scene offscreen to a PNG (software Vulkan works), or benchmark the renderer.
+    #[cfg(feature = "render")]
+    Render(render_cmd::RenderArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -38,6 +43,8 @@ pub fn main() -> ExitCode {
         Some(Command::Simulate(args)) => simulate::run(args),
         Some(Command::Design(args)) => design_cmd::run(args),
         Some(Command::Scenarios(args)) => scenarios_cmd::run(args),
+        #[cfg(feature = "render")]
+        Some(Command::Render(args)) => render_cmd::run(args),
         None => {
             use clap::CommandFactory;
             let _ = Cli::command().print_help();

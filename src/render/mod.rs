@@ -1,0 +1,41 @@
+//! The GPU scene renderer (wgpu + WGSL): draws a [`crate::scene::SceneSnapshot`] into a texture.
+//!
+//! The same [`SceneRenderer`] draws the app's 3D viewport and the offscreen PNG of
+//! `needlesteer render` ([`Offscreen`]). World units are mm (x out of plane, y deflection,
+//! z insertion depth); the y and x axes are drawn exaggerated by
+//! [`RenderOptions::exaggeration`] (the "display space"), z is never scaled.
+//!
+//! Passes, in one render pass: the tissue block and all its layers in ONE full-block pass
+//! that computes the layer tints per pixel (plus the mm grid on the back walls); the opaque
+//! meshes (needle tube, bevel glyph, target sphere); translucent flat geometry (ultrasound
+//! plane, sliding-surface ribbon); screen-space lines with a width in pixels and analytic
+//! anti-aliasing (block and layer outlines, desired path, crosshair, axis triad, labels).
+
+mod camera;
+mod display;
+pub mod drive;
+mod error;
+mod font;
+mod geometry;
+mod gpu;
+mod lines;
+mod offscreen;
+mod options;
+mod overlay;
+mod pipelines;
+mod renderer;
+mod tube;
+
+pub use camera::{Camera, ViewPreset};
+pub use display::DisplaySpace;
+pub use error::RenderError;
+pub use offscreen::{OFFSCREEN_FORMAT, Offscreen};
+pub use options::RenderOptions;
+pub use renderer::SceneRenderer;
+
+/// Colour of the needle in bevel mode 1 (bevel toward +y, k > 0), linear RGB.
+pub const MODE1_COLOR: [f32; 3] = [1.0, 0.30, 0.05];
+/// Colour of the needle in bevel mode 2 (bevel toward −y, k < 0), linear RGB.
+pub const MODE2_COLOR: [f32; 3] = [0.05, 0.35, 1.0];
+/// Colour of the target sphere, linear RGB.
+pub const TARGET_COLOR: [f32; 3] = [0.05, 0.85, 0.15];

@@ -1,0 +1,208 @@
+//! Creation of the four render pipelines (tissue, mesh, flat, lines) and their shared layout.
+
+use super::gpu::{FlatVertex, Globals, LineInstance, MeshVertex};
+
+/// Depth format of the renderer's own depth attachment.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+const COMMON: &str = include_str!("../../shaders/common.wgsl");
+
+/// All pipelines of the scene renderer.
+pub struct Pipelines {
+    /// The bind group layout of the per-frame uniforms.
+    pub globals_layout: wgpu::BindGroupLayout,
+    /// Tissue block and layers (one pass, no vertex buffer).
+    pub tissue: wgpu::RenderPipeline,
+    /// Lit opaque meshes.
+    pub mesh: wgpu::RenderPipeline,
+    /// Translucent flat geometry.
+    pub flat: wgpu::RenderPipeline,
+    /// Depth-tested screen-space lines.
+    pub lines_depth: wgpu::RenderPipeline,
+    /// Screen-space lines on top of everything.
+    pub lines_overlay: wgpu::RenderPipeline,
+}
+
+fn shader(device: &wgpu::Device, label: &str, body: &str) -> wgpu::ShaderModule {
+    let source = format!("{COMMON}\n{body}");
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    })
+}
+
+fn alpha_blend() -> Option<wgpu::BlendState> {
+    Some(wgpu::BlendState {
+        color: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::SrcAlpha,
+            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+            operation: wgpu::BlendOperation::Add,
+        },
+        alpha: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::One,
+            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+            operation: wgpu::BlendOperation::Add,
+        },
+    })
+}
+
+struct Spec<'a> {
+    label: &'a str,
+    module: &'a wgpu::ShaderModule,
+    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    cull: Option<wgpu::Face>,
+    depth_write: bool,
+    depth_compare: wgpu::CompareFunction,
+    blend: Option<wgpu::BlendState>,
+}
+
+impl Pipelines {
+    /// Build every pipeline for colour `format` and `sample_count` samples.
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat, sample_count: u32) -> Self {
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("needlesteer globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Globals>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("needlesteer layout"),
+            bind_group_layouts: &[Some(&globals_layout)],
+            immediate_size: 0,
+        });
+        let build = |s: Spec| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(s.label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: s.module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: s.buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    cull_mode: s.cull,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(s.depth_write),
+                    depth_compare: Some(s.depth_compare),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: sample_count,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: s.module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: s.blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+
+        let tissue_sm = shader(
+            device,
+            "tissue.wgsl",
+            include_str!("../../shaders/tissue.wgsl"),
+        );
+        let mesh_sm = shader(device, "mesh.wgsl", include_str!("../../shaders/mesh.wgsl"));
+        let flat_sm = shader(device, "flat.wgsl", include_str!("../../shaders/flat.wgsl"));
+        let lines_sm = shader(
+            device,
+            "lines.wgsl",
+            include_str!("../../shaders/lines.wgsl"),
+        );
+
+        let mesh_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+        let mesh_buf = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<MeshVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &mesh_attrs,
+        })];
+        let flat_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
+        let flat_buf = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<FlatVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &flat_attrs,
+        })];
+        let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3, 3 => Float32, 4 => Float32x4];
+        let line_buf = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<LineInstance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &line_attrs,
+        })];
+
+        let tissue = build(Spec {
+            label: "tissue",
+            module: &tissue_sm,
+            buffers: &[],
+            // The face corners in tissue.wgsl wind counter-clockwise seen from inside the
+            // block, so culling "back" faces keeps the far walls (and works with the eye inside).
+            cull: Some(wgpu::Face::Back),
+            depth_write: false,
+            depth_compare: wgpu::CompareFunction::Always,
+            blend: None,
+        });
+        let mesh = build(Spec {
+            label: "mesh",
+            module: &mesh_sm,
+            buffers: &mesh_buf,
+            cull: None,
+            depth_write: true,
+            depth_compare: wgpu::CompareFunction::Less,
+            blend: alpha_blend(),
+        });
+        let flat = build(Spec {
+            label: "flat",
+            module: &flat_sm,
+            buffers: &flat_buf,
+            cull: None,
+            depth_write: false,
+            depth_compare: wgpu::CompareFunction::LessEqual,
+            blend: alpha_blend(),
+        });
+        let lines_depth = build(Spec {
+            label: "lines (depth-tested)",
+            module: &lines_sm,
+            buffers: &line_buf,
+            cull: None,
+            depth_write: false,
+            depth_compare: wgpu::CompareFunction::LessEqual,
+            blend: alpha_blend(),
+        });
+        let lines_overlay = build(Spec {
+            label: "lines (overlay)",
+            module: &lines_sm,
+            buffers: &line_buf,
+            cull: None,
+            depth_write: false,
+            depth_compare: wgpu::CompareFunction::Always,
+            blend: alpha_blend(),
+        });
+        Self {
+            globals_layout,
+            tissue,
+            mesh,
+            flat,
+            lines_depth,
+            lines_overlay,
+        }
+    }
+}

@@ -1,0 +1,474 @@
+//! [`SceneRenderer`]: records the draw of a scene snapshot into a colour texture view.
+
+use glam::{Mat4, Vec3};
+
+use super::camera::Camera;
+use super::display::DisplaySpace;
+use super::geometry;
+use super::gpu::{FlatVertex, Globals, LineInstance, MAX_LAYERS, MeshVertex};
+use super::lines::LineBatch;
+use super::options::RenderOptions;
+use super::overlay;
+use super::pipelines::{DEPTH_FORMAT, Pipelines};
+use super::tube::{self, TubeMesh};
+use crate::scene::SceneSnapshot;
+
+/// A GPU buffer that grows (to the next power of two) when more data arrives.
+struct GrowBuffer {
+    buffer: Option<wgpu::Buffer>,
+    capacity: u64,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+}
+
+impl GrowBuffer {
+    fn new(label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        Self {
+            buffer: None,
+            capacity: 0,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            label,
+        }
+    }
+
+    /// Make room for `bytes`; returns true if the buffer was (re)created (contents lost).
+    fn reserve(&mut self, device: &wgpu::Device, bytes: u64) -> bool {
+        if self.buffer.is_some() && bytes <= self.capacity {
+            return false;
+        }
+        let capacity = bytes.max(4096).next_power_of_two();
+        self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(self.label),
+            size: capacity,
+            usage: self.usage,
+            mapped_at_creation: false,
+        }));
+        self.capacity = capacity;
+        true
+    }
+
+    /// Replace the contents with `data`.
+    fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8]) {
+        self.reserve(device, data.len() as u64);
+        if let Some(b) = &self.buffer
+            && !data.is_empty()
+        {
+            queue.write_buffer(b, 0, data);
+        }
+    }
+
+    fn slice(&self, bytes: u64) -> Option<wgpu::BufferSlice<'_>> {
+        self.buffer
+            .as_ref()
+            .filter(|_| bytes > 0)
+            .map(|b| b.slice(..bytes))
+    }
+}
+
+/// Depth (and MSAA colour) attachments for one target size.
+struct Attachments {
+    size: [u32; 2],
+    depth: wgpu::TextureView,
+    msaa: Option<wgpu::TextureView>,
+}
+
+/// Draws [`SceneSnapshot`]s with wgpu. Create once per device and target format; call
+/// [`SceneRenderer::render`] every frame.
+pub struct SceneRenderer {
+    pipelines: Pipelines,
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    globals: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    attachments: Option<Attachments>,
+    tube: TubeMesh,
+    tube_vertices: GrowBuffer,
+    tube_indices: GrowBuffer,
+    meshes: GrowBuffer,
+    flats: GrowBuffer,
+    lines_depth: GrowBuffer,
+    lines_overlay: GrowBuffer,
+    mesh_scratch: Vec<MeshVertex>,
+    flat_scratch: Vec<FlatVertex>,
+    line_scratch: LineBatch,
+}
+
+impl SceneRenderer {
+    /// A renderer for targets of `target_format` with `sample_count` samples per pixel
+    /// (1 or 4; other values fall back to 1). See [`SceneRenderer::preferred_sample_count`].
+    pub fn new(
+        device: &wgpu::Device,
+        target_format: wgpu::TextureFormat,
+        sample_count: u32,
+    ) -> Self {
+        let sample_count = if sample_count == 4 { 4 } else { 1 };
+        let pipelines = Pipelines::new(device, target_format, sample_count);
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("needlesteer globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("needlesteer globals"),
+            layout: &pipelines.globals_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: globals.as_entire_binding(),
+            }],
+        });
+        let vb = wgpu::BufferUsages::VERTEX;
+        Self {
+            pipelines,
+            format: target_format,
+            sample_count,
+            globals,
+            bind_group,
+            attachments: None,
+            tube: TubeMesh::default(),
+            tube_vertices: GrowBuffer::new("needle tube vertices", vb),
+            tube_indices: GrowBuffer::new("needle tube indices", wgpu::BufferUsages::INDEX),
+            meshes: GrowBuffer::new("meshes", vb),
+            flats: GrowBuffer::new("flat geometry", vb),
+            lines_depth: GrowBuffer::new("lines", vb),
+            lines_overlay: GrowBuffer::new("overlay lines", vb),
+            mesh_scratch: Vec::new(),
+            flat_scratch: Vec::new(),
+            line_scratch: LineBatch::default(),
+        }
+    }
+
+    /// 4× MSAA on a hardware adapter, 1× (anti-aliasing in the shaders) on a CPU adapter,
+    /// where MSAA multiplies the cost of every translucent pixel.
+    pub fn preferred_sample_count(adapter: &wgpu::AdapterInfo) -> u32 {
+        if adapter.device_type == wgpu::DeviceType::Cpu {
+            1
+        } else {
+            4
+        }
+    }
+
+    /// The sample count in use.
+    pub fn sample_count(&self) -> u32 {
+        self.sample_count
+    }
+
+    /// The colour format the pipelines were built for.
+    pub fn target_format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    /// Rings in the needle tube mesh (one per path point drawn).
+    pub fn tube_rings(&self) -> usize {
+        self.tube.rings()
+    }
+
+    fn ensure_attachments(&mut self, device: &wgpu::Device, size: [u32; 2]) {
+        if self.attachments.as_ref().is_some_and(|a| a.size == size) {
+            return;
+        }
+        let extent = wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        };
+        let make = |label, format, samples| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: extent,
+                    mip_level_count: 1,
+                    sample_count: samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        let depth = make("needlesteer depth", DEPTH_FORMAT, self.sample_count);
+        let msaa = (self.sample_count > 1)
+            .then(|| make("needlesteer msaa", self.format, self.sample_count));
+        self.attachments = Some(Attachments { size, depth, msaa });
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    /// Record a render of `snapshot` into `target`, a view of a texture of `size` px in the
+    /// renderer's target format. The depth and MSAA attachments are the renderer's own
+    /// (recreated when the size changes). A zero size draws nothing. Uniforms and meshes are
+    /// written through `queue`, so render one frame per submit of `encoder`.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        size: [u32; 2],
+        snapshot: &SceneSnapshot,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) {
+        if size[0] == 0 || size[1] == 0 {
+            return;
+        }
+        let max = device.limits().max_texture_dimension_2d;
+        if size[0] > max || size[1] > max {
+            return;
+        }
+        self.ensure_attachments(device, size);
+        let e = options.effective_exaggeration();
+        let ds = DisplaySpace::new(snapshot.scene, e);
+        let aspect = size[0] as f32 / size[1] as f32;
+        let vp = camera.display_view_proj(aspect, options);
+        let globals = self.globals(snapshot, &ds, camera, vp, size, options);
+        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+
+        // Needle tube: append new rings, upload only what changed.
+        let radius = snapshot.scene.needle_radius as f32 * options.effective_radius_scale();
+        let rebuilt = self.tube.update(snapshot.path, ds, radius);
+        let vbytes = std::mem::size_of_val(self.tube.vertices.as_slice()) as u64;
+        let ibytes = std::mem::size_of_val(self.tube.indices.as_slice()) as u64;
+        let grown_v = self.tube_vertices.reserve(device, vbytes);
+        let grown_i = self.tube_indices.reserve(device, ibytes);
+        if rebuilt || grown_v || grown_i {
+            self.tube.dirty_vertex = 0;
+            self.tube.dirty_index = 0;
+        }
+        if let Some(b) = &self.tube_vertices.buffer
+            && self.tube.dirty_vertex < self.tube.vertices.len()
+        {
+            let from = self.tube.dirty_vertex;
+            let off = (from * std::mem::size_of::<MeshVertex>()) as u64;
+            queue.write_buffer(b, off, bytemuck::cast_slice(&self.tube.vertices[from..]));
+        }
+        if let Some(b) = &self.tube_indices.buffer
+            && self.tube.dirty_index < self.tube.indices.len()
+        {
+            let from = self.tube.dirty_index;
+            let off = (from * std::mem::size_of::<u32>()) as u64;
+            queue.write_buffer(b, off, bytemuck::cast_slice(&self.tube.indices[from..]));
+        }
+        self.tube.dirty_vertex = self.tube.vertices.len();
+        self.tube.dirty_index = self.tube.indices.len();
+        let index_count = self.tube.indices.len() as u32;
+
+        // Small meshes: tip glyph and target sphere.
+        self.mesh_scratch.clear();
+        let scene = snapshot.scene;
+        if !snapshot.path.is_empty() {
+            let tip = ds.point(snapshot.tip.position);
+            let color = tube::bevel_color(snapshot.tip.roll.cos() as f32);
+            geometry::bevel_glyph(
+                &mut self.mesh_scratch,
+                &ds,
+                tip,
+                snapshot.tip.frame,
+                radius,
+                color,
+            );
+        }
+        if scene.target_radius > 0.0 {
+            let c = super::TARGET_COLOR;
+            geometry::sphere(
+                &mut self.mesh_scratch,
+                ds.point(scene.target),
+                scene.target_radius as f32,
+                [c[0], c[1], c[2], 1.0],
+            );
+        }
+        self.meshes
+            .upload(device, queue, bytemuck::cast_slice(&self.mesh_scratch));
+
+        // Translucent flat geometry.
+        self.flat_scratch.clear();
+        if options.show_surface_ribbon {
+            let s_s = snapshot.controller.switching_threshold;
+            geometry::surface_ribbon(
+                &mut self.flat_scratch,
+                &ds,
+                snapshot.path,
+                scene.target.y,
+                s_s,
+            );
+        }
+        if options.show_ultrasound && !snapshot.path.is_empty() {
+            let q = geometry::ultrasound_plane(
+                &ds,
+                snapshot.ultrasound_center.z as f32,
+                scene.ultrasound_half_size as f32,
+            );
+            geometry::quad(&mut self.flat_scratch, q, [0.2, 0.85, 1.0, 0.10]);
+        }
+        self.flats
+            .upload(device, queue, bytemuck::cast_slice(&self.flat_scratch));
+
+        // Lines and labels.
+        overlay::build(&mut self.line_scratch, snapshot, &ds, camera, size, options);
+        self.lines_depth.upload(
+            device,
+            queue,
+            bytemuck::cast_slice(&self.line_scratch.depth),
+        );
+        self.lines_overlay.upload(
+            device,
+            queue,
+            bytemuck::cast_slice(&self.line_scratch.overlay),
+        );
+
+        let Some(att) = &self.attachments else { return };
+        let bg = options.background;
+        let clear = if self.format.is_srgb() {
+            bg
+        } else {
+            encode_srgb(bg)
+        };
+        let (view, resolve) = match &att.msaa {
+            Some(m) => (m, Some(target)),
+            None => (target, None),
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("needlesteer scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: resolve,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: clear[0] as f64,
+                        g: clear[1] as f64,
+                        b: clear[2] as f64,
+                        a: clear[3] as f64,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &att.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        if !scene.layers.is_empty() {
+            pass.set_pipeline(&self.pipelines.tissue);
+            pass.draw(0..36, 0..1);
+        }
+        pass.set_pipeline(&self.pipelines.mesh);
+        if let (Some(v), Some(i)) = (
+            self.tube_vertices.slice(vbytes),
+            self.tube_indices.slice(ibytes),
+        ) && index_count > 0
+        {
+            pass.set_vertex_buffer(0, v);
+            pass.set_index_buffer(i, wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..index_count, 0, 0..1);
+        }
+        let mesh_bytes = std::mem::size_of_val(self.mesh_scratch.as_slice()) as u64;
+        if let Some(v) = self.meshes.slice(mesh_bytes) {
+            pass.set_vertex_buffer(0, v);
+            pass.draw(0..self.mesh_scratch.len() as u32, 0..1);
+        }
+        let flat_bytes = std::mem::size_of_val(self.flat_scratch.as_slice()) as u64;
+        if let Some(v) = self.flats.slice(flat_bytes) {
+            pass.set_pipeline(&self.pipelines.flat);
+            pass.set_vertex_buffer(0, v);
+            pass.draw(0..self.flat_scratch.len() as u32, 0..1);
+        }
+        let stride = std::mem::size_of::<LineInstance>() as u64;
+        for (buf, count, pipeline) in [
+            (
+                &self.lines_depth,
+                self.line_scratch.depth.len(),
+                &self.pipelines.lines_depth,
+            ),
+            (
+                &self.lines_overlay,
+                self.line_scratch.overlay.len(),
+                &self.pipelines.lines_overlay,
+            ),
+        ] {
+            if let Some(v) = buf.slice(count as u64 * stride) {
+                pass.set_pipeline(pipeline);
+                pass.set_vertex_buffer(0, v);
+                pass.draw(0..6, 0..count as u32);
+            }
+        }
+    }
+
+    fn globals(
+        &self,
+        snapshot: &SceneSnapshot,
+        ds: &DisplaySpace,
+        camera: &Camera,
+        vp: Mat4,
+        size: [u32; 2],
+        options: &RenderOptions,
+    ) -> Globals {
+        let scene = snapshot.scene;
+        let mut layer_start = [[0.0f32; 4]; 2];
+        let mut layer_end = [[0.0f32; 4]; 2];
+        let mut layer_tint = [[0.0f32; 4]; MAX_LAYERS];
+        let n = scene.layers.len().min(MAX_LAYERS);
+        for (i, l) in scene.layers.iter().take(n).enumerate() {
+            // Layers beyond the last shaded one are folded into it.
+            let end = if i + 1 == n { ds.depth as f64 } else { l.end };
+            layer_start[i / 4][i % 4] = l.start as f32;
+            layer_end[i / 4][i % 4] = end as f32;
+            layer_tint[i] = l.tint;
+        }
+        let eye = camera.eye(options);
+        let back = camera.back();
+        let light = (back * 0.6 + camera.up() * 0.7 + camera.right() * 0.3).normalize_or(Vec3::Y);
+        let e = ds.exaggeration;
+        let (w, h) = (size[0] as f32, size[1] as f32);
+        Globals {
+            view_proj: vp.to_cols_array_2d(),
+            inv_view_proj: vp.inverse().to_cols_array_2d(),
+            eye: [
+                eye.x,
+                eye.y,
+                eye.z,
+                if camera.orthographic { 1.0 } else { 0.0 },
+            ],
+            viewport: [w, h, 1.0 / w, 1.0 / h],
+            light: [
+                light.x,
+                light.y,
+                light.z,
+                if self.sample_count == 1 { 1.0 } else { 0.0 },
+            ],
+            block_min: ds.block_min().extend(e).to_array(),
+            block_max: ds
+                .block_max()
+                .extend(if options.show_grid { 1.0 } else { 0.0 })
+                .to_array(),
+            background: options.background,
+            params: [
+                n as f32,
+                if self.format.is_srgb() { 0.0 } else { 1.0 },
+                overlay::grid_step_mm(e) * e,
+                overlay::GRID_STEP_Z_MM,
+            ],
+            layer_start,
+            layer_end,
+            layer_tint,
+        }
+    }
+}
+
+fn encode_srgb(c: [f32; 4]) -> [f32; 4] {
+    let f = |x: f32| {
+        if x <= 0.0031308 {
+            x * 12.92
+        } else {
+            1.055 * x.powf(1.0 / 2.4) - 0.055
+        }
+    };
+    [f(c[0]), f(c[1]), f(c[2]), c[3]]
+}

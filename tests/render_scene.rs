@@ -1,0 +1,351 @@
+//! Offscreen renders of real scenarios on whatever adapter is present (lavapipe in CI), with
+//! pixel assertions: the needle is where its path projects and nowhere else, the target is
+//! where it projects, layer tints differ, a 60 mm insertion ends mid-block, an empty scene is
+//! background only.
+#![cfg(feature = "render")]
+
+use glam::{DVec3, Vec2};
+use needlesteer::render::{Camera, Offscreen, RenderError, RenderOptions, ViewPreset, drive};
+use needlesteer::scenario;
+use needlesteer::scene::{SceneSnapshot, SceneStatic};
+
+const W: u32 = 640;
+const H: u32 = 360;
+
+fn offscreen(size: [u32; 2]) -> Offscreen {
+    match Offscreen::new(size) {
+        Ok(o) => o,
+        Err(e) => panic!(
+            "no graphics adapter for the render tests: {e}\n(software Vulkan: apt-get install \
+             mesa-vulkan-drivers libvulkan1; scripts/test.sh installs them)"
+        ),
+    }
+}
+
+struct Image {
+    px: Vec<u8>,
+    w: u32,
+    h: u32,
+}
+
+impl Image {
+    fn at(&self, x: i64, y: i64) -> Option<[i32; 3]> {
+        if x < 0 || y < 0 || x >= self.w as i64 || y >= self.h as i64 {
+            return None;
+        }
+        let i = ((y as u32 * self.w + x as u32) * 4) as usize;
+        Some([
+            self.px[i] as i32,
+            self.px[i + 1] as i32,
+            self.px[i + 2] as i32,
+        ])
+    }
+
+    fn pixels(&self) -> impl Iterator<Item = (i64, i64, [i32; 3])> + '_ {
+        (0..self.h as i64).flat_map(move |y| {
+            (0..self.w as i64).map(move |x| (x, y, self.at(x, y).unwrap_or([0; 3])))
+        })
+    }
+}
+
+/// The needle's bevel colours (orange for mode 1, blue for mode 2) after shading, sRGB.
+fn is_needle(c: [i32; 3]) -> bool {
+    let [r, g, b] = c;
+    (r > g + 45 && r > b + 90) || (b > r + 90 && b > g + 40)
+}
+
+fn is_target(c: [i32; 3]) -> bool {
+    let [r, g, b] = c;
+    g > r + 60 && g > b + 60
+}
+
+fn render(
+    sc_name: &str,
+    depth: f64,
+    preset: ViewPreset,
+    options: &RenderOptions,
+) -> (Image, Camera, Vec<DVec3>, SceneStatic) {
+    let sc = scenario::load(sc_name).expect("bundled scenario").scenario;
+    let scene = SceneStatic::from_scenario(&sc);
+    let (session, path) = drive::run_to_depth(&sc, sc.monte_carlo.seed, depth);
+    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let camera = Camera::preset_with(preset, &scene, options);
+    let mut off = offscreen([W, H]);
+    off.render(&snapshot, &camera, options).expect("render");
+    let px = off.read_rgba().expect("read back");
+    assert_eq!(px.len(), (W * H * 4) as usize);
+    let points = path.points.iter().map(|p| p.position).collect();
+    (Image { px, w: W, h: H }, camera, points, scene)
+}
+
+fn dist_to_polyline(p: Vec2, line: &[Vec2]) -> f32 {
+    line.windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let ab = b - a;
+            let t = if ab.length_squared() > 0.0 {
+                ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            p.distance(a + ab * t)
+        })
+        .fold(f32::INFINITY, f32::min)
+}
+
+#[test]
+fn needle_colour_follows_the_projected_path_and_nowhere_else() {
+    let options = RenderOptions::default();
+    let (img, cam, path, _) = render("paper-set1", 120.0, ViewPreset::Side, &options);
+    let size = [W, H];
+    let line: Vec<Vec2> = path
+        .iter()
+        .filter_map(|p| cam.project(*p, size, &options))
+        .collect();
+    assert!(line.len() > 100, "the path should project into the image");
+    let tip = *line.last().unwrap();
+
+    // Along the path (leaving out the first and last few mm): needle colour within 3 px.
+    let mut hits = 0;
+    let mut samples = 0;
+    for p in path.iter().filter(|p| p.z > 5.0 && p.z < 112.0).step_by(10) {
+        let q = cam.project(*p, size, &options).unwrap();
+        samples += 1;
+        let found = (-3..=3).any(|dy| {
+            (-3..=3).any(|dx| {
+                img.at(q.x as i64 + dx, q.y as i64 + dy)
+                    .is_some_and(is_needle)
+            })
+        });
+        hits += found as u32;
+    }
+    assert!(samples > 50);
+    assert!(
+        hits as f32 >= 0.95 * samples as f32,
+        "needle colour found at only {hits} of {samples} path samples"
+    );
+
+    // Nowhere else: every needle-coloured pixel is on the tube (radius ≈ 0.635 mm ≈ 3 px here)
+    // or on the tip glyph.
+    let mut count = 0;
+    for (x, y, c) in img.pixels() {
+        if !is_needle(c) {
+            continue;
+        }
+        count += 1;
+        let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        let d = dist_to_polyline(p, &line);
+        assert!(
+            d <= 6.0 || p.distance(tip) <= 25.0,
+            "needle colour at ({x}, {y}), {d:.1} px from the path"
+        );
+    }
+    assert!(count > 300, "only {count} needle pixels");
+}
+
+#[test]
+fn target_pixels_are_where_the_target_projects() {
+    let options = RenderOptions::default();
+    let (img, cam, _, scene) = render("paper-set1", 30.0, ViewPreset::Side, &options);
+    let t = cam
+        .project(scene.target, [W, H], &options)
+        .expect("target in view");
+    assert!(
+        is_target(img.at(t.x as i64, t.y as i64).unwrap()),
+        "no target colour at the projected target {t}"
+    );
+    // The green blob in a 60 px window is centred on the projection.
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for y in (t.y as i64 - 30)..(t.y as i64 + 30) {
+        for x in (t.x as i64 - 30)..(t.x as i64 + 30) {
+            if img.at(x, y).is_some_and(is_target) {
+                sx += x as f32 + 0.5;
+                sy += y as f32 + 0.5;
+                n += 1.0;
+            }
+        }
+    }
+    assert!(n > 4.0);
+    let c = Vec2::new(sx / n, sy / n);
+    assert!(
+        c.distance(t) < 2.0,
+        "target blob centred at {c}, projection at {t}"
+    );
+    // And it is not drawn somewhere else, e.g. mid-block.
+    let mid = cam
+        .project(DVec3::new(0.0, 0.0, 60.0), [W, H], &options)
+        .unwrap();
+    assert!(
+        !img.at(mid.x as i64, mid.y as i64 - 40)
+            .is_some_and(is_target)
+    );
+}
+
+fn patch_mean(img: &Image, c: Vec2, r: i64) -> [f32; 3] {
+    let mut v = Vec::new();
+    for y in (c.y as i64 - r)..=(c.y as i64 + r) {
+        for x in (c.x as i64 - r)..=(c.x as i64 + r) {
+            v.extend(img.at(x, y));
+        }
+    }
+    let n = v.len() as f32;
+    let s = v.iter().fold([0.0f32; 3], |a, p| {
+        [a[0] + p[0] as f32, a[1] + p[1] as f32, a[2] + p[2] as f32]
+    });
+    [s[0] / n, s[1] / n, s[2] / n]
+}
+
+#[test]
+fn layer_tints_differ() {
+    let options = RenderOptions {
+        show_grid: false,
+        ..RenderOptions::default()
+    };
+    let (img, cam, _, scene) = render("paper-set6", 10.0, ViewPreset::Side, &options);
+    assert_eq!(scene.layers.len(), 2);
+    let size = [W, H];
+    // Inside each layer, away from the needle (below the axis).
+    let y = -scene.half_extent * 0.05;
+    let a = cam
+        .project(DVec3::new(0.0, y, 15.0), size, &options)
+        .unwrap();
+    let b = cam
+        .project(DVec3::new(0.0, y, 80.0), size, &options)
+        .unwrap();
+    let (ca, cb) = (patch_mean(&img, a, 3), patch_mean(&img, b, 3));
+    let diff = (0..3).map(|i| (ca[i] - cb[i]).abs()).fold(0.0, f32::max);
+    assert!(diff > 15.0, "layer colours too close: {ca:?} vs {cb:?}");
+    // Both are tissue, not background.
+    let bg = patch_mean(&img, Vec2::new(3.0, H as f32 - 4.0), 2);
+    for c in [ca, cb] {
+        assert!(
+            (0..3).any(|i| (c[i] - bg[i]).abs() > 20.0),
+            "layer colour {c:?} looks like the background {bg:?}"
+        );
+    }
+}
+
+#[test]
+fn at_60_mm_the_path_ends_mid_block() {
+    let options = RenderOptions::default();
+    let (img, cam, path, scene) = render("paper-set1", 60.0, ViewPreset::Side, &options);
+    let last = path.last().unwrap();
+    assert!(
+        (last.z - 60.0).abs() < 0.2,
+        "the run stopped at {} mm",
+        last.z
+    );
+    let size = [W, H];
+    let x0 = cam.project(DVec3::ZERO, size, &options).unwrap().x;
+    let x1 = cam
+        .project(DVec3::new(0.0, 0.0, scene.block_depth), size, &options)
+        .unwrap()
+        .x;
+    let rightmost = img
+        .pixels()
+        .filter(|p| is_needle(p.2))
+        .map(|p| p.0 as f32)
+        .fold(f32::MIN, f32::max);
+    let frac = (rightmost - x0) / (x1 - x0);
+    // 60 mm of a 130 mm block, plus the tip glyph (a few mm).
+    assert!(
+        (0.44..0.52).contains(&frac),
+        "the needle ends at {frac:.3} of the block"
+    );
+}
+
+#[test]
+fn an_empty_scene_is_background_only() {
+    let sc = scenario::load("paper-set1").unwrap().scenario;
+    let mut scene = SceneStatic::from_scenario(&sc);
+    scene.layers.clear();
+    scene.target_radius = 0.0;
+    let (session, _) = drive::run_to_depth(&sc, 1, 0.0);
+    let snapshot = SceneSnapshot {
+        path: &[],
+        ..SceneSnapshot::build(&scene, &session, &[])
+    };
+    let options = RenderOptions {
+        background: [0.2, 0.1, 0.05, 1.0],
+        ..RenderOptions::default()
+    };
+    let camera = Camera::preset(ViewPreset::AlongNeedle, &scene);
+    let mut off = offscreen([160, 90]);
+    off.render(&snapshot, &camera, &options).unwrap();
+    let px = off.read_rgba().unwrap();
+    // sRGB of the linear background.
+    let want = [124i32, 89, 63];
+    for c in px.chunks(4) {
+        for i in 0..3 {
+            assert!(
+                (c[i] as i32 - want[i]).abs() <= 2,
+                "pixel {c:?} is not the background {want:?}"
+            );
+        }
+        assert_eq!(c[3], 255);
+    }
+}
+
+#[test]
+fn zero_size_is_refused_and_resize_to_zero_and_back_works() {
+    assert!(matches!(
+        Offscreen::new([0, 0]),
+        Err(RenderError::ZeroSize { .. })
+    ));
+    assert!(matches!(
+        Offscreen::new([640, 0]),
+        Err(RenderError::ZeroSize { .. })
+    ));
+    let mut off = offscreen([64, 48]);
+    let err = off.resize([0, 0]).unwrap_err();
+    assert!(err.to_string().contains("0x0"), "{err}");
+    assert_eq!(off.size(), [64, 48]);
+    off.resize([200, 120]).unwrap();
+    let sc = scenario::load("paper-set1").unwrap().scenario;
+    let scene = SceneStatic::from_scenario(&sc);
+    let (session, path) = drive::run_to_depth(&sc, 1, 20.0);
+    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let camera = Camera::preset(ViewPreset::Side, &scene);
+    let options = RenderOptions::default();
+    off.render(&snapshot, &camera, &options).unwrap();
+    assert_eq!(off.read_rgba().unwrap().len(), 200 * 120 * 4);
+
+    // The renderer itself: size 0 records nothing, then a real size, then 0 again, then back.
+    let mut r = needlesteer::render::SceneRenderer::new(
+        off.device(),
+        needlesteer::render::OFFSCREEN_FORMAT,
+        1,
+    );
+    let tex = off.device().create_texture(&wgpu::TextureDescriptor {
+        label: None,
+        size: wgpu::Extent3d {
+            width: 96,
+            height: 64,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: needlesteer::render::OFFSCREEN_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = tex.create_view(&Default::default());
+    for size in [[0, 0], [96, 64], [0, 64], [96, 0], [96, 64]] {
+        let mut enc = off.device().create_command_encoder(&Default::default());
+        r.render(
+            off.device(),
+            off.queue(),
+            &mut enc,
+            &view,
+            size,
+            &snapshot,
+            &camera,
+            &options,
+        );
+        off.queue().submit([enc.finish()]);
+    }
+    off.device()
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+}
