@@ -14,6 +14,8 @@ pub mod control;
 pub mod design;
 pub mod kinematics;
 pub mod montecarlo;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod scenario;
 pub mod scene;
 #[cfg(feature = "rerun-sink")]

@@ -5,6 +5,8 @@ mod design_cmd;
 #[cfg(feature = "rerun-sink")]
 mod headless;
 mod progress;
+#[cfg(feature = "render")]
+mod render_cmd;
 mod scenarios_cmd;
 mod simulate;
 mod sweep_cmd;
@@ -40,6 +42,9 @@ pub enum Command {
     /// Stream one insertion to a Rerun viewer (--connect, --spawn) or recording (--save, --stdout).
     #[cfg(feature = "rerun-sink")]
     Headless(headless::HeadlessArgs),
+    /// Draw the scene offscreen to a PNG (software Vulkan works), or benchmark the renderer.
+    #[cfg(feature = "render")]
+    Render(render_cmd::RenderArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -53,6 +58,8 @@ pub fn main() -> ExitCode {
         Some(Command::Sweep(args)) => sweep_cmd::run(args),
         #[cfg(feature = "rerun-sink")]
         Some(Command::Headless(args)) => headless::run(args),
+        #[cfg(feature = "render")]
+        Some(Command::Render(args)) => render_cmd::run(args),
         None => {
             use clap::CommandFactory;
             let _ = Cli::command().print_help();
