@@ -32,8 +32,14 @@ impl DutyCycle {
     ) -> Self {
         let alpha = duty_factor(k_des, k_max);
         let turn_time = std::f64::consts::TAU / rotation_speed;
-        let turns = (alpha * period / turn_time).round() as u32;
-        let turns = if alpha > 0.0 { turns.max(1) } else { turns };
+        // Spinning needs a finite rotation speed (validation refuses "inf" for this kind); built
+        // directly with an infinite one, the controller never spins rather than spinning zero-length.
+        let turns = if turn_time.is_nan() || turn_time <= 0.0 || !turn_time.is_finite() {
+            0
+        } else {
+            let turns = (alpha * period / turn_time).round() as u32;
+            if alpha > 0.0 { turns.max(1) } else { turns }
+        };
         Self {
             surface,
             desired_curvature: k_des,
@@ -87,6 +93,27 @@ pub fn duty_factor(k_des: f64, k_max: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn infinite_rotation_speed_never_spins() {
+        use crate::scenario::SurfaceKind;
+        let surface = SlidingSurface {
+            kind: SurfaceKind::Time,
+            b: 1.0,
+            c: 1.0,
+        };
+        let mut dc = DutyCycle::new(surface, 0.0, 0.002, 1.0, f64::INFINITY);
+        assert_eq!(dc.turns, 0);
+        let input = ControlInput {
+            time: 5.0,
+            since_sensing: 5.0,
+            e: 0.0,
+            de_dt: 0.0,
+            de_dz: 0.0,
+            bevel: 1,
+        };
+        assert_eq!(dc.decide(&input).action, Action::Keep);
+    }
 
     #[test]
     fn eq_23_duty_factor() {
