@@ -16,10 +16,10 @@ pub mod kinematics;
 pub mod montecarlo;
 #[cfg(feature = "render")]
 pub mod render;
-pub mod scenario;
-pub mod scene;
 #[cfg(feature = "rerun-sink")]
 pub mod rerun_sink;
+pub mod scenario;
+pub mod scene;
 pub mod sensing;
 pub mod session;
 pub mod tissue;

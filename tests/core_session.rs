@@ -348,3 +348,26 @@ fn fast_path_gives_bit_identical_results_to_the_general_path() {
         }
     }
 }
+
+#[test]
+fn stepping_tick_by_tick_equals_run() {
+    let sc = paper_set1();
+    let draw = TrialDraw::draw(&sc, sc.monte_carlo.seed, 0);
+    let mut whole = Trace::default();
+    let m1 = Session::new(&sc, &draw).run(&mut whole);
+    let mut stepped = Trace::default();
+    let mut s = Session::new(&sc, &draw);
+    let period = s.sensor_period();
+    while !s.is_finished() {
+        let mut k = (s.time() / period).floor() as u64;
+        while k as f64 * period <= s.time() {
+            k += 1;
+        }
+        s.advance_to(k as f64 * period, &mut stepped);
+    }
+    let m2 = s.metrics();
+    let count = |t: &Trace| t.ticks.iter().filter(|t| t.surface.is_some()).count();
+    assert_eq!(count(&whole), count(&stepped));
+    assert_eq!(whole.ticks.len(), stepped.ticks.len());
+    assert_eq!(m1, m2);
+}

@@ -92,6 +92,9 @@ fn keep_going_without_a_viewer_completes_and_reports_what_was_not_delivered() {
         .unwrap_or_else(|| panic!("no missed count:\n{}", run.stderr));
     // "it missed N of N messages": all of them.
     let nums: Vec<u64> = missed
+        .split("it missed")
+        .nth(1)
+        .unwrap_or_default()
         .split_whitespace()
         .filter_map(|w| w.parse().ok())
         .collect();
@@ -162,9 +165,12 @@ fn unwritable_save_paths_are_refused_before_the_run_starts() {
     let dir = scratch("unwritable");
     let dead = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
     let missing_dir = dir.join("no/such/dir/x.rrd");
+    // A directory whose name ends in .rrd, so the extension check passes and the kind is checked.
+    let dir_named_rrd = dir.join("folder.rrd");
+    std::fs::create_dir_all(&dir_named_rrd).unwrap();
     let cases: [(&str, &str); 3] = [
         (missing_dir.to_str().unwrap(), "--save: cannot write"),
-        (dir.to_str().unwrap(), "is a directory"),
+        (dir_named_rrd.to_str().unwrap(), "is a directory"),
         ("out.txt", "must end in .rrd"),
     ];
     for (path, message) in cases {

@@ -279,7 +279,20 @@ fn scalar_values(path: &Path, entity: &str) -> Vec<f64> {
         .output()
         .expect("rerun rrd print");
     let mut values = Vec::new();
+    // Only the Scalars chunks: the static SeriesLines styling chunk holds widths, not samples.
+    let mut in_scalars = false;
     for line in String::from_utf8_lossy(&out.stdout).lines() {
+        if line.starts_with("Chunk(") {
+            in_scalars = false;
+            continue;
+        }
+        if line.contains("Scalars:scalars") {
+            in_scalars = true;
+            continue;
+        }
+        if !in_scalars {
+            continue;
+        }
         let cells: Vec<&str> = line.split('┆').collect();
         if let Some(last) = cells.last() {
             let cell = last.trim_matches(|c: char| c.is_whitespace() || c == '│');

@@ -150,10 +150,14 @@ fn target_pixels_are_where_the_target_projects() {
     let t = cam
         .project(scene.target, [W, H], &options)
         .expect("target in view");
-    assert!(
-        is_target(img.at(t.x as i64, t.y as i64).unwrap()),
-        "no target colour at the projected target {t}"
-    );
+    // The crosshair is drawn over the sphere's centre, so look within a few pixels of it.
+    let near = (-3..=3).any(|dy| {
+        (-3..=3).any(|dx| {
+            img.at(t.x as i64 + dx, t.y as i64 + dy)
+                .is_some_and(is_target)
+        })
+    });
+    assert!(near, "no target colour near the projected target {t}");
     // The green blob in a 60 px window is centred on the projection.
     let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
     for y in (t.y as i64 - 30)..(t.y as i64 + 30) {

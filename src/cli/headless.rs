@@ -124,7 +124,7 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
     let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
     let pacing_text = match pacing {
         Pacing::AsFastAsPossible => "as fast as possible".to_string(),
-        Pacing::Realtime { speedup } if speedup == 1.0 => "real time".to_string(),
+        Pacing::Realtime { speedup: 1.0 } => "real time".to_string(),
         Pacing::Realtime { speedup } => format!("{speedup}× real time"),
     };
     eprintln!(

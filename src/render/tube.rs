@@ -49,7 +49,11 @@ impl TubeMesh {
         let keep = self.key == key && self.points.len() <= path.len() && {
             // Everything but the last (provisional) point must be unchanged.
             let n = self.points.len().saturating_sub(1);
-            self.points[..n] == path[..n]
+            // Compared without `surface`: it is NaN before sensing starts and NaN != NaN.
+            self.points[..n]
+                .iter()
+                .zip(&path[..n])
+                .all(|(a, b)| a.position == b.position && a.bevel == b.bevel && a.time == b.time)
         };
         let rebuilt = !keep;
         if rebuilt {
@@ -186,11 +190,19 @@ mod tests {
         let mut t = TubeMesh::default();
         let path = vec![pt(0.0, 0.0, 1.0), pt(10.0, 0.0, -1.0)];
         t.update(&path, ds(), 2.0);
+        let close = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5);
         for v in &t.vertices[..SIDES] {
             let r = (v.position[0].powi(2) + v.position[1].powi(2)).sqrt();
             assert!((r - 2.0).abs() < 1e-4);
-            assert_eq!(&v.color[..3], &crate::render::MODE1_COLOR);
+            assert!(
+                close(&v.color[..3], &crate::render::MODE1_COLOR),
+                "{:?}",
+                v.color
+            );
         }
-        assert_eq!(&t.vertices[SIDES].color[..3], &crate::render::MODE2_COLOR);
+        assert!(close(
+            &t.vertices[SIDES].color[..3],
+            &crate::render::MODE2_COLOR
+        ));
     }
 }

@@ -228,7 +228,10 @@ impl Writer<'_> {
 }
 
 /// The blueprint's messages for `application_id`, ready for [`RecordingStream::send_blueprint`].
-fn messages(application_id: &str, scene: &SceneStatic) -> RecordingStreamResult<Vec<LogMsg>> {
+fn messages(
+    application_id: &'static str,
+    scene: &SceneStatic,
+) -> RecordingStreamResult<Vec<LogMsg>> {
     let (bp, storage) = RecordingStreamBuilder::new(application_id)
         .recording_id(RecordingId::random())
         .blueprint()
@@ -256,7 +259,7 @@ fn messages(application_id: &str, scene: &SceneStatic) -> RecordingStreamResult<
 /// Send the default layout to `rec` and make it active (and the application's default).
 pub fn send_default_layout(
     rec: &RecordingStream,
-    application_id: &str,
+    application_id: &'static str,
     scene: &SceneStatic,
 ) -> RecordingStreamResult<()> {
     let msgs = messages(application_id, scene)?;

@@ -176,21 +176,16 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         path.push_session(&session);
         let now = session.time();
         let snap = SceneSnapshot::build(&scene, &session, &path.points);
-        let mut ticked_now = false;
+        // The 3D scene comes from the snapshot; the time series from each tick's own record, so
+        // the recording holds exactly one sample per tick (and one s per controller tick).
+        logger.log_snapshot(&snap, false).map_err(fail)?;
         for tick in step.ticks.drain(..) {
             ticks += 1;
             controller_ticks += u64::from(tick.surface.is_some());
-            if tick.time == now {
-                ticked_now = true;
-            } else {
-                // A tick before the end of the step (only the t = 0 clock slot, which the
-                // first step covers): its values are the session's own record of that instant.
-                logger
-                    .log_tick(&tick, snap.controller.switching_threshold)
-                    .map_err(fail)?;
-            }
+            logger
+                .log_tick(&tick, snap.controller.switching_threshold)
+                .map_err(fail)?;
         }
-        logger.log_snapshot(&snap, ticked_now).map_err(fail)?;
         for (i, v) in viewers.iter().enumerate() {
             if noticed[i].is_none()
                 && let Some(loss) = v.loss()

@@ -32,13 +32,13 @@ impl SpeedProfile {
             })?;
             let at: f64 = t.trim().parse().map_err(|_| {
                 format!(
-                    "--speed-profile: entry {n} `{entry}`: time `{}` is not a number of seconds",
+                    "--speed-profile: entry {n} `{entry}`: time `{}` is not a number of seconds (entries are seconds:mm_per_s, separated by commas)",
                     t.trim()
                 )
             })?;
             let speed: f64 = v.trim().parse().map_err(|_| {
                 format!(
-                    "--speed-profile: entry {n} `{entry}`: speed `{}` is not a number of mm/s",
+                    "--speed-profile: entry {n} `{entry}`: speed `{}` is not a number of mm/s (entries are seconds:mm_per_s, separated by commas)",
                     v.trim()
                 )
             })?;

@@ -315,6 +315,12 @@ impl Recording {
             let Some(rest) = line.strip_prefix("Chunk(") else {
                 continue;
             };
+            // Static styling of a plot (SeriesLines/SeriesPoints) is not a sample.
+            if !line.contains("@Scalars:")
+                && (line.contains("@SeriesLines:") || line.contains("@SeriesPoints:"))
+            {
+                continue;
+            }
             let Some((_, after)) = rest.split_once(" with ") else {
                 continue;
             };
@@ -350,7 +356,12 @@ impl Recording {
             for part in line.split('┆') {
                 let cell = part.trim_matches(|c: char| c.is_whitespace() || c == '│');
                 if cell.contains(" s ") && cell.contains(" mm ") {
-                    rec.event_lines.push(cell.to_string());
+                    // A one-element list cell prints as `[text]`.
+                    let text = cell
+                        .strip_prefix('[')
+                        .and_then(|c| c.strip_suffix(']'))
+                        .unwrap_or(cell);
+                    rec.event_lines.push(text.to_string());
                 }
             }
         }
