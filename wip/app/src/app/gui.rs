@@ -1,0 +1,314 @@
+//! The eframe application: reads the keyboard and gamepad, advances the model by the frame's
+//! wall-clock time, lays out the panels and drives the scripting flags (autopilot, exit
+//! after, screenshot, fps report).
+
+use std::path::PathBuf;
+use std::sync::mpsc::{Receiver, channel};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::{Result, anyhow};
+use eframe::egui;
+
+use crate::scenario;
+use crate::session::Authority;
+
+use super::gamepad::Gamepad;
+use super::model::{AppModel, FrameInput, ModelConfig};
+use super::panels;
+use super::perf::FrameStats;
+use super::viewport::Viewport;
+
+/// What the command line asked for.
+#[derive(Debug, Clone)]
+pub struct AppOptions {
+    /// Scenario: a file or a bundled name.
+    pub scenario: String,
+    /// Start with the autopilot on.
+    pub autopilot: bool,
+    /// Controller mode at start.
+    pub authority: Authority,
+    /// Close after this many wall-clock seconds.
+    pub exit_after: Option<f64>,
+    /// Save a PNG of the whole window just before exit.
+    pub screenshot: Option<PathBuf>,
+    /// Print the frame statistics at exit.
+    pub fps_report: bool,
+    /// Session folders go here; None = do not record.
+    pub sessions_dir: Option<PathBuf>,
+    /// Simulated seconds per wall-clock second.
+    pub time_scale: f64,
+    /// Master seed.
+    pub seed: u64,
+    /// Window size, logical pixels.
+    pub size: [f32; 2],
+}
+
+/// UI-side state that is not the model's.
+pub struct UiState {
+    /// Help overlay shown.
+    pub help_open: bool,
+    /// Text field: scenario file to open.
+    pub scenario_text: String,
+    /// Text field: recording folder to open.
+    pub replay_text: String,
+    /// Replay slider position, s.
+    pub replay_time: f64,
+    /// Gamepad status line.
+    pub gamepad_status: String,
+    /// Latest work time, ms.
+    pub last_work_ms: f64,
+    /// Sessions folder (for the recordings list).
+    pub sessions_dir: Option<PathBuf>,
+    /// Reaction time of the last confirmed advice, s.
+    pub last_reaction: Option<f64>,
+}
+
+struct Exit {
+    after: Option<f64>,
+    screenshot: Option<PathBuf>,
+    requested: Option<Instant>,
+    shot: Option<Receiver<Arc<egui::ColorImage>>>,
+    closing: bool,
+}
+
+/// The eframe app.
+pub struct GuiApp {
+    model: AppModel,
+    ui: UiState,
+    viewport: Viewport,
+    gamepad: Gamepad,
+    stats: Arc<Mutex<FrameStats>>,
+    started: Instant,
+    last_frame: Option<Instant>,
+    exit: Exit,
+}
+
+impl GuiApp {
+    fn new(
+        cc: &eframe::CreationContext<'_>,
+        model: AppModel,
+        opts: &AppOptions,
+        stats: Arc<Mutex<FrameStats>>,
+    ) -> Self {
+        let mut visuals = egui::Visuals::dark();
+        visuals.panel_fill = egui::Color32::from_rgb(24, 26, 30);
+        cc.egui_ctx.set_visuals(visuals);
+        let gamepad = Gamepad::new();
+        Self {
+            ui: UiState {
+                help_open: false,
+                scenario_text: String::new(),
+                replay_text: String::new(),
+                replay_time: 0.0,
+                gamepad_status: gamepad.status().to_string(),
+                last_work_ms: 0.0,
+                sessions_dir: opts.sessions_dir.clone(),
+                last_reaction: None,
+            },
+            viewport: Viewport::new(cc.wgpu_render_state.as_ref()),
+            model,
+            gamepad,
+            stats,
+            started: Instant::now(),
+            last_frame: None,
+            exit: Exit {
+                after: opts.exit_after,
+                screenshot: opts.screenshot.clone(),
+                requested: None,
+                shot: None,
+                closing: false,
+            },
+        }
+    }
+
+    fn read_input(&mut self, ctx: &egui::Context) -> FrameInput {
+        let pad = self.gamepad.poll();
+        self.ui.gamepad_status = self.gamepad.status().to_string();
+        let typing = ctx.egui_wants_keyboard_input();
+        let (insert, flip, pause, reset, help, autopilot) = ctx.input(|i| {
+            if typing {
+                return (
+                    false,
+                    false,
+                    false,
+                    false,
+                    i.key_pressed(egui::Key::F1),
+                    false,
+                );
+            }
+            (
+                i.key_down(egui::Key::ArrowUp) || i.key_down(egui::Key::W),
+                i.key_pressed(egui::Key::F),
+                i.key_pressed(egui::Key::Space),
+                i.key_pressed(egui::Key::R),
+                i.key_pressed(egui::Key::F1) || i.key_pressed(egui::Key::Questionmark),
+                i.key_pressed(egui::Key::A),
+            )
+        });
+        if pause || pad.pause {
+            self.model.paused = !self.model.paused;
+        }
+        if reset {
+            self.model.reset();
+        }
+        if help {
+            self.ui.help_open = !self.ui.help_open;
+        }
+        if autopilot {
+            self.model.autopilot = !self.model.autopilot;
+        }
+        FrameInput {
+            insert_held: insert,
+            pedal: pad.pedal,
+            flip: flip || pad.flip,
+        }
+    }
+
+    fn scripting(&mut self, ctx: &egui::Context) {
+        if self.exit.closing {
+            return;
+        }
+        let due = self
+            .exit
+            .after
+            .is_some_and(|s| self.started.elapsed().as_secs_f64() >= s);
+        let close_requested = ctx.input(|i| i.viewport().close_requested());
+        if !(due || close_requested) {
+            return;
+        }
+        let Some(path) = self.exit.screenshot.clone() else {
+            self.close(ctx);
+            return;
+        };
+        if !due {
+            // A window close without --exit-after: no screenshot of a half-closed window.
+            self.close(ctx);
+            return;
+        }
+        let received = match &self.exit.shot {
+            None => {
+                let (tx, rx) = channel();
+                ctx.request_screenshot(move |img| {
+                    let _ = tx.send(img);
+                });
+                self.exit.shot = Some(rx);
+                self.exit.requested = Some(Instant::now());
+                return;
+            }
+            Some(rx) => rx.try_recv().ok(),
+        };
+        if let Some(img) = received {
+            if let Err(e) = super::screenshot::save_png(&path, &img) {
+                eprintln!("error: --screenshot {}: {e:#}", path.display());
+            }
+            self.close(ctx);
+        } else if self
+            .exit
+            .requested
+            .is_some_and(|t| t.elapsed().as_secs_f64() > 5.0)
+        {
+            eprintln!(
+                "error: --screenshot {}: the window never delivered its pixels",
+                path.display()
+            );
+            self.close(ctx);
+        }
+    }
+
+    fn close(&mut self, ctx: &egui::Context) {
+        self.exit.closing = true;
+        self.model.shutdown();
+        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+    }
+}
+
+impl eframe::App for GuiApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        let t0 = Instant::now();
+        let ctx = ui.ctx().clone();
+        let wall_dt = self
+            .last_frame
+            .map_or(0.0, |t| t0.duration_since(t).as_secs_f64());
+        self.last_frame = Some(t0);
+        let input = self.read_input(&ctx);
+        let flips_before = self.model.live_run().reaction_times.len();
+        self.model.advance(wall_dt, &input);
+        if self.model.live_run().reaction_times.len() > flips_before {
+            self.ui.last_reaction = self.model.live_run().reaction_times.last().copied();
+        }
+
+        panels::top::show(ui, &mut self.model, &mut self.ui);
+        panels::side::show(ui, &mut self.model, &mut self.ui);
+        panels::plots::show(ui, &self.model);
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(12, 14, 18)))
+            .show(ui, |ui| {
+                let rect = ui.available_rect_before_wrap();
+                self.viewport.show(ui, frame, &self.model);
+                panels::guidance::show(ui, rect, &mut self.model, &self.ui);
+            });
+        panels::help::show(&ctx, &mut self.ui);
+
+        self.scripting(&ctx);
+        ctx.request_repaint();
+        let work = t0.elapsed().as_secs_f64() * 1e3;
+        self.ui.last_work_ms = work;
+        if let Ok(mut s) = self.stats.lock() {
+            s.push(work, frame.info().cpu_usage.map(|c| f64::from(c) * 1e3));
+        }
+    }
+
+    fn on_exit(&mut self) {
+        self.model.shutdown();
+    }
+}
+
+/// Open the app window and run until it is closed.
+pub fn run(opts: AppOptions) -> Result<()> {
+    let loaded = scenario::load(&opts.scenario)?;
+    if !(opts.time_scale.is_finite() && opts.time_scale > 0.0 && opts.time_scale <= 100.0) {
+        anyhow::bail!("--time-scale = {}: allowed range (0, 100]", opts.time_scale);
+    }
+    let mut model = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: opts.sessions_dir.clone(),
+            seed: opts.seed,
+            time_scale: opts.time_scale,
+        },
+    );
+    model.autopilot = opts.autopilot;
+    model.set_authority(opts.authority);
+    if let Some(w) = model.recording_warning() {
+        eprintln!("warning: {w}");
+    }
+    let stats = Arc::new(Mutex::new(FrameStats::default()));
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size(opts.size)
+            .with_min_inner_size([640.0, 480.0])
+            .with_title("needlesteer — bevel-tip needle steering"),
+        renderer: eframe::Renderer::Wgpu,
+        ..Default::default()
+    };
+    let app_stats = stats.clone();
+    let app_opts = opts.clone();
+    eframe::run_native(
+        "needlesteer",
+        native,
+        Box::new(move |cc| Ok(Box::new(GuiApp::new(cc, model, &app_opts, app_stats)))),
+    )
+    .map_err(|e| {
+        anyhow!(
+            "cannot open the app window: {e}. It needs a display (X11 or Wayland; xvfb-run for headless use) and a \
+             Vulkan driver (for software rendering install mesa-vulkan-drivers and libvulkan1)"
+        )
+    })?;
+    if opts.fps_report
+        && let Ok(s) = stats.lock()
+    {
+        println!("{}", s.report());
+    }
+    Ok(())
+}

@@ -1,0 +1,23 @@
+//! The clinician's app (feature `gui`): eframe + the GPU scene renderer. The clinician commands
+//! the insertion speed; the controller decides and performs the 180° bevel flips (automatic),
+//! asks for confirmation (advisory) or only advises (manual). Units: mm, s, rad.
+//!
+//! The state lives in [`model::AppModel`] (no GUI types, driven directly by the tests); the
+//! GUI (`gui`, `panels`, `viewport`) only reads it and feeds it one [`model::FrameInput`] per
+//! frame. The session runs on simulated time advanced by each frame's wall-clock time: it
+//! never waits for a frame.
+
+pub mod design_check;
+pub mod gamepad;
+pub mod gui;
+pub mod history;
+pub mod model;
+mod panels;
+pub mod perf;
+pub mod recording;
+pub mod replay;
+pub mod run;
+mod screenshot;
+mod viewport;
+
+pub use gui::{AppOptions, run as run_app};

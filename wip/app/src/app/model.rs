@@ -1,0 +1,326 @@
+//! The app's state without any GUI type: the scenario, the live run, teleoperation of the
+//! insertion speed, the controller mode, recording and replay. The GUI reads it and feeds it
+//! one [`FrameInput`] per frame; the tests drive it directly. Units: mm, s, rad.
+
+use std::path::{Path, PathBuf};
+
+use crate::scenario::{self, LoadedScenario};
+use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::Authority;
+
+use super::design_check::DesignState;
+use super::recording::{ClinicianInput, Recorder, SessionMeta, SessionSummary, unix_now};
+use super::replay::Replay;
+use super::run::Run;
+
+/// Largest speed the slider and the pedal command, mm/s.
+pub const MAX_SPEED: f64 = 10.0;
+
+/// The operator's input during one frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FrameInput {
+    /// Insert key (Up/W) held: insert at the set speed.
+    pub insert_held: bool,
+    /// Gamepad pedal (right trigger), 0–1 of the set speed; None when no gamepad.
+    pub pedal: Option<f64>,
+    /// Flip requested (F key or the gamepad's confirm button) this frame.
+    pub flip: bool,
+}
+
+/// How the app was configured.
+#[derive(Debug, Clone)]
+pub struct ModelConfig {
+    /// Where session folders go; None = do not record.
+    pub sessions_dir: Option<PathBuf>,
+    /// Master seed of the random draws.
+    pub seed: u64,
+    /// Simulated seconds per wall-clock second (1 = real time).
+    pub time_scale: f64,
+}
+
+/// The app's state.
+pub struct AppModel {
+    loaded: LoadedScenario,
+    scene: SceneStatic,
+    run: Run,
+    recorder: Option<Recorder>,
+    recording_warning: Option<String>,
+    config: ModelConfig,
+    trial: u64,
+    /// Set speed for the insert key, mm/s (0–`MAX_SPEED`).
+    pub set_speed: f64,
+    /// Autopilot: insert at the scenario's speed schedule.
+    pub autopilot: bool,
+    /// Paused: no insertion.
+    pub paused: bool,
+    authority: Authority,
+    /// The design assistant's values.
+    pub design: DesignState,
+    /// The last error to show (a scenario that failed to load, a replay that failed to open).
+    pub notice: Option<String>,
+    replay: Option<Replay>,
+}
+
+impl AppModel {
+    /// A model with `loaded` as the scenario.
+    pub fn new(loaded: LoadedScenario, config: ModelConfig) -> Self {
+        let sc = &loaded.scenario;
+        let run = Run::new(sc, config.seed, 0);
+        let mut m = Self {
+            scene: SceneStatic::from_scenario(sc),
+            set_speed: sc.insertion.speed.clamp(0.0, MAX_SPEED),
+            design: DesignState::from_scenario(sc),
+            loaded,
+            run,
+            recorder: None,
+            recording_warning: None,
+            config,
+            trial: 0,
+            autopilot: false,
+            paused: false,
+            authority: Authority::Automatic,
+            notice: None,
+            replay: None,
+        };
+        m.start_recording();
+        m
+    }
+
+    fn start_recording(&mut self) {
+        let Some(root) = self.config.sessions_dir.clone() else {
+            return;
+        };
+        let meta = SessionMeta {
+            origin: self.loaded.origin.clone(),
+            seed: self.config.seed,
+            trial: self.trial,
+            started_unix_s: unix_now(),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        };
+        match Recorder::create(
+            &root,
+            &self.loaded.scenario.name,
+            &self.loaded.source,
+            &meta,
+        ) {
+            Ok(r) => {
+                self.recording_warning = None;
+                self.recorder = Some(r);
+            }
+            Err(e) => {
+                self.recorder = None;
+                self.recording_warning =
+                    Some(format!("not recording: {e:#} (tried {})", root.display()));
+            }
+        }
+    }
+
+    fn close_recording(&mut self) {
+        if let Some(r) = self.recorder.as_mut() {
+            r.finish(&SessionSummary {
+                finished: self.run.session.is_finished(),
+                metrics: self.run.session.metrics(),
+                reaction_times_s: self.run.reaction_times.clone(),
+            });
+        }
+    }
+
+    /// The scenario shown.
+    pub fn loaded(&self) -> &LoadedScenario {
+        self.replay.as_ref().map_or(&self.loaded, |r| &r.loaded)
+    }
+
+    /// The static scene shown.
+    pub fn scene(&self) -> &SceneStatic {
+        self.replay.as_ref().map_or(&self.scene, |r| &r.scene)
+    }
+
+    /// The run shown (the replay while one is open, else the live run).
+    pub fn run(&self) -> &Run {
+        self.replay.as_ref().map_or(&self.run, |r| &r.run)
+    }
+
+    /// The live run.
+    pub fn live_run(&self) -> &Run {
+        &self.run
+    }
+
+    /// The scene snapshot of the run shown.
+    pub fn snapshot(&self) -> SceneSnapshot<'_> {
+        self.run().snapshot(self.scene())
+    }
+
+    /// The controller mode.
+    pub fn authority(&self) -> Authority {
+        self.authority
+    }
+
+    /// The session folder being written, if recording.
+    pub fn recording_dir(&self) -> Option<&Path> {
+        self.recorder
+            .as_ref()
+            .filter(|r| r.error().is_none())
+            .map(|r| r.dir())
+    }
+
+    /// Why the run is not (or no longer) recorded, if so.
+    pub fn recording_warning(&self) -> Option<String> {
+        self.recording_warning.clone().or_else(|| {
+            self.recorder
+                .as_ref()
+                .and_then(|r| r.error().map(str::to_string))
+        })
+    }
+
+    /// The open replay.
+    pub fn replay(&self) -> Option<&Replay> {
+        self.replay.as_ref()
+    }
+
+    /// Speed the session is commanded this frame, mm/s.
+    pub fn commanded_speed(&self, input: &FrameInput) -> f64 {
+        let s = &self.run.session;
+        if self.paused || s.is_finished() || self.replay.is_some() {
+            return 0.0;
+        }
+        if self.autopilot {
+            return self.loaded.scenario.scheduled_speed(s.time());
+        }
+        let pedal = input.pedal.unwrap_or(0.0).clamp(0.0, 1.0);
+        if input.insert_held {
+            self.set_speed
+        } else if pedal > 0.02 {
+            pedal * self.set_speed
+        } else {
+            0.0
+        }
+    }
+
+    /// Advance the live session by one frame of `wall_dt` seconds (scaled to simulated time).
+    pub fn advance(&mut self, wall_dt: f64, input: &FrameInput) {
+        if self.replay.is_none() && input.flip {
+            self.flip();
+        }
+        let speed = self.commanded_speed(input);
+        let dt = (wall_dt.max(0.0) * self.config.time_scale).min(60.0);
+        if self.replay.is_none() && !self.run.session.is_finished() && dt > 0.0 && !self.paused {
+            self.run
+                .apply(ClinicianInput::Step { dt, speed }, self.recorder.as_mut());
+            if self.run.session.is_finished() {
+                self.close_recording();
+            }
+        }
+        if let Some(r) = self.recorder.as_mut() {
+            r.maybe_flush();
+        }
+    }
+
+    /// The clinician flips now (F key, gamepad, button). Returns the reaction time to advice.
+    pub fn flip(&mut self) -> Option<f64> {
+        if self.replay.is_some() || self.run.session.is_finished() {
+            return None;
+        }
+        self.run.apply(ClinicianInput::Flip, self.recorder.as_mut())
+    }
+
+    /// Change who flips.
+    pub fn set_authority(&mut self, a: Authority) {
+        if a != self.authority {
+            self.authority = a;
+            self.run
+                .apply(ClinicianInput::Authority(a), self.recorder.as_mut());
+        }
+    }
+
+    /// Start the scenario again (a new session folder); keeps the mode and the set speed.
+    pub fn reset(&mut self) {
+        self.close_recording();
+        self.trial += 1;
+        self.run = Run::new(&self.loaded.scenario, self.config.seed, self.trial);
+        self.paused = false;
+        self.start_recording();
+        if self.authority != Authority::Automatic {
+            self.run.apply(
+                ClinicianInput::Authority(self.authority),
+                self.recorder.as_mut(),
+            );
+        }
+    }
+
+    /// Load another scenario (a path or a bundled name). On failure the previous scenario
+    /// stays loaded and the error is kept in `notice`.
+    pub fn load_scenario(&mut self, spec: &str) -> bool {
+        match scenario::load(spec) {
+            Ok(l) => {
+                self.replace_scenario(l);
+                true
+            }
+            Err(e) => {
+                self.notice = Some(format!("could not load {spec}: {e}"));
+                false
+            }
+        }
+    }
+
+    fn replace_scenario(&mut self, l: LoadedScenario) {
+        self.scene = SceneStatic::from_scenario(&l.scenario);
+        self.design = DesignState::from_scenario(&l.scenario);
+        self.set_speed = l.scenario.insertion.speed.clamp(0.0, MAX_SPEED);
+        self.loaded = l;
+        self.notice = None;
+        self.replay = None;
+        self.reset();
+    }
+
+    /// Use the design assistant's values in a new session of the current scenario.
+    pub fn apply_design(&mut self) {
+        let mut l = self.loaded.clone();
+        self.design.apply_to(&mut l.scenario);
+        l.source = l.scenario.to_toml();
+        l.origin = format!("{} (design edited)", self.loaded.origin);
+        let design = self.design;
+        self.replace_scenario(l);
+        self.design = design;
+    }
+
+    /// Open a recorded session folder for replay (the live run is kept, paused).
+    pub fn open_replay(&mut self, dir: &Path) -> bool {
+        match Replay::open(dir) {
+            Ok(r) => {
+                self.replay = Some(r);
+                self.paused = true;
+                true
+            }
+            Err(e) => {
+                self.notice = Some(format!(
+                    "could not open the recording {}: {e:#}",
+                    dir.display()
+                ));
+                false
+            }
+        }
+    }
+
+    /// Move the replay's time slider to `t` (s).
+    pub fn seek_replay(&mut self, t: f64) {
+        if let Some(r) = self.replay.as_mut() {
+            r.seek(t);
+        }
+    }
+
+    /// Leave the replay and go back to the live run.
+    pub fn close_replay(&mut self) {
+        self.replay = None;
+    }
+
+    /// Close the recording (summary) before the app exits.
+    pub fn shutdown(&mut self) {
+        self.close_recording();
+    }
+}
+
+impl Drop for AppModel {
+    fn drop(&mut self) {
+        self.close_recording();
+    }
+}

@@ -1,0 +1,272 @@
+//! The guidance overlay on the viewport, readable at a glance: depth and distance to target,
+//! the error now and predicted at the target if the bevel is kept, the FLIP cue, the bevel
+//! glyph (animated with the model's roll during a flip), flips used / budget, the speed gauge
+//! coloured by the safe-speed band, and warnings.
+
+use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, RichText, Stroke, Vec2};
+
+use crate::app::gui::UiState;
+use crate::app::model::{AppModel, MAX_SPEED};
+use crate::scene::SceneSnapshot;
+use crate::session::Authority;
+
+use super::{AMBER, BAD, GOOD, MODE1, MODE2};
+
+/// What a flip cue says.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlipCue {
+    /// A flip is in progress (fraction done).
+    Flipping(f64),
+    /// The controller waits for the clinician (advisory) or recommends (manual).
+    Advised,
+    /// s is within 20 % of the threshold on the side that flips.
+    Coming,
+    /// Nothing.
+    None,
+}
+
+/// The flip cue for a snapshot.
+pub fn flip_cue(snap: &SceneSnapshot<'_>, advice: bool) -> FlipCue {
+    if let Some(p) = snap.tip.rotation_progress {
+        return FlipCue::Flipping(p);
+    }
+    if advice {
+        return FlipCue::Advised;
+    }
+    let c = &snap.controller;
+    match (c.surface, c.switching_threshold) {
+        (Some(s), Some(ss))
+            if ss > 0.0 && s * f64::from(snap.tip.bevel) > 0.8 * ss && !c.finished =>
+        {
+            FlipCue::Coming
+        }
+        _ => FlipCue::None,
+    }
+}
+
+/// The warnings to show now.
+pub fn warnings(model: &AppModel) -> Vec<String> {
+    let snap = model.snapshot();
+    let c = &snap.controller;
+    let run = model.run();
+    let mut w = Vec::new();
+    if c.theta_max > 0.0 && c.theta.abs() > 0.8 * c.theta_max {
+        w.push(format!(
+            "|θ| = {:.2}° near θ* = {:.2}°",
+            c.theta.abs().to_degrees(),
+            c.theta_max.to_degrees()
+        ));
+    }
+    if run
+        .history
+        .last_dropout
+        .is_some_and(|t| snap.time - t < 1.0)
+    {
+        w.push("tracker dropout: the tip was lost in the image".into());
+    }
+    if c.flips >= c.budget {
+        w.push(format!("flip budget spent ({} of {})", c.flips, c.budget));
+    }
+    if c.finished {
+        w.push(format!(
+            "target depth reached: final error {:+.2} mm",
+            c.error_true
+        ));
+    }
+    if !c.sensing && snap.depth > 0.0 {
+        w.push("tracker does not see the tip yet".into());
+    }
+    w
+}
+
+fn bevel_glyph(p: &egui::Painter, center: Pos2, r: f32, roll: f64, bevel: i8) {
+    p.circle_stroke(center, r, Stroke::new(2.0, Color32::from_gray(160)));
+    // Roll 0: bevel toward +y (up on screen); the glyph turns with the model's roll.
+    let dir = Vec2::new(roll.sin() as f32, -(roll.cos() as f32));
+    let col = if bevel > 0 { MODE1 } else { MODE2 };
+    p.arrow(center - dir * r * 0.6, dir * r * 1.4, Stroke::new(4.0, col));
+}
+
+fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
+    let resp = ui.interact(rect, ui.id().with("speed_gauge"), egui::Sense::hover());
+    if resp.hovered() {
+        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+        if scroll != 0.0 {
+            model.set_speed = (model.set_speed + f64::from(scroll) * 0.01).clamp(0.0, MAX_SPEED);
+        }
+    }
+    let p = ui.painter_at(rect.expand(20.0));
+    let x = |v: f64| rect.left() + (v / MAX_SPEED).clamp(0.0, 1.0) as f32 * rect.width();
+    p.rect_filled(rect, 3.0, Color32::from_gray(45));
+    let band = model.design.speed_band();
+    let speed = model.run().session.speed();
+    let inside = match band {
+        Some((lo, hi)) => {
+            p.rect_filled(
+                Rect::from_x_y_ranges(x(lo)..=x(hi), rect.y_range()),
+                3.0,
+                Color32::from_rgba_unmultiplied(60, 170, 90, 150),
+            );
+            (lo..=hi).contains(&speed)
+        }
+        None => {
+            p.rect_filled(rect, 3.0, Color32::from_rgba_unmultiplied(60, 170, 90, 110));
+            true
+        }
+    };
+    let set = x(model.set_speed);
+    p.line_segment(
+        [
+            Pos2::new(set, rect.top() - 4.0),
+            Pos2::new(set, rect.bottom() + 4.0),
+        ],
+        Stroke::new(2.0, Color32::WHITE),
+    );
+    let now = Rect::from_x_y_ranges(rect.left()..=x(speed), rect.shrink(5.0).y_range());
+    p.rect_filled(now, 2.0, if inside || speed == 0.0 { GOOD } else { BAD });
+    let label = match band {
+        Some((lo, hi)) => format!(
+            "speed {speed:.1} mm/s (set {:.1}) · safe band {lo:.2}–{hi:.2} mm/s (eq. 11, 20)",
+            model.set_speed
+        ),
+        None => format!(
+            "speed {speed:.1} mm/s (set {:.1}) · depth-based surface: no speed limit from eq. 11/20",
+            model.set_speed
+        ),
+    };
+    p.text(
+        rect.center_top() - Vec2::new(0.0, 4.0),
+        Align2::CENTER_BOTTOM,
+        label,
+        FontId::proportional(14.0),
+        Color32::WHITE,
+    );
+    for v in [0.0, 2.0, 4.0, 6.0, 8.0, 10.0] {
+        p.text(
+            Pos2::new(x(v), rect.bottom() + 2.0),
+            Align2::CENTER_TOP,
+            format!("{v:.0}"),
+            FontId::proportional(11.0),
+            Color32::from_gray(170),
+        );
+    }
+}
+
+/// Draw the overlay on the viewport `rect`.
+pub fn show(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel, state: &UiState) {
+    if rect.width() < 200.0 || rect.height() < 150.0 {
+        return;
+    }
+    let snap = model.snapshot();
+    let c = snap.controller;
+    let advice =
+        model.run().session.advice().is_some() && model.authority() != Authority::Automatic;
+    let cue = flip_cue(&snap, advice);
+    let target_z = snap.scene.target.z;
+    let depth = snap.depth;
+    let tip_roll = snap.tip.roll;
+    let tip_bevel = snap.tip.bevel;
+    let r = snap.scene.target_radius;
+    let warn = warnings(model);
+    let panel = Rect::from_min_size(rect.min + Vec2::new(10.0, 10.0), Vec2::new(300.0, 250.0));
+    let mut child = ui.new_child(egui::UiBuilder::new().max_rect(panel));
+    egui::Frame::new()
+        .fill(Color32::from_rgba_unmultiplied(10, 12, 16, 215))
+        .corner_radius(6.0)
+        .inner_margin(10.0)
+        .show(&mut child, |ui| {
+            ui.set_width(280.0);
+            ui.label(
+                RichText::new(format!("depth {depth:5.1} / {target_z:.0} mm"))
+                    .size(22.0)
+                    .strong()
+                    .color(Color32::WHITE),
+            );
+            ui.label(
+                RichText::new(format!("to target {:5.1} mm", (target_z - depth).max(0.0)))
+                    .size(16.0),
+            );
+            let ecol = if c.error_true.abs() <= r {
+                GOOD
+            } else if c.error_true.abs() <= 2.0 * r {
+                AMBER
+            } else {
+                BAD
+            };
+            ui.label(
+                RichText::new(format!("error {:+.2} mm", c.error_true))
+                    .size(20.0)
+                    .color(ecol)
+                    .strong(),
+            );
+            if let Some(m) = c.error_measured {
+                ui.label(format!("measured {m:+.2} mm"));
+            }
+            match c.predicted_final_error {
+                Some(p) => {
+                    let pcol = if p.abs() <= r { GOOD } else { AMBER };
+                    ui.label(
+                        RichText::new(format!("at target if bevel kept: {p:+.2} mm"))
+                            .size(15.0)
+                            .color(pcol),
+                    );
+                }
+                None => {
+                    ui.label("at target if bevel kept: —");
+                }
+            }
+            ui.label(RichText::new(format!("flips {} / {}", c.flips, c.budget)).size(15.0));
+            if let Some(rt) = state.last_reaction {
+                ui.small(format!("last reaction time {rt:.2} s"));
+            }
+        });
+    // Bevel glyph and flip cue to the right of the panel.
+    let p = ui.painter_at(rect);
+    let gc = Pos2::new(panel.right() + 50.0, panel.top() + 50.0);
+    bevel_glyph(&p, gc, 30.0, tip_roll, tip_bevel);
+    p.text(
+        gc + Vec2::new(0.0, 40.0),
+        Align2::CENTER_TOP,
+        if tip_bevel > 0 {
+            "bevel +y (mode 1)"
+        } else {
+            "bevel −y (mode 2)"
+        },
+        FontId::proportional(13.0),
+        Color32::WHITE,
+    );
+    let blink = (ui.input(|i| i.time) * 3.0).fract() < 0.6;
+    let (text, col) = match cue {
+        FlipCue::Flipping(f) => (format!("FLIPPING {:.0} %", 100.0 * f), AMBER),
+        FlipCue::Advised if model.authority() == Authority::Advisory => (
+            "FLIP — press F".to_string(),
+            if blink { BAD } else { AMBER },
+        ),
+        FlipCue::Advised => ("controller advises: FLIP (F)".to_string(), AMBER),
+        FlipCue::Coming => ("flip coming".to_string(), AMBER),
+        FlipCue::None => (String::new(), Color32::WHITE),
+    };
+    if !text.is_empty() {
+        p.text(
+            Pos2::new(rect.center().x + 60.0, rect.top() + 16.0),
+            Align2::CENTER_TOP,
+            text,
+            FontId::proportional(30.0),
+            col,
+        );
+    }
+    for (i, w) in warn.iter().enumerate() {
+        p.text(
+            Pos2::new(rect.right() - 12.0, rect.top() + 14.0 + 20.0 * i as f32),
+            Align2::RIGHT_TOP,
+            format!("⚠ {w}"),
+            FontId::proportional(15.0),
+            AMBER,
+        );
+    }
+    let g = Rect::from_min_size(
+        Pos2::new(rect.left() + 20.0, rect.bottom() - 52.0),
+        Vec2::new((rect.width() - 40.0).min(520.0), 16.0),
+    );
+    gauge(ui, g, model);
+}

@@ -1,0 +1,189 @@
+//! The bottom panel's live plots (egui_plot): s against depth with the ±s_s band and flip
+//! markers; the deflection error (truth and measured) with the target band; the tip angle
+//! against ±θ*; the phase portrait e against ė with the lines s = ±s_s.
+
+use eframe::egui::{self, Color32};
+use egui_plot::{Axis, HLine, Legend, Line, MarkerShape, Plot, PlotPoints, Points, Span};
+
+use crate::app::model::AppModel;
+use crate::scenario::SurfaceKind;
+
+use super::{AMBER, BAD, GOOD, MODE1};
+
+const BAND: Color32 = Color32::from_rgba_premultiplied(40, 60, 40, 60);
+
+/// Show the bottom plots.
+pub fn show(ui: &mut egui::Ui, model: &AppModel) {
+    egui::Panel::bottom("plots")
+        .resizable(true)
+        .default_size(230.0)
+        .min_size(120.0)
+        .show(ui, |ui| {
+            let h = ui.available_height().max(80.0);
+            let w = (ui.available_width() - 24.0) / 4.0;
+            ui.horizontal(|ui| {
+                surface_plot(ui, model, w, h);
+                error_plot(ui, model, w, h);
+                angle_plot(ui, model, w, h);
+                phase_plot(ui, model, w, h);
+            });
+        });
+}
+
+fn base<'a>(id: &'a str, w: f32, h: f32, x: &'a str, y: &'a str) -> Plot<'a> {
+    Plot::new(id)
+        .width(w)
+        .height(h)
+        .x_axis_label(x)
+        .y_axis_label(y)
+        .legend(Legend::default().position(egui_plot::Corner::LeftTop))
+        .allow_scroll(false)
+}
+
+fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
+    let run = model.run();
+    let ss = model.loaded().scenario.controller.switching_threshold;
+    let pts: Vec<[f64; 2]> = run
+        .history
+        .samples
+        .iter()
+        .filter_map(|s| s.surface.map(|v| [s.depth, v]))
+        .collect();
+    let flips: Vec<[f64; 2]> = run
+        .history
+        .flips
+        .iter()
+        .map(|f| [f.depth, f.surface])
+        .collect();
+    base("plot_s", w, h, "depth (mm)", "s (mm)")
+        .include_x(0.0)
+        .include_x(model.scene().target.z)
+        .include_y(-1.5 * ss)
+        .include_y(1.5 * ss)
+        .show(ui, |p| {
+            p.span(Span::new("±s_s", -ss..=ss).axis(Axis::Y).fill(BAND));
+            p.line(Line::new("s", PlotPoints::new(pts)).color(MODE1).width(1.5));
+            p.points(
+                Points::new("flip", PlotPoints::new(flips))
+                    .shape(MarkerShape::Diamond)
+                    .radius(5.0)
+                    .color(AMBER)
+                    .filled(true),
+            );
+        });
+}
+
+fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
+    let run = model.run();
+    let r = model.scene().target_radius;
+    let truth: Vec<[f64; 2]> = run
+        .history
+        .samples
+        .iter()
+        .map(|s| [s.depth, s.error_true])
+        .collect();
+    let meas: Vec<[f64; 2]> = run
+        .history
+        .samples
+        .iter()
+        .filter_map(|s| s.error_measured.map(|v| [s.depth, v]))
+        .collect();
+    base("plot_e", w, h, "depth (mm)", "error e (mm)")
+        .include_x(0.0)
+        .include_x(model.scene().target.z)
+        .include_y(-2.0 * r)
+        .include_y(2.0 * r)
+        .show(ui, |p| {
+            p.span(Span::new("target ±r", -r..=r).axis(Axis::Y).fill(BAND));
+            p.points(
+                Points::new("measured", PlotPoints::new(meas))
+                    .radius(1.2)
+                    .color(Color32::from_gray(150)),
+            );
+            p.line(
+                Line::new("truth", PlotPoints::new(truth))
+                    .color(GOOD)
+                    .width(1.8),
+            );
+        });
+}
+
+fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
+    let run = model.run();
+    let tmax = model.scene().theta_max.to_degrees();
+    let pts: Vec<[f64; 2]> = run
+        .history
+        .samples
+        .iter()
+        .map(|s| [s.depth, s.theta.to_degrees()])
+        .collect();
+    base("plot_theta", w, h, "depth (mm)", "θ (deg)")
+        .include_x(0.0)
+        .include_x(model.scene().target.z)
+        .include_y(-1.3 * tmax)
+        .include_y(1.3 * tmax)
+        .show(ui, |p| {
+            p.hline(HLine::new("±θ*", tmax).color(BAD));
+            p.hline(HLine::new("±θ*", -tmax).color(BAD));
+            p.line(Line::new("θ", PlotPoints::new(pts)).color(MODE1).width(1.5));
+        });
+}
+
+fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
+    let run = model.run();
+    let sc = &model.loaded().scenario;
+    let ctl = &sc.controller;
+    let (b, rate_label, depth) = match ctl.surface {
+        SurfaceKind::Time => (ctl.b, "ė (mm/s)", false),
+        SurfaceKind::Depth => (ctl.depth_b(sc.insertion.speed), "de/dz", true),
+    };
+    let c = ctl.c;
+    let ss = ctl.switching_threshold;
+    let traj: Vec<[f64; 2]> = run
+        .history
+        .samples
+        .iter()
+        .filter_map(|s| {
+            let e = s.error_estimated?;
+            let r = if depth { s.error_slope? } else { s.error_rate? };
+            Some([e, r])
+        })
+        .collect();
+    let emax = traj
+        .iter()
+        .map(|p| p[0].abs())
+        .fold(1.2 * ss / c.max(1e-9), f64::max);
+    let line =
+        |k: f64| -> Vec<[f64; 2]> { vec![[-emax, (k + c * emax) / b], [emax, (k - c * emax) / b]] };
+    let last = traj.last().copied();
+    base("plot_phase", w, h, "e (mm)", rate_label).show(ui, |p| {
+        p.line(
+            Line::new("s = +s_s", PlotPoints::new(line(ss)))
+                .color(BAD)
+                .width(1.0),
+        );
+        p.line(
+            Line::new("s = −s_s", PlotPoints::new(line(-ss)))
+                .color(BAD)
+                .width(1.0),
+        );
+        p.line(
+            Line::new("s = 0", PlotPoints::new(line(0.0)))
+                .color(Color32::from_gray(110))
+                .width(1.0),
+        );
+        p.line(
+            Line::new("trajectory", PlotPoints::new(traj))
+                .color(MODE1)
+                .width(1.5),
+        );
+        if let Some(pt) = last {
+            p.points(
+                Points::new("now", PlotPoints::new(vec![pt]))
+                    .radius(4.0)
+                    .color(Color32::WHITE)
+                    .filled(true),
+            );
+        }
+    });
+}

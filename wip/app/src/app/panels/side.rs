@@ -1,0 +1,303 @@
+//! The side panel: teleoperation, the controller's parameters, the design assistant, the
+//! event list and recordings/replay.
+
+use std::path::PathBuf;
+
+use eframe::egui::{self, RichText};
+
+use crate::app::gui::UiState;
+use crate::app::model::{AppModel, MAX_SPEED};
+use crate::scenario::SurfaceKind;
+
+use super::{AMBER, BAD, status_color};
+
+/// Show the side panel.
+pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
+    egui::Panel::left("side_panel")
+        .default_size(300.0)
+        .min_size(240.0)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .auto_shrink([false, false])
+                .show(ui, |ui| {
+                    teleop(ui, model, state);
+                    ui.separator();
+                    controller(ui, model);
+                    ui.separator();
+                    design(ui, model);
+                    ui.separator();
+                    events(ui, model);
+                    ui.separator();
+                    recordings(ui, model, state);
+                });
+        });
+}
+
+fn teleop(ui: &mut egui::Ui, model: &mut AppModel, state: &UiState) {
+    ui.heading("Insertion");
+    ui.add(
+        egui::Slider::new(&mut model.set_speed, 0.0..=MAX_SPEED)
+            .text("mm/s set speed")
+            .fixed_decimals(1),
+    );
+    ui.label("hold ↑ / W to insert, release to stop");
+    ui.small(state.gamepad_status.as_str());
+}
+
+fn controller(ui: &mut egui::Ui, model: &AppModel) {
+    let sc = &model.loaded().scenario;
+    let c = &sc.controller;
+    ui.heading("Controller");
+    egui::Grid::new("ctrl_grid").num_columns(2).show(ui, |ui| {
+        let row = |ui: &mut egui::Ui, k: &str, v: String| {
+            ui.label(k);
+            ui.monospace(v);
+            ui.end_row();
+        };
+        row(
+            ui,
+            "kind / surface",
+            format!("{:?} / {:?}", c.kind, c.surface).to_lowercase(),
+        );
+        match c.surface {
+            SurfaceKind::Time => row(ui, "b", format!("{:.3} s", c.b)),
+            SurfaceKind::Depth => row(
+                ui,
+                "b_z",
+                format!("{:.2} mm", c.depth_b(sc.insertion.speed)),
+            ),
+        }
+        row(ui, "c", format!("{:.3}", c.c));
+        row(ui, "s_s", format!("{:.3} mm", c.switching_threshold));
+        row(ui, "hold-off", format!("{:.2} s", c.holdoff));
+        row(ui, "flip budget", format!("{}", c.max_rotations));
+        let rate = sc.needle.rotation_speed.rad_per_s();
+        row(
+            ui,
+            "flip time",
+            if rate.is_finite() {
+                format!("{:.3} s (π / {rate:.2} rad/s)", std::f64::consts::PI / rate)
+            } else {
+                "instant".into()
+            },
+        );
+        row(
+            ui,
+            "tracker",
+            format!("{:.0} Hz, σ {:.2} mm", sc.sensing.rate, sc.sensing.noise),
+        );
+    });
+    if !model.run().reaction_times.is_empty() {
+        let rt = &model.run().reaction_times;
+        let mean = rt.iter().sum::<f64>() / rt.len() as f64;
+        ui.label(format!(
+            "reaction time to advice: last {:.2} s, mean {mean:.2} s ({} flips)",
+            rt[rt.len() - 1],
+            rt.len()
+        ));
+    }
+}
+
+fn design(ui: &mut egui::Ui, model: &mut AppModel) {
+    egui::CollapsingHeader::new(RichText::new("Design assistant (eq. 11, 20, 21)").heading())
+        .default_open(true)
+        .show(ui, |ui| {
+            let d = &mut model.design;
+            egui::Grid::new("design_grid")
+                .num_columns(2)
+                .show(ui, |ui| {
+                    let row = |ui: &mut egui::Ui,
+                               k: &str,
+                               v: &mut f64,
+                               speed: f64,
+                               range: std::ops::RangeInclusive<f64>,
+                               unit: &str| {
+                        ui.label(k);
+                        ui.add(
+                            egui::DragValue::new(v)
+                                .speed(speed)
+                                .range(range)
+                                .suffix(unit)
+                                .max_decimals(5),
+                        );
+                        ui.end_row();
+                    };
+                    row(
+                        ui,
+                        "θ*",
+                        &mut d.input.theta_max,
+                        0.0005,
+                        0.001..=0.78,
+                        " rad",
+                    );
+                    row(
+                        ui,
+                        "k0",
+                        &mut d.input.curvature,
+                        0.00002,
+                        1e-5..=0.1,
+                        " 1/mm",
+                    );
+                    row(ui, "v", &mut d.input.speed, 0.01, 0.01..=MAX_SPEED, " mm/s");
+                    row(ui, "b", &mut d.input.b, 0.05, 0.001..=1e4, " s");
+                    row(ui, "c", &mut d.input.c, 0.01, 0.001..=100.0, "");
+                    row(
+                        ui,
+                        "s_s",
+                        &mut d.switching_threshold,
+                        0.01,
+                        0.0..=100.0,
+                        " mm",
+                    );
+                    row(
+                        ui,
+                        "y_d",
+                        &mut d.input.target_deflection,
+                        0.05,
+                        -50.0..=50.0,
+                        " mm",
+                    );
+                });
+            for line in d.check() {
+                ui.horizontal_wrapped(|ui| {
+                    ui.colored_label(
+                        status_color(line.status),
+                        RichText::new(line.label).strong(),
+                    );
+                    ui.colored_label(status_color(line.status), line.text);
+                });
+            }
+            match d.speed_band() {
+                Some((lo, hi)) => {
+                    ui.label(format!(
+                        "safe speed band (eq. 11, 20): {lo:.2}–{hi:.2} mm/s"
+                    ));
+                }
+                None => {
+                    ui.label(
+                        "depth-based surface: the stability band does not depend on the speed",
+                    );
+                }
+            }
+            ui.horizontal(|ui| {
+                if ui
+                    .button("Apply suggested values")
+                    .on_hover_text("b, c, s_s from the core's suggest() for this θ*")
+                    .clicked()
+                    && !model.design.apply_suggestion()
+                {
+                    model.notice = Some(
+                        "no (b, c, s_s) satisfies eq. 11, 20 and 21 for this θ*, k0, v and target"
+                            .into(),
+                    );
+                }
+                if ui.button("Use in a new session").clicked() {
+                    model.apply_design();
+                }
+            });
+        });
+}
+
+fn events(ui: &mut egui::Ui, model: &AppModel) {
+    ui.heading("Events");
+    let ev = &model.run().history.events;
+    egui::ScrollArea::vertical()
+        .id_salt("events")
+        .max_height(160.0)
+        .stick_to_bottom(true)
+        .show(ui, |ui| {
+            for e in ev.iter().rev().take(200).rev() {
+                let text = e.describe();
+                match e {
+                    crate::session::Event::Warning { .. } => {
+                        ui.colored_label(BAD, RichText::new(text).monospace().small())
+                    }
+                    crate::session::Event::FlipStarted { .. }
+                    | crate::session::Event::FlipAdvised { .. } => {
+                        ui.colored_label(AMBER, RichText::new(text).monospace().small())
+                    }
+                    _ => ui.label(RichText::new(text).monospace().small()),
+                };
+            }
+        });
+}
+
+fn list_sessions(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.join("inputs.csv").is_file())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v.reverse();
+    v.truncate(8);
+    v
+}
+
+fn recordings(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
+    egui::CollapsingHeader::new(RichText::new("Recordings and replay").heading())
+        .default_open(false)
+        .show(ui, |ui| {
+            if let Some(dir) = model.recording_dir() {
+                ui.small(format!("recording to {}", dir.display()));
+            }
+            if let Some(w) = model.recording_warning() {
+                ui.colored_label(AMBER, w);
+            }
+            let mut open: Option<PathBuf> = None;
+            if let Some(root) = &state.sessions_dir {
+                for p in list_sessions(root) {
+                    let name = p
+                        .file_name()
+                        .map(|n| n.to_string_lossy().to_string())
+                        .unwrap_or_default();
+                    if ui.small_button(name).clicked() {
+                        open = Some(p);
+                    }
+                }
+            }
+            ui.horizontal(|ui| {
+                ui.add(
+                    egui::TextEdit::singleline(&mut state.replay_text)
+                        .hint_text("session folder")
+                        .desired_width(170.0),
+                );
+                if ui.button("Replay").clicked() && !state.replay_text.trim().is_empty() {
+                    open = Some(PathBuf::from(state.replay_text.trim()));
+                }
+            });
+            if let Some(p) = open
+                && model.open_replay(&p)
+            {
+                state.replay_time = 0.0;
+                model.seek_replay(0.0);
+            }
+            let info = model
+                .replay()
+                .map(|r| (r.duration, r.dir.clone(), r.summary.clone()));
+            if let Some((duration, dir, summary)) = info {
+                ui.label(format!("replaying {}", dir.display()));
+                if ui
+                    .add(
+                        egui::Slider::new(&mut state.replay_time, 0.0..=duration.max(0.01))
+                            .text("s"),
+                    )
+                    .changed()
+                {
+                    model.seek_replay(state.replay_time);
+                }
+                if let Some(s) = summary {
+                    ui.small(format!(
+                        "recorded: final error {:+.3} mm, {} flips",
+                        s.metrics.final_error_mm, s.metrics.rotations
+                    ));
+                }
+                if ui.button("Back to the live session").clicked() {
+                    model.close_replay();
+                }
+            }
+        });
+}

@@ -1,0 +1,129 @@
+//! Replaying a recorded session folder: the scenario copy, seed and the clinician's inputs
+//! rebuild the session exactly; a time slider seeks by re-running from the start (a whole
+//! insertion takes milliseconds), so the scene, plots and guidance follow the slider.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+use crate::scenario::{LoadedScenario, Scenario};
+use crate::scene::SceneStatic;
+
+use super::recording::{ClinicianInput, SessionMeta, SessionSummary};
+use super::run::Run;
+
+/// A recorded session opened for replay.
+pub struct Replay {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The scenario as recorded.
+    pub loaded: LoadedScenario,
+    /// Its static scene.
+    pub scene: SceneStatic,
+    /// Seed and trial.
+    pub meta: SessionMeta,
+    /// The recorded inputs.
+    pub inputs: Vec<ClinicianInput>,
+    /// The recorded summary, if the run was closed.
+    pub summary: Option<SessionSummary>,
+    /// Simulated duration of the recording, s.
+    pub duration: f64,
+    /// The replayed run at the slider's time.
+    pub run: Run,
+    applied: usize,
+}
+
+impl Replay {
+    /// Open a session folder.
+    pub fn open(dir: &Path) -> Result<Self> {
+        let read = |name: &str| -> Result<String> {
+            let p = dir.join(name);
+            fs::read_to_string(&p).with_context(|| format!("cannot read {}", p.display()))
+        };
+        let source = read("scenario.toml")?;
+        let file = dir.join("scenario.toml").display().to_string();
+        let scenario = Scenario::from_toml(&source, &file)?;
+        let meta: SessionMeta = serde_json::from_str(&read("meta.json")?).with_context(|| {
+            format!(
+                "{}: not a session meta file",
+                dir.join("meta.json").display()
+            )
+        })?;
+        let text = read("inputs.csv")?;
+        let mut inputs = Vec::new();
+        for (i, line) in text.lines().enumerate().skip(1) {
+            if line.trim().is_empty() {
+                continue;
+            }
+            // A kill can cut the last line short: stop there.
+            match ClinicianInput::from_csv(line) {
+                Some(input) => inputs.push(input),
+                None if i + 1 == text.lines().count() => break,
+                None => anyhow::bail!(
+                    "{}: line {}: cannot parse {line:?}",
+                    dir.join("inputs.csv").display(),
+                    i + 1
+                ),
+            }
+        }
+        let summary = read("summary.json")
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        let duration: f64 = inputs
+            .iter()
+            .map(|i| {
+                if let ClinicianInput::Step { dt, .. } = i {
+                    dt.max(0.0)
+                } else {
+                    0.0
+                }
+            })
+            .sum();
+        let run = Run::new(&scenario, meta.seed, meta.trial);
+        let scene = SceneStatic::from_scenario(&scenario);
+        let loaded = LoadedScenario {
+            scenario,
+            source,
+            origin: file,
+        };
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            loaded,
+            scene,
+            meta,
+            inputs,
+            summary,
+            duration,
+            run,
+            applied: 0,
+        })
+    }
+
+    /// Replayed simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.run.session.time()
+    }
+
+    /// Move to simulated time `t` (s): forward by applying inputs, backward by re-running.
+    pub fn seek(&mut self, t: f64) {
+        if t < self.run.session.time() {
+            self.run = Run::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
+            self.applied = 0;
+        }
+        while let Some(&input) = self.inputs.get(self.applied) {
+            if let ClinicianInput::Step { dt, .. } = input
+                && self.run.session.time() + dt > t + 1e-9
+            {
+                break;
+            }
+            self.run.apply(input, None);
+            self.applied += 1;
+        }
+    }
+
+    /// Replay everything.
+    pub fn seek_end(&mut self) {
+        self.seek(f64::INFINITY);
+    }
+}

@@ -1,0 +1,107 @@
+//! One run of a scenario as the app shows it: the session, the needle path and the plot
+//! history, advanced together. Used for the live session and for replays.
+
+use crate::scenario::Scenario;
+use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
+use crate::session::{Event, Observer, Session, Tick, TrialDraw};
+
+use super::history::History;
+use super::recording::{ClinicianInput, Recorder};
+
+/// A session with its views' data.
+pub struct Run {
+    /// The session.
+    pub session: Session,
+    /// The needle path for the renderer.
+    pub path: PathRecorder,
+    /// Plot samples and events.
+    pub history: History,
+    /// Reaction times to advised flips, s.
+    pub reaction_times: Vec<f64>,
+}
+
+/// Fans the session's output out to the path, the history and the recorder.
+struct Fanout<'a> {
+    path: &'a mut PathRecorder,
+    history: &'a mut History,
+    recorder: Option<&'a mut Recorder>,
+}
+
+impl Observer for Fanout<'_> {
+    fn on_tick(&mut self, tick: &Tick) {
+        self.path.on_tick(tick);
+        self.history.on_tick(tick);
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.on_tick(tick);
+        }
+    }
+    fn on_event(&mut self, event: &Event) {
+        self.path.on_event(event);
+        self.history.on_event(event);
+        if let Some(r) = self.recorder.as_deref_mut() {
+            r.on_event(event);
+        }
+    }
+}
+
+impl Run {
+    /// A fresh run of trial `trial` of `sc` under master seed `seed`.
+    pub fn new(sc: &Scenario, seed: u64, trial: u64) -> Self {
+        Self {
+            session: Session::new(sc, &TrialDraw::draw(sc, seed, trial)),
+            path: PathRecorder::new(),
+            history: History::new(sc.target.deflection),
+            reaction_times: Vec::new(),
+        }
+    }
+
+    /// Apply one clinician input (recording it first when a recorder is given). Returns the
+    /// reaction time for a flip that answered advice.
+    pub fn apply(
+        &mut self,
+        input: ClinicianInput,
+        mut recorder: Option<&mut Recorder>,
+    ) -> Option<f64> {
+        if let Some(r) = recorder.as_deref_mut() {
+            r.input(&input);
+        }
+        let mut obs = Fanout {
+            path: &mut self.path,
+            history: &mut self.history,
+            recorder,
+        };
+        match input {
+            ClinicianInput::Step { dt, speed } => {
+                self.session.step(dt, speed, &mut obs);
+                self.path.push_session(&self.session);
+                None
+            }
+            ClinicianInput::Flip => {
+                let result = self.session.clinician_flip(&mut obs);
+                let reaction = result.flatten();
+                if result.is_some() {
+                    let (t, z) = (self.session.time(), self.session.tip_position().z);
+                    if let Some(r) = obs.recorder.as_deref_mut() {
+                        r.clinician_flip(t, z, reaction);
+                    }
+                }
+                if let Some(rt) = reaction {
+                    self.reaction_times.push(rt);
+                }
+                reaction
+            }
+            ClinicianInput::Authority(a) => {
+                self.session.set_authority(a);
+                if let Some(r) = obs.recorder.as_deref_mut() {
+                    r.mode_changed(self.session.time(), a);
+                }
+                None
+            }
+        }
+    }
+
+    /// The scene snapshot now.
+    pub fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
+        SceneSnapshot::build(scene, &self.session, &self.path.points)
+    }
+}

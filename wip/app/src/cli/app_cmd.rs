@@ -1,0 +1,117 @@
+//! The app's top-level flags: `needlesteer [--scenario FILE] [--autopilot] [--exit-after S]
+//! [--screenshot PNG] [--fps-report] ...` opens the interactive app (feature `gui`).
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+
+/// Controller mode at start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    /// The controller flips.
+    Automatic,
+    /// The controller shows FLIP; the clinician confirms with F.
+    Advisory,
+    /// The clinician flips; the advice is shown.
+    Manual,
+}
+
+/// Flags of the interactive app (used when no subcommand is given).
+#[derive(Debug, Clone, Args)]
+pub struct AppArgs {
+    /// Scenario file or bundled name.
+    #[arg(long, default_value = "paper-set1")]
+    pub scenario: String,
+    /// Start with the autopilot on (the scenario's speed schedule).
+    #[arg(long)]
+    pub autopilot: bool,
+    /// Controller mode at start.
+    #[arg(long, value_enum, default_value = "automatic")]
+    pub mode: Mode,
+    /// Close the app after this many wall-clock seconds (0 < S ≤ 86400).
+    #[arg(long, value_name = "SECONDS")]
+    pub exit_after: Option<f64>,
+    /// Save a PNG of the whole window just before exit (needs --exit-after or a window close).
+    #[arg(long, value_name = "PNG")]
+    pub screenshot: Option<PathBuf>,
+    /// Print frame statistics at exit: frames, presented fps, work p50/p95 (ms).
+    #[arg(long)]
+    pub fps_report: bool,
+    /// Folder for the session recordings (default $NEEDLESTEER_SESSIONS or ~/.local/share/needlesteer/sessions).
+    #[arg(long, value_name = "DIR")]
+    pub sessions_dir: Option<PathBuf>,
+    /// Do not record the session.
+    #[arg(long)]
+    pub no_record: bool,
+    /// Simulated seconds per wall-clock second (0 < X ≤ 100; 1 = real time).
+    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    pub time_scale: f64,
+    /// Master seed of the trial's random draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Window size in logical pixels, WxH (e.g. 1280x800).
+    #[arg(long, default_value = "1280x800")]
+    pub size: String,
+}
+
+/// Parse `WxH`.
+pub fn parse_size(s: &str) -> Result<[f32; 2]> {
+    let err =
+        || anyhow::anyhow!("--size {s:?}: expected WxH with 320 ≤ W, H ≤ 8192, e.g. 1280x800");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(err)?;
+    let (w, h): (f32, f32) = (
+        w.trim().parse().map_err(|_| err())?,
+        h.trim().parse().map_err(|_| err())?,
+    );
+    anyhow::ensure!(
+        (320.0..=8192.0).contains(&w) && (320.0..=8192.0).contains(&h),
+        err()
+    );
+    Ok([w, h])
+}
+
+/// Open the app.
+#[cfg(feature = "gui")]
+pub fn run(args: AppArgs) -> Result<()> {
+    use crate::session::Authority;
+    if let Some(s) = args.exit_after {
+        anyhow::ensure!(
+            s.is_finite() && s > 0.0 && s <= 86_400.0,
+            "--exit-after {s}: allowed range (0, 86400] s"
+        );
+    }
+    let opts = crate::app::AppOptions {
+        scenario: args.scenario,
+        autopilot: args.autopilot,
+        authority: match args.mode {
+            Mode::Automatic => Authority::Automatic,
+            Mode::Advisory => Authority::Advisory,
+            Mode::Manual => Authority::Manual,
+        },
+        exit_after: args.exit_after,
+        screenshot: args.screenshot,
+        fps_report: args.fps_report,
+        sessions_dir: if args.no_record {
+            None
+        } else {
+            Some(
+                args.sessions_dir
+                    .unwrap_or_else(crate::app::recording::default_sessions_dir),
+            )
+        },
+        time_scale: args.time_scale,
+        seed: args.seed,
+        size: parse_size(&args.size)?,
+    };
+    crate::app::run_app(opts)
+}
+
+/// Without the `gui` feature there is no app: print the help.
+#[cfg(not(feature = "gui"))]
+pub fn run(_args: AppArgs) -> Result<()> {
+    use clap::CommandFactory;
+    let _ = super::Cli::command().print_help();
+    eprintln!("\n(this build has no interactive app: rebuild with the `gui` feature)");
+    Ok(())
+}

@@ -1,0 +1,312 @@
+//! The app's state model driven directly (no window): teleoperation, autopilot, advisory
+//! mode, the design assistant, recording and replay, and the faults that must not panic.
+#![cfg(feature = "gui")]
+
+use std::path::{Path, PathBuf};
+
+use needlesteer::app::design_check::Status;
+use needlesteer::app::model::{AppModel, FrameInput, ModelConfig};
+use needlesteer::app::recording::SessionSummary;
+use needlesteer::app::replay::Replay;
+use needlesteer::scenario;
+use needlesteer::session::{Authority, Event};
+
+fn model(dir: Option<&Path>) -> AppModel {
+    let loaded = scenario::load("paper-set1").expect("bundled scenario");
+    AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: dir.map(Path::to_path_buf),
+            seed: 7,
+            time_scale: 1.0,
+        },
+    )
+}
+
+const FRAME: f64 = 1.0 / 30.0;
+const HOLD: FrameInput = FrameInput {
+    insert_held: true,
+    pedal: None,
+    flip: false,
+};
+const IDLE: FrameInput = FrameInput {
+    insert_held: false,
+    pedal: None,
+    flip: false,
+};
+
+/// Run frames until `done` or `max_frames` (bounded).
+fn frames_until(
+    m: &mut AppModel,
+    input: FrameInput,
+    max_frames: usize,
+    done: impl Fn(&AppModel) -> bool,
+) -> usize {
+    for i in 0..max_frames {
+        if done(m) {
+            return i;
+        }
+        m.advance(FRAME, &input);
+    }
+    max_frames
+}
+
+#[test]
+fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
+    let mut m = model(None);
+    m.set_speed = 4.0;
+    for _ in 0..60 {
+        m.advance(FRAME, &HOLD);
+    }
+    let z = m.run().session.tip_position().z;
+    // 2 s at 4 mm/s; the tip angle is a few mrad, so depth ≈ arc length.
+    assert!((z - 8.0).abs() < 0.02, "depth after 2 s at 4 mm/s: {z}");
+    assert!((m.run().session.time() - 2.0).abs() < 1e-9);
+    for _ in 0..30 {
+        m.advance(FRAME, &IDLE);
+    }
+    let z2 = m.run().session.tip_position().z;
+    assert_eq!(z2, z, "released: the depth must not change");
+    // The pedal commands a fraction of the set speed.
+    for _ in 0..30 {
+        m.advance(
+            FRAME,
+            &FrameInput {
+                insert_held: false,
+                pedal: Some(0.5),
+                flip: false,
+            },
+        );
+    }
+    let z3 = m.run().session.tip_position().z;
+    assert!(
+        (z3 - z2 - 2.0).abs() < 0.02,
+        "1 s at half of 4 mm/s: {}",
+        z3 - z2
+    );
+}
+
+#[test]
+fn pause_stops_the_insertion() {
+    let mut m = model(None);
+    m.paused = true;
+    for _ in 0..30 {
+        m.advance(FRAME, &HOLD);
+    }
+    assert_eq!(m.run().session.tip_position().z, 0.0);
+}
+
+#[test]
+fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
+    let mut m = model(None);
+    m.autopilot = true;
+    let n = frames_until(&mut m, IDLE, 30 * 200, |m| m.run().session.is_finished());
+    assert!(
+        m.run().session.is_finished(),
+        "not finished after {n} frames"
+    );
+    let z = m.run().session.tip_position().z;
+    assert!(
+        (z - 120.0).abs() < 1e-6,
+        "ends at the target depth, got {z}"
+    );
+    let flips = m
+        .run()
+        .history
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::FlipStarted { .. }))
+        .count();
+    assert!(
+        flips >= 2,
+        "the controller flips during the insertion ({flips} flips)"
+    );
+    assert_eq!(flips, m.run().history.flips.len());
+    assert!(
+        m.run()
+            .history
+            .events
+            .iter()
+            .any(|e| matches!(e, Event::TargetReached { .. }))
+    );
+    // Plot data: one sample per tracker tick (20 Hz for 60 s).
+    assert!(m.run().history.samples.len() > 1000);
+}
+
+#[test]
+fn advisory_mode_waits_for_the_confirmation_and_records_the_reaction_time() {
+    let mut m = model(None);
+    m.set_authority(Authority::Advisory);
+    m.autopilot = true;
+    frames_until(&mut m, IDLE, 30 * 200, |m| {
+        m.run().session.advice().is_some() || m.run().session.is_finished()
+    });
+    assert!(
+        m.run().session.advice().is_some(),
+        "the controller should ask for a flip during the insertion"
+    );
+    let flips = m.run().session.flips();
+    // Two seconds without confirmation: no flip happens.
+    for _ in 0..60 {
+        m.advance(FRAME, &IDLE);
+    }
+    assert_eq!(
+        m.run().session.flips(),
+        flips,
+        "advisory mode must not flip on its own"
+    );
+    assert!(m.run().session.advice().is_some());
+    m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
+    assert_eq!(m.run().session.flips(), flips + 1);
+    let rt = m
+        .run()
+        .reaction_times
+        .last()
+        .copied()
+        .expect("reaction time recorded");
+    assert!((2.0..3.0).contains(&rt), "reaction time {rt} s");
+}
+
+#[test]
+fn design_panel_flags_an_eq11_violation_with_the_bound() {
+    let mut m = model(None);
+    let ok = m.design.check();
+    assert_ne!(
+        ok[0].status,
+        Status::Violated,
+        "paper-set1 holds eq. 11 (maybe marginally): {}",
+        ok[0].text
+    );
+    m.design.input.b = 1.0;
+    let lines = m.design.check();
+    assert_eq!(lines[0].label, "eq. 11");
+    assert_eq!(lines[0].status, Status::Violated);
+    assert!(lines[0].text.contains("need b >"), "{}", lines[0].text);
+    assert!(m.design.apply_suggestion());
+    assert!(
+        m.design.check().iter().all(|l| l.status == Status::Ok),
+        "{:?}",
+        m.design.check()
+    );
+    m.design.switching_threshold = 1e3;
+    assert_eq!(m.design.check()[2].status, Status::Violated);
+}
+
+fn only_session(root: &Path) -> PathBuf {
+    let dirs: Vec<PathBuf> = std::fs::read_dir(root)
+        .expect("sessions dir")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    assert_eq!(dirs.len(), 1, "{dirs:?}");
+    dirs[0].clone()
+}
+
+#[test]
+fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let mut m = model(Some(tmp.path()));
+    // A varied run: manual speed, a pause, autopilot, an advisory phase with a late confirmation.
+    m.set_speed = 3.0;
+    for _ in 0..90 {
+        m.advance(FRAME, &HOLD);
+    }
+    for _ in 0..10 {
+        m.advance(FRAME, &IDLE);
+    }
+    m.set_authority(Authority::Advisory);
+    m.autopilot = true;
+    frames_until(&mut m, IDLE, 30 * 200, |m| {
+        m.run().session.advice().is_some() || m.run().session.is_finished()
+    });
+    for _ in 0..15 {
+        m.advance(FRAME, &IDLE);
+    }
+    m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
+    m.set_authority(Authority::Automatic);
+    frames_until(&mut m, IDLE, 30 * 300, |m| m.run().session.is_finished());
+    assert!(m.run().session.is_finished());
+    let live = m.run().session.metrics();
+    drop(m);
+    let dir = only_session(tmp.path());
+    for f in [
+        "scenario.toml",
+        "meta.json",
+        "ticks.csv",
+        "events.jsonl",
+        "inputs.csv",
+        "summary.json",
+    ] {
+        assert!(dir.join(f).is_file(), "missing {f}");
+    }
+    let summary: SessionSummary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
+            .expect("parse");
+    assert!(summary.finished);
+    assert_eq!(summary.metrics, live);
+    assert_eq!(summary.reaction_times_s.len(), 1);
+    let mut r = Replay::open(&dir).expect("open replay");
+    // Seeking to the middle and back, then to the end, gives the recorded run exactly.
+    r.seek(r.duration / 2.0);
+    assert!(
+        (r.time() - r.duration / 2.0).abs() < 0.1,
+        "seek to the middle: {}",
+        r.time()
+    );
+    assert!(!r.run.session.is_finished());
+    r.seek(1.0);
+    assert!(r.time() <= 1.0 + 1e-9);
+    r.seek_end();
+    assert!(r.run.session.is_finished());
+    assert_eq!(r.run.session.metrics(), summary.metrics);
+    // The ticks CSV holds one row per tracker tick up to the end.
+    let ticks = std::fs::read_to_string(dir.join("ticks.csv")).expect("ticks");
+    let last: f64 = ticks
+        .lines()
+        .last()
+        .and_then(|l| l.split(',').next())
+        .and_then(|t| t.parse().ok())
+        .expect("last tick");
+    assert!(
+        (last - live.duration_s).abs() < 0.06,
+        "last tick {last} vs duration {}",
+        live.duration_s
+    );
+}
+
+#[test]
+fn an_unwritable_sessions_folder_warns_and_keeps_running() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let blocker = tmp.path().join("not-a-folder");
+    std::fs::write(&blocker, "x").expect("write");
+    let root = blocker.join("sessions");
+    let mut m = model(Some(&root));
+    let w = m.recording_warning().expect("a warning");
+    assert!(
+        w.contains(&root.display().to_string()),
+        "says where it tried: {w}"
+    );
+    assert!(m.recording_dir().is_none());
+    for _ in 0..30 {
+        m.advance(FRAME, &HOLD);
+    }
+    assert!(m.run().session.tip_position().z > 1.0);
+}
+
+#[test]
+fn a_scenario_that_fails_to_parse_keeps_the_previous_one() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "name = \"x\"\n[needle]\ncurvature = \"not a number\"\n",
+    )
+    .expect("write");
+    let mut m = model(None);
+    let before = m.loaded().scenario.name.clone();
+    assert!(!m.load_scenario(bad.to_str().expect("utf8")));
+    let notice = m.notice.clone().expect("error shown");
+    assert!(notice.contains("bad.toml"), "{notice}");
+    assert_eq!(m.loaded().scenario.name, before);
+    assert!(m.load_scenario("teaching"));
+    assert_ne!(m.loaded().scenario.name, before);
+}
