@@ -33,6 +33,11 @@ if ! .venv/bin/rerun --version 2>/dev/null | grep -q "$RERUN_VERSION"; then
 fi
 export PATH="$PWD/.venv/bin:$PATH"
 export RERUN_ANALYTICS=off
+# The Vulkan loader and winit want a runtime dir; CI has none.
+if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
+  XDG_RUNTIME_DIR="$(mktemp -d)"
+  export XDG_RUNTIME_DIR
+fi
 
 cargo fmt --all -- --check
 cargo clippy --all-targets -- -D warnings
