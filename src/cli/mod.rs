@@ -1,4 +1,5 @@
-//! The command line: `needlesteer [SUBCOMMAND]`. With no subcommand the interactive app opens.
+//! The command line: `needlesteer [SUBCOMMAND]`. With no subcommand it prints the commands (the
+//! interactive app is not on main yet; see wip/app/README.md).
 
 mod bench_cmd;
 mod design_cmd;
@@ -21,7 +22,7 @@ pub use progress::progress_bar;
 #[derive(Debug, Parser)]
 #[command(name = "needlesteer", version, about, long_about = None)]
 pub struct Cli {
-    /// What to do; without a subcommand the interactive app opens.
+    /// What to do; without a subcommand the commands are listed.
     #[command(subcommand)]
     pub command: Option<Command>,
 }
