@@ -14,7 +14,7 @@ use super::{Authority, Needle, Observer, Session};
 use crate::control::{Action, ControlInput, Decision, SlidingController};
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip};
 use crate::scenario::SurfaceKind;
-use crate::sensing::{CaptureTruth, Estimate, Reading};
+use crate::sensing::{CaptureTruth, Estimate};
 
 /// The tip operations the fast loop needs, with exactly `Needle`'s arithmetic.
 trait Tip: Copy {
@@ -249,39 +249,11 @@ impl Session {
                 speed: self.speed,
             };
             let reading = self.sensor.measure(truth.y);
-            let Reading::Found { y: value, .. } = reading else {
-                self.deliver(reading, truth, obs);
-                return;
-            };
-            let out = self.estimator.push(Some(value), &truth);
-            if out.rejected || !value.is_finite() {
-                self.deliver_pushed(value, out, obs);
-                return;
-            }
-            self.last_measured = Some(value);
-            self.last_estimate = out.estimate;
-            let decision = out.estimate.map(|est| {
-                self.controller.decide(&ControlInput {
-                    time: self.time,
-                    since_sensing: self.time - span.sensing_since,
-                    e: est.y - self.target_deflection,
-                    de_dt: est.dy_dt,
-                    de_dz: est.dy_dz,
-                    bevel: self.bevel,
-                })
-            });
-            self.last_decision = decision;
-            let acted = match decision {
-                Some(d) if d.action != Action::Keep => {
-                    self.apply(d, obs);
-                    true
-                }
-                _ => false,
-            };
-            self.accumulator
-                .error_sample(self.needle.y() - self.target_deflection);
-            self.check_angle(obs);
-            if acted {
+            let (bevel, flips) = (self.bevel, self.flips);
+            // Exactly what the general loop does with a reading.
+            self.deliver(reading, truth, obs);
+            // A flip (or a spin) changes the arc: hand back to the general loop.
+            if self.bevel != bevel || self.flips != flips || self.rotation.is_some() {
                 return;
             }
         }

@@ -459,11 +459,6 @@ impl Session {
         self.deliver_estimated(value, out, obs);
     }
 
-    /// `deliver` for a reading the estimator has already seen (the fast path's hand-over).
-    fn deliver_pushed<O: Observer>(&mut self, value: f64, out: EstimatorOutput, obs: &mut O) {
-        self.deliver_estimated(Some(value), out, obs);
-    }
-
     fn deliver_estimated<O: Observer>(
         &mut self,
         value: Option<f64>,
