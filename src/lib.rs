@@ -8,6 +8,8 @@
 //! `montecarlo`, `scene`) has no GUI, GPU or Rerun dependency; the renderer, the app and the
 //! Rerun sink sit on top behind cargo features and only read the core's state.
 
+#[cfg(feature = "gui")]
+pub mod app;
 pub mod bench;
 pub mod cli;
 pub mod control;

@@ -314,35 +314,43 @@ fn zero_size_is_refused_and_resize_to_zero_and_back_works() {
     off.render(&snapshot, &camera, &options).unwrap();
     assert_eq!(off.read_rgba().unwrap().len(), 200 * 120 * 4);
 
-    // The renderer itself: size 0 records nothing, then a real size, then 0 again, then back.
+    // The renderer itself: targets of changing sizes (its attachments and tissue cache follow),
+    // with and without COPY_DST (the cached path and the direct one).
     let mut r = needlesteer::render::SceneRenderer::new(
         off.device(),
         needlesteer::render::OFFSCREEN_FORMAT,
         1,
     );
-    let tex = off.device().create_texture(&wgpu::TextureDescriptor {
-        label: None,
-        size: wgpu::Extent3d {
-            width: 96,
-            height: 64,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: needlesteer::render::OFFSCREEN_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = tex.create_view(&Default::default());
-    for size in [[0, 0], [96, 64], [0, 64], [96, 0], [96, 64]] {
+    for (size, copy) in [
+        ([96, 64], true),
+        ([1, 1], true),
+        ([96, 64], false),
+        ([96, 64], true),
+    ] {
+        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT;
+        if copy {
+            usage |= wgpu::TextureUsages::COPY_DST;
+        }
+        let tex = off.device().create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d {
+                width: size[0],
+                height: size[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: needlesteer::render::OFFSCREEN_FORMAT,
+            usage,
+            view_formats: &[],
+        });
         let mut enc = off.device().create_command_encoder(&Default::default());
         r.render(
             off.device(),
             off.queue(),
             &mut enc,
-            &view,
-            size,
+            &tex,
             &snapshot,
             &camera,
             &options,
@@ -352,4 +360,40 @@ fn zero_size_is_refused_and_resize_to_zero_and_back_works() {
     off.device()
         .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
+}
+
+#[test]
+fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
+    let sc = scenario::load("paper-set1").unwrap().scenario;
+    let scene = SceneStatic::from_scenario(&sc);
+    let options = RenderOptions::default();
+    let side = Camera::preset_with(ViewPreset::Side, &scene, &options);
+    let top = Camera::preset_with(ViewPreset::Top, &scene, &options);
+    let mut off = offscreen([W, H]);
+    let mut frame = |depth: f64, camera: &Camera| {
+        let (session, path) = drive::run_to_depth(&sc, 1, depth);
+        let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+        off.render(&snapshot, camera, &options).unwrap();
+        (off.read_rgba().unwrap(), off.renderer().tissue_cache_hits())
+    };
+    let (first, hits0) = frame(60.0, &side);
+    let (again, hits1) = frame(60.0, &side);
+    assert_eq!(hits1, hits0 + 1, "a still camera reuses the tissue pass");
+    assert!(
+        first == again,
+        "the cached frame differs from the drawn one"
+    );
+    // A deeper path over the cached tissue: the new needle pixels appear.
+    let (deeper, _) = frame(100.0, &side);
+    assert!(deeper != first);
+    // Another camera draws the tissue again and the picture changes.
+    let (top_px, hits3) = frame(60.0, &top);
+    assert_eq!(hits3, hits1 + 1, "only the deeper side frame was a hit");
+    assert!(top_px != first);
+    let (back, hits4) = frame(60.0, &side);
+    assert_eq!(hits4, hits3, "back to the side view is a miss");
+    assert!(
+        back == first,
+        "the side view after the top view is the same picture"
+    );
 }

@@ -1,6 +1,7 @@
-//! The command line: `needlesteer [SUBCOMMAND]`. With no subcommand it prints the commands (the
-//! interactive app is not on main yet; see wip/app/README.md).
+//! The command line: `needlesteer [SUBCOMMAND]`. With no subcommand it opens the interactive
+//! app (feature `gui`; the app's flags are top-level flags).
 
+mod app_cmd;
 mod bench_cmd;
 mod design_cmd;
 #[cfg(feature = "rerun-sink")]
@@ -20,11 +21,14 @@ pub use progress::progress_bar;
 
 /// needlesteer: image-guided steering of bevel-tip needles (mm, s, rad).
 #[derive(Debug, Parser)]
-#[command(name = "needlesteer", version, about, long_about = None)]
+#[command(name = "needlesteer", version, about, long_about = None, args_conflicts_with_subcommands = true)]
 pub struct Cli {
-    /// What to do; without a subcommand the commands are listed.
+    /// What to do; without a subcommand the interactive app opens.
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// The app's flags (used when no subcommand is given).
+    #[command(flatten)]
+    pub app: app_cmd::AppArgs,
 }
 
 /// Subcommands.
@@ -61,11 +65,7 @@ pub fn main() -> ExitCode {
         Some(Command::Headless(args)) => headless::run(args),
         #[cfg(feature = "render")]
         Some(Command::Render(args)) => render_cmd::run(args),
-        None => {
-            use clap::CommandFactory;
-            let _ = Cli::command().print_help();
-            Ok(())
-        }
+        None => app_cmd::run(cli.app),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -69,6 +69,10 @@ pub struct RenderArgs {
     /// each frame, no read-back) and print the frame rate and p50/p95 frame times.
     #[arg(long)]
     pub bench_frames: Option<u32>,
+    /// With --bench-frames: turn the camera a little every frame (the worst case, as while the
+    /// user orbits: the cached tissue pass is redrawn every frame).
+    #[arg(long, requires = "bench_frames")]
+    pub bench_orbit: bool,
 }
 
 /// Parse `WIDTHxHEIGHT` (each 1–16384 px).
@@ -119,7 +123,16 @@ pub fn run(args: RenderArgs) -> Result<()> {
         if frames == 0 {
             bail!("--bench-frames 0: must be at least 1");
         }
-        return bench(sc, seed, &scene, &camera, &options, size, frames);
+        return bench(
+            sc,
+            seed,
+            &scene,
+            &camera,
+            &options,
+            size,
+            frames,
+            args.bench_orbit,
+        );
     }
     let Some(out) = args.out else {
         bail!("--out PNG is required (or use --bench-frames N)");
@@ -154,6 +167,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn bench(
     sc: &scenario::Scenario,
     seed: u64,
@@ -162,7 +176,9 @@ fn bench(
     options: &RenderOptions,
     size: [u32; 2],
     frames: u32,
+    orbit: bool,
 ) -> Result<()> {
+    let mut camera = *camera;
     let mut off = Offscreen::new(size)?;
     let end = drive::full_run_time(sc, seed);
     let mut session = Session::new(sc, &TrialDraw::draw(sc, seed, 0));
@@ -173,8 +189,11 @@ fn bench(
         session.advance_to(end * i as f64 / frames as f64, &mut path);
         path.push_session(&session);
         let snapshot = SceneSnapshot::build(scene, &session, &path.points);
+        if orbit {
+            camera.orbit(0.002, 0.0);
+        }
         let t = Instant::now();
-        off.render(&snapshot, camera, options)
+        off.render(&snapshot, &camera, options)
             .context("rendering a benchmark frame")?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
@@ -190,13 +209,20 @@ fn bench(
     );
     let info = off.adapter_info();
     eprintln!(
-        "({}x{}, adapter {} [{:?}], {}x MSAA, path {} points, final depth {:.1} mm, wall {:.2} s incl. simulation)",
+        "({}x{}, adapter {} [{:?}], {}x MSAA, {}, tissue pass cached in {} of {frames} frames, path {} points, {} tube rings, final depth {:.1} mm, wall {:.2} s incl. simulation)",
         size[0],
         size[1],
         info.name,
         info.device_type,
         off.renderer().sample_count(),
+        if orbit {
+            "camera orbiting"
+        } else {
+            "still camera"
+        },
+        off.renderer().tissue_cache_hits(),
         path.points.len(),
+        off.renderer().tube_rings(),
         session.tip_position().z,
         wall
     );

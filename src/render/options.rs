@@ -21,6 +21,9 @@ pub struct RenderOptions {
     pub show_labels: bool,
     /// Draw the axis triad at the entry corner of the block.
     pub show_axes: bool,
+    /// Draw the caption at the top left (exaggeration, depth, grid spacing) when labels are
+    /// drawn; an app that shows these itself may turn it off.
+    pub show_caption: bool,
 }
 
 impl Default for RenderOptions {
@@ -34,6 +37,7 @@ impl Default for RenderOptions {
             background: [0.035, 0.04, 0.05, 1.0],
             show_labels: true,
             show_axes: true,
+            show_caption: true,
         }
     }
 }

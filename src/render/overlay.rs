@@ -151,19 +151,24 @@ fn labels(
     } else {
         format!("Y,X EXAGGERATED ×{}", trim(e))
     };
-    font::text(&mut out.overlay, &headline, [12.0, 12.0], scale, LABEL);
     let info = format!(
         "DEPTH {:.1} MM   GRID {} MM",
         snap.depth.max(0.0),
         trim(grid_step_mm(e))
     );
-    font::text(
-        &mut out.overlay,
-        &info,
-        [12.0, 12.0 + 10.0 * scale],
-        scale,
-        LABEL,
-    );
+    // Axis names go below the caption, never on it.
+    let mut caption_bottom = 0.0;
+    if options.show_caption {
+        font::text(&mut out.overlay, &headline, [12.0, 12.0], scale, LABEL);
+        font::text(
+            &mut out.overlay,
+            &info,
+            [12.0, 12.0 + 10.0 * scale],
+            scale,
+            LABEL,
+        );
+        caption_bottom = 12.0 + 20.0 * scale + 4.0;
+    }
 
     // Depth ruler under the block edge that is lowest on screen.
     let w = ds.to_world(ds.block_max());
@@ -244,13 +249,8 @@ fn labels(
         }
         let top = if a.y < b.y { a } else { b };
         let tw = font::text_width(name, scale);
-        font::text(
-            &mut out.overlay,
-            name,
-            [top.x - tw - 8.0, top.y - 14.0 * scale],
-            scale,
-            LABEL,
-        );
+        let y = (top.y - 14.0 * scale).max(caption_bottom);
+        font::text(&mut out.overlay, name, [top.x - tw - 8.0, y], scale, LABEL);
     }
 }
 

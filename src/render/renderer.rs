@@ -72,6 +72,16 @@ struct Attachments {
     msaa: Option<wgpu::TextureView>,
 }
 
+/// The tissue pass drawn once and kept while nothing it depends on changes (camera, size,
+/// exaggeration, layers: all in its key, the frame's uniforms). On a software adapter the
+/// tissue pass is the costliest of a frame (one ray-box intersection and layer composition per
+/// covered pixel); during an insertion with a still camera it is the same picture every frame,
+/// so a frame copies it instead of drawing it.
+struct TissueCache {
+    key: Vec<u8>,
+    texture: wgpu::Texture,
+}
+
 /// Draws [`SceneSnapshot`]s with wgpu. Create once per device and target format; call
 /// [`SceneRenderer::render`] every frame.
 pub struct SceneRenderer {
@@ -81,6 +91,8 @@ pub struct SceneRenderer {
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     attachments: Option<Attachments>,
+    tissue_cache: Option<TissueCache>,
+    tissue_cache_hits: u64,
     tube: TubeMesh,
     tube_vertices: GrowBuffer,
     tube_indices: GrowBuffer,
@@ -125,6 +137,8 @@ impl SceneRenderer {
             globals,
             bind_group,
             attachments: None,
+            tissue_cache: None,
+            tissue_cache_hits: 0,
             tube: TubeMesh::default(),
             tube_vertices: GrowBuffer::new("needle tube vertices", vb),
             tube_indices: GrowBuffer::new("needle tube indices", wgpu::BufferUsages::INDEX),
@@ -156,6 +170,16 @@ impl SceneRenderer {
     /// The colour format the pipelines were built for.
     pub fn target_format(&self) -> wgpu::TextureFormat {
         self.format
+    }
+
+    /// Frames so far whose tissue pass was copied from the cache instead of drawn.
+    pub fn tissue_cache_hits(&self) -> u64 {
+        self.tissue_cache_hits
+    }
+
+    /// Forget the cached tissue pass (the next frame draws it again).
+    pub fn invalidate_tissue_cache(&mut self) {
+        self.tissue_cache = None;
     }
 
     /// Rings in the needle tube mesh (one per path point drawn).
@@ -193,8 +217,9 @@ impl SceneRenderer {
     }
 
     #[allow(clippy::too_many_arguments)]
-    /// Record a render of `snapshot` into `target`, a view of a texture of `size` px in the
-    /// renderer's target format. The depth and MSAA attachments are the renderer's own
+    /// Record a render of `snapshot` into `target`, a 2-D texture in the renderer's target
+    /// format with `RENDER_ATTACHMENT` usage (add `COPY_DST` to let a single-sample renderer
+    /// reuse its cached tissue pass). The depth and MSAA attachments are the renderer's own
     /// (recreated when the size changes). A zero size draws nothing. Uniforms and meshes are
     /// written through `queue`, so render one frame per submit of `encoder`.
     pub fn render(
@@ -202,12 +227,12 @@ impl SceneRenderer {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
-        target: &wgpu::TextureView,
-        size: [u32; 2],
+        target_texture: &wgpu::Texture,
         snapshot: &SceneSnapshot,
         camera: &Camera,
         options: &RenderOptions,
     ) {
+        let size = [target_texture.width(), target_texture.height()];
         if size[0] == 0 || size[1] == 0 {
             return;
         }
@@ -315,13 +340,20 @@ impl SceneRenderer {
             bytemuck::cast_slice(&self.line_scratch.overlay),
         );
 
+        let target_view = target_texture.create_view(&Default::default());
+        let target = &target_view;
+        let draw_tissue = !scene.layers.is_empty();
+        let use_cache = draw_tissue
+            && self.sample_count == 1
+            && target_texture
+                .usage()
+                .contains(wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC);
+        if use_cache {
+            self.tissue_into(device, encoder, target_texture, &globals, options);
+        }
+        let background_cached = use_cache;
         let Some(att) = &self.attachments else { return };
-        let bg = options.background;
-        let clear = if self.format.is_srgb() {
-            bg
-        } else {
-            encode_srgb(bg)
-        };
+        let clear = self.clear_color(options);
         let (view, resolve) = match &att.msaa {
             Some(m) => (m, Some(target)),
             None => (target, None),
@@ -333,29 +365,21 @@ impl SceneRenderer {
                 depth_slice: None,
                 resolve_target: resolve,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: clear[0] as f64,
-                        g: clear[1] as f64,
-                        b: clear[2] as f64,
-                        a: clear[3] as f64,
-                    }),
+                    load: if background_cached {
+                        wgpu::LoadOp::Load
+                    } else {
+                        clear_op(clear)
+                    },
                     store: wgpu::StoreOp::Store,
                 },
             })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &att.depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
+            depth_stencil_attachment: Some(depth_attachment(&att.depth)),
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,
         });
         pass.set_bind_group(0, &self.bind_group, &[]);
-        if !scene.layers.is_empty() {
+        if draw_tissue && !background_cached {
             pass.set_pipeline(&self.pipelines.tissue);
             pass.draw(0..36, 0..1);
         }
@@ -398,6 +422,79 @@ impl SceneRenderer {
                 pass.set_vertex_buffer(0, v);
                 pass.draw(0..6, 0..count as u32);
             }
+        }
+    }
+
+    /// Put the tissue pass into `target`: copied from the cache when the cache holds it for
+    /// these uniforms, else drawn into `target` and copied into the cache for the next frames.
+    fn tissue_into(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::Texture,
+        globals: &Globals,
+        options: &RenderOptions,
+    ) {
+        let size = target.size();
+        let mut key = bytemuck::bytes_of(globals).to_vec();
+        key.extend_from_slice(bytemuck::cast_slice(&[size.width, size.height]));
+        if let Some(c) = &self.tissue_cache
+            && c.key == key
+        {
+            self.tissue_cache_hits += 1;
+            encoder.copy_texture_to_texture(
+                c.texture.as_image_copy(),
+                target.as_image_copy(),
+                size,
+            );
+            return;
+        }
+        let Some(att) = &self.attachments else { return };
+        let view = target.create_view(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("needlesteer tissue"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: clear_op(self.clear_color(options)),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(depth_attachment(&att.depth)),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_pipeline(&self.pipelines.tissue);
+            pass.draw(0..36, 0..1);
+        }
+        let texture = match self.tissue_cache.take() {
+            Some(c) if c.texture.size() == size => c.texture,
+            _ => device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("needlesteer tissue cache"),
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: self.format,
+                usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            }),
+        };
+        encoder.copy_texture_to_texture(target.as_image_copy(), texture.as_image_copy(), size);
+        self.tissue_cache = Some(TissueCache { key, texture });
+    }
+
+    /// The background clear colour in the target's encoding.
+    fn clear_color(&self, options: &RenderOptions) -> [f32; 4] {
+        if self.format.is_srgb() {
+            options.background
+        } else {
+            encode_srgb(options.background)
         }
     }
 
@@ -459,6 +556,26 @@ impl SceneRenderer {
             layer_end,
             layer_tint,
         }
+    }
+}
+
+fn clear_op(c: [f32; 4]) -> wgpu::LoadOp<wgpu::Color> {
+    wgpu::LoadOp::Clear(wgpu::Color {
+        r: c[0] as f64,
+        g: c[1] as f64,
+        b: c[2] as f64,
+        a: c[3] as f64,
+    })
+}
+
+fn depth_attachment(view: &wgpu::TextureView) -> wgpu::RenderPassDepthStencilAttachment<'_> {
+    wgpu::RenderPassDepthStencilAttachment {
+        view,
+        depth_ops: Some(wgpu::Operations {
+            load: wgpu::LoadOp::Clear(1.0),
+            store: wgpu::StoreOp::Discard,
+        }),
+        stencil_ops: None,
     }
 }
 

@@ -23,17 +23,31 @@ pub fn bevel_color(bevel: f32) -> [f32; 4] {
     ]
 }
 
-/// CPU side of the tube: rings generated so far and what the GPU already has.
+/// Largest distance between two rings, display units (mm along z; exaggerated mm across).
+/// Path points come every ~0.1 mm; a ring per point would be 10× more triangles than the
+/// picture needs (the sagitta of a 1 mm chord at the displayed curvature is far below a pixel).
+pub const RING_SPACING: f32 = 1.0;
+
+/// Largest turn between two rings, rad (keeps strongly exaggerated curves round).
+const RING_TURN: f32 = 0.05;
+
+/// CPU side of the tube: rings generated so far and what the GPU already has. Rings are kept
+/// at a subset of the path points (every [`RING_SPACING`], at every bevel change, and the last
+/// point as a provisional ring that moves with the tip).
 #[derive(Debug, Default)]
 pub struct TubeMesh {
-    /// Vertices, SIDES per path point.
+    /// Vertices, SIDES per ring.
     pub vertices: Vec<MeshVertex>,
     /// Triangle indices.
     pub indices: Vec<u32>,
-    /// The path points the rings were built from (to detect a rewound or replaced path).
-    points: Vec<PathPoint>,
-    /// A unit normal of each ring's frame (parallel transport).
+    /// The path index and point of each committed ring (to detect a rewound or replaced path).
+    kept: Vec<(usize, PathPoint)>,
+    /// A unit normal of each ring's frame (parallel transport), one per ring.
     frames: Vec<Vec3>,
+    /// Whether the last ring is provisional (at the newest path point, not committed).
+    provisional: bool,
+    /// First path index not yet examined.
+    next: usize,
     /// Display space and radius the rings were built for.
     key: Option<(DisplaySpace, f32)>,
     /// First vertex / index not yet uploaded.
@@ -42,40 +56,77 @@ pub struct TubeMesh {
     pub dirty_index: usize,
 }
 
+fn same(a: &PathPoint, b: &PathPoint) -> bool {
+    // Compared without `surface`: it is NaN before sensing starts and NaN != NaN.
+    a.position == b.position && a.bevel == b.bevel && a.time == b.time
+}
+
 impl TubeMesh {
     /// Bring the mesh up to date with `path`; returns true if it was rebuilt from scratch.
     pub fn update(&mut self, path: &[PathPoint], ds: DisplaySpace, radius: f32) -> bool {
         let key = Some((ds, radius));
-        let keep = self.key == key && self.points.len() <= path.len() && {
-            // Everything but the last (provisional) point must be unchanged.
-            let n = self.points.len().saturating_sub(1);
-            // Compared without `surface`: it is NaN before sensing starts and NaN != NaN.
-            self.points[..n]
-                .iter()
-                .zip(&path[..n])
-                .all(|(a, b)| a.position == b.position && a.bevel == b.bevel && a.time == b.time)
-        };
+        let keep = self.key == key
+            && self.next <= path.len()
+            && self.kept.iter().all(|(i, p)| same(&path[*i], p));
         let rebuilt = !keep;
         if rebuilt {
             self.vertices.clear();
             self.indices.clear();
-            self.points.clear();
+            self.kept.clear();
             self.frames.clear();
+            self.provisional = false;
+            self.next = 0;
             self.key = key;
             self.dirty_vertex = 0;
             self.dirty_index = 0;
         }
-        // Regenerate from the provisional last ring on.
-        let from = self.points.len().saturating_sub(1);
-        self.truncate(from);
-        for i in from..path.len() {
-            self.push_ring(path, i, ds, radius);
+        if self.provisional {
+            self.truncate(self.kept.len());
+            self.provisional = false;
+        }
+        for i in self.next..path.len() {
+            if self.should_commit(path, i, ds) {
+                if let Some(&(last, _)) = self.kept.last()
+                    && path[i].bevel != path[last].bevel
+                    && i > last + 1
+                {
+                    // End the old colour right before the change, so the flip stays sharp.
+                    self.push_ring(path, i - 1, ds, radius);
+                    self.kept.push((i - 1, path[i - 1]));
+                }
+                self.push_ring(path, i, ds, radius);
+                self.kept.push((i, path[i]));
+            }
+        }
+        self.next = path.len();
+        if let Some(last) = path.len().checked_sub(1)
+            && self.kept.last().is_none_or(|&(i, _)| i != last)
+        {
+            self.push_ring(path, last, ds, radius);
+            self.provisional = true;
         }
         rebuilt
     }
 
+    fn should_commit(&self, path: &[PathPoint], i: usize, ds: DisplaySpace) -> bool {
+        let Some(&(last, ref lp)) = self.kept.last() else {
+            return true;
+        };
+        if path[i].bevel != lp.bevel {
+            return true;
+        }
+        let a = ds.point(lp.position);
+        let b = ds.point(path[i].position);
+        if a.distance(b) >= RING_SPACING {
+            return true;
+        }
+        // Turn between the tangent at the last ring and the chord since.
+        let t0 = tangent(path, last, ds);
+        let chord = (b - a).try_normalize();
+        chord.is_some_and(|c| t0.dot(c) < (RING_TURN * 0.5).cos())
+    }
+
     fn truncate(&mut self, rings: usize) {
-        self.points.truncate(rings);
         self.frames.truncate(rings);
         self.vertices.truncate(rings * SIDES);
         self.indices.truncate(rings.saturating_sub(1) * SIDES * 6);
@@ -85,15 +136,7 @@ impl TubeMesh {
 
     fn push_ring(&mut self, path: &[PathPoint], i: usize, ds: DisplaySpace, radius: f32) {
         let p = ds.point(path[i].position);
-        // Tangent of the segment ending here (or starting here for the first point).
-        let tangent = if i > 0 {
-            p - ds.point(path[i - 1].position)
-        } else if path.len() > 1 {
-            ds.point(path[1].position) - p
-        } else {
-            Vec3::Z
-        };
-        let tangent = tangent.try_normalize().unwrap_or(Vec3::Z);
+        let tangent = tangent(path, i, ds);
         let normal = match self.frames.last() {
             Some(prev) => {
                 let n = *prev - tangent * prev.dot(tangent);
@@ -108,7 +151,7 @@ impl TubeMesh {
         };
         let binormal = tangent.cross(normal);
         let color = bevel_color(path[i].bevel);
-        let ring = self.points.len() as u32;
+        let ring = self.frames.len() as u32;
         for k in 0..SIDES {
             let a = k as f32 / SIDES as f32 * std::f32::consts::TAU;
             let n = normal * a.cos() + binormal * a.sin();
@@ -132,14 +175,26 @@ impl TubeMesh {
                 ]);
             }
         }
-        self.points.push(path[i]);
         self.frames.push(normal);
     }
 
     /// Number of rings.
     pub fn rings(&self) -> usize {
-        self.points.len()
+        self.frames.len()
     }
+}
+
+/// Unit tangent at path point `i`: the segment ending there (starting there for the first).
+fn tangent(path: &[PathPoint], i: usize, ds: DisplaySpace) -> Vec3 {
+    let p = ds.point(path[i].position);
+    let t = if i > 0 {
+        p - ds.point(path[i - 1].position)
+    } else if path.len() > 1 {
+        ds.point(path[1].position) - p
+    } else {
+        Vec3::Z
+    };
+    t.try_normalize().unwrap_or(Vec3::Z)
 }
 
 #[cfg(test)]
@@ -167,6 +222,7 @@ mod tests {
     #[test]
     fn appends_incrementally_and_rebuilds_on_rewind() {
         let mut t = TubeMesh::default();
+        // Points 1 mm apart: one ring each.
         let path: Vec<_> = (0..10)
             .map(|i| pt(i as f64, 0.01 * i as f64, 1.0))
             .collect();
@@ -176,13 +232,47 @@ mod tests {
         t.dirty_vertex = t.vertices.len();
         assert!(!t.update(&path, ds(), 0.635));
         assert_eq!(t.rings(), 10);
-        // Only the provisional last ring and the new ones are dirty.
-        assert_eq!(t.dirty_vertex, 4 * SIDES);
+        // Only the new rings are dirty (the old last one was committed).
+        assert_eq!(t.dirty_vertex, 5 * SIDES);
         assert!(
             t.update(&path[..3], ds(), 0.635),
             "a shorter path must rebuild"
         );
         assert_eq!(t.rings(), 3);
+    }
+
+    #[test]
+    fn dense_points_are_thinned_but_flips_and_the_tip_are_kept() {
+        let mut t = TubeMesh::default();
+        // 0.1 mm apart, bevel flips at point 250, 50 mm in all.
+        let path: Vec<_> = (0..=500)
+            .map(|i| pt(i as f64 * 0.1, 0.0, if i < 250 { 1.0 } else { -1.0 }))
+            .collect();
+        for n in [1, 7, 120, 251, 333, 501] {
+            t.update(&path[..n], ds(), 0.635);
+            let last = &t.vertices[t.vertices.len() - SIDES];
+            assert!(
+                (last.position[2] - path[n - 1].position.z as f32).abs() < 1e-5,
+                "the last ring is at the tip"
+            );
+        }
+        assert!(t.rings() <= 55, "{} rings", t.rings());
+        // The colour changes between two rings 0.1 mm apart.
+        let zs: Vec<(f32, f32)> = t
+            .vertices
+            .chunks(SIDES)
+            .map(|r| (r[0].position[2], r[0].color[0]))
+            .collect();
+        let change = zs
+            .windows(2)
+            .find(|w| w[0].1 != w[1].1)
+            .expect("a colour change");
+        assert!((change[1].0 - change[0].0).abs() < 0.11, "{change:?}");
+        // Grown point by point, the mesh equals the one built in one go.
+        let mut whole = TubeMesh::default();
+        whole.update(&path, ds(), 0.635);
+        assert_eq!(whole.vertices, t.vertices);
+        assert_eq!(whole.indices, t.indices);
     }
 
     #[test]

@@ -88,7 +88,11 @@ fn bevel_glyph(p: &egui::Painter, center: Pos2, r: f32, roll: f64, bevel: i8) {
 }
 
 fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
-    let resp = ui.interact(rect, ui.id().with("speed_gauge"), egui::Sense::hover());
+    let resp = ui.interact(
+        rect,
+        ui.scope_id().with("speed_gauge"),
+        egui::Sense::hover(),
+    );
     if resp.hovered() {
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if scroll != 0.0 {
@@ -99,7 +103,11 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
     let x = |v: f64| rect.left() + (v / MAX_SPEED).clamp(0.0, 1.0) as f32 * rect.width();
     p.rect_filled(rect, 3.0, Color32::from_gray(45));
     let band = model.design.speed_band();
-    let speed = model.run().session.speed();
+    let speed = if model.run().session.is_finished() {
+        0.0
+    } else {
+        model.run().session.speed()
+    };
     let inside = match band {
         Some((lo, hi)) => {
             p.rect_filled(
@@ -107,7 +115,8 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
                 3.0,
                 Color32::from_rgba_unmultiplied(60, 170, 90, 150),
             );
-            (lo..=hi).contains(&speed)
+            // On the bound is inside (eq. 11 holds with equality there).
+            speed >= lo * (1.0 - 1e-6) && speed <= hi * (1.0 + 1e-6)
         }
         None => {
             p.rect_filled(rect, 3.0, Color32::from_rgba_unmultiplied(60, 170, 90, 110));
@@ -152,8 +161,9 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
     }
 }
 
-/// Draw the overlay on the viewport `rect`.
-pub fn show(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel, state: &UiState) {
+/// Draw the overlay on the viewport `rect` and the speed gauge in `strip` (left of the view
+/// toolbar).
+pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, state: &UiState) {
     if rect.width() < 200.0 || rect.height() < 150.0 {
         return;
     }
@@ -259,14 +269,15 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel, state: &UiState
         p.text(
             Pos2::new(rect.right() - 12.0, rect.top() + 14.0 + 20.0 * i as f32),
             Align2::RIGHT_TOP,
-            format!("⚠ {w}"),
+            format!("! {w}"),
             FontId::proportional(15.0),
             AMBER,
         );
     }
+    let room = strip.width() - 40.0 - crate::app::viewport::TOOLBAR_WIDTH;
     let g = Rect::from_min_size(
-        Pos2::new(rect.left() + 20.0, rect.bottom() - 52.0),
-        Vec2::new((rect.width() - 40.0).min(520.0), 16.0),
+        Pos2::new(strip.left() + 20.0, strip.top() + 28.0),
+        Vec2::new(room.clamp(160.0, 520.0), 16.0),
     );
     gauge(ui, g, model);
 }

@@ -11,7 +11,7 @@ use crate::session::Authority;
 use super::design_check::DesignState;
 use super::recording::{ClinicianInput, Recorder, SessionMeta, SessionSummary, unix_now};
 use super::replay::Replay;
-use super::run::Run;
+use super::run::{Outbox, Run};
 
 /// Largest speed the slider and the pedal command, mm/s.
 pub const MAX_SPEED: f64 = 10.0;
@@ -59,6 +59,7 @@ pub struct AppModel {
     /// The last error to show (a scenario that failed to load, a replay that failed to open).
     pub notice: Option<String>,
     replay: Option<Replay>,
+    collect_outbox: bool,
 }
 
 impl AppModel {
@@ -81,6 +82,7 @@ impl AppModel {
             authority: Authority::Automatic,
             notice: None,
             replay: None,
+            collect_outbox: false,
         };
         m.start_recording();
         m
@@ -237,6 +239,9 @@ impl AppModel {
         self.close_recording();
         self.trial += 1;
         self.run = Run::new(&self.loaded.scenario, self.config.seed, self.trial);
+        if self.collect_outbox {
+            self.run.outbox = Some(Outbox::default());
+        }
         self.paused = false;
         self.start_recording();
         if self.authority != Authority::Automatic {
@@ -311,6 +316,25 @@ impl AppModel {
     /// Leave the replay and go back to the live run.
     pub fn close_replay(&mut self) {
         self.replay = None;
+    }
+
+    /// The live run's number: 0 for the first, +1 at every reset or scenario change.
+    pub fn trial(&self) -> u64 {
+        self.trial
+    }
+
+    /// Collect the live run's ticks and events for [`AppModel::take_outbox`] (a stream).
+    pub fn set_collect_outbox(&mut self, on: bool) {
+        self.collect_outbox = on;
+        self.run.outbox = on.then(Outbox::default);
+    }
+
+    /// The ticks and events of the live run since the last call (empty unless collecting).
+    pub fn take_outbox(&mut self) -> Outbox {
+        match self.run.outbox.as_mut() {
+            Some(o) => std::mem::take(o),
+            None => Outbox::default(),
+        }
     }
 
     /// Close the recording (summary) before the app exits.

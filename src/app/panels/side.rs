@@ -24,11 +24,13 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                     ui.separator();
                     controller(ui, model);
                     ui.separator();
-                    design(ui, model);
+                    design(ui, model, state);
                     ui.separator();
                     events(ui, model);
                     ui.separator();
                     recordings(ui, model, state);
+                    ui.separator();
+                    rerun(ui, model, state);
                 });
         });
 }
@@ -40,7 +42,7 @@ fn teleop(ui: &mut egui::Ui, model: &mut AppModel, state: &UiState) {
             .text("mm/s set speed")
             .fixed_decimals(1),
     );
-    ui.label("hold ↑ / W to insert, release to stop");
+    ui.label("hold Up / W to insert, release to stop");
     ui.small(state.gamepad_status.as_str());
 }
 
@@ -98,7 +100,7 @@ fn controller(ui: &mut egui::Ui, model: &AppModel) {
     }
 }
 
-fn design(ui: &mut egui::Ui, model: &mut AppModel) {
+fn design(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
     egui::CollapsingHeader::new(RichText::new("Design assistant (eq. 11, 20, 21)").heading())
         .default_open(true)
         .show(ui, |ui| {
@@ -195,6 +197,7 @@ fn design(ui: &mut egui::Ui, model: &mut AppModel) {
                     model.apply_design();
                 }
             });
+            tradeoff(ui, model, state);
         });
 }
 
@@ -300,4 +303,111 @@ fn recordings(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                 }
             }
         });
+}
+
+fn rerun(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
+    egui::CollapsingHeader::new(RichText::new("Stream to Rerun").heading())
+        .default_open(false)
+        .show(ui, |ui| {
+            let r = &mut state.rerun;
+            let streaming = r.stream.is_some();
+            ui.add_enabled_ui(!streaming, |ui| {
+                ui.radio_value(&mut r.spawn, true, "spawn a viewer (`rerun` on PATH)");
+                ui.horizontal(|ui| {
+                    ui.radio_value(&mut r.spawn, false, "connect");
+                    ui.add(egui::TextEdit::singleline(&mut r.url).desired_width(190.0));
+                });
+            });
+            let label = if streaming {
+                "Stop streaming"
+            } else {
+                "Stream to Rerun"
+            };
+            if ui.button(label).clicked() {
+                r.toggle(model);
+            }
+            if let Some(s) = &r.stream {
+                ui.colored_label(super::GOOD, format!("streaming to {}", s.label));
+            }
+            if let Some(e) = &r.error {
+                ui.colored_label(BAD, e);
+            }
+        });
+}
+
+fn tradeoff(ui: &mut egui::Ui, model: &AppModel, state: &mut UiState) {
+    use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
+    let view = &mut state.tradeoff;
+    ui.horizontal(|ui| {
+        let label = if view.busy() {
+            "computing…"
+        } else {
+            "Trade-off over s_s"
+        };
+        if ui
+            .add_enabled(!view.busy(), egui::Button::new(label))
+            .on_hover_text(format!(
+                "mean |targeting error| against mean rotations for s_s from ×0.25 to ×3 of the \
+                 value above, {} Monte Carlo trials each (the bench's sweep)",
+                crate::app::tradeoff::TRIALS_PER_POINT
+            ))
+            .clicked()
+        {
+            let mut sc = model.loaded().scenario.clone();
+            model.design.apply_to(&mut sc);
+            view.start(sc);
+        }
+        if view.busy() {
+            ui.ctx().request_repaint();
+        }
+    });
+    match &view.result {
+        Some(Ok(t)) => {
+            ui.small(format!(
+                "{} trials in {:.2} s · diamond: s_s = {:.2} mm",
+                t.trials, t.seconds, t.current
+            ));
+            let all: Vec<[f64; 2]> = t
+                .points
+                .iter()
+                .map(|p| [p.mean_rotations, p.mean_abs_targeting_error])
+                .collect();
+            let front: Vec<[f64; 2]> = t
+                .points
+                .iter()
+                .filter(|p| p.pareto)
+                .map(|p| [p.mean_rotations, p.mean_abs_targeting_error])
+                .collect();
+            let current: Vec<[f64; 2]> = t
+                .points
+                .iter()
+                .filter(|p| (p.switching_threshold - t.current).abs() < 1e-12)
+                .map(|p| [p.mean_rotations, p.mean_abs_targeting_error])
+                .collect();
+            Plot::new("tradeoff_plot")
+                .height(170.0)
+                .x_axis_label("mean rotations")
+                .y_axis_label("mean |e(L)| (mm)")
+                .legend(Legend::default())
+                .show(ui, |p| {
+                    p.line(Line::new("s_s sweep", PlotPoints::from(all.clone())));
+                    p.points(Points::new("all", PlotPoints::from(all)).radius(3.0));
+                    p.points(
+                        Points::new("Pareto", PlotPoints::from(front))
+                            .radius(4.5)
+                            .color(super::GOOD),
+                    );
+                    p.points(
+                        Points::new("current s_s", PlotPoints::from(current))
+                            .radius(7.0)
+                            .shape(egui_plot::MarkerShape::Diamond)
+                            .color(AMBER),
+                    );
+                });
+        }
+        Some(Err(e)) => {
+            ui.colored_label(BAD, e);
+        }
+        None => {}
+    }
 }

@@ -8,6 +8,9 @@ use crate::session::{Event, Observer, Session, Tick, TrialDraw};
 use super::history::History;
 use super::recording::{ClinicianInput, Recorder};
 
+/// Longest interactive session, s (24 h).
+pub const INTERACTIVE_MAX_TIME: f64 = 86_400.0;
+
 /// A session with its views' data.
 pub struct Run {
     /// The session.
@@ -18,6 +21,17 @@ pub struct Run {
     pub history: History,
     /// Reaction times to advised flips, s.
     pub reaction_times: Vec<f64>,
+    /// Ticks and events not yet taken by a stream (collected only while Some).
+    pub outbox: Option<Outbox>,
+}
+
+/// Ticks and events kept for a consumer that takes them once per frame (the Rerun stream).
+#[derive(Debug, Default)]
+pub struct Outbox {
+    /// Tracker ticks, oldest first.
+    pub ticks: Vec<Tick>,
+    /// Session events, oldest first.
+    pub events: Vec<Event>,
 }
 
 /// Fans the session's output out to the path, the history and the recorder.
@@ -25,6 +39,7 @@ struct Fanout<'a> {
     path: &'a mut PathRecorder,
     history: &'a mut History,
     recorder: Option<&'a mut Recorder>,
+    outbox: Option<&'a mut Outbox>,
 }
 
 impl Observer for Fanout<'_> {
@@ -34,6 +49,9 @@ impl Observer for Fanout<'_> {
         if let Some(r) = self.recorder.as_deref_mut() {
             r.on_tick(tick);
         }
+        if let Some(o) = self.outbox.as_deref_mut() {
+            o.ticks.push(*tick);
+        }
     }
     fn on_event(&mut self, event: &Event) {
         self.path.on_event(event);
@@ -41,17 +59,26 @@ impl Observer for Fanout<'_> {
         if let Some(r) = self.recorder.as_deref_mut() {
             r.on_event(event);
         }
+        if let Some(o) = self.outbox.as_deref_mut() {
+            o.events.push(event.clone());
+        }
     }
 }
 
 impl Run {
-    /// A fresh run of trial `trial` of `sc` under master seed `seed`.
+    /// A fresh run of trial `trial` of `sc` under master seed `seed`. The clinician may pause
+    /// for as long as they like: the scenario's `insertion.max_time` (meant for unattended
+    /// runs) is raised to [`INTERACTIVE_MAX_TIME`] unless it is already longer.
     pub fn new(sc: &Scenario, seed: u64, trial: u64) -> Self {
+        let mut sc = sc.clone();
+        sc.insertion.max_time = Some(sc.max_time().max(INTERACTIVE_MAX_TIME));
+        let sc = &sc;
         Self {
             session: Session::new(sc, &TrialDraw::draw(sc, seed, trial)),
             path: PathRecorder::new(),
             history: History::new(sc.target.deflection),
             reaction_times: Vec::new(),
+            outbox: None,
         }
     }
 
@@ -69,6 +96,7 @@ impl Run {
             path: &mut self.path,
             history: &mut self.history,
             recorder,
+            outbox: self.outbox.as_mut(),
         };
         match input {
             ClinicianInput::Step { dt, speed } => {

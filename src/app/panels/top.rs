@@ -49,20 +49,20 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
             if ui.selectable_label(model.autopilot, ap).on_hover_text("A: insert at the scenario's speed schedule").clicked() {
                 model.autopilot = !model.autopilot;
             }
-            let pause = if model.paused { RichText::new("▶ Resume").color(AMBER) } else { RichText::new("⏸ Pause") };
+            let pause = if model.paused { RichText::new("Resume").color(AMBER) } else { RichText::new("Pause") };
             if ui.button(pause).on_hover_text("Space").clicked() {
                 model.paused = !model.paused;
             }
-            if ui.button("⟲ Reset").on_hover_text("R").clicked() {
+            if ui.button("Reset").on_hover_text("R").clicked() {
                 model.reset();
             }
             ui.separator();
             match (model.recording_dir(), model.recording_warning()) {
                 (Some(dir), _) => {
-                    ui.label(RichText::new("● REC").color(BAD).strong()).on_hover_text(dir.display().to_string());
+                    ui.label(RichText::new("REC").color(BAD).strong()).on_hover_text(dir.display().to_string());
                 }
                 (None, Some(w)) => {
-                    ui.label(RichText::new("⚠ not recording").color(AMBER)).on_hover_text(w);
+                    ui.label(RichText::new("not recording").color(AMBER)).on_hover_text(w);
                 }
                 (None, None) => {
                     ui.label("not recording");

@@ -16,8 +16,10 @@ mod panels;
 pub mod perf;
 pub mod recording;
 pub mod replay;
+pub mod rerun_stream;
 pub mod run;
 mod screenshot;
+pub mod tradeoff;
 mod viewport;
 
 pub use gui::{AppOptions, run as run_app};

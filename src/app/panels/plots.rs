@@ -58,8 +58,10 @@ fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     base("plot_s", w, h, "depth (mm)", "s (mm)")
         .include_x(0.0)
         .include_x(model.scene().target.z)
-        .include_y(-1.5 * ss)
-        .include_y(1.5 * ss)
+        // s is large while the tracker's fit window fills (the hold-off); a fixed ±4 s_s keeps
+        // the band and the flips readable, the early values run off the top and bottom.
+        .auto_bounds([true, false])
+        .default_y_bounds(-4.0 * ss.max(1e-3), 4.0 * ss.max(1e-3))
         .show(ui, |p| {
             p.span(Span::new("±s_s", -ss..=ss).axis(Axis::Y).fill(BAND));
             p.line(Line::new("s", PlotPoints::new(pts)).color(MODE1).width(1.5));

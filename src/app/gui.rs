@@ -17,7 +17,14 @@ use super::gamepad::Gamepad;
 use super::model::{AppModel, FrameInput, ModelConfig};
 use super::panels;
 use super::perf::FrameStats;
+use super::rerun_stream::{RerunStream, StreamTarget};
 use super::viewport::Viewport;
+
+/// Longest wall-clock time one frame advances the session by, s.
+const MAX_FRAME_DT: f64 = 1.0;
+
+/// Height of the strip under the 3D view (speed gauge, view toolbar), logical px.
+const GUIDANCE_STRIP: f32 = 74.0;
 
 /// What the command line asked for.
 #[derive(Debug, Clone)]
@@ -62,6 +69,56 @@ pub struct UiState {
     pub sessions_dir: Option<PathBuf>,
     /// Reaction time of the last confirmed advice, s.
     pub last_reaction: Option<f64>,
+    /// The "Stream to Rerun" controls and the open stream.
+    pub rerun: RerunUi,
+    /// The design assistant's trade-off view (Monte Carlo over s_s).
+    pub tradeoff: super::tradeoff::TradeoffView,
+}
+
+/// The "Stream to Rerun" section's state.
+pub struct RerunUi {
+    /// Spawn a viewer (else connect to `url`).
+    pub spawn: bool,
+    /// The viewer URL to connect to.
+    pub url: String,
+    /// The open stream.
+    pub stream: Option<RerunStream>,
+    /// The last failure (shown in the panel).
+    pub error: Option<String>,
+}
+
+impl RerunUi {
+    /// Start or stop streaming; a failure is kept in `error`, never a panic.
+    pub fn toggle(&mut self, model: &mut AppModel) {
+        if let Some(s) = self.stream.take() {
+            s.stop(model);
+            return;
+        }
+        let target = if self.spawn {
+            StreamTarget::Spawn
+        } else {
+            StreamTarget::Connect(self.url.trim().to_string())
+        };
+        match RerunStream::start(&target, model) {
+            Ok(s) => {
+                self.stream = Some(s);
+                self.error = None;
+            }
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// Log the frame's new state; a viewer that goes away stops the stream with a message.
+    fn after_frame(&mut self, model: &mut AppModel) {
+        if let Some(s) = self.stream.as_mut()
+            && let Err(e) = s.after_frame(model)
+        {
+            self.error = Some(e);
+            if let Some(s) = self.stream.take() {
+                s.stop(model);
+            }
+        }
+    }
 }
 
 struct Exit {
@@ -80,7 +137,7 @@ pub struct GuiApp {
     gamepad: Gamepad,
     stats: Arc<Mutex<FrameStats>>,
     started: Instant,
-    last_frame: Option<Instant>,
+    last_time: Option<f64>,
     exit: Exit,
 }
 
@@ -91,9 +148,41 @@ impl GuiApp {
         opts: &AppOptions,
         stats: Arc<Mutex<FrameStats>>,
     ) -> Self {
+        Self::with_parts(
+            &cc.egui_ctx,
+            cc.wgpu_render_state.as_ref(),
+            model,
+            opts,
+            stats,
+        )
+    }
+
+    /// The app without a window or GPU (the viewport says so), for UI tests that drive
+    /// [`GuiApp::frame`] with a test harness (e.g. `egui_kittest`).
+    pub fn headless(ctx: &egui::Context, model: AppModel, opts: &AppOptions) -> Self {
+        Self::with_parts(ctx, None, model, opts, Arc::default())
+    }
+
+    /// The model the app shows.
+    pub fn model(&self) -> &AppModel {
+        &self.model
+    }
+
+    /// The model, to set up a test.
+    pub fn model_mut(&mut self) -> &mut AppModel {
+        &mut self.model
+    }
+
+    fn with_parts(
+        ctx: &egui::Context,
+        wgpu: Option<&eframe::egui_wgpu::RenderState>,
+        model: AppModel,
+        opts: &AppOptions,
+        stats: Arc<Mutex<FrameStats>>,
+    ) -> Self {
         let mut visuals = egui::Visuals::dark();
         visuals.panel_fill = egui::Color32::from_rgb(24, 26, 30);
-        cc.egui_ctx.set_visuals(visuals);
+        ctx.set_visuals(visuals);
         let gamepad = Gamepad::new();
         Self {
             ui: UiState {
@@ -105,13 +194,20 @@ impl GuiApp {
                 last_work_ms: 0.0,
                 sessions_dir: opts.sessions_dir.clone(),
                 last_reaction: None,
+                tradeoff: Default::default(),
+                rerun: RerunUi {
+                    spawn: false,
+                    url: crate::rerun_sink::DEFAULT_CONNECT_URL.to_string(),
+                    stream: None,
+                    error: None,
+                },
             },
-            viewport: Viewport::new(cc.wgpu_render_state.as_ref()),
+            viewport: Viewport::new(wgpu),
             model,
             gamepad,
             stats,
             started: Instant::now(),
-            last_frame: None,
+            last_time: None,
             exit: Exit {
                 after: opts.exit_after,
                 screenshot: opts.screenshot.clone(),
@@ -223,20 +319,27 @@ impl GuiApp {
     }
 }
 
-impl eframe::App for GuiApp {
-    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+impl GuiApp {
+    /// One frame: read the input, advance the session by the time since the last frame
+    /// (egui's input clock: the wall clock in the app, the harness's steps in tests), build
+    /// every panel and draw the scene. `cpu_usage`: eframe's CPU time of the previous frame, s.
+    pub fn frame(&mut self, ui: &mut egui::Ui, cpu_usage: Option<f32>) {
         let t0 = Instant::now();
         let ctx = ui.ctx().clone();
+        let now = ctx.input(|i| i.time);
+        // A stalled frame (window dragged, machine suspended) must not jump the needle ahead.
         let wall_dt = self
-            .last_frame
-            .map_or(0.0, |t| t0.duration_since(t).as_secs_f64());
-        self.last_frame = Some(t0);
+            .last_time
+            .map_or(0.0, |t| (now - t).clamp(0.0, MAX_FRAME_DT));
+        self.last_time = Some(now);
         let input = self.read_input(&ctx);
         let flips_before = self.model.live_run().reaction_times.len();
         self.model.advance(wall_dt, &input);
         if self.model.live_run().reaction_times.len() > flips_before {
             self.ui.last_reaction = self.model.live_run().reaction_times.last().copied();
         }
+        self.ui.rerun.after_frame(&mut self.model);
+        self.ui.tradeoff.poll();
 
         panels::top::show(ui, &mut self.model, &mut self.ui);
         panels::side::show(ui, &mut self.model, &mut self.ui);
@@ -245,8 +348,12 @@ impl eframe::App for GuiApp {
             .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(12, 14, 18)))
             .show(ui, |ui| {
                 let rect = ui.available_rect_before_wrap();
-                self.viewport.show(ui, frame, &self.model);
-                panels::guidance::show(ui, rect, &mut self.model, &self.ui);
+                // The 3D view above, a strip below for the speed gauge and the view toolbar,
+                // so neither covers the scene's rulers.
+                let strip_h = GUIDANCE_STRIP.min(rect.height() * 0.3);
+                let (view, strip) = rect.split_top_bottom_at_y(rect.bottom() - strip_h);
+                self.viewport.show(ui, view, strip, &self.model);
+                panels::guidance::show(ui, view, strip, &mut self.model, &self.ui);
             });
         panels::help::show(&ctx, &mut self.ui);
 
@@ -255,8 +362,14 @@ impl eframe::App for GuiApp {
         let work = t0.elapsed().as_secs_f64() * 1e3;
         self.ui.last_work_ms = work;
         if let Ok(mut s) = self.stats.lock() {
-            s.push(work, frame.info().cpu_usage.map(|c| f64::from(c) * 1e3));
+            s.push(work, cpu_usage.map(|c| f64::from(c) * 1e3));
         }
+    }
+}
+
+impl eframe::App for GuiApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.frame(ui, frame.info().cpu_usage);
     }
 
     fn on_exit(&mut self) {

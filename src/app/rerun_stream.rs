@@ -1,0 +1,120 @@
+//! "Stream to Rerun": the live run goes to a Rerun viewer through the headless sink's
+//! [`SceneLogger`] (the same entities, timelines and layout as `needlesteer headless`): the
+//! scene snapshot once per frame, every tracker tick and every event. After a reset or a new
+//! scenario the next run becomes a new recording in the same viewer. Units: mm, s, rad.
+
+use crate::rerun_sink::{self, APPLICATION_ID, SceneLogger, SinkRequest, send_default_layout};
+use crate::scene::{SceneSnapshot, SceneStatic};
+
+use super::model::AppModel;
+
+/// Port a spawned viewer listens on (Rerun's default).
+pub const SPAWN_PORT: u16 = 9876;
+
+/// Where to stream.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum StreamTarget {
+    /// Start a viewer (`rerun` on PATH) on [`SPAWN_PORT`].
+    Spawn,
+    /// A running viewer's gRPC URL, e.g. `rerun+http://127.0.0.1:9876/proxy`.
+    Connect(String),
+}
+
+/// An open stream of the app's live run.
+pub struct RerunStream {
+    /// The viewer's URL (a spawned viewer is reached there for later recordings).
+    url: String,
+    logger: SceneLogger,
+    trial: u64,
+    /// What the stream goes to, for the UI.
+    pub label: String,
+}
+
+fn open_recording(req: &SinkRequest, model: &AppModel) -> Result<SceneLogger, String> {
+    let sinks = rerun_sink::open(req)?;
+    let sc = &model.loaded().scenario;
+    let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
+        .recording_name(format!("{} · app run {}", sc.name, model.trial()))
+        .set_sinks(sinks.sinks)
+        .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
+    let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
+    let scene = SceneStatic::from_scenario(sc);
+    send_default_layout(&rec, APPLICATION_ID, &scene).map_err(fail)?;
+    let mut logger = SceneLogger::new(rec);
+    logger
+        .log_static(&scene, &model.loaded().source)
+        .map_err(fail)?;
+    Ok(logger)
+}
+
+impl RerunStream {
+    /// Open the stream for the model's live run (spawning the viewer if asked). The model is
+    /// told to collect its ticks and events for [`RerunStream::after_frame`].
+    pub fn start(target: &StreamTarget, model: &mut AppModel) -> Result<Self, String> {
+        let (req, url, label) = match target {
+            StreamTarget::Spawn => (
+                SinkRequest {
+                    spawn: Some(SPAWN_PORT),
+                    ..SinkRequest::default()
+                },
+                format!("rerun+http://127.0.0.1:{SPAWN_PORT}/proxy"),
+                format!("spawned viewer on port {SPAWN_PORT}"),
+            ),
+            StreamTarget::Connect(url) => (
+                SinkRequest {
+                    connect: vec![url.clone()],
+                    ..SinkRequest::default()
+                },
+                url.clone(),
+                format!("viewer at {url}"),
+            ),
+        };
+        let logger = open_recording(&req, model)?;
+        model.set_collect_outbox(true);
+        let _ = model.take_outbox();
+        Ok(Self {
+            url,
+            logger,
+            trial: model.trial(),
+            label,
+        })
+    }
+
+    /// Log what the live run did this frame. A new run (reset, new scenario) starts a new
+    /// recording in the same viewer.
+    pub fn after_frame(&mut self, model: &mut AppModel) -> Result<(), String> {
+        if model.trial() != self.trial {
+            let req = SinkRequest {
+                connect: vec![self.url.clone()],
+                ..SinkRequest::default()
+            };
+            self.logger = open_recording(&req, model)?;
+            self.trial = model.trial();
+        }
+        let out = model.take_outbox();
+        let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
+        for event in &out.events {
+            self.logger.log_event(event).map_err(fail)?;
+        }
+        let run = model.live_run();
+        let snap = SceneSnapshot::build(model.scene(), &run.session, &run.path.points);
+        if !out.ticks.is_empty() || !out.events.is_empty() {
+            self.logger.log_snapshot(&snap, false).map_err(fail)?;
+        }
+        for tick in &out.ticks {
+            self.logger
+                .log_tick(tick, snap.controller.switching_threshold)
+                .map_err(fail)?;
+        }
+        Ok(())
+    }
+
+    /// Stop: flush what is queued (bounded) and stop collecting.
+    pub fn stop(self, model: &mut AppModel) {
+        model.set_collect_outbox(false);
+        let _ = self
+            .logger
+            .stream()
+            .flush_with_timeout(rerun_sink::FLUSH_TIMEOUT);
+    }
+}

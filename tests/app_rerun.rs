@@ -1,0 +1,81 @@
+//! The app's "Stream to Rerun": an autopilot run of the app model streamed to a real
+//! `rerun --serve-grpc` (Rerun 0.36.3 CLI, installed by scripts/test.sh) holds one error sample
+//! per tracker tick and one s sample per controller tick; an unreachable viewer is an error
+//! message, not a panic.
+#![cfg(feature = "gui")]
+
+mod headless_support;
+
+use headless_support::{Recording, RerunServer, verify};
+use needlesteer::app::model::{AppModel, FrameInput, ModelConfig};
+use needlesteer::app::rerun_stream::{RerunStream, StreamTarget};
+use needlesteer::rerun_sink::entities as e;
+use needlesteer::scenario;
+
+fn model() -> AppModel {
+    let mut m = AppModel::new(
+        scenario::load("paper-set1").expect("bundled scenario"),
+        ModelConfig {
+            sessions_dir: None,
+            seed: 5,
+            time_scale: 1.0,
+        },
+    );
+    m.autopilot = true;
+    m
+}
+
+#[test]
+fn an_autopilot_run_streams_every_tick_to_a_rerun_server() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let got = tmp.path().join("got.rrd");
+    let mut server = RerunServer::start(&got, &tmp.path().join("server.log"));
+    let mut m = model();
+    let mut stream =
+        RerunStream::start(&StreamTarget::Connect(server.url()), &mut m).expect("stream");
+    let mut frames = 0;
+    while !m.run().session.is_finished() && frames < 5_000 {
+        m.advance(0.1, &FrameInput::default());
+        stream.after_frame(&mut m).expect("log a frame");
+        frames += 1;
+    }
+    assert!(m.run().session.is_finished());
+    let samples = &m.run().history.samples;
+    let ticks = samples.len() as u64;
+    let surface_ticks = samples.iter().filter(|s| s.surface.is_some()).count() as u64;
+    assert!(ticks > 1000, "{ticks} ticks");
+    stream.stop(&mut m);
+    server.stop();
+    verify(&got, false);
+    let rec = Recording::read(&got);
+    assert_eq!(
+        rec.rows(e::PLOT_ERROR_TRUE),
+        ticks,
+        "one error sample per tick"
+    );
+    assert_eq!(
+        rec.rows(e::PLOT_SURFACE),
+        surface_ticks,
+        "one s per controller tick"
+    );
+    assert!(rec.rows(e::NEEDLE_PATH) > 0, "the needle path is streamed");
+    assert!(
+        rec.event_lines.iter().any(|l| l.contains("flip #1")),
+        "the flips are in the event log: {:?}",
+        rec.event_lines
+    );
+}
+
+#[test]
+fn an_unreachable_viewer_is_a_clear_error() {
+    let mut m = model();
+    let port = headless_support::free_port();
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let err = RerunStream::start(&StreamTarget::Connect(url.clone()), &mut m)
+        .err()
+        .expect("no viewer listens there");
+    assert!(err.contains(&url) || err.contains("viewer"), "{err}");
+    // The app model is unaffected and keeps running.
+    m.advance(1.0, &FrameInput::default());
+    assert!(m.run().session.tip_position().z > 0.0);
+}
