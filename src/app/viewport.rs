@@ -7,7 +7,9 @@ use eframe::egui::{self, Color32, Rect, RichText, Vec2};
 use eframe::egui_wgpu;
 use eframe::wgpu;
 
-use crate::render::{Camera, OFFSCREEN_FORMAT, RenderOptions, SceneRenderer, ViewPreset};
+use crate::render::{
+    Camera, OFFSCREEN_FORMAT, RenderOptions, SceneRenderer, ViewPreset, target_texture,
+};
 
 use super::model::AppModel;
 
@@ -247,22 +249,12 @@ impl Gpu {
         {
             return;
         }
-        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("needlesteer viewport"),
-            size: wgpu::Extent3d {
-                width: px[0],
-                height: px[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: OFFSCREEN_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        let texture = target_texture(
+            &self.device,
+            "needlesteer viewport",
+            px,
+            wgpu::TextureUsages::TEXTURE_BINDING,
+        );
         let view = texture.create_view(&Default::default());
         let mut r = self.egui_renderer.write();
         let id = match self.target.take() {

@@ -56,6 +56,7 @@ pub struct AppArgs {
 }
 
 /// Parse `WxH`.
+#[cfg(feature = "gui")]
 pub fn parse_size(s: &str) -> Result<[f32; 2]> {
     let err =
         || anyhow::anyhow!("--size {s:?}: expected WxH with 320 ≤ W, H ≤ 8192, e.g. 1280x800");

@@ -29,7 +29,7 @@ mod tube;
 pub use camera::{Camera, ViewPreset};
 pub use display::DisplaySpace;
 pub use error::RenderError;
-pub use offscreen::{OFFSCREEN_FORMAT, Offscreen};
+pub use offscreen::{OFFSCREEN_FORMAT, Offscreen, target_texture};
 pub use options::RenderOptions;
 pub use renderer::SceneRenderer;
 

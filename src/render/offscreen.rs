@@ -107,22 +107,12 @@ impl Offscreen {
     }
 
     fn make_texture(device: &wgpu::Device, size: [u32; 2]) -> (wgpu::Texture, wgpu::TextureView) {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("needlesteer offscreen colour"),
-            size: wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: OFFSCREEN_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        let texture = target_texture(
+            device,
+            "needlesteer offscreen colour",
+            size,
+            wgpu::TextureUsages::empty(),
+        );
         let view = texture.create_view(&Default::default());
         (texture, view)
     }
@@ -289,4 +279,32 @@ impl Offscreen {
 
 fn desc_backends() -> wgpu::Backends {
     wgpu::Backends::from_env().unwrap_or(wgpu::Backends::all())
+}
+
+/// A colour texture of `size` px in [`OFFSCREEN_FORMAT`] that [`SceneRenderer::render`] draws
+/// into with its tissue cache (`RENDER_ATTACHMENT | COPY_SRC | COPY_DST`, plus `extra_usage`,
+/// e.g. `TEXTURE_BINDING` for a texture an app shows).
+pub fn target_texture(
+    device: &wgpu::Device,
+    label: &str,
+    size: [u32; 2],
+    extra_usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: OFFSCREEN_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST
+            | extra_usage,
+        view_formats: &[],
+    })
 }

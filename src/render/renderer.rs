@@ -358,26 +358,19 @@ impl SceneRenderer {
             Some(m) => (m, Some(target)),
             None => (target, None),
         };
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("needlesteer scene"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: resolve,
-                ops: wgpu::Operations {
-                    load: if background_cached {
-                        wgpu::LoadOp::Load
-                    } else {
-                        clear_op(clear)
-                    },
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(depth_attachment(&att.depth)),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let load = if background_cached {
+            wgpu::LoadOp::Load
+        } else {
+            clear_op(clear)
+        };
+        let mut pass = begin_pass(
+            encoder,
+            "needlesteer scene",
+            view,
+            resolve,
+            load,
+            &att.depth,
+        );
         pass.set_bind_group(0, &self.bind_group, &[]);
         if draw_tissue && !background_cached {
             pass.set_pipeline(&self.pipelines.tissue);
@@ -452,22 +445,8 @@ impl SceneRenderer {
         let Some(att) = &self.attachments else { return };
         let view = target.create_view(&Default::default());
         {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("needlesteer tissue"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: clear_op(self.clear_color(options)),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(depth_attachment(&att.depth)),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let load = clear_op(self.clear_color(options));
+            let mut pass = begin_pass(encoder, "needlesteer tissue", &view, None, load, &att.depth);
             pass.set_bind_group(0, &self.bind_group, &[]);
             pass.set_pipeline(&self.pipelines.tissue);
             pass.draw(0..36, 0..1);
@@ -568,15 +547,39 @@ fn clear_op(c: [f32; 4]) -> wgpu::LoadOp<wgpu::Color> {
     })
 }
 
-fn depth_attachment(view: &wgpu::TextureView) -> wgpu::RenderPassDepthStencilAttachment<'_> {
-    wgpu::RenderPassDepthStencilAttachment {
-        view,
-        depth_ops: Some(wgpu::Operations {
-            load: wgpu::LoadOp::Clear(1.0),
-            store: wgpu::StoreOp::Discard,
+/// A render pass on one colour attachment (optionally resolved) and the renderer's depth
+/// buffer, cleared and discarded.
+fn begin_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+    resolve_target: Option<&wgpu::TextureView>,
+    load: wgpu::LoadOp<wgpu::Color>,
+    depth: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target,
+            ops: wgpu::Operations {
+                load,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
         }),
-        stencil_ops: None,
-    }
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 fn encode_srgb(c: [f32; 4]) -> [f32; 4] {
