@@ -87,6 +87,19 @@ fn bevel_glyph(p: &egui::Painter, center: Pos2, r: f32, roll: f64, bevel: i8) {
     p.arrow(center - dir * r * 0.6, dir * r * 1.4, Stroke::new(4.0, col));
 }
 
+/// The speed bar's colour: green inside the safe band, amber within 1 % of a bound (where the
+/// design check calls eq. 11 or 20 marginal: the small-angle form holds, tan θ* does not),
+/// red outside.
+pub fn speed_colour(speed: f64, lo: f64, hi: f64) -> Color32 {
+    if (lo..=hi).contains(&speed) {
+        GOOD
+    } else if speed >= lo * 0.99 && speed <= hi * 1.01 {
+        AMBER
+    } else {
+        BAD
+    }
+}
+
 fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
     let resp = ui.interact(
         rect,
@@ -108,19 +121,18 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
     } else {
         model.run().session.speed()
     };
-    let inside = match band {
+    let bar = match band {
         Some((lo, hi)) => {
             p.rect_filled(
                 Rect::from_x_y_ranges(x(lo)..=x(hi), rect.y_range()),
                 3.0,
                 Color32::from_rgba_unmultiplied(60, 170, 90, 150),
             );
-            // On the bound is inside (eq. 11 holds with equality there).
-            speed >= lo * (1.0 - 1e-6) && speed <= hi * (1.0 + 1e-6)
+            speed_colour(speed, lo, hi)
         }
         None => {
             p.rect_filled(rect, 3.0, Color32::from_rgba_unmultiplied(60, 170, 90, 110));
-            true
+            GOOD
         }
     };
     let set = x(model.set_speed);
@@ -132,7 +144,7 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
         Stroke::new(2.0, Color32::WHITE),
     );
     let now = Rect::from_x_y_ranges(rect.left()..=x(speed), rect.shrink(5.0).y_range());
-    p.rect_filled(now, 2.0, if inside || speed == 0.0 { GOOD } else { BAD });
+    p.rect_filled(now, 2.0, if speed == 0.0 { GOOD } else { bar });
     let label = match band {
         Some((lo, hi)) => format!(
             "speed {speed:.1} mm/s (set {:.1}) · safe band {lo:.2}–{hi:.2} mm/s (eq. 11, 20)",
@@ -280,4 +292,17 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
         Vec2::new(room.clamp(160.0, 520.0), 16.0),
     );
     gauge(ui, g, model);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_speed_bar_is_green_inside_amber_at_a_marginal_bound_red_outside() {
+        assert_eq!(speed_colour(3.0, 2.0006, 66.7), GOOD);
+        assert_eq!(speed_colour(2.0, 2.0006, 66.7), AMBER);
+        assert_eq!(speed_colour(1.5, 2.0006, 66.7), BAD);
+        assert_eq!(speed_colour(70.0, 2.0006, 66.7), BAD);
+    }
 }
