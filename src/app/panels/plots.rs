@@ -40,6 +40,23 @@ fn base<'a>(id: &'a str, w: f32, h: f32, x: &'a str, y: &'a str) -> Plot<'a> {
         .allow_scroll(false)
 }
 
+/// A plot against depth over the whole insertion (0 to the target depth), showing at least
+/// ±`y_half` on its y axis.
+fn depth_plot<'a>(
+    id: &'a str,
+    w: f32,
+    h: f32,
+    y: &'a str,
+    model: &AppModel,
+    y_half: f64,
+) -> Plot<'a> {
+    base(id, w, h, "depth (mm)", y)
+        .include_x(0.0)
+        .include_x(model.scene().target.z)
+        .include_y(-y_half)
+        .include_y(y_half)
+}
+
 fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.run();
     let ss = model.loaded().scenario.controller.switching_threshold;
@@ -55,9 +72,7 @@ fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         .iter()
         .map(|f| [f.depth, f.surface])
         .collect();
-    base("plot_s", w, h, "depth (mm)", "s (mm)")
-        .include_x(0.0)
-        .include_x(model.scene().target.z)
+    depth_plot("plot_s", w, h, "s (mm)", model, ss)
         // s is large while the tracker's fit window fills (the hold-off); a fixed ±4 s_s keeps
         // the band and the flips readable, the early values run off the top and bottom.
         .auto_bounds([true, false])
@@ -90,24 +105,19 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         .iter()
         .filter_map(|s| s.error_measured.map(|v| [s.depth, v]))
         .collect();
-    base("plot_e", w, h, "depth (mm)", "error e (mm)")
-        .include_x(0.0)
-        .include_x(model.scene().target.z)
-        .include_y(-2.0 * r)
-        .include_y(2.0 * r)
-        .show(ui, |p| {
-            p.span(Span::new("target ±r", -r..=r).axis(Axis::Y).fill(BAND));
-            p.points(
-                Points::new("measured", PlotPoints::new(meas))
-                    .radius(1.2)
-                    .color(Color32::from_gray(150)),
-            );
-            p.line(
-                Line::new("truth", PlotPoints::new(truth))
-                    .color(GOOD)
-                    .width(1.8),
-            );
-        });
+    depth_plot("plot_e", w, h, "error e (mm)", model, 2.0 * r).show(ui, |p| {
+        p.span(Span::new("target ±r", -r..=r).axis(Axis::Y).fill(BAND));
+        p.points(
+            Points::new("measured", PlotPoints::new(meas))
+                .radius(1.2)
+                .color(Color32::from_gray(150)),
+        );
+        p.line(
+            Line::new("truth", PlotPoints::new(truth))
+                .color(GOOD)
+                .width(1.8),
+        );
+    });
 }
 
 fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
@@ -119,16 +129,11 @@ fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         .iter()
         .map(|s| [s.depth, s.theta.to_degrees()])
         .collect();
-    base("plot_theta", w, h, "depth (mm)", "θ (deg)")
-        .include_x(0.0)
-        .include_x(model.scene().target.z)
-        .include_y(-1.3 * tmax)
-        .include_y(1.3 * tmax)
-        .show(ui, |p| {
-            p.hline(HLine::new("±θ*", tmax).color(BAD));
-            p.hline(HLine::new("±θ*", -tmax).color(BAD));
-            p.line(Line::new("θ", PlotPoints::new(pts)).color(MODE1).width(1.5));
-        });
+    depth_plot("plot_theta", w, h, "θ (deg)", model, 1.3 * tmax).show(ui, |p| {
+        p.hline(HLine::new("±θ*", tmax).color(BAD));
+        p.hline(HLine::new("±θ*", -tmax).color(BAD));
+        p.line(Line::new("θ", PlotPoints::new(pts)).color(MODE1).width(1.5));
+    });
 }
 
 fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
