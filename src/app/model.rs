@@ -147,6 +147,16 @@ impl AppModel {
         &self.run
     }
 
+    /// The live run's scenario (not a replay's).
+    pub fn live_loaded(&self) -> &LoadedScenario {
+        &self.loaded
+    }
+
+    /// The live run's static scene (not a replay's).
+    pub fn live_scene(&self) -> &SceneStatic {
+        &self.scene
+    }
+
     /// The scene snapshot of the run shown.
     pub fn snapshot(&self) -> SceneSnapshot<'_> {
         self.run().snapshot(self.scene())

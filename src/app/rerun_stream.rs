@@ -4,7 +4,6 @@
 //! scenario the next run becomes a new recording in the same viewer. Units: mm, s, rad.
 
 use crate::rerun_sink::{self, APPLICATION_ID, SceneLogger, SinkRequest, send_default_layout};
-use crate::scene::{SceneSnapshot, SceneStatic};
 
 use super::model::AppModel;
 
@@ -32,18 +31,17 @@ pub struct RerunStream {
 
 fn open_recording(req: &SinkRequest, model: &AppModel) -> Result<SceneLogger, String> {
     let sinks = rerun_sink::open(req)?;
-    let sc = &model.loaded().scenario;
+    let loaded = model.live_loaded();
+    let sc = &loaded.scenario;
     let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
         .recording_name(format!("{} · app run {}", sc.name, model.trial()))
         .set_sinks(sinks.sinks)
         .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
     let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
-    let scene = SceneStatic::from_scenario(sc);
-    send_default_layout(&rec, APPLICATION_ID, &scene).map_err(fail)?;
+    let scene = model.live_scene();
+    send_default_layout(&rec, APPLICATION_ID, scene).map_err(fail)?;
     let mut logger = SceneLogger::new(rec);
-    logger
-        .log_static(&scene, &model.loaded().source)
-        .map_err(fail)?;
+    logger.log_static(scene, &loaded.source).map_err(fail)?;
     Ok(logger)
 }
 
@@ -96,11 +94,11 @@ impl RerunStream {
         for event in &out.events {
             self.logger.log_event(event).map_err(fail)?;
         }
-        let run = model.live_run();
-        let snap = SceneSnapshot::build(model.scene(), &run.session, &run.path.points);
-        if !out.ticks.is_empty() || !out.events.is_empty() {
-            self.logger.log_snapshot(&snap, false).map_err(fail)?;
+        if out.ticks.is_empty() && out.events.is_empty() {
+            return Ok(());
         }
+        let snap = model.live_run().snapshot(model.live_scene());
+        self.logger.log_snapshot(&snap, false).map_err(fail)?;
         for tick in &out.ticks {
             self.logger
                 .log_tick(tick, snap.controller.switching_threshold)

@@ -78,7 +78,8 @@ struct Attachments {
 /// covered pixel); during an insertion with a still camera it is the same picture every frame,
 /// so a frame copies it instead of drawing it.
 struct TissueCache {
-    key: Vec<u8>,
+    /// The uniforms it was drawn with (the texture's size is the frame size).
+    globals: Globals,
     texture: wgpu::Texture,
 }
 
@@ -177,12 +178,7 @@ impl SceneRenderer {
         self.tissue_cache_hits
     }
 
-    /// Forget the cached tissue pass (the next frame draws it again).
-    pub fn invalidate_tissue_cache(&mut self) {
-        self.tissue_cache = None;
-    }
-
-    /// Rings in the needle tube mesh (one per path point drawn).
+    /// Rings in the needle tube mesh (a thinned subset of the path points, see `tube`).
     pub fn tube_rings(&self) -> usize {
         self.tube.rings()
     }
@@ -218,8 +214,9 @@ impl SceneRenderer {
 
     #[allow(clippy::too_many_arguments)]
     /// Record a render of `snapshot` into `target`, a 2-D texture in the renderer's target
-    /// format with `RENDER_ATTACHMENT` usage (add `COPY_DST` to let a single-sample renderer
-    /// reuse its cached tissue pass). The depth and MSAA attachments are the renderer's own
+    /// format with `RENDER_ATTACHMENT` usage (add `COPY_SRC | COPY_DST`, as
+    /// [`super::target_texture`] does, to let a single-sample renderer reuse its cached tissue
+    /// pass). The depth and MSAA attachments are the renderer's own
     /// (recreated when the size changes). A zero size draws nothing. Uniforms and meshes are
     /// written through `queue`, so render one frame per submit of `encoder`.
     pub fn render(
@@ -343,15 +340,14 @@ impl SceneRenderer {
         let target_view = target_texture.create_view(&Default::default());
         let target = &target_view;
         let draw_tissue = !scene.layers.is_empty();
-        let use_cache = draw_tissue
+        let background_cached = draw_tissue
             && self.sample_count == 1
             && target_texture
                 .usage()
                 .contains(wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC);
-        if use_cache {
+        if background_cached {
             self.tissue_into(device, encoder, target_texture, &globals, options);
         }
-        let background_cached = use_cache;
         let Some(att) = &self.attachments else { return };
         let clear = self.clear_color(options);
         let (view, resolve) = match &att.msaa {
@@ -429,10 +425,9 @@ impl SceneRenderer {
         options: &RenderOptions,
     ) {
         let size = target.size();
-        let mut key = bytemuck::bytes_of(globals).to_vec();
-        key.extend_from_slice(bytemuck::cast_slice(&[size.width, size.height]));
         if let Some(c) = &self.tissue_cache
-            && c.key == key
+            && c.texture.size() == size
+            && bytemuck::bytes_of(&c.globals) == bytemuck::bytes_of(globals)
         {
             self.tissue_cache_hits += 1;
             encoder.copy_texture_to_texture(
@@ -465,7 +460,10 @@ impl SceneRenderer {
             }),
         };
         encoder.copy_texture_to_texture(target.as_image_copy(), texture.as_image_copy(), size);
-        self.tissue_cache = Some(TissueCache { key, texture });
+        self.tissue_cache = Some(TissueCache {
+            globals: *globals,
+            texture,
+        });
     }
 
     /// The background clear colour in the target's encoding.
