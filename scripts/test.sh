@@ -11,6 +11,7 @@ APT_PACKAGES=(
   libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2 libwayland-client0 libegl1
   libudev-dev pkg-config                  # gilrs (gamepads) links libudev
   fonts-dejavu-core
+  libopenigtlink-dev cmake g++ make       # the OpenIGTLink C++ reference library, for the link's peer test
 )
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
@@ -27,10 +28,16 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 RERUN_VERSION=0.36.3
-if ! .venv/bin/rerun --version 2>/dev/null | grep -q "$RERUN_VERSION"; then
+PYIGTL_VERSION=0.3.4
+if ! .venv/bin/rerun --version 2>/dev/null | grep -q "$RERUN_VERSION" \
+  || ! .venv/bin/python -c "import pyigtl" 2>/dev/null; then
   python3 -m venv .venv
-  .venv/bin/pip install --quiet --disable-pip-version-check "rerun-sdk==$RERUN_VERSION"
+  .venv/bin/pip install --quiet --disable-pip-version-check \
+    "rerun-sdk==$RERUN_VERSION" "pyigtl==$PYIGTL_VERSION"
 fi
+# The link's peer built on the OpenIGTLink C++ reference library (tests/link/peers.rs).
+NEEDLESTEER_IGTL_PEER="$(tests/peers/build_cpp_peer.sh target/igtl-peer)"
+export NEEDLESTEER_IGTL_PEER
 export PATH="$PWD/.venv/bin:$PATH"
 export RERUN_ANALYTICS=off
 # The Vulkan loader and winit want a runtime dir; CI has none.

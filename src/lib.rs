@@ -15,6 +15,7 @@ pub mod cli;
 pub mod control;
 pub mod design;
 pub mod kinematics;
+pub mod link;
 pub mod montecarlo;
 #[cfg(feature = "render")]
 pub mod render;
@@ -24,4 +25,5 @@ pub mod scenario;
 pub mod scene;
 pub mod sensing;
 pub mod session;
+pub mod steering;
 pub mod tissue;

@@ -59,9 +59,16 @@ pub struct HeadlessArgs {
     /// Seconds to wait for a viewer to accept the connection, in (0, 60].
     #[arg(long, value_name = "S", default_value_t = 3.0)]
     pub connect_timeout: f64,
-    /// Print benchmark figures: speed-up over real time, .rrd size per minute of insertion, peak memory.
+    /// Print benchmark figures: speed-up over real time, .rrd size per minute of insertion, peak
+    /// memory; linked, the sample-to-command latency.
     #[arg(long)]
     pub report: bool,
+    /// Linked runs: print the result as one JSON object on standard output.
+    #[arg(long)]
+    pub json: bool,
+    /// The OpenIGTLink link: with --tracker the run is linked to a tracker and robot.
+    #[command(flatten)]
+    pub link: super::LinkArgs,
 }
 
 /// Run `headless`.
@@ -91,6 +98,10 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
             args.speed_profile.as_deref().unwrap_or(""),
             sc.to_toml()
         );
+    }
+    args.link.apply(&mut sc)?;
+    if args.link.linked(&sc) {
+        return super::headless_linked::run(&args, &sc, &loaded.origin);
     }
     if !(args.connect_timeout > 0.0 && args.connect_timeout <= 60.0) {
         bail!(

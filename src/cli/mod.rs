@@ -6,9 +6,13 @@ mod bench_cmd;
 mod design_cmd;
 #[cfg(feature = "rerun-sink")]
 mod headless;
+#[cfg(feature = "rerun-sink")]
+mod headless_linked;
+mod link_args;
 mod progress;
 #[cfg(feature = "render")]
 mod render_cmd;
+mod rig_cmd;
 mod scenarios_cmd;
 mod simulate;
 mod sweep_cmd;
@@ -17,6 +21,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub use link_args::LinkArgs;
 pub use progress::progress_bar;
 
 /// needlesteer: image-guided steering of bevel-tip needles (mm, s, rad).
@@ -46,10 +51,12 @@ pub enum Command {
     Sweep(sweep_cmd::SweepArgs),
     /// Stream one insertion to a Rerun viewer (--connect, --spawn) or recording (--save, --stdout).
     #[cfg(feature = "rerun-sink")]
-    Headless(headless::HeadlessArgs),
+    Headless(Box<headless::HeadlessArgs>),
     /// Draw the scene offscreen to a PNG (software Vulkan works), or benchmark the renderer.
     #[cfg(feature = "render")]
     Render(render_cmd::RenderArgs),
+    /// Serve a simulated tracker and needle robot over OpenIGTLink (docs/link.md).
+    Rig(rig_cmd::RigArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -62,9 +69,10 @@ pub fn main() -> ExitCode {
         Some(Command::Bench(args)) => bench_cmd::run(args),
         Some(Command::Sweep(args)) => sweep_cmd::run(args),
         #[cfg(feature = "rerun-sink")]
-        Some(Command::Headless(args)) => headless::run(args),
+        Some(Command::Headless(args)) => headless::run(*args),
         #[cfg(feature = "render")]
         Some(Command::Render(args)) => render_cmd::run(args),
+        Some(Command::Rig(args)) => rig_cmd::run(args),
         None => app_cmd::run(cli.app),
     };
     match result {

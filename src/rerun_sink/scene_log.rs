@@ -63,17 +63,7 @@ pub fn depth_um(depth_mm: f64) -> i64 {
 
 /// Depth of an event, mm.
 pub fn event_depth(event: &Event) -> f64 {
-    match event {
-        Event::SensingStarted { depth, .. }
-        | Event::LayerEntered { depth, .. }
-        | Event::FlipStarted { depth, .. }
-        | Event::FlipFinished { depth, .. }
-        | Event::FlipAdvised { depth, .. }
-        | Event::Dropout { depth, .. }
-        | Event::OutlierRejected { depth, .. }
-        | Event::Warning { depth, .. }
-        | Event::TargetReached { depth, .. } => *depth,
-    }
+    event.depth()
 }
 
 /// Writes one session into a recording stream. Only reads the snapshot.
@@ -297,6 +287,7 @@ impl SceneLogger {
     /// Log one session event as a line of the `events` text log, at the event's own instant.
     pub fn log_event(&mut self, event: &Event) -> RecordingStreamResult<()> {
         let level = match event {
+            Event::Alarm { .. } => TextLogLevel::ERROR,
             Event::Warning { .. } => TextLogLevel::WARN,
             Event::Dropout { .. } | Event::OutlierRejected { .. } => TextLogLevel::DEBUG,
             _ => TextLogLevel::INFO,

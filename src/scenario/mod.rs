@@ -2,14 +2,18 @@
 //! Loading refuses a bad file before anything runs, naming the file, the key and the range.
 
 mod bundled;
+mod link;
 mod model;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
 pub use bundled::{BUNDLED, bundled, bundled_names};
+pub use link::{
+    DEFAULT_BASE_DEVICE, DEFAULT_COMMAND_DEVICE, DEFAULT_TIP_DEVICE, IDENTITY_4X4, IgtlUrl,
+};
 pub use model::*;
-pub use validate::{Violation, violations};
+pub use validate::{Violation, rigid_problem, violations};
 
 /// Why a scenario could not be loaded.
 #[derive(Debug, thiserror::Error)]

@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use super::link::LinkSpec;
+
 /// A whole scenario: needle, tissue, insertion, target, controller, sensing, design, Monte Carlo.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -34,6 +36,9 @@ pub struct Scenario {
     /// Per-trial randomness for Monte Carlo runs.
     #[serde(default)]
     pub monte_carlo: MonteCarloSpec,
+    /// The OpenIGTLink link to a tracker and a robot (unused by simulated runs).
+    #[serde(default, skip_serializing_if = "LinkSpec::is_default")]
+    pub link: LinkSpec,
 }
 
 /// Axial rotation speed: a finite rate in rad/s or `"inf"` for instantaneous flips.

@@ -1,5 +1,6 @@
 //! Range checks for a parsed scenario: each failure names the key, the value and the allowed range.
 
+use super::link::{IgtlUrl, LinkSpec};
 use super::model::{ControllerKind, RotationSpeed, Scenario};
 
 /// One problem found in a scenario: the dotted key and what is wrong with it.
@@ -342,5 +343,82 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         false,
         "(relative)",
     );
+    check_link(&mut c, &sc.link);
     c.found
+}
+
+fn check_link(c: &mut Checker, l: &LinkSpec) {
+    for (key, url) in [
+        ("link.tracker", &l.tracker),
+        ("link.robot", &l.robot),
+        ("link.publish", &l.publish),
+    ] {
+        if let Some(u) = url
+            && let Err(e) = IgtlUrl::parse(u)
+        {
+            c.fail(key, e);
+        }
+    }
+    for (key, name) in [
+        ("link.tip_device", &l.tip_device),
+        ("link.base_device", &l.base_device),
+        ("link.command_device", &l.command_device),
+    ] {
+        let printable = name.bytes().all(|b| (0x21..=0x7e).contains(&b));
+        if name.is_empty() || name.len() > 20 || !printable {
+            c.fail(
+                key,
+                format!("is `{name}`: a device name is 1 to 20 printable ASCII characters"),
+            );
+        }
+    }
+    if let Err(e) = rigid_problem(&l.reference_to_insertion) {
+        c.fail("link.reference_to_insertion", e);
+    }
+    c.range("link.stale_after", l.stale_after, 0.0, 10.0, true, "s");
+    c.range("link.command_period", l.command_period, 0.0, 1.0, true, "s");
+    c.range(
+        "link.connect_timeout",
+        l.connect_timeout,
+        0.0,
+        60.0,
+        true,
+        "s",
+    );
+    c.range("link.max_speed", l.max_speed, 0.0, 50.0, true, "mm/s");
+}
+
+/// Why a row-major 4×4 matrix is not a rigid transform (rotation and translation in mm).
+pub fn rigid_problem(m: &[f64; 16]) -> Result<(), String> {
+    if m.iter().any(|v| !v.is_finite()) {
+        return Err("has a non-finite entry: 16 finite numbers, row-major".into());
+    }
+    if m[12..16] != [0.0, 0.0, 0.0, 1.0] {
+        return Err(format!(
+            "last row is {:?}: it must be [0, 0, 0, 1] (a rigid transform)",
+            &m[12..16]
+        ));
+    }
+    let r = |i: usize, j: usize| m[4 * i + j];
+    for i in 0..3 {
+        for j in 0..3 {
+            let dot: f64 = (0..3).map(|k| r(k, i) * r(k, j)).sum();
+            let want = if i == j { 1.0 } else { 0.0 };
+            if (dot - want).abs() > 1e-4 {
+                return Err(
+                    "the upper-left 3×3 block is not a rotation (columns must be orthonormal within 1e-4)"
+                        .into(),
+                );
+            }
+        }
+    }
+    let det = r(0, 0) * (r(1, 1) * r(2, 2) - r(1, 2) * r(2, 1))
+        - r(0, 1) * (r(1, 0) * r(2, 2) - r(1, 2) * r(2, 0))
+        + r(0, 2) * (r(1, 0) * r(2, 1) - r(1, 1) * r(2, 0));
+    if det < 0.0 {
+        return Err(
+            "the upper-left 3×3 block is a reflection (determinant −1), not a rotation".into(),
+        );
+    }
+    Ok(())
 }

@@ -97,7 +97,7 @@ impl Session {
             || !self.at_clock
             || self.rotation.is_some()
             || self.latency > 0.0
-            || self.authority != Authority::Automatic
+            || self.steer.authority() != Authority::Automatic
             || self.speed <= 0.0
         {
             return;
@@ -122,7 +122,7 @@ impl Session {
             arc: *self.arcs.get(k, self.speed * self.period),
             sensing_since,
         };
-        if let Some(ctl) = self.controller.as_sliding()
+        if let Some(ctl) = self.steer.controller.as_sliding()
             && ctl.surface.kind == SurfaceKind::Time
         {
             match self.needle {
@@ -159,7 +159,12 @@ impl Session {
             let Some((noise, rng_slot)) = self.sensor.plain_noise() else {
                 return self.generic_cruise(span, obs);
             };
-            let Some(fit) = self.estimator.plain_time_fit().filter(|f| f.is_full()) else {
+            let Some(fit) = self
+                .steer
+                .estimator
+                .plain_time_fit()
+                .filter(|f| f.is_full())
+            else {
                 return self.generic_cruise(span, obs);
             };
             let mut rng = rng_slot.clone();
@@ -189,7 +194,7 @@ impl Session {
                     e: f.value - y_d,
                     de_dt: f.slope,
                     de_dz: if speed > 1e-9 { f.slope / speed } else { 0.0 },
-                    bevel: self.bevel,
+                    bevel: self.steer.bevel,
                 });
                 last = Some((measured, f.value, f.slope, d));
                 if d.action != Action::Keep {
@@ -211,13 +216,13 @@ impl Session {
         self.accumulator = acc;
         self.angle_warned = angle_warned;
         if let Some((measured, value, slope, d)) = last {
-            self.last_measured = Some(measured);
-            self.last_estimate = Some(Estimate {
+            self.steer.last_measured = Some(measured);
+            self.steer.last_estimate = Some(Estimate {
                 y: value,
                 dy_dt: slope,
                 dy_dz: if speed > 1e-9 { slope / speed } else { 0.0 },
             });
-            self.last_decision = Some(d);
+            self.steer.last_decision = Some(d);
         }
         match exit {
             Exit::Limit => {}
@@ -249,11 +254,11 @@ impl Session {
                 speed: self.speed,
             };
             let reading = self.sensor.measure(truth.y);
-            let (bevel, flips) = (self.bevel, self.flips);
+            let (bevel, flips) = (self.bevel, self.steer.flips());
             // Exactly what the general loop does with a reading.
             self.deliver(reading, truth, obs);
             // A flip (or a spin) changes the arc: hand back to the general loop.
-            if self.bevel != bevel || self.flips != flips || self.rotation.is_some() {
+            if self.bevel != bevel || self.steer.flips() != flips || self.rotation.is_some() {
                 return;
             }
         }

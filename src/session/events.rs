@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::Reason;
 use crate::sensing::Estimate;
+use crate::steering::Alarm;
 
 /// The state at one tracker clock slot (a controller tick once the tracker sees the tip).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -156,6 +157,24 @@ pub enum Event {
         /// Out-of-plane x at the target depth, mm.
         out_of_plane: f64,
     },
+    /// A linked rig's safety guard stopped the needle.
+    Alarm {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Which rule.
+        alarm: Alarm,
+    },
+    /// The alarm cleared: motion may resume.
+    AlarmCleared {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Which rule.
+        alarm: Alarm,
+    },
 }
 
 impl Event {
@@ -170,7 +189,26 @@ impl Event {
             | Event::Dropout { time, .. }
             | Event::OutlierRejected { time, .. }
             | Event::Warning { time, .. }
-            | Event::TargetReached { time, .. } => *time,
+            | Event::TargetReached { time, .. }
+            | Event::Alarm { time, .. }
+            | Event::AlarmCleared { time, .. } => *time,
+        }
+    }
+
+    /// Depth of the tip at the event, mm.
+    pub fn depth(&self) -> f64 {
+        match self {
+            Event::SensingStarted { depth, .. }
+            | Event::LayerEntered { depth, .. }
+            | Event::FlipStarted { depth, .. }
+            | Event::FlipFinished { depth, .. }
+            | Event::FlipAdvised { depth, .. }
+            | Event::Dropout { depth, .. }
+            | Event::OutlierRejected { depth, .. }
+            | Event::Warning { depth, .. }
+            | Event::TargetReached { depth, .. }
+            | Event::Alarm { depth, .. }
+            | Event::AlarmCleared { depth, .. } => *depth,
         }
     }
 
@@ -240,6 +278,14 @@ impl Event {
             } => format!(
                 "{time:7.2} s  {depth:6.1} mm  target depth reached: error {error:+.3} mm, out of plane {out_of_plane:+.3} mm"
             ),
+            Event::Alarm { time, depth, alarm } => {
+                format!("{time:7.2} s  {depth:6.1} mm  ALARM: {}", alarm.message())
+            }
+            Event::AlarmCleared { time, depth, alarm } => {
+                format!(
+                    "{time:7.2} s  {depth:6.1} mm  alarm cleared ({alarm:?}): motion may resume"
+                )
+            }
         }
     }
 }

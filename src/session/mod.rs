@@ -1,5 +1,7 @@
-//! A session: needle, tissue, tracker, estimator, controller and actuator advanced together on
-//! simulated time. Between events (tracker ticks, rotation start/end, speed changes, segment
+//! A session: the simulated plant (needle, tissue, tracker, actuator: the truth) and the
+//! controller side ([`Steering`]: estimator, controller, flip scheduling) advanced together on
+//! simulated time. The plant is in-process here; over a link the same [`Steering`] is fed by a
+//! real or remote plant (`crate::link`). Between events (tracker ticks, rotation start/end, speed changes, segment
 //! boundaries, the target depth) the tip moves on one exact arc or twist; a boundary inside a
 //! step is solved for, so the run stops exactly at the target depth. Units: mm, s, rad.
 
@@ -20,24 +22,13 @@ pub use events::{Event, Observer, Tick, Trace, WarningKind};
 pub use metrics::{MetricsAccumulator, TrialMetrics};
 pub use needle::Needle;
 
-use crate::control::{Action, ControlInput, Controller, Decision, Reason};
+use crate::control::Decision;
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
-use crate::scenario::{RotationDirection, RotationSpeed, Scenario, SpeedStep};
-use crate::sensing::{CaptureTruth, Estimate, Estimator, EstimatorOutput, Reading, Ultrasound};
+use crate::scenario::{RotationSpeed, Scenario, SpeedStep};
+use crate::sensing::{CaptureTruth, Estimate, Reading, Ultrasound};
+pub use crate::steering::{Advice, Authority};
+use crate::steering::{RollOrder, Steering};
 use crate::tissue::TissueProfile;
-
-/// Who executes the controller's flips.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Authority {
-    /// The controller flips.
-    #[default]
-    Automatic,
-    /// The controller advises; the clinician confirms each flip.
-    Advisory,
-    /// The clinician flips; the controller's advice is only shown.
-    Manual,
-}
 
 /// Which needle model a session integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,15 +50,6 @@ pub struct Rotation {
     pub end: f64,
     /// Signed roll rate, rad/s.
     pub rate: f64,
-}
-
-/// A flip the controller asked for that waits for the clinician (advisory/manual modes).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Advice {
-    /// When the controller first asked, s.
-    pub since: f64,
-    /// The decision.
-    pub decision: Decision,
 }
 
 /// How a run ended.
@@ -115,9 +97,7 @@ pub struct Session {
     max_time: f64,
     theta_max: f64,
     tan_theta_max: f64,
-    max_rotations: u32,
     rotation_rate: f64,
-    direction: RotationDirection,
     schedule: Vec<SpeedStep>,
     layer_names: Vec<String>,
     // State.
@@ -137,15 +117,7 @@ pub struct Session {
     sensing_since: Option<f64>,
     pending: VecDeque<Pending>,
     sensor: Ultrasound,
-    estimator: Estimator,
-    controller: Controller,
-    authority: Authority,
-    advice: Option<Advice>,
-    last_estimate: Option<Estimate>,
-    last_decision: Option<Decision>,
-    last_measured: Option<f64>,
-    flips: u32,
-    budget_warned: bool,
+    steer: Steering,
     angle_warned: bool,
     accumulator: MetricsAccumulator,
     arcs: ArcCache,
@@ -195,9 +167,7 @@ impl Session {
             max_time: sc.max_time(),
             theta_max: sc.design.theta_max,
             tan_theta_max: sc.design.theta_max.tan(),
-            max_rotations: sc.controller.max_rotations,
             rotation_rate: sc.needle.rotation_speed.rad_per_s(),
-            direction: sc.needle.rotation_direction,
             schedule,
             layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
             time: 0.0,
@@ -221,15 +191,7 @@ impl Session {
                 &sc.sensing,
                 Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed),
             ),
-            estimator: Estimator::for_scenario(sc),
-            controller: Controller::for_scenario(sc),
-            authority: Authority::Automatic,
-            advice: None,
-            last_estimate: None,
-            last_decision: None,
-            last_measured: None,
-            flips: 0,
-            budget_warned: false,
+            steer: Steering::for_scenario(sc),
             angle_warned: false,
             accumulator: MetricsAccumulator::default(),
             arcs: ArcCache::default(),
@@ -454,68 +416,30 @@ impl Session {
     }
 
     fn deliver<O: Observer>(&mut self, reading: Reading, captured: CaptureTruth, obs: &mut O) {
-        let value = reading.value();
-        let out = self.estimator.push(value, &captured);
-        self.deliver_estimated(value, out, obs);
-    }
-
-    fn deliver_estimated<O: Observer>(
-        &mut self,
-        value: Option<f64>,
-        out: EstimatorOutput,
-        obs: &mut O,
-    ) {
-        let depth = self.needle.z();
-        match value {
-            None => {
-                self.metrics.dropouts += 1;
-                obs.on_event(&Event::Dropout {
-                    time: self.time,
-                    depth,
-                    non_finite: false,
-                });
-            }
-            Some(v) if !v.is_finite() => {
-                self.metrics.dropouts += 1;
-                obs.on_event(&Event::Dropout {
-                    time: self.time,
-                    depth,
-                    non_finite: true,
-                });
-            }
-            Some(v) if out.rejected => {
-                self.metrics.outliers_rejected += 1;
-                obs.on_event(&Event::OutlierRejected {
-                    time: self.time,
-                    depth,
-                    value: v,
-                });
-            }
-            Some(_) => {}
+        let since_sensing = self.time - self.sensing_since.unwrap_or(self.time);
+        let verdict = self.steer.on_reading(
+            self.time,
+            since_sensing,
+            self.needle.z(),
+            reading.value(),
+            &captured,
+            self.rotation.is_some(),
+            obs,
+        );
+        if verdict.dropout {
+            self.metrics.dropouts += 1;
         }
-        let measured = value.filter(|v| v.is_finite() && !out.rejected);
-        self.last_measured = measured;
-        self.last_estimate = out.estimate;
-        let decision = out.estimate.map(|est| {
-            let input = ControlInput {
-                time: self.time,
-                since_sensing: self.time - self.sensing_since.unwrap_or(self.time),
-                e: est.y - self.target_deflection,
-                de_dt: est.dy_dt,
-                de_dz: est.dy_dz,
-                bevel: self.bevel,
-            };
-            self.controller.decide(&input)
-        });
-        self.last_decision = decision;
-        if let Some(d) = decision {
-            self.apply(d, obs);
+        if verdict.rejected {
+            self.metrics.outliers_rejected += 1;
+        }
+        if let Some(order) = verdict.order {
+            self.execute(order, obs);
         }
         let e = self.needle.y() - self.target_deflection;
         self.accumulator.error_sample(e);
         self.check_angle(obs);
         if O::WANTS_TICKS {
-            let tick = self.tick(measured, out.estimate, decision);
+            let tick = self.tick(verdict.measured, verdict.estimate, verdict.decision);
             obs.on_tick(&tick);
         }
     }
@@ -540,7 +464,7 @@ impl Session {
             estimate,
             surface: decision.map(|d| d.s),
             reason: decision.map(|d| d.reason),
-            flips: self.flips,
+            flips: self.steer.flips(),
         }
     }
 
@@ -563,123 +487,48 @@ impl Session {
         }
     }
 
+    /// Ask the controller side what a decision means now, and carry out any rotation.
     fn apply<O: Observer>(&mut self, d: Decision, obs: &mut O) {
-        match d.action {
-            Action::Keep => {
-                if self.authority != Authority::Automatic {
-                    self.advice = None;
-                }
-            }
-            Action::Flip => {
-                if self.rotation.is_some() {
-                    return;
-                }
-                match self.authority {
-                    Authority::Automatic => self.start_flip(d.s, d.reason, obs),
-                    Authority::Advisory | Authority::Manual => {
-                        if self.advice.is_none() {
-                            self.advice = Some(Advice {
-                                since: self.time,
-                                decision: d,
-                            });
-                            if self.authority == Authority::Advisory {
-                                obs.on_event(&Event::FlipAdvised {
-                                    time: self.time,
-                                    depth: self.needle.z(),
-                                    surface: d.s,
-                                    reason: d.reason,
-                                });
-                            }
-                        }
-                    }
-                }
-            }
-            Action::Spin { duration, turns } => {
-                if self.rotation.is_none() {
-                    self.start_rotation(
-                        std::f64::consts::TAU * turns as f64,
-                        duration,
-                        2 * turns,
-                        self.bevel,
-                        d,
-                        obs,
-                    );
-                }
-            }
+        let rotating = self.rotation.is_some();
+        if let Some(order) = self
+            .steer
+            .apply(d, self.time, self.needle.z(), rotating, obs)
+        {
+            self.execute(order, obs);
         }
     }
 
-    fn start_flip<O: Observer>(&mut self, surface: f64, reason: Reason, obs: &mut O) {
-        if self.flips >= self.max_rotations {
-            if !self.budget_warned {
-                self.budget_warned = true;
-                obs.on_event(&Event::Warning {
-                    time: self.time,
-                    depth: self.needle.z(),
-                    kind: WarningKind::BudgetSpent,
-                    message: format!("flip budget of {} spent: no more flips", self.max_rotations),
-                });
-            }
-            return;
-        }
-        let direction = match self.direction {
-            RotationDirection::Same => 1.0,
-            RotationDirection::Alternate => [1.0, -1.0][(self.flips % 2) as usize],
-            RotationDirection::Balanced => [1.0, 1.0, -1.0, -1.0][(self.flips % 4) as usize],
-        };
-        let decision = Decision {
-            action: Action::Flip,
-            reason,
-            s: surface,
-        };
-        let angle = std::f64::consts::PI * direction;
-        self.start_rotation(
-            angle,
-            std::f64::consts::PI / self.rotation_rate,
-            1,
-            -self.bevel,
-            decision,
-            obs,
-        );
-    }
-
-    fn start_rotation<O: Observer>(
-        &mut self,
-        angle: f64,
-        duration: f64,
-        half_turns: u32,
-        to_bevel: i8,
-        d: Decision,
-        obs: &mut O,
-    ) {
-        self.flips += 1;
-        let number = self.flips;
+    /// The actuator carries out a rotation the controller side ordered.
+    fn execute<O: Observer>(&mut self, order: RollOrder, obs: &mut O) {
         let depth = self.needle.z();
-        self.metrics.rotations += half_turns;
+        let duration = order
+            .spin_duration
+            .unwrap_or(std::f64::consts::PI / self.rotation_rate);
+        self.metrics.rotations += order.half_turns;
         self.metrics.flip_depths_mm.push(depth);
-        self.metrics.total_rotation_rad += angle.abs();
-        self.bevel = to_bevel;
+        self.metrics.total_rotation_rad += order.angle.abs();
+        self.bevel = order.to_bevel;
         obs.on_event(&Event::FlipStarted {
-            number,
+            number: order.number,
             time: self.time,
             depth,
-            surface: d.s,
-            to_bevel,
-            angle,
-            reason: d.reason,
+            surface: order.decision.s,
+            to_bevel: order.to_bevel,
+            angle: order.angle,
+            reason: order.decision.reason,
         });
         if duration.is_finite() && duration > 0.0 {
             self.rotation = Some(Rotation {
-                number,
+                number: order.number,
                 start: self.time,
                 end: self.time + duration,
-                rate: angle / duration,
+                rate: order.angle / duration,
             });
         } else {
             self.needle.flip_instantly();
-            self.roll += angle;
+            self.roll += order.angle;
             obs.on_event(&Event::FlipFinished {
-                number,
+                number: order.number,
                 time: self.time,
                 depth,
             });
@@ -749,19 +598,18 @@ impl Session {
 
     /// Choose who executes flips. Switching clears any pending advice.
     pub fn set_authority(&mut self, authority: Authority) {
-        self.authority = authority;
-        self.advice = None;
+        self.steer.set_authority(authority);
     }
 
     /// Who executes flips.
     pub fn authority(&self) -> Authority {
-        self.authority
+        self.steer.authority()
     }
 
     /// The flip the controller is waiting for the clinician to confirm (advisory) or
     /// recommends (manual).
     pub fn advice(&self) -> Option<Advice> {
-        self.advice
+        self.steer.advice()
     }
 
     /// The clinician flips now (confirming advice, or on their own in manual mode). Returns the
@@ -771,12 +619,14 @@ impl Session {
         if self.finish.is_some() || self.rotation.is_some() {
             return None;
         }
-        let before = self.flips;
-        let advice = self.advice.take();
-        let s = self.last_decision.map_or(0.0, |d| d.s);
-        let reason = advice.map_or(Reason::Never, |a| a.decision.reason);
-        self.start_flip(s, reason, obs);
-        (self.flips > before).then(|| advice.map(|a| self.time - a.since))
+        let (order, reaction) = self.steer.clinician_flip(self.time, self.needle.z(), obs)?;
+        self.execute(order, obs);
+        Some(reaction)
+    }
+
+    /// The controller side.
+    pub fn steering(&self) -> &Steering {
+        &self.steer
     }
 
     // ----- Read-only state for views -----
@@ -815,15 +665,15 @@ impl Session {
     }
     /// Flips started so far.
     pub fn flips(&self) -> u32 {
-        self.flips
+        self.steer.flips()
     }
     /// The flip budget.
     pub fn max_rotations(&self) -> u32 {
-        self.max_rotations
+        self.steer.max_rotations()
     }
     /// True once the budget is spent.
     pub fn budget_spent(&self) -> bool {
-        self.flips >= self.max_rotations
+        self.steer.flips() >= self.steer.max_rotations()
     }
     /// The target depth, mm.
     pub fn target_depth(&self) -> f64 {
@@ -843,15 +693,15 @@ impl Session {
     }
     /// The latest estimate.
     pub fn last_estimate(&self) -> Option<Estimate> {
-        self.last_estimate
+        self.steer.last_estimate()
     }
     /// The latest controller decision.
     pub fn last_decision(&self) -> Option<Decision> {
-        self.last_decision
+        self.steer.last_decision()
     }
     /// The latest accepted tracker reading, mm.
     pub fn last_measured(&self) -> Option<f64> {
-        self.last_measured
+        self.steer.last_measured()
     }
     /// When the tracker first saw the tip, s.
     pub fn sensing_since(&self) -> Option<f64> {
@@ -859,7 +709,7 @@ impl Session {
     }
     /// The Table I threshold s_s, mm, if the controller has one.
     pub fn switching_threshold(&self) -> Option<f64> {
-        self.controller.switching_threshold()
+        self.steer.switching_threshold()
     }
     /// θ* of the design, rad.
     pub fn theta_max(&self) -> f64 {

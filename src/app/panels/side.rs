@@ -212,7 +212,7 @@ fn events(ui: &mut egui::Ui, model: &AppModel) {
             for e in ev.iter().rev().take(200).rev() {
                 let text = e.describe();
                 match e {
-                    crate::session::Event::Warning { .. } => {
+                    crate::session::Event::Warning { .. } | crate::session::Event::Alarm { .. } => {
                         ui.colored_label(BAD, RichText::new(text).monospace().small())
                     }
                     crate::session::Event::FlipStarted { .. }

@@ -1,0 +1,128 @@
+//! `needlesteer headless --tracker URL --robot URL`: a linked insertion with no window. Drives
+//! the scenario's speed profile through the speed guard, ends when the measured depth reaches
+//! the target depth, logs every event on standard error and, with `--json`, prints one object.
+
+use anyhow::{Result, bail};
+use serde_json::json;
+
+use super::headless::HeadlessArgs;
+use crate::link::{LinkedFinish, LinkedRun};
+use crate::scenario::Scenario;
+use crate::session::{Event, Observer};
+use crate::steering::Resume;
+
+/// Keeps the events and echoes them to standard error.
+#[derive(Default)]
+struct EventLog {
+    events: Vec<Event>,
+}
+
+impl Observer for EventLog {
+    const WANTS_TICKS: bool = false;
+    fn on_event(&mut self, event: &Event) {
+        if !matches!(event, Event::Dropout { .. }) {
+            eprintln!("  {}", event.describe());
+        }
+        self.events.push(event.clone());
+    }
+}
+
+/// Run a linked insertion of `sc` (its `[link]` table already holds the flags).
+pub fn run(args: &HeadlessArgs, sc: &Scenario, origin: &str) -> Result<()> {
+    if args.spawn || !args.connect.is_empty() || args.save.is_some() || args.stdout {
+        bail!(
+            "a linked run does not stream to Rerun yet: drop --connect/--spawn/--save/--stdout, \
+             or run without --tracker for a simulated insertion"
+        );
+    }
+    let l = &sc.link;
+    eprintln!(
+        "headless (linked): {} ({origin}); tracker {}, robot {}{}",
+        sc.name,
+        l.tracker.as_deref().unwrap_or("?"),
+        l.robot.as_deref().unwrap_or("?"),
+        l.publish
+            .as_deref()
+            .map(|p| format!(", publishing to {p}"))
+            .unwrap_or_default()
+    );
+    let mut run = LinkedRun::new(sc, Resume::AfterFresh).map_err(anyhow::Error::msg)?;
+    let mut log = EventLog::default();
+    let finish = run.run_profile(sc, &mut log).map_err(anyhow::Error::msg)?;
+    let stats = run.stats().clone();
+    let last = run.last_sample();
+    let final_error = last.map(|s| s.position.y - sc.target.deflection);
+    let flip_depths: Vec<f64> = log
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::FlipStarted { depth, .. } => Some(*depth),
+            _ => None,
+        })
+        .collect();
+    let alarms: Vec<serde_json::Value> = log
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Alarm { time, depth, alarm } => {
+                Some(json!({"time_s": time, "depth_mm": depth, "alarm": alarm, "message": alarm.message()}))
+            }
+            _ => None,
+        })
+        .collect();
+    let ms = |q: f64| stats.latency_quantile(q).map(|s| s * 1e3);
+    let (robot_depth, robot_roll) = run.robot_state();
+    let status = run.client().status();
+    eprintln!(
+        "  {}: measured error {} mm, {} rotations, {} tracker samples, {} commands sent, {} alarms",
+        match finish {
+            LinkedFinish::TargetReached => "target depth reached",
+            LinkedFinish::TimedOut => "timed out",
+        },
+        final_error.map_or("?".into(), |e| format!("{e:+.3}")),
+        run.steering().flips(),
+        stats.tracker_samples,
+        stats.commands_sent,
+        stats.alarms
+    );
+    for c in &status {
+        eprintln!(
+            "  {} ({}): {} messages, {} corrupt, {} unknown, {} reconnects",
+            c.url,
+            c.roles.join("+"),
+            c.counts.messages,
+            c.counts.corrupt(),
+            c.counts.unknown_type,
+            c.counts.connects.saturating_sub(1)
+        );
+    }
+    if args.report {
+        println!(
+            "sample-to-command latency: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms over {} samples",
+            ms(0.5).unwrap_or(f64::NAN),
+            ms(0.99).unwrap_or(f64::NAN),
+            ms(1.0).unwrap_or(f64::NAN),
+            stats.latencies.len()
+        );
+    }
+    if args.json {
+        let out = json!({
+            "scenario": sc.name,
+            "finish": finish,
+            "rotations": run.steering().flips(),
+            "flip_depths_mm": flip_depths,
+            "final_measured_error_mm": final_error,
+            "final_measured_tip_mm": last.map(|s| s.position.to_array()),
+            "robot_depth_mm": robot_depth,
+            "robot_roll_rad": robot_roll,
+            "roll_target_rad": run.roll_target(),
+            "duration_s": run.time(),
+            "alarms": alarms,
+            "stats": stats,
+            "latency_ms": {"p50": ms(0.5), "p99": ms(0.99), "max": ms(1.0)},
+            "connections": status,
+        });
+        println!("{out}");
+    }
+    Ok(())
+}

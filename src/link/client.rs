@@ -1,0 +1,369 @@
+//! needlesteer's side of the wire: the tracker, robot and publish connections (one TCP
+//! connection where the URLs are the same), the frames (the tracker's reference frame mapped to
+//! the insertion frame) and the messages it reads and writes (`docs/link.md`). Units: mm, rad.
+
+use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use super::command::NeedleCommand;
+use super::connection::{Connection, Incoming, LinkCounts};
+use super::igtl::{self, Content, IgtlString, Message, PointElement, Timestamp, Transform};
+use crate::scenario::{IgtlUrl, LinkSpec, rigid_problem};
+
+/// The rigid map from the tracker's reference frame to the insertion frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frames {
+    reference_to_insertion: Isometry3<f64>,
+}
+
+impl Frames {
+    /// From a row-major 4×4 rigid transform (refused unless rigid, see
+    /// [`rigid_problem`](crate::scenario::rigid_problem)).
+    pub fn from_row_major(m: &[f64; 16]) -> Result<Self, String> {
+        rigid_problem(m)?;
+        let r = Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
+        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        Ok(Self {
+            reference_to_insertion: Isometry3::from_parts(
+                Translation3::new(m[3], m[7], m[11]),
+                rotation,
+            ),
+        })
+    }
+
+    /// A point of the reference frame in the insertion frame, mm.
+    pub fn to_insertion(&self, p: DVec3) -> DVec3 {
+        let q = self.reference_to_insertion * Point3::new(p.x, p.y, p.z);
+        DVec3::new(q.x, q.y, q.z)
+    }
+
+    /// A direction of the reference frame in the insertion frame.
+    pub fn direction_to_insertion(&self, d: DVec3) -> DVec3 {
+        let q = self.reference_to_insertion * Vector3::new(d.x, d.y, d.z);
+        DVec3::new(q.x, q.y, q.z)
+    }
+
+    /// A point of the insertion frame in the reference frame, mm.
+    pub fn to_reference(&self, p: DVec3) -> DVec3 {
+        let q = self.reference_to_insertion.inverse() * Point3::new(p.x, p.y, p.z);
+        DVec3::new(q.x, q.y, q.z)
+    }
+
+    /// The rotation part applied to a direction of the insertion frame, back in the reference frame.
+    pub fn direction_to_reference(&self, d: DVec3) -> DVec3 {
+        let q = self.reference_to_insertion.inverse() * Vector3::new(d.x, d.y, d.z);
+        DVec3::new(q.x, q.y, q.z)
+    }
+}
+
+/// One tracked tip pose, in the insertion frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackerSample {
+    /// When it arrived.
+    pub arrival: Instant,
+    /// The acquisition time from the message header, s since 1970 (`None`: the header had 0).
+    pub acquired: Option<f64>,
+    /// Tip position, mm.
+    pub position: DVec3,
+    /// Tip direction (unit), when the message had an orientation.
+    pub direction: Option<DVec3>,
+}
+
+/// One robot state report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotReport {
+    /// When it arrived.
+    pub arrival: Instant,
+    /// Inserted length, mm.
+    pub depth: f64,
+    /// Axial roll of the needle base modulo 2π, rad in (−π, π].
+    pub roll_wrapped: f64,
+}
+
+/// What arrived, sorted by meaning.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LinkInput {
+    /// A tip pose from the tracker.
+    Tracker(TrackerSample),
+    /// A state report from the robot.
+    Robot(RobotReport),
+    /// A message with a device name or type needlesteer does not use.
+    Ignored,
+}
+
+/// Which connection plays which part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Roles {
+    tracker: usize,
+    robot: usize,
+    publish: Option<usize>,
+}
+
+/// The link's connections and devices.
+pub struct LinkClient {
+    connections: Vec<Connection>,
+    roles: Roles,
+    inbox: Receiver<Incoming>,
+    frames: Frames,
+    tip_device: String,
+    base_device: String,
+    command_device: String,
+}
+
+/// Per-connection state for the UI and reports.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ConnectionStatus {
+    /// The URL.
+    pub url: String,
+    /// Its roles: "tracker", "robot", "publish".
+    pub roles: Vec<&'static str>,
+    /// Up now.
+    pub connected: bool,
+    /// Counters.
+    pub counts: LinkCounts,
+    /// The last error, if any.
+    pub last_error: Option<String>,
+}
+
+impl LinkClient {
+    /// Open the connections `spec` names (tracker and robot are required). Returns at once: the
+    /// connections come up in the background.
+    pub fn open(spec: &LinkSpec) -> Result<Self, String> {
+        let tracker = IgtlUrl::parse(
+            spec.tracker
+                .as_deref()
+                .ok_or("no tracker URL: give --tracker igtl://HOST:PORT or link.tracker")?,
+        )?;
+        let robot = IgtlUrl::parse(
+            spec.robot
+                .as_deref()
+                .ok_or("no robot URL: give --robot igtl://HOST:PORT or link.robot")?,
+        )?;
+        let publish = spec.publish.as_deref().map(IgtlUrl::parse).transpose()?;
+        let frames = Frames::from_row_major(&spec.reference_to_insertion)
+            .map_err(|e| format!("link.reference_to_insertion {e}"))?;
+        let timeout = Duration::from_secs_f64(spec.connect_timeout.clamp(0.01, 60.0));
+        let (tx, inbox) = channel();
+        let mut urls: Vec<IgtlUrl> = Vec::new();
+        let mut index_of = |u: IgtlUrl| match urls.iter().position(|x| *x == u) {
+            Some(i) => i,
+            None => {
+                urls.push(u);
+                urls.len() - 1
+            }
+        };
+        let roles = Roles {
+            tracker: index_of(tracker),
+            robot: index_of(robot),
+            publish: publish.map(&mut index_of),
+        };
+        let connections = urls
+            .into_iter()
+            .enumerate()
+            .map(|(i, u)| Connection::open(u, i, timeout, tx.clone()))
+            .collect();
+        Ok(Self {
+            connections,
+            roles,
+            inbox,
+            frames,
+            tip_device: spec.tip_device.clone(),
+            base_device: spec.base_device.clone(),
+            command_device: spec.command_device.clone(),
+        })
+    }
+
+    /// The frames in use.
+    pub fn frames(&self) -> &Frames {
+        &self.frames
+    }
+
+    /// True while the robot's connection is up.
+    pub fn robot_connected(&self) -> bool {
+        self.connections[self.roles.robot].is_connected()
+    }
+
+    /// True while the tracker's connection is up.
+    pub fn tracker_connected(&self) -> bool {
+        self.connections[self.roles.tracker].is_connected()
+    }
+
+    /// Wait up to `timeout` for the next message and sort it; `None` on time-out.
+    pub fn recv(&self, timeout: Duration) -> Option<LinkInput> {
+        match self.inbox.recv_timeout(timeout) {
+            Ok(m) => Some(self.sort(&m)),
+            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => None,
+        }
+    }
+
+    /// The next message if one is waiting.
+    pub fn try_recv(&self) -> Option<LinkInput> {
+        self.inbox.try_recv().ok().map(|m| self.sort(&m))
+    }
+
+    fn sort(&self, m: &Incoming) -> LinkInput {
+        let msg = &m.message;
+        let acquired = (!msg.timestamp.is_zero()).then(|| msg.timestamp.as_secs_f64());
+        let from_tracker = m.from == self.roles.tracker;
+        let from_robot = m.from == self.roles.robot;
+        match &msg.content {
+            Content::Transform(t) if from_tracker && msg.device_name == self.tip_device => {
+                let [tx, ty, tz] = t.translation();
+                let rot = t.rotation_column_major();
+                let dir = DVec3::new(rot[6] as f64, rot[7] as f64, rot[8] as f64);
+                LinkInput::Tracker(TrackerSample {
+                    arrival: m.arrival,
+                    acquired,
+                    position: self
+                        .frames
+                        .to_insertion(DVec3::new(tx as f64, ty as f64, tz as f64)),
+                    direction: (dir.length_squared() > 0.25)
+                        .then(|| self.frames.direction_to_insertion(dir.normalize())),
+                })
+            }
+            Content::Position(p) if from_tracker && msg.device_name == self.tip_device => {
+                let [x, y, z] = p.position;
+                LinkInput::Tracker(TrackerSample {
+                    arrival: m.arrival,
+                    acquired,
+                    position: self
+                        .frames
+                        .to_insertion(DVec3::new(x as f64, y as f64, z as f64)),
+                    direction: None,
+                })
+            }
+            Content::Transform(t) if from_robot && msg.device_name == self.base_device => {
+                let rot = t.rotation_column_major();
+                LinkInput::Robot(RobotReport {
+                    arrival: m.arrival,
+                    depth: t.translation()[2] as f64,
+                    roll_wrapped: (rot[1] as f64).atan2(rot[0] as f64),
+                })
+            }
+            _ => LinkInput::Ignored,
+        }
+    }
+
+    /// Send a command to the robot; false if it could not be sent now.
+    pub fn send_command(&self, cmd: &NeedleCommand) -> bool {
+        let msg = Message {
+            device_name: self.command_device.clone(),
+            timestamp: Timestamp::now(),
+            content: Content::String(IgtlString::new(cmd.to_text())),
+        };
+        match igtl::encode(&msg) {
+            Ok(frame) => self.connections[self.roles.robot].send(&frame),
+            Err(_) => false,
+        }
+    }
+
+    /// Publish the estimated tip (insertion frame, mm; direction unit) and the target (insertion
+    /// frame, mm) to the publish connection, if there is one.
+    pub fn publish(&self, tip: DVec3, direction: DVec3, target: DVec3, target_radius: f64) {
+        let Some(i) = self.roles.publish else {
+            return;
+        };
+        let p = self.frames.to_reference(tip);
+        let d = self
+            .frames
+            .direction_to_reference(direction)
+            .normalize_or_zero();
+        // Any frame with z along the needle: x ⟂ z in the reference's x–z plane where possible.
+        let helper = if d.y.abs() < 0.9 { DVec3::Y } else { DVec3::X };
+        let x = helper.cross(d).normalize_or_zero();
+        let y = d.cross(x);
+        let rot = [
+            x.x as f32, x.y as f32, x.z as f32, y.x as f32, y.y as f32, y.z as f32, d.x as f32,
+            d.y as f32, d.z as f32,
+        ];
+        let now = Timestamp::now();
+        let tip_msg = Message {
+            device_name: "NeedleTipEstimateToReference".into(),
+            timestamp: now,
+            content: Content::Transform(Transform::from_rotation_translation(
+                rot,
+                [p.x as f32, p.y as f32, p.z as f32],
+            )),
+        };
+        let t = self.frames.to_reference(target);
+        let target_msg = Message {
+            device_name: "Target".into(),
+            timestamp: now,
+            content: Content::Point(vec![PointElement {
+                name: "Target".into(),
+                group: "needlesteer".into(),
+                rgba: [230, 60, 60, 255],
+                position: [t.x as f32, t.y as f32, t.z as f32],
+                diameter: (2.0 * target_radius) as f32,
+                owner: String::new(),
+            }]),
+        };
+        for m in [tip_msg, target_msg] {
+            if let Ok(frame) = igtl::encode(&m) {
+                self.connections[i].send(&frame);
+            }
+        }
+    }
+
+    /// Each connection's state.
+    pub fn status(&self) -> Vec<ConnectionStatus> {
+        self.connections
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let mut roles = Vec::new();
+                if i == self.roles.tracker {
+                    roles.push("tracker");
+                }
+                if i == self.roles.robot {
+                    roles.push("robot");
+                }
+                if self.roles.publish == Some(i) {
+                    roles.push("publish");
+                }
+                ConnectionStatus {
+                    url: c.url().to_string(),
+                    roles,
+                    connected: c.is_connected(),
+                    counts: c.counts(),
+                    last_error: c.last_error(),
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::IDENTITY_4X4;
+
+    #[test]
+    fn frames_map_points_and_directions_and_back() {
+        // Reference → insertion: rotate 90° about x, then shift 10 mm along z.
+        let m = [
+            1.0, 0.0, 0.0, 0.0, //
+            0.0, 0.0, -1.0, 0.0, //
+            0.0, 1.0, 0.0, 10.0, //
+            0.0, 0.0, 0.0, 1.0,
+        ];
+        let f = Frames::from_row_major(&m).unwrap();
+        let p = f.to_insertion(DVec3::new(1.0, 2.0, 3.0));
+        assert!((p - DVec3::new(1.0, -3.0, 12.0)).length() < 1e-12, "{p}");
+        assert!((f.to_reference(p) - DVec3::new(1.0, 2.0, 3.0)).length() < 1e-12);
+        let d = f.direction_to_insertion(DVec3::Z);
+        assert!((d - DVec3::new(0.0, -1.0, 0.0)).length() < 1e-12);
+        let id = Frames::from_row_major(&IDENTITY_4X4).unwrap();
+        assert_eq!(id.to_insertion(DVec3::ONE), DVec3::ONE);
+    }
+
+    #[test]
+    fn a_non_rigid_matrix_is_refused() {
+        let mut m = IDENTITY_4X4;
+        m[0] = 2.0;
+        assert!(Frames::from_row_major(&m).unwrap_err().contains("rotation"));
+    }
+}

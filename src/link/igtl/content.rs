@@ -1,0 +1,133 @@
+//! The supported message contents and dispatch by type name.
+
+use thiserror::Error;
+
+use super::point::PointElement;
+use super::position::Position;
+use super::status::Status;
+use super::string::IgtlString;
+use super::transform::Transform;
+
+/// Decoded content of a supported message type.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Content {
+    /// `TRANSFORM`: affine transform.
+    Transform(Transform),
+    /// `POSITION`: position and optional orientation quaternion.
+    Position(Position),
+    /// `STRING`: text.
+    String(IgtlString),
+    /// `POINT`: list of points (possibly empty).
+    Point(Vec<PointElement>),
+    /// `STATUS`: device status.
+    Status(Status),
+}
+
+/// Type names this codec decodes; every other type is skipped.
+pub const SUPPORTED_TYPES: [&str; 5] = ["TRANSFORM", "POSITION", "STRING", "POINT", "STATUS"];
+
+/// Whether `type_name` is one of [`SUPPORTED_TYPES`].
+pub fn is_supported_type(type_name: &str) -> bool {
+    SUPPORTED_TYPES.contains(&type_name)
+}
+
+impl Content {
+    /// The OpenIGTLink type name written in the header for this content.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Content::Transform(_) => "TRANSFORM",
+            Content::Position(_) => "POSITION",
+            Content::String(_) => "STRING",
+            Content::Point(_) => "POINT",
+            Content::Status(_) => "STATUS",
+        }
+    }
+
+    /// Decodes content bytes for `type_name`; `None` if the type is not
+    /// supported.
+    pub fn decode(type_name: &str, content: &[u8]) -> Option<Result<Content, ContentError>> {
+        let decoded = match type_name {
+            "TRANSFORM" => Transform::decode(content).map(Content::Transform),
+            "POSITION" => Position::decode(content).map(Content::Position),
+            "STRING" => IgtlString::decode(content).map(Content::String),
+            "POINT" => PointElement::decode_list(content).map(Content::Point),
+            "STATUS" => Status::decode(content).map(Content::Status),
+            _ => return None,
+        };
+        Some(decoded)
+    }
+}
+
+/// Why content bytes do not form a valid message of their type.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ContentError {
+    /// The content has a size the type does not allow.
+    #[error("{type_name} content of {size} bytes (allowed: {allowed} bytes)")]
+    WrongSize {
+        /// Message type.
+        type_name: &'static str,
+        /// Content size found.
+        size: usize,
+        /// The sizes the type allows.
+        allowed: &'static str,
+    },
+    /// A STRING's declared length runs past the end of the content.
+    #[error("STRING declares {declared} bytes but only {available} follow its 4-byte header")]
+    StringLength {
+        /// Declared length.
+        declared: usize,
+        /// Bytes actually present after the header.
+        available: usize,
+    },
+    /// A 3-component POSITION quaternion whose vector part is longer than 1.
+    #[error("POSITION 3-component quaternion has ox²+oy²+oz² = {norm_sq} (allowed: at most 1)")]
+    QuaternionNorm {
+        /// `ox² + oy² + oz²`.
+        norm_sq: f32,
+    },
+    /// A NaN or infinity in numeric content.
+    #[error("{type_name} content holds a NaN or infinity (allowed: finite values only)")]
+    NonFinite {
+        /// Message type.
+        type_name: &'static str,
+    },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dispatch() {
+        assert!(Content::decode("IMAGE", &[]).is_none());
+        assert!(Content::decode("transform", &[0; 48]).is_none());
+        assert!(matches!(
+            Content::decode("TRANSFORM", &[0; 48]),
+            Some(Ok(Content::Transform(_)))
+        ));
+        assert!(
+            matches!(Content::decode("POINT", &[]), Some(Ok(Content::Point(v))) if v.is_empty())
+        );
+        assert!(matches!(
+            Content::decode("STATUS", &[0; 3]),
+            Some(Err(ContentError::WrongSize { .. }))
+        ));
+        for t in SUPPORTED_TYPES {
+            assert!(is_supported_type(t));
+        }
+        assert!(!is_supported_type("GET_STATUS"));
+    }
+
+    #[test]
+    fn error_messages_name_the_range() {
+        let e = ContentError::WrongSize {
+            type_name: "TRANSFORM",
+            size: 47,
+            allowed: "exactly 48",
+        };
+        assert_eq!(
+            e.to_string(),
+            "TRANSFORM content of 47 bytes (allowed: exactly 48 bytes)"
+        );
+    }
+}

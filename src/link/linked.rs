@@ -1,0 +1,512 @@
+//! A linked insertion: the controller side ([`Steering`] and [`SpeedGuard`]) driven by what a
+//! tracker and a robot report over OpenIGTLink, on the wall clock. There is no truth here: the
+//! path is the tracked tip, the error is the measured one. Units: mm, s, rad.
+
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+
+use super::client::{LinkClient, LinkInput, RobotReport, TrackerSample};
+use super::command::NeedleCommand;
+use crate::scenario::Scenario;
+use crate::sensing::CaptureTruth;
+use crate::session::{Event, Observer};
+use crate::steering::{
+    Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, RollOrder, SpeedGuard,
+    Steering,
+};
+
+/// Roll within this of the target counts as arrived, rad.
+const ROLL_ARRIVED: f64 = 0.05;
+
+/// One point of the measured path.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MeasuredPoint {
+    /// Seconds since the run started.
+    pub time: f64,
+    /// Tracked tip, insertion frame, mm.
+    pub position: [f64; 3],
+    /// The controller's bevel at that instant (+1 mode 1, −1 mode 2).
+    pub bevel: i8,
+    /// Sliding surface s, mm (when the controller ran).
+    pub surface: Option<f64>,
+}
+
+/// Counters and timings of a linked run.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct LinkedStats {
+    /// Tracker samples used.
+    pub tracker_samples: u64,
+    /// Tracker samples refused as late or out of order (same or older clock slot).
+    pub tracker_late: u64,
+    /// Clock slots with no sample between two samples (dropouts).
+    pub tracker_gaps: u64,
+    /// Robot state reports.
+    pub robot_reports: u64,
+    /// Commands sent.
+    pub commands_sent: u64,
+    /// Commands that could not be sent.
+    pub commands_failed: u64,
+    /// Alarms raised.
+    pub alarms: u64,
+    /// Seconds from a tracker sample's arrival to the command that answers it, one per sample.
+    #[serde(skip)]
+    pub latencies: Vec<f64>,
+}
+
+impl LinkedStats {
+    /// The `q` quantile (0–1) of the sample-to-command latency, s.
+    pub fn latency_quantile(&self, q: f64) -> Option<f64> {
+        if self.latencies.is_empty() {
+            return None;
+        }
+        let mut v = self.latencies.clone();
+        v.sort_by(f64::total_cmp);
+        let i = ((v.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
+        v.get(i).copied()
+    }
+}
+
+/// How a linked run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinkedFinish {
+    /// The measured depth reached the target depth.
+    TargetReached,
+    /// `insertion.max_time` ran out.
+    TimedOut,
+}
+
+/// The tracker's clock: samples are placed on slots of the scenario's tracker period by their
+/// acquisition timestamps (differences only), so the fit sees the real spacing.
+#[derive(Debug, Clone, Default)]
+struct TrackerClock {
+    origin: Option<f64>,
+    last_slot: Option<u64>,
+    last_arrival: Option<Instant>,
+    last: Option<TrackerSample>,
+    first_at: Option<f64>,
+}
+
+/// The robot's last state, with the roll unwrapped to a cumulative angle.
+#[derive(Debug, Clone, Copy, Default)]
+struct RobotTrack {
+    last_arrival: Option<Instant>,
+    depth: Option<f64>,
+    roll: Option<f64>,
+}
+
+impl RobotTrack {
+    fn update(&mut self, r: &RobotReport) {
+        let roll = match self.roll {
+            Some(prev) => {
+                let d = (r.roll_wrapped - prev).rem_euclid(std::f64::consts::TAU);
+                let d = if d > std::f64::consts::PI {
+                    d - std::f64::consts::TAU
+                } else {
+                    d
+                };
+                prev + d
+            }
+            None => r.roll_wrapped,
+        };
+        self.roll = Some(roll);
+        self.depth = Some(r.depth);
+        self.last_arrival = Some(r.arrival);
+    }
+}
+
+/// A linked insertion.
+pub struct LinkedRun {
+    steer: Steering,
+    guard: SpeedGuard,
+    client: LinkClient,
+    started: Instant,
+    period: f64,
+    command_period: f64,
+    connect_timeout: f64,
+    target: DVec3,
+    target_radius: f64,
+    max_time: f64,
+    tracker: TrackerClock,
+    robot: RobotTrack,
+    roll_target: f64,
+    seq: u64,
+    last_sent: Option<(Instant, f64, f64)>,
+    last_guard: Option<GuardOutput>,
+    path: Vec<MeasuredPoint>,
+    stats: LinkedStats,
+    finish: Option<LinkedFinish>,
+}
+
+impl LinkedRun {
+    /// A linked run of `sc` (its `[link]` table says where the tracker and robot are) with a
+    /// resume policy after stale data. Connections open in the background.
+    pub fn new(sc: &Scenario, resume: Resume) -> Result<Self, String> {
+        let l = &sc.link;
+        let client = LinkClient::open(l)?;
+        let steer = Steering::for_scenario(sc);
+        let roll_target = if steer.bevel() > 0 {
+            0.0
+        } else {
+            std::f64::consts::PI
+        };
+        let limits = GuardLimits {
+            pre_insertion: sc.needle.pre_insertion,
+            blind_margin: 1.0,
+            target_depth: sc.insertion.depth,
+            target_tolerance: 0.05,
+            max_overshoot: 1.0,
+            max_speed: l.max_speed,
+            stale_after: l.stale_after,
+            command_period: l.command_period,
+            resume_after: 0.25,
+        };
+        Ok(Self {
+            steer,
+            guard: SpeedGuard::new(limits, resume),
+            client,
+            started: Instant::now(),
+            period: 1.0 / sc.sensing.rate,
+            command_period: l.command_period,
+            connect_timeout: l.connect_timeout,
+            target: DVec3::new(0.0, sc.target.deflection, sc.insertion.depth),
+            target_radius: sc.target.radius,
+            max_time: sc.max_time(),
+            tracker: TrackerClock::default(),
+            robot: RobotTrack::default(),
+            roll_target,
+            seq: 0,
+            last_sent: None,
+            last_guard: None,
+            path: Vec::new(),
+            stats: LinkedStats::default(),
+            finish: None,
+        })
+    }
+
+    /// Seconds since the run started.
+    pub fn time(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
+    fn secs(&self, at: Instant) -> f64 {
+        at.saturating_duration_since(self.started).as_secs_f64()
+    }
+
+    /// Handle what arrives for up to `budget` and keep the command stream going, with the
+    /// clinician (or the profile) asking for `requested` mm/s. Returns early when the run ends.
+    pub fn pump<O: Observer>(&mut self, requested: f64, budget: Duration, obs: &mut O) {
+        let end = Instant::now() + budget;
+        loop {
+            self.command(requested, None, obs);
+            if self.finish.is_some() {
+                return;
+            }
+            let now = Instant::now();
+            if now >= end {
+                return;
+            }
+            let due = self.last_sent.map_or(now, |(t, _, _)| {
+                t + Duration::from_secs_f64(self.command_period)
+            });
+            let wait = due.min(end).saturating_duration_since(now);
+            match self.client.recv(wait.max(Duration::from_micros(100))) {
+                Some(LinkInput::Tracker(s)) => {
+                    let arrival = s.arrival;
+                    self.on_tracker(s, obs);
+                    self.command(requested, Some(arrival), obs);
+                }
+                Some(LinkInput::Robot(r)) => {
+                    self.robot.update(&r);
+                    self.stats.robot_reports += 1;
+                }
+                Some(LinkInput::Ignored) | None => {}
+            }
+        }
+    }
+
+    /// Wait until the tracker and the robot connections are up, at most `link.connect_timeout`;
+    /// the error names what could not be reached and why.
+    pub fn wait_connected(&self) -> Result<(), String> {
+        let deadline = Instant::now() + Duration::from_secs_f64(self.connect_timeout);
+        while !(self.client.robot_connected() && self.client.tracker_connected()) {
+            if Instant::now() >= deadline {
+                let why: Vec<String> = self
+                    .client
+                    .status()
+                    .into_iter()
+                    .filter(|c| !c.connected)
+                    .map(|c| {
+                        format!(
+                            "{} ({}): {}",
+                            c.url,
+                            c.roles.join("+"),
+                            c.last_error.unwrap_or_else(|| "no answer".into())
+                        )
+                    })
+                    .collect();
+                return Err(format!(
+                    "not connected after link.connect_timeout = {} s: {}",
+                    self.connect_timeout,
+                    why.join("; ")
+                ));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Ok(())
+    }
+
+    /// Run the scenario's speed profile until the target depth or `insertion.max_time`, once
+    /// connected (see [`wait_connected`](Self::wait_connected)).
+    pub fn run_profile<O: Observer>(
+        &mut self,
+        sc: &Scenario,
+        obs: &mut O,
+    ) -> Result<LinkedFinish, String> {
+        self.wait_connected()?;
+        let profile_start = self.time();
+        loop {
+            let v = sc.scheduled_speed(self.time() - profile_start);
+            self.pump(v, Duration::from_millis(20), obs);
+            if let Some(f) = self.finish {
+                // Make sure the robot has the stop before the connections close.
+                for _ in 0..3 {
+                    self.send(0.0);
+                    std::thread::sleep(Duration::from_millis(10));
+                }
+                return Ok(f);
+            }
+        }
+    }
+
+    fn on_tracker<O: Observer>(&mut self, s: TrackerSample, obs: &mut O) {
+        let t = self.secs(s.arrival);
+        let acquired = s.acquired.unwrap_or(t);
+        let origin = *self.tracker.origin.get_or_insert(acquired);
+        let slot = ((acquired - origin) / self.period).round().max(0.0) as u64;
+        if self.tracker.last_slot.is_some_and(|l| slot <= l) {
+            self.stats.tracker_late += 1;
+            return;
+        }
+        let first = self.tracker.first_at.is_none();
+        if first {
+            self.tracker.first_at = Some(t);
+            obs.on_event(&Event::SensingStarted {
+                time: t,
+                depth: s.position.z,
+            });
+        }
+        let since = t - self.tracker.first_at.unwrap_or(t);
+        let speed = self.last_sent.map_or(0.0, |(_, v, _)| v);
+        // Slots skipped between two samples are dropouts for the fit.
+        let gaps = self.tracker.last_slot.map_or(0, |l| slot - l - 1).min(64);
+        let rotating = self.rotating();
+        for _ in 0..gaps {
+            self.stats.tracker_gaps += 1;
+            let capture = CaptureTruth {
+                z: s.position.z,
+                y: f64::NAN,
+                tan_theta: 0.0,
+                speed,
+            };
+            self.steer
+                .on_reading(t, since, s.position.z, None, &capture, true, obs);
+        }
+        self.tracker.last_slot = Some(slot);
+        self.tracker.last_arrival = Some(s.arrival);
+        self.tracker.last = Some(s);
+        self.stats.tracker_samples += 1;
+        let tan_theta = s
+            .direction
+            .filter(|d| d.z > 1e-6)
+            .map_or(0.0, |d| d.y / d.z);
+        let capture = CaptureTruth {
+            z: s.position.z,
+            y: s.position.y,
+            tan_theta,
+            speed,
+        };
+        // No rotation starts on data the guard does not trust, nor while one is under way.
+        let trusted = self.last_guard.is_some_and(|g| g.alarm.is_none()) || first;
+        let hold = rotating || !trusted;
+        let verdict = self.steer.on_reading(
+            t,
+            since,
+            s.position.z,
+            Some(s.position.y),
+            &capture,
+            hold,
+            obs,
+        );
+        if let Some(order) = verdict.order {
+            self.execute(order, t, s.position.z, obs);
+        }
+        self.path.push(MeasuredPoint {
+            time: t,
+            position: s.position.to_array(),
+            bevel: self.steer.bevel(),
+            surface: verdict.decision.map(|d| d.s),
+        });
+        if let Some(est) = verdict.estimate {
+            let tip = DVec3::new(s.position.x, est.y, s.position.z);
+            let dir = DVec3::new(0.0, est.dy_dz, 1.0).normalize();
+            self.client
+                .publish(tip, dir, self.target, self.target_radius);
+        }
+    }
+
+    fn execute<O: Observer>(&mut self, order: RollOrder, t: f64, depth: f64, obs: &mut O) {
+        self.roll_target += order.angle;
+        obs.on_event(&Event::FlipStarted {
+            number: order.number,
+            time: t,
+            depth,
+            surface: order.decision.s,
+            to_bevel: order.to_bevel,
+            angle: order.angle,
+            reason: order.decision.reason,
+        });
+    }
+
+    fn rotating(&self) -> bool {
+        self.robot
+            .roll
+            .is_some_and(|r| (r - self.roll_target).abs() > ROLL_ARRIVED)
+    }
+
+    /// Evaluate the guard and send the command when it changed or is due (or answers a sample).
+    fn command<O: Observer>(&mut self, requested: f64, answers: Option<Instant>, obs: &mut O) {
+        let now = Instant::now();
+        let t = self.secs(now);
+        let age = |a: Option<Instant>| a.map(|a| now.saturating_duration_since(a).as_secs_f64());
+        let input = GuardInput {
+            now: t,
+            requested,
+            robot_connected: self.client.robot_connected(),
+            robot_age: age(self.robot.last_arrival),
+            robot_depth: self.robot.depth,
+            tracker_age: age(self.tracker.last_arrival),
+            tracker_depth: self.tracker.last.map(|s| s.position.z),
+        };
+        let (out, change) = self.guard.evaluate(&input);
+        let depth = out.depth.unwrap_or(0.0);
+        match change {
+            Some(GuardChange::Raised(alarm)) => {
+                self.stats.alarms += 1;
+                obs.on_event(&Event::Alarm {
+                    time: t,
+                    depth,
+                    alarm,
+                });
+            }
+            Some(GuardChange::Cleared(alarm)) => obs.on_event(&Event::AlarmCleared {
+                time: t,
+                depth,
+                alarm,
+            }),
+            None => {}
+        }
+        self.last_guard = Some(out);
+        if self.finish.is_none() {
+            if out.at_target && out.alarm.is_none() {
+                self.finish = Some(LinkedFinish::TargetReached);
+                let e = self
+                    .tracker
+                    .last
+                    .map_or(f64::NAN, |s| s.position.y - self.target.y);
+                obs.on_event(&Event::TargetReached {
+                    time: t,
+                    depth,
+                    error: e,
+                    out_of_plane: self.tracker.last.map_or(f64::NAN, |s| s.position.x),
+                });
+            } else if t >= self.max_time {
+                self.finish = Some(LinkedFinish::TimedOut);
+            }
+        }
+        let speed = if self.finish.is_some() {
+            0.0
+        } else {
+            out.speed
+        };
+        let due = self.last_sent.is_none_or(|(at, v, r)| {
+            now.saturating_duration_since(at).as_secs_f64() >= self.command_period
+                || v != speed
+                || r != self.roll_target
+        });
+        if due || answers.is_some() {
+            self.send(speed);
+            if let Some(a) = answers {
+                self.stats
+                    .latencies
+                    .push(Instant::now().saturating_duration_since(a).as_secs_f64());
+            }
+        }
+    }
+
+    fn send(&mut self, speed: f64) {
+        self.seq += 1;
+        let cmd = NeedleCommand {
+            seq: self.seq,
+            speed,
+            roll: self.roll_target,
+        };
+        if self.client.send_command(&cmd) {
+            self.stats.commands_sent += 1;
+        } else {
+            self.stats.commands_failed += 1;
+        }
+        self.last_sent = Some((Instant::now(), speed, self.roll_target));
+    }
+
+    /// The clinician pressed again: clears a latched alarm once the data is fresh.
+    pub fn release(&mut self) {
+        self.guard.release();
+    }
+
+    /// The controller side.
+    pub fn steering(&self) -> &Steering {
+        &self.steer
+    }
+    /// The link.
+    pub fn client(&self) -> &LinkClient {
+        &self.client
+    }
+    /// The measured path.
+    pub fn path(&self) -> &[MeasuredPoint] {
+        &self.path
+    }
+    /// Counters and timings.
+    pub fn stats(&self) -> &LinkedStats {
+        &self.stats
+    }
+    /// The alarm in force.
+    pub fn alarm(&self) -> Option<Alarm> {
+        self.guard.alarm()
+    }
+    /// The last guard answer.
+    pub fn guard_output(&self) -> Option<GuardOutput> {
+        self.last_guard
+    }
+    /// The newest tracker sample.
+    pub fn last_sample(&self) -> Option<TrackerSample> {
+        self.tracker.last
+    }
+    /// Age of the newest tracker sample, s.
+    pub fn sample_age(&self) -> Option<f64> {
+        self.tracker.last_arrival.map(|a| a.elapsed().as_secs_f64())
+    }
+    /// The robot's reported depth (mm) and cumulative roll (rad).
+    pub fn robot_state(&self) -> (Option<f64>, Option<f64>) {
+        (self.robot.depth, self.robot.roll)
+    }
+    /// The cumulative roll target sent to the robot, rad.
+    pub fn roll_target(&self) -> f64 {
+        self.roll_target
+    }
+    /// How the run ended, if it has.
+    pub fn finish(&self) -> Option<LinkedFinish> {
+        self.finish
+    }
+}

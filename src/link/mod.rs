@@ -1,0 +1,16 @@
+//! The clinical link: OpenIGTLink to a tracker and a needle robot (`docs/link.md`). The
+//! controller side ([`crate::steering`]) runs here on what the link reports ([`LinkedRun`]);
+//! [`rig`] is a simulated tracker and robot speaking the same protocol. Only std networking:
+//! no UI, GPU or Rerun import.
+
+pub mod client;
+pub mod command;
+pub mod connection;
+pub mod igtl;
+pub mod linked;
+pub mod rig;
+
+pub use client::{ConnectionStatus, Frames, LinkClient, LinkInput, RobotReport, TrackerSample};
+pub use command::NeedleCommand;
+pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, Incoming, LinkCounts};
+pub use linked::{LinkedFinish, LinkedRun, LinkedStats, MeasuredPoint};

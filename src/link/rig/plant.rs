@@ -1,0 +1,216 @@
+//! The rig simulator's plant: the core's needle and tissue models driven by a robot's speed and
+//! roll commands in fixed wall-clock steps, with the scenario's tracker noise. Within a step the
+//! needle moves on the exact arc (or twist while rolling); a roll that ends inside a step splits
+//! it. Units: mm, s, rad.
+
+use glam::{DMat3, DVec3};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::kinematics::{PlanarTip, SpatialTip};
+use crate::scenario::{RotationSpeed, Scenario};
+use crate::sensing::Ultrasound;
+use crate::session::{Needle, TrialDraw};
+use crate::tissue::TissueProfile;
+
+/// The simulated needle, tissue and tracker of `needlesteer rig`.
+pub struct RigPlant {
+    needle: Needle,
+    profile: TissueProfile,
+    sensor: Ultrasound,
+    inserted: f64,
+    roll: f64,
+    bevel: i8,
+    initial_roll: f64,
+    rotation_rate: f64,
+    pre_insertion: f64,
+}
+
+impl RigPlant {
+    /// Trial `draw` of `sc` (the same draws as an in-process run of that trial).
+    pub fn new(sc: &Scenario, draw: &TrialDraw) -> Self {
+        let mut tissue_rng = Xoshiro256PlusPlus::seed_from_u64(draw.tissue_seed);
+        let profile = TissueProfile::build(
+            &sc.tissue,
+            sc.needle.curvature,
+            draw.curvature_scale,
+            sc.insertion.depth,
+            &mut tissue_rng,
+        );
+        let bevel: i8 = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
+        let needle = match sc.needle.rotation_speed {
+            RotationSpeed::Instantaneous => {
+                Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle))
+            }
+            RotationSpeed::Finite(_) => {
+                Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
+            }
+        };
+        let initial_roll = if bevel > 0 { 0.0 } else { std::f64::consts::PI };
+        Self {
+            needle,
+            profile,
+            sensor: Ultrasound::new(
+                &sc.sensing,
+                Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed),
+            ),
+            inserted: 0.0,
+            roll: initial_roll,
+            bevel,
+            initial_roll,
+            rotation_rate: sc.needle.rotation_speed.rad_per_s(),
+            pre_insertion: sc.needle.pre_insertion,
+        }
+    }
+
+    /// Advance `dt` s at insertion speed `speed` mm/s, rolling toward the cumulative target
+    /// `roll_target` rad at the needle's rotation speed.
+    pub fn advance(&mut self, dt: f64, speed: f64, roll_target: f64) {
+        let speed = if speed.is_finite() {
+            speed.max(0.0)
+        } else {
+            0.0
+        };
+        let mut left = dt.max(0.0);
+        while left > 0.0 {
+            let remaining = roll_target - self.roll;
+            let (rate, t) = if remaining.abs() < 1e-12 {
+                (0.0, left)
+            } else if !self.rotation_rate.is_finite() {
+                self.set_roll(roll_target);
+                continue;
+            } else {
+                let rate = self.rotation_rate.copysign(remaining);
+                (rate, (remaining.abs() / self.rotation_rate).min(left))
+            };
+            let kappa = self.profile.curvature_at(self.needle.z().max(0.0));
+            self.needle.advance(kappa, self.bevel, speed, rate, t);
+            self.inserted += speed * t;
+            if rate != 0.0 {
+                let next = self.roll + rate * t;
+                // Land exactly on the target at the end of the roll.
+                self.roll = if t < left { roll_target } else { next };
+                self.bevel = self.bevel_of(self.roll);
+            }
+            left -= t;
+        }
+    }
+
+    fn bevel_of(&self, roll: f64) -> i8 {
+        if (roll - self.initial_roll).cos() >= 0.0 {
+            if self.initial_roll == 0.0 { 1 } else { -1 }
+        } else if self.initial_roll == 0.0 {
+            -1
+        } else {
+            1
+        }
+    }
+
+    /// An instantaneous roll (instantaneous rotation speed): the planar model flips its bevel.
+    fn set_roll(&mut self, roll: f64) {
+        let before = self.bevel;
+        self.roll = roll;
+        self.bevel = self.bevel_of(roll);
+        if self.bevel != before {
+            self.needle.flip_instantly();
+        }
+    }
+
+    /// The true tip position, mm.
+    pub fn tip(&self) -> DVec3 {
+        self.needle.position()
+    }
+
+    /// The true tip frame (columns x_b, y_b = bevel side, z_b = tangent).
+    pub fn frame(&self) -> DMat3 {
+        self.needle.frame(self.bevel)
+    }
+
+    /// Inserted length, mm.
+    pub fn inserted(&self) -> f64 {
+        self.inserted
+    }
+
+    /// Cumulative roll of the base, rad.
+    pub fn roll(&self) -> f64 {
+        self.roll
+    }
+
+    /// True once the tip has reached the ultrasound plane (the pre-insertion depth).
+    pub fn visible(&self) -> bool {
+        self.needle.z() >= self.pre_insertion
+    }
+
+    /// One tracker reading of the deflection, mm (`None`: a dropout).
+    pub fn measure(&mut self) -> Option<f64> {
+        self.sensor.measure(self.needle.y()).value()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bundled(name: &str) -> Option<Scenario> {
+        crate::scenario::load(name).ok().map(|l| l.scenario)
+    }
+
+    fn plant(sc: &Scenario) -> RigPlant {
+        RigPlant::new(sc, &TrialDraw::draw(sc, 1, 0))
+    }
+
+    #[test]
+    fn straight_commands_follow_the_exact_arc() {
+        let mut sc = bundled("paper-set1").unwrap();
+        sc.needle.rotation_speed = RotationSpeed::Instantaneous;
+        sc.monte_carlo.initial_angle_std = 0.0;
+        sc.monte_carlo.curvature_std = 0.0;
+        sc.needle.initial_angle = 0.0;
+        let mut p = plant(&sc);
+        for _ in 0..1000 {
+            p.advance(0.01, 2.0, 0.0);
+        }
+        // 20 mm of arc at k = 0.003: y = (1 − cos(k s)) / k.
+        let k = sc.needle.curvature;
+        let want_y = (1.0 - (k * 20.0).cos()) / k;
+        assert!(
+            (p.tip().y - want_y).abs() < 1e-9,
+            "{} vs {want_y}",
+            p.tip().y
+        );
+        assert!((p.inserted() - 20.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_flip_reverses_the_curvature_and_the_roll_lands_on_target() {
+        let sc = bundled("paper-set1").unwrap();
+        let mut p = plant(&sc);
+        for _ in 0..500 {
+            p.advance(0.01, 2.0, 0.0);
+        }
+        let y_before = p.tip().y;
+        let pi = std::f64::consts::PI;
+        // 5π rad/s: a flip takes 0.2 s, so 0.25 s of steps ends it.
+        for _ in 0..25 {
+            p.advance(0.01, 2.0, pi);
+        }
+        assert!((p.roll() - pi).abs() < 1e-12);
+        let y_mid = p.tip().y;
+        for _ in 0..2000 {
+            p.advance(0.01, 2.0, pi);
+        }
+        assert!(y_mid > y_before);
+        assert!(p.tip().y < y_mid, "curvature reversed: the tip comes back");
+    }
+
+    #[test]
+    fn the_tracker_sees_the_tip_only_past_the_pre_insertion() {
+        let sc = bundled("paper-set1").unwrap();
+        let mut p = plant(&sc);
+        assert!(!p.visible());
+        while p.inserted() < sc.needle.pre_insertion + 0.01 {
+            p.advance(0.01, 2.0, 0.0);
+        }
+        assert!(p.visible());
+    }
+}

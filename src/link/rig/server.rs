@@ -1,0 +1,412 @@
+//! `needlesteer rig`: a simulated tracker and needle robot behind one OpenIGTLink server, speaking
+//! exactly the protocol of `docs/link.md`. The plant steps every millisecond of wall-clock time;
+//! the tracker sends `NeedleTipToReference` at the scenario's rate once the tip is visible (like
+//! PlusServer's `SendValidTransformsOnly`), after the scenario's latency; the robot sends
+//! `NeedleBaseToRobot` at 50 Hz and obeys `NeedleCommand`, with a dead-man: no command for 0.5 s
+//! → stop and hold. Binds 127.0.0.1 unless told otherwise.
+
+use std::collections::VecDeque;
+use std::io::{ErrorKind, Read, Write};
+use std::net::{IpAddr, Shutdown, SocketAddr, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::plant::RigPlant;
+use crate::link::command::NeedleCommand;
+use crate::link::igtl::{self, Content, Decoded, Decoder, Message, Timestamp, Transform};
+use crate::scenario::Scenario;
+use crate::session::{TrialDraw, stream_seed};
+
+/// Options of `needlesteer rig`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigOptions {
+    /// Address to listen on.
+    pub bind: IpAddr,
+    /// Port (0: any free port, printed).
+    pub port: u16,
+    /// Master seed and trial of the plant's draws.
+    pub seed: u64,
+    /// Trial index.
+    pub trial: u64,
+    /// Extra tracker dropout probability on top of the scenario's (0–1).
+    pub dropout: f64,
+    /// No command for this long stops the robot, s.
+    pub deadman: f64,
+    /// Robot state rate, Hz.
+    pub robot_rate: f64,
+    /// Stop after this many seconds (None: run until stopped).
+    pub exit_after: Option<f64>,
+    /// Stop when the first client that sent a command disconnects.
+    pub once: bool,
+    /// The tracker stops sending after this many seconds of motion (fault injection for tests).
+    pub tracker_stops_after: Option<f64>,
+}
+
+impl Default for RigOptions {
+    fn default() -> Self {
+        Self {
+            bind: IpAddr::from([127, 0, 0, 1]),
+            port: 18944,
+            seed: 1,
+            trial: 0,
+            dropout: 0.0,
+            deadman: 0.5,
+            robot_rate: 50.0,
+            exit_after: None,
+            once: false,
+            tracker_stops_after: None,
+        }
+    }
+}
+
+/// What the rig did, with the truth at the end.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RigSummary {
+    /// Clients served.
+    pub clients: u64,
+    /// Commands applied.
+    pub commands: u64,
+    /// Commands refused (malformed text).
+    pub malformed_commands: u64,
+    /// Messages dropped by the decoder (CRC, malformed, non-finite, unknown type).
+    pub dropped_messages: u64,
+    /// Dead-man stops.
+    pub deadman_stops: u64,
+    /// Tracker frames sent.
+    pub tracker_frames: u64,
+    /// Tracker frames lost to dropout.
+    pub tracker_dropouts: u64,
+    /// Robot state frames sent.
+    pub robot_frames: u64,
+    /// Roll target changes (flips ordered).
+    pub roll_changes: u64,
+    /// Seconds served.
+    pub duration_s: f64,
+    /// True tip at the end, mm.
+    pub tip_mm: [f64; 3],
+    /// True deflection error y − y_d at the end, mm.
+    pub final_error_mm: f64,
+    /// Inserted length at the end, mm.
+    pub inserted_mm: f64,
+    /// Cumulative roll at the end, rad.
+    pub roll_rad: f64,
+    /// Highest speed applied, mm/s.
+    pub max_speed_applied: f64,
+}
+
+struct Client {
+    id: u64,
+    writer: TcpStream,
+}
+
+#[derive(Default)]
+struct Shared {
+    clients: Mutex<Vec<Client>>,
+    command: Mutex<Option<(Instant, NeedleCommand)>>,
+    commanders_gone: AtomicU64,
+    commanders: AtomicU64,
+    commands: AtomicU64,
+    malformed: AtomicU64,
+    dropped: AtomicU64,
+    stop: AtomicBool,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A running rig: bound and serving in the background.
+pub struct Rig {
+    shared: Arc<Shared>,
+    addr: SocketAddr,
+    thread: Option<std::thread::JoinHandle<RigSummary>>,
+}
+
+impl Rig {
+    /// Bind and start serving trial `opts.trial` of `sc`.
+    pub fn start(sc: &Scenario, opts: &RigOptions) -> Result<Self, String> {
+        let listener = TcpListener::bind((opts.bind, opts.port))
+            .map_err(|e| format!("cannot listen on {}:{}: {e}", opts.bind, opts.port))?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| format!("cannot read the bound address: {e}"))?;
+        listener
+            .set_nonblocking(true)
+            .map_err(|e| format!("cannot set up the listener: {e}"))?;
+        let shared = Arc::new(Shared::default());
+        let (sc, opts) = (sc.clone(), opts.clone());
+        let worker = Arc::clone(&shared);
+        let thread = std::thread::Builder::new()
+            .name("rig".into())
+            .spawn(move || serve(&sc, &opts, &listener, &worker))
+            .map_err(|e| format!("cannot start the rig: {e}"))?;
+        Ok(Self {
+            shared,
+            addr,
+            thread: Some(thread),
+        })
+    }
+
+    /// The address it listens on.
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// True once it has stopped by itself (`exit_after`, `once`).
+    pub fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(|t| t.is_finished())
+    }
+
+    /// Stop and return the summary.
+    pub fn stop(mut self) -> RigSummary {
+        self.shared.stop.store(true, Ordering::Release);
+        self.join()
+    }
+
+    /// Wait until it stops by itself and return the summary.
+    pub fn join(&mut self) -> RigSummary {
+        self.thread
+            .take()
+            .and_then(|t| t.join().ok())
+            .unwrap_or_default()
+    }
+}
+
+impl Drop for Rig {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::Release);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn broadcast(shared: &Shared, frame: &[u8]) {
+    let mut clients = lock(&shared.clients);
+    clients.retain_mut(|c| c.writer.write_all(frame).is_ok());
+}
+
+fn transform_frame(device: &str, t: Transform, acquired: Timestamp) -> Option<Vec<u8>> {
+    igtl::encode(&Message {
+        device_name: device.into(),
+        timestamp: acquired,
+        content: Content::Transform(t),
+    })
+    .ok()
+}
+
+fn serve(
+    sc: &Scenario,
+    opts: &RigOptions,
+    listener: &TcpListener,
+    shared: &Arc<Shared>,
+) -> RigSummary {
+    let mut sc = sc.clone();
+    sc.sensing.dropout = (sc.sensing.dropout + opts.dropout).clamp(0.0, 1.0);
+    let mut plant = RigPlant::new(&sc, &TrialDraw::draw(&sc, opts.seed, opts.trial));
+    let mut drop_rng = Xoshiro256PlusPlus::seed_from_u64(stream_seed(opts.seed, opts.trial, 9));
+    let tip_device = sc.link.tip_device.clone();
+    let base_device = sc.link.base_device.clone();
+    let command_device = sc.link.command_device.clone();
+    let max_speed = sc.link.max_speed;
+    let tracker_period = 1.0 / sc.sensing.rate;
+    let robot_period = 1.0 / opts.robot_rate.max(1.0);
+    let latency = sc.sensing.latency;
+    let step = 0.001;
+
+    let started = Instant::now();
+    let mut summary = RigSummary::default();
+    let mut next_id = 0u64;
+    let (mut sim_t, mut next_tracker, mut next_robot) = (0.0f64, 0.0f64, 0.0f64);
+    let mut moving_time = 0.0f64;
+    let mut in_flight: VecDeque<(f64, Vec<u8>)> = VecDeque::new();
+    let mut applied = (0.0f64, plant.roll());
+    let mut deadman_tripped = false;
+    loop {
+        if shared.stop.load(Ordering::Acquire) {
+            break;
+        }
+        let elapsed = started.elapsed().as_secs_f64();
+        if opts.exit_after.is_some_and(|s| elapsed >= s) {
+            break;
+        }
+        if opts.once
+            && shared.commanders.load(Ordering::Acquire) > 0
+            && shared.commanders_gone.load(Ordering::Acquire)
+                >= shared.commanders.load(Ordering::Acquire)
+        {
+            break;
+        }
+        // New clients.
+        loop {
+            match listener.accept() {
+                Ok((stream, _)) => {
+                    next_id += 1;
+                    summary.clients += 1;
+                    let _ = stream.set_nodelay(true);
+                    let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
+                    if let Ok(writer) = stream.try_clone() {
+                        lock(&shared.clients).push(Client {
+                            id: next_id,
+                            writer,
+                        });
+                        let s = Arc::clone(shared);
+                        let dev = command_device.clone();
+                        let id = next_id;
+                        let _ = std::thread::Builder::new()
+                            .name(format!("rig client {id}"))
+                            .spawn(move || read_commands(&s, stream, &dev, id));
+                    }
+                }
+                Err(e) if e.kind() == ErrorKind::WouldBlock => break,
+                Err(_) => break,
+            }
+        }
+        // The plant catches up with the wall clock in 1 ms steps.
+        while sim_t + step <= elapsed {
+            let now = Instant::now();
+            let cmd = *lock(&shared.command);
+            let (speed, roll) = match cmd {
+                Some((at, c)) if now.duration_since(at).as_secs_f64() <= opts.deadman => {
+                    deadman_tripped = false;
+                    (c.speed.clamp(0.0, max_speed), c.roll)
+                }
+                Some(_) => {
+                    if !deadman_tripped {
+                        deadman_tripped = true;
+                        summary.deadman_stops += 1;
+                    }
+                    (0.0, applied.1)
+                }
+                None => (0.0, applied.1),
+            };
+            if roll != applied.1 {
+                summary.roll_changes += 1;
+            }
+            applied = (speed, roll);
+            summary.max_speed_applied = summary.max_speed_applied.max(speed);
+            plant.advance(step, speed, roll);
+            sim_t += step;
+            if speed > 0.0 {
+                moving_time += step;
+            }
+            if sim_t >= next_tracker {
+                next_tracker += tracker_period;
+                let stopped = opts.tracker_stops_after.is_some_and(|s| moving_time >= s);
+                if plant.visible() && !stopped {
+                    let extra_drop = opts.dropout > 0.0 && drop_rng.random::<f64>() < opts.dropout;
+                    match plant.measure() {
+                        Some(y) if !extra_drop => {
+                            let mut p = plant.tip();
+                            p.y = y;
+                            let f = plant.frame();
+                            let rot = [
+                                f.x_axis.x, f.x_axis.y, f.x_axis.z, f.y_axis.x, f.y_axis.y,
+                                f.y_axis.z, f.z_axis.x, f.z_axis.y, f.z_axis.z,
+                            ]
+                            .map(|v| v as f32);
+                            let t = Transform::from_rotation_translation(
+                                rot,
+                                [p.x as f32, p.y as f32, p.z as f32],
+                            );
+                            if let Some(frame) = transform_frame(&tip_device, t, Timestamp::now()) {
+                                in_flight.push_back((sim_t + latency, frame));
+                            }
+                        }
+                        _ => summary.tracker_dropouts += 1,
+                    }
+                }
+            }
+            while in_flight.front().is_some_and(|(due, _)| *due <= sim_t) {
+                if let Some((_, frame)) = in_flight.pop_front() {
+                    broadcast(shared, &frame);
+                    summary.tracker_frames += 1;
+                }
+            }
+            if sim_t >= next_robot {
+                next_robot += robot_period;
+                let r = plant.roll();
+                let (c, s) = (r.cos() as f32, r.sin() as f32);
+                let t = Transform::from_rotation_translation(
+                    [c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0],
+                    [0.0, 0.0, plant.inserted() as f32],
+                );
+                if let Some(frame) = transform_frame(&base_device, t, Timestamp::now()) {
+                    broadcast(shared, &frame);
+                    summary.robot_frames += 1;
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    for c in lock(&shared.clients).drain(..) {
+        let _ = c.writer.shutdown(Shutdown::Both);
+        let _ = c.id;
+    }
+    let tip = plant.tip();
+    summary.commands = shared.commands.load(Ordering::Acquire);
+    summary.malformed_commands = shared.malformed.load(Ordering::Acquire);
+    summary.dropped_messages = shared.dropped.load(Ordering::Acquire);
+    summary.duration_s = started.elapsed().as_secs_f64();
+    summary.tip_mm = tip.to_array();
+    summary.final_error_mm = tip.y - sc.target.deflection;
+    summary.inserted_mm = plant.inserted();
+    summary.roll_rad = plant.roll();
+    summary
+}
+
+fn read_commands(shared: &Shared, mut stream: TcpStream, device: &str, id: u64) {
+    let _ = stream.set_read_timeout(Some(Duration::from_millis(100)));
+    let mut decoder = Decoder::new();
+    let mut buf = vec![0u8; 16 * 1024];
+    let mut commanded = false;
+    'read: while !shared.stop.load(Ordering::Acquire) {
+        let n = match stream.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => continue,
+            Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+            Err(_) => break,
+        };
+        decoder.push(&buf[..n]);
+        loop {
+            match decoder.next() {
+                Ok(None) => break,
+                Ok(Some(Decoded::Message(m))) => {
+                    let Content::String(s) = &m.content else {
+                        continue;
+                    };
+                    if m.device_name != device {
+                        continue;
+                    }
+                    match NeedleCommand::parse(&s.text) {
+                        Ok(c) => {
+                            if !commanded {
+                                commanded = true;
+                                shared.commanders.fetch_add(1, Ordering::AcqRel);
+                            }
+                            shared.commands.fetch_add(1, Ordering::AcqRel);
+                            *lock(&shared.command) = Some((Instant::now(), c));
+                        }
+                        Err(_) => {
+                            shared.malformed.fetch_add(1, Ordering::AcqRel);
+                        }
+                    }
+                }
+                Ok(Some(Decoded::Dropped(_))) => {
+                    shared.dropped.fetch_add(1, Ordering::AcqRel);
+                }
+                Err(_) => break 'read,
+            }
+        }
+    }
+    lock(&shared.clients).retain(|c| c.id != id);
+    if commanded {
+        shared.commanders_gone.fetch_add(1, Ordering::AcqRel);
+    }
+    let _ = stream.shutdown(Shutdown::Both);
+}

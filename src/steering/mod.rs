@@ -1,0 +1,302 @@
+//! The controller side of an insertion: what needlesteer decides from what it is told, whoever
+//! moves the needle. It turns tracker readings into an estimate, asks the controller, schedules
+//! flips (budget, rotation direction, the clinician's authority) and, for a linked rig, guards
+//! the insertion speed ([`SpeedGuard`]). It never sees the truth: the in-process simulated plant
+//! ([`crate::session::Session`]), the rig simulator over TCP and real hardware all feed it the
+//! same way. Units: mm, s, rad.
+
+mod guard;
+mod orders;
+
+pub use guard::{Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
+pub use orders::{Advice, Authority, RollOrder};
+
+use crate::control::{Action, ControlInput, Controller, Decision, Reason};
+use crate::scenario::{RotationDirection, Scenario};
+use crate::sensing::{CaptureTruth, Estimate, Estimator};
+use crate::session::{Event, Observer, WarningKind};
+
+/// What the controller side made of one tracker reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Verdict {
+    /// The reading as accepted (None: missing, non-finite or refused by the outlier gate), mm.
+    pub measured: Option<f64>,
+    /// The estimate after it.
+    pub estimate: Option<Estimate>,
+    /// The controller's decision, when the estimate was available.
+    pub decision: Option<Decision>,
+    /// The rotation the plant is to carry out now.
+    pub order: Option<RollOrder>,
+    /// The reading was missing or non-finite.
+    pub dropout: bool,
+    /// The outlier gate refused the reading.
+    pub rejected: bool,
+}
+
+/// The controller side's state: estimator, controller and flip scheduling.
+pub struct Steering {
+    pub(crate) estimator: Estimator,
+    pub(crate) controller: Controller,
+    target_deflection: f64,
+    max_rotations: u32,
+    direction: RotationDirection,
+    authority: Authority,
+    advice: Option<Advice>,
+    pub(crate) last_estimate: Option<Estimate>,
+    pub(crate) last_decision: Option<Decision>,
+    pub(crate) last_measured: Option<f64>,
+    flips: u32,
+    pub(crate) bevel: i8,
+    budget_warned: bool,
+}
+
+impl Steering {
+    /// The controller side a scenario asks for, with the needle's initial bevel.
+    pub fn for_scenario(sc: &Scenario) -> Self {
+        Self {
+            estimator: Estimator::for_scenario(sc),
+            controller: Controller::for_scenario(sc),
+            target_deflection: sc.target.deflection,
+            max_rotations: sc.controller.max_rotations,
+            direction: sc.needle.rotation_direction,
+            authority: Authority::Automatic,
+            advice: None,
+            last_estimate: None,
+            last_decision: None,
+            last_measured: None,
+            flips: 0,
+            bevel: if sc.needle.initial_bevel >= 0 { 1 } else { -1 },
+            budget_warned: false,
+        }
+    }
+
+    /// Take one tracker reading (`None`: the tracker did not find the tip) captured at `capture`
+    /// (for a real rig: the measured depth, the reading and the commanded speed), at `time` s,
+    /// `since_sensing` s after the tracker first saw the tip, with the tip at `depth` mm.
+    /// `hold` forbids starting a rotation now (one is still being carried out, or the data is
+    /// not fresh enough to act on).
+    #[allow(clippy::too_many_arguments)]
+    pub fn on_reading<O: Observer>(
+        &mut self,
+        time: f64,
+        since_sensing: f64,
+        depth: f64,
+        value: Option<f64>,
+        capture: &CaptureTruth,
+        hold: bool,
+        obs: &mut O,
+    ) -> Verdict {
+        let out = self.estimator.push(value, capture);
+        let mut verdict = Verdict {
+            measured: None,
+            estimate: out.estimate,
+            decision: None,
+            order: None,
+            dropout: false,
+            rejected: false,
+        };
+        match value {
+            None => {
+                verdict.dropout = true;
+                obs.on_event(&Event::Dropout {
+                    time,
+                    depth,
+                    non_finite: false,
+                });
+            }
+            Some(v) if !v.is_finite() => {
+                verdict.dropout = true;
+                obs.on_event(&Event::Dropout {
+                    time,
+                    depth,
+                    non_finite: true,
+                });
+            }
+            Some(v) if out.rejected => {
+                verdict.rejected = true;
+                obs.on_event(&Event::OutlierRejected {
+                    time,
+                    depth,
+                    value: v,
+                });
+            }
+            Some(_) => {}
+        }
+        verdict.measured = value.filter(|v| v.is_finite() && !out.rejected);
+        self.last_measured = verdict.measured;
+        self.last_estimate = out.estimate;
+        verdict.decision = out.estimate.map(|est| {
+            self.controller.decide(&ControlInput {
+                time,
+                since_sensing,
+                e: est.y - self.target_deflection,
+                de_dt: est.dy_dt,
+                de_dz: est.dy_dz,
+                bevel: self.bevel,
+            })
+        });
+        self.last_decision = verdict.decision;
+        if let Some(d) = verdict.decision {
+            verdict.order = self.apply(d, time, depth, hold, obs);
+        }
+        verdict
+    }
+
+    /// What a decision means under the current authority: a rotation to carry out now, advice
+    /// for the clinician, or nothing (always nothing while `hold`).
+    pub(crate) fn apply<O: Observer>(
+        &mut self,
+        d: Decision,
+        time: f64,
+        depth: f64,
+        hold: bool,
+        obs: &mut O,
+    ) -> Option<RollOrder> {
+        match d.action {
+            Action::Keep => {
+                if self.authority != Authority::Automatic {
+                    self.advice = None;
+                }
+                None
+            }
+            Action::Flip if hold => None,
+            Action::Flip => match self.authority {
+                Authority::Automatic => self.flip(d.s, d.reason, time, depth, obs),
+                Authority::Advisory | Authority::Manual => {
+                    if self.advice.is_none() {
+                        self.advice = Some(Advice {
+                            since: time,
+                            decision: d,
+                        });
+                        if self.authority == Authority::Advisory {
+                            obs.on_event(&Event::FlipAdvised {
+                                time,
+                                depth,
+                                surface: d.s,
+                                reason: d.reason,
+                            });
+                        }
+                    }
+                    None
+                }
+            },
+            Action::Spin { .. } if hold => None,
+            Action::Spin { duration, turns } => {
+                self.flips += 1;
+                Some(RollOrder {
+                    number: self.flips,
+                    angle: std::f64::consts::TAU * turns as f64,
+                    half_turns: 2 * turns,
+                    to_bevel: self.bevel,
+                    spin_duration: Some(duration),
+                    decision: d,
+                })
+            }
+        }
+    }
+
+    /// A 180° flip, if the budget allows (a spent budget is warned about once).
+    fn flip<O: Observer>(
+        &mut self,
+        surface: f64,
+        reason: Reason,
+        time: f64,
+        depth: f64,
+        obs: &mut O,
+    ) -> Option<RollOrder> {
+        if self.flips >= self.max_rotations {
+            if !self.budget_warned {
+                self.budget_warned = true;
+                obs.on_event(&Event::Warning {
+                    time,
+                    depth,
+                    kind: WarningKind::BudgetSpent,
+                    message: format!("flip budget of {} spent: no more flips", self.max_rotations),
+                });
+            }
+            return None;
+        }
+        let direction = match self.direction {
+            RotationDirection::Same => 1.0,
+            RotationDirection::Alternate => [1.0, -1.0][(self.flips % 2) as usize],
+            RotationDirection::Balanced => [1.0, 1.0, -1.0, -1.0][(self.flips % 4) as usize],
+        };
+        self.flips += 1;
+        self.bevel = -self.bevel;
+        Some(RollOrder {
+            number: self.flips,
+            angle: std::f64::consts::PI * direction,
+            half_turns: 1,
+            to_bevel: self.bevel,
+            spin_duration: None,
+            decision: Decision {
+                action: Action::Flip,
+                reason,
+                s: surface,
+            },
+        })
+    }
+
+    /// The clinician flips now (confirming advice, or on their own in manual mode). Returns the
+    /// order and the reaction time to the advice (s) if there was one; `None` when the budget
+    /// is spent.
+    pub fn clinician_flip<O: Observer>(
+        &mut self,
+        time: f64,
+        depth: f64,
+        obs: &mut O,
+    ) -> Option<(RollOrder, Option<f64>)> {
+        let advice = self.advice.take();
+        let s = self.last_decision.map_or(0.0, |d| d.s);
+        let reason = advice.map_or(Reason::Never, |a| a.decision.reason);
+        let order = self.flip(s, reason, time, depth, obs)?;
+        Some((order, advice.map(|a| time - a.since)))
+    }
+
+    /// Choose who executes flips. Switching clears any pending advice.
+    pub fn set_authority(&mut self, authority: Authority) {
+        self.authority = authority;
+        self.advice = None;
+    }
+
+    /// Who executes flips.
+    pub fn authority(&self) -> Authority {
+        self.authority
+    }
+    /// The flip waiting for the clinician (advisory) or recommended (manual).
+    pub fn advice(&self) -> Option<Advice> {
+        self.advice
+    }
+    /// Rotations ordered so far.
+    pub fn flips(&self) -> u32 {
+        self.flips
+    }
+    /// The flip budget.
+    pub fn max_rotations(&self) -> u32 {
+        self.max_rotations
+    }
+    /// The bevel side the controller has ordered: +1 (mode 1) or −1.
+    pub fn bevel(&self) -> i8 {
+        self.bevel
+    }
+    /// The desired deflection y_d, mm.
+    pub fn target_deflection(&self) -> f64 {
+        self.target_deflection
+    }
+    /// The latest estimate.
+    pub fn last_estimate(&self) -> Option<Estimate> {
+        self.last_estimate
+    }
+    /// The latest decision.
+    pub fn last_decision(&self) -> Option<Decision> {
+        self.last_decision
+    }
+    /// The latest accepted reading, mm.
+    pub fn last_measured(&self) -> Option<f64> {
+        self.last_measured
+    }
+    /// The Table I threshold s_s, mm, if the controller has one.
+    pub fn switching_threshold(&self) -> Option<f64> {
+        self.controller.switching_threshold()
+    }
+}

@@ -1,0 +1,290 @@
+//! The linked loop on loopback: needlesteer's controller side against the `rig` simulator and
+//! scripted peers, one test per safety rule of docs/link.md.
+
+use std::io::Write;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use super::support::*;
+use needlesteer::link::igtl::{self, Header, Timestamp};
+use needlesteer::link::rig::{Rig, RigOptions};
+use needlesteer::link::{LinkedFinish, LinkedRun};
+use needlesteer::session::{Event, Trace};
+use needlesteer::steering::{Alarm, Resume};
+
+fn rig_options() -> RigOptions {
+    RigOptions {
+        port: 0,
+        ..RigOptions::default()
+    }
+}
+
+fn pump_for(run: &mut LinkedRun, speed: f64, secs: f64, trace: &mut Trace) {
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    while Instant::now() < end && run.finish().is_none() {
+        run.pump(speed, Duration::from_millis(20), trace);
+    }
+}
+
+fn alarms(trace: &Trace) -> Vec<Alarm> {
+    trace
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Alarm { alarm, .. } => Some(*alarm),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_linked_loop_through_the_rig_reaches_the_target() {
+    let sc = short_scenario();
+    let rig = Rig::start(&sc, &rig_options()).expect("rig");
+    let linked = linked_to(sc.clone(), rig.addr());
+    let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked run");
+    let mut trace = Trace::default();
+    assert_eq!(
+        run.run_profile(&linked, &mut trace).expect("connected"),
+        LinkedFinish::TargetReached
+    );
+    std::thread::sleep(Duration::from_millis(100));
+    let truth = rig.stop();
+    let tip = run.last_sample().expect("tracker samples");
+    assert!(run.steering().flips() >= 1, "the controller flipped");
+    assert_eq!(truth.roll_changes as u32, run.steering().flips());
+    let measured = tip.position.y - sc.target.deflection;
+    assert!(measured.abs() < 1.0, "measured error {measured}");
+    assert!(
+        truth.final_error_mm.abs() < 1.0,
+        "true error {}",
+        truth.final_error_mm
+    );
+    let z = truth.tip_mm[2];
+    assert!(
+        z > sc.insertion.depth - 0.3 && z <= sc.insertion.depth + 1.0,
+        "true depth {z}"
+    );
+    assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
+    let s = run.stats();
+    assert!(s.tracker_samples > 100 && s.commands_sent > 100, "{s:?}");
+    assert_eq!(truth.malformed_commands, 0);
+    assert!(truth.max_speed_applied <= sc.link.max_speed);
+}
+
+#[test]
+fn a_silent_tracker_stops_the_needle_within_stale_after_plus_one_period() {
+    let peer = ScriptedPeer::start(|_, stream, stop| {
+        let start = Instant::now();
+        let mut i = 0u32;
+        while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(3) {
+            let t = start.elapsed().as_secs_f32();
+            // The tracker streams for 1 s, then goes silent; the robot keeps reporting.
+            if i.is_multiple_of(2) && t < 1.0 && !send(stream, &tip_frame(0.0, 6.0 + t)) {
+                return;
+            }
+            if !send(stream, &base_frame(6.0 + t)) {
+                return;
+            }
+            i += 1;
+            std::thread::sleep(Duration::from_millis(25));
+        }
+    });
+    let sc = linked_to(short_scenario(), peer.addr);
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    pump_for(&mut run, 2.0, 2.0, &mut trace);
+    let last_sample = run.last_sample().expect("samples").arrival;
+    let cmds = peer.received();
+    assert!(
+        cmds.iter()
+            .any(|c| c.at < last_sample && c.command.speed > 0.0)
+    );
+    let first_stop = cmds
+        .iter()
+        .find(|c| c.at > last_sample && c.command.speed == 0.0)
+        .expect("a stop command");
+    let delay = first_stop.at.duration_since(last_sample).as_secs_f64();
+    let limit = sc.link.stale_after + sc.link.command_period;
+    assert!(
+        delay <= limit + 0.03,
+        "stopped {delay:.3} s after the last sample (limit {limit})"
+    );
+    assert!(
+        cmds.iter()
+            .filter(|c| c.at > first_stop.at)
+            .all(|c| c.command.speed == 0.0),
+        "no motion while stale"
+    );
+    assert_eq!(alarms(&trace), vec![Alarm::TrackerStale]);
+}
+
+#[test]
+fn past_the_pre_insertion_without_the_tracker_the_needle_stops() {
+    let peer = ScriptedPeer::start(|_, stream, stop| {
+        let start = Instant::now();
+        while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(2) {
+            let d = if start.elapsed() < Duration::from_millis(400) {
+                3.0
+            } else {
+                6.5
+            };
+            if !send(stream, &base_frame(d)) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    let sc = linked_to(short_scenario(), peer.addr);
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    pump_for(&mut run, 2.0, 1.0, &mut trace);
+    let cmds = peer.received();
+    assert!(
+        cmds.iter().any(|c| c.command.speed == 2.0),
+        "blind insertion up to 5 mm"
+    );
+    assert_eq!(cmds.last().expect("commands").command.speed, 0.0);
+    assert_eq!(alarms(&trace), vec![Alarm::NoTrackerPastPreInsertion]);
+}
+
+#[test]
+fn a_lost_robot_stops_motion_and_the_link_reconnects() {
+    let peer = ScriptedPeer::start(|n, stream, stop| {
+        let start = Instant::now();
+        // The first connection dies after 0.4 s; the second stays.
+        let life = if n == 1 { 0.4 } else { 3.0 };
+        while !stop.load(Ordering::Acquire) && start.elapsed().as_secs_f64() < life {
+            if !send(stream, &base_frame(3.0)) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    let sc = linked_to(short_scenario(), peer.addr);
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    pump_for(&mut run, 2.0, 1.5, &mut trace);
+    assert_eq!(*peer.accepted.lock().unwrap(), 2, "reconnected once");
+    let status = run.client().status();
+    assert_eq!(status[0].counts.connects, 2);
+    let a = alarms(&trace);
+    assert!(a.contains(&Alarm::RobotDisconnected), "{a:?}");
+    assert!(run.client().robot_connected());
+    // Motion resumed after 0.25 s of fresh robot state on the new connection.
+    assert_eq!(run.guard_output().map(|g| g.speed), Some(2.0));
+}
+
+#[test]
+fn corrupt_frames_are_counted_and_ignored() {
+    let peer = ScriptedPeer::start(|_, stream, stop| {
+        let mut bad_crc = tip_frame(0.0, 7.0);
+        let last = bad_crc.len() - 1;
+        bad_crc[last] ^= 0x55;
+        let unknown = igtl::encode_raw("GET_STATUS", "X", Timestamp::now(), &[]).expect("raw");
+        let mut nan = tip_frame(0.0, 7.0);
+        let body = igtl::HEADER_SIZE;
+        nan[body..body + 4].copy_from_slice(&f32::NAN.to_be_bytes());
+        // Re-seal the CRC so only the NaN is wrong.
+        let crc = igtl::crc64(&nan[body..]);
+        nan[50..58].copy_from_slice(&crc.to_be_bytes());
+        for f in [&bad_crc, &unknown, &nan] {
+            send(stream, f);
+        }
+        let start = Instant::now();
+        while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(2) {
+            let t = start.elapsed().as_secs_f32();
+            send(stream, &tip_frame(0.0, 6.0 + t));
+            send(stream, &base_frame(6.0 + t));
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    });
+    let sc = linked_to(short_scenario(), peer.addr);
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    pump_for(&mut run, 2.0, 1.0, &mut trace);
+    let c = run.client().status()[0].counts;
+    assert_eq!(
+        (c.crc_mismatch, c.unknown_type, c.non_finite),
+        (1, 1, 1),
+        "{c:?}"
+    );
+    assert_eq!(c.connects, 1, "the connection survived");
+    assert!(run.stats().tracker_samples >= 10);
+    assert!(alarms(&trace).is_empty());
+}
+
+#[test]
+fn an_oversized_body_closes_the_connection_without_allocating_it() {
+    let peer = ScriptedPeer::start(|n, stream, stop| {
+        if n == 1 {
+            let h = Header {
+                version: 1,
+                type_name: "TRANSFORM".into(),
+                device_name: "NeedleTipToReference".into(),
+                timestamp: Timestamp::now(),
+                body_size: 3 << 30,
+                crc: 0,
+            };
+            let mut bytes = Vec::new();
+            h.write(&mut bytes);
+            let _ = stream.write_all(&bytes);
+            // Keep the socket open: needlesteer must close it.
+            let start = Instant::now();
+            while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(2) {
+                if !send(stream, &[0u8; 1024]) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        } else {
+            std::thread::sleep(Duration::from_millis(300));
+        }
+    });
+    let sc = linked_to(short_scenario(), peer.addr);
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    pump_for(&mut run, 2.0, 0.8, &mut trace);
+    let c = run.client().status()[0].counts;
+    assert_eq!(c.fatal, 1, "{c:?}");
+    assert!(
+        *peer.accepted.lock().unwrap() >= 2,
+        "reconnected after closing"
+    );
+}
+
+/// The one real-time run of a whole paper experiment (about a minute): paper-set1 through the
+/// rig over loopback gives the in-process run's flips ±1 and final error within 0.2 mm.
+#[test]
+fn paper_set1_through_the_rig_matches_the_in_process_run() {
+    let sc = needlesteer::scenario::load("paper-set1")
+        .expect("bundled")
+        .scenario;
+    let seed = sc.monte_carlo.seed;
+    let in_process = needlesteer::session::Session::simulate(&sc, seed, 0);
+    let rig = Rig::start(
+        &sc,
+        &RigOptions {
+            seed,
+            ..rig_options()
+        },
+    )
+    .expect("rig");
+    let linked = linked_to(sc.clone(), rig.addr());
+    let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    assert_eq!(
+        run.run_profile(&linked, &mut trace).expect("connected"),
+        LinkedFinish::TargetReached
+    );
+    std::thread::sleep(Duration::from_millis(100));
+    let truth = rig.stop();
+    let (a, b) = (run.steering().flips(), in_process.rotations);
+    assert!(a.abs_diff(b) <= 1, "linked {a} flips, in-process {b}");
+    let (ea, eb) = (truth.final_error_mm, in_process.final_error_mm);
+    assert!(
+        (ea - eb).abs() <= 0.2,
+        "linked error {ea:+.3} mm, in-process {eb:+.3} mm"
+    );
+    assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
+}

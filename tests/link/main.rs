@@ -1,0 +1,10 @@
+//! The clinical link (docs/link.md): the OpenIGTLink codec against pyigtl's bytes and a fuzzer,
+//! and the linked loop on loopback against the `rig` simulator, scripted peers, a pyigtl peer
+//! and a peer built on the OpenIGTLink C++ reference library. One test binary for all of it.
+
+mod igtl_fuzz_decoder;
+mod igtl_interop_pyigtl;
+mod igtl_proptest_codec;
+mod loopback;
+mod peers;
+mod support;
