@@ -194,8 +194,8 @@ pub struct ControllerView {
     pub surface: Option<f64>,
     /// Table I threshold s_s, mm.
     pub switching_threshold: Option<f64>,
-    /// True error e = y − y_d, mm.
-    pub error_true: f64,
+    /// True error e = y − y_d, mm (`None` on a linked rig: no truth there).
+    pub error_true: Option<f64>,
     /// Measured error (last accepted reading − y_d), mm.
     pub error_measured: Option<f64>,
     /// Estimated ė, mm/s.
@@ -214,6 +214,8 @@ pub struct ControllerView {
     pub authority: Authority,
     /// A flip waits for the clinician.
     pub flip_advised: bool,
+    /// The controller advises (advisory) or recommends (manual) a flip now.
+    pub advice_pending: bool,
     /// Predicted error at the target depth if the bevel is kept (extrapolating the current arc
     /// from the estimated state), mm.
     pub predicted_final_error: Option<f64>,
@@ -289,7 +291,7 @@ impl<'a> SceneSnapshot<'a> {
             controller: ControllerView {
                 surface: session.last_decision().map(|d| d.s),
                 switching_threshold: session.switching_threshold(),
-                error_true: tip.y - session.target_deflection(),
+                error_true: Some(tip.y - session.target_deflection()),
                 error_measured: session
                     .last_measured()
                     .map(|m| m - session.target_deflection()),
@@ -301,6 +303,7 @@ impl<'a> SceneSnapshot<'a> {
                 speed: session.speed(),
                 authority: session.authority(),
                 flip_advised: advice.is_some() && session.authority() == Authority::Advisory,
+                advice_pending: advice.is_some(),
                 predicted_final_error,
                 sensing: session.sensing_since().is_some(),
                 finished: session.is_finished(),

@@ -310,3 +310,109 @@ fn a_scenario_that_fails_to_parse_keeps_the_previous_one() {
     assert!(m.load_scenario("teaching"));
     assert_ne!(m.loaded().scenario.name, before);
 }
+
+/// A short linked scenario for the app against `needlesteer rig` on loopback.
+fn linked_model(dir: Option<&Path>) -> (AppModel, needlesteer::link::rig::Rig) {
+    let mut loaded = scenario::load("teaching").expect("bundled scenario");
+    let sc = &mut loaded.scenario;
+    sc.insertion.depth = 40.0;
+    sc.insertion.speed = 5.0;
+    sc.needle.curvature = 0.006;
+    sc.controller.holdoff = 1.0;
+    let rig = needlesteer::link::rig::Rig::start(
+        sc,
+        &needlesteer::link::rig::RigOptions {
+            port: 0,
+            tracker_stops_after: Some(1.5),
+            tracker_silent_for: Some(0.6),
+            ..Default::default()
+        },
+    )
+    .expect("rig");
+    let mut m = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: dir.map(Path::to_path_buf),
+            seed: 7,
+            time_scale: 1.0,
+        },
+    );
+    m.set_speed = 5.0;
+    m.link_tracker = format!("igtl://{}", rig.addr());
+    assert!(m.connect_link(), "{:?}", m.notice);
+    (m, rig)
+}
+
+/// Wall-clock frames (the linked rig runs on the wall clock) until `done`, at most `secs`.
+fn wall_frames(m: &mut AppModel, input: FrameInput, secs: f64, done: impl Fn(&AppModel) -> bool) {
+    let end = std::time::Instant::now() + std::time::Duration::from_secs_f64(secs);
+    while std::time::Instant::now() < end && !done(m) {
+        m.advance(FRAME, &input);
+        std::thread::sleep(std::time::Duration::from_millis(15));
+    }
+}
+
+#[test]
+fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() {
+    use needlesteer::steering::Alarm;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut m, rig) = linked_model(Some(dir.path()));
+    assert!(m.is_linked());
+    // Hold insert: the needle goes in on the robot; the path is the tracked tip.
+    wall_frames(&mut m, HOLD, 4.0, |m| {
+        m.link_status().is_some_and(|s| s.alarm.is_some())
+    });
+    let st = m.link_status().expect("status").clone();
+    assert_eq!(st.alarm, Some(Alarm::TrackerStale), "{st:?}");
+    let snap = m.snapshot();
+    assert!(snap.depth > 5.0 && snap.controller.error_true.is_none());
+    assert!(snap.controller.error_measured.is_some());
+    assert!(m.run().path.points.len() > 10);
+    assert!(
+        m.run()
+            .history
+            .samples
+            .iter()
+            .all(|s| s.error_true.is_none())
+    );
+    // Still holding after the tracker is back: the needle stays stopped.
+    wall_frames(&mut m, HOLD, 1.0, |_| false);
+    let st = m.link_status().expect("status");
+    assert_eq!((st.alarm, st.speed_sent), (Some(Alarm::TrackerStale), 0.0));
+    assert!(
+        st.sample_age.is_some_and(|a| a < 0.25),
+        "tracker fresh again"
+    );
+    // Release and press again: motion resumes.
+    m.advance(FRAME, &IDLE);
+    wall_frames(&mut m, HOLD, 1.0, |m| {
+        m.link_status().is_some_and(|s| s.speed_sent > 0.0)
+    });
+    let st = m.link_status().expect("status");
+    assert_eq!(st.alarm, None);
+    assert!(st.speed_sent > 0.0);
+    assert!(m.run().history.events.iter().any(|e| matches!(
+        e,
+        Event::Alarm {
+            alarm: Alarm::TrackerStale,
+            ..
+        }
+    )));
+    // Disconnect: the robot is stopped and the app is simulated again.
+    m.disconnect_link();
+    assert!(!m.is_linked());
+    drop(rig);
+}
+
+#[test]
+fn linked_a_bad_url_keeps_the_simulated_rig_and_says_why() {
+    let mut m = model(None);
+    m.link_tracker = "http://nowhere".into();
+    assert!(!m.connect_link());
+    assert!(!m.is_linked());
+    let n = m.notice.clone().unwrap_or_default();
+    assert!(
+        n.contains("link.tracker") && n.contains("igtl://HOST:PORT"),
+        "{n}"
+    );
+}

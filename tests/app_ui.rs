@@ -26,6 +26,7 @@ fn options() -> AppOptions {
         time_scale: 1.0,
         seed: 3,
         size: [1280.0, 800.0],
+        link: Default::default(),
     }
 }
 

@@ -5,9 +5,10 @@
 #![cfg(feature = "render")]
 
 use glam::{DVec3, Vec2};
-use needlesteer::render::{Camera, Offscreen, RenderError, RenderOptions, ViewPreset, drive};
+use needlesteer::render::{Camera, Offscreen, RenderError, RenderOptions, ViewPreset};
 use needlesteer::scenario;
 use needlesteer::scene::{SceneSnapshot, SceneStatic};
+use needlesteer::session::driver;
 
 const W: u32 = 640;
 const H: u32 = 360;
@@ -67,7 +68,7 @@ fn render(
 ) -> (Image, Camera, Vec<DVec3>, SceneStatic) {
     let sc = scenario::load(sc_name).expect("bundled scenario").scenario;
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = drive::run_to_depth(&sc, sc.monte_carlo.seed, depth);
+    let (session, path) = driver::run_to_depth(&sc, sc.monte_carlo.seed, depth);
     let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
     let camera = Camera::preset_with(preset, &scene, options);
     let mut off = offscreen([W, H]);
@@ -264,7 +265,7 @@ fn an_empty_scene_is_background_only() {
     let mut scene = SceneStatic::from_scenario(&sc);
     scene.layers.clear();
     scene.target_radius = 0.0;
-    let (session, _) = drive::run_to_depth(&sc, 1, 0.0);
+    let (session, _) = driver::run_to_depth(&sc, 1, 0.0);
     let snapshot = SceneSnapshot {
         path: &[],
         ..SceneSnapshot::build(&scene, &session, &[])
@@ -307,7 +308,7 @@ fn zero_size_is_refused_and_resize_to_zero_and_back_works() {
     off.resize([200, 120]).unwrap();
     let sc = scenario::load("paper-set1").unwrap().scenario;
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = drive::run_to_depth(&sc, 1, 20.0);
+    let (session, path) = driver::run_to_depth(&sc, 1, 20.0);
     let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
     let camera = Camera::preset(ViewPreset::Side, &scene);
     let options = RenderOptions::default();
@@ -371,7 +372,7 @@ fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
     let top = Camera::preset_with(ViewPreset::Top, &scene, &options);
     let mut off = offscreen([W, H]);
     let mut frame = |depth: f64, camera: &Camera| {
-        let (session, path) = drive::run_to_depth(&sc, 1, depth);
+        let (session, path) = driver::run_to_depth(&sc, 1, depth);
         let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
         off.render(&snapshot, camera, &options).unwrap();
         (off.read_rgba().unwrap(), off.renderer().tissue_cache_hits())

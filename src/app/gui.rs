@@ -49,6 +49,8 @@ pub struct AppOptions {
     pub seed: u64,
     /// Window size, logical pixels.
     pub size: [f32; 2],
+    /// The link's flags: with a tracker the app starts linked to it.
+    pub link: crate::cli::LinkArgs,
 }
 
 /// UI-side state that is not the model's.
@@ -393,6 +395,15 @@ pub fn run(opts: AppOptions) -> Result<()> {
     );
     model.autopilot = opts.autopilot;
     model.set_authority(opts.authority);
+    if opts.link.tracker.is_some() {
+        let mut sc = model.live_loaded().scenario.clone();
+        opts.link.apply(&mut sc)?;
+        if !model.connect_link_scenario(sc) {
+            anyhow::bail!("{}", model.notice.clone().unwrap_or_default());
+        }
+    }
+    // Connecting turns the autopilot off; the flag asks for it explicitly.
+    model.autopilot = opts.autopilot;
     if let Some(w) = model.recording_warning() {
         eprintln!("warning: {w}");
     }

@@ -12,8 +12,8 @@ pub struct PlotSample {
     pub depth: f64,
     /// Sliding surface s, mm (when the controller ran).
     pub surface: Option<f64>,
-    /// True error e = y − y_d, mm.
-    pub error_true: f64,
+    /// True error e = y − y_d, mm (`None` on a linked rig).
+    pub error_true: Option<f64>,
     /// Measured error (reading − y_d), mm.
     pub error_measured: Option<f64>,
     /// Estimated error e = ŷ − y_d, mm.

@@ -4,11 +4,12 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::scenario::{self, LoadedScenario};
+use crate::scenario::{self, LoadedScenario, Scenario};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::Authority;
 
 use super::design_check::DesignState;
+use super::linked_rig::{LinkStatus, LinkedRig};
 use super::recording::{ClinicianInput, Recorder, SessionMeta, SessionSummary, unix_now};
 use super::replay::Replay;
 use super::run::{Outbox, Run};
@@ -60,6 +61,15 @@ pub struct AppModel {
     pub notice: Option<String>,
     replay: Option<Replay>,
     collect_outbox: bool,
+    linked: Option<LinkedRig>,
+    link_status: Option<LinkStatus>,
+    was_pressing: bool,
+    /// The Rig panel's tracker URL.
+    pub link_tracker: String,
+    /// The Rig panel's robot URL (empty: the tracker's).
+    pub link_robot: String,
+    /// The rest of the link's settings (the scenario's `[link]` table with any flags applied).
+    link_spec: crate::scenario::LinkSpec,
 }
 
 impl AppModel {
@@ -67,6 +77,13 @@ impl AppModel {
     pub fn new(loaded: LoadedScenario, config: ModelConfig) -> Self {
         let sc = &loaded.scenario;
         let run = Run::new(sc, config.seed, 0);
+        let link_tracker = sc
+            .link
+            .tracker
+            .clone()
+            .unwrap_or_else(|| "igtl://127.0.0.1:18944".into());
+        let link_robot = sc.link.robot.clone().unwrap_or_default();
+        let link_spec = sc.link.clone();
         let mut m = Self {
             scene: SceneStatic::from_scenario(sc),
             set_speed: sc.insertion.speed.clamp(0.0, MAX_SPEED),
@@ -83,6 +100,12 @@ impl AppModel {
             notice: None,
             replay: None,
             collect_outbox: false,
+            linked: None,
+            link_status: None,
+            was_pressing: false,
+            link_tracker,
+            link_robot,
+            link_spec,
         };
         m.start_recording();
         m
@@ -118,10 +141,28 @@ impl AppModel {
     }
 
     fn close_recording(&mut self) {
+        let (finished, metrics) = match (&self.linked, &self.link_status) {
+            // Linked: there is no truth; the summary holds what was measured.
+            (Some(_), status) => {
+                let status = status.as_ref();
+                let c = status.map(|s| s.view.controller);
+                (
+                    status.is_some_and(|s| s.finish.is_some()),
+                    crate::session::TrialMetrics {
+                        reached: status.is_some_and(|s| s.finish.is_some()),
+                        rotations: c.map_or(0, |c| c.flips),
+                        final_error_mm: c.and_then(|c| c.error_measured).unwrap_or(f64::NAN),
+                        duration_s: status.map_or(0.0, |s| s.view.time),
+                        ..Default::default()
+                    },
+                )
+            }
+            (None, _) => (self.run.session.is_finished(), self.run.session.metrics()),
+        };
         if let Some(r) = self.recorder.as_mut() {
             r.finish(&SessionSummary {
-                finished: self.run.session.is_finished(),
-                metrics: self.run.session.metrics(),
+                finished,
+                metrics,
                 reaction_times_s: self.run.reaction_times.clone(),
             });
         }
@@ -157,9 +198,120 @@ impl AppModel {
         &self.scene
     }
 
-    /// The scene snapshot of the run shown.
+    /// The scene snapshot of the run shown: a linked run's is built from what was measured.
     pub fn snapshot(&self) -> SceneSnapshot<'_> {
+        if self.replay.is_none()
+            && let Some(st) = &self.link_status
+        {
+            return st.view.snapshot(&self.scene, &self.run.path.points);
+        }
         self.run().snapshot(self.scene())
+    }
+
+    /// True while linked to a tracker and a robot.
+    pub fn is_linked(&self) -> bool {
+        self.linked.is_some()
+    }
+
+    /// The link's state (None when simulated or before the link's first report).
+    pub fn link_status(&self) -> Option<&LinkStatus> {
+        self.link_status.as_ref()
+    }
+
+    /// The linked rig's URLs, when linked.
+    pub fn link_urls(&self) -> Option<(&str, &str)> {
+        self.linked
+            .as_ref()
+            .map(|r| (r.tracker.as_str(), r.robot.as_str()))
+    }
+
+    /// Link to the tracker and robot of the Rig panel's URLs (the scenario's `[link]` table for
+    /// the rest). On a bad URL the simulated run stays and the error is kept in `notice`.
+    pub fn connect_link(&mut self) -> bool {
+        let mut sc = self.loaded.scenario.clone();
+        sc.link = self.link_spec.clone();
+        sc.link.tracker = Some(self.link_tracker.trim().to_string());
+        let robot = self.link_robot.trim();
+        sc.link.robot = Some(if robot.is_empty() {
+            self.link_tracker.trim().to_string()
+        } else {
+            robot.to_string()
+        });
+        self.connect_link_scenario(sc)
+    }
+
+    /// Link with `sc`'s `[link]` table (validated here).
+    pub fn connect_link_scenario(&mut self, sc: Scenario) -> bool {
+        let bad: Vec<String> = scenario::violations(&sc)
+            .into_iter()
+            .filter(|v| v.key.starts_with("link."))
+            .map(|v| format!("`{}` {}", v.key, v.message))
+            .collect();
+        if !bad.is_empty() {
+            self.notice = Some(format!("cannot link: {}", bad.join("; ")));
+            return false;
+        }
+        self.linked = None;
+        self.link_status = None;
+        self.replay = None;
+        self.reset();
+        self.link_spec = sc.link.clone();
+        match LinkedRig::start(&sc, self.authority) {
+            Ok(rig) => {
+                self.link_tracker = rig.tracker.clone();
+                self.link_robot = rig.robot.clone();
+                self.linked = Some(rig);
+                self.autopilot = false;
+                self.notice = None;
+                true
+            }
+            Err(e) => {
+                self.notice = Some(format!("cannot link: {e}"));
+                false
+            }
+        }
+    }
+
+    /// Stop the robot, close the link and go back to a simulated run.
+    pub fn disconnect_link(&mut self) {
+        if self.linked.is_some() {
+            self.close_recording();
+            self.linked = None;
+            self.link_status = None;
+            self.reset();
+        }
+    }
+
+    fn advance_linked(&mut self, input: &FrameInput) {
+        let Some(rig) = self.linked.as_ref() else {
+            return;
+        };
+        let pressing = input.insert_held || input.pedal.unwrap_or(0.0) > 0.02;
+        if pressing && !self.was_pressing {
+            rig.press();
+        }
+        self.was_pressing = pressing;
+        if input.flip && self.authority != Authority::Automatic {
+            rig.flip();
+        }
+        let speed = self.commanded_speed(input);
+        rig.request(speed);
+        for feed in rig.drain() {
+            self.run.absorb(feed, self.recorder.as_mut());
+        }
+        let status = rig.status();
+        let finished = status.as_ref().is_some_and(|s| s.finish.is_some());
+        let was_finished = self
+            .link_status
+            .as_ref()
+            .is_some_and(|s| s.finish.is_some());
+        self.link_status = status;
+        if finished && !was_finished {
+            self.close_recording();
+        }
+        if let Some(r) = self.recorder.as_mut() {
+            r.maybe_flush();
+        }
     }
 
     /// The controller mode.
@@ -192,11 +344,16 @@ impl AppModel {
     /// Speed the session is commanded this frame, mm/s.
     pub fn commanded_speed(&self, input: &FrameInput) -> f64 {
         let s = &self.run.session;
-        if self.paused || s.is_finished() || self.replay.is_some() {
+        let (finished, time) = match (&self.linked, &self.link_status) {
+            (Some(_), Some(st)) => (st.finish.is_some(), st.view.time),
+            (Some(_), None) => (false, 0.0),
+            (None, _) => (s.is_finished(), s.time()),
+        };
+        if self.paused || finished || self.replay.is_some() {
             return 0.0;
         }
         if self.autopilot {
-            return self.loaded.scenario.scheduled_speed(s.time());
+            return self.loaded.scenario.scheduled_speed(time);
         }
         let pedal = input.pedal.unwrap_or(0.0).clamp(0.0, 1.0);
         if input.insert_held {
@@ -210,6 +367,16 @@ impl AppModel {
 
     /// Advance the live session by one frame of `wall_dt` seconds (scaled to simulated time).
     pub fn advance(&mut self, wall_dt: f64, input: &FrameInput) {
+        if self.linked.is_some() {
+            // Linked: the wall clock is the rig's; replays pause the clinician's input only.
+            let input = if self.replay.is_some() {
+                FrameInput::default()
+            } else {
+                *input
+            };
+            self.advance_linked(&input);
+            return;
+        }
         if self.replay.is_none() && input.flip {
             self.flip();
         }
@@ -229,6 +396,11 @@ impl AppModel {
 
     /// The clinician flips now (F key, gamepad, button). Returns the reaction time to advice.
     pub fn flip(&mut self) -> Option<f64> {
+        if let Some(rig) = &self.linked {
+            // The reaction time comes back with the rig's next report.
+            rig.flip();
+            return None;
+        }
         if self.replay.is_some() || self.run.session.is_finished() {
             return None;
         }
@@ -239,6 +411,9 @@ impl AppModel {
     pub fn set_authority(&mut self, a: Authority) {
         if a != self.authority {
             self.authority = a;
+            if let Some(rig) = &self.linked {
+                rig.set_authority(a);
+            }
             self.run
                 .apply(ClinicianInput::Authority(a), self.recorder.as_mut());
         }
@@ -246,6 +421,14 @@ impl AppModel {
 
     /// Start the scenario again (a new session folder); keeps the mode and the set speed.
     pub fn reset(&mut self) {
+        if self.linked.is_some() {
+            // A new linked session: the same tracker and robot, a fresh controller side.
+            self.close_recording();
+            self.linked = None;
+            self.link_status = None;
+            self.connect_link();
+            return;
+        }
         self.close_recording();
         self.trial += 1;
         self.run = Run::new(&self.loaded.scenario, self.config.seed, self.trial);

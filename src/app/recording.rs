@@ -324,7 +324,7 @@ impl Observer for Recorder {
         }
         let r = writeln!(
             self.ticks,
-            "{:?},{:?},{:?},{:?},{:?},{:?},{},{},{:?},{:?},{},{},{},{}",
+            "{:?},{:?},{:?},{:?},{:?},{:?},{},{},{:?},{},{},{},{},{}",
             t.time,
             t.position.x,
             t.position.y,
@@ -334,7 +334,7 @@ impl Observer for Recorder {
             t.bevel,
             u8::from(t.rotating),
             t.speed,
-            t.error,
+            opt(t.error),
             u8::from(t.sensed),
             opt(t.measured),
             opt(t.surface),

@@ -6,6 +6,7 @@ use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
 use crate::session::{Event, Observer, Session, Tick, TrialDraw};
 
 use super::history::History;
+use super::linked_rig::Feed;
 use super::recording::{ClinicianInput, Recorder};
 
 /// Longest interactive session, s (24 h).
@@ -126,6 +127,29 @@ impl Run {
                 None
             }
         }
+    }
+
+    /// Take what a linked rig reported (its ticks and events feed the same path, plots,
+    /// recording and stream as a simulated session's). Returns the reaction time of a flip
+    /// that answered advice.
+    pub fn absorb(&mut self, feed: Feed, recorder: Option<&mut Recorder>) -> Option<f64> {
+        let mut obs = Fanout {
+            path: &mut self.path,
+            history: &mut self.history,
+            recorder,
+            outbox: self.outbox.as_mut(),
+        };
+        match feed {
+            Feed::Tick(t) => obs.on_tick(&t),
+            Feed::Event(e) => obs.on_event(&e),
+            Feed::Flipped(reaction) => {
+                if let Some(rt) = reaction {
+                    self.reaction_times.push(rt);
+                }
+                return reaction;
+            }
+        }
+        None
     }
 
     /// The scene snapshot now.

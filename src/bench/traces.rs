@@ -127,7 +127,8 @@ struct ErrorRecorder {
 impl Observer for ErrorRecorder {
     fn on_tick(&mut self, t: &Tick) {
         if t.sensed {
-            self.samples.push((t.position.z, t.error));
+            self.samples
+                .push((t.position.z, t.error.unwrap_or(f64::NAN)));
         }
     }
 }

@@ -53,6 +53,9 @@ pub struct AppArgs {
     /// Window size in logical pixels, WxH (e.g. 1280x800).
     #[arg(long, default_value = "1280x800")]
     pub size: String,
+    /// Link the app to a tracker and a robot (--tracker igtl://HOST:PORT …; docs/link.md).
+    #[command(flatten)]
+    pub link: super::LinkArgs,
 }
 
 /// Parse `WxH`.
@@ -104,6 +107,7 @@ pub fn run(args: AppArgs) -> Result<()> {
         time_scale: args.time_scale,
         seed: args.seed,
         size: parse_size(&args.size)?,
+        link: args.link,
     };
     crate::app::run_app(opts)
 }

@@ -100,9 +100,6 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
         );
     }
     args.link.apply(&mut sc)?;
-    if args.link.linked(&sc) {
-        return super::headless_linked::run(&args, &sc, &loaded.origin);
-    }
     if !(args.connect_timeout > 0.0 && args.connect_timeout <= 60.0) {
         bail!(
             "--connect-timeout is {} s, allowed range (0, 60] s",
@@ -130,6 +127,19 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
         }
         (false, false, None) => Pacing::AsFastAsPossible,
     };
+    if args.link.linked(&sc) {
+        if args.fast || args.speedup.is_some() {
+            bail!("a linked run goes at the rig's own pace: drop --fast/--speedup");
+        }
+        // Rerun is optional for a linked run: the result is printed either way.
+        let sinks = if req.has_viewer() || req.has_file() {
+            rerun_sink::preflight(&req).map_err(anyhow::Error::msg)?;
+            Some(rerun_sink::open(&req).map_err(anyhow::Error::msg)?)
+        } else {
+            None
+        };
+        return super::headless_linked::run(&args, &sc, &text, &loaded.origin, sinks);
+    }
     // Refuse bad paths and URLs before connecting anywhere.
     rerun_sink::preflight(&req).map_err(anyhow::Error::msg)?;
     let seed = args.seed.unwrap_or(sc.monte_carlo.seed);

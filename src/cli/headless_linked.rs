@@ -2,11 +2,12 @@
 //! the scenario's speed profile through the speed guard, ends when the measured depth reaches
 //! the target depth, logs every event on standard error and, with `--json`, prints one object.
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use serde_json::json;
 
 use super::headless::HeadlessArgs;
 use crate::link::{LinkedFinish, LinkedRun};
+use crate::rerun_sink::{self, OpenSinks};
 use crate::scenario::Scenario;
 use crate::session::{Event, Observer};
 use crate::steering::Resume;
@@ -28,13 +29,13 @@ impl Observer for EventLog {
 }
 
 /// Run a linked insertion of `sc` (its `[link]` table already holds the flags).
-pub fn run(args: &HeadlessArgs, sc: &Scenario, origin: &str) -> Result<()> {
-    if args.spawn || !args.connect.is_empty() || args.save.is_some() || args.stdout {
-        bail!(
-            "a linked run does not stream to Rerun yet: drop --connect/--spawn/--save/--stdout, \
-             or run without --tracker for a simulated insertion"
-        );
-    }
+pub fn run(
+    args: &HeadlessArgs,
+    sc: &Scenario,
+    text: &str,
+    origin: &str,
+    sinks: Option<OpenSinks>,
+) -> Result<()> {
     let l = &sc.link;
     eprintln!(
         "headless (linked): {} ({origin}); tracker {}, robot {}{}",
@@ -48,7 +49,42 @@ pub fn run(args: &HeadlessArgs, sc: &Scenario, origin: &str) -> Result<()> {
     );
     let mut run = LinkedRun::new(sc, Resume::AfterFresh).map_err(anyhow::Error::msg)?;
     let mut log = EventLog::default();
-    let finish = run.run_profile(sc, &mut log).map_err(anyhow::Error::msg)?;
+    let finish = match sinks {
+        None => run.run_profile(sc, &mut log).map_err(anyhow::Error::msg)?,
+        Some(sinks) => {
+            for v in &sinks.viewers {
+                if let Some(loss) = v.loss() {
+                    eprintln!(
+                        "warning: {}: {loss}; running anyway (--keep-going)",
+                        v.label
+                    );
+                } else {
+                    eprintln!("  streaming to {}", v.label);
+                }
+            }
+            run.wait_connected().map_err(anyhow::Error::msg)?;
+            let (finish, outcome, events) =
+                rerun_sink::run_linked(sc, text, origin, &mut run, sinks)
+                    .map_err(anyhow::Error::msg)?;
+            log.events = events;
+            for f in &outcome.files {
+                eprintln!("  saved {f}");
+            }
+            for v in &outcome.viewers {
+                match &v.loss {
+                    None => eprintln!("  {}: {} messages delivered", v.label, v.handed_over),
+                    Some(loss) => eprintln!(
+                        "warning: {} stopped receiving: {loss}; it missed {} messages",
+                        v.label, v.missed
+                    ),
+                }
+            }
+            if let Err(e) = &outcome.flush {
+                eprintln!("warning: not every sink confirmed the end of the stream: {e}");
+            }
+            finish
+        }
+    };
     let stats = run.stats().clone();
     let last = run.last_sample();
     let final_error = last.map(|s| s.position.y - sc.target.deflection);

@@ -6,9 +6,10 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
-use crate::render::{Camera, Offscreen, RenderOptions, ViewPreset, drive};
+use crate::render::{Camera, Offscreen, RenderOptions, ViewPreset};
 use crate::scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
+use crate::session::driver;
 use crate::session::{Session, TrialDraw};
 
 /// The preset views on the command line.
@@ -147,7 +148,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Some(d) => d,
         None => f64::INFINITY,
     };
-    let (session, path) = drive::run_to_depth(sc, seed, depth);
+    let (session, path) = driver::run_to_depth(sc, seed, depth);
     let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
     let mut off = Offscreen::new(size)?;
     off.render(&snapshot, &camera, &options)?;
@@ -180,7 +181,7 @@ fn bench(
 ) -> Result<()> {
     let mut camera = *camera;
     let mut off = Offscreen::new(size)?;
-    let end = drive::full_run_time(sc, seed);
+    let end = driver::full_run_time(sc, seed);
     let mut session = Session::new(sc, &TrialDraw::draw(sc, seed, 0));
     let mut path = PathRecorder::new();
     let mut times = Vec::with_capacity(frames as usize);

@@ -43,6 +43,14 @@ pub struct RigArgs {
     /// Fault injection: the tracker goes silent after this many seconds of needle motion.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub tracker_stops_after: Option<f64>,
+    /// ... for this many seconds (default: for good).
+    #[arg(
+        long,
+        value_name = "S",
+        allow_hyphen_values = true,
+        requires = "tracker_stops_after"
+    )]
+    pub tracker_silent_for: Option<f64>,
     /// Print the summary (with the true tip at the end) as JSON on standard output.
     #[arg(long)]
     pub json: bool,
@@ -65,6 +73,7 @@ pub fn run(args: RigArgs) -> Result<()> {
     for (flag, v) in [
         ("--exit-after", args.exit_after),
         ("--tracker-stops-after", args.tracker_stops_after),
+        ("--tracker-silent-for", args.tracker_silent_for),
     ] {
         if let Some(v) = v
             && !(v.is_finite() && v > 0.0 && v <= 86_400.0)
@@ -81,6 +90,7 @@ pub fn run(args: RigArgs) -> Result<()> {
         exit_after: args.exit_after,
         once: args.once,
         tracker_stops_after: args.tracker_stops_after,
+        tracker_silent_for: args.tracker_silent_for,
         ..RigOptions::default()
     };
     let mut rig = Rig::start(&sc, &opts).map_err(anyhow::Error::msg)?;

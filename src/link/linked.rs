@@ -1,6 +1,7 @@
 //! A linked insertion: the controller side ([`Steering`] and [`SpeedGuard`]) driven by what a
 //! tracker and a robot report over OpenIGTLink, on the wall clock. There is no truth here: the
-//! path is the tracked tip, the error is the measured one. Units: mm, s, rad.
+//! path is the tracked tip (one [`Tick`] per tracker sample, with `error: None`), the error is
+//! the measured one. Units: mm, s, rad.
 
 use std::time::{Duration, Instant};
 
@@ -10,7 +11,7 @@ use super::client::{LinkClient, LinkInput, RobotReport, TrackerSample};
 use super::command::NeedleCommand;
 use crate::scenario::Scenario;
 use crate::sensing::CaptureTruth;
-use crate::session::{Event, Observer};
+use crate::session::{Event, Observer, Tick};
 use crate::steering::{
     Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, RollOrder, SpeedGuard,
     Steering,
@@ -18,19 +19,6 @@ use crate::steering::{
 
 /// Roll within this of the target counts as arrived, rad.
 const ROLL_ARRIVED: f64 = 0.05;
-
-/// One point of the measured path.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct MeasuredPoint {
-    /// Seconds since the run started.
-    pub time: f64,
-    /// Tracked tip, insertion frame, mm.
-    pub position: [f64; 3],
-    /// The controller's bevel at that instant (+1 mode 1, −1 mode 2).
-    pub bevel: i8,
-    /// Sliding surface s, mm (when the controller ran).
-    pub surface: Option<f64>,
-}
 
 /// Counters and timings of a linked run.
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -89,7 +77,7 @@ struct TrackerClock {
 }
 
 /// The robot's last state, with the roll unwrapped to a cumulative angle.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct RobotTrack {
     last_arrival: Option<Instant>,
     depth: Option<f64>,
@@ -97,19 +85,17 @@ struct RobotTrack {
 }
 
 impl RobotTrack {
-    fn update(&mut self, r: &RobotReport) {
-        let roll = match self.roll {
-            Some(prev) => {
-                let d = (r.roll_wrapped - prev).rem_euclid(std::f64::consts::TAU);
-                let d = if d > std::f64::consts::PI {
-                    d - std::f64::consts::TAU
-                } else {
-                    d
-                };
-                prev + d
-            }
-            None => r.roll_wrapped,
+    /// Take a report; the roll is unwrapped next to the previous one (the first next to
+    /// `reference`, the roll target, since a rotation matrix only holds the roll modulo 2π).
+    fn update(&mut self, r: &RobotReport, reference: f64) {
+        let prev = self.roll.unwrap_or(reference);
+        let d = (r.roll_wrapped - prev).rem_euclid(std::f64::consts::TAU);
+        let d = if d > std::f64::consts::PI {
+            d - std::f64::consts::TAU
+        } else {
+            d
         };
+        let roll = prev + d;
         self.roll = Some(roll);
         self.depth = Some(r.depth);
         self.last_arrival = Some(r.arrival);
@@ -134,7 +120,8 @@ pub struct LinkedRun {
     seq: u64,
     last_sent: Option<(Instant, f64, f64)>,
     last_guard: Option<GuardOutput>,
-    path: Vec<MeasuredPoint>,
+    pub(super) curvature: f64,
+    pub(super) theta_max: f64,
     stats: LinkedStats,
     finish: Option<LinkedFinish>,
 }
@@ -179,7 +166,8 @@ impl LinkedRun {
             seq: 0,
             last_sent: None,
             last_guard: None,
-            path: Vec::new(),
+            curvature: sc.needle.curvature,
+            theta_max: sc.design.theta_max,
             stats: LinkedStats::default(),
             finish: None,
         })
@@ -194,12 +182,17 @@ impl LinkedRun {
         at.saturating_duration_since(self.started).as_secs_f64()
     }
 
-    /// Handle what arrives for up to `budget` and keep the command stream going, with the
-    /// clinician (or the profile) asking for `requested` mm/s. Returns early when the run ends.
+    /// Handle what has arrived and what arrives for up to `budget`, and keep the command
+    /// stream going, with the clinician (or the profile) asking for `requested` mm/s. A zero
+    /// budget handles only what is waiting (never blocks). Returns early when the run ends.
     pub fn pump<O: Observer>(&mut self, requested: f64, budget: Duration, obs: &mut O) {
         let end = Instant::now() + budget;
         loop {
             self.command(requested, None, obs);
+            // Drained even after the end, so nothing piles up while the robot holds.
+            while let Some(input) = self.client.try_recv() {
+                self.handle(input, requested, obs);
+            }
             if self.finish.is_some() {
                 return;
             }
@@ -211,19 +204,49 @@ impl LinkedRun {
                 t + Duration::from_secs_f64(self.command_period)
             });
             let wait = due.min(end).saturating_duration_since(now);
-            match self.client.recv(wait.max(Duration::from_micros(100))) {
-                Some(LinkInput::Tracker(s)) => {
-                    let arrival = s.arrival;
-                    self.on_tracker(s, obs);
-                    self.command(requested, Some(arrival), obs);
-                }
-                Some(LinkInput::Robot(r)) => {
-                    self.robot.update(&r);
-                    self.stats.robot_reports += 1;
-                }
-                Some(LinkInput::Ignored) | None => {}
+            if let Some(input) = self.client.recv(wait.max(Duration::from_micros(100))) {
+                self.handle(input, requested, obs);
             }
         }
+    }
+
+    fn handle<O: Observer>(&mut self, input: LinkInput, requested: f64, obs: &mut O) {
+        match input {
+            LinkInput::Tracker(s) if self.finish.is_some() => {
+                self.tracker.last_arrival = Some(s.arrival);
+                self.tracker.last = Some(s);
+            }
+            LinkInput::Tracker(s) => {
+                let arrival = s.arrival;
+                self.on_tracker(s, obs);
+                self.command(requested, Some(arrival), obs);
+            }
+            LinkInput::Robot(r) => {
+                self.robot.update(&r, self.roll_target);
+                self.stats.robot_reports += 1;
+            }
+            LinkInput::Ignored => {}
+        }
+    }
+
+    /// The clinician flips now (advisory or manual mode): the roll target moves by ±π unless a
+    /// rotation is under way, the budget is spent, the data is not trusted or the run is over.
+    /// Returns the reaction time to the advice, if there was advice.
+    pub fn clinician_flip<O: Observer>(&mut self, obs: &mut O) -> Option<Option<f64>> {
+        let trusted = self.last_guard.is_some_and(|g| g.may_decide);
+        if self.finish.is_some() || self.rotating() || !trusted {
+            return None;
+        }
+        let t = self.time();
+        let depth = self.tracker.last.map_or(0.0, |s| s.position.z);
+        let (order, reaction) = self.steer.clinician_flip(t, depth, obs)?;
+        self.execute(order, t, depth, obs);
+        Some(reaction)
+    }
+
+    /// Choose who executes flips (clears pending advice).
+    pub fn set_authority(&mut self, a: crate::steering::Authority) {
+        self.steer.set_authority(a);
     }
 
     /// Wait until the tracker and the robot connections are up, at most `link.connect_timeout`;
@@ -271,10 +294,7 @@ impl LinkedRun {
             self.pump(v, Duration::from_millis(20), obs);
             if let Some(f) = self.finish {
                 // Make sure the robot has the stop before the connections close.
-                for _ in 0..3 {
-                    self.send(0.0);
-                    std::thread::sleep(Duration::from_millis(10));
-                }
+                self.stop_motion();
                 return Ok(f);
             }
         }
@@ -342,12 +362,30 @@ impl LinkedRun {
         if let Some(order) = verdict.order {
             self.execute(order, t, s.position.z, obs);
         }
-        self.path.push(MeasuredPoint {
-            time: t,
-            position: s.position.to_array(),
-            bevel: self.steer.bevel(),
-            surface: verdict.decision.map(|d| d.s),
-        });
+        if O::WANTS_TICKS {
+            let theta = verdict.estimate.map_or(tan_theta, |e| e.dy_dz).atan();
+            // The reconstructed path: the fitted deflection where the fit has one.
+            let mut position = s.position;
+            if let Some(e) = verdict.estimate {
+                position.y = e.y;
+            }
+            obs.on_tick(&Tick {
+                time: t,
+                position,
+                theta,
+                roll: self.robot.roll.unwrap_or(self.roll_target),
+                bevel: self.steer.bevel(),
+                rotating: self.rotating(),
+                speed,
+                error: None,
+                sensed: true,
+                measured: verdict.measured,
+                estimate: verdict.estimate,
+                surface: verdict.decision.map(|d| d.s),
+                reason: verdict.decision.map(|d| d.reason),
+                flips: self.steer.flips(),
+            });
+        }
         if let Some(est) = verdict.estimate {
             let tip = DVec3::new(s.position.x, est.y, s.position.z);
             let dir = DVec3::new(0.0, est.dy_dz, 1.0).normalize();
@@ -369,7 +407,8 @@ impl LinkedRun {
         });
     }
 
-    fn rotating(&self) -> bool {
+    /// True while the robot's roll has not reached the roll target.
+    pub fn rotating(&self) -> bool {
         self.robot
             .roll
             .is_some_and(|r| (r - self.roll_target).abs() > ROLL_ARRIVED)
@@ -473,10 +512,6 @@ impl LinkedRun {
     pub fn client(&self) -> &LinkClient {
         &self.client
     }
-    /// The measured path.
-    pub fn path(&self) -> &[MeasuredPoint] {
-        &self.path
-    }
     /// Counters and timings.
     pub fn stats(&self) -> &LinkedStats {
         &self.stats
@@ -508,5 +543,50 @@ impl LinkedRun {
     /// How the run ended, if it has.
     pub fn finish(&self) -> Option<LinkedFinish> {
         self.finish
+    }
+    /// The target depth, mm.
+    pub fn target_depth(&self) -> f64 {
+        self.target.z
+    }
+
+    /// Send speed 0 now (a few times over 30 ms, so one lost frame does not matter), e.g.
+    /// before the front end disconnects.
+    pub fn stop_motion(&mut self) {
+        for _ in 0..3 {
+            self.send(0.0);
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(roll_wrapped: f64) -> RobotReport {
+        RobotReport {
+            arrival: Instant::now(),
+            depth: 1.0,
+            roll_wrapped,
+        }
+    }
+
+    #[test]
+    fn the_robot_roll_is_unwrapped_next_to_the_target_then_the_previous_report() {
+        let pi = std::f64::consts::PI;
+        let mut r = RobotTrack::default();
+        // A needle that starts in mode 2 (target π) reported as −π is at π, not 2π away.
+        r.update(&report(-pi), pi);
+        assert!((r.roll.unwrap() - pi).abs() < 1e-12);
+        // Turning on past π: 3.3 rad is reported as 3.3 − 2π.
+        r.update(&report(3.3 - 2.0 * pi), pi);
+        assert!((r.roll.unwrap() - 3.3).abs() < 1e-12);
+        // Two full turns in small steps accumulate.
+        let mut a = 3.3;
+        while a < 3.3 + 4.0 * pi {
+            a += 0.3;
+            r.update(&report((a + pi).rem_euclid(2.0 * pi) - pi), pi);
+        }
+        assert!((r.roll.unwrap() - a).abs() < 1e-9, "{:?} vs {a}", r.roll);
     }
 }

@@ -9,8 +9,10 @@ pub mod connection;
 pub mod igtl;
 pub mod linked;
 pub mod rig;
+mod snapshot;
 
 pub use client::{ConnectionStatus, Frames, LinkClient, LinkInput, RobotReport, TrackerSample};
 pub use command::NeedleCommand;
 pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, Incoming, LinkCounts};
-pub use linked::{LinkedFinish, LinkedRun, LinkedStats, MeasuredPoint};
+pub use linked::{LinkedFinish, LinkedRun, LinkedStats};
+pub use snapshot::MeasuredView;

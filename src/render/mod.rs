@@ -13,7 +13,6 @@
 
 mod camera;
 mod display;
-pub mod drive;
 mod error;
 mod font;
 mod geometry;

@@ -6,12 +6,12 @@
 use std::time::{Duration, Instant};
 
 use rerun::components::TextLogLevel;
-use rerun::{AnyValues, RecordingStreamBuilder};
+use rerun::{AnyValues, RecordingStream, RecordingStreamBuilder};
 
 use super::blueprint::send_default_layout;
 use super::pacing::{Pacer, Pacing};
 use super::scene_log::SceneLogger;
-use super::setup::OpenSinks;
+use super::setup::{OpenSinks, ViewerHandle};
 use super::viewer_sink::ViewerLoss;
 use crate::scenario::Scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
@@ -79,9 +79,9 @@ pub struct RunOutcome {
 
 /// Collects a step's ticks and events for logging after the step.
 #[derive(Default)]
-struct StepLog {
-    ticks: Vec<Tick>,
-    events: Vec<Event>,
+pub(super) struct StepLog {
+    pub ticks: Vec<Tick>,
+    pub events: Vec<Event>,
 }
 
 impl Observer for StepLog {
@@ -93,20 +93,111 @@ impl Observer for StepLog {
     }
 }
 
-/// The next instant after `t` (s) at which the session can emit a tick: a tracker clock slot
-/// `k·period` or a delivery `k·period + latency`, computed exactly as the session does.
-pub fn next_tick_time(t: f64, period: f64, latency: f64) -> f64 {
-    let after = |offset: f64| {
-        let mut k = ((t - offset) / period).floor().max(0.0) as u64;
-        while k as f64 * period + offset <= t {
-            k += 1;
+/// A recording stream opened with the layout, the recording's properties and the static scene.
+pub(super) struct Opened {
+    pub rec: RecordingStream,
+    pub logger: SceneLogger,
+    pub scene: SceneStatic,
+}
+
+/// Open the stream into `sinks` and log what does not change: the layout, the `needlesteer`
+/// properties (`scenario`, `origin`, `version` and `extra`) and the static scene.
+pub(super) fn open_recording(
+    sc: &Scenario,
+    scenario_text: &str,
+    origin: &str,
+    name: String,
+    extra: &[(&'static str, String)],
+    sinks: Vec<Box<dyn rerun::sink::LogSink>>,
+) -> Result<Opened, String> {
+    let rec = RecordingStreamBuilder::new(APPLICATION_ID)
+        .enabled(true)
+        .recording_name(name)
+        .set_sinks(sinks)
+        .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
+    let scene = SceneStatic::from_scenario(sc);
+    send_default_layout(&rec, APPLICATION_ID, &scene).map_err(log_failed)?;
+    let mut props = AnyValues::default()
+        .with_component::<rerun::components::Text>("scenario", [sc.name.as_str()])
+        .with_component::<rerun::components::Text>("origin", [origin])
+        .with_component::<rerun::components::Text>("version", [env!("CARGO_PKG_VERSION")]);
+    for (k, v) in extra {
+        props = props.with_component::<rerun::components::Text>(*k, [v.as_str()]);
+    }
+    rec.send_property("needlesteer", &props)
+        .map_err(log_failed)?;
+    let mut logger = SceneLogger::new(rec.clone());
+    logger
+        .log_static(&scene, scenario_text)
+        .map_err(log_failed)?;
+    Ok(Opened { rec, logger, scene })
+}
+
+/// The error of a failed log call.
+pub(super) fn log_failed(e: rerun::RecordingStreamError) -> String {
+    format!("cannot log to the Rerun stream: {e}")
+}
+
+/// Notices, once per viewer, that a viewer stopped receiving, and says so in the recording.
+pub(super) struct LossWatch {
+    noticed: Vec<Option<(f64, f64)>>,
+}
+
+impl LossWatch {
+    pub fn new(viewers: &[ViewerHandle]) -> Self {
+        Self {
+            noticed: vec![None; viewers.len()],
         }
-        k as f64 * period + offset
-    };
-    if latency > 0.0 {
-        after(0.0).min(after(latency))
-    } else {
-        after(0.0)
+    }
+
+    /// Check every viewer at (time s, depth mm); a loss is noted in the `events` log.
+    pub fn check(
+        &mut self,
+        viewers: &[ViewerHandle],
+        files: &[String],
+        logger: &mut SceneLogger,
+        now: f64,
+        depth: f64,
+    ) -> Result<(), String> {
+        for (i, v) in viewers.iter().enumerate() {
+            if self.noticed[i].is_none()
+                && let Some(loss) = v.loss()
+            {
+                self.noticed[i] = Some((now, depth));
+                let rest = if files.is_empty() {
+                    String::new()
+                } else {
+                    format!("; the rest is only in {}", files.join(" and "))
+                };
+                logger
+                    .note(
+                        now,
+                        depth,
+                        TextLogLevel::WARN,
+                        format!(
+                            "{now:7.2} s  {depth:6.1} mm  {} lost: {loss}{rest}",
+                            v.label
+                        ),
+                    )
+                    .map_err(log_failed)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The per-viewer reports.
+    pub fn reports(self, viewers: &[ViewerHandle]) -> Vec<ViewerReport> {
+        viewers
+            .iter()
+            .zip(self.noticed)
+            .map(|(v, noticed_at)| ViewerReport {
+                label: v.label.clone(),
+                handed_over: v.stats.handed_over(),
+                missed: v.stats.missed(),
+                loss: v.loss(),
+                noticed_at,
+            })
+            .collect()
     }
 }
 
@@ -120,39 +211,27 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         viewers,
         files,
     } = sinks;
-    let rec = RecordingStreamBuilder::new(APPLICATION_ID)
-        .enabled(true)
-        .recording_name(format!(
-            "{} · seed {} trial {}",
-            sc.name, spec.seed, spec.trial
-        ))
-        .set_sinks(sinks)
-        .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
-    let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
-
-    let scene = SceneStatic::from_scenario(sc);
-    send_default_layout(&rec, APPLICATION_ID, &scene).map_err(fail)?;
-    rec.send_property(
-        "needlesteer",
-        &AnyValues::default()
-            .with_component::<rerun::components::Text>("scenario", [sc.name.as_str()])
-            .with_component::<rerun::components::Text>("origin", [spec.origin])
-            .with_component::<rerun::components::Text>("seed", [spec.seed.to_string()])
-            .with_component::<rerun::components::Text>("trial", [spec.trial.to_string()])
-            .with_component::<rerun::components::Text>("version", [env!("CARGO_PKG_VERSION")]),
-    )
-    .map_err(fail)?;
-    let mut logger = SceneLogger::new(rec.clone());
-    logger
-        .log_static(&scene, spec.scenario_text)
-        .map_err(fail)?;
+    let Opened {
+        rec,
+        mut logger,
+        scene,
+    } = open_recording(
+        sc,
+        spec.scenario_text,
+        spec.origin,
+        format!("{} · seed {} trial {}", sc.name, spec.seed, spec.trial),
+        &[
+            ("seed", spec.seed.to_string()),
+            ("trial", spec.trial.to_string()),
+        ],
+        sinks,
+    )?;
+    let fail = log_failed;
 
     let mut session = Session::new(sc, &TrialDraw::draw(sc, spec.seed, spec.trial));
-    let period = session.sensor_period();
-    let latency = sc.sensing.latency;
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
-    let mut noticed: Vec<Option<(f64, f64)>> = vec![None; viewers.len()];
+    let mut watch = LossWatch::new(&viewers);
     let (mut ticks, mut controller_ticks, mut events) = (0u64, 0u64, 0u64);
 
     logger
@@ -160,14 +239,7 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         .map_err(fail)?;
     let pacer = Pacer::start(spec.pacing);
     while !session.is_finished() {
-        let before = session.time();
-        let stop = next_tick_time(before, period, latency);
-        session.advance_to(stop, &mut (&mut path, &mut step));
-        if session.time() <= before && !session.is_finished() {
-            return Err(format!(
-                "internal error: the session did not advance past t = {before} s"
-            ));
-        }
+        session.advance_one_tick(&mut (&mut path, &mut step))?;
         for event in step.events.drain(..) {
             logger.log_event(&event).map_err(fail)?;
             events += 1;
@@ -186,29 +258,7 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
                 .log_tick(&tick, snap.controller.switching_threshold)
                 .map_err(fail)?;
         }
-        for (i, v) in viewers.iter().enumerate() {
-            if noticed[i].is_none()
-                && let Some(loss) = v.loss()
-            {
-                noticed[i] = Some((now, snap.depth));
-                let rest = if files.is_empty() {
-                    String::new()
-                } else {
-                    format!("; the rest is only in {}", files.join(" and "))
-                };
-                logger
-                    .note(
-                        now,
-                        snap.depth,
-                        TextLogLevel::WARN,
-                        format!(
-                            "{now:7.2} s  {:6.1} mm  {} lost: {loss}{rest}",
-                            snap.depth, v.label
-                        ),
-                    )
-                    .map_err(fail)?;
-            }
-        }
+        watch.check(&viewers, &files, &mut logger, now, snap.depth)?;
         pacer.wait_for(now);
     }
     let metrics = session.metrics();
@@ -222,17 +272,6 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         .map_err(|e| e.to_string());
     drop(logger);
     drop(rec);
-    let viewers = viewers
-        .iter()
-        .zip(noticed)
-        .map(|(v, noticed_at)| ViewerReport {
-            label: v.label.clone(),
-            handed_over: v.stats.handed_over(),
-            missed: v.stats.missed(),
-            loss: v.loss(),
-            noticed_at,
-        })
-        .collect();
     Ok(RunOutcome {
         sim_time: session.time(),
         wall_s: started.elapsed().as_secs_f64(),
@@ -241,30 +280,7 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         controller_ticks,
         events,
         flush,
-        viewers,
+        viewers: watch.reports(&viewers),
         files,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn next_tick_time_hits_clock_slots_and_deliveries_exactly() {
-        let p = 1.0 / 20.0;
-        assert_eq!(next_tick_time(0.0, p, 0.0), p);
-        assert_eq!(next_tick_time(p, p, 0.0), 2.0 * p);
-        assert_eq!(next_tick_time(0.5 * p, p, 0.0), p);
-        for k in 0..10_000u64 {
-            let t = k as f64 * p;
-            assert_eq!(next_tick_time(t, p, 0.0), (k + 1) as f64 * p);
-        }
-        let l = 0.08;
-        assert_eq!(next_tick_time(0.0, p, l), p);
-        assert_eq!(next_tick_time(p, p, l), l);
-        assert_eq!(next_tick_time(l, p, l), 2.0 * p);
-        assert_eq!(next_tick_time(2.0 * p, p, l), p + l);
-        assert_eq!(next_tick_time(p + l, p, l), 3.0 * p);
-    }
 }

@@ -71,13 +71,15 @@ pub struct SceneLogger {
     rec: RecordingStream,
     /// Path points already sent; the next segment starts at the last of them.
     sent_path: usize,
+    /// y_d, mm (from the static scene), for the measured error of a tick.
+    target_deflection: f64,
 }
 
 /// The time-series values of one tracker tick.
 struct Series {
     surface: Option<f64>,
     threshold: Option<f64>,
-    error_true: f64,
+    error_true: Option<f64>,
     error_measured: Option<f64>,
     theta: f64,
     speed: f64,
@@ -88,7 +90,11 @@ struct Series {
 impl SceneLogger {
     /// A logger writing into `rec`.
     pub fn new(rec: RecordingStream) -> Self {
-        Self { rec, sent_path: 0 }
+        Self {
+            rec,
+            sent_path: 0,
+            target_deflection: 0.0,
+        }
     }
 
     /// The recording stream.
@@ -110,6 +116,7 @@ impl SceneLogger {
         scene: &SceneStatic,
         scenario_toml: &str,
     ) -> RecordingStreamResult<()> {
+        self.target_deflection = scene.target.y;
         let rec = &self.rec;
         // x out of plane (into the screen), y deflection up, z depth to the right: right-handed.
         rec.log_static(e::WORLD, &ViewCoordinates::FUR())?;
@@ -256,7 +263,7 @@ impl SceneLogger {
             surface: tick.surface,
             threshold: switching_threshold,
             error_true: tick.error,
-            error_measured: tick.measured.map(|m| tick.error + (m - tick.position.y)),
+            error_measured: tick.measured.map(|m| m - self.target_deflection),
             theta: tick.theta,
             speed: tick.speed,
             bevel: tick.bevel,
@@ -273,7 +280,9 @@ impl SceneLogger {
                 rec.log(e::PLOT_THRESHOLD_LOWER, &Scalars::single(-ss))?;
             }
         }
-        rec.log(e::PLOT_ERROR_TRUE, &Scalars::single(v.error_true))?;
+        if let Some(e) = v.error_true {
+            rec.log(e::PLOT_ERROR_TRUE, &Scalars::single(e))?;
+        }
         if let Some(m) = v.error_measured {
             rec.log(e::PLOT_ERROR_MEASURED, &Scalars::single(m))?;
         }

@@ -25,8 +25,8 @@ pub struct Tick {
     pub rotating: bool,
     /// Commanded insertion speed, mm/s.
     pub speed: f64,
-    /// True error e = y − y_d, mm.
-    pub error: f64,
+    /// True error e = y − y_d, mm (`None` on a linked rig: there is no truth, only `measured`).
+    pub error: Option<f64>,
     /// True once the tracker sees the tip: this tick is a controller tick.
     pub sensed: bool,
     /// The tracker's reading delivered at this tick (None: not sensing yet, dropout or rejected), mm.

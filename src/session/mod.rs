@@ -7,6 +7,7 @@
 
 mod cruise;
 mod draw;
+pub mod driver;
 mod events;
 mod metrics;
 mod needle;
@@ -458,7 +459,7 @@ impl Session {
             bevel: self.bevel,
             rotating: self.rotation.is_some(),
             speed: self.speed,
-            error: self.needle.y() - self.target_deflection,
+            error: Some(self.needle.y() - self.target_deflection),
             sensed: self.sensing_since.is_some(),
             measured,
             estimate,
@@ -730,5 +731,9 @@ impl Session {
     /// Tracker period, s.
     pub fn sensor_period(&self) -> f64 {
         self.period
+    }
+    /// Tracker latency, s.
+    pub fn sensing_latency(&self) -> f64 {
+        self.latency
     }
 }

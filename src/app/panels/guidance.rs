@@ -68,10 +68,10 @@ pub fn warnings(model: &AppModel) -> Vec<String> {
         w.push(format!("flip budget spent ({} of {})", c.flips, c.budget));
     }
     if c.finished {
-        w.push(format!(
-            "target depth reached: final error {:+.2} mm",
-            c.error_true
-        ));
+        w.push(match c.error_true.or(c.error_measured) {
+            Some(e) => format!("target depth reached: final error {e:+.2} mm"),
+            None => "target depth reached".into(),
+        });
     }
     if !c.sensing && snap.depth > 0.0 {
         w.push("tracker does not see the tip yet".into());
@@ -116,11 +116,8 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
     let x = |v: f64| rect.left() + (v / MAX_SPEED).clamp(0.0, 1.0) as f32 * rect.width();
     p.rect_filled(rect, 3.0, Color32::from_gray(45));
     let band = model.design.speed_band();
-    let speed = if model.run().session.is_finished() {
-        0.0
-    } else {
-        model.run().session.speed()
-    };
+    let snap_c = model.snapshot().controller;
+    let speed = if snap_c.finished { 0.0 } else { snap_c.speed };
     let bar = match band {
         Some((lo, hi)) => {
             p.rect_filled(
@@ -181,8 +178,7 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
     }
     let snap = model.snapshot();
     let c = snap.controller;
-    let advice =
-        model.run().session.advice().is_some() && model.authority() != Authority::Automatic;
+    let advice = c.advice_pending && model.authority() != Authority::Automatic;
     let cue = flip_cue(&snap, advice);
     let target_z = snap.scene.target.z;
     let depth = snap.depth;
@@ -208,20 +204,27 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
                 RichText::new(format!("to target {:5.1} mm", (target_z - depth).max(0.0)))
                     .size(16.0),
             );
-            let ecol = if c.error_true.abs() <= r {
-                GOOD
-            } else if c.error_true.abs() <= 2.0 * r {
-                AMBER
-            } else {
-                BAD
+            // On a linked rig there is no truth: the headline is the measured error.
+            let (headline, word) = match c.error_true {
+                Some(e) => (Some(e), "error"),
+                None => (c.error_measured, "measured error"),
+            };
+            let ecol = match headline.map(f64::abs) {
+                Some(a) if a <= r => GOOD,
+                Some(a) if a <= 2.0 * r => AMBER,
+                Some(_) => BAD,
+                None => Color32::GRAY,
             };
             ui.label(
-                RichText::new(format!("error {:+.2} mm", c.error_true))
-                    .size(20.0)
-                    .color(ecol)
-                    .strong(),
+                RichText::new(match headline {
+                    Some(e) => format!("{word} {e:+.2} mm"),
+                    None => format!("{word} —"),
+                })
+                .size(20.0)
+                .color(ecol)
+                .strong(),
             );
-            if let Some(m) = c.error_measured {
+            if let (Some(m), Some(_)) = (c.error_measured, c.error_true) {
                 ui.label(format!("measured {m:+.2} mm"));
             }
             match c.predicted_final_error {
@@ -286,12 +289,81 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
             AMBER,
         );
     }
+    link_state(&p, rect, model);
     let room = strip.width() - 40.0 - crate::app::viewport::TOOLBAR_WIDTH;
     let g = Rect::from_min_size(
         Pos2::new(strip.left() + 20.0, strip.top() + 28.0),
         Vec2::new(room.clamp(160.0, 520.0), 16.0),
     );
     gauge(ui, g, model);
+}
+
+/// The link at a glance (bottom-left of the view) and, while the guard holds the needle, a
+/// banner across the view that no one can miss.
+fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
+    if !model.is_linked() {
+        return;
+    }
+    let Some(st) = model.link_status() else {
+        banner(p, rect, "LINK: connecting…", AMBER);
+        return;
+    };
+    let up = st.connections.iter().all(|c| c.connected);
+    let corrupt: u64 = st.connections.iter().map(|c| c.counts.corrupt()).sum();
+    let age = st
+        .sample_age
+        .map_or("no sample yet".into(), |a| format!("age {:.0} ms", a * 1e3));
+    let text = format!(
+        "LINK {} · tracker {:.1} Hz, {age} · {} dropped, {corrupt} corrupt · sent {:.2} mm/s",
+        if up { "connected" } else { "DOWN" },
+        st.sample_rate,
+        st.dropped,
+        st.speed_sent
+    );
+    let galley = p.layout_no_wrap(text, FontId::monospace(13.0), if up { GOOD } else { BAD });
+    let at = Pos2::new(rect.left() + 10.0, rect.bottom() - 40.0 - galley.size().y);
+    p.rect_filled(
+        Rect::from_min_size(at, galley.size()).expand(4.0),
+        3.0,
+        Color32::from_rgba_unmultiplied(10, 12, 16, 215),
+    );
+    p.galley(at, galley, Color32::WHITE);
+    if let Some(alarm) = st.alarm {
+        let resume = if alarm.latches() {
+            " — release and press insert again to resume"
+        } else {
+            ""
+        };
+        banner(
+            p,
+            rect,
+            &format!("STOPPED: {}{resume}", alarm.message()),
+            BAD,
+        );
+    } else if st.waiting {
+        banner(
+            p,
+            rect,
+            "LINK: waiting for the robot's first state report",
+            AMBER,
+        );
+    }
+}
+
+fn banner(p: &egui::Painter, rect: Rect, text: &str, col: Color32) {
+    let band = Rect::from_min_size(
+        Pos2::new(rect.left(), rect.center().y - 28.0),
+        Vec2::new(rect.width(), 56.0),
+    );
+    p.rect_filled(band, 0.0, Color32::from_rgba_unmultiplied(20, 0, 0, 200));
+    p.rect_stroke(band, 0.0, Stroke::new(3.0, col), egui::StrokeKind::Inside);
+    p.text(
+        band.center(),
+        Align2::CENTER_CENTER,
+        text,
+        FontId::proportional(24.0),
+        col,
+    );
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@
 pub mod guidance;
 pub mod help;
 pub mod plots;
+pub mod rig;
 pub mod side;
 pub mod top;
 

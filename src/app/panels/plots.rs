@@ -97,7 +97,7 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         .history
         .samples
         .iter()
-        .map(|s| [s.depth, s.error_true])
+        .filter_map(|s| s.error_true.map(|e| [s.depth, e]))
         .collect();
     let meas: Vec<[f64; 2]> = run
         .history

@@ -22,6 +22,8 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                 .show(ui, |ui| {
                     teleop(ui, model, state);
                     ui.separator();
+                    super::rig::show(ui, model);
+                    ui.separator();
                     controller(ui, model);
                     ui.separator();
                     design(ui, model, state);

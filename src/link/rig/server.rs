@@ -42,8 +42,10 @@ pub struct RigOptions {
     pub exit_after: Option<f64>,
     /// Stop when the first client that sent a command disconnects.
     pub once: bool,
-    /// The tracker stops sending after this many seconds of motion (fault injection for tests).
+    /// The tracker stops sending after this many seconds of motion (fault injection).
     pub tracker_stops_after: Option<f64>,
+    /// ... for this many seconds of wall-clock time (None: for good).
+    pub tracker_silent_for: Option<f64>,
 }
 
 impl Default for RigOptions {
@@ -59,6 +61,7 @@ impl Default for RigOptions {
             exit_after: None,
             once: false,
             tracker_stops_after: None,
+            tracker_silent_for: None,
         }
     }
 }
@@ -226,6 +229,7 @@ fn serve(
     let mut in_flight: VecDeque<(f64, Vec<u8>)> = VecDeque::new();
     let mut applied = (0.0f64, plant.roll());
     let mut deadman_tripped = false;
+    let mut silent_since: Option<f64> = None;
     loop {
         if shared.stop.load(Ordering::Acquire) {
             break;
@@ -296,7 +300,15 @@ fn serve(
             }
             if sim_t >= next_tracker {
                 next_tracker += tracker_period;
-                let stopped = opts.tracker_stops_after.is_some_and(|s| moving_time >= s);
+                if silent_since.is_none()
+                    && opts.tracker_stops_after.is_some_and(|s| moving_time >= s)
+                {
+                    silent_since = Some(sim_t);
+                }
+                let stopped = silent_since.is_some_and(|since| {
+                    opts.tracker_silent_for
+                        .is_none_or(|len| sim_t - since < len)
+                });
                 if plant.visible() && !stopped {
                     let extra_drop = opts.dropout > 0.0 && drop_rng.random::<f64>() < opts.dropout;
                     match plant.measure() {

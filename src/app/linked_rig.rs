@@ -1,0 +1,204 @@
+//! The app's linked rig: a [`LinkedRun`] on its own thread, so the command heartbeat and the
+//! safety guard keep their period whatever the frame rate (a minimised window, a slow frame),
+//! and the UI never waits on the network. The UI hands it the clinician's speed, presses,
+//! flips and mode changes, and takes back ticks, events and the latest measured view.
+
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crate::link::{ConnectionStatus, LinkedFinish, LinkedRun, MeasuredView};
+use crate::scenario::Scenario;
+use crate::session::{Authority, Event, Observer, Tick};
+use crate::steering::{Alarm, Resume};
+
+/// What the worker reports to the UI.
+#[derive(Debug, Clone)]
+pub enum Feed {
+    /// A tracker sample's tick.
+    Tick(Tick),
+    /// An event.
+    Event(Event),
+    /// A clinician flip happened; the reaction time to the advice, if there was advice, s.
+    Flipped(Option<f64>),
+}
+
+/// The link's state for the overlay and the Rig panel.
+#[derive(Debug, Clone)]
+pub struct LinkStatus {
+    /// The measured view.
+    pub view: MeasuredView,
+    /// Per connection.
+    pub connections: Vec<ConnectionStatus>,
+    /// The guard's alarm in force.
+    pub alarm: Option<Alarm>,
+    /// Waiting for the robot's first state report.
+    pub waiting: bool,
+    /// Age of the newest tracker sample, s.
+    pub sample_age: Option<f64>,
+    /// Tracker samples per second over the last second.
+    pub sample_rate: f64,
+    /// Tracker samples lost (clock slots with no sample) or refused as late.
+    pub dropped: u64,
+    /// Speed sent to the robot, mm/s.
+    pub speed_sent: f64,
+    /// The robot's reported depth, mm.
+    pub robot_depth: Option<f64>,
+    /// How the run ended.
+    pub finish: Option<LinkedFinish>,
+}
+
+#[derive(Default)]
+struct Controls {
+    requested: f64,
+    press: bool,
+    flip: bool,
+    authority: Option<Authority>,
+    stop: bool,
+    status: Option<LinkStatus>,
+}
+
+struct FeedObserver<'a>(&'a Sender<Feed>);
+
+impl Observer for FeedObserver<'_> {
+    fn on_tick(&mut self, tick: &Tick) {
+        let _ = self.0.send(Feed::Tick(*tick));
+    }
+    fn on_event(&mut self, event: &Event) {
+        let _ = self.0.send(Feed::Event(event.clone()));
+    }
+}
+
+/// A linked run owned by a worker thread.
+pub struct LinkedRig {
+    controls: Arc<Mutex<Controls>>,
+    feed: Receiver<Feed>,
+    thread: Option<JoinHandle<()>>,
+    /// The tracker's URL.
+    pub tracker: String,
+    /// The robot's URL.
+    pub robot: String,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+impl LinkedRig {
+    /// Connect `sc` (its `[link]` table names the tracker and robot) in the background. Motion
+    /// resumes after a stale-data alarm only on a new press ([`press`](Self::press)).
+    pub fn start(sc: &Scenario, authority: Authority) -> Result<Self, String> {
+        let mut run = LinkedRun::new(sc, Resume::OnPress)?;
+        run.set_authority(authority);
+        let controls = Arc::new(Mutex::new(Controls::default()));
+        let (tx, feed) = channel();
+        let worker = Arc::clone(&controls);
+        let thread = std::thread::Builder::new()
+            .name("linked rig".into())
+            .spawn(move || drive(run, &worker, &tx))
+            .map_err(|e| format!("cannot start the link thread: {e}"))?;
+        Ok(Self {
+            controls,
+            feed,
+            thread: Some(thread),
+            tracker: sc.link.tracker.clone().unwrap_or_default(),
+            robot: sc.link.robot.clone().unwrap_or_default(),
+        })
+    }
+
+    /// The speed the clinician asks for now, mm/s.
+    pub fn request(&self, speed: f64) {
+        lock(&self.controls).requested = speed;
+    }
+
+    /// The clinician pressed the insert control again (clears a latched alarm once fresh).
+    pub fn press(&self) {
+        lock(&self.controls).press = true;
+    }
+
+    /// The clinician flips (advisory/manual modes).
+    pub fn flip(&self) {
+        lock(&self.controls).flip = true;
+    }
+
+    /// Change who flips.
+    pub fn set_authority(&self, a: Authority) {
+        lock(&self.controls).authority = Some(a);
+    }
+
+    /// Everything reported since the last call.
+    pub fn drain(&self) -> Vec<Feed> {
+        self.feed.try_iter().collect()
+    }
+
+    /// The latest status (None until the worker's first pass).
+    pub fn status(&self) -> Option<LinkStatus> {
+        lock(&self.controls).status.clone()
+    }
+}
+
+impl Drop for LinkedRig {
+    fn drop(&mut self) {
+        lock(&self.controls).stop = true;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn drive(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
+    let mut window: (Instant, u64) = (Instant::now(), 0);
+    let mut rate = 0.0;
+    loop {
+        let (requested, press, flip, authority, stop) = {
+            let mut c = lock(controls);
+            (
+                c.requested,
+                std::mem::take(&mut c.press),
+                std::mem::take(&mut c.flip),
+                c.authority.take(),
+                c.stop,
+            )
+        };
+        if stop {
+            run.stop_motion();
+            return;
+        }
+        let mut obs = FeedObserver(tx);
+        if press {
+            run.release();
+        }
+        if let Some(a) = authority {
+            run.set_authority(a);
+        }
+        if flip && let Some(reaction) = run.clinician_flip(&mut obs) {
+            let _ = tx.send(Feed::Flipped(reaction));
+        }
+        run.pump(requested, Duration::from_millis(5), &mut obs);
+        let samples = run.stats().tracker_samples;
+        let elapsed = window.0.elapsed().as_secs_f64();
+        if elapsed >= 1.0 {
+            rate = (samples - window.1) as f64 / elapsed;
+            window = (Instant::now(), samples);
+        }
+        let guard = run.guard_output();
+        let status = LinkStatus {
+            view: run.measured_view(),
+            connections: run.client().status(),
+            alarm: run.alarm(),
+            waiting: guard.is_none_or(|g| g.waiting),
+            sample_age: run.sample_age(),
+            sample_rate: rate,
+            dropped: run.stats().tracker_gaps + run.stats().tracker_late,
+            speed_sent: guard.map_or(0.0, |g| g.speed),
+            robot_depth: run.robot_state().0,
+            finish: run.finish(),
+        };
+        lock(controls).status = Some(status);
+        if run.finish().is_some() {
+            // Hold: keep the zero-speed heartbeat going until the clinician disconnects.
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}

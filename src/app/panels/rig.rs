@@ -1,0 +1,83 @@
+//! The Rig panel: simulated (the in-process plant) or linked to a tracker and a needle robot
+//! over OpenIGTLink, with connect/disconnect and each connection's state.
+
+use eframe::egui::{self, RichText};
+
+use crate::app::model::AppModel;
+
+use super::{AMBER, BAD, GOOD};
+
+/// Show the Rig panel.
+pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
+    ui.heading("Rig");
+    if !model.is_linked() {
+        ui.label("simulated: the needle, tissue and tracker run in this app");
+        egui::Grid::new("rig_urls").num_columns(2).show(ui, |ui| {
+            ui.label("tracker");
+            ui.add(egui::TextEdit::singleline(&mut model.link_tracker).desired_width(190.0));
+            ui.end_row();
+            ui.label("robot");
+            ui.add(
+                egui::TextEdit::singleline(&mut model.link_robot)
+                    .hint_text("same as tracker")
+                    .desired_width(190.0),
+            );
+            ui.end_row();
+        });
+        if ui
+            .button("Connect")
+            .on_hover_text("link to a tracker and a robot (e.g. `needlesteer rig`)")
+            .clicked()
+        {
+            model.connect_link();
+        }
+        return;
+    }
+    let (tracker, robot) = model
+        .link_urls()
+        .map(|(t, r)| (t.to_string(), r.to_string()))
+        .unwrap_or_default();
+    ui.label(RichText::new("linked").color(GOOD).strong());
+    ui.monospace(format!("tracker {tracker}"));
+    if robot != tracker {
+        ui.monospace(format!("robot   {robot}"));
+    }
+    if let Some(st) = model.link_status() {
+        for c in &st.connections {
+            let (state, col) = if c.connected {
+                ("up", GOOD)
+            } else {
+                ("DOWN", BAD)
+            };
+            ui.label(
+                RichText::new(format!(
+                    "{state} {} ({}): {} msgs, {} corrupt, {} unknown",
+                    c.url,
+                    c.roles.join("+"),
+                    c.counts.messages,
+                    c.counts.corrupt(),
+                    c.counts.unknown_type
+                ))
+                .color(col)
+                .small(),
+            );
+            if !c.connected
+                && let Some(e) = &c.last_error
+            {
+                ui.label(RichText::new(e).color(AMBER).small());
+            }
+        }
+        ui.small(format!(
+            "robot depth {}, speed sent {:.2} mm/s",
+            st.robot_depth.map_or("—".into(), |d| format!("{d:.2} mm")),
+            st.speed_sent
+        ));
+    }
+    if ui
+        .button("Disconnect")
+        .on_hover_text("stop the robot and go back to the simulated rig")
+        .clicked()
+    {
+        model.disconnect_link();
+    }
+}

@@ -1,0 +1,120 @@
+//! The scene snapshot of a linked run: the same [`SceneSnapshot`] the simulated session gives,
+//! built from what was measured. Truth-only values are `None` (`error_true`), so every view
+//! marks them unavailable instead of drawing zeros.
+
+use glam::{DMat3, DVec3};
+
+use super::linked::LinkedRun;
+use crate::scene::{
+    ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, kept_bevel_deflection,
+};
+
+/// The owned part of a linked run's snapshot (everything but the static scene and the path), for
+/// a front end that builds its snapshot on another thread.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeasuredView {
+    /// Seconds since the run started.
+    pub time: f64,
+    /// Measured tip depth, mm.
+    pub depth: f64,
+    /// The tip as measured.
+    pub tip: TipView,
+    /// Controller values (`error_true` is `None`).
+    pub controller: ControllerView,
+}
+
+impl MeasuredView {
+    /// The full snapshot with the static scene and the path.
+    pub fn snapshot<'a>(&self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
+        SceneSnapshot {
+            scene,
+            time: self.time,
+            depth: self.depth,
+            path,
+            tip: self.tip,
+            ultrasound_center: DVec3::new(0.0, 0.0, self.depth),
+            controller: self.controller,
+        }
+    }
+}
+
+impl LinkedRun {
+    /// What is to be shown now.
+    pub fn snapshot<'a>(&self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
+        self.measured_view().snapshot(scene, path)
+    }
+
+    /// The measured state now. Before the tracker sees the tip, the tip is drawn on the
+    /// insertion axis at the robot's reported depth.
+    pub fn measured_view(&self) -> MeasuredView {
+        let steer = self.steering();
+        let sample = self.last_sample();
+        let (robot_depth, robot_roll) = self.robot_state();
+        let position = sample.map_or(DVec3::new(0.0, 0.0, robot_depth.unwrap_or(0.0)), |s| {
+            s.position
+        });
+        let estimate = steer.last_estimate();
+        let slope = estimate.map(|e| e.dy_dz).or_else(|| {
+            sample
+                .and_then(|s| s.direction)
+                .filter(|d| d.z > 1e-6)
+                .map(|d| d.y / d.z)
+        });
+        let theta = slope.unwrap_or(0.0).atan();
+        let bevel = steer.bevel();
+        let roll = robot_roll.unwrap_or(self.roll_target());
+        let tangent = DVec3::new(0.0, theta.sin(), theta.cos());
+        let bevel_side = DVec3::new(
+            -roll.sin(),
+            roll.cos() * theta.cos(),
+            -roll.cos() * theta.sin(),
+        );
+        let frame = DMat3::from_cols(bevel_side.cross(tangent), bevel_side, tangent);
+        let yd = steer.target_deflection();
+        let predicted_final_error = estimate.and_then(|e| {
+            kept_bevel_deflection(
+                position.z,
+                e.y,
+                e.dy_dz,
+                self.curvature * f64::from(bevel),
+                self.target_depth(),
+            )
+            .map(|y| y - yd)
+        });
+        let guard = self.guard_output();
+        let rotation_progress = self.rotating().then(|| {
+            let left = (self.roll_target() - roll).abs();
+            (1.0 - left / std::f64::consts::PI).clamp(0.0, 1.0)
+        });
+        MeasuredView {
+            time: self.time(),
+            depth: position.z,
+            tip: TipView {
+                position,
+                frame,
+                bevel,
+                roll,
+                rotation_progress,
+            },
+            controller: ControllerView {
+                surface: steer.last_decision().map(|d| d.s),
+                switching_threshold: steer.switching_threshold(),
+                error_true: None,
+                error_measured: steer.last_measured().map(|m| m - yd),
+                error_rate: estimate.map(|e| e.dy_dt),
+                theta,
+                theta_max: self.theta_max,
+                flips: steer.flips(),
+                budget: steer.max_rotations(),
+                speed: guard.map_or(0.0, |g| g.speed),
+                authority: steer.authority(),
+                flip_advised: steer.advice().is_some()
+                    && steer.authority() == crate::steering::Authority::Advisory,
+                advice_pending: steer.advice().is_some(),
+                predicted_final_error,
+                sensing: sample.is_some(),
+                finished: self.finish().is_some(),
+            },
+        }
+    }
+}

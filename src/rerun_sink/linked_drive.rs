@@ -1,0 +1,112 @@
+//! Streams a linked insertion to Rerun: the same scene, plots and events as a simulated run,
+//! built from what the link measured (the tracked path, the estimate, s; no truth series). The
+//! run drives the scenario's speed profile on the wall clock through the speed guard.
+
+use std::time::{Duration, Instant};
+
+use super::drive::{
+    FLUSH_TIMEOUT, LossWatch, Opened, RunOutcome, StepLog, log_failed, open_recording,
+};
+use super::setup::OpenSinks;
+use crate::link::{LinkedFinish, LinkedRun};
+use crate::scenario::Scenario;
+use crate::scene::PathRecorder;
+use crate::session::{Event, TrialMetrics};
+
+/// Run `run` (already connected) with `sc`'s speed profile, logging into `sinks`.
+pub fn run_linked(
+    sc: &Scenario,
+    scenario_text: &str,
+    origin: &str,
+    run: &mut LinkedRun,
+    sinks: OpenSinks,
+) -> Result<(LinkedFinish, RunOutcome, Vec<Event>), String> {
+    let started = Instant::now();
+    let OpenSinks {
+        sinks,
+        viewers,
+        files,
+    } = sinks;
+    let link = format!(
+        "tracker {} robot {}",
+        sc.link.tracker.as_deref().unwrap_or("?"),
+        sc.link.robot.as_deref().unwrap_or("?")
+    );
+    let Opened {
+        rec,
+        mut logger,
+        scene,
+    } = open_recording(
+        sc,
+        scenario_text,
+        origin,
+        format!("{} · linked", sc.name),
+        &[("link", link)],
+        sinks,
+    )?;
+    let mut path = PathRecorder::new();
+    let mut step = StepLog::default();
+    let mut watch = LossWatch::new(&viewers);
+    let mut all_events = Vec::new();
+    let (mut ticks, mut controller_ticks, mut events) = (0u64, 0u64, 0u64);
+    let profile_start = run.time();
+    let finish = loop {
+        let v = sc.scheduled_speed(run.time() - profile_start);
+        run.pump(v, Duration::from_millis(20), &mut (&mut path, &mut step));
+        for event in step.events.drain(..) {
+            eprintln!("  {}", event.describe());
+            logger.log_event(&event).map_err(log_failed)?;
+            all_events.push(event);
+            events += 1;
+        }
+        let snap = run.snapshot(&scene, &path.points);
+        logger.log_snapshot(&snap, false).map_err(log_failed)?;
+        for tick in step.ticks.drain(..) {
+            ticks += 1;
+            controller_ticks += u64::from(tick.surface.is_some());
+            logger
+                .log_tick(&tick, snap.controller.switching_threshold)
+                .map_err(log_failed)?;
+        }
+        watch.check(&viewers, &files, &mut logger, snap.time, snap.depth)?;
+        if let Some(f) = run.finish() {
+            run.stop_motion();
+            break f;
+        }
+    };
+    let snap = run.snapshot(&scene, &path.points);
+    let metrics = TrialMetrics {
+        reached: finish == LinkedFinish::TargetReached,
+        rotations: run.steering().flips(),
+        flip_depths_mm: all_events
+            .iter()
+            .filter_map(|e| match e {
+                Event::FlipStarted { depth, .. } => Some(*depth),
+                _ => None,
+            })
+            .collect(),
+        final_error_mm: snap.controller.error_measured.unwrap_or(f64::NAN),
+        duration_s: snap.time,
+        ..TrialMetrics::default()
+    };
+    logger
+        .log_summary(&metrics, snap.time, snap.depth)
+        .map_err(log_failed)?;
+    let flush = rec
+        .flush_with_timeout(FLUSH_TIMEOUT)
+        .map_err(|e| e.to_string());
+    drop(logger);
+    drop(rec);
+    let outcome = RunOutcome {
+        sim_time: snap.time,
+        wall_s: started.elapsed().as_secs_f64(),
+        metrics,
+        ticks,
+        controller_ticks,
+        events,
+        flush,
+        viewers: watch.reports(&viewers),
+        files,
+    };
+    Ok((finish, outcome, all_events))
+}

@@ -1,0 +1,155 @@
+//! The link's commands as a user types them: `needlesteer rig` and `needlesteer headless
+//! --tracker … --save run.rrd --json` end to end, and bad flags refused with the range.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+
+use super::support::short_scenario;
+
+fn needlesteer() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+}
+
+/// The Rerun CLI of the test virtualenv (scripts/test.sh puts it on PATH).
+fn rerun() -> Command {
+    let mut c = Command::new("rerun");
+    c.env("RERUN_ANALYTICS", "off");
+    c
+}
+
+#[test]
+fn rig_and_headless_close_the_loop_and_the_recording_verifies() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let file = dir.path().join("short.toml");
+    std::fs::write(&file, short_scenario().to_toml()).expect("scenario");
+    let mut rig = needlesteer()
+        .arg("rig")
+        .arg("--scenario")
+        .arg(&file)
+        .args(["--port", "0", "--once", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start rig");
+    let mut err = BufReader::new(rig.stderr.take().expect("stderr"));
+    let mut line = String::new();
+    err.read_line(&mut line).expect("rig's first line");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("igtl://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_string();
+    assert!(
+        url.starts_with("igtl://127.0.0.1:"),
+        "loopback by default: {url}"
+    );
+    let rrd = dir.path().join("linked.rrd");
+    let out = needlesteer()
+        .arg("headless")
+        .arg("--scenario")
+        .arg(&file)
+        .args(["--tracker", &url, "--json", "--report", "--save"])
+        .arg(&rrd)
+        .output()
+        .expect("headless");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("sample-to-command latency: p50"),
+        "{stdout}"
+    );
+    let json = stdout
+        .lines()
+        .find(|l| l.starts_with('{'))
+        .expect("JSON line");
+    let v: serde_json::Value = serde_json::from_str(json).expect("JSON");
+    assert_eq!(v["finish"], "target-reached", "{v}");
+    assert!(v["latency_ms"]["p99"].as_f64().is_some(), "{v}");
+    assert_eq!(
+        v["connections"][0]["roles"],
+        serde_json::json!(["tracker", "robot"])
+    );
+    let truth: serde_json::Value =
+        serde_json::from_slice(&rig.wait_with_output().expect("rig exit").stdout)
+            .expect("rig JSON");
+    let z = truth["tip_mm"][2].as_f64().expect("z");
+    assert!((39.7..=41.0).contains(&z), "{truth}");
+    let verify = rerun()
+        .args(["rrd", "verify"])
+        .arg(&rrd)
+        .output()
+        .expect("rerun rrd verify");
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
+    let printed = rerun()
+        .args(["rrd", "print"])
+        .arg(&rrd)
+        .output()
+        .expect("print");
+    let text = String::from_utf8_lossy(&printed.stdout);
+    assert!(text.contains("plots/sliding_surface"), "s is logged");
+    assert!(
+        !text
+            .lines()
+            .any(|l| l.contains("/plots/deflection_error/truth") && l.contains("Scalars")),
+        "no truth samples on a linked run"
+    );
+}
+
+#[test]
+fn bad_link_flags_are_refused_with_the_allowed_range() {
+    for (args, says) in [
+        (
+            vec!["rig", "--scenario", "teaching", "--dropout", "2"],
+            "allowed range [0, 1)",
+        ),
+        (
+            vec!["rig", "--scenario", "teaching", "--latency", "-1"],
+            "allowed range [0, 5]",
+        ),
+        (
+            vec![
+                "headless",
+                "--scenario",
+                "teaching",
+                "--tracker",
+                "http://x",
+            ],
+            "igtl://HOST:PORT",
+        ),
+        (
+            vec![
+                "headless",
+                "--scenario",
+                "teaching",
+                "--tracker",
+                "igtl://127.0.0.1:1",
+                "--max-speed",
+                "-3",
+            ],
+            "link.max_speed",
+        ),
+        (
+            vec![
+                "headless",
+                "--scenario",
+                "teaching",
+                "--tracker",
+                "igtl://127.0.0.1:1",
+                "--link-connect-timeout",
+                "0.2",
+            ],
+            "not connected after link.connect_timeout",
+        ),
+    ] {
+        let out = needlesteer().args(&args).output().expect("run");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}
