@@ -282,6 +282,7 @@ fn paper_set1_through_the_rig_matches_the_in_process_run() {
     let (a, b) = (run.steering().flips(), in_process.rotations);
     assert!(a.abs_diff(b) <= 1, "linked {a} flips, in-process {b}");
     let (ea, eb) = (truth.final_error_mm, in_process.final_error_mm);
+    eprintln!("linked {a} flips, error {ea:+.4} mm; in-process {b} flips, error {eb:+.4} mm");
     assert!(
         (ea - eb).abs() <= 0.2,
         "linked error {ea:+.3} mm, in-process {eb:+.3} mm"

@@ -188,6 +188,33 @@ impl Drop for Rig {
     }
 }
 
+/// Instants `origin + k·period`, counted in whole periods so they do not drift.
+struct Clock {
+    origin: f64,
+    period: f64,
+    k: u64,
+}
+
+impl Clock {
+    fn new(period: f64) -> Self {
+        Self {
+            origin: 0.0,
+            period,
+            k: 0,
+        }
+    }
+    fn next(&self) -> f64 {
+        self.origin + self.k as f64 * self.period
+    }
+    fn tick(&mut self) {
+        self.k += 1;
+    }
+    fn restart(&mut self, origin: f64) {
+        self.origin = origin;
+        self.k = 0;
+    }
+}
+
 fn broadcast(shared: &Shared, frame: &[u8]) {
     let mut clients = lock(&shared.clients);
     clients.retain_mut(|c| c.writer.write_all(frame).is_ok());
@@ -224,7 +251,13 @@ fn serve(
     let started = Instant::now();
     let mut summary = RigSummary::default();
     let mut next_id = 0u64;
-    let (mut sim_t, mut next_tracker, mut next_robot) = (0.0f64, 0.0f64, 0.0f64);
+    let epoch = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    let mut sim_t = 0.0f64;
+    let mut tracker = Clock::new(tracker_period);
+    let mut robot = Clock::new(robot_period);
+    let mut moved = false;
     let mut moving_time = 0.0f64;
     let mut in_flight: VecDeque<(f64, Vec<u8>)> = VecDeque::new();
     let mut applied = (0.0f64, plant.roll());
@@ -270,7 +303,8 @@ fn serve(
                 Err(_) => break,
             }
         }
-        // The plant catches up with the wall clock in 1 ms steps.
+        // The plant catches up with the wall clock in 1 ms steps; inside a step it moves exactly
+        // to each tracker and robot instant.
         while sim_t + step <= elapsed {
             let now = Instant::now();
             let cmd = *lock(&shared.command);
@@ -293,63 +327,79 @@ fn serve(
             }
             applied = (speed, roll);
             summary.max_speed_applied = summary.max_speed_applied.max(speed);
-            plant.advance(step, speed, roll);
-            sim_t += step;
-            if speed > 0.0 {
-                moving_time += step;
+            if speed > 0.0 && !moved {
+                // The tracker's clock starts with the motion, as a simulated session's does.
+                moved = true;
+                tracker.restart(sim_t);
             }
-            if sim_t >= next_tracker {
-                next_tracker += tracker_period;
-                if silent_since.is_none()
-                    && opts.tracker_stops_after.is_some_and(|s| moving_time >= s)
-                {
-                    silent_since = Some(sim_t);
+            let step_end = sim_t + step;
+            loop {
+                let t_next = tracker.next().min(robot.next()).min(step_end);
+                plant.advance(t_next - sim_t, speed, roll);
+                if speed > 0.0 {
+                    moving_time += t_next - sim_t;
                 }
-                let stopped = silent_since.is_some_and(|since| {
-                    opts.tracker_silent_for
-                        .is_none_or(|len| sim_t - since < len)
-                });
-                if plant.visible() && !stopped {
-                    let extra_drop = opts.dropout > 0.0 && drop_rng.random::<f64>() < opts.dropout;
-                    match plant.measure() {
-                        Some(y) if !extra_drop => {
-                            let mut p = plant.tip();
-                            p.y = y;
-                            let f = plant.frame();
-                            let rot = [
-                                f.x_axis.x, f.x_axis.y, f.x_axis.z, f.y_axis.x, f.y_axis.y,
-                                f.y_axis.z, f.z_axis.x, f.z_axis.y, f.z_axis.z,
-                            ]
-                            .map(|v| v as f32);
-                            let t = Transform::from_rotation_translation(
-                                rot,
-                                [p.x as f32, p.y as f32, p.z as f32],
-                            );
-                            if let Some(frame) = transform_frame(&tip_device, t, Timestamp::now()) {
-                                in_flight.push_back((sim_t + latency, frame));
+                sim_t = t_next;
+                if sim_t >= tracker.next() {
+                    tracker.tick();
+                    if silent_since.is_none()
+                        && opts.tracker_stops_after.is_some_and(|s| moving_time >= s)
+                    {
+                        silent_since = Some(sim_t);
+                    }
+                    let stopped = silent_since.is_some_and(|since| {
+                        opts.tracker_silent_for
+                            .is_none_or(|len| sim_t - since < len)
+                    });
+                    if plant.visible() && !stopped {
+                        let extra_drop =
+                            opts.dropout > 0.0 && drop_rng.random::<f64>() < opts.dropout;
+                        match plant.measure() {
+                            Some(y) if !extra_drop => {
+                                let mut p = plant.tip();
+                                p.y = y;
+                                let f = plant.frame();
+                                let rot = [
+                                    f.x_axis.x, f.x_axis.y, f.x_axis.z, f.y_axis.x, f.y_axis.y,
+                                    f.y_axis.z, f.z_axis.x, f.z_axis.y, f.z_axis.z,
+                                ]
+                                .map(|v| v as f32);
+                                let t = Transform::from_rotation_translation(
+                                    rot,
+                                    [p.x as f32, p.y as f32, p.z as f32],
+                                );
+                                // Stamped with the capture instant on the rig's clock.
+                                let stamp = Timestamp::from_secs_f64(epoch + sim_t);
+                                if let Some(frame) = transform_frame(&tip_device, t, stamp) {
+                                    in_flight.push_back((sim_t + latency, frame));
+                                }
                             }
+                            _ => summary.tracker_dropouts += 1,
                         }
-                        _ => summary.tracker_dropouts += 1,
                     }
                 }
-            }
-            while in_flight.front().is_some_and(|(due, _)| *due <= sim_t) {
-                if let Some((_, frame)) = in_flight.pop_front() {
-                    broadcast(shared, &frame);
-                    summary.tracker_frames += 1;
+                while in_flight.front().is_some_and(|(due, _)| *due <= sim_t) {
+                    if let Some((_, frame)) = in_flight.pop_front() {
+                        broadcast(shared, &frame);
+                        summary.tracker_frames += 1;
+                    }
                 }
-            }
-            if sim_t >= next_robot {
-                next_robot += robot_period;
-                let r = plant.roll();
-                let (c, s) = (r.cos() as f32, r.sin() as f32);
-                let t = Transform::from_rotation_translation(
-                    [c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0],
-                    [0.0, 0.0, plant.inserted() as f32],
-                );
-                if let Some(frame) = transform_frame(&base_device, t, Timestamp::now()) {
-                    broadcast(shared, &frame);
-                    summary.robot_frames += 1;
+                if sim_t >= robot.next() {
+                    robot.tick();
+                    let r = plant.roll();
+                    let (c, s) = (r.cos() as f32, r.sin() as f32);
+                    let t = Transform::from_rotation_translation(
+                        [c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0],
+                        [0.0, 0.0, plant.inserted() as f32],
+                    );
+                    let stamp = Timestamp::from_secs_f64(epoch + sim_t);
+                    if let Some(frame) = transform_frame(&base_device, t, stamp) {
+                        broadcast(shared, &frame);
+                        summary.robot_frames += 1;
+                    }
+                }
+                if sim_t >= step_end {
+                    break;
                 }
             }
         }
