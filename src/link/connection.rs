@@ -267,7 +267,7 @@ fn run(shared: &Shared, index: usize, timeout: Duration, inbox: &Sender<Incoming
                 if !pause(shared, backoff) {
                     return;
                 }
-                backoff = (backoff * 2.0).min(BACKOFF_MAX);
+                backoff = next_backoff(backoff);
                 continue;
             }
         };
@@ -292,8 +292,13 @@ fn run(shared: &Shared, index: usize, timeout: Duration, inbox: &Sender<Incoming
         if !pause(shared, backoff) {
             return;
         }
-        backoff = (backoff * 2.0).min(BACKOFF_MAX);
+        backoff = next_backoff(backoff);
     }
+}
+
+/// The delay after `current`: doubling from [`BACKOFF_START`] up to [`BACKOFF_MAX`].
+pub fn next_backoff(current: f64) -> f64 {
+    (current * 2.0).clamp(BACKOFF_START, BACKOFF_MAX)
 }
 
 /// Read and decode until the connection ends; returns why it ended.
@@ -348,5 +353,42 @@ fn read_until_lost(
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reconnection_backs_off_from_0_1_s_doubling_to_2_s() {
+        let mut d = BACKOFF_START;
+        let mut seen = vec![d];
+        for _ in 0..8 {
+            d = next_backoff(d);
+            seen.push(d);
+        }
+        assert_eq!(seen, [0.1, 0.2, 0.4, 0.8, 1.6, 2.0, 2.0, 2.0, 2.0]);
+    }
+
+    #[test]
+    fn a_refused_connection_is_retried_without_blocking_the_caller() {
+        // A port nobody listens on: open returns at once and keeps trying in the background.
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .map(|a| a.port())
+            .unwrap();
+        let (tx, _rx) = std::sync::mpsc::channel();
+        let started = Instant::now();
+        let url = IgtlUrl::parse(&format!("igtl://127.0.0.1:{port}")).unwrap();
+        let c = Connection::open(url, 0, Duration::from_secs(1), tx);
+        assert!(started.elapsed() < Duration::from_millis(50));
+        assert!(!c.send(b"x"), "nothing is sent while not connected");
+        std::thread::sleep(Duration::from_millis(450));
+        let n = c.counts();
+        // Attempts at 0, 0.1, 0.3 s (then 0.7 s): three within 450 ms.
+        assert!((2..=4).contains(&n.failed_attempts), "{n:?}");
+        assert_eq!(n.send_failed, 1);
+        assert!(c.last_error().is_some_and(|e| e.contains("cannot connect")));
     }
 }

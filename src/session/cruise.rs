@@ -94,38 +94,38 @@ impl Session {
     /// when the preconditions do not hold.
     pub(super) fn cruise<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
         if O::WANTS_TICKS
-            || !self.at_clock
-            || self.rotation.is_some()
-            || self.latency > 0.0
+            || !self.clock.at_clock
+            || self.plant.rotation.is_some()
+            || self.cfg.latency > 0.0
             || self.steer.authority() != Authority::Automatic
-            || self.speed <= 0.0
+            || self.plant.speed <= 0.0
         {
             return;
         }
-        let Some(sensing_since) = self.sensing_since else {
+        let Some(sensing_since) = self.clock.sensing_since else {
             return;
         };
-        let mut limit = t_stop.min(self.max_time);
-        if self.scheduled
-            && let Some(step) = self.schedule.get(self.schedule_index)
+        let mut limit = t_stop.min(self.cfg.max_time);
+        if self.clock.scheduled
+            && let Some(step) = self.cfg.schedule.get(self.clock.schedule_index)
         {
             limit = limit.min(step.at);
         }
-        let kappa = self.profile.segments()[self.segment].curvature;
-        let k = match self.needle {
-            Needle::Planar(_) => kappa * self.bevel as f64,
+        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
+        let k = match self.plant.needle {
+            Needle::Planar(_) => kappa * self.plant.bevel as f64,
             Needle::Spatial(_) => kappa,
         };
         let span = Span {
             limit,
-            boundary: self.segment_end.min(self.target_depth),
-            arc: *self.arcs.get(k, self.speed * self.period),
+            boundary: self.plant.segment_end.min(self.cfg.target_depth),
+            arc: *self.plant.arcs.get(k, self.plant.speed * self.cfg.period),
             sensing_since,
         };
         if let Some(ctl) = self.steer.controller.as_sliding()
             && ctl.surface.kind == SurfaceKind::Time
         {
-            match self.needle {
+            match self.plant.needle {
                 Needle::Planar(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Planar),
                 Needle::Spatial(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Spatial),
             }
@@ -145,18 +145,18 @@ impl Session {
         obs: &mut O,
         wrap: fn(T) -> Needle,
     ) {
-        let speed = self.speed;
-        let period = self.period;
-        let y_d = self.target_deflection;
-        let tan_max = self.tan_theta_max;
-        let mut acc = self.accumulator.clone();
-        let mut angle_warned = self.angle_warned;
-        let mut time = self.time;
-        let mut clock = self.clock_index;
+        let speed = self.plant.speed;
+        let period = self.cfg.period;
+        let y_d = self.cfg.target_deflection;
+        let tan_max = self.cfg.tan_theta_max;
+        let mut acc = self.record.accumulator.clone();
+        let mut angle_warned = self.record.angle_warned;
+        let mut time = self.clock.time;
+        let mut clock = self.clock.clock_index;
         let mut last: Option<(f64, f64, f64, Decision)> = None;
         let exit;
         {
-            let Some((noise, rng_slot)) = self.sensor.plain_noise() else {
+            let Some((noise, rng_slot)) = self.plant.sensor.plain_noise() else {
                 return self.generic_cruise(span, obs);
             };
             let Some(fit) = self
@@ -210,11 +210,11 @@ impl Session {
             };
             *rng_slot = rng;
         }
-        self.needle = wrap(tip);
-        self.time = time;
-        self.clock_index = clock;
-        self.accumulator = acc;
-        self.angle_warned = angle_warned;
+        self.plant.needle = wrap(tip);
+        self.clock.time = time;
+        self.clock.clock_index = clock;
+        self.record.accumulator = acc;
+        self.record.angle_warned = angle_warned;
         if let Some((measured, value, slope, d)) = last {
             self.steer.last_measured = Some(measured);
             self.steer.last_estimate = Some(Estimate {
@@ -228,7 +228,9 @@ impl Session {
             Exit::Limit => {}
             Exit::Flip(d) => {
                 self.apply(d, obs);
-                self.accumulator.error_sample(self.needle.y() - y_d);
+                self.record
+                    .accumulator
+                    .error_sample(self.plant.needle.y() - y_d);
                 self.check_angle(obs);
             }
             Exit::AngleWarning => self.check_angle(obs),
@@ -238,27 +240,31 @@ impl Session {
     /// Any controller and estimator: the general per-period steps without the event selection.
     fn generic_cruise<O: Observer>(&mut self, span: &Span, obs: &mut O) {
         loop {
-            let next_clock = self.clock_index as f64 * self.period;
-            if next_clock >= span.limit || self.needle.z_after(&span.arc) >= span.boundary {
+            let next_clock = self.clock.clock_index as f64 * self.cfg.period;
+            if next_clock >= span.limit || self.plant.needle.z_after(&span.arc) >= span.boundary {
                 return;
             }
-            self.needle.advance_arc(&span.arc);
-            self.time = next_clock;
-            self.clock_index += 1;
-            self.accumulator
-                .pose_sample(self.needle.tan_theta().abs(), self.needle.x());
+            self.plant.needle.advance_arc(&span.arc);
+            self.clock.time = next_clock;
+            self.clock.clock_index += 1;
+            self.record
+                .accumulator
+                .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
             let truth = CaptureTruth {
-                z: self.needle.z(),
-                y: self.needle.y(),
-                tan_theta: self.needle.tan_theta(),
-                speed: self.speed,
+                z: self.plant.needle.z(),
+                y: self.plant.needle.y(),
+                tan_theta: self.plant.needle.tan_theta(),
+                speed: self.plant.speed,
             };
-            let reading = self.sensor.measure(truth.y);
-            let (bevel, flips) = (self.bevel, self.steer.flips());
+            let reading = self.plant.sensor.measure(truth.y);
+            let (bevel, flips) = (self.plant.bevel, self.steer.flips());
             // Exactly what the general loop does with a reading.
             self.deliver(reading, truth, obs);
             // A flip (or a spin) changes the arc: hand back to the general loop.
-            if self.bevel != bevel || self.steer.flips() != flips || self.rotation.is_some() {
+            if self.plant.bevel != bevel
+                || self.steer.flips() != flips
+                || self.plant.rotation.is_some()
+            {
                 return;
             }
         }

@@ -87,9 +87,8 @@ struct Pending {
     truth: CaptureTruth,
 }
 
-/// A running insertion.
-pub struct Session {
-    // Configuration.
+/// What a session does not change: the scenario's limits and timing.
+struct Config {
     target_depth: f64,
     target_deflection: f64,
     pre_insertion: f64,
@@ -101,8 +100,10 @@ pub struct Session {
     rotation_rate: f64,
     schedule: Vec<SpeedStep>,
     layer_names: Vec<String>,
-    // State.
-    time: f64,
+}
+
+/// The simulated plant: needle, tissue, actuator and tracker (the truth).
+struct Plant {
     needle: Needle,
     bevel: i8,
     roll: f64,
@@ -111,19 +112,37 @@ pub struct Session {
     segment: usize,
     segment_end: f64,
     speed: f64,
+    sensor: Ultrasound,
+    pending: VecDeque<Pending>,
+    arcs: ArcCache,
+}
+
+/// Simulated time and the event clocks: tracker slots, the speed schedule, sensing start.
+struct Clock {
+    time: f64,
     scheduled: bool,
     schedule_index: usize,
     clock_index: u64,
     at_clock: bool,
     sensing_since: Option<f64>,
-    pending: VecDeque<Pending>,
-    sensor: Ultrasound,
-    steer: Steering,
-    angle_warned: bool,
+}
+
+/// What is measured of the run: the metric sums, the metrics, the end, warning latches.
+struct Record {
     accumulator: MetricsAccumulator,
-    arcs: ArcCache,
     metrics: TrialMetrics,
     finish: Option<Finish>,
+    angle_warned: bool,
+}
+
+/// A running insertion: the simulated plant and the controller side ([`Steering`]) on one
+/// simulated clock.
+pub struct Session {
+    cfg: Config,
+    plant: Plant,
+    clock: Clock,
+    record: Record,
+    steer: Steering,
 }
 
 impl Session {
@@ -160,49 +179,57 @@ impl Session {
         let schedule = sc.insertion.schedule.clone();
         let initial_speed = sc.scheduled_speed(0.0);
         Self {
-            target_depth: sc.insertion.depth,
-            target_deflection: sc.target.deflection,
-            pre_insertion: sc.needle.pre_insertion,
-            period: 1.0 / sc.sensing.rate,
-            latency: sc.sensing.latency,
-            max_time: sc.max_time(),
-            theta_max: sc.design.theta_max,
-            tan_theta_max: sc.design.theta_max.tan(),
-            rotation_rate: sc.needle.rotation_speed.rad_per_s(),
-            schedule,
-            layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
-            time: 0.0,
-            needle,
-            bevel,
-            roll: if bevel > 0 { 0.0 } else { std::f64::consts::PI },
-            rotation: None,
-            profile,
-            segment,
-            segment_end,
-            speed: initial_speed,
-            scheduled: true,
-            schedule_index: 0,
-            clock_index: 0,
-            at_clock: false,
-            sensing_since: None,
-            pending: VecDeque::with_capacity(
-                ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,
-            ),
-            sensor: Ultrasound::new(
-                &sc.sensing,
-                Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed),
-            ),
-            steer: Steering::for_scenario(sc),
-            angle_warned: false,
-            accumulator: MetricsAccumulator::default(),
-            arcs: ArcCache::default(),
-            metrics: TrialMetrics {
-                trial: draw.index,
-                initial_angle_rad: draw.initial_angle,
-                curvature_scale: draw.curvature_scale,
-                ..TrialMetrics::default()
+            cfg: Config {
+                target_depth: sc.insertion.depth,
+                target_deflection: sc.target.deflection,
+                pre_insertion: sc.needle.pre_insertion,
+                period: 1.0 / sc.sensing.rate,
+                latency: sc.sensing.latency,
+                max_time: sc.max_time(),
+                theta_max: sc.design.theta_max,
+                tan_theta_max: sc.design.theta_max.tan(),
+                rotation_rate: sc.needle.rotation_speed.rad_per_s(),
+                schedule,
+                layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
             },
-            finish: None,
+            plant: Plant {
+                needle,
+                bevel,
+                roll: if bevel > 0 { 0.0 } else { std::f64::consts::PI },
+                rotation: None,
+                profile,
+                segment,
+                segment_end,
+                speed: initial_speed,
+                sensor: Ultrasound::new(
+                    &sc.sensing,
+                    Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed),
+                ),
+                pending: VecDeque::with_capacity(
+                    ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,
+                ),
+                arcs: ArcCache::default(),
+            },
+            clock: Clock {
+                time: 0.0,
+                scheduled: true,
+                schedule_index: 0,
+                clock_index: 0,
+                at_clock: false,
+                sensing_since: None,
+            },
+            record: Record {
+                accumulator: MetricsAccumulator::default(),
+                metrics: TrialMetrics {
+                    trial: draw.index,
+                    initial_angle_rad: draw.initial_angle,
+                    curvature_scale: draw.curvature_scale,
+                    ..TrialMetrics::default()
+                },
+                finish: None,
+                angle_warned: false,
+            },
+            steer: Steering::for_scenario(sc),
         }
     }
 
@@ -213,9 +240,9 @@ impl Session {
 
     /// Run to the end with the scenario's speed schedule; returns the trial's metrics.
     pub fn run<O: Observer>(&mut self, obs: &mut O) -> TrialMetrics {
-        self.scheduled = true;
-        while self.finish.is_none() {
-            let stop = self.max_time + self.period;
+        self.clock.scheduled = true;
+        while self.record.finish.is_none() {
+            let stop = self.cfg.max_time + self.cfg.period;
             self.advance_to(stop, obs);
         }
         self.metrics()
@@ -224,46 +251,46 @@ impl Session {
     /// Advance by `dt` seconds at the commanded speed `speed` mm/s (the clinician's input);
     /// the scenario's schedule is ignored from now on.
     pub fn step<O: Observer>(&mut self, dt: f64, speed: f64, obs: &mut O) {
-        self.scheduled = false;
-        self.speed = if speed.is_finite() {
+        self.clock.scheduled = false;
+        self.plant.speed = if speed.is_finite() {
             speed.max(0.0)
         } else {
             0.0
         };
-        let stop = self.time + dt.max(0.0);
+        let stop = self.clock.time + dt.max(0.0);
         self.advance_to(stop, obs);
     }
 
     /// Advance simulated time to `t_stop` (s) or until the run ends.
     pub fn advance_to<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
-        while self.finish.is_none() && self.time < t_stop {
+        while self.record.finish.is_none() && self.clock.time < t_stop {
             self.cruise(t_stop, obs);
-            if self.time >= self.max_time {
+            if self.clock.time >= self.cfg.max_time {
                 self.time_out(obs);
                 break;
             }
-            let next_clock = self.clock_index as f64 * self.period;
+            let next_clock = self.clock.clock_index as f64 * self.cfg.period;
             let mut t_next = if next_clock < t_stop {
                 next_clock
             } else {
                 t_stop
             };
-            let mut whole_period = self.at_clock && t_next == next_clock;
+            let mut whole_period = self.clock.at_clock && t_next == next_clock;
             let mut earlier = |t: f64| {
                 if t < t_next {
                     t_next = t;
                     whole_period = false;
                 }
             };
-            earlier(self.max_time);
-            if let Some(p) = self.pending.front() {
+            earlier(self.cfg.max_time);
+            if let Some(p) = self.plant.pending.front() {
                 earlier(p.deliver_at);
             }
-            if let Some(r) = &self.rotation {
+            if let Some(r) = &self.plant.rotation {
                 earlier(r.end);
             }
-            let next_step = if self.scheduled {
-                self.schedule.get(self.schedule_index).copied()
+            let next_step = if self.clock.scheduled {
+                self.cfg.schedule.get(self.clock.schedule_index).copied()
             } else {
                 None
             };
@@ -273,36 +300,36 @@ impl Session {
             // A step from one clock slot to the next uses the exact period, so consecutive ticks
             // have bit-identical arcs and the arc's sin/cos are computed once.
             let dt = if whole_period {
-                self.period
+                self.cfg.period
             } else {
-                t_next - self.time
+                t_next - self.clock.time
             };
-            self.at_clock = false;
-            if dt > 0.0 && self.speed > 0.0 && !self.move_or_stop_at_boundary(dt, obs) {
+            self.clock.at_clock = false;
+            if dt > 0.0 && self.plant.speed > 0.0 && !self.move_or_stop_at_boundary(dt, obs) {
                 continue;
             }
-            self.time = t_next;
-            if let Some(r) = self.rotation
-                && self.time >= r.end
+            self.clock.time = t_next;
+            if let Some(r) = self.plant.rotation
+                && self.clock.time >= r.end
             {
                 self.finish_rotation(obs);
             }
             if let Some(s) = next_step
-                && self.time >= s.at
+                && self.clock.time >= s.at
             {
-                self.speed = s.speed;
-                self.schedule_index += 1;
+                self.plant.speed = s.speed;
+                self.clock.schedule_index += 1;
             }
-            if self.time >= next_clock {
-                self.at_clock = true;
-                self.clock_index += 1;
+            if self.clock.time >= next_clock {
+                self.clock.at_clock = true;
+                self.clock.clock_index += 1;
                 self.on_clock(obs);
             }
-            while let Some(p) = self.pending.front() {
-                if p.deliver_at > self.time {
+            while let Some(p) = self.plant.pending.front() {
+                if p.deliver_at > self.clock.time {
                     break;
                 }
-                let p = self.pending.pop_front().expect("front exists");
+                let p = self.plant.pending.pop_front().expect("front exists");
                 self.deliver(p.reading, p.truth, obs);
             }
         }
@@ -311,57 +338,68 @@ impl Session {
     /// Move `dt` s; returns false (having moved only up to it) if a boundary was met first.
     #[inline]
     fn move_or_stop_at_boundary<O: Observer>(&mut self, dt: f64, obs: &mut O) -> bool {
-        let kappa = self.profile.segments()[self.segment].curvature;
-        let roll_rate = self.rotation.map_or(0.0, |r| r.rate);
-        let boundary = self.segment_end.min(self.target_depth);
+        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
+        let roll_rate = self.plant.rotation.map_or(0.0, |r| r.rate);
+        let boundary = self.plant.segment_end.min(self.cfg.target_depth);
         let fits = if roll_rate == 0.0 {
-            let k = match self.needle {
-                Needle::Planar(_) => kappa * self.bevel as f64,
+            let k = match self.plant.needle {
+                Needle::Planar(_) => kappa * self.plant.bevel as f64,
                 Needle::Spatial(_) => kappa,
             };
-            let arc = *self.arcs.get(k, self.speed * dt);
-            let fits = self.needle.z_after(&arc) < boundary;
+            let arc = *self.plant.arcs.get(k, self.plant.speed * dt);
+            let fits = self.plant.needle.z_after(&arc) < boundary;
             if fits {
-                self.needle.advance_arc(&arc);
+                self.plant.needle.advance_arc(&arc);
             }
             fits
         } else {
-            let mut next = self.needle;
-            next.advance(kappa, self.bevel, self.speed, roll_rate, dt);
+            let mut next = self.plant.needle;
+            next.advance(kappa, self.plant.bevel, self.plant.speed, roll_rate, dt);
             let fits = next.z() < boundary;
             if fits {
-                self.needle = next;
+                self.plant.needle = next;
             }
             fits
         };
         if fits {
-            self.roll += roll_rate * dt;
-            self.accumulator
-                .pose_sample(self.needle.tan_theta().abs(), self.needle.x());
+            self.plant.roll += roll_rate * dt;
+            self.record
+                .accumulator
+                .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
             return true;
         }
         let tb = self
+            .plant
             .needle
-            .time_to_depth(kappa, self.bevel, self.speed, roll_rate, dt, boundary)
+            .time_to_depth(
+                kappa,
+                self.plant.bevel,
+                self.plant.speed,
+                roll_rate,
+                dt,
+                boundary,
+            )
             .unwrap_or(dt);
-        self.needle
-            .advance(kappa, self.bevel, self.speed, roll_rate, tb);
-        self.roll += roll_rate * tb;
-        self.time += tb;
-        self.accumulator
-            .pose_sample(self.needle.tan_theta().abs(), self.needle.x());
-        if boundary >= self.target_depth {
+        self.plant
+            .needle
+            .advance(kappa, self.plant.bevel, self.plant.speed, roll_rate, tb);
+        self.plant.roll += roll_rate * tb;
+        self.clock.time += tb;
+        self.record
+            .accumulator
+            .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
+        if boundary >= self.cfg.target_depth {
             self.reach_target(obs);
         } else {
-            let old_layer = self.profile.segments()[self.segment].layer;
-            self.segment += 1;
-            self.segment_end = self.profile.end_of(self.segment);
-            let layer = self.profile.segments()[self.segment].layer;
+            let old_layer = self.plant.profile.segments()[self.plant.segment].layer;
+            self.plant.segment += 1;
+            self.plant.segment_end = self.plant.profile.end_of(self.plant.segment);
+            let layer = self.plant.profile.segments()[self.plant.segment].layer;
             if layer != old_layer {
                 obs.on_event(&Event::LayerEntered {
-                    time: self.time,
-                    depth: self.needle.z(),
-                    layer: self.layer_names[layer].clone(),
+                    time: self.clock.time,
+                    depth: self.plant.needle.z(),
+                    layer: self.cfg.layer_names[layer].clone(),
                 });
             }
         }
@@ -370,22 +408,22 @@ impl Session {
 
     fn truth(&self) -> CaptureTruth {
         CaptureTruth {
-            z: self.needle.z(),
-            y: self.needle.y(),
-            tan_theta: self.needle.tan_theta(),
-            speed: self.speed,
+            z: self.plant.needle.z(),
+            y: self.plant.needle.y(),
+            tan_theta: self.plant.needle.tan_theta(),
+            speed: self.plant.speed,
         }
     }
 
     fn on_clock<O: Observer>(&mut self, obs: &mut O) {
-        if self.sensing_since.is_none() && self.needle.z() >= self.pre_insertion {
-            self.sensing_since = Some(self.time);
+        if self.clock.sensing_since.is_none() && self.plant.needle.z() >= self.cfg.pre_insertion {
+            self.clock.sensing_since = Some(self.clock.time);
             obs.on_event(&Event::SensingStarted {
-                time: self.time,
-                depth: self.needle.z(),
+                time: self.clock.time,
+                depth: self.plant.needle.z(),
             });
         }
-        if self.sensing_since.is_none() {
+        if self.clock.sensing_since.is_none() {
             if O::WANTS_TICKS {
                 let tick = self.tick(None, None, None);
                 obs.on_tick(&tick);
@@ -393,10 +431,10 @@ impl Session {
             return;
         }
         let truth = self.truth();
-        let reading = self.sensor.measure(truth.y);
-        if self.latency > 0.0 {
-            self.pending.push_back(Pending {
-                deliver_at: self.time + self.latency,
+        let reading = self.plant.sensor.measure(truth.y);
+        if self.cfg.latency > 0.0 {
+            self.plant.pending.push_back(Pending {
+                deliver_at: self.clock.time + self.cfg.latency,
                 reading,
                 truth,
             });
@@ -417,27 +455,27 @@ impl Session {
     }
 
     fn deliver<O: Observer>(&mut self, reading: Reading, captured: CaptureTruth, obs: &mut O) {
-        let since_sensing = self.time - self.sensing_since.unwrap_or(self.time);
+        let since_sensing = self.clock.time - self.clock.sensing_since.unwrap_or(self.clock.time);
         let verdict = self.steer.on_reading(
-            self.time,
+            self.clock.time,
             since_sensing,
-            self.needle.z(),
+            self.plant.needle.z(),
             reading.value(),
             &captured,
-            self.rotation.is_some(),
+            self.plant.rotation.is_some(),
             obs,
         );
         if verdict.dropout {
-            self.metrics.dropouts += 1;
+            self.record.metrics.dropouts += 1;
         }
         if verdict.rejected {
-            self.metrics.outliers_rejected += 1;
+            self.record.metrics.outliers_rejected += 1;
         }
         if let Some(order) = verdict.order {
             self.execute(order, obs);
         }
-        let e = self.needle.y() - self.target_deflection;
-        self.accumulator.error_sample(e);
+        let e = self.plant.needle.y() - self.cfg.target_deflection;
+        self.record.accumulator.error_sample(e);
         self.check_angle(obs);
         if O::WANTS_TICKS {
             let tick = self.tick(verdict.measured, verdict.estimate, verdict.decision);
@@ -452,15 +490,15 @@ impl Session {
         decision: Option<Decision>,
     ) -> Tick {
         Tick {
-            time: self.time,
-            position: self.needle.position(),
-            theta: self.needle.theta(),
-            roll: self.roll,
-            bevel: self.bevel,
-            rotating: self.rotation.is_some(),
-            speed: self.speed,
-            error: Some(self.needle.y() - self.target_deflection),
-            sensed: self.sensing_since.is_some(),
+            time: self.clock.time,
+            position: self.plant.needle.position(),
+            theta: self.plant.needle.theta(),
+            roll: self.plant.roll,
+            bevel: self.plant.bevel,
+            rotating: self.plant.rotation.is_some(),
+            speed: self.plant.speed,
+            error: Some(self.plant.needle.y() - self.cfg.target_deflection),
+            sensed: self.clock.sensing_since.is_some(),
             measured,
             estimate,
             surface: decision.map(|d| d.s),
@@ -470,30 +508,30 @@ impl Session {
     }
 
     fn check_angle<O: Observer>(&mut self, obs: &mut O) {
-        let tan = self.needle.tan_theta().abs();
-        if !self.angle_warned && tan > self.tan_theta_max {
-            self.angle_warned = true;
+        let tan = self.plant.needle.tan_theta().abs();
+        if !self.record.angle_warned && tan > self.cfg.tan_theta_max {
+            self.record.angle_warned = true;
             let theta = tan.atan();
             obs.on_event(&Event::Warning {
-                time: self.time,
-                depth: self.needle.z(),
+                time: self.clock.time,
+                depth: self.plant.needle.z(),
                 kind: WarningKind::AngleLimit,
                 message: format!(
                     "|θ| = {theta:.4} rad exceeds θ* = {:.4} rad",
-                    self.theta_max
+                    self.cfg.theta_max
                 ),
             });
-        } else if tan < 0.9 * self.tan_theta_max {
-            self.angle_warned = false;
+        } else if tan < 0.9 * self.cfg.tan_theta_max {
+            self.record.angle_warned = false;
         }
     }
 
     /// Ask the controller side what a decision means now, and carry out any rotation.
     fn apply<O: Observer>(&mut self, d: Decision, obs: &mut O) {
-        let rotating = self.rotation.is_some();
-        if let Some(order) = self
-            .steer
-            .apply(d, self.time, self.needle.z(), rotating, obs)
+        let rotating = self.plant.rotation.is_some();
+        if let Some(order) =
+            self.steer
+                .apply(d, self.clock.time, self.plant.needle.z(), rotating, obs)
         {
             self.execute(order, obs);
         }
@@ -501,17 +539,17 @@ impl Session {
 
     /// The actuator carries out a rotation the controller side ordered.
     fn execute<O: Observer>(&mut self, order: RollOrder, obs: &mut O) {
-        let depth = self.needle.z();
+        let depth = self.plant.needle.z();
         let duration = order
             .spin_duration
-            .unwrap_or(std::f64::consts::PI / self.rotation_rate);
-        self.metrics.rotations += order.half_turns;
-        self.metrics.flip_depths_mm.push(depth);
-        self.metrics.total_rotation_rad += order.angle.abs();
-        self.bevel = order.to_bevel;
+            .unwrap_or(std::f64::consts::PI / self.cfg.rotation_rate);
+        self.record.metrics.rotations += order.half_turns;
+        self.record.metrics.flip_depths_mm.push(depth);
+        self.record.metrics.total_rotation_rad += order.angle.abs();
+        self.plant.bevel = order.to_bevel;
         obs.on_event(&Event::FlipStarted {
             number: order.number,
-            time: self.time,
+            time: self.clock.time,
             depth,
             surface: order.decision.s,
             to_bevel: order.to_bevel,
@@ -519,78 +557,78 @@ impl Session {
             reason: order.decision.reason,
         });
         if duration.is_finite() && duration > 0.0 {
-            self.rotation = Some(Rotation {
+            self.plant.rotation = Some(Rotation {
                 number: order.number,
-                start: self.time,
-                end: self.time + duration,
+                start: self.clock.time,
+                end: self.clock.time + duration,
                 rate: order.angle / duration,
             });
         } else {
-            self.needle.flip_instantly();
-            self.roll += order.angle;
+            self.plant.needle.flip_instantly();
+            self.plant.roll += order.angle;
             obs.on_event(&Event::FlipFinished {
                 number: order.number,
-                time: self.time,
+                time: self.clock.time,
                 depth,
             });
         }
     }
 
     fn finish_rotation<O: Observer>(&mut self, obs: &mut O) {
-        if let Some(r) = self.rotation.take() {
+        if let Some(r) = self.plant.rotation.take() {
             obs.on_event(&Event::FlipFinished {
                 number: r.number,
-                time: self.time,
-                depth: self.needle.z(),
+                time: self.clock.time,
+                depth: self.plant.needle.z(),
             });
         }
     }
 
     fn reach_target<O: Observer>(&mut self, obs: &mut O) {
-        self.finish = Some(Finish::TargetReached);
-        self.metrics.reached = true;
-        let error = self.needle.y() - self.target_deflection;
-        self.accumulator.error_sample(error);
+        self.record.finish = Some(Finish::TargetReached);
+        self.record.metrics.reached = true;
+        let error = self.plant.needle.y() - self.cfg.target_deflection;
+        self.record.accumulator.error_sample(error);
         self.close_metrics();
         obs.on_event(&Event::TargetReached {
-            time: self.time,
-            depth: self.needle.z(),
+            time: self.clock.time,
+            depth: self.plant.needle.z(),
             error,
-            out_of_plane: self.needle.x(),
+            out_of_plane: self.plant.needle.x(),
         });
     }
 
     fn time_out<O: Observer>(&mut self, obs: &mut O) {
-        self.finish = Some(Finish::TimedOut);
+        self.record.finish = Some(Finish::TimedOut);
         self.close_metrics();
         obs.on_event(&Event::Warning {
-            time: self.time,
-            depth: self.needle.z(),
+            time: self.clock.time,
+            depth: self.plant.needle.z(),
             kind: WarningKind::TimedOut,
             message: format!(
                 "insertion.max_time = {:.1} s ran out at {:.1} mm of {:.1} mm",
-                self.max_time,
-                self.needle.z(),
-                self.target_depth
+                self.cfg.max_time,
+                self.plant.needle.z(),
+                self.cfg.target_depth
             ),
         });
     }
 
     fn close_metrics(&mut self) {
-        self.metrics.final_error_mm = self.needle.y() - self.target_deflection;
-        self.metrics.final_out_of_plane_mm = self.needle.x();
-        self.metrics.duration_s = self.time;
-        self.accumulator.fill(&mut self.metrics);
+        self.record.metrics.final_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
+        self.record.metrics.final_out_of_plane_mm = self.plant.needle.x();
+        self.record.metrics.duration_s = self.clock.time;
+        self.record.accumulator.fill(&mut self.record.metrics);
     }
 
     /// The metrics so far (final once the run has finished).
     pub fn metrics(&self) -> TrialMetrics {
-        let mut m = self.metrics.clone();
-        if self.finish.is_none() {
-            m.final_error_mm = self.needle.y() - self.target_deflection;
-            m.final_out_of_plane_mm = self.needle.x();
-            m.duration_s = self.time;
-            self.accumulator.fill(&mut m);
+        let mut m = self.record.metrics.clone();
+        if self.record.finish.is_none() {
+            m.final_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
+            m.final_out_of_plane_mm = self.plant.needle.x();
+            m.duration_s = self.clock.time;
+            self.record.accumulator.fill(&mut m);
         }
         m
     }
@@ -617,10 +655,12 @@ impl Session {
     /// reaction time to the advice (s) if there was one, or `None` when no flip happened
     /// (a rotation is in progress, the budget is spent or the run is over).
     pub fn clinician_flip<O: Observer>(&mut self, obs: &mut O) -> Option<Option<f64>> {
-        if self.finish.is_some() || self.rotation.is_some() {
+        if self.record.finish.is_some() || self.plant.rotation.is_some() {
             return None;
         }
-        let (order, reaction) = self.steer.clinician_flip(self.time, self.needle.z(), obs)?;
+        let (order, reaction) =
+            self.steer
+                .clinician_flip(self.clock.time, self.plant.needle.z(), obs)?;
         self.execute(order, obs);
         Some(reaction)
     }
@@ -634,35 +674,35 @@ impl Session {
 
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
-        self.time
+        self.clock.time
     }
     /// The needle model and its pose.
     pub fn needle(&self) -> &Needle {
-        &self.needle
+        &self.plant.needle
     }
     /// Tip position (x, y, z), mm.
     pub fn tip_position(&self) -> DVec3 {
-        self.needle.position()
+        self.plant.needle.position()
     }
     /// Tip frame (columns x_b, y_b = bevel side, z_b = tangent).
     pub fn tip_frame(&self) -> DMat3 {
-        self.needle.frame(self.bevel)
+        self.plant.needle.frame(self.plant.bevel)
     }
     /// Bevel side the needle has or is rotating to.
     pub fn bevel(&self) -> i8 {
-        self.bevel
+        self.plant.bevel
     }
     /// Axial roll, rad.
     pub fn roll(&self) -> f64 {
-        self.roll
+        self.plant.roll
     }
     /// The rotation in progress.
     pub fn rotation(&self) -> Option<Rotation> {
-        self.rotation
+        self.plant.rotation
     }
     /// Commanded speed, mm/s.
     pub fn speed(&self) -> f64 {
-        self.speed
+        self.plant.speed
     }
     /// Flips started so far.
     pub fn flips(&self) -> u32 {
@@ -678,19 +718,19 @@ impl Session {
     }
     /// The target depth, mm.
     pub fn target_depth(&self) -> f64 {
-        self.target_depth
+        self.cfg.target_depth
     }
     /// The desired deflection y_d, mm.
     pub fn target_deflection(&self) -> f64 {
-        self.target_deflection
+        self.cfg.target_deflection
     }
     /// How the run ended, if it has.
     pub fn finish(&self) -> Option<Finish> {
-        self.finish
+        self.record.finish
     }
     /// True once the run is over.
     pub fn is_finished(&self) -> bool {
-        self.finish.is_some()
+        self.record.finish.is_some()
     }
     /// The latest estimate.
     pub fn last_estimate(&self) -> Option<Estimate> {
@@ -706,7 +746,7 @@ impl Session {
     }
     /// When the tracker first saw the tip, s.
     pub fn sensing_since(&self) -> Option<f64> {
-        self.sensing_since
+        self.clock.sensing_since
     }
     /// The Table I threshold s_s, mm, if the controller has one.
     pub fn switching_threshold(&self) -> Option<f64> {
@@ -714,26 +754,26 @@ impl Session {
     }
     /// θ* of the design, rad.
     pub fn theta_max(&self) -> f64 {
-        self.theta_max
+        self.cfg.theta_max
     }
     /// The tissue's curvature profile.
     pub fn profile(&self) -> &TissueProfile {
-        &self.profile
+        &self.plant.profile
     }
     /// Index of the tissue layer at the tip.
     pub fn current_layer(&self) -> usize {
-        self.profile.segments()[self.segment].layer
+        self.plant.profile.segments()[self.plant.segment].layer
     }
     /// Curvature at the tip, 1/mm.
     pub fn current_curvature(&self) -> f64 {
-        self.profile.segments()[self.segment].curvature
+        self.plant.profile.segments()[self.plant.segment].curvature
     }
     /// Tracker period, s.
     pub fn sensor_period(&self) -> f64 {
-        self.period
+        self.cfg.period
     }
     /// Tracker latency, s.
     pub fn sensing_latency(&self) -> f64 {
-        self.latency
+        self.cfg.latency
     }
 }
