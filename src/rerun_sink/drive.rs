@@ -77,6 +77,60 @@ pub struct RunOutcome {
     pub files: Vec<String>,
 }
 
+/// How much a run logged.
+#[derive(Debug, Default, Clone, Copy)]
+pub(super) struct Tally {
+    pub ticks: u64,
+    pub controller_ticks: u64,
+    pub events: u64,
+}
+
+impl StepLog {
+    /// Log the step's events (each also handed to `seen`), counting them.
+    pub fn log_events(
+        &mut self,
+        logger: &mut SceneLogger,
+        tally: &mut Tally,
+        mut seen: impl FnMut(&Event),
+    ) -> Result<(), String> {
+        for event in self.events.drain(..) {
+            logger.log_event(&event).map_err(log_failed)?;
+            seen(&event);
+            tally.events += 1;
+        }
+        Ok(())
+    }
+
+    /// Log the time series of the step's ticks (after the step's snapshot), counting them: the
+    /// recording holds exactly one sample per tick and one s per controller tick.
+    pub fn log_ticks(
+        &mut self,
+        logger: &mut SceneLogger,
+        switching_threshold: Option<f64>,
+        tally: &mut Tally,
+    ) -> Result<(), String> {
+        for tick in self.ticks.drain(..) {
+            tally.ticks += 1;
+            tally.controller_ticks += u64::from(tick.surface.is_some());
+            logger
+                .log_tick(&tick, switching_threshold)
+                .map_err(log_failed)?;
+        }
+        Ok(())
+    }
+}
+
+/// Flush every sink (at most [`FLUSH_TIMEOUT`]) and close the stream; `Err` says which sink
+/// did not take everything.
+pub(super) fn close(rec: RecordingStream, logger: SceneLogger) -> Result<(), String> {
+    let flush = rec
+        .flush_with_timeout(FLUSH_TIMEOUT)
+        .map_err(|e| e.to_string());
+    drop(logger);
+    drop(rec);
+    flush
+}
+
 /// Collects a step's ticks and events for logging after the step.
 #[derive(Default)]
 pub(super) struct StepLog {
@@ -232,7 +286,7 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
     let mut watch = LossWatch::new(&viewers);
-    let (mut ticks, mut controller_ticks, mut events) = (0u64, 0u64, 0u64);
+    let mut tally = Tally::default();
 
     logger
         .log_snapshot(&SceneSnapshot::build(&scene, &session, &path.points), false)
@@ -240,24 +294,14 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     let pacer = Pacer::start(spec.pacing);
     while !session.is_finished() {
         session.advance_one_tick(&mut (&mut path, &mut step))?;
-        for event in step.events.drain(..) {
-            logger.log_event(&event).map_err(fail)?;
-            events += 1;
-        }
+        step.log_events(&mut logger, &mut tally, |_| {})?;
         // The exact end point (and any instant a step ends between ticks) joins the path.
         path.push_session(&session);
         let now = session.time();
         let snap = SceneSnapshot::build(&scene, &session, &path.points);
-        // The 3D scene comes from the snapshot; the time series from each tick's own record, so
-        // the recording holds exactly one sample per tick (and one s per controller tick).
+        // The 3D scene comes from the snapshot; the time series from each tick's own record.
         logger.log_snapshot(&snap, false).map_err(fail)?;
-        for tick in step.ticks.drain(..) {
-            ticks += 1;
-            controller_ticks += u64::from(tick.surface.is_some());
-            logger
-                .log_tick(&tick, snap.controller.switching_threshold)
-                .map_err(fail)?;
-        }
+        step.log_ticks(&mut logger, snap.controller.switching_threshold, &mut tally)?;
         watch.check(&viewers, &files, &mut logger, now, snap.depth)?;
         pacer.wait_for(now);
     }
@@ -267,18 +311,14 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         .log_summary(&metrics, session.time(), end.z)
         .map_err(fail)?;
 
-    let flush = rec
-        .flush_with_timeout(FLUSH_TIMEOUT)
-        .map_err(|e| e.to_string());
-    drop(logger);
-    drop(rec);
+    let flush = close(rec, logger);
     Ok(RunOutcome {
         sim_time: session.time(),
         wall_s: started.elapsed().as_secs_f64(),
         metrics,
-        ticks,
-        controller_ticks,
-        events,
+        ticks: tally.ticks,
+        controller_ticks: tally.controller_ticks,
+        events: tally.events,
         flush,
         viewers: watch.reports(&viewers),
         files,

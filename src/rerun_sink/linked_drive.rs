@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use super::drive::{
-    FLUSH_TIMEOUT, LossWatch, Opened, RunOutcome, StepLog, log_failed, open_recording,
+    LossWatch, Opened, RunOutcome, StepLog, Tally, close, log_failed, open_recording,
 };
 use super::setup::OpenSinks;
 use crate::link::{LinkedFinish, LinkedRun};
@@ -48,26 +48,18 @@ pub fn run_linked(
     let mut step = StepLog::default();
     let mut watch = LossWatch::new(&viewers);
     let mut all_events = Vec::new();
-    let (mut ticks, mut controller_ticks, mut events) = (0u64, 0u64, 0u64);
+    let mut tally = Tally::default();
     let profile_start = run.time();
     let finish = loop {
         let v = sc.scheduled_speed(run.time() - profile_start);
         run.pump(v, Duration::from_millis(20), &mut (&mut path, &mut step));
-        for event in step.events.drain(..) {
-            eprintln!("  {}", event.describe());
-            logger.log_event(&event).map_err(log_failed)?;
-            all_events.push(event);
-            events += 1;
-        }
+        step.log_events(&mut logger, &mut tally, |e| {
+            eprintln!("  {}", e.describe());
+            all_events.push(e.clone());
+        })?;
         let snap = run.snapshot(&scene, &path.points);
         logger.log_snapshot(&snap, false).map_err(log_failed)?;
-        for tick in step.ticks.drain(..) {
-            ticks += 1;
-            controller_ticks += u64::from(tick.surface.is_some());
-            logger
-                .log_tick(&tick, snap.controller.switching_threshold)
-                .map_err(log_failed)?;
-        }
+        step.log_ticks(&mut logger, snap.controller.switching_threshold, &mut tally)?;
         watch.check(&viewers, &files, &mut logger, snap.time, snap.depth)?;
         if let Some(f) = run.finish() {
             run.stop_motion();
@@ -92,18 +84,14 @@ pub fn run_linked(
     logger
         .log_summary(&metrics, snap.time, snap.depth)
         .map_err(log_failed)?;
-    let flush = rec
-        .flush_with_timeout(FLUSH_TIMEOUT)
-        .map_err(|e| e.to_string());
-    drop(logger);
-    drop(rec);
+    let flush = close(rec, logger);
     let outcome = RunOutcome {
         sim_time: snap.time,
         wall_s: started.elapsed().as_secs_f64(),
         metrics,
-        ticks,
-        controller_ticks,
-        events,
+        ticks: tally.ticks,
+        controller_ticks: tally.controller_ticks,
+        events: tally.events,
         flush,
         viewers: watch.reports(&viewers),
         files,

@@ -40,6 +40,41 @@ pub enum NeedleModel {
     Spatial,
 }
 
+impl NeedleModel {
+    /// The model a scenario implies: planar for instantaneous flips, spatial otherwise.
+    pub fn for_scenario(sc: &Scenario) -> Self {
+        match sc.needle.rotation_speed {
+            RotationSpeed::Instantaneous => NeedleModel::Planar,
+            RotationSpeed::Finite(_) => NeedleModel::Spatial,
+        }
+    }
+}
+
+/// Trial `draw` of `sc` at the entry point: its tissue profile, the needle of `model` and the
+/// initial bevel side. Every plant, in-process or the rig's, starts from these.
+pub fn initial_plant(
+    sc: &Scenario,
+    draw: &TrialDraw,
+    model: NeedleModel,
+) -> (TissueProfile, Needle, i8) {
+    let mut tissue_rng = Xoshiro256PlusPlus::seed_from_u64(draw.tissue_seed);
+    let profile = TissueProfile::build(
+        &sc.tissue,
+        sc.needle.curvature,
+        draw.curvature_scale,
+        sc.insertion.depth,
+        &mut tissue_rng,
+    );
+    let bevel = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
+    let needle = match model {
+        NeedleModel::Planar => Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle)),
+        NeedleModel::Spatial => {
+            Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
+        }
+    };
+    (profile, needle, bevel)
+}
+
 /// An axial rotation in progress.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rotation {
@@ -149,31 +184,13 @@ impl Session {
     /// A session for one trial of `sc` with the given random draws. The needle model is the
     /// planar unicycle when `needle.rotation_speed = "inf"`, the spatial model otherwise.
     pub fn new(sc: &Scenario, draw: &TrialDraw) -> Self {
-        let model = match sc.needle.rotation_speed {
-            RotationSpeed::Instantaneous => NeedleModel::Planar,
-            RotationSpeed::Finite(_) => NeedleModel::Spatial,
-        };
-        Self::with_model(sc, draw, model)
+        Self::with_model(sc, draw, NeedleModel::for_scenario(sc))
     }
 
     /// Like [`new`](Self::new) with an explicit model: the spatial model with instantaneous
     /// flips must reproduce the planar one exactly (used to verify the reduction).
     pub fn with_model(sc: &Scenario, draw: &TrialDraw, model: NeedleModel) -> Self {
-        let mut tissue_rng = Xoshiro256PlusPlus::seed_from_u64(draw.tissue_seed);
-        let profile = TissueProfile::build(
-            &sc.tissue,
-            sc.needle.curvature,
-            draw.curvature_scale,
-            sc.insertion.depth,
-            &mut tissue_rng,
-        );
-        let bevel = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
-        let needle = match model {
-            NeedleModel::Planar => Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle)),
-            NeedleModel::Spatial => {
-                Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
-            }
-        };
+        let (profile, needle, bevel) = initial_plant(sc, draw, model);
         let segment = profile.index_at(0.0);
         let segment_end = profile.end_of(segment);
         let schedule = sc.insertion.schedule.clone();

@@ -7,8 +7,9 @@ use std::time::{Duration, Instant};
 
 use super::support::*;
 use needlesteer::link::igtl::{self, Header, Timestamp};
-use needlesteer::link::rig::{Rig, RigOptions};
+use needlesteer::link::rig::{Rig, RigOptions, RigSummary};
 use needlesteer::link::{LinkedFinish, LinkedRun};
+use needlesteer::scenario::Scenario;
 use needlesteer::session::{Event, Trace};
 use needlesteer::steering::{Alarm, Resume};
 
@@ -37,10 +38,17 @@ fn alarms(trace: &Trace) -> Vec<Alarm> {
         .collect()
 }
 
-#[test]
-fn the_linked_loop_through_the_rig_reaches_the_target() {
-    let sc = short_scenario();
-    let rig = Rig::start(&sc, &rig_options()).expect("rig");
+/// Trial `seed`/0 of `sc` through a rig on a free loopback port, to the target: the linked run,
+/// its events and the rig's truth.
+fn through_the_rig(sc: &Scenario, seed: u64) -> (LinkedRun, Trace, RigSummary) {
+    let rig = Rig::start(
+        sc,
+        &RigOptions {
+            seed,
+            ..rig_options()
+        },
+    )
+    .expect("rig");
     let linked = linked_to(sc.clone(), rig.addr());
     let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked run");
     let mut trace = Trace::default();
@@ -50,6 +58,13 @@ fn the_linked_loop_through_the_rig_reaches_the_target() {
     );
     std::thread::sleep(Duration::from_millis(100));
     let truth = rig.stop();
+    (run, trace, truth)
+}
+
+#[test]
+fn the_linked_loop_through_the_rig_reaches_the_target() {
+    let sc = short_scenario();
+    let (run, trace, truth) = through_the_rig(&sc, 1);
     let tip = run.last_sample().expect("tracker samples");
     assert!(run.steering().flips() >= 1, "the controller flipped");
     assert_eq!(truth.roll_changes as u32, run.steering().flips());
@@ -262,23 +277,7 @@ fn paper_set1_through_the_rig_matches_the_in_process_run() {
         .scenario;
     let seed = sc.monte_carlo.seed;
     let in_process = needlesteer::session::Session::simulate(&sc, seed, 0);
-    let rig = Rig::start(
-        &sc,
-        &RigOptions {
-            seed,
-            ..rig_options()
-        },
-    )
-    .expect("rig");
-    let linked = linked_to(sc.clone(), rig.addr());
-    let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked");
-    let mut trace = Trace::default();
-    assert_eq!(
-        run.run_profile(&linked, &mut trace).expect("connected"),
-        LinkedFinish::TargetReached
-    );
-    std::thread::sleep(Duration::from_millis(100));
-    let truth = rig.stop();
+    let (run, trace, truth) = through_the_rig(&sc, seed);
     let (a, b) = (run.steering().flips(), in_process.rotations);
     assert!(a.abs_diff(b) <= 1, "linked {a} flips, in-process {b}");
     let (ea, eb) = (truth.final_error_mm, in_process.final_error_mm);

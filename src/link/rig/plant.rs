@@ -7,10 +7,9 @@ use glam::{DMat3, DVec3};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::kinematics::{PlanarTip, SpatialTip};
-use crate::scenario::{RotationSpeed, Scenario};
+use crate::scenario::Scenario;
 use crate::sensing::Ultrasound;
-use crate::session::{Needle, TrialDraw};
+use crate::session::{Needle, NeedleModel, TrialDraw, initial_plant};
 use crate::tissue::TissueProfile;
 
 /// The simulated needle, tissue and tracker of `needlesteer rig`.
@@ -29,23 +28,7 @@ pub struct RigPlant {
 impl RigPlant {
     /// Trial `draw` of `sc` (the same draws as an in-process run of that trial).
     pub fn new(sc: &Scenario, draw: &TrialDraw) -> Self {
-        let mut tissue_rng = Xoshiro256PlusPlus::seed_from_u64(draw.tissue_seed);
-        let profile = TissueProfile::build(
-            &sc.tissue,
-            sc.needle.curvature,
-            draw.curvature_scale,
-            sc.insertion.depth,
-            &mut tissue_rng,
-        );
-        let bevel: i8 = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
-        let needle = match sc.needle.rotation_speed {
-            RotationSpeed::Instantaneous => {
-                Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle))
-            }
-            RotationSpeed::Finite(_) => {
-                Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
-            }
-        };
+        let (profile, needle, bevel) = initial_plant(sc, draw, NeedleModel::for_scenario(sc));
         let initial_roll = if bevel > 0 { 0.0 } else { std::f64::consts::PI };
         Self {
             needle,
@@ -150,6 +133,7 @@ impl RigPlant {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::RotationSpeed;
 
     fn bundled(name: &str) -> Option<Scenario> {
         crate::scenario::load(name).ok().map(|l| l.scenario)
