@@ -17,6 +17,9 @@ use crate::steering::{
     Steering,
 };
 
+/// How many sample-to-command latencies are kept for the quantiles (about 2.8 h at 20 Hz).
+pub const LATENCY_WINDOW: usize = 200_000;
+
 /// Roll within this of the target counts as arrived, rad.
 const ROLL_ARRIVED: f64 = 0.05;
 
@@ -29,6 +32,8 @@ pub struct LinkedStats {
     pub tracker_late: u64,
     /// Clock slots with no sample between two samples (dropouts).
     pub tracker_gaps: u64,
+    /// Times the tracker's timestamps jumped by more than 1 s and its clock was re-anchored.
+    pub tracker_resyncs: u64,
     /// Robot state reports.
     pub robot_reports: u64,
     /// Commands sent.
@@ -37,7 +42,10 @@ pub struct LinkedStats {
     pub commands_failed: u64,
     /// Alarms raised.
     pub alarms: u64,
-    /// Seconds from a tracker sample's arrival to the command that answers it, one per sample.
+    /// Messages of a device or type the link does not use (e.g. other tools of a PlusServer).
+    pub ignored_messages: u64,
+    /// Seconds from a tracker sample's arrival to the command that answers it, one per sample
+    /// (the newest [`LATENCY_WINDOW`] at most, so a long session stays bounded).
     #[serde(skip)]
     pub latencies: Vec<f64>,
 }
@@ -225,7 +233,7 @@ impl LinkedRun {
                 self.robot.update(&r, self.roll_target);
                 self.stats.robot_reports += 1;
             }
-            LinkInput::Ignored => {}
+            LinkInput::Ignored => self.stats.ignored_messages += 1,
         }
     }
 
@@ -300,11 +308,35 @@ impl LinkedRun {
         }
     }
 
-    fn on_tracker<O: Observer>(&mut self, s: TrackerSample, obs: &mut O) {
-        let t = self.secs(s.arrival);
+    /// The tracker clock slot of a sample: by its acquisition time, re-anchored on its arrival
+    /// when the timestamps jump by more than 1 s against the arrival times (a tracker restart,
+    /// a clock step), so one bad timestamp cannot stall the run.
+    fn slot_of(&mut self, s: &TrackerSample, t: f64) -> u64 {
         let acquired = s.acquired.unwrap_or(t);
         let origin = *self.tracker.origin.get_or_insert(acquired);
-        let slot = ((acquired - origin) / self.period).round().max(0.0) as u64;
+        let slot = ((acquired - origin) / self.period).round();
+        if let (Some(last), Some(last_arrival)) =
+            (self.tracker.last_slot, self.tracker.last_arrival)
+        {
+            let expected = last as f64
+                + (s.arrival
+                    .saturating_duration_since(last_arrival)
+                    .as_secs_f64()
+                    / self.period)
+                    .round()
+                    .max(1.0);
+            if !slot.is_finite() || (slot - expected).abs() * self.period > 1.0 {
+                self.stats.tracker_resyncs += 1;
+                self.tracker.origin = Some(acquired - expected * self.period);
+                return expected as u64;
+            }
+        }
+        slot.max(0.0) as u64
+    }
+
+    fn on_tracker<O: Observer>(&mut self, s: TrackerSample, obs: &mut O) {
+        let t = self.secs(s.arrival);
+        let slot = self.slot_of(&s, t);
         if self.tracker.last_slot.is_some_and(|l| slot <= l) {
             self.stats.tracker_late += 1;
             return;
@@ -319,11 +351,18 @@ impl LinkedRun {
         }
         let since = t - self.tracker.first_at.unwrap_or(t);
         let speed = self.last_sent.map_or(0.0, |(_, v, _)| v);
-        // Slots skipped between two samples are dropouts for the fit.
-        let gaps = self.tracker.last_slot.map_or(0, |l| slot - l - 1).min(64);
+        // Slots skipped between two samples are dropouts for the fit; a gap longer than the fit's
+        // window clears it.
+        let gaps = self.tracker.last_slot.map_or(0, |l| slot - l - 1);
+        self.stats.tracker_gaps += gaps;
         let rotating = self.rotating();
+        let gaps = if gaps >= self.steer.estimate_window_slots() {
+            self.steer.reset_estimate();
+            0
+        } else {
+            gaps
+        };
         for _ in 0..gaps {
-            self.stats.tracker_gaps += 1;
             let capture = CaptureTruth {
                 z: s.position.z,
                 y: f64::NAN,
@@ -477,9 +516,11 @@ impl LinkedRun {
         if due || answers.is_some() {
             self.send(speed);
             if let Some(a) = answers {
-                self.stats
-                    .latencies
-                    .push(Instant::now().saturating_duration_since(a).as_secs_f64());
+                let l = &mut self.stats.latencies;
+                if l.len() >= LATENCY_WINDOW {
+                    l.drain(..LATENCY_WINDOW / 2);
+                }
+                l.push(Instant::now().saturating_duration_since(a).as_secs_f64());
             }
         }
     }

@@ -141,6 +141,26 @@ impl Estimator {
         EstimatorOutput { estimate, rejected }
     }
 
+    /// Forget every sample (after a gap longer than the fit's window).
+    pub fn reset(&mut self) {
+        match &mut self.kind {
+            Kind::Exact => {}
+            Kind::Time(fit) => fit.reset(),
+            Kind::Depth(fit) => fit.reset(),
+        }
+        self.rejected_in_a_row = 0;
+        self.last = None;
+    }
+
+    /// How many clock slots of dropouts clear the fit (its window in samples).
+    pub fn window_slots(&self) -> u64 {
+        match &self.kind {
+            Kind::Exact => 1,
+            Kind::Time(fit) => fit.window_samples() as u64,
+            Kind::Depth(_) => u64::MAX,
+        }
+    }
+
     /// The time-domain fit when it is used without an outlier gate (the common Monte Carlo case).
     pub(crate) fn plain_time_fit(&mut self) -> Option<&mut TimePolyfit> {
         match &mut self.kind {

@@ -253,6 +253,18 @@ impl Steering {
         Some((order, advice.map(|a| time - a.since)))
     }
 
+    /// Forget the estimator's samples (the tracker was gone for longer than the fit's window).
+    pub fn reset_estimate(&mut self) {
+        self.estimator.reset();
+        self.last_estimate = None;
+        self.last_measured = None;
+    }
+
+    /// How many missing tracker slots in a row clear the estimate.
+    pub fn estimate_window_slots(&self) -> u64 {
+        self.estimator.window_slots()
+    }
+
     /// Choose who executes flips. Switching clears any pending advice.
     pub fn set_authority(&mut self, authority: Authority) {
         self.authority = authority;

@@ -268,6 +268,34 @@ fn an_oversized_body_closes_the_connection_without_allocating_it() {
     );
 }
 
+#[test]
+fn a_jump_of_the_tracker_clock_re_anchors_it_instead_of_refusing_every_later_sample() {
+    let peer = ScriptedPeer::start(|_, stream, stop| {
+        let start = Instant::now();
+        let mut k = 0u32;
+        while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(2) {
+            // The tracker's clock steps back by an hour after 10 samples.
+            let base = 1.7e9 + if k < 10 { 3600.0 } else { 0.0 };
+            let stamp = Timestamp::from_secs_f64(base + f64::from(k) * 0.05);
+            let z = 6.0 + 0.1 * k as f32;
+            if !send(stream, &tip_frame_at(0.0, z, stamp)) || !send(stream, &base_frame(z)) {
+                return;
+            }
+            k += 1;
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    });
+    let sc = linked_to(short_scenario(), peer.addr);
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    pump_for(&mut run, 2.0, 1.5, &mut trace);
+    let s = run.stats();
+    assert_eq!(s.tracker_resyncs, 1, "{s:?}");
+    assert_eq!(s.tracker_late, 0, "{s:?}");
+    assert!(s.tracker_samples >= 20, "{s:?}");
+    assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
+}
+
 /// The one real-time run of a whole paper experiment (about a minute): paper-set1 through the
 /// rig over loopback gives the in-process run's flips ±1 and final error within 0.2 mm.
 #[test]

@@ -33,9 +33,14 @@ pub fn linked_to(mut sc: Scenario, addr: SocketAddr) -> Scenario {
     sc
 }
 
-/// A tip pose frame at (0, y, z), identity rotation.
+/// A tip pose frame at (0, y, z), identity rotation, stamped now.
 pub fn tip_frame(y: f32, z: f32) -> Vec<u8> {
     transform_frame("NeedleTipToReference", [0.0, y, z])
+}
+
+/// A tip pose frame at (0, y, z) with the acquisition timestamp `stamp`.
+pub fn tip_frame_at(y: f32, z: f32, stamp: Timestamp) -> Vec<u8> {
+    stamped_frame("NeedleTipToReference", [0.0, y, z], stamp)
 }
 
 /// A robot state frame: inserted `d` mm, roll 0.
@@ -44,9 +49,13 @@ pub fn base_frame(d: f32) -> Vec<u8> {
 }
 
 fn transform_frame(device: &str, t: [f32; 3]) -> Vec<u8> {
+    stamped_frame(device, t, Timestamp::now())
+}
+
+fn stamped_frame(device: &str, t: [f32; 3], stamp: Timestamp) -> Vec<u8> {
     igtl::encode(&Message {
         device_name: device.into(),
-        timestamp: Timestamp::now(),
+        timestamp: stamp,
         content: Content::Transform(Transform::from_rotation_translation(
             [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
             t,
