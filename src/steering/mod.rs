@@ -312,3 +312,62 @@ impl Steering {
         self.controller.switching_threshold()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::Trace;
+
+    fn steering() -> Steering {
+        let mut sc = crate::scenario::load("paper-set1").unwrap().scenario;
+        sc.controller.holdoff = 0.0;
+        sc.sensing.derivative = crate::scenario::DerivativeKind::Exact;
+        Steering::for_scenario(&sc)
+    }
+
+    /// A reading far above y_d with the bevel driving it further: the controller wants a flip.
+    fn far_above(s: &mut Steering, hold: bool, obs: &mut Trace) -> Verdict {
+        let capture = CaptureTruth {
+            z: 50.0,
+            y: 3.0,
+            tan_theta: 0.02,
+            speed: 2.0,
+        };
+        s.on_reading(10.0, 10.0, 50.0, Some(3.0), &capture, hold, obs)
+    }
+
+    #[test]
+    fn no_rotation_starts_while_held_and_one_starts_once_released() {
+        let mut s = steering();
+        let mut obs = Trace::default();
+        let held = far_above(&mut s, true, &mut obs);
+        assert_eq!(held.decision.map(|d| d.action), Some(Action::Flip));
+        assert_eq!(
+            held.order, None,
+            "held: a rotation under way or untrusted data"
+        );
+        assert_eq!((s.flips(), s.bevel()), (0, 1));
+        let free = far_above(&mut s, false, &mut obs);
+        let order = free.order.expect("a flip");
+        assert_eq!((order.number, order.to_bevel, s.flips()), (1, -1, 1));
+        assert!((order.angle.abs() - std::f64::consts::PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn advisory_mode_asks_and_the_clinician_answers() {
+        let mut s = steering();
+        s.set_authority(Authority::Advisory);
+        let mut obs = Trace::default();
+        assert_eq!(far_above(&mut s, false, &mut obs).order, None);
+        assert!(s.advice().is_some());
+        assert!(
+            obs.events
+                .iter()
+                .any(|e| matches!(e, Event::FlipAdvised { .. }))
+        );
+        let (order, reaction) = s.clinician_flip(12.5, 51.0, &mut obs).expect("a flip");
+        assert_eq!(order.to_bevel, -1);
+        assert_eq!(reaction, Some(2.5));
+        assert!(s.advice().is_none());
+    }
+}
