@@ -13,6 +13,13 @@ use super::connection::{Connection, Incoming, LinkCounts};
 use super::igtl::{self, Content, IgtlString, Message, PointElement, Timestamp, Transform};
 use crate::scenario::{IgtlUrl, LinkSpec, rigid_problem};
 
+/// Device name of the published tip estimate. OpenIGTLink device names hold at most 20 bytes,
+/// so `NeedleTipEstimateToReference` (28) cannot be sent; this is its 20-byte form, parallel to
+/// the tracker's `NeedleTipToReference`.
+pub const ESTIMATE_DEVICE: &str = "NeedleEstToReference";
+/// Device name of the published target point.
+pub const TARGET_DEVICE: &str = "Target";
+
 /// The rigid map from the tracker's reference frame to the insertion frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frames {
@@ -281,7 +288,7 @@ impl LinkClient {
         ];
         let now = Timestamp::now();
         let tip_msg = Message {
-            device_name: "NeedleTipEstimateToReference".into(),
+            device_name: ESTIMATE_DEVICE.into(),
             timestamp: now,
             content: Content::Transform(Transform::from_rotation_translation(
                 rot,
@@ -290,7 +297,7 @@ impl LinkClient {
         };
         let t = self.frames.to_reference(target);
         let target_msg = Message {
-            device_name: "Target".into(),
+            device_name: TARGET_DEVICE.into(),
             timestamp: now,
             content: Content::Point(vec![PointElement {
                 name: "Target".into(),
@@ -358,6 +365,18 @@ mod tests {
         assert!((d - DVec3::new(0.0, -1.0, 0.0)).length() < 1e-12);
         let id = Frames::from_row_major(&IDENTITY_4X4).unwrap();
         assert_eq!(id.to_insertion(DVec3::ONE), DVec3::ONE);
+    }
+
+    #[test]
+    fn the_published_device_names_fit_the_header() {
+        for name in [ESTIMATE_DEVICE, TARGET_DEVICE] {
+            let m = Message {
+                device_name: name.into(),
+                timestamp: Timestamp::now(),
+                content: Content::Transform(Transform::IDENTITY),
+            };
+            assert!(igtl::encode(&m).is_ok(), "{name}");
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use super::support::*;
-use needlesteer::link::igtl::{self, Header, Timestamp};
+use needlesteer::link::igtl::{self, Content, Header, PointElement, Timestamp};
 use needlesteer::link::rig::{Rig, RigOptions, RigSummary};
 use needlesteer::link::{LinkedFinish, LinkedRun};
 use needlesteer::scenario::Scenario;
@@ -294,6 +294,128 @@ fn a_jump_of_the_tracker_clock_re_anchors_it_instead_of_refusing_every_later_sam
     assert_eq!(s.tracker_late, 0, "{s:?}");
     assert!(s.tracker_samples >= 20, "{s:?}");
     assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
+}
+
+#[test]
+fn the_estimated_tip_and_the_target_are_published() {
+    let slicer = ScriptedPeer::start(|_, _, stop| {
+        while !stop.load(Ordering::Acquire) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    });
+    let mut sc = short_scenario();
+    sc.link.publish = Some(format!("igtl://{}", slicer.addr));
+    let (run, _, _) = through_the_rig(&sc, 1);
+    std::thread::sleep(Duration::from_millis(100));
+    let got = slicer.others.lock().unwrap().clone();
+    let tips: Vec<[f32; 3]> = got
+        .iter()
+        .filter_map(|m| match &m.content {
+            Content::Transform(t)
+                if m.device_name == needlesteer::link::client::ESTIMATE_DEVICE =>
+            {
+                Some(t.translation())
+            }
+            _ => None,
+        })
+        .collect();
+    let targets: Vec<&PointElement> = got
+        .iter()
+        .filter(|m| m.device_name == "Target")
+        .filter_map(|m| match &m.content {
+            Content::Point(p) => p.first(),
+            _ => None,
+        })
+        .collect();
+    assert!(tips.len() > 100, "{} tip estimates", tips.len());
+    assert_eq!(targets.len(), tips.len());
+    let [_, ty, tz] = targets[0].position;
+    assert_eq!(
+        (ty, tz),
+        (sc.target.deflection as f32, sc.insertion.depth as f32)
+    );
+    // The last estimate is where the run ended (identity frames).
+    let last = tips[tips.len() - 1];
+    let tip = run.last_sample().expect("sample").position;
+    assert!(
+        (f64::from(last[2]) - tip.z).abs() < 0.5,
+        "{last:?} vs {tip}"
+    );
+}
+
+#[test]
+fn tracker_dropouts_reach_the_estimator_as_gaps_and_the_loop_still_closes() {
+    let sc = short_scenario();
+    let rig = Rig::start(
+        &sc,
+        &RigOptions {
+            dropout: 0.3,
+            ..rig_options()
+        },
+    )
+    .expect("rig");
+    let linked = linked_to(sc.clone(), rig.addr());
+    let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    let finish = run.run_profile(&linked, &mut trace).expect("connected");
+    let truth = rig.stop();
+    assert_eq!(finish, LinkedFinish::TargetReached);
+    let s = run.stats();
+    assert!(truth.tracker_dropouts > 20, "{truth:?}");
+    assert!(
+        s.tracker_gaps >= truth.tracker_dropouts / 2,
+        "{s:?} vs {truth:?}"
+    );
+    assert!(truth.final_error_mm.abs() < 1.0, "{truth:?}");
+}
+
+#[test]
+fn the_rig_stops_and_holds_when_commands_stop_coming() {
+    let sc = short_scenario();
+    let rig = Rig::start(&sc, &rig_options()).expect("rig");
+    let mut stream = std::net::TcpStream::connect(rig.addr()).expect("connect");
+    stream
+        .set_read_timeout(Some(Duration::from_millis(20)))
+        .expect("timeout");
+    let cmd = igtl::encode(&igtl::Message {
+        device_name: "NeedleCommand".into(),
+        timestamp: Timestamp::now(),
+        content: Content::String(igtl::IgtlString::new("seq=1 speed=5.000000 roll=0.000000")),
+    })
+    .expect("encode");
+    send(&mut stream, &cmd);
+    let sent = Instant::now();
+    let mut depths: Vec<(f64, f64)> = Vec::new();
+    let mut dec = igtl::Decoder::new();
+    let mut buf = [0u8; 4096];
+    while sent.elapsed() < Duration::from_millis(1200) {
+        if let Ok(n) = std::io::Read::read(&mut stream, &mut buf) {
+            dec.push(&buf[..n]);
+        }
+        while let Ok(Some(igtl::Decoded::Message(m))) = dec.next() {
+            if let Content::Transform(t) = &m.content
+                && m.device_name == "NeedleBaseToRobot"
+            {
+                depths.push((sent.elapsed().as_secs_f64(), f64::from(t.translation()[2])));
+            }
+        }
+    }
+    let at = |secs: f64| {
+        depths
+            .iter()
+            .rev()
+            .find(|(t, _)| *t <= secs)
+            .map(|(_, d)| *d)
+            .expect("a report")
+    };
+    assert!(at(0.4) > 1.5, "moving at 5 mm/s: {}", at(0.4));
+    // Dead-man at 0.5 s: at most 0.5 s × 5 mm/s = 2.5 mm, then held.
+    assert!(at(0.7) <= 2.5 + 0.1, "{}", at(0.7));
+    assert_eq!(at(0.7), at(1.15), "held after the dead-man");
+    drop(stream);
+    let truth = rig.stop();
+    assert_eq!(truth.deadman_stops, 1);
+    assert_eq!(truth.commands, 1);
 }
 
 /// The one real-time run of a whole paper experiment (about a minute): paper-set1 through the

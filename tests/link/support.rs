@@ -80,6 +80,8 @@ pub struct ScriptedPeer {
     pub addr: SocketAddr,
     /// Every command received, in order.
     pub commands: Arc<Mutex<Vec<Received>>>,
+    /// Every other message received, in order.
+    pub others: Arc<Mutex<Vec<Message>>>,
     /// Connections accepted so far.
     pub accepted: Arc<Mutex<u32>>,
     stop: Arc<AtomicBool>,
@@ -96,9 +98,15 @@ impl ScriptedPeer {
         let addr = listener.local_addr().expect("addr");
         listener.set_nonblocking(true).expect("nonblocking");
         let commands = Arc::new(Mutex::new(Vec::new()));
+        let others = Arc::new(Mutex::new(Vec::new()));
         let accepted = Arc::new(Mutex::new(0u32));
         let stop = Arc::new(AtomicBool::new(false));
-        let (c, a, s) = (commands.clone(), accepted.clone(), stop.clone());
+        let (c, o, a, s) = (
+            commands.clone(),
+            others.clone(),
+            accepted.clone(),
+            stop.clone(),
+        );
         let thread = std::thread::spawn(move || {
             while !s.load(Ordering::Acquire) {
                 match listener.accept() {
@@ -111,9 +119,8 @@ impl ScriptedPeer {
                             *g
                         };
                         let reader = stream.try_clone().expect("clone");
-                        let c2 = c.clone();
-                        let s2 = s.clone();
-                        std::thread::spawn(move || record(reader, &c2, &s2));
+                        let (c2, o2, s2) = (c.clone(), o.clone(), s.clone());
+                        std::thread::spawn(move || record(reader, &c2, &o2, &s2));
                         script(n, &mut stream, &s);
                         let _ = stream.shutdown(std::net::Shutdown::Both);
                     }
@@ -127,6 +134,7 @@ impl ScriptedPeer {
         Self {
             addr,
             commands,
+            others,
             accepted,
             stop,
             thread: Some(thread),
@@ -148,7 +156,12 @@ impl Drop for ScriptedPeer {
     }
 }
 
-fn record(mut stream: TcpStream, out: &Mutex<Vec<Received>>, stop: &AtomicBool) {
+fn record(
+    mut stream: TcpStream,
+    out: &Mutex<Vec<Received>>,
+    others: &Mutex<Vec<Message>>,
+    stop: &AtomicBool,
+) {
     stream
         .set_read_timeout(Some(Duration::from_millis(50)))
         .ok();
@@ -162,15 +175,16 @@ fn record(mut stream: TcpStream, out: &Mutex<Vec<Received>>, stop: &AtomicBool) 
             Err(_) => return,
         }
         while let Ok(Some(d)) = dec.next() {
-            if let Decoded::Message(m) = d
-                && let Content::String(s) = &m.content
-                && m.device_name == "NeedleCommand"
-            {
-                let command = NeedleCommand::parse(&s.text).expect("needlesteer's own command");
-                out.lock().unwrap().push(Received {
-                    at: Instant::now(),
-                    command,
-                });
+            let Decoded::Message(m) = d else { continue };
+            match &m.content {
+                Content::String(s) if m.device_name == "NeedleCommand" => {
+                    let command = NeedleCommand::parse(&s.text).expect("needlesteer's own command");
+                    out.lock().unwrap().push(Received {
+                        at: Instant::now(),
+                        command,
+                    });
+                }
+                _ => others.lock().unwrap().push(m),
             }
         }
     }
