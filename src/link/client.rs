@@ -2,7 +2,7 @@
 //! connection where the URLs are the same), the frames (the tracker's reference frame mapped to
 //! the insertion frame) and the messages it reads and writes (`docs/link.md`). Units: mm, rad.
 
-use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, sync_channel};
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
@@ -153,7 +153,7 @@ impl LinkClient {
         let frames = Frames::from_row_major(&spec.reference_to_insertion)
             .map_err(|e| format!("link.reference_to_insertion {e}"))?;
         let timeout = Duration::from_secs_f64(spec.connect_timeout.clamp(0.01, 60.0));
-        let (tx, inbox) = channel();
+        let (tx, inbox) = sync_channel(super::connection::INBOX_CAPACITY);
         let mut urls: Vec<IgtlUrl> = Vec::new();
         let mut index_of = |u: IgtlUrl| match urls.iter().position(|x| *x == u) {
             Some(i) => i,

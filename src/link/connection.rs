@@ -9,7 +9,7 @@
 use std::io::{ErrorKind, Read, Write};
 use std::net::{Shutdown, TcpStream, ToSocketAddrs};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::Sender;
+use std::sync::mpsc::{SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -17,6 +17,8 @@ use std::time::{Duration, Instant};
 use super::igtl::{Decoded, Decoder, DropReason, Message};
 use crate::scenario::IgtlUrl;
 
+/// Decoded messages waiting to be read, per link, before new ones are dropped.
+pub const INBOX_CAPACITY: usize = 4096;
 /// First reconnection delay, s.
 pub const BACKOFF_START: f64 = 0.1;
 /// Longest reconnection delay, s.
@@ -62,6 +64,8 @@ pub struct LinkStats {
     pub send_failed: AtomicU64,
     /// Bytes received.
     pub bytes_in: AtomicU64,
+    /// Messages dropped because needlesteer had [`INBOX_CAPACITY`] unread.
+    pub inbox_full: AtomicU64,
 }
 
 /// A plain copy of [`LinkStats`].
@@ -91,6 +95,8 @@ pub struct LinkCounts {
     pub send_failed: u64,
     /// Bytes received.
     pub bytes_in: u64,
+    /// Dropped: needlesteer's inbox was full.
+    pub inbox_full: u64,
 }
 
 impl LinkCounts {
@@ -117,6 +123,7 @@ impl LinkStats {
             sent: g(&self.sent),
             send_failed: g(&self.send_failed),
             bytes_in: g(&self.bytes_in),
+            inbox_full: g(&self.inbox_full),
         }
     }
 }
@@ -147,7 +154,7 @@ impl Connection {
         url: IgtlUrl,
         index: usize,
         connect_timeout: Duration,
-        inbox: Sender<Incoming>,
+        inbox: SyncSender<Incoming>,
     ) -> Self {
         let shared = Arc::new(Shared {
             url,
@@ -256,7 +263,7 @@ fn connect(url: &IgtlUrl, timeout: Duration) -> std::io::Result<TcpStream> {
     Err(last)
 }
 
-fn run(shared: &Shared, index: usize, timeout: Duration, inbox: &Sender<Incoming>) {
+fn run(shared: &Shared, index: usize, timeout: Duration, inbox: &SyncSender<Incoming>) {
     let mut backoff = BACKOFF_START;
     while !shared.stop.load(Ordering::Acquire) {
         let stream = match connect(&shared.url, timeout) {
@@ -306,7 +313,7 @@ fn read_until_lost(
     shared: &Shared,
     index: usize,
     mut stream: TcpStream,
-    inbox: &Sender<Incoming>,
+    inbox: &SyncSender<Incoming>,
 ) -> String {
     let mut decoder = Decoder::new();
     let mut buf = vec![0u8; 64 * 1024];
@@ -336,8 +343,13 @@ fn read_until_lost(
                         arrival: Instant::now(),
                         message,
                     };
-                    if inbox.send(incoming).is_err() {
-                        return "nobody reads the connection any more".into();
+                    match inbox.try_send(incoming) {
+                        Ok(()) => {}
+                        // A peer faster than needlesteer reads: drop, never grow without bound.
+                        Err(TrySendError::Full(_)) => bump(&shared.stats.inbox_full),
+                        Err(TrySendError::Disconnected(_)) => {
+                            return "nobody reads the connection any more".into();
+                        }
                     }
                 }
                 Ok(Some(Decoded::Dropped(reason))) => bump(match reason {
@@ -378,7 +390,7 @@ mod tests {
             .and_then(|l| l.local_addr())
             .map(|a| a.port())
             .unwrap();
-        let (tx, _rx) = std::sync::mpsc::channel();
+        let (tx, _rx) = std::sync::mpsc::sync_channel(INBOX_CAPACITY);
         let started = Instant::now();
         let url = IgtlUrl::parse(&format!("igtl://127.0.0.1:{port}")).unwrap();
         let c = Connection::open(url, 0, Duration::from_secs(1), tx);

@@ -12,14 +12,14 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
-
 use super::plant::RigPlant;
 use crate::link::command::NeedleCommand;
 use crate::link::igtl::{self, Content, Decoded, Decoder, Message, Timestamp, Transform};
 use crate::scenario::Scenario;
-use crate::session::{TrialDraw, stream_seed};
+use crate::session::TrialDraw;
+
+/// Clients served at once; more are refused (each has a reader thread).
+pub const MAX_CLIENTS: usize = 8;
 
 /// Options of `needlesteer rig`.
 #[derive(Debug, Clone, PartialEq)]
@@ -71,6 +71,8 @@ impl Default for RigOptions {
 pub struct RigSummary {
     /// Clients served.
     pub clients: u64,
+    /// Connections refused because [`MAX_CLIENTS`] were already served.
+    pub refused_clients: u64,
     /// Commands applied.
     pub commands: u64,
     /// Commands refused (malformed text).
@@ -238,7 +240,6 @@ fn serve(
     let mut sc = sc.clone();
     sc.sensing.dropout = (sc.sensing.dropout + opts.dropout).clamp(0.0, 1.0);
     let mut plant = RigPlant::new(&sc, &TrialDraw::draw(&sc, opts.seed, opts.trial));
-    let mut drop_rng = Xoshiro256PlusPlus::seed_from_u64(stream_seed(opts.seed, opts.trial, 9));
     let tip_device = sc.link.tip_device.clone();
     let base_device = sc.link.base_device.clone();
     let command_device = sc.link.command_device.clone();
@@ -281,6 +282,10 @@ fn serve(
         // New clients.
         loop {
             match listener.accept() {
+                Ok((stream, _)) if lock(&shared.clients).len() >= MAX_CLIENTS => {
+                    summary.refused_clients += 1;
+                    let _ = stream.shutdown(Shutdown::Both);
+                }
                 Ok((stream, _)) => {
                     next_id += 1;
                     summary.clients += 1;
@@ -352,10 +357,9 @@ fn serve(
                             .is_none_or(|len| sim_t - since < len)
                     });
                     if plant.visible() && !stopped {
-                        let extra_drop =
-                            opts.dropout > 0.0 && drop_rng.random::<f64>() < opts.dropout;
+                        // Dropouts (the scenario's plus --dropout) come from the tracker model.
                         match plant.measure() {
-                            Some(y) if !extra_drop => {
+                            Some(y) => {
                                 let mut p = plant.tip();
                                 p.y = y;
                                 let f = plant.frame();
@@ -374,7 +378,7 @@ fn serve(
                                     in_flight.push_back((sim_t + latency, frame));
                                 }
                             }
-                            _ => summary.tracker_dropouts += 1,
+                            None => summary.tracker_dropouts += 1,
                         }
                     }
                 }
