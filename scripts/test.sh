@@ -5,11 +5,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# `cargo run --release` must build on a fresh machine: no crate may need a system -dev package.
+python3 scripts/check-no-system-libs.py
+
 APT_PACKAGES=(
   mesa-vulkan-drivers libvulkan1          # lavapipe: wgpu's software adapter
   xvfb xauth x11-utils imagemagick        # a real window under Xvfb and screenshots of it
   libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2 libwayland-client0 libegl1
-  libudev-dev pkg-config                  # gilrs (gamepads) links libudev
   fonts-dejavu-core
   libopenigtlink-dev cmake g++ make       # the OpenIGTLink C++ reference library, for the link's peer test
 )

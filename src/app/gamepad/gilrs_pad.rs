@@ -1,19 +1,8 @@
-//! A gamepad through `gilrs`, gracefully absent: the right trigger is an analog speed pedal,
-//! South (A/✕) confirms a flip, Start pauses. Unplugging mid-run releases the pedal (the
-//! insertion stops); no gamepad or no gamepad support is not an error.
+//! Gamepads through `gilrs` (macOS, Windows and the BSDs).
 
 use gilrs::{Button, EventType, Gilrs};
 
-/// What the gamepad asked for this frame.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct PadFrame {
-    /// Right trigger, 0–1 (None when no gamepad is connected).
-    pub pedal: Option<f64>,
-    /// Confirm-flip button pressed.
-    pub flip: bool,
-    /// Pause button pressed.
-    pub pause: bool,
-}
+use super::{PadFrame, status_line};
 
 /// The gamepad context.
 pub struct Gamepad {
@@ -68,17 +57,7 @@ impl Gamepad {
                 .map_or(0.0, |d| d.value());
             out.pedal = Some(out.pedal.unwrap_or(0.0).max(f64::from(v).clamp(0.0, 1.0)));
         }
-        self.status = match connected {
-            0 => "no gamepad".to_string(),
-            1 => "gamepad: RT = speed pedal, A = flip, Start = pause".to_string(),
-            n => format!("{n} gamepads: RT = speed pedal, A = flip, Start = pause"),
-        };
+        self.status = status_line(connected);
         out
-    }
-}
-
-impl Default for Gamepad {
-    fn default() -> Self {
-        Self::new()
     }
 }
