@@ -67,6 +67,19 @@ fn design_rejects_out_of_range_flags() {
     let (code, _, err) = run(&["design", "--theta-max", "2"]);
     assert_eq!(code, 2);
     assert!(err.contains("--theta-max") && err.contains("rad"), "{err}");
+    // A negative number is a value out of range, not an unexpected argument.
+    let (code, _, err) = run(&["design", "--curvature", "-1"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--curvature") && err.contains("allowed range"),
+        "{err}"
+    );
+    let (code, _, err) = run(&["simulate", "--scenario", "paper-set1", "--trials", "-5"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("'-5'") && !err.contains("unexpected argument"),
+        "{err}"
+    );
 }
 
 #[test]

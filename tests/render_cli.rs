@@ -25,13 +25,14 @@ fn renders_a_png_of_the_requested_size() {
             "--out",
         ])
         .arg(&out)
+        // As on a machine without a desktop session.
+        .env_remove("XDG_RUNTIME_DIR")
         .output()
         .unwrap();
-    assert!(
-        o.status.success(),
-        "render failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "render failed: {stderr}");
+    // Harmless platform noise must not reach the user as an error.
+    assert!(!stderr.contains("error"), "{stderr}");
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
     let reader = decoder.read_info().unwrap();
     let info = reader.info();
@@ -46,6 +47,8 @@ fn bad_sizes_and_flags_are_clear_errors() {
         (vec!["--size", "garbage"], "--size"),
         (vec!["--size", "1280x"], "--size"),
         (vec!["--at-depth", "500"], "--at-depth"),
+        // A negative number is a value with a range message, not an unknown argument.
+        (vec!["--at-depth", "-5"], "must be between 0"),
         (vec!["--exaggerate", "0"], "--exaggerate"),
     ] {
         let o = bin()
@@ -62,4 +65,17 @@ fn bad_sizes_and_flags_are_clear_errors() {
         );
         assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
     }
+}
+
+#[test]
+fn an_unwritable_output_names_the_file_and_its_cause_once() {
+    let o = bin()
+        .args(["render", "--scenario", "paper-set1", "--size", "64x36"])
+        .args(["--out", "/nonexistent/dir/x.png"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("/nonexistent/dir/x.png"), "{err}");
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
 }

@@ -30,7 +30,7 @@ pub struct AppArgs {
     #[arg(long, value_enum, default_value = "automatic")]
     pub mode: Mode,
     /// Close the app after this many wall-clock seconds (0 < S ≤ 86400).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub exit_after: Option<f64>,
     /// Save a PNG of the whole window just before exit (needs --exit-after or a window close).
     #[arg(long, value_name = "PNG")]
@@ -45,10 +45,15 @@ pub struct AppArgs {
     #[arg(long)]
     pub no_record: bool,
     /// Simulated seconds per wall-clock second (0 < X ≤ 100; 1 = real time).
-    #[arg(long, default_value_t = 1.0, value_name = "X")]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        value_name = "X",
+        allow_negative_numbers = true
+    )]
     pub time_scale: f64,
     /// Master seed of the trial's random draws.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Window size in logical pixels, WxH (e.g. 1280x800).
     #[arg(long, default_value = "1280x800")]

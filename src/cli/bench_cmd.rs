@@ -24,10 +24,15 @@ pub struct BenchArgs {
     #[arg(long, value_name = "FILE")]
     pub compare: Option<String>,
     /// Trials per set (or per controller).
-    #[arg(long, short = 'n', default_value_t = 1000)]
+    #[arg(
+        long,
+        short = 'n',
+        default_value_t = 1000,
+        allow_negative_numbers = true
+    )]
     pub trials: u64,
     /// Master seed for every set (default: each scenario's monte_carlo.seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Write CSV, JSON, the Markdown table and PNG figures into this directory.
     #[arg(long, value_name = "DIR")]
@@ -42,7 +47,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub keep_budget: bool,
     /// Worker threads (default: all cores; results do not depend on it).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
 }
 

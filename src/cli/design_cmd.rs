@@ -13,25 +13,25 @@ pub struct DesignArgs {
     #[arg(long, short)]
     pub scenario: Option<String>,
     /// θ*, maximum tip angle, rad.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub theta_max: Option<f64>,
     /// k0, conservative curvature estimate, 1/mm.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub curvature: Option<f64>,
     /// v, insertion speed, mm/s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub speed: Option<f64>,
     /// b, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub b: Option<f64>,
     /// c.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub c: Option<f64>,
     /// y_d, mm.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_negative_numbers = true)]
     pub target_deflection: Option<f64>,
     /// y(0), mm.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_negative_numbers = true)]
     pub initial_deflection: Option<f64>,
     /// Print one JSON object.
     #[arg(long)]

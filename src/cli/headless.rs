@@ -26,7 +26,12 @@ pub struct HeadlessArgs {
     #[arg(long)]
     pub spawn: bool,
     /// Port of the viewer started by --spawn (an existing viewer there is reused).
-    #[arg(long, default_value_t = 9876, requires = "spawn")]
+    #[arg(
+        long,
+        default_value_t = 9876,
+        requires = "spawn",
+        allow_negative_numbers = true
+    )]
     pub port: u16,
     /// Write the recording to this .rrd file (checked before the run starts).
     #[arg(long, value_name = "FILE.rrd")]
@@ -41,7 +46,12 @@ pub struct HeadlessArgs {
     #[arg(long)]
     pub fast: bool,
     /// With real-time pacing: simulated seconds per wall-clock second, in (0, 1000] (implies --realtime).
-    #[arg(long, value_name = "X", conflicts_with = "fast")]
+    #[arg(
+        long,
+        value_name = "X",
+        conflicts_with = "fast",
+        allow_negative_numbers = true
+    )]
     pub speedup: Option<f64>,
     /// Commanded insertion speed over time, `seconds:mm_per_s` pairs, e.g. "0:2,10:4,20:0.5";
     /// replaces the scenario's [[insertion.schedule]].
@@ -51,13 +61,18 @@ pub struct HeadlessArgs {
     #[arg(long)]
     pub keep_going: bool,
     /// Master seed (default: the scenario's monte_carlo.seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Trial index under the seed (the same draws as trial N of `simulate`).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub trial: u64,
     /// Seconds to wait for a viewer to accept the connection, in (0, 60].
-    #[arg(long, value_name = "S", default_value_t = 3.0)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 3.0,
+        allow_negative_numbers = true
+    )]
     pub connect_timeout: f64,
     /// Print benchmark figures: speed-up over real time, .rrd size per minute of insertion, peak
     /// memory; linked, the sample-to-command latency.

@@ -31,16 +31,16 @@ pub struct LinkArgs {
     #[arg(long, value_name = "M11,M12,…,M44", allow_hyphen_values = true)]
     pub reference_to_insertion: Option<String>,
     /// Data older than this is stale, s (default 0.25), in (0, 10].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub stale_after: Option<f64>,
     /// Command heartbeat period, s (default 0.05), in (0, 1].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub command_period: Option<f64>,
     /// Time allowed to open a link connection, s (default 3), in (0, 60].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub link_connect_timeout: Option<f64>,
     /// Hard insertion speed limit sent to the robot, mm/s (default 10), in (0, 50].
-    #[arg(long, value_name = "MM_S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "MM_S", allow_negative_numbers = true)]
     pub max_speed: Option<f64>,
 }
 

@@ -40,7 +40,7 @@ pub struct RenderArgs {
     #[arg(long, short, default_value = "paper-set1")]
     pub scenario: String,
     /// Run the session until the tip reaches this depth, mm (default: the full insertion).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub at_depth: Option<f64>,
     /// Image size in px, WIDTHxHEIGHT.
     #[arg(long, default_value = "1280x720")]
@@ -61,14 +61,14 @@ pub struct RenderArgs {
     #[arg(long)]
     pub no_labels: bool,
     /// Master seed of the trial drawn (default: the scenario's monte_carlo.seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Output PNG (required unless --bench-frames).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Benchmark instead: render this many frames of a full insertion (waiting for the GPU
     /// each frame, no read-back) and print the frame rate and p50/p95 frame times.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub bench_frames: Option<u32>,
     /// With --bench-frames: turn the camera a little every frame (the worst case, as while the
     /// user orbits: the cached tissue pass is redrawn every frame).

@@ -20,34 +20,34 @@ pub struct RigArgs {
     #[arg(long, default_value = "127.0.0.1")]
     pub bind: IpAddr,
     /// TCP port (0: any free port, printed on start).
-    #[arg(long, default_value_t = 18944)]
+    #[arg(long, default_value_t = 18944, allow_negative_numbers = true)]
     pub port: u16,
     /// Tracker latency, s (replaces sensing.latency), in [0, 5].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub latency: Option<f64>,
     /// Extra probability that a tracker frame is lost, in [0, 1).
-    #[arg(long, value_name = "P", allow_hyphen_values = true)]
+    #[arg(long, value_name = "P", allow_negative_numbers = true)]
     pub dropout: Option<f64>,
     /// Master seed (default: the scenario's monte_carlo.seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Trial index under the seed (the same draws as trial N of `simulate`).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     pub trial: u64,
     /// Stop after this many seconds, in (0, 86400].
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub exit_after: Option<f64>,
     /// Stop when the client that commanded the robot disconnects.
     #[arg(long)]
     pub once: bool,
     /// Fault injection: the tracker goes silent after this many seconds of needle motion.
-    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub tracker_stops_after: Option<f64>,
     /// ... for this many seconds (default: for good).
     #[arg(
         long,
         value_name = "S",
-        allow_hyphen_values = true,
+        allow_negative_numbers = true,
         requires = "tracker_stops_after"
     )]
     pub tracker_silent_for: Option<f64>,

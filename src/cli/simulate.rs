@@ -17,10 +17,10 @@ pub struct SimulateArgs {
     #[arg(long, short)]
     pub scenario: String,
     /// Number of trials (default: the scenario's monte_carlo.trials).
-    #[arg(long, short = 'n')]
+    #[arg(long, short = 'n', allow_negative_numbers = true)]
     pub trials: Option<u64>,
     /// Master seed (default: the scenario's monte_carlo.seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Print one JSON object instead of text.
     #[arg(long)]
@@ -29,7 +29,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub summary_only: bool,
     /// Worker threads (default: all cores).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
 }
 

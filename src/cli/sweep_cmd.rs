@@ -23,10 +23,15 @@ pub struct SweepArgs {
     #[arg(long = "param", required = true, value_name = "NAME=RANGE")]
     pub params: Vec<String>,
     /// Trials per grid point (the same trials at every point).
-    #[arg(long, short = 'n', default_value_t = 200)]
+    #[arg(
+        long,
+        short = 'n',
+        default_value_t = 200,
+        allow_negative_numbers = true
+    )]
     pub trials: u64,
     /// Master seed (default: the scenario's monte_carlo.seed).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
     /// Write sweep.csv, sweep.json and the PNG figures into this directory.
     #[arg(long, value_name = "DIR")]
@@ -38,7 +43,7 @@ pub struct SweepArgs {
     #[arg(long)]
     pub no_figures: bool,
     /// Worker threads (default: all cores; results do not depend on it).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threads: Option<usize>,
 }
 

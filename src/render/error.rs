@@ -39,13 +39,14 @@ pub enum RenderError {
     /// The device could not be created or failed.
     #[error("graphics device error: {0}")]
     Device(String),
-    /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    /// Reading or writing a file failed. The cause is part of the message and not chained as
+    /// a source, so `{:#}` (anyhow's chain) does not print it twice.
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Encoding the PNG failed.
     #[error("{path}: could not encode PNG: {message}")]

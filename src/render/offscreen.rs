@@ -258,9 +258,9 @@ impl Offscreen {
     pub fn save_png(&self, path: &std::path::Path) -> Result<(), RenderError> {
         let pixels = self.read_rgba()?;
         let name = path.display().to_string();
-        let file = std::fs::File::create(path).map_err(|source| RenderError::Io {
+        let file = std::fs::File::create(path).map_err(|cause| RenderError::Io {
             path: name.clone(),
-            source,
+            cause,
         })?;
         let mut enc = png::Encoder::new(std::io::BufWriter::new(file), self.size[0], self.size[1]);
         enc.set_color(png::ColorType::Rgba);
