@@ -152,6 +152,35 @@ pub(super) struct Opened {
     pub rec: RecordingStream,
     pub logger: SceneLogger,
     pub scene: SceneStatic,
+    pub viewers: Vec<ViewerHandle>,
+    pub files: Vec<String>,
+    pub watch: LossWatch,
+    pub tally: Tally,
+    pub started: Instant,
+}
+
+impl Opened {
+    /// Note any viewer lost by (time s, depth mm).
+    pub fn check_viewers(&mut self, now: f64, depth: f64) -> Result<(), String> {
+        self.watch
+            .check(&self.viewers, &self.files, &mut self.logger, now, depth)
+    }
+
+    /// Close the stream and report the run (`sim_time` s, its metrics).
+    pub fn finish(self, sim_time: f64, metrics: TrialMetrics) -> RunOutcome {
+        let flush = close(self.rec, self.logger);
+        RunOutcome {
+            sim_time,
+            wall_s: self.started.elapsed().as_secs_f64(),
+            metrics,
+            ticks: self.tally.ticks,
+            controller_ticks: self.tally.controller_ticks,
+            events: self.tally.events,
+            flush,
+            viewers: self.watch.reports(&self.viewers),
+            files: self.files,
+        }
+    }
 }
 
 /// Open the stream into `sinks` and log what does not change: the layout, the `needlesteer`
@@ -162,8 +191,14 @@ pub(super) fn open_recording(
     origin: &str,
     name: String,
     extra: &[(&'static str, String)],
-    sinks: Vec<Box<dyn rerun::sink::LogSink>>,
+    sinks: OpenSinks,
 ) -> Result<Opened, String> {
+    let started = Instant::now();
+    let OpenSinks {
+        sinks,
+        viewers,
+        files,
+    } = sinks;
     let rec = RecordingStreamBuilder::new(APPLICATION_ID)
         .enabled(true)
         .recording_name(name)
@@ -184,7 +219,16 @@ pub(super) fn open_recording(
     logger
         .log_static(&scene, scenario_text)
         .map_err(log_failed)?;
-    Ok(Opened { rec, logger, scene })
+    Ok(Opened {
+        rec,
+        logger,
+        scene,
+        watch: LossWatch::new(&viewers),
+        viewers,
+        files,
+        tally: Tally::default(),
+        started,
+    })
 }
 
 /// The error of a failed log call.
@@ -259,17 +303,7 @@ impl LossWatch {
 /// stream cannot be created or written (never because a viewer went away).
 pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     let sc = spec.scenario;
-    let started = Instant::now();
-    let OpenSinks {
-        sinks,
-        viewers,
-        files,
-    } = sinks;
-    let Opened {
-        rec,
-        mut logger,
-        scene,
-    } = open_recording(
+    let mut out = open_recording(
         sc,
         spec.scenario_text,
         spec.origin,
@@ -280,47 +314,37 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         ],
         sinks,
     )?;
-    let fail = log_failed;
-
     let mut session = Session::new(sc, &TrialDraw::draw(sc, spec.seed, spec.trial));
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
-    let mut watch = LossWatch::new(&viewers);
-    let mut tally = Tally::default();
-
-    logger
-        .log_snapshot(&SceneSnapshot::build(&scene, &session, &path.points), false)
-        .map_err(fail)?;
+    out.logger
+        .log_snapshot(
+            &SceneSnapshot::build(&out.scene, &session, &path.points),
+            false,
+        )
+        .map_err(log_failed)?;
     let pacer = Pacer::start(spec.pacing);
     while !session.is_finished() {
         session.advance_one_tick(&mut (&mut path, &mut step))?;
-        step.log_events(&mut logger, &mut tally, |_| {})?;
+        step.log_events(&mut out.logger, &mut out.tally, |_| {})?;
         // The exact end point (and any instant a step ends between ticks) joins the path.
         path.push_session(&session);
         let now = session.time();
-        let snap = SceneSnapshot::build(&scene, &session, &path.points);
+        let snap = SceneSnapshot::build(&out.scene, &session, &path.points);
         // The 3D scene comes from the snapshot; the time series from each tick's own record.
-        logger.log_snapshot(&snap, false).map_err(fail)?;
-        step.log_ticks(&mut logger, snap.controller.switching_threshold, &mut tally)?;
-        watch.check(&viewers, &files, &mut logger, now, snap.depth)?;
+        out.logger.log_snapshot(&snap, false).map_err(log_failed)?;
+        step.log_ticks(
+            &mut out.logger,
+            snap.controller.switching_threshold,
+            &mut out.tally,
+        )?;
+        out.check_viewers(now, snap.depth)?;
         pacer.wait_for(now);
     }
     let metrics = session.metrics();
     let end = session.tip_position();
-    logger
+    out.logger
         .log_summary(&metrics, session.time(), end.z)
-        .map_err(fail)?;
-
-    let flush = close(rec, logger);
-    Ok(RunOutcome {
-        sim_time: session.time(),
-        wall_s: started.elapsed().as_secs_f64(),
-        metrics,
-        ticks: tally.ticks,
-        controller_ticks: tally.controller_ticks,
-        events: tally.events,
-        flush,
-        viewers: watch.reports(&viewers),
-        files,
-    })
+        .map_err(log_failed)?;
+    Ok(out.finish(session.time(), metrics))
 }

@@ -2,11 +2,9 @@
 //! built from what the link measured (the tracked path, the estimate, s; no truth series). The
 //! run drives the scenario's speed profile on the wall clock through the speed guard.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use super::drive::{
-    LossWatch, Opened, RunOutcome, StepLog, Tally, close, log_failed, open_recording,
-};
+use super::drive::{RunOutcome, StepLog, log_failed, open_recording};
 use super::setup::OpenSinks;
 use crate::link::{LinkedFinish, LinkedRun};
 use crate::scenario::Scenario;
@@ -21,22 +19,12 @@ pub fn run_linked(
     run: &mut LinkedRun,
     sinks: OpenSinks,
 ) -> Result<(LinkedFinish, RunOutcome, Vec<Event>), String> {
-    let started = Instant::now();
-    let OpenSinks {
-        sinks,
-        viewers,
-        files,
-    } = sinks;
     let link = format!(
         "tracker {} robot {}",
         sc.link.tracker.as_deref().unwrap_or("?"),
         sc.link.robot.as_deref().unwrap_or("?")
     );
-    let Opened {
-        rec,
-        mut logger,
-        scene,
-    } = open_recording(
+    let mut out = open_recording(
         sc,
         scenario_text,
         origin,
@@ -46,27 +34,29 @@ pub fn run_linked(
     )?;
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
-    let mut watch = LossWatch::new(&viewers);
     let mut all_events = Vec::new();
-    let mut tally = Tally::default();
     let profile_start = run.time();
     let finish = loop {
         let v = sc.scheduled_speed(run.time() - profile_start);
         run.pump(v, Duration::from_millis(20), &mut (&mut path, &mut step));
-        step.log_events(&mut logger, &mut tally, |e| {
+        step.log_events(&mut out.logger, &mut out.tally, |e| {
             eprintln!("  {}", e.describe());
             all_events.push(e.clone());
         })?;
-        let snap = run.snapshot(&scene, &path.points);
-        logger.log_snapshot(&snap, false).map_err(log_failed)?;
-        step.log_ticks(&mut logger, snap.controller.switching_threshold, &mut tally)?;
-        watch.check(&viewers, &files, &mut logger, snap.time, snap.depth)?;
+        let snap = run.snapshot(&out.scene, &path.points);
+        out.logger.log_snapshot(&snap, false).map_err(log_failed)?;
+        step.log_ticks(
+            &mut out.logger,
+            snap.controller.switching_threshold,
+            &mut out.tally,
+        )?;
+        out.check_viewers(snap.time, snap.depth)?;
         if let Some(f) = run.finish() {
             run.stop_motion();
             break f;
         }
     };
-    let snap = run.snapshot(&scene, &path.points);
+    let snap = run.snapshot(&out.scene, &path.points);
     let metrics = TrialMetrics {
         reached: finish == LinkedFinish::TargetReached,
         rotations: run.steering().flips(),
@@ -81,20 +71,9 @@ pub fn run_linked(
         duration_s: snap.time,
         ..TrialMetrics::default()
     };
-    logger
+    out.logger
         .log_summary(&metrics, snap.time, snap.depth)
         .map_err(log_failed)?;
-    let flush = close(rec, logger);
-    let outcome = RunOutcome {
-        sim_time: snap.time,
-        wall_s: started.elapsed().as_secs_f64(),
-        metrics,
-        ticks: tally.ticks,
-        controller_ticks: tally.controller_ticks,
-        events: tally.events,
-        flush,
-        viewers: watch.reports(&viewers),
-        files,
-    };
-    Ok((finish, outcome, all_events))
+    let end = snap.time;
+    Ok((finish, out.finish(end, metrics), all_events))
 }
