@@ -323,7 +323,7 @@ fn linked_model(dir: Option<&Path>) -> (AppModel, needlesteer::link::rig::Rig) {
         sc,
         &needlesteer::link::rig::RigOptions {
             port: 0,
-            tracker_stops_after: Some(1.5),
+            tracker_stops_after: Some(2.5),
             tracker_silent_for: Some(0.6),
             ..Default::default()
         },
@@ -359,7 +359,7 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     let (mut m, rig) = linked_model(Some(dir.path()));
     assert!(m.is_linked());
     // Hold insert: the needle goes in on the robot; the path is the tracked tip.
-    wall_frames(&mut m, HOLD, 4.0, |m| {
+    wall_frames(&mut m, HOLD, 6.0, |m| {
         m.link_status().is_some_and(|s| s.alarm.is_some())
     });
     let st = m.link_status().expect("status").clone();
@@ -367,7 +367,12 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     let snap = m.snapshot();
     assert!(snap.depth > 5.0 && snap.controller.error_true.is_none());
     assert!(snap.controller.error_measured.is_some());
-    assert!(m.run().path.points.len() > 10);
+    // The tracker saw the tip from 5 mm (1 s) to 2.5 s of motion: about 30 samples.
+    assert!(
+        m.run().path.points.len() > 15,
+        "{}",
+        m.run().path.points.len()
+    );
     assert!(
         m.run()
             .history

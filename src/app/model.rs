@@ -291,7 +291,8 @@ impl AppModel {
             rig.press();
         }
         self.was_pressing = pressing;
-        if input.flip && self.authority != Authority::Automatic {
+        // As in a simulated run, the clinician may flip in any mode.
+        if input.flip {
             rig.flip();
         }
         let speed = self.commanded_speed(input);

@@ -151,7 +151,6 @@ impl Observer for StepLog {
 pub(super) struct Opened {
     pub rec: RecordingStream,
     pub logger: SceneLogger,
-    pub scene: SceneStatic,
     pub viewers: Vec<ViewerHandle>,
     pub files: Vec<String>,
     pub watch: LossWatch,
@@ -164,6 +163,18 @@ impl Opened {
     pub fn check_viewers(&mut self, now: f64, depth: f64) -> Result<(), String> {
         self.watch
             .check(&self.viewers, &self.files, &mut self.logger, now, depth)
+    }
+
+    /// Log one step after the session or link moved: its snapshot (the 3D scene), then the
+    /// time series of each tick it passed (one sample per tick), then any viewer lost.
+    pub fn log_step(&mut self, step: &mut StepLog, snap: &SceneSnapshot<'_>) -> Result<(), String> {
+        self.logger.log_snapshot(snap, false).map_err(log_failed)?;
+        step.log_ticks(
+            &mut self.logger,
+            snap.controller.switching_threshold,
+            &mut self.tally,
+        )?;
+        self.check_viewers(snap.time, snap.depth)
     }
 
     /// Close the stream and report the run (`sim_time` s, its metrics).
@@ -183,7 +194,7 @@ impl Opened {
     }
 }
 
-/// Open the stream into `sinks` and log what does not change: the layout, the `needlesteer`
+/// Open the stream into `sinks` (returned with the static scene) and log what does not change: the layout, the `needlesteer`
 /// properties (`scenario`, `origin`, `version` and `extra`) and the static scene.
 pub(super) fn open_recording(
     sc: &Scenario,
@@ -192,7 +203,7 @@ pub(super) fn open_recording(
     name: String,
     extra: &[(&'static str, String)],
     sinks: OpenSinks,
-) -> Result<Opened, String> {
+) -> Result<(Opened, SceneStatic), String> {
     let started = Instant::now();
     let OpenSinks {
         sinks,
@@ -219,16 +230,18 @@ pub(super) fn open_recording(
     logger
         .log_static(&scene, scenario_text)
         .map_err(log_failed)?;
-    Ok(Opened {
-        rec,
-        logger,
+    Ok((
+        Opened {
+            rec,
+            logger,
+            watch: LossWatch::new(&viewers),
+            viewers,
+            files,
+            tally: Tally::default(),
+            started,
+        },
         scene,
-        watch: LossWatch::new(&viewers),
-        viewers,
-        files,
-        tally: Tally::default(),
-        started,
-    })
+    ))
 }
 
 /// The error of a failed log call.
@@ -303,7 +316,7 @@ impl LossWatch {
 /// stream cannot be created or written (never because a viewer went away).
 pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     let sc = spec.scenario;
-    let mut out = open_recording(
+    let (mut out, scene) = open_recording(
         sc,
         spec.scenario_text,
         spec.origin,
@@ -318,10 +331,7 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
     out.logger
-        .log_snapshot(
-            &SceneSnapshot::build(&out.scene, &session, &path.points),
-            false,
-        )
+        .log_snapshot(&SceneSnapshot::build(&scene, &session, &path.points), false)
         .map_err(log_failed)?;
     let pacer = Pacer::start(spec.pacing);
     while !session.is_finished() {
@@ -330,15 +340,8 @@ pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
         // The exact end point (and any instant a step ends between ticks) joins the path.
         path.push_session(&session);
         let now = session.time();
-        let snap = SceneSnapshot::build(&out.scene, &session, &path.points);
-        // The 3D scene comes from the snapshot; the time series from each tick's own record.
-        out.logger.log_snapshot(&snap, false).map_err(log_failed)?;
-        step.log_ticks(
-            &mut out.logger,
-            snap.controller.switching_threshold,
-            &mut out.tally,
-        )?;
-        out.check_viewers(now, snap.depth)?;
+        let snap = SceneSnapshot::build(&scene, &session, &path.points);
+        out.log_step(&mut step, &snap)?;
         pacer.wait_for(now);
     }
     let metrics = session.metrics();

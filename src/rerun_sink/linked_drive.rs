@@ -24,7 +24,7 @@ pub fn run_linked(
         sc.link.tracker.as_deref().unwrap_or("?"),
         sc.link.robot.as_deref().unwrap_or("?")
     );
-    let mut out = open_recording(
+    let (mut out, scene) = open_recording(
         sc,
         scenario_text,
         origin,
@@ -43,20 +43,14 @@ pub fn run_linked(
             eprintln!("  {}", e.describe());
             all_events.push(e.clone());
         })?;
-        let snap = run.snapshot(&out.scene, &path.points);
-        out.logger.log_snapshot(&snap, false).map_err(log_failed)?;
-        step.log_ticks(
-            &mut out.logger,
-            snap.controller.switching_threshold,
-            &mut out.tally,
-        )?;
-        out.check_viewers(snap.time, snap.depth)?;
+        let snap = run.snapshot(&scene, &path.points);
+        out.log_step(&mut step, &snap)?;
         if let Some(f) = run.finish() {
             run.stop_motion();
             break f;
         }
     };
-    let snap = run.snapshot(&out.scene, &path.points);
+    let snap = run.snapshot(&scene, &path.points);
     let metrics = TrialMetrics {
         reached: finish == LinkedFinish::TargetReached,
         rotations: run.steering().flips(),
