@@ -25,5 +25,6 @@ pub mod scenario;
 pub mod scene;
 pub mod sensing;
 pub mod session;
+pub mod stats;
 pub mod steering;
 pub mod tissue;

@@ -53,8 +53,8 @@ fn csv_and_json_parse_back() {
         .expect("table parses");
     assert_eq!(table.len(), 4, "paper + simulated per set");
     assert_eq!(
-        table[1].mean_abs_error_mm,
-        report.sets[0].stats.mean_abs_error_mm
+        table[1].path_mean_abs_error_mm,
+        report.sets[0].stats.path_mean_abs_error_mm
     );
     let json: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("table.json")).expect("read"),
@@ -68,18 +68,18 @@ fn csv_and_json_parse_back() {
         "min_rotations",
         "max_rotations",
         "mean_rotations",
-        "mean_abs_error_mm",
-        "std_abs_error_mm",
-        "rmse_mm",
-        "mean_max_error_mm",
-        "max_targeting_error_mm",
-        "mean_final_error_mm",
+        "path_mean_abs_error_mm",
+        "path_std_abs_error_mm",
+        "path_rmse_mm",
+        "mean_path_max_abs_error_mm",
+        "target_max_abs_error_mm",
+        "target_mean_error_mm",
     ] {
         assert!(sets_json[0].get(key).is_some(), "missing {key}");
     }
     assert_eq!(
-        sets_json[0]["rmse_mm"].as_f64(),
-        Some(report.sets[0].stats.rmse_mm)
+        sets_json[0]["path_rmse_mm"].as_f64(),
+        Some(report.sets[0].stats.path_rmse_mm)
     );
     let trials_json: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("trials.json")).expect("read"),

@@ -1,10 +1,10 @@
 //! Sweeps: grid parsing, errors naming the allowed parameters, a 1-point sweep equal to
 //! `simulate`, determinism and the Pareto front.
 
-use needlesteer::bench::stats::SetStats;
 use needlesteer::bench::sweep::{self, Grid, pareto_front, parse_values};
 use needlesteer::scenario;
 use needlesteer::session::Session;
+use needlesteer::stats::RunStats;
 
 fn set1() -> scenario::Scenario {
     scenario::load("paper-set1").expect("bundled").scenario
@@ -83,7 +83,7 @@ fn one_point_sweep_equals_simulate() {
         .map(|i| Session::simulate(&sc, seed, i))
         .collect();
     assert_eq!(r.points.len(), 1);
-    assert_eq!(r.points[0].stats, SetStats::from_trials(&direct));
+    assert_eq!(r.points[0].stats, RunStats::from_trials(&direct));
 }
 
 #[test]
@@ -105,16 +105,16 @@ fn sweep_changes_the_parameter_and_is_deterministic() {
     let mut sc2 = sc.clone();
     sc2.controller.switching_threshold = 0.5;
     let direct: Vec<_> = (0..16).map(|i| Session::simulate(&sc2, 3, i)).collect();
-    assert_eq!(a.points[1].stats, SetStats::from_trials(&direct));
+    assert_eq!(a.points[1].stats, RunStats::from_trials(&direct));
     assert!(!a.pareto_front.is_empty());
 }
 
 #[test]
 fn pareto_front_on_hand_made_points() {
-    let p = |r: f64, e: f64| SetStats {
+    let p = |r: f64, e: f64| RunStats {
         mean_rotations: r,
-        mean_abs_final_error_mm: e,
-        ..SetStats::default()
+        target_mean_abs_error_mm: e,
+        ..RunStats::default()
     };
     // (2, 1.0) and (4, 0.5) and (8, 0.2) are optimal; (4, 0.9) and (9, 0.2) are dominated.
     let pts = vec![

@@ -21,16 +21,16 @@ fn calibrated_set1_lands_in_the_papers_ranges() {
         s.mean_rotations
     );
     assert!(
-        (0.45..=0.80).contains(&s.mean_abs_error_mm),
+        (0.45..=0.80).contains(&s.path_mean_abs_error_mm),
         "mean abs error {}",
-        s.mean_abs_error_mm
+        s.path_mean_abs_error_mm
     );
     assert!(
-        (1.1..=1.7).contains(&s.mean_max_error_mm),
+        (1.1..=1.7).contains(&s.mean_path_max_abs_error_mm),
         "mean max error {}",
-        s.mean_max_error_mm
+        s.mean_path_max_abs_error_mm
     );
-    assert!(s.max_targeting_error_mm < 2.0);
+    assert!(s.target_max_abs_error_mm < 2.0);
 }
 
 #[test]
@@ -49,12 +49,12 @@ fn robust_trends_hold() {
         s2.mean_rotations,
         s1.mean_rotations
     );
-    assert!(s2.mean_abs_final_error_mm < s1.mean_abs_final_error_mm);
+    assert!(s2.target_mean_abs_error_mm < s1.target_mean_abs_error_mm);
     // Two-layer tissue stays far under 2 mm (≈ 0.5 mm max).
     assert!(
-        s6.max_targeting_error_mm < 2.0,
+        s6.target_max_abs_error_mm < 2.0,
         "{}",
-        s6.max_targeting_error_mm
+        s6.target_max_abs_error_mm
     );
     let ids: Vec<&str> = r.trends.iter().map(|t| t.id).collect();
     assert!(ids.contains(&"set2-vs-set1-target") && ids.contains(&"set6-under-2mm"));

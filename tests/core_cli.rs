@@ -99,10 +99,10 @@ fn simulate_json_has_the_documented_fields() {
     for key in [
         "rotations",
         "flip_depths_mm",
-        "final_error_mm",
-        "mean_abs_error_mm",
-        "rmse_mm",
-        "max_abs_error_mm",
+        "target_error_mm",
+        "path_mean_abs_error_mm",
+        "path_rmse_mm",
+        "path_max_abs_error_mm",
         "max_abs_angle_rad",
         "max_out_of_plane_mm",
     ] {
@@ -145,4 +145,176 @@ fn scenarios_lists_every_bundled_set() {
     let (code, out, _) = run(&["scenarios", "--show", "teaching"]);
     assert_eq!(code, 0);
     assert!(out.contains("[controller]"));
+}
+
+/// paper-set1 cut short (12 mm at 10 mm/s): a trial costs a few dozen ticks, so a test can run
+/// hundreds of thousands.
+fn short_scenario(dir: &std::path::Path) -> String {
+    let (code, toml, err) = run(&["scenarios", "--show", "paper-set1"]);
+    assert_eq!(code, 0, "{err}");
+    let short: String = toml
+        .lines()
+        .map(|l| match l.split('=').next().map(str::trim) {
+            Some("depth") => "depth = 12.0".to_string(),
+            Some("speed") => "speed = 10.0".to_string(),
+            Some("pre_insertion") => "pre_insertion = 1.0".to_string(),
+            Some("holdoff") => "holdoff = 0.2".to_string(),
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let path = dir.join("short.toml");
+    std::fs::write(&path, short).unwrap();
+    path.to_string_lossy().into_owned()
+}
+
+#[test]
+fn summary_only_runs_in_constant_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let peak = |trials: &str| {
+        let v = json(&[
+            "simulate",
+            "--scenario",
+            &sc,
+            "--trials",
+            trials,
+            "--summary-only",
+            "--json",
+        ]);
+        assert_eq!(
+            v["summary"]["trials"].as_u64().unwrap(),
+            trials.parse::<u64>().unwrap()
+        );
+        v["peak_rss_kib"].as_u64().expect("peak RSS on Linux")
+    };
+    let (small, large) = (peak("20000"), peak("400000"));
+    // Keeping 400 000 trials would take about 75 MB more; streaming holds one chunk.
+    assert!(
+        large < small + 4096,
+        "peak RSS {small} KiB for 20 000 trials, {large} KiB for 400 000"
+    );
+}
+
+#[test]
+fn streamed_and_kept_runs_and_the_bench_agree_on_every_metric() {
+    let args = ["--trials", "12", "--seed", "5", "--json"];
+    let kept = json(&[&["simulate", "--scenario", "paper-set1"][..], &args].concat());
+    let streamed = json(
+        &[
+            &["simulate", "--scenario", "paper-set1", "--summary-only"][..],
+            &args,
+        ]
+        .concat(),
+    );
+    assert_eq!(kept["summary"], streamed["summary"]);
+    let bench = json(&[&["bench", "--sets", "paper-set1"][..], &args].concat());
+    let set = &bench["sets"][0];
+    let summary = kept["summary"].as_object().unwrap();
+    assert!(summary.len() >= 18, "{summary:?}");
+    for (key, value) in summary {
+        assert_eq!(&set[key], value, "bench and simulate disagree on {key}");
+    }
+}
+
+#[test]
+fn runs_that_keep_every_trial_refuse_an_impossible_size_with_one_message() {
+    for args in [
+        &[
+            "simulate",
+            "--scenario",
+            "paper-set1",
+            "--trials",
+            "100000000000",
+            "--json",
+        ][..],
+        &["bench", "--sets", "paper", "--trials", "2000000"][..],
+        &["bench", "--compare", "paper-set1", "--trials", "5000000"][..],
+    ] {
+        let (code, _, err) = run(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("at most 10000000 trials are kept")
+                && err.contains("allowed --trials range"),
+            "{args:?}: {err}"
+        );
+    }
+    for cmd in [
+        &["simulate", "--scenario", "paper-set1"][..],
+        &["bench", "--sets", "paper"][..],
+        &["sweep", "--scenario", "paper-set1", "--param", "b=10,15"][..],
+    ] {
+        let (code, _, err) = run(&[cmd, &["--threads", "0"]].concat());
+        assert_eq!(code, 2);
+        assert!(
+            err.contains("--threads is 0, allowed range [1, 1024]"),
+            "{err}"
+        );
+        let (code, _, err) = run(&[cmd, &["--trials", "0"]].concat());
+        assert_eq!(code, 2);
+        assert!(err.contains("--trials is 0, allowed range [1, "), "{err}");
+    }
+}
+
+#[test]
+fn ctrl_c_prints_the_summary_of_the_trials_run_so_far() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let child = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+        .args([
+            "simulate",
+            "--scenario",
+            &sc,
+            "--trials",
+            "100000000000",
+            "--summary-only",
+            "--json",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted by Ctrl-C after"), "{stderr}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let done = v["summary"]["trials"].as_u64().unwrap();
+    assert!(done > 0 && done < 100_000_000_000, "{done}");
+    assert_eq!(v["trials_asked"].as_u64(), Some(100_000_000_000));
+}
+
+#[test]
+fn simulate_out_streams_every_trial_to_disk() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let out = dir.path().join("run");
+    let (code, stdout, err) = run(&[
+        "simulate",
+        "--scenario",
+        &sc,
+        "--trials",
+        "5000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("5000 trials in"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5001, "a header and one row per trial");
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .contains("path_mean_abs_error_mm")
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["summary"]["trials"].as_u64(), Some(5000));
 }

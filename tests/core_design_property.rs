@@ -62,7 +62,7 @@ proptest! {
         // |e| ≤ (s_s + b·v·sin θ_a)/c ≤ 2 s_s / c (plus the sampling slack).
         let late: f64 = trace.ticks.iter().filter(|t| t.position.z > 150.0).map(|t| t.error.unwrap_or(0.0).abs()).fold(0.0, f64::max);
         prop_assert!(late <= 2.0 * s_s / c + 0.05, "late |e| {late} vs band {}", 2.0 * s_s / c);
-        prop_assert!(m.final_error_mm.abs() <= 2.0 * s_s / c + 0.05);
+        prop_assert!(m.target_error_mm.abs() <= 2.0 * s_s / c + 0.05);
     }
 }
 

@@ -13,9 +13,9 @@ fn every_bundled_scenario_parses_and_runs() {
         let m = Session::simulate(&sc, 1, 0);
         assert!(m.reached, "{name} did not reach the target");
         assert!(
-            m.final_error_mm.abs() < 3.0,
+            m.target_error_mm.abs() < 3.0,
             "{name}: final error {}",
-            m.final_error_mm
+            m.target_error_mm
         );
     }
 }

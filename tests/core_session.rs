@@ -49,7 +49,7 @@ fn run_stops_exactly_at_the_target_depth() {
     match trace.events.last() {
         Some(Event::TargetReached { depth, error, .. }) => {
             assert!((depth - 120.0).abs() < 1e-9);
-            assert_eq!(*error, m.final_error_mm);
+            assert_eq!(*error, m.target_error_mm);
         }
         other => panic!("last event {other:?}"),
     }
@@ -69,9 +69,9 @@ fn uncontrolled_needle_follows_the_closed_form_arc() {
     let theta = (k * 120.0f64).asin();
     let y = (1.0 - theta.cos()) / k;
     assert!(
-        (m.final_error_mm - y).abs() < 1e-9,
+        (m.target_error_mm - y).abs() < 1e-9,
         "{} vs {y}",
-        m.final_error_mm
+        m.target_error_mm
     );
     for t in &trace.ticks {
         let th = (k * t.position.z).asin();
@@ -121,9 +121,9 @@ fn flipping_path_matches_fine_numerical_integration_of_eq_1_to_3() {
     }
     assert!((z - 120.0).abs() < 1e-8, "z {z}");
     assert!(
-        (y - m.final_error_mm).abs() < 1e-8,
+        (y - m.target_error_mm).abs() < 1e-8,
         "rk4 {y} vs exact {}",
-        m.final_error_mm
+        m.target_error_mm
     );
     let mut tip = PlanarTip::new(0.0, 0.0, 0.0);
     tip.advance(k0, 1.0);
@@ -142,7 +142,7 @@ fn spatial_model_with_instantaneous_flips_reduces_exactly_to_planar() {
     for (a, b) in mp.flip_depths_mm.iter().zip(&ms.flip_depths_mm) {
         assert!((a - b).abs() < 1e-9);
     }
-    assert!((mp.final_error_mm - ms.final_error_mm).abs() < 1e-9);
+    assert!((mp.target_error_mm - ms.target_error_mm).abs() < 1e-9);
     assert_eq!(ms.max_out_of_plane_mm, 0.0);
     assert_eq!(tp.ticks.len(), ts.ticks.len());
     for (a, b) in tp.ticks.iter().zip(&ts.ticks) {
@@ -198,7 +198,7 @@ fn finite_rotation_drifts_out_of_plane_and_direction_policy_matters() {
     sc.needle.rotation_speed = RotationSpeed::Instantaneous;
     let planar = Session::new(&sc, &draw).run(&mut ());
     assert_eq!(fast.rotations, planar.rotations);
-    assert!((fast.final_error_mm - planar.final_error_mm).abs() < 1e-3);
+    assert!((fast.target_error_mm - planar.target_error_mm).abs() < 1e-3);
 }
 
 #[test]
@@ -320,7 +320,7 @@ fn speed_schedule_and_clinician_steps_agree() {
     }
     let stepped = s.metrics();
     assert_eq!(stepped.rotations, scheduled.rotations);
-    assert!((stepped.final_error_mm - scheduled.final_error_mm).abs() < 1e-9);
+    assert!((stepped.target_error_mm - scheduled.target_error_mm).abs() < 1e-9);
     assert!((stepped.duration_s - scheduled.duration_s).abs() < 1e-9);
 }
 

@@ -151,7 +151,7 @@ impl AppModel {
                     crate::session::TrialMetrics {
                         reached: status.is_some_and(|s| s.finish.is_some()),
                         rotations: c.map_or(0, |c| c.flips),
-                        final_error_mm: c.and_then(|c| c.error_measured).unwrap_or(f64::NAN),
+                        target_error_mm: c.and_then(|c| c.error_measured).unwrap_or(f64::NAN),
                         duration_s: status.map_or(0.0, |s| s.view.time),
                         ..Default::default()
                     },

@@ -65,7 +65,7 @@ pub fn compute(sc: &Scenario) -> Result<Tradeoff, String> {
         .map(|p| TradeoffPoint {
             switching_threshold: p.values[0],
             mean_rotations: p.stats.mean_rotations,
-            mean_abs_targeting_error: p.stats.mean_abs_final_error_mm,
+            mean_abs_targeting_error: p.stats.target_mean_abs_error_mm,
             pareto: p.pareto,
         })
         .collect::<Vec<_>>();

@@ -4,9 +4,9 @@
 
 use serde::Serialize;
 
-use super::stats::SetStats;
 use crate::montecarlo::run_trials;
 use crate::scenario::{ControllerKind, RotationSpeed, Scenario, SurfaceKind, violations};
+use crate::stats::RunStats;
 
 /// Rotation speed used for duty cycling when the scenario flips instantaneously, rad/s (5π,
 /// the paper's rotation speed).
@@ -75,7 +75,7 @@ pub struct CompareRow {
     pub controller: &'static str,
     /// Statistics over the trials.
     #[serde(flatten)]
-    pub stats: SetStats,
+    pub stats: RunStats,
     /// Fraction of trials with more rotations than the scenario's controller.max_rotations.
     pub over_budget_fraction: f64,
     /// Per-trial |targeting error|, mm (for paired comparisons and figures).
@@ -189,9 +189,9 @@ pub fn run<F: FnMut(u64)>(
         rows.push(CompareRow {
             variant,
             controller: variant.name(),
-            stats: SetStats::from_trials(&metrics),
+            stats: RunStats::from_trials(&metrics),
             over_budget_fraction: over,
-            targeting_errors_mm: metrics.iter().map(|t| t.final_error_mm.abs()).collect(),
+            targeting_errors_mm: metrics.iter().map(|t| t.target_error_mm.abs()).collect(),
         });
     }
     let (depth_vs_time, depth_better_fraction) = depth_vs_time(&rows);
@@ -256,12 +256,12 @@ fn depth_vs_time(rows: &[CompareRow]) -> (Option<String>, f64) {
         "{verdict} on targeting error: mean {:.3} vs {:.3} mm (paired difference {:+.3} ± {:.3} mm, 2 standard errors \
          decide); mean abs error along the path {:.3} vs {:.3} mm; mean rotations {:.2} vs {:.2}; the depth-based error \
          is smaller in {:.1} % of the same trials ({} ties).",
-        ds.mean_abs_final_error_mm,
-        ts.mean_abs_final_error_mm,
+        ds.target_mean_abs_error_mm,
+        ts.target_mean_abs_error_mm,
         mean,
         2.0 * se,
-        ds.mean_abs_error_mm,
-        ts.mean_abs_error_mm,
+        ds.path_mean_abs_error_mm,
+        ts.path_mean_abs_error_mm,
         ds.mean_rotations,
         ts.mean_rotations,
         100.0 * frac,

@@ -9,6 +9,7 @@ pub mod figures;
 pub mod output;
 pub mod paper;
 pub mod param;
+pub mod report;
 pub mod sets;
 pub mod stats;
 pub mod sweep;
@@ -18,6 +19,7 @@ pub mod trends;
 
 pub use compare::{BudgetPolicy, CompareResult, Variant};
 pub use paper::{PaperRow, TABLE_II, paper_row};
-pub use sets::{BenchReport, BenchSet, SetResult, paper_sets, run_sets};
-pub use stats::{BatchStats, SetStats};
+pub use report::{BenchReport, SetResult};
+pub use sets::{BenchSet, paper_sets, run_sets};
+pub use stats::BatchStats;
 pub use sweep::{Axis, Grid, SweepResult};

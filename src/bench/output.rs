@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use super::compare::CompareResult;
-use super::sets::BenchReport;
+use super::report::BenchReport;
 use super::stats::COLUMNS;
 use super::sweep::SweepResult;
 use super::table;
@@ -27,15 +27,15 @@ pub struct TrialRow {
     /// 180° rotations.
     pub rotations: u32,
     /// Signed targeting error, mm.
-    pub final_error_mm: f64,
+    pub target_error_mm: f64,
     /// Out-of-plane x at the target, mm.
-    pub final_out_of_plane_mm: f64,
+    pub target_out_of_plane_mm: f64,
     /// Mean |e| along the insertion, mm.
-    pub mean_abs_error_mm: f64,
+    pub path_mean_abs_error_mm: f64,
     /// RMS of e along the insertion, mm.
-    pub rmse_mm: f64,
+    pub path_rmse_mm: f64,
     /// Max |e| along the insertion, mm.
-    pub max_abs_error_mm: f64,
+    pub path_max_abs_error_mm: f64,
     /// Max |θ|, rad.
     pub max_abs_angle_rad: f64,
     /// Max |x|, mm.
@@ -66,11 +66,11 @@ impl TrialRow {
             trial: t.trial,
             reached: t.reached,
             rotations: t.rotations,
-            final_error_mm: t.final_error_mm,
-            final_out_of_plane_mm: t.final_out_of_plane_mm,
-            mean_abs_error_mm: t.mean_abs_error_mm,
-            rmse_mm: t.rmse_mm,
-            max_abs_error_mm: t.max_abs_error_mm,
+            target_error_mm: t.target_error_mm,
+            target_out_of_plane_mm: t.target_out_of_plane_mm,
+            path_mean_abs_error_mm: t.path_mean_abs_error_mm,
+            path_rmse_mm: t.path_rmse_mm,
+            path_max_abs_error_mm: t.path_max_abs_error_mm,
             max_abs_angle_rad: t.max_abs_angle_rad,
             max_out_of_plane_mm: t.max_out_of_plane_mm,
             total_rotation_rad: t.total_rotation_rad,
@@ -106,19 +106,19 @@ pub struct TableRow {
     /// Mean rotations (empty for the paper).
     pub mean_rotations: Option<f64>,
     /// Pooled mean |e|, mm.
-    pub mean_abs_error_mm: f64,
+    pub path_mean_abs_error_mm: f64,
     /// Pooled σ of |e|, mm.
-    pub std_abs_error_mm: f64,
+    pub path_std_abs_error_mm: f64,
     /// RMSE, mm (the paper's as printed).
-    pub rmse_mm: f64,
+    pub path_rmse_mm: f64,
     /// Mean of per-trial max |e|, mm.
-    pub mean_max_error_mm: f64,
+    pub mean_path_max_abs_error_mm: f64,
     /// Max |targeting error|, mm.
-    pub max_targeting_error_mm: f64,
+    pub target_max_abs_error_mm: f64,
     /// Mean |targeting error|, mm (empty for the paper).
-    pub mean_abs_final_error_mm: Option<f64>,
+    pub target_mean_abs_error_mm: Option<f64>,
     /// Signed mean targeting error, mm (empty for the paper).
-    pub mean_final_error_mm: Option<f64>,
+    pub target_mean_error_mm: Option<f64>,
 }
 
 /// The object `bench --json` prints and `table.json` holds.
@@ -149,13 +149,13 @@ pub fn table_rows(report: &BenchReport) -> Vec<TableRow> {
                 min_rotations: p.min_rotations,
                 max_rotations: p.max_rotations,
                 mean_rotations: None,
-                mean_abs_error_mm: p.mean_abs_error_mm,
-                std_abs_error_mm: p.std_abs_error_mm,
-                rmse_mm: p.rmse_mm,
-                mean_max_error_mm: p.mean_max_error_mm,
-                max_targeting_error_mm: p.max_targeting_error_mm,
-                mean_abs_final_error_mm: None,
-                mean_final_error_mm: None,
+                path_mean_abs_error_mm: p.path_mean_abs_error_mm,
+                path_std_abs_error_mm: p.path_std_abs_error_mm,
+                path_rmse_mm: p.path_rmse_mm,
+                mean_path_max_abs_error_mm: p.mean_path_max_abs_error_mm,
+                target_max_abs_error_mm: p.target_max_abs_error_mm,
+                target_mean_abs_error_mm: None,
+                target_mean_error_mm: None,
             });
         }
         let s = &r.stats;
@@ -166,13 +166,13 @@ pub fn table_rows(report: &BenchReport) -> Vec<TableRow> {
             min_rotations: s.min_rotations,
             max_rotations: s.max_rotations,
             mean_rotations: Some(s.mean_rotations),
-            mean_abs_error_mm: s.mean_abs_error_mm,
-            std_abs_error_mm: s.std_abs_error_mm,
-            rmse_mm: s.rmse_mm,
-            mean_max_error_mm: s.mean_max_error_mm,
-            max_targeting_error_mm: s.max_targeting_error_mm,
-            mean_abs_final_error_mm: Some(s.mean_abs_final_error_mm),
-            mean_final_error_mm: Some(s.mean_final_error_mm),
+            path_mean_abs_error_mm: s.path_mean_abs_error_mm,
+            path_std_abs_error_mm: s.path_std_abs_error_mm,
+            path_rmse_mm: s.path_rmse_mm,
+            mean_path_max_abs_error_mm: s.mean_path_max_abs_error_mm,
+            target_max_abs_error_mm: s.target_max_abs_error_mm,
+            target_mean_abs_error_mm: Some(s.target_mean_abs_error_mm),
+            target_mean_error_mm: Some(s.target_mean_error_mm),
         });
     }
     rows
@@ -190,7 +190,43 @@ fn write_csv<T: Serialize>(path: &Path, rows: impl IntoIterator<Item = T>) -> Re
     Ok(())
 }
 
-fn write_text(path: &Path, text: &str) -> Result<()> {
+/// trials.csv written as trials arrive, so a run of any length keeps none of them in memory.
+pub struct TrialCsvWriter {
+    path: PathBuf,
+    writer: csv::Writer<fs::File>,
+}
+
+impl TrialCsvWriter {
+    /// Create `dir` (if needed) and `dir/trials.csv`.
+    pub fn create(dir: &Path) -> Result<Self> {
+        create_dir(dir)?;
+        let path = dir.join("trials.csv");
+        let writer = csv::Writer::from_path(&path)
+            .with_context(|| format!("{}: cannot create", path.display()))?;
+        Ok(Self { path, writer })
+    }
+
+    /// Append the rows of `trials`, of set `set`.
+    pub fn write(&mut self, set: &str, trials: &[TrialMetrics]) -> Result<()> {
+        for t in trials {
+            self.writer
+                .serialize(TrialRow::new(set, t))
+                .with_context(|| format!("{}: cannot write", self.path.display()))?;
+        }
+        Ok(())
+    }
+
+    /// Flush the file; returns its path.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        self.writer
+            .flush()
+            .with_context(|| format!("{}: cannot write", self.path.display()))?;
+        Ok(self.path)
+    }
+}
+
+/// Write `text` to `path`, naming the file in the error.
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
     fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
 }
 
@@ -245,10 +281,10 @@ pub fn write_compare(dir: &Path, result: &CompareResult) -> Result<Vec<PathBuf>>
     struct Row<'a> {
         controller: &'a str,
         trials: u64,
-        mean_abs_final_error_mm: f64,
-        p95_targeting_error_mm: f64,
-        max_targeting_error_mm: f64,
-        mean_abs_error_mm: f64,
+        target_mean_abs_error_mm: f64,
+        target_p95_abs_error_mm: f64,
+        target_max_abs_error_mm: f64,
+        path_mean_abs_error_mm: f64,
         min_rotations: u32,
         max_rotations: u32,
         mean_rotations: f64,
@@ -258,10 +294,10 @@ pub fn write_compare(dir: &Path, result: &CompareResult) -> Result<Vec<PathBuf>>
     let rows = result.rows.iter().map(|r| Row {
         controller: r.controller,
         trials: r.stats.trials,
-        mean_abs_final_error_mm: r.stats.mean_abs_final_error_mm,
-        p95_targeting_error_mm: r.stats.p95_targeting_error_mm,
-        max_targeting_error_mm: r.stats.max_targeting_error_mm,
-        mean_abs_error_mm: r.stats.mean_abs_error_mm,
+        target_mean_abs_error_mm: r.stats.target_mean_abs_error_mm,
+        target_p95_abs_error_mm: r.stats.target_p95_abs_error_mm,
+        target_max_abs_error_mm: r.stats.target_max_abs_error_mm,
+        path_mean_abs_error_mm: r.stats.path_mean_abs_error_mm,
         min_rotations: r.stats.min_rotations,
         max_rotations: r.stats.max_rotations,
         mean_rotations: r.stats.mean_rotations,
@@ -296,13 +332,13 @@ pub fn write_sweep(dir: &Path, result: &SweepResult) -> Result<Vec<PathBuf>> {
                 s.min_rotations as f64,
                 s.max_rotations as f64,
                 s.mean_rotations,
-                s.mean_abs_final_error_mm,
-                s.p95_targeting_error_mm,
-                s.max_targeting_error_mm,
-                s.mean_abs_error_mm,
-                s.std_abs_error_mm,
-                s.rmse_mm,
-                s.mean_max_error_mm,
+                s.target_mean_abs_error_mm,
+                s.target_p95_abs_error_mm,
+                s.target_max_abs_error_mm,
+                s.path_mean_abs_error_mm,
+                s.path_std_abs_error_mm,
+                s.path_rmse_mm,
+                s.mean_path_max_abs_error_mm,
                 s.mean_total_rotation_rad,
                 s.max_abs_angle_rad,
             ]
@@ -324,13 +360,13 @@ pub const SWEEP_COLUMNS: &[&str] = &[
     "min_rotations",
     "max_rotations",
     "mean_rotations",
-    "mean_abs_final_error_mm",
-    "p95_targeting_error_mm",
-    "max_targeting_error_mm",
-    "mean_abs_error_mm",
-    "std_abs_error_mm",
-    "rmse_mm",
-    "mean_max_error_mm",
+    "target_mean_abs_error_mm",
+    "target_p95_abs_error_mm",
+    "target_max_abs_error_mm",
+    "path_mean_abs_error_mm",
+    "path_std_abs_error_mm",
+    "path_rmse_mm",
+    "mean_path_max_abs_error_mm",
     "mean_total_rotation_rad",
     "max_abs_angle_rad",
     "pareto",

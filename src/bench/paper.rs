@@ -30,15 +30,15 @@ pub struct PaperRow {
     /// "Max # of rotations".
     pub max_rotations: u32,
     /// "Mean Absolute Error [mm]".
-    pub mean_abs_error_mm: f64,
+    pub path_mean_abs_error_mm: f64,
     /// "σ" (mm).
-    pub std_abs_error_mm: f64,
+    pub path_std_abs_error_mm: f64,
     /// "RMSE [mm]" as printed (see `stats::COLUMNS` for why it cannot be an RMS of the error).
-    pub rmse_mm: f64,
+    pub path_rmse_mm: f64,
     /// "Mean Max Error [mm]".
-    pub mean_max_error_mm: f64,
+    pub mean_path_max_abs_error_mm: f64,
     /// "Max Targeting Error [mm]".
-    pub max_targeting_error_mm: f64,
+    pub target_max_abs_error_mm: f64,
 }
 
 const fn row(
@@ -49,11 +49,11 @@ const fn row(
     trials: u32,
     (min_rotations, max_rotations): (u32, u32),
     [
-        mean_abs_error_mm,
-        std_abs_error_mm,
-        rmse_mm,
-        mean_max_error_mm,
-        max_targeting_error_mm,
+        path_mean_abs_error_mm,
+        path_std_abs_error_mm,
+        path_rmse_mm,
+        mean_path_max_abs_error_mm,
+        target_max_abs_error_mm,
     ]: [f64; 5],
 ) -> PaperRow {
     PaperRow {
@@ -68,11 +68,11 @@ const fn row(
         trials,
         min_rotations,
         max_rotations,
-        mean_abs_error_mm,
-        std_abs_error_mm,
-        rmse_mm,
-        mean_max_error_mm,
-        max_targeting_error_mm,
+        path_mean_abs_error_mm,
+        path_std_abs_error_mm,
+        path_rmse_mm,
+        mean_path_max_abs_error_mm,
+        target_max_abs_error_mm,
     }
 }
 

@@ -1,7 +1,8 @@
-//! The Table II columns computed from trials, with the reading of each column stated in
-//! [`COLUMNS`]. Errors are the true deflection error e = y − y_d in mm, sampled at every
-//! controller tick (20 Hz) from the moment the tracker sees the tip to the target depth,
-//! plus one sample exactly at the target depth.
+//! How the bench reads the paper's Table II columns ([`COLUMNS`]), the extremes of paper-sized
+//! batches, and small order statistics. The metrics themselves are
+//! [`crate::stats::RunStats`]. Errors are the true deflection error e = y − y_d in mm, sampled
+//! at every controller tick (20 Hz) from the moment the tracker sees the tip to the target
+//! depth, plus one sample exactly at the target depth.
 
 use serde::{Deserialize, Serialize};
 
@@ -44,7 +45,7 @@ pub const COLUMNS: &[(&str, &str)] = &[
     ),
     (
         "mean final error",
-        "mean_final_error_mm is the SIGNED mean of e at the target depth (a bias); mean_abs_final_error_mm is \
+        "target_mean_error_mm is the SIGNED mean of e at the target depth (a bias); target_mean_abs_error_mm is \
          the mean targeting error |e(L)| used by the comparison and the sweeps.",
     ),
     (
@@ -55,45 +56,6 @@ pub const COLUMNS: &[(&str, &str)] = &[
          the paper's single batch should be compared with.",
     ),
 ];
-
-/// One row of the bench's table: the paper's columns and a few more, over a set of trials.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-pub struct SetStats {
-    /// Number of trials.
-    pub trials: u64,
-    /// Trials that reached the target depth.
-    pub reached: u64,
-    /// Fewest rotations in a trial.
-    pub min_rotations: u32,
-    /// Most rotations in a trial.
-    pub max_rotations: u32,
-    /// Mean rotations per trial.
-    pub mean_rotations: f64,
-    /// Mean of |e| over all controller ticks of all trials (pooled), mm.
-    pub mean_abs_error_mm: f64,
-    /// Population std of the pooled |e| samples, mm.
-    pub std_abs_error_mm: f64,
-    /// RMS of the pooled e samples, mm.
-    pub rmse_mm: f64,
-    /// Mean over trials of each trial's max |e|, mm.
-    pub mean_max_error_mm: f64,
-    /// Largest |e| at the target depth over trials, mm.
-    pub max_targeting_error_mm: f64,
-    /// Signed mean of e at the target depth, mm.
-    pub mean_final_error_mm: f64,
-    /// Mean of |e| at the target depth (the mean targeting error), mm.
-    pub mean_abs_final_error_mm: f64,
-    /// Population std over trials of |e| at the target depth, mm.
-    pub std_abs_final_error_mm: f64,
-    /// 95th percentile (nearest rank) of |e| at the target depth, mm.
-    pub p95_targeting_error_mm: f64,
-    /// Mean total axial rotation angle per trial, rad (a proxy for tissue trauma).
-    pub mean_total_rotation_rad: f64,
-    /// Largest |θ| over all trials, rad.
-    pub max_abs_angle_rad: f64,
-    /// Largest out-of-plane |x| over all trials, mm.
-    pub max_out_of_plane_mm: f64,
-}
 
 /// The extremes of a paper-sized batch, as medians over consecutive batches of `size` trials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -107,57 +69,7 @@ pub struct BatchStats {
     /// Median over batches of the batch's most rotations.
     pub median_max_rotations: f64,
     /// Median over batches of the batch's largest |targeting error|, mm.
-    pub median_max_targeting_error_mm: f64,
-}
-
-impl SetStats {
-    /// The statistics of `trials` (in their order, so that sums are reproducible).
-    pub fn from_trials(trials: &[TrialMetrics]) -> Self {
-        let n = trials.len();
-        if n == 0 {
-            return Self::default();
-        }
-        let nf = n as f64;
-        // Pooled sums over ticks, rebuilt from each trial's per-tick mean and RMS.
-        let (mut ticks, mut sum_abs, mut sum_sq) = (0.0, 0.0, 0.0);
-        for t in trials {
-            let k = t.samples as f64;
-            ticks += k;
-            sum_abs += k * t.mean_abs_error_mm;
-            sum_sq += k * t.rmse_mm * t.rmse_mm;
-        }
-        let ticks = ticks.max(1.0);
-        let mean_abs = sum_abs / ticks;
-        let mean_sq = sum_sq / ticks;
-        let finals: Vec<f64> = trials.iter().map(|t| t.final_error_mm.abs()).collect();
-        let mean_abs_final = finals.iter().sum::<f64>() / nf;
-        let var_final = finals
-            .iter()
-            .map(|f| (f - mean_abs_final).powi(2))
-            .sum::<f64>()
-            / nf;
-        let mean = |f: &dyn Fn(&TrialMetrics) -> f64| trials.iter().map(f).sum::<f64>() / nf;
-        let max = |f: &dyn Fn(&TrialMetrics) -> f64| trials.iter().map(f).fold(0.0, f64::max);
-        Self {
-            trials: n as u64,
-            reached: trials.iter().filter(|t| t.reached).count() as u64,
-            min_rotations: trials.iter().map(|t| t.rotations).min().unwrap_or(0),
-            max_rotations: trials.iter().map(|t| t.rotations).max().unwrap_or(0),
-            mean_rotations: mean(&|t| t.rotations as f64),
-            mean_abs_error_mm: mean_abs,
-            std_abs_error_mm: (mean_sq - mean_abs * mean_abs).max(0.0).sqrt(),
-            rmse_mm: mean_sq.sqrt(),
-            mean_max_error_mm: mean(&|t| t.max_abs_error_mm),
-            max_targeting_error_mm: max(&|t| t.final_error_mm.abs()),
-            mean_final_error_mm: mean(&|t| t.final_error_mm),
-            mean_abs_final_error_mm: mean_abs_final,
-            std_abs_final_error_mm: var_final.sqrt(),
-            p95_targeting_error_mm: percentile(&finals, 0.95),
-            mean_total_rotation_rad: mean(&|t| t.total_rotation_rad),
-            max_abs_angle_rad: max(&|t| t.max_abs_angle_rad),
-            max_out_of_plane_mm: max(&|t| t.max_out_of_plane_mm),
-        }
-    }
+    pub median_target_max_abs_error_mm: f64,
 }
 
 impl BatchStats {
@@ -177,8 +89,10 @@ impl BatchStats {
             batches: batches.len() as u64,
             median_min_rotations: med(&|b| b.iter().map(|t| t.rotations).min().unwrap_or(0) as f64),
             median_max_rotations: med(&|b| b.iter().map(|t| t.rotations).max().unwrap_or(0) as f64),
-            median_max_targeting_error_mm: med(&|b| {
-                b.iter().map(|t| t.final_error_mm.abs()).fold(0.0, f64::max)
+            median_target_max_abs_error_mm: med(&|b| {
+                b.iter()
+                    .map(|t| t.target_error_mm.abs())
+                    .fold(0.0, f64::max)
             }),
         })
     }

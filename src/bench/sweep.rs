@@ -8,9 +8,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::param::{self, Param};
-use super::stats::SetStats;
 use crate::scenario::Scenario;
 use crate::session::{Session, TrialMetrics};
+use crate::stats::RunStats;
 
 /// Largest number of grid points accepted.
 pub const MAX_POINTS: usize = 100_000;
@@ -205,7 +205,7 @@ pub struct SweepPoint {
     /// Parameter values, in axis order.
     pub values: Vec<f64>,
     /// Statistics over the trials at this point.
-    pub stats: SetStats,
+    pub stats: RunStats,
     /// True when on the Pareto front of (mean rotations, mean targeting error).
     pub pareto: bool,
 }
@@ -260,7 +260,7 @@ pub fn run_with_progress<F: FnMut(u64)>(
                 )
             })
             .collect();
-        stats.extend(metrics.chunks(trials as usize).map(SetStats::from_trials));
+        stats.extend(metrics.chunks(trials as usize).map(RunStats::from_trials));
         progress(((b * per_batch + chunk.len()) as u64) * trials);
     }
     let front = pareto_front(&stats);
@@ -284,8 +284,8 @@ pub fn run_with_progress<F: FnMut(u64)>(
 
 /// Indices of the points not dominated in (mean rotations, mean |targeting error|), both
 /// minimised, sorted by mean rotations.
-pub fn pareto_front(stats: &[SetStats]) -> Vec<usize> {
-    let key = |s: &SetStats| (s.mean_rotations, s.mean_abs_final_error_mm);
+pub fn pareto_front(stats: &[RunStats]) -> Vec<usize> {
+    let key = |s: &RunStats| (s.mean_rotations, s.target_mean_abs_error_mm);
     let mut front: Vec<usize> = (0..stats.len())
         .filter(|&i| {
             let (ri, ei) = key(&stats[i]);

@@ -4,7 +4,7 @@
 use std::fmt::Write;
 
 use super::compare::CompareResult;
-use super::sets::BenchReport;
+use super::report::BenchReport;
 use super::stats::COLUMNS;
 
 const HEADER: &str = "| set | source | trials | rotations min–max | mean rotations | mean abs error [mm] | σ [mm] | RMSE [mm] | mean max error [mm] | max targeting error [mm] | mean targeting error [mm] |\n\
@@ -35,11 +35,11 @@ pub fn markdown(report: &BenchReport) -> String {
                 p.trials,
                 p.min_rotations,
                 p.max_rotations,
-                p.mean_abs_error_mm,
-                p.std_abs_error_mm,
-                p.rmse_mm,
-                p.mean_max_error_mm,
-                p.max_targeting_error_mm
+                p.path_mean_abs_error_mm,
+                p.path_std_abs_error_mm,
+                p.path_rmse_mm,
+                p.mean_path_max_abs_error_mm,
+                p.target_max_abs_error_mm
             );
         }
         let _ = writeln!(
@@ -54,12 +54,12 @@ pub fn markdown(report: &BenchReport) -> String {
             s.min_rotations,
             s.max_rotations,
             s.mean_rotations,
-            s.mean_abs_error_mm,
-            s.std_abs_error_mm,
-            s.rmse_mm,
-            s.mean_max_error_mm,
-            s.max_targeting_error_mm,
-            s.mean_abs_final_error_mm
+            s.path_mean_abs_error_mm,
+            s.path_std_abs_error_mm,
+            s.path_rmse_mm,
+            s.mean_path_max_abs_error_mm,
+            s.target_max_abs_error_mm,
+            s.target_mean_abs_error_mm
         );
         if let Some(b) = &r.batch {
             let _ = writeln!(
@@ -70,7 +70,7 @@ pub fn markdown(report: &BenchReport) -> String {
                 b.size,
                 fmt_half(b.median_min_rotations),
                 fmt_half(b.median_max_rotations),
-                b.median_max_targeting_error_mm
+                b.median_target_max_abs_error_mm
             );
         }
     }
@@ -120,10 +120,10 @@ pub fn compare_markdown(result: &CompareResult) -> String {
             out,
             "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {}–{} | {:.2} | {:.1} | {:.1} % |",
             row.controller,
-            s.mean_abs_final_error_mm,
-            s.p95_targeting_error_mm,
-            s.max_targeting_error_mm,
-            s.mean_abs_error_mm,
+            s.target_mean_abs_error_mm,
+            s.target_p95_abs_error_mm,
+            s.target_max_abs_error_mm,
+            s.path_mean_abs_error_mm,
             s.min_rotations,
             s.max_rotations,
             s.mean_rotations,

@@ -3,8 +3,8 @@
 
 use serde::Serialize;
 
-use super::sets::{BenchSet, SetResult};
-use super::stats::SetStats;
+use super::report::SetResult;
+use crate::stats::RunStats;
 
 /// "Similar error" (set 4 vs set 1): mean abs error within this relative difference. The paper
 /// itself calls 0.46 vs 0.62 mm (26 % apart) "comparable".
@@ -25,12 +25,12 @@ pub struct Trend {
     pub reproduced: bool,
 }
 
-fn find<'a>(results: &'a [SetResult], id: &str) -> Option<&'a SetStats> {
+fn find<'a>(results: &'a [SetResult], id: &str) -> Option<&'a RunStats> {
     results.iter().find(|r| r.id == id).map(|r| &r.stats)
 }
 
 /// The trends whose sets are present in `results` (ids `paper-set1` … `paper-set6`).
-pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
+pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
     let mut out = Vec::new();
     let s1 = find(results, "paper-set1");
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set2")) {
@@ -40,10 +40,13 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
             paper: "max rotations 9 vs 6; mean abs error 0.47 vs 0.62 mm".into(),
             simulated: format!(
                 "mean rotations {:.2} vs {:.2}; mean abs error {:.3} vs {:.3} mm",
-                b.mean_rotations, a.mean_rotations, b.mean_abs_error_mm, a.mean_abs_error_mm
+                b.mean_rotations,
+                a.mean_rotations,
+                b.path_mean_abs_error_mm,
+                a.path_mean_abs_error_mm
             ),
             reproduced: b.mean_rotations > a.mean_rotations
-                && b.mean_abs_error_mm < a.mean_abs_error_mm,
+                && b.path_mean_abs_error_mm < a.path_mean_abs_error_mm,
         });
         out.push(Trend {
             id: "set2-vs-set1-target",
@@ -53,11 +56,11 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
                 "mean rotations {:.2} vs {:.2}; mean targeting error {:.3} vs {:.3} mm",
                 b.mean_rotations,
                 a.mean_rotations,
-                b.mean_abs_final_error_mm,
-                a.mean_abs_final_error_mm
+                b.target_mean_abs_error_mm,
+                a.target_mean_abs_error_mm
             ),
             reproduced: b.mean_rotations > a.mean_rotations
-                && b.mean_abs_final_error_mm < a.mean_abs_final_error_mm,
+                && b.target_mean_abs_error_mm < a.target_mean_abs_error_mm,
         });
     }
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set3")) {
@@ -67,9 +70,9 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
             paper: "mean abs error 0.37 vs 0.62 mm".into(),
             simulated: format!(
                 "mean abs error {:.3} vs {:.3} mm",
-                b.mean_abs_error_mm, a.mean_abs_error_mm
+                b.path_mean_abs_error_mm, a.path_mean_abs_error_mm
             ),
-            reproduced: b.mean_abs_error_mm < a.mean_abs_error_mm,
+            reproduced: b.path_mean_abs_error_mm < a.path_mean_abs_error_mm,
         });
         out.push(Trend {
             id: "set3-vs-set1-target",
@@ -77,14 +80,14 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
             paper: "max targeting error 0.89 vs 1.23 mm".into(),
             simulated: format!(
                 "mean targeting error {:.3} vs {:.3} mm",
-                b.mean_abs_final_error_mm, a.mean_abs_final_error_mm
+                b.target_mean_abs_error_mm, a.target_mean_abs_error_mm
             ),
-            reproduced: b.mean_abs_final_error_mm < a.mean_abs_final_error_mm,
+            reproduced: b.target_mean_abs_error_mm < a.target_mean_abs_error_mm,
         });
     }
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set4")) {
-        let rel =
-            (b.mean_abs_error_mm - a.mean_abs_error_mm).abs() / a.mean_abs_error_mm.max(1e-12);
+        let rel = (b.path_mean_abs_error_mm - a.path_mean_abs_error_mm).abs()
+            / a.path_mean_abs_error_mm.max(1e-12);
         out.push(Trend {
             id: "set4-vs-set1",
             claim: "stiffer 20 % gelatin → more rotations, similar error",
@@ -93,8 +96,8 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
                 "mean rotations {:.2} vs {:.2}; mean abs error {:.3} vs {:.3} mm ({:.0} % apart, 'similar' = within {:.0} %)",
                 b.mean_rotations,
                 a.mean_rotations,
-                b.mean_abs_error_mm,
-                a.mean_abs_error_mm,
+                b.path_mean_abs_error_mm,
+                a.path_mean_abs_error_mm,
                 100.0 * rel,
                 100.0 * SIMILAR_ERROR
             ),
@@ -102,23 +105,18 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
         });
     }
     if let Some(b) = find(results, "paper-set5") {
-        let radius = sets
-            .iter()
-            .find(|s| s.id == "paper-set5")
-            .map_or(1.0, |s| s.scenario.target.radius);
-        let within = results
-            .iter()
-            .find(|r| r.id == "paper-set5")
-            .map_or(0.0, |r| fraction_within(r, radius));
+        let set5 = results.iter().find(|r| r.id == "paper-set5");
+        let radius = set5.map_or(1.0, |r| r.target_radius_mm);
+        let within = set5.map_or(0.0, |r| fraction_within(r, radius));
         out.push(Trend {
             id: "set5-reached",
             claim: "a y_d = −2 mm target is reached",
             paper: "max targeting error 0.58 mm".into(),
             simulated: format!(
                 "mean targeting {:.3} mm, 95th percentile {:.3} mm, max {:.3} mm; {:.1} % of trials within the {radius} mm target",
-                b.mean_abs_final_error_mm,
-                b.p95_targeting_error_mm,
-                b.max_targeting_error_mm,
+                b.target_mean_abs_error_mm,
+                b.target_p95_abs_error_mm,
+                b.target_max_abs_error_mm,
                 100.0 * within
             ),
             reproduced: within >= 0.95,
@@ -131,9 +129,9 @@ pub fn paper_trends(sets: &[BenchSet], results: &[SetResult]) -> Vec<Trend> {
             paper: "max targeting error 1.76 mm".into(),
             simulated: format!(
                 "max targeting {:.3} mm, 95th percentile {:.3} mm",
-                b.max_targeting_error_mm, b.p95_targeting_error_mm
+                b.target_max_abs_error_mm, b.target_p95_abs_error_mm
             ),
-            reproduced: b.max_targeting_error_mm < 2.0,
+            reproduced: b.target_max_abs_error_mm < 2.0,
         });
     }
     out
@@ -145,7 +143,7 @@ fn fraction_within(r: &SetResult, radius: f64) -> f64 {
     }
     r.trials
         .iter()
-        .filter(|t| t.final_error_mm.abs() <= radius)
+        .filter(|t| t.target_error_mm.abs() <= radius)
         .count() as f64
         / r.trials.len() as f64
 }

@@ -8,6 +8,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use super::progress_bar;
+use super::trial_args::{FigureArgs, OutputArgs, TrialArgs, check_kept};
 use crate::bench::compare::{self, BudgetPolicy};
 use crate::bench::{BenchSet, output, paper_sets, run_sets, table};
 use crate::scenario;
@@ -23,48 +24,33 @@ pub struct BenchArgs {
     /// depth-based) on the same trials of this scenario (file or bundled name).
     #[arg(long, value_name = "FILE")]
     pub compare: Option<String>,
-    /// Trials per set (or per controller).
-    #[arg(
-        long,
-        short = 'n',
-        default_value_t = 1000,
-        allow_negative_numbers = true
-    )]
-    pub trials: u64,
-    /// Master seed for every set (default: each scenario's monte_carlo.seed).
-    #[arg(long, allow_negative_numbers = true)]
-    pub seed: Option<u64>,
-    /// Write CSV, JSON, the Markdown table and PNG figures into this directory.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print one JSON object instead of the Markdown table.
-    #[arg(long)]
-    pub json: bool,
-    /// With --out, do not draw the PNG figures.
-    #[arg(long)]
-    pub no_figures: bool,
+    /// Trials, seed and threads.
+    #[command(flatten)]
+    pub run: TrialArgs,
+    /// JSON and files.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// Figures.
+    #[command(flatten)]
+    pub figures: FigureArgs,
     /// With --compare, keep the scenario's flip budget (default: lifted for every controller).
     #[arg(long)]
     pub keep_budget: bool,
-    /// Worker threads (default: all cores; results do not depend on it).
-    #[arg(long, allow_negative_numbers = true)]
-    pub threads: Option<usize>,
 }
+
+/// Trials per set or per controller when `--trials` is not given.
+const DEFAULT_TRIALS: u64 = 1000;
+
+/// How to bench more trials than are kept: the bench keeps every trial for its files and figures.
+const KEPT_HINT: &str = "the bench keeps every trial for its files and figures; for the statistics of a longer run use `simulate --summary-only` per set";
 
 /// Run `bench`.
 pub fn run(args: BenchArgs) -> Result<()> {
-    if args.trials == 0 {
-        bail!("--trials must be at least 1");
-    }
-    if args.trials > 10_000_000 {
-        bail!("--trials is {}, allowed range [1, 10000000]", args.trials);
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
+    let trials = args.run.trials_or(DEFAULT_TRIALS)?;
+    let pool = args.run.pool()?;
     match (&args.sets, &args.compare) {
-        (Some(sets), None) => pool.install(|| run_sets_cmd(&args, sets)),
-        (None, Some(file)) => pool.install(|| run_compare_cmd(&args, file)),
+        (Some(sets), None) => pool.install(|| run_sets_cmd(&args, trials, sets)),
+        (None, Some(file)) => pool.install(|| run_compare_cmd(&args, trials, file)),
         _ => bail!(
             "give --sets paper (the six Table II sets) or --compare FILE (every controller on one scenario)"
         ),
@@ -88,15 +74,16 @@ fn load_sets(spec: &str) -> Result<Vec<BenchSet>> {
         .collect()
 }
 
-fn run_sets_cmd(args: &BenchArgs, spec: &str) -> Result<()> {
+fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
     let sets = load_sets(spec)?;
-    let total = args.trials * sets.len() as u64;
+    check_kept(trials, sets.len() as u64, KEPT_HINT)?;
+    let total = trials * sets.len() as u64;
     let bar = progress_bar(total, "bench");
     let started = Instant::now();
-    let report = run_sets(&sets, args.trials, args.seed, |done| bar.set_position(done));
+    let report = run_sets(&sets, trials, args.run.seed, |done| bar.set_position(done));
     let elapsed = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    if args.json {
+    if args.output.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&output::bench_json(&report, elapsed))?
@@ -106,14 +93,14 @@ fn run_sets_cmd(args: &BenchArgs, spec: &str) -> Result<()> {
         println!(
             "\n{} sets × {} trials = {total} trials in {elapsed:.3} s ({:.0} trials/s on {} threads)",
             sets.len(),
-            args.trials,
+            trials,
             total as f64 / elapsed.max(1e-9),
             rayon::current_num_threads()
         );
     }
-    if let Some(dir) = &args.out {
+    if let Some(dir) = &args.output.out {
         let mut files = output::write_bench(dir, &report, elapsed)?;
-        if !args.no_figures {
+        if !args.figures.no_figures {
             files.extend(figures_for_sets(dir, &sets, &report)?);
         }
         for f in files {
@@ -145,34 +132,36 @@ fn figures_for_sets(
     Ok(Vec::new())
 }
 
-fn run_compare_cmd(args: &BenchArgs, file: &str) -> Result<()> {
+fn run_compare_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
+    let variants = compare::Variant::ALL.len() as u64;
+    check_kept(trials, variants, KEPT_HINT)?;
     let loaded = scenario::load(file).context("--compare")?;
     let sc = &loaded.scenario;
-    let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
+    let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
     let budget = if args.keep_budget {
         BudgetPolicy::Scenario
     } else {
         BudgetPolicy::Unlimited
     };
-    let bar = progress_bar(args.trials * compare::Variant::ALL.len() as u64, "compare");
+    let bar = progress_bar(trials * variants, "compare");
     let started = Instant::now();
-    let result = compare::run(sc, args.trials, seed, budget, |d| bar.set_position(d))
+    let result = compare::run(sc, trials, seed, budget, |d| bar.set_position(d))
         .map_err(|e| anyhow::anyhow!("--compare {file}: {e}"))?;
     let elapsed = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    if args.json {
+    if args.output.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {
         print!("{}", table::compare_markdown(&result));
         println!(
             "\n{} controllers × {} trials in {elapsed:.3} s",
             result.rows.len(),
-            args.trials
+            trials
         );
     }
-    if let Some(dir) = &args.out {
+    if let Some(dir) = &args.output.out {
         let mut files = output::write_compare(dir, &result)?;
-        if !args.no_figures {
+        if !args.figures.no_figures {
             files.extend(compare_figure(dir, &result)?);
         }
         for f in files {

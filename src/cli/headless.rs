@@ -204,10 +204,10 @@ fn print_outcome(o: &RunOutcome, args: &HeadlessArgs) {
         } else {
             "timed out"
         },
-        m.final_error_mm,
+        m.target_error_mm,
         m.rotations,
-        m.mean_abs_error_mm,
-        m.max_abs_error_mm
+        m.path_mean_abs_error_mm,
+        m.path_max_abs_error_mm
     );
     let size = args
         .save

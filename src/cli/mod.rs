@@ -8,6 +8,7 @@ mod design_cmd;
 mod headless;
 #[cfg(feature = "rerun-sink")]
 mod headless_linked;
+mod interrupt;
 mod link_args;
 mod progress;
 #[cfg(feature = "render")]
@@ -16,6 +17,7 @@ mod rig_cmd;
 mod scenarios_cmd;
 mod simulate;
 mod sweep_cmd;
+mod trial_args;
 
 use std::process::ExitCode;
 
@@ -77,6 +79,10 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<interrupt::Interrupted>() => {
+            eprintln!("{e}");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)

@@ -134,7 +134,7 @@ fn print_summary(s: &RigSummary, json: bool) -> Result<()> {
             s.tip_mm[0],
             s.tip_mm[1],
             s.tip_mm[2],
-            s.final_error_mm
+            s.target_error_mm
         );
     }
     Ok(())

@@ -1,14 +1,24 @@
-//! `needlesteer simulate`: Monte Carlo trials of a scenario.
+//! `needlesteer simulate`: Monte Carlo trials of a scenario. The statistics stream (constant
+//! memory whatever `--trials`); per-trial rows are kept only for `--json` without
+//! `--summary-only` and for the table of a short run, and stream to disk with `--out`.
 
 use std::time::Instant;
 
 use anyhow::Result;
 use clap::Args;
-use serde_json::json;
+use serde_json::{Value, json};
 
+use super::interrupt::{Interrupted, stop_on_ctrl_c};
 use super::progress_bar;
-use crate::montecarlo::{Summary, run_trials, summarize};
+use super::trial_args::{OutputArgs, TrialArgs, check_kept};
+use crate::bench::output::{TrialCsvWriter, write_text};
+use crate::montecarlo::for_each_chunk;
 use crate::scenario;
+use crate::session::TrialMetrics;
+use crate::stats::{RunStats, RunStatsBuilder};
+
+/// Runs of at most this many trials print one line per trial.
+const TABLE_TRIALS: u64 = 20;
 
 /// Arguments of `simulate`.
 #[derive(Debug, Args)]
@@ -16,85 +26,144 @@ pub struct SimulateArgs {
     /// Scenario file, or a bundled name (see `needlesteer scenarios`).
     #[arg(long, short)]
     pub scenario: String,
-    /// Number of trials (default: the scenario's monte_carlo.trials).
-    #[arg(long, short = 'n', allow_negative_numbers = true)]
-    pub trials: Option<u64>,
-    /// Master seed (default: the scenario's monte_carlo.seed).
-    #[arg(long, allow_negative_numbers = true)]
-    pub seed: Option<u64>,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
-    /// With --json, leave out the per-trial array (for very large runs).
+    /// Trials, seed and threads.
+    #[command(flatten)]
+    pub run: TrialArgs,
+    /// JSON and files.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// With --json, leave out the per-trial array: the run streams in constant memory.
     #[arg(long)]
     pub summary_only: bool,
-    /// Worker threads (default: all cores).
-    #[arg(long, allow_negative_numbers = true)]
-    pub threads: Option<usize>,
 }
 
 /// Run `simulate`.
 pub fn run(args: SimulateArgs) -> Result<()> {
     let loaded = scenario::load(&args.scenario)?;
     let sc = &loaded.scenario;
-    let trials = args.trials.unwrap_or(sc.monte_carlo.trials);
-    anyhow::ensure!(trials >= 1, "--trials must be at least 1");
-    let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
+    let trials = args.run.trials_or(sc.monte_carlo.trials)?;
+    let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
+    let keep = if args.output.json {
+        !args.summary_only
+    } else {
+        trials <= TABLE_TRIALS
+    };
+    if keep {
+        check_kept(
+            trials,
+            1,
+            "add --summary-only to stream the statistics in constant memory (and --out DIR for every trial on disk)",
+        )?;
+    }
+    let pool = args.run.pool()?;
+    let mut csv = args
+        .output
+        .out
+        .as_deref()
+        .map(TrialCsvWriter::create)
+        .transpose()?;
+    let id = loaded.id();
+    let stop = stop_on_ctrl_c();
     let bar = progress_bar(trials, "trials");
     let started = Instant::now();
-    let results = pool.install(|| run_trials(sc, seed, trials, |done| bar.set_position(done)));
+    let mut stats = RunStatsBuilder::default();
+    let mut kept: Vec<TrialMetrics> = Vec::new();
+    let mut write_error = None;
+    let done = pool.install(|| {
+        for_each_chunk(sc, seed, trials, stop, |chunk| {
+            stats.extend(chunk);
+            if keep {
+                kept.extend_from_slice(chunk);
+            }
+            if let Some(w) = csv.as_mut()
+                && write_error.is_none()
+            {
+                write_error = w.write(&id, chunk).err();
+            }
+            bar.set_position(stats.trials());
+        })
+    });
     let elapsed = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let summary = summarize(&results);
-    let rate = trials as f64 / elapsed.max(1e-9);
-    if args.json {
-        let mut out = json!({
-            "scenario": { "name": sc.name, "origin": loaded.origin },
-            "seed": seed,
-            "threads": pool.current_num_threads(),
-            "elapsed_s": elapsed,
-            "trials_per_second": rate,
-            "summary": summary,
-        });
-        if !args.summary_only {
-            out["trials"] = serde_json::to_value(&results)?;
+    let summary = stats.finish();
+    let rate = done as f64 / elapsed.max(1e-9);
+    let threads = pool.current_num_threads();
+    let out = json!({
+        "scenario": { "name": sc.name, "origin": loaded.origin },
+        "seed": seed,
+        "trials_asked": trials,
+        "threads": threads,
+        "elapsed_s": elapsed,
+        "trials_per_second": rate,
+        "peak_rss_kib": peak_rss_kib(),
+        "summary": summary,
+    });
+    if args.output.json {
+        let mut out = out.clone();
+        if keep {
+            out["trials"] = serde_json::to_value(&kept)?;
         }
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         print_summary(&sc.name, seed, &summary);
-        if trials <= 20 {
-            println!(
-                "\n trial  rotations  final error  mean |e|   RMSE    max |e|  max |θ|    max |x|   flip depths (mm)"
-            );
-            for t in &results {
-                let depths: Vec<String> =
-                    t.flip_depths_mm.iter().map(|d| format!("{d:.1}")).collect();
-                println!(
-                    "{:>6}  {:>9}  {:>+8.3} mm  {:>6.3}  {:>6.3}  {:>7.3}  {:>7.4}  {:>8.4}   {}",
-                    t.trial,
-                    t.rotations,
-                    t.final_error_mm,
-                    t.mean_abs_error_mm,
-                    t.rmse_mm,
-                    t.max_abs_error_mm,
-                    t.max_abs_angle_rad,
-                    t.max_out_of_plane_mm,
-                    depths.join(" ")
-                );
-            }
+        if keep {
+            print_trials(&kept);
         }
-        println!(
-            "\n{trials} trials in {elapsed:.3} s: {rate:.0} trials/s on {} threads",
-            pool.current_num_threads()
-        );
+        println!("\n{done} trials in {elapsed:.3} s: {rate:.0} trials/s on {threads} threads");
+    }
+    if let Some(e) = write_error {
+        return Err(e);
+    }
+    if let (Some(w), Some(dir)) = (csv, &args.output.out) {
+        let summary_path = dir.join("summary.json");
+        write_text(&summary_path, &serde_json::to_string_pretty(&out)?)?;
+        eprintln!("wrote {}", w.finish()?.display());
+        eprintln!("wrote {}", summary_path.display());
+    }
+    if done < trials {
+        return Err(Interrupted {
+            done,
+            asked: trials,
+        }
+        .into());
     }
     Ok(())
 }
 
-fn print_summary(name: &str, seed: u64, s: &Summary) {
+/// Peak resident memory of this process (Linux), KiB.
+fn peak_rss_kib() -> Value {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+        .map_or(Value::Null, Value::from)
+}
+
+fn print_trials(trials: &[TrialMetrics]) {
+    println!(
+        "\n trial  rotations  e(L)         path mean |e|  RMSE    max |e|  max |θ|    max |x|   flip depths (mm)"
+    );
+    for t in trials {
+        let depths: Vec<String> = t.flip_depths_mm.iter().map(|d| format!("{d:.1}")).collect();
+        println!(
+            "{:>6}  {:>9}  {:>+8.3} mm  {:>13.3}  {:>6.3}  {:>7.3}  {:>7.4}  {:>8.4}   {}",
+            t.trial,
+            t.rotations,
+            t.target_error_mm,
+            t.path_mean_abs_error_mm,
+            t.path_rmse_mm,
+            t.path_max_abs_error_mm,
+            t.max_abs_angle_rad,
+            t.max_out_of_plane_mm,
+            depths.join(" ")
+        );
+    }
+}
+
+fn print_summary(name: &str, seed: u64, s: &RunStats) {
     println!("{name} (seed {seed})");
     println!(
         "  trials                      {} ({} reached the target depth)",
@@ -105,19 +174,20 @@ fn print_summary(name: &str, seed: u64, s: &Summary) {
         s.min_rotations, s.mean_rotations, s.max_rotations
     );
     println!(
-        "  |targeting error|           mean {:.3} ± {:.3} mm, max {:.3} mm (signed mean {:+.3} mm)",
-        s.mean_abs_final_error_mm,
-        s.std_abs_final_error_mm,
-        s.max_targeting_error_mm,
-        s.mean_final_error_mm
+        "  |e(L)| at the target        mean {:.3} ± {:.3} mm, p95 {:.3} mm, max {:.3} mm (signed mean {:+.3} mm)",
+        s.target_mean_abs_error_mm,
+        s.target_std_abs_error_mm,
+        s.target_p95_abs_error_mm,
+        s.target_max_abs_error_mm,
+        s.target_mean_error_mm
     );
     println!(
-        "  mean |e| along the path     {:.3} mm (RMSE {:.3} mm)",
-        s.mean_abs_error_mm, s.mean_rmse_mm
+        "  |e| along the path (pooled) mean {:.3} ± {:.3} mm, RMSE {:.3} mm",
+        s.path_mean_abs_error_mm, s.path_std_abs_error_mm, s.path_rmse_mm
     );
     println!(
-        "  mean of max |e|             {:.3} mm",
-        s.mean_max_error_mm
+        "  mean of each trial's max |e| {:.3} mm",
+        s.mean_path_max_abs_error_mm
     );
     println!(
         "  max |θ|                     {:.4} rad",

@@ -4,10 +4,11 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, anyhow};
 use clap::Args;
 
 use super::progress_bar;
+use super::trial_args::{FigureArgs, OutputArgs, TrialArgs};
 use crate::bench::{Grid, output, sweep};
 use crate::scenario;
 
@@ -22,52 +23,36 @@ pub struct SweepArgs {
     /// switching_threshold) or an alias (s_s, k0, v, y_d, theta_star).
     #[arg(long = "param", required = true, value_name = "NAME=RANGE")]
     pub params: Vec<String>,
-    /// Trials per grid point (the same trials at every point).
-    #[arg(
-        long,
-        short = 'n',
-        default_value_t = 200,
-        allow_negative_numbers = true
-    )]
-    pub trials: u64,
-    /// Master seed (default: the scenario's monte_carlo.seed).
-    #[arg(long, allow_negative_numbers = true)]
-    pub seed: Option<u64>,
-    /// Write sweep.csv, sweep.json and the PNG figures into this directory.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print one JSON object instead of the table.
-    #[arg(long)]
-    pub json: bool,
-    /// With --out, do not draw the PNG figures.
-    #[arg(long)]
-    pub no_figures: bool,
-    /// Worker threads (default: all cores; results do not depend on it).
-    #[arg(long, allow_negative_numbers = true)]
-    pub threads: Option<usize>,
+    /// Trials (the same trials at every point), seed and threads.
+    #[command(flatten)]
+    pub run: TrialArgs,
+    /// JSON and files.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// Figures.
+    #[command(flatten)]
+    pub figures: FigureArgs,
 }
+/// Trials per grid point when `--trials` is not given.
+const DEFAULT_TRIALS: u64 = 200;
 
 /// Run `sweep`.
 pub fn run(args: SweepArgs) -> Result<()> {
-    if args.trials == 0 {
-        bail!("--trials must be at least 1");
-    }
+    let trials = args.run.trials_or(DEFAULT_TRIALS)?;
     let loaded = scenario::load(&args.scenario).context("--scenario")?;
     let sc = &loaded.scenario;
     let grid = Grid::parse(sc, &args.params).map_err(|e| anyhow!("--param: {e}"))?;
-    let seed = args.seed.unwrap_or(sc.monte_carlo.seed);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()?;
-    let total = grid.len() as u64 * args.trials;
+    let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
+    let pool = args.run.pool()?;
+    let total = (grid.len() as u64).saturating_mul(trials);
     let bar = progress_bar(total, "sweep");
     let started = Instant::now();
     let result = pool
-        .install(|| sweep::run_with_progress(sc, &grid, args.trials, seed, |d| bar.set_position(d)))
+        .install(|| sweep::run_with_progress(sc, &grid, trials, seed, |d| bar.set_position(d)))
         .map_err(|e| anyhow!("--param: {e}"))?;
     let elapsed = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    if args.json {
+    if args.output.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
     } else {
         let keys: Vec<String> = grid
@@ -79,7 +64,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             "{} ({} points × {} trials, seed {seed})",
             sc.name,
             grid.len(),
-            args.trials
+            trials
         );
         println!(
             "{}  mean rot  mean |e(L)|  p95 |e(L)|  max |e(L)|  mean |e|  total rot [rad]  Pareto",
@@ -92,10 +77,10 @@ pub fn run(args: SweepArgs) -> Result<()> {
                 "{}  {:>8.2}  {:>11.3}  {:>10.3}  {:>10.3}  {:>8.3}  {:>15.1}  {}",
                 vals.join(" "),
                 s.mean_rotations,
-                s.mean_abs_final_error_mm,
-                s.p95_targeting_error_mm,
-                s.max_targeting_error_mm,
-                s.mean_abs_error_mm,
+                s.target_mean_abs_error_mm,
+                s.target_p95_abs_error_mm,
+                s.target_max_abs_error_mm,
+                s.path_mean_abs_error_mm,
                 s.mean_total_rotation_rad,
                 if p.pareto { "*" } else { "" }
             );
@@ -107,9 +92,9 @@ pub fn run(args: SweepArgs) -> Result<()> {
             pool.current_num_threads()
         );
     }
-    if let Some(dir) = &args.out {
+    if let Some(dir) = &args.output.out {
         let mut files = output::write_sweep(dir, &result)?;
-        if !args.no_figures {
+        if !args.figures.no_figures {
             files.extend(sweep_figures(dir, &result)?);
         }
         for f in files {

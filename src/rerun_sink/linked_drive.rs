@@ -61,7 +61,7 @@ pub fn run_linked(
                 _ => None,
             })
             .collect(),
-        final_error_mm: snap.controller.error_measured.unwrap_or(f64::NAN),
+        target_error_mm: snap.controller.error_measured.unwrap_or(f64::NAN),
         duration_s: snap.time,
         ..TrialMetrics::default()
     };

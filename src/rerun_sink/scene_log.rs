@@ -332,7 +332,7 @@ impl SceneLogger {
             TextLogLevel::INFO,
             format!(
                 "{time:7.2} s  {depth:6.1} mm  final: error {:+.3} mm, {} rotations, mean |e| {:.3} mm, RMSE {:.3} mm, max |e| {:.3} mm",
-                m.final_error_mm, m.rotations, m.mean_abs_error_mm, m.rmse_mm, m.max_abs_error_mm
+                m.target_error_mm, m.rotations, m.path_mean_abs_error_mm, m.path_rmse_mm, m.path_max_abs_error_mm
             ),
         )?;
         let rows = [
@@ -346,11 +346,11 @@ impl SceneLogger {
             ),
             (
                 "targeting error y − y_d",
-                format!("{:+.3} mm", m.final_error_mm),
+                format!("{:+.3} mm", m.target_error_mm),
             ),
             (
                 "out of plane at the target",
-                format!("{:+.3} mm", m.final_out_of_plane_mm),
+                format!("{:+.3} mm", m.target_out_of_plane_mm),
             ),
             ("rotations (180°)", m.rotations.to_string()),
             (
@@ -361,9 +361,9 @@ impl SceneLogger {
                     format!("{} mm", flips.join(", "))
                 },
             ),
-            ("mean |e|", format!("{:.3} mm", m.mean_abs_error_mm)),
-            ("RMSE", format!("{:.3} mm", m.rmse_mm)),
-            ("max |e|", format!("{:.3} mm", m.max_abs_error_mm)),
+            ("mean |e|", format!("{:.3} mm", m.path_mean_abs_error_mm)),
+            ("RMSE", format!("{:.3} mm", m.path_rmse_mm)),
+            ("max |e|", format!("{:.3} mm", m.path_max_abs_error_mm)),
             ("max |θ|", format!("{:.4} rad", m.max_abs_angle_rad)),
             (
                 "max |x| (out of plane)",
@@ -390,21 +390,21 @@ impl SceneLogger {
             "metrics",
             &AnyValues::default()
                 .with_component::<rerun::components::Scalar>(
-                    "final_error_mm",
-                    scalar(m.final_error_mm),
+                    "target_error_mm",
+                    scalar(m.target_error_mm),
                 )
                 .with_component::<rerun::components::Scalar>(
                     "rotations",
                     scalar(f64::from(m.rotations)),
                 )
                 .with_component::<rerun::components::Scalar>(
-                    "mean_abs_error_mm",
-                    scalar(m.mean_abs_error_mm),
+                    "path_mean_abs_error_mm",
+                    scalar(m.path_mean_abs_error_mm),
                 )
-                .with_component::<rerun::components::Scalar>("rmse_mm", scalar(m.rmse_mm))
+                .with_component::<rerun::components::Scalar>("path_rmse_mm", scalar(m.path_rmse_mm))
                 .with_component::<rerun::components::Scalar>(
-                    "max_abs_error_mm",
-                    scalar(m.max_abs_error_mm),
+                    "path_max_abs_error_mm",
+                    scalar(m.path_max_abs_error_mm),
                 )
                 .with_component::<rerun::components::Scalar>("duration_s", scalar(m.duration_s)),
         )

@@ -58,6 +58,18 @@ pub struct LoadedScenario {
     pub origin: String,
 }
 
+impl LoadedScenario {
+    /// A short id: the bundled name, or the file's stem (`paper-set1`, `my-case`).
+    pub fn id(&self) -> String {
+        match self.origin.strip_prefix("bundled:") {
+            Some(name) => name.to_string(),
+            None => std::path::Path::new(&self.origin)
+                .file_stem()
+                .map_or_else(|| self.origin.clone(), |s| s.to_string_lossy().into_owned()),
+        }
+    }
+}
+
 impl Scenario {
     /// Parse and validate TOML text; `file` names the source in error messages.
     pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {

@@ -15,15 +15,15 @@ pub struct TrialMetrics {
     /// Depth of each flip's start, mm.
     pub flip_depths_mm: Vec<f64>,
     /// Signed targeting error y − y_d at the target depth, mm.
-    pub final_error_mm: f64,
+    pub target_error_mm: f64,
     /// Out-of-plane x at the target depth, mm.
-    pub final_out_of_plane_mm: f64,
+    pub target_out_of_plane_mm: f64,
     /// Mean of |e| over the controller ticks, mm.
-    pub mean_abs_error_mm: f64,
+    pub path_mean_abs_error_mm: f64,
     /// Root mean square of e over the controller ticks, mm.
-    pub rmse_mm: f64,
+    pub path_rmse_mm: f64,
     /// Largest |e| over the insertion, mm.
-    pub max_abs_error_mm: f64,
+    pub path_max_abs_error_mm: f64,
     /// Largest |θ|, rad.
     pub max_abs_angle_rad: f64,
     /// Largest |x| (out of plane), mm.
@@ -77,9 +77,9 @@ impl MetricsAccumulator {
     pub fn fill(&self, m: &mut TrialMetrics) {
         let n = self.n.max(1) as f64;
         m.samples = self.n;
-        m.mean_abs_error_mm = self.sum_abs / n;
-        m.rmse_mm = (self.sum_sq / n).sqrt();
-        m.max_abs_error_mm = self.max_abs;
+        m.path_mean_abs_error_mm = self.sum_abs / n;
+        m.path_rmse_mm = (self.sum_sq / n).sqrt();
+        m.path_max_abs_error_mm = self.max_abs;
         m.max_abs_angle_rad = self.max_tan_theta.atan();
         m.max_out_of_plane_mm = self.max_x;
     }

@@ -632,8 +632,8 @@ impl Session {
     }
 
     fn close_metrics(&mut self) {
-        self.record.metrics.final_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
-        self.record.metrics.final_out_of_plane_mm = self.plant.needle.x();
+        self.record.metrics.target_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
+        self.record.metrics.target_out_of_plane_mm = self.plant.needle.x();
         self.record.metrics.duration_s = self.clock.time;
         self.record.accumulator.fill(&mut self.record.metrics);
     }
@@ -642,8 +642,8 @@ impl Session {
     pub fn metrics(&self) -> TrialMetrics {
         let mut m = self.record.metrics.clone();
         if self.record.finish.is_none() {
-            m.final_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
-            m.final_out_of_plane_mm = self.plant.needle.x();
+            m.target_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
+            m.target_out_of_plane_mm = self.plant.needle.x();
             m.duration_s = self.clock.time;
             self.record.accumulator.fill(&mut m);
         }

@@ -71,9 +71,9 @@ fn the_linked_loop_through_the_rig_reaches_the_target() {
     let measured = tip.position.y - sc.target.deflection;
     assert!(measured.abs() < 1.0, "measured error {measured}");
     assert!(
-        truth.final_error_mm.abs() < 1.0,
+        truth.target_error_mm.abs() < 1.0,
         "true error {}",
-        truth.final_error_mm
+        truth.target_error_mm
     );
     let z = truth.tip_mm[2];
     assert!(
@@ -367,7 +367,7 @@ fn tracker_dropouts_reach_the_estimator_as_gaps_and_the_loop_still_closes() {
         "{s:?} vs {truth:?}"
     );
     // 30 % of the frames lost: the target is still reached within twice its radius.
-    assert!(truth.final_error_mm.abs() < 2.0, "{truth:?}");
+    assert!(truth.target_error_mm.abs() < 2.0, "{truth:?}");
 }
 
 #[test]
@@ -431,7 +431,7 @@ fn paper_set1_through_the_rig_matches_the_in_process_run() {
     let (run, trace, truth) = through_the_rig(&sc, seed);
     let (a, b) = (run.steering().flips(), in_process.rotations);
     assert!(a.abs_diff(b) <= 1, "linked {a} flips, in-process {b}");
-    let (ea, eb) = (truth.final_error_mm, in_process.final_error_mm);
+    let (ea, eb) = (truth.target_error_mm, in_process.target_error_mm);
     eprintln!("linked {a} flips, error {ea:+.4} mm; in-process {b} flips, error {eb:+.4} mm");
     assert!(
         (ea - eb).abs() <= 0.2,

@@ -297,7 +297,7 @@ fn recordings(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                 if let Some(s) = summary {
                     ui.small(format!(
                         "recorded: final error {:+.3} mm, {} flips",
-                        s.metrics.final_error_mm, s.metrics.rotations
+                        s.metrics.target_error_mm, s.metrics.rotations
                     ));
                 }
                 if ui.button("Back to the live session").clicked() {

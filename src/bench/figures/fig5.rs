@@ -10,7 +10,8 @@ use plotters::prelude::*;
 use plotters::style::full_palette::{GREY_400, GREY_600, ORANGE_700};
 
 use super::{FAMILY, padded, plot_err};
-use crate::bench::sets::{BenchSet, SetResult};
+use crate::bench::report::SetResult;
+use crate::bench::sets::BenchSet;
 use crate::bench::traces::{ErrorEnvelope, TrialTrace, error_envelope, trace_trial};
 
 /// Everything one set's panels need.
@@ -38,8 +39,8 @@ impl SetData {
             title: sc.name.clone(),
             trace: trace_trial(sc, result.seed, 0),
             envelope: error_envelope(sc, result.seed, envelope_trials, 1.0, 6),
-            finals: result.trials.iter().map(|t| t.final_error_mm).collect(),
-            paper_max: result.paper.map(|p| p.max_targeting_error_mm),
+            finals: result.trials.iter().map(|t| t.target_error_mm).collect(),
+            paper_max: result.paper.map(|p| p.target_max_abs_error_mm),
         }
     }
 }
@@ -82,7 +83,7 @@ fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace)
                 "trial {}: deflection, {} flips, |e(L)| = {:.2} mm",
                 t.trial,
                 t.flips.len(),
-                t.metrics.final_error_mm.abs()
+                t.metrics.target_error_mm.abs()
             ),
             (FAMILY, 16),
         )

@@ -14,7 +14,8 @@ use plotters::prelude::*;
 pub use fig5::{draw_set_row, set_figures};
 pub use sweep_plots::{compare_figure, sweep_figures};
 
-use super::sets::{BenchReport, BenchSet};
+use super::report::BenchReport;
+use super::sets::BenchSet;
 
 /// DejaVu Sans (Bitstream Vera licence, see assets/fonts/DejaVuSans-LICENSE.txt).
 const FONT: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");

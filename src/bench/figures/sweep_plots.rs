@@ -10,11 +10,11 @@ use plotters::style::full_palette::{GREY_400, GREY_600};
 
 use super::{FAMILY, ensure_font, padded, plot_err};
 use crate::bench::compare::CompareResult;
-use crate::bench::stats::SetStats;
 use crate::bench::sweep::SweepResult;
+use crate::stats::RunStats;
 
 /// A statistic drawn in a heat map.
-type Metric = fn(&SetStats) -> f64;
+type Metric = fn(&RunStats) -> f64;
 
 /// Write `tradeoff.png` and, for 2-D grids, `heatmap-error.png` and `heatmap-rotations.png`.
 pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
@@ -31,7 +31,7 @@ pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
     if r.grid.axes.len() == 2 {
         let metrics: [(&str, &str, Metric); 2] = [
             ("heatmap-error.png", "mean targeting error [mm]", |s| {
-                s.mean_abs_final_error_mm
+                s.target_mean_abs_error_mm
             }),
             ("heatmap-rotations.png", "mean rotations", |s| {
                 s.mean_rotations
@@ -54,7 +54,7 @@ pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
 fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepResult) -> Result<()> {
     let xs = padded(r.points.iter().map(|p| p.stats.mean_rotations), 1.0);
     let ys = padded(
-        r.points.iter().map(|p| p.stats.mean_abs_final_error_mm),
+        r.points.iter().map(|p| p.stats.target_mean_abs_error_mm),
         0.05,
     );
     let names: Vec<&str> = r.grid.axes.iter().map(|a| a.name.as_str()).collect();
@@ -83,7 +83,7 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
     chart
         .draw_series(r.points.iter().map(|p| {
             Circle::new(
-                (p.stats.mean_rotations, p.stats.mean_abs_final_error_mm),
+                (p.stats.mean_rotations, p.stats.target_mean_abs_error_mm),
                 4,
                 GREY_400.filled(),
             )
@@ -97,7 +97,7 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
         .map(|&i| {
             (
                 r.points[i].stats.mean_rotations,
-                r.points[i].stats.mean_abs_final_error_mm,
+                r.points[i].stats.target_mean_abs_error_mm,
             )
         })
         .collect();
@@ -122,7 +122,7 @@ fn draw_tradeoff<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, r: &SweepRes
             .collect::<Vec<_>>()
             .join(", ");
         // Offset the label a few pixels up-right of its marker.
-        let at = (p.stats.mean_rotations, p.stats.mean_abs_final_error_mm);
+        let at = (p.stats.mean_rotations, p.stats.target_mean_abs_error_mm);
         let font = (FAMILY, 12)
             .into_font()
             .color(if p.pareto { &RED } else { &GREY_600 });
@@ -164,7 +164,7 @@ fn draw_heatmap<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     r: &SweepResult,
     label: &str,
-    f: fn(&SetStats) -> f64,
+    f: fn(&RunStats) -> f64,
 ) -> Result<()> {
     let (ax, ay) = (&r.grid.axes[0], &r.grid.axes[1]);
     let (nx, ny) = (ax.values.len(), ay.values.len());
@@ -287,7 +287,7 @@ pub fn compare_figure(dir: &Path, r: &CompareResult) -> Result<PathBuf> {
         let ymax = r
             .rows
             .iter()
-            .map(|row| row.stats.p95_targeting_error_mm)
+            .map(|row| row.stats.target_p95_abs_error_mm)
             .fold(0.1, f64::max)
             * 1.15;
         let mut chart = ChartBuilder::on(&root)
@@ -315,8 +315,8 @@ pub fn compare_figure(dir: &Path, r: &CompareResult) -> Result<PathBuf> {
             // Alternate label heights so that neighbours (the two sliding rows) do not overlap.
             let dy = if k % 2 == 0 { 0.03 } else { -0.03 } * ymax;
             let (m, p) = (
-                row.stats.mean_abs_final_error_mm,
-                row.stats.p95_targeting_error_mm,
+                row.stats.target_mean_abs_error_mm,
+                row.stats.target_p95_abs_error_mm,
             );
             chart
                 .draw_series(LineSeries::new([(x, m), (x, p)], BLUE.stroke_width(2)))

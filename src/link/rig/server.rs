@@ -94,7 +94,7 @@ pub struct RigSummary {
     /// True tip at the end, mm.
     pub tip_mm: [f64; 3],
     /// True deflection error y − y_d at the end, mm.
-    pub final_error_mm: f64,
+    pub target_error_mm: f64,
     /// Inserted length at the end, mm.
     pub inserted_mm: f64,
     /// Cumulative roll at the end, rad.
@@ -419,7 +419,7 @@ fn serve(
     summary.dropped_messages = shared.dropped.load(Ordering::Acquire);
     summary.duration_s = started.elapsed().as_secs_f64();
     summary.tip_mm = tip.to_array();
-    summary.final_error_mm = tip.y - sc.target.deflection;
+    summary.target_error_mm = tip.y - sc.target.deflection;
     summary.inserted_mm = plant.inserted();
     summary.roll_rad = plant.roll();
     summary

@@ -1,0 +1,167 @@
+//! The metrics of a run of trials, under one set of names, computed by one type for
+//! `simulate`, `bench`, `sweep`, `bench --compare` and the app's trade-off view. Every key is
+//! defined once, in `docs/metrics.md`; the prefixes say what a number is taken over:
+//!
+//! - `path_…`: the true error e = y − y_d at every controller tick from the moment the tracker
+//!   sees the tip to the target depth, **pooled over the ticks of all trials**;
+//! - `target_…`: e at the target depth, e(L), one value per trial;
+//! - `mean_…` / `max_…` without a prefix: over trials.
+//!
+//! [`RunStatsBuilder`] takes trials one at a time, in order, in constant memory (the p95 is exact
+//! up to 65 536 trials, then within 0.1 %), so a summary of any number of trials can
+//! stream; the result is bit-identical for the same trials in the same order.
+
+mod quantile;
+
+use serde::{Deserialize, Serialize};
+
+pub use quantile::{EXACT_LIMIT, RELATIVE_WIDTH, StreamQuantile};
+
+use crate::session::TrialMetrics;
+
+/// The metrics of a run of trials (errors in mm, angles in rad). Key definitions: docs/metrics.md.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct RunStats {
+    /// Number of trials.
+    pub trials: u64,
+    /// Trials that reached the target depth.
+    pub reached: u64,
+    /// Fewest rotations in a trial.
+    pub min_rotations: u32,
+    /// Most rotations in a trial.
+    pub max_rotations: u32,
+    /// Mean rotations per trial.
+    pub mean_rotations: f64,
+    /// Controller ticks pooled into the `path_` statistics.
+    pub path_ticks: u64,
+    /// Mean of |e| over all ticks of all trials (pooled; the paper's "mean absolute error"), mm.
+    pub path_mean_abs_error_mm: f64,
+    /// Population σ of the pooled |e| samples, mm.
+    pub path_std_abs_error_mm: f64,
+    /// RMS of the pooled e samples (so RMSE² = mean² + σ²), mm.
+    pub path_rmse_mm: f64,
+    /// Mean over trials of each trial's largest |e| along the path, mm.
+    pub mean_path_max_abs_error_mm: f64,
+    /// Mean over trials of |e(L)| (the mean targeting error), mm.
+    pub target_mean_abs_error_mm: f64,
+    /// Population σ over trials of |e(L)|, mm.
+    pub target_std_abs_error_mm: f64,
+    /// 95th percentile (nearest rank) over trials of |e(L)|, mm.
+    pub target_p95_abs_error_mm: f64,
+    /// Largest |e(L)| over trials (the max targeting error), mm.
+    pub target_max_abs_error_mm: f64,
+    /// Signed mean over trials of e(L) (a bias), mm.
+    pub target_mean_error_mm: f64,
+    /// Mean over trials of the total axial rotation angle (a proxy for tissue trauma), rad.
+    pub mean_total_rotation_rad: f64,
+    /// Largest |θ| over all trials, rad.
+    pub max_abs_angle_rad: f64,
+    /// Largest out-of-plane |x| over all trials, mm.
+    pub max_out_of_plane_mm: f64,
+}
+
+/// Running sums behind [`RunStats`]: push trials in order, then [`RunStatsBuilder::finish`].
+#[derive(Debug, Clone, Default)]
+pub struct RunStatsBuilder {
+    trials: u64,
+    reached: u64,
+    min_rotations: u32,
+    max_rotations: u32,
+    sum_rotations: f64,
+    path_ticks: f64,
+    path_sum_abs: f64,
+    path_sum_sq: f64,
+    sum_path_max: f64,
+    sum_target: f64,
+    // Welford's running mean and squared deviations of |e(L)|.
+    target_abs_mean: f64,
+    target_abs_m2: f64,
+    target_abs: StreamQuantile,
+    target_max_abs: f64,
+    sum_total_rotation: f64,
+    max_abs_angle: f64,
+    max_out_of_plane: f64,
+}
+
+impl RunStatsBuilder {
+    /// Add one trial (trials must come in a fixed order for reproducible sums).
+    pub fn push(&mut self, t: &TrialMetrics) {
+        self.trials += 1;
+        self.min_rotations = if self.trials == 1 {
+            t.rotations
+        } else {
+            self.min_rotations.min(t.rotations)
+        };
+        self.max_rotations = self.max_rotations.max(t.rotations);
+        self.reached += u64::from(t.reached);
+        self.sum_rotations += t.rotations as f64;
+        // Pooled over ticks, rebuilt from the trial's per-tick mean and RMS.
+        let k = t.samples as f64;
+        self.path_ticks += k;
+        self.path_sum_abs += k * t.path_mean_abs_error_mm;
+        self.path_sum_sq += k * t.path_rmse_mm * t.path_rmse_mm;
+        self.sum_path_max += t.path_max_abs_error_mm;
+        self.sum_target += t.target_error_mm;
+        let a = t.target_error_mm.abs();
+        let d = a - self.target_abs_mean;
+        self.target_abs_mean += d / self.trials as f64;
+        self.target_abs_m2 += d * (a - self.target_abs_mean);
+        self.target_abs.push(a);
+        self.target_max_abs = self.target_max_abs.max(a);
+        self.sum_total_rotation += t.total_rotation_rad;
+        self.max_abs_angle = self.max_abs_angle.max(t.max_abs_angle_rad);
+        self.max_out_of_plane = self.max_out_of_plane.max(t.max_out_of_plane_mm);
+    }
+
+    /// Add trials in order.
+    pub fn extend<'a>(&mut self, trials: impl IntoIterator<Item = &'a TrialMetrics>) {
+        for t in trials {
+            self.push(t);
+        }
+    }
+
+    /// Trials pushed so far.
+    pub fn trials(&self) -> u64 {
+        self.trials
+    }
+
+    /// The statistics of the trials pushed so far (all zero for none).
+    pub fn finish(&self) -> RunStats {
+        if self.trials == 0 {
+            return RunStats::default();
+        }
+        let n = self.trials as f64;
+        let ticks = self.path_ticks.max(1.0);
+        let mean_abs = self.path_sum_abs / ticks;
+        let mean_sq = self.path_sum_sq / ticks;
+        RunStats {
+            trials: self.trials,
+            reached: self.reached,
+            min_rotations: self.min_rotations,
+            max_rotations: self.max_rotations,
+            mean_rotations: self.sum_rotations / n,
+            path_ticks: self.path_ticks as u64,
+            path_mean_abs_error_mm: mean_abs,
+            path_std_abs_error_mm: (mean_sq - mean_abs * mean_abs).max(0.0).sqrt(),
+            path_rmse_mm: mean_sq.sqrt(),
+            mean_path_max_abs_error_mm: self.sum_path_max / n,
+            target_mean_abs_error_mm: self.target_abs_mean,
+            target_std_abs_error_mm: (self.target_abs_m2 / n).max(0.0).sqrt(),
+            target_p95_abs_error_mm: self.target_abs.quantile(0.95),
+            target_max_abs_error_mm: self.target_max_abs,
+            target_mean_error_mm: self.sum_target / n,
+            mean_total_rotation_rad: self.sum_total_rotation / n,
+            max_abs_angle_rad: self.max_abs_angle,
+            max_out_of_plane_mm: self.max_out_of_plane,
+        }
+    }
+}
+
+impl RunStats {
+    /// The statistics of `trials`, in their order.
+    pub fn from_trials(trials: &[TrialMetrics]) -> Self {
+        let mut b = RunStatsBuilder::default();
+        b.extend(trials);
+        b.finish()
+    }
+}
