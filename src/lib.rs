@@ -17,6 +17,7 @@ pub mod design;
 pub mod kinematics;
 pub mod link;
 pub mod montecarlo;
+pub mod palette;
 #[cfg(feature = "render")]
 pub mod render;
 #[cfg(feature = "rerun-sink")]

@@ -17,8 +17,6 @@ pub struct LayerView {
     pub start: f64,
     /// End depth, mm (the block's end for the last layer).
     pub end: f64,
-    /// Linear RGBA tint (alpha = translucency).
-    pub tint: [f32; 4],
     /// Curvature scale of the layer (for labels).
     pub curvature_scale: f64,
 }
@@ -48,24 +46,6 @@ pub struct SceneStatic {
     pub title: String,
 }
 
-/// Tint for a layer, chosen from its name so that gelatin reads as gelatin and pork as tissue.
-pub fn layer_tint(name: &str, index: usize) -> [f32; 4] {
-    let n = name.to_ascii_lowercase();
-    if n.contains("pork") || n.contains("bio") || n.contains("muscle") || n.contains("tissue") {
-        [0.80, 0.38, 0.40, 0.30]
-    } else if n.contains("20") || n.contains("stiff") {
-        [0.86, 0.62, 0.26, 0.28]
-    } else {
-        const PALETTE: [[f32; 4]; 4] = [
-            [0.93, 0.80, 0.45, 0.22],
-            [0.55, 0.75, 0.90, 0.25],
-            [0.60, 0.85, 0.60, 0.25],
-            [0.85, 0.60, 0.85, 0.25],
-        ];
-        PALETTE[index % PALETTE.len()]
-    }
-}
-
 impl SceneStatic {
     /// The static scene of a scenario.
     pub fn from_scenario(sc: &Scenario) -> Self {
@@ -85,7 +65,6 @@ impl SceneStatic {
                     .get(i + 1)
                     .map_or(block_depth, |n| n.start)
                     .min(block_depth),
-                tint: layer_tint(&l.name, i),
                 curvature_scale: l.curvature_scale,
             })
             .filter(|l| l.start < block_depth)

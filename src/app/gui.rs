@@ -183,7 +183,7 @@ impl GuiApp {
         stats: Arc<Mutex<FrameStats>>,
     ) -> Self {
         let mut visuals = egui::Visuals::dark();
-        visuals.panel_fill = egui::Color32::from_rgb(24, 26, 30);
+        visuals.panel_fill = super::panels::ui_color(crate::palette::PANEL);
         ctx.set_visuals(visuals);
         let gamepad = Gamepad::new();
         Self {
@@ -347,7 +347,7 @@ impl GuiApp {
         panels::side::show(ui, &mut self.model, &mut self.ui);
         panels::plots::show(ui, &self.model);
         egui::CentralPanel::default()
-            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(12, 14, 18)))
+            .frame(egui::Frame::NONE.fill(super::panels::ui_color(crate::palette::VIEW_BACKGROUND)))
             .show(ui, |ui| {
                 let rect = ui.available_rect_before_wrap();
                 // The 3D view above, a strip below for the speed gauge and the view toolbar,

@@ -107,7 +107,7 @@ impl Viewport {
                 "no GPU render state: the 3D view needs eframe's wgpu renderer\n\
                  (software Vulkan: apt-get install mesa-vulkan-drivers libvulkan1)",
                 egui::FontId::proportional(16.0),
-                Color32::from_rgb(230, 200, 90),
+                super::panels::amber(),
             );
             return;
         };
@@ -192,7 +192,7 @@ impl Viewport {
              to reset the view · drawn by the GPU scene renderer on {adapter}"
         );
         egui::Frame::new()
-            .fill(Color32::from_rgba_unmultiplied(10, 12, 16, 200))
+            .fill(super::panels::ui_color(crate::palette::OVERLAY_BOX))
             .corner_radius(5.0)
             .inner_margin(4.0)
             .show(&mut child, |ui| {
@@ -212,7 +212,7 @@ impl Viewport {
                     let label = if (e - 1.0).abs() < 1e-3 {
                         RichText::new("true scale").color(Color32::WHITE)
                     } else {
-                        RichText::new(format!("y,x ×{e:.0}")).color(Color32::from_rgb(255, 210, 90))
+                        RichText::new(format!("y,x ×{e:.0}")).color(super::panels::amber())
                     };
                     ui.label(label).on_hover_text(
                         "The deflection (y) and out-of-plane (x) axes are drawn exaggerated; \

@@ -5,6 +5,7 @@ use glam::{DMat3, Vec3};
 
 use super::display::DisplaySpace;
 use super::gpu::{FlatVertex, MeshVertex};
+use crate::palette;
 use crate::scene::PathPoint;
 
 /// A UV sphere of `radius` at `center` (display units), as triangles appended to `out`.
@@ -70,7 +71,7 @@ pub fn bevel_glyph(
         tri(out, p0, p1, apex, color);
     }
     // Fin toward the bevel side.
-    let white = [0.95, 0.95, 0.95, 1.0];
+    let white = palette::LABEL.linear();
     let base0 = tip - t * (len * 0.4);
     let base1 = tip + t * (len * 0.6);
     let fin_tip = tip - t * (len * 0.1) + yb * (radius * 4.0);
@@ -100,9 +101,9 @@ pub fn ultrasound_plane(ds: &DisplaySpace, z: f32, half_size_mm: f32) -> [Vec3; 
 }
 
 /// Colour of the ribbon where |s| is inside the band, and outside it.
-pub const RIBBON_IN: [f32; 4] = [0.55, 0.35, 0.95, 0.45];
+pub const RIBBON_IN: [f32; 4] = palette::SURFACE.with_alpha(0.45).linear();
 /// Colour of the ribbon where |s| ≥ s_s (a flip is due).
-pub const RIBBON_OUT: [f32; 4] = [1.0, 0.2, 0.6, 0.65];
+pub const RIBBON_OUT: [f32; 4] = palette::SURFACE_PAST_THRESHOLD.with_alpha(0.65).linear();
 
 /// The sliding-surface ribbon in the y–z plane at x = 0: a strip from the desired deflection
 /// `y_d` to `y_d + s` at every path point where the controller ran (s in mm, drawn with the
@@ -152,7 +153,7 @@ pub fn surface_ribbon(
                 Vec3::new(0.0, y0 + h, z1),
                 Vec3::new(0.0, y0 + h, z0),
             ],
-            [0.45, 0.45, 0.95, 0.16],
+            palette::THRESHOLD.with_alpha(0.2).linear(),
         );
     }
 }

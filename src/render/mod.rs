@@ -31,10 +31,3 @@ pub use error::RenderError;
 pub use offscreen::{OFFSCREEN_FORMAT, Offscreen, target_texture};
 pub use options::RenderOptions;
 pub use renderer::SceneRenderer;
-
-/// Colour of the needle in bevel mode 1 (bevel toward +y, k > 0), linear RGB.
-pub const MODE1_COLOR: [f32; 3] = [1.0, 0.30, 0.05];
-/// Colour of the needle in bevel mode 2 (bevel toward −y, k < 0), linear RGB.
-pub const MODE2_COLOR: [f32; 3] = [0.05, 0.35, 1.0];
-/// Colour of the target sphere, linear RGB.
-pub const TARGET_COLOR: [f32; 3] = [0.05, 0.85, 0.15];

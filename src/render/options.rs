@@ -34,7 +34,7 @@ impl Default for RenderOptions {
             needle_radius_scale: 1.0,
             show_grid: true,
             show_ultrasound: true,
-            background: [0.035, 0.04, 0.05, 1.0],
+            background: crate::palette::SCENE_BACKGROUND.linear(),
             show_labels: true,
             show_axes: true,
             show_caption: true,

@@ -9,13 +9,14 @@ use super::font;
 use super::geometry;
 use super::lines::{self, LineBatch};
 use super::options::RenderOptions;
+use crate::palette;
 use crate::scene::SceneSnapshot;
 
-const EDGE: [f32; 4] = [0.78, 0.82, 0.88, 0.55];
-const PATH: [f32; 4] = [0.92, 0.92, 0.92, 0.85];
-const US: [f32; 4] = [0.25, 0.95, 1.0, 0.9];
-const CROSS: [f32; 4] = [0.75, 1.0, 0.75, 0.95];
-const LABEL: [f32; 4] = [0.95, 0.95, 0.95, 1.0];
+const EDGE: [f32; 4] = palette::EDGE.linear();
+const DESIRED: [f32; 4] = palette::TARGET.with_alpha(0.85).linear();
+const US: [f32; 4] = palette::ULTRASOUND.with_alpha(0.9).linear();
+const CROSS: [f32; 4] = palette::CROSSHAIR.linear();
+const LABEL: [f32; 4] = palette::LABEL.linear();
 
 /// Grid spacing in y/x for an exaggeration, true mm (minor lines; majors every 5).
 pub fn grid_step_mm(e: f32) -> f32 {
@@ -46,9 +47,9 @@ pub fn build(
     let (lo, hi) = (ds.block_min(), ds.block_max());
     if has_block {
         lines::box_edges(&mut out.depth, lo, hi, 1.5, EDGE);
-        for layer in scene.layers.iter().skip(1) {
+        for (i, layer) in scene.layers.iter().enumerate().skip(1) {
             let z = layer.start as f32;
-            let t = layer.tint;
+            let t = palette::layer_tint(&layer.name, i).linear();
             let c = [t[0].max(0.6), t[1].max(0.6), t[2].max(0.6), 0.9];
             let q = [
                 Vec3::new(lo.x, lo.y, z),
@@ -69,7 +70,7 @@ pub fn build(
             3.0,
             2.0,
             2.0,
-            PATH,
+            DESIRED,
         );
         crosshair(out, ds, ds.point(scene.target), scene.target_radius as f32);
     }
@@ -118,9 +119,9 @@ fn triad(
     let o = Vec3::new(ds.block_min().x, ds.block_min().y, 0.0);
     let len = ds.depth * 0.12;
     let axes = [
-        (Vec3::X, [1.0, 0.35, 0.8, 1.0], "X"),
-        (Vec3::Y, [0.35, 1.0, 0.35, 1.0], "Y"),
-        (Vec3::Z, [0.45, 0.65, 1.0, 1.0], "Z"),
+        (Vec3::X, palette::AXES[0].linear(), "X"),
+        (Vec3::Y, palette::AXES[1].linear(), "Y"),
+        (Vec3::Z, palette::AXES[2].linear(), "Z"),
     ];
     for (axis, color, name) in axes {
         let end = o + axis * len;

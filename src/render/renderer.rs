@@ -11,6 +11,7 @@ use super::options::RenderOptions;
 use super::overlay;
 use super::pipelines::{DEPTH_FORMAT, Pipelines};
 use super::tube::{self, TubeMesh};
+use crate::palette::{self, Color};
 use crate::scene::SceneSnapshot;
 
 /// A GPU buffer that grows (to the next power of two) when more data arrives.
@@ -290,12 +291,11 @@ impl SceneRenderer {
             );
         }
         if scene.target_radius > 0.0 {
-            let c = super::TARGET_COLOR;
             geometry::sphere(
                 &mut self.mesh_scratch,
                 ds.point(scene.target),
                 scene.target_radius as f32,
-                [c[0], c[1], c[2], 1.0],
+                palette::TARGET.linear(),
             );
         }
         self.meshes
@@ -319,7 +319,11 @@ impl SceneRenderer {
                 snapshot.ultrasound_center.z as f32,
                 scene.ultrasound_half_size as f32,
             );
-            geometry::quad(&mut self.flat_scratch, q, [0.2, 0.85, 1.0, 0.10]);
+            geometry::quad(
+                &mut self.flat_scratch,
+                q,
+                palette::ULTRASOUND.with_alpha(0.10).linear(),
+            );
         }
         self.flats
             .upload(device, queue, bytemuck::cast_slice(&self.flat_scratch));
@@ -471,7 +475,7 @@ impl SceneRenderer {
         if self.format.is_srgb() {
             options.background
         } else {
-            encode_srgb(options.background)
+            Color(options.background).srgb()
         }
     }
 
@@ -494,7 +498,7 @@ impl SceneRenderer {
             let end = if i + 1 == n { ds.depth as f64 } else { l.end };
             layer_start[i / 4][i % 4] = l.start as f32;
             layer_end[i / 4][i % 4] = end as f32;
-            layer_tint[i] = l.tint;
+            layer_tint[i] = palette::layer_tint(&l.name, i).linear();
         }
         let eye = camera.eye(options);
         let back = camera.back();
@@ -578,15 +582,4 @@ fn begin_pass<'e>(
         occlusion_query_set: None,
         multiview_mask: None,
     })
-}
-
-fn encode_srgb(c: [f32; 4]) -> [f32; 4] {
-    let f = |x: f32| {
-        if x <= 0.0031308 {
-            x * 12.92
-        } else {
-            1.055 * x.powf(1.0 / 2.4) - 0.055
-        }
-    };
-    [f(c[0]), f(c[1]), f(c[2]), c[3]]
 }

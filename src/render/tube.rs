@@ -6,6 +6,7 @@ use glam::Vec3;
 
 use super::display::DisplaySpace;
 use super::gpu::MeshVertex;
+use crate::palette;
 use crate::scene::PathPoint;
 
 /// Vertices per ring.
@@ -14,7 +15,7 @@ pub const SIDES: usize = 12;
 /// The colour of the needle for a bevel value (cos roll: +1 mode 1, −1 mode 2).
 pub fn bevel_color(bevel: f32) -> [f32; 4] {
     let t = ((bevel.clamp(-1.0, 1.0) + 1.0) * 0.5).clamp(0.0, 1.0);
-    let (a, b) = (super::MODE2_COLOR, super::MODE1_COLOR);
+    let (a, b) = (palette::MODE2.rgb3(), palette::MODE1.rgb3());
     [
         a[0] + (b[0] - a[0]) * t,
         a[1] + (b[1] - a[1]) * t,
@@ -285,14 +286,11 @@ mod tests {
             let r = (v.position[0].powi(2) + v.position[1].powi(2)).sqrt();
             assert!((r - 2.0).abs() < 1e-4);
             assert!(
-                close(&v.color[..3], &crate::render::MODE1_COLOR),
+                close(&v.color[..3], &palette::MODE1.rgb3()),
                 "{:?}",
                 v.color
             );
         }
-        assert!(close(
-            &t.vertices[SIDES].color[..3],
-            &crate::render::MODE2_COLOR
-        ));
+        assert!(close(&t.vertices[SIDES].color[..3], &palette::MODE2.rgb3()));
     }
 }

@@ -11,6 +11,7 @@ use rerun::{
 };
 
 use super::entities as e;
+use crate::palette::{self, Color};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Event, Tick, TrialMetrics};
 
@@ -21,35 +22,10 @@ const TANGENT_ARROW_MM: f32 = 6.0;
 /// Half thickness of the ultrasound plane box, mm.
 const ULTRASOUND_HALF_THICKNESS_MM: f32 = 0.05;
 
-const MODE1: Rgba32 = Rgba32::from_rgb(255, 140, 40);
-const MODE2: Rgba32 = Rgba32::from_rgb(40, 170, 255);
-const TARGET: Rgba32 = Rgba32::from_rgb(230, 40, 60);
-const DESIRED: Rgba32 = Rgba32::from_rgb(60, 200, 90);
-const THRESHOLD: Rgba32 = Rgba32::from_rgb(150, 150, 150);
-const ULTRASOUND: Rgba32 = Rgba32::from_unmultiplied_rgba(120, 200, 255, 70);
-
-/// Colour of a bevel side: mode 1 (k > 0) orange, mode 2 blue.
-fn bevel_color(bevel: f32) -> Rgba32 {
-    if bevel >= 0.0 { MODE1 } else { MODE2 }
-}
-
-/// The scene's linear RGBA tint as an sRGB colour.
-fn srgb(tint: [f32; 4]) -> Rgba32 {
-    let enc = |c: f32| {
-        let c = c.clamp(0.0, 1.0);
-        let s = if c <= 0.003_130_8 {
-            12.92 * c
-        } else {
-            1.055 * c.powf(1.0 / 2.4) - 0.055
-        };
-        (s * 255.0).round() as u8
-    };
-    Rgba32::from_unmultiplied_rgba(
-        enc(tint[0]),
-        enc(tint[1]),
-        enc(tint[2]),
-        (tint[3].clamp(0.0, 1.0) * 255.0).round() as u8,
-    )
+/// A palette colour as Rerun's sRGB colour.
+fn rgba(c: Color) -> Rgba32 {
+    let [r, g, b, a] = c.srgb8();
+    Rgba32::from_unmultiplied_rgba(r, g, b, a)
 }
 
 fn v3(p: glam::DVec3) -> [f32; 3] {
@@ -127,7 +103,7 @@ impl SceneLogger {
             rec.log_static(
                 e::layer_entity(&layer.name, i),
                 &Boxes3D::from_centers_and_half_sizes([(0.0, 0.0, mid)], [(h, h, half_len)])
-                    .with_colors([srgb(layer.tint)])
+                    .with_colors([rgba(palette::layer_tint(&layer.name, i))])
                     .with_fill_mode(FillMode::Solid)
                     .with_labels([format!("{} (k × {:.2})", layer.name, layer.curvature_scale)]),
             )?;
@@ -137,13 +113,13 @@ impl SceneLogger {
             e::TARGET,
             &Points3D::new([v3(t)])
                 .with_radii([scene.target_radius as f32])
-                .with_colors([TARGET])
+                .with_colors([rgba(palette::TARGET)])
                 .with_labels([format!("target: y_d = {:+.1} mm at {:.0} mm", t.y, t.z)]),
         )?;
         rec.log_static(
             e::DESIRED_PATH,
             &LineStrips3D::new([vec![v3(scene.desired_path[0]), v3(scene.desired_path[1])]])
-                .with_colors([DESIRED])
+                .with_colors([rgba(palette::TARGET)])
                 .with_radii([0.15_f32])
                 .with_labels(["desired path"]),
         )?;
@@ -151,7 +127,7 @@ impl SceneLogger {
         rec.log_static(
             e::NEEDLE_TIP,
             &Arrows3D::from_vectors([[0.0, BEVEL_ARROW_MM, 0.0], [0.0, 0.0, TANGENT_ARROW_MM]])
-                .with_colors([MODE1, Rgba32::from_rgb(220, 220, 220)])
+                .with_colors([rgba(palette::MODE1), rgba(palette::TRUTH)])
                 .with_radii([0.25_f32, 0.15])
                 .with_labels(["bevel", "tip"]),
         )?;
@@ -159,7 +135,7 @@ impl SceneLogger {
         rec.log_static(
             e::ULTRASOUND,
             &Boxes3D::from_half_sizes([(u, u, ULTRASOUND_HALF_THICKNESS_MM)])
-                .with_colors([ULTRASOUND])
+                .with_colors([rgba(palette::ULTRASOUND.with_alpha(0.27))])
                 .with_fill_mode(FillMode::Solid)
                 .with_labels(["ultrasound plane"]),
         )?;
@@ -170,27 +146,40 @@ impl SceneLogger {
                 .with_colors([color])
                 .with_widths([1.5_f32])
         };
-        rec.log_static(e::PLOT_SURFACE, &line("s (mm)", MODE1))?;
-        rec.log_static(e::PLOT_THRESHOLD_UPPER, &line("+s_s (mm)", THRESHOLD))?;
-        rec.log_static(e::PLOT_THRESHOLD_LOWER, &line("−s_s (mm)", THRESHOLD))?;
-        rec.log_static(e::PLOT_ERROR_TRUE, &line("e true (mm)", TARGET))?;
+        rec.log_static(e::PLOT_SURFACE, &line("s (mm)", rgba(palette::SURFACE)))?;
+        rec.log_static(
+            e::PLOT_THRESHOLD_UPPER,
+            &line("+s_s (mm)", rgba(palette::THRESHOLD)),
+        )?;
+        rec.log_static(
+            e::PLOT_THRESHOLD_LOWER,
+            &line("−s_s (mm)", rgba(palette::THRESHOLD)),
+        )?;
+        rec.log_static(
+            e::PLOT_ERROR_TRUE,
+            &line("e true (mm)", rgba(palette::TRUTH)),
+        )?;
         rec.log_static(
             e::PLOT_ERROR_MEASURED,
             &SeriesPoints::new()
                 .with_names(["e measured (mm)"])
-                .with_colors([MODE2])
+                .with_colors([rgba(palette::ULTRASOUND)])
                 .with_marker_sizes([1.5_f32]),
         )?;
-        rec.log_static(e::PLOT_TIP_ANGLE, &line("θ (rad)", DESIRED))?;
         rec.log_static(
-            e::PLOT_SPEED,
-            &line("v (mm/s)", Rgba32::from_rgb(200, 200, 80)),
+            e::PLOT_TIP_ANGLE,
+            &line("θ (rad)", rgba(palette::TIP_ANGLE)),
         )?;
+        rec.log_static(e::PLOT_SPEED, &line("v (mm/s)", rgba(palette::SPEED)))?;
         rec.log_static(
             e::PLOT_BEVEL,
-            &line("bevel (±1)", MODE1).with_interpolation_mode(InterpolationMode::StepAfter),
+            &line("bevel (±1)", rgba(palette::MODE1))
+                .with_interpolation_mode(InterpolationMode::StepAfter),
         )?;
-        rec.log_static(e::PLOT_OUT_OF_PLANE, &line("x (mm)", MODE2))?;
+        rec.log_static(
+            e::PLOT_OUT_OF_PLANE,
+            &line("x (mm)", rgba(palette::OUT_OF_PLANE)),
+        )?;
 
         rec.log_static(
             e::SCENARIO,
@@ -230,7 +219,7 @@ impl SceneLogger {
             rec.log(
                 e::NEEDLE_PATH,
                 &LineStrips3D::new([new.iter().map(|p| v3(p.position)).collect::<Vec<_>>()])
-                    .with_colors([bevel_color(bevel)])
+                    .with_colors([rgba(palette::bevel(f64::from(bevel)))])
                     .with_radii([snap.scene.needle_radius as f32]),
             )?;
             self.sent_path = snap.path.len();

@@ -10,7 +10,8 @@ use crate::app::model::{AppModel, MAX_SPEED};
 use crate::scene::SceneSnapshot;
 use crate::session::Authority;
 
-use super::{AMBER, BAD, GOOD, MODE1, MODE2};
+use super::{amber, bad, good, mode1, mode2, ui_color};
+use crate::palette;
 
 /// What a flip cue says.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,7 +84,7 @@ fn bevel_glyph(p: &egui::Painter, center: Pos2, r: f32, roll: f64, bevel: i8) {
     p.circle_stroke(center, r, Stroke::new(2.0, Color32::from_gray(160)));
     // Roll 0: bevel toward +y (up on screen); the glyph turns with the model's roll.
     let dir = Vec2::new(roll.sin() as f32, -(roll.cos() as f32));
-    let col = if bevel > 0 { MODE1 } else { MODE2 };
+    let col = if bevel > 0 { mode1() } else { mode2() };
     p.arrow(center - dir * r * 0.6, dir * r * 1.4, Stroke::new(4.0, col));
 }
 
@@ -92,11 +93,11 @@ fn bevel_glyph(p: &egui::Painter, center: Pos2, r: f32, roll: f64, bevel: i8) {
 /// red outside.
 pub fn speed_colour(speed: f64, lo: f64, hi: f64) -> Color32 {
     if (lo..=hi).contains(&speed) {
-        GOOD
+        good()
     } else if speed >= lo * 0.99 && speed <= hi * 1.01 {
-        AMBER
+        amber()
     } else {
-        BAD
+        bad()
     }
 }
 
@@ -123,13 +124,13 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
             p.rect_filled(
                 Rect::from_x_y_ranges(x(lo)..=x(hi), rect.y_range()),
                 3.0,
-                Color32::from_rgba_unmultiplied(60, 170, 90, 150),
+                ui_color(palette::GOOD.with_alpha(0.6)),
             );
             speed_colour(speed, lo, hi)
         }
         None => {
-            p.rect_filled(rect, 3.0, Color32::from_rgba_unmultiplied(60, 170, 90, 110));
-            GOOD
+            p.rect_filled(rect, 3.0, ui_color(palette::GOOD.with_alpha(0.45)));
+            good()
         }
     };
     let set = x(model.set_speed);
@@ -141,7 +142,7 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
         Stroke::new(2.0, Color32::WHITE),
     );
     let now = Rect::from_x_y_ranges(rect.left()..=x(speed), rect.shrink(5.0).y_range());
-    p.rect_filled(now, 2.0, if speed == 0.0 { GOOD } else { bar });
+    p.rect_filled(now, 2.0, if speed == 0.0 { good() } else { bar });
     let label = match band {
         Some((lo, hi)) => format!(
             "speed {speed:.1} mm/s (set {:.1}) · safe band {lo:.2}–{hi:.2} mm/s (eq. 11, 20)",
@@ -189,7 +190,7 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
     let panel = Rect::from_min_size(rect.min + Vec2::new(10.0, 10.0), Vec2::new(300.0, 250.0));
     let mut child = ui.new_child(egui::UiBuilder::new().max_rect(panel));
     egui::Frame::new()
-        .fill(Color32::from_rgba_unmultiplied(10, 12, 16, 215))
+        .fill(ui_color(palette::OVERLAY_BOX))
         .corner_radius(6.0)
         .inner_margin(10.0)
         .show(&mut child, |ui| {
@@ -210,9 +211,9 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
                 None => (c.error_measured, "measured error"),
             };
             let ecol = match headline.map(f64::abs) {
-                Some(a) if a <= r => GOOD,
-                Some(a) if a <= 2.0 * r => AMBER,
-                Some(_) => BAD,
+                Some(a) if a <= r => good(),
+                Some(a) if a <= 2.0 * r => amber(),
+                Some(_) => bad(),
                 None => Color32::GRAY,
             };
             ui.label(
@@ -229,7 +230,7 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
             }
             match c.predicted_final_error {
                 Some(p) => {
-                    let pcol = if p.abs() <= r { GOOD } else { AMBER };
+                    let pcol = if p.abs() <= r { good() } else { amber() };
                     ui.label(
                         RichText::new(format!("at target if bevel kept: {p:+.2} mm"))
                             .size(15.0)
@@ -262,13 +263,13 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
     );
     let blink = (ui.input(|i| i.time) * 3.0).fract() < 0.6;
     let (text, col) = match cue {
-        FlipCue::Flipping(f) => (format!("FLIPPING {:.0} %", 100.0 * f), AMBER),
+        FlipCue::Flipping(f) => (format!("FLIPPING {:.0} %", 100.0 * f), amber()),
         FlipCue::Advised if model.authority() == Authority::Advisory => (
             "FLIP — press F".to_string(),
-            if blink { BAD } else { AMBER },
+            if blink { bad() } else { amber() },
         ),
-        FlipCue::Advised => ("controller advises: FLIP (F)".to_string(), AMBER),
-        FlipCue::Coming => ("flip coming".to_string(), AMBER),
+        FlipCue::Advised => ("controller advises: FLIP (F)".to_string(), amber()),
+        FlipCue::Coming => ("flip coming".to_string(), amber()),
         FlipCue::None => (String::new(), Color32::WHITE),
     };
     if !text.is_empty() {
@@ -286,7 +287,7 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
             Align2::RIGHT_TOP,
             format!("! {w}"),
             FontId::proportional(15.0),
-            AMBER,
+            amber(),
         );
     }
     link_state(&p, rect, model);
@@ -305,7 +306,7 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
         return;
     }
     let Some(st) = model.link_status() else {
-        banner(p, rect, "LINK: connecting…", AMBER);
+        banner(p, rect, "LINK: connecting…", amber());
         return;
     };
     let up = st.connections.iter().all(|c| c.connected);
@@ -320,12 +321,16 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
         st.dropped,
         st.speed_sent
     );
-    let galley = p.layout_no_wrap(text, FontId::monospace(13.0), if up { GOOD } else { BAD });
+    let galley = p.layout_no_wrap(
+        text,
+        FontId::monospace(13.0),
+        if up { good() } else { bad() },
+    );
     let at = Pos2::new(rect.left() + 10.0, rect.bottom() - 40.0 - galley.size().y);
     p.rect_filled(
         Rect::from_min_size(at, galley.size()).expand(4.0),
         3.0,
-        Color32::from_rgba_unmultiplied(10, 12, 16, 215),
+        ui_color(palette::OVERLAY_BOX),
     );
     p.galley(at, galley, Color32::WHITE);
     if let Some(alarm) = st.alarm {
@@ -338,14 +343,14 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
             p,
             rect,
             &format!("STOPPED: {}{resume}", alarm.message()),
-            BAD,
+            bad(),
         );
     } else if st.waiting {
         banner(
             p,
             rect,
             "LINK: waiting for the robot's first state report",
-            AMBER,
+            amber(),
         );
     }
 }
@@ -355,7 +360,7 @@ fn banner(p: &egui::Painter, rect: Rect, text: &str, col: Color32) {
         Pos2::new(rect.left(), rect.center().y - 28.0),
         Vec2::new(rect.width(), 56.0),
     );
-    p.rect_filled(band, 0.0, Color32::from_rgba_unmultiplied(20, 0, 0, 200));
+    p.rect_filled(band, 0.0, ui_color(palette::ALARM_BACKGROUND));
     p.rect_stroke(band, 0.0, Stroke::new(3.0, col), egui::StrokeKind::Inside);
     p.text(
         band.center(),
@@ -372,9 +377,9 @@ mod tests {
 
     #[test]
     fn the_speed_bar_is_green_inside_amber_at_a_marginal_bound_red_outside() {
-        assert_eq!(speed_colour(3.0, 2.0006, 66.7), GOOD);
-        assert_eq!(speed_colour(2.0, 2.0006, 66.7), AMBER);
-        assert_eq!(speed_colour(1.5, 2.0006, 66.7), BAD);
-        assert_eq!(speed_colour(70.0, 2.0006, 66.7), BAD);
+        assert_eq!(speed_colour(3.0, 2.0006, 66.7), good());
+        assert_eq!(speed_colour(2.0, 2.0006, 66.7), amber());
+        assert_eq!(speed_colour(1.5, 2.0006, 66.7), bad());
+        assert_eq!(speed_colour(70.0, 2.0006, 66.7), bad());
     }
 }

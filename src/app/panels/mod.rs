@@ -10,24 +10,46 @@ pub mod top;
 
 use eframe::egui::Color32;
 
+use crate::palette;
+
 use super::design_check::Status;
 
-/// Green for "inside the safe band / holds".
-pub const GOOD: Color32 = Color32::from_rgb(90, 210, 120);
-/// Amber for "marginal / getting close".
-pub const AMBER: Color32 = Color32::from_rgb(240, 180, 60);
-/// Red for "violated / act now".
-pub const BAD: Color32 = Color32::from_rgb(240, 80, 70);
-/// Colour of bevel mode 1 (k > 0).
-pub const MODE1: Color32 = Color32::from_rgb(90, 170, 255);
-/// Colour of bevel mode 2 (k < 0).
-pub const MODE2: Color32 = Color32::from_rgb(255, 150, 60);
+/// A palette colour as egui's colour (the app draws in the palette's colours only).
+pub fn ui_color(c: palette::Color) -> Color32 {
+    let [r, g, b, a] = c.srgb8();
+    Color32::from_rgba_unmultiplied(r, g, b, a)
+}
+
+/// "Inside the safe band / holds / linked" ([`palette::GOOD`]).
+pub fn good() -> Color32 {
+    ui_color(palette::GOOD)
+}
+
+/// "Marginal / getting close / flip" ([`palette::AMBER`]).
+pub fn amber() -> Color32 {
+    ui_color(palette::AMBER)
+}
+
+/// "Violated / act now" ([`palette::BAD`]).
+pub fn bad() -> Color32 {
+    ui_color(palette::BAD)
+}
+
+/// Bevel mode 1, k > 0 ([`palette::MODE1`]).
+pub fn mode1() -> Color32 {
+    ui_color(palette::MODE1)
+}
+
+/// Bevel mode 2, k < 0 ([`palette::MODE2`]).
+pub fn mode2() -> Color32 {
+    ui_color(palette::MODE2)
+}
 
 /// The colour of a check status.
 pub fn status_color(s: Status) -> Color32 {
     match s {
-        Status::Ok => GOOD,
-        Status::Marginal => AMBER,
-        Status::Violated => BAD,
+        Status::Ok => good(),
+        Status::Marginal => amber(),
+        Status::Violated => bad(),
     }
 }

@@ -8,9 +8,8 @@ use egui_plot::{Axis, HLine, Legend, Line, MarkerShape, Plot, PlotPoints, Points
 use crate::app::model::AppModel;
 use crate::scenario::SurfaceKind;
 
-use super::{AMBER, BAD, GOOD, MODE1};
-
-const BAND: Color32 = Color32::from_rgba_premultiplied(40, 60, 40, 60);
+use super::{amber, bad, ui_color};
+use crate::palette;
 
 /// Show the bottom plots.
 pub fn show(ui: &mut egui::Ui, model: &AppModel) {
@@ -78,13 +77,21 @@ fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         .auto_bounds([true, false])
         .default_y_bounds(-4.0 * ss.max(1e-3), 4.0 * ss.max(1e-3))
         .show(ui, |p| {
-            p.span(Span::new("±s_s", -ss..=ss).axis(Axis::Y).fill(BAND));
-            p.line(Line::new("s", PlotPoints::new(pts)).color(MODE1).width(1.5));
+            p.span(
+                Span::new("±s_s", -ss..=ss)
+                    .axis(Axis::Y)
+                    .fill(band(palette::THRESHOLD)),
+            );
+            p.line(
+                Line::new("s", PlotPoints::new(pts))
+                    .color(ui_color(palette::SURFACE))
+                    .width(1.5),
+            );
             p.points(
                 Points::new("flip", PlotPoints::new(flips))
                     .shape(MarkerShape::Diamond)
                     .radius(5.0)
-                    .color(AMBER)
+                    .color(amber())
                     .filled(true),
             );
         });
@@ -106,15 +113,19 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         .filter_map(|s| s.error_measured.map(|v| [s.depth, v]))
         .collect();
     depth_plot("plot_e", w, h, "error e (mm)", model, 2.0 * r).show(ui, |p| {
-        p.span(Span::new("target ±r", -r..=r).axis(Axis::Y).fill(BAND));
+        p.span(
+            Span::new("target ±r", -r..=r)
+                .axis(Axis::Y)
+                .fill(band(palette::TARGET)),
+        );
         p.points(
             Points::new("measured", PlotPoints::new(meas))
                 .radius(1.2)
-                .color(Color32::from_gray(150)),
+                .color(ui_color(palette::ULTRASOUND)),
         );
         p.line(
             Line::new("truth", PlotPoints::new(truth))
-                .color(GOOD)
+                .color(ui_color(palette::TRUTH))
                 .width(1.8),
         );
     });
@@ -130,9 +141,13 @@ fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         .map(|s| [s.depth, s.theta.to_degrees()])
         .collect();
     depth_plot("plot_theta", w, h, "θ (deg)", model, 1.3 * tmax).show(ui, |p| {
-        p.hline(HLine::new("±θ*", tmax).color(BAD));
-        p.hline(HLine::new("±θ*", -tmax).color(BAD));
-        p.line(Line::new("θ", PlotPoints::new(pts)).color(MODE1).width(1.5));
+        p.hline(HLine::new("±θ*", tmax).color(bad()));
+        p.hline(HLine::new("±θ*", -tmax).color(bad()));
+        p.line(
+            Line::new("θ", PlotPoints::new(pts))
+                .color(ui_color(palette::TIP_ANGLE))
+                .width(1.5),
+        );
     });
 }
 
@@ -166,12 +181,12 @@ fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     base("plot_phase", w, h, "e (mm)", rate_label).show(ui, |p| {
         p.line(
             Line::new("s = +s_s", PlotPoints::new(line(ss)))
-                .color(BAD)
+                .color(bad())
                 .width(1.0),
         );
         p.line(
             Line::new("s = −s_s", PlotPoints::new(line(-ss)))
-                .color(BAD)
+                .color(bad())
                 .width(1.0),
         );
         p.line(
@@ -181,7 +196,7 @@ fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         );
         p.line(
             Line::new("trajectory", PlotPoints::new(traj))
-                .color(MODE1)
+                .color(ui_color(palette::SURFACE))
                 .width(1.5),
         );
         if let Some(pt) = last {
@@ -193,4 +208,9 @@ fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
             );
         }
     });
+}
+
+/// A translucent band in a palette colour (the target's ±r, the threshold's ±s_s).
+fn band(c: palette::Color) -> Color32 {
+    ui_color(c.with_alpha(0.22))
 }

@@ -5,7 +5,7 @@ use eframe::egui::{self, RichText};
 
 use crate::app::model::AppModel;
 
-use super::{AMBER, BAD, GOOD};
+use super::{amber, bad, good};
 
 /// Show the Rig panel.
 pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
@@ -37,7 +37,7 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
         .link_urls()
         .map(|(t, r)| (t.to_string(), r.to_string()))
         .unwrap_or_default();
-    ui.label(RichText::new("linked").color(GOOD).strong());
+    ui.label(RichText::new("linked").color(good()).strong());
     ui.monospace(format!("tracker {tracker}"));
     if robot != tracker {
         ui.monospace(format!("robot   {robot}"));
@@ -45,9 +45,9 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
     if let Some(st) = model.link_status() {
         for c in &st.connections {
             let (state, col) = if c.connected {
-                ("up", GOOD)
+                ("up", good())
             } else {
-                ("DOWN", BAD)
+                ("DOWN", bad())
             };
             ui.label(
                 RichText::new(format!(
@@ -64,7 +64,7 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
             if !c.connected
                 && let Some(e) = &c.last_error
             {
-                ui.label(RichText::new(e).color(AMBER).small());
+                ui.label(RichText::new(e).color(amber()).small());
             }
         }
         ui.small(format!(

@@ -9,7 +9,7 @@ use crate::app::gui::UiState;
 use crate::app::model::{AppModel, MAX_SPEED};
 use crate::scenario::SurfaceKind;
 
-use super::{AMBER, BAD, status_color};
+use super::{amber, bad, status_color};
 
 /// Show the side panel.
 pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
@@ -215,11 +215,11 @@ fn events(ui: &mut egui::Ui, model: &AppModel) {
                 let text = e.describe();
                 match e {
                     crate::session::Event::Warning { .. } | crate::session::Event::Alarm { .. } => {
-                        ui.colored_label(BAD, RichText::new(text).monospace().small())
+                        ui.colored_label(bad(), RichText::new(text).monospace().small())
                     }
                     crate::session::Event::FlipStarted { .. }
                     | crate::session::Event::FlipAdvised { .. } => {
-                        ui.colored_label(AMBER, RichText::new(text).monospace().small())
+                        ui.colored_label(amber(), RichText::new(text).monospace().small())
                     }
                     _ => ui.label(RichText::new(text).monospace().small()),
                 };
@@ -250,7 +250,7 @@ fn recordings(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                 ui.small(format!("recording to {}", dir.display()));
             }
             if let Some(w) = model.recording_warning() {
-                ui.colored_label(AMBER, w);
+                ui.colored_label(amber(), w);
             }
             let mut open: Option<PathBuf> = None;
             if let Some(root) = &state.sessions_dir {
@@ -329,10 +329,10 @@ fn rerun(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                 r.toggle(model);
             }
             if let Some(s) = &r.stream {
-                ui.colored_label(super::GOOD, format!("streaming to {}", s.label));
+                ui.colored_label(super::good(), format!("streaming to {}", s.label));
             }
             if let Some(e) = &r.error {
-                ui.colored_label(BAD, e);
+                ui.colored_label(bad(), e);
             }
         });
 }
@@ -397,18 +397,18 @@ fn tradeoff(ui: &mut egui::Ui, model: &AppModel, state: &mut UiState) {
                     p.points(
                         Points::new("Pareto", PlotPoints::from(front))
                             .radius(4.5)
-                            .color(super::GOOD),
+                            .color(super::good()),
                     );
                     p.points(
                         Points::new("current s_s", PlotPoints::from(current))
                             .radius(7.0)
                             .shape(egui_plot::MarkerShape::Diamond)
-                            .color(AMBER),
+                            .color(amber()),
                     );
                 });
         }
         Some(Err(e)) => {
-            ui.colored_label(BAD, e);
+            ui.colored_label(bad(), e);
         }
         None => {}
     }

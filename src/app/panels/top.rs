@@ -8,7 +8,7 @@ use crate::app::model::AppModel;
 use crate::scenario;
 use crate::session::Authority;
 
-use super::{AMBER, BAD, GOOD};
+use super::{amber, bad, good};
 
 /// Show the top bar.
 pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
@@ -45,11 +45,11 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
             ui.selectable_value(&mut mode, Authority::Manual, "manual").on_hover_text("you flip; the advice is shown");
             model.set_authority(mode);
             ui.separator();
-            let ap = if model.autopilot { RichText::new("Autopilot ON").color(GOOD).strong() } else { RichText::new("Autopilot") };
+            let ap = if model.autopilot { RichText::new("Autopilot ON").color(good()).strong() } else { RichText::new("Autopilot") };
             if ui.selectable_label(model.autopilot, ap).on_hover_text("A: insert at the scenario's speed schedule").clicked() {
                 model.autopilot = !model.autopilot;
             }
-            let pause = if model.paused { RichText::new("Resume").color(AMBER) } else { RichText::new("Pause") };
+            let pause = if model.paused { RichText::new("Resume").color(amber()) } else { RichText::new("Pause") };
             if ui.button(pause).on_hover_text("Space").clicked() {
                 model.paused = !model.paused;
             }
@@ -59,17 +59,17 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
             ui.separator();
             match (model.recording_dir(), model.recording_warning()) {
                 (Some(dir), _) => {
-                    ui.label(RichText::new("REC").color(BAD).strong()).on_hover_text(dir.display().to_string());
+                    ui.label(RichText::new("REC").color(bad()).strong()).on_hover_text(dir.display().to_string());
                 }
                 (None, Some(w)) => {
-                    ui.label(RichText::new("not recording").color(AMBER)).on_hover_text(w);
+                    ui.label(RichText::new("not recording").color(amber())).on_hover_text(w);
                 }
                 (None, None) => {
                     ui.label("not recording");
                 }
             }
             if model.replay().is_some() {
-                ui.label(RichText::new("REPLAY").color(AMBER).strong());
+                ui.label(RichText::new("REPLAY").color(amber()).strong());
             }
             ui.separator();
             ui.label(format!("work {:.1} ms", state.last_work_ms)).on_hover_text(
@@ -81,7 +81,7 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
         });
         if let Some(n) = model.notice.clone() {
             ui.horizontal(|ui| {
-                ui.colored_label(BAD, n);
+                ui.colored_label(bad(), n);
                 if ui.small_button("dismiss").clicked() {
                     model.notice = None;
                 }
