@@ -58,14 +58,14 @@ fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
     for _ in 0..60 {
         m.advance(FRAME, &HOLD);
     }
-    let z = m.run().session.tip_position().z;
+    let z = m.shown().session.tip_position().z;
     // 2 s at 4 mm/s; the tip angle is a few mrad, so depth ≈ arc length.
     assert!((z - 8.0).abs() < 0.02, "depth after 2 s at 4 mm/s: {z}");
-    assert!((m.run().session.time() - 2.0).abs() < 1e-9);
+    assert!((m.shown().session.time() - 2.0).abs() < 1e-9);
     for _ in 0..30 {
         m.advance(FRAME, &IDLE);
     }
-    let z2 = m.run().session.tip_position().z;
+    let z2 = m.shown().session.tip_position().z;
     assert_eq!(z2, z, "released: the depth must not change");
     // The pedal commands a fraction of the set speed.
     for _ in 0..30 {
@@ -78,7 +78,7 @@ fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
             },
         );
     }
-    let z3 = m.run().session.tip_position().z;
+    let z3 = m.shown().session.tip_position().z;
     assert!(
         (z3 - z2 - 2.0).abs() < 0.02,
         "1 s at half of 4 mm/s: {}",
@@ -93,25 +93,25 @@ fn pause_stops_the_insertion() {
     for _ in 0..30 {
         m.advance(FRAME, &HOLD);
     }
-    assert_eq!(m.run().session.tip_position().z, 0.0);
+    assert_eq!(m.shown().session.tip_position().z, 0.0);
 }
 
 #[test]
 fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
     let mut m = model(None);
     m.autopilot = true;
-    let n = frames_until(&mut m, IDLE, 30 * 200, |m| m.run().session.is_finished());
+    let n = frames_until(&mut m, IDLE, 30 * 200, |m| m.shown().session.is_finished());
     assert!(
-        m.run().session.is_finished(),
+        m.shown().session.is_finished(),
         "not finished after {n} frames"
     );
-    let z = m.run().session.tip_position().z;
+    let z = m.shown().session.tip_position().z;
     assert!(
         (z - 120.0).abs() < 1e-6,
         "ends at the target depth, got {z}"
     );
     let flips = m
-        .run()
+        .shown()
         .history
         .events
         .iter()
@@ -121,16 +121,16 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
         flips >= 2,
         "the controller flips during the insertion ({flips} flips)"
     );
-    assert_eq!(flips, m.run().history.flips.len());
+    assert_eq!(flips, m.shown().history.flips.len());
     assert!(
-        m.run()
+        m.shown()
             .history
             .events
             .iter()
             .any(|e| matches!(e, Event::TargetReached { .. }))
     );
     // Plot data: one sample per tracker tick (20 Hz for 60 s).
-    assert!(m.run().history.samples.len() > 1000);
+    assert!(m.shown().history.samples.len() > 1000);
 }
 
 #[test]
@@ -139,27 +139,27 @@ fn advisory_mode_waits_for_the_confirmation_and_records_the_reaction_time() {
     m.set_authority(Authority::Advisory);
     m.autopilot = true;
     frames_until(&mut m, IDLE, 30 * 200, |m| {
-        m.run().session.advice().is_some() || m.run().session.is_finished()
+        m.shown().session.advice().is_some() || m.shown().session.is_finished()
     });
     assert!(
-        m.run().session.advice().is_some(),
+        m.shown().session.advice().is_some(),
         "the controller should ask for a flip during the insertion"
     );
-    let flips = m.run().session.flips();
+    let flips = m.shown().session.flips();
     // Two seconds without confirmation: no flip happens.
     for _ in 0..60 {
         m.advance(FRAME, &IDLE);
     }
     assert_eq!(
-        m.run().session.flips(),
+        m.shown().session.flips(),
         flips,
         "advisory mode must not flip on its own"
     );
-    assert!(m.run().session.advice().is_some());
+    assert!(m.shown().session.advice().is_some());
     m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
-    assert_eq!(m.run().session.flips(), flips + 1);
+    assert_eq!(m.shown().session.flips(), flips + 1);
     let rt = m
-        .run()
+        .shown()
         .reaction_times
         .last()
         .copied()
@@ -216,16 +216,16 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     m.set_authority(Authority::Advisory);
     m.autopilot = true;
     frames_until(&mut m, IDLE, 30 * 200, |m| {
-        m.run().session.advice().is_some() || m.run().session.is_finished()
+        m.shown().session.advice().is_some() || m.shown().session.is_finished()
     });
     for _ in 0..15 {
         m.advance(FRAME, &IDLE);
     }
     m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
     m.set_authority(Authority::Automatic);
-    frames_until(&mut m, IDLE, 30 * 300, |m| m.run().session.is_finished());
-    assert!(m.run().session.is_finished());
-    let live = m.run().session.metrics();
+    frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().session.is_finished());
+    assert!(m.shown().session.is_finished());
+    let live = m.shown().session.metrics();
     drop(m);
     let dir = only_session(tmp.path());
     for f in [
@@ -289,7 +289,7 @@ fn an_unwritable_sessions_folder_warns_and_keeps_running() {
     for _ in 0..30 {
         m.advance(FRAME, &HOLD);
     }
-    assert!(m.run().session.tip_position().z > 1.0);
+    assert!(m.shown().session.tip_position().z > 1.0);
 }
 
 #[test]
@@ -369,12 +369,12 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     assert!(snap.controller.error_measured.is_some());
     // The tracker saw the tip from 5 mm (1 s) to 2.5 s of motion: about 30 samples.
     assert!(
-        m.run().path.points.len() > 15,
+        m.shown().path.points.len() > 15,
         "{}",
-        m.run().path.points.len()
+        m.shown().path.points.len()
     );
     assert!(
-        m.run()
+        m.shown()
             .history
             .samples
             .iter()
@@ -396,7 +396,7 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     let st = m.link_status().expect("status");
     assert_eq!(st.alarm, None);
     assert!(st.speed_sent > 0.0);
-    assert!(m.run().history.events.iter().any(|e| matches!(
+    assert!(m.shown().history.events.iter().any(|e| matches!(
         e,
         Event::Alarm {
             alarm: Alarm::TrackerStale,

@@ -34,13 +34,13 @@ fn an_autopilot_run_streams_every_tick_to_a_rerun_server() {
     let mut stream =
         RerunStream::start(&StreamTarget::Connect(server.url()), &mut m).expect("stream");
     let mut frames = 0;
-    while !m.run().session.is_finished() && frames < 5_000 {
+    while !m.shown().session.is_finished() && frames < 5_000 {
         m.advance(0.1, &FrameInput::default());
         stream.after_frame(&mut m).expect("log a frame");
         frames += 1;
     }
-    assert!(m.run().session.is_finished());
-    let samples = &m.run().history.samples;
+    assert!(m.shown().session.is_finished());
+    let samples = &m.shown().history.samples;
     let ticks = samples.len() as u64;
     let surface_ticks = samples.iter().filter(|s| s.surface.is_some()).count() as u64;
     assert!(ticks > 1000, "{ticks} ticks");
@@ -77,5 +77,5 @@ fn an_unreachable_viewer_is_a_clear_error() {
     assert!(err.contains(&url) || err.contains("viewer"), "{err}");
     // The app model is unaffected and keeps running.
     m.advance(1.0, &FrameInput::default());
-    assert!(m.run().session.tip_position().z > 0.0);
+    assert!(m.shown().session.tip_position().z > 0.0);
 }

@@ -51,7 +51,7 @@ fn harness(time_scale: f64) -> Harness<'static, GuiApp> {
 }
 
 fn depth(h: &Harness<'_, GuiApp>) -> f64 {
-    h.state().model().run().session.tip_position().z
+    h.state().model().shown().session.tip_position().z
 }
 
 #[test]
@@ -96,7 +96,7 @@ fn the_autopilot_key_runs_an_insertion_with_flips_and_space_pauses_it() {
     assert_eq!(depth(&h), paused, "Space pauses the insertion");
     h.key_press(eframe::egui::Key::Space);
     h.run_steps(200);
-    let run = h.state().model().run();
+    let run = h.state().model().shown();
     assert!(
         run.session.is_finished(),
         "the insertion ends at the target depth"
@@ -122,14 +122,14 @@ fn advisory_mode_from_the_top_bar_waits_for_f() {
     let mut advised = false;
     for _ in 0..400 {
         h.run_steps(1);
-        if h.state().model().run().session.advice().is_some() {
+        if h.state().model().shown().session.advice().is_some() {
             advised = true;
             break;
         }
     }
     assert!(advised, "the controller never advised a flip");
     h.run_steps(2); // 2 simulated s
-    let run = h.state().model().run();
+    let run = h.state().model().shown();
     assert!(
         run.session.advice().is_some(),
         "advice waits for the clinician"
@@ -137,7 +137,7 @@ fn advisory_mode_from_the_top_bar_waits_for_f() {
     assert_eq!(run.session.metrics().rotations, 0, "no flip without F");
     h.key_press(eframe::egui::Key::F);
     h.run_steps(2);
-    let run = h.state().model().run();
+    let run = h.state().model().shown();
     assert_eq!(run.reaction_times.len(), 1, "F confirms the advice");
     assert!(run.reaction_times[0] >= 1.9, "{:?}", run.reaction_times);
 }

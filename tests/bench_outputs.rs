@@ -101,7 +101,8 @@ fn compare_runs_every_controller_on_the_same_trials() {
     let sc = scenario::load("clinician-varying-speed")
         .expect("bundled")
         .scenario;
-    let r = compare::run(&sc, 10, 3, BudgetPolicy::Unlimited, |_| {}).expect("runs");
+    let r =
+        compare::compare_controllers(&sc, 10, 3, BudgetPolicy::Unlimited, |_| {}).expect("runs");
     assert_eq!(r.rows.len(), Variant::ALL.len());
     let none = &r.rows[0];
     assert_eq!(none.stats.max_rotations, 0);
@@ -118,7 +119,8 @@ fn compare_runs_every_controller_on_the_same_trials() {
     // Instantaneous flips: duty cycling falls back to a finite rate and says so.
     let mut inst = sc.clone();
     inst.needle.rotation_speed = scenario::RotationSpeed::Instantaneous;
-    let r2 = compare::run(&inst, 2, 3, BudgetPolicy::Scenario, |_| {}).expect("runs");
+    let r2 =
+        compare::compare_controllers(&inst, 2, 3, BudgetPolicy::Scenario, |_| {}).expect("runs");
     assert!(r2.notes.iter().any(|n| n.contains("finite")));
 }
 
@@ -142,10 +144,10 @@ fn figures_are_written_and_non_empty() {
     assert_eq!(files.len(), 3);
     let sc = &sets[0].scenario;
     let g = Grid::parse(sc, &["s_s=0.5,1.0".to_string(), "b=10,15".to_string()]).expect("grid");
-    let r = sweep::run(sc, &g, 4, 1).expect("runs");
+    let r = sweep::sweep_grid(sc, &g, 4, 1).expect("runs");
     let mut more = figures::sweep_figures(dir.path(), &r).expect("draws");
     assert_eq!(more.len(), 3, "trade-off and two heat maps");
-    let c = compare::run(sc, 3, 1, BudgetPolicy::Unlimited, |_| {}).expect("runs");
+    let c = compare::compare_controllers(sc, 3, 1, BudgetPolicy::Unlimited, |_| {}).expect("runs");
     more.push(figures::compare_figure(dir.path(), &c).expect("draws"));
     for f in files.iter().chain(&more) {
         let bytes = std::fs::read(f).expect("exists");

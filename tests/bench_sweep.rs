@@ -38,7 +38,7 @@ fn bad_ranges_and_names_are_refused_clearly() {
     assert!(e.contains("NAME=START:STOP:STEP"), "{e}");
     // A value the scenario validation refuses names the point and the key.
     let g = Grid::parse(&sc, &["b=0,15".to_string()]).expect("parses");
-    let e = sweep::run(&sc, &g, 2, 1).expect_err("b = 0 is out of range");
+    let e = sweep::sweep_grid(&sc, &g, 2, 1).expect_err("b = 0 is out of range");
     assert!(e.contains("b = 0") && e.contains("controller.b"), "{e}");
     // Integer keys take whole numbers only.
     assert!(Grid::parse(&sc, &["max_rotations=1.5,2".to_string()]).is_err());
@@ -78,7 +78,7 @@ fn one_point_sweep_equals_simulate() {
         )],
     )
     .expect("grid");
-    let r = sweep::run(&sc, &g, trials, seed).expect("runs");
+    let r = sweep::sweep_grid(&sc, &g, trials, seed).expect("runs");
     let direct: Vec<_> = (0..trials)
         .map(|i| Session::simulate(&sc, seed, i))
         .collect();
@@ -92,12 +92,12 @@ fn sweep_changes_the_parameter_and_is_deterministic() {
     let g = Grid::parse(&sc, &["s_s=0.5,1.0".to_string(), "b=10,15".to_string()]).expect("grid");
     assert_eq!(g.len(), 4);
     assert_eq!(g.point(1), vec![0.5, 15.0]);
-    let a = sweep::run(&sc, &g, 16, 3).expect("runs");
+    let a = sweep::sweep_grid(&sc, &g, 16, 3).expect("runs");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .expect("pool");
-    let b = pool.install(|| sweep::run(&sc, &g, 16, 3).expect("runs"));
+    let b = pool.install(|| sweep::sweep_grid(&sc, &g, 16, 3).expect("runs"));
     for (p, q) in a.points.iter().zip(&b.points) {
         assert_eq!(p.stats, q.stats, "bit-identical whatever the thread count");
     }

@@ -51,7 +51,7 @@ proptest! {
         sc.needle.initial_bevel = if c * (0.0 - yd) > 0.0 { -1 } else { 1 };
 
         let mut trace = Trace::default();
-        let m = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run(&mut trace);
+        let m = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run_to_end(&mut trace);
         prop_assert!(m.reached);
         // One tracker period of overshoot at most: the flip happens at the next tick.
         let tick_slack = k0 * v / sc.sensing.rate;
@@ -80,7 +80,7 @@ fn steady_cycle_angle_matches_the_formula() {
     sc.monte_carlo.initial_angle_std = 0.0;
     sc.monte_carlo.curvature_std = 0.0;
     let mut trace = Trace::default();
-    Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run(&mut trace);
+    Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run_to_end(&mut trace);
     let late = trace
         .ticks
         .iter()

@@ -30,7 +30,7 @@ fn run_trace(
 ) -> (Trace, needlesteer::session::TrialMetrics) {
     let mut trace = Trace::default();
     let mut s = Session::with_model(sc, draw, model);
-    let m = s.run(&mut trace);
+    let m = s.run_to_end(&mut trace);
     (trace, m)
 }
 
@@ -39,7 +39,7 @@ fn run_stops_exactly_at_the_target_depth() {
     let sc = paper_set1();
     let mut trace = Trace::default();
     let mut s = Session::new(&sc, &TrialDraw::draw(&sc, 3, 0));
-    let m = s.run(&mut trace);
+    let m = s.run_to_end(&mut trace);
     assert!(m.reached);
     assert!(
         (s.tip_position().z - sc.insertion.depth).abs() < 1e-9,
@@ -159,7 +159,7 @@ fn finite_rotation_drifts_out_of_plane_and_direction_policy_matters() {
     let mut run = |dir| {
         sc.needle.rotation_direction = dir;
         let mut s = Session::new(&sc, &draw);
-        let m = s.run(&mut ());
+        let m = s.run_to_end(&mut ());
         (m, s.roll())
     };
     let (same, same_roll) = run(RotationDirection::Same);
@@ -194,9 +194,9 @@ fn finite_rotation_drifts_out_of_plane_and_direction_policy_matters() {
     );
     // Faster rotation converges to the planar result.
     sc.needle.rotation_speed = RotationSpeed::Finite(1e5);
-    let fast = Session::new(&sc, &draw).run(&mut ());
+    let fast = Session::new(&sc, &draw).run_to_end(&mut ());
     sc.needle.rotation_speed = RotationSpeed::Instantaneous;
-    let planar = Session::new(&sc, &draw).run(&mut ());
+    let planar = Session::new(&sc, &draw).run_to_end(&mut ());
     assert_eq!(fast.rotations, planar.rotations);
     assert!((fast.target_error_mm - planar.target_error_mm).abs() < 1e-3);
 }
@@ -223,7 +223,7 @@ fn dropouts_and_non_finite_readings_never_reach_the_controller() {
     let mut sc = paper_set1();
     sc.sensing.dropout = 0.3;
     let mut trace = Trace::default();
-    let m = Session::new(&sc, &TrialDraw::draw(&sc, 5, 0)).run(&mut trace);
+    let m = Session::new(&sc, &TrialDraw::draw(&sc, 5, 0)).run_to_end(&mut trace);
     let dropouts = trace
         .events
         .iter()
@@ -256,7 +256,7 @@ fn flip_budget_is_enforced_with_one_warning() {
     sc.controller.kind = ControllerKind::BangBang;
     sc.controller.max_rotations = 3;
     let mut trace = Trace::default();
-    let m = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run(&mut trace);
+    let m = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run_to_end(&mut trace);
     assert_eq!(m.rotations, 3);
     let warnings = trace
         .events
@@ -281,9 +281,9 @@ fn latency_delays_the_decisions() {
     // No hold-off, so the first flip is decided by s reaching s_s, not by the hold-off ending.
     sc.controller.holdoff = 0.0;
     let draw = TrialDraw::draw(&sc, 1, 0);
-    let base = Session::new(&sc, &draw).run(&mut ());
+    let base = Session::new(&sc, &draw).run_to_end(&mut ());
     sc.sensing.latency = 0.5;
-    let late = Session::new(&sc, &draw).run(&mut ());
+    let late = Session::new(&sc, &draw).run_to_end(&mut ());
     assert!(
         late.flip_depths_mm[0] > base.flip_depths_mm[0] + 0.5,
         "{:?} vs {:?}",
@@ -310,7 +310,7 @@ fn speed_schedule_and_clinician_steps_agree() {
         },
     ];
     let draw = TrialDraw::draw(&sc, 1, 0);
-    let scheduled = Session::new(&sc, &draw).run(&mut ());
+    let scheduled = Session::new(&sc, &draw).run_to_end(&mut ());
     // The same speeds commanded step by step (as the app does, at 60 Hz).
     let mut s = Session::new(&sc, &draw);
     let dt = 1.0 / 64.0;
@@ -341,8 +341,8 @@ fn fast_path_gives_bit_identical_results_to_the_general_path() {
             sc.sensing.outlier_gate = gate;
             for trial in 0..5 {
                 let draw = TrialDraw::draw(&sc, 9, trial);
-                let fast = Session::new(&sc, &draw).run(&mut ());
-                let general = Session::new(&sc, &draw).run(&mut Trace::default());
+                let fast = Session::new(&sc, &draw).run_to_end(&mut ());
+                let general = Session::new(&sc, &draw).run_to_end(&mut Trace::default());
                 assert_eq!(fast, general, "{name} trial {trial} dropout {dropout}");
             }
         }
@@ -354,7 +354,7 @@ fn stepping_tick_by_tick_equals_run() {
     let sc = paper_set1();
     let draw = TrialDraw::draw(&sc, sc.monte_carlo.seed, 0);
     let mut whole = Trace::default();
-    let m1 = Session::new(&sc, &draw).run(&mut whole);
+    let m1 = Session::new(&sc, &draw).run_to_end(&mut whole);
     let mut stepped = Trace::default();
     let mut s = Session::new(&sc, &draw);
     let period = s.sensor_period();

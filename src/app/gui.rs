@@ -15,9 +15,13 @@ use crate::session::Authority;
 
 use super::gamepad::Gamepad;
 use super::model::{AppModel, FrameInput, ModelConfig};
-use super::panels;
+use super::panels::guidance::GuidanceOverlay;
+use super::panels::help::HelpWindow;
+use super::panels::plots::PlotsPanel;
+use super::panels::side::SidePanel;
+use super::panels::top::TopBar;
+use super::panels::{self, FrameInfo, View};
 use super::perf::FrameStats;
-use super::rerun_stream::{RerunStream, StreamTarget};
 use super::viewport::Viewport;
 
 /// Longest wall-clock time one frame advances the session by, s.
@@ -53,76 +57,6 @@ pub struct AppOptions {
     pub link: crate::cli::LinkArgs,
 }
 
-/// UI-side state that is not the model's.
-pub struct UiState {
-    /// Help overlay shown.
-    pub help_open: bool,
-    /// Text field: scenario file to open.
-    pub scenario_text: String,
-    /// Text field: recording folder to open.
-    pub replay_text: String,
-    /// Replay slider position, s.
-    pub replay_time: f64,
-    /// Gamepad status line.
-    pub gamepad_status: String,
-    /// Latest work time, ms.
-    pub last_work_ms: f64,
-    /// Sessions folder (for the recordings list).
-    pub sessions_dir: Option<PathBuf>,
-    /// Reaction time of the last confirmed advice, s.
-    pub last_reaction: Option<f64>,
-    /// The "Stream to Rerun" controls and the open stream.
-    pub rerun: RerunUi,
-    /// The design assistant's trade-off view (Monte Carlo over s_s).
-    pub tradeoff: super::tradeoff::TradeoffView,
-}
-
-/// The "Stream to Rerun" section's state.
-pub struct RerunUi {
-    /// Spawn a viewer (else connect to `url`).
-    pub spawn: bool,
-    /// The viewer URL to connect to.
-    pub url: String,
-    /// The open stream.
-    pub stream: Option<RerunStream>,
-    /// The last failure (shown in the panel).
-    pub error: Option<String>,
-}
-
-impl RerunUi {
-    /// Start or stop streaming; a failure is kept in `error`, never a panic.
-    pub fn toggle(&mut self, model: &mut AppModel) {
-        if let Some(s) = self.stream.take() {
-            s.stop(model);
-            return;
-        }
-        let target = if self.spawn {
-            StreamTarget::Spawn
-        } else {
-            StreamTarget::Connect(self.url.trim().to_string())
-        };
-        match RerunStream::start(&target, model) {
-            Ok(s) => {
-                self.stream = Some(s);
-                self.error = None;
-            }
-            Err(e) => self.error = Some(e),
-        }
-    }
-
-    /// Log the frame's new state; a viewer that goes away stops the stream with a message.
-    fn after_frame(&mut self, model: &mut AppModel) {
-        if let Some(s) = self.stream.as_mut()
-            && let Err(e) = s.after_frame(model)
-        {
-            self.error = Some(e);
-            if let Some(s) = self.stream.take() {
-                s.stop(model);
-            }
-        }
-    }
-}
-
 struct Exit {
     after: Option<f64>,
     screenshot: Option<PathBuf>,
@@ -134,7 +68,13 @@ struct Exit {
 /// The eframe app.
 pub struct GuiApp {
     model: AppModel,
-    ui: UiState,
+    top: TopBar,
+    side: SidePanel,
+    plots: PlotsPanel,
+    guidance: GuidanceOverlay,
+    help: HelpWindow,
+    gamepad_status: String,
+    last_work_ms: f64,
     viewport: Viewport,
     gamepad: Gamepad,
     stats: Arc<Mutex<FrameStats>>,
@@ -183,27 +123,17 @@ impl GuiApp {
         stats: Arc<Mutex<FrameStats>>,
     ) -> Self {
         let mut visuals = egui::Visuals::dark();
-        visuals.panel_fill = super::panels::ui_color(crate::palette::PANEL);
+        visuals.panel_fill = panels::ui_color(crate::palette::PANEL);
         ctx.set_visuals(visuals);
         let gamepad = Gamepad::new();
         Self {
-            ui: UiState {
-                help_open: false,
-                scenario_text: String::new(),
-                replay_text: String::new(),
-                replay_time: 0.0,
-                gamepad_status: gamepad.status().to_string(),
-                last_work_ms: 0.0,
-                sessions_dir: opts.sessions_dir.clone(),
-                last_reaction: None,
-                tradeoff: Default::default(),
-                rerun: RerunUi {
-                    spawn: false,
-                    url: crate::rerun_sink::DEFAULT_CONNECT_URL.to_string(),
-                    stream: None,
-                    error: None,
-                },
-            },
+            top: TopBar::default(),
+            side: SidePanel::new(opts.sessions_dir.clone()),
+            plots: PlotsPanel,
+            guidance: GuidanceOverlay::default(),
+            help: HelpWindow::default(),
+            gamepad_status: gamepad.status().to_string(),
+            last_work_ms: 0.0,
             viewport: Viewport::new(wgpu),
             model,
             gamepad,
@@ -222,7 +152,7 @@ impl GuiApp {
 
     fn read_input(&mut self, ctx: &egui::Context) -> FrameInput {
         let pad = self.gamepad.poll();
-        self.ui.gamepad_status = self.gamepad.status().to_string();
+        self.gamepad_status = self.gamepad.status().to_string();
         let typing = ctx.egui_wants_keyboard_input();
         let (insert, flip, pause, reset, help, autopilot) = ctx.input(|i| {
             if typing {
@@ -251,7 +181,7 @@ impl GuiApp {
             self.model.reset();
         }
         if help {
-            self.ui.help_open = !self.ui.help_open;
+            self.help.toggle();
         }
         if autopilot {
             self.model.autopilot = !self.model.autopilot;
@@ -335,19 +265,22 @@ impl GuiApp {
             .map_or(0.0, |t| (now - t).clamp(0.0, MAX_FRAME_DT));
         self.last_time = Some(now);
         let input = self.read_input(&ctx);
-        let flips_before = self.model.live_run().reaction_times.len();
         self.model.advance(wall_dt, &input);
-        if self.model.live_run().reaction_times.len() > flips_before {
-            self.ui.last_reaction = self.model.live_run().reaction_times.last().copied();
-        }
-        self.ui.rerun.after_frame(&mut self.model);
-        self.ui.tradeoff.poll();
+        self.side.rerun.after_frame(&mut self.model);
+        self.side.tradeoff.poll();
 
-        panels::top::show(ui, &mut self.model, &mut self.ui);
-        panels::side::show(ui, &mut self.model, &mut self.ui);
-        panels::plots::show(ui, &self.model);
+        let info = FrameInfo {
+            work_ms: self.last_work_ms,
+            gamepad: &self.gamepad_status,
+        };
+        self.top.ui(ui, &mut self.model, &info);
+        if std::mem::take(&mut self.top.help_clicked) {
+            self.help.toggle();
+        }
+        self.side.ui(ui, &mut self.model, &info);
+        self.plots.ui(ui, &mut self.model, &info);
         egui::CentralPanel::default()
-            .frame(egui::Frame::NONE.fill(super::panels::ui_color(crate::palette::VIEW_BACKGROUND)))
+            .frame(egui::Frame::NONE.fill(panels::ui_color(crate::palette::VIEW_BACKGROUND)))
             .show(ui, |ui| {
                 let rect = ui.available_rect_before_wrap();
                 // The 3D view above, a strip below for the speed gauge and the view toolbar,
@@ -355,14 +288,16 @@ impl GuiApp {
                 let strip_h = GUIDANCE_STRIP.min(rect.height() * 0.3);
                 let (view, strip) = rect.split_top_bottom_at_y(rect.bottom() - strip_h);
                 self.viewport.show(ui, view, strip, &self.model);
-                panels::guidance::show(ui, view, strip, &mut self.model, &self.ui);
+                self.guidance.view = view;
+                self.guidance.strip = strip;
+                self.guidance.ui(ui, &mut self.model, &info);
             });
-        panels::help::show(&ctx, &mut self.ui);
+        self.help.ui(ui, &mut self.model, &info);
 
         self.scripting(&ctx);
         ctx.request_repaint();
         let work = t0.elapsed().as_secs_f64() * 1e3;
-        self.ui.last_work_ms = work;
+        self.last_work_ms = work;
         if let Ok(mut s) = self.stats.lock() {
             s.push(work, cpu_usage.map(|c| f64::from(c) * 1e3));
         }
@@ -380,7 +315,7 @@ impl eframe::App for GuiApp {
 }
 
 /// Open the app window and run until it is closed.
-pub fn run(opts: AppOptions) -> Result<()> {
+pub fn open_window(opts: AppOptions) -> Result<()> {
     let loaded = scenario::load(&opts.scenario)?;
     if !(opts.time_scale.is_finite() && opts.time_scale > 0.0 && opts.time_scale <= 100.0) {
         anyhow::bail!("--time-scale = {}: allowed range (0, 100]", opts.time_scale);

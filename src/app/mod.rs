@@ -7,6 +7,7 @@
 //! frame. The session runs on simulated time advanced by each frame's wall-clock time: it
 //! never waits for a frame.
 
+pub mod app_session;
 pub mod design_check;
 pub mod gamepad;
 pub mod gui;
@@ -18,9 +19,8 @@ pub mod perf;
 pub mod recording;
 pub mod replay;
 pub mod rerun_stream;
-pub mod run;
 mod screenshot;
 pub mod tradeoff;
 mod viewport;
 
-pub use gui::{AppOptions, run as run_app};
+pub use gui::{AppOptions, open_window};

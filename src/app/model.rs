@@ -8,11 +8,11 @@ use crate::scenario::{self, LoadedScenario, Scenario};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::Authority;
 
+use super::app_session::{AppSession, Outbox};
 use super::design_check::DesignState;
 use super::linked_rig::{LinkStatus, LinkedRig};
-use super::recording::{ClinicianInput, Recorder, SessionMeta, SessionSummary, unix_now};
+use super::recording::{ClinicianInput, SessionMeta, SessionSummary, SessionWriter, unix_now};
 use super::replay::Replay;
-use super::run::{Outbox, Run};
 
 /// Largest speed the slider and the pedal command, mm/s.
 pub const MAX_SPEED: f64 = 10.0;
@@ -43,8 +43,8 @@ pub struct ModelConfig {
 pub struct AppModel {
     loaded: LoadedScenario,
     scene: SceneStatic,
-    run: Run,
-    recorder: Option<Recorder>,
+    live: AppSession,
+    recorder: Option<SessionWriter>,
     recording_warning: Option<String>,
     config: ModelConfig,
     trial: u64,
@@ -76,7 +76,7 @@ impl AppModel {
     /// A model with `loaded` as the scenario.
     pub fn new(loaded: LoadedScenario, config: ModelConfig) -> Self {
         let sc = &loaded.scenario;
-        let run = Run::new(sc, config.seed, 0);
+        let live = AppSession::new(sc, config.seed, 0);
         let link_tracker = sc
             .link
             .tracker
@@ -89,7 +89,7 @@ impl AppModel {
             set_speed: sc.insertion.speed.clamp(0.0, MAX_SPEED),
             design: DesignState::from_scenario(sc),
             loaded,
-            run,
+            live,
             recorder: None,
             recording_warning: None,
             config,
@@ -122,7 +122,7 @@ impl AppModel {
             started_unix_s: unix_now(),
             version: env!("CARGO_PKG_VERSION").to_string(),
         };
-        match Recorder::create(
+        match SessionWriter::create(
             &root,
             &self.loaded.scenario.name,
             &self.loaded.source,
@@ -157,13 +157,13 @@ impl AppModel {
                     },
                 )
             }
-            (None, _) => (self.run.session.is_finished(), self.run.session.metrics()),
+            (None, _) => (self.live.session.is_finished(), self.live.session.metrics()),
         };
         if let Some(r) = self.recorder.as_mut() {
             r.finish(&SessionSummary {
                 finished,
                 metrics,
-                reaction_times_s: self.run.reaction_times.clone(),
+                reaction_times_s: self.live.reaction_times.clone(),
             });
         }
     }
@@ -179,13 +179,13 @@ impl AppModel {
     }
 
     /// The run shown (the replay while one is open, else the live run).
-    pub fn run(&self) -> &Run {
-        self.replay.as_ref().map_or(&self.run, |r| &r.run)
+    pub fn shown(&self) -> &AppSession {
+        self.replay.as_ref().map_or(&self.live, |r| &r.session)
     }
 
     /// The live run.
-    pub fn live_run(&self) -> &Run {
-        &self.run
+    pub fn live(&self) -> &AppSession {
+        &self.live
     }
 
     /// The live run's scenario (not a replay's).
@@ -203,9 +203,9 @@ impl AppModel {
         if self.replay.is_none()
             && let Some(st) = &self.link_status
         {
-            return st.view.snapshot(&self.scene, &self.run.path.points);
+            return st.view.snapshot(&self.scene, &self.live.path.points);
         }
-        self.run().snapshot(self.scene())
+        self.shown().snapshot(self.scene())
     }
 
     /// True while linked to a tracker and a robot.
@@ -298,7 +298,7 @@ impl AppModel {
         let speed = self.commanded_speed(input);
         rig.request(speed);
         for feed in rig.drain() {
-            self.run.absorb(feed, self.recorder.as_mut());
+            self.live.absorb(feed, self.recorder.as_mut());
         }
         let status = rig.status();
         let finished = status.as_ref().is_some_and(|s| s.finish.is_some());
@@ -344,7 +344,7 @@ impl AppModel {
 
     /// Speed the session is commanded this frame, mm/s.
     pub fn commanded_speed(&self, input: &FrameInput) -> f64 {
-        let s = &self.run.session;
+        let s = &self.live.session;
         let (finished, time) = match (&self.linked, &self.link_status) {
             (Some(_), Some(st)) => (st.finish.is_some(), st.view.time),
             (Some(_), None) => (false, 0.0),
@@ -383,10 +383,10 @@ impl AppModel {
         }
         let speed = self.commanded_speed(input);
         let dt = (wall_dt.max(0.0) * self.config.time_scale).min(60.0);
-        if self.replay.is_none() && !self.run.session.is_finished() && dt > 0.0 && !self.paused {
-            self.run
+        if self.replay.is_none() && !self.live.session.is_finished() && dt > 0.0 && !self.paused {
+            self.live
                 .apply(ClinicianInput::Step { dt, speed }, self.recorder.as_mut());
-            if self.run.session.is_finished() {
+            if self.live.session.is_finished() {
                 self.close_recording();
             }
         }
@@ -402,10 +402,11 @@ impl AppModel {
             rig.flip();
             return None;
         }
-        if self.replay.is_some() || self.run.session.is_finished() {
+        if self.replay.is_some() || self.live.session.is_finished() {
             return None;
         }
-        self.run.apply(ClinicianInput::Flip, self.recorder.as_mut())
+        self.live
+            .apply(ClinicianInput::Flip, self.recorder.as_mut())
     }
 
     /// Change who flips.
@@ -415,7 +416,7 @@ impl AppModel {
             if let Some(rig) = &self.linked {
                 rig.set_authority(a);
             }
-            self.run
+            self.live
                 .apply(ClinicianInput::Authority(a), self.recorder.as_mut());
         }
     }
@@ -432,14 +433,14 @@ impl AppModel {
         }
         self.close_recording();
         self.trial += 1;
-        self.run = Run::new(&self.loaded.scenario, self.config.seed, self.trial);
+        self.live = AppSession::new(&self.loaded.scenario, self.config.seed, self.trial);
         if self.collect_outbox {
-            self.run.outbox = Some(Outbox::default());
+            self.live.outbox = Some(Outbox::default());
         }
         self.paused = false;
         self.start_recording();
         if self.authority != Authority::Automatic {
-            self.run.apply(
+            self.live.apply(
                 ClinicianInput::Authority(self.authority),
                 self.recorder.as_mut(),
             );
@@ -520,12 +521,12 @@ impl AppModel {
     /// Collect the live run's ticks and events for [`AppModel::take_outbox`] (a stream).
     pub fn set_collect_outbox(&mut self, on: bool) {
         self.collect_outbox = on;
-        self.run.outbox = on.then(Outbox::default);
+        self.live.outbox = on.then(Outbox::default);
     }
 
     /// The ticks and events of the live run since the last call (empty unless collecting).
     pub fn take_outbox(&mut self) -> Outbox {
-        match self.run.outbox.as_mut() {
+        match self.live.outbox.as_mut() {
             Some(o) => std::mem::take(o),
             None => Outbox::default(),
         }

@@ -122,7 +122,7 @@ enum AppEvent<'a> {
 }
 
 /// Writes one session folder as the run goes.
-pub struct Recorder {
+pub struct SessionWriter {
     dir: PathBuf,
     ticks: BufWriter<File>,
     events: BufWriter<File>,
@@ -171,7 +171,7 @@ fn slug(name: &str) -> String {
         .join("-")
 }
 
-impl Recorder {
+impl SessionWriter {
     /// Create a new session folder under `root` and write the scenario copy and meta.
     pub fn create(
         root: &Path,
@@ -317,7 +317,7 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |v| format!("{v:?}"))
 }
 
-impl Observer for Recorder {
+impl Observer for SessionWriter {
     fn on_tick(&mut self, t: &Tick) {
         if self.error.is_some() || self.closed {
             return;
@@ -354,7 +354,7 @@ impl Observer for Recorder {
     }
 }
 
-impl Drop for Recorder {
+impl Drop for SessionWriter {
     fn drop(&mut self) {
         self.flush();
     }

@@ -10,8 +10,8 @@ use anyhow::{Context, Result};
 use crate::scenario::{LoadedScenario, Scenario};
 use crate::scene::SceneStatic;
 
+use super::app_session::AppSession;
 use super::recording::{ClinicianInput, SessionMeta, SessionSummary};
-use super::run::Run;
 
 /// A recorded session opened for replay.
 pub struct Replay {
@@ -30,7 +30,7 @@ pub struct Replay {
     /// Simulated duration of the recording, s.
     pub duration: f64,
     /// The replayed run at the slider's time.
-    pub run: Run,
+    pub session: AppSession,
     applied: usize,
 }
 
@@ -80,7 +80,7 @@ impl Replay {
                 }
             })
             .sum();
-        let run = Run::new(&scenario, meta.seed, meta.trial);
+        let session = AppSession::new(&scenario, meta.seed, meta.trial);
         let scene = SceneStatic::from_scenario(&scenario);
         let loaded = LoadedScenario {
             scenario,
@@ -95,29 +95,29 @@ impl Replay {
             inputs,
             summary,
             duration,
-            run,
+            session,
             applied: 0,
         })
     }
 
     /// Replayed simulated time, s.
     pub fn time(&self) -> f64 {
-        self.run.session.time()
+        self.session.session.time()
     }
 
     /// Move to simulated time `t` (s): forward by applying inputs, backward by re-running.
     pub fn seek(&mut self, t: f64) {
-        if t < self.run.session.time() {
-            self.run = Run::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
+        if t < self.session.session.time() {
+            self.session = AppSession::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
             self.applied = 0;
         }
         while let Some(&input) = self.inputs.get(self.applied) {
             if let ClinicianInput::Step { dt, .. } = input
-                && self.run.session.time() + dt > t + 1e-9
+                && self.session.session.time() + dt > t + 1e-9
             {
                 break;
             }
-            self.run.apply(input, None);
+            self.session.apply(input, None);
             self.applied += 1;
         }
     }

@@ -97,7 +97,7 @@ impl RerunStream {
         if out.ticks.is_empty() && out.events.is_empty() {
             return Ok(());
         }
-        let snap = model.live_run().snapshot(model.live_scene());
+        let snap = model.live().snapshot(model.live_scene());
         self.logger.log_snapshot(&snap, false).map_err(fail)?;
         for tick in &out.ticks {
             self.logger

@@ -58,7 +58,7 @@ pub fn compute(sc: &Scenario) -> Result<Tradeoff, String> {
     let grid = Grid {
         axes: vec![Axis::new(sc, "s_s", thresholds(current))?],
     };
-    let r = sweep::run(sc, &grid, TRIALS_PER_POINT, sc.monte_carlo.seed)?;
+    let r = sweep::sweep_grid(sc, &grid, TRIALS_PER_POINT, sc.monte_carlo.seed)?;
     let points = r
         .points
         .iter()

@@ -154,7 +154,7 @@ pub fn variant_scenario(
 
 /// Run every controller on trials 0..`trials` of `base` under master seed `seed`.
 /// `progress` gets the total trials done (out of 6 × `trials`).
-pub fn run<F: FnMut(u64)>(
+pub fn compare_controllers<F: FnMut(u64)>(
     base: &Scenario,
     trials: u64,
     seed: u64,

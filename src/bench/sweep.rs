@@ -226,16 +226,21 @@ pub struct SweepResult {
 }
 
 /// Run `trials` trials at every point of `grid` over `base` with master seed `seed`.
-pub fn run(base: &Scenario, grid: &Grid, trials: u64, seed: u64) -> Result<SweepResult, String> {
-    run_with_progress(base, grid, trials, seed, |_| {})
+pub fn sweep_grid(
+    base: &Scenario,
+    grid: &Grid,
+    trials: u64,
+    seed: u64,
+) -> Result<SweepResult, String> {
+    sweep_grid_with_progress(base, grid, trials, seed, |_| {})
 }
 
-/// [`run`] with a progress callback (total trials done, out of points × trials).
+/// [`sweep_grid`] with a progress callback (total trials done, out of points × trials).
 ///
 /// All (point, trial) pairs of a batch of points run in one parallel pass, so small per-point
 /// trial counts still keep every core busy; results are collected in order and summarised per
 /// point, so the sweep is bit-identical whatever the thread count.
-pub fn run_with_progress<F: FnMut(u64)>(
+pub fn sweep_grid_with_progress<F: FnMut(u64)>(
     base: &Scenario,
     grid: &Grid,
     trials: u64,

@@ -50,13 +50,13 @@ pub struct TrialTrace {
 }
 
 #[derive(Default)]
-struct Recorder {
+struct TraceCollector {
     points: Vec<TracePoint>,
     flips: Vec<FlipPoint>,
     last_y: f64,
 }
 
-impl Observer for Recorder {
+impl Observer for TraceCollector {
     fn on_tick(&mut self, t: &Tick) {
         self.last_y = t.position.y;
         self.points.push(TracePoint {
@@ -82,9 +82,9 @@ impl Observer for Recorder {
 
 /// Trace trial `index` of `sc` under master seed `seed`.
 pub fn trace_trial(sc: &Scenario, seed: u64, index: u64) -> TrialTrace {
-    let mut rec = Recorder::default();
+    let mut rec = TraceCollector::default();
     let mut session = Session::new(sc, &TrialDraw::draw(sc, seed, index));
-    let metrics = session.run(&mut rec);
+    let metrics = session.run_to_end(&mut rec);
     let end = session.tip_position();
     rec.points.push(TracePoint {
         depth: end.z,
@@ -120,11 +120,11 @@ pub struct ErrorEnvelope {
 }
 
 #[derive(Default)]
-struct ErrorRecorder {
+struct ErrorCollector {
     samples: Vec<(f64, f64)>,
 }
 
-impl Observer for ErrorRecorder {
+impl Observer for ErrorCollector {
     fn on_tick(&mut self, t: &Tick) {
         if t.sensed {
             self.samples
@@ -144,8 +144,8 @@ pub fn error_envelope(
     let runs: Vec<Vec<(f64, f64)>> = (0..trials)
         .into_par_iter()
         .map(|i| {
-            let mut rec = ErrorRecorder::default();
-            Session::new(sc, &TrialDraw::draw(sc, seed, i)).run(&mut rec);
+            let mut rec = ErrorCollector::default();
+            Session::new(sc, &TrialDraw::draw(sc, seed, i)).run_to_end(&mut rec);
             rec.samples
         })
         .collect();

@@ -82,7 +82,7 @@ pub fn parse_size(s: &str) -> Result<[f32; 2]> {
 
 /// Open the app.
 #[cfg(feature = "gui")]
-pub fn run(args: AppArgs) -> Result<()> {
+pub fn open_app(args: AppArgs) -> Result<()> {
     use crate::session::Authority;
     if let Some(s) = args.exit_after {
         anyhow::ensure!(
@@ -114,12 +114,12 @@ pub fn run(args: AppArgs) -> Result<()> {
         size: parse_size(&args.size)?,
         link: args.link,
     };
-    crate::app::run_app(opts)
+    crate::app::open_window(opts)
 }
 
 /// Without the `gui` feature there is no app: print the help.
 #[cfg(not(feature = "gui"))]
-pub fn run(_args: AppArgs) -> Result<()> {
+pub fn open_app(_args: AppArgs) -> Result<()> {
     use clap::CommandFactory;
     let _ = super::Cli::command().print_help();
     eprintln!("\n(this build has no interactive app: rebuild with the `gui` feature)");

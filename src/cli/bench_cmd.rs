@@ -45,7 +45,7 @@ const DEFAULT_TRIALS: u64 = 1000;
 const KEPT_HINT: &str = "the bench keeps every trial for its files and figures; for the statistics of a longer run use `simulate --summary-only` per set";
 
 /// Run `bench`.
-pub fn run(args: BenchArgs) -> Result<()> {
+pub fn bench(args: BenchArgs) -> Result<()> {
     let trials = args.run.trials_or(DEFAULT_TRIALS)?;
     let pool = args.run.pool()?;
     match (&args.sets, &args.compare) {
@@ -145,7 +145,7 @@ fn run_compare_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
     };
     let bar = progress_bar(trials * variants, "compare");
     let started = Instant::now();
-    let result = compare::run(sc, trials, seed, budget, |d| bar.set_position(d))
+    let result = compare::compare_controllers(sc, trials, seed, budget, |d| bar.set_position(d))
         .map_err(|e| anyhow::anyhow!("--compare {file}: {e}"))?;
     let elapsed = started.elapsed().as_secs_f64();
     bar.finish_and_clear();

@@ -47,7 +47,7 @@ fn check(name: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
 }
 
 /// Run `design`.
-pub fn run(args: DesignArgs) -> Result<()> {
+pub fn check_design(args: DesignArgs) -> Result<()> {
     let mut input = match &args.scenario {
         Some(spec) => DesignInput::from_scenario(&scenario::load(spec)?.scenario),
         None => DesignInput {

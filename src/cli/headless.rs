@@ -8,7 +8,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use crate::rerun_sink::{
-    self, DEFAULT_CONNECT_URL, Pacing, RunOutcome, RunSpec, SinkRequest, SpeedProfile,
+    self, DEFAULT_CONNECT_URL, Pacing, SinkRequest, SpeedProfile, StreamOutcome, StreamSpec,
 };
 use crate::scenario;
 
@@ -87,7 +87,7 @@ pub struct HeadlessArgs {
 }
 
 /// Run `headless`.
-pub fn run(args: HeadlessArgs) -> Result<()> {
+pub fn headless(args: HeadlessArgs) -> Result<()> {
     let loaded = scenario::load(&args.scenario)?;
     let mut sc = loaded.scenario.clone();
     let mut text = loaded.source.clone();
@@ -153,7 +153,13 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
         } else {
             None
         };
-        return super::headless_linked::run(&args, &sc, &text, &loaded.origin, sinks);
+        return super::headless_linked::stream_linked_insertion(
+            &args,
+            &sc,
+            &text,
+            &loaded.origin,
+            sinks,
+        );
     }
     // Refuse bad paths and URLs before connecting anywhere.
     rerun_sink::preflight(&req).map_err(anyhow::Error::msg)?;
@@ -177,7 +183,7 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
             None => eprintln!("  streaming to {}", v.label),
         }
     }
-    let spec = RunSpec {
+    let spec = StreamSpec {
         scenario: &sc,
         scenario_text: &text,
         origin: &loaded.origin,
@@ -185,12 +191,12 @@ pub fn run(args: HeadlessArgs) -> Result<()> {
         trial: args.trial,
         pacing,
     };
-    let outcome = rerun_sink::run(&spec, sinks).map_err(anyhow::Error::msg)?;
+    let outcome = rerun_sink::stream_session(&spec, sinks).map_err(anyhow::Error::msg)?;
     print_outcome(&outcome, &args);
     Ok(())
 }
 
-fn print_outcome(o: &RunOutcome, args: &HeadlessArgs) {
+fn print_outcome(o: &StreamOutcome, args: &HeadlessArgs) {
     let m = &o.metrics;
     let speedup = o.sim_time / o.wall_s.max(1e-9);
     eprintln!(

@@ -29,7 +29,7 @@ impl Observer for EventLog {
 }
 
 /// Run a linked insertion of `sc` (its `[link]` table already holds the flags).
-pub fn run(
+pub fn stream_linked_insertion(
     args: &HeadlessArgs,
     sc: &Scenario,
     text: &str,
@@ -64,7 +64,7 @@ pub fn run(
             }
             run.wait_connected().map_err(anyhow::Error::msg)?;
             let (finish, outcome, events) =
-                rerun_sink::run_linked(sc, text, origin, &mut run, sinks)
+                rerun_sink::stream_linked(sc, text, origin, &mut run, sinks)
                     .map_err(anyhow::Error::msg)?;
             log.events = events;
             for f in &outcome.files {

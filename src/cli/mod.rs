@@ -65,17 +65,17 @@ pub enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Some(Command::Simulate(args)) => simulate::run(args),
-        Some(Command::Design(args)) => design_cmd::run(args),
-        Some(Command::Scenarios(args)) => scenarios_cmd::run(args),
-        Some(Command::Bench(args)) => bench_cmd::run(args),
-        Some(Command::Sweep(args)) => sweep_cmd::run(args),
+        Some(Command::Simulate(args)) => simulate::simulate(args),
+        Some(Command::Design(args)) => design_cmd::check_design(args),
+        Some(Command::Scenarios(args)) => scenarios_cmd::scenarios(args),
+        Some(Command::Bench(args)) => bench_cmd::bench(args),
+        Some(Command::Sweep(args)) => sweep_cmd::sweep(args),
         #[cfg(feature = "rerun-sink")]
-        Some(Command::Headless(args)) => headless::run(*args),
+        Some(Command::Headless(args)) => headless::headless(*args),
         #[cfg(feature = "render")]
-        Some(Command::Render(args)) => render_cmd::run(args),
-        Some(Command::Rig(args)) => rig_cmd::run(args),
-        None => app_cmd::run(cli.app),
+        Some(Command::Render(args)) => render_cmd::render(args),
+        Some(Command::Rig(args)) => rig_cmd::serve_rig(args),
+        None => app_cmd::open_app(cli.app),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

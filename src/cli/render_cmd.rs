@@ -93,7 +93,7 @@ pub fn parse_size(text: &str) -> Result<[u32; 2]> {
 }
 
 /// Run `render`.
-pub fn run(args: RenderArgs) -> Result<()> {
+pub fn render(args: RenderArgs) -> Result<()> {
     let size = parse_size(&args.size)?;
     if !(args.exaggerate.is_finite() && (0.1..=1000.0).contains(&args.exaggerate)) {
         bail!(

@@ -57,7 +57,7 @@ pub struct RigArgs {
 }
 
 /// Run `rig`.
-pub fn run(args: RigArgs) -> Result<()> {
+pub fn serve_rig(args: RigArgs) -> Result<()> {
     let loaded = scenario::load(&args.scenario)?;
     let mut sc = loaded.scenario;
     if let Some(l) = args.latency {

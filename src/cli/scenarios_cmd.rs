@@ -14,7 +14,7 @@ pub struct ScenariosArgs {
 }
 
 /// Run `scenarios`.
-pub fn run(args: ScenariosArgs) -> Result<()> {
+pub fn scenarios(args: ScenariosArgs) -> Result<()> {
     if let Some(name) = args.show {
         let text = crate::scenario::bundled(&name).ok_or_else(|| {
             anyhow::anyhow!(

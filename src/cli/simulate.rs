@@ -38,7 +38,7 @@ pub struct SimulateArgs {
 }
 
 /// Run `simulate`.
-pub fn run(args: SimulateArgs) -> Result<()> {
+pub fn simulate(args: SimulateArgs) -> Result<()> {
     let loaded = scenario::load(&args.scenario)?;
     let sc = &loaded.scenario;
     let trials = args.run.trials_or(sc.monte_carlo.trials)?;

@@ -37,7 +37,7 @@ pub struct SweepArgs {
 const DEFAULT_TRIALS: u64 = 200;
 
 /// Run `sweep`.
-pub fn run(args: SweepArgs) -> Result<()> {
+pub fn sweep(args: SweepArgs) -> Result<()> {
     let trials = args.run.trials_or(DEFAULT_TRIALS)?;
     let loaded = scenario::load(&args.scenario).context("--scenario")?;
     let sc = &loaded.scenario;
@@ -48,7 +48,9 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let bar = progress_bar(total, "sweep");
     let started = Instant::now();
     let result = pool
-        .install(|| sweep::run_with_progress(sc, &grid, trials, seed, |d| bar.set_position(d)))
+        .install(|| {
+            sweep::sweep_grid_with_progress(sc, &grid, trials, seed, |d| bar.set_position(d))
+        })
         .map_err(|e| anyhow!("--param: {e}"))?;
     let elapsed = started.elapsed().as_secs_f64();
     bar.finish_and_clear();

@@ -30,4 +30,4 @@ pub use display::DisplaySpace;
 pub use error::RenderError;
 pub use offscreen::{OFFSCREEN_FORMAT, Offscreen, target_texture};
 pub use options::RenderOptions;
-pub use renderer::SceneRenderer;
+pub use renderer::{PreparedFrame, SceneRenderer};

@@ -84,8 +84,26 @@ struct TissueCache {
     texture: wgpu::Texture,
 }
 
-/// Draws [`SceneSnapshot`]s with wgpu. Create once per device and target format; call
-/// [`SceneRenderer::render`] every frame.
+/// What [`SceneRenderer::prepare`] uploaded for one frame: the per-frame draw data that
+/// [`SceneRenderer::paint`] records passes from (the buffers themselves are the renderer's).
+#[derive(Debug, Clone, Copy)]
+pub struct PreparedFrame {
+    size: [u32; 2],
+    globals: Globals,
+    draw_tissue: bool,
+    tube_vertex_bytes: u64,
+    tube_index_bytes: u64,
+    tube_indices: u32,
+    mesh_vertices: u32,
+    flat_vertices: u32,
+    depth_lines: u32,
+    overlay_lines: u32,
+}
+
+/// Draws [`SceneSnapshot`]s with wgpu: a long-lived renderer (pipelines, growable buffers, the
+/// tube mesh, the tissue cache) with per-frame draw data. Create once per device and target
+/// format; each frame [`SceneRenderer::prepare`] (geometry and uploads) then
+/// [`SceneRenderer::paint`] (passes), or [`SceneRenderer::render`] for both.
 pub struct SceneRenderer {
     pipelines: Pipelines,
     format: wgpu::TextureFormat,
@@ -217,9 +235,10 @@ impl SceneRenderer {
     /// Record a render of `snapshot` into `target`, a 2-D texture in the renderer's target
     /// format with `RENDER_ATTACHMENT` usage (add `COPY_SRC | COPY_DST`, as
     /// [`super::target_texture`] does, to let a single-sample renderer reuse its cached tissue
-    /// pass). The depth and MSAA attachments are the renderer's own
-    /// (recreated when the size changes). A zero size draws nothing. Uniforms and meshes are
-    /// written through `queue`, so render one frame per submit of `encoder`.
+    /// pass): [`SceneRenderer::prepare`], then [`SceneRenderer::paint`]. The depth and MSAA
+    /// attachments are the renderer's own (recreated when the size changes). A zero size draws
+    /// nothing. Uniforms and meshes are written through `queue`, so render one frame per submit
+    /// of `encoder`.
     pub fn render(
         &mut self,
         device: &wgpu::Device,
@@ -231,23 +250,73 @@ impl SceneRenderer {
         options: &RenderOptions,
     ) {
         let size = [target_texture.width(), target_texture.height()];
-        if size[0] == 0 || size[1] == 0 {
-            return;
+        if let Some(frame) = self.prepare(device, queue, size, snapshot, camera, options) {
+            self.paint(device, encoder, target_texture, &frame, options);
         }
+    }
+
+    /// Build this frame's geometry and upload it with the uniforms (the long-lived buffers grow
+    /// as needed; the tube only appends its new rings). Returns what [`SceneRenderer::paint`]
+    /// draws, or `None` for a size of zero or above the device's limit.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        size: [u32; 2],
+        snapshot: &SceneSnapshot,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) -> Option<PreparedFrame> {
         let max = device.limits().max_texture_dimension_2d;
-        if size[0] > max || size[1] > max {
-            return;
+        if size[0] == 0 || size[1] == 0 || size[0] > max || size[1] > max {
+            return None;
         }
         self.ensure_attachments(device, size);
-        let e = options.effective_exaggeration();
-        let ds = DisplaySpace::new(snapshot.scene, e);
+        let ds = DisplaySpace::new(snapshot.scene, options.effective_exaggeration());
         let aspect = size[0] as f32 / size[1] as f32;
         let vp = camera.display_view_proj(aspect, options);
         let globals = self.globals(snapshot, &ds, camera, vp, size, options);
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
-
-        // Needle tube: append new rings, upload only what changed.
         let radius = snapshot.scene.needle_radius as f32 * options.effective_radius_scale();
+        let (tube_vertex_bytes, tube_index_bytes) =
+            self.prepare_tube(device, queue, snapshot, ds, radius);
+        self.prepare_meshes(device, queue, snapshot, &ds, radius);
+        self.prepare_flats(device, queue, snapshot, &ds, options);
+        overlay::build(&mut self.line_scratch, snapshot, &ds, camera, size, options);
+        self.lines_depth.upload(
+            device,
+            queue,
+            bytemuck::cast_slice(&self.line_scratch.depth),
+        );
+        self.lines_overlay.upload(
+            device,
+            queue,
+            bytemuck::cast_slice(&self.line_scratch.overlay),
+        );
+        Some(PreparedFrame {
+            size,
+            globals,
+            draw_tissue: !snapshot.scene.layers.is_empty(),
+            tube_vertex_bytes,
+            tube_index_bytes,
+            tube_indices: self.tube.indices.len() as u32,
+            mesh_vertices: self.mesh_scratch.len() as u32,
+            flat_vertices: self.flat_scratch.len() as u32,
+            depth_lines: self.line_scratch.depth.len() as u32,
+            overlay_lines: self.line_scratch.overlay.len() as u32,
+        })
+    }
+
+    /// The needle tube: append new rings, upload only what changed. Returns the bytes of its
+    /// vertices and indices.
+    fn prepare_tube(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        snapshot: &SceneSnapshot,
+        ds: DisplaySpace,
+        radius: f32,
+    ) -> (u64, u64) {
         let rebuilt = self.tube.update(snapshot.path, ds, radius);
         let vbytes = std::mem::size_of_val(self.tube.vertices.as_slice()) as u64;
         let ibytes = std::mem::size_of_val(self.tube.indices.as_slice()) as u64;
@@ -273,9 +342,18 @@ impl SceneRenderer {
         }
         self.tube.dirty_vertex = self.tube.vertices.len();
         self.tube.dirty_index = self.tube.indices.len();
-        let index_count = self.tube.indices.len() as u32;
+        (vbytes, ibytes)
+    }
 
-        // Small meshes: tip glyph and target sphere.
+    /// Small opaque meshes: the tip glyph and the target sphere.
+    fn prepare_meshes(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        snapshot: &SceneSnapshot,
+        ds: &DisplaySpace,
+        radius: f32,
+    ) {
         self.mesh_scratch.clear();
         let scene = snapshot.scene;
         if !snapshot.path.is_empty() {
@@ -283,7 +361,7 @@ impl SceneRenderer {
             let color = tube::bevel_color(snapshot.tip.roll.cos() as f32);
             geometry::bevel_glyph(
                 &mut self.mesh_scratch,
-                &ds,
+                ds,
                 tip,
                 snapshot.tip.frame,
                 radius,
@@ -300,14 +378,24 @@ impl SceneRenderer {
         }
         self.meshes
             .upload(device, queue, bytemuck::cast_slice(&self.mesh_scratch));
+    }
 
-        // Translucent flat geometry.
+    /// Translucent flat geometry: the sliding-surface ribbon and the ultrasound plane.
+    fn prepare_flats(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        snapshot: &SceneSnapshot,
+        ds: &DisplaySpace,
+        options: &RenderOptions,
+    ) {
         self.flat_scratch.clear();
+        let scene = snapshot.scene;
         if options.show_surface_ribbon {
             let s_s = snapshot.controller.switching_threshold;
             geometry::surface_ribbon(
                 &mut self.flat_scratch,
-                &ds,
+                ds,
                 snapshot.path,
                 scene.target.y,
                 s_s,
@@ -315,7 +403,7 @@ impl SceneRenderer {
         }
         if options.show_ultrasound && !snapshot.path.is_empty() {
             let q = geometry::ultrasound_plane(
-                &ds,
+                ds,
                 snapshot.ultrasound_center.z as f32,
                 scene.ultrasound_half_size as f32,
             );
@@ -327,30 +415,31 @@ impl SceneRenderer {
         }
         self.flats
             .upload(device, queue, bytemuck::cast_slice(&self.flat_scratch));
+    }
 
-        // Lines and labels.
-        overlay::build(&mut self.line_scratch, snapshot, &ds, camera, size, options);
-        self.lines_depth.upload(
-            device,
-            queue,
-            bytemuck::cast_slice(&self.line_scratch.depth),
-        );
-        self.lines_overlay.upload(
-            device,
-            queue,
-            bytemuck::cast_slice(&self.line_scratch.overlay),
-        );
-
+    /// Record the passes that draw a prepared frame into `target_texture` (of the prepared
+    /// size): the tissue (cached on a single-sample renderer), the tube and meshes, the
+    /// translucent geometry, then the lines and labels.
+    pub fn paint(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        target_texture: &wgpu::Texture,
+        frame: &PreparedFrame,
+        options: &RenderOptions,
+    ) {
+        if [target_texture.width(), target_texture.height()] != frame.size {
+            return;
+        }
         let target_view = target_texture.create_view(&Default::default());
         let target = &target_view;
-        let draw_tissue = !scene.layers.is_empty();
-        let background_cached = draw_tissue
+        let background_cached = frame.draw_tissue
             && self.sample_count == 1
             && target_texture
                 .usage()
                 .contains(wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC);
         if background_cached {
-            self.tissue_into(device, encoder, target_texture, &globals, options);
+            self.tissue_into(device, encoder, target_texture, &frame.globals, options);
         }
         let Some(att) = &self.attachments else { return };
         let clear = self.clear_color(options);
@@ -372,48 +461,48 @@ impl SceneRenderer {
             &att.depth,
         );
         pass.set_bind_group(0, &self.bind_group, &[]);
-        if draw_tissue && !background_cached {
+        if frame.draw_tissue && !background_cached {
             pass.set_pipeline(&self.pipelines.tissue);
             pass.draw(0..36, 0..1);
         }
         pass.set_pipeline(&self.pipelines.mesh);
         if let (Some(v), Some(i)) = (
-            self.tube_vertices.slice(vbytes),
-            self.tube_indices.slice(ibytes),
-        ) && index_count > 0
+            self.tube_vertices.slice(frame.tube_vertex_bytes),
+            self.tube_indices.slice(frame.tube_index_bytes),
+        ) && frame.tube_indices > 0
         {
             pass.set_vertex_buffer(0, v);
             pass.set_index_buffer(i, wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..index_count, 0, 0..1);
+            pass.draw_indexed(0..frame.tube_indices, 0, 0..1);
         }
-        let mesh_bytes = std::mem::size_of_val(self.mesh_scratch.as_slice()) as u64;
+        let mesh_bytes = u64::from(frame.mesh_vertices) * std::mem::size_of::<MeshVertex>() as u64;
         if let Some(v) = self.meshes.slice(mesh_bytes) {
             pass.set_vertex_buffer(0, v);
-            pass.draw(0..self.mesh_scratch.len() as u32, 0..1);
+            pass.draw(0..frame.mesh_vertices, 0..1);
         }
-        let flat_bytes = std::mem::size_of_val(self.flat_scratch.as_slice()) as u64;
+        let flat_bytes = u64::from(frame.flat_vertices) * std::mem::size_of::<FlatVertex>() as u64;
         if let Some(v) = self.flats.slice(flat_bytes) {
             pass.set_pipeline(&self.pipelines.flat);
             pass.set_vertex_buffer(0, v);
-            pass.draw(0..self.flat_scratch.len() as u32, 0..1);
+            pass.draw(0..frame.flat_vertices, 0..1);
         }
         let stride = std::mem::size_of::<LineInstance>() as u64;
         for (buf, count, pipeline) in [
             (
                 &self.lines_depth,
-                self.line_scratch.depth.len(),
+                frame.depth_lines,
                 &self.pipelines.lines_depth,
             ),
             (
                 &self.lines_overlay,
-                self.line_scratch.overlay.len(),
+                frame.overlay_lines,
                 &self.pipelines.lines_overlay,
             ),
         ] {
-            if let Some(v) = buf.slice(count as u64 * stride) {
+            if let Some(v) = buf.slice(u64::from(count) * stride) {
                 pass.set_pipeline(pipeline);
                 pass.set_vertex_buffer(0, v);
-                pass.draw(0..6, 0..count as u32);
+                pass.draw(0..6, 0..count);
             }
         }
     }

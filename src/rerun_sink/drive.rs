@@ -1,5 +1,5 @@
 //! Runs one session and streams it: the session advances from one tracker tick to the next
-//! (exactly the steps of `Session::run`), and after each step the scene snapshot is built and
+//! (exactly the steps of `Session::run_to_end`), and after each step the scene snapshot is built and
 //! logged, the events of the step are logged, the viewers' health is checked and the pacer
 //! holds the run to wall-clock time if asked. Units: mm, s, rad.
 
@@ -24,7 +24,7 @@ pub const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// One headless run.
 #[derive(Debug, Clone)]
-pub struct RunSpec<'a> {
+pub struct StreamSpec<'a> {
     /// The effective scenario (a speed profile already applied).
     pub scenario: &'a Scenario,
     /// Its TOML text, logged as the recording's `scenario` document.
@@ -56,7 +56,7 @@ pub struct ViewerReport {
 
 /// The result of a headless run.
 #[derive(Debug, Clone)]
-pub struct RunOutcome {
+pub struct StreamOutcome {
     /// The trial's metrics.
     pub metrics: TrialMetrics,
     /// Simulated duration, s.
@@ -178,9 +178,9 @@ impl Opened {
     }
 
     /// Close the stream and report the run (`sim_time` s, its metrics).
-    pub fn finish(self, sim_time: f64, metrics: TrialMetrics) -> RunOutcome {
+    pub fn finish(self, sim_time: f64, metrics: TrialMetrics) -> StreamOutcome {
         let flush = close(self.rec, self.logger);
-        RunOutcome {
+        StreamOutcome {
             sim_time,
             wall_s: self.started.elapsed().as_secs_f64(),
             metrics,
@@ -314,7 +314,7 @@ impl LossWatch {
 
 /// Run trial `spec.trial` of the scenario, logging into `sinks`. Fails only if the recording
 /// stream cannot be created or written (never because a viewer went away).
-pub fn run(spec: &RunSpec<'_>, sinks: OpenSinks) -> Result<RunOutcome, String> {
+pub fn stream_session(spec: &StreamSpec<'_>, sinks: OpenSinks) -> Result<StreamOutcome, String> {
     let sc = spec.scenario;
     let (mut out, scene) = open_recording(
         sc,

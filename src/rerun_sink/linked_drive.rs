@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use super::drive::{RunOutcome, StepLog, log_failed, open_recording};
+use super::drive::{StepLog, StreamOutcome, log_failed, open_recording};
 use super::setup::OpenSinks;
 use crate::link::{LinkedFinish, LinkedRun};
 use crate::scenario::Scenario;
@@ -12,13 +12,13 @@ use crate::scene::PathRecorder;
 use crate::session::{Event, TrialMetrics};
 
 /// Run `run` (already connected) with `sc`'s speed profile, logging into `sinks`.
-pub fn run_linked(
+pub fn stream_linked(
     sc: &Scenario,
     scenario_text: &str,
     origin: &str,
     run: &mut LinkedRun,
     sinks: OpenSinks,
-) -> Result<(LinkedFinish, RunOutcome, Vec<Event>), String> {
+) -> Result<(LinkedFinish, StreamOutcome, Vec<Event>), String> {
     let link = format!(
         "tracker {} robot {}",
         sc.link.tracker.as_deref().unwrap_or("?"),

@@ -14,8 +14,10 @@ mod viewer_sink;
 
 pub use crate::session::driver::next_tick_time;
 pub use blueprint::send_default_layout;
-pub use drive::{APPLICATION_ID, FLUSH_TIMEOUT, RunOutcome, RunSpec, ViewerReport, run};
-pub use linked_drive::run_linked;
+pub use drive::{
+    APPLICATION_ID, FLUSH_TIMEOUT, StreamOutcome, StreamSpec, ViewerReport, stream_session,
+};
+pub use linked_drive::stream_linked;
 pub use pacing::{MAX_SPEED_MM_S, Pacer, Pacing, SpeedProfile};
 pub use scene_log::{SceneLogger, depth_um, event_depth};
 pub use setup::{

@@ -1,6 +1,6 @@
 //! The one stepping driver of a simulated session: every front end advances a [`Session`] with
 //! these (the Rerun stream tick by tick, the renderer and the benches to a depth, the app by the
-//! clinician's frames through [`Session::step`]); the Monte Carlo fast path is `Session::run`.
+//! clinician's frames through [`Session::step`]); the Monte Carlo fast path is `Session::run_to_end`.
 //! A linked rig has no simulated time: `crate::link::LinkedRun` drives the same controller side
 //! on the wall clock. Units: mm, s.
 
@@ -67,7 +67,7 @@ pub fn run_to_depth(sc: &Scenario, seed: u64, depth_mm: f64) -> (Session, PathRe
 /// The end time (s) of a full run of trial 0 of `sc` under `seed`.
 pub fn full_run_time(sc: &Scenario, seed: u64) -> f64 {
     let mut session = Session::new(sc, &TrialDraw::draw(sc, seed, 0));
-    session.run(&mut ());
+    session.run_to_end(&mut ());
     session.time()
 }
 

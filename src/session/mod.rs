@@ -252,11 +252,11 @@ impl Session {
 
     /// Run trial `index` of `sc` under master seed `seed` to the end and return its metrics.
     pub fn simulate(sc: &Scenario, seed: u64, index: u64) -> TrialMetrics {
-        Session::new(sc, &TrialDraw::draw(sc, seed, index)).run(&mut ())
+        Session::new(sc, &TrialDraw::draw(sc, seed, index)).run_to_end(&mut ())
     }
 
     /// Run to the end with the scenario's speed schedule; returns the trial's metrics.
-    pub fn run<O: Observer>(&mut self, obs: &mut O) -> TrialMetrics {
+    pub fn run_to_end<O: Observer>(&mut self, obs: &mut O) -> TrialMetrics {
         self.clock.scheduled = true;
         while self.record.finish.is_none() {
             let stop = self.cfg.max_time + self.cfg.period;

@@ -387,7 +387,7 @@ pub fn expected(spec: &str) -> Expected {
     let loaded = scenario::load(spec).expect("load scenario");
     let sc = loaded.scenario;
     let mut trace = Trace::default();
-    Session::new(&sc, &TrialDraw::draw(&sc, sc.monte_carlo.seed, 0)).run(&mut trace);
+    Session::new(&sc, &TrialDraw::draw(&sc, sc.monte_carlo.seed, 0)).run_to_end(&mut trace);
     let controller_ticks = trace.ticks.iter().filter(|t| t.surface.is_some()).count() as u64;
     let flips = trace
         .events

@@ -5,12 +5,11 @@
 
 use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, RichText, Stroke, Vec2};
 
-use crate::app::gui::UiState;
 use crate::app::model::{AppModel, MAX_SPEED};
 use crate::scene::SceneSnapshot;
 use crate::session::Authority;
 
-use super::{amber, bad, good, mode1, mode2, ui_color};
+use super::{FrameInfo, View, amber, bad, good, mode1, mode2, ui_color};
 use crate::palette;
 
 /// What a flip cue says.
@@ -49,7 +48,7 @@ pub fn flip_cue(snap: &SceneSnapshot<'_>, advice: bool) -> FlipCue {
 pub fn warnings(model: &AppModel) -> Vec<String> {
     let snap = model.snapshot();
     let c = &snap.controller;
-    let run = model.run();
+    let run = model.shown();
     let mut w = Vec::new();
     if c.theta_max > 0.0 && c.theta.abs() > 0.8 * c.theta_max {
         w.push(format!(
@@ -173,7 +172,48 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
 
 /// Draw the overlay on the viewport `rect` and the speed gauge in `strip` (left of the view
 /// toolbar).
-pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, state: &UiState) {
+/// The guidance overlay on the 3D view, and the speed gauge in the strip under it.
+#[derive(Debug)]
+pub struct GuidanceOverlay {
+    /// Where the 3D view is (set by the shell each frame before [`View::ui`]).
+    pub view: Rect,
+    /// The strip under the view.
+    pub strip: Rect,
+    /// Reaction time of the last confirmed advice, s.
+    last_reaction: Option<f64>,
+    /// Confirmed advices seen so far (a reset empties the list).
+    reactions_seen: usize,
+}
+
+impl Default for GuidanceOverlay {
+    fn default() -> Self {
+        Self {
+            view: Rect::NOTHING,
+            strip: Rect::NOTHING,
+            last_reaction: None,
+            reactions_seen: 0,
+        }
+    }
+}
+
+impl View for GuidanceOverlay {
+    fn ui(&mut self, ui: &mut egui::Ui, model: &mut AppModel, _frame: &FrameInfo<'_>) {
+        let reactions = &model.live().reaction_times;
+        if reactions.len() > self.reactions_seen {
+            self.last_reaction = reactions.last().copied();
+        }
+        self.reactions_seen = reactions.len();
+        show(ui, self.view, self.strip, model, self.last_reaction);
+    }
+}
+
+fn show(
+    ui: &mut egui::Ui,
+    rect: Rect,
+    strip: Rect,
+    model: &mut AppModel,
+    last_reaction: Option<f64>,
+) {
     if rect.width() < 200.0 || rect.height() < 150.0 {
         return;
     }
@@ -242,7 +282,7 @@ pub fn show(ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &mut AppModel, st
                 }
             }
             ui.label(RichText::new(format!("flips {} / {}", c.flips, c.budget)).size(15.0));
-            if let Some(rt) = state.last_reaction {
+            if let Some(rt) = last_reaction {
                 ui.small(format!("last reaction time {rt:.2} s"));
             }
         });

@@ -2,7 +2,9 @@
 
 use eframe::egui;
 
-use crate::app::gui::UiState;
+use crate::app::model::AppModel;
+
+use super::{FrameInfo, View};
 
 const KEYS: &[(&str, &str)] = &[
     ("Up / W (hold)", "insert at the set speed; release stops"),
@@ -27,12 +29,30 @@ const KEYS: &[(&str, &str)] = &[
     ("gamepad Start", "pause / resume"),
 ];
 
-/// Show the help window when open.
-pub fn show(ctx: &egui::Context, state: &mut UiState) {
-    if !state.help_open {
-        return;
+/// The help window (keys and controls).
+#[derive(Debug, Default)]
+pub struct HelpWindow {
+    /// Shown.
+    pub open: bool,
+}
+
+impl HelpWindow {
+    /// Open it if closed, close it if open.
+    pub fn toggle(&mut self) {
+        self.open = !self.open;
     }
-    egui::Window::new("Keys and controls").collapsible(false).resizable(false).open(&mut state.help_open).show(ctx, |ui| {
+}
+
+impl View for HelpWindow {
+    fn ui(&mut self, ui: &mut egui::Ui, _model: &mut AppModel, frame: &FrameInfo<'_>) {
+        if self.open {
+            keys_window(ui.ctx(), &mut self.open, frame.gamepad);
+        }
+    }
+}
+
+fn keys_window(ctx: &egui::Context, open: &mut bool, gamepad: &str) {
+    egui::Window::new("Keys and controls").collapsible(false).resizable(false).open(open).show(ctx, |ui| {
         egui::Grid::new("keys").striped(true).show(ui, |ui| {
             for (k, what) in KEYS {
                 ui.strong(*k);
@@ -41,7 +61,7 @@ pub fn show(ctx: &egui::Context, state: &mut UiState) {
             }
         });
         ui.separator();
-        ui.label(state.gamepad_status.as_str());
+        ui.label(gamepad);
         ui.label("Every session is recorded (scenario, ticks.csv, events.jsonl, inputs.csv, summary.json).");
     });
 }

@@ -4,13 +4,32 @@
 pub mod guidance;
 pub mod help;
 pub mod plots;
+pub mod rerun_controls;
 pub mod rig;
 pub mod side;
 pub mod top;
 
-use eframe::egui::Color32;
+use eframe::egui::{self, Color32};
 
+use crate::app::model::AppModel;
 use crate::palette;
+
+/// What the app's shell knows about the frame, for the panels that show it.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameInfo<'a> {
+    /// The previous frame's work time, ms.
+    pub work_ms: f64,
+    /// The gamepad's status line.
+    pub gamepad: &'a str,
+}
+
+/// A panel: it owns its state and draws itself each frame, acting on the model (egui's demo
+/// app has the same small `View` trait). The shell only places panels; no panel reads another's
+/// state.
+pub trait View {
+    /// Build the panel in `ui` for this frame.
+    fn ui(&mut self, ui: &mut egui::Ui, model: &mut AppModel, frame: &FrameInfo<'_>);
+}
 
 use super::design_check::Status;
 

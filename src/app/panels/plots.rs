@@ -8,11 +8,20 @@ use egui_plot::{Axis, HLine, Legend, Line, MarkerShape, Plot, PlotPoints, Points
 use crate::app::model::AppModel;
 use crate::scenario::SurfaceKind;
 
-use super::{amber, bad, ui_color};
+use super::{FrameInfo, View, amber, bad, ui_color};
 use crate::palette;
 
-/// Show the bottom plots.
-pub fn show(ui: &mut egui::Ui, model: &AppModel) {
+/// The bottom plots (s, e, θ and the phase plane); they keep no state of their own.
+#[derive(Debug, Default)]
+pub struct PlotsPanel;
+
+impl View for PlotsPanel {
+    fn ui(&mut self, ui: &mut egui::Ui, model: &mut AppModel, _frame: &FrameInfo<'_>) {
+        show(ui, model);
+    }
+}
+
+fn show(ui: &mut egui::Ui, model: &AppModel) {
     egui::Panel::bottom("plots")
         .resizable(true)
         .default_size(230.0)
@@ -57,7 +66,7 @@ fn depth_plot<'a>(
 }
 
 fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
-    let run = model.run();
+    let run = model.shown();
     let ss = model.loaded().scenario.controller.switching_threshold;
     let pts: Vec<[f64; 2]> = run
         .history
@@ -98,7 +107,7 @@ fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 }
 
 fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
-    let run = model.run();
+    let run = model.shown();
     let r = model.scene().target_radius;
     let truth: Vec<[f64; 2]> = run
         .history
@@ -132,7 +141,7 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 }
 
 fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
-    let run = model.run();
+    let run = model.shown();
     let tmax = model.scene().theta_max.to_degrees();
     let pts: Vec<[f64; 2]> = run
         .history
@@ -152,7 +161,7 @@ fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 }
 
 fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
-    let run = model.run();
+    let run = model.shown();
     let sc = &model.loaded().scenario;
     let ctl = &sc.controller;
     let (b, rate_label, depth) = match ctl.surface {

@@ -5,39 +5,68 @@ use std::path::PathBuf;
 
 use eframe::egui::{self, RichText};
 
-use crate::app::gui::UiState;
 use crate::app::model::{AppModel, MAX_SPEED};
 use crate::scenario::SurfaceKind;
 
-use super::{amber, bad, status_color};
+use super::rerun_controls::RerunControls;
+use super::{FrameInfo, View, amber, bad, status_color};
+use crate::app::tradeoff::TradeoffView;
 
-/// Show the side panel.
-pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
-    egui::Panel::left("side_panel")
-        .default_size(300.0)
-        .min_size(240.0)
-        .show(ui, |ui| {
-            egui::ScrollArea::vertical()
-                .auto_shrink([false, false])
-                .show(ui, |ui| {
-                    teleop(ui, model, state);
-                    ui.separator();
-                    super::rig::show(ui, model);
-                    ui.separator();
-                    controller(ui, model);
-                    ui.separator();
-                    design(ui, model, state);
-                    ui.separator();
-                    events(ui, model);
-                    ui.separator();
-                    recordings(ui, model, state);
-                    ui.separator();
-                    rerun(ui, model, state);
-                });
-        });
+/// The side panel's state: the replay controls, the Rerun stream and the trade-off view.
+pub struct SidePanel {
+    /// Sessions folder (for the recordings list).
+    sessions_dir: Option<PathBuf>,
+    /// Text field: recording folder to open.
+    replay_text: String,
+    /// Replay slider position, s.
+    replay_time: f64,
+    /// The "Stream to Rerun" section.
+    pub rerun: RerunControls,
+    /// The design assistant's trade-off view (Monte Carlo over s_s).
+    pub tradeoff: TradeoffView,
 }
 
-fn teleop(ui: &mut egui::Ui, model: &mut AppModel, state: &UiState) {
+impl SidePanel {
+    /// A side panel listing the recordings under `sessions_dir`.
+    pub fn new(sessions_dir: Option<PathBuf>) -> Self {
+        Self {
+            sessions_dir,
+            replay_text: String::new(),
+            replay_time: 0.0,
+            rerun: RerunControls::default(),
+            tradeoff: TradeoffView::default(),
+        }
+    }
+}
+
+impl View for SidePanel {
+    fn ui(&mut self, ui: &mut egui::Ui, model: &mut AppModel, frame: &FrameInfo<'_>) {
+        egui::Panel::left("side_panel")
+            .default_size(300.0)
+            .min_size(240.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical()
+                    .auto_shrink([false, false])
+                    .show(ui, |ui| {
+                        teleop(ui, model, frame.gamepad);
+                        ui.separator();
+                        super::rig::show(ui, model);
+                        ui.separator();
+                        controller(ui, model);
+                        ui.separator();
+                        design(ui, model, &mut self.tradeoff);
+                        ui.separator();
+                        events(ui, model);
+                        ui.separator();
+                        self.recordings(ui, model);
+                        ui.separator();
+                        self.rerun.ui(ui, model);
+                    });
+            });
+    }
+}
+
+fn teleop(ui: &mut egui::Ui, model: &mut AppModel, gamepad: &str) {
     ui.heading("Insertion");
     ui.add(
         egui::Slider::new(&mut model.set_speed, 0.0..=MAX_SPEED)
@@ -45,7 +74,7 @@ fn teleop(ui: &mut egui::Ui, model: &mut AppModel, state: &UiState) {
             .fixed_decimals(1),
     );
     ui.label("hold Up / W to insert, release to stop");
-    ui.small(state.gamepad_status.as_str());
+    ui.small(gamepad);
 }
 
 fn controller(ui: &mut egui::Ui, model: &AppModel) {
@@ -91,8 +120,8 @@ fn controller(ui: &mut egui::Ui, model: &AppModel) {
             format!("{:.0} Hz, σ {:.2} mm", sc.sensing.rate, sc.sensing.noise),
         );
     });
-    if !model.run().reaction_times.is_empty() {
-        let rt = &model.run().reaction_times;
+    if !model.shown().reaction_times.is_empty() {
+        let rt = &model.shown().reaction_times;
         let mean = rt.iter().sum::<f64>() / rt.len() as f64;
         ui.label(format!(
             "reaction time to advice: last {:.2} s, mean {mean:.2} s ({} flips)",
@@ -102,7 +131,7 @@ fn controller(ui: &mut egui::Ui, model: &AppModel) {
     }
 }
 
-fn design(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
+fn design(ui: &mut egui::Ui, model: &mut AppModel, tradeoff_view: &mut TradeoffView) {
     egui::CollapsingHeader::new(RichText::new("Design assistant (eq. 11, 20, 21)").heading())
         .default_open(true)
         .show(ui, |ui| {
@@ -199,13 +228,13 @@ fn design(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                     model.apply_design();
                 }
             });
-            tradeoff(ui, model, state);
+            tradeoff(ui, model, tradeoff_view);
         });
 }
 
 fn events(ui: &mut egui::Ui, model: &AppModel) {
     ui.heading("Events");
-    let ev = &model.run().history.events;
+    let ev = &model.shown().history.events;
     egui::ScrollArea::vertical()
         .id_salt("events")
         .max_height(160.0)
@@ -242,104 +271,75 @@ fn list_sessions(dir: &std::path::Path) -> Vec<PathBuf> {
     v
 }
 
-fn recordings(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
-    egui::CollapsingHeader::new(RichText::new("Recordings and replay").heading())
-        .default_open(false)
-        .show(ui, |ui| {
-            if let Some(dir) = model.recording_dir() {
-                ui.small(format!("recording to {}", dir.display()));
-            }
-            if let Some(w) = model.recording_warning() {
-                ui.colored_label(amber(), w);
-            }
-            let mut open: Option<PathBuf> = None;
-            if let Some(root) = &state.sessions_dir {
-                for p in list_sessions(root) {
-                    let name = p
-                        .file_name()
-                        .map(|n| n.to_string_lossy().to_string())
-                        .unwrap_or_default();
-                    if ui.small_button(name).clicked() {
-                        open = Some(p);
+impl SidePanel {
+    fn recordings(&mut self, ui: &mut egui::Ui, model: &mut AppModel) {
+        egui::CollapsingHeader::new(RichText::new("Recordings and replay").heading())
+            .default_open(false)
+            .show(ui, |ui| {
+                if let Some(dir) = model.recording_dir() {
+                    ui.small(format!("recording to {}", dir.display()));
+                }
+                if let Some(w) = model.recording_warning() {
+                    ui.colored_label(amber(), w);
+                }
+                let mut open: Option<PathBuf> = None;
+                if let Some(root) = &self.sessions_dir {
+                    for p in list_sessions(root) {
+                        let name = p
+                            .file_name()
+                            .map(|n| n.to_string_lossy().to_string())
+                            .unwrap_or_default();
+                        if ui.small_button(name).clicked() {
+                            open = Some(p);
+                        }
                     }
                 }
-            }
-            ui.horizontal(|ui| {
-                ui.add(
-                    egui::TextEdit::singleline(&mut state.replay_text)
-                        .hint_text("session folder")
-                        .desired_width(170.0),
-                );
-                if ui.button("Replay").clicked() && !state.replay_text.trim().is_empty() {
-                    open = Some(PathBuf::from(state.replay_text.trim()));
-                }
-            });
-            if let Some(p) = open
-                && model.open_replay(&p)
-            {
-                state.replay_time = 0.0;
-                model.seek_replay(0.0);
-            }
-            let info = model
-                .replay()
-                .map(|r| (r.duration, r.dir.clone(), r.summary.clone()));
-            if let Some((duration, dir, summary)) = info {
-                ui.label(format!("replaying {}", dir.display()));
-                if ui
-                    .add(
-                        egui::Slider::new(&mut state.replay_time, 0.0..=duration.max(0.01))
-                            .text("s"),
-                    )
-                    .changed()
-                {
-                    model.seek_replay(state.replay_time);
-                }
-                if let Some(s) = summary {
-                    ui.small(format!(
-                        "recorded: final error {:+.3} mm, {} flips",
-                        s.metrics.target_error_mm, s.metrics.rotations
-                    ));
-                }
-                if ui.button("Back to the live session").clicked() {
-                    model.close_replay();
-                }
-            }
-        });
-}
-
-fn rerun(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
-    egui::CollapsingHeader::new(RichText::new("Stream to Rerun").heading())
-        .default_open(false)
-        .show(ui, |ui| {
-            let r = &mut state.rerun;
-            let streaming = r.stream.is_some();
-            ui.add_enabled_ui(!streaming, |ui| {
-                ui.radio_value(&mut r.spawn, true, "spawn a viewer (`rerun` on PATH)");
                 ui.horizontal(|ui| {
-                    ui.radio_value(&mut r.spawn, false, "connect");
-                    ui.add(egui::TextEdit::singleline(&mut r.url).desired_width(190.0));
+                    ui.add(
+                        egui::TextEdit::singleline(&mut self.replay_text)
+                            .hint_text("session folder")
+                            .desired_width(170.0),
+                    );
+                    if ui.button("Replay").clicked() && !self.replay_text.trim().is_empty() {
+                        open = Some(PathBuf::from(self.replay_text.trim()));
+                    }
                 });
+                if let Some(p) = open
+                    && model.open_replay(&p)
+                {
+                    self.replay_time = 0.0;
+                    model.seek_replay(0.0);
+                }
+                let info = model
+                    .replay()
+                    .map(|r| (r.duration, r.dir.clone(), r.summary.clone()));
+                if let Some((duration, dir, summary)) = info {
+                    ui.label(format!("replaying {}", dir.display()));
+                    if ui
+                        .add(
+                            egui::Slider::new(&mut self.replay_time, 0.0..=duration.max(0.01))
+                                .text("s"),
+                        )
+                        .changed()
+                    {
+                        model.seek_replay(self.replay_time);
+                    }
+                    if let Some(s) = summary {
+                        ui.small(format!(
+                            "recorded: final error {:+.3} mm, {} flips",
+                            s.metrics.target_error_mm, s.metrics.rotations
+                        ));
+                    }
+                    if ui.button("Back to the live session").clicked() {
+                        model.close_replay();
+                    }
+                }
             });
-            let label = if streaming {
-                "Stop streaming"
-            } else {
-                "Stream to Rerun"
-            };
-            if ui.button(label).clicked() {
-                r.toggle(model);
-            }
-            if let Some(s) = &r.stream {
-                ui.colored_label(super::good(), format!("streaming to {}", s.label));
-            }
-            if let Some(e) = &r.error {
-                ui.colored_label(bad(), e);
-            }
-        });
+    }
 }
 
-fn tradeoff(ui: &mut egui::Ui, model: &AppModel, state: &mut UiState) {
+fn tradeoff(ui: &mut egui::Ui, model: &AppModel, view: &mut TradeoffView) {
     use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
-    let view = &mut state.tradeoff;
     ui.horizontal(|ui| {
         let label = if view.busy() {
             "computing…"

@@ -3,16 +3,30 @@
 
 use eframe::egui::{self, RichText};
 
-use crate::app::gui::UiState;
 use crate::app::model::AppModel;
 use crate::scenario;
 use crate::session::Authority;
 
-use super::{amber, bad, good};
+use super::{FrameInfo, View, amber, bad, good};
 
-/// Show the top bar.
-pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
-    egui::Panel::top("top_bar").show(ui, |ui| {
+/// The top bar's state: the scenario field, and whether "?" was pressed this frame.
+#[derive(Debug, Default)]
+pub struct TopBar {
+    /// Text field: scenario file to open.
+    scenario_text: String,
+    /// Set when the help button was pressed (the shell toggles the help window).
+    pub help_clicked: bool,
+}
+
+impl View for TopBar {
+    fn ui(&mut self, ui: &mut egui::Ui, model: &mut AppModel, frame: &FrameInfo<'_>) {
+        self.bar(ui, model, frame.work_ms);
+    }
+}
+
+impl TopBar {
+    fn bar(&mut self, ui: &mut egui::Ui, model: &mut AppModel, work_ms: f64) {
+        egui::Panel::top("top_bar").show(ui, |ui| {
         ui.horizontal_wrapped(|ui| {
             ui.strong("needlesteer");
             ui.separator();
@@ -28,10 +42,10 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                         }
                     }
                 });
-            let edit = ui.add(egui::TextEdit::singleline(&mut state.scenario_text).hint_text("scenario.toml").desired_width(130.0));
+            let edit = ui.add(egui::TextEdit::singleline(&mut self.scenario_text).hint_text("scenario.toml").desired_width(130.0));
             let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-            if (ui.button("Open").clicked() || enter) && !state.scenario_text.trim().is_empty() {
-                pick = Some(state.scenario_text.trim().to_string());
+            if (ui.button("Open").clicked() || enter) && !self.scenario_text.trim().is_empty() {
+                pick = Some(self.scenario_text.trim().to_string());
             }
             if let Some(spec) = pick {
                 model.load_scenario(&spec);
@@ -72,11 +86,11 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
                 ui.label(RichText::new("REPLAY").color(amber()).strong());
             }
             ui.separator();
-            ui.label(format!("work {:.1} ms", state.last_work_ms)).on_hover_text(
+            ui.label(format!("work {work_ms:.1} ms")).on_hover_text(
                 "this frame's session update + UI build + scene render + wait for that render (excludes presentation)",
             );
             if ui.button("?").on_hover_text("F1: keys").clicked() {
-                state.help_open = !state.help_open;
+                self.help_clicked = true;
             }
         });
         if let Some(n) = model.notice.clone() {
@@ -88,4 +102,5 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel, state: &mut UiState) {
             });
         }
     });
+    }
 }

@@ -7,13 +7,13 @@ use crate::session::{Event, Observer, Session, Tick, TrialDraw};
 
 use super::history::History;
 use super::linked_rig::Feed;
-use super::recording::{ClinicianInput, Recorder};
+use super::recording::{ClinicianInput, SessionWriter};
 
 /// Longest interactive session, s (24 h).
 pub const INTERACTIVE_MAX_TIME: f64 = 86_400.0;
 
 /// A session with its views' data.
-pub struct Run {
+pub struct AppSession {
     /// The session.
     pub session: Session,
     /// The needle path for the renderer.
@@ -39,7 +39,7 @@ pub struct Outbox {
 struct Fanout<'a> {
     path: &'a mut PathRecorder,
     history: &'a mut History,
-    recorder: Option<&'a mut Recorder>,
+    recorder: Option<&'a mut SessionWriter>,
     outbox: Option<&'a mut Outbox>,
 }
 
@@ -66,7 +66,7 @@ impl Observer for Fanout<'_> {
     }
 }
 
-impl Run {
+impl AppSession {
     /// A fresh run of trial `trial` of `sc` under master seed `seed`. The clinician may pause
     /// for as long as they like: the scenario's `insertion.max_time` (meant for unattended
     /// runs) is raised to [`INTERACTIVE_MAX_TIME`] unless it is already longer.
@@ -88,7 +88,7 @@ impl Run {
     pub fn apply(
         &mut self,
         input: ClinicianInput,
-        mut recorder: Option<&mut Recorder>,
+        mut recorder: Option<&mut SessionWriter>,
     ) -> Option<f64> {
         if let Some(r) = recorder.as_deref_mut() {
             r.input(&input);
@@ -132,7 +132,7 @@ impl Run {
     /// Take what a linked rig reported (its ticks and events feed the same path, plots,
     /// recording and stream as a simulated session's). Returns the reaction time of a flip
     /// that answered advice.
-    pub fn absorb(&mut self, feed: Feed, recorder: Option<&mut Recorder>) -> Option<f64> {
+    pub fn absorb(&mut self, feed: Feed, recorder: Option<&mut SessionWriter>) -> Option<f64> {
         let mut obs = Fanout {
             path: &mut self.path,
             history: &mut self.history,
