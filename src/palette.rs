@@ -59,8 +59,10 @@ pub fn encode(x: f32) -> f32 {
 pub const MODE1: Color = Color::rgb(1.0, 0.30, 0.05);
 /// Bevel mode 2 (bevel toward −y, k < 0).
 pub const MODE2: Color = Color::rgb(0.05, 0.35, 1.0);
-/// The target and the desired deflection y_d (sphere, desired path, y_d lines).
+/// The target (sphere, Rerun target point, the target ±r band).
 pub const TARGET: Color = Color::rgb(0.05, 0.85, 0.15);
+/// The desired path y = y_d: the target's green, paler, so the line does not read as the target.
+pub const DESIRED: Color = Color::rgb(0.45, 0.90, 0.50);
 /// The sliding surface s.
 pub const SURFACE: Color = Color::rgb(0.95, 0.72, 0.10);
 /// The switching threshold ±s_s.

@@ -252,12 +252,12 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
         "seek to the middle: {}",
         r.time()
     );
-    assert!(!r.run.session.is_finished());
+    assert!(!r.session.session.is_finished());
     r.seek(1.0);
     assert!(r.time() <= 1.0 + 1e-9);
     r.seek_end();
-    assert!(r.run.session.is_finished());
-    assert_eq!(r.run.session.metrics(), summary.metrics);
+    assert!(r.session.session.is_finished());
+    assert_eq!(r.session.session.metrics(), summary.metrics);
     // The ticks CSV holds one row per tracker tick up to the end.
     let ticks = std::fs::read_to_string(dir.join("ticks.csv")).expect("ticks");
     let last: f64 = ticks

@@ -13,7 +13,7 @@ use crate::palette;
 use crate::scene::SceneSnapshot;
 
 const EDGE: [f32; 4] = palette::EDGE.linear();
-const DESIRED: [f32; 4] = palette::TARGET.with_alpha(0.85).linear();
+const DESIRED: [f32; 4] = palette::DESIRED.with_alpha(0.85).linear();
 const US: [f32; 4] = palette::ULTRASOUND.with_alpha(0.9).linear();
 const CROSS: [f32; 4] = palette::CROSSHAIR.linear();
 const LABEL: [f32; 4] = palette::LABEL.linear();

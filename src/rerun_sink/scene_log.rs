@@ -119,7 +119,7 @@ impl SceneLogger {
         rec.log_static(
             e::DESIRED_PATH,
             &LineStrips3D::new([vec![v3(scene.desired_path[0]), v3(scene.desired_path[1])]])
-                .with_colors([rgba(palette::TARGET)])
+                .with_colors([rgba(palette::DESIRED)])
                 .with_radii([0.15_f32])
                 .with_labels(["desired path"]),
         )?;

@@ -1,0 +1,218 @@
+//! Image formation of a transverse B-mode frame: fully developed speckle (complex Gaussian
+//! scatterers through a separable Gaussian point-spread function, seeded per pixel so a window
+//! of the image is bit-identical to the same window of the whole image), attenuation with axial
+//! depth, and the needle's cross-section as a bright echo from its top surface with a
+//! reverberation tail away from the probe. Amplitudes are relative to the mean tissue echo.
+
+use super::params::ImagingParams;
+
+/// Outer radius of an 18 G needle, mm (1.27 mm outer diameter).
+pub const NEEDLE_RADIUS: f64 = 0.635;
+
+/// Mean of a Rayleigh envelope of unit power (√π / 2).
+const RAYLEIGH_MEAN: f64 = 0.886_226_925_452_758;
+
+/// A rectangle of pixels: columns `col0..col0 + width`, rows `row0..row0 + height`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    /// First column.
+    pub col0: u32,
+    /// First row.
+    pub row0: u32,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+}
+
+impl Window {
+    /// The whole image of `p`.
+    pub fn full(p: &ImagingParams) -> Self {
+        Self {
+            col0: 0,
+            row0: 0,
+            width: p.width,
+            height: p.height,
+        }
+    }
+
+    /// The window of half size `half` mm around (x, y), clipped to the image (None if it
+    /// misses the image entirely).
+    pub fn around(p: &ImagingParams, x: f64, y: f64, half: f64) -> Option<Self> {
+        let (c, r, h) = (p.col_of(x), p.row_of(y), half / p.pixel);
+        let clip = |a: f64, n: u32| a.clamp(0.0, n as f64) as u32;
+        let (c0, c1) = (clip((c - h).floor(), p.width), clip((c + h).ceil() + 1.0, p.width));
+        let (r0, r1) = (clip((r - h).floor(), p.height), clip((r + h).ceil() + 1.0, p.height));
+        (c1 > c0 && r1 > r0).then_some(Self {
+            col0: c0,
+            row0: r0,
+            width: c1 - c0,
+            height: r1 - r0,
+        })
+    }
+
+    /// Pixels in the window.
+    pub fn len(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// True for a window without pixels.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// One frame's envelope (linear amplitude, 1 = the mean tissue echo at the probe face) over a
+/// window of the image, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Envelope {
+    /// Which pixels.
+    pub window: Window,
+    /// Amplitudes, `window.width` per row.
+    pub values: Vec<f32>,
+}
+
+impl Envelope {
+    /// The amplitude at image pixel (`col`, `row`), if inside the window.
+    pub fn at(&self, col: u32, row: u32) -> Option<f32> {
+        let w = self.window;
+        (col >= w.col0 && row >= w.row0 && col < w.col0 + w.width && row < w.row0 + w.height)
+            .then(|| self.values[((row - w.row0) * w.width + (col - w.col0)) as usize])
+    }
+
+    /// The log-compressed 8-bit image shown to the clinician (`dynamic_range_db` below the
+    /// needle echo's level is black).
+    pub fn to_gray8(&self, p: &ImagingParams) -> Vec<u8> {
+        let reference = p.needle_echo as f32;
+        let range = p.dynamic_range_db as f32;
+        self.values
+            .iter()
+            .map(|&e| {
+                let db = 20.0 * (e.max(1e-6) / reference).log10();
+                (255.0 * ((db + range) / range).clamp(0.0, 1.0)).round() as u8
+            })
+            .collect()
+    }
+}
+
+/// What is in the image plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneContent {
+    /// Centre (x, y) of the needle's cross-section, mm; `None` where the plane is past the tip.
+    pub needle: Option<[f64; 2]>,
+    /// Echogenicity of the tissue layer at the plane (1 = gelatin 15 %).
+    pub echogenicity: f64,
+}
+
+/// The 64-bit mix of SplitMix64: a counter-based generator, so pixel (r, c) of frame f gets
+/// the same scatterer whichever window is synthesised.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The complex scatterer of pixel (`row`, `col`) (unit mean power; two independent normals by
+/// Box–Muller from one hash).
+fn scatterer(seed: u64, frame: u64, row: i64, col: i64) -> (f32, f32) {
+    let h = mix(seed ^ mix(frame ^ mix((row as u64) << 32 ^ (col as u64 & 0xFFFF_FFFF))));
+    let u1 = ((h >> 40) as f64 + 0.5) / (1u64 << 24) as f64;
+    let u2 = ((h & 0xFF_FFFF) as f64) / (1u64 << 24) as f64;
+    let r = (-u1.ln()).sqrt(); // √(−2 ln u1) · √½: each part has variance ½
+    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+    ((r * c) as f32, (r * s) as f32)
+}
+
+/// A normalised Gaussian kernel of σ `sigma_px` pixels (Σ k² = 1, so speckle keeps unit power).
+fn kernel(sigma_px: f64) -> Vec<f32> {
+    let half = (3.0 * sigma_px).ceil().max(1.0) as i64;
+    let k: Vec<f64> = (-half..=half)
+        .map(|i| (-(i as f64).powi(2) / (2.0 * sigma_px * sigma_px)).exp())
+        .collect();
+    let norm = k.iter().map(|v| v * v).sum::<f64>().sqrt();
+    k.iter().map(|v| (v / norm) as f32).collect()
+}
+
+/// Synthesise the envelope of frame `frame` (speckle realisation `seed`) over `window`.
+pub fn synthesize(
+    p: &ImagingParams,
+    seed: u64,
+    frame: u64,
+    content: &PlaneContent,
+    window: Window,
+) -> Envelope {
+    let kl = kernel(p.psf_lateral / p.pixel);
+    let ka = kernel(p.psf_axial / p.pixel);
+    let (hl, ha) = ((kl.len() / 2) as i64, (ka.len() / 2) as i64);
+    let (w, h) = (window.width as i64, window.height as i64);
+    let (c0, r0) = (window.col0 as i64, window.row0 as i64);
+    // Scatterers over the window plus the kernel margins, convolved laterally then axially.
+    let (mw, mh) = (w + 2 * hl, h + 2 * ha);
+    let mut raw = Vec::with_capacity((mw * mh) as usize);
+    for r in 0..mh {
+        for c in 0..mw {
+            raw.push(scatterer(seed, frame, r0 - ha + r, c0 - hl + c));
+        }
+    }
+    let mut lateral = vec![(0.0f32, 0.0f32); (w * mh) as usize];
+    for r in 0..mh {
+        for c in 0..w {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, k) in kl.iter().enumerate() {
+                let (a, b) = raw[(r * mw + c + i as i64) as usize];
+                re += k * a;
+                im += k * b;
+            }
+            lateral[(r * w + c) as usize] = (re, im);
+        }
+    }
+    let amplitude = (content.echogenicity / RAYLEIGH_MEAN) as f32;
+    let mut values = Vec::with_capacity(window.len());
+    for r in 0..h {
+        let row = r0 + r;
+        let depth = (row as f64 + 0.5) * p.pixel;
+        let atten = 10f64.powf(-p.attenuation_db_per_mm * depth / 20.0) as f32;
+        let y = p.y_of(row as f64);
+        for c in 0..w {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, k) in ka.iter().enumerate() {
+                let (a, b) = lateral[((r + i as i64) * w + c) as usize];
+                re += k * a;
+                im += k * b;
+            }
+            let tissue = amplitude * (re * re + im * im).sqrt();
+            let needle = content
+                .needle
+                .map_or(0.0, |n| needle_echo(p, n, p.x_of((c0 + c) as f64), y));
+            values.push(atten * (tissue * tissue + needle * needle).sqrt());
+        }
+    }
+    Envelope { window, values }
+}
+
+/// The needle's echo amplitude at (x, y): its top surface (facing the probe) and the
+/// reverberations behind it, each shaped by the PSF.
+fn needle_echo(p: &ImagingParams, [nx, ny]: [f64; 2], x: f64, y: f64) -> f32 {
+    let dx = (x - nx) / p.psf_lateral;
+    let lateral = (-0.5 * dx * dx).exp();
+    if lateral < 1e-4 {
+        return 0.0;
+    }
+    let top = ny + NEEDLE_RADIUS;
+    let mut a = p.needle_echo;
+    let mut sum = 0.0;
+    let mut k = 0;
+    while a > 0.02 * p.needle_echo && k < 16 {
+        let dy = (y - (top - k as f64 * p.reverberation_spacing)) / p.psf_axial;
+        sum += a * (-0.5 * dy * dy).exp();
+        a *= p.reverberation_decay;
+        k += 1;
+    }
+    (sum * lateral) as f32
+}
+
+/// Where the echo of a needle centred at `y` peaks (its top surface), mm.
+pub fn echo_y(y: f64) -> f64 {
+    y + NEEDLE_RADIUS
+}

@@ -1,0 +1,222 @@
+//! The image-guided tracker: a synthetic transverse B-mode probe on a stage that follows the
+//! tip, a detector that finds the needle's cross-section in each frame, and a RANSAC shape fit
+//! of the detections along the insertion extrapolated to the tip (Waine et al., ICRA 2015; the
+//! paper's ref. [22]). It sees what a clinician's probe sees: the plane sits behind the tip, the
+//! needle is only where it crossed the plane, speckle and reverberation are in the image.
+
+pub mod bmode;
+pub mod detect;
+pub mod params;
+pub mod shape_fit;
+
+use std::collections::VecDeque;
+
+use glam::DVec3;
+use rand::Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+pub use bmode::{Envelope, NEEDLE_RADIUS, PlaneContent, Window, synthesize};
+pub use detect::{Detection, detect};
+pub use params::ImagingParams;
+pub use shape_fit::{CrossSection, ShapeEstimate, fit};
+
+/// The last frame, kept for the views when asked (the whole image, not only the window read).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageFrame {
+    /// Frame index (the tracker's count of frames).
+    pub index: u64,
+    /// Depth of the image plane, mm.
+    pub plane_z: f64,
+    /// The whole image.
+    pub image: Envelope,
+    /// The window the detector read.
+    pub searched: Window,
+    /// What the detector found.
+    pub detection: Option<Detection>,
+    /// The true cross-section centre (for teaching), `None` where the plane is past the tip.
+    pub truth: Option<[f64; 2]>,
+}
+
+/// The tracker's own account of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameOutcome {
+    /// Depth of the image plane, mm.
+    pub plane_z: f64,
+    /// The cross-section found in this frame.
+    pub detection: Option<Detection>,
+    /// The shape fit at the tip, once there are detections.
+    pub estimate: Option<ShapeEstimate>,
+}
+
+/// The image-guided tracker of one trial.
+#[derive(Debug, Clone)]
+pub struct ImageTracker {
+    params: ImagingParams,
+    speckle_seed: u64,
+    rng: Xoshiro256PlusPlus,
+    frames: u64,
+    plane_z: Option<f64>,
+    /// The true tip positions so far (the shaft follows the tip's path), depth-ordered.
+    path: Vec<DVec3>,
+    inserted: f64,
+    detections: VecDeque<CrossSection>,
+    last_fit: Option<ShapeEstimate>,
+    keep_frames: bool,
+    last_frame: Option<ImageFrame>,
+    last: Option<FrameOutcome>,
+}
+
+impl ImageTracker {
+    /// A tracker with `params`, its speckle and RANSAC draws from `rng`.
+    pub fn new(params: ImagingParams, mut rng: Xoshiro256PlusPlus) -> Self {
+        let speckle_seed = rng.random();
+        Self {
+            params,
+            speckle_seed,
+            rng,
+            frames: 0,
+            plane_z: None,
+            path: Vec::new(),
+            inserted: 0.0,
+            detections: VecDeque::new(),
+            last_fit: None,
+            keep_frames: false,
+            last_frame: None,
+            last: None,
+        }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ImagingParams {
+        &self.params
+    }
+
+    /// Keep each frame's whole image for the views (costs a full synthesis per frame).
+    pub fn keep_frames(&mut self, on: bool) {
+        self.keep_frames = on;
+    }
+
+    /// The last frame kept (with [`keep_frames`](Self::keep_frames)).
+    pub fn last_frame(&self) -> Option<&ImageFrame> {
+        self.last_frame.as_ref()
+    }
+
+    /// The last frame's outcome.
+    pub fn last_outcome(&self) -> Option<FrameOutcome> {
+        self.last
+    }
+
+    /// The actuator's record of the tip: call at every instant the tip moved (the path between
+    /// calls is taken as straight; at tracker rate that is within micrometres of the arc).
+    pub fn observe_tip(&mut self, tip: DVec3) {
+        match self.path.last() {
+            Some(last) if tip.z <= last.z + 1e-4 => {}
+            Some(last) => {
+                self.inserted += (tip - *last).length();
+                self.path.push(tip);
+            }
+            None => {
+                self.inserted = tip.z.max(0.0);
+                self.path.push(tip);
+            }
+        }
+    }
+
+    /// The true cross-section centre (x, y) at depth `z`, `None` past the tip or before the
+    /// first recorded point.
+    fn shaft_at(&self, z: f64) -> Option<[f64; 2]> {
+        let i = self.path.partition_point(|p| p.z < z);
+        if i == 0 || i >= self.path.len() {
+            return (i < self.path.len() && (self.path[i].z - z).abs() < 1e-9)
+                .then(|| [self.path[i].x, self.path[i].y]);
+        }
+        let (a, b) = (self.path[i - 1], self.path[i]);
+        let t = (z - a.z) / (b.z - a.z);
+        Some([a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)])
+    }
+
+    /// Take one frame `dt` s after the last: move the stage toward `plane_offset` behind the
+    /// inserted length, image the plane, detect, refit. Returns the tip deflection from the fit
+    /// (None: nothing found and no fit yet).
+    pub fn measure(&mut self, dt: f64, echogenicity: f64) -> FrameOutcome {
+        let p = &self.params;
+        let target = (self.inserted - p.plane_offset).max(0.0);
+        let plane_z = match self.plane_z {
+            None => target,
+            Some(z) => {
+                let step = p.stage_speed * dt.max(0.0);
+                z + (target - z).clamp(-step, step)
+            }
+        };
+        self.plane_z = Some(plane_z);
+        let truth = self.shaft_at(plane_z);
+        let content = PlaneContent {
+            needle: truth,
+            echogenicity,
+        };
+        let predicted = self.predict(plane_z);
+        let searched = predicted
+            .and_then(|[x, y]| {
+                Window::around(p, x, bmode::echo_y(y), p.search_radius)
+            })
+            .unwrap_or_else(|| Window::full(p));
+        let frame = self.frames;
+        self.frames += 1;
+        let image = synthesize(p, self.speckle_seed, frame, &content, searched);
+        let detection = detect(p, &image);
+        if self.keep_frames {
+            let whole = if searched == Window::full(p) {
+                image
+            } else {
+                synthesize(p, self.speckle_seed, frame, &content, Window::full(p))
+            };
+            self.last_frame = Some(ImageFrame {
+                index: frame,
+                plane_z,
+                image: whole,
+                searched,
+                detection,
+                truth,
+            });
+        }
+        if let Some(d) = detection {
+            self.detections.push_back(CrossSection {
+                z: plane_z,
+                x: d.x,
+                y: d.y,
+            });
+        }
+        while self
+            .detections
+            .front()
+            .is_some_and(|c| c.z < plane_z - self.params.fit_span)
+        {
+            self.detections.pop_front();
+        }
+        if detection.is_some() {
+            let points: Vec<CrossSection> = self.detections.iter().copied().collect();
+            self.last_fit = fit(
+                &points,
+                self.inserted,
+                self.params.fit_degree,
+                self.params.ransac_iterations,
+                self.params.ransac_threshold,
+                &mut self.rng,
+            );
+        }
+        let outcome = FrameOutcome {
+            plane_z,
+            detection,
+            estimate: detection.and(self.last_fit),
+        };
+        self.last = Some(outcome);
+        outcome
+    }
+
+    /// Where the last fit puts the cross-section at depth `z` (the window to read).
+    fn predict(&self, z: f64) -> Option<[f64; 2]> {
+        let f = self.last_fit?;
+        let back = self.inserted - z;
+        Some([f.x, f.y - f.slope * back])
+    }
+}
