@@ -3,6 +3,7 @@
 //! frame from the session and read by every view: the wgpu renderer, the Rerun sink, the app's
 //! guidance overlay. World axes: x out of plane, y deflection, z insertion depth; all mm.
 
+use crate::sensing::image::ImageTracker;
 use glam::{DMat3, DVec3};
 
 use crate::scenario::Scenario;
@@ -44,6 +45,8 @@ pub struct SceneStatic {
     pub theta_max: f64,
     /// The scenario's title.
     pub title: String,
+    /// The tracker makes ultrasound images (`sensing.kind = "image"`), so views show them.
+    pub imaging: bool,
 }
 
 impl SceneStatic {
@@ -71,6 +74,7 @@ impl SceneStatic {
             .collect();
         let target = DVec3::new(0.0, sc.target.deflection, depth);
         Self {
+            imaging: sc.sensing.kind == crate::scenario::SensingKind::Image,
             layers,
             half_extent: sc.tissue.half_extent,
             block_depth,
@@ -218,8 +222,12 @@ pub struct SceneSnapshot<'a> {
     pub path: &'a [PathPoint],
     /// The tip.
     pub tip: TipView,
-    /// Centre of the transverse ultrasound plane (at the tip depth, on the tissue axis), mm.
+    /// Centre of the transverse ultrasound plane (on the tissue axis: at the image tracker's
+    /// plane, else at the tip depth), mm.
     pub ultrasound_center: DVec3,
+    /// The image tracker (its last frame's record, and the image on demand), if the session
+    /// has one.
+    pub ultrasound: Option<&'a ImageTracker>,
     /// Controller values.
     pub controller: ControllerView,
 }
@@ -242,7 +250,7 @@ pub fn kept_bevel_deflection(z: f64, y: f64, tan_theta: f64, k: f64, z_target: f
 
 impl<'a> SceneSnapshot<'a> {
     /// Build the snapshot of `session` now.
-    pub fn build(scene: &'a SceneStatic, session: &Session, path: &'a [PathPoint]) -> Self {
+    pub fn build(scene: &'a SceneStatic, session: &'a Session, path: &'a [PathPoint]) -> Self {
         let tip = session.tip_position();
         let rotation_progress = session
             .rotation()
@@ -254,6 +262,7 @@ impl<'a> SceneSnapshot<'a> {
                 .map(|y| y - session.target_deflection())
         });
         let advice = session.advice();
+        let image = session.tracker().image();
         Self {
             scene,
             time: session.time(),
@@ -266,7 +275,14 @@ impl<'a> SceneSnapshot<'a> {
                 roll: session.roll(),
                 rotation_progress,
             },
-            ultrasound_center: DVec3::new(0.0, 0.0, tip.z),
+            ultrasound_center: DVec3::new(
+                0.0,
+                0.0,
+                image
+                    .and_then(|t| t.last_outcome())
+                    .map_or(tip.z, |o| o.plane_z),
+            ),
+            ultrasound: image,
             controller: ControllerView {
                 surface: session.last_decision().map(|d| d.s),
                 switching_threshold: session.switching_threshold(),

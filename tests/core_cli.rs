@@ -318,3 +318,32 @@ fn simulate_out_streams_every_trial_to_disk() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["summary"]["trials"].as_u64(), Some(5000));
 }
+
+#[test]
+fn tracker_stats_characterise_the_image_tracker() {
+    let v = json(&[
+        "bench",
+        "--tracker-stats",
+        "paper-set1",
+        "--trials",
+        "2",
+        "--json",
+    ]);
+    let s = &v["stats"];
+    assert_eq!(s["trials"].as_u64(), Some(2));
+    let frames = s["frames"].as_u64().unwrap();
+    assert!(frames > 2000, "{s}");
+    assert!(s["readings"].as_u64().unwrap() <= frames);
+    let sigma = s["sigma_mm"].as_f64().unwrap();
+    assert!(sigma > 0.0 && sigma < 1.0, "{s}");
+    assert!(s["bias_mm"].as_f64().unwrap().abs() < 0.5, "{s}");
+    for key in [
+        "lag_s",
+        "outlier_rate",
+        "dropout_rate",
+        "std_mm",
+        "max_abs_error_mm",
+    ] {
+        assert!(s[key].as_f64().is_some(), "{key}: {s}");
+    }
+}

@@ -131,3 +131,50 @@ fn cli_refuses_bad_scenarios_with_non_zero_exit() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/file.toml"));
 }
+
+#[test]
+fn ultrasound_keys_are_range_checked() {
+    let with = |table: &str| base().replace("[sensing]", &format!("{table}\n\n[sensing]"));
+    let msg = refused(&with("[ultrasound]\npixel = 0"));
+    assert!(
+        msg.contains("ultrasound.pixel") && msg.contains("[0.01, 1] mm"),
+        "{msg}"
+    );
+    let msg = refused(&with("[ultrasound]\nwidth = 4"));
+    assert!(
+        msg.contains("ultrasound.width") && msg.contains("[16, 2048] px"),
+        "{msg}"
+    );
+    let msg = refused(&with("[ultrasound]\nfit_degree = 7"));
+    assert!(msg.contains("ultrasound.fit_degree"), "{msg}");
+    let msg = refused(&with("[ultrasound]\nprobe = 3"));
+    assert!(msg.contains("probe"), "unknown keys are named: {msg}");
+    let msg = refused(&base().replace("[sensing]", "[sensing]\nkind = \"radar\""));
+    assert!(
+        msg.contains("radar") && msg.contains("noise"),
+        "the allowed kinds: {msg}"
+    );
+}
+
+#[test]
+fn the_image_tracker_drives_paper_set1_to_the_target() {
+    let text = base().replace("[sensing]", "[sensing]\nkind = \"image\"");
+    let sc = Scenario::from_toml(&text, "image.toml").expect("valid");
+    let m = Session::simulate(&sc, 1, 0);
+    assert!(m.reached, "{m:?}");
+    assert!(m.rotations >= 2, "{m:?}");
+    assert!(
+        m.target_error_mm.abs() < 1.0,
+        "targeting error {}",
+        m.target_error_mm
+    );
+    assert_eq!(
+        m.dropouts, 0,
+        "the needle is found in every frame after the tip enters"
+    );
+    assert_eq!(
+        Session::simulate(&sc, 1, 0),
+        m,
+        "a seeded image run is reproducible"
+    );
+}

@@ -305,3 +305,39 @@ fn scalar_values(path: &Path, entity: &str) -> Vec<f64> {
     }
     values
 }
+
+#[test]
+fn an_image_tracker_run_streams_its_ultrasound_images_within_10_mb_per_minute() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = needlesteer::scenario::bundled("paper-set1")
+        .unwrap()
+        .replace("[sensing]", "[sensing]\nkind = \"image\"")
+        .replace("depth = 120.0", "depth = 40.0");
+    let sc = dir.path().join("image.toml");
+    std::fs::write(&sc, text).unwrap();
+    let rrd = dir.path().join("image.rrd");
+    let run = needlesteer(
+        &[
+            "headless",
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--save",
+            rrd.to_str().unwrap(),
+        ],
+        dir.path(),
+        LIMIT,
+    );
+    assert_ok(&run, "image headless");
+    verify(&rrd, true);
+    let rec = Recording::read(&rrd);
+    // 40 mm at 2 mm/s: 20 s of insertion, images at 2 Hz, detections at the tracker's 20 Hz.
+    let images = rec.rows(e::ULTRASOUND_IMAGE);
+    assert!((30..=45).contains(&images), "{images} images");
+    assert!(rec.rows(e::ULTRASOUND_DETECTION) > 250, "{:?}", rec.rows);
+    let minutes = 20.0 / 60.0;
+    let mb = std::fs::metadata(&rrd).unwrap().len() as f64 / 1e6;
+    assert!(
+        mb / minutes < 10.0,
+        "{mb:.2} MB for {minutes:.2} min of insertion"
+    );
+}

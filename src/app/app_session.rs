@@ -74,8 +74,9 @@ impl AppSession {
         let mut sc = sc.clone();
         sc.insertion.max_time = Some(sc.max_time().max(INTERACTIVE_MAX_TIME));
         let sc = &sc;
+        let session = Session::new(sc, &TrialDraw::draw(sc, seed, trial));
         Self {
-            session: Session::new(sc, &TrialDraw::draw(sc, seed, trial)),
+            session,
             path: PathRecorder::new(),
             history: History::new(sc.target.deflection),
             reaction_times: Vec::new(),

@@ -15,6 +15,7 @@ pub mod stats;
 pub mod sweep;
 pub mod table;
 pub mod traces;
+pub mod tracker_stats;
 pub mod trends;
 
 pub use compare::{BudgetPolicy, CompareResult, Variant};

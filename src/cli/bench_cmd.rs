@@ -24,6 +24,10 @@ pub struct BenchArgs {
     /// depth-based) on the same trials of this scenario (file or bundled name).
     #[arg(long, value_name = "FILE")]
     pub compare: Option<String>,
+    /// Characterise the image tracker (`sensing.kind = "image"`) on this scenario against the
+    /// truth: bias, σ, lag, outliers, dropouts (default 50 trials).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["sets", "compare"])]
+    pub tracker_stats: Option<String>,
     /// Trials, seed and threads.
     #[command(flatten)]
     pub run: TrialArgs,
@@ -38,6 +42,9 @@ pub struct BenchArgs {
     pub keep_budget: bool,
 }
 
+/// Trials of `--tracker-stats` when `--trials` is not given (image trials are costly).
+const DEFAULT_TRACKER_TRIALS: u64 = 50;
+
 /// Trials per set or per controller when `--trials` is not given.
 const DEFAULT_TRIALS: u64 = 1000;
 
@@ -46,13 +53,17 @@ const KEPT_HINT: &str = "the bench keeps every trial for its files and figures; 
 
 /// Run `bench`.
 pub fn bench(args: BenchArgs) -> Result<()> {
-    let trials = args.run.trials_or(DEFAULT_TRIALS)?;
     let pool = args.run.pool()?;
+    if let Some(file) = &args.tracker_stats {
+        let trials = args.run.trials_or(DEFAULT_TRACKER_TRIALS)?;
+        return pool.install(|| run_tracker_stats_cmd(&args, trials, file));
+    }
+    let trials = args.run.trials_or(DEFAULT_TRIALS)?;
     match (&args.sets, &args.compare) {
         (Some(sets), None) => pool.install(|| run_sets_cmd(&args, trials, sets)),
         (None, Some(file)) => pool.install(|| run_compare_cmd(&args, trials, file)),
         _ => bail!(
-            "give --sets paper (the six Table II sets) or --compare FILE (every controller on one scenario)"
+            "give --sets paper (the six Table II sets), --compare FILE (every controller on one scenario) or --tracker-stats FILE (the image tracker against the truth)"
         ),
     }
 }
@@ -180,4 +191,63 @@ fn compare_figure(dir: &std::path::Path, result: &compare::CompareResult) -> Res
 fn compare_figure(_: &std::path::Path, _: &compare::CompareResult) -> Result<Vec<PathBuf>> {
     eprintln!("note: built without the `figures` feature: no PNG figures");
     Ok(Vec::new())
+}
+
+fn run_tracker_stats_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
+    let loaded = scenario::load(file).context("--tracker-stats")?;
+    let sc = &loaded.scenario;
+    let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
+    let started = Instant::now();
+    let stats = crate::bench::tracker_stats::tracker_stats(sc, trials, seed);
+    let elapsed = started.elapsed().as_secs_f64();
+    if args.output.json {
+        let v = serde_json::json!({
+            "scenario": { "name": sc.name, "origin": loaded.origin },
+            "seed": seed,
+            "elapsed_s": elapsed,
+            "trials_per_second": trials as f64 / elapsed.max(1e-9),
+            "stats": stats,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    println!(
+        "image tracker on {} ({} trials, seed {seed}): reading − true tip deflection",
+        sc.name, stats.trials
+    );
+    println!(
+        "  frames / readings       {} / {}",
+        stats.frames, stats.readings
+    );
+    println!(
+        "  dropouts                {:.2} % of frames",
+        100.0 * stats.dropout_rate
+    );
+    println!("  bias                    {:+.4} mm", stats.bias_mm);
+    println!(
+        "  σ (robust) / std        {:.4} / {:.4} mm",
+        stats.sigma_mm, stats.std_mm
+    );
+    println!("  lag behind the tip      {:.3} s", stats.lag_s);
+    println!(
+        "  outliers (> {} σ)        {:.2} % of readings, max |error| {:.3} mm",
+        crate::bench::tracker_stats::OUTLIER_SIGMAS,
+        100.0 * stats.outlier_rate,
+        stats.max_abs_error_mm
+    );
+    println!(
+        "  as a Gaussian tracker   sensing.noise = {:.3}, dropout = {:.3}, outlier_rate = {:.3} \
+         (the scenario's: noise = {}, dropout = {})",
+        stats.sigma_mm,
+        stats.dropout_rate,
+        stats.outlier_rate,
+        sc.sensing.noise,
+        sc.sensing.dropout
+    );
+    println!(
+        "\n{trials} trials in {elapsed:.2} s ({:.1} trials/s on {} threads)",
+        trials as f64 / elapsed.max(1e-9),
+        rayon::current_num_threads()
+    );
+    Ok(())
 }

@@ -33,6 +33,7 @@ impl MeasuredView {
             path,
             tip: self.tip,
             ultrasound_center: DVec3::new(0.0, 0.0, self.depth),
+            ultrasound: None,
             controller: self.controller,
         }
     }

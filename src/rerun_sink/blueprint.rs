@@ -80,7 +80,11 @@ fn layout(scene: &SceneStatic) -> Node {
         class: "3D",
         name: "Needle in tissue".to_string(),
         origin: format!("/{}", e::WORLD),
-        contents: vec!["$origin/**".to_string()],
+        // The ultrasound image is a 2D view of its own (it has no camera in 3D).
+        contents: vec![
+            "$origin/**".to_string(),
+            format!("- /{}/**", e::ULTRASOUND_IMAGE),
+        ],
         props: Props {
             history: true,
             eye: Some((
@@ -98,7 +102,28 @@ fn layout(scene: &SceneStatic) -> Node {
             view("TextDocument", "Scenario", &[&format!("/{}", e::SCENARIO)]),
         ],
     );
-    let left = split(ContainerKind::Vertical, &[3.0, 1.0], vec![world, texts]);
+    let bottom = if scene.imaging {
+        let image = Node::View {
+            class: "2D",
+            name: "Ultrasound image".to_string(),
+            origin: format!("/{}", e::ULTRASOUND_IMAGE),
+            contents: vec!["$origin/**".to_string()],
+            props: Props::default(),
+        };
+        split(ContainerKind::Horizontal, &[1.4, 1.0], vec![texts, image])
+    } else {
+        texts
+    };
+    let (top_share, bottom_share) = if scene.imaging {
+        (2.0, 1.3)
+    } else {
+        (3.0, 1.0)
+    };
+    let left = split(
+        ContainerKind::Vertical,
+        &[top_share, bottom_share],
+        vec![world, bottom],
+    );
     let right = split(
         ContainerKind::Vertical,
         &[1.6, 1.3, 1.0, 1.0],

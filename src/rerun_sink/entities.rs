@@ -20,6 +20,12 @@ pub const NEEDLE_PATH: &str = "world/needle/path";
 pub const NEEDLE_TIP: &str = "world/needle/tip";
 /// The transverse ultrasound imaging plane at the tip depth.
 pub const ULTRASOUND: &str = "world/ultrasound";
+/// The image tracker's B-mode frame (JPEG), pixels: column right, row away from the probe.
+pub const ULTRASOUND_IMAGE: &str = "world/ultrasound/image";
+/// The detected needle cross-section on the image, pixels.
+pub const ULTRASOUND_DETECTION: &str = "world/ultrasound/image/detection";
+/// The true cross-section on the image (teaching), pixels.
+pub const ULTRASOUND_TRUTH: &str = "world/ultrasound/image/truth";
 
 /// Sliding surface s, mm.
 pub const PLOT_SURFACE: &str = "plots/sliding_surface";

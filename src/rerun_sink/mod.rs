@@ -6,6 +6,7 @@
 mod blueprint;
 mod drive;
 pub mod entities;
+mod image_log;
 mod linked_drive;
 mod pacing;
 mod scene_log;

@@ -11,6 +11,7 @@ use rerun::{
 };
 
 use super::entities as e;
+use super::image_log::{DEFAULT_IMAGE_RATE, ImageLog};
 use crate::palette::{self, Color};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Event, Tick, TrialMetrics};
@@ -49,6 +50,8 @@ pub struct SceneLogger {
     sent_path: usize,
     /// y_d, mm (from the static scene), for the measured error of a tick.
     target_deflection: f64,
+    /// The image tracker's frames sent so far.
+    image: ImageLog,
 }
 
 /// The time-series values of one tracker tick.
@@ -70,6 +73,7 @@ impl SceneLogger {
             rec,
             sent_path: 0,
             target_deflection: 0.0,
+            image: ImageLog::new(DEFAULT_IMAGE_RATE),
         }
     }
 
@@ -212,6 +216,9 @@ impl SceneLogger {
             e::ULTRASOUND,
             &Transform3D::from_translation(v3(snap.ultrasound_center)),
         )?;
+        if let Some(tracker) = snap.ultrasound {
+            self.image.log(rec, tracker, snap.time)?;
+        }
         let start = self.sent_path.saturating_sub(1);
         if snap.path.len() >= start + 2 {
             let new = &snap.path[start..];

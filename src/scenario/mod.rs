@@ -4,6 +4,7 @@
 mod bundled;
 mod link;
 mod model;
+mod ultrasound;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -13,6 +14,7 @@ pub use link::{
     DEFAULT_BASE_DEVICE, DEFAULT_COMMAND_DEVICE, DEFAULT_TIP_DEVICE, IDENTITY_4X4, IgtlUrl,
 };
 pub use model::*;
+pub use ultrasound::UltrasoundSpec;
 pub use validate::{Violation, rigid_problem, violations};
 
 /// Why a scenario could not be loaded.

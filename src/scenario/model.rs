@@ -30,6 +30,9 @@ pub struct Scenario {
     /// The ultrasound tracker and the derivative estimator.
     #[serde(default)]
     pub sensing: SensingSpec,
+    /// The synthetic B-mode probe and its image tracker (with `sensing.kind = "image"`).
+    #[serde(default)]
+    pub ultrasound: super::UltrasoundSpec,
     /// Inputs to the parameter design of eq. 11, 20, 21.
     #[serde(default)]
     pub design: DesignSpec,
@@ -279,10 +282,25 @@ pub enum DerivativeKind {
     Exact,
 }
 
+/// What the tracker is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum SensingKind {
+    /// The true deflection plus Gaussian noise, dropouts and outliers (`sensing.noise` …).
+    #[default]
+    Noise,
+    /// Synthetic transverse B-mode images, needle detection and a RANSAC shape fit
+    /// (`[ultrasound]`).
+    Image,
+}
+
 /// `[sensing]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensingSpec {
+    /// `noise` (Gaussian tracker) or `image` (B-mode images, detection, shape fit).
+    #[serde(default)]
+    pub kind: SensingKind,
     /// Tracker rate, Hz.
     #[serde(default = "default_rate")]
     pub rate: f64,
@@ -455,6 +473,7 @@ impl Default for ControllerSpec {
 impl Default for SensingSpec {
     fn default() -> Self {
         Self {
+            kind: SensingKind::Noise,
             rate: default_rate(),
             noise: default_noise(),
             latency: 0.0,

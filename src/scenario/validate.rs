@@ -2,6 +2,7 @@
 
 use super::link::{IgtlUrl, LinkSpec};
 use super::model::{ControllerKind, RotationSpeed, Scenario};
+use super::ultrasound::UltrasoundSpec;
 
 /// One problem found in a scenario: the dotted key and what is wrong with it.
 #[derive(Debug, Clone, PartialEq)]
@@ -242,6 +243,7 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         }
     }
 
+    check_ultrasound(&mut c, &sc.ultrasound);
     let s = &sc.sensing;
     c.range("sensing.rate", s.rate, 0.0, 1000.0, true, "Hz");
     c.range("sensing.noise", s.noise, 0.0, 10.0, false, "mm");
@@ -345,6 +347,121 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     );
     check_link(&mut c, &sc.link);
     c.found
+}
+
+fn check_ultrasound(c: &mut Checker, u: &UltrasoundSpec) {
+    c.range("ultrasound.pixel", u.pixel, 0.01, 1.0, false, "mm");
+    for (key, v) in [
+        ("ultrasound.width", u.width),
+        ("ultrasound.height", u.height),
+    ] {
+        if !(16..=2048).contains(&v) {
+            c.fail(key, format!("is {v}, allowed range [16, 2048] px"));
+        }
+    }
+    c.range("ultrasound.standoff", u.standoff, 1.0, 200.0, false, "mm");
+    c.range(
+        "ultrasound.psf_lateral",
+        u.psf_lateral,
+        0.01,
+        5.0,
+        false,
+        "mm",
+    );
+    c.range("ultrasound.psf_axial", u.psf_axial, 0.01, 5.0, false, "mm");
+    c.range(
+        "ultrasound.attenuation_db_per_mm",
+        u.attenuation_db_per_mm,
+        0.0,
+        5.0,
+        false,
+        "dB/mm",
+    );
+    c.range(
+        "ultrasound.needle_echo",
+        u.needle_echo,
+        0.0,
+        1000.0,
+        false,
+        "× tissue",
+    );
+    c.range(
+        "ultrasound.reverberation_spacing",
+        u.reverberation_spacing,
+        0.05,
+        10.0,
+        false,
+        "mm",
+    );
+    c.range(
+        "ultrasound.reverberation_decay",
+        u.reverberation_decay,
+        0.0,
+        0.95,
+        false,
+        "(ratio)",
+    );
+    c.range(
+        "ultrasound.dynamic_range_db",
+        u.dynamic_range_db,
+        10.0,
+        120.0,
+        false,
+        "dB",
+    );
+    c.range(
+        "ultrasound.plane_offset",
+        u.plane_offset,
+        0.0,
+        50.0,
+        false,
+        "mm",
+    );
+    c.range(
+        "ultrasound.stage_speed",
+        u.stage_speed,
+        0.0,
+        1000.0,
+        true,
+        "mm/s",
+    );
+    c.range(
+        "ultrasound.detection_threshold",
+        u.detection_threshold,
+        1.0,
+        1000.0,
+        false,
+        "× median echo",
+    );
+    c.range(
+        "ultrasound.search_radius",
+        u.search_radius,
+        0.2,
+        100.0,
+        false,
+        "mm",
+    );
+    c.range("ultrasound.fit_span", u.fit_span, 1.0, 500.0, false, "mm");
+    if !(1..=3).contains(&u.fit_degree) {
+        c.fail(
+            "ultrasound.fit_degree",
+            format!("is {}, allowed range [1, 3]", u.fit_degree),
+        );
+    }
+    if !(1..=1000).contains(&u.ransac_iterations) {
+        c.fail(
+            "ultrasound.ransac_iterations",
+            format!("is {}, allowed range [1, 1000]", u.ransac_iterations),
+        );
+    }
+    c.range(
+        "ultrasound.ransac_threshold",
+        u.ransac_threshold,
+        0.01,
+        10.0,
+        false,
+        "mm",
+    );
 }
 
 fn check_link(c: &mut Checker, l: &LinkSpec) {

@@ -3,10 +3,13 @@
 
 mod depthfit;
 mod estimator;
+pub mod image;
 mod polyfit;
+mod tracker;
 mod ultrasound;
 
 pub use depthfit::{DepthFitValue, DepthPolyfit};
 pub use estimator::{CaptureTruth, Estimate, Estimator, EstimatorOutput};
 pub use polyfit::{FitValue, MAX_DEGREE, TimePolyfit};
+pub use tracker::Tracker;
 pub use ultrasound::{Reading, Ultrasound};

@@ -99,6 +99,7 @@ impl Session {
             || self.cfg.latency > 0.0
             || self.steer.authority() != Authority::Automatic
             || self.plant.speed <= 0.0
+            || self.plant.sensor.image().is_some()
         {
             return;
         }
@@ -256,7 +257,7 @@ impl Session {
                 tan_theta: self.plant.needle.tan_theta(),
                 speed: self.plant.speed,
             };
-            let reading = self.plant.sensor.measure(truth.y);
+            let reading = self.plant.sensor.measure(truth.y, 0.0, 1.0);
             let (bevel, flips) = (self.plant.bevel, self.steer.flips());
             // Exactly what the general loop does with a reading.
             self.deliver(reading, truth, obs);

@@ -26,7 +26,7 @@ pub use needle::Needle;
 use crate::control::Decision;
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
 use crate::scenario::{RotationSpeed, Scenario, SpeedStep};
-use crate::sensing::{CaptureTruth, Estimate, Reading, Ultrasound};
+use crate::sensing::{CaptureTruth, Estimate, Reading, Tracker};
 pub use crate::steering::{Advice, Authority};
 use crate::steering::{RollOrder, Steering};
 use crate::tissue::TissueProfile;
@@ -135,6 +135,10 @@ struct Config {
     rotation_rate: f64,
     schedule: Vec<SpeedStep>,
     layer_names: Vec<String>,
+    /// Echogenicity of each layer (image tracker).
+    layer_echogenicity: Vec<f64>,
+    /// How far the image plane sits behind the tip, mm (image tracker).
+    plane_offset: f64,
 }
 
 /// The simulated plant: needle, tissue, actuator and tracker (the truth).
@@ -147,7 +151,7 @@ struct Plant {
     segment: usize,
     segment_end: f64,
     speed: f64,
-    sensor: Ultrasound,
+    sensor: Tracker,
     pending: VecDeque<Pending>,
     arcs: ArcCache,
 }
@@ -208,6 +212,13 @@ impl Session {
                 rotation_rate: sc.needle.rotation_speed.rad_per_s(),
                 schedule,
                 layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
+                layer_echogenicity: sc
+                    .tissue
+                    .layers
+                    .iter()
+                    .map(|l| crate::sensing::image::echogenicity(&l.name))
+                    .collect(),
+                plane_offset: sc.ultrasound.plane_offset,
             },
             plant: Plant {
                 needle,
@@ -218,10 +229,7 @@ impl Session {
                 segment,
                 segment_end,
                 speed: initial_speed,
-                sensor: Ultrasound::new(
-                    &sc.sensing,
-                    Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed),
-                ),
+                sensor: Tracker::new(sc, Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed)),
                 pending: VecDeque::with_capacity(
                     ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,
                 ),
@@ -433,6 +441,7 @@ impl Session {
     }
 
     fn on_clock<O: Observer>(&mut self, obs: &mut O) {
+        self.plant.sensor.observe_tip(self.plant.needle.position());
         if self.clock.sensing_since.is_none() && self.plant.needle.z() >= self.cfg.pre_insertion {
             self.clock.sensing_since = Some(self.clock.time);
             obs.on_event(&Event::SensingStarted {
@@ -448,7 +457,10 @@ impl Session {
             return;
         }
         let truth = self.truth();
-        let reading = self.plant.sensor.measure(truth.y);
+        let plane = (self.plant.needle.z() - self.cfg.plane_offset).max(0.0);
+        let layer = self.plant.profile.segments()[self.plant.profile.index_at(plane)].layer;
+        let echo = self.cfg.layer_echogenicity[layer];
+        let reading = self.plant.sensor.measure(truth.y, self.cfg.period, echo);
         if self.cfg.latency > 0.0 {
             self.plant.pending.push_back(Pending {
                 deliver_at: self.clock.time + self.cfg.latency,
@@ -785,6 +797,11 @@ impl Session {
     pub fn current_curvature(&self) -> f64 {
         self.plant.profile.segments()[self.plant.segment].curvature
     }
+    /// The tracker (the image tracker's frames, for the views).
+    pub fn tracker(&self) -> &Tracker {
+        &self.plant.sensor
+    }
+
     /// Tracker period, s.
     pub fn sensor_period(&self) -> f64 {
         self.cfg.period

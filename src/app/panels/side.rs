@@ -9,6 +9,7 @@ use crate::app::model::{AppModel, MAX_SPEED};
 use crate::scenario::SurfaceKind;
 
 use super::rerun_controls::RerunControls;
+use super::ultrasound::UltrasoundPanel;
 use super::{FrameInfo, View, amber, bad, status_color};
 use crate::app::tradeoff::TradeoffView;
 
@@ -24,6 +25,8 @@ pub struct SidePanel {
     pub rerun: RerunControls,
     /// The design assistant's trade-off view (Monte Carlo over s_s).
     pub tradeoff: TradeoffView,
+    /// The live ultrasound image.
+    pub ultrasound: UltrasoundPanel,
 }
 
 impl SidePanel {
@@ -35,6 +38,7 @@ impl SidePanel {
             replay_time: 0.0,
             rerun: RerunControls::default(),
             tradeoff: TradeoffView::default(),
+            ultrasound: UltrasoundPanel::default(),
         }
     }
 }
@@ -51,6 +55,8 @@ impl View for SidePanel {
                         teleop(ui, model, frame.gamepad);
                         ui.separator();
                         super::rig::show(ui, model);
+                        ui.separator();
+                        self.ultrasound.ui(ui, model);
                         ui.separator();
                         controller(ui, model);
                         ui.separator();

@@ -4,10 +4,14 @@
 //! depth, and the needle's cross-section as a bright echo from its top surface with a
 //! reverberation tail away from the probe. Amplitudes are relative to the mean tissue echo.
 
-use super::params::ImagingParams;
+use crate::scenario::UltrasoundSpec;
 
 /// Outer radius of an 18 G needle, mm (1.27 mm outer diameter).
 pub const NEEDLE_RADIUS: f64 = 0.635;
+
+/// The receiver's electronic noise floor, relative to the mean tissue echo at the probe face:
+/// after time-gain compensation it is what grows with depth.
+pub const NOISE_FLOOR: f64 = 0.03;
 
 /// Mean of a Rayleigh envelope of unit power (√π / 2).
 const RAYLEIGH_MEAN: f64 = 0.886_226_925_452_758;
@@ -27,7 +31,7 @@ pub struct Window {
 
 impl Window {
     /// The whole image of `p`.
-    pub fn full(p: &ImagingParams) -> Self {
+    pub fn full(p: &UltrasoundSpec) -> Self {
         Self {
             col0: 0,
             row0: 0,
@@ -38,11 +42,17 @@ impl Window {
 
     /// The window of half size `half` mm around (x, y), clipped to the image (None if it
     /// misses the image entirely).
-    pub fn around(p: &ImagingParams, x: f64, y: f64, half: f64) -> Option<Self> {
+    pub fn around(p: &UltrasoundSpec, x: f64, y: f64, half: f64) -> Option<Self> {
         let (c, r, h) = (p.col_of(x), p.row_of(y), half / p.pixel);
         let clip = |a: f64, n: u32| a.clamp(0.0, n as f64) as u32;
-        let (c0, c1) = (clip((c - h).floor(), p.width), clip((c + h).ceil() + 1.0, p.width));
-        let (r0, r1) = (clip((r - h).floor(), p.height), clip((r + h).ceil() + 1.0, p.height));
+        let (c0, c1) = (
+            clip((c - h).floor(), p.width),
+            clip((c + h).ceil() + 1.0, p.width),
+        );
+        let (r0, r1) = (
+            clip((r - h).floor(), p.height),
+            clip((r + h).ceil() + 1.0, p.height),
+        );
         (c1 > c0 && r1 > r0).then_some(Self {
             col0: c0,
             row0: r0,
@@ -62,8 +72,8 @@ impl Window {
     }
 }
 
-/// One frame's envelope (linear amplitude, 1 = the mean tissue echo at the probe face) over a
-/// window of the image, row-major.
+/// One frame's envelope after time-gain compensation (linear amplitude, 1 = the mean tissue
+/// echo of 15 % gelatin) over a window of the image, row-major.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Envelope {
     /// Which pixels.
@@ -80,9 +90,20 @@ impl Envelope {
             .then(|| self.values[((row - w.row0) * w.width + (col - w.col0)) as usize])
     }
 
+    /// The part of this envelope inside `window` (which must lie within it).
+    pub fn crop(&self, window: Window) -> Envelope {
+        let mut values = Vec::with_capacity(window.len());
+        for r in window.row0..window.row0 + window.height {
+            for c in window.col0..window.col0 + window.width {
+                values.push(self.at(c, r).unwrap_or(0.0));
+            }
+        }
+        Envelope { window, values }
+    }
+
     /// The log-compressed 8-bit image shown to the clinician (`dynamic_range_db` below the
     /// needle echo's level is black).
-    pub fn to_gray8(&self, p: &ImagingParams) -> Vec<u8> {
+    pub fn to_gray8(&self, p: &UltrasoundSpec) -> Vec<u8> {
         let reference = p.needle_echo as f32;
         let range = p.dynamic_range_db as f32;
         self.values
@@ -113,20 +134,28 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The complex scatterer of pixel (`row`, `col`) (unit mean power; two independent normals by
-/// Box–Muller from one hash).
-fn scatterer(seed: u64, frame: u64, row: i64, col: i64) -> (f32, f32) {
-    let h = mix(seed ^ mix(frame ^ mix((row as u64) << 32 ^ (col as u64 & 0xFFFF_FFFF))));
-    let u1 = ((h >> 40) as f64 + 0.5) / (1u64 << 24) as f64;
-    let u2 = ((h & 0xFF_FFFF) as f64) / (1u64 << 24) as f64;
-    let r = (-u1.ln()).sqrt(); // √(−2 ln u1) · √½: each part has variance ½
-    let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-    ((r * c) as f32, (r * s) as f32)
+/// The random draw of pixel (`row`, `col`) of frame `frame`: 64 bits, the same whichever window
+/// is synthesised.
+fn pixel_hash(seed: u64, frame: u64, row: i64, col: i64) -> u64 {
+    mix(seed ^ mix(frame ^ mix((row as u64) << 32 ^ (col as u64 & 0xFFFF_FFFF))))
+}
+
+/// √(3/2) / 2^15: scales a signed 16-bit draw to a uniform part of variance ½.
+const UNIFORM_SCALE: f32 = 1.224_744_9 / 32_768.0;
+
+/// Two independent zero-mean parts of variance ½ from 32 bits of `h`. Uniform, not Gaussian:
+/// the point-spread function sums over a hundred scatterers per pixel, so the field it makes
+/// is Gaussian all the same (and the envelope Rayleigh, tested), without a logarithm or a sine
+/// per scatterer.
+fn uniform_pair(h: u32) -> (f32, f32) {
+    let a = (h & 0xFFFF) as i32 - 32_768;
+    let b = (h >> 16) as i32 - 32_768;
+    (a as f32 * UNIFORM_SCALE, b as f32 * UNIFORM_SCALE)
 }
 
 /// A normalised Gaussian kernel of σ `sigma_px` pixels (Σ k² = 1, so speckle keeps unit power).
 fn kernel(sigma_px: f64) -> Vec<f32> {
-    let half = (3.0 * sigma_px).ceil().max(1.0) as i64;
+    let half = (2.5 * sigma_px).ceil().max(1.0) as i64;
     let k: Vec<f64> = (-half..=half)
         .map(|i| (-(i as f64).powi(2) / (2.0 * sigma_px * sigma_px)).exp())
         .collect();
@@ -136,7 +165,7 @@ fn kernel(sigma_px: f64) -> Vec<f32> {
 
 /// Synthesise the envelope of frame `frame` (speckle realisation `seed`) over `window`.
 pub fn synthesize(
-    p: &ImagingParams,
+    p: &UltrasoundSpec,
     seed: u64,
     frame: u64,
     content: &PlaneContent,
@@ -149,12 +178,13 @@ pub fn synthesize(
     let (c0, r0) = (window.col0 as i64, window.row0 as i64);
     // Scatterers over the window plus the kernel margins, convolved laterally then axially.
     let (mw, mh) = (w + 2 * hl, h + 2 * ha);
-    let mut raw = Vec::with_capacity((mw * mh) as usize);
+    let mut hashes = Vec::with_capacity((mw * mh) as usize);
     for r in 0..mh {
         for c in 0..mw {
-            raw.push(scatterer(seed, frame, r0 - ha + r, c0 - hl + c));
+            hashes.push(pixel_hash(seed, frame, r0 - ha + r, c0 - hl + c));
         }
     }
+    let raw: Vec<(f32, f32)> = hashes.iter().map(|&h| uniform_pair(h as u32)).collect();
     let mut lateral = vec![(0.0f32, 0.0f32); (w * mh) as usize];
     for r in 0..mh {
         for c in 0..w {
@@ -168,12 +198,30 @@ pub fn synthesize(
         }
     }
     let amplitude = (content.echogenicity / RAYLEIGH_MEAN) as f32;
+    let floor = (NOISE_FLOOR / RAYLEIGH_MEAN) as f32;
+    // The needle's echo is separable: a lateral profile per column times an axial one per row.
+    // Laterally, the part of the round top surface that reflects back to the probe (about a
+    // radius wide) spread by the PSF.
+    let lateral_width = (p.psf_lateral.powi(2) + (0.5 * NEEDLE_RADIUS).powi(2)).sqrt();
+    let needle_lateral: Vec<f32> = (0..w)
+        .map(|c| {
+            content.needle.map_or(0.0, |[nx, _]| {
+                let dx = (p.x_of((c0 + c) as f64) - nx) / lateral_width;
+                (-0.5 * dx * dx).exp() as f32
+            })
+        })
+        .collect();
     let mut values = Vec::with_capacity(window.len());
     for r in 0..h {
         let row = r0 + r;
         let depth = (row as f64 + 0.5) * p.pixel;
+        // Round-trip attenuation, undone by the scanner's time-gain compensation, which
+        // amplifies the (unattenuated) electronic noise with it.
         let atten = 10f64.powf(-p.attenuation_db_per_mm * depth / 20.0) as f32;
-        let y = p.y_of(row as f64);
+        let gain = 1.0 / atten;
+        let needle_axial = content
+            .needle
+            .map_or(0.0, |[_, ny]| needle_axial(p, ny, p.y_of(row as f64)));
         for c in 0..w {
             let (mut re, mut im) = (0.0, 0.0);
             for (i, k) in ka.iter().enumerate() {
@@ -182,37 +230,52 @@ pub fn synthesize(
                 im += k * b;
             }
             let tissue = amplitude * (re * re + im * im).sqrt();
-            let needle = content
-                .needle
-                .map_or(0.0, |n| needle_echo(p, n, p.x_of((c0 + c) as f64), y));
-            values.push(atten * (tissue * tissue + needle * needle).sqrt());
+            let needle = needle_axial * needle_lateral[c as usize];
+            // The electronic noise: the other 32 bits of this pixel's draw (no PSF).
+            let h = hashes[((r + ha) * mw + c + hl) as usize];
+            let (na, nb) = uniform_pair((h >> 32) as u32);
+            let noise = floor * (na * na + nb * nb).sqrt();
+            let signal = atten * atten * (tissue * tissue + needle * needle);
+            values.push(gain * (signal + noise * noise).sqrt());
         }
     }
     Envelope { window, values }
 }
 
-/// The needle's echo amplitude at (x, y): its top surface (facing the probe) and the
-/// reverberations behind it, each shaped by the PSF.
-fn needle_echo(p: &ImagingParams, [nx, ny]: [f64; 2], x: f64, y: f64) -> f32 {
-    let dx = (x - nx) / p.psf_lateral;
-    let lateral = (-0.5 * dx * dx).exp();
-    if lateral < 1e-4 {
-        return 0.0;
-    }
+/// The axial profile of the needle's echo at deflection `y` for a cross-section centred at
+/// `ny`: its top surface (facing the probe) and the reverberations behind it, each shaped by
+/// the PSF (times the lateral profile, the echo's amplitude).
+fn needle_axial(p: &UltrasoundSpec, ny: f64, y: f64) -> f32 {
     let top = ny + NEEDLE_RADIUS;
     let mut a = p.needle_echo;
     let mut sum = 0.0;
     let mut k = 0;
     while a > 0.02 * p.needle_echo && k < 16 {
         let dy = (y - (top - k as f64 * p.reverberation_spacing)) / p.psf_axial;
-        sum += a * (-0.5 * dy * dy).exp();
+        if dy.abs() < 6.0 {
+            sum += a * (-0.5 * dy * dy).exp();
+        }
         a *= p.reverberation_decay;
         k += 1;
     }
-    (sum * lateral) as f32
+    sum as f32
 }
 
 /// Where the echo of a needle centred at `y` peaks (its top surface), mm.
 pub fn echo_y(y: f64) -> f64 {
     y + NEEDLE_RADIUS
+}
+
+/// Echogenicity of a tissue layer from its name (relative to 15 % gelatin): stiffer gelatin
+/// scatters a little more, biological tissue (pork, muscle) about twice as much. A guess in
+/// the absence of measured backscatter for the paper's phantoms.
+pub fn echogenicity(layer_name: &str) -> f64 {
+    let n = layer_name.to_ascii_lowercase();
+    if n.contains("pork") || n.contains("bio") || n.contains("muscle") || n.contains("tissue") {
+        2.0
+    } else if n.contains("20") || n.contains("stiff") {
+        1.3
+    } else {
+        1.0
+    }
 }

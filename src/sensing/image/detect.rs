@@ -4,7 +4,7 @@
 //! and moved from the echo (the needle's top surface) to the cross-section's centre.
 
 use super::bmode::{Envelope, NEEDLE_RADIUS};
-use super::params::ImagingParams;
+use crate::scenario::UltrasoundSpec;
 
 /// A detected cross-section.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,7 +19,7 @@ pub struct Detection {
 
 /// The needle in `image`, or `None` ("nothing found", a valid answer: the estimator sees a
 /// dropout) when no echo reaches `detection_threshold` times the median.
-pub fn detect(p: &ImagingParams, image: &Envelope) -> Option<Detection> {
+pub fn detect(p: &UltrasoundSpec, image: &Envelope) -> Option<Detection> {
     let w = image.window;
     if w.width < 3 || w.height < 3 {
         return None;

@@ -6,7 +6,7 @@
 
 pub mod bmode;
 pub mod detect;
-pub mod params;
+
 pub mod shape_fit;
 
 use std::collections::VecDeque;
@@ -15,26 +15,41 @@ use glam::DVec3;
 use rand::Rng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-pub use bmode::{Envelope, NEEDLE_RADIUS, PlaneContent, Window, synthesize};
+pub use crate::scenario::UltrasoundSpec;
+pub use bmode::{Envelope, NEEDLE_RADIUS, PlaneContent, Window, echogenicity, synthesize};
 pub use detect::{Detection, detect};
-pub use params::ImagingParams;
 pub use shape_fit::{CrossSection, ShapeEstimate, fit};
 
-/// The last frame, kept for the views when asked (the whole image, not only the window read).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ImageFrame {
+/// What the tracker did with its last frame (cheap: kept for every frame, for the views).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameRecord {
     /// Frame index (the tracker's count of frames).
     pub index: u64,
     /// Depth of the image plane, mm.
     pub plane_z: f64,
-    /// The whole image.
-    pub image: Envelope,
+    /// What was in the plane.
+    pub content: PlaneContent,
     /// The window the detector read.
     pub searched: Window,
     /// What the detector found.
     pub detection: Option<Detection>,
     /// The true cross-section centre (for teaching), `None` where the plane is past the tip.
     pub truth: Option<[f64; 2]>,
+    /// The detected centre in pixels (column, row; fractional).
+    pub detection_px: Option<[f64; 2]>,
+    /// The true centre in pixels.
+    pub truth_px: Option<[f64; 2]>,
+}
+
+/// A frame's whole image, made on demand for a view ([`ImageTracker::render_last_frame`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageFrame {
+    /// What the tracker did with it.
+    pub record: FrameRecord,
+    /// The whole image (envelope).
+    pub image: Envelope,
+    /// The image as shown (log-compressed, 8-bit), row-major, `image.window.width` per row.
+    pub gray: Vec<u8>,
 }
 
 /// The tracker's own account of one frame.
@@ -51,7 +66,7 @@ pub struct FrameOutcome {
 /// The image-guided tracker of one trial.
 #[derive(Debug, Clone)]
 pub struct ImageTracker {
-    params: ImagingParams,
+    params: UltrasoundSpec,
     speckle_seed: u64,
     rng: Xoshiro256PlusPlus,
     frames: u64,
@@ -61,14 +76,13 @@ pub struct ImageTracker {
     inserted: f64,
     detections: VecDeque<CrossSection>,
     last_fit: Option<ShapeEstimate>,
-    keep_frames: bool,
-    last_frame: Option<ImageFrame>,
+    last_record: Option<FrameRecord>,
     last: Option<FrameOutcome>,
 }
 
 impl ImageTracker {
     /// A tracker with `params`, its speckle and RANSAC draws from `rng`.
-    pub fn new(params: ImagingParams, mut rng: Xoshiro256PlusPlus) -> Self {
+    pub fn new(params: UltrasoundSpec, mut rng: Xoshiro256PlusPlus) -> Self {
         let speckle_seed = rng.random();
         Self {
             params,
@@ -80,25 +94,38 @@ impl ImageTracker {
             inserted: 0.0,
             detections: VecDeque::new(),
             last_fit: None,
-            keep_frames: false,
-            last_frame: None,
+            last_record: None,
             last: None,
         }
     }
 
     /// The parameters.
-    pub fn params(&self) -> &ImagingParams {
+    pub fn params(&self) -> &UltrasoundSpec {
         &self.params
     }
 
-    /// Keep each frame's whole image for the views (costs a full synthesis per frame).
-    pub fn keep_frames(&mut self, on: bool) {
-        self.keep_frames = on;
+    /// What the tracker did with its last frame.
+    pub fn last_record(&self) -> Option<&FrameRecord> {
+        self.last_record.as_ref()
     }
 
-    /// The last frame kept (with [`keep_frames`](Self::keep_frames)).
-    pub fn last_frame(&self) -> Option<&ImageFrame> {
-        self.last_frame.as_ref()
+    /// The last frame's whole image, synthesised now (bit-identical to what the detector
+    /// read): for the views, which need at most one per displayed frame.
+    pub fn render_last_frame(&self) -> Option<ImageFrame> {
+        let record = self.last_record?;
+        let p = &self.params;
+        let image = synthesize(
+            p,
+            self.speckle_seed,
+            record.index,
+            &record.content,
+            Window::full(p),
+        );
+        Some(ImageFrame {
+            record,
+            gray: image.to_gray8(p),
+            image,
+        })
     }
 
     /// The last frame's outcome.
@@ -156,29 +183,23 @@ impl ImageTracker {
         };
         let predicted = self.predict(plane_z);
         let searched = predicted
-            .and_then(|[x, y]| {
-                Window::around(p, x, bmode::echo_y(y), p.search_radius)
-            })
+            .and_then(|[x, y]| Window::around(p, x, bmode::echo_y(y), p.search_radius))
             .unwrap_or_else(|| Window::full(p));
         let frame = self.frames;
         self.frames += 1;
         let image = synthesize(p, self.speckle_seed, frame, &content, searched);
         let detection = detect(p, &image);
-        if self.keep_frames {
-            let whole = if searched == Window::full(p) {
-                image
-            } else {
-                synthesize(p, self.speckle_seed, frame, &content, Window::full(p))
-            };
-            self.last_frame = Some(ImageFrame {
-                index: frame,
-                plane_z,
-                image: whole,
-                searched,
-                detection,
-                truth,
-            });
-        }
+        let px = |[x, y]: [f64; 2]| [p.col_of(x), p.row_of(y)];
+        self.last_record = Some(FrameRecord {
+            index: frame,
+            plane_z,
+            content,
+            searched,
+            detection,
+            truth,
+            detection_px: detection.map(|d| px([d.x, d.y])),
+            truth_px: truth.map(px),
+        });
         if let Some(d) = detection {
             self.detections.push_back(CrossSection {
                 z: plane_z,
@@ -220,3 +241,6 @@ impl ImageTracker {
         Some([f.x, f.y - f.slope * back])
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -66,6 +66,41 @@ fn eval_slope(coef: &DVector<f64>, u: f64) -> f64 {
         .sum()
 }
 
+/// The coefficients (in u, lowest first, up to degree 3) of the polynomial of degree
+/// `s.len() − 1` through the sample points `s` of `values`, by Newton's divided differences.
+fn through(us: &[f64], values: &[f64], s: &[usize]) -> [f64; 4] {
+    let k = s.len();
+    let mut d = [0.0; 4];
+    for (j, &i) in s.iter().enumerate() {
+        d[j] = values[i];
+    }
+    for level in 1..k {
+        for j in (level..k).rev() {
+            d[j] = (d[j] - d[j - 1]) / (us[s[j]] - us[s[j - level]]);
+        }
+    }
+    // Newton form → monomial coefficients.
+    let mut c = [0.0; 4];
+    for j in (0..k).rev() {
+        // c ← c·(u − u_j) + d_j
+        let uj = us[s[j]];
+        let mut next = [0.0; 4];
+        for m in 0..k {
+            if m + 1 < 4 {
+                next[m + 1] += c[m];
+            }
+            next[m] -= uj * c[m];
+        }
+        next[0] += d[j];
+        c = next;
+    }
+    c
+}
+
+fn horner(c: &[f64; 4], u: f64) -> f64 {
+    ((c[3] * u + c[2]) * u + c[1]) * u + c[0]
+}
+
 /// Fit `points` and evaluate at depth `z_tip`: RANSAC over minimal samples (inliers within
 /// `threshold` mm in the x–y plane), then least squares on the best consensus. `None` without
 /// points.
@@ -92,36 +127,42 @@ pub fn fit(
     let mut best: Vec<usize> = (0..n).collect();
     if n > degree + 1 {
         let mut best_count = 0;
-        let mut sample = Vec::with_capacity(degree + 1);
+        let mut best_sample: Option<[usize; 4]> = None;
+        let mut sample = [0usize; 4];
+        let k = degree + 1;
         for _ in 0..iterations {
-            sample.clear();
-            while sample.len() < degree + 1 {
+            let mut got = 0;
+            while got < k {
                 let i = rng.random_range(0..n);
-                if !sample.contains(&i) {
-                    sample.push(i);
+                if !sample[..got].contains(&i) {
+                    sample[got] = i;
+                    got += 1;
                 }
             }
-            let su: Vec<f64> = sample.iter().map(|&i| us[i]).collect();
-            let sx: Vec<f64> = sample.iter().map(|&i| xs[i]).collect();
-            let sy: Vec<f64> = sample.iter().map(|&i| ys[i]).collect();
-            let (Some(cx), Some(cy)) = (lsq(&su, &sx, degree), lsq(&su, &sy, degree)) else {
+            let s = &sample[..k];
+            if (0..k).any(|a| (a + 1..k).any(|b| (us[s[a]] - us[s[b]]).abs() < 1e-9)) {
                 continue;
+            }
+            let (cx, cy) = (through(&us, &xs, s), through(&us, &ys, s));
+            let inlier = |i: usize| {
+                let (dx, dy) = (xs[i] - horner(&cx, us[i]), ys[i] - horner(&cy, us[i]));
+                dx * dx + dy * dy <= threshold * threshold
             };
-            let count = (0..n)
-                .filter(|&i| {
-                    let (dx, dy) = (xs[i] - eval(&cx, us[i]), ys[i] - eval(&cy, us[i]));
-                    dx * dx + dy * dy <= threshold * threshold
-                })
-                .count();
+            let count = (0..n).filter(|&i| inlier(i)).count();
             if count > best_count {
                 best_count = count;
-                best = (0..n)
-                    .filter(|&i| {
-                        let (dx, dy) = (xs[i] - eval(&cx, us[i]), ys[i] - eval(&cy, us[i]));
-                        dx * dx + dy * dy <= threshold * threshold
-                    })
-                    .collect();
+                best_sample = Some(sample);
             }
+        }
+        if let Some(bs) = best_sample {
+            let s = &bs[..k];
+            let (cx, cy) = (through(&us, &xs, s), through(&us, &ys, s));
+            best = (0..n)
+                .filter(|&i| {
+                    let (dx, dy) = (xs[i] - horner(&cx, us[i]), ys[i] - horner(&cy, us[i]));
+                    dx * dx + dy * dy <= threshold * threshold
+                })
+                .collect();
         }
         if best.len() <= degree {
             best = (0..n).collect();

@@ -1,12 +1,12 @@
-//! The imaging parameters of the synthetic transverse B-mode probe and its tracker (the
-//! scenario's `[ultrasound]` table maps onto these; ranges are checked there).
+//! `[ultrasound]`: the synthetic transverse B-mode probe and its image tracker (used when
+//! `sensing.kind = "image"`). Lengths in mm.
 
 use serde::{Deserialize, Serialize};
 
 /// How the probe images, where it sits and how the tracker reads its images. Lengths in mm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct ImagingParams {
+pub struct UltrasoundSpec {
     /// Pixel size, mm.
     pub pixel: f64,
     /// Image width (lateral, x), pixels.
@@ -48,7 +48,7 @@ pub struct ImagingParams {
     pub ransac_threshold: f64,
 }
 
-impl Default for ImagingParams {
+impl Default for UltrasoundSpec {
     fn default() -> Self {
         Self {
             pixel: 0.1,
@@ -58,23 +58,23 @@ impl Default for ImagingParams {
             psf_lateral: 0.25,
             psf_axial: 0.12,
             attenuation_db_per_mm: 0.5,
-            needle_echo: 12.0,
+            needle_echo: 20.0,
             reverberation_spacing: 0.9,
             reverberation_decay: 0.45,
             dynamic_range_db: 50.0,
             plane_offset: 5.0,
             stage_speed: 10.0,
-            detection_threshold: 4.0,
-            search_radius: 2.5,
+            detection_threshold: 6.0,
+            search_radius: 1.5,
             fit_span: 30.0,
             fit_degree: 2,
-            ransac_iterations: 40,
+            ransac_iterations: 25,
             ransac_threshold: 0.25,
         }
     }
 }
 
-impl ImagingParams {
+impl UltrasoundSpec {
     /// The lateral coordinate x (mm) of the centre of pixel column `c`.
     pub fn x_of(&self, c: f64) -> f64 {
         (c + 0.5 - 0.5 * self.width as f64) * self.pixel

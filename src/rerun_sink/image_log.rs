@@ -1,0 +1,95 @@
+//! The ultrasound image in the Rerun stream: `world/ultrasound/image` as a JPEG (at most
+//! `image_rate` frames per second, so a minute of insertion stays under 10 MB) and, at every
+//! tracker frame, the detected cross-section (and the true one, for teaching) as 2D points on
+//! it, in pixels.
+
+use rerun::{EncodedImage, Points2D, RecordingStream, RecordingStreamResult};
+
+use super::entities as e;
+use crate::palette;
+use crate::sensing::image::{ImageFrame, ImageTracker};
+
+/// JPEG quality of the streamed image (speckle is noise: higher buys little).
+const JPEG_QUALITY: u8 = 75;
+
+/// Images per second in the stream by default (the detections go at the tracker rate).
+pub const DEFAULT_IMAGE_RATE: f64 = 2.0;
+
+/// What of the image tracker's frames has been sent.
+#[derive(Debug)]
+pub struct ImageLog {
+    last_frame: Option<u64>,
+    last_image_time: Option<f64>,
+    min_interval: f64,
+}
+
+impl ImageLog {
+    /// Send at most `image_rate` images per second of session time (0: none).
+    pub fn new(image_rate: f64) -> Self {
+        Self {
+            last_frame: None,
+            last_image_time: None,
+            min_interval: if image_rate > 0.0 {
+                1.0 / image_rate
+            } else {
+                f64::INFINITY
+            },
+        }
+    }
+
+    /// Log the tracker's last frame at session time `time` if it is new (the image itself only
+    /// when due: it is synthesised for the stream then).
+    pub fn log(
+        &mut self,
+        rec: &RecordingStream,
+        tracker: &ImageTracker,
+        time: f64,
+    ) -> RecordingStreamResult<()> {
+        let Some(frame) = tracker.last_record() else {
+            return Ok(());
+        };
+        if self.last_frame == Some(frame.index) {
+            return Ok(());
+        }
+        self.last_frame = Some(frame.index);
+        let due = self
+            .last_image_time
+            .is_none_or(|t| time - t >= self.min_interval - 1e-9);
+        if due && let Some(jpeg) = tracker.render_last_frame().as_ref().and_then(encode_jpeg) {
+            self.last_image_time = Some(time);
+            rec.log(e::ULTRASOUND_IMAGE, &EncodedImage::from_file_contents(jpeg))?;
+        }
+        let point = |p: Option<[f64; 2]>| {
+            p.map(|[c, r]| [(c + 0.5) as f32, (r + 0.5) as f32])
+                .into_iter()
+                .collect::<Vec<_>>()
+        };
+        let rgba = |c: palette::Color| {
+            let [r, g, b, a] = c.srgb8();
+            rerun::Color::from_unmultiplied_rgba(r, g, b, a)
+        };
+        rec.log(
+            e::ULTRASOUND_DETECTION,
+            &Points2D::new(point(frame.detection_px))
+                .with_radii([3.0_f32])
+                .with_colors([rgba(palette::ULTRASOUND)]),
+        )?;
+        rec.log(
+            e::ULTRASOUND_TRUTH,
+            &Points2D::new(point(frame.truth_px))
+                .with_radii([1.5_f32])
+                .with_colors([rgba(palette::TRUTH)]),
+        )
+    }
+}
+
+/// The frame's 8-bit image as a JPEG (None if it cannot be encoded: too large a frame).
+fn encode_jpeg(frame: &ImageFrame) -> Option<Vec<u8>> {
+    let w = frame.image.window;
+    let (width, height) = (u16::try_from(w.width).ok()?, u16::try_from(w.height).ok()?);
+    let mut out = Vec::with_capacity(frame.gray.len() / 4);
+    jpeg_encoder::Encoder::new(&mut out, JPEG_QUALITY)
+        .encode(&frame.gray, width, height, jpeg_encoder::ColorType::Luma)
+        .ok()?;
+    Some(out)
+}
