@@ -134,10 +134,15 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The random draw of pixel (`row`, `col`) of frame `frame`: 64 bits, the same whichever window
-/// is synthesised.
-fn pixel_hash(seed: u64, frame: u64, row: i64, col: i64) -> u64 {
-    mix(seed ^ mix(frame ^ mix((row as u64) << 32 ^ (col as u64 & 0xFFFF_FFFF))))
+/// The key of image row `row` of frame `frame` (speckle realisation `seed`).
+fn row_key(seed: u64, frame: u64, row: i64) -> u64 {
+    mix(seed ^ mix(frame ^ mix(row as u64)))
+}
+
+/// The random draw of column `col` in the row of `key`: 64 bits, the same whichever window is
+/// synthesised.
+fn pixel_hash(key: u64, col: i64) -> u64 {
+    mix(key ^ (col as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93))
 }
 
 /// √(3/2) / 2^15: scales a signed 16-bit draw to a uniform part of variance ½.
@@ -173,28 +178,45 @@ pub fn synthesize(
 ) -> Envelope {
     let kl = kernel(p.psf_lateral / p.pixel);
     let ka = kernel(p.psf_axial / p.pixel);
-    let (hl, ha) = ((kl.len() / 2) as i64, (ka.len() / 2) as i64);
-    let (w, h) = (window.width as i64, window.height as i64);
+    let (hl, ha) = (kl.len() / 2, ka.len() / 2);
+    let (w, h) = (window.width as usize, window.height as usize);
     let (c0, r0) = (window.col0 as i64, window.row0 as i64);
-    // Scatterers over the window plus the kernel margins, convolved laterally then axially.
+    // Scatterers over the window plus the kernel margins (real and imaginary parts apart, so
+    // the convolutions vectorise), convolved laterally then axially. Each pixel sums its taps
+    // in the same order whatever the window, so a window equals the crop of the whole.
     let (mw, mh) = (w + 2 * hl, h + 2 * ha);
-    let mut hashes = Vec::with_capacity((mw * mh) as usize);
+    let mut raw_re = vec![0.0f32; mw * mh];
+    let mut raw_im = vec![0.0f32; mw * mh];
+    let mut noise_bits = vec![0u32; w * h];
     for r in 0..mh {
+        let row = r0 - ha as i64 + r as i64;
+        let key = row_key(seed, frame, row);
         for c in 0..mw {
-            hashes.push(pixel_hash(seed, frame, r0 - ha + r, c0 - hl + c));
+            let hash = pixel_hash(key, c0 - hl as i64 + c as i64);
+            let (a, b) = uniform_pair(hash as u32);
+            raw_re[r * mw + c] = a;
+            raw_im[r * mw + c] = b;
+            if r >= ha && r < ha + h && c >= hl && c < hl + w {
+                noise_bits[(r - ha) * w + c - hl] = (hash >> 32) as u32;
+            }
         }
     }
-    let raw: Vec<(f32, f32)> = hashes.iter().map(|&h| uniform_pair(h as u32)).collect();
-    let mut lateral = vec![(0.0f32, 0.0f32); (w * mh) as usize];
+    let mut lat_re = vec![0.0f32; w * mh];
+    let mut lat_im = vec![0.0f32; w * mh];
     for r in 0..mh {
-        for c in 0..w {
-            let (mut re, mut im) = (0.0, 0.0);
-            for (i, k) in kl.iter().enumerate() {
-                let (a, b) = raw[(r * mw + c + i as i64) as usize];
-                re += k * a;
-                im += k * b;
+        let (out_re, out_im) = (
+            &mut lat_re[r * w..(r + 1) * w],
+            &mut lat_im[r * w..(r + 1) * w],
+        );
+        for (i, &k) in kl.iter().enumerate() {
+            let (in_re, in_im) = (
+                &raw_re[r * mw + i..r * mw + i + w],
+                &raw_im[r * mw + i..r * mw + i + w],
+            );
+            for c in 0..w {
+                out_re[c] += k * in_re[c];
+                out_im[c] += k * in_im[c];
             }
-            lateral[(r * w + c) as usize] = (re, im);
         }
     }
     let amplitude = (content.echogenicity / RAYLEIGH_MEAN) as f32;
@@ -206,14 +228,15 @@ pub fn synthesize(
     let needle_lateral: Vec<f32> = (0..w)
         .map(|c| {
             content.needle.map_or(0.0, |[nx, _]| {
-                let dx = (p.x_of((c0 + c) as f64) - nx) / lateral_width;
+                let dx = (p.x_of((c0 + c as i64) as f64) - nx) / lateral_width;
                 (-0.5 * dx * dx).exp() as f32
             })
         })
         .collect();
-    let mut values = Vec::with_capacity(window.len());
+    let mut values = vec![0.0f32; w * h];
+    let (mut acc_re, mut acc_im) = (vec![0.0f32; w], vec![0.0f32; w]);
     for r in 0..h {
-        let row = r0 + r;
+        let row = r0 + r as i64;
         let depth = (row as f64 + 0.5) * p.pixel;
         // Round-trip attenuation, undone by the scanner's time-gain compensation, which
         // amplifies the (unattenuated) electronic noise with it.
@@ -222,21 +245,28 @@ pub fn synthesize(
         let needle_axial = content
             .needle
             .map_or(0.0, |[_, ny]| needle_axial(p, ny, p.y_of(row as f64)));
-        for c in 0..w {
-            let (mut re, mut im) = (0.0, 0.0);
-            for (i, k) in ka.iter().enumerate() {
-                let (a, b) = lateral[((r + i as i64) * w + c) as usize];
-                re += k * a;
-                im += k * b;
+        acc_re.fill(0.0);
+        acc_im.fill(0.0);
+        for (i, &k) in ka.iter().enumerate() {
+            let (in_re, in_im) = (
+                &lat_re[(r + i) * w..(r + i + 1) * w],
+                &lat_im[(r + i) * w..(r + i + 1) * w],
+            );
+            for c in 0..w {
+                acc_re[c] += k * in_re[c];
+                acc_im[c] += k * in_im[c];
             }
+        }
+        let out = &mut values[r * w..(r + 1) * w];
+        for c in 0..w {
+            let (re, im) = (acc_re[c], acc_im[c]);
             let tissue = amplitude * (re * re + im * im).sqrt();
-            let needle = needle_axial * needle_lateral[c as usize];
+            let needle = needle_axial * needle_lateral[c];
             // The electronic noise: the other 32 bits of this pixel's draw (no PSF).
-            let h = hashes[((r + ha) * mw + c + hl) as usize];
-            let (na, nb) = uniform_pair((h >> 32) as u32);
+            let (na, nb) = uniform_pair(noise_bits[r * w + c]);
             let noise = floor * (na * na + nb * nb).sqrt();
             let signal = atten * atten * (tissue * tissue + needle * needle);
-            values.push(gain * (signal + noise * noise).sqrt());
+            out[c] = gain * (signal + noise * noise).sqrt();
         }
     }
     Envelope { window, values }
