@@ -398,3 +398,44 @@ fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
         "the side view after the top view is the same picture"
     );
 }
+
+#[test]
+fn the_image_tracker_frame_is_drawn_at_the_probe_plane_and_uploaded_once_per_frame() {
+    let text = scenario::bundled("paper-set1")
+        .unwrap()
+        .replace("[sensing]", "[sensing]\nkind = \"image\"");
+    let sc = needlesteer::scenario::Scenario::from_toml(&text, "image.toml").unwrap();
+    let scene = SceneStatic::from_scenario(&sc);
+    let (session, path) = driver::run_to_depth(&sc, sc.monte_carlo.seed, 70.0);
+    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    assert!(snapshot.ultrasound.is_some());
+    let with = RenderOptions::default();
+    let camera = Camera::preset_with(ViewPreset::AlongNeedle, &scene, &with);
+    let mut off = offscreen([W, H]);
+    off.render(&snapshot, &camera, &with).expect("render");
+    let shown = off.read_rgba().expect("read back");
+    assert_eq!(off.renderer().ultrasound_uploads(), 1);
+    off.render(&snapshot, &camera, &with).expect("render again");
+    assert_eq!(
+        off.renderer().ultrasound_uploads(),
+        1,
+        "the same tracker frame is not uploaded twice"
+    );
+    let without = RenderOptions {
+        show_ultrasound: false,
+        ..RenderOptions::default()
+    };
+    off.render(&snapshot, &camera, &without).expect("render");
+    let hidden = off.read_rgba().expect("read back");
+    // Speckle is grey: where the image is drawn, pixels turn from the tissue's tint to grey.
+    let grey = |px: &[u8]| {
+        let (r, g, b) = (px[0] as i32, px[1] as i32, px[2] as i32);
+        (r - g).abs() < 12 && (g - b).abs() < 12 && r > 20
+    };
+    let count = |img: &[u8]| img.chunks(4).filter(|p| grey(p)).count();
+    let (on, off_) = (count(&shown), count(&hidden));
+    assert!(
+        on > off_ + (W * H / 20) as usize,
+        "grey pixels with the image {on}, without {off_}"
+    );
+}

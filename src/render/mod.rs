@@ -17,6 +17,7 @@ mod error;
 mod font;
 mod geometry;
 mod gpu;
+mod image_quad;
 mod lines;
 mod offscreen;
 mod options;

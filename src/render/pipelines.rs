@@ -23,7 +23,8 @@ pub struct Pipelines {
     pub lines_overlay: wgpu::RenderPipeline,
 }
 
-fn shader(device: &wgpu::Device, label: &str, body: &str) -> wgpu::ShaderModule {
+/// A shader module of `body` with the shared uniforms prepended.
+pub(super) fn shader(device: &wgpu::Device, label: &str, body: &str) -> wgpu::ShaderModule {
     let source = format!("{COMMON}\n{body}");
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
@@ -31,7 +32,8 @@ fn shader(device: &wgpu::Device, label: &str, body: &str) -> wgpu::ShaderModule 
     })
 }
 
-fn alpha_blend() -> Option<wgpu::BlendState> {
+/// Straight-alpha blending.
+pub(super) fn alpha_blend() -> Option<wgpu::BlendState> {
     Some(wgpu::BlendState {
         color: wgpu::BlendComponent {
             src_factor: wgpu::BlendFactor::SrcAlpha,

@@ -6,6 +6,7 @@ use super::camera::Camera;
 use super::display::DisplaySpace;
 use super::geometry;
 use super::gpu::{FlatVertex, Globals, LineInstance, MAX_LAYERS, MeshVertex};
+use super::image_quad::ImageQuad;
 use super::lines::LineBatch;
 use super::options::RenderOptions;
 use super::overlay;
@@ -105,6 +106,7 @@ pub struct PreparedFrame {
 /// format; each frame [`SceneRenderer::prepare`] (geometry and uploads) then
 /// [`SceneRenderer::paint`] (passes), or [`SceneRenderer::render`] for both.
 pub struct SceneRenderer {
+    image_quad: ImageQuad,
     pipelines: Pipelines,
     format: wgpu::TextureFormat,
     sample_count: u32,
@@ -135,6 +137,20 @@ impl SceneRenderer {
     ) -> Self {
         let sample_count = if sample_count == 4 { 4 } else { 1 };
         let pipelines = Pipelines::new(device, target_format, sample_count);
+        let image_shader = super::pipelines::shader(
+            device,
+            "image.wgsl",
+            include_str!("../../shaders/image.wgsl"),
+        );
+        let image_quad = ImageQuad::new(
+            device,
+            target_format,
+            sample_count,
+            DEPTH_FORMAT,
+            &pipelines.globals_layout,
+            &image_shader,
+            super::pipelines::alpha_blend(),
+        );
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("needlesteer globals"),
             size: std::mem::size_of::<Globals>() as u64,
@@ -152,6 +168,7 @@ impl SceneRenderer {
         let vb = wgpu::BufferUsages::VERTEX;
         Self {
             pipelines,
+            image_quad,
             format: target_format,
             sample_count,
             globals,
@@ -195,6 +212,11 @@ impl SceneRenderer {
     /// Frames so far whose tissue pass was copied from the cache instead of drawn.
     pub fn tissue_cache_hits(&self) -> u64 {
         self.tissue_cache_hits
+    }
+
+    /// Ultrasound frames uploaded to the image quad's texture so far.
+    pub fn ultrasound_uploads(&self) -> u64 {
+        self.image_quad.uploads()
     }
 
     /// Rings in the needle tube mesh (a thinned subset of the path points, see `tube`).
@@ -282,6 +304,8 @@ impl SceneRenderer {
             self.prepare_tube(device, queue, snapshot, ds, radius);
         self.prepare_meshes(device, queue, snapshot, &ds, radius);
         self.prepare_flats(device, queue, snapshot, &ds, options);
+        self.image_quad
+            .prepare(device, queue, snapshot, &ds, options);
         overlay::build(&mut self.line_scratch, snapshot, &ds, camera, size, options);
         self.lines_depth.upload(
             device,
@@ -486,6 +510,7 @@ impl SceneRenderer {
             pass.set_vertex_buffer(0, v);
             pass.draw(0..frame.flat_vertices, 0..1);
         }
+        self.image_quad.draw(&mut pass);
         let stride = std::mem::size_of::<LineInstance>() as u64;
         for (buf, count, pipeline) in [
             (
