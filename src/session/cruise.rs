@@ -257,6 +257,7 @@ impl Session {
                 tan_theta: self.plant.needle.tan_theta(),
                 speed: self.plant.speed,
             };
+            // Only the Gaussian tracker cruises (the image tracker returns above): no frame timing.
             let reading = self.plant.sensor.measure(truth.y, 0.0, 1.0);
             let (bevel, flips) = (self.plant.bevel, self.steer.flips());
             // Exactly what the general loop does with a reading.

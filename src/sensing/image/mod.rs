@@ -162,9 +162,10 @@ impl ImageTracker {
         Some([a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)])
     }
 
-    /// Take one frame `dt` s after the last: move the stage toward `plane_offset` behind the
-    /// inserted length, image the plane, detect, refit. Returns the tip deflection from the fit
-    /// (None: nothing found and no fit yet).
+    /// Take one frame `dt` s after the last in tissue of `echogenicity`: move the stage toward
+    /// `plane_offset` behind the inserted length, image the window around the prediction,
+    /// detect, refit. The outcome's `estimate` (the fit at the tip) is `None` when nothing was
+    /// found in this frame: the estimator sees a dropout.
     pub fn measure(&mut self, dt: f64, echogenicity: f64) -> FrameOutcome {
         let p = &self.params;
         let target = (self.inserted - p.plane_offset).max(0.0);
