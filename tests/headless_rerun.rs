@@ -340,4 +340,34 @@ fn an_image_tracker_run_streams_its_ultrasound_images_within_10_mb_per_minute() 
         mb / minutes < 10.0,
         "{mb:.2} MB for {minutes:.2} min of insertion"
     );
+    // --image-rate 0: no images, the detections still stream; out of range: refused.
+    let none = dir.path().join("none.rrd");
+    let args = |rate: &'static str, out: &Path| -> Vec<String> {
+        vec![
+            "headless".into(),
+            "--scenario".into(),
+            sc.to_string_lossy().into_owned(),
+            "--save".into(),
+            out.to_string_lossy().into_owned(),
+            "--image-rate".into(),
+            rate.into(),
+        ]
+    };
+    let run0 = args("0", &none);
+    let run0: Vec<&str> = run0.iter().map(String::as_str).collect();
+    assert_ok(&needlesteer(&run0, dir.path(), LIMIT), "--image-rate 0");
+    let rec = Recording::read(&none);
+    assert_eq!(rec.rows(e::ULTRASOUND_IMAGE), 0);
+    assert!(rec.rows(e::ULTRASOUND_DETECTION) > 250);
+    let bad = args("50", &none);
+    let bad: Vec<&str> = bad.iter().map(String::as_str).collect();
+    let refused = needlesteer(&bad, dir.path(), LIMIT);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        refused
+            .stderr
+            .contains("--image-rate is 50, allowed range [0, 20]"),
+        "{}",
+        refused.stderr
+    );
 }

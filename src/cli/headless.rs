@@ -74,6 +74,15 @@ pub struct HeadlessArgs {
         allow_negative_numbers = true
     )]
     pub connect_timeout: f64,
+    /// With the image tracker (`sensing.kind = "image"`): ultrasound images per second of session
+    /// time in the stream, in [0, 20] (0: none; the detections still go at the tracker rate).
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = crate::rerun_sink::DEFAULT_IMAGE_RATE,
+        allow_negative_numbers = true
+    )]
+    pub image_rate: f64,
     /// Print benchmark figures: speed-up over real time, .rrd size per minute of insertion, peak
     /// memory; linked, the sample-to-command latency.
     #[arg(long)]
@@ -119,6 +128,12 @@ pub fn headless(args: HeadlessArgs) -> Result<()> {
         bail!(
             "--connect-timeout is {} s, allowed range (0, 60] s",
             args.connect_timeout
+        );
+    }
+    if !(args.image_rate.is_finite() && (0.0..=20.0).contains(&args.image_rate)) {
+        bail!(
+            "--image-rate is {}, allowed range [0, 20] images per second",
+            args.image_rate
         );
     }
     let req = SinkRequest {
@@ -190,6 +205,7 @@ pub fn headless(args: HeadlessArgs) -> Result<()> {
         seed,
         trial: args.trial,
         pacing,
+        image_rate: args.image_rate,
     };
     let outcome = rerun_sink::stream_session(&spec, sinks).map_err(anyhow::Error::msg)?;
     print_outcome(&outcome, &args);

@@ -37,6 +37,8 @@ pub struct StreamSpec<'a> {
     pub trial: u64,
     /// Wall-clock pacing.
     pub pacing: Pacing,
+    /// Ultrasound images per second of session time (image tracker only; 0: none).
+    pub image_rate: f64,
 }
 
 /// What happened to one viewer.
@@ -327,6 +329,7 @@ pub fn stream_session(spec: &StreamSpec<'_>, sinks: OpenSinks) -> Result<StreamO
         ],
         sinks,
     )?;
+    out.logger.set_image_rate(spec.image_rate);
     let mut session = Session::new(sc, &TrialDraw::draw(sc, spec.seed, spec.trial));
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();

@@ -52,9 +52,10 @@ impl ImageLog {
             return Ok(());
         }
         self.last_frame = Some(frame.index);
-        let due = self
-            .last_image_time
-            .is_none_or(|t| time - t >= self.min_interval - 1e-9);
+        let due = self.min_interval.is_finite()
+            && self
+                .last_image_time
+                .is_none_or(|t| time - t >= self.min_interval - 1e-9);
         if due && let Some(jpeg) = tracker.render_last_frame().as_ref().and_then(encode_jpeg) {
             self.last_image_time = Some(time);
             rec.log(e::ULTRASOUND_IMAGE, &EncodedImage::from_file_contents(jpeg))?;

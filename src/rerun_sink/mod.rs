@@ -7,6 +7,7 @@ mod blueprint;
 mod drive;
 pub mod entities;
 mod image_log;
+pub use image_log::DEFAULT_IMAGE_RATE;
 mod linked_drive;
 mod pacing;
 mod scene_log;

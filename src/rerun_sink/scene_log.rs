@@ -77,6 +77,11 @@ impl SceneLogger {
         }
     }
 
+    /// Send at most `per_second` ultrasound images per second of session time (0: none).
+    pub fn set_image_rate(&mut self, per_second: f64) {
+        self.image = ImageLog::new(per_second);
+    }
+
     /// The recording stream.
     pub fn stream(&self) -> &RecordingStream {
         &self.rec
