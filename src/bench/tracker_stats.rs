@@ -1,7 +1,9 @@
 //! How far the image tracker's readings are from the truth: bias, spread, lag behind the tip,
 //! outliers and dropouts, over the readings of many trials of a scenario run with
 //! `sensing.kind = "image"`. The figures say how to set the Gaussian tracker
-//! (`sensing.noise`, `sensing.dropout`, …) so that it behaves like the image tracker.
+//! (`sensing.noise`, `sensing.dropout`, …) so that it behaves like the image tracker. A reading
+//! is compared with the tip at the tick it reaches the controller: with `sensing.latency` the
+//! latency shows up as lag.
 
 use rayon::prelude::*;
 use serde::Serialize;

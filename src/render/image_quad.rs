@@ -6,7 +6,9 @@
 use glam::Vec3;
 
 use super::display::DisplaySpace;
+use super::gpu::texture_2d;
 use super::options::RenderOptions;
+use super::pipelines::{Spec, alpha_blend, build_pipeline, shader};
 use crate::scene::SceneSnapshot;
 
 /// One vertex of the quad (display space, texture coordinates).
@@ -36,17 +38,19 @@ pub struct ImageQuad {
 }
 
 impl ImageQuad {
-    /// Build the pipeline for colour `format`, `sample_count` samples, depth `depth_format`,
-    /// with the renderer's per-frame uniforms at group 0.
+    /// Build the pipeline for colour `format` and `sample_count` samples, with the renderer's
+    /// per-frame uniforms at group 0 and the frame texture at group 1.
     pub fn new(
         device: &wgpu::Device,
         format: wgpu::TextureFormat,
         sample_count: u32,
-        depth_format: wgpu::TextureFormat,
         globals_layout: &wgpu::BindGroupLayout,
-        module: &wgpu::ShaderModule,
-        blend: Option<wgpu::BlendState>,
     ) -> Self {
+        let module = &shader(
+            device,
+            "image.wgsl",
+            include_str!("../../shaders/image.wgsl"),
+        );
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("needlesteer ultrasound frame"),
             entries: &[
@@ -74,44 +78,26 @@ impl ImageQuad {
             immediate_size: 0,
         });
         let attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2];
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("ultrasound image"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
+        let buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<ImageVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &attrs,
+        })];
+        let pipeline = build_pipeline(
+            device,
+            format,
+            sample_count,
+            &pipeline_layout,
+            Spec {
+                label: "ultrasound image",
                 module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: std::mem::size_of::<ImageVertex>() as u64,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attrs,
-                })],
+                buffers: &buffers,
+                cull: None,
+                depth_write: false,
+                depth_compare: wgpu::CompareFunction::LessEqual,
+                blend: alpha_blend(),
             },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: depth_format,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: sample_count,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        );
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("needlesteer ultrasound sampler"),
             mag_filter: wgpu::FilterMode::Linear,
@@ -219,20 +205,13 @@ impl ImageQuad {
     }
 
     fn create_texture(&self, device: &wgpu::Device, size: [u32; 2]) -> FrameTexture {
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("needlesteer ultrasound frame"),
-            size: wgpu::Extent3d {
-                width: size[0],
-                height: size[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
+        let texture = texture_2d(
+            device,
+            "needlesteer ultrasound frame",
+            size,
+            wgpu::TextureFormat::R8Unorm,
+            wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        );
         let view = texture.create_view(&Default::default());
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("needlesteer ultrasound frame"),

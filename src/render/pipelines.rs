@@ -48,14 +48,63 @@ pub(super) fn alpha_blend() -> Option<wgpu::BlendState> {
     })
 }
 
-struct Spec<'a> {
-    label: &'a str,
-    module: &'a wgpu::ShaderModule,
-    buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
-    cull: Option<wgpu::Face>,
-    depth_write: bool,
-    depth_compare: wgpu::CompareFunction,
-    blend: Option<wgpu::BlendState>,
+/// What differs between the pipelines.
+pub(super) struct Spec<'a> {
+    pub(super) label: &'a str,
+    pub(super) module: &'a wgpu::ShaderModule,
+    pub(super) buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    pub(super) cull: Option<wgpu::Face>,
+    pub(super) depth_write: bool,
+    pub(super) depth_compare: wgpu::CompareFunction,
+    pub(super) blend: Option<wgpu::BlendState>,
+}
+
+/// One render pipeline of the scene renderer: `s` drawn into `format` with `sample_count`
+/// samples and the renderer's depth attachment, bind groups as in `layout`.
+pub(super) fn build_pipeline(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    sample_count: u32,
+    layout: &wgpu::PipelineLayout,
+    s: Spec,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(s.label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: s.module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: s.buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            cull_mode: s.cull,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(s.depth_write),
+            depth_compare: Some(s.depth_compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: sample_count,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: s.module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: s.blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 impl Pipelines {
@@ -79,45 +128,7 @@ impl Pipelines {
             bind_group_layouts: &[Some(&globals_layout)],
             immediate_size: 0,
         });
-        let build = |s: Spec| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(s.label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: s.module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: s.buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    cull_mode: s.cull,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(s.depth_write),
-                    depth_compare: Some(s.depth_compare),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: sample_count,
-                    ..Default::default()
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: s.module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: s.blend,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
+        let build = |s: Spec| build_pipeline(device, format, sample_count, &layout, s);
 
         let tissue_sm = shader(
             device,

@@ -137,19 +137,11 @@ impl SceneRenderer {
     ) -> Self {
         let sample_count = if sample_count == 4 { 4 } else { 1 };
         let pipelines = Pipelines::new(device, target_format, sample_count);
-        let image_shader = super::pipelines::shader(
-            device,
-            "image.wgsl",
-            include_str!("../../shaders/image.wgsl"),
-        );
         let image_quad = ImageQuad::new(
             device,
             target_format,
             sample_count,
-            DEPTH_FORMAT,
             &pipelines.globals_layout,
-            &image_shader,
-            super::pipelines::alpha_blend(),
         );
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("needlesteer globals"),

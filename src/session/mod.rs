@@ -431,6 +431,17 @@ impl Session {
         false
     }
 
+    /// Echogenicity of the tissue layer at the image plane (1 for the Gaussian tracker, which
+    /// makes no image).
+    fn echogenicity_at_the_plane(&self) -> f64 {
+        if self.plant.sensor.image().is_none() {
+            return 1.0;
+        }
+        let plane = (self.plant.needle.z() - self.cfg.plane_offset).max(0.0);
+        let layer = self.plant.profile.segments()[self.plant.profile.index_at(plane)].layer;
+        self.cfg.layer_echogenicity[layer]
+    }
+
     fn truth(&self) -> CaptureTruth {
         CaptureTruth {
             z: self.plant.needle.z(),
@@ -457,9 +468,7 @@ impl Session {
             return;
         }
         let truth = self.truth();
-        let plane = (self.plant.needle.z() - self.cfg.plane_offset).max(0.0);
-        let layer = self.plant.profile.segments()[self.plant.profile.index_at(plane)].layer;
-        let echo = self.cfg.layer_echogenicity[layer];
+        let echo = self.echogenicity_at_the_plane();
         let reading = self.plant.sensor.measure(truth.y, self.cfg.period, echo);
         if self.cfg.latency > 0.0 {
             self.plant.pending.push_back(Pending {

@@ -216,9 +216,8 @@ impl ImageTracker {
             self.detections.pop_front();
         }
         if detection.is_some() {
-            let points: Vec<CrossSection> = self.detections.iter().copied().collect();
             self.last_fit = fit(
-                &points,
+                self.detections.make_contiguous(),
                 self.inserted,
                 self.params.fit_degree,
                 self.params.ransac_iterations,
