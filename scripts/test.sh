@@ -8,6 +8,14 @@ cd "$(dirname "$0")/.."
 # `cargo run --release` must build on a fresh machine: no crate may need a system -dev package.
 python3 scripts/check-no-system-libs.py
 
+# A fresh build of everything below takes several GB under target/ (README, "Tests"): say so
+# up front rather than fail mid-link with "No space left on device".
+NEED_GB=12
+free_gb=$(df -Pk . | awk 'NR==2 {print int($4 / 1048576)}')
+if [ "$free_gb" -lt "$NEED_GB" ] && [ ! -d target/debug ]; then
+  echo "scripts/test.sh: warning: ${free_gb} GB free here; a fresh build needs about ${NEED_GB} GB" >&2
+fi
+
 APT_PACKAGES=(
   mesa-vulkan-drivers libvulkan1          # lavapipe: wgpu's software adapter
   xvfb xauth x11-utils imagemagick        # a real window under Xvfb and screenshots of it

@@ -3,13 +3,11 @@
 //! standard output all verify and hold the same, complete data.
 #![cfg(feature = "rerun-sink")]
 
-mod headless_support;
-
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use headless_support::*;
+use crate::rerun_cli::*;
 use needlesteer::rerun_sink::entities as e;
 use needlesteer::session::Event;
 

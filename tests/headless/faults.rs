@@ -2,11 +2,9 @@
 //! unwritable `--save` path and bad flags: clear messages, bounded time, never a hang or panic.
 #![cfg(feature = "rerun-sink")]
 
-mod headless_support;
-
 use std::time::Duration;
 
-use headless_support::*;
+use crate::rerun_cli::*;
 use needlesteer::rerun_sink::entities as e;
 
 const LIMIT: Duration = Duration::from_secs(120);

@@ -4,9 +4,7 @@
 //! message, not a panic.
 #![cfg(feature = "gui")]
 
-mod headless_support;
-
-use headless_support::{Recording, RerunServer, verify};
+use crate::rerun_cli::{Recording, RerunServer, verify};
 use needlesteer::app::model::{AppModel, FrameInput, ModelConfig};
 use needlesteer::app::rerun_stream::{RerunStream, StreamTarget};
 use needlesteer::rerun_sink::entities as e;
@@ -69,7 +67,7 @@ fn an_autopilot_run_streams_every_tick_to_a_rerun_server() {
 #[test]
 fn an_unreachable_viewer_is_a_clear_error() {
     let mut m = model();
-    let port = headless_support::free_port();
+    let port = crate::rerun_cli::free_port();
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let err = RerunStream::start(&StreamTarget::Connect(url.clone()), &mut m)
         .err()
