@@ -10,7 +10,7 @@ python3 scripts/check-no-system-libs.py
 
 # A fresh build of everything below takes several GB under target/ (README, "Tests"): say so
 # up front rather than fail mid-link with "No space left on device".
-NEED_GB=12
+NEED_GB=8
 free_gb=$(df -Pk . | awk 'NR==2 {print int($4 / 1048576)}')
 if [ "$free_gb" -lt "$NEED_GB" ] && [ ! -d target/debug ]; then
   echo "scripts/test.sh: warning: ${free_gb} GB free here; a fresh build needs about ${NEED_GB} GB" >&2

@@ -121,6 +121,18 @@ pub fn stream_linked_insertion(
         stats.commands_sent,
         stats.alarms
     );
+    if stats.images > 0 {
+        eprintln!(
+            "  ultrasound: {} frames, needle found in {}, {} refused{}",
+            stats.images,
+            stats.image_detections,
+            stats.images_refused,
+            stats
+                .last_image_problem
+                .as_ref()
+                .map_or(String::new(), |p| format!(" (last: {p})"))
+        );
+    }
     for c in &status {
         eprintln!(
             "  {} ({}): {} messages, {} corrupt, {} unknown, {} reconnects",

@@ -21,6 +21,10 @@ pub struct LinkArgs {
     /// Device name of the tracked tip (default NeedleTipToReference).
     #[arg(long, value_name = "NAME")]
     pub tip_device: Option<String>,
+    /// Device name of the ultrasound frames (OpenIGTLink IMAGE, e.g. Image_Reference): track the
+    /// tip in these images instead of the tracker's tip pose.
+    #[arg(long, value_name = "NAME")]
+    pub image_device: Option<String>,
     /// Device name of the robot's state (default NeedleBaseToRobot).
     #[arg(long, value_name = "NAME")]
     pub base_device: Option<String>,
@@ -73,6 +77,9 @@ impl LinkArgs {
             if let Some(v) = flag {
                 *key = v.clone();
             }
+        }
+        if let Some(v) = &self.image_device {
+            l.image_device = Some(v.clone());
         }
         if let Some(text) = &self.reference_to_insertion {
             l.reference_to_insertion = parse_matrix(text)?;

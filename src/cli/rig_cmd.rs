@@ -51,6 +51,10 @@ pub struct RigArgs {
         requires = "tracker_stops_after"
     )]
     pub tracker_silent_for: Option<f64>,
+    /// Send the probe's transverse frames as OpenIGTLink IMAGE under this device name (replaces
+    /// link.image_device), e.g. Image_Reference.
+    #[arg(long, value_name = "NAME")]
+    pub image_device: Option<String>,
     /// Print the summary (with the true tip at the end) as JSON on standard output.
     #[arg(long)]
     pub json: bool,
@@ -65,6 +69,17 @@ pub fn serve_rig(args: RigArgs) -> Result<()> {
             bail!("--latency is {l} s, allowed range [0, 5] s");
         }
         sc.sensing.latency = l;
+    }
+    if let Some(d) = &args.image_device {
+        sc.link.image_device = Some(d.clone());
+        let problems: Vec<String> = scenario::violations(&sc)
+            .into_iter()
+            .filter(|v| v.key == "link.image_device")
+            .map(|v| format!("--image-device {}", v.message))
+            .collect();
+        if !problems.is_empty() {
+            bail!("{}", problems.join("; "));
+        }
     }
     let dropout = args.dropout.unwrap_or(0.0);
     if !(dropout.is_finite() && (0.0..1.0).contains(&dropout)) {
@@ -101,12 +116,16 @@ pub fn serve_rig(args: RigArgs) -> Result<()> {
         );
     }
     eprintln!(
-        "rig: {} ({}), seed {} trial {}: tracker {} Hz, latency {} s; listening on igtl://{}",
+        "rig: {} ({}), seed {} trial {}: tracker {} Hz{}, latency {} s; listening on igtl://{}",
         sc.name,
         loaded.origin,
         opts.seed,
         opts.trial,
         sc.sensing.rate,
+        sc.link
+            .image_device
+            .as_ref()
+            .map_or(String::new(), |d| format!(" with ultrasound frames as {d}")),
         sc.sensing.latency,
         rig.addr()
     );
@@ -123,14 +142,15 @@ fn print_summary(s: &RigSummary, json: bool) -> Result<()> {
         println!("{}", serde_json::to_string(s)?);
     } else {
         eprintln!(
-            "rig: {:.1} s, {} clients, {} commands ({} malformed), {} roll changes, {} dead-man stops; \
-             true tip ({:.3}, {:.3}, {:.3}) mm, error {:+.3} mm",
+            "rig: {:.1} s, {} clients, {} commands ({} malformed), {} roll changes, {} dead-man stops, \
+             {} image frames; true tip ({:.3}, {:.3}, {:.3}) mm, error {:+.3} mm",
             s.duration_s,
             s.clients,
             s.commands,
             s.malformed_commands,
             s.roll_changes,
             s.deadman_stops,
+            s.image_frames,
             s.tip_mm[0],
             s.tip_mm[1],
             s.tip_mm[2],

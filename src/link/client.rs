@@ -11,7 +11,9 @@ use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaterni
 use super::command::NeedleCommand;
 use super::connection::{Connection, Incoming, LinkCounts};
 use super::igtl::{self, Content, IgtlString, Message, PointElement, Timestamp, Transform};
-use crate::scenario::{IgtlUrl, LinkSpec, rigid_problem};
+use super::image_frame::transverse_frame;
+use crate::scenario::{IgtlUrl, LinkSpec, UltrasoundSpec, rigid_problem};
+use crate::sensing::image::TransverseFrame;
 
 /// Device name of the published tip estimate. OpenIGTLink device names hold at most 20 bytes,
 /// so `NeedleTipEstimateToReference` (28) cannot be sent; this is its 20-byte form, parallel to
@@ -90,11 +92,26 @@ pub struct RobotReport {
     pub roll_wrapped: f64,
 }
 
+/// One transverse ultrasound frame from the tracker's connection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageSample {
+    /// When it arrived.
+    pub arrival: Instant,
+    /// The acquisition time from the message header, s since 1970 (`None`: the header had 0).
+    pub acquired: Option<f64>,
+    /// The frame, in the insertion frame.
+    pub frame: TransverseFrame,
+}
+
 /// What arrived, sorted by meaning.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum LinkInput {
     /// A tip pose from the tracker.
     Tracker(TrackerSample),
+    /// An ultrasound frame (with `link.image_device` set).
+    Image(Box<ImageSample>),
+    /// An ultrasound frame that cannot be used, and why (dropped and counted).
+    BadImage(String),
     /// A state report from the robot.
     Robot(RobotReport),
     /// A message with a device name or type needlesteer does not use.
@@ -116,6 +133,8 @@ pub struct LinkClient {
     inbox: Receiver<Incoming>,
     frames: Frames,
     tip_device: String,
+    image_device: Option<String>,
+    ultrasound: UltrasoundSpec,
     base_device: String,
     command_device: String,
 }
@@ -136,9 +155,10 @@ pub struct ConnectionStatus {
 }
 
 impl LinkClient {
-    /// Open the connections `spec` names (tracker and robot are required). Returns at once: the
+    /// Open the connections `spec` names (tracker and robot are required); ultrasound frames
+    /// (with `link.image_device`) are read with `ultrasound`'s settings. Returns at once: the
     /// connections come up in the background.
-    pub fn open(spec: &LinkSpec) -> Result<Self, String> {
+    pub fn open(spec: &LinkSpec, ultrasound: &UltrasoundSpec) -> Result<Self, String> {
         let tracker = IgtlUrl::parse(
             spec.tracker
                 .as_deref()
@@ -178,6 +198,8 @@ impl LinkClient {
             inbox,
             frames,
             tip_device: spec.tip_device.clone(),
+            image_device: spec.image_device.clone(),
+            ultrasound: ultrasound.clone(),
             base_device: spec.base_device.clone(),
             command_device: spec.command_device.clone(),
         })
@@ -216,8 +238,26 @@ impl LinkClient {
         let acquired = (!msg.timestamp.is_zero()).then(|| msg.timestamp.as_secs_f64());
         let from_tracker = m.from == self.roles.tracker;
         let from_robot = m.from == self.roles.robot;
+        // With images, the tip comes from them alone.
+        let tip_device = match &self.image_device {
+            Some(_) => None,
+            None => Some(self.tip_device.as_str()),
+        };
+        let is_tip = from_tracker && tip_device == Some(msg.device_name.as_str());
         match &msg.content {
-            Content::Transform(t) if from_tracker && msg.device_name == self.tip_device => {
+            Content::Image(img)
+                if from_tracker && self.image_device.as_deref() == Some(&*msg.device_name) =>
+            {
+                match transverse_frame(img, &self.frames, &self.ultrasound) {
+                    Ok(frame) => LinkInput::Image(Box::new(ImageSample {
+                        arrival: m.arrival,
+                        acquired,
+                        frame,
+                    })),
+                    Err(e) => LinkInput::BadImage(e),
+                }
+            }
+            Content::Transform(t) if is_tip => {
                 let [tx, ty, tz] = t.translation();
                 let rot = t.rotation_column_major();
                 let dir = DVec3::new(rot[6] as f64, rot[7] as f64, rot[8] as f64);
@@ -231,7 +271,7 @@ impl LinkClient {
                         .then(|| self.frames.direction_to_insertion(dir.normalize())),
                 })
             }
-            Content::Position(p) if from_tracker && msg.device_name == self.tip_device => {
+            Content::Position(p) if is_tip => {
                 let [x, y, z] = p.position;
                 LinkInput::Tracker(TrackerSample {
                     arrival: m.arrival,

@@ -7,10 +7,14 @@ use std::time::{Duration, Instant};
 
 use glam::DVec3;
 
-use super::client::{LinkClient, LinkInput, RobotReport, TrackerSample};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::client::{ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample};
 use super::command::NeedleCommand;
 use crate::scenario::Scenario;
 use crate::sensing::CaptureTruth;
+use crate::sensing::image::{FeedOutcome, FrameFeed};
 use crate::session::{Event, Observer, Tick};
 use crate::steering::{
     Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, RollOrder, SpeedGuard,
@@ -44,6 +48,15 @@ pub struct LinkedStats {
     pub alarms: u64,
     /// Messages of a device or type the link does not use (e.g. other tools of a PlusServer).
     pub ignored_messages: u64,
+    /// Ultrasound frames received (with `link.image_device`).
+    pub images: u64,
+    /// Ultrasound frames in which the needle was found.
+    pub image_detections: u64,
+    /// Ultrasound frames that could not be used (not a 2D frame, degenerate matrix), or that
+    /// came before the robot reported the inserted length.
+    pub images_refused: u64,
+    /// Why the last refused frame was refused.
+    pub last_image_problem: Option<String>,
     /// Seconds from a tracker sample's arrival to the command that answers it, one per sample
     /// (the newest [`LATENCY_WINDOW`] at most, so a long session stays bounded).
     #[serde(skip)]
@@ -132,6 +145,9 @@ pub struct LinkedRun {
     pub(super) theta_max: f64,
     stats: LinkedStats,
     finish: Option<LinkedFinish>,
+    /// Detection and shape fit of the ultrasound frames (with `link.image_device`).
+    feed: Option<FrameFeed>,
+    last_image: Option<(Box<ImageSample>, FeedOutcome)>,
 }
 
 impl LinkedRun {
@@ -139,7 +155,7 @@ impl LinkedRun {
     /// resume policy after stale data. Connections open in the background.
     pub fn new(sc: &Scenario, resume: Resume) -> Result<Self, String> {
         let l = &sc.link;
-        let client = LinkClient::open(l)?;
+        let client = LinkClient::open(l, &sc.ultrasound)?;
         let steer = Steering::for_scenario(sc);
         let roll_target = if steer.bevel() > 0 {
             0.0
@@ -178,6 +194,13 @@ impl LinkedRun {
             theta_max: sc.design.theta_max,
             stats: LinkedStats::default(),
             finish: None,
+            feed: l.image_device.as_ref().map(|_| {
+                FrameFeed::new(
+                    sc.ultrasound.clone(),
+                    Xoshiro256PlusPlus::seed_from_u64(sc.monte_carlo.seed),
+                )
+            }),
+            last_image: None,
         })
     }
 
@@ -233,7 +256,40 @@ impl LinkedRun {
                 self.robot.update(&r, self.roll_target);
                 self.stats.robot_reports += 1;
             }
+            LinkInput::Image(img) => self.on_image(img, requested, obs),
+            LinkInput::BadImage(why) => self.refuse_image(why),
             LinkInput::Ignored => self.stats.ignored_messages += 1,
+        }
+    }
+
+    fn refuse_image(&mut self, why: String) {
+        self.stats.images += 1;
+        self.stats.images_refused += 1;
+        self.stats.last_image_problem = Some(why);
+    }
+
+    /// An ultrasound frame: the needle's cross-section, the shape fit to the inserted length the
+    /// robot reports, and that fit as the tracker's sample. A frame without the needle is a
+    /// dropout; frames that stop coming make the tracker stale, and the guard stops the robot.
+    fn on_image<O: Observer>(&mut self, img: Box<ImageSample>, requested: f64, obs: &mut O) {
+        let (Some(feed), Some(inserted)) = (self.feed.as_mut(), self.robot.depth) else {
+            self.refuse_image("an ultrasound frame before the robot's first report".into());
+            return;
+        };
+        self.stats.images += 1;
+        let out = feed.take(&img.frame, inserted);
+        let sample = out.estimate.map(|e| TrackerSample {
+            arrival: img.arrival,
+            acquired: img.acquired,
+            position: DVec3::new(e.x, e.y, inserted),
+            direction: Some(DVec3::new(0.0, e.slope, 1.0).normalize()),
+        });
+        if out.detection.is_some() {
+            self.stats.image_detections += 1;
+        }
+        self.last_image = Some((img, out));
+        if let Some(s) = sample {
+            self.handle(LinkInput::Tracker(s), requested, obs);
         }
     }
 
@@ -564,6 +620,10 @@ impl LinkedRun {
     /// The last guard answer.
     pub fn guard_output(&self) -> Option<GuardOutput> {
         self.last_guard
+    }
+    /// The newest ultrasound frame and what the feed found in it (with `link.image_device`).
+    pub fn last_image(&self) -> Option<(&ImageSample, &FeedOutcome)> {
+        self.last_image.as_ref().map(|(i, o)| (&**i, o))
     }
     /// The newest tracker sample.
     pub fn last_sample(&self) -> Option<TrackerSample> {

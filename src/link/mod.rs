@@ -7,11 +7,14 @@ pub mod client;
 pub mod command;
 pub mod connection;
 pub mod igtl;
+pub mod image_frame;
 pub mod linked;
 pub mod rig;
 mod snapshot;
 
-pub use client::{ConnectionStatus, Frames, LinkClient, LinkInput, RobotReport, TrackerSample};
+pub use client::{
+    ConnectionStatus, Frames, ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample,
+};
 pub use command::NeedleCommand;
 pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, Incoming, LinkCounts};
 pub use linked::{LinkedFinish, LinkedRun, LinkedStats};

@@ -22,7 +22,7 @@ pub const DEFAULT_CONNECT_URL: &str = rerun::DEFAULT_CONNECT_URL;
 pub struct SinkRequest {
     /// `--connect`: gRPC URLs of running viewers.
     pub connect: Vec<String>,
-    /// `--spawn`: start a viewer (`rerun` on PATH) listening on this port.
+    /// `--spawn`: start a viewer (`rerun` on PATH) listening on this port, on 127.0.0.1 only.
     pub spawn: Option<u16>,
     /// `--save`: write a recording here.
     pub save: Option<PathBuf>,
@@ -214,11 +214,16 @@ pub fn open(req: &SinkRequest) -> Result<OpenSinks, String> {
     Ok(out)
 }
 
-/// Start a viewer on `port` and connect to it.
+/// The address a spawned viewer listens on: this machine only. The Rerun CLI's own default,
+/// 0.0.0.0, would let every machine on the hospital network read the stream.
+pub const SPAWN_BIND: &str = "127.0.0.1";
+
+/// Start a viewer on `port` (on [`SPAWN_BIND`]) and connect to it.
 fn spawn(port: u16, req: &SinkRequest) -> Result<ViewerSink, String> {
     let opts = rerun::SpawnOptions {
         port,
         hide_welcome_screen: true,
+        extra_args: vec!["--bind".into(), SPAWN_BIND.into()],
         ..Default::default()
     };
     rerun::spawn(&opts).map_err(|e| format!("--spawn: {e}"))?;

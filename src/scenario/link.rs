@@ -34,6 +34,11 @@ pub struct LinkSpec {
     /// Device name of the tracked tip pose.
     #[serde(default = "default_tip_device")]
     pub tip_device: String,
+    /// Device name of the transverse ultrasound frames (OpenIGTLink `IMAGE`, e.g. PlusServer's
+    /// `Image_Reference`): when set, the tip comes from these images (detection and shape fit,
+    /// `[ultrasound]`'s settings) and the tracker's tip pose is not used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image_device: Option<String>,
     /// Device name of the robot's state.
     #[serde(default = "default_base_device")]
     pub base_device: String,
@@ -64,6 +69,7 @@ impl Default for LinkSpec {
             robot: None,
             publish: None,
             tip_device: default_tip_device(),
+            image_device: None,
             base_device: default_base_device(),
             command_device: default_command_device(),
             reference_to_insertion: IDENTITY_4X4,

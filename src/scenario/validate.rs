@@ -476,11 +476,15 @@ fn check_link(c: &mut Checker, l: &LinkSpec) {
             c.fail(key, e);
         }
     }
+    let image_device = l.image_device.as_ref();
     for (key, name) in [
         ("link.tip_device", &l.tip_device),
         ("link.base_device", &l.base_device),
         ("link.command_device", &l.command_device),
-    ] {
+    ]
+    .into_iter()
+    .chain(image_device.map(|d| ("link.image_device", d)))
+    {
         let printable = name.bytes().all(|b| (0x21..=0x7e).contains(&b));
         if name.is_empty() || name.len() > 20 || !printable {
             c.fail(

@@ -264,12 +264,13 @@ fn fuzz_random_and_mutated_frames() {
             rest = tail;
             decoder.push(chunk);
             pushed += len as u64;
+            // IMAGE bodies are stored up to their own cap; every other type's up to MAX_BODY.
             assert!(
-                decoder.buffered() <= HEADER_SIZE + MAX_BODY as usize,
+                decoder.buffered() <= HEADER_SIZE + MAX_IMAGE_BODY as usize,
                 "{}",
                 decoder.buffered()
             );
-            assert!(decoder.buffer_capacity() <= MAX_BODY as usize);
+            assert!(decoder.buffer_capacity() <= MAX_IMAGE_BODY as usize);
             loop {
                 match decoder.next() {
                     Ok(Some(_)) => results += 1,

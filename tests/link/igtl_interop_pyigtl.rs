@@ -265,6 +265,8 @@ fn all_fixtures_as_one_stream() {
         "pyigtl_position_24.bin",
         "pyigtl_position_12.bin",
         "pyigtl_point.bin",
+        "pyigtl_image_u8.bin",
+        "pyigtl_image_u16.bin",
     ];
     let stream: Vec<u8> = names.iter().flat_map(|n| fixture(n)).collect();
     let mut d = Decoder::new();
@@ -275,7 +277,74 @@ fn all_fixtures_as_one_stream() {
     }
     assert_eq!(count, names.len());
     let s = d.stats();
-    assert_eq!((s.messages, s.malformed, s.crc_mismatch), (8, 1, 0));
+    assert_eq!((s.messages, s.malformed, s.crc_mismatch), (10, 1, 0));
+}
+
+/// The script's 5 × 4 frame: 0.2 mm pixels, rows toward −y, pixel (0, 0) at (−10, 15, 40) mm.
+const IJK_TO_WORLD: [[f64; 4]; 3] = [
+    [0.2, 0.0, 0.0, -10.0],
+    [0.0, -0.2, 0.0, 15.0],
+    [0.0, 0.0, 1.0, 40.0],
+];
+
+fn image_u8() -> Vec<u8> {
+    (0..20u32).map(|v| ((12 * v) % 256) as u8).collect()
+}
+
+fn assert_matrix(got: &[[f64; 4]; 3]) {
+    for (r, row) in got.iter().enumerate() {
+        for (c, v) in row.iter().enumerate() {
+            assert!((v - IJK_TO_WORLD[r][c]).abs() < 1e-5, "[{r}][{c}] {got:?}");
+        }
+    }
+}
+
+#[test]
+fn pyigtl_image_8_bit() {
+    let m = decode_message("pyigtl_image_u8.bin");
+    assert_eq!(m.device_name, "Image_Reference");
+    let Content::Image(img) = m.content else {
+        panic!("{:?}", m.content)
+    };
+    assert_eq!(
+        (img.size, img.components, img.scalar, img.coordinate),
+        ([5, 4, 1], 1, ScalarType::U8, Coordinate::Ras)
+    );
+    // pyigtl sends the image's centre; the decoder gives back voxel (0, 0, 0)'s position.
+    assert_matrix(&img.ijk_to_world);
+    assert_eq!(img.data, image_u8());
+    assert_eq!(img.scalar_at(6), Some(72.0));
+}
+
+#[test]
+fn pyigtl_image_16_bit_little_endian_lps() {
+    let m = decode_message("pyigtl_image_u16.bin");
+    let Content::Image(img) = m.content else {
+        panic!("{:?}", m.content)
+    };
+    assert_eq!(
+        (img.size, img.scalar, img.big_endian, img.coordinate),
+        ([2, 3, 1], ScalarType::U16, false, Coordinate::Lps)
+    );
+    assert_matrix(&img.ijk_to_world);
+    let values: Vec<f64> = (0..6).map(|i| img.scalar_at(i).unwrap()).collect();
+    assert_eq!(values, [0.0, 1000.0, 2000.0, 40000.0, 65535.0, 7.0]);
+}
+
+fn image_message() -> Message {
+    let m = IJK_TO_WORLD;
+    Message {
+        device_name: "Image_Reference".into(),
+        timestamp: Timestamp::from_secs_f64(TIMESTAMP),
+        content: Content::Image(Image::gray8(
+            5,
+            4,
+            image_u8(),
+            [m[0][0], m[1][0], m[2][0]],
+            [m[0][1], m[1][1], m[2][1]],
+            [m[0][3], m[1][3], m[2][3]],
+        )),
+    }
 }
 
 /// Writes the Rust-encoded messages that the script's `check` reads.
@@ -290,6 +359,7 @@ fn write_rust_fixtures(dir: &Path) {
         ("rust_point.bin", point_message()),
         ("rust_position.bin", position_message()),
         ("rust_status.bin", status_message()),
+        ("rust_image.bin", image_message()),
     ];
     for (name, msg) in files {
         std::fs::write(dir.join(name), encode(&msg).unwrap()).unwrap();

@@ -208,7 +208,7 @@ proptest! {
     #[test]
     fn arbitrary_bytes_after_valid_header_prefix(
         version in 1u16..=2,
-        type_idx in 0usize..5,
+        type_idx in 0usize..SUPPORTED_TYPES.len(),
         body in proptest::collection::vec(any::<u8>(), 0..400),
     ) {
         // Correct CRC, random content: never a panic, always exactly one result.

@@ -439,3 +439,101 @@ fn paper_set1_through_the_rig_matches_the_in_process_run() {
     );
     assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
 }
+
+/// The scenario with the tip tracked in the rig's ultrasound frames (OpenIGTLink IMAGE).
+fn with_images(mut sc: Scenario) -> Scenario {
+    sc.link.image_device = Some("Image_Reference".into());
+    sc
+}
+
+#[test]
+fn ultrasound_frames_over_the_link_steer_the_needle_to_the_target() {
+    let sc = with_images(short_scenario());
+    let (run, trace, truth) = through_the_rig(&sc, 1);
+    let s = run.stats();
+    assert!(truth.image_frames > 100, "{truth:?}");
+    assert!(
+        s.images > 100 && s.image_detections * 10 >= s.images * 9,
+        "the needle is found in most frames: {s:?}"
+    );
+    assert_eq!(s.images_refused, 0, "{s:?}");
+    // Every tracker sample came from a frame (the rig's tip poses are not used).
+    assert!(s.tracker_samples <= s.image_detections, "{s:?}");
+    assert!(run.steering().flips() >= 1, "the controller flipped");
+    assert!(
+        truth.target_error_mm.abs() < 1.0,
+        "true error {}",
+        truth.target_error_mm
+    );
+    let (_, out) = run.last_image().expect("frames");
+    let z = out.plane_z;
+    assert!(
+        (truth.inserted_mm - sc.ultrasound.plane_offset - z).abs() < 1.0,
+        "the plane sits behind the tip: {z}"
+    );
+    assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
+}
+
+#[test]
+fn frames_without_the_needle_stop_it_within_stale_after_plus_one_period() {
+    use needlesteer::link::Frames;
+    use needlesteer::link::image_frame::image_of_gray;
+    use needlesteer::scenario::{IDENTITY_4X4, UltrasoundSpec};
+    use needlesteer::sensing::image::{PlaneContent, Window, synthesize};
+
+    let peer = ScriptedPeer::start(|_, stream, stop| {
+        let p = UltrasoundSpec::default();
+        let frames = Frames::from_row_major(&IDENTITY_4X4).expect("identity");
+        let start = Instant::now();
+        let mut i = 0u64;
+        while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(3) {
+            let t = start.elapsed().as_secs_f64();
+            let depth = 12.0 + 2.0 * t;
+            // The needle is in the frames for 1 s, then the probe loses it; frames keep coming.
+            if i.is_multiple_of(2) {
+                let content = PlaneContent {
+                    needle: (t < 1.0).then_some([0.0, 0.0]),
+                    echogenicity: 1.0,
+                };
+                let gray = synthesize(&p, 5, i, &content, Window::full(&p)).to_gray8(&p);
+                let img = image_of_gray(gray, depth - p.plane_offset, &p, &frames).expect("frame");
+                let msg = igtl::Message {
+                    device_name: "Image_Reference".into(),
+                    timestamp: Timestamp::now(),
+                    content: Content::Image(img),
+                };
+                if !send(stream, &igtl::encode(&msg).expect("encode")) {
+                    return;
+                }
+            }
+            if !send(stream, &base_frame(depth as f32)) {
+                return;
+            }
+            i += 1;
+            std::thread::sleep(Duration::from_millis(25));
+        }
+    });
+    let sc = with_images(linked_to(short_scenario(), peer.addr));
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let mut trace = Trace::default();
+    pump_for(&mut run, 2.0, 2.0, &mut trace);
+    let s = run.stats().clone();
+    assert!(s.images > s.image_detections && s.image_detections > 5, "{s:?}");
+    let last_sample = run.last_sample().expect("samples").arrival;
+    let cmds = peer.received();
+    assert!(
+        cmds.iter()
+            .any(|c| c.at < last_sample && c.command.speed > 0.0)
+    );
+    let first_stop = cmds
+        .iter()
+        .find(|c| c.at > last_sample && c.command.speed == 0.0)
+        .expect("a stop command");
+    let delay = first_stop.at.duration_since(last_sample).as_secs_f64();
+    let limit = sc.link.stale_after + sc.link.command_period;
+    assert!(
+        delay <= limit + 0.03,
+        "stopped {delay:.3} s after the last frame with the needle (limit {limit})"
+    );
+    assert_eq!(alarms(&trace), vec![Alarm::TrackerStale]);
+}

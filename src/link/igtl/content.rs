@@ -2,6 +2,7 @@
 
 use thiserror::Error;
 
+use super::image::Image;
 use super::point::PointElement;
 use super::position::Position;
 use super::status::Status;
@@ -21,10 +22,19 @@ pub enum Content {
     Point(Vec<PointElement>),
     /// `STATUS`: device status.
     Status(Status),
+    /// `IMAGE`: a 2D or 3D image with its voxel-to-world matrix.
+    Image(Image),
 }
 
 /// Type names this codec decodes; every other type is skipped.
-pub const SUPPORTED_TYPES: [&str; 5] = ["TRANSFORM", "POSITION", "STRING", "POINT", "STATUS"];
+pub const SUPPORTED_TYPES: [&str; 6] = [
+    "TRANSFORM",
+    "POSITION",
+    "STRING",
+    "POINT",
+    "STATUS",
+    "IMAGE",
+];
 
 /// Whether `type_name` is one of [`SUPPORTED_TYPES`].
 pub fn is_supported_type(type_name: &str) -> bool {
@@ -40,6 +50,7 @@ impl Content {
             Content::String(_) => "STRING",
             Content::Point(_) => "POINT",
             Content::Status(_) => "STATUS",
+            Content::Image(_) => "IMAGE",
         }
     }
 
@@ -52,6 +63,7 @@ impl Content {
             "STRING" => IgtlString::decode(content).map(Content::String),
             "POINT" => PointElement::decode_list(content).map(Content::Point),
             "STATUS" => Status::decode(content).map(Content::Status),
+            "IMAGE" => Image::decode(content).map(Content::Image),
             _ => return None,
         };
         Some(decoded)
@@ -85,6 +97,40 @@ pub enum ContentError {
         /// `ox² + oy² + oz²`.
         norm_sq: f32,
     },
+    /// An IMAGE header field out of its range.
+    #[error("IMAGE {field} {value} (allowed: {allowed})")]
+    ImageField {
+        /// The field.
+        field: &'static str,
+        /// The value found.
+        value: u64,
+        /// What the field allows.
+        allowed: &'static str,
+    },
+    /// An IMAGE that carries only part of itself (a subvolume).
+    #[error(
+        "IMAGE subvolume at {offset:?} of size {size:?} (allowed: the whole image, offset \
+         [0, 0, 0] and size {image:?})"
+    )]
+    ImageSubvolume {
+        /// Subvolume offset.
+        offset: [u16; 3],
+        /// Subvolume size.
+        size: [u16; 3],
+        /// Image size.
+        image: [u16; 3],
+    },
+    /// IMAGE voxels that do not fill the declared size.
+    #[error(
+        "IMAGE holds {size} voxel bytes (allowed: exactly {expected} for its size, components \
+         and scalar type)"
+    )]
+    ImageData {
+        /// Voxel bytes found.
+        size: usize,
+        /// Voxel bytes the header implies.
+        expected: usize,
+    },
     /// A NaN or infinity in numeric content.
     #[error("{type_name} content holds a NaN or infinity (allowed: finite values only)")]
     NonFinite {
@@ -99,7 +145,11 @@ mod tests {
 
     #[test]
     fn dispatch() {
-        assert!(Content::decode("IMAGE", &[]).is_none());
+        assert!(Content::decode("NDARRAY", &[]).is_none());
+        assert!(matches!(
+            Content::decode("IMAGE", &[]),
+            Some(Err(ContentError::WrongSize { .. }))
+        ));
         assert!(Content::decode("transform", &[0; 48]).is_none());
         assert!(matches!(
             Content::decode("TRANSFORM", &[0; 48]),

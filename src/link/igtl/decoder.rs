@@ -58,7 +58,7 @@ pub enum DropReason {
         /// Device name.
         device_name: String,
     },
-    /// A type this codec does not decode (e.g. IMAGE, GET_*, STT_*,
+    /// A type this codec does not decode (e.g. NDARRAY, VIDEO, GET_*, STT_*,
     /// CAPABILITY); its body was discarded unread (CRC not checked).
     #[error("skipped {body_size}-byte body of unsupported type {type_name} from {device_name:?}")]
     UnknownType {
@@ -149,13 +149,14 @@ enum State {
 ///
 /// The decoder stores at most one incomplete frame, so
 /// [`buffered`](Decoder::buffered) never exceeds
-/// `HEADER_SIZE + MAX_BODY` (58 + 1 MiB), whatever the chunk sizes:
+/// `HEADER_SIZE + MAX_BODY` (58 + 1 MiB), or `HEADER_SIZE + MAX_IMAGE_BODY`
+/// (58 + 64 MiB) while an IMAGE arrives, whatever the chunk sizes:
 ///
 /// * a body over its cap ([`MAX_BODY`](super::MAX_BODY), or
 ///   [`MAX_IMAGE_BODY`](super::MAX_IMAGE_BODY) for IMAGE) is rejected from
 ///   the header alone, before any of it is stored, and everything pushed
 ///   after a fatal error is discarded;
-/// * bodies of unsupported types (IMAGE included) are discarded as they
+/// * bodies of unsupported types are discarded as they
 ///   arrive, never stored;
 /// * the body buffer grows only as body bytes actually arrive, to at most
 ///   the declared body size.
@@ -236,7 +237,7 @@ impl Decoder {
 
     /// Bytes of the current incomplete frame held in memory: header bytes
     /// collected, or `HEADER_SIZE` plus body bytes collected once the header
-    /// is complete. At most `HEADER_SIZE + MAX_BODY`.
+    /// is complete. At most `HEADER_SIZE + MAX_BODY` (`MAX_IMAGE_BODY` for an IMAGE).
     pub fn buffered(&self) -> usize {
         match self.state {
             State::Header => self.header_len,
@@ -570,7 +571,7 @@ mod tests {
     fn unknown_types_are_skipped_without_buffering() {
         let mut d = Decoder::new();
         d.push(&encode_raw("GET_STATUS", "", Timestamp::ZERO, &[]).unwrap());
-        let image = encode_raw("IMAGE", "US", Timestamp::ZERO, &vec![7u8; 3 * (1 << 20)]).unwrap();
+        let image = encode_raw("NDARRAY", "US", Timestamp::ZERO, &vec![7u8; 1 << 20]).unwrap();
         for chunk in image.chunks(4096) {
             d.push(chunk);
             assert!(d.buffered() <= HEADER_SIZE);
@@ -583,7 +584,7 @@ mod tests {
             Decoded::Dropped(DropReason::UnknownType { body_size: 0, .. })
         ));
         assert!(
-            matches!(&got[1], Decoded::Dropped(DropReason::UnknownType { type_name, .. }) if type_name == "IMAGE")
+            matches!(&got[1], Decoded::Dropped(DropReason::UnknownType { type_name, .. }) if type_name == "NDARRAY")
         );
         assert!(matches!(&got[2], Decoded::Message(_)));
         assert_eq!(d.stats().unknown_type, 2);

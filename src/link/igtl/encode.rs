@@ -60,6 +60,9 @@ pub enum EncodeError {
     /// STRING declared US-ASCII but holding other characters.
     #[error("STRING declared US-ASCII (MIBenum 3) holds non-ASCII text (use MIBenum 106, UTF-8)")]
     NonAsciiString,
+    /// An IMAGE whose header and voxels disagree (or hold a NaN).
+    #[error(transparent)]
+    Image(super::ContentError),
     /// A NaN or infinity in numeric content (the decoder would drop it).
     #[error("{type_name} holds a NaN or infinity (allowed: finite values only)")]
     NonFinite {
@@ -126,6 +129,10 @@ pub fn encode_content(content: &Content) -> Result<Vec<u8>, EncodeError> {
             }
         }
         Content::Status(s) => s.encode(&mut body)?,
+        Content::Image(image) => {
+            image.check().map_err(EncodeError::Image)?;
+            image.encode(&mut body);
+        }
     }
     Ok(body)
 }

@@ -5,8 +5,8 @@
 //! followed by a body of `body_size` bytes whose CRC-64/ECMA-182 is in the
 //! header. This module writes header version 1 and reads versions 1 and 2
 //! (version 2 wraps the content in an extended header and metadata, see
-//! [`split_body`]). Supported contents: TRANSFORM, POSITION, STRING, POINT
-//! and STATUS ([`Content`]); other types are skipped.
+//! [`split_body`]). Supported contents: TRANSFORM, POSITION, STRING, POINT,
+//! STATUS and IMAGE ([`Content`]); other types are skipped.
 //!
 //! ```ignore
 //! // `use` path depends on where this module lives; the same code runs as
@@ -46,6 +46,7 @@ mod crc64;
 mod decoder;
 mod encode;
 mod header;
+mod image;
 mod point;
 mod position;
 mod status;
@@ -62,6 +63,7 @@ pub use self::crc64::crc64;
 pub use self::decoder::{DecodeStats, Decoded, Decoder, DropReason, FatalError, MalformedError};
 pub use self::encode::{EncodeError, Message, encode, encode_content, encode_raw};
 pub use self::header::{DEVICE_NAME_SIZE, Header, HeaderError, TYPE_NAME_SIZE, body_cap};
+pub use self::image::{Coordinate, IMAGE_HEADER_SIZE, Image, ScalarType};
 pub use self::point::PointElement;
 pub use self::position::Position;
 pub use self::status::Status;

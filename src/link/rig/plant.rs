@@ -9,6 +9,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::scenario::Scenario;
 use crate::sensing::Ultrasound;
+use crate::sensing::image::{ImageFrame, ImageTracker, echogenicity};
 use crate::session::{Needle, NeedleModel, TrialDraw, initial_plant};
 use crate::tissue::TissueProfile;
 
@@ -23,6 +24,11 @@ pub struct RigPlant {
     initial_roll: f64,
     rotation_rate: f64,
     pre_insertion: f64,
+    /// The transverse probe on its stage (with `link.image_device`): the synthetic probe of
+    /// `sensing.kind = "image"`, whose frames the rig sends as IMAGE.
+    probe: Option<ImageTracker>,
+    layer_echogenicity: Vec<f64>,
+    plane_offset: f64,
 }
 
 impl RigPlant {
@@ -30,6 +36,14 @@ impl RigPlant {
     pub fn new(sc: &Scenario, draw: &TrialDraw) -> Self {
         let (profile, needle, bevel) = initial_plant(sc, draw, NeedleModel::for_scenario(sc));
         let initial_roll = if bevel > 0 { 0.0 } else { std::f64::consts::PI };
+        let probe = sc.link.image_device.as_ref().map(|_| {
+            let mut probe = ImageTracker::new(
+                sc.ultrasound.clone(),
+                Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed ^ 0x9E37_79B9),
+            );
+            probe.observe_tip(needle.position());
+            probe
+        });
         Self {
             needle,
             profile,
@@ -43,7 +57,34 @@ impl RigPlant {
             initial_roll,
             rotation_rate: sc.needle.rotation_speed.rad_per_s(),
             pre_insertion: sc.needle.pre_insertion,
+            probe,
+            layer_echogenicity: sc
+                .tissue
+                .layers
+                .iter()
+                .map(|l| echogenicity(&l.name))
+                .collect(),
+            plane_offset: sc.ultrasound.plane_offset,
         }
+    }
+
+    /// Record the tip for the probe (call at every tracker instant; nothing without a probe).
+    pub fn follow_tip(&mut self) {
+        let tip = self.needle.position();
+        if let Some(p) = self.probe.as_mut() {
+            p.observe_tip(tip);
+        }
+    }
+
+    /// The probe's next frame, `dt` s after its last (the stage follows the tip); `None`
+    /// without a probe.
+    pub fn image(&mut self, dt: f64) -> Option<ImageFrame> {
+        let plane = (self.inserted - self.plane_offset).max(0.0);
+        let layer = self.profile.segments()[self.profile.index_at(plane)].layer;
+        let echo = self.layer_echogenicity.get(layer).copied().unwrap_or(1.0);
+        let probe = self.probe.as_mut()?;
+        probe.measure(dt, echo);
+        probe.render_last_frame()
     }
 
     /// Advance `dt` s at insertion speed `speed` mm/s, rolling toward the cumulative target

@@ -3,7 +3,8 @@
 //! the tracker sends `NeedleTipToReference` at the scenario's rate once the tip is visible (like
 //! PlusServer's `SendValidTransformsOnly`), after the scenario's latency; the robot sends
 //! `NeedleBaseToRobot` at 50 Hz and obeys `NeedleCommand`, with a dead-man: no command for 0.5 s
-//! → stop and hold. Binds 127.0.0.1 unless told otherwise.
+//! → stop and hold. With `link.image_device` it also sends the synthetic transverse probe's
+//! frames as IMAGE. Binds 127.0.0.1 unless told otherwise.
 
 use std::collections::VecDeque;
 use std::io::{ErrorKind, Read, Write};
@@ -15,7 +16,9 @@ use std::time::{Duration, Instant};
 use super::plant::RigPlant;
 use crate::link::command::NeedleCommand;
 use crate::link::igtl::{self, Content, Decoded, Decoder, Message, Timestamp, Transform};
-use crate::scenario::Scenario;
+use crate::link::client::Frames;
+use crate::link::image_frame::image_of_gray;
+use crate::scenario::{IDENTITY_4X4, Scenario};
 use crate::session::TrialDraw;
 
 /// Clients served at once; more are refused (each has a reader thread).
@@ -81,6 +84,8 @@ pub struct RigSummary {
     pub dropped_messages: u64,
     /// Dead-man stops.
     pub deadman_stops: u64,
+    /// Ultrasound IMAGE frames sent (with `link.image_device`).
+    pub image_frames: u64,
     /// Tracker frames sent.
     pub tracker_frames: u64,
     /// Tracker frames lost to dropout.
@@ -231,6 +236,26 @@ fn transform_frame(device: &str, t: Transform, acquired: Timestamp) -> Option<Ve
     .ok()
 }
 
+/// The probe's next frame as an IMAGE message (the rig's reference frame is the insertion
+/// frame), or `None` without a probe.
+fn image_message(
+    plant: &mut RigPlant,
+    dt: f64,
+    p: &crate::scenario::UltrasoundSpec,
+    frames: &Frames,
+    device: &str,
+    acquired: Timestamp,
+) -> Option<Vec<u8>> {
+    let f = plant.image(dt)?;
+    let image = image_of_gray(f.gray, f.record.plane_z, p, frames)?;
+    igtl::encode(&Message {
+        device_name: device.to_owned(),
+        timestamp: acquired,
+        content: Content::Image(image),
+    })
+    .ok()
+}
+
 fn serve(
     sc: &Scenario,
     opts: &RigOptions,
@@ -241,6 +266,8 @@ fn serve(
     sc.sensing.dropout = (sc.sensing.dropout + opts.dropout).clamp(0.0, 1.0);
     let mut plant = RigPlant::new(&sc, &TrialDraw::draw(&sc, opts.seed, opts.trial));
     let tip_device = sc.link.tip_device.clone();
+    let image_device = sc.link.image_device.clone();
+    let identity = Frames::from_row_major(&IDENTITY_4X4).ok();
     let base_device = sc.link.base_device.clone();
     let command_device = sc.link.command_device.clone();
     let max_speed = sc.link.max_speed;
@@ -356,6 +383,7 @@ fn serve(
                         opts.tracker_silent_for
                             .is_none_or(|len| sim_t - since < len)
                     });
+                    plant.follow_tip();
                     if plant.visible() && !stopped {
                         // Dropouts (the scenario's plus --dropout) come from the tracker model.
                         match plant.measure() {
@@ -375,6 +403,19 @@ fn serve(
                                 // Stamped with the capture instant on the rig's clock.
                                 let stamp = Timestamp::from_secs_f64(epoch + sim_t);
                                 if let Some(frame) = transform_frame(&tip_device, t, stamp) {
+                                    in_flight.push_back((sim_t + latency, frame));
+                                }
+                                if let (Some(dev), Some(frames)) = (&image_device, &identity)
+                                    && let Some(frame) = image_message(
+                                        &mut plant,
+                                        tracker_period,
+                                        &sc.ultrasound,
+                                        frames,
+                                        dev,
+                                        stamp,
+                                    )
+                                {
+                                    summary.image_frames += 1;
                                     in_flight.push_back((sim_t + latency, frame));
                                 }
                             }

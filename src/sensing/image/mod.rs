@@ -6,6 +6,7 @@
 
 pub mod bmode;
 pub mod detect;
+pub mod external;
 
 pub mod shape_fit;
 
@@ -17,7 +18,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 pub use crate::scenario::UltrasoundSpec;
 pub use bmode::{Envelope, NEEDLE_RADIUS, PlaneContent, Window, echogenicity, synthesize};
-pub use detect::{Detection, detect};
+pub use detect::{Detection, Peak, detect, find_peak};
+pub use external::{FeedOutcome, FrameFeed, TransverseFrame};
 pub use shape_fit::{CrossSection, ShapeEstimate, fit};
 
 /// What the tracker did with its last frame (cheap: kept for every frame, for the views).
