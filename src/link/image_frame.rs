@@ -141,7 +141,10 @@ mod tests {
         let f = transverse_frame(&img, &frames, &p).unwrap();
         assert_eq!((f.width, f.height), (p.width, p.height));
         let q = f.point_at(10.0, 20.0);
-        assert!((q - DVec3::new(p.x_of(10.0), p.y_of(20.0), 42.0)).length() < 1e-4, "{q}");
+        assert!(
+            (q - DVec3::new(p.x_of(10.0), p.y_of(20.0), 42.0)).length() < 1e-4,
+            "{q}"
+        );
         // 8-bit expansion inverts the display's log compression (to its quantisation).
         for (i, (&g, &v)) in gray.iter().zip(&f.values).enumerate().step_by(997) {
             if g > 0 && g < 255 {
@@ -178,13 +181,25 @@ mod tests {
         assert_eq!(f.values[5], 500.0);
         let mut vol = img.clone();
         vol.size = [2, 2, 3];
-        assert!(transverse_frame(&vol, &id, &p).unwrap_err().contains("volume"));
+        assert!(
+            transverse_frame(&vol, &id, &p)
+                .unwrap_err()
+                .contains("volume")
+        );
         let mut line = img.clone();
         line.size = [12, 1, 1];
-        assert!(transverse_frame(&line, &id, &p).unwrap_err().contains("2D frame"));
+        assert!(
+            transverse_frame(&line, &id, &p)
+                .unwrap_err()
+                .contains("2D frame")
+        );
         let mut flat = img;
         flat.ijk_to_world[1][1] = 0.0;
         flat.ijk_to_world[0][1] = 1.0;
-        assert!(transverse_frame(&flat, &id, &p).unwrap_err().contains("parallel"));
+        assert!(
+            transverse_frame(&flat, &id, &p)
+                .unwrap_err()
+                .contains("parallel")
+        );
     }
 }

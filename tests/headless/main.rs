@@ -6,5 +6,5 @@
 mod rerun_cli;
 
 mod faults;
-mod spawn;
 mod rerun;
+mod spawn;

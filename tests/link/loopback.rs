@@ -450,6 +450,10 @@ fn with_images(mut sc: Scenario) -> Scenario {
 fn ultrasound_frames_over_the_link_steer_the_needle_to_the_target() {
     let sc = with_images(short_scenario());
     let (run, trace, truth) = through_the_rig(&sc, 1);
+    // The same trial in process with the same probe model (sensing.kind = "image").
+    let mut in_process = sc.clone();
+    in_process.sensing.kind = needlesteer::scenario::SensingKind::Image;
+    let reference = needlesteer::session::Session::simulate(&in_process, 1, 0);
     let s = run.stats();
     assert!(truth.image_frames > 100, "{truth:?}");
     assert!(
@@ -459,11 +463,19 @@ fn ultrasound_frames_over_the_link_steer_the_needle_to_the_target() {
     assert_eq!(s.images_refused, 0, "{s:?}");
     // Every tracker sample came from a frame (the rig's tip poses are not used).
     assert!(s.tracker_samples <= s.image_detections, "{s:?}");
-    assert!(run.steering().flips() >= 1, "the controller flipped");
+    let (a, b) = (run.steering().flips(), reference.rotations);
+    assert!(a >= 1 && a.abs_diff(b) <= 1, "linked {a} flips, in-process {b}");
+    // This short, strongly curving insertion ends about 1.3 mm off with the image tracker in
+    // process too: the frames over the link must do as well as the in-process probe.
+    let (ea, eb) = (truth.target_error_mm, reference.target_error_mm);
+    eprintln!(
+        "images over the link: {a} flips, error {ea:+.4} mm, {}/{} frames with the needle; \
+         in process: {b} flips, error {eb:+.4} mm",
+        s.image_detections, s.images
+    );
     assert!(
-        truth.target_error_mm.abs() < 1.0,
-        "true error {}",
-        truth.target_error_mm
+        (ea - eb).abs() <= 0.3,
+        "linked error {ea:+.3} mm, in-process {eb:+.3} mm"
     );
     let (_, out) = run.last_image().expect("frames");
     let z = out.plane_z;
@@ -488,7 +500,7 @@ fn frames_without_the_needle_stop_it_within_stale_after_plus_one_period() {
         let mut i = 0u64;
         while !stop.load(Ordering::Acquire) && start.elapsed() < Duration::from_secs(3) {
             let t = start.elapsed().as_secs_f64();
-            let depth = 12.0 + 2.0 * t;
+            let depth = 5.0 + 2.0 * t;
             // The needle is in the frames for 1 s, then the probe loses it; frames keep coming.
             if i.is_multiple_of(2) {
                 let content = PlaneContent {
@@ -518,7 +530,10 @@ fn frames_without_the_needle_stop_it_within_stale_after_plus_one_period() {
     let mut trace = Trace::default();
     pump_for(&mut run, 2.0, 2.0, &mut trace);
     let s = run.stats().clone();
-    assert!(s.images > s.image_detections && s.image_detections > 5, "{s:?}");
+    assert!(
+        s.images > s.image_detections && s.image_detections > 5,
+        "{s:?}"
+    );
     let last_sample = run.last_sample().expect("samples").arrival;
     let cmds = peer.received();
     assert!(

@@ -22,7 +22,7 @@ pub struct Message {
 }
 
 /// Why a message cannot be encoded.
-#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[derive(Debug, Clone, PartialEq, Error)]
 pub enum EncodeError {
     /// A text value is longer than its fixed-width field.
     #[error("{field} of {len} bytes exceeds its {max}-byte field")]

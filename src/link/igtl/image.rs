@@ -163,7 +163,9 @@ impl Image {
     /// The first component of voxel number `index` (i fastest) as f64; `None` out of range.
     pub fn scalar_at(&self, index: usize) -> Option<f64> {
         let size = self.scalar.size();
-        let at = index.checked_mul(usize::from(self.components))?.checked_mul(size)?;
+        let at = index
+            .checked_mul(usize::from(self.components))?
+            .checked_mul(size)?;
         let b = self.data.get(at..at.checked_add(size)?)?;
         let be = self.big_endian;
         macro_rules! read {
@@ -382,7 +384,10 @@ mod tests {
         // p = origin + t·(3−1)/2 + s·(2−1)/2 = (−1 + 0.1, 15 − 0.05, 40).
         let px = f32::from_be_bytes(out[48..52].try_into().unwrap());
         let py = f32::from_be_bytes(out[52..56].try_into().unwrap());
-        assert!((px - (-0.9)).abs() < 1e-6 && (py - 14.95).abs() < 1e-5, "{px} {py}");
+        assert!(
+            (px - (-0.9)).abs() < 1e-6 && (py - 14.95).abs() < 1e-5,
+            "{px} {py}"
+        );
     }
 
     #[test]
@@ -423,7 +428,9 @@ mod tests {
         assert!(with(2, 0).contains("components 0"));
         assert!(with(1, 2).contains("image header version 2"));
         assert!(with(66, 9).contains("subvolume"));
-        let e = Image::decode(&good[..good.len() - 1]).unwrap_err().to_string();
+        let e = Image::decode(&good[..good.len() - 1])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("5 voxel bytes") && e.contains("6"), "{e}");
         assert!(Image::decode(&good[..40]).is_err());
         let mut nan = good.clone();

@@ -194,8 +194,14 @@ fn window_around(c: f64, r: f64, half: f64, width: u32, height: u32) -> Option<[
         return None;
     }
     let clip = |a: f64, n: u32| a.clamp(0.0, f64::from(n)) as u32;
-    let (c0, c1) = (clip((c - half).floor(), width), clip((c + half).ceil() + 1.0, width));
-    let (r0, r1) = (clip((r - half).floor(), height), clip((r + half).ceil() + 1.0, height));
+    let (c0, c1) = (
+        clip((c - half).floor(), width),
+        clip((c + half).ceil() + 1.0, width),
+    );
+    let (r0, r1) = (
+        clip((r - half).floor(), height),
+        clip((r + half).ceil() + 1.0, height),
+    );
     (c1 >= c0 + 3 && r1 >= r0 + 3).then_some([c0, r0, c1 - c0, r1 - r0])
 }
 
@@ -252,11 +258,17 @@ mod tests {
             let out = feed.take(&frame(&p, i, z, Some(shaft(z))), tip);
             let (c, conf) = out.detection.expect("needle found");
             assert!(conf >= p.detection_threshold);
-            assert!((c.x - 0.2).abs() < 0.05 && (c.y - 0.01 * z).abs() < 0.05, "{c:?}");
+            assert!(
+                (c.x - 0.2).abs() < 0.05 && (c.y - 0.01 * z).abs() < 0.05,
+                "{c:?}"
+            );
             assert!((c.z - z).abs() < 1e-9);
             last = out.estimate;
             if i > 0 {
-                assert!(out.searched[2] < p.width, "reads a window once it has a fit");
+                assert!(
+                    out.searched[2] < p.width,
+                    "reads a window once it has a fit"
+                );
             }
         }
         let e = last.unwrap();
