@@ -10,25 +10,7 @@ struct VsOut {
 
 @vertex
 fn vs_main(@builtin(vertex_index) vi: u32) -> VsOut {
-    // 36 vertices: 6 faces x 2 triangles, corners from bit patterns.
-    var faces = array<vec4<u32>, 6>(
-        vec4<u32>(0u, 2u, 6u, 4u), // x = min
-        vec4<u32>(1u, 5u, 7u, 3u), // x = max
-        vec4<u32>(0u, 4u, 5u, 1u), // y = min
-        vec4<u32>(2u, 3u, 7u, 6u), // y = max
-        vec4<u32>(0u, 1u, 3u, 2u), // z = min
-        vec4<u32>(4u, 6u, 7u, 5u), // z = max
-    );
-    var tri = array<u32, 6>(0u, 1u, 2u, 0u, 2u, 3u);
-    let f = faces[vi / 6u];
-    let corner = f[tri[vi % 6u]];
-    let lo = g.block_min.xyz;
-    let hi = g.block_max.xyz;
-    let p = vec3<f32>(
-        select(lo.x, hi.x, (corner & 1u) != 0u),
-        select(lo.y, hi.y, (corner & 2u) != 0u),
-        select(lo.z, hi.z, (corner & 4u) != 0u),
-    );
+    let p = block_corner(vi);
     var out: VsOut;
     out.clip = g.view_proj * vec4<f32>(p, 1.0);
     out.world = p;

@@ -45,6 +45,8 @@ pub struct AppOptions {
     pub screenshot: Option<PathBuf>,
     /// Print the frame statistics at exit.
     pub fps_report: bool,
+    /// Turn the 3D view's camera a little every frame (a reproducible orbit for `--fps-report`).
+    pub orbit_camera: bool,
     /// Session folders go here; None = do not record.
     pub sessions_dir: Option<PathBuf>,
     /// Simulated seconds per wall-clock second.
@@ -134,7 +136,7 @@ impl GuiApp {
             help: HelpWindow::default(),
             gamepad_status: gamepad.status().to_string(),
             last_work_ms: 0.0,
-            viewport: Viewport::new(wgpu),
+            viewport: Viewport::new(wgpu).orbiting(opts.orbit_camera),
             model,
             gamepad,
             stats,

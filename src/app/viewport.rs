@@ -42,6 +42,7 @@ pub struct Viewport {
     /// Whether the last frame drew the scene (false: minimised, 0×0, or no GPU).
     pub drew: bool,
     scene_name: String,
+    orbit: bool,
 }
 
 impl Viewport {
@@ -72,7 +73,14 @@ impl Viewport {
             options,
             drew: false,
             scene_name: String::new(),
+            orbit: false,
         }
+    }
+
+    /// Turn the camera a little every frame (`--orbit-camera`), as a user orbiting the view.
+    pub fn orbiting(mut self, orbit: bool) -> Self {
+        self.orbit = orbit;
+        self
     }
 
     fn reset_camera(&mut self, model: &AppModel) {
@@ -95,6 +103,12 @@ impl Viewport {
         }
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
         self.interact(ui, &resp, rect);
+        if self.orbit
+            && let Some(cam) = self.camera.as_mut()
+        {
+            cam.orbit(0.01, 0.0);
+            ui.ctx().request_repaint();
+        }
         let ppp = ui.ctx().pixels_per_point();
         let px = [
             (rect.width() * ppp).round() as u32,
@@ -133,6 +147,10 @@ impl Viewport {
             &camera,
             &self.options,
         );
+        if gpu.scene.needs_refine() {
+            // The tissue was drawn coarse while the camera moved: one more frame draws it sharp.
+            ui.ctx().request_repaint();
+        }
         let index = gpu.queue.submit([encoder.finish()]);
         // Part of the frame's measured work: the scene texture is finished before egui paints.
         let _ = gpu.device.poll(wgpu::PollType::Wait {

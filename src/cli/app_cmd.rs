@@ -38,6 +38,10 @@ pub struct AppArgs {
     /// Print frame statistics at exit: frames, presented fps, work p50/p95 (ms).
     #[arg(long)]
     pub fps_report: bool,
+    /// Turn the 3D view's camera every frame, as a user orbiting it (with --fps-report: the
+    /// frame cost while the view moves).
+    #[arg(long)]
+    pub orbit_camera: bool,
     /// Folder for the session recordings (default $NEEDLESTEER_SESSIONS or ~/.local/share/needlesteer/sessions).
     #[arg(long, value_name = "DIR")]
     pub sessions_dir: Option<PathBuf>,
@@ -101,6 +105,7 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         exit_after: args.exit_after,
         screenshot: args.screenshot,
         fps_report: args.fps_report,
+        orbit_camera: args.orbit_camera,
         sessions_dir: if args.no_record {
             None
         } else {

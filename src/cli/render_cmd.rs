@@ -63,7 +63,8 @@ pub struct RenderArgs {
     /// Master seed of the trial drawn (default: the scenario's monte_carlo.seed).
     #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
-    /// Output PNG (required unless --bench-frames).
+    /// Output PNG (required unless --bench-frames; with it, the last benchmark frame, and with
+    /// --bench-orbit also that view once the camera rests, as NAME-still.png).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Benchmark instead: render this many frames of a full insertion (waiting for the GPU
@@ -133,6 +134,7 @@ pub fn render(args: RenderArgs) -> Result<()> {
             size,
             frames,
             args.bench_orbit,
+            args.out.as_deref(),
         );
     }
     let Some(out) = args.out else {
@@ -178,6 +180,7 @@ fn bench(
     size: [u32; 2],
     frames: u32,
     orbit: bool,
+    out: Option<&std::path::Path>,
 ) -> Result<()> {
     let mut camera = *camera;
     let mut off = Offscreen::new(size)?;
@@ -199,6 +202,23 @@ fn bench(
         times.push(t.elapsed().as_secs_f64() * 1e3);
     }
     let wall = started.elapsed().as_secs_f64();
+    if let Some(out) = out {
+        off.save_png(out)?;
+        if orbit {
+            // The camera rests: the next frame draws the tissue at full resolution again.
+            let snapshot = SceneSnapshot::build(scene, &session, &path.points);
+            off.render(&snapshot, &camera, options)?;
+            let still = out.with_file_name(format!(
+                "{}-still.png",
+                out.file_stem()
+                    .map_or("frame".into(), |s| s.to_string_lossy())
+            ));
+            off.save_png(&still)?;
+            eprintln!("wrote {} and {}", out.display(), still.display());
+        } else {
+            eprintln!("wrote {}", out.display());
+        }
+    }
     let render_total: f64 = times.iter().sum::<f64>() / 1e3;
     times.sort_by(f64::total_cmp);
     let pct = |p: f64| times[((times.len() - 1) as f64 * p).round() as usize];
@@ -210,7 +230,7 @@ fn bench(
     );
     let info = off.adapter_info();
     eprintln!(
-        "({}x{}, adapter {} [{:?}], {}x MSAA, {}, tissue pass cached in {} of {frames} frames, path {} points, {} tube rings, final depth {:.1} mm, wall {:.2} s incl. simulation)",
+        "({}x{}, adapter {} [{:?}], {}x MSAA, {}, tissue pass cached in {} and drawn at 1/{} resolution in {} of {frames} frames, path {} points, {} tube rings, final depth {:.1} mm, wall {:.2} s incl. simulation)",
         size[0],
         size[1],
         info.name,
@@ -222,6 +242,8 @@ fn bench(
             "still camera"
         },
         off.renderer().tissue_cache_hits(),
+        crate::render::MOVING_SCALE,
+        off.renderer().moving_frames(),
         path.points.len(),
         off.renderer().tube_rings(),
         session.tip_position().z,

@@ -8,6 +8,7 @@ use super::geometry;
 use super::gpu::{FlatVertex, Globals, LineInstance, MAX_LAYERS, MeshVertex};
 use super::image_quad::ImageQuad;
 use super::lines::LineBatch;
+use super::moving_tissue::MovingTissue;
 use super::options::RenderOptions;
 use super::overlay;
 use super::pipelines::{DEPTH_FORMAT, Pipelines};
@@ -85,6 +86,17 @@ struct TissueCache {
     texture: wgpu::Texture,
 }
 
+/// Where a frame's tissue background comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Background {
+    /// Already in the target (copied from the cache, or drawn and cached): load it.
+    InTarget,
+    /// Drawn coarse while the camera moves: the scene pass scales it up first.
+    Coarse,
+    /// Drawn by the scene pass itself (multisampled targets), if there is tissue.
+    InPass,
+}
+
 /// What [`SceneRenderer::prepare`] uploaded for one frame: the per-frame draw data that
 /// [`SceneRenderer::paint`] records passes from (the buffers themselves are the renderer's).
 #[derive(Debug, Clone, Copy)]
@@ -115,6 +127,12 @@ pub struct SceneRenderer {
     attachments: Option<Attachments>,
     tissue_cache: Option<TissueCache>,
     tissue_cache_hits: u64,
+    /// The tissue at reduced resolution while the camera moves.
+    moving: MovingTissue,
+    /// The uniforms of the last frame's tissue pass (a change since: the camera moves).
+    last_tissue: Option<Globals>,
+    moving_frames: u64,
+    refine_pending: bool,
     tube: TubeMesh,
     tube_vertices: GrowBuffer,
     tube_indices: GrowBuffer,
@@ -158,7 +176,12 @@ impl SceneRenderer {
             }],
         });
         let vb = wgpu::BufferUsages::VERTEX;
+        let moving = MovingTissue::new(device, target_format, &pipelines.globals_layout);
         Self {
+            moving,
+            last_tissue: None,
+            moving_frames: 0,
+            refine_pending: false,
             pipelines,
             image_quad,
             format: target_format,
@@ -204,6 +227,18 @@ impl SceneRenderer {
     /// Frames so far whose tissue pass was copied from the cache instead of drawn.
     pub fn tissue_cache_hits(&self) -> u64 {
         self.tissue_cache_hits
+    }
+
+    /// Frames so far whose tissue was drawn at reduced resolution because the camera moved.
+    pub fn moving_frames(&self) -> u64 {
+        self.moving_frames
+    }
+
+    /// True when the last frame's tissue was drawn at reduced resolution: draw one more frame
+    /// once the camera rests, and it is drawn sharp (a front end that repaints only on input
+    /// should ask for that frame).
+    pub fn needs_refine(&self) -> bool {
+        self.refine_pending
     }
 
     /// Ultrasound frames uploaded to the image quad's texture so far.
@@ -454,16 +489,18 @@ impl SceneRenderer {
             && target_texture
                 .usage()
                 .contains(wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC);
-        if background_cached {
-            self.tissue_into(device, encoder, target_texture, &frame.globals, options);
-        }
+        let background = if background_cached {
+            self.tissue_into(device, encoder, target_texture, &frame.globals, options)
+        } else {
+            Background::InPass
+        };
         let Some(att) = &self.attachments else { return };
         let clear = self.clear_color(options);
         let (view, resolve) = match &att.msaa {
             Some(m) => (m, Some(target)),
             None => (target, None),
         };
-        let load = if background_cached {
+        let load = if background == Background::InTarget {
             wgpu::LoadOp::Load
         } else {
             clear_op(clear)
@@ -477,9 +514,13 @@ impl SceneRenderer {
             &att.depth,
         );
         pass.set_bind_group(0, &self.bind_group, &[]);
-        if frame.draw_tissue && !background_cached {
-            pass.set_pipeline(&self.pipelines.tissue);
-            pass.draw(0..36, 0..1);
+        match background {
+            Background::InPass if frame.draw_tissue => {
+                pass.set_pipeline(&self.pipelines.tissue);
+                pass.draw(0..36, 0..1);
+            }
+            Background::Coarse => self.moving.scale_up(&mut pass),
+            Background::InPass | Background::InTarget => {}
         }
         pass.set_pipeline(&self.pipelines.mesh);
         if let (Some(v), Some(i)) = (
@@ -525,7 +566,8 @@ impl SceneRenderer {
     }
 
     /// Put the tissue pass into `target`: copied from the cache when the cache holds it for
-    /// these uniforms, else drawn into `target` and copied into the cache for the next frames.
+    /// these uniforms; at reduced resolution when they changed since the last frame (the camera
+    /// moves); else drawn into `target` and copied into the cache for the next frames.
     fn tissue_into(
         &mut self,
         device: &wgpu::Device,
@@ -533,22 +575,44 @@ impl SceneRenderer {
         target: &wgpu::Texture,
         globals: &Globals,
         options: &RenderOptions,
-    ) {
+    ) -> Background {
         let size = target.size();
         if let Some(c) = &self.tissue_cache
             && c.texture.size() == size
             && bytemuck::bytes_of(&c.globals) == bytemuck::bytes_of(globals)
         {
             self.tissue_cache_hits += 1;
+            self.last_tissue = Some(*globals);
+            self.refine_pending = false;
             encoder.copy_texture_to_texture(
                 c.texture.as_image_copy(),
                 target.as_image_copy(),
                 size,
             );
-            return;
+            return Background::InTarget;
         }
-        let Some(att) = &self.attachments else { return };
+        let Some(att) = &self.attachments else {
+            return Background::InPass;
+        };
         let view = target.create_view(&Default::default());
+        let moving = self
+            .last_tissue
+            .is_some_and(|l| bytemuck::bytes_of(&l) != bytemuck::bytes_of(globals));
+        self.last_tissue = Some(*globals);
+        self.refine_pending = moving;
+        if moving {
+            self.moving_frames += 1;
+            let clear = clear_op(self.clear_color(options));
+            self.moving.draw_coarse(
+                device,
+                encoder,
+                [size.width, size.height],
+                &self.pipelines.tissue,
+                &self.bind_group,
+                clear,
+            );
+            return Background::Coarse;
+        }
         {
             let load = clear_op(self.clear_color(options));
             let mut pass = begin_pass(encoder, "needlesteer tissue", &view, None, load, &att.depth);
@@ -574,6 +638,7 @@ impl SceneRenderer {
             globals: *globals,
             texture,
         });
+        Background::InTarget
     }
 
     /// The background clear colour in the target's encoding.
@@ -657,7 +722,7 @@ fn clear_op(c: [f32; 4]) -> wgpu::LoadOp<wgpu::Color> {
 
 /// A render pass on one colour attachment (optionally resolved) and the renderer's depth
 /// buffer, cleared and discarded.
-fn begin_pass<'e>(
+pub(super) fn begin_pass<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
     label: &str,
     view: &wgpu::TextureView,

@@ -22,6 +22,7 @@ fn options() -> AppOptions {
         exit_after: None,
         screenshot: None,
         fps_report: false,
+        orbit_camera: false,
         sessions_dir: None,
         time_scale: 1.0,
         seed: 3,

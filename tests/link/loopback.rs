@@ -464,7 +464,10 @@ fn ultrasound_frames_over_the_link_steer_the_needle_to_the_target() {
     // Every tracker sample came from a frame (the rig's tip poses are not used).
     assert!(s.tracker_samples <= s.image_detections, "{s:?}");
     let (a, b) = (run.steering().flips(), reference.rotations);
-    assert!(a >= 1 && a.abs_diff(b) <= 1, "linked {a} flips, in-process {b}");
+    assert!(
+        a >= 1 && a.abs_diff(b) <= 1,
+        "linked {a} flips, in-process {b}"
+    );
     // This short, strongly curving insertion ends about 1.3 mm off with the image tracker in
     // process too: the frames over the link must do as well as the in-process probe.
     let (ea, eb) = (truth.target_error_mm, reference.target_error_mm);

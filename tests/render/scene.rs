@@ -375,24 +375,51 @@ fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
         let (session, path) = driver::run_to_depth(&sc, 1, depth);
         let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
         off.render(&snapshot, camera, &options).unwrap();
-        (off.read_rgba().unwrap(), off.renderer().tissue_cache_hits())
+        let r = off.renderer();
+        (
+            off.read_rgba().unwrap(),
+            r.tissue_cache_hits(),
+            r.moving_frames(),
+            r.needs_refine(),
+        )
     };
-    let (first, hits0) = frame(60.0, &side);
-    let (again, hits1) = frame(60.0, &side);
+    let (first, hits0, moving0, refine0) = frame(60.0, &side);
+    assert!(!refine0 && moving0 == 0, "a first frame is drawn sharp");
+    let (again, hits1, _, _) = frame(60.0, &side);
     assert_eq!(hits1, hits0 + 1, "a still camera reuses the tissue pass");
     assert!(
         first == again,
         "the cached frame differs from the drawn one"
     );
     // A deeper path over the cached tissue: the new needle pixels appear.
-    let (deeper, _) = frame(100.0, &side);
+    let (deeper, _, _, _) = frame(100.0, &side);
     assert!(deeper != first);
-    // Another camera draws the tissue again and the picture changes.
-    let (top_px, hits3) = frame(60.0, &top);
+    // Another camera: the camera moved, so the tissue is drawn coarse and a refine is due.
+    let (top_px, hits3, moving3, refine3) = frame(60.0, &top);
     assert_eq!(hits3, hits1 + 1, "only the deeper side frame was a hit");
+    assert_eq!(moving3, 1);
+    assert!(refine3, "a coarse frame asks for the sharp one");
     assert!(top_px != first);
-    let (back, hits4) = frame(60.0, &side);
-    assert_eq!(hits4, hits3, "back to the side view is a miss");
+    // The camera rests: the same view again is drawn sharp, and differs from the coarse one.
+    let (top_sharp, _, moving4, refine4) = frame(60.0, &top);
+    assert_eq!(moving4, 1);
+    assert!(!refine4);
+    assert!(top_sharp != top_px, "the sharp frame refines the coarse one");
+    // The coarse frame is the same picture at a lower resolution: close to the sharp one.
+    let differing = top_sharp
+        .chunks(4)
+        .zip(top_px.chunks(4))
+        .filter(|(a, b)| a.iter().zip(b.iter()).any(|(x, y)| x.abs_diff(*y) > 48))
+        .count();
+    assert!(
+        differing * 10 < top_sharp.len() / 4,
+        "{differing} of {} pixels differ a lot between the coarse and the sharp frame",
+        top_sharp.len() / 4
+    );
+    // Back to the side view: coarse while moving, then the same picture as the first.
+    let (_, hits5, moving5, _) = frame(60.0, &side);
+    assert_eq!((hits5, moving5), (hits3, 2), "back to the side view is a miss");
+    let (back, _, _, _) = frame(60.0, &side);
     assert!(
         back == first,
         "the side view after the top view is the same picture"
