@@ -404,7 +404,10 @@ fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
     let (top_sharp, _, moving4, refine4) = frame(60.0, &top);
     assert_eq!(moving4, 1);
     assert!(!refine4);
-    assert!(top_sharp != top_px, "the sharp frame refines the coarse one");
+    assert!(
+        top_sharp != top_px,
+        "the sharp frame refines the coarse one"
+    );
     // The coarse frame is the same picture at a lower resolution: close to the sharp one.
     let differing = top_sharp
         .chunks(4)
@@ -418,7 +421,11 @@ fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
     );
     // Back to the side view: coarse while moving, then the same picture as the first.
     let (_, hits5, moving5, _) = frame(60.0, &side);
-    assert_eq!((hits5, moving5), (hits3, 2), "back to the side view is a miss");
+    assert_eq!(
+        (hits5, moving5),
+        (hits3, 2),
+        "back to the side view is a miss"
+    );
     let (back, _, _, _) = frame(60.0, &side);
     assert!(
         back == first,
