@@ -9,7 +9,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::link::{ConnectionStatus, LinkedFinish, LinkedRun, MeasuredView};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, UltrasoundSpec};
+use crate::sensing::image::FeedOutcome;
 use crate::session::{Authority, Event, Observer, Tick};
 use crate::steering::{Alarm, Resume};
 
@@ -22,6 +23,21 @@ pub enum Feed {
     Event(Event),
     /// A clinician flip happened; the reaction time to the advice, if there was advice, s.
     Flipped(Option<f64>),
+}
+
+/// The newest ultrasound frame received over the link (`link.image_device`), as shown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkedImage {
+    /// Frames taken when this one came (a new number: a new frame).
+    pub index: u64,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// The log-compressed 8-bit display, row-major.
+    pub gray: Vec<u8>,
+    /// What the detector and the shape fit made of it.
+    pub outcome: FeedOutcome,
 }
 
 /// The link's state for the overlay and the Rig panel.
@@ -47,6 +63,9 @@ pub struct LinkStatus {
     pub robot_depth: Option<f64>,
     /// How the run ended.
     pub finish: Option<LinkedFinish>,
+    /// The newest ultrasound frame (with `link.image_device`), shared: the status is cloned
+    /// every UI frame, the image only when a new one arrives.
+    pub image: Option<Arc<LinkedImage>>,
 }
 
 #[derive(Default)]
@@ -94,9 +113,10 @@ impl LinkedRig {
         let controls = Arc::new(Mutex::new(Controls::default()));
         let (tx, feed) = channel();
         let worker = Arc::clone(&controls);
+        let ultrasound = sc.ultrasound.clone();
         let thread = std::thread::Builder::new()
             .name("linked rig".into())
-            .spawn(move || drive(run, &worker, &tx))
+            .spawn(move || drive(run, &worker, &tx, &ultrasound))
             .map_err(|e| format!("cannot start the link thread: {e}"))?;
         Ok(Self {
             controls,
@@ -147,9 +167,15 @@ impl Drop for LinkedRig {
     }
 }
 
-fn drive(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
+fn drive(
+    mut run: LinkedRun,
+    controls: &Mutex<Controls>,
+    tx: &Sender<Feed>,
+    ultrasound: &UltrasoundSpec,
+) {
     let mut window: (Instant, u64) = (Instant::now(), 0);
     let mut rate = 0.0;
+    let mut image: Option<Arc<LinkedImage>> = None;
     loop {
         let (requested, press, flip, authority, stop) = {
             let mut c = lock(controls);
@@ -182,6 +208,18 @@ fn drive(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
             rate = (samples - window.1) as f64 / elapsed;
             window = (Instant::now(), samples);
         }
+        let frames = run.stats().images - run.stats().images_refused;
+        if image.as_ref().is_none_or(|i| i.index != frames)
+            && let Some((sample, outcome)) = run.last_image()
+        {
+            image = Some(Arc::new(LinkedImage {
+                index: frames,
+                width: sample.frame.width,
+                height: sample.frame.height,
+                gray: sample.frame.to_gray8(ultrasound),
+                outcome: *outcome,
+            }));
+        }
         let guard = run.guard_output();
         let status = LinkStatus {
             view: run.measured_view(),
@@ -194,6 +232,7 @@ fn drive(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
             speed_sent: guard.map_or(0.0, |g| g.speed),
             robot_depth: run.robot_state().0,
             finish: run.finish(),
+            image: image.clone(),
         };
         lock(controls).status = Some(status);
         if run.finish().is_some() {

@@ -55,26 +55,35 @@ pub fn transverse_frame(
         usize::from(image.size[0]) * usize::from(image.size[1]),
     ];
     let (cs, rs) = (strides[ci], strides[ri]);
-    let log_compressed = matches!(image.scalar, ScalarType::U8 | ScalarType::I8);
     let range = p.dynamic_range_db;
     let reference = p.needle_echo;
+    // 8-bit: a table of the 256 expanded amplitudes (one powf per level, not per pixel).
+    let expand: Option<Vec<f32>> =
+        matches!(image.scalar, ScalarType::U8 | ScalarType::I8).then(|| {
+            (0..256)
+                .map(|g| {
+                    (reference * 10f64.powf(((f64::from(g) / 255.0) * range - range) / 20.0)) as f32
+                })
+                .collect()
+        });
     let mut values = Vec::with_capacity((width * height) as usize);
     for r in 0..height as usize {
         for c in 0..width as usize {
             let raw = image
                 .scalar_at(c * cs + r * rs)
                 .ok_or("IMAGE voxels end early")?;
-            let amplitude = if log_compressed {
-                let g = if image.scalar == ScalarType::I8 {
-                    raw + 128.0
-                } else {
-                    raw
-                };
-                reference * 10f64.powf(((g / 255.0) * range - range) / 20.0)
-            } else {
-                raw.max(0.0)
+            let amplitude = match &expand {
+                Some(table) => {
+                    let level = if image.scalar == ScalarType::I8 {
+                        raw + 128.0
+                    } else {
+                        raw
+                    };
+                    table[level.clamp(0.0, 255.0) as usize]
+                }
+                None => raw.max(0.0) as f32,
             };
-            values.push(amplitude as f32);
+            values.push(amplitude);
         }
     }
     let frame = TransverseFrame {

@@ -19,6 +19,9 @@ pub struct MeasuredView {
     pub depth: f64,
     /// The tip as measured.
     pub tip: TipView,
+    /// Depth of the probe's image plane, mm, when ultrasound frames come over the link (the
+    /// plane is drawn at the tip depth otherwise).
+    pub plane_z: Option<f64>,
     /// Controller values (`error_true` is `None`).
     pub controller: ControllerView,
 }
@@ -32,7 +35,7 @@ impl MeasuredView {
             depth: self.depth,
             path,
             tip: self.tip,
-            ultrasound_center: DVec3::new(0.0, 0.0, self.depth),
+            ultrasound_center: DVec3::new(0.0, 0.0, self.plane_z.unwrap_or(self.depth)),
             ultrasound: None,
             controller: self.controller,
         }
@@ -90,6 +93,7 @@ impl LinkedRun {
         MeasuredView {
             time: self.time(),
             depth: position.z,
+            plane_z: self.last_image().map(|(_, o)| o.plane_z),
             tip: TipView {
                 position,
                 frame,

@@ -421,3 +421,63 @@ fn linked_a_bad_url_keeps_the_simulated_rig_and_says_why() {
         "{n}"
     );
 }
+
+#[test]
+fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane() {
+    let mut loaded = scenario::load("teaching").expect("bundled scenario");
+    let sc = &mut loaded.scenario;
+    sc.insertion.depth = 40.0;
+    sc.insertion.speed = 5.0;
+    sc.needle.curvature = 0.006;
+    sc.controller.holdoff = 1.0;
+    sc.link.image_device = Some("Image_Reference".into());
+    let rig = needlesteer::link::rig::Rig::start(
+        sc,
+        &needlesteer::link::rig::RigOptions {
+            port: 0,
+            ..Default::default()
+        },
+    )
+    .expect("rig");
+    let mut linked = sc.clone();
+    linked.link.tracker = Some(format!("igtl://{}", rig.addr()));
+    linked.link.robot = linked.link.tracker.clone();
+    let mut m = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: None,
+            seed: 7,
+            time_scale: 1.0,
+        },
+    );
+    m.set_speed = 5.0;
+    assert!(m.connect_link_scenario(linked), "{:?}", m.notice);
+    wall_frames(&mut m, HOLD, 8.0, |m| {
+        m.link_status()
+            .and_then(|s| s.image.as_ref())
+            .is_some_and(|i| i.index > 20 && i.outcome.detection.is_some())
+    });
+    let st = m.link_status().expect("status").clone();
+    let img = st.image.as_ref().expect("ultrasound frames over the link");
+    assert!(
+        img.index > 20 && img.outcome.detection.is_some(),
+        "{:?}",
+        img.outcome
+    );
+    assert_eq!(img.gray.len(), (img.width * img.height) as usize);
+    assert!(
+        img.gray.iter().any(|&g| g > 200),
+        "the needle's echo is bright"
+    );
+    // The 3D view's plane is the probe's, behind the tip.
+    assert_eq!(st.view.plane_z, Some(img.outcome.plane_z));
+    let snap = m.snapshot();
+    assert!(
+        snap.depth > img.outcome.plane_z,
+        "{} vs {}",
+        snap.depth,
+        img.outcome.plane_z
+    );
+    drop(m);
+    drop(rig);
+}

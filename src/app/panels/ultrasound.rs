@@ -20,13 +20,20 @@ pub struct UltrasoundPanel {
 impl UltrasoundPanel {
     /// The collapsible section in the side panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &AppModel) {
-        let imaging = model.shown().session.tracker().image().is_some();
+        let imaging =
+            model.shown().session.tracker().image().is_some() || linked_image(model).is_some();
+        // A new id when frames appear, so the section opens then (default_open counts only
+        // the first time a header is shown).
         egui::CollapsingHeader::new(RichText::new("Ultrasound image").heading())
+            .id_salt(("ultrasound image", imaging))
             .default_open(imaging)
             .show(ui, |ui| self.contents(ui, model));
     }
 
     fn contents(&mut self, ui: &mut egui::Ui, model: &AppModel) {
+        if model.is_linked() {
+            return self.linked_contents(ui, model);
+        }
         let session = &model.shown().session;
         let Some(tracker) = session.tracker().image() else {
             ui.small(
@@ -46,18 +53,7 @@ impl UltrasoundPanel {
             let Some(whole) = tracker.render_last_frame() else {
                 return;
             };
-            let image = egui::ColorImage::from_gray(size, &whole.gray);
-            match &mut self.texture {
-                Some(t) => t.set(image, TextureOptions::LINEAR),
-                None => {
-                    self.texture = Some(ui.ctx().load_texture(
-                        "ultrasound",
-                        image,
-                        TextureOptions::LINEAR,
-                    ));
-                }
-            }
-            self.shown_frame = Some(frame.index);
+            self.show_texture(ui, frame.index, size, &whole.gray);
         }
         let Some(texture) = &self.texture else { return };
         let side = ui.available_width().min(280.0);
@@ -98,4 +94,74 @@ impl UltrasoundPanel {
             session.tip_position().z - frame.plane_z
         ));
     }
+
+    /// Upload `gray` (`size` pixels) as the shown frame `index` unless it already is.
+    fn show_texture(&mut self, ui: &egui::Ui, index: u64, size: [usize; 2], gray: &[u8]) {
+        if self.shown_frame == Some(index) && self.texture.is_some() {
+            return;
+        }
+        let image = egui::ColorImage::from_gray(size, gray);
+        match &mut self.texture {
+            Some(t) => t.set(image, TextureOptions::LINEAR),
+            None => {
+                self.texture = Some(ui.ctx().load_texture(
+                    "ultrasound",
+                    image,
+                    TextureOptions::LINEAR,
+                ));
+            }
+        }
+        self.shown_frame = Some(index);
+    }
+
+    /// A linked run's frames from the probe (`link.image_device`): the frame and the detected
+    /// cross-section. There is no truth to show.
+    fn linked_contents(&mut self, ui: &mut egui::Ui, model: &AppModel) {
+        let Some(img) = linked_image(model) else {
+            ui.small(
+                "no ultrasound frames over the link: set link.image_device (e.g. \
+                 Image_Reference) to track the tip in the probe's IMAGE frames",
+            );
+            return;
+        };
+        let size = [img.width as usize, img.height as usize];
+        if img.gray.len() != size[0] * size[1] {
+            return;
+        }
+        // Linked frames count from 1; the synthetic tracker's from 0 (a switch re-uploads).
+        self.show_texture(ui, u64::MAX - img.index, size, &img.gray);
+        let Some(texture) = &self.texture else { return };
+        let side = ui.available_width().min(280.0);
+        let scale = side / size[0].max(1) as f32;
+        let response = ui.add(egui::Image::new((
+            texture.id(),
+            Vec2::new(side, size[1] as f32 * scale),
+        )));
+        let rect = response.rect;
+        let out = &img.outcome;
+        if let Some([c, r]) = out.detection_px {
+            let at = rect.min + Vec2::new((c as f32 + 0.5) * scale, (r as f32 + 0.5) * scale);
+            ui.painter_at(rect).circle_stroke(
+                at,
+                6.0,
+                Stroke::new(2.0, ui_color(palette::ULTRASOUND)),
+            );
+        }
+        let found = match out.detection {
+            Some((c, confidence)) => format!(
+                "found x {:+.2} y {:+.2} mm (peak {confidence:.0}× the median)",
+                c.x, c.y
+            ),
+            None => "needle not found in this frame".to_string(),
+        };
+        ui.small(format!(
+            "received frame {} · plane at {:.1} mm · {found}",
+            img.index, out.plane_z
+        ));
+    }
+}
+
+/// The newest ultrasound frame of the linked run, if it sends any.
+fn linked_image(model: &AppModel) -> Option<std::sync::Arc<crate::app::linked_rig::LinkedImage>> {
+    model.link_status().and_then(|s| s.image.clone())
 }

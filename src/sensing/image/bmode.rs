@@ -104,16 +104,22 @@ impl Envelope {
     /// The log-compressed 8-bit image shown to the clinician (`dynamic_range_db` below the
     /// needle echo's level is black).
     pub fn to_gray8(&self, p: &UltrasoundSpec) -> Vec<u8> {
-        let reference = p.needle_echo as f32;
-        let range = p.dynamic_range_db as f32;
-        self.values
-            .iter()
-            .map(|&e| {
-                let db = 20.0 * (e.max(1e-6) / reference).log10();
-                (255.0 * ((db + range) / range).clamp(0.0, 1.0)).round() as u8
-            })
-            .collect()
+        log_compress(&self.values, p)
     }
+}
+
+/// Echo amplitudes as the log-compressed 8-bit display (`dynamic_range_db` below the needle
+/// echo's level is black).
+pub fn log_compress(values: &[f32], p: &UltrasoundSpec) -> Vec<u8> {
+    let reference = p.needle_echo as f32;
+    let range = p.dynamic_range_db as f32;
+    values
+        .iter()
+        .map(|&e| {
+            let db = 20.0 * (e.max(1e-6) / reference).log10();
+            (255.0 * ((db + range) / range).clamp(0.0, 1.0)).round() as u8
+        })
+        .collect()
 }
 
 /// What is in the image plane.

@@ -7,7 +7,7 @@ use std::collections::VecDeque;
 use glam::DVec3;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::bmode::NEEDLE_RADIUS;
+use super::bmode::{NEEDLE_RADIUS, log_compress};
 use super::detect::find_peak;
 use super::shape_fit::{CrossSection, ShapeEstimate, fit};
 use crate::scenario::UltrasoundSpec;
@@ -47,6 +47,11 @@ impl TransverseFrame {
         }
         let (du, dv) = (d.dot(u), d.dot(v));
         Some([(du * vv - dv * uv) / det, (dv * uu - du * uv) / det])
+    }
+
+    /// The frame as the log-compressed 8-bit display of `p` (`[ultrasound]`), row-major.
+    pub fn to_gray8(&self, p: &UltrasoundSpec) -> Vec<u8> {
+        log_compress(&self.values, p)
     }
 
     /// The depth (z) of the frame's centre, mm.
