@@ -45,7 +45,8 @@ pub struct SceneStatic {
     pub theta_max: f64,
     /// The scenario's title.
     pub title: String,
-    /// The tracker makes ultrasound images (`sensing.kind = "image"`), so views show them.
+    /// There are ultrasound images to show: the image tracker's (`sensing.kind = "image"`) or
+    /// a probe's over the link (`link.image_device`).
     pub imaging: bool,
 }
 
@@ -74,7 +75,8 @@ impl SceneStatic {
             .collect();
         let target = DVec3::new(0.0, sc.target.deflection, depth);
         Self {
-            imaging: sc.sensing.kind == crate::scenario::SensingKind::Image,
+            imaging: sc.sensing.kind == crate::scenario::SensingKind::Image
+                || sc.link.image_device.is_some(),
             layers,
             half_extent: sc.tissue.half_extent,
             block_depth,

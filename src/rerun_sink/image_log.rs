@@ -6,8 +6,10 @@
 use rerun::{EncodedImage, Points2D, RecordingStream, RecordingStreamResult};
 
 use super::entities as e;
+use crate::link::ImageSample;
 use crate::palette;
-use crate::sensing::image::{ImageFrame, ImageTracker};
+use crate::scenario::UltrasoundSpec;
+use crate::sensing::image::{FeedOutcome, ImageTracker};
 
 /// JPEG quality of the streamed image (speckle is noise: higher buys little).
 const JPEG_QUALITY: u8 = 75;
@@ -48,15 +50,55 @@ impl ImageLog {
         let Some(frame) = tracker.last_record() else {
             return Ok(());
         };
-        if self.last_frame == Some(frame.index) {
+        let w = tracker.params();
+        self.log_frame(
+            rec,
+            frame.index,
+            [frame.detection_px, frame.truth_px],
+            time,
+            || {
+                tracker
+                    .render_last_frame()
+                    .map(|f| (f.gray, w.width, w.height))
+            },
+        )
+    }
+
+    /// Log a frame received over the link (`index` counts them) at time `time` if it is new:
+    /// the image (made with `p`'s display when due) and the detection; there is no truth.
+    pub fn log_received(
+        &mut self,
+        rec: &RecordingStream,
+        sample: &ImageSample,
+        outcome: &FeedOutcome,
+        p: &UltrasoundSpec,
+        index: u64,
+        time: f64,
+    ) -> RecordingStreamResult<()> {
+        let f = &sample.frame;
+        self.log_frame(rec, index, [outcome.detection_px, None], time, || {
+            Some((f.to_gray8(p), f.width, f.height))
+        })
+    }
+
+    /// Frame `index`, its detection and truth in pixels, and its image from `gray` when due.
+    fn log_frame(
+        &mut self,
+        rec: &RecordingStream,
+        index: u64,
+        [detection_px, truth_px]: [Option<[f64; 2]>; 2],
+        time: f64,
+        gray: impl FnOnce() -> Option<(Vec<u8>, u32, u32)>,
+    ) -> RecordingStreamResult<()> {
+        if self.last_frame == Some(index) {
             return Ok(());
         }
-        self.last_frame = Some(frame.index);
+        self.last_frame = Some(index);
         let due = self.min_interval.is_finite()
             && self
                 .last_image_time
                 .is_none_or(|t| time - t >= self.min_interval - 1e-9);
-        if due && let Some(jpeg) = tracker.render_last_frame().as_ref().and_then(encode_jpeg) {
+        if due && let Some(jpeg) = gray().and_then(|(g, w, h)| encode_jpeg(&g, w, h)) {
             self.last_image_time = Some(time);
             rec.log(e::ULTRASOUND_IMAGE, &EncodedImage::from_file_contents(jpeg))?;
         }
@@ -71,26 +113,25 @@ impl ImageLog {
         };
         rec.log(
             e::ULTRASOUND_DETECTION,
-            &Points2D::new(point(frame.detection_px))
+            &Points2D::new(point(detection_px))
                 .with_radii([3.0_f32])
                 .with_colors([rgba(palette::ULTRASOUND)]),
         )?;
         rec.log(
             e::ULTRASOUND_TRUTH,
-            &Points2D::new(point(frame.truth_px))
+            &Points2D::new(point(truth_px))
                 .with_radii([1.5_f32])
                 .with_colors([rgba(palette::TRUTH)]),
         )
     }
 }
 
-/// The frame's 8-bit image as a JPEG (None if it cannot be encoded: too large a frame).
-fn encode_jpeg(frame: &ImageFrame) -> Option<Vec<u8>> {
-    let w = frame.image.window;
-    let (width, height) = (u16::try_from(w.width).ok()?, u16::try_from(w.height).ok()?);
-    let mut out = Vec::with_capacity(frame.gray.len() / 4);
+/// An 8-bit image (`width` per row) as a JPEG (None if it cannot be encoded: too large a frame).
+fn encode_jpeg(gray: &[u8], width: u32, height: u32) -> Option<Vec<u8>> {
+    let (width, height) = (u16::try_from(width).ok()?, u16::try_from(height).ok()?);
+    let mut out = Vec::with_capacity(gray.len() / 4);
     jpeg_encoder::Encoder::new(&mut out, JPEG_QUALITY)
-        .encode(&frame.gray, width, height, jpeg_encoder::ColorType::Luma)
+        .encode(gray, width, height, jpeg_encoder::ColorType::Luma)
         .ok()?;
     Some(out)
 }

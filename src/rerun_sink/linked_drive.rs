@@ -1,6 +1,7 @@
 //! Streams a linked insertion to Rerun: the same scene, plots and events as a simulated run,
 //! built from what the link measured (the tracked path, the estimate, s; no truth series). The
-//! run drives the scenario's speed profile on the wall clock through the speed guard.
+//! run drives the scenario's speed profile on the wall clock through the speed guard. With
+//! `link.image_device`, the probe's received frames go to `world/ultrasound/image` too.
 
 use std::time::Duration;
 
@@ -45,6 +46,19 @@ pub fn stream_linked(
         })?;
         let snap = run.snapshot(&scene, &path.points);
         out.log_step(&mut step, &snap)?;
+        if let Some((sample, outcome)) = run.last_image() {
+            let index = run.stats().images - run.stats().images_refused;
+            out.logger
+                .log_received_frame(
+                    sample,
+                    outcome,
+                    &sc.ultrasound,
+                    index,
+                    snap.time,
+                    snap.depth,
+                )
+                .map_err(log_failed)?;
+        }
         if let Some(f) = run.finish() {
             run.stop_motion();
             break f;

@@ -77,6 +77,23 @@ impl SceneLogger {
         }
     }
 
+    /// Log an ultrasound frame received over the link (`index` counts them) at `time` s and
+    /// `depth` mm: the image when due and the detection.
+    #[allow(clippy::too_many_arguments)]
+    pub fn log_received_frame(
+        &mut self,
+        sample: &crate::link::ImageSample,
+        outcome: &crate::sensing::image::FeedOutcome,
+        p: &crate::scenario::UltrasoundSpec,
+        index: u64,
+        time: f64,
+        depth: f64,
+    ) -> RecordingStreamResult<()> {
+        self.at(time, depth);
+        self.image
+            .log_received(&self.rec, sample, outcome, p, index, time)
+    }
+
     /// Send at most `per_second` ultrasound images per second of session time (0: none).
     pub fn set_image_rate(&mut self, per_second: f64) {
         self.image = ImageLog::new(per_second);

@@ -17,8 +17,18 @@ fn rerun() -> Command {
     c
 }
 
-#[test]
-fn rig_and_headless_close_the_loop_and_the_recording_verifies() {
+/// What a linked run through the rig gave: headless's JSON and report, the rig's truth, and
+/// the recording as `rerun rrd print` prints it (after `rerun rrd verify` passed).
+struct LinkedRecording {
+    json: serde_json::Value,
+    stdout: String,
+    truth: serde_json::Value,
+    printed: String,
+}
+
+/// `needlesteer rig` (with `extra` flags, also given to headless) and `needlesteer headless
+/// --tracker … --json --report --save` on the short scenario, to the end.
+fn through_the_rig_with(extra: &[&str]) -> LinkedRecording {
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("short.toml");
     std::fs::write(&file, short_scenario().to_toml()).expect("scenario");
@@ -27,6 +37,7 @@ fn rig_and_headless_close_the_loop_and_the_recording_verifies() {
         .arg("--scenario")
         .arg(&file)
         .args(["--port", "0", "--once", "--json"])
+        .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -50,31 +61,20 @@ fn rig_and_headless_close_the_loop_and_the_recording_verifies() {
         .arg(&file)
         .args(["--tracker", &url, "--json", "--report", "--save"])
         .arg(&rrd)
+        .args(extra)
         .output()
         .expect("headless");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("sample-to-command latency: p50"),
-        "{stdout}"
-    );
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let json = stdout
         .lines()
         .find(|l| l.starts_with('{'))
         .expect("JSON line");
-    let v: serde_json::Value = serde_json::from_str(json).expect("JSON");
-    assert_eq!(v["finish"], "target-reached", "{v}");
-    assert!(v["latency_ms"]["p99"].as_f64().is_some(), "{v}");
-    assert_eq!(
-        v["connections"][0]["roles"],
-        serde_json::json!(["tracker", "robot"])
-    );
+    let json: serde_json::Value = serde_json::from_str(json).expect("JSON");
     let truth: serde_json::Value =
         serde_json::from_slice(&rig.wait_with_output().expect("rig exit").stdout)
             .expect("rig JSON");
-    let z = truth["tip_mm"][2].as_f64().expect("z");
-    assert!((39.7..=41.0).contains(&z), "{truth}");
     let verify = rerun()
         .args(["rrd", "verify"])
         .arg(&rrd)
@@ -90,13 +90,71 @@ fn rig_and_headless_close_the_loop_and_the_recording_verifies() {
         .arg(&rrd)
         .output()
         .expect("print");
-    let text = String::from_utf8_lossy(&printed.stdout);
+    LinkedRecording {
+        json,
+        stdout,
+        truth,
+        printed: String::from_utf8_lossy(&printed.stdout).into_owned(),
+    }
+}
+
+#[test]
+fn rig_and_headless_close_the_loop_and_the_recording_verifies() {
+    let r = through_the_rig_with(&[]);
+    assert!(
+        r.stdout.contains("sample-to-command latency: p50"),
+        "{}",
+        r.stdout
+    );
+    let v = &r.json;
+    assert_eq!(v["finish"], "target-reached", "{v}");
+    assert!(v["latency_ms"]["p99"].as_f64().is_some(), "{v}");
+    assert_eq!(
+        v["connections"][0]["roles"],
+        serde_json::json!(["tracker", "robot"])
+    );
+    let z = r.truth["tip_mm"][2].as_f64().expect("z");
+    assert!((39.7..=41.0).contains(&z), "{}", r.truth);
+    let text = &r.printed;
     assert!(text.contains("plots/sliding_surface"), "s is logged");
     assert!(
         !text
             .lines()
             .any(|l| l.contains("/plots/deflection_error/truth") && l.contains("Scalars")),
         "no truth samples on a linked run"
+    );
+    assert!(
+        !text.contains("world/ultrasound/image"),
+        "no frames without images"
+    );
+}
+
+#[test]
+fn with_ultrasound_frames_the_recording_holds_the_received_images_and_detections() {
+    let r = through_the_rig_with(&["--image-device", "Image_Reference"]);
+    let v = &r.json;
+    assert_eq!(v["finish"], "target-reached", "{v}");
+    let frames = v["stats"]["images"].as_u64().expect("images");
+    assert!(frames > 100, "{v}");
+    assert_eq!(v["stats"]["image_detections"].as_u64(), Some(frames), "{v}");
+    assert!(
+        r.truth["image_frames"]
+            .as_u64()
+            .is_some_and(|n| n >= frames)
+    );
+    let text = &r.printed;
+    let rows = |entity: &str, archetype: &str| {
+        text.lines()
+            .filter(|l| l.contains(entity) && l.contains(archetype))
+            .count()
+    };
+    assert!(
+        rows("world/ultrasound/image", "EncodedImage") >= 1,
+        "the received frames are in the recording"
+    );
+    assert!(
+        rows("world/ultrasound/image/detection", "Points2D") >= 1,
+        "and their detections"
     );
 }
 
