@@ -64,7 +64,7 @@ pub fn stream_linked_insertion(
             }
             run.wait_connected().map_err(anyhow::Error::msg)?;
             let (finish, outcome, events) =
-                rerun_sink::stream_linked(sc, text, origin, &mut run, sinks)
+                rerun_sink::stream_linked(sc, text, origin, &mut run, sinks, args.image_rate)
                     .map_err(anyhow::Error::msg)?;
             log.events = events;
             for f in &outcome.files {

@@ -12,13 +12,15 @@ use crate::scenario::Scenario;
 use crate::scene::PathRecorder;
 use crate::session::{Event, TrialMetrics};
 
-/// Run `run` (already connected) with `sc`'s speed profile, logging into `sinks`.
+/// Run `run` (already connected) with `sc`'s speed profile, logging into `sinks`, with at most
+/// `image_rate` received ultrasound images per second (the detections go at every frame).
 pub fn stream_linked(
     sc: &Scenario,
     scenario_text: &str,
     origin: &str,
     run: &mut LinkedRun,
     sinks: OpenSinks,
+    image_rate: f64,
 ) -> Result<(LinkedFinish, StreamOutcome, Vec<Event>), String> {
     let link = format!(
         "tracker {} robot {}",
@@ -33,6 +35,7 @@ pub fn stream_linked(
         &[("link", link)],
         sinks,
     )?;
+    out.logger.set_image_rate(image_rate);
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
     let mut all_events = Vec::new();
