@@ -311,24 +311,36 @@ fn a_scenario_that_fails_to_parse_keeps_the_previous_one() {
     assert_ne!(m.loaded().scenario.name, before);
 }
 
-/// A short linked scenario for the app against `needlesteer rig` on loopback.
+/// A short linked scenario for the app against `needlesteer rig` on loopback, whose tracker
+/// goes silent for 0.6 s after 2.5 s of motion.
 fn linked_model(dir: Option<&Path>) -> (AppModel, needlesteer::link::rig::Rig) {
-    let mut loaded = scenario::load("teaching").expect("bundled scenario");
-    let sc = &mut loaded.scenario;
-    sc.insertion.depth = 40.0;
-    sc.insertion.speed = 5.0;
-    sc.needle.curvature = 0.006;
-    sc.controller.holdoff = 1.0;
-    let rig = needlesteer::link::rig::Rig::start(
-        sc,
-        &needlesteer::link::rig::RigOptions {
+    linked_model_with(
+        dir,
+        None,
+        needlesteer::link::rig::RigOptions {
             port: 0,
             tracker_stops_after: Some(2.5),
             tracker_silent_for: Some(0.6),
             ..Default::default()
         },
     )
-    .expect("rig");
+}
+
+/// The short linked scenario with `image_device` (the rig sends its probe's frames then)
+/// against a rig with `options`.
+fn linked_model_with(
+    dir: Option<&Path>,
+    image_device: Option<&str>,
+    options: needlesteer::link::rig::RigOptions,
+) -> (AppModel, needlesteer::link::rig::Rig) {
+    let mut loaded = scenario::load("teaching").expect("bundled scenario");
+    let sc = &mut loaded.scenario;
+    sc.insertion.depth = 40.0;
+    sc.insertion.speed = 5.0;
+    sc.needle.curvature = 0.006;
+    sc.controller.holdoff = 1.0;
+    sc.link.image_device = image_device.map(str::to_string);
+    let rig = needlesteer::link::rig::Rig::start(sc, &options).expect("rig");
     let mut m = AppModel::new(
         loaded,
         ModelConfig {
@@ -424,34 +436,14 @@ fn linked_a_bad_url_keeps_the_simulated_rig_and_says_why() {
 
 #[test]
 fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane() {
-    let mut loaded = scenario::load("teaching").expect("bundled scenario");
-    let sc = &mut loaded.scenario;
-    sc.insertion.depth = 40.0;
-    sc.insertion.speed = 5.0;
-    sc.needle.curvature = 0.006;
-    sc.controller.holdoff = 1.0;
-    sc.link.image_device = Some("Image_Reference".into());
-    let rig = needlesteer::link::rig::Rig::start(
-        sc,
-        &needlesteer::link::rig::RigOptions {
+    let (mut m, rig) = linked_model_with(
+        None,
+        Some("Image_Reference"),
+        needlesteer::link::rig::RigOptions {
             port: 0,
             ..Default::default()
         },
-    )
-    .expect("rig");
-    let mut linked = sc.clone();
-    linked.link.tracker = Some(format!("igtl://{}", rig.addr()));
-    linked.link.robot = linked.link.tracker.clone();
-    let mut m = AppModel::new(
-        loaded,
-        ModelConfig {
-            sessions_dir: None,
-            seed: 7,
-            time_scale: 1.0,
-        },
     );
-    m.set_speed = 5.0;
-    assert!(m.connect_link_scenario(linked), "{:?}", m.notice);
     wall_frames(&mut m, HOLD, 8.0, |m| {
         m.link_status()
             .and_then(|s| s.image.as_ref())

@@ -109,8 +109,20 @@ fn a_silent_tracker_stops_the_needle_within_stale_after_plus_one_period() {
     let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
     let mut trace = Trace::default();
     pump_for(&mut run, 2.0, 2.0, &mut trace);
+    assert_stopped_when_stale(&run, &sc, &peer.received(), &trace, "the last sample");
+}
+
+/// The needle moved before the newest tracker sample, the first stop after it came within
+/// `stale_after` + one command period (30 ms slack), nothing moved after that stop, and the
+/// only alarm is *tracker-stale*. `what` names the last sample in the message.
+fn assert_stopped_when_stale(
+    run: &LinkedRun,
+    sc: &Scenario,
+    cmds: &[Received],
+    trace: &Trace,
+    what: &str,
+) {
     let last_sample = run.last_sample().expect("samples").arrival;
-    let cmds = peer.received();
     assert!(
         cmds.iter()
             .any(|c| c.at < last_sample && c.command.speed > 0.0)
@@ -123,7 +135,7 @@ fn a_silent_tracker_stops_the_needle_within_stale_after_plus_one_period() {
     let limit = sc.link.stale_after + sc.link.command_period;
     assert!(
         delay <= limit + 0.03,
-        "stopped {delay:.3} s after the last sample (limit {limit})"
+        "stopped {delay:.3} s after {what} (limit {limit})"
     );
     assert!(
         cmds.iter()
@@ -131,7 +143,7 @@ fn a_silent_tracker_stops_the_needle_within_stale_after_plus_one_period() {
             .all(|c| c.command.speed == 0.0),
         "no motion while stale"
     );
-    assert_eq!(alarms(&trace), vec![Alarm::TrackerStale]);
+    assert_eq!(alarms(trace), vec![Alarm::TrackerStale]);
 }
 
 #[test]
@@ -537,21 +549,11 @@ fn frames_without_the_needle_stop_it_within_stale_after_plus_one_period() {
         s.images > s.image_detections && s.image_detections > 5,
         "{s:?}"
     );
-    let last_sample = run.last_sample().expect("samples").arrival;
-    let cmds = peer.received();
-    assert!(
-        cmds.iter()
-            .any(|c| c.at < last_sample && c.command.speed > 0.0)
+    assert_stopped_when_stale(
+        &run,
+        &sc,
+        &peer.received(),
+        &trace,
+        "the last frame with the needle",
     );
-    let first_stop = cmds
-        .iter()
-        .find(|c| c.at > last_sample && c.command.speed == 0.0)
-        .expect("a stop command");
-    let delay = first_stop.at.duration_since(last_sample).as_secs_f64();
-    let limit = sc.link.stale_after + sc.link.command_period;
-    assert!(
-        delay <= limit + 0.03,
-        "stopped {delay:.3} s after the last frame with the needle (limit {limit})"
-    );
-    assert_eq!(alarms(&trace), vec![Alarm::TrackerStale]);
 }
