@@ -104,8 +104,13 @@ pub struct PathPoint {
     pub surface: f32,
 }
 
-/// Collects the needle path from a session's ticks (one point per tracker tick) plus the exact
-/// flip and end points from events.
+/// Least distance between two kept path points, mm. Ticks closer than this to the last kept
+/// point only move the provisional newest point, so a needle at rest (for hours) adds nothing.
+pub const PATH_SPACING_MM: f64 = 0.05;
+
+/// Collects the needle path from a session's ticks (about one point per tracker tick while the
+/// needle moves, at least [`PATH_SPACING_MM`] apart, every one where the bevel turns) plus the
+/// exact end point. The newest point always is the tip's latest position.
 #[derive(Debug, Clone, Default)]
 pub struct PathRecorder {
     /// The path so far.
@@ -134,8 +139,22 @@ impl PathRecorder {
             surface: s.last_decision().map_or(f32::NAN, |d| d.s as f32),
         };
         if self.points.last().is_none_or(|l| l.time < p.time) {
-            self.points.push(p);
+            self.add(p);
         }
+    }
+
+    /// Add a later point: it replaces the newest one while that one is still provisional (closer
+    /// than the spacing to the point before it, with the same bevel), else it is appended.
+    fn add(&mut self, p: PathPoint) {
+        if let [.., before, last] = self.points.as_mut_slice()
+            && last.position.distance(before.position) < PATH_SPACING_MM
+            && last.bevel == before.bevel
+            && p.bevel == before.bevel
+        {
+            *last = p;
+            return;
+        }
+        self.points.push(p);
     }
 }
 
@@ -148,7 +167,7 @@ impl Observer for PathRecorder {
             surface: tick.surface.map_or(f32::NAN, |s| s as f32),
         };
         if self.points.last().is_none_or(|l| l.time < p.time) {
-            self.points.push(p);
+            self.add(p);
         } else if let Some(last) = self.points.last_mut() {
             *last = p;
         }
@@ -320,5 +339,52 @@ mod tests {
         let theta1 = (k * z_t).asin();
         assert!((y - (1.0 - theta1.cos()) / k).abs() < 1e-12);
         assert_eq!(kept_bevel_deflection(0.0, 1.0, 0.1, 0.0, 10.0), Some(2.0));
+    }
+
+    fn point(z: f64, time: f64, bevel: f32) -> PathPoint {
+        PathPoint {
+            position: DVec3::new(0.0, 0.0, z),
+            time,
+            bevel,
+            surface: f32::NAN,
+        }
+    }
+
+    #[test]
+    fn a_needle_at_rest_adds_no_path_points() {
+        let mut p = PathRecorder::new();
+        for i in 1..=100_000 {
+            p.add(point(3.0, f64::from(i) * 0.05, 1.0));
+        }
+        assert_eq!(
+            p.points.len(),
+            3,
+            "the entry, the tip's arrival, the tip now"
+        );
+        assert_eq!(p.points[2].time, 5000.0, "the newest point is the latest");
+    }
+
+    #[test]
+    fn a_moving_needle_keeps_points_the_spacing_apart_and_every_bevel_change() {
+        let mut p = PathRecorder::new();
+        // 0.01 mm per tick for 10 mm: one point in five or six is kept.
+        for i in 1..=1000 {
+            p.add(point(f64::from(i) * 0.01, f64::from(i), 1.0));
+        }
+        let n = p.points.len();
+        assert!((160..=205).contains(&n), "{n} points");
+        // All but the newest (provisional) point are the spacing apart.
+        assert!(
+            p.points[..n - 1]
+                .windows(2)
+                .all(|w| w[1].position.z - w[0].position.z >= PATH_SPACING_MM - 1e-9)
+        );
+        assert_eq!(p.points[n - 1].position.z, 10.0);
+        // A flip at rest: every turning tick is kept.
+        for (i, b) in [0.5f32, 0.0, -0.5, -1.0].into_iter().enumerate() {
+            p.add(point(10.0, 1001.0 + i as f64, b));
+        }
+        assert_eq!(p.points.len(), n + 4);
+        assert_eq!(p.points.last().map(|q| q.bevel), Some(-1.0));
     }
 }

@@ -92,7 +92,10 @@ impl AppSession {
         mut recorder: Option<&mut SessionWriter>,
     ) -> Option<f64> {
         if let Some(r) = recorder.as_deref_mut() {
-            r.input(&input);
+            match input {
+                ClinicianInput::Step { dt, speed } => r.step(self.session.time(), dt, speed),
+                _ => r.input(&input),
+            }
         }
         let mut obs = Fanout {
             path: &mut self.path,

@@ -47,6 +47,8 @@ pub struct AppOptions {
     pub fps_report: bool,
     /// Turn the 3D view's camera a little every frame (a reproducible orbit for `--fps-report`).
     pub orbit_camera: bool,
+    /// Soak: repeat autopilot insertions, resetting between them.
+    pub repeat_insertions: bool,
     /// Session folders go here; None = do not record.
     pub sessions_dir: Option<PathBuf>,
     /// Simulated seconds per wall-clock second.
@@ -80,6 +82,7 @@ pub struct GuiApp {
     viewport: Viewport,
     gamepad: Gamepad,
     stats: Arc<Mutex<FrameStats>>,
+    fps_report: bool,
     started: Instant,
     last_time: Option<f64>,
     exit: Exit,
@@ -140,6 +143,7 @@ impl GuiApp {
             model,
             gamepad,
             stats,
+            fps_report: opts.fps_report,
             started: Instant::now(),
             last_time: None,
             exit: Exit {
@@ -302,6 +306,11 @@ impl GuiApp {
         self.last_work_ms = work;
         if let Ok(mut s) = self.stats.lock() {
             s.push(work, cpu_usage.map(|c| f64::from(c) * 1e3));
+            if self.fps_report
+                && let Some(line) = s.interval_report(self.model.app_time())
+            {
+                println!("{line}");
+            }
         }
     }
 }
@@ -331,6 +340,7 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
         },
     );
     model.autopilot = opts.autopilot;
+    model.repeat_insertions = opts.repeat_insertions;
     model.set_authority(opts.authority);
     if opts.link.tracker.is_some() {
         let mut sc = model.live_loaded().scenario.clone();

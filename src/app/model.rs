@@ -17,6 +17,9 @@ use super::replay::Replay;
 /// Largest speed the slider and the pedal command, mm/s.
 pub const MAX_SPEED: f64 = 10.0;
 
+/// Simulated seconds a finished insertion stays on screen before `repeat_insertions` resets.
+pub const REPEAT_REST_S: f64 = 10.0;
+
 /// The operator's input during one frame.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FrameInput {
@@ -54,6 +57,11 @@ pub struct AppModel {
     pub autopilot: bool,
     /// Paused: no insertion.
     pub paused: bool,
+    /// Soak: after each finished insertion rest [`REPEAT_REST_S`], then reset (the autopilot
+    /// drives the next one).
+    pub repeat_insertions: bool,
+    rested: f64,
+    app_time: f64,
     authority: Authority,
     /// The design assistant's values.
     pub design: DesignState,
@@ -96,6 +104,9 @@ impl AppModel {
             trial: 0,
             autopilot: false,
             paused: false,
+            repeat_insertions: false,
+            rested: 0.0,
+            app_time: 0.0,
             authority: Authority::Automatic,
             notice: None,
             replay: None,
@@ -368,6 +379,12 @@ impl AppModel {
 
     /// Advance the live session by one frame of `wall_dt` seconds (scaled to simulated time).
     pub fn advance(&mut self, wall_dt: f64, input: &FrameInput) {
+        self.app_time += wall_dt.max(0.0)
+            * if self.linked.is_some() {
+                1.0
+            } else {
+                self.config.time_scale
+            };
         if self.linked.is_some() {
             // Linked: the wall clock is the rig's; replays pause the clinician's input only.
             let input = if self.replay.is_some() {
@@ -388,6 +405,22 @@ impl AppModel {
                 .apply(ClinicianInput::Step { dt, speed }, self.recorder.as_mut());
             if self.live.session.is_finished() {
                 self.close_recording();
+            }
+        }
+        if self.repeat_insertions && self.replay.is_none() && self.live.session.is_finished() {
+            self.rested += dt;
+            if self.rested >= REPEAT_REST_S {
+                self.rested = 0.0;
+                self.reset();
+                self.autopilot = true;
+            }
+        }
+        if self.repeat_insertions && self.replay.is_none() && self.live.session.is_finished() {
+            self.rested += dt;
+            if self.rested >= REPEAT_REST_S {
+                self.rested = 0.0;
+                self.reset();
+                self.autopilot = true;
             }
         }
         if let Some(r) = self.recorder.as_mut() {
@@ -511,6 +544,11 @@ impl AppModel {
     /// Leave the replay and go back to the live run.
     pub fn close_replay(&mut self) {
         self.replay = None;
+    }
+
+    /// Simulated time since the app opened, over every run, s (the wall clock when linked).
+    pub fn app_time(&self) -> f64 {
+        self.app_time
     }
 
     /// The live run's number: 0 for the first, +1 at every reset or scenario change.

@@ -3,6 +3,12 @@
 //! clinician's inputs (`inputs.csv`, enough to replay the run exactly) and, at the end,
 //! `summary.json`. Files are flushed at least every `FLUSH_PERIOD`, so a crash loses at most
 //! that much. Units: mm, s, rad.
+//!
+//! The recording grows with what happened, not with how long the app stays open: while the
+//! needle rests (no insertion, no rotation), `ticks.csv` keeps one tick per
+//! [`REST_TICK_EVERY`](crate::session::rest::REST_TICK_EVERY)
+//! plus the first and the last of the rest, and consecutive resting steps are one
+//! `inputs.csv` row (merged only where the merged step reproduces the session bit for bit).
 
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
@@ -12,6 +18,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::session::rest::RestThinner;
 use crate::session::{Authority, Event, Observer, Tick, TrialMetrics};
 
 /// Longest time written data may stay in memory (wall clock).
@@ -130,6 +137,18 @@ pub struct SessionWriter {
     last_flush: Instant,
     error: Option<String>,
     closed: bool,
+    /// Resting steps not yet written, merged into one.
+    rest: Option<RestRun>,
+    /// Thins the ticks of a needle at rest.
+    thinner: RestThinner,
+}
+
+/// Consecutive zero-speed steps from `start` to `stop` (s), replayed as one step of `dt`.
+#[derive(Debug, Clone, Copy)]
+struct RestRun {
+    start: f64,
+    stop: f64,
+    dt: f64,
 }
 
 /// UTC `YYYY-MM-DDTHH-MM-SS` of a Unix time (civil-from-days, Howard Hinnant's algorithm).
@@ -213,6 +232,8 @@ impl SessionWriter {
             last_flush: Instant::now(),
             error: None,
             closed: false,
+            rest: None,
+            thinner: RestThinner::new(),
         })
     }
 
@@ -239,8 +260,46 @@ impl SessionWriter {
         if self.error.is_some() || self.closed {
             return;
         }
+        self.write_rest();
         let r = writeln!(self.inputs, "{}", input.to_csv());
         self.guard(r);
+    }
+
+    /// Record `session.step(dt, speed)` taken at simulated time `start` (s). Zero-speed steps
+    /// that follow each other are merged while `start + merged dt` is exactly the step's stop
+    /// time, which is all a resting session's evolution depends on.
+    pub fn step(&mut self, start: f64, dt: f64, speed: f64) {
+        if self.error.is_some() || self.closed {
+            return;
+        }
+        let stop = start + dt.max(0.0);
+        if speed == 0.0 && dt > 0.0 {
+            if let Some(run) = self.rest.as_mut()
+                && run.stop == start
+            {
+                let merged = stop - run.start;
+                if run.start + merged == stop {
+                    run.stop = stop;
+                    run.dt = merged;
+                    return;
+                }
+            }
+            self.write_rest();
+            self.rest = Some(RestRun { start, stop, dt });
+            return;
+        }
+        self.input(&ClinicianInput::Step { dt, speed });
+    }
+
+    fn write_rest(&mut self) {
+        if let Some(run) = self.rest.take() {
+            let row = ClinicianInput::Step {
+                dt: run.dt,
+                speed: 0.0,
+            };
+            let r = writeln!(self.inputs, "{}", row.to_csv());
+            self.guard(r);
+        }
     }
 
     /// Record a clinician flip (with the reaction time to the advice, s).
@@ -277,11 +336,14 @@ impl SessionWriter {
         }
     }
 
-    /// Flush all files now.
+    /// Flush all files now (a resting run so far is written as one step).
     pub fn flush(&mut self) {
         self.last_flush = Instant::now();
         if self.error.is_some() {
             return;
+        }
+        if !self.closed {
+            self.write_rest();
         }
         let r = self
             .ticks
@@ -295,6 +357,9 @@ impl SessionWriter {
     pub fn finish(&mut self, summary: &SessionSummary) {
         if self.closed {
             return;
+        }
+        if let Some(t) = self.thinner.finish() {
+            self.write_tick(&t);
         }
         self.flush();
         self.closed = true;
@@ -317,11 +382,8 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |v| format!("{v:?}"))
 }
 
-impl Observer for SessionWriter {
-    fn on_tick(&mut self, t: &Tick) {
-        if self.error.is_some() || self.closed {
-            return;
-        }
+impl SessionWriter {
+    fn write_tick(&mut self, t: &Tick) {
         let r = writeln!(
             self.ticks,
             "{:?},{:?},{:?},{:?},{:?},{:?},{},{},{:?},{},{},{},{},{}",
@@ -341,6 +403,18 @@ impl Observer for SessionWriter {
             t.flips
         );
         self.guard(r);
+    }
+}
+
+impl Observer for SessionWriter {
+    fn on_tick(&mut self, t: &Tick) {
+        if self.error.is_some() || self.closed {
+            return;
+        }
+        let kept = self.thinner.admit(t);
+        for k in kept.iter() {
+            self.write_tick(k);
+        }
     }
 
     fn on_event(&mut self, event: &Event) {

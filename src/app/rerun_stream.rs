@@ -86,6 +86,7 @@ impl RerunStream {
                 connect: vec![self.url.clone()],
                 ..SinkRequest::default()
             };
+            let _ = self.logger.log_held_tick();
             self.logger = open_recording(&req, model)?;
             self.trial = model.trial();
         }
@@ -98,18 +99,24 @@ impl RerunStream {
             return Ok(());
         }
         let snap = model.live().snapshot(model.live_scene());
-        self.logger.log_snapshot(&snap, false).map_err(fail)?;
+        let mut logged = !out.events.is_empty();
         for tick in &out.ticks {
-            self.logger
+            logged |= self
+                .logger
                 .log_tick(tick, snap.controller.switching_threshold)
                 .map_err(fail)?;
+        }
+        // At rest, frames whose ticks were thinned out send nothing.
+        if logged {
+            self.logger.log_snapshot(&snap, false).map_err(fail)?;
         }
         Ok(())
     }
 
     /// Stop: flush what is queued (bounded) and stop collecting.
-    pub fn stop(self, model: &mut AppModel) {
+    pub fn stop(mut self, model: &mut AppModel) {
         model.set_collect_outbox(false);
+        let _ = self.logger.log_held_tick();
         let _ = self
             .logger
             .stream()

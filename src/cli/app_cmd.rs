@@ -17,6 +17,15 @@ pub enum Mode {
     Manual,
 }
 
+/// A long-session soak (with `--time-scale 100`, 24 h of session time take 14.4 min).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Soak {
+    /// Autopilot insertions one after another, a reset between them.
+    Insertions,
+    /// The app left open, the needle at rest.
+    Idle,
+}
+
 /// Flags of the interactive app (used when no subcommand is given).
 #[derive(Debug, Clone, Args)]
 pub struct AppArgs {
@@ -42,6 +51,10 @@ pub struct AppArgs {
     /// frame cost while the view moves).
     #[arg(long)]
     pub orbit_camera: bool,
+    /// Soak test: repeat autopilot insertions, or idle; implies --fps-report, which then also
+    /// prints resident memory and frame work every wall-clock minute (docs/app.md).
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub soak: Option<Soak>,
     /// Folder for the session recordings (default $NEEDLESTEER_SESSIONS or ~/.local/share/needlesteer/sessions).
     #[arg(long, value_name = "DIR")]
     pub sessions_dir: Option<PathBuf>,
@@ -96,7 +109,8 @@ pub fn open_app(args: AppArgs) -> Result<()> {
     }
     let opts = crate::app::AppOptions {
         scenario: args.scenario,
-        autopilot: args.autopilot,
+        autopilot: args.autopilot || args.soak == Some(Soak::Insertions),
+        repeat_insertions: args.soak == Some(Soak::Insertions),
         authority: match args.mode {
             Mode::Automatic => Authority::Automatic,
             Mode::Advisory => Authority::Advisory,
@@ -104,7 +118,7 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         },
         exit_after: args.exit_after,
         screenshot: args.screenshot,
-        fps_report: args.fps_report,
+        fps_report: args.fps_report || args.soak.is_some(),
         orbit_camera: args.orbit_camera,
         sessions_dir: if args.no_record {
             None

@@ -85,7 +85,10 @@ impl TubeMesh {
             self.truncate(self.kept.len());
             self.provisional = false;
         }
-        for i in self.next..path.len() {
+        // The newest path point may still be replaced (it is provisional in the path too), so
+        // only the points before it are committed.
+        let settled = path.len().saturating_sub(1);
+        for i in self.next..settled {
             if self.should_commit(path, i, ds) {
                 if let Some(&(last, _)) = self.kept.last()
                     && path[i].bevel != path[last].bevel
@@ -99,7 +102,7 @@ impl TubeMesh {
                 self.kept.push((i, path[i]));
             }
         }
-        self.next = path.len();
+        self.next = self.next.max(settled);
         if let Some(last) = path.len().checked_sub(1)
             && self.kept.last().is_none_or(|&(i, _)| i != last)
         {
@@ -233,13 +236,25 @@ mod tests {
         t.dirty_vertex = t.vertices.len();
         assert!(!t.update(&path, ds(), 0.635));
         assert_eq!(t.rings(), 10);
-        // Only the new rings are dirty (the old last one was committed).
-        assert_eq!(t.dirty_vertex, 5 * SIDES);
+        // Only the old provisional ring and the new ones are dirty.
+        assert_eq!(t.dirty_vertex, 4 * SIDES);
         assert!(
             t.update(&path[..3], ds(), 0.635),
             "a shorter path must rebuild"
         );
         assert_eq!(t.rings(), 3);
+    }
+
+    #[test]
+    fn a_replaced_newest_point_moves_the_tip_ring_without_a_rebuild() {
+        let mut t = TubeMesh::default();
+        let mut path: Vec<_> = (0..10).map(|i| pt(i as f64, 0.0, 1.0)).collect();
+        assert!(t.update(&path, ds(), 0.635));
+        path[9] = pt(9.5, 0.0, 1.0);
+        assert!(!t.update(&path, ds(), 0.635), "no rebuild");
+        assert_eq!(t.rings(), 10);
+        let last = &t.vertices[t.vertices.len() - SIDES];
+        assert!((last.position[2] - 9.5).abs() < 1e-5);
     }
 
     #[test]

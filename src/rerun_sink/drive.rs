@@ -65,9 +65,9 @@ pub struct StreamOutcome {
     pub sim_time: f64,
     /// Wall-clock time from opening the stream to closing every sink, s.
     pub wall_s: f64,
-    /// Tracker ticks.
+    /// Tracker ticks of the run (the recording has each, but one a second while the needle rests).
     pub ticks: u64,
-    /// Ticks at which the controller evaluated s (= samples of `plots/sliding_surface`).
+    /// Ticks at which the controller evaluated s (= samples of `plots/sliding_surface` in motion).
     pub controller_ticks: u64,
     /// Session events logged.
     pub events: u64,
@@ -103,22 +103,25 @@ impl StepLog {
         Ok(())
     }
 
-    /// Log the time series of the step's ticks (after the step's snapshot), counting them: the
-    /// recording holds exactly one sample per tick and one s per controller tick.
+    /// Log the time series of the step's ticks, counting them: the recording holds one sample
+    /// per tick and one s per controller tick, except at rest, where it keeps one tick a second
+    /// (`session::rest`). Returns whether this step's ticks went out now (at rest they are
+    /// thinned and gathered).
     pub fn log_ticks(
         &mut self,
         logger: &mut SceneLogger,
         switching_threshold: Option<f64>,
         tally: &mut Tally,
-    ) -> Result<(), String> {
+    ) -> Result<bool, String> {
+        let mut logged = false;
         for tick in self.ticks.drain(..) {
             tally.ticks += 1;
             tally.controller_ticks += u64::from(tick.surface.is_some());
-            logger
+            logged |= logger
                 .log_tick(&tick, switching_threshold)
                 .map_err(log_failed)?;
         }
-        Ok(())
+        Ok(logged)
     }
 }
 
@@ -169,19 +172,24 @@ impl Opened {
 
     /// Log one step after the session or link moved: its snapshot (the 3D scene), then the
     /// time series of each tick it passed (one sample per tick), then any viewer lost.
+    /// While the needle rests, a step whose ticks were all thinned out logs nothing.
     pub fn log_step(&mut self, step: &mut StepLog, snap: &SceneSnapshot<'_>) -> Result<(), String> {
-        self.logger.log_snapshot(snap, false).map_err(log_failed)?;
-        step.log_ticks(
+        let had_ticks = !step.ticks.is_empty();
+        let logged = step.log_ticks(
             &mut self.logger,
             snap.controller.switching_threshold,
             &mut self.tally,
         )?;
+        if logged || !(had_ticks || self.logger.resting()) {
+            self.logger.log_snapshot(snap, false).map_err(log_failed)?;
+        }
         self.check_viewers(snap.time, snap.depth)
     }
 
     /// Close the stream and report the run (`sim_time` s, its metrics).
-    pub fn finish(self, sim_time: f64, metrics: TrialMetrics) -> StreamOutcome {
-        let flush = close(self.rec, self.logger);
+    pub fn finish(mut self, sim_time: f64, metrics: TrialMetrics) -> StreamOutcome {
+        let held = self.logger.log_held_tick().map_err(|e| e.to_string());
+        let flush = close(self.rec, self.logger).and(held);
         StreamOutcome {
             sim_time,
             wall_s: self.started.elapsed().as_secs_f64(),

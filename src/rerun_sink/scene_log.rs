@@ -14,6 +14,7 @@ use super::entities as e;
 use super::image_log::{DEFAULT_IMAGE_RATE, ImageLog};
 use crate::palette::{self, Color};
 use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::rest::RestThinner;
 use crate::session::{Event, Tick, TrialMetrics};
 
 /// Length of the bevel arrow drawn at the tip, mm.
@@ -43,6 +44,13 @@ pub fn event_depth(event: &Event) -> f64 {
     event.depth()
 }
 
+/// Simulated time the resting ticks kept for a viewer are gathered over before they are
+/// logged together, s. Each log flush makes one chunk per entity; a chunk costs about a
+/// kilobyte in the file whatever it holds, and a few hundred bytes of the file sink's memory
+/// until the end (the footer's index), so one a second would make an idle hour 40 MB in real
+/// time. Nothing changes at rest but the noise, so a viewer loses nothing by waiting.
+pub const REST_BURST_S: f64 = 300.0;
+
 /// Writes one session into a recording stream. Only reads the snapshot.
 pub struct SceneLogger {
     rec: RecordingStream,
@@ -52,6 +60,15 @@ pub struct SceneLogger {
     target_deflection: f64,
     /// The image tracker's frames sent so far.
     image: ImageLog,
+    /// Thins the ticks of a needle at rest (`session::rest`), so an idle hour costs little.
+    rest: RestThinner,
+    /// Resting ticks kept but not yet logged: they go out together (one chunk per entity
+    /// instead of one per tick) when the needle moves, every [`REST_BURST_S`], and at the end.
+    rest_burst: Vec<Tick>,
+    /// The latest tick was a resting one (held back or gathered).
+    at_rest: bool,
+    /// s_s of the latest tick, for the held tick logged at the end.
+    last_threshold: Option<f64>,
 }
 
 /// The time-series values of one tracker tick.
@@ -74,7 +91,31 @@ impl SceneLogger {
             sent_path: 0,
             target_deflection: 0.0,
             image: ImageLog::new(DEFAULT_IMAGE_RATE),
+            rest: RestThinner::new(),
+            rest_burst: Vec::new(),
+            at_rest: false,
+            last_threshold: None,
         }
+    }
+
+    /// True while the needle rests (its latest tick was held back or gathered for a burst): a
+    /// snapshot now would repeat the last one.
+    pub fn resting(&self) -> bool {
+        self.at_rest
+    }
+
+    /// Log the resting ticks still held back (call at the end of the stream).
+    pub fn log_held_tick(&mut self) -> RecordingStreamResult<()> {
+        self.rest_burst.extend(self.rest.finish());
+        self.log_rest_burst()
+    }
+
+    fn log_rest_burst(&mut self) -> RecordingStreamResult<()> {
+        let burst = std::mem::take(&mut self.rest_burst);
+        for t in &burst {
+            self.log_series_of(t, self.last_threshold)?;
+        }
+        Ok(())
     }
 
     /// Log an ultrasound frame received over the link (`index` counts them) at `time` s and
@@ -270,8 +311,38 @@ impl SceneLogger {
     }
 
     /// Log the time series of a tick that a step passed over (the session's record of that
-    /// instant), with the controller's threshold `switching_threshold` (s_s, mm).
+    /// instant), with the controller's threshold `switching_threshold` (s_s, mm). While the
+    /// needle rests, ticks are thinned (`session::rest`); returns whether this tick was logged.
     pub fn log_tick(
+        &mut self,
+        tick: &Tick,
+        switching_threshold: Option<f64>,
+    ) -> RecordingStreamResult<bool> {
+        self.last_threshold = switching_threshold;
+        let kept = self.rest.admit(tick);
+        self.at_rest = kept.resting || kept.tick.is_none();
+        let Some(now) = kept.tick else {
+            // Held back: the needle rests and its once-a-second tick is not due.
+            return Ok(false);
+        };
+        if kept.resting {
+            self.rest_burst.push(now);
+            if self
+                .rest_burst
+                .first()
+                .is_some_and(|first| tick.time - first.time >= REST_BURST_S)
+            {
+                self.log_rest_burst()?;
+            }
+            return Ok(false);
+        }
+        self.rest_burst.extend(kept.held);
+        self.log_rest_burst()?;
+        self.log_series_of(&now, switching_threshold)?;
+        Ok(true)
+    }
+
+    fn log_series_of(
         &mut self,
         tick: &Tick,
         switching_threshold: Option<f64>,

@@ -11,6 +11,7 @@ pub mod driver;
 mod events;
 mod metrics;
 mod needle;
+pub mod rest;
 
 use std::collections::VecDeque;
 

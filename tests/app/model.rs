@@ -129,8 +129,16 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
             .iter()
             .any(|e| matches!(e, Event::TargetReached { .. }))
     );
-    // Plot data: one sample per tracker tick (20 Hz for 60 s).
-    assert!(m.shown().history.samples.len() > 1000);
+    // Plot data: every tracker tick (20 Hz for 60 s) folded into depth columns, at most one
+    // column per 0.05 mm of the path.
+    let h = &m.shown().history;
+    assert!(h.ticks > 1000, "{} ticks", h.ticks);
+    let depth = m.shown().session.tip_position().z;
+    assert!(
+        h.columns.len() as f64 <= depth / 0.05 + 2.0 && h.columns.len() > 100,
+        "{} columns over {depth} mm",
+        h.columns.len()
+    );
 }
 
 #[test]
@@ -273,6 +281,103 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     );
 }
 
+/// Bytes of every file in a session folder.
+fn folder_bytes(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .expect("session folder")
+        .map(|e| e.expect("entry").metadata().expect("metadata").len())
+        .sum()
+}
+
+#[test]
+fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let mut m = model(Some(tmp.path()));
+    // Insert a little, rest for an hour of frames, insert again, then let the autopilot finish.
+    m.set_speed = 3.0;
+    for _ in 0..60 {
+        m.advance(FRAME, &HOLD);
+    }
+    let (columns, points) = (m.shown().history.columns.len(), m.shown().path.points.len());
+    for _ in 0..30 * 3600 {
+        m.advance(FRAME, &IDLE);
+    }
+    let h = &m.shown().history;
+    assert!(h.ticks > 72_000, "{} ticks", h.ticks);
+    assert!(
+        h.columns.len() <= columns + 1,
+        "the rest folds into one plot column: {} after {columns}",
+        h.columns.len()
+    );
+    assert!(
+        m.shown().path.points.len() <= points + 1,
+        "the rest adds no path point"
+    );
+    let dir = only_session(tmp.path());
+    let rest_bytes = folder_bytes(&dir);
+    assert!(
+        rest_bytes < 1_000_000,
+        "an idle hour took {rest_bytes} bytes"
+    );
+    for _ in 0..30 {
+        m.advance(FRAME, &HOLD);
+    }
+    m.autopilot = true;
+    frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().session.is_finished());
+    assert!(m.shown().session.is_finished());
+    let live = m.shown().session.metrics();
+    let (live_time, live_ticks) = (m.shown().session.time(), m.shown().history.ticks);
+    drop(m);
+    // ticks.csv: every tick in motion, one a second at rest (with the rest's last one).
+    let ticks = std::fs::read_to_string(dir.join("ticks.csv")).expect("ticks");
+    let rows = ticks.lines().count() as u64 - 1;
+    assert!(
+        rows > 3600 && rows < live_ticks - 60_000,
+        "{rows} rows of {live_ticks} ticks"
+    );
+    let mut r = Replay::open(&dir).expect("open replay");
+    assert!(r.inputs.len() < 2000, "{} inputs", r.inputs.len());
+    r.seek_end();
+    assert_eq!(r.session.session.time(), live_time, "bit-identical time");
+    assert_eq!(r.session.history.ticks, live_ticks);
+    assert_eq!(r.session.session.metrics(), live);
+}
+
+#[test]
+fn repeated_insertions_reset_between_runs_and_keep_memory_per_run() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let loaded = scenario::load("paper-set1").expect("bundled scenario");
+    let mut m = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: Some(tmp.path().to_path_buf()),
+            seed: 7,
+            time_scale: 100.0,
+        },
+    );
+    m.autopilot = true;
+    m.repeat_insertions = true;
+    frames_until(&mut m, IDLE, 30 * 60, |m| m.trial() >= 3);
+    assert!(m.trial() >= 3, "trial {}", m.trial());
+    assert!(m.autopilot, "the autopilot drives every run");
+    assert!(
+        m.shown().history.ticks < 2000,
+        "the history is the current run's"
+    );
+    let finished = std::fs::read_dir(tmp.path())
+        .expect("sessions")
+        .filter(|e| {
+            let p = e.as_ref().expect("entry").path().join("summary.json");
+            std::fs::read_to_string(p)
+                .ok()
+                .and_then(|t| serde_json::from_str::<SessionSummary>(&t).ok())
+                .is_some_and(|s| s.finished && s.metrics.reached)
+        })
+        .count();
+    assert!(finished >= 3, "{finished} finished recordings");
+    assert!(m.app_time() > 3.0 * 60.0, "app time {}", m.app_time());
+}
+
 #[test]
 fn an_unwritable_sessions_folder_warns_and_keeps_running() {
     let tmp = tempfile::tempdir().expect("tempdir");
@@ -388,9 +493,9 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     assert!(
         m.shown()
             .history
-            .samples
+            .columns
             .iter()
-            .all(|s| s.error_true.is_none())
+            .all(|c| c.high.error_true.is_none())
     );
     // Still holding after the tracker is back: the needle stays stopped.
     wall_frames(&mut m, HOLD, 1.0, |_| false);

@@ -38,9 +38,8 @@ fn an_autopilot_run_streams_every_tick_to_a_rerun_server() {
         frames += 1;
     }
     assert!(m.shown().session.is_finished());
-    let samples = &m.shown().history.samples;
-    let ticks = samples.len() as u64;
-    let surface_ticks = samples.iter().filter(|s| s.surface.is_some()).count() as u64;
+    let ticks = m.shown().history.ticks;
+    let surface_ticks = m.shown().history.surface_ticks;
     assert!(ticks > 1000, "{ticks} ticks");
     stream.stop(&mut m);
     server.stop();

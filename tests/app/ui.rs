@@ -23,6 +23,7 @@ fn options() -> AppOptions {
         screenshot: None,
         fps_report: false,
         orbit_camera: false,
+        repeat_insertions: false,
         sessions_dir: None,
         time_scale: 1.0,
         seed: 3,

@@ -3,7 +3,7 @@
 //! standard output all verify and hold the same, complete data.
 #![cfg(feature = "rerun-sink")]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
@@ -213,6 +213,50 @@ fn stdout_pipes_into_the_rerun_cli() {
         "`needlesteer headless --stdout | rerun rrd verify` failed:\n{}{}",
         String::from_utf8_lossy(&consumer.stdout),
         String::from_utf8_lossy(&consumer.stderr)
+    );
+}
+
+/// Save `scenario` run with `profile` (and `pace` flags) to `name`.rrd in `dir`.
+fn save_profile(dir: &Path, name: &str, profile: &str, pace: &[&str]) -> (PathBuf, Recording) {
+    let out = dir.join(format!("{name}.rrd"));
+    let mut args = vec![
+        "headless",
+        "--scenario",
+        PAPER_SET1,
+        "--speed-profile",
+        profile,
+        "--save",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(pace);
+    assert_ok(&needlesteer(&args, dir, LIMIT), name);
+    verify(&out, true);
+    let rec = Recording::read(&out);
+    (out, rec)
+}
+
+#[test]
+fn a_needle_at_rest_costs_little_in_the_recording() {
+    let dir = scratch("rest");
+    let size = |p: &Path| std::fs::metadata(p).expect("rrd").len();
+    let (base, base_rec) = save_profile(&dir, "base", "0:2", &["--fast"]);
+    // An hour at rest before the same insertion: one tick a second is kept.
+    let (idle, idle_rec) = save_profile(&dir, "idle", "0:0,3600:2", &["--fast"]);
+    let extra = size(&idle) - size(&base);
+    assert!(extra < 1_000_000, "an idle hour added {extra} bytes");
+    let rest_rows = idle_rec.rows(e::PLOT_ERROR_TRUE) - base_rec.rows(e::PLOT_ERROR_TRUE);
+    assert!(
+        (3590..=3610).contains(&rest_rows),
+        "{rest_rows} rows for an hour at rest"
+    );
+    // Paced: the resting ticks go out in bursts, not one chunk per entity per flush.
+    let (_, paced) = save_profile(&dir, "paced", "0:0,1200:2", &["--speedup", "200"]);
+    let (_, paced_base) = save_profile(&dir, "paced-base", "0:2", &["--speedup", "200"]);
+    let rest_chunks =
+        paced.chunks[e::PLOT_ERROR_TRUE] as i64 - paced_base.chunks[e::PLOT_ERROR_TRUE] as i64;
+    assert!(
+        rest_chunks <= 8,
+        "20 min at rest took {rest_chunks} more chunks"
     );
 }
 

@@ -266,6 +266,8 @@ pub fn needlesteer(args: &[&str], dir: &Path, limit: Duration) -> Run {
 pub struct Recording {
     /// Rows per entity path (without the leading `/`), summed over chunks.
     pub rows: BTreeMap<String, u64>,
+    /// Chunks per entity path.
+    pub chunks: BTreeMap<String, u64>,
     /// Index (timeline) names seen in chunk headers.
     pub timelines: Vec<String>,
     /// The `events` text log lines.
@@ -334,9 +336,9 @@ impl Recording {
                 .trim()
                 .parse()
                 .unwrap_or_else(|_| panic!("row count in `{line}`"));
-            *rec.rows
-                .entry(entity.trim_start_matches('/').to_string())
-                .or_default() += n;
+            let entity = entity.trim_start_matches('/').to_string();
+            *rec.chunks.entry(entity.clone()).or_default() += 1;
+            *rec.rows.entry(entity).or_default() += n;
         }
         let out = rrd(&["print", "-vv"], path);
         for line in String::from_utf8_lossy(&out.stdout).lines() {

@@ -1,6 +1,7 @@
 //! The bottom panel's live plots (egui_plot): s against depth with the ±s_s band and flip
 //! markers; the deflection error (truth and measured) with the target band; the tip angle
-//! against ±θ*; the phase portrait e against ė with the lines s = ±s_s.
+//! against ±θ*; the phase portrait e against ė with the lines s = ±s_s. They draw the history's
+//! depth columns, so a frame's plotting cost follows the inserted length, not the session's age.
 
 use eframe::egui::{self, Color32};
 use egui_plot::{Axis, HLine, Legend, Line, MarkerShape, Plot, PlotPoints, Points, Span};
@@ -68,12 +69,7 @@ fn depth_plot<'a>(
 fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let ss = model.loaded().scenario.controller.switching_threshold;
-    let pts: Vec<[f64; 2]> = run
-        .history
-        .samples
-        .iter()
-        .filter_map(|s| s.surface.map(|v| [s.depth, v]))
-        .collect();
+    let pts = run.history.depth_series(|s| s.surface);
     let flips: Vec<[f64; 2]> = run
         .history
         .flips
@@ -109,18 +105,8 @@ fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let r = model.scene().target_radius;
-    let truth: Vec<[f64; 2]> = run
-        .history
-        .samples
-        .iter()
-        .filter_map(|s| s.error_true.map(|e| [s.depth, e]))
-        .collect();
-    let meas: Vec<[f64; 2]> = run
-        .history
-        .samples
-        .iter()
-        .filter_map(|s| s.error_measured.map(|v| [s.depth, v]))
-        .collect();
+    let truth = run.history.depth_series(|s| s.error_true);
+    let meas = run.history.depth_series(|s| s.error_measured);
     depth_plot("plot_e", w, h, "error e (mm)", model, 2.0 * r).show(ui, |p| {
         p.span(
             Span::new("target ±r", -r..=r)
@@ -143,12 +129,7 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let tmax = model.scene().theta_max.to_degrees();
-    let pts: Vec<[f64; 2]> = run
-        .history
-        .samples
-        .iter()
-        .map(|s| [s.depth, s.theta.to_degrees()])
-        .collect();
+    let pts = run.history.depth_series(|s| Some(s.theta.to_degrees()));
     depth_plot("plot_theta", w, h, "θ (deg)", model, 1.3 * tmax).show(ui, |p| {
         p.hline(HLine::new("±θ*", tmax).color(bad()));
         p.hline(HLine::new("±θ*", -tmax).color(bad()));
@@ -170,16 +151,11 @@ fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     };
     let c = ctl.c;
     let ss = ctl.switching_threshold;
-    let traj: Vec<[f64; 2]> = run
-        .history
-        .samples
-        .iter()
-        .filter_map(|s| {
-            let e = s.error_estimated?;
-            let r = if depth { s.error_slope? } else { s.error_rate? };
-            Some([e, r])
-        })
-        .collect();
+    let traj = run.history.trajectory(|s| {
+        let e = s.error_estimated?;
+        let r = if depth { s.error_slope? } else { s.error_rate? };
+        Some([e, r])
+    });
     let emax = traj
         .iter()
         .map(|p| p[0].abs())

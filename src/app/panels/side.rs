@@ -27,7 +27,13 @@ pub struct SidePanel {
     pub tradeoff: TradeoffView,
     /// The live ultrasound image.
     pub ultrasound: UltrasoundPanel,
+    /// The newest recordings and when the folder was read (re-read every
+    /// [`SESSIONS_REFRESH`], not every frame: the folder grows to thousands in a clinic).
+    sessions: Option<(std::time::Instant, Vec<PathBuf>)>,
 }
+
+/// How often the recordings list re-reads the sessions folder.
+const SESSIONS_REFRESH: std::time::Duration = std::time::Duration::from_secs(2);
 
 impl SidePanel {
     /// A side panel listing the recordings under `sessions_dir`.
@@ -39,6 +45,21 @@ impl SidePanel {
             rerun: RerunControls::default(),
             tradeoff: TradeoffView::default(),
             ultrasound: UltrasoundPanel::default(),
+            sessions: None,
+        }
+    }
+
+    fn newest_sessions(&mut self) -> Vec<PathBuf> {
+        let Some(root) = &self.sessions_dir else {
+            return Vec::new();
+        };
+        match &self.sessions {
+            Some((at, list)) if at.elapsed() < SESSIONS_REFRESH => list.clone(),
+            _ => {
+                let list = list_sessions(root);
+                self.sessions = Some((std::time::Instant::now(), list.clone()));
+                list
+            }
         }
     }
 }
@@ -289,15 +310,13 @@ impl SidePanel {
                     ui.colored_label(amber(), w);
                 }
                 let mut open: Option<PathBuf> = None;
-                if let Some(root) = &self.sessions_dir {
-                    for p in list_sessions(root) {
-                        let name = p
-                            .file_name()
-                            .map(|n| n.to_string_lossy().to_string())
-                            .unwrap_or_default();
-                        if ui.small_button(name).clicked() {
-                            open = Some(p);
-                        }
+                for p in self.newest_sessions() {
+                    let name = p
+                        .file_name()
+                        .map(|n| n.to_string_lossy().to_string())
+                        .unwrap_or_default();
+                    if ui.small_button(name).clicked() {
+                        open = Some(p);
                     }
                 }
                 ui.horizontal(|ui| {
