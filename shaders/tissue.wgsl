@@ -34,16 +34,14 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let lo = g.block_min.xyz;
     let hi = g.block_max.xyz;
     let pf = in.world; // a point on a far face
-    // View ray through this pixel.
-    var dir: vec3<f32>;
-    if (g.eye.w > 0.5) {
-        let ndc = (g.view_proj * vec4<f32>(pf, 1.0));
-        let a = g.inv_view_proj * vec4<f32>(ndc.xy / ndc.w, 0.0, 1.0);
-        let b = g.inv_view_proj * vec4<f32>(ndc.xy / ndc.w, 1.0, 1.0);
-        dir = normalize(b.xyz / b.w - a.xyz / a.w);
-    } else {
-        dir = normalize(pf - g.eye.xyz);
-    }
+    // View ray through this pixel, without branching on the projection: lavapipe (Mesa 22)
+    // leaks about 1 MB per draw of a fragment shader that branches on a uniform around this
+    // much code, and slows down tenfold after a hundred draws (measured with heaptrack).
+    // Orthographic rays are parallel: the far-minus-near direction, column 2 of the inverse.
+    let persp_dir = normalize(pf - g.eye.xyz);
+    let ortho_dir = normalize(g.inv_view_proj[2].xyz);
+    let ortho = g.eye.w > 0.5;
+    let dir = select(persp_dir, ortho_dir, ortho);
     // Entry point: slab intersection walking back from the exit point.
     let inv = 1.0 / select(dir, vec3<f32>(1e-9), abs(dir) < vec3<f32>(1e-9));
     let t_lo = (lo - pf) * inv;
@@ -53,11 +51,8 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     // Robust to which faces the rasterizer kept: the exit point is the slab's far end.
     let p1 = pf + dir * max(t_far, 0.0);
     let t_near1 = t_near - max(t_far, 0.0);
-    var t0 = min(t_near1, 0.0);
-    if (g.eye.w < 0.5) {
-        // Perspective: not behind the eye.
-        t0 = max(t0, -length(p1 - g.eye.xyz));
-    }
+    // Perspective: not behind the eye.
+    let t0 = select(max(min(t_near1, 0.0), -length(p1 - g.eye.xyz)), min(t_near1, 0.0), ortho);
     let p0 = p1 + dir * t0;
     let ray_len = -t0;
 

@@ -183,10 +183,10 @@ impl FrameStats {
             );
         }
         if let Some(r) = resident_mb() {
-            line += &format!(
-                ", rss {r:.0} MB (peak at the interval lines {:.0} MB)",
-                self.peak_mb.max(r)
-            );
+            line += &format!(", rss {r:.0} MB");
+            if self.peak_mb > 0.0 {
+                line += &format!(" (highest at the minute lines {:.0} MB)", self.peak_mb);
+            }
         }
         line
     }

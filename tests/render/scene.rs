@@ -473,3 +473,49 @@ fn the_image_tracker_frame_is_drawn_at_the_probe_plane_and_uploaded_once_per_fra
         "grey pixels with the image {on}, without {off_}"
     );
 }
+
+/// Resident memory of this process, MB (Linux).
+fn resident_mb() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb: f64 = s
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb / 1024.0)
+}
+
+#[test]
+fn orbiting_frames_keep_memory_flat() {
+    // lavapipe (Mesa 22) leaked about 1 MB per draw of the tissue shader while it branched on
+    // a uniform: 150 orbiting frames grew this process by about 170 MB (docs/render.md).
+    let sc = scenario::load("paper-set1").unwrap().scenario;
+    let scene = SceneStatic::from_scenario(&sc);
+    let options = RenderOptions::default();
+    let mut camera = Camera::preset_with(ViewPreset::Side, &scene, &options);
+    let (session, path) = driver::run_to_depth(&sc, 1, 60.0);
+    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let mut off = offscreen([W, H]);
+    let mut orbit = |frames: u32| {
+        for _ in 0..frames {
+            camera.orbit(0.01, 0.0);
+            off.render(&snapshot, &camera, &options).unwrap();
+        }
+    };
+    orbit(30);
+    let Some(before) = resident_mb() else { return };
+    orbit(150);
+    let after = resident_mb().unwrap_or(before);
+    assert!(
+        after - before < 40.0,
+        "150 orbiting frames grew resident memory from {before:.0} to {after:.0} MB"
+    );
+    assert_eq!(
+        off.renderer().moving_frames(),
+        179,
+        "every frame after the first moved"
+    );
+}
