@@ -18,6 +18,7 @@ pub mod kinematics;
 pub mod link;
 pub mod montecarlo;
 pub mod palette;
+pub mod process_memory;
 #[cfg(feature = "render")]
 pub mod render;
 #[cfg(feature = "rerun-sink")]

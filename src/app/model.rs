@@ -415,14 +415,6 @@ impl AppModel {
                 self.autopilot = true;
             }
         }
-        if self.repeat_insertions && self.replay.is_none() && self.live.session.is_finished() {
-            self.rested += dt;
-            if self.rested >= REPEAT_REST_S {
-                self.rested = 0.0;
-                self.reset();
-                self.autopilot = true;
-            }
-        }
         if let Some(r) = self.recorder.as_mut() {
             r.maybe_flush();
         }

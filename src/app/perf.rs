@@ -5,6 +5,8 @@
 
 use std::time::{Duration, Instant};
 
+use crate::process_memory::resident_mb;
+
 /// Histogram bins per ms (0.1 ms bins).
 const BINS_PER_MS: f64 = 10.0;
 /// Bins: 0–2 s per frame; slower frames land in the last bin.
@@ -68,20 +70,6 @@ impl Histogram {
         self.counts.fill(0);
         self.total = 0;
     }
-}
-
-/// The process's resident memory, MB (Linux `/proc/self/status`; None elsewhere).
-pub fn resident_mb() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let kb: f64 = s
-        .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))?
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .ok()?;
-    Some(kb / 1024.0)
 }
 
 /// How often `--fps-report` prints an interval line (wall clock).

@@ -291,7 +291,7 @@ fn print_outcome(o: &StreamOutcome, args: &HeadlessArgs) {
                 bytes as f64 / 1e6 / minutes.max(1e-9)
             ));
         }
-        if let Some(kb) = peak_memory_kib() {
+        if let Some(kb) = crate::process_memory::peak_kib() {
             lines.push(format!(
                 "peak memory (VmHWM): {:.1} MiB",
                 kb as f64 / 1024.0
@@ -304,11 +304,4 @@ fn print_outcome(o: &StreamOutcome, args: &HeadlessArgs) {
             println!("{text}")
         }
     }
-}
-
-/// Peak resident memory of this process (Linux `VmHWM`), KiB.
-fn peak_memory_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
 }

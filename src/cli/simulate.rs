@@ -95,7 +95,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         "threads": threads,
         "elapsed_s": elapsed,
         "trials_per_second": rate,
-        "peak_rss_kib": peak_rss_kib(),
+        "peak_rss_kib": crate::process_memory::peak_kib().map_or(Value::Null, Value::from),
         "summary": summary,
     });
     if args.output.json {
@@ -128,18 +128,6 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         .into());
     }
     Ok(())
-}
-
-/// Peak resident memory of this process (Linux), KiB.
-fn peak_rss_kib() -> Value {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find_map(|l| l.strip_prefix("VmHWM:"))
-                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        })
-        .map_or(Value::Null, Value::from)
 }
 
 fn print_trials(trials: &[TrialMetrics]) {

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use needlesteer::app::design_check::Status;
-use needlesteer::app::model::{AppModel, FrameInput, ModelConfig};
+use needlesteer::app::model::{AppModel, FrameInput, ModelConfig, REPEAT_REST_S};
 use needlesteer::app::recording::SessionSummary;
 use needlesteer::app::replay::Replay;
 use needlesteer::scenario;
@@ -357,6 +357,16 @@ fn repeated_insertions_reset_between_runs_and_keep_memory_per_run() {
     );
     m.autopilot = true;
     m.repeat_insertions = true;
+    // A finished run stays on screen for REPEAT_REST_S of simulated time before the reset.
+    frames_until(&mut m, IDLE, 30 * 60, |m| m.shown().session.is_finished());
+    // The rest counts from the frame the run finished in (its whole step).
+    let step = FRAME * 100.0;
+    let frames = frames_until(&mut m, IDLE, 30 * 60, |m| m.trial() >= 1) + 1;
+    let rested = frames as f64 * step;
+    assert!(
+        rested >= REPEAT_REST_S - 1e-9 && rested < REPEAT_REST_S + step,
+        "the finished run rested {rested} s"
+    );
     frames_until(&mut m, IDLE, 30 * 60, |m| m.trial() >= 3);
     assert!(m.trial() >= 3, "trial {}", m.trial());
     assert!(m.autopilot, "the autopilot drives every run");

@@ -5,6 +5,7 @@
 #![cfg(feature = "render")]
 
 use glam::{DVec3, Vec2};
+use needlesteer::process_memory::resident_mb;
 use needlesteer::render::{Camera, Offscreen, RenderError, RenderOptions, ViewPreset};
 use needlesteer::scenario;
 use needlesteer::scene::{SceneSnapshot, SceneStatic};
@@ -472,20 +473,6 @@ fn the_image_tracker_frame_is_drawn_at_the_probe_plane_and_uploaded_once_per_fra
         on > off_ + (W * H / 20) as usize,
         "grey pixels with the image {on}, without {off_}"
     );
-}
-
-/// Resident memory of this process, MB (Linux).
-fn resident_mb() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let kb: f64 = s
-        .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))?
-        .trim()
-        .trim_end_matches("kB")
-        .trim()
-        .parse()
-        .ok()?;
-    Some(kb / 1024.0)
 }
 
 #[test]
