@@ -1,6 +1,7 @@
 //! Monte Carlo over a scenario's randomness: trials in parallel with rayon, each from its own
 //! generators (master seed + trial index), delivered in trial order, so a run is bit-identical
-//! whatever the thread count. Trials run in chunks: a caller that only needs the statistics
+//! whatever the thread count; they run in lock-step lanes where the scenario allows
+//! ([`lanes`]). Trials run in chunks: a caller that only needs the statistics
 //! ([`summarize_trials`]) holds one chunk at a time, whatever the number of trials.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -8,12 +9,17 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use rayon::prelude::*;
 
 use crate::scenario::Scenario;
-use crate::session::{Session, TrialMetrics};
+use crate::session::{TrialMetrics, lanes};
 use crate::stats::{RunStats, RunStatsBuilder};
 
-/// Trials per chunk: large enough to keep every core busy and reporting costs nothing, small
-/// enough that a chunk's metrics take well under a megabyte.
-pub const CHUNK: u64 = 2048;
+/// Trials per chunk: large enough that the wait for a chunk's last block and the reporting cost
+/// little (a chunk of paper-set1 takes about 90 ms on two cores), small enough that a chunk's
+/// metrics take about 2 MB.
+pub const CHUNK: u64 = 8192;
+
+/// Trials per parallel task: each runs in lock-step lanes ([`lanes::simulate_range`]); the last
+/// few of a block run alone, so a block is long, yet a chunk still has 32 blocks to share out.
+pub const BLOCK: u64 = 256;
 
 /// Run trials `0..trials` of `sc` with master seed `seed` in parallel chunks, handing each
 /// chunk to `on_chunk` in trial order. Stops early, between chunks, once `stop` is set.
@@ -30,11 +36,11 @@ pub fn for_each_chunk<F: FnMut(&[TrialMetrics])>(
     while start < trials && !stop.load(Ordering::Relaxed) {
         let end = (start + CHUNK).min(trials);
         chunk.clear();
-        chunk.par_extend(
-            (start..end)
-                .into_par_iter()
-                .map(|i| Session::simulate(sc, seed, i)),
-        );
+        let blocks = (end - start).div_ceil(BLOCK);
+        chunk.par_extend((0..blocks).into_par_iter().flat_map_iter(|b| {
+            let from = start + b * BLOCK;
+            lanes::simulate_range(sc, seed, from..(from + BLOCK).min(end))
+        }));
         on_chunk(&chunk);
         start = end;
     }

@@ -8,8 +8,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::param::{self, Param};
+use crate::montecarlo;
 use crate::scenario::Scenario;
-use crate::session::{Session, TrialMetrics};
+use crate::session::{TrialMetrics, lanes};
 use crate::stats::RunStats;
 
 /// Largest number of grid points accepted.
@@ -254,15 +255,14 @@ pub fn sweep_grid_with_progress<F: FnMut(u64)>(
     let per_batch = (8192 / trials as usize).max(1);
     let mut stats = Vec::with_capacity(scenarios.len());
     for (b, chunk) in scenarios.chunks(per_batch).enumerate() {
-        let n = chunk.len() * trials as usize;
-        let metrics: Vec<TrialMetrics> = (0..n)
+        // Blocks of one point's trials, each run in lock-step lanes, in (point, trial) order.
+        let blocks = trials.div_ceil(montecarlo::BLOCK);
+        let metrics: Vec<TrialMetrics> = (0..chunk.len() as u64 * blocks)
             .into_par_iter()
-            .map(|j| {
-                Session::simulate(
-                    &chunk[j / trials as usize],
-                    seed,
-                    (j % trials as usize) as u64,
-                )
+            .flat_map_iter(|j| {
+                let from = (j % blocks) * montecarlo::BLOCK;
+                let to = (from + montecarlo::BLOCK).min(trials);
+                lanes::simulate_range(&chunk[(j / blocks) as usize], seed, from..to)
             })
             .collect();
         stats.extend(metrics.chunks(trials as usize).map(RunStats::from_trials));

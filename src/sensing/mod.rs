@@ -5,6 +5,7 @@ mod depthfit;
 mod estimator;
 pub mod image;
 mod polyfit;
+pub mod rng;
 mod tracker;
 mod ultrasound;
 

@@ -102,6 +102,11 @@ impl TimePolyfit {
         self.valid == self.n
     }
 
+    /// Valid samples the window lacks to be full.
+    pub(crate) fn missing(&self) -> usize {
+        self.n - self.valid
+    }
+
     /// Number of samples in the window.
     pub fn window_samples(&self) -> usize {
         self.n
@@ -126,6 +131,14 @@ impl TimePolyfit {
         {
             return Some(self.push_full(y));
         }
+        self.push_partial(sample);
+        self.current()
+    }
+
+    /// [`push`](Self::push) outside the steady state, without solving for the fit: the moments
+    /// only. The fit is then [`current`](Self::current), a function of the moments alone, so a
+    /// caller that does not need every fit (the controller's hold-off) skips the solves.
+    pub(crate) fn push_partial(&mut self, sample: Option<f64>) {
         // Age every sample by one slot: Σ (u+h)^j y = Σ_k C(j,k) h^(j−k) Σ u^k y.
         shift(&mut self.data, M - 1, &self.coef);
         // The slot the new sample overwrites holds the one leaving the window, now at age N
@@ -139,7 +152,9 @@ impl TimePolyfit {
         self.ring[self.head] = y.unwrap_or(f64::NAN);
         let had_holes = self.valid < self.n;
         if had_holes {
-            shift(&mut self.gram, G - 1, &self.coef);
+            // Moments above 2·degree are never read (the solve uses gram[..=2d]) and a shift
+            // of the lower ones does not read them, so they are left for `recompute_gram`.
+            shift(&mut self.gram, 2 * self.degree, &self.coef);
         }
         // Moments above the degree are carried along (fixed-size loops vectorise) but never used.
         if !leaving.is_nan() {
@@ -168,7 +183,6 @@ impl TimePolyfit {
             self.pushes = 0;
             self.recompute();
         }
-        self.current()
     }
 
     /// Steady state: a valid sample replaces a valid one in a full window without holes. The
@@ -196,6 +210,46 @@ impl TimePolyfit {
             value: dot(&self.full_rows[0], &self.data),
             slope: dot(&self.full_rows[1], &self.data),
         }
+    }
+
+    /// The shift-by-one coefficients [`push_full`](Self::push_full) uses:
+    /// C(1,0)h, C(2,0)h², C(2,1)h, C(3,0)h³, C(3,1)h², C(3,2)h.
+    pub(crate) fn shift_coefs(&self) -> [f64; 6] {
+        let c = &self.coef;
+        [c[1][0], c[2][0], c[2][1], c[3][0], c[3][1], c[3][2]]
+    }
+
+    /// The rows that turn the moments of a full window into the value and the slope per second.
+    pub(crate) fn full_rows(&self) -> [[f64; M]; 2] {
+        self.full_rows
+    }
+
+    /// After this many pushes the moments are recomputed from the ring.
+    pub(crate) fn recompute_every(&self) -> u64 {
+        (self.n * 16) as u64
+    }
+
+    /// The steady state for a lock-step lane to carry: ring, head, pushes and moments.
+    pub(crate) fn steady_state(&self) -> (&[f64], usize, usize, [f64; M]) {
+        (&self.ring, self.head, self.pushes, self.data)
+    }
+
+    /// Take back a lane's steady state, slot `i` of the ring being `slot(i)` (a full window
+    /// without holes stays so).
+    pub(crate) fn set_steady_state(
+        &mut self,
+        slot: impl Fn(usize) -> f64,
+        head: usize,
+        pushes: usize,
+        data: [f64; M],
+    ) {
+        debug_assert!(self.is_full() && head < self.n);
+        for (i, v) in self.ring.iter_mut().enumerate() {
+            *v = slot(i);
+        }
+        self.head = head;
+        self.pushes = pushes;
+        self.data = data;
     }
 
     /// The fit at the newest slot, if enough valid samples are in the window.
@@ -270,7 +324,27 @@ impl TimePolyfit {
 
 #[inline]
 fn shift<const L: usize>(m: &mut [f64; L], top: usize, coef: &[[f64; G]; G]) {
-    for j in (1..=top).rev() {
+    // Fixed bounds let the compiler unroll each case; the arithmetic is the same.
+    match top {
+        2 => shift_to::<L, 2>(m, coef),
+        3 => shift_to::<L, 3>(m, coef),
+        4 => shift_to::<L, 4>(m, coef),
+        6 => shift_to::<L, 6>(m, coef),
+        _ => {
+            for j in (1..=top).rev() {
+                let mut acc = m[j];
+                for k in 0..j {
+                    acc += coef[j][k] * m[k];
+                }
+                m[j] = acc;
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn shift_to<const L: usize, const TOP: usize>(m: &mut [f64; L], coef: &[[f64; G]; G]) {
+    for j in (1..=TOP).rev() {
         let mut acc = m[j];
         for k in 0..j {
             acc += coef[j][k] * m[k];

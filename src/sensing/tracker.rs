@@ -2,9 +2,11 @@
 //! (`sensing.kind`). The controller side sees only its readings.
 
 use glam::DVec3;
+use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::image::ImageTracker;
+use super::rng::Xoshiro256pp;
 use super::ultrasound::{Reading, Ultrasound};
 use crate::scenario::{Scenario, SensingKind};
 
@@ -18,18 +20,23 @@ pub enum Tracker {
 }
 
 impl Tracker {
-    /// The tracker `sc.sensing.kind` asks for, drawing from `rng`.
-    pub fn new(sc: &Scenario, rng: Xoshiro256PlusPlus) -> Self {
+    /// The tracker `sc.sensing.kind` asks for, drawing from a xoshiro256++ generator seeded
+    /// with `seed`.
+    pub fn new(sc: &Scenario, seed: u64) -> Self {
         match sc.sensing.kind {
-            SensingKind::Noise => Self::Noise(Ultrasound::new(&sc.sensing, rng)),
-            SensingKind::Image => {
-                Self::Image(Box::new(ImageTracker::new(sc.ultrasound.clone(), rng)))
-            }
+            SensingKind::Noise => Self::Noise(Ultrasound::new(
+                &sc.sensing,
+                Xoshiro256pp::seed_from_u64(seed),
+            )),
+            SensingKind::Image => Self::Image(Box::new(ImageTracker::new(
+                sc.ultrasound.clone(),
+                Xoshiro256PlusPlus::seed_from_u64(seed),
+            ))),
         }
     }
 
     /// The noise std and generator of a noise-only Gaussian tracker (the fast path's draw).
-    pub(crate) fn plain_noise(&mut self) -> Option<(f64, &mut Xoshiro256PlusPlus)> {
+    pub(crate) fn plain_noise(&mut self) -> Option<(f64, &mut Xoshiro256pp)> {
         match self {
             Self::Noise(u) => u.plain_noise(),
             Self::Image(_) => None,

@@ -1,9 +1,9 @@
 //! The ultrasound tracker: what the controller is given instead of the truth. Samples the tip
 //! deflection on a fixed clock with Gaussian noise, dropouts and rare outliers (mm).
 
+use super::rng::Xoshiro256pp;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::scenario::SensingSpec;
 
@@ -38,12 +38,12 @@ pub struct Ultrasound {
     dropout: f64,
     outlier_rate: f64,
     outlier_magnitude: f64,
-    rng: Xoshiro256PlusPlus,
+    rng: Xoshiro256pp,
 }
 
 impl Ultrasound {
     /// A tracker with the noise model of `spec`, drawing from `rng`.
-    pub fn new(spec: &SensingSpec, rng: Xoshiro256PlusPlus) -> Self {
+    pub fn new(spec: &SensingSpec, rng: Xoshiro256pp) -> Self {
         Self {
             noise: spec.noise,
             dropout: spec.dropout,
@@ -55,7 +55,7 @@ impl Ultrasound {
 
     /// For noise-only trackers (no dropouts, no outliers): the noise std (mm) and the generator,
     /// so a hot loop can draw `y_true + noise·N(0, 1)` exactly as [`measure`](Self::measure) does.
-    pub(crate) fn plain_noise(&mut self) -> Option<(f64, &mut Xoshiro256PlusPlus)> {
+    pub(crate) fn plain_noise(&mut self) -> Option<(f64, &mut Xoshiro256pp)> {
         (self.dropout == 0.0 && self.outlier_rate == 0.0).then_some((self.noise, &mut self.rng))
     }
 

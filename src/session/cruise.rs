@@ -71,8 +71,8 @@ impl Tip for SpatialTip {
     }
 }
 
-/// Why the tight loop handed back.
-enum Exit {
+/// Why a tight loop handed back.
+pub(super) enum Exit {
     /// A limit, a boundary or a fit that is not in its steady state: nothing to do.
     Limit,
     /// The controller wants a flip at the current tick.
@@ -81,31 +81,55 @@ enum Exit {
     AngleWarning,
 }
 
-/// What the tight loop needs that does not change during it.
-struct Span {
-    limit: f64,
-    boundary: f64,
-    arc: ArcStep,
-    sensing_since: f64,
+/// What a tight loop needs that does not change during it.
+pub(super) struct Span {
+    /// No tick at or after this time (s): the stop, the time limit or a speed change.
+    pub(super) limit: f64,
+    /// No tick that would reach this depth (mm): the layer's end or the target.
+    pub(super) boundary: f64,
+    /// One period's arc.
+    pub(super) arc: ArcStep,
+    /// When sensing started (s).
+    pub(super) sensing_since: f64,
 }
 
 impl Session {
     /// Run whole periods on a fast path up to `t_stop` (s); returns without doing anything
     /// when the preconditions do not hold.
     pub(super) fn cruise<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
-        if O::WANTS_TICKS
-            || !self.clock.at_clock
+        if O::WANTS_TICKS {
+            return;
+        }
+        if self.clock.sensing_since.is_none() {
+            return self.pre_sensing_cruise(t_stop);
+        }
+        let Some(span) = self.cruise_span(t_stop) else {
+            return;
+        };
+        if let Some(ctl) = self.steer.controller.as_sliding()
+            && ctl.surface.kind == SurfaceKind::Time
+        {
+            match self.plant.needle {
+                Needle::Planar(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Planar),
+                Needle::Spatial(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Spatial),
+            }
+        } else {
+            self.generic_cruise(&span, obs, false);
+        }
+    }
+
+    /// Before the tracker sees the tip a period is only the arc and the pose sample: run whole
+    /// periods up to the one that brings the tip to the pre-insertion depth (the general loop
+    /// starts sensing there).
+    fn pre_sensing_cruise(&mut self, t_stop: f64) {
+        if !self.clock.at_clock
             || self.plant.rotation.is_some()
-            || self.cfg.latency > 0.0
-            || self.steer.authority() != Authority::Automatic
             || self.plant.speed <= 0.0
+            || !self.plant.pending.is_empty()
             || self.plant.sensor.image().is_some()
         {
             return;
         }
-        let Some(sensing_since) = self.clock.sensing_since else {
-            return;
-        };
         let mut limit = t_stop.min(self.cfg.max_time);
         if self.clock.scheduled
             && let Some(step) = self.cfg.schedule.get(self.clock.schedule_index)
@@ -117,27 +141,77 @@ impl Session {
             Needle::Planar(_) => kappa * self.plant.bevel as f64,
             Needle::Spatial(_) => kappa,
         };
-        let span = Span {
+        let arc = *self.plant.arcs.get(k, self.plant.speed * self.cfg.period);
+        let stop_depth = self
+            .plant
+            .segment_end
+            .min(self.cfg.target_depth)
+            .min(self.cfg.pre_insertion);
+        loop {
+            let next_clock = self.clock.clock_index as f64 * self.cfg.period;
+            if next_clock >= limit || self.plant.needle.z_after(&arc) >= stop_depth {
+                return;
+            }
+            self.plant.needle.advance_arc(&arc);
+            self.clock.time = next_clock;
+            self.clock.clock_index += 1;
+            self.record
+                .accumulator
+                .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
+        }
+    }
+
+    /// What stays fixed while whole periods run without events up to `t_stop`, if the session
+    /// can run them now: at a clock slot, not rotating, no latency, automatic, moving, sensing
+    /// with the Gaussian tracker.
+    pub(super) fn cruise_span(&mut self, t_stop: f64) -> Option<Span> {
+        if !self.clock.at_clock
+            || self.plant.rotation.is_some()
+            || self.cfg.latency > 0.0
+            || self.steer.authority() != Authority::Automatic
+            || self.plant.speed <= 0.0
+            || self.plant.sensor.image().is_some()
+        {
+            return None;
+        }
+        let sensing_since = self.clock.sensing_since?;
+        let mut limit = t_stop.min(self.cfg.max_time);
+        if self.clock.scheduled
+            && let Some(step) = self.cfg.schedule.get(self.clock.schedule_index)
+        {
+            limit = limit.min(step.at);
+        }
+        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
+        let k = match self.plant.needle {
+            Needle::Planar(_) => kappa * self.plant.bevel as f64,
+            Needle::Spatial(_) => kappa,
+        };
+        Some(Span {
             limit,
             boundary: self.plant.segment_end.min(self.cfg.target_depth),
             arc: *self.plant.arcs.get(k, self.plant.speed * self.cfg.period),
             sensing_since,
-        };
-        if let Some(ctl) = self.steer.controller.as_sliding()
-            && ctl.surface.kind == SurfaceKind::Time
-        {
-            match self.plant.needle {
-                Needle::Planar(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Planar),
-                Needle::Spatial(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Spatial),
+        })
+    }
+
+    /// What the general loop does after a tight loop's last tick: the flip it asked for (and
+    /// that tick's error sample) or the angle warning.
+    pub(super) fn finish_cruise<O: Observer>(&mut self, exit: Exit, obs: &mut O) {
+        match exit {
+            Exit::Limit => {}
+            Exit::Flip(d) => {
+                self.apply(d, obs);
+                let e = self.plant.needle.y() - self.cfg.target_deflection;
+                self.record.accumulator.error_sample(e);
+                self.check_angle(obs);
             }
-        } else {
-            self.generic_cruise(&span, obs);
+            Exit::AngleWarning => self.check_angle(obs),
         }
     }
 
-    /// The tight loop: sliding controller on the time surface, plain time-domain fit in its
-    /// steady state, noise-only tracker. Falls back to [`generic_cruise`](Self::generic_cruise)
-    /// when any of that does not hold.
+    /// The tight loop: sliding controller on the time surface, plain time-domain fit, noise-only
+    /// tracker. Falls back to [`generic_cruise`](Self::generic_cruise) when any of that does not
+    /// hold, or while the fit's window is still filling after the hold-off.
     fn sliding_cruise<T: Tip, O: Observer>(
         &mut self,
         mut tip: T,
@@ -150,56 +224,67 @@ impl Session {
         let period = self.cfg.period;
         let y_d = self.cfg.target_deflection;
         let tan_max = self.cfg.tan_theta_max;
+        let bevel = self.steer.bevel;
         let mut acc = self.record.accumulator.clone();
         let mut angle_warned = self.record.angle_warned;
         let mut time = self.clock.time;
         let mut clock = self.clock.clock_index;
-        let mut last: Option<(f64, f64, f64, Decision)> = None;
+        let input = |time: f64, value: f64, slope: f64| {
+            control_input(time, span.sensing_since, y_d, speed, bevel, value, slope)
+        };
+        // While the controller holds off it ignores the fit: a window still filling is then
+        // updated without solving, and only the last tick's fit is solved, at the exit.
+        let in_holdoff = |t: f64| t - span.sensing_since < ctl.holdoff;
+        let mut last: Option<LastTick> = None;
         let exit;
         {
             let Some((noise, rng_slot)) = self.plant.sensor.plain_noise() else {
-                return self.generic_cruise(span, obs);
+                return self.generic_cruise(span, obs, false);
             };
-            let Some(fit) = self
-                .steer
-                .estimator
-                .plain_time_fit()
-                .filter(|f| f.is_full())
-            else {
-                return self.generic_cruise(span, obs);
+            let Some(fit) = self.steer.estimator.plain_time_fit() else {
+                return self.generic_cruise(span, obs, false);
             };
+            if !fit.is_full() && !in_holdoff(clock as f64 * period) {
+                return self.generic_cruise(span, obs, true);
+            }
             let mut rng = rng_slot.clone();
             exit = loop {
                 let next_clock = clock as f64 * period;
                 if next_clock >= span.limit || tip.z_after(&span.arc) >= span.boundary {
                     break Exit::Limit;
                 }
-                tip.advance(&span.arc);
-                time = next_clock;
-                clock += 1;
-                acc.pose_sample(tip.tan_theta().abs(), tip.x());
-                let y = tip.y();
+                let full = fit.is_full();
+                if !full && !in_holdoff(next_clock) {
+                    // The general loop solves the fit until the window is full.
+                    break Exit::Limit;
+                }
+                let mut moved = tip;
+                moved.advance(&span.arc);
+                let y = moved.y();
                 let mut measured = y;
+                let mut drawn = rng.clone();
                 if noise > 0.0 {
-                    let g: f64 = StandardNormal.sample(&mut rng);
+                    let g: f64 = StandardNormal.sample(&mut drawn);
                     measured += noise * g;
                 }
                 if !measured.is_finite() {
-                    // Cannot happen with validated noise; let the general path handle it.
+                    // Cannot happen with validated noise; the general loop takes this tick.
                     break Exit::Limit;
                 }
-                let f = fit.push_full(measured);
-                let d = ctl.decide(&ControlInput {
-                    time,
-                    since_sensing: time - span.sensing_since,
-                    e: f.value - y_d,
-                    de_dt: f.slope,
-                    de_dz: if speed > 1e-9 { f.slope / speed } else { 0.0 },
-                    bevel: self.steer.bevel,
-                });
-                last = Some((measured, f.value, f.slope, d));
-                if d.action != Action::Keep {
-                    break Exit::Flip(d);
+                (tip, rng) = (moved, drawn);
+                time = next_clock;
+                clock += 1;
+                acc.pose_sample(tip.tan_theta().abs(), tip.x());
+                if full {
+                    let f = fit.push_full(measured);
+                    let d = ctl.decide(&input(time, f.value, f.slope));
+                    last = Some(LastTick::Decided(measured, f.value, f.slope, d));
+                    if d.action != Action::Keep {
+                        break Exit::Flip(d);
+                    }
+                } else {
+                    fit.push_partial(Some(measured));
+                    last = Some(LastTick::HeldOff(measured));
                 }
                 acc.error_sample(y - y_d);
                 let tan = tip.tan_theta().abs();
@@ -210,36 +295,31 @@ impl Session {
                 }
             };
             *rng_slot = rng;
+            if let Some(LastTick::HeldOff(measured)) = last {
+                // Exactly what the general path would have kept for this tick.
+                let f = fit.current();
+                self.steer.last_measured = Some(measured);
+                self.steer.last_estimate = f.map(|f| estimate(f.value, f.slope, speed));
+                self.steer.last_decision = f.map(|f| ctl.decide(&input(time, f.value, f.slope)));
+            }
         }
         self.plant.needle = wrap(tip);
         self.clock.time = time;
         self.clock.clock_index = clock;
         self.record.accumulator = acc;
         self.record.angle_warned = angle_warned;
-        if let Some((measured, value, slope, d)) = last {
+        if let Some(LastTick::Decided(measured, value, slope, d)) = last {
             self.steer.last_measured = Some(measured);
-            self.steer.last_estimate = Some(Estimate {
-                y: value,
-                dy_dt: slope,
-                dy_dz: if speed > 1e-9 { slope / speed } else { 0.0 },
-            });
+            self.steer.last_estimate = Some(estimate(value, slope, speed));
             self.steer.last_decision = Some(d);
         }
-        match exit {
-            Exit::Limit => {}
-            Exit::Flip(d) => {
-                self.apply(d, obs);
-                self.record
-                    .accumulator
-                    .error_sample(self.plant.needle.y() - y_d);
-                self.check_angle(obs);
-            }
-            Exit::AngleWarning => self.check_angle(obs),
-        }
+        self.finish_cruise(exit, obs);
     }
 
     /// Any controller and estimator: the general per-period steps without the event selection.
-    fn generic_cruise<O: Observer>(&mut self, span: &Span, obs: &mut O) {
+    /// With `until_full` it hands back as soon as the time fit's window is full, for the tight
+    /// loop to take over.
+    fn generic_cruise<O: Observer>(&mut self, span: &Span, obs: &mut O, until_full: bool) {
         loop {
             let next_clock = self.clock.clock_index as f64 * self.cfg.period;
             if next_clock >= span.limit || self.plant.needle.z_after(&span.arc) >= span.boundary {
@@ -269,6 +349,55 @@ impl Session {
             {
                 return;
             }
+            if until_full
+                && self
+                    .steer
+                    .estimator
+                    .plain_time_fit()
+                    .is_some_and(|f| f.is_full())
+            {
+                return;
+            }
         }
+    }
+}
+
+/// What the tight loop's last tick leaves for the session's display state.
+enum LastTick {
+    /// A full fit and the controller's decision on it: measured, value, slope, decision.
+    Decided(f64, f64, f64, Decision),
+    /// The controller held off: only the reading; the fit is solved at the exit.
+    HeldOff(f64),
+}
+
+/// What the controller is given at `time` from a time fit's value and slope (as
+/// `Steering::on_reading` builds it).
+#[inline(always)]
+pub(super) fn control_input(
+    time: f64,
+    sensing_since: f64,
+    y_d: f64,
+    speed: f64,
+    bevel: i8,
+    value: f64,
+    slope: f64,
+) -> ControlInput {
+    ControlInput {
+        time,
+        since_sensing: time - sensing_since,
+        e: value - y_d,
+        de_dt: slope,
+        de_dz: if speed > 1e-9 { slope / speed } else { 0.0 },
+        bevel,
+    }
+}
+
+/// The estimate the general path makes of a time fit's value and slope.
+#[inline]
+pub(super) fn estimate(value: f64, slope: f64, speed: f64) -> Estimate {
+    Estimate {
+        y: value,
+        dy_dt: slope,
+        dy_dz: if speed > 1e-9 { slope / speed } else { 0.0 },
     }
 }

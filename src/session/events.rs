@@ -295,6 +295,8 @@ impl Event {
 pub trait Observer {
     /// False for observers that ignore ticks, so the session need not build them.
     const WANTS_TICKS: bool = true;
+    /// False for observers that ignore events, so the session need not format their messages.
+    const WANTS_EVENTS: bool = true;
     /// Called once per tracker clock slot.
     #[inline]
     fn on_tick(&mut self, _tick: &Tick) {}
@@ -305,6 +307,7 @@ pub trait Observer {
 
 impl Observer for () {
     const WANTS_TICKS: bool = false;
+    const WANTS_EVENTS: bool = false;
 }
 
 /// Keeps every tick and event in memory (for tests, figures, the app's plots).
@@ -327,6 +330,7 @@ impl Observer for Trace {
 
 impl<A: Observer, B: Observer> Observer for (A, B) {
     const WANTS_TICKS: bool = A::WANTS_TICKS || B::WANTS_TICKS;
+    const WANTS_EVENTS: bool = A::WANTS_EVENTS || B::WANTS_EVENTS;
     fn on_tick(&mut self, tick: &Tick) {
         self.0.on_tick(tick);
         self.1.on_tick(tick);
@@ -339,6 +343,7 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
 
 impl<O: Observer + ?Sized> Observer for &mut O {
     const WANTS_TICKS: bool = O::WANTS_TICKS;
+    const WANTS_EVENTS: bool = O::WANTS_EVENTS;
     fn on_tick(&mut self, tick: &Tick) {
         (**self).on_tick(tick);
     }

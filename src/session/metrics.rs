@@ -47,12 +47,12 @@ pub struct TrialMetrics {
 /// Running sums behind [`TrialMetrics`].
 #[derive(Debug, Clone, Default)]
 pub struct MetricsAccumulator {
-    sum_abs: f64,
-    sum_sq: f64,
-    n: u32,
-    max_abs: f64,
-    max_tan_theta: f64,
-    max_x: f64,
+    pub(super) sum_abs: f64,
+    pub(super) sum_sq: f64,
+    pub(super) n: u32,
+    pub(super) max_abs: f64,
+    pub(super) max_tan_theta: f64,
+    pub(super) max_x: f64,
 }
 
 impl MetricsAccumulator {

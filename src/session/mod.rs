@@ -9,6 +9,7 @@ mod cruise;
 mod draw;
 pub mod driver;
 mod events;
+pub mod lanes;
 mod metrics;
 mod needle;
 pub mod rest;
@@ -230,7 +231,7 @@ impl Session {
                 segment,
                 segment_end,
                 speed: initial_speed,
-                sensor: Tracker::new(sc, Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed)),
+                sensor: Tracker::new(sc, draw.sensor_seed),
                 pending: VecDeque::with_capacity(
                     ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,
                 ),
@@ -550,6 +551,9 @@ impl Session {
         let tan = self.plant.needle.tan_theta().abs();
         if !self.record.angle_warned && tan > self.cfg.tan_theta_max {
             self.record.angle_warned = true;
+            if !O::WANTS_EVENTS {
+                return;
+            }
             let theta = tan.atan();
             obs.on_event(&Event::Warning {
                 time: self.clock.time,
@@ -640,6 +644,9 @@ impl Session {
     fn time_out<O: Observer>(&mut self, obs: &mut O) {
         self.record.finish = Some(Finish::TimedOut);
         self.close_metrics();
+        if !O::WANTS_EVENTS {
+            return;
+        }
         obs.on_event(&Event::Warning {
             time: self.clock.time,
             depth: self.plant.needle.z(),

@@ -1,9 +1,11 @@
 //! The simulation core and its CLI: the paper's numbers from `design`, scenarios and their
 //! errors, the session's exact arcs and faults, the derivative filter and the stability
-//! property. One test binary for all of it (each binary links the whole crate).
+//! property, the lock-step Monte Carlo lanes. One test binary for all of it (each binary links
+//! the whole crate).
 
 mod cli;
 mod design_property;
+mod lanes;
 mod polyfit;
 mod scenarios;
 mod session;

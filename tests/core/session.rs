@@ -350,6 +350,34 @@ fn fast_path_gives_bit_identical_results_to_the_general_path() {
 }
 
 #[test]
+fn fast_path_leaves_the_general_paths_state_at_every_stop() {
+    // Stopping inside the hold-off (window still filling: the fast path skips the solves and
+    // makes the last one at its exit), just after it, and later: the estimate, the decision,
+    // the reading and the pose must be the general loop's, bit for bit.
+    for name in ["paper-set1", "paper-set6"] {
+        let mut sc = scenario::load(name).unwrap().scenario;
+        for holdoff in [sc.controller.holdoff, 2.0, 0.0] {
+            sc.controller.holdoff = holdoff;
+            let draw = TrialDraw::draw(&sc, 3, 1);
+            let mut fast = Session::new(&sc, &draw);
+            let mut general = Session::new(&sc, &draw);
+            let mut trace = Trace::default();
+            for stop in [2.6, 4.0, 5.55, 7.0, 9.8, 10.45, 11.0, 30.0, 45.3] {
+                fast.advance_to(stop, &mut ());
+                general.advance_to(stop, &mut trace);
+                let at = format!("{name} holdoff {holdoff} stop {stop}");
+                assert_eq!(fast.last_estimate(), general.last_estimate(), "{at}");
+                assert_eq!(fast.last_decision(), general.last_decision(), "{at}");
+                assert_eq!(fast.last_measured(), general.last_measured(), "{at}");
+                assert_eq!(fast.time(), general.time(), "{at}");
+                assert_eq!(fast.metrics(), general.metrics(), "{at}");
+            }
+            assert!(fast.last_estimate().is_some());
+        }
+    }
+}
+
+#[test]
 fn stepping_tick_by_tick_equals_run() {
     let sc = paper_set1();
     let draw = TrialDraw::draw(&sc, sc.monte_carlo.seed, 0);

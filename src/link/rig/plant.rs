@@ -10,6 +10,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use crate::scenario::Scenario;
 use crate::sensing::Ultrasound;
 use crate::sensing::image::{ImageFrame, ImageTracker, echogenicity};
+use crate::sensing::rng::Xoshiro256pp;
 use crate::session::{Needle, NeedleModel, TrialDraw, initial_plant};
 use crate::tissue::TissueProfile;
 
@@ -47,10 +48,7 @@ impl RigPlant {
         Self {
             needle,
             profile,
-            sensor: Ultrasound::new(
-                &sc.sensing,
-                Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed),
-            ),
+            sensor: Ultrasound::new(&sc.sensing, Xoshiro256pp::seed_from_u64(draw.sensor_seed)),
             inserted: 0.0,
             roll: initial_roll,
             bevel,

@@ -1,0 +1,391 @@
+//! The lock-step tick of [`LANES`] trials in structure-of-arrays form: the tight loop of
+//! `cruise.rs` (spatial tip, Gaussian tracker, full time fit, sliding controller on the time
+//! surface) with every lane's arithmetic in the same order, so the compiler turns each line
+//! into one vector instruction and the results stay the scalar loop's to the last bit. There is
+//! no fused multiply-add: Rust never contracts `a * b + c`, whatever the target features.
+//!
+//! A lane leaves at its events: before a tick it cannot take here (its stop time, a layer
+//! boundary, the fit's periodic recomputation, a non-finite reading), or after a tick that asks
+//! for a flip. The angle warning is only its latch here: the lanes' observer takes no events. The kernel then returns and the driver hands that lane to
+//! the general loop; the others stay loaded.
+
+// Lane loops index several arrays with the same lane: the index form is the vector form.
+#![allow(clippy::needless_range_loop)]
+
+use rand_distr::{Distribution, StandardNormal};
+
+use super::ziggurat;
+use crate::sensing::rng::Xoshiro256pp;
+
+/// Trials per lock-step batch: one AVX2 register of f64.
+pub const LANES: usize = 4;
+
+type F = [f64; LANES];
+
+/// What every lane shares: the scenario's constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Shared {
+    pub period: f64,
+    pub y_d: f64,
+    pub tan_max: f64,
+    pub b: f64,
+    pub c: f64,
+    pub s_s: f64,
+    pub holdoff: f64,
+    pub noise: f64,
+    pub coef: [f64; 6],
+    pub rows: [[f64; 4]; 2],
+    pub window: usize,
+    pub recompute_every: u64,
+}
+
+/// The lanes' state, one array entry per lane.
+#[derive(Debug, Clone)]
+pub(super) struct Lanes {
+    pub px: F,
+    pub py: F,
+    pub pz: F,
+    pub yx: F,
+    pub yy: F,
+    pub yz: F,
+    pub zx: F,
+    pub zy: F,
+    pub zz: F,
+    pub along: F,
+    pub toward: F,
+    pub cos_phi: F,
+    pub sin_phi: F,
+    pub limit: F,
+    pub boundary: F,
+    /// The next clock slot's index, as a float (exact below 2^53).
+    pub clock: F,
+    pub time: F,
+    pub sensing_since: F,
+    pub bevel: F,
+    /// Generator state word k of each lane.
+    pub rng: [[u64; LANES]; 4],
+    /// Fit moment j of each lane.
+    pub m: [F; 4],
+    /// The fits' rings, interleaved: slot i of lane l is `ring[i * LANES + l]`. The lanes share
+    /// the newest slot `head` (a lane's ring is rotated to it when loaded).
+    pub ring: Vec<f64>,
+    pub head: usize,
+    pub pushes: [u64; LANES],
+    pub sum_abs: F,
+    pub sum_sq: F,
+    pub max_abs: F,
+    pub max_tan: F,
+    pub max_x: F,
+    pub count: [u64; LANES],
+    pub warned: [bool; LANES],
+    /// The last tick's reading, fit value and slope (valid where `ticked`).
+    pub measured: F,
+    pub value: F,
+    pub slope: F,
+    pub ticked: [bool; LANES],
+}
+
+impl Lanes {
+    /// Empty lanes for fits of `window` samples.
+    pub fn new(window: usize) -> Self {
+        let z = [0.0; LANES];
+        Self {
+            px: z,
+            py: z,
+            pz: z,
+            yx: z,
+            yy: z,
+            yz: z,
+            zx: z,
+            zy: z,
+            zz: z,
+            along: z,
+            toward: z,
+            cos_phi: z,
+            sin_phi: z,
+            limit: z,
+            boundary: z,
+            clock: z,
+            time: z,
+            sensing_since: z,
+            bevel: z,
+            rng: [[0; LANES]; 4],
+            m: [z; 4],
+            ring: vec![0.0; window * LANES],
+            head: 0,
+            pushes: [0; LANES],
+            sum_abs: z,
+            sum_sq: z,
+            max_abs: z,
+            max_tan: z,
+            max_x: z,
+            count: [0; LANES],
+            warned: [false; LANES],
+            measured: z,
+            value: z,
+            slope: z,
+            ticked: [false; LANES],
+        }
+    }
+}
+
+/// Why the kernel returned: a bit per lane.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(super) struct Exits {
+    /// Lanes whose next tick the general loop must take (nothing of it was done).
+    pub before: u8,
+    /// Lanes whose tick asked for a flip (the error sample and the angle check are left).
+    pub flip: u8,
+}
+
+#[cfg(test)]
+impl Exits {
+    /// True when some lane left.
+    pub fn any(&self) -> bool {
+        (self.before | self.flip) != 0
+    }
+}
+
+fn mask(b: [bool; LANES]) -> u8 {
+    b.iter()
+        .enumerate()
+        .fold(0, |m, (l, &x)| m | ((x as u8) << l))
+}
+
+/// Tick every lane until one leaves, with AVX2 where the CPU has it.
+pub(super) fn run(sh: &Shared, ln: &mut Lanes) -> Exits {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { super::avx2::run(sh, ln) };
+    }
+    run_portable(sh, ln)
+}
+
+/// The loop lane by lane: the reference the AVX2 kernel is tested against, and the kernel on
+/// CPUs without AVX2.
+pub(super) fn run_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
+    let n = sh.window;
+    let [c10, c20, c21, c30, c31, c32] = sh.coef;
+    let [r0, r1] = sh.rows;
+    let tan_warn_off = 0.9 * sh.tan_max;
+    loop {
+        // Before the tick: may every lane take it?
+        let mut next = [0.0; LANES];
+        let mut before = [false; LANES];
+        for l in 0..LANES {
+            next[l] = ln.clock[l] * sh.period;
+            let z_after = ln.pz[l] + (ln.zz[l] * ln.along[l] + ln.yz[l] * ln.toward[l]);
+            before[l] = next[l] >= ln.limit[l]
+                || z_after >= ln.boundary[l]
+                || ln.pushes[l] + 1 == sh.recompute_every;
+        }
+        // The tip after the tick (y only: the reading needs it) and the reading.
+        let mut y_new = [0.0; LANES];
+        for l in 0..LANES {
+            y_new[l] = ln.py[l] + (ln.zy[l] * ln.along[l] + ln.yy[l] * ln.toward[l]);
+        }
+        let mut s = ln.rng;
+        let mut measured = y_new;
+        if sh.noise > 0.0 {
+            let mut bits = [0u64; LANES];
+            for l in 0..LANES {
+                bits[l] = s[0][l]
+                    .wrapping_add(s[3][l])
+                    .rotate_left(23)
+                    .wrapping_add(s[0][l]);
+                let t = s[1][l] << 17;
+                s[2][l] ^= s[0][l];
+                s[3][l] ^= s[1][l];
+                s[1][l] ^= s[2][l];
+                s[0][l] ^= s[3][l];
+                s[2][l] ^= t;
+                s[3][l] = s[3][l].rotate_left(45);
+            }
+            let mut g = [0.0; LANES];
+            let mut accepted = [false; LANES];
+            for l in 0..LANES {
+                (g[l], accepted[l]) = ziggurat::candidate(bits[l]);
+            }
+            if !accepted.iter().all(|&a| a) {
+                for l in 0..LANES {
+                    if !accepted[l] {
+                        // The tail or wedge test: rand_distr itself, from the state before.
+                        let mut r = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
+                        g[l] = StandardNormal.sample(&mut r);
+                        let st = r.state();
+                        for k in 0..4 {
+                            s[k][l] = st[k];
+                        }
+                    }
+                }
+            }
+            for l in 0..LANES {
+                measured[l] = y_new[l] + sh.noise * g[l];
+            }
+        }
+        for l in 0..LANES {
+            before[l] |= !measured[l].is_finite();
+        }
+        let before = mask(before);
+        if before != 0 {
+            return Exits {
+                before,
+                ..Exits::default()
+            };
+        }
+        // Every lane takes the tick.
+        ln.rng = s;
+        for l in 0..LANES {
+            let (y_b, z_b) = (
+                [ln.yx[l], ln.yy[l], ln.yz[l]],
+                [ln.zx[l], ln.zy[l], ln.zz[l]],
+            );
+            let (a, t, c, si) = (ln.along[l], ln.toward[l], ln.cos_phi[l], ln.sin_phi[l]);
+            ln.px[l] += z_b[0] * a + y_b[0] * t;
+            ln.py[l] += z_b[1] * a + y_b[1] * t;
+            ln.pz[l] += z_b[2] * a + y_b[2] * t;
+            ln.zx[l] = z_b[0] * c + y_b[0] * si;
+            ln.zy[l] = z_b[1] * c + y_b[1] * si;
+            ln.zz[l] = z_b[2] * c + y_b[2] * si;
+            ln.yx[l] = y_b[0] * c - z_b[0] * si;
+            ln.yy[l] = y_b[1] * c - z_b[1] * si;
+            ln.yz[l] = y_b[2] * c - z_b[2] * si;
+            ln.time[l] = next[l];
+            ln.clock[l] += 1.0;
+        }
+        let mut tan = [0.0; LANES];
+        for l in 0..LANES {
+            tan[l] = (ln.zy[l] / ln.zz[l]).abs();
+            ln.max_tan[l] = ln.max_tan[l].max(tan[l]);
+            ln.max_x[l] = ln.max_x[l].max(ln.px[l].abs());
+        }
+        // The fit (`TimePolyfit::push_full`).
+        ln.head += 1;
+        if ln.head == n {
+            ln.head = 0;
+        }
+        let slots = &mut ln.ring[ln.head * LANES..(ln.head + 1) * LANES];
+        let mut leaving = [0.0; LANES];
+        leaving.copy_from_slice(slots);
+        slots.copy_from_slice(&measured);
+        for p in &mut ln.pushes {
+            *p += 1;
+        }
+        let mut flip = [false; LANES];
+        for l in 0..LANES {
+            let [m0, m1, m2, m3] = [ln.m[0][l], ln.m[1][l], ln.m[2][l], ln.m[3][l]];
+            let n1 = m1 + c10 * m0;
+            let n2 = m2 + c20 * m0 + c21 * m1;
+            let n3 = m3 + c30 * m0 + c31 * m1 + c32 * m2;
+            let d = [
+                m0 - leaving[l] + measured[l],
+                n1 - leaving[l],
+                n2 - leaving[l],
+                n3 - leaving[l],
+            ];
+            (ln.m[0][l], ln.m[1][l], ln.m[2][l], ln.m[3][l]) = (d[0], d[1], d[2], d[3]);
+            let value = r0[0] * d[0] + r0[1] * d[1] + r0[2] * d[2] + r0[3] * d[3];
+            let slope = r1[0] * d[0] + r1[1] * d[1] + r1[2] * d[2] + r1[3] * d[3];
+            ln.measured[l] = measured[l];
+            ln.value[l] = value;
+            ln.slope[l] = slope;
+            // `SlidingController::decide` on the time surface, and Table I.
+            let s = sh.b * slope + sh.c * (value - sh.y_d);
+            // Exactly the controller's `since < holdoff`, negated (true for NaN, as there).
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let armed = !(next[l] - ln.sensing_since[l] < sh.holdoff);
+            flip[l] = armed
+                && ((s > sh.s_s && ln.bevel[l] != -1.0) || (s < -sh.s_s && ln.bevel[l] != 1.0));
+        }
+        ln.ticked = [true; LANES];
+        // The error sample and the angle latch (`Session::check_angle` without an event: the
+        // lanes' observer takes none), for lanes that keep their mode.
+        for l in 0..LANES {
+            if flip[l] {
+                continue;
+            }
+            let e = ln.py[l] - sh.y_d;
+            let a = e.abs();
+            ln.sum_abs[l] += a;
+            ln.sum_sq[l] += e * e;
+            ln.count[l] += 1;
+            ln.max_abs[l] = ln.max_abs[l].max(a);
+            if !ln.warned[l] && tan[l] > sh.tan_max {
+                ln.warned[l] = true;
+            } else if tan[l] < tan_warn_off {
+                ln.warned[l] = false;
+            }
+        }
+        let flip = mask(flip);
+        if flip != 0 {
+            return Exits { before: 0, flip };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_vector_and_portable_kernels_agree() {
+        // Both compile the same source; on a CPU with AVX2 this checks the vector build.
+        let sh = Shared {
+            period: 0.05,
+            y_d: 0.0,
+            tan_max: 0.03,
+            b: 15.0,
+            c: 1.0,
+            s_s: 1.0,
+            holdoff: 0.0,
+            noise: 0.08,
+            coef: [0.01, 1e-4, 0.02, 1e-6, 3e-4, 0.03],
+            rows: [[1.0, 2.0, -3.0, 0.0], [0.5, -1.0, 0.25, 0.0]],
+            window: 8,
+            recompute_every: 1 << 30,
+        };
+        let mut ln = Lanes::new(8);
+        for l in 0..LANES {
+            ln.zz[l] = 1.0;
+            ln.yy[l] = 1.0;
+            ln.along[l] = 0.1;
+            ln.toward[l] = 1e-4 * (l as f64 + 1.0);
+            ln.cos_phi[l] = (0.002f64 * (l as f64 + 1.0)).cos();
+            ln.sin_phi[l] = (0.002f64 * (l as f64 + 1.0)).sin();
+            ln.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
+            ln.boundary[l] = 1e9;
+            ln.bevel[l] = 1.0;
+            let st = Xoshiro256pp::seed_from_u64(l as u64).state();
+            for (k, w) in st.into_iter().enumerate() {
+                ln.rng[k][l] = w;
+            }
+        }
+        let mut a = ln.clone();
+        let mut b = ln;
+        let (mut flips, mut stops) = (0, 0);
+        for _ in 0..40 {
+            let ea = run(&sh, &mut a);
+            let eb = run_portable(&sh, &mut b);
+            assert!(ea.any());
+            assert_eq!(ea, eb);
+            (flips, stops) = (flips | ea.flip, stops | ea.before);
+            assert_eq!(format!("{a:?}"), format!("{b:?}"));
+            // Take the flips as done and move the stops on, so both go on.
+            for l in 0..LANES {
+                if ea.flip & (1 << l) != 0 {
+                    a.bevel[l] = -a.bevel[l];
+                    b.bevel[l] = -b.bevel[l];
+                }
+                if ea.before & (1 << l) != 0 {
+                    a.limit[l] += 1.25;
+                    b.limit[l] += 1.25;
+                }
+            }
+        }
+        assert!(
+            flips != 0 && stops != 0,
+            "both kinds of exit were exercised"
+        );
+    }
+}
