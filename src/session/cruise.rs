@@ -130,18 +130,7 @@ impl Session {
         {
             return;
         }
-        let mut limit = t_stop.min(self.cfg.max_time);
-        if self.clock.scheduled
-            && let Some(step) = self.cfg.schedule.get(self.clock.schedule_index)
-        {
-            limit = limit.min(step.at);
-        }
-        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
-        let k = match self.plant.needle {
-            Needle::Planar(_) => kappa * self.plant.bevel as f64,
-            Needle::Spatial(_) => kappa,
-        };
-        let arc = *self.plant.arcs.get(k, self.plant.speed * self.cfg.period);
+        let (limit, arc) = self.whole_periods(t_stop);
         let stop_depth = self
             .plant
             .segment_end
@@ -175,6 +164,18 @@ impl Session {
             return None;
         }
         let sensing_since = self.clock.sensing_since?;
+        let (limit, arc) = self.whole_periods(t_stop);
+        Some(Span {
+            limit,
+            boundary: self.plant.segment_end.min(self.cfg.target_depth),
+            arc,
+            sensing_since,
+        })
+    }
+
+    /// The time before which whole periods may run toward `t_stop` (the time limit and the next
+    /// speed change cut it short), and one period's arc in the current layer.
+    fn whole_periods(&mut self, t_stop: f64) -> (f64, ArcStep) {
         let mut limit = t_stop.min(self.cfg.max_time);
         if self.clock.scheduled
             && let Some(step) = self.cfg.schedule.get(self.clock.schedule_index)
@@ -186,12 +187,8 @@ impl Session {
             Needle::Planar(_) => kappa * self.plant.bevel as f64,
             Needle::Spatial(_) => kappa,
         };
-        Some(Span {
-            limit,
-            boundary: self.plant.segment_end.min(self.cfg.target_depth),
-            arc: *self.plant.arcs.get(k, self.plant.speed * self.cfg.period),
-            sensing_since,
-        })
+        let arc = *self.plant.arcs.get(k, self.plant.speed * self.cfg.period);
+        (limit, arc)
     }
 
     /// What the general loop does after a tight loop's last tick: the flip it asked for (and
