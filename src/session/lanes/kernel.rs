@@ -25,21 +25,35 @@ type F = [f64; LANES];
 /// What every lane shares: the scenario's constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Shared {
+    /// Tracker period, s.
     pub period: f64,
+    /// Target deflection y_d, mm.
     pub y_d: f64,
+    /// tan θ*, the angle warning's limit.
     pub tan_max: f64,
+    /// Surface gain b, s.
     pub b: f64,
+    /// Surface gain c.
     pub c: f64,
+    /// Switching threshold s_s, mm.
     pub s_s: f64,
+    /// No flips this long after sensing starts, s.
     pub holdoff: f64,
+    /// Tracker noise std, mm.
     pub noise: f64,
+    /// The fit's shift coefficients (`TimePolyfit::shift_coefs`).
     pub coef: [f64; 6],
+    /// The fit's value and slope rows (`TimePolyfit::full_rows`).
     pub rows: [[f64; 4]; 2],
+    /// The fit's window, samples.
     pub window: usize,
+    /// The fit recomputes its moments after this many pushes.
     pub recompute_every: u64,
 }
 
-/// The lanes' state, one array entry per lane.
+/// The lanes' state, one array entry per lane: the tip (position p, body axes y and z), one
+/// period's arc, the stop time and depth, the clock, the controller's inputs, the generators,
+/// the fit, the metric sums and the last tick's reading and fit.
 #[derive(Debug, Clone)]
 pub(super) struct Lanes {
     pub px: F,
