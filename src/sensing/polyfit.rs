@@ -324,27 +324,7 @@ impl TimePolyfit {
 
 #[inline]
 fn shift<const L: usize>(m: &mut [f64; L], top: usize, coef: &[[f64; G]; G]) {
-    // Fixed bounds let the compiler unroll each case; the arithmetic is the same.
-    match top {
-        2 => shift_to::<L, 2>(m, coef),
-        3 => shift_to::<L, 3>(m, coef),
-        4 => shift_to::<L, 4>(m, coef),
-        6 => shift_to::<L, 6>(m, coef),
-        _ => {
-            for j in (1..=top).rev() {
-                let mut acc = m[j];
-                for k in 0..j {
-                    acc += coef[j][k] * m[k];
-                }
-                m[j] = acc;
-            }
-        }
-    }
-}
-
-#[inline(always)]
-fn shift_to<const L: usize, const TOP: usize>(m: &mut [f64; L], coef: &[[f64; G]; G]) {
-    for j in (1..=TOP).rev() {
+    for j in (1..=top).rev() {
         let mut acc = m[j];
         for k in 0..j {
             acc += coef[j][k] * m[k];
