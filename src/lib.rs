@@ -16,6 +16,7 @@ pub mod control;
 pub mod design;
 pub mod kinematics;
 pub mod link;
+pub mod mechanics;
 pub mod montecarlo;
 pub mod palette;
 pub mod process_memory;

@@ -71,6 +71,8 @@ pub const THRESHOLD: Color = Color::rgb(0.50, 0.50, 0.56);
 pub const TIP_ANGLE: Color = Color::rgb(0.55, 0.35, 0.95);
 /// The out-of-plane deflection x.
 pub const OUT_OF_PLANE: Color = Color::rgb(0.80, 0.30, 0.55);
+/// The roll of the needle's base (the motor); the tip's roll is drawn in [`TRUTH`].
+pub const BASE_ROLL: Color = Color::rgb(0.60, 0.45, 0.25);
 /// The insertion speed v.
 pub const SPEED: Color = Color::rgb(0.58, 0.58, 0.09);
 /// The ultrasound plane and what it measures (the measured error, the tracked tip).

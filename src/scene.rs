@@ -45,6 +45,10 @@ pub struct SceneStatic {
     pub theta_max: f64,
     /// The scenario's title.
     pub title: String,
+    /// The shaft twists (`needle.torsion`): the tip's roll lags the base's, worth showing.
+    pub torsion: bool,
+    /// The tissue moves the target (`target.bevel_force`): the snapshot's target moves.
+    pub target_moves: bool,
     /// There are ultrasound images to show: the image tracker's (`sensing.kind = "image"`) or
     /// a probe's over the link (`link.image_device`).
     pub imaging: bool,
@@ -87,6 +91,8 @@ impl SceneStatic {
             ultrasound_half_size: 15.0_f64.min(sc.tissue.half_extent),
             theta_max: sc.design.theta_max,
             title: sc.name.clone(),
+            torsion: sc.needle.torsion.friction > 0.0,
+            target_moves: sc.target.bevel_force > 0.0,
         }
     }
 }
@@ -135,7 +141,7 @@ impl PathRecorder {
         let p = PathPoint {
             position: s.tip_position(),
             time: s.time(),
-            bevel: s.roll().cos() as f32,
+            bevel: s.tip_roll().cos() as f32,
             surface: s.last_decision().map_or(f32::NAN, |d| d.s as f32),
         };
         if self.points.last().is_none_or(|l| l.time < p.time) {
@@ -163,7 +169,7 @@ impl Observer for PathRecorder {
         let p = PathPoint {
             position: tick.position,
             time: tick.time,
-            bevel: tick.roll.cos() as f32,
+            bevel: tick.tip_roll.unwrap_or(tick.roll).cos() as f32,
             surface: tick.surface.map_or(f32::NAN, |s| s as f32),
         };
         if self.points.last().is_none_or(|l| l.time < p.time) {
@@ -185,8 +191,10 @@ pub struct TipView {
     pub frame: DMat3,
     /// Bevel side the needle has or is rotating to.
     pub bevel: i8,
-    /// Roll, rad.
+    /// Roll of the tip, rad (where the bevel points).
     pub roll: f64,
+    /// Roll of the base (what the motor turned), rad: the tip's unless the shaft twists.
+    pub base_roll: f64,
     /// Fraction of the current flip done (None when not rotating).
     pub rotation_progress: Option<f64>,
 }
@@ -251,6 +259,9 @@ pub struct SceneSnapshot<'a> {
     pub ultrasound: Option<&'a ImageTracker>,
     /// Controller values.
     pub controller: ControllerView,
+    /// Where the target is now, mm: the planned `scene.target`, unless the tissue moves it
+    /// (`target.bevel_force`).
+    pub target: DVec3,
 }
 
 /// y at depth `z_target` (mm) if the tip at (z, y) with slope tan θ keeps curvature `k` (1/mm,
@@ -293,7 +304,8 @@ impl<'a> SceneSnapshot<'a> {
                 position: tip,
                 frame: session.tip_frame(),
                 bevel: session.bevel(),
-                roll: session.roll(),
+                roll: session.tip_roll(),
+                base_roll: session.roll(),
                 rotation_progress,
             },
             ultrasound_center: DVec3::new(
@@ -304,6 +316,7 @@ impl<'a> SceneSnapshot<'a> {
                     .map_or(tip.z, |o| o.plane_z),
             ),
             ultrasound: image,
+            target: session.target_position(),
             controller: ControllerView {
                 surface: session.last_decision().map(|d| d.s),
                 switching_threshold: session.switching_threshold(),

@@ -36,6 +36,8 @@ pub struct PlotSample {
     pub error_slope: Option<f64>,
     /// Tip angle θ, rad.
     pub theta: f64,
+    /// How far the tip's roll lags the base's, rad (`None` where the tip's roll is unknown).
+    pub roll_lag: Option<f64>,
 }
 
 impl PlotSample {
@@ -55,6 +57,7 @@ impl PlotSample {
             error_rate: f(self.error_rate, o.error_rate),
             error_slope: f(self.error_slope, o.error_slope),
             theta: pick(self.theta, o.theta),
+            roll_lag: f(self.roll_lag, o.roll_lag),
         }
     }
 }
@@ -214,6 +217,7 @@ impl Observer for History {
             error_rate: tick.estimate.map(|e| e.dy_dt),
             error_slope: tick.estimate.map(|e| e.dy_dz),
             theta: tick.theta,
+            roll_lag: tick.tip_roll.map(|t| tick.roll - t),
         };
         self.push(s);
     }
@@ -258,6 +262,7 @@ mod tests {
             error_rate: None,
             error_slope: None,
             theta: 0.0,
+            roll_lag: None,
         }
     }
 

@@ -21,6 +21,6 @@ pub mod trends;
 pub use compare::{BudgetPolicy, CompareResult, Variant};
 pub use paper::{PaperRow, TABLE_II, paper_row};
 pub use report::{BenchReport, SetResult};
-pub use sets::{BenchSet, paper_sets, run_sets};
+pub use sets::{BenchSet, paper_sets, physics_sets, run_sets};
 pub use stats::BatchStats;
 pub use sweep::{Axis, Grid, SweepResult};

@@ -139,11 +139,21 @@ pub const TABLE_II: [PaperRow; 6] = [
 pub fn paper_row(name: &str) -> Option<&'static PaperRow> {
     let name = name
         .trim_start_matches("bundled:")
-        .trim_end_matches(".toml");
+        .trim_end_matches(".toml")
+        .trim_end_matches(super::trends::PHYSICS_SUFFIX);
     TABLE_II.iter().find(|r| r.scenario == name)
 }
 
 /// The six bundled Table II scenario names, in order.
 pub fn paper_set_names() -> Vec<&'static str> {
     TABLE_II.iter().map(|r| r.scenario).collect()
+}
+
+/// The six bundled Table II scenarios with the physics beyond the kinematic model
+/// (`paper-set1-physics` …), in order.
+pub fn physics_set_names() -> Vec<String> {
+    TABLE_II
+        .iter()
+        .map(|r| format!("{}{}", r.scenario, super::trends::PHYSICS_SUFFIX))
+        .collect()
 }

@@ -2,7 +2,7 @@
 //! [`RunStats`] row per set next to the paper's row. Trials run through
 //! [`montecarlo::run_trials`], so results are bit-identical for a seed whatever the thread count.
 
-use super::paper::{paper_row, paper_set_names};
+use super::paper::{paper_row, paper_set_names, physics_set_names};
 use super::report::{BenchReport, SetResult};
 use super::stats::BatchStats;
 use super::trends::paper_trends;
@@ -37,6 +37,14 @@ impl BenchSet {
 /// The six bundled Table II sets, in order.
 pub fn paper_sets() -> Result<Vec<BenchSet>, ScenarioError> {
     paper_set_names().into_iter().map(BenchSet::load).collect()
+}
+
+/// The six bundled Table II sets with the physics beyond the kinematic model, in order.
+pub fn physics_sets() -> Result<Vec<BenchSet>, ScenarioError> {
+    physics_set_names()
+        .iter()
+        .map(|n| BenchSet::load(n))
+        .collect()
 }
 
 /// Run `trials` trials of every set. `seed`: one master seed for every set (common random

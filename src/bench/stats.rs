@@ -70,6 +70,31 @@ pub struct BatchStats {
     pub median_max_rotations: f64,
     /// Median over batches of the batch's largest |targeting error|, mm.
     pub median_target_max_abs_error_mm: f64,
+    /// 5th and 95th percentile over batches of the batch's largest |targeting error|, mm: the
+    /// spread a paper-sized batch has.
+    #[serde(default)]
+    pub target_max_abs_error_spread_mm: [f64; 2],
+    /// Median over batches of the batch's mean |e| along the path (its ticks pooled), mm.
+    #[serde(default)]
+    pub median_path_mean_abs_error_mm: f64,
+    /// 5th and 95th percentile over batches of that mean, mm.
+    #[serde(default)]
+    pub path_mean_abs_error_spread_mm: [f64; 2],
+}
+
+/// The 5th–95th percentile band of `values`.
+fn spread(values: &[f64]) -> [f64; 2] {
+    [percentile(values, 0.05), percentile(values, 0.95)]
+}
+
+/// A batch's mean |e| along the path with its trials' ticks pooled, mm.
+fn pooled_path_mean(batch: &[TrialMetrics]) -> f64 {
+    let n: f64 = batch.iter().map(|t| f64::from(t.samples)).sum();
+    let sum: f64 = batch
+        .iter()
+        .map(|t| t.path_mean_abs_error_mm * f64::from(t.samples))
+        .sum();
+    if n > 0.0 { sum / n } else { 0.0 }
 }
 
 impl BatchStats {
@@ -84,16 +109,24 @@ impl BatchStats {
         let med = |f: &dyn Fn(&[TrialMetrics]) -> f64| {
             median(&batches.iter().map(|b| f(b)).collect::<Vec<_>>())
         };
+        let target_max: Vec<f64> = batches
+            .iter()
+            .map(|b| {
+                b.iter()
+                    .map(|t| t.target_error_mm.abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let path_mean: Vec<f64> = batches.iter().map(|b| pooled_path_mean(b)).collect();
         Some(Self {
             size,
             batches: batches.len() as u64,
             median_min_rotations: med(&|b| b.iter().map(|t| t.rotations).min().unwrap_or(0) as f64),
             median_max_rotations: med(&|b| b.iter().map(|t| t.rotations).max().unwrap_or(0) as f64),
-            median_target_max_abs_error_mm: med(&|b| {
-                b.iter()
-                    .map(|t| t.target_error_mm.abs())
-                    .fold(0.0, f64::max)
-            }),
+            median_target_max_abs_error_mm: median(&target_max),
+            target_max_abs_error_spread_mm: spread(&target_max),
+            median_path_mean_abs_error_mm: median(&path_mean),
+            path_mean_abs_error_spread_mm: spread(&path_mean),
         })
     }
 }

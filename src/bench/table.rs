@@ -6,9 +6,54 @@ use std::fmt::Write;
 use super::compare::CompareResult;
 use super::report::BenchReport;
 use super::stats::COLUMNS;
+use super::trends::PHYSICS_SUFFIX;
 
 const HEADER: &str = "| set | source | trials | rotations min–max | mean rotations | mean abs error [mm] | σ [mm] | RMSE [mm] | mean max error [mm] | max targeting error [mm] | mean targeting error [mm] |\n\
 |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+
+/// Whether the paper's mean abs error and max targeting error lie within the 5–95 % spread of
+/// the simulated paper-sized batches, set by set.
+fn spread_verdicts(report: &BenchReport, out: &mut String) {
+    let rows: Vec<_> = report
+        .sets
+        .iter()
+        .filter_map(|r| Some((r, r.paper.as_ref()?, r.batch.as_ref()?)))
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    out.push_str(
+        "\n### The paper's batch against the simulated batches' spread (5–95 %)\n\n\
+         | set | model | mean abs error: paper / spread | within | max targeting error: paper / spread | within |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    let yes = |v: f64, [lo, hi]: [f64; 2]| {
+        if (lo..=hi).contains(&v) {
+            "yes"
+        } else {
+            "**no**"
+        }
+    };
+    for (r, p, b) in rows {
+        let model = if r.id.ends_with(PHYSICS_SUFFIX) {
+            "physics"
+        } else {
+            "kinematic"
+        };
+        let [pl, ph] = b.path_mean_abs_error_spread_mm;
+        let [tl, th] = b.target_max_abs_error_spread_mm;
+        let _ = writeln!(
+            out,
+            "| {} {} | {model} | {:.2} / {pl:.2}–{ph:.2} | {} | {:.2} / {tl:.2}–{th:.2} | {} |",
+            p.set,
+            p.tissue,
+            p.path_mean_abs_error_mm,
+            yes(p.path_mean_abs_error_mm, b.path_mean_abs_error_spread_mm),
+            p.target_max_abs_error_mm,
+            yes(p.target_max_abs_error_mm, b.target_max_abs_error_spread_mm),
+        );
+    }
+}
 
 /// The whole report as Markdown: table, column definitions, trends.
 pub fn markdown(report: &BenchReport) -> String {
@@ -25,6 +70,9 @@ pub fn markdown(report: &BenchReport) -> String {
     for r in &report.sets {
         let s = &r.stats;
         let label = match &r.paper {
+            Some(p) if r.id.ends_with(PHYSICS_SUFFIX) => {
+                format!("{} {}, physics", p.set, p.tissue)
+            }
             Some(p) => format!("{} {}", p.set, p.tissue),
             None => r.id.clone(),
         };
@@ -62,21 +110,29 @@ pub fn markdown(report: &BenchReport) -> String {
             s.target_mean_abs_error_mm
         );
         if let Some(b) = &r.batch {
+            let [pl, ph] = b.path_mean_abs_error_spread_mm;
+            let [tl, th] = b.target_max_abs_error_spread_mm;
             let _ = writeln!(
                 out,
-                "|  | sim, batches of {} (median) | {}×{} | {}–{} | | | | | | {:.3} | |",
+                "|  | sim, batches of {} (median; 5–95 %) | {}×{} | {}–{} | | {:.3} ({:.2}–{:.2}) | | | | {:.3} ({:.2}–{:.2}) | |",
                 b.size,
                 b.batches,
                 b.size,
                 fmt_half(b.median_min_rotations),
                 fmt_half(b.median_max_rotations),
-                b.median_target_max_abs_error_mm
+                b.median_path_mean_abs_error_mm,
+                pl,
+                ph,
+                b.median_target_max_abs_error_mm,
+                tl,
+                th
             );
         }
     }
     out.push_str(
         "\n† the paper's printed RMSE; not comparable with an RMS of the error (see below).\n",
     );
+    spread_verdicts(report, &mut out);
     out.push_str("\n### How each column is computed\n\n");
     out.push_str(
         "e = y − y_d is the TRUE tip deflection error (mm), sampled at every 20 Hz controller tick from the moment the \
@@ -86,11 +142,12 @@ pub fn markdown(report: &BenchReport) -> String {
         let _ = writeln!(out, "- **{name}**: {text}");
     }
     if !report.trends.is_empty() {
-        out.push_str("\n### The paper's trends in the simulation\n\n| trend | paper | simulated | reproduced |\n|---|---|---|---|\n");
+        out.push_str("\n### The paper's trends in the simulation\n\n| model | trend | paper | simulated | reproduced |\n|---|---|---|---|---|\n");
         for t in &report.trends {
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} |",
+                t.model,
                 t.claim,
                 t.paper,
                 t.simulated,

@@ -10,11 +10,17 @@ use crate::stats::RunStats;
 /// itself calls 0.46 vs 0.62 mm (26 % apart) "comparable".
 pub const SIMILAR_ERROR: f64 = 0.30;
 
+/// The suffix of the Table II sets with the physics beyond the kinematic model
+/// (`paper-set1-physics` …, `crate::mechanics`).
+pub const PHYSICS_SUFFIX: &str = "-physics";
+
 /// One of the paper's trends and whether the simulation shows it.
 #[derive(Debug, Clone, Serialize)]
 pub struct Trend {
     /// Short id, e.g. `set2-vs-set1`.
     pub id: &'static str,
+    /// Which sets show it: `kinematic` (`paper-setN`) or `physics` (`paper-setN-physics`).
+    pub model: &'static str,
     /// The paper's claim.
     pub claim: &'static str,
     /// What the paper's Table II shows for it.
@@ -25,16 +31,25 @@ pub struct Trend {
     pub reproduced: bool,
 }
 
-fn find<'a>(results: &'a [SetResult], id: &str) -> Option<&'a RunStats> {
-    results.iter().find(|r| r.id == id).map(|r| &r.stats)
+/// The trends whose sets are present in `results`: for the kinematic sets (ids `paper-set1` …
+/// `paper-set6`), then for the sets with the physics (`paper-set1-physics` …).
+pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
+    let mut out = family_trends(results, "", "kinematic");
+    out.extend(family_trends(results, PHYSICS_SUFFIX, "physics"));
+    out
 }
 
-/// The trends whose sets are present in `results` (ids `paper-set1` … `paper-set6`).
-pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
+fn family_trends(results: &[SetResult], suffix: &str, model: &'static str) -> Vec<Trend> {
+    let find_result = |id: &str| -> Option<&SetResult> {
+        results.iter().find(|r| r.id == format!("{id}{suffix}"))
+    };
+    let find =
+        |_: &[SetResult], id: &str| -> Option<&RunStats> { find_result(id).map(|r| &r.stats) };
     let mut out = Vec::new();
     let s1 = find(results, "paper-set1");
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set2")) {
         out.push(Trend {
+            model,
             id: "set2-vs-set1-path",
             claim: "smaller s_s (0.5 vs 1 mm) → more rotations and less error along the path",
             paper: "max rotations 9 vs 6; mean abs error 0.47 vs 0.62 mm".into(),
@@ -49,6 +64,7 @@ pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
                 && b.path_mean_abs_error_mm < a.path_mean_abs_error_mm,
         });
         out.push(Trend {
+            model,
             id: "set2-vs-set1-target",
             claim: "smaller s_s (0.5 vs 1 mm) → more rotations and less targeting error",
             paper: "max rotations 9 vs 6; max targeting error 0.91 vs 1.23 mm".into(),
@@ -65,6 +81,7 @@ pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
     }
     if let (Some(a), Some(b)) = (s1, find(results, "paper-set3")) {
         out.push(Trend {
+            model,
             id: "set3-vs-set1-path",
             claim: "v = 4 mm/s with b = 8 s → less error along the path",
             paper: "mean abs error 0.37 vs 0.62 mm".into(),
@@ -75,6 +92,7 @@ pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
             reproduced: b.path_mean_abs_error_mm < a.path_mean_abs_error_mm,
         });
         out.push(Trend {
+            model,
             id: "set3-vs-set1-target",
             claim: "v = 4 mm/s with b = 8 s → less targeting error",
             paper: "max targeting error 0.89 vs 1.23 mm".into(),
@@ -89,6 +107,7 @@ pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
         let rel = (b.path_mean_abs_error_mm - a.path_mean_abs_error_mm).abs()
             / a.path_mean_abs_error_mm.max(1e-12);
         out.push(Trend {
+            model,
             id: "set4-vs-set1",
             claim: "stiffer 20 % gelatin → more rotations, similar error",
             paper: "rotations 5–7 vs 3–6; mean abs error 0.46 vs 0.62 mm".into(),
@@ -105,10 +124,11 @@ pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
         });
     }
     if let Some(b) = find(results, "paper-set5") {
-        let set5 = results.iter().find(|r| r.id == "paper-set5");
+        let set5 = find_result("paper-set5");
         let radius = set5.map_or(1.0, |r| r.target_radius_mm);
         let within = set5.map_or(0.0, |r| fraction_within(r, radius));
         out.push(Trend {
+            model,
             id: "set5-reached",
             claim: "a y_d = −2 mm target is reached",
             paper: "max targeting error 0.58 mm".into(),
@@ -124,6 +144,7 @@ pub fn paper_trends(results: &[SetResult]) -> Vec<Trend> {
     }
     if let Some(b) = find(results, "paper-set6") {
         out.push(Trend {
+            model,
             id: "set6-under-2mm",
             claim: "two-layer biological tissue: targeting error still under 2 mm",
             paper: "max targeting error 1.76 mm".into(),

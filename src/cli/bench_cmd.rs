@@ -10,7 +10,7 @@ use clap::Args;
 use super::progress_bar;
 use super::trial_args::{FigureArgs, OutputArgs, TrialArgs, check_kept};
 use crate::bench::compare::{self, BudgetPolicy};
-use crate::bench::{BenchSet, output, paper_sets, run_sets, table};
+use crate::bench::{BenchSet, output, paper_sets, physics_sets, run_sets, table};
 use crate::scenario;
 
 /// Arguments of `bench`.
@@ -69,20 +69,25 @@ pub fn bench(args: BenchArgs) -> Result<()> {
 }
 
 fn load_sets(spec: &str) -> Result<Vec<BenchSet>> {
-    if spec.trim() == "paper" {
-        return Ok(paper_sets()?);
-    }
     let list: Vec<&str> = spec
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
         .collect();
     if list.is_empty() {
-        bail!("--sets is empty: give `paper` or a comma-separated list of scenarios");
+        bail!(
+            "--sets is empty: give `paper`, `paper-physics` or a comma-separated list of scenarios"
+        );
     }
-    list.into_iter()
-        .map(|s| BenchSet::load(s).with_context(|| format!("--sets {s}")))
-        .collect()
+    let mut sets = Vec::new();
+    for s in list {
+        match s {
+            "paper" => sets.extend(paper_sets()?),
+            "paper-physics" => sets.extend(physics_sets()?),
+            _ => sets.push(BenchSet::load(s).with_context(|| format!("--sets {s}"))?),
+        }
+    }
+    Ok(sets)
 }
 
 fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {

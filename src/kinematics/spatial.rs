@@ -73,6 +73,15 @@ impl SpatialTip {
         self.frame.y_axis = -self.frame.y_axis;
     }
 
+    /// Instantaneous axial rotation by `angle` rad about the tangent (positive as a positive
+    /// roll rate turns it): the tangent is unchanged.
+    pub fn roll_by(&mut self, angle: f64) {
+        let (sin, cos) = angle.sin_cos();
+        let (x, y) = (self.frame.x_axis, self.frame.y_axis);
+        self.frame.x_axis = x * cos + y * sin;
+        self.frame.y_axis = y * cos - x * sin;
+    }
+
     /// Advance for `dt` seconds with insertion speed `v` (mm/s), curvature `kappa` (1/mm) and
     /// axial roll rate `roll_rate` (rad/s): the exact exponential of the constant body twist.
     pub fn advance_twist(&mut self, kappa: f64, v: f64, roll_rate: f64, dt: f64) {

@@ -469,6 +469,7 @@ impl LinkedRun {
                 position,
                 theta,
                 roll: self.robot.roll.unwrap_or(self.roll_target),
+                tip_roll: None,
                 bevel: self.steer.bevel(),
                 rotating: self.rotating(),
                 speed,
@@ -479,6 +480,7 @@ impl LinkedRun {
                 surface: verdict.decision.map(|d| d.s),
                 reason: verdict.decision.map(|d| d.reason),
                 flips: self.steer.flips(),
+                target: None,
             });
         }
         if let Some(est) = verdict.estimate {

@@ -38,6 +38,7 @@ impl MeasuredView {
             ultrasound_center: DVec3::new(0.0, 0.0, self.plane_z.unwrap_or(self.depth)),
             ultrasound: None,
             controller: self.controller,
+            target: scene.target,
         }
     }
 }
@@ -99,6 +100,7 @@ impl LinkedRun {
                 frame,
                 bevel,
                 roll,
+                base_roll: roll,
                 rotation_progress,
             },
             controller: ControllerView {

@@ -422,7 +422,7 @@ impl SceneRenderer {
         if scene.target_radius > 0.0 {
             geometry::sphere(
                 &mut self.mesh_scratch,
-                ds.point(scene.target),
+                ds.point(snapshot.target),
                 scene.target_radius as f32,
                 palette::TARGET.linear(),
             );

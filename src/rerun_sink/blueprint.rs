@@ -124,6 +124,14 @@ fn layout(scene: &SceneStatic) -> Node {
         &[top_share, bottom_share],
         vec![world, bottom],
     );
+    let mut bottom_plots = vec![plot("Bevel (±1)", &[&format!("/{}", e::PLOT_BEVEL)])];
+    if scene.torsion {
+        bottom_plots.push(plot("Roll: base and tip (rad)", &["/plots/roll/**"]));
+    }
+    bottom_plots.push(plot(
+        "Out of plane x (mm)",
+        &[&format!("/{}", e::PLOT_OUT_OF_PLANE)],
+    ));
     let right = split(
         ContainerKind::Vertical,
         &[1.6, 1.3, 1.0, 1.0],
@@ -144,17 +152,7 @@ fn layout(scene: &SceneStatic) -> Node {
                     plot("Insertion speed (mm/s)", &[&format!("/{}", e::PLOT_SPEED)]),
                 ],
             ),
-            split(
-                ContainerKind::Horizontal,
-                &[],
-                vec![
-                    plot("Bevel (±1)", &[&format!("/{}", e::PLOT_BEVEL)]),
-                    plot(
-                        "Out of plane x (mm)",
-                        &[&format!("/{}", e::PLOT_OUT_OF_PLANE)],
-                    ),
-                ],
-            ),
+            split(ContainerKind::Horizontal, &[], bottom_plots),
         ],
     );
     split(ContainerKind::Horizontal, &[3.0, 2.0], vec![left, right])

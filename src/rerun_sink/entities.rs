@@ -12,6 +12,8 @@ pub const WORLD: &str = "world";
 pub const TISSUE: &str = "world/tissue";
 /// The target point (with a label).
 pub const TARGET: &str = "world/target";
+/// Where the target is now, when the tissue moves it (`target.bevel_force`; logged per tick).
+pub const TARGET_NOW: &str = "world/target/now";
 /// The desired straight path from the entry point to the target.
 pub const DESIRED_PATH: &str = "world/desired_path";
 /// The needle path: one new segment per tick.
@@ -45,6 +47,10 @@ pub const PLOT_SPEED: &str = "plots/insertion_speed";
 pub const PLOT_BEVEL: &str = "plots/bevel";
 /// Out-of-plane tip position x, mm.
 pub const PLOT_OUT_OF_PLANE: &str = "plots/out_of_plane";
+/// Roll of the needle's base (the motor), rad; logged when the shaft twists (`needle.torsion`).
+pub const PLOT_ROLL_BASE: &str = "plots/roll/base";
+/// Roll of the tip, rad; logged when the shaft twists (`needle.torsion`).
+pub const PLOT_ROLL_TIP: &str = "plots/roll/tip";
 
 /// Text log of flips, dropouts, warnings and the final metrics.
 pub const EVENTS: &str = "events";

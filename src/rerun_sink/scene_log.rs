@@ -69,6 +69,8 @@ pub struct SceneLogger {
     at_rest: bool,
     /// s_s of the latest tick, for the held tick logged at the end.
     last_threshold: Option<f64>,
+    /// The shaft twists: base and tip roll are logged.
+    torsion: bool,
 }
 
 /// The time-series values of one tracker tick.
@@ -81,6 +83,10 @@ struct Series {
     speed: f64,
     bevel: i8,
     out_of_plane: f64,
+    /// (base, tip) roll, rad, when the shaft twists.
+    roll: Option<(f64, f64)>,
+    /// Where the target is now, when the tissue moves it.
+    target: Option<glam::DVec3>,
 }
 
 impl SceneLogger {
@@ -90,6 +96,7 @@ impl SceneLogger {
             rec,
             sent_path: 0,
             target_deflection: 0.0,
+            torsion: false,
             image: ImageLog::new(DEFAULT_IMAGE_RATE),
             rest: RestThinner::new(),
             rest_burst: Vec::new(),
@@ -160,6 +167,7 @@ impl SceneLogger {
         scenario_toml: &str,
     ) -> RecordingStreamResult<()> {
         self.target_deflection = scene.target.y;
+        self.torsion = scene.torsion;
         let rec = &self.rec;
         // x out of plane (into the screen), y deflection up, z depth to the right: right-handed.
         rec.log_static(e::WORLD, &ViewCoordinates::FUR())?;
@@ -247,6 +255,16 @@ impl SceneLogger {
             e::PLOT_OUT_OF_PLANE,
             &line("x (mm)", rgba(palette::OUT_OF_PLANE)),
         )?;
+        if scene.torsion {
+            rec.log_static(
+                e::PLOT_ROLL_BASE,
+                &line("base roll (rad)", rgba(palette::BASE_ROLL)),
+            )?;
+            rec.log_static(
+                e::PLOT_ROLL_TIP,
+                &line("tip roll (rad)", rgba(palette::TRUTH)),
+            )?;
+        }
 
         rec.log_static(
             e::SCENARIO,
@@ -307,6 +325,8 @@ impl SceneLogger {
             speed: c.speed,
             bevel: tip.bevel,
             out_of_plane: tip.position.x,
+            roll: snap.scene.torsion.then_some((tip.base_roll, tip.roll)),
+            target: snap.scene.target_moves.then_some(snap.target),
         })
     }
 
@@ -357,6 +377,10 @@ impl SceneLogger {
             speed: tick.speed,
             bevel: tick.bevel,
             out_of_plane: tick.position.x,
+            roll: self
+                .torsion
+                .then(|| (tick.roll, tick.tip_roll.unwrap_or(tick.roll))),
+            target: tick.target,
         })
     }
 
@@ -378,6 +402,19 @@ impl SceneLogger {
         rec.log(e::PLOT_TIP_ANGLE, &Scalars::single(v.theta))?;
         rec.log(e::PLOT_SPEED, &Scalars::single(v.speed))?;
         rec.log(e::PLOT_BEVEL, &Scalars::single(f64::from(v.bevel)))?;
+        if let Some((base, tip)) = v.roll {
+            rec.log(e::PLOT_ROLL_BASE, &Scalars::single(base))?;
+            rec.log(e::PLOT_ROLL_TIP, &Scalars::single(tip))?;
+        }
+        if let Some(t) = v.target {
+            rec.log(
+                e::TARGET_NOW,
+                &Points3D::new([v3(t)])
+                    .with_radii([0.4_f32])
+                    .with_colors([rgba(palette::TARGET)])
+                    .with_labels(["target now (moved by the tissue)"]),
+            )?;
+        }
         rec.log(e::PLOT_OUT_OF_PLANE, &Scalars::single(v.out_of_plane))?;
         Ok(())
     }

@@ -27,8 +27,36 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../assets/scenarios/paper-set6.toml"),
     ),
     (
+        "paper-set1-physics",
+        include_str!("../../assets/scenarios/paper-set1-physics.toml"),
+    ),
+    (
+        "paper-set2-physics",
+        include_str!("../../assets/scenarios/paper-set2-physics.toml"),
+    ),
+    (
+        "paper-set3-physics",
+        include_str!("../../assets/scenarios/paper-set3-physics.toml"),
+    ),
+    (
+        "paper-set4-physics",
+        include_str!("../../assets/scenarios/paper-set4-physics.toml"),
+    ),
+    (
+        "paper-set5-physics",
+        include_str!("../../assets/scenarios/paper-set5-physics.toml"),
+    ),
+    (
+        "paper-set6-physics",
+        include_str!("../../assets/scenarios/paper-set6-physics.toml"),
+    ),
+    (
         "teaching",
         include_str!("../../assets/scenarios/teaching.toml"),
+    ),
+    (
+        "teaching-physics",
+        include_str!("../../assets/scenarios/teaching-physics.toml"),
     ),
     (
         "clinician-varying-speed",

@@ -130,6 +130,33 @@ pub struct NeedleSpec {
     /// Needle outer radius for display, mm (18 G: 0.635).
     #[serde(default = "default_radius")]
     pub radius: f64,
+    /// Torsion of the shaft between the rotation motor and the tip (off by default: the tip
+    /// turns with the base).
+    #[serde(default)]
+    pub torsion: TorsionSpec,
+}
+
+/// `[needle.torsion]`: the shaft's torsional compliance against Coulomb friction along the
+/// inserted length (Reed et al., IEEE TBME 2011, quasi-static). `friction = 0` is a rigid shaft.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TorsionSpec {
+    /// Friction torque per inserted length while the shaft turns in the tissue, N·mm/mm
+    /// (0 = off).
+    #[serde(default)]
+    pub friction: f64,
+    /// Shaft length outside the tissue, between the rotation motor and the entry point, mm.
+    #[serde(default = "default_free_length")]
+    pub free_length: f64,
+    /// Shear modulus of the shaft, N/mm² (stainless steel: 77 000).
+    #[serde(default = "default_shaft_shear_modulus")]
+    pub shaft_shear_modulus: f64,
+    /// Outer diameter of the tube, mm (18 G: 1.27).
+    #[serde(default = "default_outer_diameter")]
+    pub outer_diameter: f64,
+    /// Inner diameter of the tube, mm (the paper's needle: 1.0; 0 = solid wire).
+    #[serde(default = "default_inner_diameter")]
+    pub inner_diameter: f64,
 }
 
 /// `[tissue]`.
@@ -151,6 +178,19 @@ pub struct TissueSpec {
     /// Half-height (y) and half-width (x) of the drawn tissue block, mm.
     #[serde(default = "default_half_extent")]
     pub half_extent: f64,
+    /// Curvature ∝ (v / reference_speed)^(−speed_exponent): how the path curvature falls
+    /// (> 0) or rises (< 0) with insertion speed (0 = off, speed-independent).
+    #[serde(default)]
+    pub speed_exponent: f64,
+    /// The speed at which the layers' curvature is the stated one, mm/s.
+    #[serde(default = "default_reference_speed")]
+    pub reference_speed: f64,
+    /// Shear modulus of the tissue, kPa (for the target's motion, `target.bevel_force`).
+    #[serde(default = "default_tissue_shear_modulus")]
+    pub shear_modulus: f64,
+    /// Poisson's ratio of the tissue (gels and soft tissue are nearly incompressible).
+    #[serde(default = "default_poisson_ratio")]
+    pub poisson_ratio: f64,
 }
 
 /// `[[tissue.layers]]`.
@@ -202,6 +242,11 @@ pub struct TargetSpec {
     /// Radius of the drawn target, mm.
     #[serde(default = "one_f64")]
     pub radius: f64,
+    /// Lateral force of the bevel on the tissue, N: it displaces the tissue around the tip, and
+    /// the target with it, away from the bevel side (Kelvin's point force; 0 = the target
+    /// stays where it was planned).
+    #[serde(default)]
+    pub bevel_force: f64,
 }
 
 /// Controller kinds available through the common interface.
@@ -331,6 +376,10 @@ pub struct SensingSpec {
     /// Polyfit degree (1–3).
     #[serde(default = "default_degree")]
     pub degree: u32,
+    /// The Gaussian tracker measures the needle this far behind the tip along the shaft, mm
+    /// (a transverse image plane that trails the tip; 0 = at the tip).
+    #[serde(default)]
+    pub behind_tip: f64,
 }
 
 /// `[design]`.
@@ -388,6 +437,27 @@ fn default_layers() -> Vec<LayerSpec> {
         curvature_scale: 1.0,
     }]
 }
+fn default_free_length() -> f64 {
+    50.0
+}
+fn default_shaft_shear_modulus() -> f64 {
+    77_000.0
+}
+fn default_outer_diameter() -> f64 {
+    1.27
+}
+fn default_inner_diameter() -> f64 {
+    1.0
+}
+fn default_reference_speed() -> f64 {
+    2.0
+}
+fn default_tissue_shear_modulus() -> f64 {
+    8.0
+}
+fn default_poisson_ratio() -> f64 {
+    0.49
+}
 fn default_variation_length() -> f64 {
     20.0
 }
@@ -439,6 +509,22 @@ impl Default for TissueSpec {
             variation_length: default_variation_length(),
             variation_step: default_variation_step(),
             half_extent: default_half_extent(),
+            speed_exponent: 0.0,
+            reference_speed: default_reference_speed(),
+            shear_modulus: default_tissue_shear_modulus(),
+            poisson_ratio: default_poisson_ratio(),
+        }
+    }
+}
+
+impl Default for TorsionSpec {
+    fn default() -> Self {
+        Self {
+            friction: 0.0,
+            free_length: default_free_length(),
+            shaft_shear_modulus: default_shaft_shear_modulus(),
+            outer_diameter: default_outer_diameter(),
+            inner_diameter: default_inner_diameter(),
         }
     }
 }
@@ -448,6 +534,7 @@ impl Default for TargetSpec {
         Self {
             deflection: 0.0,
             radius: 1.0,
+            bevel_force: 0.0,
         }
     }
 }
@@ -484,6 +571,7 @@ impl Default for SensingSpec {
             derivative: DerivativeKind::Polyfit,
             window: default_window(),
             degree: default_degree(),
+            behind_tip: 0.0,
         }
     }
 }

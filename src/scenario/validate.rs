@@ -75,6 +75,56 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         "mm (below insertion.depth)",
     );
     c.range("needle.radius", n.radius, 0.0, 5.0, true, "mm");
+    let tq = &n.torsion;
+    c.range(
+        "needle.torsion.friction",
+        tq.friction,
+        0.0,
+        100.0,
+        false,
+        "N·mm/mm",
+    );
+    c.range(
+        "needle.torsion.free_length",
+        tq.free_length,
+        0.0,
+        1000.0,
+        false,
+        "mm",
+    );
+    c.range(
+        "needle.torsion.shaft_shear_modulus",
+        tq.shaft_shear_modulus,
+        1.0,
+        1e6,
+        false,
+        "N/mm²",
+    );
+    c.range(
+        "needle.torsion.outer_diameter",
+        tq.outer_diameter,
+        0.0,
+        10.0,
+        true,
+        "mm",
+    );
+    c.range(
+        "needle.torsion.inner_diameter",
+        tq.inner_diameter,
+        0.0,
+        tq.outer_diameter,
+        false,
+        "mm (below needle.torsion.outer_diameter)",
+    );
+    if tq.inner_diameter >= tq.outer_diameter && tq.outer_diameter > 0.0 {
+        c.fail(
+            "needle.torsion.inner_diameter",
+            format!(
+                "is {} mm, it must be below needle.torsion.outer_diameter ({} mm)",
+                tq.inner_diameter, tq.outer_diameter
+            ),
+        );
+    }
 
     let t = &sc.tissue;
     if t.layers.is_empty() {
@@ -148,6 +198,31 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         "mm",
     );
     c.range("tissue.half_extent", t.half_extent, 1.0, 200.0, false, "mm");
+    c.range(
+        "tissue.speed_exponent",
+        t.speed_exponent,
+        -2.0,
+        2.0,
+        false,
+        "",
+    );
+    c.range(
+        "tissue.reference_speed",
+        t.reference_speed,
+        0.0,
+        50.0,
+        true,
+        "mm/s",
+    );
+    c.range(
+        "tissue.shear_modulus",
+        t.shear_modulus,
+        0.0,
+        1e5,
+        true,
+        "kPa",
+    );
+    c.range("tissue.poisson_ratio", t.poisson_ratio, 0.0, 0.5, false, "");
 
     let ins = &sc.insertion;
     c.range("insertion.speed", ins.speed, 0.0, 50.0, true, "mm/s");
@@ -185,6 +260,14 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         "mm",
     );
     c.range("target.radius", sc.target.radius, 0.0, 20.0, true, "mm");
+    c.range(
+        "target.bevel_force",
+        sc.target.bevel_force,
+        0.0,
+        10.0,
+        false,
+        "N",
+    );
 
     let ctl = &sc.controller;
     c.range("controller.b", ctl.b, 0.0, 1e4, true, "s");
@@ -281,6 +364,7 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         "mm (0 = off)",
     );
     c.range("sensing.window", s.window, 0.0, 60.0, true, "s");
+    c.range("sensing.behind_tip", s.behind_tip, 0.0, 50.0, false, "mm");
     if !(1..=3).contains(&s.degree) {
         c.fail(
             "sensing.degree",

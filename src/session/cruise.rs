@@ -160,6 +160,7 @@ impl Session {
             || self.steer.authority() != Authority::Automatic
             || self.plant.speed <= 0.0
             || self.plant.sensor.image().is_some()
+            || self.cfg.mech.behind_tip.is_some()
         {
             return None;
         }
@@ -182,7 +183,7 @@ impl Session {
         {
             limit = limit.min(step.at);
         }
-        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
+        let kappa = self.kappa_now();
         let k = match self.plant.needle {
             Needle::Planar(_) => kappa * self.plant.bevel as f64,
             Needle::Spatial(_) => kappa,

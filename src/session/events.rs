@@ -17,8 +17,12 @@ pub struct Tick {
     pub position: DVec3,
     /// Tip angle θ in the y–z plane, rad.
     pub theta: f64,
-    /// Axial roll of the needle, rad (0 = bevel toward +y).
+    /// Axial roll of the needle's base, rad (0 = bevel toward +y).
     pub roll: f64,
+    /// Axial roll of the tip, rad, in a simulated session (it lags `roll` when the shaft twists,
+    /// `needle.torsion`); `None` where it is not known (a linked rig).
+    #[serde(default)]
+    pub tip_roll: Option<f64>,
     /// The bevel side the needle has or is rotating to: +1 (mode 1, k > 0) or −1.
     pub bevel: i8,
     /// True while an axial rotation is in progress.
@@ -39,6 +43,10 @@ pub struct Tick {
     pub reason: Option<Reason>,
     /// Flips started so far.
     pub flips: u32,
+    /// Where the target is now, mm, when the tissue moves it (`target.bevel_force`); `None`:
+    /// where it was planned.
+    #[serde(default)]
+    pub target: Option<DVec3>,
 }
 
 impl Tick {

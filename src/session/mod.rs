@@ -27,6 +27,7 @@ pub use needle::Needle;
 
 use crate::control::Decision;
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
+use crate::mechanics::{Mechanics, Torsion};
 use crate::scenario::{RotationSpeed, Scenario, SpeedStep};
 use crate::sensing::{CaptureTruth, Estimate, Reading, Tracker};
 pub use crate::steering::{Advice, Authority};
@@ -45,6 +46,10 @@ pub enum NeedleModel {
 impl NeedleModel {
     /// The model a scenario implies: planar for instantaneous flips, spatial otherwise.
     pub fn for_scenario(sc: &Scenario) -> Self {
+        if sc.needle.torsion.friction > 0.0 {
+            // A flip that stops short leaves the bevel out of the plane.
+            return NeedleModel::Spatial;
+        }
         match sc.needle.rotation_speed {
             RotationSpeed::Instantaneous => NeedleModel::Planar,
             RotationSpeed::Finite(_) => NeedleModel::Spatial,
@@ -86,8 +91,11 @@ pub struct Rotation {
     pub start: f64,
     /// End time, s.
     pub end: f64,
-    /// Signed roll rate, rad/s.
+    /// Signed roll rate of the base, rad/s.
     pub rate: f64,
+    /// When the tip starts to turn, s: the start, unless the shaft's torsion must first wind
+    /// up (`needle.torsion`); the tip turns at the base's rate from then to the end.
+    pub tip_start: f64,
 }
 
 /// How a run ended.
@@ -141,6 +149,10 @@ struct Config {
     layer_echogenicity: Vec<f64>,
     /// How far the image plane sits behind the tip, mm (image tracker).
     plane_offset: f64,
+    /// The physics beyond the kinematic model that the scenario turns on.
+    mech: Mechanics,
+    /// The planned target (0, y_d, depth), mm.
+    target: DVec3,
 }
 
 /// The simulated plant: needle, tissue, actuator and tracker (the truth).
@@ -148,6 +160,8 @@ struct Plant {
     needle: Needle,
     bevel: i8,
     roll: f64,
+    /// The tip's roll, rad: the base's `roll` unless the shaft twists (`needle.torsion`).
+    tip_roll: f64,
     rotation: Option<Rotation>,
     profile: TissueProfile,
     segment: usize,
@@ -221,11 +235,14 @@ impl Session {
                     .map(|l| crate::sensing::image::echogenicity(&l.name))
                     .collect(),
                 plane_offset: sc.ultrasound.plane_offset,
+                mech: Mechanics::for_scenario(sc),
+                target: DVec3::new(0.0, sc.target.deflection, sc.insertion.depth),
             },
             plant: Plant {
                 needle,
                 bevel,
                 roll: if bevel > 0 { 0.0 } else { std::f64::consts::PI },
+                tip_roll: if bevel > 0 { 0.0 } else { std::f64::consts::PI },
                 rotation: None,
                 profile,
                 segment,
@@ -315,6 +332,9 @@ impl Session {
             }
             if let Some(r) = &self.plant.rotation {
                 earlier(r.end);
+                if r.tip_start > self.clock.time {
+                    earlier(r.tip_start);
+                }
             }
             let next_step = if self.clock.scheduled {
                 self.cfg.schedule.get(self.clock.schedule_index).copied()
@@ -365,8 +385,9 @@ impl Session {
     /// Move `dt` s; returns false (having moved only up to it) if a boundary was met first.
     #[inline]
     fn move_or_stop_at_boundary<O: Observer>(&mut self, dt: f64, obs: &mut O) -> bool {
-        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
-        let roll_rate = self.plant.rotation.map_or(0.0, |r| r.rate);
+        let kappa = self.kappa_now();
+        let base_rate = self.plant.rotation.map_or(0.0, |r| r.rate);
+        let roll_rate = self.tip_roll_rate();
         let boundary = self.plant.segment_end.min(self.cfg.target_depth);
         let fits = if roll_rate == 0.0 {
             let k = match self.plant.needle {
@@ -389,7 +410,8 @@ impl Session {
             fits
         };
         if fits {
-            self.plant.roll += roll_rate * dt;
+            self.plant.roll += base_rate * dt;
+            self.plant.tip_roll += roll_rate * dt;
             self.record
                 .accumulator
                 .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
@@ -410,7 +432,8 @@ impl Session {
         self.plant
             .needle
             .advance(kappa, self.plant.bevel, self.plant.speed, roll_rate, tb);
-        self.plant.roll += roll_rate * tb;
+        self.plant.roll += base_rate * tb;
+        self.plant.tip_roll += roll_rate * tb;
         self.clock.time += tb;
         self.record
             .accumulator
@@ -431,6 +454,59 @@ impl Session {
             }
         }
         false
+    }
+
+    /// The path curvature at the tip now, 1/mm: the tissue's, times the speed law if it is on.
+    #[inline]
+    pub(crate) fn kappa_now(&self) -> f64 {
+        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
+        match &self.cfg.mech.speed {
+            Some(law) => kappa * law.factor(self.plant.speed),
+            None => kappa,
+        }
+    }
+
+    /// The tip's roll rate now, rad/s: the base's once the tip turns, 0 while the shaft winds up.
+    #[inline]
+    fn tip_roll_rate(&self) -> f64 {
+        match self.plant.rotation {
+            Some(r) if self.clock.time >= r.tip_start => r.rate,
+            _ => 0.0,
+        }
+    }
+
+    /// What the Gaussian tracker looks at: the tip's deflection, or the shaft's
+    /// `sensing.behind_tip` mm behind it.
+    fn sensed_deflection(&self) -> f64 {
+        let y = self.plant.needle.y();
+        let Some(back) = self.cfg.mech.behind_tip else {
+            return y;
+        };
+        let k = self.kappa_now() * self.plant.tip_roll.cos();
+        crate::mechanics::lookback::deflection_behind(
+            y,
+            self.plant.needle.theta(),
+            k,
+            back.min(self.plant.needle.z().max(0.0)),
+        )
+    }
+
+    /// Where the target is now, mm: as planned, or pushed by the bevel's force on the tissue
+    /// (`target.bevel_force`).
+    pub fn target_position(&self) -> DVec3 {
+        match &self.cfg.mech.push {
+            Some(push) => {
+                let side = self.tip_frame().y_axis;
+                self.cfg.target
+                    + push.target_shift(self.plant.needle.position(), side, self.cfg.target)
+            }
+            None => self.cfg.target,
+        }
+    }
+
+    /// The physics beyond the kinematic model that this session runs.
+    pub fn mechanics(&self) -> &Mechanics {
+        &self.cfg.mech
     }
 
     /// Echogenicity of the tissue layer at the image plane (1 for the Gaussian tracker, which
@@ -471,7 +547,10 @@ impl Session {
         }
         let truth = self.truth();
         let echo = self.echogenicity_at_the_plane();
-        let reading = self.plant.sensor.measure(truth.y, self.cfg.period, echo);
+        let reading = self
+            .plant
+            .sensor
+            .measure(self.sensed_deflection(), self.cfg.period, echo);
         if self.cfg.latency > 0.0 {
             self.plant.pending.push_back(Pending {
                 deliver_at: self.clock.time + self.cfg.latency,
@@ -534,6 +613,7 @@ impl Session {
             position: self.plant.needle.position(),
             theta: self.plant.needle.theta(),
             roll: self.plant.roll,
+            tip_roll: Some(self.plant.tip_roll),
             bevel: self.plant.bevel,
             rotating: self.plant.rotation.is_some(),
             speed: self.plant.speed,
@@ -544,6 +624,7 @@ impl Session {
             surface: decision.map(|d| d.s),
             reason: decision.map(|d| d.reason),
             flips: self.steer.flips(),
+            target: self.cfg.mech.push.map(|_| self.target_position()),
         }
     }
 
@@ -599,16 +680,38 @@ impl Session {
             angle: order.angle,
             reason: order.decision.reason,
         });
+        let slack = match &self.cfg.mech.torsion {
+            Some(t) => Torsion::slack(
+                self.plant.roll,
+                self.plant.tip_roll,
+                t.lag(depth),
+                order.angle,
+            ),
+            None => 0.0,
+        };
         if duration.is_finite() && duration > 0.0 {
+            let rate = order.angle / duration;
             self.plant.rotation = Some(Rotation {
                 number: order.number,
                 start: self.clock.time,
                 end: self.clock.time + duration,
-                rate: order.angle / duration,
+                rate,
+                tip_start: self.clock.time + (slack / rate.abs()).min(duration),
+            });
+        } else if self.cfg.mech.torsion.is_some() {
+            let turn = (order.angle.abs() - slack).max(0.0) * order.angle.signum();
+            self.plant.needle.roll_instantly(turn);
+            self.plant.roll += order.angle;
+            self.plant.tip_roll += turn;
+            obs.on_event(&Event::FlipFinished {
+                number: order.number,
+                time: self.clock.time,
+                depth,
             });
         } else {
             self.plant.needle.flip_instantly();
             self.plant.roll += order.angle;
+            self.plant.tip_roll += order.angle;
             obs.on_event(&Event::FlipFinished {
                 number: order.number,
                 time: self.clock.time,
@@ -630,7 +733,7 @@ impl Session {
     fn reach_target<O: Observer>(&mut self, obs: &mut O) {
         self.record.finish = Some(Finish::TargetReached);
         self.record.metrics.reached = true;
-        let error = self.plant.needle.y() - self.cfg.target_deflection;
+        let error = self.plant.needle.y() - self.target_position().y;
         self.record.accumulator.error_sample(error);
         self.close_metrics();
         obs.on_event(&Event::TargetReached {
@@ -661,8 +764,9 @@ impl Session {
     }
 
     fn close_metrics(&mut self) {
-        self.record.metrics.target_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
-        self.record.metrics.target_out_of_plane_mm = self.plant.needle.x();
+        self.record.metrics.target_error_mm = self.plant.needle.y() - self.target_position().y;
+        self.record.metrics.target_out_of_plane_mm =
+            self.plant.needle.x() - self.target_position().x;
         self.record.metrics.duration_s = self.clock.time;
         self.record.accumulator.fill(&mut self.record.metrics);
     }
@@ -671,8 +775,9 @@ impl Session {
     pub fn metrics(&self) -> TrialMetrics {
         let mut m = self.record.metrics.clone();
         if self.record.finish.is_none() {
-            m.target_error_mm = self.plant.needle.y() - self.cfg.target_deflection;
-            m.target_out_of_plane_mm = self.plant.needle.x();
+            let target = self.target_position();
+            m.target_error_mm = self.plant.needle.y() - target.y;
+            m.target_out_of_plane_mm = self.plant.needle.x() - target.x;
             m.duration_s = self.clock.time;
             self.record.accumulator.fill(&mut m);
         }
@@ -738,9 +843,13 @@ impl Session {
     pub fn bevel(&self) -> i8 {
         self.plant.bevel
     }
-    /// Axial roll, rad.
+    /// Axial roll of the base (what the motor turned), rad.
     pub fn roll(&self) -> f64 {
         self.plant.roll
+    }
+    /// Axial roll of the tip, rad: the base's roll unless the shaft twists (`needle.torsion`).
+    pub fn tip_roll(&self) -> f64 {
+        self.plant.tip_roll
     }
     /// The rotation in progress.
     pub fn rotation(&self) -> Option<Rotation> {

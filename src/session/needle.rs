@@ -160,6 +160,13 @@ impl Needle {
         }
     }
 
+    /// Roll the tip instantly by `angle` rad (spatial model; the planar model has no roll).
+    pub fn roll_instantly(&mut self, angle: f64) {
+        if let Needle::Spatial(s) = self {
+            s.roll_by(angle);
+        }
+    }
+
     /// Flip the bevel instantly (spatial model; the planar model keeps the side in the session).
     pub fn flip_instantly(&mut self) {
         if let Needle::Spatial(s) = self {

@@ -91,6 +91,7 @@ mod tests {
             position: DVec3::new(0.0, 0.0, z),
             theta: 0.0,
             roll: 0.0,
+            tip_roll: Some(0.0),
             bevel: 1,
             rotating: false,
             speed,
@@ -101,6 +102,7 @@ mod tests {
             surface: None,
             reason: None,
             flips: 0,
+            target: None,
         }
     }
 

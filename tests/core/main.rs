@@ -6,6 +6,7 @@
 mod cli;
 mod design_property;
 mod lanes;
+mod mechanics;
 mod polyfit;
 mod scenarios;
 mod session;

@@ -224,7 +224,9 @@ fn show(
     let target_z = snap.scene.target.z;
     let depth = snap.depth;
     let tip_roll = snap.tip.roll;
+    let base_roll = snap.tip.base_roll;
     let tip_bevel = snap.tip.bevel;
+    let target_shift = snap.target - snap.scene.target;
     let r = snap.scene.target_radius;
     let warn = warnings(model);
     let panel = Rect::from_min_size(rect.min + Vec2::new(10.0, 10.0), Vec2::new(300.0, 250.0));
@@ -282,6 +284,15 @@ fn show(
                 }
             }
             ui.label(RichText::new(format!("flips {} / {}", c.flips, c.budget)).size(15.0));
+            if target_shift.length() > 1e-3 {
+                ui.label(
+                    RichText::new(format!(
+                        "target moved by the tissue: y {:+.2} mm, x {:+.2} mm",
+                        target_shift.y, target_shift.x
+                    ))
+                    .color(amber()),
+                );
+            }
             if let Some(rt) = last_reaction {
                 ui.small(format!("last reaction time {rt:.2} s"));
             }
@@ -289,6 +300,16 @@ fn show(
     // Bevel glyph and flip cue to the right of the panel.
     let p = ui.painter_at(rect);
     let gc = Pos2::new(panel.right() + 50.0, panel.top() + 50.0);
+    let lag = base_roll - tip_roll;
+    if lag.abs() > 1e-4 {
+        // The motor's roll, thin, under the tip's: the shaft's torsion holds the tip back.
+        let dir = Vec2::new(base_roll.sin() as f32, -(base_roll.cos() as f32));
+        p.arrow(
+            gc - dir * 30.0 * 0.6,
+            dir * 30.0 * 1.4,
+            Stroke::new(1.5, Color32::from_gray(200)),
+        );
+    }
     bevel_glyph(&p, gc, 30.0, tip_roll, tip_bevel);
     p.text(
         gc + Vec2::new(0.0, 40.0),
@@ -301,6 +322,15 @@ fn show(
         FontId::proportional(13.0),
         Color32::WHITE,
     );
+    if lag.abs() > 1e-4 {
+        p.text(
+            gc + Vec2::new(0.0, 58.0),
+            Align2::CENTER_TOP,
+            format!("tip lags the base by {:.1}°", lag.to_degrees()),
+            FontId::proportional(12.0),
+            amber(),
+        );
+    }
     let blink = (ui.input(|i| i.time) * 3.0).fract() < 0.6;
     let (text, col) = match cue {
         FlipCue::Flipping(f) => (format!("FLIPPING {:.0} %", 100.0 * f), amber()),

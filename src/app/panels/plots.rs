@@ -29,11 +29,16 @@ fn show(ui: &mut egui::Ui, model: &AppModel) {
         .min_size(120.0)
         .show(ui, |ui| {
             let h = ui.available_height().max(80.0);
-            let w = (ui.available_width() - 24.0) / 4.0;
+            let torsion = model.scene().torsion;
+            let n = if torsion { 5.0 } else { 4.0 };
+            let w = (ui.available_width() - 6.0 * n) / n;
             ui.horizontal(|ui| {
                 surface_plot(ui, model, w, h);
                 error_plot(ui, model, w, h);
                 angle_plot(ui, model, w, h);
+                if torsion {
+                    lag_plot(ui, model, w, h);
+                }
                 phase_plot(ui, model, w, h);
             });
         });
@@ -136,6 +141,22 @@ fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
         p.line(
             Line::new("θ", PlotPoints::new(pts))
                 .color(ui_color(palette::TIP_ANGLE))
+                .width(1.5),
+        );
+    });
+}
+
+/// With `needle.torsion`: how far the tip's roll lags the base's, against depth. A flip shows
+/// as a spike (the base turns first) that settles at the steady lag of the inserted length.
+fn lag_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
+    let run = model.shown();
+    let pts = run
+        .history
+        .depth_series(|s| s.roll_lag.map(f64::to_degrees));
+    depth_plot("plot_roll_lag", w, h, "base − tip roll (deg)", model, 5.0).show(ui, |p| {
+        p.line(
+            Line::new("tip lag", PlotPoints::new(pts))
+                .color(ui_color(palette::BASE_ROLL))
                 .width(1.5),
         );
     });
