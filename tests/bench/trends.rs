@@ -59,3 +59,62 @@ fn robust_trends_hold() {
     let ids: Vec<&str> = r.trends.iter().map(|t| t.id).collect();
     assert!(ids.contains(&"set2-vs-set1-target") && ids.contains(&"set6-under-2mm"));
 }
+
+#[test]
+fn the_physics_sets_raise_the_targeting_error_toward_the_papers_and_keep_the_robust_trends() {
+    let r = run_sets(
+        &sets(&[
+            "paper-set1",
+            "paper-set1-physics",
+            "paper-set2-physics",
+            "paper-set4-physics",
+        ]),
+        120,
+        Some(1),
+        |_| {},
+    );
+    let (k1, p1, p2, p4) = (
+        &r.sets[0].stats,
+        &r.sets[1].stats,
+        &r.sets[2].stats,
+        &r.sets[3].stats,
+    );
+    // Set 1: the along-path error stays in the paper's range while the targeting error, which the
+    // kinematic model leaves at ≈ 0.14 mm (mean), rises to ≈ 0.7 mm (batch max ≈ 0.95 vs the
+    // paper's 1.23).
+    assert!(
+        (0.45..=0.80).contains(&p1.path_mean_abs_error_mm),
+        "{}",
+        p1.path_mean_abs_error_mm
+    );
+    assert!(
+        p1.target_mean_abs_error_mm > 3.0 * k1.target_mean_abs_error_mm,
+        "{} vs {}",
+        p1.target_mean_abs_error_mm,
+        k1.target_mean_abs_error_mm
+    );
+    let batch = r.sets[1].batch.as_ref().expect("a paper set");
+    assert!(
+        (0.6..=1.5).contains(&batch.median_target_max_abs_error_mm),
+        "{}",
+        batch.median_target_max_abs_error_mm
+    );
+    let [lo, hi] = batch.target_max_abs_error_spread_mm;
+    assert!(
+        lo <= batch.median_target_max_abs_error_mm && batch.median_target_max_abs_error_mm <= hi
+    );
+    // Smaller s_s: more rotations and less error along the path and at the target (≈ 10 vs 4.4
+    // rotations, 0.54 vs 0.63 mm, 0.47 vs 0.71 mm over 1000 trials).
+    assert!(p2.mean_rotations > p1.mean_rotations + 2.0);
+    assert!(p2.target_mean_abs_error_mm < p1.target_mean_abs_error_mm);
+    // Stiffer gel: more rotations (≈ 7.1 vs 4.4).
+    assert!(p4.mean_rotations > p1.mean_rotations + 1.0);
+    let physics: Vec<&str> = r
+        .trends
+        .iter()
+        .filter(|t| t.model == "physics")
+        .map(|t| t.id)
+        .collect();
+    assert!(physics.contains(&"set2-vs-set1-target"), "{physics:?}");
+    assert!(physics.contains(&"set4-vs-set1"), "{physics:?}");
+}

@@ -413,3 +413,46 @@ fn an_image_tracker_run_streams_its_ultrasound_images_within_10_mb_per_minute() 
         refused.stderr
     );
 }
+
+#[test]
+fn a_twisting_shaft_and_a_pushed_target_are_in_the_stream() {
+    let dir = scratch("physics");
+    let out = dir.join("physics.rrd");
+    let args = [
+        "headless",
+        "--scenario",
+        "teaching-physics",
+        "--save",
+        out.to_str().unwrap(),
+    ];
+    assert_ok(&needlesteer(&args, &dir, LIMIT), "teaching-physics");
+    verify(&out, true);
+    let rec = Recording::read(&out);
+    let exp = expected("teaching-physics");
+    let ticks = exp.trace.ticks.len() as u64;
+    for entity in [e::PLOT_ROLL_BASE, e::PLOT_ROLL_TIP, e::TARGET_NOW] {
+        assert_eq!(rec.rows(entity), ticks, "`{entity}`: one row per tick");
+    }
+    // The tip really lags in this scenario: the session says so at some tick.
+    assert!(
+        exp.trace
+            .ticks
+            .iter()
+            .any(|t| (t.roll - t.tip_roll.unwrap()).abs() > 0.1),
+        "teaching-physics shows no lag"
+    );
+    // Without the models none of it is logged.
+    let plain = dir.join("plain.rrd");
+    let args = [
+        "headless",
+        "--scenario",
+        "teaching",
+        "--save",
+        plain.to_str().unwrap(),
+    ];
+    assert_ok(&needlesteer(&args, &dir, LIMIT), "teaching");
+    let rec = Recording::read(&plain);
+    for entity in [e::PLOT_ROLL_BASE, e::PLOT_ROLL_TIP, e::TARGET_NOW] {
+        assert_eq!(rec.rows(entity), 0, "`{entity}` logged without its model");
+    }
+}

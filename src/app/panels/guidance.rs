@@ -68,7 +68,12 @@ pub fn warnings(model: &AppModel) -> Vec<String> {
         w.push(format!("flip budget spent ({} of {})", c.flips, c.budget));
     }
     if c.finished {
+        let moved = (snap.target - snap.scene.target).length() > 1e-3;
         w.push(match c.error_true.or(c.error_measured) {
+            Some(e) if moved => format!(
+                "target depth reached: final error {e:+.2} mm to y_d, {:+.2} mm to the moved target",
+                snap.tip.position.y - snap.target.y
+            ),
             Some(e) => format!("target depth reached: final error {e:+.2} mm"),
             None => "target depth reached".into(),
         });
@@ -287,8 +292,10 @@ fn show(
             if target_shift.length() > 1e-3 {
                 ui.label(
                     RichText::new(format!(
-                        "target moved by the tissue: y {:+.2} mm, x {:+.2} mm",
-                        target_shift.y, target_shift.x
+                        "target moved by the tissue: y {:+.2} mm, x {:+.2} mm; the tip is {:+.2} mm from it",
+                        target_shift.y,
+                        target_shift.x,
+                        snap.tip.position.y - snap.target.y
                     ))
                     .color(amber()),
                 );
@@ -301,16 +308,16 @@ fn show(
     let p = ui.painter_at(rect);
     let gc = Pos2::new(panel.right() + 50.0, panel.top() + 50.0);
     let lag = base_roll - tip_roll;
+    bevel_glyph(&p, gc, 30.0, tip_roll, tip_bevel);
     if lag.abs() > 1e-4 {
-        // The motor's roll, thin, under the tip's: the shaft's torsion holds the tip back.
+        // The motor's roll, thin, over the tip's: the shaft's torsion holds the tip back.
         let dir = Vec2::new(base_roll.sin() as f32, -(base_roll.cos() as f32));
         p.arrow(
             gc - dir * 30.0 * 0.6,
             dir * 30.0 * 1.4,
-            Stroke::new(1.5, Color32::from_gray(200)),
+            Stroke::new(2.0, ui_color(palette::BASE_ROLL)),
         );
     }
-    bevel_glyph(&p, gc, 30.0, tip_roll, tip_bevel);
     p.text(
         gc + Vec2::new(0.0, 40.0),
         Align2::CENTER_TOP,
@@ -326,7 +333,7 @@ fn show(
         p.text(
             gc + Vec2::new(0.0, 58.0),
             Align2::CENTER_TOP,
-            format!("tip lags the base by {:.1}°", lag.to_degrees()),
+            format!("tip lags the base (thin) by {:.1}°", lag.abs().to_degrees()),
             FontId::proportional(12.0),
             amber(),
         );

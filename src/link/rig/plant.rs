@@ -7,6 +7,7 @@ use glam::{DMat3, DVec3};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use crate::mechanics::{Mechanics, Torsion, lookback};
 use crate::scenario::Scenario;
 use crate::sensing::Ultrasound;
 use crate::sensing::image::{ImageFrame, ImageTracker, echogenicity};
@@ -30,6 +31,12 @@ pub struct RigPlant {
     probe: Option<ImageTracker>,
     layer_echogenicity: Vec<f64>,
     plane_offset: f64,
+    /// The physics beyond the kinematic model (the same as an in-process session's).
+    mech: Mechanics,
+    /// The tip's roll, rad: the base's unless the shaft twists.
+    tip_roll: f64,
+    /// The latest insertion speed, mm/s (for the speed law).
+    last_speed: f64,
 }
 
 impl RigPlant {
@@ -63,6 +70,9 @@ impl RigPlant {
                 .map(|l| echogenicity(&l.name))
                 .collect(),
             plane_offset: sc.ultrasound.plane_offset,
+            mech: Mechanics::for_scenario(sc),
+            tip_roll: initial_roll,
+            last_speed: sc.insertion.speed,
         }
     }
 
@@ -93,10 +103,13 @@ impl RigPlant {
         } else {
             0.0
         };
+        if speed > 0.0 {
+            self.last_speed = speed;
+        }
         let mut left = dt.max(0.0);
         while left > 0.0 {
             let remaining = roll_target - self.roll;
-            let (rate, t) = if remaining.abs() < 1e-12 {
+            let (rate, mut t) = if remaining.abs() < 1e-12 {
                 (0.0, left)
             } else if !self.rotation_rate.is_finite() {
                 self.set_roll(roll_target);
@@ -105,13 +118,32 @@ impl RigPlant {
                 let rate = self.rotation_rate.copysign(remaining);
                 (rate, (remaining.abs() / self.rotation_rate).min(left))
             };
-            let kappa = self.profile.curvature_at(self.needle.z().max(0.0));
-            self.needle.advance(kappa, self.bevel, speed, rate, t);
+            let roll_ends = t < left;
+            // With torsion the tip stays while the shaft winds up: split the step there.
+            let mut tip_rate = rate;
+            if let (Some(torsion), true) = (&self.mech.torsion, rate != 0.0) {
+                let slack =
+                    Torsion::slack(self.roll, self.tip_roll, torsion.lag(self.inserted), rate);
+                if slack > 1e-12 {
+                    tip_rate = 0.0;
+                    t = t.min(slack / rate.abs());
+                }
+            }
+            let mut kappa = self.profile.curvature_at(self.needle.z().max(0.0));
+            if let Some(law) = &self.mech.speed {
+                kappa *= law.factor(speed);
+            }
+            self.needle.advance(kappa, self.bevel, speed, tip_rate, t);
             self.inserted += speed * t;
+            self.tip_roll += tip_rate * t;
             if rate != 0.0 {
                 let next = self.roll + rate * t;
                 // Land exactly on the target at the end of the roll.
-                self.roll = if t < left { roll_target } else { next };
+                self.roll = if roll_ends && t >= remaining.abs() / self.rotation_rate {
+                    roll_target
+                } else {
+                    next
+                };
                 self.bevel = self.bevel_of(self.roll);
             }
             left -= t;
@@ -131,7 +163,16 @@ impl RigPlant {
     /// An instantaneous roll (instantaneous rotation speed): the planar model flips its bevel.
     fn set_roll(&mut self, roll: f64) {
         let before = self.bevel;
+        if let Some(torsion) = &self.mech.torsion {
+            let tip = Torsion::tip_roll(roll, self.tip_roll, torsion.lag(self.inserted));
+            self.needle.roll_instantly(tip - self.tip_roll);
+            self.tip_roll = tip;
+            self.roll = roll;
+            self.bevel = self.bevel_of(roll);
+            return;
+        }
         self.roll = roll;
+        self.tip_roll = roll;
         self.bevel = self.bevel_of(roll);
         if self.bevel != before {
             self.needle.flip_instantly();
@@ -158,6 +199,11 @@ impl RigPlant {
         self.roll
     }
 
+    /// Cumulative roll of the tip, rad (lags the base's with `needle.torsion`).
+    pub fn tip_roll(&self) -> f64 {
+        self.tip_roll
+    }
+
     /// True once the tip has reached the ultrasound plane (the pre-insertion depth).
     pub fn visible(&self) -> bool {
         self.needle.z() >= self.pre_insertion
@@ -165,7 +211,23 @@ impl RigPlant {
 
     /// One tracker reading of the deflection, mm (`None`: a dropout).
     pub fn measure(&mut self) -> Option<f64> {
-        self.sensor.measure(self.needle.y()).value()
+        let y = match self.mech.behind_tip {
+            Some(back) => {
+                let mut k = self.profile.curvature_at(self.needle.z().max(0.0));
+                if let Some(law) = &self.mech.speed {
+                    // The speed the shaft was cut at is not kept: the law at the latest.
+                    k *= law.factor(self.last_speed);
+                }
+                lookback::deflection_behind(
+                    self.needle.y(),
+                    self.needle.theta(),
+                    k * self.tip_roll.cos(),
+                    back.min(self.needle.z().max(0.0)),
+                )
+            }
+            None => self.needle.y(),
+        };
+        self.sensor.measure(y).value()
     }
 }
 
@@ -224,6 +286,42 @@ mod tests {
         }
         assert!(y_mid > y_before);
         assert!(p.tip().y < y_mid, "curvature reversed: the tip comes back");
+    }
+
+    #[test]
+    fn the_rigs_shaft_twists_like_the_sessions() {
+        let pi = std::f64::consts::PI;
+        for rotation in [
+            RotationSpeed::Finite(5.0 * pi),
+            RotationSpeed::Instantaneous,
+        ] {
+            let mut sc = bundled("paper-set1").unwrap();
+            sc.needle.torsion.friction = 1.8;
+            sc.needle.rotation_speed = rotation;
+            let lag_at = |l: f64| Torsion::for_scenario(&sc).unwrap().lag(l);
+            let mut p = plant(&sc);
+            for _ in 0..1000 {
+                p.advance(0.01, 2.0, 0.0);
+            }
+            // Half a turn from rest: the tip lags by the steady lag (the depth moves 0.4 mm
+            // while the base turns; the engagement uses the lag where the tip starts).
+            for _ in 0..30 {
+                p.advance(0.01, 2.0, pi);
+            }
+            let lag = p.roll() - p.tip_roll();
+            assert!((p.roll() - pi).abs() < 1e-12);
+            assert!(
+                lag > lag_at(20.0) - 1e-9 && lag < lag_at(21.0),
+                "{rotation:?}: {lag} vs {}",
+                lag_at(20.0)
+            );
+            // Back again: 2Δ of slack, then the tip ends Δ past the base.
+            for _ in 0..30 {
+                p.advance(0.01, 2.0, 0.0);
+            }
+            let lag = p.roll() - p.tip_roll();
+            assert!(lag < -lag_at(20.0) + 1e-3 && lag > -lag_at(22.0), "{lag}");
+        }
     }
 
     #[test]
