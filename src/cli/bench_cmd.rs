@@ -19,7 +19,11 @@ pub struct BenchArgs {
     /// A comma-separated list of scenario files or bundled names; `paper` stands for the six
     /// bundled Table II sets, `paper-physics` for the same sets with the physics the kinematic
     /// model lacks (`paper,paper-physics`: both).
-    #[arg(long, conflicts_with = "compare", value_name = "paper|paper-physics|LIST")]
+    #[arg(
+        long,
+        conflicts_with = "compare",
+        value_name = "paper|paper-physics|LIST"
+    )]
     pub sets: Option<String>,
     /// Run every controller kind (none, bang-bang, threshold, duty-cycle, sliding time- and
     /// depth-based) on the same trials of this scenario (file or bundled name).

@@ -365,6 +365,15 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     );
     c.range("sensing.window", s.window, 0.0, 60.0, true, "s");
     c.range("sensing.behind_tip", s.behind_tip, 0.0, 50.0, false, "mm");
+    if s.behind_tip > 0.0 && s.kind == super::model::SensingKind::Image {
+        c.fail(
+            "sensing.behind_tip",
+            format!(
+                "is {} mm, but only the Gaussian tracker (sensing.kind = \"noise\") reads behind the tip; the image tracker has ultrasound.plane_offset",
+                s.behind_tip
+            ),
+        );
+    }
     if !(1..=3).contains(&s.degree) {
         c.fail(
             "sensing.degree",
