@@ -43,11 +43,10 @@ fn family_trends(results: &[SetResult], suffix: &str, model: &'static str) -> Ve
     let find_result = |id: &str| -> Option<&SetResult> {
         results.iter().find(|r| r.id == format!("{id}{suffix}"))
     };
-    let find =
-        |_: &[SetResult], id: &str| -> Option<&RunStats> { find_result(id).map(|r| &r.stats) };
+    let find = |id: &str| -> Option<&RunStats> { find_result(id).map(|r| &r.stats) };
     let mut out = Vec::new();
-    let s1 = find(results, "paper-set1");
-    if let (Some(a), Some(b)) = (s1, find(results, "paper-set2")) {
+    let s1 = find("paper-set1");
+    if let (Some(a), Some(b)) = (s1, find("paper-set2")) {
         out.push(Trend {
             model,
             id: "set2-vs-set1-path",
@@ -79,7 +78,7 @@ fn family_trends(results: &[SetResult], suffix: &str, model: &'static str) -> Ve
                 && b.target_mean_abs_error_mm < a.target_mean_abs_error_mm,
         });
     }
-    if let (Some(a), Some(b)) = (s1, find(results, "paper-set3")) {
+    if let (Some(a), Some(b)) = (s1, find("paper-set3")) {
         out.push(Trend {
             model,
             id: "set3-vs-set1-path",
@@ -103,7 +102,7 @@ fn family_trends(results: &[SetResult], suffix: &str, model: &'static str) -> Ve
             reproduced: b.target_mean_abs_error_mm < a.target_mean_abs_error_mm,
         });
     }
-    if let (Some(a), Some(b)) = (s1, find(results, "paper-set4")) {
+    if let (Some(a), Some(b)) = (s1, find("paper-set4")) {
         let rel = (b.path_mean_abs_error_mm - a.path_mean_abs_error_mm).abs()
             / a.path_mean_abs_error_mm.max(1e-12);
         out.push(Trend {
@@ -123,7 +122,7 @@ fn family_trends(results: &[SetResult], suffix: &str, model: &'static str) -> Ve
             reproduced: b.mean_rotations > a.mean_rotations && rel <= SIMILAR_ERROR,
         });
     }
-    if let Some(b) = find(results, "paper-set5") {
+    if let Some(b) = find("paper-set5") {
         let set5 = find_result("paper-set5");
         let radius = set5.map_or(1.0, |r| r.target_radius_mm);
         let within = set5.map_or(0.0, |r| fraction_within(r, radius));
@@ -142,7 +141,7 @@ fn family_trends(results: &[SetResult], suffix: &str, model: &'static str) -> Ve
             reproduced: within >= 0.95,
         });
     }
-    if let Some(b) = find(results, "paper-set6") {
+    if let Some(b) = find("paper-set6") {
         out.push(Trend {
             model,
             id: "set6-under-2mm",

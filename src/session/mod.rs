@@ -733,8 +733,12 @@ impl Session {
     fn reach_target<O: Observer>(&mut self, obs: &mut O) {
         self.record.finish = Some(Finish::TargetReached);
         self.record.metrics.reached = true;
+        // The path's last sample is to y_d like the others; the targeting error is to where
+        // the target is now (the same unless the tissue moved it).
+        self.record
+            .accumulator
+            .error_sample(self.plant.needle.y() - self.cfg.target_deflection);
         let error = self.plant.needle.y() - self.target_position().y;
-        self.record.accumulator.error_sample(error);
         self.close_metrics();
         obs.on_event(&Event::TargetReached {
             time: self.clock.time,
@@ -919,9 +923,9 @@ impl Session {
     pub fn current_layer(&self) -> usize {
         self.plant.profile.segments()[self.plant.segment].layer
     }
-    /// Curvature at the tip, 1/mm.
+    /// Curvature at the tip, 1/mm (with the speed law, if it is on, at the current speed).
     pub fn current_curvature(&self) -> f64 {
-        self.plant.profile.segments()[self.plant.segment].curvature
+        self.kappa_now()
     }
     /// The tracker (the image tracker's frames, for the views).
     pub fn tracker(&self) -> &Tracker {
