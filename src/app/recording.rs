@@ -25,7 +25,7 @@ use crate::session::{Authority, Event, Observer, Tick, TrialMetrics};
 pub const FLUSH_PERIOD: Duration = Duration::from_millis(500);
 
 /// Header of `ticks.csv`.
-pub const TICKS_HEADER: &str = "time_s,x_mm,y_mm,z_mm,theta_rad,roll_rad,bevel,rotating,speed_mm_s,error_mm,sensed,measured_mm,surface_mm,flips";
+pub const TICKS_HEADER: &str = "time_s,x_mm,y_mm,z_mm,theta_rad,roll_rad,bevel,rotating,speed_mm_s,error_mm,sensed,measured_mm,surface_mm,flips,tip_roll_rad,target_x_mm,target_y_mm";
 
 /// One clinician input, applied to the session in order; replaying them reproduces the run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -386,7 +386,7 @@ impl SessionWriter {
     fn write_tick(&mut self, t: &Tick) {
         let r = writeln!(
             self.ticks,
-            "{:?},{:?},{:?},{:?},{:?},{:?},{},{},{:?},{},{},{},{},{}",
+            "{:?},{:?},{:?},{:?},{:?},{:?},{},{},{:?},{},{},{},{},{},{},{},{}",
             t.time,
             t.position.x,
             t.position.y,
@@ -400,7 +400,11 @@ impl SessionWriter {
             u8::from(t.sensed),
             opt(t.measured),
             opt(t.surface),
-            t.flips
+            t.flips,
+            // Empty when the tip turns with the base (no torsion): the common case costs nothing.
+            opt(t.tip_roll.filter(|&r| r != t.roll)),
+            opt(t.target.map(|p| p.x)),
+            opt(t.target.map(|p| p.y))
         );
         self.guard(r);
     }
