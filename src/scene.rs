@@ -57,6 +57,7 @@ pub struct SceneStatic {
 impl SceneStatic {
     /// The static scene of a scenario.
     pub fn from_scenario(sc: &Scenario) -> Self {
+        let mech = crate::mechanics::Mechanics::for_scenario(sc);
         let depth = sc.insertion.depth;
         let block_depth = depth + 10.0;
         let layers = sc
@@ -91,8 +92,8 @@ impl SceneStatic {
             ultrasound_half_size: 15.0_f64.min(sc.tissue.half_extent),
             theta_max: sc.design.theta_max,
             title: sc.name.clone(),
-            torsion: sc.needle.torsion.friction > 0.0,
-            target_moves: sc.target.bevel_force > 0.0,
+            torsion: mech.torsion.is_some(),
+            target_moves: mech.push.is_some(),
         }
     }
 }

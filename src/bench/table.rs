@@ -6,7 +6,7 @@ use std::fmt::Write;
 use super::compare::CompareResult;
 use super::report::BenchReport;
 use super::stats::COLUMNS;
-use super::trends::PHYSICS_SUFFIX;
+use super::trends::{PHYSICS_SUFFIX, model_of};
 
 const HEADER: &str = "| set | source | trials | rotations min–max | mean rotations | mean abs error [mm] | σ [mm] | RMSE [mm] | mean max error [mm] | max targeting error [mm] | mean targeting error [mm] |\n\
 |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
@@ -35,11 +35,7 @@ fn spread_verdicts(report: &BenchReport, out: &mut String) {
         }
     };
     for (r, p, b) in rows {
-        let model = if r.id.ends_with(PHYSICS_SUFFIX) {
-            "physics"
-        } else {
-            "kinematic"
-        };
+        let model = model_of(&r.id);
         let [pl, ph] = b.path_mean_abs_error_spread_mm;
         let [tl, th] = b.target_max_abs_error_spread_mm;
         let _ = writeln!(

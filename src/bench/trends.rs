@@ -14,6 +14,16 @@ pub const SIMILAR_ERROR: f64 = 0.30;
 /// (`paper-set1-physics` …, `crate::mechanics`).
 pub const PHYSICS_SUFFIX: &str = "-physics";
 
+/// The family a set id belongs to: `physics` for `paper-setN-physics` (any id ending in
+/// [`PHYSICS_SUFFIX`]), `kinematic` otherwise.
+pub fn model_of(id: &str) -> &'static str {
+    if id.ends_with(PHYSICS_SUFFIX) {
+        "physics"
+    } else {
+        "kinematic"
+    }
+}
+
 /// One of the paper's trends and whether the simulation shows it.
 #[derive(Debug, Clone, Serialize)]
 pub struct Trend {

@@ -51,21 +51,23 @@ impl Mechanics {
         *self == Self::default()
     }
 
-    /// The names of the models that are on, for messages and reports.
-    pub fn names(&self) -> Vec<&'static str> {
-        let mut out = Vec::new();
-        if self.torsion.is_some() {
-            out.push("torsion");
+    /// The path curvature (1/mm) of a tissue curvature `kappa` at insertion speed `speed`
+    /// (mm/s): `kappa` itself unless the speed law is on.
+    #[inline]
+    pub fn curvature(&self, kappa: f64, speed: f64) -> f64 {
+        match &self.speed {
+            Some(law) => kappa * law.factor(speed),
+            None => kappa,
         }
-        if self.speed.is_some() {
-            out.push("speed-dependent curvature");
+    }
+
+    /// The deflection the Gaussian tracker reads (mm) of a tip at deflection `y` (mm), angle
+    /// `theta` (rad) and depth `depth` (mm) on an arc of signed in-plane curvature `k` (1/mm):
+    /// `y` itself unless the tracker reads behind the tip.
+    pub fn reading(&self, y: f64, theta: f64, k: f64, depth: f64) -> f64 {
+        match self.behind_tip {
+            Some(back) => lookback::deflection_behind(y, theta, k, back.min(depth.max(0.0))),
+            None => y,
         }
-        if self.push.is_some() {
-            out.push("tissue push");
-        }
-        if self.behind_tip.is_some() {
-            out.push("tracker behind the tip");
-        }
-        out
     }
 }

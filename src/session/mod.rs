@@ -46,7 +46,7 @@ pub enum NeedleModel {
 impl NeedleModel {
     /// The model a scenario implies: planar for instantaneous flips, spatial otherwise.
     pub fn for_scenario(sc: &Scenario) -> Self {
-        if sc.needle.torsion.friction > 0.0 {
+        if Torsion::for_scenario(sc).is_some() {
             // A flip that stops short leaves the bevel out of the plane.
             return NeedleModel::Spatial;
         }
@@ -460,10 +460,7 @@ impl Session {
     #[inline]
     pub(crate) fn kappa_now(&self) -> f64 {
         let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
-        match &self.cfg.mech.speed {
-            Some(law) => kappa * law.factor(self.plant.speed),
-            None => kappa,
-        }
+        self.cfg.mech.curvature(kappa, self.plant.speed)
     }
 
     /// The tip's roll rate now, rad/s: the base's once the tip turns, 0 while the shaft winds up.
@@ -479,15 +476,14 @@ impl Session {
     /// `sensing.behind_tip` mm behind it.
     fn sensed_deflection(&self) -> f64 {
         let y = self.plant.needle.y();
-        let Some(back) = self.cfg.mech.behind_tip else {
+        if self.cfg.mech.behind_tip.is_none() {
             return y;
-        };
-        let k = self.kappa_now() * self.plant.tip_roll.cos();
-        crate::mechanics::lookback::deflection_behind(
+        }
+        self.cfg.mech.reading(
             y,
             self.plant.needle.theta(),
-            k,
-            back.min(self.plant.needle.z().max(0.0)),
+            self.kappa_now() * self.plant.tip_roll.cos(),
+            self.plant.needle.z(),
         )
     }
 
@@ -768,9 +764,9 @@ impl Session {
     }
 
     fn close_metrics(&mut self) {
-        self.record.metrics.target_error_mm = self.plant.needle.y() - self.target_position().y;
-        self.record.metrics.target_out_of_plane_mm =
-            self.plant.needle.x() - self.target_position().x;
+        let target = self.target_position();
+        self.record.metrics.target_error_mm = self.plant.needle.y() - target.y;
+        self.record.metrics.target_out_of_plane_mm = self.plant.needle.x() - target.x;
         self.record.metrics.duration_s = self.clock.time;
         self.record.accumulator.fill(&mut self.record.metrics);
     }

@@ -7,7 +7,7 @@ use glam::{DMat3, DVec3};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::mechanics::{Mechanics, Torsion, lookback};
+use crate::mechanics::{Mechanics, Torsion};
 use crate::scenario::Scenario;
 use crate::sensing::Ultrasound;
 use crate::sensing::image::{ImageFrame, ImageTracker, echogenicity};
@@ -129,10 +129,9 @@ impl RigPlant {
                     t = t.min(slack / rate.abs());
                 }
             }
-            let mut kappa = self.profile.curvature_at(self.needle.z().max(0.0));
-            if let Some(law) = &self.mech.speed {
-                kappa *= law.factor(speed);
-            }
+            let kappa = self
+                .mech
+                .curvature(self.profile.curvature_at(self.needle.z().max(0.0)), speed);
             self.needle.advance(kappa, self.bevel, speed, tip_rate, t);
             self.inserted += speed * t;
             self.tip_roll += tip_rate * t;
@@ -211,22 +210,17 @@ impl RigPlant {
 
     /// One tracker reading of the deflection, mm (`None`: a dropout).
     pub fn measure(&mut self) -> Option<f64> {
-        let y = match self.mech.behind_tip {
-            Some(back) => {
-                let mut k = self.profile.curvature_at(self.needle.z().max(0.0));
-                if let Some(law) = &self.mech.speed {
-                    // The speed the shaft was cut at is not kept: the law at the latest.
-                    k *= law.factor(self.last_speed);
-                }
-                lookback::deflection_behind(
-                    self.needle.y(),
-                    self.needle.theta(),
-                    k * self.tip_roll.cos(),
-                    back.min(self.needle.z().max(0.0)),
-                )
-            }
-            None => self.needle.y(),
-        };
+        // The speed the shaft was cut at is not kept: the law at the latest speed.
+        let k = self.mech.curvature(
+            self.profile.curvature_at(self.needle.z().max(0.0)),
+            self.last_speed,
+        );
+        let y = self.mech.reading(
+            self.needle.y(),
+            self.needle.theta(),
+            k * self.tip_roll.cos(),
+            self.needle.z(),
+        );
         self.sensor.measure(y).value()
     }
 }
