@@ -112,11 +112,11 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         "needle.torsion.inner_diameter",
         tq.inner_diameter,
         0.0,
-        tq.outer_diameter,
+        10.0,
         false,
-        "mm (below needle.torsion.outer_diameter)",
+        "mm",
     );
-    if tq.inner_diameter >= tq.outer_diameter && tq.outer_diameter > 0.0 {
+    if tq.inner_diameter >= tq.outer_diameter && tq.inner_diameter <= 10.0 {
         c.fail(
             "needle.torsion.inner_diameter",
             format!(
