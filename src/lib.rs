@@ -28,6 +28,7 @@ pub mod scenario;
 pub mod scene;
 pub mod sensing;
 pub mod session;
+pub mod shutdown;
 pub mod stats;
 pub mod steering;
 pub mod tissue;

@@ -3,7 +3,9 @@
 //! frame from the session and read by every view: the wgpu renderer, the Rerun sink, the app's
 //! guidance overlay. World axes: x out of plane, y deflection, z insertion depth; all mm.
 
-use crate::sensing::image::ImageTracker;
+use std::borrow::Cow;
+
+use crate::sensing::image::{ImageTracker, TransverseFrame, UltrasoundSpec, bmode::log_compress};
 use glam::{DMat3, DVec3};
 
 use crate::scenario::Scenario;
@@ -258,11 +260,159 @@ pub struct SceneSnapshot<'a> {
     /// The image tracker (its last frame's record, and the image on demand), if the session
     /// has one.
     pub ultrasound: Option<&'a ImageTracker>,
+    /// The ultrasound image to show where it was taken: the image tracker's last frame, or
+    /// the frame received over the link (`link.image_device`), placed by its own pixel axes.
+    pub image: Option<UltrasoundImage<'a>>,
     /// Controller values.
     pub controller: ControllerView,
     /// Where the target is now, mm: the planned `scene.target`, unless the tissue moves it
     /// (`target.bevel_force`).
     pub target: DVec3,
+}
+
+/// Where an ultrasound image lies: the centre of pixel (0, 0) and the steps from one column and
+/// one row to the next, mm, in the insertion frame (the world of the scene). Row 0 is the row
+/// nearest the probe.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImagePlacement {
+    /// Centre of pixel (0, 0), mm.
+    pub origin: DVec3,
+    /// One column to the next, mm.
+    pub col_step: DVec3,
+    /// One row to the next (away from the probe), mm.
+    pub row_step: DVec3,
+}
+
+impl ImagePlacement {
+    /// The placement of a received frame: its IJK-to-world matrix as mapped into the insertion
+    /// frame (through `link.reference_to_insertion`), not re-centred on the tissue axis.
+    pub fn of_frame(frame: &TransverseFrame) -> Self {
+        Self {
+            origin: frame.origin,
+            col_step: frame.col_step,
+            row_step: frame.row_step,
+        }
+    }
+
+    /// The synthetic probe's placement (`[ultrasound]`): columns along +x, rows along −y from
+    /// the probe face at y = `standoff`, in the transverse plane at depth `plane_z`.
+    pub fn of_probe(p: &UltrasoundSpec, plane_z: f64) -> Self {
+        Self {
+            origin: DVec3::new(p.x_of(0.0), p.y_of(0.0), plane_z),
+            col_step: DVec3::new(p.pixel, 0.0, 0.0),
+            row_step: DVec3::new(0.0, -p.pixel, 0.0),
+        }
+    }
+
+    /// The point at fractional pixel (`col`, `row`) (pixel centres at whole numbers), mm.
+    pub fn point_at(&self, col: f64, row: f64) -> DVec3 {
+        self.origin + col * self.col_step + row * self.row_step
+    }
+
+    /// The outer corners of a `width` × `height` image (pixel edges, not centres), mm: the
+    /// corner of pixel (0, 0), then along the first row, then the far row back.
+    pub fn corners(&self, width: u32, height: u32) -> [DVec3; 4] {
+        let (c1, r1) = (f64::from(width) - 0.5, f64::from(height) - 0.5);
+        [
+            self.point_at(-0.5, -0.5),
+            self.point_at(c1, -0.5),
+            self.point_at(c1, r1),
+            self.point_at(-0.5, r1),
+        ]
+    }
+}
+
+/// The pixels of an [`UltrasoundImage`], borrowed or made on demand (a view asks for them only
+/// when the frame index is new).
+#[derive(Clone, Copy)]
+pub enum ImagePixels<'a> {
+    /// The 8-bit log-compressed display, row-major (a received frame as shown in the app).
+    Gray8(&'a [u8]),
+    /// Linear echo amplitudes, row-major, log-compressed with `spec` on demand (a received
+    /// frame as the link holds it).
+    Amplitudes {
+        /// The amplitudes.
+        values: &'a [f32],
+        /// The display's dynamic range and reference echo.
+        spec: &'a UltrasoundSpec,
+    },
+    /// The image tracker's last frame, synthesised on demand.
+    Tracker(&'a ImageTracker),
+}
+
+impl std::fmt::Debug for ImagePixels<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // The sizes, not the pixels (a snapshot is printed in test failures).
+        match self {
+            Self::Gray8(g) => write!(f, "Gray8({} bytes)", g.len()),
+            Self::Amplitudes { values, .. } => write!(f, "Amplitudes({} values)", values.len()),
+            Self::Tracker(t) => write!(f, "Tracker(frame {:?})", t.last_record().map(|r| r.index)),
+        }
+    }
+}
+
+impl<'a> ImagePixels<'a> {
+    /// The 8-bit gray pixels, row-major (`None`: the tracker has no frame yet).
+    pub fn gray8(&self) -> Option<Cow<'a, [u8]>> {
+        match *self {
+            Self::Gray8(g) => Some(Cow::Borrowed(g)),
+            Self::Amplitudes { values, spec } => Some(Cow::Owned(log_compress(values, spec))),
+            Self::Tracker(t) => t.render_last_frame().map(|f| Cow::Owned(f.gray)),
+        }
+    }
+
+    /// Identifies the pixels' source, with the frame index the key of an upload: views of
+    /// different sources never share a key.
+    pub fn source_key(&self) -> (u8, usize) {
+        match *self {
+            Self::Gray8(g) => (0, g.as_ptr() as usize),
+            Self::Amplitudes { values, .. } => (1, values.as_ptr() as usize),
+            Self::Tracker(t) => (2, std::ptr::from_ref(t) as usize),
+        }
+    }
+}
+
+/// The ultrasound image to show in the 3D scene, for any view: its pixels, size, a frame index
+/// (a new number for a new frame, so a view uploads only new frames) and where it lies.
+#[derive(Debug, Clone, Copy)]
+pub struct UltrasoundImage<'a> {
+    /// Frame index (new frame, new number).
+    pub index: u64,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// The pixels.
+    pub pixels: ImagePixels<'a>,
+    /// Where the image lies in the insertion frame.
+    pub placement: ImagePlacement,
+}
+
+impl<'a> UltrasoundImage<'a> {
+    /// The image tracker's last frame at its probe plane (`None` before the first frame).
+    pub fn of_tracker(tracker: &'a ImageTracker) -> Option<Self> {
+        let record = tracker.last_record()?;
+        let p = tracker.params();
+        Some(Self {
+            index: record.index,
+            width: p.width,
+            height: p.height,
+            pixels: ImagePixels::Tracker(tracker),
+            placement: ImagePlacement::of_probe(p, record.plane_z),
+        })
+    }
+
+    /// A received frame (`frame`, already in the insertion frame) shown with `pixels` (its
+    /// 8-bit display, or its amplitudes), placed by its own pixel axes.
+    pub fn of_frame(index: u64, frame: &TransverseFrame, pixels: ImagePixels<'a>) -> Self {
+        Self {
+            index,
+            width: frame.width,
+            height: frame.height,
+            pixels,
+            placement: ImagePlacement::of_frame(frame),
+        }
+    }
 }
 
 /// y at depth `z_target` (mm) if the tip at (z, y) with slope tan θ keeps curvature `k` (1/mm,
@@ -317,6 +467,7 @@ impl<'a> SceneSnapshot<'a> {
                     .map_or(tip.z, |o| o.plane_z),
             ),
             ultrasound: image,
+            image: image.and_then(UltrasoundImage::of_tracker),
             target: session.target_position(),
             controller: ControllerView {
                 surface: session.last_decision().map(|d| d.s),
@@ -353,6 +504,20 @@ mod tests {
         let theta1 = (k * z_t).asin();
         assert!((y - (1.0 - theta1.cos()) / k).abs() < 1e-12);
         assert_eq!(kept_bevel_deflection(0.0, 1.0, 0.1, 0.0, 10.0), Some(2.0));
+    }
+
+    #[test]
+    fn the_probe_placement_puts_pixels_where_the_synthetic_probe_images_them() {
+        let p = UltrasoundSpec::default();
+        let at = ImagePlacement::of_probe(&p, 33.0);
+        for (c, r) in [(0.0, 0.0), (10.0, 200.5), (255.0, 255.0)] {
+            assert!((at.point_at(c, r) - DVec3::new(p.x_of(c), p.y_of(r), 33.0)).length() < 1e-12);
+        }
+        let [a, _, c, _] = at.corners(p.width, p.height);
+        let half = 0.5 * f64::from(p.width) * p.pixel;
+        assert!((a - DVec3::new(-half, p.standoff, 33.0)).length() < 1e-12);
+        let bottom = p.standoff - f64::from(p.height) * p.pixel;
+        assert!((c - DVec3::new(half, bottom, 33.0)).length() < 1e-12);
     }
 
     fn point(z: f64, time: f64, bevel: f32) -> PathPoint {

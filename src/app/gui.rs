@@ -95,6 +95,9 @@ impl GuiApp {
         opts: &AppOptions,
         stats: Arc<Mutex<FrameStats>>,
     ) -> Self {
+        // A signal or a panic elsewhere wakes the UI, which then closes like a window close.
+        let ctx = cc.egui_ctx.clone();
+        crate::shutdown::on_request(move |_| ctx.request_repaint());
         Self::with_parts(
             &cc.egui_ctx,
             cc.wgpu_render_state.as_ref(),
@@ -208,6 +211,11 @@ impl GuiApp {
             .after
             .is_some_and(|s| self.started.elapsed().as_secs_f64() >= s);
         let close_requested = ctx.input(|i| i.viewport().close_requested());
+        if let Some(cause) = crate::shutdown::requested() {
+            eprintln!("needlesteer: {}: closing", cause.describe());
+            self.close(ctx);
+            return;
+        }
         if !(due || close_requested) {
             return;
         }
@@ -348,6 +356,7 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
         if !model.connect_link_scenario(sc) {
             anyhow::bail!("{}", model.notice.clone().unwrap_or_default());
         }
+        opts.link.inject_faults()?;
     }
     // Connecting turns the autopilot off; the flag asks for it explicitly.
     model.autopilot = opts.autopilot;

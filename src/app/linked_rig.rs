@@ -10,6 +10,9 @@ use std::time::{Duration, Instant};
 
 use crate::link::{ConnectionStatus, LinkedFinish, LinkedRun, MeasuredView};
 use crate::scenario::{Scenario, UltrasoundSpec};
+use crate::scene::{
+    ImagePixels, ImagePlacement, PathPoint, SceneSnapshot, SceneStatic, UltrasoundImage,
+};
 use crate::sensing::image::FeedOutcome;
 use crate::session::{Authority, Event, Observer, Tick};
 use crate::steering::{Alarm, Resume};
@@ -38,6 +41,22 @@ pub struct LinkedImage {
     pub gray: Vec<u8>,
     /// What the detector and the shape fit made of it.
     pub outcome: FeedOutcome,
+    /// Where the frame lies in the insertion frame (its IJK-to-world matrix through
+    /// `link.reference_to_insertion`).
+    pub placement: ImagePlacement,
+}
+
+impl LinkedImage {
+    /// The frame as the 3D scene's image, on its own plane.
+    pub fn view(&self) -> UltrasoundImage<'_> {
+        UltrasoundImage {
+            index: self.index,
+            width: self.width,
+            height: self.height,
+            pixels: ImagePixels::Gray8(&self.gray),
+            placement: self.placement,
+        }
+    }
 }
 
 /// The link's state for the overlay and the Rig panel.
@@ -66,6 +85,19 @@ pub struct LinkStatus {
     /// The newest ultrasound frame (with `link.image_device`), shared: the status is cloned
     /// every UI frame, the image only when a new one arrives.
     pub image: Option<Arc<LinkedImage>>,
+}
+
+impl LinkStatus {
+    /// The scene snapshot of what was measured, with the newest received frame drawn on its
+    /// own plane.
+    pub fn snapshot<'a>(
+        &'a self,
+        scene: &'a SceneStatic,
+        path: &'a [PathPoint],
+    ) -> SceneSnapshot<'a> {
+        self.view
+            .snapshot_with_image(scene, path, self.image.as_deref().map(LinkedImage::view))
+    }
 }
 
 #[derive(Default)]
@@ -106,9 +138,20 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 
 impl LinkedRig {
     /// Connect `sc` (its `[link]` table names the tracker and robot) in the background. Motion
-    /// resumes after a stale-data alarm only on a new press ([`press`](Self::press)).
-    pub fn start(sc: &Scenario, authority: Authority) -> Result<Self, String> {
+    /// resumes after a stale-data alarm only on a new press ([`press`](Self::press)). With
+    /// `journal`, what the controller side takes in is written there for replay (`link.jsonl.gz`).
+    pub fn start(
+        sc: &Scenario,
+        authority: Authority,
+        journal: Option<&std::path::Path>,
+    ) -> Result<Self, String> {
         let mut run = LinkedRun::new(sc, Resume::OnPress)?;
+        // Before anything the journal must hold (the authority is its first action).
+        if let Some(path) = journal
+            && let Err(e) = run.journal_to(path)
+        {
+            eprintln!("warning: {e}: this linked session cannot be replayed");
+        }
         run.set_authority(authority);
         let controls = Arc::new(Mutex::new(Controls::default()));
         let (tx, feed) = channel();
@@ -208,7 +251,7 @@ fn drive(
             rate = (samples - window.1) as f64 / elapsed;
             window = (Instant::now(), samples);
         }
-        let frames = run.stats().images - run.stats().images_refused;
+        let frames = run.image_index();
         if image.as_ref().is_none_or(|i| i.index != frames)
             && let Some((sample, outcome)) = run.last_image()
         {
@@ -218,12 +261,13 @@ fn drive(
                 height: sample.frame.height,
                 gray: sample.frame.to_gray8(ultrasound),
                 outcome: *outcome,
+                placement: ImagePlacement::of_frame(&sample.frame),
             }));
         }
         let guard = run.guard_output();
         let status = LinkStatus {
             view: run.measured_view(),
-            connections: run.client().status(),
+            connections: run.connections(),
             alarm: run.alarm(),
             waiting: guard.is_none_or(|g| g.waiting),
             sample_age: run.sample_age(),
@@ -239,5 +283,44 @@ fn drive(
             // Hold: keep the zero-speed heartbeat going until the clinician disconnects.
             std::thread::sleep(Duration::from_millis(5));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensing::image::TransverseFrame;
+    use glam::DVec3;
+
+    #[test]
+    fn the_received_frame_is_the_scene_image_where_its_matrix_puts_it() {
+        // A frame turned and shifted off the tissue axis (a probe calibration off by 2 mm):
+        // the scene's image keeps its own placement, not the axis.
+        let frame = TransverseFrame {
+            width: 3,
+            height: 2,
+            values: vec![1.0; 6],
+            origin: DVec3::new(2.0, 1.0, 40.0),
+            col_step: DVec3::new(0.0, 0.1, 0.0),
+            row_step: DVec3::new(0.1, 0.0, 0.01),
+        };
+        let img = LinkedImage {
+            index: 7,
+            width: frame.width,
+            height: frame.height,
+            gray: vec![9, 8, 7, 6, 5, 4],
+            outcome: FeedOutcome {
+                plane_z: frame.depth(),
+                detection: None,
+                detection_px: None,
+                searched: [0, 0, 3, 2],
+                estimate: None,
+            },
+            placement: ImagePlacement::of_frame(&frame),
+        };
+        let view = img.view();
+        assert_eq!((view.index, view.width, view.height), (7, 3, 2));
+        assert_eq!(view.placement.point_at(2.0, 1.0), frame.point_at(2.0, 1.0));
+        assert_eq!(view.pixels.gray8().as_deref(), Some(&img.gray[..]));
     }
 }

@@ -12,6 +12,7 @@ pub mod design_check;
 pub mod gamepad;
 pub mod gui;
 pub mod history;
+pub mod linked_replay;
 pub mod linked_rig;
 pub mod model;
 mod panels;

@@ -211,10 +211,15 @@ impl AppModel {
 
     /// The scene snapshot of the run shown: a linked run's is built from what was measured.
     pub fn snapshot(&self) -> SceneSnapshot<'_> {
+        if let Some(r) = &self.replay
+            && let Some(linked) = &r.linked
+        {
+            return linked.view().snapshot(&r.scene, &r.session.path.points);
+        }
         if self.replay.is_none()
             && let Some(st) = &self.link_status
         {
-            return st.view.snapshot(&self.scene, &self.live.path.points);
+            return st.snapshot(&self.scene, &self.live.path.points);
         }
         self.shown().snapshot(self.scene())
     }
@@ -227,6 +232,11 @@ impl AppModel {
     /// The link's state (None when simulated or before the link's first report).
     pub fn link_status(&self) -> Option<&LinkStatus> {
         self.link_status.as_ref()
+    }
+
+    /// The link's settings in use (the scenario's `[link]` table with any flags applied).
+    pub fn link_spec(&self) -> &crate::scenario::LinkSpec {
+        &self.link_spec
     }
 
     /// The linked rig's URLs, when linked.
@@ -267,7 +277,10 @@ impl AppModel {
         self.replay = None;
         self.reset();
         self.link_spec = sc.link.clone();
-        match LinkedRig::start(&sc, self.authority) {
+        let journal = self
+            .recording_dir()
+            .map(|d| d.join(crate::link::JOURNAL_FILE));
+        match LinkedRig::start(&sc, self.authority, journal.as_deref()) {
             Ok(rig) => {
                 self.link_tracker = rig.tracker.clone();
                 self.link_robot = rig.robot.clone();
@@ -562,9 +575,12 @@ impl AppModel {
         }
     }
 
-    /// Close the recording (summary) before the app exits.
+    /// Close the recording (summary) and stop a linked robot before the app exits.
     pub fn shutdown(&mut self) {
         self.close_recording();
+        // The linked rig's worker sends speed 0 with the roll held and closes the connections
+        // as it is dropped, before the window goes.
+        self.linked = None;
     }
 }
 

@@ -11,6 +11,7 @@ use crate::scenario::{LoadedScenario, Scenario};
 use crate::scene::SceneStatic;
 
 use super::app_session::AppSession;
+use super::linked_replay::LinkedPlayback;
 use super::recording::{ClinicianInput, SessionMeta, SessionSummary};
 
 /// A recorded session opened for replay.
@@ -29,8 +30,11 @@ pub struct Replay {
     pub summary: Option<SessionSummary>,
     /// Simulated duration of the recording, s.
     pub duration: f64,
-    /// The replayed run at the slider's time.
+    /// The replayed run at the slider's time (for a linked session: the path, plots and
+    /// events its journal's replay gave).
     pub session: AppSession,
+    /// A linked session's journal, replayed through the controller side.
+    pub linked: Option<LinkedPlayback>,
     applied: usize,
 }
 
@@ -80,6 +84,13 @@ impl Replay {
                 }
             })
             .sum();
+        let journal = dir.join(crate::link::JOURNAL_FILE);
+        let linked = if journal.exists() {
+            Some(LinkedPlayback::open(&journal)?)
+        } else {
+            None
+        };
+        let duration = linked.as_ref().map_or(duration, |l| l.duration);
         let session = AppSession::new(&scenario, meta.seed, meta.trial);
         let scene = SceneStatic::from_scenario(&scenario);
         let loaded = LoadedScenario {
@@ -96,17 +107,26 @@ impl Replay {
             summary,
             duration,
             session,
+            linked,
             applied: 0,
         })
     }
 
-    /// Replayed simulated time, s.
+    /// Replayed time, s (simulated; for a linked session, since the run started).
     pub fn time(&self) -> f64 {
-        self.session.session.time()
+        self.linked
+            .as_ref()
+            .map_or_else(|| self.session.session.time(), LinkedPlayback::time)
     }
 
-    /// Move to simulated time `t` (s): forward by applying inputs, backward by re-running.
+    /// Move to time `t` (s): forward by applying inputs (a linked session: journal records),
+    /// backward by re-running.
     pub fn seek(&mut self, t: f64) {
+        if let Some(linked) = self.linked.as_mut() {
+            let (sc, seed, trial) = (&self.loaded.scenario, self.meta.seed, self.meta.trial);
+            linked.seek(t, &mut self.session, || AppSession::new(sc, seed, trial));
+            return;
+        }
         if t < self.session.session.time() {
             self.session = AppSession::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
             self.applied = 0;

@@ -133,7 +133,16 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         size: parse_size(&args.size)?,
         link: args.link,
     };
-    crate::app::open_window(opts)
+    if let Err(e) = crate::shutdown::install() {
+        eprintln!("warning: {e}; Ctrl-C will leave a linked robot to its dead-man");
+    }
+    crate::app::open_window(opts)?;
+    match crate::shutdown::requested() {
+        Some(cause) if cause != crate::shutdown::StopCause::WindowClosed => {
+            Err(super::interrupt::Stopped { cause }.into())
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Without the `gui` feature there is no app: print the help.

@@ -33,6 +33,10 @@ pub struct BenchArgs {
     /// truth: bias, σ, lag, outliers, dropouts (default 50 trials).
     #[arg(long, value_name = "FILE", conflicts_with_all = ["sets", "compare"])]
     pub tracker_stats: Option<String>,
+    /// What a tracker latency of 0, 50, 100 and 200 ms costs on the same trials of this
+    /// scenario, with and without predicting the estimate forward by it.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["sets", "compare", "tracker_stats"])]
+    pub latency: Option<String>,
     /// Trials, seed and threads.
     #[command(flatten)]
     pub run: TrialArgs,
@@ -64,11 +68,14 @@ pub fn bench(args: BenchArgs) -> Result<()> {
         return pool.install(|| run_tracker_stats_cmd(&args, trials, file));
     }
     let trials = args.run.trials_or(DEFAULT_TRIALS)?;
+    if let Some(file) = &args.latency {
+        return pool.install(|| run_latency_cmd(&args, trials, file));
+    }
     match (&args.sets, &args.compare) {
         (Some(sets), None) => pool.install(|| run_sets_cmd(&args, trials, sets)),
         (None, Some(file)) => pool.install(|| run_compare_cmd(&args, trials, file)),
         _ => bail!(
-            "give --sets paper (the six Table II sets), --compare FILE (every controller on one scenario) or --tracker-stats FILE (the image tracker against the truth)"
+            "give --sets paper (the six Table II sets), --compare FILE (every controller on one scenario), --tracker-stats FILE (the image tracker against the truth) or --latency FILE (what a tracker latency costs, with and without compensation)"
         ),
     }
 }
@@ -201,6 +208,31 @@ fn compare_figure(dir: &std::path::Path, result: &compare::CompareResult) -> Res
 fn compare_figure(_: &std::path::Path, _: &compare::CompareResult) -> Result<Vec<PathBuf>> {
     eprintln!("note: built without the `figures` feature: no PNG figures");
     Ok(Vec::new())
+}
+
+fn run_latency_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
+    use crate::bench::latency;
+    let loaded = scenario::load(file).context("--latency")?;
+    let sc = &loaded.scenario;
+    let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
+    let rows = (2 * latency::LATENCIES.len() - 1) as u64;
+    let bar = progress_bar(trials * rows, "latency");
+    let started = Instant::now();
+    let result = latency::compare_latencies(sc, &latency::LATENCIES, trials, seed, |d| {
+        bar.set_position(d)
+    })
+    .map_err(|e| anyhow::anyhow!("--latency {file}: {e}"))?;
+    bar.finish_and_clear();
+    if args.output.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print!("{}", latency::latency_markdown(&result));
+        println!(
+            "\n{rows} rows × {trials} trials in {:.2} s",
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
 }
 
 fn run_tracker_stats_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {

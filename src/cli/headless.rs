@@ -90,6 +90,10 @@ pub struct HeadlessArgs {
     /// Linked runs: print the result as one JSON object on standard output.
     #[arg(long)]
     pub json: bool,
+    /// Linked runs: write the link journal (what the controller side took in and sent, JSON
+    /// lines) to this file, for a bit-for-bit replay (docs/link.md, "Replay").
+    #[arg(long, value_name = "FILE.jsonl")]
+    pub journal: Option<PathBuf>,
     /// The OpenIGTLink link: with --tracker the run is linked to a tracker and robot.
     #[command(flatten)]
     pub link: super::LinkArgs,
@@ -174,6 +178,11 @@ pub fn headless(args: HeadlessArgs) -> Result<()> {
             &text,
             &loaded.origin,
             sinks,
+        );
+    }
+    if args.journal.is_some() {
+        bail!(
+            "--journal is for linked runs (--tracker URL): a simulated run replays from its seed"
         );
     }
     // Refuse bad paths and URLs before connecting anywhere.

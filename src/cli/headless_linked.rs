@@ -6,10 +6,12 @@ use anyhow::Result;
 use serde_json::json;
 
 use super::headless::HeadlessArgs;
+use super::interrupt::Stopped;
 use crate::link::{LinkedFinish, LinkedRun};
 use crate::rerun_sink::{self, OpenSinks};
 use crate::scenario::Scenario;
 use crate::session::{Event, Observer};
+use crate::shutdown;
 use crate::steering::Resume;
 
 /// Keeps the events and echoes them to standard error.
@@ -36,6 +38,9 @@ pub fn stream_linked_insertion(
     origin: &str,
     sinks: Option<OpenSinks>,
 ) -> Result<()> {
+    if let Err(e) = shutdown::install() {
+        eprintln!("warning: {e}; Ctrl-C will leave the robot to its dead-man");
+    }
     let l = &sc.link;
     eprintln!(
         "headless (linked): {} ({origin}); tracker {}, robot {}{}",
@@ -48,9 +53,20 @@ pub fn stream_linked_insertion(
             .unwrap_or_default()
     );
     let mut run = LinkedRun::new(sc, Resume::AfterFresh).map_err(anyhow::Error::msg)?;
+    if let Some(path) = &args.journal {
+        run.journal_to(path).map_err(anyhow::Error::msg)?;
+    }
+    args.link.inject_faults()?;
     let mut log = EventLog::default();
+    let stopped_early = |e: String| match shutdown::requested() {
+        Some(cause) => {
+            eprintln!("  {e}: nothing was commanded");
+            anyhow::Error::new(Stopped { cause })
+        }
+        None => anyhow::Error::msg(e),
+    };
     let finish = match sinks {
-        None => run.run_profile(sc, &mut log).map_err(anyhow::Error::msg)?,
+        None => run.run_profile(sc, &mut log).map_err(stopped_early)?,
         Some(sinks) => {
             for v in &sinks.viewers {
                 if let Some(loss) = v.loss() {
@@ -62,7 +78,7 @@ pub fn stream_linked_insertion(
                     eprintln!("  streaming to {}", v.label);
                 }
             }
-            run.wait_connected().map_err(anyhow::Error::msg)?;
+            run.wait_connected().map_err(stopped_early)?;
             let (finish, outcome, events) =
                 rerun_sink::stream_linked(sc, text, origin, &mut run, sinks, args.image_rate)
                     .map_err(anyhow::Error::msg)?;
@@ -108,12 +124,13 @@ pub fn stream_linked_insertion(
         .collect();
     let ms = |q: f64| stats.latency_quantile(q).map(|s| s * 1e3);
     let (robot_depth, robot_roll) = run.robot_state();
-    let status = run.client().status();
+    let status = run.connections();
     eprintln!(
         "  {}: measured error {} mm, {} rotations, {} tracker samples, {} commands sent, {} alarms",
         match finish {
             LinkedFinish::TargetReached => "target depth reached",
             LinkedFinish::TimedOut => "timed out",
+            LinkedFinish::Stopped => "stopped",
         },
         final_error.map_or("?".into(), |e| format!("{e:+.3}")),
         run.steering().flips(),
@@ -144,6 +161,32 @@ pub fn stream_linked_insertion(
             c.counts.connects.saturating_sub(1)
         );
     }
+    if let Some(e) = run.journal_error() {
+        eprintln!("warning: {e}");
+    }
+    if stats.latency_compensated_s > 0.0 {
+        eprintln!(
+            "  tracker latency compensated: {:.1} ms{}",
+            stats.latency_compensated_s * 1e3,
+            if stats.latency_measured_s.is_some() {
+                " (measured from the timestamps)"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(p) = &stats.latency_problem {
+        eprintln!("warning: {p}");
+    }
+    let cause = run.stop_cause();
+    if let Some(c) = cause {
+        eprintln!(
+            "  stopped: {}: speed 0 sent with the roll held at {:.3} rad (robot at {} mm), connections closed",
+            c.describe(),
+            run.roll_target(),
+            robot_depth.map_or("?".into(), |d| format!("{d:.2}"))
+        );
+    }
     if args.report {
         println!(
             "sample-to-command latency: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms over {} samples",
@@ -165,6 +208,8 @@ pub fn stream_linked_insertion(
             "robot_roll_rad": robot_roll,
             "roll_target_rad": run.roll_target(),
             "duration_s": run.time(),
+            "stop_cause": cause,
+            "stop_reason": cause.map(|c| c.describe()),
             "alarms": alarms,
             "stats": stats,
             "latency_ms": {"p50": ms(0.5), "p99": ms(0.99), "max": ms(1.0)},
@@ -172,5 +217,8 @@ pub fn stream_linked_insertion(
         });
         println!("{out}");
     }
-    Ok(())
+    match cause {
+        Some(cause) => Err(Stopped { cause }.into()),
+        None => Ok(()),
+    }
 }

@@ -1,24 +1,28 @@
 //! Ctrl-C during a long run: the first press asks the run to stop after its current chunk (the
-//! command then prints what it has, and exits 130); a second press exits at once.
+//! command then prints what it has, and exits 130); a second press exits at once. The signals
+//! are [`crate::shutdown`]'s, shared with the linked run and the app.
 
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
-static STOP: AtomicBool = AtomicBool::new(false);
-static INSTALLED: OnceLock<bool> = OnceLock::new();
+use crate::shutdown;
 
-/// The flag Ctrl-C sets (the handler is installed on the first call).
+static ANNOUNCED: OnceLock<()> = OnceLock::new();
+
+/// The flag Ctrl-C (or SIGTERM) sets (the handlers are installed on the first call).
 pub fn stop_on_ctrl_c() -> &'static AtomicBool {
-    INSTALLED.get_or_init(|| {
-        ctrlc::set_handler(|| {
-            if STOP.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-            eprintln!("\ninterrupted: finishing the current chunk (Ctrl-C again to quit now)");
-        })
-        .is_ok()
+    if let Err(e) = shutdown::install() {
+        eprintln!("warning: {e}; Ctrl-C will end the run without its results");
+    }
+    ANNOUNCED.get_or_init(|| {
+        shutdown::on_request(|cause| {
+            eprintln!(
+                "\n{}: finishing the current chunk (Ctrl-C again to quit now)",
+                cause.describe()
+            );
+        });
     });
-    &STOP
+    shutdown::flag()
 }
 
 /// The error a command returns after it printed the results of an interrupted run.
@@ -29,4 +33,13 @@ pub struct Interrupted {
     pub done: u64,
     /// Trials asked for.
     pub asked: u64,
+}
+
+/// The error a linked command returns after it stopped from outside (a signal, a panic) and
+/// printed what it had: the process exits with the cause's status (130 for SIGINT).
+#[derive(Debug, thiserror::Error)]
+#[error("stopped: {}", cause.describe())]
+pub struct Stopped {
+    /// Why.
+    pub cause: shutdown::StopCause,
 }

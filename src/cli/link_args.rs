@@ -46,9 +46,39 @@ pub struct LinkArgs {
     /// Hard insertion speed limit sent to the robot, mm/s (default 10), in (0, 50].
     #[arg(long, value_name = "MM_S", allow_negative_numbers = true)]
     pub max_speed: Option<f64>,
+    /// The tracker's known latency, s (default 0), in [0, 2]: decisions use the estimate
+    /// predicted forward by it.
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    pub tracker_latency: Option<f64>,
+    /// The tracker's and this machine's clocks are synchronised (NTP/PTP): measure the latency
+    /// from the timestamps and compensate it.
+    #[arg(long)]
+    pub clock_synced: bool,
+    /// Fault injection for the clean-stop tests: a thread panics after this many seconds of the
+    /// linked run, in (0, 86400].
+    #[arg(long, value_name = "S", hide = true, allow_negative_numbers = true)]
+    pub panic_after: Option<f64>,
 }
 
 impl LinkArgs {
+    /// With `--panic-after S`, start a thread that panics after S seconds (the test of the
+    /// clean stop on a panic in any thread).
+    pub fn inject_faults(&self) -> Result<()> {
+        let Some(s) = self.panic_after else {
+            return Ok(());
+        };
+        if !(s.is_finite() && s > 0.0 && s <= 86_400.0) {
+            bail!("--panic-after is {s} s, allowed range (0, 86400] s");
+        }
+        std::thread::Builder::new()
+            .name("fault injection".into())
+            .spawn(move || {
+                std::thread::sleep(std::time::Duration::from_secs_f64(s));
+                panic!("--panic-after {s}: injected fault");
+            })?;
+        Ok(())
+    }
+
     /// True when the run is linked (a tracker is named here or in the scenario).
     pub fn linked(&self, sc: &Scenario) -> bool {
         self.tracker.is_some() || sc.link.tracker.is_some()
@@ -89,10 +119,14 @@ impl LinkArgs {
             (self.command_period, &mut l.command_period),
             (self.link_connect_timeout, &mut l.connect_timeout),
             (self.max_speed, &mut l.max_speed),
+            (self.tracker_latency, &mut l.tracker_latency),
         ] {
             if let Some(v) = flag {
                 *key = v;
             }
+        }
+        if self.clock_synced {
+            l.clock_synced = true;
         }
         let found: Vec<String> = scenario::violations(sc)
             .iter()

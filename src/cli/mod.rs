@@ -83,6 +83,11 @@ pub fn main() -> ExitCode {
             eprintln!("{e}");
             ExitCode::from(130)
         }
+        Err(e) if e.is::<interrupt::Stopped>() => {
+            eprintln!("{e}");
+            e.downcast_ref::<interrupt::Stopped>()
+                .map_or(ExitCode::from(130), |s| ExitCode::from(s.cause.exit_code()))
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)

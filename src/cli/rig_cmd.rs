@@ -7,8 +7,10 @@ use std::time::Duration;
 use anyhow::{Result, bail};
 use clap::Args;
 
+use super::interrupt::Stopped;
 use crate::link::rig::{Rig, RigOptions, RigSummary};
 use crate::scenario;
+use crate::shutdown;
 
 /// Arguments of `rig`.
 #[derive(Debug, Args)]
@@ -108,7 +110,7 @@ pub fn serve_rig(args: RigArgs) -> Result<()> {
         tracker_silent_for: args.tracker_silent_for,
         ..RigOptions::default()
     };
-    let mut rig = Rig::start(&sc, &opts).map_err(anyhow::Error::msg)?;
+    let rig = Rig::start(&sc, &opts).map_err(anyhow::Error::msg)?;
     if !args.bind.is_loopback() {
         eprintln!(
             "warning: rig listens on {} — reachable from other machines on the network",
@@ -129,10 +131,23 @@ pub fn serve_rig(args: RigArgs) -> Result<()> {
         sc.sensing.latency,
         rig.addr()
     );
-    while !rig.is_finished() {
-        std::thread::sleep(Duration::from_millis(50));
+    if let Err(e) = shutdown::install() {
+        eprintln!("warning: {e}");
     }
-    let summary = rig.join();
+    while !rig.is_finished() && shutdown::requested().is_none() {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let summary = rig.stop();
+    if let Some(cause) = shutdown::requested() {
+        eprintln!(
+            "rig: {}: needle stopped at {:.2} mm inserted (it was moving at {:.2} mm/s), connections closed",
+            cause.describe(),
+            summary.inserted_mm,
+            summary.speed_at_end
+        );
+        print_summary(&summary, args.json)?;
+        return Err(Stopped { cause }.into());
+    }
     print_summary(&summary, args.json)?;
     Ok(())
 }

@@ -294,6 +294,22 @@ impl LinkClient {
         }
     }
 
+    /// Close every connection after what was sent: the sending sides are shut at once, then
+    /// each peer has up to `linger` to read the rest and close its side before the
+    /// connections are dropped. Nothing is sent or reconnected afterwards.
+    pub fn close(&mut self, linger: Duration) {
+        for c in &self.connections {
+            c.shut_sending();
+        }
+        let deadline = Instant::now() + linger;
+        while Instant::now() < deadline && !self.connections.iter().all(Connection::is_closed) {
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        for c in &mut self.connections {
+            c.end();
+        }
+    }
+
     /// Send a command to the robot; false if it could not be sent now.
     pub fn send_command(&self, cmd: &NeedleCommand) -> bool {
         let msg = Message {

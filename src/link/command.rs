@@ -3,7 +3,7 @@
 //! sequence number wins.
 
 /// One command to the needle robot.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NeedleCommand {
     /// Sequence number, increasing by one per command sent.
     pub seq: u64,

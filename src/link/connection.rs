@@ -136,6 +136,9 @@ struct Shared {
     url: IgtlUrl,
     connected: AtomicBool,
     stop: AtomicBool,
+    /// Closing for good: the sending side is shut, the reader drains until the peer closes,
+    /// and nothing reconnects.
+    closing: AtomicBool,
     writer: Mutex<Option<TcpStream>>,
     last_error: Mutex<Option<String>>,
     stats: LinkStats,
@@ -160,6 +163,7 @@ impl Connection {
             url,
             connected: AtomicBool::new(false),
             stop: AtomicBool::new(false),
+            closing: AtomicBool::new(false),
             writer: Mutex::new(None),
             last_error: Mutex::new(None),
             stats: LinkStats::default(),
@@ -218,21 +222,42 @@ impl Connection {
         }
     }
 
+    /// Begin closing for good after what was sent: the sending side is shut (the peer reads
+    /// every byte sent, then the end of the stream), the reader keeps draining what arrives so
+    /// the close does not reset the connection, and nothing reconnects. Sends fail from now on.
+    pub fn shut_sending(&self) {
+        self.shared.closing.store(true, Ordering::Release);
+        if let Some(s) = lock(&self.shared.writer).take() {
+            let _ = s.shutdown(Shutdown::Write);
+        }
+    }
+
+    /// True once the connection's thread has ended (after [`shut_sending`](Self::shut_sending):
+    /// the peer closed its side too).
+    pub fn is_closed(&self) -> bool {
+        self.thread.as_ref().is_none_or(|t| t.is_finished())
+    }
+
     /// Drop the current connection (it reconnects after the back-off).
     pub fn drop_connection(&self) {
         if let Some(s) = lock(&self.shared.writer).take() {
             let _ = s.shutdown(Shutdown::Both);
         }
     }
-}
 
-impl Drop for Connection {
-    fn drop(&mut self) {
+    /// Stop the connection's thread now and wait for it (the socket closes with it).
+    pub fn end(&mut self) {
         self.shared.stop.store(true, Ordering::Release);
         self.drop_connection();
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
+    }
+}
+
+impl Drop for Connection {
+    fn drop(&mut self) {
+        self.end();
     }
 }
 
@@ -265,7 +290,7 @@ fn connect(url: &IgtlUrl, timeout: Duration) -> std::io::Result<TcpStream> {
 
 fn run(shared: &Shared, index: usize, timeout: Duration, inbox: &SyncSender<Incoming>) {
     let mut backoff = BACKOFF_START;
-    while !shared.stop.load(Ordering::Acquire) {
+    while !(shared.stop.load(Ordering::Acquire) || shared.closing.load(Ordering::Acquire)) {
         let stream = match connect(&shared.url, timeout) {
             Ok(s) => s,
             Err(e) => {
@@ -296,7 +321,7 @@ fn run(shared: &Shared, index: usize, timeout: Duration, inbox: &SyncSender<Inco
         lock(&shared.writer).take();
         bump(&shared.stats.disconnects);
         *lock(&shared.last_error) = Some(why);
-        if !pause(shared, backoff) {
+        if shared.closing.load(Ordering::Acquire) || !pause(shared, backoff) {
             return;
         }
         backoff = next_backoff(backoff);
@@ -321,10 +346,11 @@ fn read_until_lost(
         if shared.stop.load(Ordering::Acquire) {
             return "closed".into();
         }
-        if lock(&shared.writer).is_none() {
+        if lock(&shared.writer).is_none() && !shared.closing.load(Ordering::Acquire) {
             return "connection dropped after a failed send".into();
         }
         let n = match stream.read(&mut buf) {
+            Ok(0) if shared.closing.load(Ordering::Acquire) => return "closed".into(),
             Ok(0) => return format!("{} closed the connection", shared.url),
             Ok(n) => n,
             Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => continue,

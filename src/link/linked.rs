@@ -12,10 +12,12 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::client::{ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample};
 use super::command::NeedleCommand;
+use super::journal::{JournalSink, LinkRecord};
 use crate::scenario::Scenario;
 use crate::sensing::CaptureTruth;
 use crate::sensing::image::{FeedOutcome, FrameFeed};
 use crate::session::{Event, Observer, Tick};
+use crate::shutdown::{self, StopCause};
 use crate::steering::{
     Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, RollOrder, SpeedGuard,
     Steering,
@@ -24,8 +26,18 @@ use crate::steering::{
 /// How many sample-to-command latencies are kept for the quantiles (about 2.8 h at 20 Hz).
 pub const LATENCY_WINDOW: usize = 200_000;
 
+/// Samples whose arrival − acquisition times give the measured latency (link.clock_synced).
+const LATENCY_SAMPLES: usize = 20;
+
+/// A measured latency outside [0, this] s means the clocks are not synchronised after all.
+const LATENCY_PLAUSIBLE: f64 = 2.0;
+
 /// Roll within this of the target counts as arrived, rad.
 const ROLL_ARRIVED: f64 = 0.05;
+
+/// After the stop is sent, how long each peer has to read it and close its side before the
+/// connections are dropped.
+const CLOSE_LINGER: Duration = Duration::from_millis(200);
 
 /// Counters and timings of a linked run.
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -57,6 +69,12 @@ pub struct LinkedStats {
     pub images_refused: u64,
     /// Why the last refused frame was refused.
     pub last_image_problem: Option<String>,
+    /// The tracker latency compensated, s (`link.tracker_latency`, or measured).
+    pub latency_compensated_s: f64,
+    /// With `link.clock_synced`: the latency measured from the first samples' timestamps, s.
+    pub latency_measured_s: Option<f64>,
+    /// With `link.clock_synced`: why the measured latency was not used.
+    pub latency_problem: Option<String>,
     /// Seconds from a tracker sample's arrival to the command that answers it, one per sample
     /// (the newest [`LATENCY_WINDOW`] at most, so a long session stays bounded).
     #[serde(skip)]
@@ -84,6 +102,9 @@ pub enum LinkedFinish {
     TargetReached,
     /// `insertion.max_time` ran out.
     TimedOut,
+    /// Stopped from outside: a signal, the window closed, a panic
+    /// ([`LinkedRun::stop_cause`] says which).
+    Stopped,
 }
 
 /// The tracker's clock: samples are placed on slots of the scenario's tracker period by their
@@ -127,8 +148,18 @@ impl RobotTrack {
 pub struct LinkedRun {
     steer: Steering,
     guard: SpeedGuard,
-    client: LinkClient,
+    /// The connections (None: a replay, which reads a journal instead).
+    client: Option<LinkClient>,
     started: Instant,
+    /// A replay's clock: the instant of the record being replayed (None: the wall clock).
+    replay_now: Option<Instant>,
+    /// What the controller side took in and sent, kept for the owner to drain
+    /// ([`keep_records`](Self::keep_records)).
+    journal: Option<JournalSink>,
+    /// The scenario, for the journal's first record.
+    scenario: Box<Scenario>,
+    /// The commands a replay sent.
+    replay_sent: Vec<NeedleCommand>,
     period: f64,
     command_period: f64,
     connect_timeout: f64,
@@ -148,15 +179,37 @@ pub struct LinkedRun {
     /// Detection and shape fit of the ultrasound frames (with `link.image_device`).
     feed: Option<FrameFeed>,
     last_image: Option<(Box<ImageSample>, FeedOutcome)>,
+    /// Why the run was stopped from outside, once it was.
+    stop_cause: Option<StopCause>,
+    /// The final stop was sent and the connections closed.
+    closed: bool,
+    /// The wall clock (s since 1970) at `started`, for latencies against acquisition stamps.
+    started_wall: f64,
+    /// With `link.clock_synced`, arrival − acquisition of the first samples until measured.
+    latency_samples: Option<Vec<f64>>,
 }
 
 impl LinkedRun {
     /// A linked run of `sc` (its `[link]` table says where the tracker and robot are) with a
     /// resume policy after stale data. Connections open in the background.
     pub fn new(sc: &Scenario, resume: Resume) -> Result<Self, String> {
+        let client = LinkClient::open(&sc.link, &sc.ultrasound)?;
+        Ok(Self::with_client(sc, resume, Some(client)))
+    }
+
+    /// A run that opens no connection and replays a journal ([`replay`](Self::replay)): the
+    /// same controller side, estimates, decisions, events and commands as the live run that
+    /// wrote it, given the scenario of the journal's first record.
+    pub fn replayer(sc: &Scenario, resume: Resume) -> Self {
+        let mut run = Self::with_client(sc, resume, None);
+        run.replay_now = Some(run.started);
+        run
+    }
+
+    fn with_client(sc: &Scenario, resume: Resume, client: Option<LinkClient>) -> Self {
         let l = &sc.link;
-        let client = LinkClient::open(l, &sc.ultrasound)?;
-        let steer = Steering::for_scenario(sc);
+        let mut steer = Steering::for_scenario(sc);
+        steer.set_latency_compensation(l.tracker_latency);
         let roll_target = if steer.bevel() > 0 {
             0.0
         } else {
@@ -173,11 +226,15 @@ impl LinkedRun {
             command_period: l.command_period,
             resume_after: 0.25,
         };
-        Ok(Self {
+        Self {
             steer,
             guard: SpeedGuard::new(limits, resume),
             client,
             started: Instant::now(),
+            replay_now: None,
+            journal: None,
+            scenario: Box::new(sc.clone()),
+            replay_sent: Vec::new(),
             period: 1.0 / sc.sensing.rate,
             command_period: l.command_period,
             connect_timeout: l.connect_timeout,
@@ -192,7 +249,10 @@ impl LinkedRun {
             last_guard: None,
             curvature: sc.needle.curvature,
             theta_max: sc.design.theta_max,
-            stats: LinkedStats::default(),
+            stats: LinkedStats {
+                latency_compensated_s: l.tracker_latency,
+                ..LinkedStats::default()
+            },
             finish: None,
             feed: l.image_device.as_ref().map(|_| {
                 FrameFeed::new(
@@ -201,12 +261,136 @@ impl LinkedRun {
                 )
             }),
             last_image: None,
-        })
+            stop_cause: None,
+            closed: false,
+            started_wall: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64()),
+            latency_samples: l.clock_synced.then(Vec::new),
+        }
     }
 
-    /// Seconds since the run started.
+    /// Now: the wall clock, or in a replay the instant of the record being replayed.
+    fn now(&self) -> Instant {
+        self.replay_now.unwrap_or_else(Instant::now)
+    }
+
+    /// Nanoseconds since the run started, for the journal.
+    fn ns(&self, at: Instant) -> u64 {
+        u64::try_from(at.saturating_duration_since(self.started).as_nanos()).unwrap_or(u64::MAX)
+    }
+
+    fn record(&mut self, r: impl FnOnce(&Self) -> LinkRecord) {
+        if self.journal.is_some() {
+            let rec = r(self);
+            if let Some(j) = self.journal.as_mut() {
+                j.push(rec);
+            }
+        }
+    }
+
+    /// Keep a journal of what the controller side takes in (tracker samples, robot reports,
+    /// guard evaluations, the clinician's actions) and sends, for the owner to drain with
+    /// [`take_records`](Self::take_records): replaying it reproduces the run bit for bit.
+    pub fn keep_records(&mut self) {
+        self.start_journal(JournalSink::Memory(Vec::new()));
+    }
+
+    /// Write the journal ([`keep_records`](Self::keep_records)) to `path` as it grows (JSON
+    /// lines, gzip-compressed for a `.gz` name, flushed every half second and when the run
+    /// ends); the error names the file.
+    pub fn journal_to(&mut self, path: &std::path::Path) -> Result<(), String> {
+        let out = super::journal::create_journal_file(path)
+            .map_err(|e| format!("cannot write the link journal {}: {e}", path.display()))?;
+        self.start_journal(JournalSink::File {
+            out,
+            flushed: Instant::now(),
+            error: None,
+        });
+        Ok(())
+    }
+
+    fn start_journal(&mut self, mut sink: JournalSink) {
+        if self.journal.is_none() {
+            sink.push(LinkRecord::Started {
+                wall: self.started_wall,
+                scenario: self.scenario.clone(),
+            });
+            self.journal = Some(sink);
+        }
+    }
+
+    /// Why the journal file stopped being written, if it did.
+    pub fn journal_error(&self) -> Option<&str> {
+        self.journal.as_ref().and_then(JournalSink::error)
+    }
+
+    /// The in-memory journal's records since the last call (empty unless
+    /// [`keep_records`](Self::keep_records)).
+    pub fn take_records(&mut self) -> Vec<LinkRecord> {
+        match self.journal.as_mut() {
+            Some(JournalSink::Memory(v)) => std::mem::take(v),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Replay one journal record (a replayer's, see [`replayer`](Self::replayer)): its clock moves
+    /// to the record's instant and the record is applied as the live run applied it. Returns
+    /// the commands it sent.
+    pub fn replay<O: Observer>(&mut self, r: &LinkRecord, obs: &mut O) -> Vec<NeedleCommand> {
+        let started = self.started;
+        let at = move |ns: u64| started + Duration::from_nanos(ns);
+        self.replay_now = Some(r.at_ns().map_or(self.now(), at));
+        self.replay_sent.clear();
+        match r {
+            LinkRecord::Started { wall, .. } => self.started_wall = *wall,
+            LinkRecord::Tracker {
+                at_ns,
+                acquired,
+                position,
+                direction,
+            } => self.take_tracker(
+                TrackerSample {
+                    arrival: at(*at_ns),
+                    acquired: *acquired,
+                    position: DVec3::from_array(*position),
+                    direction: direction.map(DVec3::from_array),
+                },
+                obs,
+            ),
+            LinkRecord::Robot {
+                at_ns,
+                depth,
+                roll_wrapped,
+            } => self.take_robot(&RobotReport {
+                arrival: at(*at_ns),
+                depth: *depth,
+                roll_wrapped: *roll_wrapped,
+            }),
+            LinkRecord::Guard {
+                requested,
+                robot_connected,
+                answers,
+                ..
+            } => {
+                let answers = answers.then(|| self.now());
+                self.evaluate(*requested, *robot_connected, answers, obs);
+            }
+            LinkRecord::Release { .. } => self.release(),
+            LinkRecord::Flip { .. } => {
+                self.clinician_flip(obs);
+            }
+            LinkRecord::Authority { authority, .. } => self.set_authority(*authority),
+            LinkRecord::StopMotion { .. } => self.stop_motion(),
+            LinkRecord::Halt { cause, .. } => self.halt(*cause, obs),
+            LinkRecord::Sent { .. } => {}
+        }
+        std::mem::take(&mut self.replay_sent)
+    }
+
+    /// Seconds since the run started (in a replay: to the record being replayed).
     pub fn time(&self) -> f64 {
-        self.started.elapsed().as_secs_f64()
+        self.secs(self.now())
     }
 
     fn secs(&self, at: Instant) -> f64 {
@@ -217,11 +401,18 @@ impl LinkedRun {
     /// stream going, with the clinician (or the profile) asking for `requested` mm/s. A zero
     /// budget handles only what is waiting (never blocks). Returns early when the run ends.
     pub fn pump<O: Observer>(&mut self, requested: f64, budget: Duration, obs: &mut O) {
+        if self.closed {
+            return;
+        }
         let end = Instant::now() + budget;
         loop {
+            if let Some(cause) = shutdown::requested() {
+                self.halt(cause, obs);
+                return;
+            }
             self.command(requested, None, obs);
             // Drained even after the end, so nothing piles up while the robot holds.
-            while let Some(input) = self.client.try_recv() {
+            while let Some(input) = self.client.as_ref().and_then(LinkClient::try_recv) {
                 self.handle(input, requested, obs);
             }
             if self.finish.is_some() {
@@ -235,7 +426,11 @@ impl LinkedRun {
                 t + Duration::from_secs_f64(self.command_period)
             });
             let wait = due.min(end).saturating_duration_since(now);
-            if let Some(input) = self.client.recv(wait.max(Duration::from_micros(100))) {
+            let waited = self
+                .client
+                .as_ref()
+                .and_then(|c| c.recv(wait.max(Duration::from_micros(100))));
+            if let Some(input) = waited {
                 self.handle(input, requested, obs);
             }
         }
@@ -243,23 +438,46 @@ impl LinkedRun {
 
     fn handle<O: Observer>(&mut self, input: LinkInput, requested: f64, obs: &mut O) {
         match input {
-            LinkInput::Tracker(s) if self.finish.is_some() => {
-                self.tracker.last_arrival = Some(s.arrival);
-                self.tracker.last = Some(s);
-            }
             LinkInput::Tracker(s) => {
                 let arrival = s.arrival;
-                self.on_tracker(s, obs);
-                self.command(requested, Some(arrival), obs);
+                let running = self.finish.is_none();
+                self.take_tracker(s, obs);
+                if running {
+                    self.command(requested, Some(arrival), obs);
+                }
             }
-            LinkInput::Robot(r) => {
-                self.robot.update(&r, self.roll_target);
-                self.stats.robot_reports += 1;
-            }
+            LinkInput::Robot(r) => self.take_robot(&r),
             LinkInput::Image(img) => self.on_image(img, requested, obs),
             LinkInput::BadImage(why) => self.refuse_image(why),
             LinkInput::Ignored => self.stats.ignored_messages += 1,
         }
+    }
+
+    /// A tracker sample, journaled (after the run ended it only keeps the newest for the view).
+    fn take_tracker<O: Observer>(&mut self, s: TrackerSample, obs: &mut O) {
+        self.record(|run| LinkRecord::Tracker {
+            at_ns: run.ns(s.arrival),
+            acquired: s.acquired,
+            position: s.position.to_array(),
+            direction: s.direction.map(|d| d.to_array()),
+        });
+        if self.finish.is_some() {
+            self.tracker.last_arrival = Some(s.arrival);
+            self.tracker.last = Some(s);
+        } else {
+            self.on_tracker(s, obs);
+        }
+    }
+
+    /// A robot report, journaled.
+    fn take_robot(&mut self, r: &RobotReport) {
+        self.record(|run| LinkRecord::Robot {
+            at_ns: run.ns(r.arrival),
+            depth: r.depth,
+            roll_wrapped: r.roll_wrapped,
+        });
+        self.robot.update(r, self.roll_target);
+        self.stats.robot_reports += 1;
     }
 
     fn refuse_image(&mut self, why: String) {
@@ -297,11 +515,13 @@ impl LinkedRun {
     /// rotation is under way, the budget is spent, the data is not trusted or the run is over.
     /// Returns the reaction time to the advice, if there was advice.
     pub fn clinician_flip<O: Observer>(&mut self, obs: &mut O) -> Option<Option<f64>> {
+        let now = self.now();
+        self.record(|run| LinkRecord::Flip { at_ns: run.ns(now) });
         let trusted = self.last_guard.is_some_and(|g| g.may_decide);
         if self.finish.is_some() || self.rotating() || !trusted {
             return None;
         }
-        let t = self.time();
+        let t = self.secs(now);
         let depth = self.tracker.last.map_or(0.0, |s| s.position.z);
         let (order, reaction) = self.steer.clinician_flip(t, depth, obs)?;
         self.execute(order, t, depth, obs);
@@ -310,6 +530,10 @@ impl LinkedRun {
 
     /// Choose who executes flips (clears pending advice).
     pub fn set_authority(&mut self, a: crate::steering::Authority) {
+        self.record(|run| LinkRecord::Authority {
+            at_ns: run.ns(run.now()),
+            authority: a,
+        });
         self.steer.set_authority(a);
     }
 
@@ -317,10 +541,15 @@ impl LinkedRun {
     /// the error names what could not be reached and why.
     pub fn wait_connected(&self) -> Result<(), String> {
         let deadline = Instant::now() + Duration::from_secs_f64(self.connect_timeout);
-        while !(self.client.robot_connected() && self.client.tracker_connected()) {
+        let Some(client) = self.client.as_ref() else {
+            return Err("a replay has no connections".into());
+        };
+        while !(client.robot_connected() && client.tracker_connected()) {
+            if let Some(cause) = shutdown::requested() {
+                return Err(format!("{} before the link was up", cause.describe()));
+            }
             if Instant::now() >= deadline {
-                let why: Vec<String> = self
-                    .client
+                let why: Vec<String> = client
                     .status()
                     .into_iter()
                     .filter(|c| !c.connected)
@@ -390,8 +619,40 @@ impl LinkedRun {
         slot.max(0.0) as u64
     }
 
+    /// With synced clocks, the latency from the first samples' stamps, then compensated once.
+    fn measure_latency(&mut self, s: &TrackerSample, t: f64) {
+        let Some(v) = self.latency_samples.as_mut() else {
+            return;
+        };
+        let Some(acquired) = s.acquired else {
+            self.latency_samples = None;
+            self.stats.latency_problem = Some(
+                "the tracker sends no timestamps (0): the latency cannot be measured; not compensated"
+                    .into(),
+            );
+            return;
+        };
+        v.push(self.started_wall + t - acquired);
+        if v.len() < LATENCY_SAMPLES {
+            return;
+        }
+        v.sort_by(f64::total_cmp);
+        let median = v[v.len() / 2];
+        self.latency_samples = None;
+        self.stats.latency_measured_s = Some(median);
+        if (0.0..=LATENCY_PLAUSIBLE).contains(&median) {
+            self.steer.set_latency_compensation(median);
+            self.stats.latency_compensated_s = median;
+        } else {
+            self.stats.latency_problem = Some(format!(
+                "measured latency {median:.3} s is outside [0, {LATENCY_PLAUSIBLE}] s: the clocks are not synchronised; not compensated"
+            ));
+        }
+    }
+
     fn on_tracker<O: Observer>(&mut self, s: TrackerSample, obs: &mut O) {
         let t = self.secs(s.arrival);
+        self.measure_latency(&s, t);
         let slot = self.slot_of(&s, t);
         if self.tracker.last_slot.is_some_and(|l| slot <= l) {
             self.stats.tracker_late += 1;
@@ -481,13 +742,15 @@ impl LinkedRun {
                 reason: verdict.decision.map(|d| d.reason),
                 flips: self.steer.flips(),
                 target: None,
+                robot_depth: self.robot.depth,
             });
         }
         if let Some(est) = verdict.estimate {
             let tip = DVec3::new(s.position.x, est.y, s.position.z);
             let dir = DVec3::new(0.0, est.dy_dz, 1.0).normalize();
-            self.client
-                .publish(tip, dir, self.target, self.target_radius);
+            if let Some(c) = &self.client {
+                c.publish(tip, dir, self.target, self.target_radius);
+            }
         }
     }
 
@@ -513,13 +776,29 @@ impl LinkedRun {
 
     /// Evaluate the guard and send the command when it changed or is due (or answers a sample).
     fn command<O: Observer>(&mut self, requested: f64, answers: Option<Instant>, obs: &mut O) {
-        let now = Instant::now();
+        let connected = self
+            .client
+            .as_ref()
+            .is_some_and(LinkClient::robot_connected);
+        self.evaluate(requested, connected, answers, obs);
+    }
+
+    /// The guard's evaluation now, with the robot connection's state, journaled.
+    fn evaluate<O: Observer>(
+        &mut self,
+        requested: f64,
+        robot_connected: bool,
+        answers: Option<Instant>,
+        obs: &mut O,
+    ) {
+        let now = self.now();
+        let before = (self.guard.state(), self.last_guard, self.finish);
         let t = self.secs(now);
         let age = |a: Option<Instant>| a.map(|a| now.saturating_duration_since(a).as_secs_f64());
         let input = GuardInput {
             now: t,
             requested,
-            robot_connected: self.client.robot_connected(),
+            robot_connected,
             robot_age: age(self.robot.last_arrival),
             robot_depth: self.robot.depth,
             tracker_age: age(self.tracker.last_arrival),
@@ -571,9 +850,20 @@ impl LinkedRun {
                 || v != speed
                 || r != self.roll_target
         });
-        if due || answers.is_some() {
+        // An evaluation that changed nothing and sent nothing has no effect: the journal leaves
+        // it out (the app's link thread evaluates every few milliseconds).
+        let sends = due || answers.is_some();
+        if sends || before != (self.guard.state(), self.last_guard, self.finish) {
+            self.record(|run| LinkRecord::Guard {
+                at_ns: run.ns(now),
+                requested,
+                robot_connected,
+                answers: answers.is_some(),
+            });
+        }
+        if sends {
             self.send(speed);
-            if let Some(a) = answers {
+            if let Some(a) = answers.filter(|_| self.replay_now.is_none()) {
                 let l = &mut self.stats.latencies;
                 if l.len() >= LATENCY_WINDOW {
                     l.drain(..LATENCY_WINDOW / 2);
@@ -584,22 +874,40 @@ impl LinkedRun {
     }
 
     fn send(&mut self, speed: f64) {
+        if self.closed {
+            return;
+        }
         self.seq += 1;
         let cmd = NeedleCommand {
             seq: self.seq,
             speed,
             roll: self.roll_target,
         };
-        if self.client.send_command(&cmd) {
+        let now = self.now();
+        self.record(|run| LinkRecord::Sent {
+            at_ns: run.ns(now),
+            command: cmd,
+        });
+        let sent = match &self.client {
+            Some(c) => c.send_command(&cmd),
+            None => {
+                self.replay_sent.push(cmd);
+                true
+            }
+        };
+        if sent {
             self.stats.commands_sent += 1;
         } else {
             self.stats.commands_failed += 1;
         }
-        self.last_sent = Some((Instant::now(), speed, self.roll_target));
+        self.last_sent = Some((now, speed, self.roll_target));
     }
 
     /// The clinician pressed again: clears a latched alarm once the data is fresh.
     pub fn release(&mut self) {
+        self.record(|run| LinkRecord::Release {
+            at_ns: run.ns(run.now()),
+        });
         self.guard.release();
     }
 
@@ -607,9 +915,17 @@ impl LinkedRun {
     pub fn steering(&self) -> &Steering {
         &self.steer
     }
-    /// The link.
-    pub fn client(&self) -> &LinkClient {
-        &self.client
+    /// The link (None in a replay).
+    pub fn client(&self) -> Option<&LinkClient> {
+        self.client.as_ref()
+    }
+
+    /// Per-connection state (empty in a replay).
+    pub fn connections(&self) -> Vec<super::client::ConnectionStatus> {
+        self.client
+            .as_ref()
+            .map(LinkClient::status)
+            .unwrap_or_default()
     }
     /// Counters and timings.
     pub fn stats(&self) -> &LinkedStats {
@@ -633,7 +949,9 @@ impl LinkedRun {
     }
     /// Age of the newest tracker sample, s.
     pub fn sample_age(&self) -> Option<f64> {
-        self.tracker.last_arrival.map(|a| a.elapsed().as_secs_f64())
+        self.tracker
+            .last_arrival
+            .map(|a| self.now().saturating_duration_since(a).as_secs_f64())
     }
     /// The robot's reported depth (mm) and cumulative roll (rad).
     pub fn robot_state(&self) -> (Option<f64>, Option<f64>) {
@@ -652,12 +970,79 @@ impl LinkedRun {
         self.target.z
     }
 
+    /// Stop for good from outside (a signal, the window closed, a panic): speed 0 is sent at
+    /// once with the roll target held (a flip under way completes: it does not move the tip
+    /// through tissue, and a bevel left part-way would steer in an unknown direction), then the
+    /// connections are closed after each peer read it. The run finishes as
+    /// [`LinkedFinish::Stopped`] with a [`Event::Stopped`]. Idempotent.
+    pub fn halt<O: Observer>(&mut self, cause: StopCause, obs: &mut O) {
+        if self.closed {
+            return;
+        }
+        let now = self.now();
+        self.record(|run| LinkRecord::Halt {
+            at_ns: run.ns(now),
+            cause,
+        });
+        self.stop_cause.get_or_insert(cause);
+        self.finish = Some(LinkedFinish::Stopped);
+        self.stop_motion();
+        if let Some(j) = self.journal.as_mut() {
+            j.flush();
+        }
+        if let Some(c) = self.client.as_mut() {
+            c.close(CLOSE_LINGER);
+        }
+        self.closed = true;
+        let depth = self
+            .tracker
+            .last
+            .map(|s| s.position.z)
+            .or(self.robot.depth)
+            .unwrap_or(0.0);
+        obs.on_event(&Event::Stopped {
+            time: self.secs(now),
+            depth,
+            cause,
+        });
+    }
+
+    /// Why the run was stopped from outside, if it was ([`halt`](Self::halt)).
+    pub fn stop_cause(&self) -> Option<StopCause> {
+        self.stop_cause
+    }
+
     /// Send speed 0 now (a few times over 30 ms, so one lost frame does not matter), e.g.
     /// before the front end disconnects.
     pub fn stop_motion(&mut self) {
+        if self.closed {
+            return;
+        }
+        self.record(|run| LinkRecord::StopMotion {
+            at_ns: run.ns(run.now()),
+        });
         for _ in 0..3 {
             self.send(0.0);
-            std::thread::sleep(Duration::from_millis(10));
+            if self.replay_now.is_none() {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    }
+}
+
+impl Drop for LinkedRun {
+    /// However the run ends (a front end that returns, a panic unwinding through its owner),
+    /// the robot gets speed 0 before the connections close, not the dead-man's 0.5 s of motion.
+    fn drop(&mut self) {
+        if !self.closed && self.client.is_some() {
+            self.stop_motion();
+            if let Some(c) = self.client.as_mut() {
+                c.close(CLOSE_LINGER);
+            }
+            self.closed = true;
+        }
+        if let Some(j) = self.journal.as_mut() {
+            j.flush();
         }
     }
 }

@@ -8,6 +8,7 @@ pub mod command;
 pub mod connection;
 pub mod igtl;
 pub mod image_frame;
+pub mod journal;
 pub mod linked;
 pub mod rig;
 mod snapshot;
@@ -17,5 +18,6 @@ pub use client::{
 };
 pub use command::NeedleCommand;
 pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, Incoming, LinkCounts};
+pub use journal::{JOURNAL_FILE, LinkRecord};
 pub use linked::{LinkedFinish, LinkedRun, LinkedStats};
 pub use snapshot::MeasuredView;

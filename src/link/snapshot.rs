@@ -5,8 +5,10 @@
 use glam::{DMat3, DVec3};
 
 use super::linked::LinkedRun;
+use crate::scenario::UltrasoundSpec;
 use crate::scene::{
-    ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, kept_bevel_deflection,
+    ControllerView, ImagePixels, PathPoint, SceneSnapshot, SceneStatic, TipView, UltrasoundImage,
+    kept_bevel_deflection,
 };
 
 /// The owned part of a linked run's snapshot (everything but the static scene and the path), for
@@ -27,8 +29,20 @@ pub struct MeasuredView {
 }
 
 impl MeasuredView {
-    /// The full snapshot with the static scene and the path.
+    /// The full snapshot with the static scene and the path (no ultrasound image: see
+    /// [`snapshot_with_image`](Self::snapshot_with_image)).
     pub fn snapshot<'a>(&self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
+        self.snapshot_with_image(scene, path, None)
+    }
+
+    /// The full snapshot with the static scene, the path and the received ultrasound frame to
+    /// draw on its own plane (e.g. [`LinkedRun::received_image`], or the app's copy of it).
+    pub fn snapshot_with_image<'a>(
+        &self,
+        scene: &'a SceneStatic,
+        path: &'a [PathPoint],
+        image: Option<UltrasoundImage<'a>>,
+    ) -> SceneSnapshot<'a> {
         SceneSnapshot {
             scene,
             time: self.time,
@@ -37,6 +51,7 @@ impl MeasuredView {
             tip: self.tip,
             ultrasound_center: DVec3::new(0.0, 0.0, self.plane_z.unwrap_or(self.depth)),
             ultrasound: None,
+            image,
             controller: self.controller,
             target: scene.target,
         }
@@ -44,9 +59,46 @@ impl MeasuredView {
 }
 
 impl LinkedRun {
-    /// What is to be shown now.
+    /// What is to be shown now (without the received ultrasound frame; with it:
+    /// [`snapshot_with_image`](Self::snapshot_with_image)).
     pub fn snapshot<'a>(&self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
         self.measured_view().snapshot(scene, path)
+    }
+
+    /// What is to be shown now, with the newest received ultrasound frame (`link.image_device`)
+    /// drawn on its own plane, its pixels log-compressed with `spec` (`[ultrasound]`) when a
+    /// view asks for them.
+    pub fn snapshot_with_image<'a>(
+        &'a self,
+        scene: &'a SceneStatic,
+        path: &'a [PathPoint],
+        spec: &'a UltrasoundSpec,
+    ) -> SceneSnapshot<'a> {
+        self.measured_view()
+            .snapshot_with_image(scene, path, self.received_image(spec))
+    }
+
+    /// Frames received and used so far (`stats.images` less the refused): a new number for a
+    /// new frame.
+    pub fn image_index(&self) -> u64 {
+        self.stats().images - self.stats().images_refused
+    }
+
+    /// The newest received ultrasound frame as the scene's image: placed by its IJK-to-world
+    /// matrix through `link.reference_to_insertion` (where the probe calibration says it is, so
+    /// a wrong calibration shows as a frame off the needle), its amplitudes log-compressed with
+    /// `spec` on demand. `None` before the first frame.
+    pub fn received_image<'a>(&'a self, spec: &'a UltrasoundSpec) -> Option<UltrasoundImage<'a>> {
+        let (sample, _) = self.last_image()?;
+        let frame = &sample.frame;
+        Some(UltrasoundImage::of_frame(
+            self.image_index(),
+            frame,
+            ImagePixels::Amplitudes {
+                values: &frame.values,
+                spec,
+            },
+        ))
     }
 
     /// The measured state now. Before the tracker sees the tip, the tip is drawn on the

@@ -161,6 +161,8 @@ pub(super) struct Opened {
     pub watch: LossWatch,
     pub tally: Tally,
     pub started: Instant,
+    /// The last snapshot logged by a step without ticks: (tip, base roll).
+    pub idle_snapshot: Option<(glam::DVec3, f64)>,
 }
 
 impl Opened {
@@ -180,8 +182,16 @@ impl Opened {
             snap.controller.switching_threshold,
             &mut self.tally,
         )?;
-        if logged || !(had_ticks || self.logger.resting()) {
+        // A step without ticks (a linked run before the tracker sees the tip, or between its
+        // samples) logs the scene only when it moved: the viewer keeps showing the last one.
+        let moved = self
+            .idle_snapshot
+            .is_none_or(|(tip, roll)| tip != snap.tip.position || roll != snap.tip.base_roll);
+        if logged || (!had_ticks && !self.logger.resting() && moved) {
             self.logger.log_snapshot(snap, false).map_err(log_failed)?;
+            if !had_ticks {
+                self.idle_snapshot = Some((snap.tip.position, snap.tip.base_roll));
+            }
         }
         self.check_viewers(snap.time, snap.depth)
     }
@@ -249,6 +259,7 @@ pub(super) fn open_recording(
             files,
             tally: Tally::default(),
             started,
+            idle_snapshot: None,
         },
         scene,
     ))

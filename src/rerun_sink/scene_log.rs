@@ -422,7 +422,7 @@ impl SceneLogger {
     /// Log one session event as a line of the `events` text log, at the event's own instant.
     pub fn log_event(&mut self, event: &Event) -> RecordingStreamResult<()> {
         let level = match event {
-            Event::Alarm { .. } => TextLogLevel::ERROR,
+            Event::Alarm { .. } | Event::Stopped { .. } => TextLogLevel::ERROR,
             Event::Warning { .. } => TextLogLevel::WARN,
             Event::Dropout { .. } | Event::OutlierRejected { .. } => TextLogLevel::DEBUG,
             _ => TextLogLevel::INFO,

@@ -60,6 +60,15 @@ pub struct LinkSpec {
     /// Hard limit of the insertion speed sent to the robot, mm/s.
     #[serde(default = "default_max_speed")]
     pub max_speed: f64,
+    /// The tracker's known latency from acquisition to arrival, s: the estimate is predicted
+    /// forward by it (with the fitted derivative) before the controller decides. 0: none.
+    #[serde(default)]
+    pub tracker_latency: f64,
+    /// The tracker's and needlesteer's clocks are synchronised (NTP, PTP): the latency is
+    /// measured once from the first samples' timestamps (arrival − acquisition, median) and
+    /// compensated, instead of `tracker_latency`.
+    #[serde(default)]
+    pub clock_synced: bool,
 }
 
 impl Default for LinkSpec {
@@ -77,6 +86,8 @@ impl Default for LinkSpec {
             command_period: default_command_period(),
             connect_timeout: default_connect_timeout(),
             max_speed: default_max_speed(),
+            tracker_latency: 0.0,
+            clock_synced: false,
         }
     }
 }

@@ -355,6 +355,10 @@ pub struct SensingSpec {
     /// Delay from image to controller, s.
     #[serde(default)]
     pub latency: f64,
+    /// The controller knows `latency` (calibrated) and predicts the estimate forward by it
+    /// with the fitted derivative before it decides (`link.tracker_latency` in a linked run).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub compensate_latency: bool,
     /// Probability that a sample is missing.
     #[serde(default)]
     pub dropout: f64,
@@ -564,6 +568,7 @@ impl Default for SensingSpec {
             rate: default_rate(),
             noise: default_noise(),
             latency: 0.0,
+            compensate_latency: false,
             dropout: 0.0,
             outlier_rate: 0.0,
             outlier_magnitude: default_outlier_magnitude(),

@@ -600,6 +600,23 @@ fn check_link(c: &mut Checker, l: &LinkSpec) {
         "s",
     );
     c.range("link.max_speed", l.max_speed, 0.0, 50.0, true, "mm/s");
+    c.range(
+        "link.tracker_latency",
+        l.tracker_latency,
+        0.0,
+        2.0,
+        false,
+        "s",
+    );
+    if l.clock_synced && l.tracker_latency != 0.0 {
+        c.fail(
+            "link.tracker_latency",
+            format!(
+                "is {} s with link.clock_synced = true: give one, the known latency or synced clocks to measure it",
+                l.tracker_latency
+            ),
+        );
+    }
 }
 
 /// Why a row-major 4×4 matrix is not a rigid transform (rotation and translation in mm).

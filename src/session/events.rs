@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::Reason;
 use crate::sensing::Estimate;
+use crate::shutdown::StopCause;
 use crate::steering::Alarm;
 
 /// The state at one tracker clock slot (a controller tick once the tracker sees the tip).
@@ -47,6 +48,10 @@ pub struct Tick {
     /// where it was planned.
     #[serde(default)]
     pub target: Option<DVec3>,
+    /// The robot's reported inserted length, mm, in a linked run (where `position` is the
+    /// tracked tip, which moves by its noise even at rest); `None` in simulation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_depth: Option<f64>,
 }
 
 impl Tick {
@@ -183,6 +188,16 @@ pub enum Event {
         /// Which rule.
         alarm: Alarm,
     },
+    /// The run was stopped from outside (a signal, the window closed, a panic): speed 0 was
+    /// commanded with the roll held, and the connections closed.
+    Stopped {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// Why.
+        cause: StopCause,
+    },
 }
 
 impl Event {
@@ -199,7 +214,8 @@ impl Event {
             | Event::Warning { time, .. }
             | Event::TargetReached { time, .. }
             | Event::Alarm { time, .. }
-            | Event::AlarmCleared { time, .. } => *time,
+            | Event::AlarmCleared { time, .. }
+            | Event::Stopped { time, .. } => *time,
         }
     }
 
@@ -216,7 +232,8 @@ impl Event {
             | Event::Warning { depth, .. }
             | Event::TargetReached { depth, .. }
             | Event::Alarm { depth, .. }
-            | Event::AlarmCleared { depth, .. } => *depth,
+            | Event::AlarmCleared { depth, .. }
+            | Event::Stopped { depth, .. } => *depth,
         }
     }
 
@@ -294,6 +311,10 @@ impl Event {
                     "{time:7.2} s  {depth:6.1} mm  alarm cleared ({alarm:?}): motion may resume"
                 )
             }
+            Event::Stopped { time, depth, cause } => format!(
+                "{time:7.2} s  {depth:6.1} mm  STOPPED: {}: speed 0 sent, roll held",
+                cause.describe()
+            ),
         }
     }
 }

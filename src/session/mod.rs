@@ -621,6 +621,7 @@ impl Session {
             reason: decision.map(|d| d.reason),
             flips: self.steer.flips(),
             target: self.cfg.mech.push.map(|_| self.target_position()),
+            robot_depth: None,
         }
     }
 

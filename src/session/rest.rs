@@ -2,12 +2,28 @@
 //! left open for hours must grow its recording with what happened, not with idle time. While
 //! the needle rests (not inserting, not turning, not moved since the last kept tick) one tick
 //! per [`REST_TICK_EVERY`] is kept, plus the rest's last tick right before the needle moves
-//! again; every other tick is kept. Units: s.
+//! again; every other tick is kept. "Not moved" is judged by the robot's state in a linked run
+//! (its reported depth and roll: the tracked tip moves by its noise even at rest), by the tip
+//! itself in simulation. Units: mm, s, rad.
 
 use super::Tick;
 
 /// While the needle rests, one tick is kept per this much simulated time, s.
 pub const REST_TICK_EVERY: f64 = 1.0;
+
+/// A robot whose reported depth (mm) and roll (rad) moved less than this since the last kept
+/// tick has not moved (encoder jitter, the f32 of the wire).
+pub const ROBOT_AT_REST: f64 = 1e-3;
+
+/// True when the needle did not move from `last` to `tick`.
+fn unmoved(last: &Tick, tick: &Tick) -> bool {
+    match (last.robot_depth, tick.robot_depth) {
+        (Some(a), Some(b)) => {
+            (a - b).abs() <= ROBOT_AT_REST && (last.roll - tick.roll).abs() <= ROBOT_AT_REST
+        }
+        _ => tick.position == last.position,
+    }
+}
 
 /// The ticks to keep of one admitted tick, oldest first.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -47,7 +63,7 @@ impl RestThinner {
             && tick.speed == 0.0
             && !tick.rotating
             && !last.rotating
-            && tick.position == last.position
+            && unmoved(last, tick)
         {
             if tick.time - last.time < REST_TICK_EVERY {
                 self.held = Some(*tick);
@@ -103,6 +119,7 @@ mod tests {
             reason: None,
             flips: 0,
             target: None,
+            robot_depth: None,
         }
     }
 
@@ -131,6 +148,25 @@ mod tests {
         assert!((rest[rest.len() - 1] - 11.95).abs() < 1e-9, "{rest:?}");
         assert_eq!(kept.len(), 40 + 11 + 20);
         assert!(!t.holding());
+    }
+
+    #[test]
+    fn a_linked_rest_is_judged_by_the_robot_not_the_noisy_tracked_tip() {
+        let mut t = RestThinner::new();
+        let mut kept = 0;
+        // 10 s at rest at 20 Hz: the tracked tip jitters, the robot reports the same depth.
+        for i in 0..200 {
+            let time = f64::from(i) / 20.0;
+            let mut k = tick(time, 30.0 + 0.01 * f64::from(i % 3), 0.0);
+            k.robot_depth = Some(30.0);
+            kept += t.admit(&k).iter().count();
+        }
+        assert_eq!(kept, 10, "one a second");
+        // The robot moving again is kept at once.
+        let mut k = tick(10.0, 30.5, 0.0);
+        k.robot_depth = Some(30.5);
+        let out = t.admit(&k);
+        assert!(out.tick.is_some() && out.held.is_some());
     }
 
     #[test]

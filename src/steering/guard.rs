@@ -156,6 +156,12 @@ impl SpeedGuard {
         self.alarm
     }
 
+    /// Everything an evaluation can change (the latched alarm, the fresh-data timer, a pending
+    /// press): equal before and after means the evaluation changed nothing.
+    pub fn state(&self) -> (Option<Alarm>, Option<f64>, bool) {
+        (self.alarm, self.fresh_since, self.released)
+    }
+
     /// Decide the speed for `input`; returns the answer and what changed.
     pub fn evaluate(&mut self, input: &GuardInput) -> (GuardOutput, Option<GuardChange>) {
         let l = self.limits;

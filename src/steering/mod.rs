@@ -48,6 +48,8 @@ pub struct Steering {
     flips: u32,
     pub(crate) bevel: i8,
     budget_warned: bool,
+    /// The tracker's latency the controller compensates, s (0: none).
+    latency_compensation: f64,
 }
 
 impl Steering {
@@ -67,6 +69,36 @@ impl Steering {
             flips: 0,
             bevel: if sc.needle.initial_bevel >= 0 { 1 } else { -1 },
             budget_warned: false,
+            latency_compensation: if sc.sensing.compensate_latency {
+                sc.sensing.latency
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// Compensate a tracker latency of `secs` s: each decision is taken on the estimate
+    /// predicted forward by it, y + ẏ·latency (the fitted derivative), so the controller acts
+    /// on where the tip is when the command lands rather than where it was imaged. Negative or
+    /// non-finite values turn it off.
+    pub fn set_latency_compensation(&mut self, secs: f64) {
+        self.latency_compensation = if secs.is_finite() { secs.max(0.0) } else { 0.0 };
+    }
+
+    /// The latency compensated, s.
+    pub fn latency_compensation(&self) -> f64 {
+        self.latency_compensation
+    }
+
+    /// The estimate at command time: `est` (at acquisition) predicted forward by the latency.
+    pub fn predicted(&self, est: Estimate) -> Estimate {
+        if self.latency_compensation > 0.0 {
+            Estimate {
+                y: est.y + est.dy_dt * self.latency_compensation,
+                ..est
+            }
+        } else {
+            est
         }
     }
 
@@ -126,6 +158,7 @@ impl Steering {
         self.last_measured = verdict.measured;
         self.last_estimate = out.estimate;
         verdict.decision = out.estimate.map(|est| {
+            let est = self.predicted(est);
             self.controller.decide(&ControlInput {
                 time,
                 since_sensing,
@@ -316,6 +349,27 @@ impl Steering {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_estimate_is_predicted_forward_by_the_compensated_latency() {
+        let sc = crate::scenario::load("paper-set1")
+            .expect("bundled")
+            .scenario;
+        let mut st = Steering::for_scenario(&sc);
+        let est = Estimate {
+            y: 1.0,
+            dy_dt: 0.5,
+            dy_dz: 0.25,
+        };
+        assert_eq!(st.predicted(est), est, "no latency: unchanged");
+        st.set_latency_compensation(0.2);
+        let p = st.predicted(est);
+        assert!((p.y - 1.1).abs() < 1e-12 && p.dy_dt == 0.5 && p.dy_dz == 0.25);
+        st.set_latency_compensation(f64::NAN);
+        assert_eq!(st.latency_compensation(), 0.0, "non-finite turns it off");
+        st.set_latency_compensation(-1.0);
+        assert_eq!(st.latency_compensation(), 0.0);
+    }
     use crate::session::Trace;
 
     fn steering() -> Steering {

@@ -200,3 +200,112 @@ fn recording_survives_a_kill() {
     );
     assert!(dir.join("scenario.toml").is_file() && dir.join("meta.json").is_file());
 }
+
+/// The pid of the `needlesteer` process in process group `pgid` (xvfb-run's children).
+fn app_pid_in_group(pgid: u32) -> Option<u32> {
+    std::fs::read_dir("/proc").ok()?.find_map(|e| {
+        let e = e.ok()?;
+        let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
+        // pid (comm) state ppid pgrp …: comm may hold spaces, so split after the last ')'.
+        let (head, tail) = stat.rsplit_once(')')?;
+        let comm = head.split_once('(')?.1;
+        let pgrp: u32 = tail.split_whitespace().nth(2)?.parse().ok()?;
+        (pgrp == pgid && comm == "needlesteer").then_some(pid)
+    })
+}
+
+/// A rig on loopback for the linked app, with the short linked scenario's needle.
+fn linked_app_rig() -> needlesteer::link::rig::Rig {
+    let sc = needlesteer::scenario::load("teaching")
+        .expect("bundled")
+        .scenario;
+    needlesteer::link::rig::Rig::start(
+        &sc,
+        &needlesteer::link::rig::RigOptions {
+            port: 0,
+            ..Default::default()
+        },
+    )
+    .expect("rig")
+}
+
+/// Wait (bounded) until the rig has been commanded to move for `for_s` seconds.
+fn wait_until_moving(rig: &needlesteer::link::rig::Rig, child: &mut Child, for_s: f64) {
+    let t0 = Instant::now();
+    while !rig.last_command().is_some_and(|c| c.speed > 0.0) {
+        assert!(
+            child.try_wait().expect("try_wait").is_none(),
+            "the app exited before it moved the needle"
+        );
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the linked app never moved the needle"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_secs_f64(for_s));
+}
+
+fn assert_stopped_cleanly(rig: needlesteer::link::rig::Rig) {
+    std::thread::sleep(Duration::from_millis(100));
+    let summary = rig.stop();
+    let last = summary.last_command.expect("commands");
+    assert!(summary.max_speed_applied > 0.0, "it moved: {summary:?}");
+    assert_eq!(last.speed, 0.0, "the last command is a stop: {summary:?}");
+    assert_eq!(summary.speed_at_end, 0.0, "{summary:?}");
+}
+
+/// The app under Xvfb linked to `url` with the autopilot on, closing after `exit_after` s.
+fn linked_app(url: &str, exit_after: &str) -> Command {
+    let mut c = xvfb(&[
+        "--scenario",
+        "teaching",
+        "--tracker",
+        url,
+        "--autopilot",
+        "--no-record",
+        "--exit-after",
+        exit_after,
+    ]);
+    c.stdout(Stdio::null());
+    c
+}
+
+#[test]
+fn closing_the_linked_app_stops_the_robot() {
+    let rig = linked_app_rig();
+    let url = format!("igtl://{}", rig.addr());
+    let mut child = linked_app(&url, "10")
+        .spawn()
+        .expect("xvfb-run must be installed");
+    let status = wait_bounded(&mut child, Duration::from_secs(180));
+    assert!(status.success(), "the app failed: {status}");
+    assert_stopped_cleanly(rig);
+}
+
+#[test]
+fn sigint_to_the_linked_app_stops_the_robot_and_exits_130() {
+    use std::os::unix::process::CommandExt;
+    let rig = linked_app_rig();
+    let url = format!("igtl://{}", rig.addr());
+    let mut child = linked_app(&url, "120")
+        .process_group(0)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("xvfb-run must be installed");
+    wait_until_moving(&rig, &mut child, 1.0);
+    let pid = app_pid_in_group(child.id()).expect("the app's process");
+    let _ = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status();
+    let status = wait_bounded(&mut child, Duration::from_secs(30));
+    let mut stderr = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut stderr);
+    }
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted by SIGINT"), "{stderr}");
+    assert_stopped_cleanly(rig);
+}

@@ -537,6 +537,63 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
 }
 
 #[test]
+fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut m, rig) = linked_model(Some(dir.path()));
+    // Hold insert through the tracker's silence (a latched alarm), release, press again, to
+    // the target.
+    wall_frames(&mut m, HOLD, 5.0, |_| false);
+    m.advance(FRAME, &IDLE);
+    wall_frames(&mut m, HOLD, 15.0, |m| {
+        m.link_status().is_some_and(|s| s.finish.is_some())
+    });
+    assert!(
+        m.link_status().is_some_and(|s| s.finish.is_some()),
+        "the linked run reached the target"
+    );
+    wall_frames(&mut m, IDLE, 0.3, |_| false);
+    let live_events = m.shown().history.events.clone();
+    let live_points: Vec<_> = m.shown().path.points.clone();
+    assert!(
+        live_events.iter().any(|e| matches!(e, Event::Alarm { .. }))
+            && live_events
+                .iter()
+                .any(|e| matches!(e, Event::TargetReached { .. })),
+        "{live_events:?}"
+    );
+    m.disconnect_link();
+    drop(rig);
+    // The app's folders: the simulated run it opened with, the linked one, the simulated one
+    // after the disconnect; only the linked one has a journal.
+    let linked: Vec<PathBuf> = std::fs::read_dir(dir.path())
+        .expect("sessions")
+        .map(|e| e.expect("entry").path())
+        .filter(|d| d.join(needlesteer::link::JOURNAL_FILE).exists())
+        .collect();
+    assert_eq!(linked.len(), 1, "{linked:?}");
+    let session = linked[0].clone();
+    assert!(m.open_replay(&session), "{:?}", m.notice);
+    let duration = m.replay().expect("replay").duration;
+    assert!(m.replay().is_some_and(|r| r.linked.is_some()));
+    m.seek_replay(duration + 1.0);
+    assert_eq!(m.shown().history.events, live_events, "the events");
+    // Bit for bit (the first points' s is NaN, which `==` never equals).
+    assert_eq!(
+        format!("{:?}", m.shown().path.points),
+        format!("{live_points:?}"),
+        "the path"
+    );
+    let end_depth = m.snapshot().depth;
+    assert!(end_depth > 39.0, "{end_depth}");
+    // Back to the middle: part of it; forward again: all of it.
+    m.seek_replay(duration / 2.0);
+    assert!(m.shown().history.events.len() < live_events.len());
+    assert!(m.snapshot().depth < end_depth);
+    m.seek_replay(duration + 1.0);
+    assert_eq!(m.shown().history.events, live_events);
+}
+
+#[test]
 fn linked_a_bad_url_keeps_the_simulated_rig_and_says_why() {
     let mut m = model(None);
     m.link_tracker = "http://nowhere".into();

@@ -156,3 +156,285 @@ fn help_opens_with_f1_and_lists_the_keys() {
             .is_some()
     );
 }
+
+/// One piece of text the last frame drew: what it says, where (screen rect of its galley), the
+/// clip rect it was drawn in, its colour and whether egui cut it short.
+#[derive(Debug)]
+struct Drawn {
+    text: String,
+    rect: eframe::egui::Rect,
+    clip: eframe::egui::Rect,
+    colour: eframe::egui::Color32,
+    elided: bool,
+}
+
+/// Every text shape of the harness's last frame (labels and painter text alike).
+fn drawn_texts(h: &Harness<'_, GuiApp>) -> Vec<Drawn> {
+    use eframe::egui::epaint::Shape;
+    fn walk(shape: &Shape, clip: eframe::egui::Rect, out: &mut Vec<Drawn>) {
+        match shape {
+            Shape::Vec(v) => v.iter().for_each(|s| walk(s, clip, out)),
+            Shape::Text(t) => out.push(Drawn {
+                text: t.galley.text().to_string(),
+                rect: t.galley.rect.translate(t.pos.to_vec2()),
+                clip,
+                colour: t.override_text_color.unwrap_or_else(|| {
+                    t.galley
+                        .job
+                        .sections
+                        .first()
+                        .map_or(t.fallback_color, |s| s.format.color)
+                }),
+                elided: t.galley.elided,
+            }),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for c in &h.output().shapes {
+        walk(&c.shape, c.clip_rect, &mut out);
+    }
+    out
+}
+
+/// The palette's colour as egui draws it.
+fn palette_colour(c: needlesteer::palette::Color) -> eframe::egui::Color32 {
+    let [r, g, b, a] = c.srgb8();
+    eframe::egui::Color32::from_rgba_unmultiplied(r, g, b, a)
+}
+
+/// The linked app of the issue's try (issue 27): at 1280×800 with the autopilot on, against
+/// `needlesteer rig` (in process, on loopback) whose tracker goes silent for 3 s after 2.5 s of
+/// motion. While the stale-data alarm holds the needle every part of the screen agrees: the
+/// banner is whole (STOPPED first, nothing cut at either end, centred in the view) and says how
+/// to resume in the current mode, no prediction or flip cue from the stale estimate is drawn
+/// (they say they are withheld), and the link line is in the palette's alarm colour. Once the
+/// tracker is back, the banner's instruction for the autopilot (one press of insert) resumes it.
+#[test]
+fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
+    use needlesteer::link::rig::{Rig, RigOptions};
+    use needlesteer::steering::Alarm;
+    use std::time::{Duration, Instant};
+
+    let mut loaded = scenario::load("teaching").expect("bundled scenario");
+    let sc = &mut loaded.scenario;
+    sc.insertion.depth = 40.0;
+    sc.insertion.speed = 5.0;
+    sc.needle.curvature = 0.006;
+    sc.controller.holdoff = 1.0;
+    let rig = Rig::start(
+        sc,
+        &RigOptions {
+            port: 0,
+            tracker_stops_after: Some(2.5),
+            tracker_silent_for: Some(3.0),
+            ..Default::default()
+        },
+    )
+    .expect("rig");
+    let mut model = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: None,
+            seed: 7,
+            time_scale: 1.0,
+        },
+    );
+    model.link_tracker = format!("igtl://{}", rig.addr());
+    assert!(model.connect_link(), "{:?}", model.notice);
+    model.autopilot = true; // as `--autopilot` does after connecting
+    let opts = options();
+    let ctx = eframe::egui::Context::default();
+    let app = GuiApp::headless(&ctx, model, &opts);
+    let mut h = Harness::builder()
+        .with_size([1280.0, 800.0])
+        .with_step_dt(DT)
+        .build_ui_state(|ui, app: &mut GuiApp| app.frame(ui, None), app);
+
+    let good = palette_colour(needlesteer::palette::GOOD);
+    let bad = palette_colour(needlesteer::palette::BAD);
+    let link_line = |texts: &[Drawn]| {
+        texts
+            .iter()
+            .find(|d| d.text.starts_with("LINK "))
+            .map(|d| d.colour)
+    };
+    // The linked rig runs on the wall clock: frames until the guard's alarm.
+    let (mut saw_prediction, mut saw_green_link) = (false, false);
+    let end = Instant::now() + Duration::from_secs(20);
+    let stale = |h: &Harness<'_, GuiApp>| {
+        h.state()
+            .model()
+            .link_status()
+            .is_some_and(|s| s.alarm.is_some())
+    };
+    while !stale(&h) {
+        assert!(Instant::now() < end, "no alarm within 20 s");
+        h.step();
+        let texts = drawn_texts(&h);
+        saw_prediction |= texts
+            .iter()
+            .any(|d| d.text.starts_with("at target if bevel kept: ") && !d.text.ends_with('—'));
+        saw_green_link |= link_line(&texts) == Some(good);
+        std::thread::sleep(Duration::from_millis(15));
+    }
+    assert!(
+        saw_prediction,
+        "a prediction was shown while the data was fresh"
+    );
+    assert!(
+        saw_green_link,
+        "the link line was green while the data was fresh"
+    );
+    // A few frames of the alarm, as the clinician sees it.
+    for _ in 0..3 {
+        std::thread::sleep(Duration::from_millis(15));
+        h.step();
+    }
+    let m = h.state().model();
+    let st = m.link_status().expect("status");
+    assert_eq!(st.alarm, Some(Alarm::TrackerStale), "{st:?}");
+    assert!(
+        st.sample_age.is_some_and(|a| a > m.link_spec().stale_after),
+        "still stale: {st:?}"
+    );
+    assert!(m.autopilot);
+    assert!(
+        m.snapshot().controller.predicted_final_error.is_some(),
+        "the last fresh estimate still predicts: the overlay must withhold it"
+    );
+
+    let screen = eframe::egui::Rect::from_min_size(
+        eframe::egui::Pos2::ZERO,
+        eframe::egui::vec2(1280.0, 800.0),
+    );
+    let check_banner = |texts: &[Drawn], resume: &str| {
+        let banners: Vec<&Drawn> = texts
+            .iter()
+            .filter(|d| d.text.starts_with("STOPPED"))
+            .collect();
+        assert_eq!(banners.len(), 1, "{banners:?}");
+        let b = banners[0];
+        assert!(
+            b.text.starts_with("STOPPED: tracker data stale"),
+            "{:?}",
+            b.text
+        );
+        assert!(b.text.contains(resume), "{:?} lacks {resume:?}", b.text);
+        assert!(!b.elided, "the banner is cut short: {:?}", b.text);
+        // Whole: inside the view it is drawn in (its clip) and on the screen, at both ends.
+        let inside = b.clip.intersect(screen).expand(0.5);
+        assert!(
+            inside.contains_rect(b.rect),
+            "banner {:?} not inside the view {:?}",
+            b.rect,
+            b.clip
+        );
+        assert!(b.rect.width() <= b.clip.width(), "{:?}", b.rect);
+        assert!(
+            (b.rect.center().x - b.clip.center().x).abs() < 2.0,
+            "centred: {:?} in {:?}",
+            b.rect,
+            b.clip
+        );
+        assert_eq!(b.colour, bad, "the banner is in the alarm colour");
+    };
+
+    let texts = drawn_texts(&h);
+    check_banner(&texts, "to resume the autopilot, press insert (Up/W)");
+    for forbidden in [
+        "at target if bevel kept",
+        "flip coming",
+        "FLIP — press F",
+        "controller advises",
+    ] {
+        let shown: Vec<&str> = texts
+            .iter()
+            .filter(|d| d.text.contains(forbidden))
+            .map(|d| d.text.as_str())
+            .collect();
+        assert!(shown.is_empty(), "shown from stale data: {shown:?}");
+    }
+    for withheld in [
+        "prediction withheld: data stale",
+        "flip advice withheld: data stale",
+    ] {
+        assert!(
+            texts.iter().any(|d| d.text == withheld && d.colour == bad),
+            "{withheld:?} not shown in the alarm colour"
+        );
+    }
+    assert_eq!(
+        link_line(&texts),
+        Some(bad),
+        "the link line takes the alarm colour"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|d| d.text.starts_with("LINK connected · STOPPED (data stale)")),
+        "the link line says the needle is stopped"
+    );
+
+    // The autopilot off (A): the insert control is the clinician's, and so is the instruction.
+    h.key_press(eframe::egui::Key::A);
+    h.step();
+    h.step();
+    assert!(!h.state().model().autopilot);
+    check_banner(
+        &drawn_texts(&h),
+        "to resume, release and press insert (Up/W) again once the tracker is back",
+    );
+
+    // The autopilot on again; the tracker comes back, the alarm still latches and says so.
+    h.key_press(eframe::egui::Key::A);
+    let stale_after = h.state().model().link_spec().stale_after;
+    let end = Instant::now() + Duration::from_secs(10);
+    loop {
+        std::thread::sleep(Duration::from_millis(15));
+        h.step();
+        let st = h.state().model().link_status().expect("status");
+        if st.sample_age.is_some_and(|a| a <= stale_after) {
+            break;
+        }
+        assert!(Instant::now() < end, "the tracker never came back");
+    }
+    h.step();
+    assert!(h.state().model().autopilot);
+    let texts = drawn_texts(&h);
+    check_banner(
+        &texts,
+        "the tracker is back: press insert (Up/W) to resume the autopilot",
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|d| d.text == "prediction withheld: not resumed"),
+        "withheld until the press"
+    );
+    // What the banner says: one press of insert (a tap), and the autopilot goes on.
+    h.key_down(eframe::egui::Key::ArrowUp);
+    h.step();
+    h.key_up(eframe::egui::Key::ArrowUp);
+    let end = Instant::now() + Duration::from_secs(5);
+    while !h
+        .state()
+        .model()
+        .link_status()
+        .is_some_and(|s| s.alarm.is_none() && s.speed_sent > 0.0)
+    {
+        assert!(
+            Instant::now() < end,
+            "one press did not resume the autopilot"
+        );
+        std::thread::sleep(Duration::from_millis(15));
+        h.step();
+    }
+    h.step();
+    let texts = drawn_texts(&h);
+    assert!(!texts.iter().any(|d| d.text.starts_with("STOPPED")));
+    assert!(!texts.iter().any(|d| d.text.contains("withheld")));
+    assert_eq!(link_line(&texts), Some(good), "green again");
+    drop(h);
+    drop(rig);
+}

@@ -1,10 +1,9 @@
 //! The link's commands as a user types them: `needlesteer rig` and `needlesteer headless
 //! --tracker … --save run.rrd --json` end to end, and bad flags refused with the range.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
-use super::support::short_scenario;
+use super::support::{short_scenario, spawn_rig};
 
 fn needlesteer() -> Command {
     Command::new(env!("CARGO_BIN_EXE_needlesteer"))
@@ -32,24 +31,9 @@ fn through_the_rig_with(extra: &[&str]) -> LinkedRecording {
     let dir = tempfile::tempdir().expect("tempdir");
     let file = dir.path().join("short.toml");
     std::fs::write(&file, short_scenario().to_toml()).expect("scenario");
-    let mut rig = needlesteer()
-        .arg("rig")
-        .arg("--scenario")
-        .arg(&file)
-        .args(["--port", "0", "--once", "--json"])
-        .args(extra)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start rig");
-    let mut err = BufReader::new(rig.stderr.take().expect("stderr"));
-    let mut line = String::new();
-    err.read_line(&mut line).expect("rig's first line");
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("igtl://"))
-        .unwrap_or_else(|| panic!("no URL in {line:?}"))
-        .to_string();
+    let mut args = vec!["--once"];
+    args.extend_from_slice(extra);
+    let (rig, _err, url) = spawn_rig(&file, &args);
     assert!(
         url.starts_with("igtl://127.0.0.1:"),
         "loopback by default: {url}"

@@ -193,11 +193,11 @@ fn a_lost_robot_stops_motion_and_the_link_reconnects() {
     let mut trace = Trace::default();
     pump_for(&mut run, 2.0, 1.5, &mut trace);
     assert_eq!(*peer.accepted.lock().unwrap(), 2, "reconnected once");
-    let status = run.client().status();
+    let status = run.connections();
     assert_eq!(status[0].counts.connects, 2);
     let a = alarms(&trace);
     assert!(a.contains(&Alarm::RobotDisconnected), "{a:?}");
-    assert!(run.client().robot_connected());
+    assert!(run.client().is_some_and(|c| c.robot_connected()));
     // Motion resumed after 0.25 s of fresh robot state on the new connection.
     assert_eq!(run.guard_output().map(|g| g.speed), Some(2.0));
 }
@@ -230,7 +230,7 @@ fn corrupt_frames_are_counted_and_ignored() {
     let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
     let mut trace = Trace::default();
     pump_for(&mut run, 2.0, 1.0, &mut trace);
-    let c = run.client().status()[0].counts;
+    let c = run.connections()[0].counts;
     assert_eq!(
         (c.crc_mismatch, c.unknown_type, c.non_finite),
         (1, 1, 1),
@@ -272,7 +272,7 @@ fn an_oversized_body_closes_the_connection_without_allocating_it() {
     let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
     let mut trace = Trace::default();
     pump_for(&mut run, 2.0, 0.8, &mut trace);
-    let c = run.client().status()[0].counts;
+    let c = run.connections()[0].counts;
     assert_eq!(c.fatal, 1, "{c:?}");
     assert!(
         *peer.accepted.lock().unwrap() >= 2,

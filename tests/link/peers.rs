@@ -13,12 +13,12 @@ use needlesteer::link::{LinkedRun, NeedleCommand};
 use needlesteer::session::Trace;
 use needlesteer::steering::Resume;
 
-fn root() -> &'static Path {
+pub(super) fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// Python with pyigtl 0.3.4: `PYIGTL_PYTHON` or the test virtualenv. Panics with instructions.
-fn python() -> PathBuf {
+pub(super) fn python() -> PathBuf {
     let p = std::env::var_os("PYIGTL_PYTHON")
         .map(PathBuf::from)
         .unwrap_or_else(|| root().join(".venv/bin/python"));
@@ -49,7 +49,7 @@ fn cpp_peer() -> PathBuf {
     p
 }
 
-fn wait_for_file(path: &Path, limit: Duration) -> String {
+pub(super) fn wait_for_file(path: &Path, limit: Duration) -> String {
     let start = Instant::now();
     while start.elapsed() < limit {
         if let Ok(s) = std::fs::read_to_string(path)

@@ -194,3 +194,48 @@ fn record(
 pub fn send(stream: &mut TcpStream, frame: &[u8]) -> bool {
     stream.write_all(frame).is_ok()
 }
+
+/// `needlesteer rig --scenario FILE --port 0 --json` plus `extra`, started: the child (its
+/// standard error's first line already read) and the `igtl://` URL it printed.
+pub fn spawn_rig(
+    scenario: &std::path::Path,
+    extra: &[&str],
+) -> (
+    std::process::Child,
+    std::io::BufReader<std::process::ChildStderr>,
+    String,
+) {
+    use std::io::BufRead;
+    use std::process::{Command, Stdio};
+    let mut rig = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+        .arg("rig")
+        .arg("--scenario")
+        .arg(scenario)
+        .args(["--port", "0", "--json"])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start rig");
+    let mut err = std::io::BufReader::new(rig.stderr.take().expect("stderr"));
+    let mut line = String::new();
+    err.read_line(&mut line).expect("rig's first line");
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("igtl://"))
+        .unwrap_or_else(|| panic!("no URL in {line:?}"))
+        .to_string();
+    (rig, err, url)
+}
+
+/// An in-process rig of `sc` on a free loopback port, with `options` otherwise.
+pub fn rig_on_a_free_port(
+    sc: &Scenario,
+    options: needlesteer::link::rig::RigOptions,
+) -> needlesteer::link::rig::Rig {
+    needlesteer::link::rig::Rig::start(
+        sc,
+        &needlesteer::link::rig::RigOptions { port: 0, ..options },
+    )
+    .expect("rig")
+}

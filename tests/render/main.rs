@@ -2,4 +2,5 @@
 //! all of it (each binary links the whole crate).
 
 mod cli;
+mod image;
 mod scene;

@@ -1,13 +1,19 @@
 //! The guidance overlay on the viewport, readable at a glance: depth and distance to target,
 //! the error now and predicted at the target if the bevel is kept, the FLIP cue, the bevel
 //! glyph (animated with the model's roll during a flip), flips used / budget, the speed gauge
-//! coloured by the safe-speed band, and warnings.
+//! coloured by the safe-speed band, and warnings. On a linked rig, while the speed guard holds
+//! the needle (an alarm in force), nothing derived from the tracked data is shown as if it were
+//! current: the prediction and the flip cue say they are withheld, the measured error says how
+//! old it is, the link line and the banner take the alarm colour.
 
-use eframe::egui::{self, Align2, Color32, FontId, Pos2, Rect, RichText, Stroke, Vec2};
+use eframe::egui::{
+    self, Align, Align2, Color32, FontId, Pos2, Rect, RichText, Stroke, Vec2, text::LayoutJob,
+};
 
 use crate::app::model::{AppModel, MAX_SPEED};
 use crate::scene::SceneSnapshot;
 use crate::session::Authority;
+use crate::steering::Alarm;
 
 use super::{FrameInfo, View, amber, bad, good, mode1, mode2, ui_color};
 use crate::palette;
@@ -44,6 +50,80 @@ pub fn flip_cue(snap: &SceneSnapshot<'_>, advice: bool) -> FlipCue {
     }
 }
 
+/// The guard's alarm in force on the live linked run, when the view shows that run (not a
+/// replay): while there is one, the overlay withholds what it would derive from the tracked data.
+pub fn alarm_in_force(model: &AppModel) -> Option<Alarm> {
+    if !model.is_linked() || model.replay().is_some() {
+        return None;
+    }
+    model.link_status().and_then(|s| s.alarm)
+}
+
+/// True when the data whose loss raised `alarm` is fresh again while the alarm still latches
+/// (it clears only on a new press): so far only a tracker back after a stale spell, judged by
+/// the newest sample's age against `stale_after` (s).
+pub fn data_back(alarm: Alarm, sample_age: Option<f64>, stale_after: f64) -> bool {
+    alarm == Alarm::TrackerStale && sample_age.is_some_and(|a| a <= stale_after)
+}
+
+/// Why the prediction and the flip cue are withheld during `alarm`, in a few words (`back`: the
+/// data is fresh again, the alarm waits for a press; see [`data_back`]).
+pub fn withheld_reason(alarm: Alarm, back: bool) -> &'static str {
+    match alarm {
+        _ if back => "not resumed",
+        Alarm::TrackerStale | Alarm::RobotStale => "data stale",
+        Alarm::RobotDisconnected => "robot not connected",
+        Alarm::NoTrackerPastPreInsertion => "no tracker data",
+        Alarm::PastTarget => "needle past the target",
+    }
+}
+
+/// The line shown instead of the prediction at the target during `alarm`.
+pub fn prediction_withheld(alarm: Alarm, back: bool) -> String {
+    format!("prediction withheld: {}", withheld_reason(alarm, back))
+}
+
+/// The line shown instead of the flip cue during `alarm`.
+pub fn flip_cue_withheld(alarm: Alarm, back: bool) -> String {
+    format!("flip advice withheld: {}", withheld_reason(alarm, back))
+}
+
+/// How the clinician resumes after `alarm` (None for an alarm that does not latch). The app's
+/// guard clears a latched alarm only on a new press of the insert control with fresh data
+/// (`Resume::OnPress`; a press while the data is still stale is not kept). The autopilot does
+/// not press, so with the autopilot on the instruction names the key that does; one press
+/// resumes the autopilot's schedule. `back`: the data is fresh again ([`data_back`]).
+pub fn resume_instruction(alarm: Alarm, autopilot: bool, back: bool) -> Option<String> {
+    if !alarm.latches() {
+        return None;
+    }
+    if back {
+        return Some(if autopilot {
+            "the tracker is back: press insert (Up/W) to resume the autopilot".into()
+        } else {
+            "the tracker is back: release and press insert (Up/W) again to resume".into()
+        });
+    }
+    let when = match alarm {
+        Alarm::TrackerStale => "the tracker is back",
+        Alarm::RobotStale => "the robot reports again",
+        _ => "the robot is connected again",
+    };
+    Some(if autopilot {
+        format!("to resume the autopilot, press insert (Up/W) once {when}")
+    } else {
+        format!("to resume, release and press insert (Up/W) again once {when}")
+    })
+}
+
+/// The alarm banner's two lines: what stopped, and how to resume in the current mode.
+pub fn alarm_banner_text(alarm: Alarm, autopilot: bool, back: bool) -> (String, Option<String>) {
+    (
+        format!("STOPPED: {}", alarm.message()),
+        resume_instruction(alarm, autopilot, back),
+    )
+}
+
 /// The warnings to show now.
 pub fn warnings(model: &AppModel) -> Vec<String> {
     let snap = model.snapshot();
@@ -51,8 +131,18 @@ pub fn warnings(model: &AppModel) -> Vec<String> {
     let run = model.shown();
     let mut w = Vec::new();
     if c.theta_max > 0.0 && c.theta.abs() > 0.8 * c.theta_max {
+        // θ comes from the tracked tip: with the tracker stale it is the last fresh value.
+        let stale = alarm_in_force(model).is_some_and(|a| {
+            a == Alarm::TrackerStale
+                && !data_back(
+                    a,
+                    model.link_status().and_then(|s| s.sample_age),
+                    model.link_spec().stale_after,
+                )
+        });
+        let last = if stale { " (last fresh data)" } else { "" };
         w.push(format!(
-            "|θ| = {:.2}° near θ* = {:.2}°",
+            "|θ| = {:.2}° near θ* = {:.2}°{last}",
             c.theta.abs().to_degrees(),
             c.theta_max.to_degrees()
         ));
@@ -234,6 +324,12 @@ fn show(
     let target_shift = snap.target - snap.scene.target;
     let r = snap.scene.target_radius;
     let warn = warnings(model);
+    let alarm = alarm_in_force(model);
+    let sample_age = model.link_status().and_then(|s| s.sample_age);
+    let stale_after = model.link_spec().stale_after;
+    let back = alarm.is_some_and(|a| data_back(a, sample_age, stale_after));
+    // The newest tracker sample is old: the measured error is the last one, not the tip's now.
+    let tracker_age = sample_age.filter(|_| alarm == Some(Alarm::TrackerStale) && !back);
     let panel = Rect::from_min_size(rect.min + Vec2::new(10.0, 10.0), Vec2::new(300.0, 250.0));
     let mut child = ui.new_child(egui::UiBuilder::new().max_rect(panel));
     egui::Frame::new()
@@ -258,6 +354,7 @@ fn show(
                 None => (c.error_measured, "measured error"),
             };
             let ecol = match headline.map(f64::abs) {
+                _ if tracker_age.is_some() => Color32::GRAY,
                 Some(a) if a <= r => good(),
                 Some(a) if a <= 2.0 * r => amber(),
                 Some(_) => bad(),
@@ -272,11 +369,25 @@ fn show(
                 .color(ecol)
                 .strong(),
             );
+            if let Some(age) = tracker_age {
+                ui.label(
+                    RichText::new(format!("last measured {age:.1} s ago"))
+                        .size(15.0)
+                        .color(bad()),
+                );
+            }
             if let (Some(m), Some(_)) = (c.error_measured, c.error_true) {
                 ui.label(format!("measured {m:+.2} mm"));
             }
-            match c.predicted_final_error {
-                Some(p) => {
+            match (alarm, c.predicted_final_error) {
+                // The estimate behind it is from before the alarm: not shown as current.
+                (Some(a), _) => {
+                    ui.label(RichText::new(prediction_withheld(a, back)).size(15.0).color(bad()));
+                    // Where the flip cue would be it could collide with the warnings: here, with
+                    // the other withheld line.
+                    ui.label(RichText::new(flip_cue_withheld(a, back)).size(15.0).color(bad()));
+                }
+                (None, Some(p)) => {
                     let pcol = if p.abs() <= r { good() } else { amber() };
                     ui.label(
                         RichText::new(format!("at target if bevel kept: {p:+.2} mm"))
@@ -284,7 +395,7 @@ fn show(
                             .color(pcol),
                     );
                 }
-                None => {
+                (None, None) => {
                     ui.label("at target if bevel kept: —");
                 }
             }
@@ -339,15 +450,14 @@ fn show(
         );
     }
     let blink = (ui.input(|i| i.time) * 3.0).fract() < 0.6;
-    let (text, col) = match cue {
-        FlipCue::Flipping(f) => (format!("FLIPPING {:.0} %", 100.0 * f), amber()),
-        FlipCue::Advised if model.authority() == Authority::Advisory => (
-            "FLIP — press F".to_string(),
-            if blink { bad() } else { amber() },
-        ),
-        FlipCue::Advised => ("controller advises: FLIP (F)".to_string(), amber()),
-        FlipCue::Coming => ("flip coming".to_string(), amber()),
-        FlipCue::None => (String::new(), Color32::WHITE),
+    let (text, col) = match (cue, alarm) {
+        // A rotation under way is the robot's state: shown while the robot's data is fresh.
+        (FlipCue::Flipping(f), Some(a)) if robot_data_fresh(a) => {
+            (format!("FLIPPING {:.0} %", 100.0 * f), amber())
+        }
+        // Withheld (said in the readout box): no cue from the data before the alarm.
+        (_, Some(_)) => (String::new(), Color32::WHITE),
+        (cue, None) => cue_text(cue, model.authority(), blink),
     };
     if !text.is_empty() {
         p.text(
@@ -376,6 +486,37 @@ fn show(
     gauge(ui, g, model);
 }
 
+/// True when `alarm` leaves the robot's own reports fresh (its roll: a rotation under way).
+fn robot_data_fresh(alarm: Alarm) -> bool {
+    !matches!(alarm, Alarm::RobotStale | Alarm::RobotDisconnected)
+}
+
+/// The flip cue's text and colour with fresh data.
+fn cue_text(cue: FlipCue, authority: Authority, blink: bool) -> (String, Color32) {
+    match cue {
+        FlipCue::Flipping(f) => (format!("FLIPPING {:.0} %", 100.0 * f), amber()),
+        FlipCue::Advised if authority == Authority::Advisory => (
+            "FLIP — press F".to_string(),
+            if blink { bad() } else { amber() },
+        ),
+        FlipCue::Advised => ("controller advises: FLIP (F)".to_string(), amber()),
+        FlipCue::Coming => ("flip coming".to_string(), amber()),
+        FlipCue::None => (String::new(), Color32::WHITE),
+    }
+}
+
+/// The colour of the link line: the alarm colour while the link is down or the guard holds the
+/// needle, amber while it waits for the robot's first report, green otherwise.
+pub fn link_line_colour(up: bool, alarm: Option<Alarm>, waiting: bool) -> Color32 {
+    if !up || alarm.is_some() {
+        bad()
+    } else if waiting {
+        amber()
+    } else {
+        good()
+    }
+}
+
 /// The link at a glance (bottom-left of the view) and, while the guard holds the needle, a
 /// banner across the view that no one can miss.
 fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
@@ -383,7 +524,7 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
         return;
     }
     let Some(st) = model.link_status() else {
-        banner(p, rect, "LINK: connecting…", amber());
+        banner(p, rect, "LINK: connecting…", None, amber());
         return;
     };
     let up = st.connections.iter().all(|c| c.connected);
@@ -391,17 +532,25 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
     let age = st
         .sample_age
         .map_or("no sample yet".into(), |a| format!("age {:.0} ms", a * 1e3));
+    let stale_after = model.link_spec().stale_after;
+    let back = st
+        .alarm
+        .is_some_and(|a| data_back(a, st.sample_age, stale_after));
+    let stopped = st.alarm.map_or(String::new(), |a| {
+        format!(" · STOPPED ({})", withheld_reason(a, back))
+    });
     let text = format!(
-        "LINK {} · tracker {:.1} Hz, {age} · {} dropped, {corrupt} corrupt · sent {:.2} mm/s",
+        "LINK {}{stopped} · tracker {:.1} Hz, {age} · {} dropped, {corrupt} corrupt · sent {:.2} mm/s",
         if up { "connected" } else { "DOWN" },
         st.sample_rate,
         st.dropped,
         st.speed_sent
     );
-    let galley = p.layout_no_wrap(
+    let galley = p.layout(
         text,
         FontId::monospace(13.0),
-        if up { good() } else { bad() },
+        link_line_colour(up, st.alarm, st.waiting),
+        (rect.width() - 28.0).max(100.0),
     );
     let at = Pos2::new(rect.left() + 10.0, rect.bottom() - 40.0 - galley.size().y);
     p.rect_filled(
@@ -411,41 +560,48 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
     );
     p.galley(at, galley, Color32::WHITE);
     if let Some(alarm) = st.alarm {
-        let resume = if alarm.latches() {
-            " — release and press insert again to resume"
-        } else {
-            ""
-        };
-        banner(
-            p,
-            rect,
-            &format!("STOPPED: {}{resume}", alarm.message()),
-            bad(),
-        );
+        let (headline, resume) = alarm_banner_text(alarm, model.autopilot, back);
+        banner(p, rect, &headline, resume.as_deref(), bad());
     } else if st.waiting {
         banner(
             p,
             rect,
             "LINK: waiting for the robot's first state report",
+            None,
             amber(),
         );
     }
 }
 
-fn banner(p: &egui::Painter, rect: Rect, text: &str, col: Color32) {
+/// A band across the middle of the view: `headline` in large type and `detail` under it, both
+/// centred and wrapped to the view's width, so neither end is ever cut off.
+fn banner(p: &egui::Painter, rect: Rect, headline: &str, detail: Option<&str>, col: Color32) {
+    const PAD: Vec2 = Vec2::new(16.0, 10.0);
+    let mut job = LayoutJob::default();
+    job.append(
+        headline,
+        0.0,
+        egui::TextFormat::simple(FontId::proportional(24.0), col),
+    );
+    if let Some(d) = detail {
+        job.append(
+            &format!("\n{d}"),
+            0.0,
+            egui::TextFormat::simple(FontId::proportional(18.0), Color32::WHITE),
+        );
+    }
+    job.wrap.max_width = (rect.width() - 2.0 * PAD.x).max(50.0);
+    job.halign = Align::Center;
+    let galley = p.layout_job(job);
+    let h = galley.size().y + 2.0 * PAD.y;
     let band = Rect::from_min_size(
-        Pos2::new(rect.left(), rect.center().y - 28.0),
-        Vec2::new(rect.width(), 56.0),
+        Pos2::new(rect.left(), rect.center().y - h * 0.5),
+        Vec2::new(rect.width(), h),
     );
     p.rect_filled(band, 0.0, ui_color(palette::ALARM_BACKGROUND));
     p.rect_stroke(band, 0.0, Stroke::new(3.0, col), egui::StrokeKind::Inside);
-    p.text(
-        band.center(),
-        Align2::CENTER_CENTER,
-        text,
-        FontId::proportional(24.0),
-        col,
-    );
+    // A centred job's rows are laid out about x = 0: its position is the centre of its top.
+    p.galley(Pos2::new(band.center().x, band.top() + PAD.y), galley, col);
 }
 
 #[cfg(test)]
@@ -458,5 +614,37 @@ mod tests {
         assert_eq!(speed_colour(2.0, 2.0006, 66.7), amber());
         assert_eq!(speed_colour(1.5, 2.0006, 66.7), bad());
         assert_eq!(speed_colour(70.0, 2.0006, 66.7), bad());
+    }
+
+    #[test]
+    fn the_resume_instruction_names_the_insert_key_in_either_mode() {
+        let auto = resume_instruction(Alarm::TrackerStale, true, false).unwrap();
+        assert!(
+            auto.contains("autopilot") && auto.contains("press insert (Up/W)"),
+            "{auto}"
+        );
+        let manual = resume_instruction(Alarm::TrackerStale, false, false).unwrap();
+        assert!(manual.contains("release and press insert"), "{manual}");
+        let back = resume_instruction(Alarm::TrackerStale, true, true).unwrap();
+        assert!(back.starts_with("the tracker is back"), "{back}");
+        assert_eq!(resume_instruction(Alarm::PastTarget, true, false), None);
+        let (headline, _) = alarm_banner_text(Alarm::RobotStale, false, false);
+        assert!(headline.starts_with("STOPPED: robot state stale"));
+        assert!(data_back(Alarm::TrackerStale, Some(0.1), 0.25));
+        assert!(!data_back(Alarm::TrackerStale, Some(3.0), 0.25));
+        assert!(!data_back(Alarm::RobotStale, Some(0.1), 0.25));
+        assert_eq!(withheld_reason(Alarm::TrackerStale, false), "data stale");
+        assert_eq!(withheld_reason(Alarm::TrackerStale, true), "not resumed");
+    }
+
+    #[test]
+    fn the_link_line_takes_the_alarm_colour() {
+        assert_eq!(link_line_colour(true, None, false), good());
+        assert_eq!(link_line_colour(true, None, true), amber());
+        assert_eq!(
+            link_line_colour(true, Some(Alarm::TrackerStale), false),
+            bad()
+        );
+        assert_eq!(link_line_colour(false, None, false), bad());
     }
 }

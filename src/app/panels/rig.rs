@@ -37,7 +37,16 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
         .link_urls()
         .map(|(t, r)| (t.to_string(), r.to_string()))
         .unwrap_or_default();
-    ui.label(RichText::new("linked").color(good()).strong());
+    match model.link_status().and_then(|s| s.alarm) {
+        // The same colour and words as the banner over the view.
+        Some(alarm) => {
+            ui.label(RichText::new("linked · STOPPED").color(bad()).strong());
+            ui.label(RichText::new(alarm.message()).color(bad()).small());
+        }
+        None => {
+            ui.label(RichText::new("linked").color(good()).strong());
+        }
+    }
     ui.monospace(format!("tracker {tracker}"));
     if robot != tracker {
         ui.monospace(format!("robot   {robot}"));

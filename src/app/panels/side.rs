@@ -270,7 +270,9 @@ fn events(ui: &mut egui::Ui, model: &AppModel) {
             for e in ev.iter().rev().take(200).rev() {
                 let text = e.describe();
                 match e {
-                    crate::session::Event::Warning { .. } | crate::session::Event::Alarm { .. } => {
+                    crate::session::Event::Warning { .. }
+                    | crate::session::Event::Alarm { .. }
+                    | crate::session::Event::Stopped { .. } => {
                         ui.colored_label(bad(), RichText::new(text).monospace().small())
                     }
                     crate::session::Event::FlipStarted { .. }

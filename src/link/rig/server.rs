@@ -106,6 +106,12 @@ pub struct RigSummary {
     pub roll_rad: f64,
     /// Highest speed applied, mm/s.
     pub max_speed_applied: f64,
+    /// Speed applied when the rig stopped, mm/s (0 after a clean stop or the dead-man).
+    pub speed_at_end: f64,
+    /// The last valid command received, as received.
+    pub last_command: Option<NeedleCommand>,
+    /// When the last valid command arrived, s since the rig started.
+    pub last_command_at_s: Option<f64>,
 }
 
 struct Client {
@@ -164,6 +170,11 @@ impl Rig {
     /// The address it listens on.
     pub fn addr(&self) -> SocketAddr {
         self.addr
+    }
+
+    /// The newest valid command received so far.
+    pub fn last_command(&self) -> Option<NeedleCommand> {
+        lock(&self.shared.command).map(|(_, c)| c)
     }
 
     /// True once it has stopped by itself (`exit_after`, `once`).
@@ -455,6 +466,11 @@ fn serve(
         let _ = c.id;
     }
     let tip = plant.tip();
+    if let Some((at, c)) = *lock(&shared.command) {
+        summary.last_command = Some(c);
+        summary.last_command_at_s = Some(at.saturating_duration_since(started).as_secs_f64());
+    }
+    summary.speed_at_end = applied.0;
     summary.commands = shared.commands.load(Ordering::Acquire);
     summary.malformed_commands = shared.malformed.load(Ordering::Acquire);
     summary.dropped_messages = shared.dropped.load(Ordering::Acquire);

@@ -1,0 +1,108 @@
+//! Replay of a linked run (docs/link.md, "Replay"): the journal of what the controller side took
+//! in, replayed through the same controller side with no connection, gives the live run's
+//! ticks, events, estimates, decisions and commands bit for bit.
+
+use std::time::{Duration, Instant};
+
+use super::support::{linked_to, rig_on_a_free_port, short_scenario};
+use needlesteer::link::journal::{read_records, write_records};
+use needlesteer::link::rig::RigOptions;
+use needlesteer::link::{LinkRecord, LinkedFinish, LinkedRun, NeedleCommand};
+use needlesteer::session::Trace;
+use needlesteer::steering::{Authority, Resume};
+
+fn bits(c: &NeedleCommand) -> (u64, u64, u64) {
+    (c.seq, c.speed.to_bits(), c.roll.to_bits())
+}
+
+#[test]
+fn a_linked_run_replays_from_its_journal_bit_for_bit() {
+    let sc = short_scenario();
+    let rig = rig_on_a_free_port(
+        &sc,
+        RigOptions {
+            seed: 4,
+            dropout: 0.1,
+            ..RigOptions::default()
+        },
+    );
+    let linked = linked_to(sc.clone(), rig.addr());
+    let mut run = LinkedRun::new(&linked, Resume::OnPress).expect("linked");
+    run.keep_records();
+    let mut live = Trace::default();
+    run.wait_connected().expect("connected");
+    // The clinician: advisory mode for a while (flips confirmed by hand), then automatic,
+    // pressing again now and then.
+    run.set_authority(Authority::Advisory);
+    let t0 = Instant::now();
+    let mut switched = false;
+    while run.finish().is_none() && t0.elapsed() < Duration::from_secs(25) {
+        run.pump(5.0, Duration::from_millis(20), &mut live);
+        let t = t0.elapsed().as_secs_f64();
+        if !switched && t > 3.0 {
+            run.clinician_flip(&mut live);
+            run.set_authority(Authority::Automatic);
+            switched = true;
+        }
+        if ((t * 10.0) as u64).is_multiple_of(20) {
+            run.release();
+        }
+    }
+    assert_eq!(run.finish(), Some(LinkedFinish::TargetReached));
+    run.stop_motion();
+    let records = run.take_records();
+    let live_flips = run.steering().flips();
+    let live_estimate = run.steering().last_estimate();
+    drop(run);
+    let _ = rig.stop();
+
+    // Through the file format.
+    let mut file = Vec::new();
+    write_records(&mut file, &records).expect("write");
+    let read = read_records(file.as_slice()).expect("read");
+    assert_eq!(read, records);
+
+    let sent: Vec<_> = records
+        .iter()
+        .filter_map(|r| match r {
+            LinkRecord::Sent { command, .. } => Some(bits(command)),
+            _ => None,
+        })
+        .collect();
+    assert!(sent.len() > 100, "{} commands", sent.len());
+    assert!(live.ticks.len() > 50 && live_flips >= 1);
+
+    let mut replay = LinkedRun::replayer(&linked, Resume::OnPress);
+    let mut replayed = Trace::default();
+    let mut replay_sent = Vec::new();
+    for r in &read {
+        replay_sent.extend(replay.replay(r, &mut replayed).iter().map(bits));
+    }
+    assert_eq!(replay_sent, sent, "the commands");
+    assert_eq!(
+        replayed.ticks, live.ticks,
+        "the ticks: estimates, s, decisions"
+    );
+    assert_eq!(replayed.events, live.events, "the events");
+    assert_eq!(replay.steering().flips(), live_flips);
+    assert_eq!(replay.steering().last_estimate(), live_estimate);
+    assert_eq!(replay.finish(), Some(LinkedFinish::TargetReached));
+}
+
+#[test]
+fn a_journal_cut_short_by_a_crash_reads_to_its_last_whole_line() {
+    let records = [
+        LinkRecord::Started {
+            wall: 1.5e9,
+            scenario: Box::new(short_scenario()),
+        },
+        LinkRecord::Release { at_ns: 10 },
+    ];
+    let mut file = Vec::new();
+    write_records(&mut file, &records).expect("write");
+    file.extend_from_slice(b"{\"kind\":\"robot\",\"at_");
+    assert_eq!(read_records(file.as_slice()).expect("read"), records);
+    let bad = b"{\"kind\":\"nonsense\"}\n{\"kind\":\"release\",\"at_ns\":1}\n";
+    let err = read_records(&bad[..]).expect_err("a bad line mid-file");
+    assert!(err.starts_with("line 1:"), "{err}");
+}
