@@ -18,6 +18,10 @@ use crate::sensing::CaptureTruth;
 use crate::sensing::image::{FeedOutcome, FrameFeed};
 use crate::session::{Event, Observer, Tick};
 use crate::shutdown::{self, StopCause};
+
+mod journaling;
+mod latency;
+mod stop;
 use crate::steering::{
     Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, RollOrder, SpeedGuard,
     Steering,
@@ -197,15 +201,6 @@ impl LinkedRun {
         Ok(Self::with_client(sc, resume, Some(client)))
     }
 
-    /// A run that opens no connection and replays a journal ([`replay`](Self::replay)): the
-    /// same controller side, estimates, decisions, events and commands as the live run that
-    /// wrote it, given the scenario of the journal's first record.
-    pub fn replayer(sc: &Scenario, resume: Resume) -> Self {
-        let mut run = Self::with_client(sc, resume, None);
-        run.replay_now = Some(run.started);
-        run
-    }
-
     fn with_client(sc: &Scenario, resume: Resume, client: Option<LinkClient>) -> Self {
         let l = &sc.link;
         let mut steer = Steering::for_scenario(sc);
@@ -278,114 +273,6 @@ impl LinkedRun {
     /// Nanoseconds since the run started, for the journal.
     fn ns(&self, at: Instant) -> u64 {
         u64::try_from(at.saturating_duration_since(self.started).as_nanos()).unwrap_or(u64::MAX)
-    }
-
-    fn record(&mut self, r: impl FnOnce(&Self) -> LinkRecord) {
-        if self.journal.is_some() {
-            let rec = r(self);
-            if let Some(j) = self.journal.as_mut() {
-                j.push(rec);
-            }
-        }
-    }
-
-    /// Keep a journal of what the controller side takes in (tracker samples, robot reports,
-    /// guard evaluations, the clinician's actions) and sends, for the owner to drain with
-    /// [`take_records`](Self::take_records): replaying it reproduces the run bit for bit.
-    pub fn keep_records(&mut self) {
-        self.start_journal(JournalSink::Memory(Vec::new()));
-    }
-
-    /// Write the journal ([`keep_records`](Self::keep_records)) to `path` as it grows (JSON
-    /// lines, gzip-compressed for a `.gz` name, flushed every half second and when the run
-    /// ends); the error names the file.
-    pub fn journal_to(&mut self, path: &std::path::Path) -> Result<(), String> {
-        let out = super::journal::create_journal_file(path)
-            .map_err(|e| format!("cannot write the link journal {}: {e}", path.display()))?;
-        self.start_journal(JournalSink::File {
-            out,
-            flushed: Instant::now(),
-            error: None,
-        });
-        Ok(())
-    }
-
-    fn start_journal(&mut self, mut sink: JournalSink) {
-        if self.journal.is_none() {
-            sink.push(LinkRecord::Started {
-                wall: self.started_wall,
-                scenario: self.scenario.clone(),
-            });
-            self.journal = Some(sink);
-        }
-    }
-
-    /// Why the journal file stopped being written, if it did.
-    pub fn journal_error(&self) -> Option<&str> {
-        self.journal.as_ref().and_then(JournalSink::error)
-    }
-
-    /// The in-memory journal's records since the last call (empty unless
-    /// [`keep_records`](Self::keep_records)).
-    pub fn take_records(&mut self) -> Vec<LinkRecord> {
-        match self.journal.as_mut() {
-            Some(JournalSink::Memory(v)) => std::mem::take(v),
-            _ => Vec::new(),
-        }
-    }
-
-    /// Replay one journal record (a replayer's, see [`replayer`](Self::replayer)): its clock moves
-    /// to the record's instant and the record is applied as the live run applied it. Returns
-    /// the commands it sent.
-    pub fn replay<O: Observer>(&mut self, r: &LinkRecord, obs: &mut O) -> Vec<NeedleCommand> {
-        let started = self.started;
-        let at = move |ns: u64| started + Duration::from_nanos(ns);
-        self.replay_now = Some(r.at_ns().map_or(self.now(), at));
-        self.replay_sent.clear();
-        match r {
-            LinkRecord::Started { wall, .. } => self.started_wall = *wall,
-            LinkRecord::Tracker {
-                at_ns,
-                acquired,
-                position,
-                direction,
-            } => self.take_tracker(
-                TrackerSample {
-                    arrival: at(*at_ns),
-                    acquired: *acquired,
-                    position: DVec3::from_array(*position),
-                    direction: direction.map(DVec3::from_array),
-                },
-                obs,
-            ),
-            LinkRecord::Robot {
-                at_ns,
-                depth,
-                roll_wrapped,
-            } => self.take_robot(&RobotReport {
-                arrival: at(*at_ns),
-                depth: *depth,
-                roll_wrapped: *roll_wrapped,
-            }),
-            LinkRecord::Guard {
-                requested,
-                robot_connected,
-                answers,
-                ..
-            } => {
-                let answers = answers.then(|| self.now());
-                self.evaluate(*requested, *robot_connected, answers, obs);
-            }
-            LinkRecord::Release { .. } => self.release(),
-            LinkRecord::Flip { .. } => {
-                self.clinician_flip(obs);
-            }
-            LinkRecord::Authority { authority, .. } => self.set_authority(*authority),
-            LinkRecord::StopMotion { .. } => self.stop_motion(),
-            LinkRecord::Halt { cause, .. } => self.halt(*cause, obs),
-            LinkRecord::Sent { .. } => {}
-        }
-        std::mem::take(&mut self.replay_sent)
     }
 
     /// Seconds since the run started (in a replay: to the record being replayed).
@@ -617,37 +504,6 @@ impl LinkedRun {
             }
         }
         slot.max(0.0) as u64
-    }
-
-    /// With synced clocks, the latency from the first samples' stamps, then compensated once.
-    fn measure_latency(&mut self, s: &TrackerSample, t: f64) {
-        let Some(v) = self.latency_samples.as_mut() else {
-            return;
-        };
-        let Some(acquired) = s.acquired else {
-            self.latency_samples = None;
-            self.stats.latency_problem = Some(
-                "the tracker sends no timestamps (0): the latency cannot be measured; not compensated"
-                    .into(),
-            );
-            return;
-        };
-        v.push(self.started_wall + t - acquired);
-        if v.len() < LATENCY_SAMPLES {
-            return;
-        }
-        v.sort_by(f64::total_cmp);
-        let median = v[v.len() / 2];
-        self.latency_samples = None;
-        self.stats.latency_measured_s = Some(median);
-        if (0.0..=LATENCY_PLAUSIBLE).contains(&median) {
-            self.steer.set_latency_compensation(median);
-            self.stats.latency_compensated_s = median;
-        } else {
-            self.stats.latency_problem = Some(format!(
-                "measured latency {median:.3} s is outside [0, {LATENCY_PLAUSIBLE}] s: the clocks are not synchronised; not compensated"
-            ));
-        }
     }
 
     fn on_tracker<O: Observer>(&mut self, s: TrackerSample, obs: &mut O) {
@@ -970,48 +826,6 @@ impl LinkedRun {
         self.target.z
     }
 
-    /// Stop for good from outside (a signal, the window closed, a panic): speed 0 is sent at
-    /// once with the roll target held (a flip under way completes: it does not move the tip
-    /// through tissue, and a bevel left part-way would steer in an unknown direction), then the
-    /// connections are closed after each peer read it. The run finishes as
-    /// [`LinkedFinish::Stopped`] with a [`Event::Stopped`]. Idempotent.
-    pub fn halt<O: Observer>(&mut self, cause: StopCause, obs: &mut O) {
-        if self.closed {
-            return;
-        }
-        let now = self.now();
-        self.record(|run| LinkRecord::Halt {
-            at_ns: run.ns(now),
-            cause,
-        });
-        self.stop_cause.get_or_insert(cause);
-        self.finish = Some(LinkedFinish::Stopped);
-        self.stop_motion();
-        if let Some(j) = self.journal.as_mut() {
-            j.flush();
-        }
-        if let Some(c) = self.client.as_mut() {
-            c.close(CLOSE_LINGER);
-        }
-        self.closed = true;
-        let depth = self
-            .tracker
-            .last
-            .map(|s| s.position.z)
-            .or(self.robot.depth)
-            .unwrap_or(0.0);
-        obs.on_event(&Event::Stopped {
-            time: self.secs(now),
-            depth,
-            cause,
-        });
-    }
-
-    /// Why the run was stopped from outside, if it was ([`halt`](Self::halt)).
-    pub fn stop_cause(&self) -> Option<StopCause> {
-        self.stop_cause
-    }
-
     /// Send speed 0 now (a few times over 30 ms, so one lost frame does not matter), e.g.
     /// before the front end disconnects.
     pub fn stop_motion(&mut self) {
@@ -1026,23 +840,6 @@ impl LinkedRun {
             if self.replay_now.is_none() {
                 std::thread::sleep(Duration::from_millis(10));
             }
-        }
-    }
-}
-
-impl Drop for LinkedRun {
-    /// However the run ends (a front end that returns, a panic unwinding through its owner),
-    /// the robot gets speed 0 before the connections close, not the dead-man's 0.5 s of motion.
-    fn drop(&mut self) {
-        if !self.closed && self.client.is_some() {
-            self.stop_motion();
-            if let Some(c) = self.client.as_mut() {
-                c.close(CLOSE_LINGER);
-            }
-            self.closed = true;
-        }
-        if let Some(j) = self.journal.as_mut() {
-            j.flush();
         }
     }
 }

@@ -29,6 +29,66 @@ pub const ULTRASOUND_DETECTION: &str = "world/ultrasound/image/detection";
 /// The true cross-section on the image (teaching), pixels.
 pub const ULTRASOUND_TRUTH: &str = "world/ultrasound/image/truth";
 
+/// Exaggeration of the 2D side and top views' lateral axis (y in the side view, x in the top
+/// view): the app's and the renderer's default (`RenderOptions::default().exaggeration`).
+pub const EXAGGERATION: f32 = 10.0;
+
+/// Root of the 2D side view: depth z across (view x = z mm), deflection y up, exaggerated (view
+/// y = −[`EXAGGERATION`]·y mm, the 2D view's y axis points down). Carries the exaggeration as a
+/// static `exaggeration` value.
+pub const SIDE: &str = "side";
+/// Tissue layer boundaries and names in the side view (static).
+pub const SIDE_LAYERS: &str = "side/layers";
+/// The scale label ("y ×10") and a 1 mm scale bar of the side view (static).
+pub const SIDE_SCALE: &str = "side/scale";
+/// Depth ticks every 20 mm along the side view's bottom edge (static).
+pub const SIDE_RULER: &str = "side/ruler";
+/// The desired path in the side view (static).
+pub const SIDE_DESIRED_PATH: &str = "side/desired_path";
+/// The target and its radius (an ellipse: the radius exaggerated in y only) in the side view.
+pub const SIDE_TARGET: &str = "side/target";
+/// The target's label in the side view (static).
+pub const SIDE_TARGET_LABEL: &str = "side/target/label";
+/// The needle path in the side view, coloured by bevel mode: a segment per mm of depth or
+/// per bevel change.
+pub const SIDE_PATH: &str = "side/needle/path";
+/// The tracker's measured tip points (depth, measured y) in the side view, with the path.
+pub const SIDE_MEASURED: &str = "side/needle/measured";
+/// The flips in the side view: one marker per flip, labelled with its number.
+pub const SIDE_FLIPS: &str = "side/flips";
+/// The final tip with the targeting error as its label (at the end).
+pub const SIDE_FINAL: &str = "side/final";
+
+/// Root of the 2D top view: depth z across, out-of-plane x up (view y = −[`EXAGGERATION`]·x).
+pub const TOP: &str = "top";
+/// The scale label ("x ×10") of the top view (static).
+pub const TOP_SCALE: &str = "top/scale";
+/// The straight line x = 0 (the plane of the desired path) in the top view (static).
+pub const TOP_DESIRED_PATH: &str = "top/desired_path";
+/// The target in the top view (static).
+pub const TOP_TARGET: &str = "top/target";
+/// The needle path in the top view, coloured by bevel mode.
+pub const TOP_PATH: &str = "top/needle/path";
+
+/// The target band ±r around e = 0, mm (two lines on the error plot).
+pub const PLOT_ERROR_BAND_UPPER: &str = "plots/deflection_error/band/upper";
+/// −r of the target band, mm.
+pub const PLOT_ERROR_BAND_LOWER: &str = "plots/deflection_error/band/lower";
+
+/// The entities of the side view every run with flips has.
+pub const SIDE_ENTITIES: [&str; 10] = [
+    SIDE,
+    SIDE_LAYERS,
+    SIDE_SCALE,
+    SIDE_RULER,
+    SIDE_DESIRED_PATH,
+    SIDE_TARGET,
+    SIDE_TARGET_LABEL,
+    SIDE_PATH,
+    SIDE_FLIPS,
+    SIDE_FINAL,
+];
+
 /// Sliding surface s, mm.
 pub const PLOT_SURFACE: &str = "plots/sliding_surface";
 /// +s_s, mm.
