@@ -20,6 +20,7 @@ use crate::steering::Resume;
 pub struct LinkedPlayback {
     records: Vec<LinkRecord>,
     scenario: Scenario,
+    resume: Resume,
     run: LinkedRun,
     applied: usize,
     /// Seconds from the first to the last record.
@@ -41,18 +42,21 @@ impl LinkedPlayback {
     /// Open `path` (a link journal): its first record holds the scenario the run used.
     pub fn open(path: &Path) -> Result<Self> {
         let records = read_journal(path).map_err(anyhow::Error::msg)?;
-        let scenario = match records.first() {
-            Some(LinkRecord::Started { scenario, .. }) => (**scenario).clone(),
+        let (scenario, resume) = match records.first() {
+            Some(LinkRecord::Started {
+                scenario, resume, ..
+            }) => ((**scenario).clone(), *resume),
             _ => anyhow::bail!(
                 "{}: not a link journal (its first record is not `started`)",
                 path.display()
             ),
         };
         let duration = records.iter().map(LinkRecord::time).fold(0.0, f64::max);
-        let run = LinkedRun::replayer(&scenario, Resume::OnPress);
+        let run = LinkedRun::replayer(&scenario, resume);
         Ok(Self {
             records,
             scenario,
+            resume,
             run,
             applied: 0,
             duration,
@@ -67,7 +71,7 @@ impl LinkedPlayback {
     /// Replay to `t` s into the session, feeding `session` (rebuilt by `fresh` when going back).
     pub fn seek(&mut self, t: f64, session: &mut AppSession, fresh: impl FnOnce() -> AppSession) {
         if self.applied > 0 && t < self.run.time() {
-            self.run = LinkedRun::replayer(&self.scenario, Resume::OnPress);
+            self.run = LinkedRun::replayer(&self.scenario, self.resume);
             self.applied = 0;
             *session = fresh();
         }

@@ -13,6 +13,7 @@ mod link_args;
 mod progress;
 #[cfg(feature = "render")]
 mod render_cmd;
+mod replay_cmd;
 mod rig_cmd;
 mod scenarios_cmd;
 mod simulate;
@@ -59,6 +60,8 @@ pub enum Command {
     Render(render_cmd::RenderArgs),
     /// Serve a simulated tracker and needle robot over OpenIGTLink (docs/link.md).
     Rig(rig_cmd::RigArgs),
+    /// Replay a link journal through the controller side and check it against the live run.
+    Replay(replay_cmd::ReplayArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -75,6 +78,7 @@ pub fn main() -> ExitCode {
         #[cfg(feature = "render")]
         Some(Command::Render(args)) => render_cmd::render(args),
         Some(Command::Rig(args)) => rig_cmd::serve_rig(args),
+        Some(Command::Replay(args)) => replay_cmd::replay(args),
         None => app_cmd::open_app(cli.app),
     };
     match result {

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::command::NeedleCommand;
 use crate::scenario::Scenario;
 use crate::shutdown::StopCause;
-use crate::steering::Authority;
+use crate::steering::{Authority, Resume};
 
 /// File name of the journal in an app session folder.
 pub const JOURNAL_FILE: &str = "link.jsonl.gz";
@@ -27,9 +27,11 @@ pub enum LinkRecord {
     Started {
         /// s since 1970.
         wall: f64,
-        /// The scenario the run used, its `[link]` settings (the guard's limits) included: a
-        /// replay needs nothing else.
+        /// The scenario the run used, its `[link]` settings (the guard's limits) included.
         scenario: Box<Scenario>,
+        /// How motion resumed after a latched alarm (the app: on a press; headless: after fresh
+        /// data). With the scenario, all a replay needs.
+        resume: Resume,
     },
     /// A tracker sample as the controller side took it (for ultrasound frames: the shape fit's
     /// sample), in the insertion frame.

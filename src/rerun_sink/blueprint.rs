@@ -1,27 +1,43 @@
-//! The default viewer layout, sent with every recording: the 3D view of the needle in tissue
-//! (showing the whole path so far) above the event log, beside the time-series plots with ±s_s on
-//! the same plot as s.
+//! The default viewer layout, sent with every recording, for a 1600×900 viewer: the 2D side view
+//! (deflection exaggerated, as in the app) large on the left, the top view and the 3D view below
+//! it; on the right s with ±s_s (a fixed ±4 s_s range, as the app's) and e with the target band,
+//! then θ, speed, bevel and out of plane as tabs, then the summary, events and scenario as tabs.
+//! Plot legends are hidden (titles name the series); the blueprint and selection panels start
+//! collapsed.
 //!
 //! The SDK's high-level `rerun::blueprint` API (0.36) builds containers and views but cannot set
 //! view properties such as the visible time range; a 3D view queried latest-at would show only
 //! the newest path segment. So the blueprint is written here from the blueprint archetypes,
-//! the same records the high-level API writes, plus `VisibleTimeRanges` and `EyeControls3D`.
+//! the same records the high-level API writes, plus view properties (`VisibleTimeRanges`,
+//! `EyeControls3D`, `VisualBounds2D`, `ScalarAxis`, `TimeAxis`, `PlotLegend`).
 
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg, RecordingId};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    ContainerBlueprint, EyeControls3D, TimePanelBlueprint, ViewBlueprint, ViewContents,
-    ViewportBlueprint, VisibleTimeRanges,
+    ContainerBlueprint, EyeControls3D, PanelBlueprint, PlotLegend, ScalarAxis, TimeAxis,
+    TimePanelBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint, VisibleTimeRanges,
+    VisualBounds2D,
 };
 use rerun::external::re_sdk_types::blueprint::components::{
-    AutoLayout, AutoViews, ColumnShare, ContainerKind, IncludedContent, PlayState, QueryExpression,
-    RootContainer, RowShare, TimelineName, ViewClass,
+    ActiveTab, AutoLayout, AutoViews, ColumnShare, ContainerKind, IncludedContent, PanelState,
+    PlayState, QueryExpression, RootContainer, RowShare, TimelineName, ViewClass,
 };
-use rerun::external::re_sdk_types::datatypes::{self, Bool, Float32, TimeRange, TimeRangeBoundary};
+use rerun::external::re_sdk_types::datatypes::{
+    self, Bool, Float32, Range2D, TimeRange, TimeRangeBoundary,
+};
 use rerun::external::re_sdk_types::external::uuid::Uuid;
 use rerun::{RecordingStream, RecordingStreamBuilder, RecordingStreamResult};
 
 use super::entities as e;
+use super::side_log::{scale_label, view_bounds};
 use crate::scene::SceneStatic;
+
+/// What the layout needs beyond the static scene.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LayoutHints {
+    /// s_s, mm: the s plot shows ±4 s_s (as the app's), so the band stays readable while the
+    /// early s (the fit window filling) runs off the top and bottom. `None`: automatic.
+    pub switching_threshold: Option<f64>,
+}
 
 /// A view or container of the layout.
 enum Node {
@@ -39,6 +55,9 @@ enum Node {
     },
 }
 
+/// A 2D view's default bounds: ([x0, x1], [y0, y1]).
+type Bounds = ([f64; 2], [f64; 2]);
+
 /// View properties this layout sets.
 #[derive(Default)]
 struct Props {
@@ -46,6 +65,13 @@ struct Props {
     history: bool,
     /// Initial eye: (position, look target), mm in world coordinates.
     eye: Option<([f32; 3], [f32; 3])>,
+    /// A 2D view's initial bounds.
+    bounds: Option<Bounds>,
+    /// A plot's initial value range.
+    range: Option<[f64; 2]>,
+    /// A plot's time axis runs from 0 to the cursor (not the viewer's default: given the
+    /// sparse target band, the viewer scrolls the error plot to half the run past the cursor).
+    time_to_cursor: bool,
 }
 
 fn view(class: &'static str, name: &str, contents: &[&str]) -> Node {
@@ -70,15 +96,56 @@ fn split(kind: ContainerKind, shares: &[f32], children: Vec<Node>) -> Node {
     }
 }
 
-/// The layout for a scene: the eye looks at the middle of the block from the side, slightly
-/// from above and in front, so depth runs left to right and deflection up.
-fn layout(scene: &SceneStatic) -> Node {
+fn plot_with(name: &str, contents: &[&str], range: Option<[f64; 2]>) -> Node {
+    Node::View {
+        class: "TimeSeries",
+        name: name.to_string(),
+        origin: "/".to_string(),
+        contents: contents.iter().map(|s| s.to_string()).collect(),
+        props: Props {
+            range,
+            ..Props::default()
+        },
+    }
+}
+
+/// A 2D view of `origin` showing its whole history up to the cursor.
+fn view2d(name: String, origin: &str, bounds: Option<Bounds>) -> Node {
+    Node::View {
+        class: "2D",
+        name,
+        origin: format!("/{origin}"),
+        contents: vec!["$origin/**".to_string()],
+        props: Props {
+            history: true,
+            bounds,
+            ..Props::default()
+        },
+    }
+}
+
+/// The layout for a scene, for a 1600×900 viewer: on the left the side view (large) above the
+/// top view and the 3D view (and the ultrasound image); on the right s with ±s_s and e with the
+/// target band, then θ, speed, bevel, out of plane (and roll) as tabs, then the summary, the
+/// events and the scenario as tabs.
+fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
     let mid = (scene.block_depth / 2.0) as f32;
     let h = scene.half_extent as f32;
     let reach = (scene.block_depth as f32).max(4.0 * h);
+    let ex = e::EXAGGERATION;
+    let side = view2d(
+        format!("Side: depth z →, deflection y ↑ ({})", scale_label("y", ex)),
+        e::SIDE,
+        Some(view_bounds(scene, true)),
+    );
+    let top = view2d(
+        format!("Top: depth z →, out of plane x ({})", scale_label("x", ex)),
+        e::TOP,
+        Some(view_bounds(scene, false)),
+    );
     let world = Node::View {
         class: "3D",
-        name: "Needle in tissue".to_string(),
+        name: "3D (true scale)".to_string(),
         origin: format!("/{}", e::WORLD),
         // The ultrasound image is a 2D view of its own (it has no camera in 3D).
         contents: vec![
@@ -91,71 +158,79 @@ fn layout(scene: &SceneStatic) -> Node {
                 [-0.95 * reach, 0.35 * reach, mid - 0.25 * reach],
                 [0.0, 0.0, mid],
             )),
+            ..Props::default()
         },
     };
-    let texts = split(
-        ContainerKind::Tabs,
-        &[],
-        vec![
-            view("TextLog", "Events", &[&format!("/{}", e::EVENTS)]),
-            view("TextDocument", "Summary", &[&format!("/{}", e::SUMMARY)]),
-            view("TextDocument", "Scenario", &[&format!("/{}", e::SCENARIO)]),
-        ],
-    );
-    let bottom = if scene.imaging {
-        let image = Node::View {
+    let mut lower = vec![top, world];
+    let mut lower_shares = vec![1.3, 1.0];
+    if scene.imaging {
+        lower.push(Node::View {
             class: "2D",
             name: "Ultrasound image".to_string(),
             origin: format!("/{}", e::ULTRASOUND_IMAGE),
             contents: vec!["$origin/**".to_string()],
             props: Props::default(),
-        };
-        split(ContainerKind::Horizontal, &[1.4, 1.0], vec![texts, image])
-    } else {
-        texts
-    };
-    let (top_share, bottom_share) = if scene.imaging {
-        (2.0, 1.3)
-    } else {
-        (3.0, 1.0)
-    };
+        });
+        lower_shares = vec![1.2, 1.0, 0.9];
+    }
     let left = split(
         ContainerKind::Vertical,
-        &[top_share, bottom_share],
-        vec![world, bottom],
+        &[2.1, 1.0],
+        vec![side, split(ContainerKind::Horizontal, &lower_shares, lower)],
     );
-    let mut bottom_plots = vec![plot("Bevel (±1)", &[&format!("/{}", e::PLOT_BEVEL)])];
+    let s_range = hints
+        .switching_threshold
+        .filter(|ss| ss.is_finite() && *ss > 0.0)
+        .map(|ss| [-4.0 * ss, 4.0 * ss]);
+    let mut more = vec![
+        plot("θ (rad)", &[&format!("/{}", e::PLOT_TIP_ANGLE)]),
+        plot("speed (mm/s)", &[&format!("/{}", e::PLOT_SPEED)]),
+        plot("bevel ±1", &[&format!("/{}", e::PLOT_BEVEL)]),
+        plot(
+            "out of plane x (mm)",
+            &[&format!("/{}", e::PLOT_OUT_OF_PLANE)],
+        ),
+    ];
     if scene.torsion {
-        bottom_plots.push(plot("Roll: base and tip (rad)", &["/plots/roll/**"]));
+        more.push(plot("roll base, tip (rad)", &["/plots/roll/**"]));
     }
-    bottom_plots.push(plot(
-        "Out of plane x (mm)",
-        &[&format!("/{}", e::PLOT_OUT_OF_PLANE)],
-    ));
+    let texts = split(
+        ContainerKind::Tabs,
+        &[],
+        vec![
+            view("TextDocument", "Summary", &[&format!("/{}", e::SUMMARY)]),
+            view("TextLog", "Events", &[&format!("/{}", e::EVENTS)]),
+            view("TextDocument", "Scenario", &[&format!("/{}", e::SCENARIO)]),
+        ],
+    );
     let right = split(
         ContainerKind::Vertical,
-        &[1.6, 1.3, 1.0, 1.0],
+        &[1.15, 1.15, 0.85, 0.85],
         vec![
-            plot(
-                "Sliding surface s and ±s_s (mm)",
+            plot_with(
+                "s (mm), ±s_s grey",
                 &[
                     &format!("/{}", e::PLOT_SURFACE),
                     "/plots/switching_threshold/**",
                 ],
+                s_range,
             ),
-            plot("Deflection error e (mm)", &["/plots/deflection_error/**"]),
-            split(
-                ContainerKind::Horizontal,
-                &[],
-                vec![
-                    plot("Tip angle θ (rad)", &[&format!("/{}", e::PLOT_TIP_ANGLE)]),
-                    plot("Insertion speed (mm/s)", &[&format!("/{}", e::PLOT_SPEED)]),
-                ],
-            ),
-            split(ContainerKind::Horizontal, &[], bottom_plots),
+            {
+                let mut e_plot = plot_with(
+                    "e (mm): true white, measured cyan, target ±r green",
+                    &["/plots/deflection_error/**"],
+                    None,
+                );
+                if let Node::View { props, .. } = &mut e_plot {
+                    props.time_to_cursor = true;
+                }
+                e_plot
+            },
+            split(ContainerKind::Tabs, &[], more),
+            texts,
         ],
     );
-    split(ContainerKind::Horizontal, &[3.0, 2.0], vec![left, right])
+    split(ContainerKind::Horizontal, &[1.45, 1.0], vec![left, right])
 }
 
 /// Writes nodes into a blueprint stream with deterministic ids.
@@ -209,6 +284,37 @@ impl Writer<'_> {
                         ]),
                     )?;
                 }
+                if let Some(([x0, x1], [y0, y1])) = props.bounds {
+                    self.bp.log(
+                        format!("{path}/VisualBounds2D"),
+                        &VisualBounds2D::new(Range2D {
+                            x_range: [x0, x1].into(),
+                            y_range: [y0, y1].into(),
+                        }),
+                    )?;
+                }
+                if *class == "TimeSeries" {
+                    if let Some([lo, hi]) = props.range {
+                        self.bp.log(
+                            format!("{path}/ScalarAxis"),
+                            &ScalarAxis::new().with_range(datatypes::Range1D([lo, hi])),
+                        )?;
+                    }
+                    if props.time_to_cursor {
+                        self.bp.log(
+                            format!("{path}/TimeAxis"),
+                            &TimeAxis::new().with_view_range(TimeRange {
+                                start: TimeRangeBoundary::Absolute(datatypes::TimeInt(0)),
+                                end: TimeRangeBoundary::AT_CURSOR,
+                            }),
+                        )?;
+                    }
+                    // No legend: it would cover data; the title names the series and colours.
+                    self.bp.log(
+                        format!("{path}/PlotLegend"),
+                        &PlotLegend::new().with_visible(false),
+                    )?;
+                }
                 if let Some((position, target)) = props.eye {
                     self.bp.log(
                         format!("{path}/EyeControls3D"),
@@ -236,6 +342,12 @@ impl Writer<'_> {
                         .iter()
                         .map(|p| IncludedContent(datatypes::EntityPath::from(p.as_str()))),
                 );
+                if *kind == ContainerKind::Tabs
+                    && let Some(first) = paths.first()
+                {
+                    arch = arch
+                        .with_active_tab(ActiveTab(datatypes::EntityPath::from(first.as_str())));
+                }
                 if !shares.is_empty() {
                     let s = shares.iter().map(|&s| Float32(s));
                     arch = match kind {
@@ -254,6 +366,7 @@ impl Writer<'_> {
 fn messages(
     application_id: &'static str,
     scene: &SceneStatic,
+    hints: &LayoutHints,
 ) -> RecordingStreamResult<Vec<LogMsg>> {
     let (bp, storage) = RecordingStreamBuilder::new(application_id)
         .recording_id(RecordingId::random())
@@ -262,7 +375,7 @@ fn messages(
     // The viewer reads blueprints on this timeline.
     bp.set_time_sequence("blueprint", 0);
     let mut w = Writer { bp: &bp, next: 0 };
-    let (_, root) = w.write(&layout(scene))?;
+    let (_, root) = w.write(&layout(scene, hints))?;
     bp.log(
         "viewport",
         &ViewportBlueprint::new()
@@ -274,8 +387,17 @@ fn messages(
         "time_panel",
         &TimePanelBlueprint::new()
             .with_timeline(TimelineName(e::TIMELINE_TIME.into()))
-            .with_play_state(PlayState::Following),
+            .with_play_state(PlayState::Following)
+            .with_state(PanelState::Collapsed),
     )?;
+    // The views get the whole window: the blueprint and selection panels start collapsed
+    // (a click opens them).
+    for panel in ["blueprint_panel", "selection_panel"] {
+        bp.log(
+            panel,
+            &PanelBlueprint::new().with_state(PanelState::Collapsed),
+        )?;
+    }
     Ok(storage.take())
 }
 
@@ -285,7 +407,17 @@ pub fn send_default_layout(
     application_id: &'static str,
     scene: &SceneStatic,
 ) -> RecordingStreamResult<()> {
-    let msgs = messages(application_id, scene)?;
+    send_layout(rec, application_id, scene, &LayoutHints::default())
+}
+
+/// [`send_default_layout`] with what the layout needs beyond the scene (the s plot's range).
+pub fn send_layout(
+    rec: &RecordingStream,
+    application_id: &'static str,
+    scene: &SceneStatic,
+    hints: &LayoutHints,
+) -> RecordingStreamResult<()> {
+    let msgs = messages(application_id, scene, hints)?;
     let Some(blueprint_id) = msgs.iter().find_map(|m| match m {
         LogMsg::SetStoreInfo(info) => Some(info.info.store_id.clone()),
         _ => None,

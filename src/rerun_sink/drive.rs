@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use rerun::components::TextLogLevel;
 use rerun::{AnyValues, RecordingStream, RecordingStreamBuilder};
 
-use super::blueprint::send_default_layout;
+use super::blueprint::{LayoutHints, send_layout};
 use super::pacing::{Pacer, Pacing};
 use super::scene_log::SceneLogger;
 use super::setup::{OpenSinks, ViewerHandle};
@@ -236,7 +236,10 @@ pub(super) fn open_recording(
         .set_sinks(sinks)
         .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
     let scene = SceneStatic::from_scenario(sc);
-    send_default_layout(&rec, APPLICATION_ID, &scene).map_err(log_failed)?;
+    let hints = LayoutHints {
+        switching_threshold: Some(sc.controller.switching_threshold),
+    };
+    send_layout(&rec, APPLICATION_ID, &scene, &hints).map_err(log_failed)?;
     let mut props = AnyValues::default()
         .with_component::<rerun::components::Text>("scenario", [sc.name.as_str()])
         .with_component::<rerun::components::Text>("origin", [origin])

@@ -16,7 +16,7 @@ pub const TARGET: &str = "world/target";
 pub const TARGET_NOW: &str = "world/target/now";
 /// The desired straight path from the entry point to the target.
 pub const DESIRED_PATH: &str = "world/desired_path";
-/// The needle path: one new segment per tick.
+/// The needle path: a segment per 2 mm of depth or bevel change (with the side view's).
 pub const NEEDLE_PATH: &str = "world/needle/path";
 /// The needle tip: its pose (translation + frame) and arrows for the bevel side and tangent.
 pub const NEEDLE_TIP: &str = "world/needle/tip";
@@ -37,18 +37,16 @@ pub const EXAGGERATION: f32 = 10.0;
 /// y = −[`EXAGGERATION`]·y mm, the 2D view's y axis points down). Carries the exaggeration as a
 /// static `exaggeration` value.
 pub const SIDE: &str = "side";
-/// Tissue layer boundaries and names in the side view (static).
-pub const SIDE_LAYERS: &str = "side/layers";
-/// The scale label ("y ×10") and a 1 mm scale bar of the side view (static).
-pub const SIDE_SCALE: &str = "side/scale";
-/// Depth ticks every 20 mm along the side view's bottom edge (static).
-pub const SIDE_RULER: &str = "side/ruler";
+/// The side view's guide lines (static): tissue layer boundaries, the depth ruler's ticks every
+/// 20 mm, a 1 mm scale bar.
+pub const SIDE_GUIDES: &str = "side/guides";
+/// The side view's texts (static): the scale label ("y ×10", as the app's), the ruler's depths,
+/// the layer names, the target's y_d and radius.
+pub const SIDE_LABELS: &str = "side/labels";
 /// The desired path in the side view (static).
 pub const SIDE_DESIRED_PATH: &str = "side/desired_path";
 /// The target and its radius (an ellipse: the radius exaggerated in y only) in the side view.
 pub const SIDE_TARGET: &str = "side/target";
-/// The target's label in the side view (static).
-pub const SIDE_TARGET_LABEL: &str = "side/target/label";
 /// The needle path in the side view, coloured by bevel mode: a segment per mm of depth or
 /// per bevel change.
 pub const SIDE_PATH: &str = "side/needle/path";
@@ -61,8 +59,6 @@ pub const SIDE_FINAL: &str = "side/final";
 
 /// Root of the 2D top view: depth z across, out-of-plane x up (view y = −[`EXAGGERATION`]·x).
 pub const TOP: &str = "top";
-/// The scale label ("x ×10") of the top view (static).
-pub const TOP_SCALE: &str = "top/scale";
 /// The straight line x = 0 (the plane of the desired path) in the top view (static).
 pub const TOP_DESIRED_PATH: &str = "top/desired_path";
 /// The target in the top view (static).
@@ -70,21 +66,21 @@ pub const TOP_TARGET: &str = "top/target";
 /// The needle path in the top view, coloured by bevel mode.
 pub const TOP_PATH: &str = "top/needle/path";
 
-/// The target band ±r around e = 0, mm (two lines on the error plot).
+/// The target band around e = 0: +r (mm) on the error plot, logged every 10 mm of depth.
+/// (Two entities: a plot given one entity with two scalars per row zooms to part of the run.)
 pub const PLOT_ERROR_BAND_UPPER: &str = "plots/deflection_error/band/upper";
 /// −r of the target band, mm.
 pub const PLOT_ERROR_BAND_LOWER: &str = "plots/deflection_error/band/lower";
 
 /// The entities of the side view every run with flips has.
-pub const SIDE_ENTITIES: [&str; 10] = [
+pub const SIDE_ENTITIES: [&str; 9] = [
     SIDE,
-    SIDE_LAYERS,
-    SIDE_SCALE,
-    SIDE_RULER,
+    SIDE_GUIDES,
+    SIDE_LABELS,
     SIDE_DESIRED_PATH,
     SIDE_TARGET,
-    SIDE_TARGET_LABEL,
     SIDE_PATH,
+    SIDE_MEASURED,
     SIDE_FLIPS,
     SIDE_FINAL,
 ];

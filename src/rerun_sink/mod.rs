@@ -12,10 +12,11 @@ mod linked_drive;
 mod pacing;
 mod scene_log;
 mod setup;
+mod side_log;
 mod viewer_sink;
 
 pub use crate::session::driver::next_tick_time;
-pub use blueprint::send_default_layout;
+pub use blueprint::{LayoutHints, send_default_layout, send_layout};
 pub use drive::{
     APPLICATION_ID, FLUSH_TIMEOUT, StreamOutcome, StreamSpec, ViewerReport, stream_session,
 };

@@ -12,6 +12,7 @@ use rerun::{
 
 use super::entities as e;
 use super::image_log::{DEFAULT_IMAGE_RATE, ImageLog};
+use super::side_log::SideLog;
 use crate::palette::{self, Color};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::rest::RestThinner;
@@ -54,8 +55,6 @@ pub const REST_BURST_S: f64 = 300.0;
 /// Writes one session into a recording stream. Only reads the snapshot.
 pub struct SceneLogger {
     rec: RecordingStream,
-    /// Path points already sent; the next segment starts at the last of them.
-    sent_path: usize,
     /// y_d, mm (from the static scene), for the measured error of a tick.
     target_deflection: f64,
     /// The image tracker's frames sent so far.
@@ -71,6 +70,8 @@ pub struct SceneLogger {
     last_threshold: Option<f64>,
     /// The shaft twists: base and tip roll are logged.
     torsion: bool,
+    /// The 2D side and top views.
+    side: SideLog,
 }
 
 /// The time-series values of one tracker tick.
@@ -87,6 +88,8 @@ struct Series {
     roll: Option<(f64, f64)>,
     /// Where the target is now, when the tissue moves it.
     target: Option<glam::DVec3>,
+    /// The tracker's reading at this tick: (depth, measured deflection y), mm.
+    measured_point: Option<(f64, f64)>,
 }
 
 impl SceneLogger {
@@ -94,7 +97,6 @@ impl SceneLogger {
     pub fn new(rec: RecordingStream) -> Self {
         Self {
             rec,
-            sent_path: 0,
             target_deflection: 0.0,
             torsion: false,
             image: ImageLog::new(DEFAULT_IMAGE_RATE),
@@ -102,6 +104,7 @@ impl SceneLogger {
             rest_burst: Vec::new(),
             at_rest: false,
             last_threshold: None,
+            side: SideLog::new(),
         }
     }
 
@@ -114,7 +117,8 @@ impl SceneLogger {
     /// Log the resting ticks still held back (call at the end of the stream).
     pub fn log_held_tick(&mut self) -> RecordingStreamResult<()> {
         self.rest_burst.extend(self.rest.finish());
-        self.log_rest_burst()
+        self.log_rest_burst()?;
+        self.side.flush_all(&self.rec)
     }
 
     fn log_rest_burst(&mut self) -> RecordingStreamResult<()> {
@@ -179,8 +183,7 @@ impl SceneLogger {
                 e::layer_entity(&layer.name, i),
                 &Boxes3D::from_centers_and_half_sizes([(0.0, 0.0, mid)], [(h, h, half_len)])
                     .with_colors([rgba(palette::layer_tint(&layer.name, i))])
-                    .with_fill_mode(FillMode::Solid)
-                    .with_labels([format!("{} (k × {:.2})", layer.name, layer.curvature_scale)]),
+                    .with_fill_mode(FillMode::Solid),
             )?;
         }
         let t = scene.target;
@@ -189,30 +192,27 @@ impl SceneLogger {
             &Points3D::new([v3(t)])
                 .with_radii([scene.target_radius as f32])
                 .with_colors([rgba(palette::TARGET)])
-                .with_labels([format!("target: y_d = {:+.1} mm at {:.0} mm", t.y, t.z)]),
+                .with_labels(["target"]),
         )?;
         rec.log_static(
             e::DESIRED_PATH,
             &LineStrips3D::new([vec![v3(scene.desired_path[0]), v3(scene.desired_path[1])]])
                 .with_colors([rgba(palette::DESIRED)])
-                .with_radii([0.15_f32])
-                .with_labels(["desired path"]),
+                .with_radii([0.15_f32]),
         )?;
         // In the tip's own frame (columns x_b, y_b = bevel side, z_b = tangent), moved per tick.
         rec.log_static(
             e::NEEDLE_TIP,
             &Arrows3D::from_vectors([[0.0, BEVEL_ARROW_MM, 0.0], [0.0, 0.0, TANGENT_ARROW_MM]])
                 .with_colors([rgba(palette::MODE1), rgba(palette::TRUTH)])
-                .with_radii([0.25_f32, 0.15])
-                .with_labels(["bevel", "tip"]),
+                .with_radii([0.25_f32, 0.15]),
         )?;
         let u = scene.ultrasound_half_size as f32;
         rec.log_static(
             e::ULTRASOUND,
             &Boxes3D::from_half_sizes([(u, u, ULTRASOUND_HALF_THICKNESS_MM)])
                 .with_colors([rgba(palette::ULTRASOUND.with_alpha(0.27))])
-                .with_fill_mode(FillMode::Solid)
-                .with_labels(["ultrasound plane"]),
+                .with_fill_mode(FillMode::Solid),
         )?;
 
         let line = |name: &str, color: Rgba32| {
@@ -267,6 +267,16 @@ impl SceneLogger {
         }
 
         rec.log_static(
+            e::PLOT_ERROR_BAND_UPPER,
+            &line("+r target (mm)", rgba(palette::TARGET)).with_widths([1.0_f32]),
+        )?;
+        rec.log_static(
+            e::PLOT_ERROR_BAND_LOWER,
+            &line("−r target (mm)", rgba(palette::TARGET)).with_widths([1.0_f32]),
+        )?;
+        self.side.log_static(rec, scene)?;
+
+        rec.log_static(
             e::SCENARIO,
             &TextDocument::new(format!(
                 "# {}\n\n```toml\n{}\n```\n",
@@ -300,18 +310,8 @@ impl SceneLogger {
         if let Some(tracker) = snap.ultrasound {
             self.image.log(rec, tracker, snap.time)?;
         }
-        let start = self.sent_path.saturating_sub(1);
-        if snap.path.len() >= start + 2 {
-            let new = &snap.path[start..];
-            let bevel = new.last().map_or(1.0, |p| p.bevel);
-            rec.log(
-                e::NEEDLE_PATH,
-                &LineStrips3D::new([new.iter().map(|p| v3(p.position)).collect::<Vec<_>>()])
-                    .with_colors([rgba(palette::bevel(f64::from(bevel)))])
-                    .with_radii([snap.scene.needle_radius as f32]),
-            )?;
-            self.sent_path = snap.path.len();
-        }
+        // The path, in 3D and in the side and top views, in segments of 2 mm.
+        self.side.add_path(rec, snap.path)?;
         if !ticked {
             return Ok(());
         }
@@ -327,6 +327,9 @@ impl SceneLogger {
             out_of_plane: tip.position.x,
             roll: snap.scene.torsion.then_some((tip.base_roll, tip.roll)),
             target: snap.scene.target_moves.then_some(snap.target),
+            measured_point: c
+                .error_measured
+                .map(|m| (snap.depth, m + self.target_deflection)),
         })
     }
 
@@ -381,10 +384,14 @@ impl SceneLogger {
                 .torsion
                 .then(|| (tick.roll, tick.tip_roll.unwrap_or(tick.roll))),
             target: tick.target,
+            measured_point: tick.measured.map(|m| (tick.depth(), m)),
         })
     }
 
-    fn log_series(&self, v: &Series) -> RecordingStreamResult<()> {
+    fn log_series(&mut self, v: &Series) -> RecordingStreamResult<()> {
+        if let Some((depth, y)) = v.measured_point {
+            self.side.add_measured(depth, y);
+        }
         let rec = &self.rec;
         if let Some(s) = v.surface {
             rec.log(e::PLOT_SURFACE, &Scalars::single(s))?;
@@ -427,6 +434,10 @@ impl SceneLogger {
             Event::Dropout { .. } | Event::OutlierRejected { .. } => TextLogLevel::DEBUG,
             _ => TextLogLevel::INFO,
         };
+        if let Event::FlipStarted { number, depth, .. } = event {
+            self.at(event.time(), *depth);
+            self.side.log_flip(&self.rec, *number, *depth)?;
+        }
         self.note(event.time(), event_depth(event), level, event.describe())
     }
 
@@ -451,6 +462,8 @@ impl SceneLogger {
         time: f64,
         depth: f64,
     ) -> RecordingStreamResult<()> {
+        self.at(time, depth);
+        self.side.log_final(&self.rec, m.target_error_mm)?;
         let flips: Vec<String> = m.flip_depths_mm.iter().map(|d| format!("{d:.1}")).collect();
         self.note(
             time,

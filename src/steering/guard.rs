@@ -66,7 +66,8 @@ pub struct GuardLimits {
 }
 
 /// How the needle moves again after a latched alarm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Resume {
     /// Only when the clinician presses again ([`SpeedGuard::release`]), with fresh data (the app).
     OnPress,
@@ -144,6 +145,11 @@ impl SpeedGuard {
     /// The limits.
     pub fn limits(&self) -> &GuardLimits {
         &self.limits
+    }
+
+    /// How motion resumes after a latched alarm.
+    pub fn resume(&self) -> Resume {
+        self.resume
     }
 
     /// The clinician pressed again: clears a latched alarm once the data is fresh.

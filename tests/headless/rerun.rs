@@ -456,3 +456,85 @@ fn a_twisting_shaft_and_a_pushed_target_are_in_the_stream() {
         assert_eq!(rec.rows(entity), 0, "`{entity}` logged without its model");
     }
 }
+
+/// The 2D side view (issue 26): its entities exist, the path, the measured points, the flips
+/// and the final error are in it, the exaggeration is recorded (10, as the app's "y ×10"), the
+/// layout has the side and top views, and the path goes out in segments (not one per tick).
+#[test]
+fn the_side_view_holds_the_exaggerated_path_the_target_and_the_flips() {
+    let exp = expected(PAPER_SET1);
+    let dir = scratch("side");
+    let rrd = dir.join("side.rrd");
+    let run = needlesteer(
+        &[
+            "headless",
+            "--scenario",
+            PAPER_SET1,
+            "--save",
+            rrd.to_str().unwrap(),
+        ],
+        &dir,
+        LIMIT,
+    );
+    assert_ok(&run, "headless --save");
+    verify(&rrd, true);
+    let rec = Recording::read(&rrd);
+    for entity in e::SIDE_ENTITIES
+        .iter()
+        .chain(&[e::TOP_PATH, e::TOP_TARGET, e::TOP_DESIRED_PATH])
+        .chain(&[e::PLOT_ERROR_BAND_UPPER, e::PLOT_ERROR_BAND_LOWER])
+    {
+        assert!(
+            rec.rows(entity) > 0,
+            "entity `{entity}` missing; have {:?}",
+            rec.rows.keys()
+        );
+    }
+    assert!(exp.flips > 0, "paper set 1 flips");
+    assert_eq!(rec.rows(e::SIDE_FLIPS), exp.flips, "one marker per flip");
+    assert_eq!(rec.rows(e::SIDE_FINAL), 1, "the final error, once");
+    // Segments of about 2 mm over 120 mm, not a row per tick (the size budget).
+    let ticks = exp.trace.ticks.len() as u64;
+    for path in [e::SIDE_PATH, e::TOP_PATH, e::NEEDLE_PATH] {
+        let rows = rec.rows(path);
+        assert!(
+            (40..=ticks / 8).contains(&rows),
+            "{path}: {rows} segments for {ticks} ticks"
+        );
+    }
+
+    // The exaggeration, recorded on the side view's root, and the labels that show it.
+    assert_eq!(e::EXAGGERATION, 10.0, "the app's default exaggeration");
+    let side = entity_cells(&rrd, &format!("/{}", e::SIDE));
+    assert!(
+        side.iter().any(|c| c == "[10.0]") && side.iter().any(|c| c == "[y ×10]"),
+        "the side view's exaggeration and scale label: {side:?}"
+    );
+    // (`rrd print` cuts long cells: the scale label is the first of the labels.)
+    let labels = entity_cells(&rrd, &format!("/{}", e::SIDE_LABELS)).join(" ");
+    assert!(
+        labels.contains("[y ×10, depth true scale, 1 mm, 0 mm, 20 mm"),
+        "the side view's labels: {labels}"
+    );
+    let final_label = entity_cells(&rrd, &format!("/{}", e::SIDE_FINAL)).join(" ");
+    assert!(
+        final_label.contains("final error"),
+        "the final error's label: {final_label}"
+    );
+    let flips = entity_cells(&rrd, &format!("/{}", e::SIDE_FLIPS)).join(" ");
+    for n in 1..=exp.flips {
+        assert!(flips.contains(&format!("flip {n}")), "flip {n}: {flips}");
+    }
+
+    // The layout: the side and top views, with the scale label in their names.
+    let all = print_all(&rrd);
+    for needle in [
+        "Side: depth z →, deflection y ↑ (y ×10)",
+        "Top: depth z →, out of plane x (x ×10)",
+        "/side",
+        "/top",
+        "VisualBounds2D",
+    ] {
+        assert!(all.contains(needle), "the blueprint lacks `{needle}`");
+    }
+}

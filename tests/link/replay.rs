@@ -95,6 +95,7 @@ fn a_journal_cut_short_by_a_crash_reads_to_its_last_whole_line() {
         LinkRecord::Started {
             wall: 1.5e9,
             scenario: Box::new(short_scenario()),
+            resume: Resume::OnPress,
         },
         LinkRecord::Release { at_ns: 10 },
     ];
@@ -105,4 +106,62 @@ fn a_journal_cut_short_by_a_crash_reads_to_its_last_whole_line() {
     let bad = b"{\"kind\":\"nonsense\"}\n{\"kind\":\"release\",\"at_ns\":1}\n";
     let err = read_records(&bad[..]).expect_err("a bad line mid-file");
     assert!(err.starts_with("line 1:"), "{err}");
+}
+
+#[test]
+fn headless_journals_and_replay_checks_every_command_against_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = dir.path().join("short.toml");
+    std::fs::write(&scenario, short_scenario().to_toml()).expect("scenario");
+    let (rig, _err, url) = super::support::spawn_rig(&scenario, &["--once"]);
+    let journal = dir.path().join("run.jsonl.gz");
+    let needlesteer = || std::process::Command::new(env!("CARGO_BIN_EXE_needlesteer"));
+    let out = needlesteer()
+        .arg("headless")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args(["--tracker", &url, "--json", "--journal"])
+        .arg(&journal)
+        .output()
+        .expect("headless");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let live: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let _ = rig.wait_with_output();
+    let out = needlesteer()
+        .arg("replay")
+        .arg(&journal)
+        .arg("--json")
+        .output()
+        .expect("replay");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let replayed: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(replayed["first_difference"], serde_json::Value::Null);
+    assert!(
+        replayed["commands_replayed"].as_u64().unwrap_or(0) > 100,
+        "{replayed}"
+    );
+    assert_eq!(replayed["commands_replayed"], replayed["commands_recorded"]);
+    assert_eq!(replayed["rotations"], live["rotations"]);
+    assert_eq!(replayed["finish"], "target-reached");
+    assert_eq!(
+        replayed["final_measured_error_mm"],
+        live["final_measured_error_mm"]
+    );
+
+    // Not a journal: a clear error, not a panic.
+    let bad = dir.path().join("bad.jsonl");
+    std::fs::write(&bad, "{\"kind\":\"release\",\"at_ns\":1}\n").expect("write");
+    let out = needlesteer()
+        .arg("replay")
+        .arg(&bad)
+        .output()
+        .expect("replay");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("not a link journal"), "{stderr}");
 }

@@ -284,6 +284,40 @@ fn rrd(args: &[&str], path: &Path) -> Output {
         .expect("run rerun rrd")
 }
 
+/// The cells of `entity`'s chunks in `path` (and of the blueprint's, which `rerun rrd print`
+/// lists with the recording's), as `rerun rrd print -vvv --entity ENTITY` prints them, one
+/// string per table cell, trimmed.
+pub fn entity_cells(path: &Path, entity: &str) -> Vec<String> {
+    let out = rrd(&["print", "-vvv", "--entity", entity], path);
+    assert!(
+        out.status.success(),
+        "rerun rrd print --entity {entity} {}: {}",
+        path.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .flat_map(|line| line.split('┆').map(str::to_string).collect::<Vec<_>>())
+        .map(|cell| {
+            cell.trim_matches(|c: char| c.is_whitespace() || c == '│')
+                .to_string()
+        })
+        .filter(|cell| !cell.is_empty())
+        .collect()
+}
+
+/// Everything `rerun rrd print -vvv` prints of `path` (recording and blueprint).
+pub fn print_all(path: &Path) -> String {
+    let out = rrd(&["print", "-vvv"], path);
+    assert!(
+        out.status.success(),
+        "rerun rrd print {}: {}",
+        path.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// `rerun rrd verify` (footers required unless `footers` is false) must pass.
 pub fn verify(path: &Path, footers: bool) {
     let flag = if footers {

@@ -59,6 +59,7 @@ impl LinkedRun {
             sink.push(LinkRecord::Started {
                 wall: self.started_wall,
                 scenario: self.scenario.clone(),
+                resume: self.guard.resume(),
             });
             self.journal = Some(sink);
         }

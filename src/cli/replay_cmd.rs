@@ -1,0 +1,110 @@
+//! `needlesteer replay FILE`: replay a link journal (`headless --journal`, or a linked app
+//! session's `link.jsonl.gz`) through the controller side with no connection, check that every
+//! command it sends equals the one the live run sent, and print what the run did.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use serde_json::json;
+
+use crate::link::journal::read_journal;
+use crate::link::{LinkRecord, LinkedRun, NeedleCommand};
+use crate::session::{Event, Trace};
+
+/// Arguments of `replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The journal (JSON lines, gzip-compressed when it starts with gzip's magic bytes).
+    pub journal: PathBuf,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn bits(c: &NeedleCommand) -> (u64, u64, u64) {
+    (c.seq, c.speed.to_bits(), c.roll.to_bits())
+}
+
+/// Run `replay`.
+pub fn replay(args: ReplayArgs) -> Result<()> {
+    let records = read_journal(&args.journal).map_err(anyhow::Error::msg)?;
+    let Some(LinkRecord::Started {
+        scenario, resume, ..
+    }) = records.first()
+    else {
+        bail!(
+            "{}: not a link journal (its first record is not `started`)",
+            args.journal.display()
+        );
+    };
+    let mut run = LinkedRun::replayer(scenario, *resume);
+    let mut trace = Trace::default();
+    let mut recorded = Vec::new();
+    let mut replayed = Vec::new();
+    for r in &records {
+        if let LinkRecord::Sent { command, .. } = r {
+            recorded.push(bits(command));
+        }
+        replayed.extend(run.replay(r, &mut trace).iter().map(bits));
+    }
+    let first_difference = recorded
+        .iter()
+        .zip(&replayed)
+        .position(|(a, b)| a != b)
+        .or((recorded.len() != replayed.len()).then(|| recorded.len().min(replayed.len())));
+    let flips = run.steering().flips();
+    let final_error = run
+        .last_sample()
+        .map(|s| s.position.y - scenario.target.deflection);
+    let alarms = trace
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::Alarm { .. }))
+        .count();
+    if args.json {
+        println!(
+            "{}",
+            json!({
+                "scenario": scenario.name,
+                "records": records.len(),
+                "duration_s": records.iter().map(LinkRecord::time).fold(0.0, f64::max),
+                "commands_recorded": recorded.len(),
+                "commands_replayed": replayed.len(),
+                "first_difference": first_difference,
+                "finish": run.finish(),
+                "rotations": flips,
+                "alarms": alarms,
+                "final_measured_error_mm": final_error,
+            })
+        );
+    } else {
+        for e in &trace.events {
+            if !matches!(e, Event::Dropout { .. }) {
+                eprintln!("  {}", e.describe());
+            }
+        }
+        eprintln!(
+            "replay of {} ({} records, {:.1} s): {} rotations, {} alarms, measured error {} mm; {} of {} commands replayed{}",
+            scenario.name,
+            records.len(),
+            records.iter().map(LinkRecord::time).fold(0.0, f64::max),
+            flips,
+            alarms,
+            final_error.map_or("?".into(), |e| format!("{e:+.3}")),
+            replayed.len(),
+            recorded.len(),
+            match first_difference {
+                None => ", all equal to the live run's".to_string(),
+                Some(i) => format!(", the first difference at command {}", i + 1),
+            }
+        );
+    }
+    if let Some(i) = first_difference {
+        bail!(
+            "the replay differs from the live run at command {}: was the journal written by another version of needlesteer?",
+            i + 1
+        );
+    }
+    Ok(())
+}
