@@ -59,6 +59,8 @@ pub struct AppOptions {
     pub size: [f32; 2],
     /// The link's flags: with a tracker the app starts linked to it.
     pub link: crate::cli::LinkArgs,
+    /// A recorded session folder to open for replay at start (the slider at its end).
+    pub replay: Option<PathBuf>,
 }
 
 struct Exit {
@@ -360,6 +362,12 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
     }
     // Connecting turns the autopilot off; the flag asks for it explicitly.
     model.autopilot = opts.autopilot;
+    if let Some(dir) = &opts.replay {
+        if !model.open_replay(dir) {
+            anyhow::bail!("--replay: {}", model.notice.clone().unwrap_or_default());
+        }
+        model.seek_replay(f64::INFINITY);
+    }
     if let Some(w) = model.recording_warning() {
         eprintln!("warning: {w}");
     }

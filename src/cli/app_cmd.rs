@@ -61,6 +61,10 @@ pub struct AppArgs {
     /// Do not record the session.
     #[arg(long)]
     pub no_record: bool,
+    /// Open a recorded session folder (simulated or linked) for replay at start, the time
+    /// slider at its end.
+    #[arg(long, value_name = "DIR")]
+    pub replay: Option<PathBuf>,
     /// Simulated seconds per wall-clock second (0 < X ≤ 100; 1 = real time).
     #[arg(
         long,
@@ -132,6 +136,7 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         seed: args.seed,
         size: parse_size(&args.size)?,
         link: args.link,
+        replay: args.replay,
     };
     if let Err(e) = crate::shutdown::install() {
         eprintln!("warning: {e}; Ctrl-C will leave a linked robot to its dead-man");

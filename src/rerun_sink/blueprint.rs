@@ -69,9 +69,6 @@ struct Props {
     bounds: Option<Bounds>,
     /// A plot's initial value range.
     range: Option<[f64; 2]>,
-    /// A plot's time axis runs from 0 to the cursor (not the viewer's default: given the
-    /// sparse target band, the viewer scrolls the error plot to half the run past the cursor).
-    time_to_cursor: bool,
 }
 
 fn view(class: &'static str, name: &str, contents: &[&str]) -> Node {
@@ -215,17 +212,10 @@ fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
                 ],
                 s_range,
             ),
-            {
-                let mut e_plot = plot_with(
-                    "e (mm): true white, measured cyan, target ±r green",
-                    &["/plots/deflection_error/**"],
-                    None,
-                );
-                if let Node::View { props, .. } = &mut e_plot {
-                    props.time_to_cursor = true;
-                }
-                e_plot
-            },
+            plot(
+                "e (mm): true white, measured cyan, target ±r green",
+                &["/plots/deflection_error/**"],
+            ),
             split(ContainerKind::Tabs, &[], more),
             texts,
         ],
@@ -300,15 +290,17 @@ impl Writer<'_> {
                             &ScalarAxis::new().with_range(datatypes::Range1D([lo, hi])),
                         )?;
                     }
-                    if props.time_to_cursor {
-                        self.bp.log(
-                            format!("{path}/TimeAxis"),
-                            &TimeAxis::new().with_view_range(TimeRange {
-                                start: TimeRangeBoundary::Absolute(datatypes::TimeInt(0)),
-                                end: TimeRangeBoundary::AT_CURSOR,
-                            }),
-                        )?;
-                    }
+                    // The time axis from 0 to the cursor: the viewer's default sometimes opens a
+                    // plot on a window centred on the cursor (half of it past the end of the
+                    // run, the start cut off), seen with a sparse series (the target band) and
+                    // on real-time recordings.
+                    self.bp.log(
+                        format!("{path}/TimeAxis"),
+                        &TimeAxis::new().with_view_range(TimeRange {
+                            start: TimeRangeBoundary::Absolute(datatypes::TimeInt(0)),
+                            end: TimeRangeBoundary::AT_CURSOR,
+                        }),
+                    )?;
                     // No legend: it would cover data; the title names the series and colours.
                     self.bp.log(
                         format!("{path}/PlotLegend"),

@@ -1,7 +1,8 @@
 //! Logs a session to a Rerun recording from the renderer-agnostic [`SceneSnapshot`]: the static
-//! scene once, then per tracker tick the tip pose, the new path segment, the ultrasound plane and
-//! the controller's time series, and every event as a text-log line. Lengths in mm, time in s,
-//! angles in rad.
+//! scene once, then per tracker tick the controller's time series, the tip pose and the
+//! ultrasound plane when they moved, the path in segments (3D, and the 2D side and top views of
+//! `side_log`), and every event as a text-log line (flips also as markers in the side view).
+//! Lengths in mm, time in s, angles in rad.
 
 use rerun::components::{FillMode, InterpolationMode, MediaType, TextLogLevel};
 use rerun::{
@@ -22,6 +23,12 @@ use crate::session::{Event, Tick, TrialMetrics};
 const BEVEL_ARROW_MM: f32 = 4.0;
 /// Length of the tangent arrow drawn at the tip, mm.
 const TANGENT_ARROW_MM: f32 = 6.0;
+/// How far the tip moves before the 3D view's tip pose is logged again, mm.
+const TIP_STEP_MM: f64 = 0.25;
+/// How much the tip frame turns (largest element change) before its pose is logged again.
+const FRAME_STEP: f64 = 0.01;
+/// How far the ultrasound plane moves before it is logged again, mm.
+const PLANE_STEP_MM: f64 = 0.5;
 /// Half thickness of the ultrasound plane box, mm.
 const ULTRASOUND_HALF_THICKNESS_MM: f32 = 0.05;
 
@@ -72,6 +79,10 @@ pub struct SceneLogger {
     torsion: bool,
     /// The 2D side and top views.
     side: SideLog,
+    /// The tip pose last logged (position, frame).
+    logged_tip: Option<(glam::DVec3, glam::DMat3)>,
+    /// The ultrasound plane's centre last logged.
+    logged_plane: Option<glam::DVec3>,
 }
 
 /// The time-series values of one tracker tick.
@@ -105,6 +116,8 @@ impl SceneLogger {
             at_rest: false,
             last_threshold: None,
             side: SideLog::new(),
+            logged_tip: None,
+            logged_plane: None,
         }
     }
 
@@ -289,8 +302,9 @@ impl SceneLogger {
     }
 
     /// Log the snapshot at its instant. `ticked`: a tracker tick happened at this instant, so
-    /// the time series get a sample (s only where the controller ran). The path sends only the
-    /// points added since the last call.
+    /// the time series get a sample (s only where the controller ran). The path goes out in
+    /// segments of 2 mm (3D, side and top views alike); the tip pose and the ultrasound plane
+    /// when they moved by what the 3D view shows.
     pub fn log_snapshot(
         &mut self,
         snap: &SceneSnapshot<'_>,
@@ -299,14 +313,28 @@ impl SceneLogger {
         self.at(snap.time, snap.depth);
         let rec = &self.rec;
         let tip = &snap.tip;
-        rec.log(
-            e::NEEDLE_TIP,
-            &Transform3D::from_translation_mat3x3(v3(tip.position), tip.frame.as_mat3()),
-        )?;
-        rec.log(
-            e::ULTRASOUND,
-            &Transform3D::from_translation(v3(snap.ultrasound_center)),
-        )?;
+        // The 3D view is for orientation: its tip pose and plane go out when they moved by
+        // what its scale shows (a tenth of a millimetre per tick would be a row per tick).
+        let tip_moved = self.logged_tip.is_none_or(|(p, f)| {
+            p.distance(tip.position) >= TIP_STEP_MM || !f.abs_diff_eq(tip.frame, FRAME_STEP)
+        });
+        if tip_moved {
+            rec.log(
+                e::NEEDLE_TIP,
+                &Transform3D::from_translation_mat3x3(v3(tip.position), tip.frame.as_mat3()),
+            )?;
+            self.logged_tip = Some((tip.position, tip.frame));
+        }
+        if self
+            .logged_plane
+            .is_none_or(|p| p.distance(snap.ultrasound_center) >= PLANE_STEP_MM)
+        {
+            rec.log(
+                e::ULTRASOUND,
+                &Transform3D::from_translation(v3(snap.ultrasound_center)),
+            )?;
+            self.logged_plane = Some(snap.ultrasound_center);
+        }
         if let Some(tracker) = snap.ultrasound {
             self.image.log(rec, tracker, snap.time)?;
         }

@@ -29,6 +29,7 @@ fn options() -> AppOptions {
         seed: 3,
         size: [1280.0, 800.0],
         link: Default::default(),
+        replay: None,
     }
 }
 
