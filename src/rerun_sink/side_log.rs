@@ -415,3 +415,30 @@ impl SideLog {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario;
+
+    #[test]
+    fn the_scale_label_is_the_apps() {
+        assert_eq!(scale_label("y", 10.0), "y ×10");
+        assert_eq!(scale_label("x", 10.0), "x ×10");
+        assert_eq!(scale_label("y", 1.0), "true scale");
+    }
+
+    #[test]
+    fn the_side_view_bounds_hold_the_block_and_the_exaggerated_target() {
+        let sc = scenario::load("paper-set1").expect("bundled").scenario;
+        let scene = SceneStatic::from_scenario(&sc);
+        let ([x0, x1], [y0, y1]) = view_bounds(&scene, true);
+        assert!(x0 < 0.0 && x1 > scene.block_depth);
+        let ex = f64::from(e::EXAGGERATION);
+        let (top, bottom) = (
+            -ex * (scene.target.y + scene.target_radius),
+            -ex * (scene.target.y - scene.target_radius),
+        );
+        assert!(y0 < top && bottom < y1, "{y0}..{y1} holds {top}..{bottom}");
+    }
+}

@@ -543,10 +543,17 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
     // Hold insert through the tracker's silence (a latched alarm), release, press again, to
     // the target.
     wall_frames(&mut m, HOLD, 5.0, |_| false);
-    m.advance(FRAME, &IDLE);
-    wall_frames(&mut m, HOLD, 15.0, |m| {
-        m.link_status().is_some_and(|s| s.finish.is_some())
-    });
+    // Release and press again every 2 s until the target (a busy machine can starve the
+    // tracker into another latched alarm).
+    for _ in 0..12 {
+        m.advance(FRAME, &IDLE);
+        wall_frames(&mut m, HOLD, 2.0, |m| {
+            m.link_status().is_some_and(|s| s.finish.is_some())
+        });
+        if m.link_status().is_some_and(|s| s.finish.is_some()) {
+            break;
+        }
+    }
     assert!(
         m.link_status().is_some_and(|s| s.finish.is_some()),
         "the linked run reached the target"

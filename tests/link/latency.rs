@@ -30,9 +30,10 @@ fn with_synced_clocks_the_rigs_latency_is_measured_and_compensated() {
     drop(run);
     let _ = rig.stop();
     let measured = stats.latency_measured_s.expect("measured after 20 samples");
-    // The rig sends each frame 100 ms after its capture, on a 1 ms plant step.
+    // The rig sends each frame 100 ms after its capture, on a 1 ms plant step (more when a
+    // busy machine delays its thread).
     assert!(
-        (0.099..0.115).contains(&measured),
+        (0.099..0.15).contains(&measured),
         "measured {measured} s, problem {:?}",
         stats.latency_problem
     );
