@@ -3,7 +3,7 @@
 //! scene snapshot once per frame, every tracker tick and every event. After a reset or a new
 //! scenario the next run becomes a new recording in the same viewer. Units: mm, s, rad.
 
-use crate::rerun_sink::{self, APPLICATION_ID, SceneLogger, SinkRequest, send_default_layout};
+use crate::rerun_sink::{self, APPLICATION_ID, LayoutHints, SceneLogger, SinkRequest, send_layout};
 
 use super::model::AppModel;
 
@@ -39,7 +39,10 @@ fn open_recording(req: &SinkRequest, model: &AppModel) -> Result<SceneLogger, St
         .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
     let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
     let scene = model.live_scene();
-    send_default_layout(&rec, APPLICATION_ID, scene).map_err(fail)?;
+    let hints = LayoutHints {
+        switching_threshold: Some(sc.controller.switching_threshold),
+    };
+    send_layout(&rec, APPLICATION_ID, scene, &hints).map_err(fail)?;
     let mut logger = SceneLogger::new(rec);
     logger.log_static(scene, &loaded.source).map_err(fail)?;
     Ok(logger)

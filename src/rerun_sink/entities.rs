@@ -34,8 +34,8 @@ pub const ULTRASOUND_TRUTH: &str = "world/ultrasound/image/truth";
 pub const EXAGGERATION: f32 = 10.0;
 
 /// Root of the 2D side view: depth z across (view x = z mm), deflection y up, exaggerated (view
-/// y = −[`EXAGGERATION`]·y mm, the 2D view's y axis points down). Carries the exaggeration as a
-/// static `exaggeration` value.
+/// y = −[`EXAGGERATION`]·y mm, the 2D view's y axis points down). Carries the exaggeration as
+/// static values: `exaggeration` (10.0) and `scale` (the app's label, "y ×10").
 pub const SIDE: &str = "side";
 /// The side view's guide lines (static): tissue layer boundaries, the depth ruler's ticks every
 /// 20 mm, a 1 mm scale bar.
@@ -47,7 +47,7 @@ pub const SIDE_LABELS: &str = "side/labels";
 pub const SIDE_DESIRED_PATH: &str = "side/desired_path";
 /// The target and its radius (an ellipse: the radius exaggerated in y only) in the side view.
 pub const SIDE_TARGET: &str = "side/target";
-/// The needle path in the side view, coloured by bevel mode: a segment per mm of depth or
+/// The needle path in the side view, coloured by bevel mode: a segment per 2 mm of depth or
 /// per bevel change.
 pub const SIDE_PATH: &str = "side/needle/path";
 /// The tracker's measured tip points (depth, measured y) in the side view, with the path.
@@ -66,8 +66,8 @@ pub const TOP_TARGET: &str = "top/target";
 /// The needle path in the top view, coloured by bevel mode.
 pub const TOP_PATH: &str = "top/needle/path";
 
-/// The target band around e = 0: +r (mm) on the error plot, logged every 10 mm of depth.
-/// (Two entities: a plot given one entity with two scalars per row zooms to part of the run.)
+/// The target band around e = 0: +r (mm) on the error plot, logged every 10 mm of depth and
+/// at the end.
 pub const PLOT_ERROR_BAND_UPPER: &str = "plots/deflection_error/band/upper";
 /// −r of the target band, mm.
 pub const PLOT_ERROR_BAND_LOWER: &str = "plots/deflection_error/band/lower";

@@ -4,9 +4,10 @@
 //! the flips. The 2D view's y axis points down, so a view point is (z, −e·y) (side) or
 //! (z, −e·x) (top); depth is true scale.
 //!
-//! The path goes out in segments of at least [`SEGMENT_MM`] of depth (or at a bevel change),
-//! with the measured points gathered meanwhile, so the two views cost a few percent of the
-//! recording rather than a row per tick.
+//! The path goes out in segments of at least [`SEGMENT_MM`] of depth (or at a bevel change), to
+//! the 3D view's `world/needle/path` as well, and the measured points and the error plot's
+//! target band every 10 mm, so the views cost a few percent of the recording rather than a row
+//! per tick each.
 
 use glam::DVec3;
 use rerun::components::{Radius, Scalar};

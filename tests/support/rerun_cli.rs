@@ -173,8 +173,20 @@ impl RerunServer {
         format!("rerun+http://127.0.0.1:{}/proxy", self.port)
     }
 
-    /// Stop the server. It streams to disk until killed, so its file has no footer.
+    /// Stop the server once its file has stopped growing (1 s unchanged, at most 20 s: on a
+    /// loaded machine it writes what it received seconds after the client finished). It
+    /// streams to disk until killed, so its file has no footer.
     pub fn stop(&mut self) {
+        let size = || std::fs::metadata(&self.save).map_or(0, |m| m.len());
+        let limit = Instant::now() + Duration::from_secs(20);
+        let (mut last, mut since) = (size(), Instant::now());
+        while Instant::now() < limit && since.elapsed() < Duration::from_secs(1) {
+            std::thread::sleep(Duration::from_millis(100));
+            let now = size();
+            if now != last {
+                (last, since) = (now, Instant::now());
+            }
+        }
         self.process.stop(Duration::from_secs(3));
     }
 }
