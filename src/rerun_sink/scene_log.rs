@@ -33,7 +33,7 @@ const PLANE_STEP_MM: f64 = 0.5;
 const ULTRASOUND_HALF_THICKNESS_MM: f32 = 0.05;
 
 /// A palette colour as Rerun's sRGB colour.
-fn rgba(c: Color) -> Rgba32 {
+pub(super) fn rgba(c: Color) -> Rgba32 {
     let [r, g, b, a] = c.srgb8();
     Rgba32::from_unmultiplied_rgba(r, g, b, a)
 }

@@ -13,10 +13,11 @@ use glam::DVec3;
 use rerun::components::{Radius, Scalar};
 use rerun::{
     AnyValues, LineStrips2D, LineStrips3D, Points2D, RecordingStream, RecordingStreamResult,
-    Rgba32, Scalars,
+    Scalars,
 };
 
 use super::entities as e;
+use super::scene_log::rgba;
 use crate::palette::{self, Color};
 use crate::scene::{PathPoint, SceneStatic};
 
@@ -28,11 +29,6 @@ const BAND_MM: f64 = 10.0;
 const MARGIN_MM: f64 = 8.0;
 /// Spacing of the depth ruler's ticks, mm.
 const RULER_MM: f64 = 20.0;
-
-fn rgba(c: Color) -> Rgba32 {
-    let [r, g, b, a] = c.srgb8();
-    Rgba32::from_unmultiplied_rgba(r, g, b, a)
-}
 
 fn ui(r: f32) -> Radius {
     Radius::new_ui_points(r)

@@ -10,3 +10,15 @@ mod e2e;
 mod model;
 mod rerun;
 mod ui;
+
+/// The teaching scenario cut to a short linked insertion: 40 mm at 5 mm/s with a strongly
+/// curving needle, so flips come within seconds of wall-clock time.
+pub fn short_linked_scenario() -> needlesteer::scenario::LoadedScenario {
+    let mut loaded = needlesteer::scenario::load("teaching").expect("bundled scenario");
+    let sc = &mut loaded.scenario;
+    sc.insertion.depth = 40.0;
+    sc.insertion.speed = 5.0;
+    sc.needle.curvature = 0.006;
+    sc.controller.holdoff = 1.0;
+    loaded
+}

@@ -448,12 +448,8 @@ fn linked_model_with(
     image_device: Option<&str>,
     options: needlesteer::link::rig::RigOptions,
 ) -> (AppModel, needlesteer::link::rig::Rig) {
-    let mut loaded = scenario::load("teaching").expect("bundled scenario");
+    let mut loaded = super::short_linked_scenario();
     let sc = &mut loaded.scenario;
-    sc.insertion.depth = 40.0;
-    sc.insertion.speed = 5.0;
-    sc.needle.curvature = 0.006;
-    sc.controller.holdoff = 1.0;
     sc.link.image_device = image_device.map(str::to_string);
     let rig = needlesteer::link::rig::Rig::start(sc, &options).expect("rig");
     let mut m = AppModel::new(

@@ -217,14 +217,9 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
     use needlesteer::steering::Alarm;
     use std::time::{Duration, Instant};
 
-    let mut loaded = scenario::load("teaching").expect("bundled scenario");
-    let sc = &mut loaded.scenario;
-    sc.insertion.depth = 40.0;
-    sc.insertion.speed = 5.0;
-    sc.needle.curvature = 0.006;
-    sc.controller.holdoff = 1.0;
+    let loaded = super::short_linked_scenario();
     let rig = Rig::start(
-        sc,
+        &loaded.scenario,
         &RigOptions {
             port: 0,
             tracker_stops_after: Some(2.5),
