@@ -106,7 +106,9 @@ impl Steering {
     /// (for a real rig: the measured depth, the reading and the commanded speed), at `time` s,
     /// `since_sensing` s after the tracker first saw the tip, with the tip at `depth` mm.
     /// `hold` forbids starting a rotation now (one is still being carried out, or the data is
-    /// not fresh enough to act on).
+    /// not fresh enough to act on). Nor does one start while the needle is not advancing
+    /// (`capture.speed` ≤ 0): at rest the fitted ė is the tracker's noise, and turning a
+    /// needle that does not advance steers nothing and spends the flip budget.
     #[allow(clippy::too_many_arguments)]
     pub fn on_reading<O: Observer>(
         &mut self,
@@ -118,6 +120,7 @@ impl Steering {
         hold: bool,
         obs: &mut O,
     ) -> Verdict {
+        let hold = hold || !(capture.speed > 0.0);
         let out = self.estimator.push(value, capture);
         let mut verdict = Verdict {
             measured: None,
@@ -405,6 +408,24 @@ mod tests {
         let order = free.order.expect("a flip");
         assert_eq!((order.number, order.to_bevel, s.flips()), (1, -1, 1));
         assert!((order.angle.abs() - std::f64::consts::PI).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_rotation_starts_while_the_needle_does_not_advance() {
+        let mut s = steering();
+        let mut obs = Trace::default();
+        let at_rest = CaptureTruth {
+            z: 50.0,
+            y: 3.0,
+            tan_theta: 0.02,
+            speed: 0.0,
+        };
+        let v = s.on_reading(10.0, 10.0, 50.0, Some(3.0), &at_rest, false, &mut obs);
+        assert_eq!(v.decision.map(|d| d.action), Some(Action::Flip));
+        assert_eq!(v.order, None, "at rest: the decision waits for the needle to move");
+        assert_eq!((s.flips(), s.bevel()), (0, 1));
+        let moving = far_above(&mut s, false, &mut obs);
+        assert!(moving.order.is_some(), "moving again: the flip starts");
     }
 
     #[test]
