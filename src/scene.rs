@@ -124,6 +124,8 @@ pub const PATH_SPACING_MM: f64 = 0.05;
 pub struct PathRecorder {
     /// The path so far.
     pub points: Vec<PathPoint>,
+    /// The robot's depth at the last linked tick, mm (None in simulation).
+    robot_depth: Option<f64>,
 }
 
 impl PathRecorder {
@@ -136,6 +138,7 @@ impl PathRecorder {
                 bevel: 1.0,
                 surface: f32::NAN,
             }],
+            robot_depth: None,
         }
     }
 
@@ -175,10 +178,21 @@ impl Observer for PathRecorder {
             bevel: tick.tip_roll.unwrap_or(tick.roll).cos() as f32,
             surface: tick.surface.map_or(f32::NAN, |s| s as f32),
         };
-        if self.points.last().is_none_or(|l| l.time < p.time) {
+        // A linked needle at rest (the robot neither inserting nor turning) does not lengthen
+        // its path: the tracked tip moves by the tracker's noise, so the newest point is
+        // replaced instead, and an idle hour keeps the path's length.
+        let resting = tick.robot_depth.is_some()
+            && tick.robot_depth == self.robot_depth
+            && tick.speed == 0.0
+            && !tick.rotating
+            && self.points.len() > 1;
+        self.robot_depth = tick.robot_depth;
+        if resting || self.points.last().is_some_and(|l| l.time >= p.time) {
+            if let Some(last) = self.points.last_mut() {
+                *last = p;
+            }
+        } else {
             self.add(p);
-        } else if let Some(last) = self.points.last_mut() {
-            *last = p;
         }
     }
 
@@ -496,6 +510,52 @@ impl<'a> SceneSnapshot<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_linked_needle_at_rest_keeps_its_path_length() {
+        let mut path = PathRecorder::new();
+        let tick = |time: f64, y: f64, z: f64, speed: f64, robot: f64| Tick {
+            time,
+            position: DVec3::new(0.0, y, z),
+            theta: 0.0,
+            roll: 0.0,
+            tip_roll: None,
+            bevel: 1,
+            rotating: false,
+            speed,
+            error: None,
+            sensed: true,
+            measured: Some(y),
+            estimate: None,
+            surface: None,
+            reason: None,
+            flips: 0,
+            target: None,
+            robot_depth: Some(robot),
+        };
+        for i in 0..100 {
+            let z = 5.0 + 0.1 * f64::from(i);
+            path.on_tick(&tick(f64::from(i) * 0.05, 0.0, z, 2.0, z));
+        }
+        let moving = path.points.len();
+        // An hour at rest at 20 Hz, the tracked tip jittering by 0.1 mm.
+        for i in 0..72_000 {
+            let jitter = 0.1 * f64::from(i % 7) / 7.0;
+            path.on_tick(&tick(
+                5.0 + f64::from(i) * 0.05,
+                jitter,
+                14.9 + jitter,
+                0.0,
+                14.9,
+            ));
+        }
+        assert_eq!(
+            path.points.len(),
+            moving,
+            "the rest replaced the newest point"
+        );
+        assert!(path.points.last().is_some_and(|p| p.time > 3000.0));
+    }
 
     #[test]
     fn kept_bevel_prediction_matches_closed_form() {

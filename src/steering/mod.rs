@@ -422,7 +422,10 @@ mod tests {
         };
         let v = s.on_reading(10.0, 10.0, 50.0, Some(3.0), &at_rest, false, &mut obs);
         assert_eq!(v.decision.map(|d| d.action), Some(Action::Flip));
-        assert_eq!(v.order, None, "at rest: the decision waits for the needle to move");
+        assert_eq!(
+            v.order, None,
+            "at rest: the decision waits for the needle to move"
+        );
         assert_eq!((s.flips(), s.bevel()), (0, 1));
         let moving = far_above(&mut s, false, &mut obs);
         assert!(moving.order.is_some(), "moving again: the flip starts");
