@@ -120,7 +120,8 @@ impl Steering {
         hold: bool,
         obs: &mut O,
     ) -> Verdict {
-        let hold = hold || !(capture.speed > 0.0);
+        let advancing = capture.speed > 0.0;
+        let hold = hold || !advancing;
         let out = self.estimator.push(value, capture);
         let mut verdict = Verdict {
             measured: None,

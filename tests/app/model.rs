@@ -588,6 +588,23 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
     );
     let end_depth = m.snapshot().depth;
     assert!(end_depth > 39.0, "{end_depth}");
+    // At the live run's first alarm, the replay is stopped there too.
+    let alarm_at = live_events
+        .iter()
+        .find_map(|e| match e {
+            Event::Alarm { time, .. } => Some(*time),
+            _ => None,
+        })
+        .expect("an alarm");
+    m.seek_replay(alarm_at + 0.01);
+    let replayed_alarm = m
+        .replay()
+        .and_then(|r| r.linked.as_ref())
+        .and_then(|l| l.run().alarm());
+    assert!(
+        replayed_alarm.is_some(),
+        "the replay has the alarm in force"
+    );
     // Back to the middle: part of it; forward again: all of it.
     m.seek_replay(duration / 2.0);
     assert!(m.shown().history.events.len() < live_events.len());

@@ -50,10 +50,15 @@ pub fn flip_cue(snap: &SceneSnapshot<'_>, advice: bool) -> FlipCue {
     }
 }
 
-/// The guard's alarm in force on the live linked run, when the view shows that run (not a
-/// replay): while there is one, the overlay withholds what it would derive from the tracked data.
+/// The guard's alarm in force on the linked run the view shows (the live one, or a linked
+/// session's replay at the slider's instant): while there is one, the overlay withholds what it
+/// would derive from the tracked data.
 pub fn alarm_in_force(model: &AppModel) -> Option<Alarm> {
-    if !model.is_linked() || model.replay().is_some() {
+    if let Some(replay) = model.replay() {
+        // A linked session's replay: the alarm the live run had at the slider's instant.
+        return replay.linked.as_ref().and_then(|l| l.run().alarm());
+    }
+    if !model.is_linked() {
         return None;
     }
     model.link_status().and_then(|s| s.alarm)
@@ -520,6 +525,14 @@ pub fn link_line_colour(up: bool, alarm: Option<Alarm>, waiting: bool) -> Color3
 /// The link at a glance (bottom-left of the view) and, while the guard holds the needle, a
 /// banner across the view that no one can miss.
 fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
+    if model.replay().is_some() {
+        if let Some(alarm) = alarm_in_force(model) {
+            let headline = format!("STOPPED: {}", alarm.message());
+            let detail = "replay: the live session was stopped here";
+            banner(p, rect, &headline, Some(detail), bad());
+        }
+        return;
+    }
     if !model.is_linked() {
         return;
     }
