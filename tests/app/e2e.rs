@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use super::process::wait_bounded;
+
 const BIN: &str = env!("CARGO_BIN_EXE_needlesteer");
 
 fn xvfb(args: &[&str]) -> Command {
@@ -13,20 +15,6 @@ fn xvfb(args: &[&str]) -> Command {
     c.args(["-a", "-s", "-screen 0 1280x800x24", BIN])
         .args(args);
     c
-}
-
-fn wait_bounded(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
-    let t0 = Instant::now();
-    loop {
-        if let Some(s) = child.try_wait().expect("try_wait") {
-            return s;
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            panic!("the app did not exit within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
 }
 
 fn read_png(path: &Path) -> (usize, usize, Vec<[u8; 3]>) {

@@ -2,6 +2,8 @@
 //! under Xvfb, and "Stream to Rerun" against the real Rerun CLI. One test binary for all of it
 //! (each binary links the whole crate).
 
+#[path = "../support/process.rs"]
+mod process;
 #[cfg(feature = "gui")]
 #[path = "../support/rerun_cli.rs"]
 mod rerun_cli;

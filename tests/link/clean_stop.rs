@@ -5,10 +5,11 @@
 
 use std::io::BufRead;
 use std::path::Path;
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use super::peers::{python, root, wait_for_file};
+use super::process::wait_bounded;
 use super::support::{linked_to, rig_on_a_free_port, short_scenario, spawn_rig};
 use needlesteer::link::rig::RigOptions;
 
@@ -22,20 +23,6 @@ fn signal(child: &Child, sig: &str) {
         .status()
         .is_ok_and(|s| s.success());
     assert!(ok, "kill {sig} failed");
-}
-
-fn wait_bounded(child: &mut Child, limit: Duration) -> ExitStatus {
-    let t0 = Instant::now();
-    loop {
-        if let Some(s) = child.try_wait().expect("try_wait") {
-            return s;
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            panic!("the process did not exit within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 fn wall_now() -> f64 {

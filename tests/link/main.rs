@@ -10,5 +10,7 @@ mod igtl_proptest_codec;
 mod latency;
 mod loopback;
 mod peers;
+#[path = "../support/process.rs"]
+mod process;
 mod replay;
 mod support;
