@@ -43,14 +43,20 @@ fn harness(time_scale: f64) -> Harness<'static, GuiApp> {
             time_scale,
         },
     );
-    let ctx = eframe::egui::Context::default();
-    let app = GuiApp::headless(&ctx, model, &opts);
-    let mut h = Harness::builder()
-        .with_size([1280.0, 800.0])
-        .with_step_dt(DT)
-        .build_ui_state(|ui, app: &mut GuiApp| app.frame(ui, None), app);
+    let mut h = harness_of(model);
     h.run_steps(2);
     h
+}
+
+/// The real UI of `model` at 1280×800, stepped by [`DT`].
+fn harness_of(model: AppModel) -> Harness<'static, GuiApp> {
+    let opts = options();
+    let ctx = eframe::egui::Context::default();
+    let app = GuiApp::headless(&ctx, model, &opts);
+    Harness::builder()
+        .with_size([1280.0, 800.0])
+        .with_step_dt(DT)
+        .build_ui_state(|ui, app: &mut GuiApp| app.frame(ui, None), app)
 }
 
 fn depth(h: &Harness<'_, GuiApp>) -> f64 {
@@ -239,13 +245,7 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
     model.link_tracker = format!("igtl://{}", rig.addr());
     assert!(model.connect_link(), "{:?}", model.notice);
     model.autopilot = true; // as `--autopilot` does after connecting
-    let opts = options();
-    let ctx = eframe::egui::Context::default();
-    let app = GuiApp::headless(&ctx, model, &opts);
-    let mut h = Harness::builder()
-        .with_size([1280.0, 800.0])
-        .with_step_dt(DT)
-        .build_ui_state(|ui, app: &mut GuiApp| app.frame(ui, None), app);
+    let mut h = harness_of(model);
 
     let good = palette_colour(needlesteer::palette::GOOD);
     let bad = palette_colour(needlesteer::palette::BAD);

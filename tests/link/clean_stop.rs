@@ -8,7 +8,7 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use super::peers::{python, root, wait_for_file};
+use super::peers::start_pyigtl_peer;
 use super::process::wait_bounded;
 use super::support::{linked_to, rig_on_a_free_port, short_scenario, spawn_rig};
 use needlesteer::link::rig::RigOptions;
@@ -49,22 +49,16 @@ fn scenario_file(dir: &Path) -> std::path::PathBuf {
 /// and the robot's last command must be speed 0 at the roll target, before the dead-man.
 fn headless_stops_on(sig: &str, code: i32, cause: &str) {
     let dir = tempfile::tempdir().expect("tempdir");
-    let port_file = dir.path().join("port");
     let log = dir.path().join("peer.log");
-    let mut peer = Command::new(python())
-        .arg(root().join("tests/peers/pyigtl_rig.py"))
-        .args(["--port", "0", "--port-file"])
-        .arg(&port_file)
-        .arg("--log")
-        .arg(&log)
-        .args(["--curvature", "0.006", "--noise", "0.05", "--seed", "3"])
-        .args(["--duration", "60"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start the pyigtl peer");
-    let port = wait_for_file(&port_file, Duration::from_secs(20));
-    let url = format!("igtl://127.0.0.1:{}", port.trim());
+    let (mut peer, url) = start_pyigtl_peer(
+        dir.path(),
+        &[
+            "--log".as_ref(),
+            log.as_os_str(),
+            "--duration".as_ref(),
+            "60".as_ref(),
+        ],
+    );
     let mut headless = needlesteer()
         .arg("headless")
         .arg("--scenario")

@@ -62,25 +62,41 @@ pub(super) fn wait_for_file(path: &Path, limit: Duration) -> String {
     panic!("{} did not appear within {limit:?}", path.display());
 }
 
-#[test]
-fn headless_closes_the_loop_through_a_pyigtl_peer() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let port_file = dir.path().join("port");
-    let sc = short_scenario();
-    let scenario_file = dir.path().join("short.toml");
-    std::fs::write(&scenario_file, sc.to_toml()).expect("write scenario");
+/// The pyigtl tracker + robot (`tests/peers/pyigtl_rig.py`) on a free port, with the short
+/// scenario's needle and `extra` flags: the child and its `igtl://` URL.
+pub(super) fn start_pyigtl_peer(
+    dir: &Path,
+    extra: &[&std::ffi::OsStr],
+) -> (std::process::Child, String) {
+    let port_file = dir.join("port");
     let peer = Command::new(python())
         .arg(root().join("tests/peers/pyigtl_rig.py"))
         .args(["--port", "0", "--port-file"])
         .arg(&port_file)
         .args(["--curvature", "0.006", "--noise", "0.05", "--seed", "3"])
-        .args(["--exit-on-disconnect", "--duration", "60"])
+        .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .expect("start the pyigtl peer");
     let port = wait_for_file(&port_file, Duration::from_secs(20));
-    let url = format!("igtl://127.0.0.1:{}", port.trim());
+    (peer, format!("igtl://127.0.0.1:{}", port.trim()))
+}
+
+#[test]
+fn headless_closes_the_loop_through_a_pyigtl_peer() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sc = short_scenario();
+    let scenario_file = dir.path().join("short.toml");
+    std::fs::write(&scenario_file, sc.to_toml()).expect("write scenario");
+    let (peer, url) = start_pyigtl_peer(
+        dir.path(),
+        &[
+            "--exit-on-disconnect".as_ref(),
+            "--duration".as_ref(),
+            "60".as_ref(),
+        ],
+    );
     let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
         .arg("headless")
         .arg("--scenario")
