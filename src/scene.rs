@@ -287,7 +287,7 @@ pub struct SceneSnapshot<'a> {
 /// Where an ultrasound image lies: the centre of pixel (0, 0) and the steps from one column and
 /// one row to the next, mm, in the insertion frame (the world of the scene). Row 0 is the row
 /// nearest the probe.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ImagePlacement {
     /// Centre of pixel (0, 0), mm.
     pub origin: DVec3,

@@ -8,12 +8,9 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::link::{ConnectionStatus, LinkedFinish, LinkedRun, MeasuredView};
-use crate::scenario::{Scenario, UltrasoundSpec};
-use crate::scene::{
-    ImagePixels, ImagePlacement, PathPoint, SceneSnapshot, SceneStatic, UltrasoundImage,
-};
-use crate::sensing::image::FeedOutcome;
+use crate::link::{ConnectionStatus, LinkedFinish, LinkedRun, MeasuredView, ReceivedImage};
+use crate::scenario::Scenario;
+use crate::scene::{PathPoint, SceneSnapshot, SceneStatic};
 use crate::session::{Authority, Event, Observer, Tick};
 use crate::steering::{Alarm, Resume};
 
@@ -26,37 +23,6 @@ pub enum Feed {
     Event(Event),
     /// A clinician flip happened; the reaction time to the advice, if there was advice, s.
     Flipped(Option<f64>),
-}
-
-/// The newest ultrasound frame received over the link (`link.image_device`), as shown.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinkedImage {
-    /// Frames taken when this one came (a new number: a new frame).
-    pub index: u64,
-    /// Columns.
-    pub width: u32,
-    /// Rows.
-    pub height: u32,
-    /// The log-compressed 8-bit display, row-major.
-    pub gray: Vec<u8>,
-    /// What the detector and the shape fit made of it.
-    pub outcome: FeedOutcome,
-    /// Where the frame lies in the insertion frame (its IJK-to-world matrix through
-    /// `link.reference_to_insertion`).
-    pub placement: ImagePlacement,
-}
-
-impl LinkedImage {
-    /// The frame as the 3D scene's image, on its own plane.
-    pub fn view(&self) -> UltrasoundImage<'_> {
-        UltrasoundImage {
-            index: self.index,
-            width: self.width,
-            height: self.height,
-            pixels: ImagePixels::Gray8(&self.gray),
-            placement: self.placement,
-        }
-    }
 }
 
 /// The link's state for the overlay and the Rig panel.
@@ -84,7 +50,7 @@ pub struct LinkStatus {
     pub finish: Option<LinkedFinish>,
     /// The newest ultrasound frame (with `link.image_device`), shared: the status is cloned
     /// every UI frame, the image only when a new one arrives.
-    pub image: Option<Arc<LinkedImage>>,
+    pub image: Option<Arc<ReceivedImage>>,
 }
 
 impl LinkStatus {
@@ -96,7 +62,7 @@ impl LinkStatus {
         path: &'a [PathPoint],
     ) -> SceneSnapshot<'a> {
         self.view
-            .snapshot_with_image(scene, path, self.image.as_deref().map(LinkedImage::view))
+            .snapshot_with_image(scene, path, self.image.as_deref().map(ReceivedImage::view))
     }
 }
 
@@ -156,10 +122,9 @@ impl LinkedRig {
         let controls = Arc::new(Mutex::new(Controls::default()));
         let (tx, feed) = channel();
         let worker = Arc::clone(&controls);
-        let ultrasound = sc.ultrasound.clone();
         let thread = std::thread::Builder::new()
             .name("linked rig".into())
-            .spawn(move || drive(run, &worker, &tx, &ultrasound))
+            .spawn(move || drive(run, &worker, &tx))
             .map_err(|e| format!("cannot start the link thread: {e}"))?;
         Ok(Self {
             controls,
@@ -210,15 +175,9 @@ impl Drop for LinkedRig {
     }
 }
 
-fn drive(
-    mut run: LinkedRun,
-    controls: &Mutex<Controls>,
-    tx: &Sender<Feed>,
-    ultrasound: &UltrasoundSpec,
-) {
+fn drive(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
     let mut window: (Instant, u64) = (Instant::now(), 0);
     let mut rate = 0.0;
-    let mut image: Option<Arc<LinkedImage>> = None;
     loop {
         let (requested, press, flip, authority, stop) = {
             let mut c = lock(controls);
@@ -251,19 +210,6 @@ fn drive(
             rate = (samples - window.1) as f64 / elapsed;
             window = (Instant::now(), samples);
         }
-        let frames = run.image_index();
-        if image.as_ref().is_none_or(|i| i.index != frames)
-            && let Some((sample, outcome)) = run.last_image()
-        {
-            image = Some(Arc::new(LinkedImage {
-                index: frames,
-                width: sample.frame.width,
-                height: sample.frame.height,
-                gray: sample.frame.to_gray8(ultrasound),
-                outcome: *outcome,
-                placement: ImagePlacement::of_frame(&sample.frame),
-            }));
-        }
         let guard = run.guard_output();
         let status = LinkStatus {
             view: run.measured_view(),
@@ -276,51 +222,12 @@ fn drive(
             speed_sent: guard.map_or(0.0, |g| g.speed),
             robot_depth: run.robot_state().0,
             finish: run.finish(),
-            image: image.clone(),
+            image: run.received_image().cloned(),
         };
         lock(controls).status = Some(status);
         if run.finish().is_some() {
             // Hold: keep the zero-speed heartbeat going until the clinician disconnects.
             std::thread::sleep(Duration::from_millis(5));
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::sensing::image::TransverseFrame;
-    use glam::DVec3;
-
-    #[test]
-    fn the_received_frame_is_the_scene_image_where_its_matrix_puts_it() {
-        // A frame turned and shifted off the tissue axis (a probe calibration off by 2 mm):
-        // the scene's image keeps its own placement, not the axis.
-        let frame = TransverseFrame {
-            width: 3,
-            height: 2,
-            values: vec![1.0; 6],
-            origin: DVec3::new(2.0, 1.0, 40.0),
-            col_step: DVec3::new(0.0, 0.1, 0.0),
-            row_step: DVec3::new(0.1, 0.0, 0.01),
-        };
-        let img = LinkedImage {
-            index: 7,
-            width: frame.width,
-            height: frame.height,
-            gray: vec![9, 8, 7, 6, 5, 4],
-            outcome: FeedOutcome {
-                plane_z: frame.depth(),
-                detection: None,
-                detection_px: None,
-                searched: [0, 0, 3, 2],
-                estimate: None,
-            },
-            placement: ImagePlacement::of_frame(&frame),
-        };
-        let view = img.view();
-        assert_eq!((view.index, view.width, view.height), (7, 3, 2));
-        assert_eq!(view.placement.point_at(2.0, 1.0), frame.point_at(2.0, 1.0));
-        assert_eq!(view.pixels.gray8().as_deref(), Some(&img.gray[..]));
     }
 }

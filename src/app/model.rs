@@ -214,7 +214,10 @@ impl AppModel {
         if let Some(r) = &self.replay
             && let Some(linked) = &r.linked
         {
-            return linked.view().snapshot(&r.scene, &r.session.path.points);
+            let image = linked.run().received_image().map(|i| i.view());
+            return linked
+                .view()
+                .snapshot_with_image(&r.scene, &r.session.path.points, image);
         }
         if self.replay.is_none()
             && let Some(st) = &self.link_status
@@ -227,6 +230,22 @@ impl AppModel {
     /// True while linked to a tracker and a robot.
     pub fn is_linked(&self) -> bool {
         self.linked.is_some()
+    }
+
+    /// Whether the run shown is a linked one: live while linked, or a linked session's replay.
+    pub fn shows_linked_run(&self) -> bool {
+        self.replay
+            .as_ref()
+            .map_or(self.linked.is_some(), |r| r.linked.is_some())
+    }
+
+    /// The newest ultrasound frame of the linked run shown: live, the newest received; in a
+    /// linked session's replay, the newest its journal kept at the slider's instant.
+    pub fn received_image(&self) -> Option<std::sync::Arc<crate::link::ReceivedImage>> {
+        match &self.replay {
+            Some(r) => r.linked.as_ref()?.run().received_image().cloned(),
+            None => self.link_status.as_ref()?.image.clone(),
+        }
     }
 
     /// The link's state (None when simulated or before the link's first report).

@@ -132,15 +132,7 @@ impl Viewport {
         let Some(camera) = self.camera else { return };
         gpu.ensure_target(px);
         let Some(target) = &gpu.target else { return };
-        let mut snapshot = model.snapshot();
-        if snapshot.image.is_none()
-            && model.replay().is_none()
-            && let Some(image) = model.link_status().and_then(|s| s.image.as_deref())
-        {
-            // A linked run's snapshot is built from the measured view; the received frame is
-            // drawn on its own plane (where the probe calibration puts it).
-            snapshot.image = Some(image.view());
-        }
+        let snapshot = model.snapshot();
         let mut encoder = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {

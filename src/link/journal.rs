@@ -11,6 +11,7 @@ use std::io::{BufRead, Write};
 use serde::{Deserialize, Serialize};
 
 use super::command::NeedleCommand;
+use super::received_image::ReceivedImage;
 use crate::scenario::Scenario;
 use crate::shutdown::StopCause;
 use crate::steering::{Authority, Resume};
@@ -94,6 +95,14 @@ pub enum LinkRecord {
         /// Why.
         cause: StopCause,
     },
+    /// An ultrasound frame as shown (for the replay's picture only: the tracker sample the
+    /// frame gave is its own record). Kept at the recording's image rate, not every frame.
+    Image {
+        /// Arrival, ns since the start.
+        at_ns: u64,
+        /// The frame.
+        image: Box<ReceivedImage>,
+    },
     /// A command went out (an output: a replay checks its own against these).
     Sent {
         /// ns since the start.
@@ -116,6 +125,7 @@ impl LinkRecord {
             | LinkRecord::Authority { at_ns, .. }
             | LinkRecord::StopMotion { at_ns }
             | LinkRecord::Halt { at_ns, .. }
+            | LinkRecord::Image { at_ns, .. }
             | LinkRecord::Sent { at_ns, .. } => Some(at_ns),
         }
     }

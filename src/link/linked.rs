@@ -3,6 +3,7 @@
 //! path is the tracked tip (one [`Tick`] per tracker sample, with `error: None`), the error is
 //! the measured one. Units: mm, s, rad.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
@@ -13,6 +14,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::client::{ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample};
 use super::command::NeedleCommand;
 use super::journal::{JournalSink, LinkRecord};
+use super::received_image::{ImageThinner, ReceivedImage};
 use crate::scenario::Scenario;
 use crate::sensing::CaptureTruth;
 use crate::sensing::image::{FeedOutcome, FrameFeed};
@@ -183,6 +185,10 @@ pub struct LinkedRun {
     /// Detection and shape fit of the ultrasound frames (with `link.image_device`).
     feed: Option<FrameFeed>,
     last_image: Option<(Box<ImageSample>, FeedOutcome)>,
+    /// The newest frame as shown (live: the newest received; replayed: the newest journaled).
+    received: Option<Arc<ReceivedImage>>,
+    /// Which frames the journal keeps.
+    image_thinner: ImageThinner,
     /// Why the run was stopped from outside, once it was.
     stop_cause: Option<StopCause>,
     /// The final stop was sent and the connections closed.
@@ -256,6 +262,8 @@ impl LinkedRun {
                 )
             }),
             last_image: None,
+            received: None,
+            image_thinner: ImageThinner::default(),
             stop_cause: None,
             closed: false,
             started_wall: std::time::SystemTime::now()
@@ -392,6 +400,21 @@ impl LinkedRun {
         if out.detection.is_some() {
             self.stats.image_detections += 1;
         }
+        let shown = Arc::new(ReceivedImage::of_sample(
+            self.image_index(),
+            &img,
+            out,
+            &self.scenario.ultrasound,
+        ));
+        let t = self.secs(img.arrival);
+        let speed = self.last_guard.map_or(0.0, |g| g.speed);
+        if self.journal.is_some() && self.image_thinner.keep(t, inserted, speed) {
+            self.record(|run| LinkRecord::Image {
+                at_ns: run.ns(img.arrival),
+                image: Box::new((*shown).clone()),
+            });
+        }
+        self.received = Some(shown);
         self.last_image = Some((img, out));
         if let Some(s) = sample {
             self.handle(LinkInput::Tracker(s), requested, obs);
@@ -798,6 +821,12 @@ impl LinkedRun {
     /// The newest ultrasound frame and what the feed found in it (with `link.image_device`).
     pub fn last_image(&self) -> Option<(&ImageSample, &FeedOutcome)> {
         self.last_image.as_ref().map(|(i, o)| (&**i, o))
+    }
+
+    /// The newest ultrasound frame as shown: live, the newest received; in a replay, the
+    /// newest the journal kept (at its image rate). Shared: a front end clones the handle.
+    pub fn received_image(&self) -> Option<&Arc<ReceivedImage>> {
+        self.received.as_ref()
     }
     /// The newest tracker sample.
     pub fn last_sample(&self) -> Option<TrackerSample> {

@@ -10,6 +10,7 @@ pub mod igtl;
 pub mod image_frame;
 pub mod journal;
 pub mod linked;
+pub mod received_image;
 pub mod rig;
 mod snapshot;
 
@@ -20,4 +21,5 @@ pub use command::NeedleCommand;
 pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, Incoming, LinkCounts};
 pub use journal::{JOURNAL_FILE, LinkRecord};
 pub use linked::{LinkedFinish, LinkedRun, LinkedStats};
+pub use received_image::ReceivedImage;
 pub use snapshot::MeasuredView;

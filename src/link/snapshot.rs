@@ -5,9 +5,8 @@
 use glam::{DMat3, DVec3};
 
 use super::linked::LinkedRun;
-use crate::scenario::UltrasoundSpec;
 use crate::scene::{
-    ControllerView, ImagePixels, PathPoint, SceneSnapshot, SceneStatic, TipView, UltrasoundImage,
+    ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, UltrasoundImage,
     kept_bevel_deflection,
 };
 
@@ -65,40 +64,23 @@ impl LinkedRun {
         self.measured_view().snapshot(scene, path)
     }
 
-    /// What is to be shown now, with the newest received ultrasound frame (`link.image_device`)
-    /// drawn on its own plane, its pixels log-compressed with `spec` (`[ultrasound]`) when a
-    /// view asks for them.
+    /// What is to be shown now, with the newest received ultrasound frame (`link.image_device`;
+    /// in a replay, the newest the journal kept) drawn on its own plane, placed by its
+    /// IJK-to-world matrix through `link.reference_to_insertion`: where the probe calibration
+    /// says it is, so a wrong calibration shows as a frame off the needle.
     pub fn snapshot_with_image<'a>(
         &'a self,
         scene: &'a SceneStatic,
         path: &'a [PathPoint],
-        spec: &'a UltrasoundSpec,
     ) -> SceneSnapshot<'a> {
-        self.measured_view()
-            .snapshot_with_image(scene, path, self.received_image(spec))
+        let image = self.received_image().map(|i| i.view());
+        self.measured_view().snapshot_with_image(scene, path, image)
     }
 
     /// Frames received and used so far (`stats.images` less the refused): a new number for a
     /// new frame.
     pub fn image_index(&self) -> u64 {
         self.stats().images - self.stats().images_refused
-    }
-
-    /// The newest received ultrasound frame as the scene's image: placed by its IJK-to-world
-    /// matrix through `link.reference_to_insertion` (where the probe calibration says it is, so
-    /// a wrong calibration shows as a frame off the needle), its amplitudes log-compressed with
-    /// `spec` on demand. `None` before the first frame.
-    pub fn received_image<'a>(&'a self, spec: &'a UltrasoundSpec) -> Option<UltrasoundImage<'a>> {
-        let (sample, _) = self.last_image()?;
-        let frame = &sample.frame;
-        Some(UltrasoundImage::of_frame(
-            self.image_index(),
-            frame,
-            ImagePixels::Amplitudes {
-                values: &frame.values,
-                spec,
-            },
-        ))
     }
 
     /// The measured state now. Before the tracker sees the tip, the tip is drawn on the

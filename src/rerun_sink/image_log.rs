@@ -6,13 +6,11 @@
 use rerun::{EncodedImage, Points2D, RecordingStream, RecordingStreamResult};
 
 use super::entities as e;
+use crate::gray_jpeg;
 use crate::link::ImageSample;
 use crate::palette;
 use crate::scenario::UltrasoundSpec;
 use crate::sensing::image::{FeedOutcome, ImageTracker};
-
-/// JPEG quality of the streamed image (speckle is noise: higher buys little).
-const JPEG_QUALITY: u8 = 75;
 
 /// Images per second in the stream by default (the detections go at the tracker rate).
 pub const DEFAULT_IMAGE_RATE: f64 = 2.0;
@@ -98,7 +96,10 @@ impl ImageLog {
             && self
                 .last_image_time
                 .is_none_or(|t| time - t >= self.min_interval - 1e-9);
-        if due && let Some(jpeg) = gray().and_then(|(g, w, h)| encode_jpeg(&g, w, h)) {
+        if due
+            && let Some(jpeg) =
+                gray().and_then(|(g, w, h)| gray_jpeg::encode(&g, w, h, gray_jpeg::QUALITY))
+        {
             self.last_image_time = Some(time);
             rec.log(e::ULTRASOUND_IMAGE, &EncodedImage::from_file_contents(jpeg))?;
         }
@@ -124,14 +125,4 @@ impl ImageLog {
                 .with_colors([rgba(palette::TRUTH)]),
         )
     }
-}
-
-/// An 8-bit image (`width` per row) as a JPEG (None if it cannot be encoded: too large a frame).
-fn encode_jpeg(gray: &[u8], width: u32, height: u32) -> Option<Vec<u8>> {
-    let (width, height) = (u16::try_from(width).ok()?, u16::try_from(height).ok()?);
-    let mut out = Vec::with_capacity(gray.len() / 4);
-    jpeg_encoder::Encoder::new(&mut out, JPEG_QUALITY)
-        .encode(gray, width, height, jpeg_encoder::ColorType::Luma)
-        .ok()?;
-    Some(out)
 }

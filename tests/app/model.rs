@@ -627,9 +627,10 @@ fn linked_a_bad_url_keeps_the_simulated_rig_and_says_why() {
 }
 
 #[test]
-fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane() {
+fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane_and_replays_them() {
+    let dir = tempfile::tempdir().unwrap();
     let (mut m, rig) = linked_model_with(
-        None,
+        Some(dir.path()),
         Some("Image_Reference"),
         needlesteer::link::rig::RigOptions {
             port: 0,
@@ -662,6 +663,32 @@ fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane() {
         snap.depth,
         img.outcome.plane_z
     );
-    drop(m);
+    assert_eq!(
+        snap.image.map(|i| (i.index, i.placement)),
+        Some((img.index, img.placement)),
+        "the 3D scene draws the received frame"
+    );
+    m.disconnect_link();
     drop(rig);
+    // The replay shows the frames the journal kept: none at its start, one by the end, on the
+    // received frame's plane.
+    let session = std::fs::read_dir(dir.path())
+        .expect("sessions")
+        .map(|e| e.expect("entry").path())
+        .find(|d| d.join(needlesteer::link::JOURNAL_FILE).exists())
+        .expect("the linked session's folder");
+    assert!(m.open_replay(&session), "{:?}", m.notice);
+    assert!(m.shows_linked_run());
+    m.seek_replay(0.0);
+    assert!(m.received_image().is_none() && m.snapshot().image.is_none());
+    let duration = m.replay().expect("replay").duration;
+    m.seek_replay(duration + 1.0);
+    let replayed = m.received_image().expect("the replay shows a kept frame");
+    assert!(replayed.index > 10 && replayed.index <= img.index + 40);
+    assert_eq!(replayed.placement.col_step, img.placement.col_step);
+    assert_eq!(
+        m.snapshot().image.map(|i| i.index),
+        Some(replayed.index),
+        "the replay's 3D scene draws it"
+    );
 }

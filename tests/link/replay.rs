@@ -165,3 +165,126 @@ fn headless_journals_and_replay_checks_every_command_against_it() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("not a link journal"), "{stderr}");
 }
+
+#[test]
+fn a_replay_shows_the_ultrasound_frames_the_journal_kept_at_the_image_rate() {
+    let mut sc = short_scenario();
+    sc.link.image_device = Some("Image_Reference".into());
+    let rig = rig_on_a_free_port(
+        &sc,
+        RigOptions {
+            seed: 2,
+            ..RigOptions::default()
+        },
+    );
+    let linked = linked_to(sc.clone(), rig.addr());
+    let mut run = LinkedRun::new(&linked, Resume::OnPress).expect("linked");
+    run.keep_records();
+    let mut live = Trace::default();
+    run.wait_connected().expect("connected");
+    let t0 = Instant::now();
+    while run.finish().is_none() && t0.elapsed() < Duration::from_secs(25) {
+        run.pump(5.0, Duration::from_millis(20), &mut live);
+    }
+    assert_eq!(run.finish(), Some(LinkedFinish::TargetReached));
+    run.stop_motion();
+    let frames = run.stats().images;
+    let newest = run.received_image().expect("frames").clone();
+    let records = run.take_records();
+    drop(run);
+    let _ = rig.stop();
+
+    let kept: Vec<(u64, &needlesteer::link::ReceivedImage)> = records
+        .iter()
+        .filter_map(|r| match r {
+            LinkRecord::Image { at_ns, image } => Some((*at_ns, &**image)),
+            _ => None,
+        })
+        .collect();
+    // While the needle moves, two frames a second of the tracker's many.
+    let span = (kept.last().expect("frames kept").0 - kept[0].0) as f64 * 1e-9;
+    assert!(span > 1.0, "{span} s of frames");
+    let rate = (kept.len() - 1) as f64 / span;
+    assert!(
+        (1.5..=2.2).contains(&rate) && (kept.len() as u64) * 5 < frames,
+        "{} of {frames} frames kept over {span:.2} s: {rate:.2} a second",
+        kept.len()
+    );
+    for (_, img) in &kept {
+        assert!(img.is_whole() && img.gray.iter().any(|&g| g > 0));
+        assert!(
+            img.outcome.detection.is_some(),
+            "the needle is in the kept frames"
+        );
+    }
+    assert!(newest.index >= kept.last().expect("kept").1.index);
+
+    // Through the file format: the frames as JPEGs (like the Rerun stream's), the rest exact.
+    let mut file = Vec::new();
+    write_records(&mut file, &records).expect("write");
+    let read = read_records(file.as_slice()).expect("read");
+    assert_eq!(read.len(), records.len());
+    for (back, r) in read.iter().zip(&records) {
+        match (back, r) {
+            (LinkRecord::Image { image: b, .. }, LinkRecord::Image { image: i, .. }) => {
+                assert_eq!(
+                    (b.index, b.outcome, b.placement),
+                    (i.index, i.outcome, i.placement)
+                );
+                let diff = b
+                    .gray
+                    .iter()
+                    .zip(&i.gray)
+                    .map(|(x, y)| u64::from(x.abs_diff(*y)));
+                let mean = diff.sum::<u64>() as f64 / i.gray.len() as f64;
+                assert!(mean < 8.0, "mean |difference| {mean} grey levels");
+            }
+            _ => assert_eq!(back, r),
+        }
+    }
+    let jpeg_bytes: usize = kept
+        .iter()
+        .map(|(_, i)| serde_json::to_string(i).expect("json").len())
+        .sum();
+    eprintln!(
+        "{} frames kept: {:.1} kB each as base64 JPEG",
+        kept.len(),
+        jpeg_bytes as f64 / kept.len() as f64 / 1e3
+    );
+
+    // The replay shows each kept frame from its instant on, and its commands are the live
+    // ones (the frames are for the picture: the samples they gave are their own records).
+    let mut replay = LinkedRun::replayer(&linked, Resume::OnPress);
+    let mut replayed = Trace::default();
+    let scene = needlesteer::scene::SceneStatic::from_scenario(&linked);
+    assert!(replay.received_image().is_none());
+    let (mut shown, mut replay_sent) = (0, Vec::new());
+    for r in &read {
+        replay_sent.extend(replay.replay(r, &mut replayed).iter().map(bits));
+        if let LinkRecord::Image { image, .. } = r {
+            assert_eq!(replay.received_image().map(|i| &**i), Some(&**image));
+            shown += 1;
+        }
+        if let (Some(img), Some(t)) = (replay.received_image(), r.at_ns()) {
+            let snapshot_image = replay
+                .snapshot_with_image(&scene, &[])
+                .image
+                .map(|i| (i.index, i.placement));
+            assert_eq!(
+                snapshot_image,
+                Some((img.index, img.placement)),
+                "at {t} ns"
+            );
+        }
+    }
+    assert_eq!(shown, kept.len());
+    let sent: Vec<_> = records
+        .iter()
+        .filter_map(|r| match r {
+            LinkRecord::Sent { command, .. } => Some(bits(command)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(replay_sent, sent);
+    assert_eq!(replayed.ticks, live.ticks);
+}

@@ -21,7 +21,7 @@ impl UltrasoundPanel {
     /// The collapsible section in the side panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &AppModel) {
         let imaging =
-            model.shown().session.tracker().image().is_some() || linked_image(model).is_some();
+            model.shown().session.tracker().image().is_some() || model.received_image().is_some();
         // A new id when frames appear, so the section opens then (default_open counts only
         // the first time a header is shown).
         egui::CollapsingHeader::new(RichText::new("Ultrasound image").heading())
@@ -31,7 +31,7 @@ impl UltrasoundPanel {
     }
 
     fn contents(&mut self, ui: &mut egui::Ui, model: &AppModel) {
-        if model.is_linked() {
+        if model.shows_linked_run() {
             return self.linked_contents(ui, model);
         }
         let session = &model.shown().session;
@@ -117,7 +117,7 @@ impl UltrasoundPanel {
     /// A linked run's frames from the probe (`link.image_device`): the frame and the detected
     /// cross-section. There is no truth to show.
     fn linked_contents(&mut self, ui: &mut egui::Ui, model: &AppModel) {
-        let Some(img) = linked_image(model) else {
+        let Some(img) = model.received_image() else {
             ui.small(
                 "no ultrasound frames over the link: set link.image_device (e.g. \
                  Image_Reference) to track the tip in the probe's IMAGE frames",
@@ -159,9 +159,4 @@ impl UltrasoundPanel {
             img.index, out.plane_z
         ));
     }
-}
-
-/// The newest ultrasound frame of the linked run, if it sends any.
-fn linked_image(model: &AppModel) -> Option<std::sync::Arc<crate::app::linked_rig::LinkedImage>> {
-    model.link_status().and_then(|s| s.image.clone())
 }

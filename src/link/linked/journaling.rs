@@ -128,6 +128,11 @@ impl LinkedRun {
             LinkRecord::Authority { authority, .. } => self.set_authority(*authority),
             LinkRecord::StopMotion { .. } => self.stop_motion(),
             LinkRecord::Halt { cause, .. } => self.halt(*cause, obs),
+            LinkRecord::Image { image, .. } => {
+                if image.is_whole() {
+                    self.received = Some(std::sync::Arc::new((**image).clone()));
+                }
+            }
             LinkRecord::Sent { .. } => {}
         }
         std::mem::take(&mut self.replay_sent)

@@ -63,7 +63,7 @@ impl TransverseFrame {
 }
 
 /// What the feed did with one frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FeedOutcome {
     /// Depth of the frame, mm.
     pub plane_z: f64,

@@ -8,7 +8,7 @@ use rand::Rng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// One detected cross-section at the plane's depth.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CrossSection {
     /// Plane depth, mm.
     pub z: f64,
@@ -19,7 +19,7 @@ pub struct CrossSection {
 }
 
 /// The fit evaluated at the tip.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ShapeEstimate {
     /// x at the tip depth, mm.
     pub x: f64,
