@@ -741,7 +741,7 @@ impl LinkedRun {
             });
         }
         if sends {
-            self.send(speed);
+            self.send(speed, now);
             if let Some(a) = answers.filter(|_| self.replay_now.is_none()) {
                 let l = &mut self.stats.latencies;
                 if l.len() >= LATENCY_WINDOW {
@@ -752,7 +752,11 @@ impl LinkedRun {
         }
     }
 
-    fn send(&mut self, speed: f64) {
+    /// Send `speed` with the roll target, stamped `now`: the instant of the evaluation or the
+    /// stop that sent it, which the journal holds, so a replay's command period runs from the
+    /// same instants as the live run's (not from the moment the bytes went out, which a busy
+    /// machine delays by milliseconds).
+    fn send(&mut self, speed: f64, now: Instant) {
         if self.closed {
             return;
         }
@@ -762,7 +766,6 @@ impl LinkedRun {
             speed,
             roll: self.roll_target,
         };
-        let now = self.now();
         self.record(|run| LinkRecord::Sent {
             at_ns: run.ns(now),
             command: cmd,
@@ -861,11 +864,10 @@ impl LinkedRun {
         if self.closed {
             return;
         }
-        self.record(|run| LinkRecord::StopMotion {
-            at_ns: run.ns(run.now()),
-        });
+        let now = self.now();
+        self.record(|run| LinkRecord::StopMotion { at_ns: run.ns(now) });
         for _ in 0..3 {
-            self.send(0.0);
+            self.send(0.0, now);
             if self.replay_now.is_none() {
                 std::thread::sleep(Duration::from_millis(10));
             }
