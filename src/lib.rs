@@ -14,6 +14,7 @@ pub mod bench;
 pub mod cli;
 pub mod control;
 pub mod design;
+pub mod events;
 pub mod gray_jpeg;
 pub mod kinematics;
 pub mod link;

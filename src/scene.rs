@@ -8,8 +8,9 @@ use std::borrow::Cow;
 use crate::sensing::image::{ImageTracker, TransverseFrame, UltrasoundSpec, bmode::log_compress};
 use glam::{DMat3, DVec3};
 
+use crate::events::{Event, Observer, Tick};
 use crate::scenario::Scenario;
-use crate::session::{Authority, Event, Observer, Session, Tick};
+use crate::steering::Authority;
 
 /// One tissue layer as drawn: a box from `start` to `end` in depth.
 #[derive(Debug, Clone, PartialEq)]
@@ -142,14 +143,10 @@ impl PathRecorder {
         }
     }
 
-    /// Append the session's current tip (e.g. once per frame, between ticks).
-    pub fn push_session(&mut self, s: &Session) {
-        let p = PathPoint {
-            position: s.tip_position(),
-            time: s.time(),
-            bevel: s.tip_roll().cos() as f32,
-            surface: s.last_decision().map_or(f32::NAN, |d| d.s as f32),
-        };
+    /// Append a later point of the tip (e.g. the session's, once per frame between ticks:
+    /// [`Session::path_point`](crate::session::Session::path_point)); one no later than the
+    /// newest is left out.
+    pub fn push_point(&mut self, p: PathPoint) {
         if self.points.last().is_none_or(|l| l.time < p.time) {
             self.add(p);
         }
@@ -443,68 +440,6 @@ pub fn kept_bevel_deflection(z: f64, y: f64, tan_theta: f64, k: f64, z_target: f
     }
     let theta1 = sin1.asin();
     Some(y - (theta1.cos() - theta.cos()) / k)
-}
-
-impl<'a> SceneSnapshot<'a> {
-    /// Build the snapshot of `session` now.
-    pub fn build(scene: &'a SceneStatic, session: &'a Session, path: &'a [PathPoint]) -> Self {
-        let tip = session.tip_position();
-        let rotation_progress = session
-            .rotation()
-            .map(|r| ((session.time() - r.start) / (r.end - r.start)).clamp(0.0, 1.0));
-        let estimate = session.last_estimate();
-        let k = session.current_curvature() * session.bevel() as f64;
-        let predicted_final_error = estimate.and_then(|e| {
-            kept_bevel_deflection(tip.z, e.y, e.dy_dz, k, session.target_depth())
-                .map(|y| y - session.target_deflection())
-        });
-        let advice = session.advice();
-        let image = session.tracker().image();
-        Self {
-            scene,
-            time: session.time(),
-            depth: tip.z,
-            path,
-            tip: TipView {
-                position: tip,
-                frame: session.tip_frame(),
-                bevel: session.bevel(),
-                roll: session.tip_roll(),
-                base_roll: session.roll(),
-                rotation_progress,
-            },
-            ultrasound_center: DVec3::new(
-                0.0,
-                0.0,
-                image
-                    .and_then(|t| t.last_outcome())
-                    .map_or(tip.z, |o| o.plane_z),
-            ),
-            ultrasound: image,
-            image: image.and_then(UltrasoundImage::of_tracker),
-            target: session.target_position(),
-            controller: ControllerView {
-                surface: session.last_decision().map(|d| d.s),
-                switching_threshold: session.switching_threshold(),
-                error_true: Some(tip.y - session.target_deflection()),
-                error_measured: session
-                    .last_measured()
-                    .map(|m| m - session.target_deflection()),
-                error_rate: estimate.map(|e| e.dy_dt),
-                theta: session.needle().theta(),
-                theta_max: session.theta_max(),
-                flips: session.flips(),
-                budget: session.max_rotations(),
-                speed: session.speed(),
-                authority: session.authority(),
-                flip_advised: advice.is_some() && session.authority() == Authority::Advisory,
-                advice_pending: advice.is_some(),
-                predicted_final_error,
-                sensing: session.sensing_since().is_some(),
-                finished: session.is_finished(),
-            },
-        }
-    }
 }
 
 #[cfg(test)]

@@ -1,9 +1,10 @@
 //! One run of a scenario as the app shows it: the session, the needle path and the plot
 //! history, advanced together. Used for the live session and for replays.
 
+use crate::events::{Event, Observer, Tick};
 use crate::scenario::Scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
-use crate::session::{Event, Observer, Session, Tick, TrialDraw};
+use crate::session::{Session, TrialDraw};
 
 use super::history::History;
 use super::linked_rig::Feed;
@@ -106,7 +107,7 @@ impl AppSession {
         match input {
             ClinicianInput::Step { dt, speed } => {
                 self.session.step(dt, speed, &mut obs);
-                self.path.push_session(&self.session);
+                self.path.push_point(self.session.path_point());
                 None
             }
             ClinicianInput::Flip => {
@@ -158,6 +159,6 @@ impl AppSession {
 
     /// The scene snapshot now.
     pub fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
-        SceneSnapshot::build(scene, &self.session, &self.path.points)
+        self.session.snapshot(scene, &self.path.points)
     }
 }

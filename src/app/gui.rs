@@ -11,7 +11,7 @@ use anyhow::{Result, anyhow};
 use eframe::egui;
 
 use crate::scenario;
-use crate::session::Authority;
+use crate::steering::Authority;
 
 use super::gamepad::Gamepad;
 use super::model::{AppModel, FrameInput, ModelConfig};
@@ -57,8 +57,9 @@ pub struct AppOptions {
     pub seed: u64,
     /// Window size, logical pixels.
     pub size: [f32; 2],
-    /// The link's flags: with a tracker the app starts linked to it.
-    pub link: crate::cli::LinkArgs,
+    /// The `[link]` table to start linked with (the scenario's, with the command line's flags
+    /// applied); None: start simulated.
+    pub link: Option<crate::scenario::LinkSpec>,
     /// A recorded session folder to open for replay at start (the slider at its end).
     pub replay: Option<PathBuf>,
 }
@@ -352,13 +353,12 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
     model.autopilot = opts.autopilot;
     model.repeat_insertions = opts.repeat_insertions;
     model.set_authority(opts.authority);
-    if opts.link.tracker.is_some() {
+    if let Some(link) = &opts.link {
         let mut sc = model.live_loaded().scenario.clone();
-        opts.link.apply(&mut sc)?;
+        sc.link = link.clone();
         if !model.connect_link_scenario(sc) {
             anyhow::bail!("{}", model.notice.clone().unwrap_or_default());
         }
-        opts.link.inject_faults()?;
     }
     // Connecting turns the autopilot off; the flag asks for it explicitly.
     model.autopilot = opts.autopilot;

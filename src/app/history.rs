@@ -6,7 +6,7 @@
 
 use std::collections::VecDeque;
 
-use crate::session::{Event, Observer, Tick};
+use crate::events::{Event, Observer, Tick};
 
 /// Width of one depth column, mm: a twentieth of a millimetre, ten times finer than a pixel of
 /// the plots over a whole insertion, so zooming in still shows every wiggle that matters.

@@ -10,10 +10,10 @@ use anyhow::Result;
 
 use super::app_session::AppSession;
 use super::linked_rig::Feed;
+use crate::events::{Event, Observer, Tick};
 use crate::link::journal::read_journal;
 use crate::link::{LinkRecord, LinkedRun, MeasuredView};
 use crate::scenario::Scenario;
-use crate::session::{Event, Observer, Tick};
 use crate::steering::Resume;
 
 /// A linked session's journal opened for replay.

@@ -8,11 +8,13 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use crate::events::Alarm;
+use crate::events::{Event, Observer, Tick};
 use crate::link::{ConnectionStatus, LinkedFinish, LinkedRun, MeasuredView, ReceivedImage};
 use crate::scenario::Scenario;
 use crate::scene::{PathPoint, SceneSnapshot, SceneStatic};
-use crate::session::{Authority, Event, Observer, Tick};
-use crate::steering::{Alarm, Resume};
+use crate::steering::Authority;
+use crate::steering::Resume;
 
 /// What the worker reports to the UI.
 #[derive(Debug, Clone)]

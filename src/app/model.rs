@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::scenario::{self, LoadedScenario, Scenario};
 use crate::scene::{SceneSnapshot, SceneStatic};
-use crate::session::Authority;
+use crate::steering::Authority;
 
 use super::app_session::{AppSession, Outbox};
 use super::design_check::DesignState;

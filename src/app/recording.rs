@@ -18,8 +18,10 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::events::{Event, Observer, Tick};
+use crate::session::TrialMetrics;
 use crate::session::rest::RestThinner;
-use crate::session::{Authority, Event, Observer, Tick, TrialMetrics};
+use crate::steering::Authority;
 
 /// Longest time written data may stay in memory (wall clock).
 pub const FLUSH_PERIOD: Duration = Duration::from_millis(500);

@@ -4,6 +4,20 @@
 
 use serde::Serialize;
 
+/// The suffix of the Table II sets with the physics beyond the kinematic model
+/// (`paper-set1-physics` …, `crate::mechanics`).
+pub const PHYSICS_SUFFIX: &str = "-physics";
+
+/// The family a set id belongs to: `physics` for `paper-setN-physics` (any id ending in
+/// [`PHYSICS_SUFFIX`]), `kinematic` otherwise.
+pub fn model_of(id: &str) -> &'static str {
+    if id.ends_with(PHYSICS_SUFFIX) {
+        "physics"
+    } else {
+        "kinematic"
+    }
+}
+
 /// One row of the paper's Table II, exactly as printed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PaperRow {
@@ -140,7 +154,7 @@ pub fn paper_row(name: &str) -> Option<&'static PaperRow> {
     let name = name
         .trim_start_matches("bundled:")
         .trim_end_matches(".toml")
-        .trim_end_matches(super::trends::PHYSICS_SUFFIX);
+        .trim_end_matches(PHYSICS_SUFFIX);
     TABLE_II.iter().find(|r| r.scenario == name)
 }
 
@@ -154,6 +168,6 @@ pub fn paper_set_names() -> Vec<&'static str> {
 pub fn physics_set_names() -> Vec<String> {
     TABLE_II
         .iter()
-        .map(|r| format!("{}{}", r.scenario, super::trends::PHYSICS_SUFFIX))
+        .map(|r| format!("{}{}", r.scenario, PHYSICS_SUFFIX))
         .collect()
 }

@@ -5,7 +5,6 @@ use serde::Serialize;
 
 use super::paper::PaperRow;
 use super::stats::BatchStats;
-use super::trends::Trend;
 use crate::session::TrialMetrics;
 use crate::stats::RunStats;
 
@@ -45,4 +44,21 @@ pub struct BenchReport {
     pub sets: Vec<SetResult>,
     /// The paper's trends, checked on the simulated sets (those present).
     pub trends: Vec<Trend>,
+}
+
+/// One of the paper's trends and whether the simulation shows it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Trend {
+    /// Short id, e.g. `set2-vs-set1`.
+    pub id: &'static str,
+    /// Which sets show it: `kinematic` (`paper-setN`) or `physics` (`paper-setN-physics`).
+    pub model: &'static str,
+    /// The paper's claim.
+    pub claim: &'static str,
+    /// What the paper's Table II shows for it.
+    pub paper: String,
+    /// What the simulation shows.
+    pub simulated: String,
+    /// True when the simulation shows the trend.
+    pub reproduced: bool,
 }

@@ -4,9 +4,9 @@
 use std::fmt::Write;
 
 use super::compare::CompareResult;
+use super::paper::{PHYSICS_SUFFIX, model_of};
 use super::report::BenchReport;
 use super::stats::COLUMNS;
-use super::trends::{PHYSICS_SUFFIX, model_of};
 
 const HEADER: &str = "| set | source | trials | rotations min–max | mean rotations | mean abs error [mm] | σ [mm] | RMSE [mm] | mean max error [mm] | max targeting error [mm] | mean targeting error [mm] |\n\
 |---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";

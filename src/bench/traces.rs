@@ -5,8 +5,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::stats::percentile;
+use crate::events::{Event, Observer, Tick};
 use crate::scenario::Scenario;
-use crate::session::{Event, Observer, Session, Tick, TrialDraw, TrialMetrics};
+use crate::session::{Session, TrialDraw, TrialMetrics};
 
 /// One point of a traced trial.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -8,8 +8,9 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::events::{Observer, Tick};
 use crate::scenario::{Scenario, SensingKind};
-use crate::session::{Observer, Session, Tick, TrialDraw};
+use crate::session::{Session, TrialDraw};
 
 /// Readings further than this many robust σ from the bias count as outliers.
 pub const OUTLIER_SIGMAS: f64 = 5.0;

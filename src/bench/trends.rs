@@ -1,45 +1,13 @@
 //! The paper's qualitative claims (§IV) checked on simulated sets: does the model reproduce them?
 //! Each check compares the simulated statistics the same way the paper compares its rows.
 
-use serde::Serialize;
-
-use super::report::SetResult;
+use super::paper::PHYSICS_SUFFIX;
+use super::report::{SetResult, Trend};
 use crate::stats::RunStats;
 
 /// "Similar error" (set 4 vs set 1): mean abs error within this relative difference. The paper
 /// itself calls 0.46 vs 0.62 mm (26 % apart) "comparable".
 pub const SIMILAR_ERROR: f64 = 0.30;
-
-/// The suffix of the Table II sets with the physics beyond the kinematic model
-/// (`paper-set1-physics` …, `crate::mechanics`).
-pub const PHYSICS_SUFFIX: &str = "-physics";
-
-/// The family a set id belongs to: `physics` for `paper-setN-physics` (any id ending in
-/// [`PHYSICS_SUFFIX`]), `kinematic` otherwise.
-pub fn model_of(id: &str) -> &'static str {
-    if id.ends_with(PHYSICS_SUFFIX) {
-        "physics"
-    } else {
-        "kinematic"
-    }
-}
-
-/// One of the paper's trends and whether the simulation shows it.
-#[derive(Debug, Clone, Serialize)]
-pub struct Trend {
-    /// Short id, e.g. `set2-vs-set1`.
-    pub id: &'static str,
-    /// Which sets show it: `kinematic` (`paper-setN`) or `physics` (`paper-setN-physics`).
-    pub model: &'static str,
-    /// The paper's claim.
-    pub claim: &'static str,
-    /// What the paper's Table II shows for it.
-    pub paper: String,
-    /// What the simulation shows.
-    pub simulated: String,
-    /// True when the simulation shows the trend.
-    pub reproduced: bool,
-}
 
 /// The trends whose sets are present in `results`: for the kinematic sets (ids `paper-set1` …
 /// `paper-set6`), then for the sets with the physics (`paper-set1-physics` …).

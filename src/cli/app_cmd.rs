@@ -104,13 +104,22 @@ pub fn parse_size(s: &str) -> Result<[f32; 2]> {
 /// Open the app.
 #[cfg(feature = "gui")]
 pub fn open_app(args: AppArgs) -> Result<()> {
-    use crate::session::Authority;
+    use crate::steering::Authority;
     if let Some(s) = args.exit_after {
         anyhow::ensure!(
             s.is_finite() && s > 0.0 && s <= 86_400.0,
             "--exit-after {s}: allowed range (0, 86400] s"
         );
     }
+    // Linked at start: the scenario's [link] table with the flags applied, checked here.
+    let link = if args.link.tracker.is_some() {
+        let mut sc = crate::scenario::load(&args.scenario)?.scenario;
+        args.link.apply(&mut sc)?;
+        Some(sc.link)
+    } else {
+        None
+    };
+    args.link.inject_faults()?;
     let opts = crate::app::AppOptions {
         scenario: args.scenario,
         autopilot: args.autopilot || args.soak == Some(Soak::Insertions),
@@ -135,7 +144,7 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         time_scale: args.time_scale,
         seed: args.seed,
         size: parse_size(&args.size)?,
-        link: args.link,
+        link,
         replay: args.replay,
     };
     if let Err(e) = crate::shutdown::install() {

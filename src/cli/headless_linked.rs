@@ -5,12 +5,12 @@
 use anyhow::Result;
 use serde_json::json;
 
-use super::headless::HeadlessArgs;
+use super::headless_args::HeadlessArgs;
 use super::interrupt::Stopped;
+use crate::events::{Event, Observer};
 use crate::link::{LinkedFinish, LinkedRun};
 use crate::rerun_sink::{self, OpenSinks};
 use crate::scenario::Scenario;
-use crate::session::{Event, Observer};
 use crate::shutdown;
 use crate::steering::Resume;
 

@@ -7,6 +7,8 @@ mod design_cmd;
 #[cfg(feature = "rerun-sink")]
 mod headless;
 #[cfg(feature = "rerun-sink")]
+mod headless_args;
+#[cfg(feature = "rerun-sink")]
 mod headless_linked;
 mod interrupt;
 mod link_args;
@@ -54,7 +56,7 @@ pub enum Command {
     Sweep(sweep_cmd::SweepArgs),
     /// Stream one insertion to a Rerun viewer (--connect, --spawn) or recording (--save, --stdout).
     #[cfg(feature = "rerun-sink")]
-    Headless(Box<headless::HeadlessArgs>),
+    Headless(Box<headless_args::HeadlessArgs>),
     /// Draw the scene offscreen to a PNG (software Vulkan works), or benchmark the renderer.
     #[cfg(feature = "render")]
     Render(render_cmd::RenderArgs),

@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 
 use crate::render::{Camera, Offscreen, RenderOptions, ViewPreset};
 use crate::scenario;
-use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
+use crate::scene::{PathRecorder, SceneStatic};
 use crate::session::driver;
 use crate::session::{Session, TrialDraw};
 
@@ -151,7 +151,7 @@ pub fn render(args: RenderArgs) -> Result<()> {
         None => f64::INFINITY,
     };
     let (session, path) = driver::run_to_depth(sc, seed, depth);
-    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let snapshot = session.snapshot(&scene, &path.points);
     let mut off = Offscreen::new(size)?;
     off.render(&snapshot, &camera, &options)?;
     off.save_png(&out)?;
@@ -191,8 +191,8 @@ fn bench(
     let started = Instant::now();
     for i in 1..=frames {
         session.advance_to(end * i as f64 / frames as f64, &mut path);
-        path.push_session(&session);
-        let snapshot = SceneSnapshot::build(scene, &session, &path.points);
+        path.push_point(session.path_point());
+        let snapshot = session.snapshot(scene, &path.points);
         if orbit {
             camera.orbit(0.002, 0.0);
         }
@@ -206,7 +206,7 @@ fn bench(
         off.save_png(out)?;
         if orbit {
             // The camera rests: the next frame draws the tissue at full resolution again.
-            let snapshot = SceneSnapshot::build(scene, &session, &path.points);
+            let snapshot = session.snapshot(scene, &path.points);
             off.render(&snapshot, &camera, options)?;
             let still = out.with_file_name(format!(
                 "{}-still.png",

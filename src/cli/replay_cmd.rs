@@ -8,9 +8,9 @@ use anyhow::{Result, bail};
 use clap::Args;
 use serde_json::json;
 
+use crate::events::{Event, Trace};
 use crate::link::journal::read_journal;
 use crate::link::{LinkRecord, LinkedRun, NeedleCommand};
-use crate::session::{Event, Trace};
 
 /// Arguments of `replay`.
 #[derive(Debug, Args)]

@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 
-use super::client::Frames;
+use super::frames::Frames;
 use super::igtl::{Coordinate, Image, ScalarType};
 use crate::scenario::UltrasoundSpec;
 use crate::sensing::image::TransverseFrame;

@@ -15,18 +15,18 @@ use super::client::{ImageSample, LinkClient, LinkInput, RobotReport, TrackerSamp
 use super::command::NeedleCommand;
 use super::journal::{JournalSink, LinkRecord};
 use super::received_image::{ImageThinner, ReceivedImage};
+use crate::events::{Event, Observer, Tick};
 use crate::scenario::Scenario;
 use crate::sensing::CaptureTruth;
 use crate::sensing::image::{FeedOutcome, FrameFeed};
-use crate::session::{Event, Observer, Tick};
 use crate::shutdown::{self, StopCause};
 
 mod journaling;
 mod latency;
 mod stop;
+use crate::events::Alarm;
 use crate::steering::{
-    Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, RollOrder, SpeedGuard,
-    Steering,
+    GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, RollOrder, SpeedGuard, Steering,
 };
 
 /// How many sample-to-command latencies are kept for the quantiles (about 2.8 h at 20 Hz).

@@ -6,6 +6,7 @@
 pub mod client;
 pub mod command;
 pub mod connection;
+pub mod frames;
 pub mod igtl;
 pub mod image_frame;
 pub mod journal;
@@ -15,10 +16,11 @@ pub mod rig;
 mod snapshot;
 
 pub use client::{
-    ConnectionStatus, Frames, ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample,
+    ConnectionStatus, ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample,
 };
 pub use command::NeedleCommand;
 pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, Incoming, LinkCounts};
+pub use frames::Frames;
 pub use journal::{JOURNAL_FILE, LinkRecord};
 pub use linked::{LinkedFinish, LinkedRun, LinkedStats};
 pub use received_image::ReceivedImage;

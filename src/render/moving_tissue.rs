@@ -128,7 +128,7 @@ impl MovingTissue {
             self.low = Some(self.make_low(device, frame_size));
         }
         let Some(low) = &self.low else { return };
-        let mut pass = super::renderer::begin_pass(
+        let mut pass = super::pipelines::begin_pass(
             encoder,
             "needlesteer moving tissue",
             &low.view,

@@ -11,7 +11,7 @@ use super::lines::LineBatch;
 use super::moving_tissue::MovingTissue;
 use super::options::RenderOptions;
 use super::overlay;
-use super::pipelines::{DEPTH_FORMAT, Pipelines};
+use super::pipelines::{DEPTH_FORMAT, Pipelines, begin_pass};
 use super::tube::{self, TubeMesh};
 use crate::palette::{self, Color};
 use crate::scene::SceneSnapshot;
@@ -717,40 +717,5 @@ fn clear_op(c: [f32; 4]) -> wgpu::LoadOp<wgpu::Color> {
         g: c[1] as f64,
         b: c[2] as f64,
         a: c[3] as f64,
-    })
-}
-
-/// A render pass on one colour attachment (optionally resolved) and the renderer's depth
-/// buffer, cleared and discarded.
-pub(super) fn begin_pass<'e>(
-    encoder: &'e mut wgpu::CommandEncoder,
-    label: &str,
-    view: &wgpu::TextureView,
-    resolve_target: Option<&wgpu::TextureView>,
-    load: wgpu::LoadOp<wgpu::Color>,
-    depth: &wgpu::TextureView,
-) -> wgpu::RenderPass<'e> {
-    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-        label: Some(label),
-        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-            view,
-            depth_slice: None,
-            resolve_target,
-            ops: wgpu::Operations {
-                load,
-                store: wgpu::StoreOp::Store,
-            },
-        })],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: depth,
-            depth_ops: Some(wgpu::Operations {
-                load: wgpu::LoadOp::Clear(1.0),
-                store: wgpu::StoreOp::Discard,
-            }),
-            stencil_ops: None,
-        }),
-        timestamp_writes: None,
-        occlusion_query_set: None,
-        multiview_mask: None,
     })
 }

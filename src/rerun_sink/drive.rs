@@ -13,9 +13,10 @@ use super::pacing::{Pacer, Pacing};
 use super::scene_log::SceneLogger;
 use super::setup::{OpenSinks, ViewerHandle};
 use super::viewer_sink::ViewerLoss;
+use crate::events::{Event, Observer, Tick};
 use crate::scenario::Scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
-use crate::session::{Event, Observer, Session, Tick, TrialDraw, TrialMetrics};
+use crate::session::{Session, TrialDraw, TrialMetrics};
 
 /// The application id of needlesteer recordings (the viewer keys layouts by it).
 pub const APPLICATION_ID: &str = "needlesteer";
@@ -356,16 +357,16 @@ pub fn stream_session(spec: &StreamSpec<'_>, sinks: OpenSinks) -> Result<StreamO
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
     out.logger
-        .log_snapshot(&SceneSnapshot::build(&scene, &session, &path.points), false)
+        .log_snapshot(&session.snapshot(&scene, &path.points), false)
         .map_err(log_failed)?;
     let pacer = Pacer::start(spec.pacing);
     while !session.is_finished() {
         session.advance_one_tick(&mut (&mut path, &mut step))?;
         step.log_events(&mut out.logger, &mut out.tally, |_| {})?;
         // The exact end point (and any instant a step ends between ticks) joins the path.
-        path.push_session(&session);
+        path.push_point(session.path_point());
         let now = session.time();
-        let snap = SceneSnapshot::build(&scene, &session, &path.points);
+        let snap = session.snapshot(&scene, &path.points);
         out.log_step(&mut step, &snap)?;
         pacer.wait_for(now);
     }

@@ -5,6 +5,7 @@
 
 use rerun::{EncodedImage, Points2D, RecordingStream, RecordingStreamResult};
 
+use super::colors::rgba;
 use super::entities as e;
 use crate::gray_jpeg;
 use crate::link::ImageSample;
@@ -107,10 +108,6 @@ impl ImageLog {
             p.map(|[c, r]| [(c + 0.5) as f32, (r + 0.5) as f32])
                 .into_iter()
                 .collect::<Vec<_>>()
-        };
-        let rgba = |c: palette::Color| {
-            let [r, g, b, a] = c.srgb8();
-            rerun::Color::from_unmultiplied_rgba(r, g, b, a)
         };
         rec.log(
             e::ULTRASOUND_DETECTION,

@@ -7,10 +7,11 @@ use std::time::Duration;
 
 use super::drive::{StepLog, StreamOutcome, log_failed, open_recording};
 use super::setup::OpenSinks;
+use crate::events::Event;
 use crate::link::{LinkedFinish, LinkedRun};
 use crate::scenario::Scenario;
 use crate::scene::PathRecorder;
-use crate::session::{Event, TrialMetrics};
+use crate::session::TrialMetrics;
 
 /// Run `run` (already connected) with `sc`'s speed profile, logging into `sinks`, with at most
 /// `image_rate` received ultrasound images per second (the detections go at every frame).

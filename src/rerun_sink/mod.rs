@@ -4,6 +4,7 @@
 //! core and only reads its state. Units: mm, s, rad.
 
 mod blueprint;
+mod colors;
 mod drive;
 pub mod entities;
 mod image_log;

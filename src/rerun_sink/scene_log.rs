@@ -11,13 +11,15 @@ use rerun::{
     ViewCoordinates,
 };
 
+use super::colors::rgba;
 use super::entities as e;
 use super::image_log::{DEFAULT_IMAGE_RATE, ImageLog};
 use super::side_log::SideLog;
-use crate::palette::{self, Color};
+use crate::events::{Event, Tick};
+use crate::palette;
 use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::TrialMetrics;
 use crate::session::rest::RestThinner;
-use crate::session::{Event, Tick, TrialMetrics};
 
 /// Length of the bevel arrow drawn at the tip, mm.
 const BEVEL_ARROW_MM: f32 = 4.0;
@@ -31,12 +33,6 @@ const FRAME_STEP: f64 = 0.01;
 const PLANE_STEP_MM: f64 = 0.5;
 /// Half thickness of the ultrasound plane box, mm.
 const ULTRASOUND_HALF_THICKNESS_MM: f32 = 0.05;
-
-/// A palette colour as Rerun's sRGB colour.
-pub(super) fn rgba(c: Color) -> Rgba32 {
-    let [r, g, b, a] = c.srgb8();
-    Rgba32::from_unmultiplied_rgba(r, g, b, a)
-}
 
 fn v3(p: glam::DVec3) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]

@@ -16,8 +16,8 @@ use rerun::{
     Scalars,
 };
 
+use super::colors::rgba;
 use super::entities as e;
-use super::scene_log::rgba;
 use crate::palette::{self, Color};
 use crate::scene::{PathPoint, SceneStatic};
 

@@ -10,11 +10,15 @@
 
 use rand_distr::{Distribution, StandardNormal};
 
-use super::{Authority, Needle, Observer, Session};
+use super::{Needle, Session};
+
+use crate::events::Observer;
+
 use crate::control::{Action, ControlInput, Decision, SlidingController};
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip};
 use crate::scenario::SurfaceKind;
 use crate::sensing::{CaptureTruth, Estimate};
+use crate::steering::Authority;
 
 /// The tip operations the fast loop needs, with exactly `Needle`'s arithmetic.
 trait Tip: Copy {

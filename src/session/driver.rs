@@ -4,9 +4,10 @@
 //! A linked rig has no simulated time: `crate::link::LinkedRun` drives the same controller side
 //! on the wall clock. Units: mm, s.
 
+use crate::events::Observer;
 use crate::scenario::Scenario;
 use crate::scene::PathRecorder;
-use crate::session::{Observer, Session, TrialDraw};
+use crate::session::{Session, TrialDraw};
 
 /// The next instant after `t` (s) at which the session can emit a tick: a tracker clock slot
 /// `k·period` or a delivery `k·period + latency`, computed exactly as the session does.
@@ -60,7 +61,7 @@ pub fn run_to_depth(sc: &Scenario, seed: u64, depth_mm: f64) -> (Session, PathRe
         };
         session.advance_to(session.time() + dt, &mut path);
     }
-    path.push_session(&session);
+    path.push_point(session.path_point());
     (session, path)
 }
 

@@ -8,11 +8,11 @@
 mod cruise;
 mod draw;
 pub mod driver;
-mod events;
 pub mod lanes;
 mod metrics;
 mod needle;
 pub mod rest;
+mod snapshot;
 
 use std::collections::VecDeque;
 
@@ -21,17 +21,16 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 pub use draw::{TrialDraw, mix64, stream_seed};
-pub use events::{Event, Observer, Tick, Trace, WarningKind};
 pub use metrics::{MetricsAccumulator, TrialMetrics};
 pub use needle::Needle;
 
 use crate::control::Decision;
+use crate::events::{Event, Observer, Tick, WarningKind};
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
 use crate::mechanics::{Mechanics, Torsion};
 use crate::scenario::{RotationSpeed, Scenario, SpeedStep};
 use crate::sensing::{CaptureTruth, Estimate, Reading, Tracker};
-pub use crate::steering::{Advice, Authority};
-use crate::steering::{RollOrder, Steering};
+use crate::steering::{Advice, Authority, RollOrder, Steering};
 use crate::tissue::TissueProfile;
 
 /// Which needle model a session integrates.

@@ -6,7 +6,7 @@
 //! (its reported depth and roll: the tracked tip moves by its noise even at rest), by the tip
 //! itself in simulation. Units: mm, s, rad.
 
-use super::Tick;
+use crate::events::Tick;
 
 /// While the needle rests, one tick is kept per this much simulated time, s.
 pub const REST_TICK_EVERY: f64 = 1.0;

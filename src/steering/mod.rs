@@ -8,13 +8,13 @@
 mod guard;
 mod orders;
 
-pub use guard::{Alarm, GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
+pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
 pub use orders::{Advice, Authority, RollOrder};
 
 use crate::control::{Action, ControlInput, Controller, Decision, Reason};
+use crate::events::{Event, Observer, WarningKind};
 use crate::scenario::{RotationDirection, Scenario};
 use crate::sensing::{CaptureTruth, Estimate, Estimator};
-use crate::session::{Event, Observer, WarningKind};
 
 /// What the controller side made of one tracker reading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -374,7 +374,7 @@ mod tests {
         st.set_latency_compensation(-1.0);
         assert_eq!(st.latency_compensation(), 0.0);
     }
-    use crate::session::Trace;
+    use crate::events::Trace;
 
     fn steering() -> Steering {
         let mut sc = crate::scenario::load("paper-set1").unwrap().scenario;

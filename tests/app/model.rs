@@ -8,8 +8,9 @@ use needlesteer::app::design_check::Status;
 use needlesteer::app::model::{AppModel, FrameInput, ModelConfig, REPEAT_REST_S};
 use needlesteer::app::recording::SessionSummary;
 use needlesteer::app::replay::Replay;
+use needlesteer::events::Event;
 use needlesteer::scenario;
-use needlesteer::session::{Authority, Event};
+use needlesteer::steering::Authority;
 
 fn model(dir: Option<&Path>) -> AppModel {
     let loaded = scenario::load("paper-set1").expect("bundled scenario");
@@ -477,7 +478,7 @@ fn wall_frames(m: &mut AppModel, input: FrameInput, secs: f64, done: impl Fn(&Ap
 
 #[test]
 fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() {
-    use needlesteer::steering::Alarm;
+    use needlesteer::events::Alarm;
     let dir = tempfile::tempdir().unwrap();
     let (mut m, rig) = linked_model(Some(dir.path()));
     assert!(m.is_linked());

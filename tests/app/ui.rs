@@ -8,8 +8,9 @@ use egui_kittest::kittest::Queryable;
 use needlesteer::app::AppOptions;
 use needlesteer::app::gui::GuiApp;
 use needlesteer::app::model::{AppModel, ModelConfig};
+use needlesteer::events::Event;
 use needlesteer::scenario;
-use needlesteer::session::{Authority, Event};
+use needlesteer::steering::Authority;
 
 /// Seconds per harness step.
 const DT: f32 = 0.05;
@@ -28,7 +29,7 @@ fn options() -> AppOptions {
         time_scale: 1.0,
         seed: 3,
         size: [1280.0, 800.0],
-        link: Default::default(),
+        link: None,
         replay: None,
     }
 }
@@ -219,8 +220,8 @@ fn palette_colour(c: needlesteer::palette::Color) -> eframe::egui::Color32 {
 /// tracker is back, the banner's instruction for the autopilot (one press of insert) resumes it.
 #[test]
 fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
+    use needlesteer::events::Alarm;
     use needlesteer::link::rig::{Rig, RigOptions};
-    use needlesteer::steering::Alarm;
     use std::time::{Duration, Instant};
 
     let loaded = super::short_linked_scenario();

@@ -2,8 +2,9 @@
 //! exact derivative, no noise, instantaneous flips, homogeneous tissue, θ(0) = 0).
 
 use needlesteer::design::{DesignInput, design};
+use needlesteer::events::{Event, Trace};
 use needlesteer::scenario::{self, DerivativeKind, RotationSpeed};
-use needlesteer::session::{Event, Session, Trace, TrialDraw};
+use needlesteer::session::{Session, TrialDraw};
 use proptest::prelude::*;
 
 proptest! {

@@ -4,9 +4,10 @@
 
 use std::process::Command;
 
+use needlesteer::events::{Event, Trace};
 use needlesteer::mechanics::{TissuePush, Torsion};
 use needlesteer::scenario::{self, ControllerKind, DerivativeKind, RotationSpeed, Scenario};
-use needlesteer::session::{Event, Session, Trace, TrialDraw};
+use needlesteer::session::{Session, TrialDraw};
 
 fn ideal_set1() -> Scenario {
     let mut sc = scenario::load("paper-set1").expect("bundled").scenario;

@@ -1,11 +1,12 @@
 //! Session-level checks of the simulation core: exact arcs, target crossing, the planar reduction
 //! of the spatial model, determinism, sensing faults.
 
+use needlesteer::events::{Event, Trace, WarningKind};
 use needlesteer::kinematics::PlanarTip;
 use needlesteer::scenario::{
     self, ControllerKind, DerivativeKind, RotationDirection, RotationSpeed, Scenario, SpeedStep,
 };
-use needlesteer::session::{Event, NeedleModel, Session, Trace, TrialDraw, WarningKind};
+use needlesteer::session::{NeedleModel, Session, TrialDraw};
 
 fn paper_set1() -> Scenario {
     scenario::load("paper-set1")

@@ -8,8 +8,8 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use crate::rerun_cli::*;
+use needlesteer::events::Event;
 use needlesteer::rerun_sink::entities as e;
-use needlesteer::session::Event;
 
 const LIMIT: Duration = Duration::from_secs(180);
 

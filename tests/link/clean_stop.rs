@@ -205,7 +205,7 @@ fn the_rig_stops_its_needle_on_sigint() {
     sc.link.robot = sc.link.tracker.clone();
     let mut run = needlesteer::link::LinkedRun::new(&sc, needlesteer::steering::Resume::AfterFresh)
         .expect("linked");
-    let mut trace = needlesteer::session::Trace::default();
+    let mut trace = needlesteer::events::Trace::default();
     let end = Instant::now() + Duration::from_millis(1500);
     while Instant::now() < end {
         run.pump(2.0, Duration::from_millis(20), &mut trace);
@@ -241,7 +241,7 @@ fn a_panic_unwinding_through_the_runs_owner_stops_the_robot() {
         let mut run =
             needlesteer::link::LinkedRun::new(&sc, needlesteer::steering::Resume::AfterFresh)
                 .expect("linked");
-        let mut trace = needlesteer::session::Trace::default();
+        let mut trace = needlesteer::events::Trace::default();
         let end = Instant::now() + Duration::from_millis(1500);
         while Instant::now() < end {
             run.pump(2.0, Duration::from_millis(20), &mut trace);

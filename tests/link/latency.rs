@@ -6,10 +6,10 @@
 use std::time::{Duration, Instant};
 
 use super::support::{linked_to, rig_on_a_free_port, short_scenario};
+use needlesteer::events::Trace;
 use needlesteer::link::LinkedRun;
 use needlesteer::link::rig::RigOptions;
 use needlesteer::scenario::violations;
-use needlesteer::session::Trace;
 use needlesteer::steering::Resume;
 
 #[test]

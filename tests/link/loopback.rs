@@ -6,12 +6,13 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use super::support::*;
+use needlesteer::events::Alarm;
+use needlesteer::events::{Event, Trace};
 use needlesteer::link::igtl::{self, Content, Header, PointElement, Timestamp};
 use needlesteer::link::rig::{Rig, RigOptions, RigSummary};
 use needlesteer::link::{LinkedFinish, LinkedRun};
 use needlesteer::scenario::Scenario;
-use needlesteer::session::{Event, Trace};
-use needlesteer::steering::{Alarm, Resume};
+use needlesteer::steering::Resume;
 
 fn rig_options() -> RigOptions {
     RigOptions {

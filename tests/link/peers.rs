@@ -9,8 +9,8 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use super::support::*;
+use needlesteer::events::Trace;
 use needlesteer::link::{LinkedRun, NeedleCommand};
-use needlesteer::session::Trace;
 use needlesteer::steering::Resume;
 
 pub(super) fn root() -> &'static Path {

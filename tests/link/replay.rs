@@ -5,10 +5,10 @@
 use std::time::{Duration, Instant};
 
 use super::support::{linked_to, rig_on_a_free_port, short_scenario};
+use needlesteer::events::Trace;
 use needlesteer::link::journal::{read_records, write_records};
 use needlesteer::link::rig::RigOptions;
 use needlesteer::link::{LinkRecord, LinkedFinish, LinkedRun, NeedleCommand};
-use needlesteer::session::Trace;
 use needlesteer::steering::{Authority, Resume};
 
 fn bits(c: &NeedleCommand) -> (u64, u64, u64) {

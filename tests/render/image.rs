@@ -151,7 +151,7 @@ fn a_received_frame_is_drawn_where_its_matrix_puts_it_and_a_wrong_calibration_sh
     let (session, path) = driver::run_to_depth(&sc, sc.monte_carlo.seed, 60.0);
     let base = SceneSnapshot {
         ultrasound_center: DVec3::new(0.0, 0.0, PLANE_Z),
-        ..SceneSnapshot::build(&scene, &session, &path.points)
+        ..session.snapshot(&scene, &path.points)
     };
     assert!(base.image.is_none(), "paper-set1 has no image tracker");
     let image = spot_image();
@@ -245,7 +245,7 @@ fn a_tilted_calibration_tilts_the_drawn_frame() {
     let spec = sc.ultrasound.clone();
     let scene = SceneStatic::from_scenario(&sc);
     let (session, path) = driver::run_to_depth(&sc, sc.monte_carlo.seed, 60.0);
-    let base = SceneSnapshot::build(&scene, &session, &path.points);
+    let base = session.snapshot(&scene, &path.points);
     let options = RenderOptions {
         exaggeration: 1.0,
         ..RenderOptions::default()
@@ -353,7 +353,7 @@ fn a_synthetic_probe_frame_over_the_link_lies_on_the_needle_unless_miscalibrated
     let camera = Camera::preset_with(ViewPreset::AlongNeedle, &scene, &options);
     let base = SceneSnapshot {
         ultrasound_center: DVec3::new(0.0, 0.0, plane_z),
-        ..SceneSnapshot::build(&scene, &session, &path.points)
+        ..session.snapshot(&scene, &path.points)
     };
     let mut off = offscreen();
     let mut pictures = Vec::new();

@@ -70,7 +70,7 @@ fn render(
     let sc = scenario::load(sc_name).expect("bundled scenario").scenario;
     let scene = SceneStatic::from_scenario(&sc);
     let (session, path) = driver::run_to_depth(&sc, sc.monte_carlo.seed, depth);
-    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let snapshot = session.snapshot(&scene, &path.points);
     let camera = Camera::preset_with(preset, &scene, options);
     let mut off = offscreen([W, H]);
     off.render(&snapshot, &camera, options).expect("render");
@@ -269,7 +269,7 @@ fn an_empty_scene_is_background_only() {
     let (session, _) = driver::run_to_depth(&sc, 1, 0.0);
     let snapshot = SceneSnapshot {
         path: &[],
-        ..SceneSnapshot::build(&scene, &session, &[])
+        ..session.snapshot(&scene, &[])
     };
     let options = RenderOptions {
         background: [0.2, 0.1, 0.05, 1.0],
@@ -310,7 +310,7 @@ fn zero_size_is_refused_and_resize_to_zero_and_back_works() {
     let sc = scenario::load("paper-set1").unwrap().scenario;
     let scene = SceneStatic::from_scenario(&sc);
     let (session, path) = driver::run_to_depth(&sc, 1, 20.0);
-    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let snapshot = session.snapshot(&scene, &path.points);
     let camera = Camera::preset(ViewPreset::Side, &scene);
     let options = RenderOptions::default();
     off.render(&snapshot, &camera, &options).unwrap();
@@ -374,7 +374,7 @@ fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
     let mut off = offscreen([W, H]);
     let mut frame = |depth: f64, camera: &Camera| {
         let (session, path) = driver::run_to_depth(&sc, 1, depth);
-        let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+        let snapshot = session.snapshot(&scene, &path.points);
         off.render(&snapshot, camera, &options).unwrap();
         let r = off.renderer();
         (
@@ -442,7 +442,7 @@ fn the_image_tracker_frame_is_drawn_at_the_probe_plane_and_uploaded_once_per_fra
     let sc = needlesteer::scenario::Scenario::from_toml(&text, "image.toml").unwrap();
     let scene = SceneStatic::from_scenario(&sc);
     let (session, path) = driver::run_to_depth(&sc, sc.monte_carlo.seed, 70.0);
-    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let snapshot = session.snapshot(&scene, &path.points);
     assert!(snapshot.ultrasound.is_some());
     let with = RenderOptions::default();
     let camera = Camera::preset_with(ViewPreset::AlongNeedle, &scene, &with);
@@ -484,7 +484,7 @@ fn orbiting_frames_keep_memory_flat() {
     let options = RenderOptions::default();
     let mut camera = Camera::preset_with(ViewPreset::Side, &scene, &options);
     let (session, path) = driver::run_to_depth(&sc, 1, 60.0);
-    let snapshot = SceneSnapshot::build(&scene, &session, &path.points);
+    let snapshot = session.snapshot(&scene, &path.points);
     let mut off = offscreen([W, H]);
     let mut orbit = |frames: u32| {
         for _ in 0..frames {

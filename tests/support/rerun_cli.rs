@@ -11,8 +11,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use needlesteer::events::{Event, Trace};
 use needlesteer::scenario;
-use needlesteer::session::{Event, Session, Trace, TrialDraw};
+use needlesteer::session::{Session, TrialDraw};
 
 /// The Rerun version the tests need.
 pub const RERUN_VERSION: &str = "0.36.3";

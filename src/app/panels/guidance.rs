@@ -11,9 +11,9 @@ use eframe::egui::{
 };
 
 use crate::app::model::{AppModel, MAX_SPEED};
+use crate::events::Alarm;
 use crate::scene::SceneSnapshot;
-use crate::session::Authority;
-use crate::steering::Alarm;
+use crate::steering::Authority;
 
 use super::{FrameInfo, View, amber, bad, good, mode1, mode2, ui_color};
 use crate::palette;

@@ -270,13 +270,13 @@ fn events(ui: &mut egui::Ui, model: &AppModel) {
             for e in ev.iter().rev().take(200).rev() {
                 let text = e.describe();
                 match e {
-                    crate::session::Event::Warning { .. }
-                    | crate::session::Event::Alarm { .. }
-                    | crate::session::Event::Stopped { .. } => {
+                    crate::events::Event::Warning { .. }
+                    | crate::events::Event::Alarm { .. }
+                    | crate::events::Event::Stopped { .. } => {
                         ui.colored_label(bad(), RichText::new(text).monospace().small())
                     }
-                    crate::session::Event::FlipStarted { .. }
-                    | crate::session::Event::FlipAdvised { .. } => {
+                    crate::events::Event::FlipStarted { .. }
+                    | crate::events::Event::FlipAdvised { .. } => {
                         ui.colored_label(amber(), RichText::new(text).monospace().small())
                     }
                     _ => ui.label(RichText::new(text).monospace().small()),

@@ -5,7 +5,7 @@ use eframe::egui::{self, RichText};
 
 use crate::app::model::AppModel;
 use crate::scenario;
-use crate::session::Authority;
+use crate::steering::Authority;
 
 use super::{FrameInfo, View, amber, bad, good};
 

@@ -1,7 +1,6 @@
 //! The supported message contents and dispatch by type name.
 
-use thiserror::Error;
-
+use super::errors::ContentError;
 use super::image::Image;
 use super::point::PointElement;
 use super::position::Position;
@@ -68,75 +67,6 @@ impl Content {
         };
         Some(decoded)
     }
-}
-
-/// Why content bytes do not form a valid message of their type.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum ContentError {
-    /// The content has a size the type does not allow.
-    #[error("{type_name} content of {size} bytes (allowed: {allowed} bytes)")]
-    WrongSize {
-        /// Message type.
-        type_name: &'static str,
-        /// Content size found.
-        size: usize,
-        /// The sizes the type allows.
-        allowed: &'static str,
-    },
-    /// A STRING's declared length runs past the end of the content.
-    #[error("STRING declares {declared} bytes but only {available} follow its 4-byte header")]
-    StringLength {
-        /// Declared length.
-        declared: usize,
-        /// Bytes actually present after the header.
-        available: usize,
-    },
-    /// A 3-component POSITION quaternion whose vector part is longer than 1.
-    #[error("POSITION 3-component quaternion has ox²+oy²+oz² = {norm_sq} (allowed: at most 1)")]
-    QuaternionNorm {
-        /// `ox² + oy² + oz²`.
-        norm_sq: f32,
-    },
-    /// An IMAGE header field out of its range.
-    #[error("IMAGE {field} {value} (allowed: {allowed})")]
-    ImageField {
-        /// The field.
-        field: &'static str,
-        /// The value found.
-        value: u64,
-        /// What the field allows.
-        allowed: &'static str,
-    },
-    /// An IMAGE that carries only part of itself (a subvolume).
-    #[error(
-        "IMAGE subvolume at {offset:?} of size {size:?} (allowed: the whole image, offset \
-         [0, 0, 0] and size {image:?})"
-    )]
-    ImageSubvolume {
-        /// Subvolume offset.
-        offset: [u16; 3],
-        /// Subvolume size.
-        size: [u16; 3],
-        /// Image size.
-        image: [u16; 3],
-    },
-    /// IMAGE voxels that do not fill the declared size.
-    #[error(
-        "IMAGE holds {size} voxel bytes (allowed: exactly {expected} for its size, components \
-         and scalar type)"
-    )]
-    ImageData {
-        /// Voxel bytes found.
-        size: usize,
-        /// Voxel bytes the header implies.
-        expected: usize,
-    },
-    /// A NaN or infinity in numeric content.
-    #[error("{type_name} content holds a NaN or infinity (allowed: finite values only)")]
-    NonFinite {
-        /// Message type.
-        type_name: &'static str,
-    },
 }
 
 #[cfg(test)]

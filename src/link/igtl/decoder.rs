@@ -6,9 +6,10 @@ use thiserror::Error;
 
 use super::HEADER_SIZE;
 use super::body::{BodyError, split_body};
-use super::content::{Content, ContentError, is_supported_type};
+use super::content::{Content, is_supported_type};
 use super::crc64::crc64;
 use super::encode::Message;
+use super::errors::ContentError;
 use super::header::Header;
 
 /// One result of the decoder.

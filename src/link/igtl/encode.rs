@@ -1,14 +1,12 @@
 //! Messages and their encoding to wire bytes (header version 1).
 
-use thiserror::Error;
-
-use super::HEADER_SIZE;
 use super::content::Content;
 use super::crc64::crc64;
-use super::header::{DEVICE_NAME_SIZE, Header, TYPE_NAME_SIZE, body_cap, is_name_byte};
+use super::errors::EncodeError;
+use super::header::{Header, body_cap, is_name_byte};
 use super::string::IgtlString;
 use super::timestamp::Timestamp;
-use super::wire::{FieldProblem, put_fixed_text};
+use super::{DEVICE_NAME_SIZE, HEADER_SIZE, TYPE_NAME_SIZE};
 
 /// A decoded (or to-be-encoded) message of a supported type.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,66 +17,6 @@ pub struct Message {
     pub timestamp: Timestamp,
     /// The content; its variant decides the type name.
     pub content: Content,
-}
-
-/// Why a message cannot be encoded.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum EncodeError {
-    /// A text value is longer than its fixed-width field.
-    #[error("{field} of {len} bytes exceeds its {max}-byte field")]
-    FieldTooLong {
-        /// Which field.
-        field: &'static str,
-        /// Length of the value in bytes.
-        len: usize,
-        /// Width of the field.
-        max: usize,
-    },
-    /// A text value contains a NUL byte, which would cut it short on the wire.
-    #[error("{field} contains a NUL byte (allowed: text without NUL)")]
-    ContainsNul {
-        /// Which field.
-        field: &'static str,
-    },
-    /// A header name contains bytes other than printable ASCII.
-    #[error("{field} {value:?} is not printable ASCII (allowed: bytes 0x20-0x7e)")]
-    NotPrintableAscii {
-        /// `type name` or `device name`.
-        field: &'static str,
-        /// The rejected value.
-        value: String,
-    },
-    /// The type name is empty.
-    #[error("type name is empty (allowed: 1-{TYPE_NAME_SIZE} printable ASCII characters)")]
-    EmptyTypeName,
-    /// STRING text longer than its 16-bit length field allows.
-    #[error("STRING of {len} bytes exceeds the {max}-byte limit", max = IgtlString::MAX_LEN)]
-    StringTooLong {
-        /// Length of the text in bytes.
-        len: usize,
-    },
-    /// STRING declared US-ASCII but holding other characters.
-    #[error("STRING declared US-ASCII (MIBenum 3) holds non-ASCII text (use MIBenum 106, UTF-8)")]
-    NonAsciiString,
-    /// An IMAGE whose header and voxels disagree (or hold a NaN).
-    #[error(transparent)]
-    Image(super::ContentError),
-    /// A NaN or infinity in numeric content (the decoder would drop it).
-    #[error("{type_name} holds a NaN or infinity (allowed: finite values only)")]
-    NonFinite {
-        /// Message type.
-        type_name: &'static str,
-    },
-    /// The body exceeds the receiver-side cap for its type.
-    #[error("body of {size} bytes for {type_name} exceeds the {cap}-byte cap")]
-    BodyTooLarge {
-        /// Message type.
-        type_name: String,
-        /// Body size.
-        size: u64,
-        /// Cap for the type (see [`body_cap`]).
-        cap: u64,
-    },
 }
 
 /// Encodes a message as a version-1 header plus body, with the body CRC.
@@ -191,23 +129,6 @@ fn check_header_name(value: &str, max: usize, field: &'static str) -> Result<(),
         });
     }
     Ok(())
-}
-
-/// Appends a NUL-padded fixed-width text field, naming `field` on error.
-pub(super) fn put_field(
-    out: &mut Vec<u8>,
-    text: &str,
-    width: usize,
-    field: &'static str,
-) -> Result<(), EncodeError> {
-    put_fixed_text(out, text, width).map_err(|problem| match problem {
-        FieldProblem::TooLong(len) => EncodeError::FieldTooLong {
-            field,
-            len,
-            max: width,
-        },
-        FieldProblem::ContainsNul => EncodeError::ContainsNul { field },
-    })
 }
 
 #[cfg(test)]

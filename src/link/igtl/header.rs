@@ -4,12 +4,7 @@ use thiserror::Error;
 
 use super::timestamp::Timestamp;
 use super::wire::Reader;
-use super::{HEADER_SIZE, MAX_BODY, MAX_IMAGE_BODY};
-
-/// Width of the type-name field in bytes.
-pub const TYPE_NAME_SIZE: usize = 12;
-/// Width of the device-name field in bytes.
-pub const DEVICE_NAME_SIZE: usize = 20;
+use super::{DEVICE_NAME_SIZE, HEADER_SIZE, MAX_BODY, MAX_IMAGE_BODY, TYPE_NAME_SIZE};
 
 /// A parsed message header. All integers are big-endian on the wire.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -10,7 +10,7 @@
 //! voxels of the subvolume, i fastest, components interleaved, in the declared endianness
 //! ```
 
-use super::content::ContentError;
+use super::errors::ContentError;
 use super::wire::{Reader, put_f32s};
 
 /// Size of the image header that precedes the voxels, bytes.

@@ -45,6 +45,7 @@ mod content;
 mod crc64;
 mod decoder;
 mod encode;
+mod errors;
 mod header;
 mod image;
 mod point;
@@ -58,11 +59,12 @@ mod wire;
 pub use self::body::{
     BodyError, BodyParts, EXTENDED_HEADER_SIZE, ExtendedHeader, MetadataEntry, split_body,
 };
-pub use self::content::{Content, ContentError, SUPPORTED_TYPES, is_supported_type};
+pub use self::content::{Content, SUPPORTED_TYPES, is_supported_type};
 pub use self::crc64::crc64;
 pub use self::decoder::{DecodeStats, Decoded, Decoder, DropReason, FatalError, MalformedError};
-pub use self::encode::{EncodeError, Message, encode, encode_content, encode_raw};
-pub use self::header::{DEVICE_NAME_SIZE, Header, HeaderError, TYPE_NAME_SIZE, body_cap};
+pub use self::encode::{Message, encode, encode_content, encode_raw};
+pub use self::errors::{ContentError, EncodeError};
+pub use self::header::{Header, HeaderError, body_cap};
 pub use self::image::{Coordinate, IMAGE_HEADER_SIZE, Image, ScalarType};
 pub use self::point::PointElement;
 pub use self::position::Position;
@@ -73,6 +75,10 @@ pub use self::transform::Transform;
 
 /// Size of the message header in bytes.
 pub const HEADER_SIZE: usize = 58;
+/// Width of the type-name field in bytes.
+pub const TYPE_NAME_SIZE: usize = 12;
+/// Width of the device-name field in bytes.
+pub const DEVICE_NAME_SIZE: usize = 20;
 /// Standard OpenIGTLink TCP port.
 pub const DEFAULT_PORT: u16 = 18944;
 /// Body-size caps: 1 MiB for every type except IMAGE (64 MiB).

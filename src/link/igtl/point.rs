@@ -1,7 +1,8 @@
 //! POINT content: a list of named points (fiducials).
 
-use super::content::ContentError;
-use super::encode::{EncodeError, put_field};
+use super::errors::ContentError;
+use super::errors::EncodeError;
+use super::wire::put_field;
 use super::wire::{Reader, fixed_text, put_f32s};
 
 /// One 136-byte POINT element: `char[64]` name, `char[32]` group,

@@ -1,6 +1,6 @@
 //! POSITION content: a position and an optional orientation quaternion.
 
-use super::content::ContentError;
+use super::errors::ContentError;
 use super::wire::{Reader, put_f32s};
 
 /// Allowed POSITION content sizes, for error messages.

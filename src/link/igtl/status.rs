@@ -1,7 +1,8 @@
 //! STATUS content: a device status report.
 
-use super::content::ContentError;
-use super::encode::{EncodeError, put_field};
+use super::errors::ContentError;
+use super::errors::EncodeError;
+use super::wire::put_field;
 use super::wire::{Reader, fixed_text};
 
 /// Width of the error-name field.

@@ -1,6 +1,6 @@
 //! STRING content: an encoded text string.
 
-use super::content::ContentError;
+use super::errors::ContentError;
 use super::wire::Reader;
 
 /// STRING content: `u16` encoding (IANA MIBenum), `u16` length, then the

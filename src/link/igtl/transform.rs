@@ -1,6 +1,6 @@
 //! TRANSFORM content: a 3x4 affine transform.
 
-use super::content::ContentError;
+use super::errors::ContentError;
 use super::wire::{Reader, put_f32s};
 
 /// TRANSFORM content: 12 big-endian `f32` in wire order

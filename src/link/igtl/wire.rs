@@ -3,6 +3,8 @@
 //! Every read returns `Option`, so malformed network data can never cause a
 //! panic: callers turn `None` into a typed error.
 
+use super::errors::EncodeError;
+
 /// A cursor over a byte slice that never reads past its end.
 #[derive(Debug, Clone)]
 pub(super) struct Reader<'a> {
@@ -109,6 +111,23 @@ pub(super) fn put_fixed_text(
     out.extend_from_slice(bytes);
     out.resize(out.len() + (width - bytes.len()), 0);
     Ok(())
+}
+
+/// Appends a NUL-padded fixed-width text field, naming `field` on error.
+pub(super) fn put_field(
+    out: &mut Vec<u8>,
+    text: &str,
+    width: usize,
+    field: &'static str,
+) -> Result<(), EncodeError> {
+    put_fixed_text(out, text, width).map_err(|problem| match problem {
+        FieldProblem::TooLong(len) => EncodeError::FieldTooLong {
+            field,
+            len,
+            max: width,
+        },
+        FieldProblem::ContainsNul => EncodeError::ContainsNul { field },
+    })
 }
 
 #[cfg(test)]

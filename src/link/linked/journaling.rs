@@ -10,8 +10,8 @@ use super::super::client::{RobotReport, TrackerSample};
 use super::super::command::NeedleCommand;
 use super::super::journal::{JournalSink, LinkRecord, create_journal_file};
 use super::LinkedRun;
+use crate::events::Observer;
 use crate::scenario::Scenario;
-use crate::session::Observer;
 use crate::steering::Resume;
 
 impl LinkedRun {

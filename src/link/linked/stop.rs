@@ -4,7 +4,7 @@
 
 use super::super::journal::LinkRecord;
 use super::{CLOSE_LINGER, LinkedFinish, LinkedRun};
-use crate::session::{Event, Observer};
+use crate::events::{Event, Observer};
 use crate::shutdown::StopCause;
 
 impl LinkedRun {

@@ -14,8 +14,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use super::plant::RigPlant;
-use crate::link::client::Frames;
 use crate::link::command::NeedleCommand;
+use crate::link::frames::Frames;
 use crate::link::igtl::{self, Content, Decoded, Decoder, Message, Timestamp, Transform};
 use crate::link::image_frame::image_of_gray;
 use crate::scenario::{IDENTITY_4X4, Scenario};

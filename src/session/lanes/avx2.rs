@@ -64,7 +64,7 @@ fn reject(accepted: i32, before: &[__m256i; 4], after: &mut [__m256i; 4], g: &mu
 
 /// The lock-step loop on AVX2. Callers must have checked that the CPU has AVX2.
 #[target_feature(enable = "avx2")]
-pub(super) fn run(sh: &Shared, ln: &mut Lanes) -> Exits {
+pub(super) fn tick(sh: &Shared, ln: &mut Lanes) -> Exits {
     let n = sh.window;
     let splat = |x: f64| _mm256_set1_pd(x);
     let abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));

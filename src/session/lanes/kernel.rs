@@ -166,19 +166,9 @@ fn mask(b: [bool; LANES]) -> u8 {
         .fold(0, |m, (l, &x)| m | ((x as u8) << l))
 }
 
-/// Tick every lane until one leaves, with AVX2 where the CPU has it.
-pub(super) fn run(sh: &Shared, ln: &mut Lanes) -> Exits {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { super::avx2::run(sh, ln) };
-    }
-    run_portable(sh, ln)
-}
-
 /// The loop lane by lane: the reference the AVX2 kernel is tested against, and the kernel on
 /// CPUs without AVX2.
-pub(super) fn run_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
+pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
     let n = sh.window;
     let [c10, c20, c21, c30, c31, c32] = sh.coef;
     let [r0, r1] = sh.rows;
@@ -379,8 +369,8 @@ mod tests {
         let mut b = ln;
         let (mut flips, mut stops) = (0, 0);
         for _ in 0..40 {
-            let ea = run(&sh, &mut a);
-            let eb = run_portable(&sh, &mut b);
+            let ea = super::super::tick_lanes(&sh, &mut a);
+            let eb = tick_portable(&sh, &mut b);
             assert!(ea.any());
             assert_eq!(ea, eb);
             (flips, stops) = (flips | ea.flip, stops | ea.before);

@@ -18,7 +18,7 @@ use std::ops::Range;
 use glam::DVec3;
 
 pub use kernel::LANES;
-use kernel::{Lanes, Shared};
+use kernel::{Exits, Lanes, Shared};
 
 use super::cruise::{Exit, Span, control_input, estimate};
 use super::{Needle, Session, TrialDraw, TrialMetrics};
@@ -85,7 +85,7 @@ pub fn simulate_range(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<Trial
             }
             break;
         }
-        let exits = kernel::run(sh, ln);
+        let exits = tick_lanes(sh, ln);
         for (l, slot) in slots.iter_mut().enumerate() {
             let bit = 1 << l;
             if (exits.before | exits.flip) & bit == 0 {
@@ -295,4 +295,14 @@ impl Session {
             slope,
         ))
     }
+}
+
+/// Tick every lane until one leaves, with AVX2 where the CPU has it.
+fn tick_lanes(sh: &Shared, ln: &mut Lanes) -> Exits {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { avx2::tick(sh, ln) };
+    }
+    kernel::tick_portable(sh, ln)
 }

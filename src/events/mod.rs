@@ -1,5 +1,13 @@
-//! What a session emits: one [`Tick`] per tracker clock slot and [`Event`]s for everything
-//! discrete (flips, dropouts, warnings, the end). Units: mm, s, rad.
+//! The event vocabulary every insertion speaks, whoever moves the needle (the simulated
+//! session, a linked run, a replay): one [`Tick`] per tracker clock slot, [`Event`]s for
+//! everything discrete (flips, dropouts, warnings, alarms, the end), and the [`Observer`] that
+//! receives them (the sinks: the app, the Rerun stream, the recordings, the bench). The
+//! controller side, the simulator and the link emit them; none of them owns them. Units: mm,
+//! s, rad.
+
+mod alarm;
+
+pub use alarm::Alarm;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -7,7 +15,6 @@ use serde::{Deserialize, Serialize};
 use crate::control::Reason;
 use crate::sensing::Estimate;
 use crate::shutdown::StopCause;
-use crate::steering::Alarm;
 
 /// The state at one tracker clock slot (a controller tick once the tracker sees the tip).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
