@@ -4,9 +4,34 @@
 //! Units everywhere: lengths in mm, time in s, angles in rad, curvature in 1/mm, speeds in
 //! mm/s, rotation speeds in rad/s.
 //!
-//! The core (`kinematics`, `tissue`, `sensing`, `control`, `design`, `session`, `scenario`,
-//! `montecarlo`, `scene`) has no GUI, GPU or Rerun dependency; the renderer, the app and the
-//! Rerun sink sit on top behind cargo features and only read the core's state.
+//! # The crate in layers
+//!
+//! Each layer uses only the layers above it; no two modules import each other (checked by
+//! `tests/core/architecture.rs`; the map with the data flow is `docs/architecture.md`).
+//!
+//! 1. **Inputs and utilities**: [`scenario`] (the TOML a run is made of, validated),
+//!    [`palette`], [`shutdown`] (signals and panics as one stop request), [`process_memory`],
+//!    [`gray_jpeg`].
+//! 2. **Models**: [`kinematics`] (the needle tip's exact arcs), [`tissue`] (layers and their
+//!    curvature), [`mechanics`] (the physics beyond the kinematic model), [`sensing`] (the
+//!    trackers and the estimators), [`control`] (the flip controllers), [`design`] (eq. 11, 20
+//!    and 21: the gains and s_s).
+//! 3. **The event vocabulary**: [`events`] ([`events::Tick`], [`events::Event`],
+//!    [`events::Observer`], [`events::Alarm`]), spoken by every insertion and heard by every
+//!    sink.
+//! 4. **The controller side**: [`steering`] (estimate → decision → flip, the budget, the
+//!    clinician's authority, the speed guard), whoever moves the needle.
+//! 5. **What is shown**: [`scene`] (the renderer-agnostic snapshot every view reads).
+//! 6. **Who moves the needle**: [`session`] (the simulated plant with the controller side on
+//!    simulated time; its Monte Carlo lanes), [`link`] (the controller side on OpenIGTLink, on
+//!    the wall clock, its journal and replay, and `rig`, the simulated tracker and robot).
+//! 7. **Runs of many trials**: [`montecarlo`], [`stats`] (one set of metric names),
+//!    [`bench`] (the paper's experiments and beyond).
+//! 8. **Front ends**, behind cargo features: `render` (wgpu + WGSL), `rerun_sink` (the Rerun
+//!    stream), `app` (the clinician's egui app), and [`cli`] (the command line over all of
+//!    them).
+//!
+//! Layers 1–7 have no GUI, GPU or Rerun dependency.
 
 #[cfg(feature = "gui")]
 pub mod app;

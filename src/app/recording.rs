@@ -6,7 +6,7 @@
 //!
 //! The recording grows with what happened, not with how long the app stays open: while the
 //! needle rests (no insertion, no rotation), `ticks.csv` keeps one tick per
-//! [`REST_TICK_EVERY`](crate::session::rest::REST_TICK_EVERY)
+//! [`REST_TICK_EVERY`](crate::events::rest_thinning::REST_TICK_EVERY)
 //! plus the first and the last of the rest, and consecutive resting steps are one
 //! `inputs.csv` row (merged only where the merged step reproduces the session bit for bit).
 
@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::events::{Event, Observer, Tick};
 use crate::session::TrialMetrics;
-use crate::session::rest::RestThinner;
+use crate::events::rest_thinning::RestThinner;
 use crate::steering::Authority;
 
 /// Longest time written data may stay in memory (wall clock).

@@ -6,6 +6,7 @@
 //! s, rad.
 
 mod alarm;
+pub mod rest_thinning;
 
 pub use alarm::Alarm;
 

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use glam::DVec3;
 
 use super::command::NeedleCommand;
-use super::connection::{Connection, Incoming, LinkCounts};
+use super::connection::{Connection, Incoming, ConnectionCounts};
 use super::frames::Frames;
 use super::igtl::{self, Content, IgtlString, Message, PointElement, Timestamp, Transform};
 use super::image_frame::transverse_frame;
@@ -103,7 +103,7 @@ pub struct ConnectionStatus {
     /// Up now.
     pub connected: bool,
     /// Counters.
-    pub counts: LinkCounts,
+    pub counts: ConnectionCounts,
     /// The last error, if any.
     pub last_error: Option<String>,
 }

@@ -3,8 +3,9 @@
 //! exponential back-off (0.1 s doubling to 2 s). Sending never blocks the caller for long and
 //! never queues: a frame that cannot be written now is dropped (commands are idempotent and
 //! resent every period). Hostile input closes the connection (oversized body, garbled header)
-//! or drops the message (bad CRC, malformed content, non-finite numbers), counted in
-//! [`LinkStats`].
+//! or drops the message (bad CRC, malformed content, non-finite numbers), counted per
+//! connection ([`ConnectionCounts`]; a linked run's own counters are
+//! [`LinkedStats`](super::LinkedStats)).
 
 use std::io::{ErrorKind, Read, Write};
 use std::net::{Shutdown, TcpStream, ToSocketAddrs};
@@ -37,9 +38,10 @@ pub struct Incoming {
     pub message: Message,
 }
 
-/// Counters of one connection, shared with its thread.
+/// The counters of one connection as its thread keeps them ([`ConnectionCounts`] is the copy
+/// everyone else reads).
 #[derive(Debug, Default)]
-pub struct LinkStats {
+pub(crate) struct AtomicCounts {
     /// Successful connections.
     pub connects: AtomicU64,
     /// Failed connection attempts.
@@ -68,9 +70,9 @@ pub struct LinkStats {
     pub inbox_full: AtomicU64,
 }
 
-/// A plain copy of [`LinkStats`].
+/// One connection's counters: what its thread counted, copied out.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-pub struct LinkCounts {
+pub struct ConnectionCounts {
     /// Successful connections.
     pub connects: u64,
     /// Failed connection attempts.
@@ -99,18 +101,18 @@ pub struct LinkCounts {
     pub inbox_full: u64,
 }
 
-impl LinkCounts {
+impl ConnectionCounts {
     /// Messages dropped as corrupt (CRC, malformed, non-finite).
     pub fn corrupt(&self) -> u64 {
         self.crc_mismatch + self.malformed + self.non_finite
     }
 }
 
-impl LinkStats {
+impl AtomicCounts {
     /// A snapshot of the counters.
-    pub fn counts(&self) -> LinkCounts {
+    pub fn counts(&self) -> ConnectionCounts {
         let g = |a: &AtomicU64| a.load(Ordering::Relaxed);
-        LinkCounts {
+        ConnectionCounts {
             connects: g(&self.connects),
             failed_attempts: g(&self.failed_attempts),
             disconnects: g(&self.disconnects),
@@ -141,7 +143,7 @@ struct Shared {
     closing: AtomicBool,
     writer: Mutex<Option<TcpStream>>,
     last_error: Mutex<Option<String>>,
-    stats: LinkStats,
+    stats: AtomicCounts,
 }
 
 /// A self-reconnecting client connection.
@@ -166,7 +168,7 @@ impl Connection {
             closing: AtomicBool::new(false),
             writer: Mutex::new(None),
             last_error: Mutex::new(None),
-            stats: LinkStats::default(),
+            stats: AtomicCounts::default(),
         });
         let worker = Arc::clone(&shared);
         let thread = std::thread::Builder::new()
@@ -190,7 +192,7 @@ impl Connection {
     }
 
     /// The counters.
-    pub fn counts(&self) -> LinkCounts {
+    pub fn counts(&self) -> ConnectionCounts {
         self.shared.stats.counts()
     }
 

@@ -106,7 +106,7 @@ impl StepLog {
 
     /// Log the time series of the step's ticks, counting them: the recording holds one sample
     /// per tick and one s per controller tick, except at rest, where it keeps one tick a second
-    /// (`session::rest`). Returns whether this step's ticks went out now (at rest they are
+    /// (`events::rest_thinning`). Returns whether this step's ticks went out now (at rest they are
     /// thinned and gathered).
     pub fn log_ticks(
         &mut self,

@@ -19,7 +19,7 @@ use crate::events::{Event, Tick};
 use crate::palette;
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::TrialMetrics;
-use crate::session::rest::RestThinner;
+use crate::events::rest_thinning::RestThinner;
 
 /// Length of the bevel arrow drawn at the tip, mm.
 const BEVEL_ARROW_MM: f32 = 4.0;
@@ -62,7 +62,7 @@ pub struct SceneLogger {
     target_deflection: f64,
     /// The image tracker's frames sent so far.
     image: ImageLog,
-    /// Thins the ticks of a needle at rest (`session::rest`), so an idle hour costs little.
+    /// Thins the ticks of a needle at rest (`events::rest_thinning`), so an idle hour costs little.
     rest: RestThinner,
     /// Resting ticks kept but not yet logged: they go out together (one chunk per entity
     /// instead of one per tick) when the needle moves, every [`REST_BURST_S`], and at the end.
@@ -359,7 +359,7 @@ impl SceneLogger {
 
     /// Log the time series of a tick that a step passed over (the session's record of that
     /// instant), with the controller's threshold `switching_threshold` (s_s, mm). While the
-    /// needle rests, ticks are thinned (`session::rest`); returns whether this tick was logged.
+    /// needle rests, ticks are thinned (`events::rest_thinning`); returns whether this tick was logged.
     pub fn log_tick(
         &mut self,
         tick: &Tick,

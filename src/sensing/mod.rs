@@ -3,14 +3,14 @@
 
 mod depthfit;
 mod estimator;
+mod gaussian;
 pub mod image;
 mod polyfit;
 pub mod rng;
 mod tracker;
-mod ultrasound;
 
 pub use depthfit::{DepthFitValue, DepthPolyfit};
 pub use estimator::{CaptureTruth, Estimate, Estimator, EstimatorOutput};
+pub use gaussian::{GaussianTracker, Reading};
 pub use polyfit::{FitValue, MAX_DEGREE, TimePolyfit};
 pub use tracker::Tracker;
-pub use ultrasound::{Reading, Ultrasound};

@@ -5,16 +5,16 @@ use glam::DVec3;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use super::gaussian::{GaussianTracker, Reading};
 use super::image::ImageTracker;
 use super::rng::Xoshiro256pp;
-use super::ultrasound::{Reading, Ultrasound};
 use crate::scenario::{Scenario, SensingKind};
 
 /// One trial's tracker.
 #[derive(Debug, Clone)]
 pub enum Tracker {
     /// The truth plus noise.
-    Noise(Ultrasound),
+    Noise(GaussianTracker),
     /// Images, detection and the shape fit.
     Image(Box<ImageTracker>),
 }
@@ -24,7 +24,7 @@ impl Tracker {
     /// with `seed`.
     pub fn new(sc: &Scenario, seed: u64) -> Self {
         match sc.sensing.kind {
-            SensingKind::Noise => Self::Noise(Ultrasound::new(
+            SensingKind::Noise => Self::Noise(GaussianTracker::new(
                 &sc.sensing,
                 Xoshiro256pp::seed_from_u64(seed),
             )),

@@ -11,7 +11,6 @@ pub mod driver;
 pub mod lanes;
 mod metrics;
 mod needle;
-pub mod rest;
 mod snapshot;
 
 use std::collections::VecDeque;

@@ -129,7 +129,7 @@ pub enum EncodeError {
         type_name: String,
         /// Body size.
         size: u64,
-        /// Cap for the type (see [`body_cap`]).
+        /// Cap for the type (see [`body_cap`](super::body_cap)).
         cap: u64,
     },
 }

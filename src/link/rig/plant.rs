@@ -9,7 +9,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::mechanics::{Mechanics, Torsion};
 use crate::scenario::Scenario;
-use crate::sensing::Ultrasound;
+use crate::sensing::GaussianTracker;
 use crate::sensing::image::{ImageFrame, ImageTracker, echogenicity};
 use crate::sensing::rng::Xoshiro256pp;
 use crate::session::{Needle, NeedleModel, TrialDraw, initial_plant};
@@ -19,7 +19,7 @@ use crate::tissue::TissueProfile;
 pub struct RigPlant {
     needle: Needle,
     profile: TissueProfile,
-    sensor: Ultrasound,
+    sensor: GaussianTracker,
     inserted: f64,
     roll: f64,
     bevel: i8,
@@ -55,7 +55,10 @@ impl RigPlant {
         Self {
             needle,
             profile,
-            sensor: Ultrasound::new(&sc.sensing, Xoshiro256pp::seed_from_u64(draw.sensor_seed)),
+            sensor: GaussianTracker::new(
+                &sc.sensing,
+                Xoshiro256pp::seed_from_u64(draw.sensor_seed),
+            ),
             inserted: 0.0,
             roll: initial_roll,
             bevel,

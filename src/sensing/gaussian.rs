@@ -1,5 +1,6 @@
-//! The ultrasound tracker: what the controller is given instead of the truth. Samples the tip
-//! deflection on a fixed clock with Gaussian noise, dropouts and rare outliers (mm).
+//! The Gaussian tracker (`sensing.kind = "noise"`): what the controller is given instead of
+//! the truth. Samples the tip deflection on a fixed clock with Gaussian noise, dropouts and
+//! rare outliers (mm). The image tracker (`sensing.kind = "image"`) is `sensing::image`.
 
 use super::rng::Xoshiro256pp;
 use rand::Rng;
@@ -33,7 +34,7 @@ impl Reading {
 
 /// Noise model of the tracker.
 #[derive(Debug, Clone)]
-pub struct Ultrasound {
+pub struct GaussianTracker {
     noise: f64,
     dropout: f64,
     outlier_rate: f64,
@@ -41,7 +42,7 @@ pub struct Ultrasound {
     rng: Xoshiro256pp,
 }
 
-impl Ultrasound {
+impl GaussianTracker {
     /// A tracker with the noise model of `spec`, drawing from `rng`.
     pub fn new(spec: &SensingSpec, rng: Xoshiro256pp) -> Self {
         Self {
