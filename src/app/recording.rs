@@ -18,9 +18,9 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::events::rest_thinning::RestThinner;
 use crate::events::{Event, Observer, Tick};
 use crate::session::TrialMetrics;
-use crate::events::rest_thinning::RestThinner;
 use crate::steering::Authority;
 
 /// Longest time written data may stay in memory (wall clock).

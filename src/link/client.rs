@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use glam::DVec3;
 
 use super::command::NeedleCommand;
-use super::connection::{Connection, Incoming, ConnectionCounts};
+use super::connection::{Connection, ConnectionCounts, Incoming};
 use super::frames::Frames;
 use super::igtl::{self, Content, IgtlString, Message, PointElement, Timestamp, Transform};
 use super::image_frame::transverse_frame;

@@ -19,7 +19,7 @@ pub use client::{
     ConnectionStatus, ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample,
 };
 pub use command::NeedleCommand;
-pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, Incoming, ConnectionCounts};
+pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, ConnectionCounts, Incoming};
 pub use frames::Frames;
 pub use journal::{JOURNAL_FILE, LinkRecord};
 pub use linked::{LinkedFinish, LinkedRun, LinkedStats};

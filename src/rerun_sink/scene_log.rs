@@ -15,11 +15,11 @@ use super::colors::rgba;
 use super::entities as e;
 use super::image_log::{DEFAULT_IMAGE_RATE, ImageLog};
 use super::side_log::SideLog;
+use crate::events::rest_thinning::RestThinner;
 use crate::events::{Event, Tick};
 use crate::palette;
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::TrialMetrics;
-use crate::events::rest_thinning::RestThinner;
 
 /// Length of the bevel arrow drawn at the tip, mm.
 const BEVEL_ARROW_MM: f32 = 4.0;
