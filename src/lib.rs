@@ -24,7 +24,8 @@
 //! 5. **What is shown**: [`scene`] (the renderer-agnostic snapshot every view reads).
 //! 6. **Who moves the needle**: [`session`] (the simulated plant with the controller side on
 //!    simulated time; its Monte Carlo lanes), [`link`] (the controller side on OpenIGTLink, on
-//!    the wall clock, its journal and replay, and `rig`, the simulated tracker and robot).
+//!    the wall clock, its journal and replay, and `rig`, the simulated tracker and robot), and
+//!    [`insertion`], the one interface a front end drives either through.
 //! 7. **Runs of many trials**: [`montecarlo`], [`stats`] (one set of metric names),
 //!    [`bench`] (the paper's experiments and beyond).
 //! 8. **Front ends**, behind cargo features: `render` (wgpu + WGSL), `rerun_sink` (the Rerun
@@ -41,6 +42,7 @@ pub mod control;
 pub mod design;
 pub mod events;
 pub mod gray_jpeg;
+pub mod insertion;
 pub mod kinematics;
 pub mod link;
 pub mod mechanics;

@@ -397,6 +397,10 @@ pub struct UltrasoundImage<'a> {
     pub pixels: ImagePixels<'a>,
     /// Where the image lies in the insertion frame.
     pub placement: ImagePlacement,
+    /// The cross-section the detector found, in pixels (column, row; fractional).
+    pub detection_px: Option<[f64; 2]>,
+    /// The true cross-section, in pixels (simulation only: a linked run has no truth).
+    pub truth_px: Option<[f64; 2]>,
 }
 
 impl<'a> UltrasoundImage<'a> {
@@ -410,11 +414,13 @@ impl<'a> UltrasoundImage<'a> {
             height: p.height,
             pixels: ImagePixels::Tracker(tracker),
             placement: ImagePlacement::of_probe(p, record.plane_z),
+            detection_px: record.detection_px,
+            truth_px: record.truth_px,
         })
     }
 
     /// A received frame (`frame`, already in the insertion frame) shown with `pixels` (its
-    /// 8-bit display, or its amplitudes), placed by its own pixel axes.
+    /// 8-bit display, or its amplitudes), placed by its own pixel axes, with no detection.
     pub fn of_frame(index: u64, frame: &TransverseFrame, pixels: ImagePixels<'a>) -> Self {
         Self {
             index,
@@ -422,6 +428,8 @@ impl<'a> UltrasoundImage<'a> {
             height: frame.height,
             pixels,
             placement: ImagePlacement::of_frame(frame),
+            detection_px: None,
+            truth_px: None,
         }
     }
 }

@@ -66,7 +66,7 @@ pub fn stream_linked_insertion(
         None => anyhow::Error::msg(e),
     };
     let finish = match sinks {
-        None => run.run_profile(sc, &mut log).map_err(stopped_early)?,
+        None => run.run_profile(&mut log).map_err(stopped_early)?,
         Some(sinks) => {
             for v in &sinks.viewers {
                 if let Some(loss) = v.loss() {

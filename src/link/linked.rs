@@ -197,6 +197,8 @@ pub struct LinkedRun {
     started_wall: f64,
     /// With `link.clock_synced`, arrival − acquisition of the first samples until measured.
     latency_samples: Option<Vec<f64>>,
+    /// When the speed profile started ([`step_profile`](Self::step_profile)), s.
+    profile_start: Option<f64>,
 }
 
 impl LinkedRun {
@@ -270,6 +272,7 @@ impl LinkedRun {
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0.0, |d| d.as_secs_f64()),
             latency_samples: l.clock_synced.then(Vec::new),
+            profile_start: None,
         }
     }
 
@@ -485,22 +488,24 @@ impl LinkedRun {
 
     /// Run the scenario's speed profile until the target depth or `insertion.max_time`, once
     /// connected (see [`wait_connected`](Self::wait_connected)).
-    pub fn run_profile<O: Observer>(
-        &mut self,
-        sc: &Scenario,
-        obs: &mut O,
-    ) -> Result<LinkedFinish, String> {
+    pub fn run_profile<O: Observer>(&mut self, obs: &mut O) -> Result<LinkedFinish, String> {
         self.wait_connected()?;
-        let profile_start = self.time();
         loop {
-            let v = sc.scheduled_speed(self.time() - profile_start);
-            self.pump(v, Duration::from_millis(20), obs);
+            self.step_profile(Duration::from_millis(20), obs);
             if let Some(f) = self.finish {
                 // Make sure the robot has the stop before the connections close.
                 self.stop_motion();
                 return Ok(f);
             }
         }
+    }
+
+    /// One pump of `budget` at the scenario's speed schedule (`[[insertion.schedule]]`), timed
+    /// from the first call.
+    pub fn step_profile<O: Observer>(&mut self, budget: Duration, obs: &mut O) {
+        let start = *self.profile_start.get_or_insert(self.time());
+        let v = self.scenario.scheduled_speed(self.time() - start);
+        self.pump(v, budget, obs);
     }
 
     /// The tracker clock slot of a sample: by its acquisition time, re-anchored on its arrival

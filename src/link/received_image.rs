@@ -71,6 +71,8 @@ impl ReceivedImage {
             height: self.height,
             pixels: ImagePixels::Gray8(&self.gray),
             placement: self.placement,
+            detection_px: self.outcome.detection_px,
+            truth_px: None,
         }
     }
 }

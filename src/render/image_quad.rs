@@ -323,6 +323,8 @@ mod tests {
             height,
             pixels: ImagePixels::Gray8(&[]),
             placement,
+            detection_px: None,
+            truth_px: None,
         }
     }
 

@@ -14,6 +14,7 @@ use super::scene_log::SceneLogger;
 use super::setup::{OpenSinks, ViewerHandle};
 use super::viewer_sink::ViewerLoss;
 use crate::events::{Event, Observer, Tick};
+use crate::insertion::Insertion;
 use crate::scenario::Scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialDraw, TrialMetrics};
@@ -354,26 +355,49 @@ pub fn stream_session(spec: &StreamSpec<'_>, sinks: OpenSinks) -> Result<StreamO
     )?;
     out.logger.set_image_rate(spec.image_rate);
     let mut session = Session::new(sc, &TrialDraw::draw(sc, spec.seed, spec.trial));
+    let (metrics, _) = stream_insertion(&mut session, &mut out, &scene, spec.pacing, |_| {})?;
+    Ok(out.finish(session.time(), metrics))
+}
+
+/// The one Rerun driver, for either kind of insertion: step it at the scenario's schedule to
+/// its end, logging after each step its events (each also handed to `seen`), its snapshot and
+/// its ticks' series, held to `pacing` (a linked run is on the wall clock already: pass
+/// [`Pacing::AsFastAsPossible`]); then stop it and log the summary. Returns the metrics and
+/// every event.
+pub(super) fn stream_insertion<I: Insertion>(
+    insertion: &mut I,
+    out: &mut Opened,
+    scene: &SceneStatic,
+    pacing: Pacing,
+    mut seen: impl FnMut(&Event),
+) -> Result<(TrialMetrics, Vec<Event>), String> {
     let mut path = PathRecorder::new();
     let mut step = StepLog::default();
+    let mut events = Vec::new();
     out.logger
-        .log_snapshot(&session.snapshot(&scene, &path.points), false)
+        .log_snapshot(&insertion.snapshot(scene, &path.points), false)
         .map_err(log_failed)?;
-    let pacer = Pacer::start(spec.pacing);
-    while !session.is_finished() {
-        session.advance_one_tick(&mut (&mut path, &mut step))?;
-        step.log_events(&mut out.logger, &mut out.tally, |_| {})?;
+    let pacer = Pacer::start(pacing);
+    while !insertion.is_finished() {
+        insertion.step_scheduled(&mut (&mut path, &mut step))?;
+        step.log_events(&mut out.logger, &mut out.tally, |e| {
+            seen(e);
+            events.push(e.clone());
+        })?;
         // The exact end point (and any instant a step ends between ticks) joins the path.
-        path.push_point(session.path_point());
-        let now = session.time();
-        let snap = session.snapshot(&scene, &path.points);
+        if let Some(p) = insertion.path_point() {
+            path.push_point(p);
+        }
+        let now = insertion.time();
+        let snap = insertion.snapshot(scene, &path.points);
         out.log_step(&mut step, &snap)?;
         pacer.wait_for(now);
     }
-    let metrics = session.metrics();
-    let end = session.tip_position();
+    insertion.stop();
+    let snap = insertion.snapshot(scene, &path.points);
+    let metrics = insertion.metrics(&events);
     out.logger
-        .log_summary(&metrics, session.time(), end.z)
+        .log_summary(&metrics, snap.time, snap.depth)
         .map_err(log_failed)?;
-    Ok(out.finish(session.time(), metrics))
+    Ok((metrics, events))
 }

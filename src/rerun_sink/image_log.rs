@@ -8,10 +8,8 @@ use rerun::{EncodedImage, Points2D, RecordingStream, RecordingStreamResult};
 use super::colors::rgba;
 use super::entities as e;
 use crate::gray_jpeg;
-use crate::link::ImageSample;
 use crate::palette;
-use crate::scenario::UltrasoundSpec;
-use crate::sensing::image::{FeedOutcome, ImageTracker};
+use crate::scene::UltrasoundImage;
 
 /// Images per second in the stream by default (the detections go at the tracker rate).
 pub const DEFAULT_IMAGE_RATE: f64 = 2.0;
@@ -38,46 +36,27 @@ impl ImageLog {
         }
     }
 
-    /// Log the tracker's last frame at session time `time` if it is new (the image itself only
-    /// when due: it is synthesised for the stream then).
+    /// Log the snapshot's ultrasound frame at session time `time` if it is new: the image
+    /// itself only when due (the image tracker's is synthesised for the stream then; a received
+    /// frame's is its display), its detection and, in simulation, the truth.
     pub fn log(
         &mut self,
         rec: &RecordingStream,
-        tracker: &ImageTracker,
+        image: &UltrasoundImage<'_>,
         time: f64,
     ) -> RecordingStreamResult<()> {
-        let Some(frame) = tracker.last_record() else {
-            return Ok(());
-        };
-        let w = tracker.params();
         self.log_frame(
             rec,
-            frame.index,
-            [frame.detection_px, frame.truth_px],
+            image.index,
+            [image.detection_px, image.truth_px],
             time,
             || {
-                tracker
-                    .render_last_frame()
-                    .map(|f| (f.gray, w.width, w.height))
+                image
+                    .pixels
+                    .gray8()
+                    .map(|g| (g.into_owned(), image.width, image.height))
             },
         )
-    }
-
-    /// Log a frame received over the link (`index` counts them) at time `time` if it is new:
-    /// the image (made with `p`'s display when due) and the detection; there is no truth.
-    pub fn log_received(
-        &mut self,
-        rec: &RecordingStream,
-        sample: &ImageSample,
-        outcome: &FeedOutcome,
-        p: &UltrasoundSpec,
-        index: u64,
-        time: f64,
-    ) -> RecordingStreamResult<()> {
-        let f = &sample.frame;
-        self.log_frame(rec, index, [outcome.detection_px, None], time, || {
-            Some((f.to_gray8(p), f.width, f.height))
-        })
     }
 
     /// Frame `index`, its detection and truth in pixels, and its image from `gray` when due.

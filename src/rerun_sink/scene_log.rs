@@ -138,23 +138,6 @@ impl SceneLogger {
         Ok(())
     }
 
-    /// Log an ultrasound frame received over the link (`index` counts them) at `time` s and
-    /// `depth` mm: the image when due and the detection.
-    #[allow(clippy::too_many_arguments)]
-    pub fn log_received_frame(
-        &mut self,
-        sample: &crate::link::ImageSample,
-        outcome: &crate::sensing::image::FeedOutcome,
-        p: &crate::scenario::UltrasoundSpec,
-        index: u64,
-        time: f64,
-        depth: f64,
-    ) -> RecordingStreamResult<()> {
-        self.at(time, depth);
-        self.image
-            .log_received(&self.rec, sample, outcome, p, index, time)
-    }
-
     /// Send at most `per_second` ultrasound images per second of session time (0: none).
     pub fn set_image_rate(&mut self, per_second: f64) {
         self.image = ImageLog::new(per_second);
@@ -331,8 +314,8 @@ impl SceneLogger {
             )?;
             self.logged_plane = Some(snap.ultrasound_center);
         }
-        if let Some(tracker) = snap.ultrasound {
-            self.image.log(rec, tracker, snap.time)?;
+        if let Some(image) = &snap.image {
+            self.image.log(rec, image, snap.time)?;
         }
         // The path, in 3D and in the side and top views, in segments of 2 mm.
         self.side.add_path(rec, snap.path)?;

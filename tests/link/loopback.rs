@@ -54,7 +54,7 @@ fn through_the_rig(sc: &Scenario, seed: u64) -> (LinkedRun, Trace, RigSummary) {
     let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked run");
     let mut trace = Trace::default();
     assert_eq!(
-        run.run_profile(&linked, &mut trace).expect("connected"),
+        run.run_profile(&mut trace).expect("connected"),
         LinkedFinish::TargetReached
     );
     std::thread::sleep(Duration::from_millis(100));
@@ -370,7 +370,7 @@ fn tracker_dropouts_reach_the_estimator_as_gaps_and_the_loop_still_closes() {
     let linked = linked_to(sc.clone(), rig.addr());
     let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked");
     let mut trace = Trace::default();
-    let finish = run.run_profile(&linked, &mut trace).expect("connected");
+    let finish = run.run_profile(&mut trace).expect("connected");
     let truth = rig.stop();
     assert_eq!(finish, LinkedFinish::TargetReached);
     let s = run.stats();

@@ -1,0 +1,129 @@
+//! One interface for an insertion in progress, whoever moves the needle: the simulated
+//! [`Session`] on simulated time and the [`LinkedRun`] on the wall clock (a rig or a real
+//! robot). A front end written against [`Insertion`] drives either: the Rerun stream does
+//! (`rerun_sink`), and [`run_to_end`] is the plain loop. The controller side is the same
+//! `Steering` in both, so what differs is only who moves the needle and what is known of it
+//! (the truth in simulation, the measurements over the link).
+
+use std::time::Duration;
+
+use crate::events::{Event, Observer};
+use crate::link::{LinkedFinish, LinkedRun};
+use crate::scene::{PathPoint, SceneSnapshot, SceneStatic};
+use crate::session::{Session, TrialMetrics};
+
+/// How long one step of a linked run waits for what the tracker and the robot send (its pump
+/// keeps the command heartbeat meanwhile).
+pub const LINKED_STEP: Duration = Duration::from_millis(20);
+
+/// An insertion in progress.
+pub trait Insertion {
+    /// Seconds since the insertion started (simulated, or the wall clock of a linked run).
+    fn time(&self) -> f64;
+
+    /// One step at the scenario's speed schedule: a session to its next tracker tick (or its
+    /// end), a linked run for [`LINKED_STEP`] of its speed profile. Ticks and events go to
+    /// `obs`; an error means time did not move (a bug, reported, not hidden).
+    fn step_scheduled<O: Observer>(&mut self, obs: &mut O) -> Result<(), String>;
+
+    /// What is to be shown now (a linked run's with its newest received ultrasound frame).
+    fn snapshot<'a>(&'a self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a>;
+
+    /// The tip now as a point of the drawn path, where the path gets points between ticks (the
+    /// session's exact end point); `None` where the ticks are the path (a linked run's tracked
+    /// tip).
+    fn path_point(&self) -> Option<PathPoint>;
+
+    /// Whether the insertion ended.
+    fn is_finished(&self) -> bool;
+
+    /// At the end: make sure the needle is stopped (a linked run sends speed 0 again before
+    /// its connections close; a session has nothing to do).
+    fn stop(&mut self);
+
+    /// The insertion's metrics: a session's from the truth, a linked run's from what was
+    /// measured (`events`: those it emitted, for the flip depths).
+    fn metrics(&self, events: &[Event]) -> TrialMetrics;
+}
+
+/// Step `insertion` to its end at the scenario's speed schedule, then stop it.
+pub fn run_to_end<I: Insertion, O: Observer>(insertion: &mut I, obs: &mut O) -> Result<(), String> {
+    while !insertion.is_finished() {
+        insertion.step_scheduled(obs)?;
+    }
+    insertion.stop();
+    Ok(())
+}
+
+impl Insertion for Session {
+    fn time(&self) -> f64 {
+        Session::time(self)
+    }
+
+    fn step_scheduled<O: Observer>(&mut self, obs: &mut O) -> Result<(), String> {
+        self.advance_one_tick(obs)
+    }
+
+    fn snapshot<'a>(&'a self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
+        Session::snapshot(self, scene, path)
+    }
+
+    fn path_point(&self) -> Option<PathPoint> {
+        Some(Session::path_point(self))
+    }
+
+    fn is_finished(&self) -> bool {
+        Session::is_finished(self)
+    }
+
+    fn stop(&mut self) {}
+
+    fn metrics(&self, _events: &[Event]) -> TrialMetrics {
+        Session::metrics(self)
+    }
+}
+
+impl Insertion for LinkedRun {
+    fn time(&self) -> f64 {
+        LinkedRun::time(self)
+    }
+
+    fn step_scheduled<O: Observer>(&mut self, obs: &mut O) -> Result<(), String> {
+        self.step_profile(LINKED_STEP, obs);
+        Ok(())
+    }
+
+    fn snapshot<'a>(&'a self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
+        self.snapshot_with_image(scene, path)
+    }
+
+    fn path_point(&self) -> Option<PathPoint> {
+        None
+    }
+
+    fn is_finished(&self) -> bool {
+        self.finish().is_some()
+    }
+
+    fn stop(&mut self) {
+        self.stop_motion();
+    }
+
+    fn metrics(&self, events: &[Event]) -> TrialMetrics {
+        let view = self.measured_view();
+        TrialMetrics {
+            reached: self.finish() == Some(LinkedFinish::TargetReached),
+            rotations: self.steering().flips(),
+            flip_depths_mm: events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::FlipStarted { depth, .. } => Some(*depth),
+                    _ => None,
+                })
+                .collect(),
+            target_error_mm: view.controller.error_measured.unwrap_or(f64::NAN),
+            duration_s: view.time,
+            ..TrialMetrics::default()
+        }
+    }
+}
