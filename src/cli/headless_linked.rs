@@ -66,7 +66,11 @@ pub fn stream_linked_insertion(
         None => anyhow::Error::msg(e),
     };
     let finish = match sinks {
-        None => run.run_profile(&mut log).map_err(stopped_early)?,
+        None => {
+            run.wait_connected().map_err(stopped_early)?;
+            crate::insertion::run_to_end(&mut run, &mut log).map_err(anyhow::Error::msg)?;
+            run.finish().unwrap_or(LinkedFinish::TimedOut)
+        }
         Some(sinks) => {
             for v in &sinks.viewers {
                 if let Some(loss) = v.loss() {

@@ -486,20 +486,6 @@ impl LinkedRun {
         Ok(())
     }
 
-    /// Run the scenario's speed profile until the target depth or `insertion.max_time`, once
-    /// connected (see [`wait_connected`](Self::wait_connected)).
-    pub fn run_profile<O: Observer>(&mut self, obs: &mut O) -> Result<LinkedFinish, String> {
-        self.wait_connected()?;
-        loop {
-            self.step_profile(Duration::from_millis(20), obs);
-            if let Some(f) = self.finish {
-                // Make sure the robot has the stop before the connections close.
-                self.stop_motion();
-                return Ok(f);
-            }
-        }
-    }
-
     /// One pump of `budget` at the scenario's speed schedule (`[[insertion.schedule]]`), timed
     /// from the first call.
     pub fn step_profile<O: Observer>(&mut self, budget: Duration, obs: &mut O) {

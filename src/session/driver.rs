@@ -1,8 +1,8 @@
-//! The one stepping driver of a simulated session: every front end advances a [`Session`] with
-//! these (the Rerun stream tick by tick, the renderer and the benches to a depth, the app by the
-//! clinician's frames through [`Session::step`]); the Monte Carlo fast path is `Session::run_to_end`.
-//! A linked rig has no simulated time: `crate::link::LinkedRun` drives the same controller side
-//! on the wall clock. Units: mm, s.
+//! Stepping a simulated session tick by tick: the next instant it can emit a tick, one step to
+//! it ([`Session::advance_one_tick`], what [`crate::insertion::Insertion`] steps a session by)
+//! and a run to a depth with its path (the renderer and the benches). The Monte Carlo fast path
+//! is `Session::run_to_end`; the app steps by the clinician's frames through `Session::step`.
+//! Units: mm, s.
 
 use crate::events::Observer;
 use crate::scenario::Scenario;
@@ -28,7 +28,7 @@ pub fn next_tick_time(t: f64, period: f64, latency: f64) -> f64 {
 
 impl Session {
     /// Advance to the next instant the session can emit a tick (or to the end), exactly as
-    /// [`run`](Self::run) steps; an error if time did not move (a bug, reported not hidden).
+    /// [`run_to_end`](Self::run_to_end) steps; an error if time did not move (a bug, reported not hidden).
     pub fn advance_one_tick<O: Observer>(&mut self, obs: &mut O) -> Result<(), String> {
         let before = self.time();
         let stop = next_tick_time(before, self.sensor_period(), self.sensing_latency());

@@ -54,7 +54,7 @@ fn through_the_rig(sc: &Scenario, seed: u64) -> (LinkedRun, Trace, RigSummary) {
     let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked run");
     let mut trace = Trace::default();
     assert_eq!(
-        run.run_profile(&mut trace).expect("connected"),
+        to_the_end(&mut run, &mut trace),
         LinkedFinish::TargetReached
     );
     std::thread::sleep(Duration::from_millis(100));
@@ -370,7 +370,7 @@ fn tracker_dropouts_reach_the_estimator_as_gaps_and_the_loop_still_closes() {
     let linked = linked_to(sc.clone(), rig.addr());
     let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked");
     let mut trace = Trace::default();
-    let finish = run.run_profile(&mut trace).expect("connected");
+    let finish = to_the_end(&mut run, &mut trace);
     let truth = rig.stop();
     assert_eq!(finish, LinkedFinish::TargetReached);
     let s = run.stats();
@@ -557,4 +557,11 @@ fn frames_without_the_needle_stop_it_within_stale_after_plus_one_period() {
         &trace,
         "the last frame with the needle",
     );
+}
+
+/// Once connected, the run's speed profile to its end through the one run interface.
+fn to_the_end(run: &mut LinkedRun, trace: &mut Trace) -> LinkedFinish {
+    run.wait_connected().expect("connected");
+    needlesteer::insertion::run_to_end(run, trace).expect("ran");
+    run.finish().expect("finished")
 }
