@@ -40,6 +40,21 @@ impl Checker {
 /// Every range violation in `sc` (empty when the scenario is valid).
 pub fn violations(sc: &Scenario) -> Vec<Violation> {
     let mut c = Checker { found: Vec::new() };
+    check_needle(&mut c, sc);
+    check_tissue(&mut c, sc);
+    check_insertion(&mut c, sc);
+    check_target(&mut c, sc);
+    check_controller(&mut c, sc);
+    check_ultrasound(&mut c, &sc.ultrasound);
+    check_sensing(&mut c, sc);
+    check_design(&mut c, sc);
+    check_monte_carlo(&mut c, sc);
+    check_link(&mut c, &sc.link);
+    c.found
+}
+
+/// `[needle]`, its `[needle.torsion]` included.
+fn check_needle(c: &mut Checker, sc: &Scenario) {
     let n = &sc.needle;
     c.range("needle.curvature", n.curvature, 0.0, 0.1, true, "1/mm");
     c.range(
@@ -125,7 +140,10 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
             ),
         );
     }
+}
 
+/// `[tissue]` and its layers.
+fn check_tissue(c: &mut Checker, sc: &Scenario) {
     let t = &sc.tissue;
     if t.layers.is_empty() {
         c.fail(
@@ -223,7 +241,10 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         "kPa",
     );
     c.range("tissue.poisson_ratio", t.poisson_ratio, 0.0, 0.5, false, "");
+}
 
+/// `[insertion]` and its speed schedule.
+fn check_insertion(c: &mut Checker, sc: &Scenario) {
     let ins = &sc.insertion;
     c.range("insertion.speed", ins.speed, 0.0, 50.0, true, "mm/s");
     c.range("insertion.depth", ins.depth, 0.0, 1000.0, true, "mm");
@@ -250,7 +271,10 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
             );
         }
     }
+}
 
+/// `[target]`.
+fn check_target(c: &mut Checker, sc: &Scenario) {
     c.range(
         "target.deflection",
         sc.target.deflection,
@@ -268,8 +292,12 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         false,
         "N",
     );
+}
 
+/// `[controller]`.
+fn check_controller(c: &mut Checker, sc: &Scenario) {
     let ctl = &sc.controller;
+    let n = &sc.needle;
     c.range("controller.b", ctl.b, 0.0, 1e4, true, "s");
     if let Some(bz) = ctl.b_depth {
         c.range("controller.b_depth", bz, 0.0, 1e5, true, "mm");
@@ -325,8 +353,10 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
             );
         }
     }
+}
 
-    check_ultrasound(&mut c, &sc.ultrasound);
+/// `[sensing]`.
+fn check_sensing(c: &mut Checker, sc: &Scenario) {
     let s = &sc.sensing;
     c.range("sensing.rate", s.rate, 0.0, 1000.0, true, "Hz");
     c.range("sensing.noise", s.noise, 0.0, 10.0, false, "mm");
@@ -397,7 +427,10 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
             "holds more than 20000 samples; shorten it".into(),
         );
     }
+}
 
+/// `[design]`.
+fn check_design(c: &mut Checker, sc: &Scenario) {
     c.range(
         "design.curvature_estimate",
         sc.design.curvature_estimate,
@@ -414,7 +447,10 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         true,
         "rad",
     );
+}
 
+/// `[monte_carlo]`.
+fn check_monte_carlo(c: &mut Checker, sc: &Scenario) {
     let mc = &sc.monte_carlo;
     if mc.trials == 0 {
         c.fail(
@@ -438,8 +474,6 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
         false,
         "(relative)",
     );
-    check_link(&mut c, &sc.link);
-    c.found
 }
 
 fn check_ultrasound(c: &mut Checker, u: &UltrasoundSpec) {
