@@ -160,3 +160,16 @@ fn figures_are_written_and_non_empty() {
         assert_eq!(&bytes[1..4], b"PNG");
     }
 }
+
+#[test]
+fn a_trial_row_has_a_column_for_every_trial_metric() {
+    // trials.csv cannot flatten TrialMetrics (the csv crate writes no maps), so TrialRow spells
+    // its columns out: a metric added to TrialMetrics must get its column too.
+    let metrics =
+        serde_json::to_value(needlesteer::session::TrialMetrics::default()).expect("json");
+    let row = serde_json::to_value(TrialRow::new("set", &Default::default())).expect("json");
+    let columns: Vec<&String> = row.as_object().expect("object").keys().collect();
+    for key in metrics.as_object().expect("object").keys() {
+        assert!(columns.contains(&key), "trials.csv has no column {key}");
+    }
+}
