@@ -283,7 +283,6 @@ impl GuiApp {
         self.last_time = Some(now);
         let input = self.read_input(&ctx);
         self.model.advance(wall_dt, &input);
-        self.side.rerun.after_frame(&mut self.model);
         self.side.tradeoff.poll();
 
         let info = FrameInfo {

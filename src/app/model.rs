@@ -13,6 +13,7 @@ use super::design_check::DesignState;
 use super::linked_rig::{LinkStatus, LinkedRig};
 use super::recording::{ClinicianInput, SessionMeta, SessionSummary, SessionWriter, unix_now};
 use super::replay::Replay;
+use super::rerun_stream::{RerunOutput, RerunStream, StreamTarget};
 
 /// Largest speed the slider and the pedal command, mm/s.
 pub const MAX_SPEED: f64 = 10.0;
@@ -78,6 +79,8 @@ pub struct AppModel {
     pub link_robot: String,
     /// The rest of the link's settings (the scenario's `[link]` table with any flags applied).
     link_spec: crate::scenario::LinkSpec,
+    /// The live run's stream to a Rerun viewer ("Stream to Rerun").
+    rerun: RerunOutput,
 }
 
 impl AppModel {
@@ -117,6 +120,7 @@ impl AppModel {
             link_tracker,
             link_robot,
             link_spec,
+            rerun: RerunOutput::default(),
         };
         m.start_recording();
         m
@@ -209,6 +213,15 @@ impl AppModel {
         &self.scene
     }
 
+    /// The scene snapshot of the live run (not a replay's): a linked run's is built from what
+    /// was measured.
+    pub fn live_snapshot(&self) -> SceneSnapshot<'_> {
+        match &self.link_status {
+            Some(st) => st.snapshot(&self.scene, &self.live.path.points),
+            None => self.live.snapshot(&self.scene),
+        }
+    }
+
     /// The scene snapshot of the run shown: a linked run's is built from what was measured.
     pub fn snapshot(&self) -> SceneSnapshot<'_> {
         if let Some(r) = &self.replay
@@ -219,12 +232,10 @@ impl AppModel {
                 .view()
                 .snapshot_with_image(&r.scene, &r.session.path.points, image);
         }
-        if self.replay.is_none()
-            && let Some(st) = &self.link_status
-        {
-            return st.snapshot(&self.scene, &self.live.path.points);
+        match &self.replay {
+            Some(r) => r.session.snapshot(&r.scene),
+            None => self.live_snapshot(),
         }
-        self.shown().snapshot(self.scene())
     }
 
     /// True while linked to a tracker and a robot.
@@ -411,6 +422,47 @@ impl AppModel {
 
     /// Advance the live session by one frame of `wall_dt` seconds (scaled to simulated time).
     pub fn advance(&mut self, wall_dt: f64, input: &FrameInput) {
+        self.advance_run(wall_dt, input);
+        self.stream_frame();
+    }
+
+    /// Start streaming the live run to a Rerun viewer, or stop; a failure is kept in
+    /// [`rerun`](Self::rerun)'s `error`, never a panic.
+    pub fn toggle_rerun(&mut self, target: &StreamTarget) {
+        if let Some(s) = self.rerun.stream.take() {
+            s.stop(self);
+            return;
+        }
+        match RerunStream::start(target, self) {
+            Ok(s) => {
+                self.rerun.stream = Some(s);
+                self.rerun.error = None;
+            }
+            Err(e) => self.rerun.error = Some(e),
+        }
+    }
+
+    /// The live run's Rerun stream and its last failure.
+    pub fn rerun(&self) -> &RerunOutput {
+        &self.rerun
+    }
+
+    /// Log the frame's new state to the Rerun stream; a viewer that goes away stops it with a
+    /// message.
+    fn stream_frame(&mut self) {
+        let Some(mut s) = self.rerun.stream.take() else {
+            return;
+        };
+        match s.after_frame(self) {
+            Ok(()) => self.rerun.stream = Some(s),
+            Err(e) => {
+                self.rerun.error = Some(e);
+                s.stop(self);
+            }
+        }
+    }
+
+    fn advance_run(&mut self, wall_dt: f64, input: &FrameInput) {
         self.app_time += wall_dt.max(0.0)
             * if self.linked.is_some() {
                 1.0
@@ -596,6 +648,9 @@ impl AppModel {
 
     /// Close the recording (summary) and stop a linked robot before the app exits.
     pub fn shutdown(&mut self) {
+        if let Some(s) = self.rerun.stream.take() {
+            s.stop(self);
+        }
         self.close_recording();
         // The linked rig's worker sends speed 0 with the roll held and closes the connections
         // as it is dropped, before the window goes.

@@ -19,6 +19,16 @@ pub enum StreamTarget {
     Connect(String),
 }
 
+/// The app's Rerun output as the model owns it: the open stream, if any, and why the last one
+/// could not start or stopped (shown by the side panel's "Stream to Rerun" section).
+#[derive(Default)]
+pub struct RerunOutput {
+    /// The open stream.
+    pub stream: Option<RerunStream>,
+    /// The last failure.
+    pub error: Option<String>,
+}
+
 /// An open stream of the app's live run.
 pub struct RerunStream {
     /// The viewer's URL (a spawned viewer is reached there for later recordings).
@@ -101,7 +111,7 @@ impl RerunStream {
         if out.ticks.is_empty() && out.events.is_empty() {
             return Ok(());
         }
-        let snap = model.live().snapshot(model.live_scene());
+        let snap = model.live_snapshot();
         let mut logged = !out.events.is_empty();
         for tick in &out.ticks {
             logged |= self

@@ -6,6 +6,7 @@
 use std::time::{Duration, Instant};
 
 use rerun::components::TextLogLevel;
+use rerun::log::ChunkBatcherConfig;
 use rerun::{AnyValues, RecordingStream, RecordingStreamBuilder};
 
 use super::blueprint::{LayoutHints, send_layout};
@@ -21,6 +22,13 @@ use crate::session::{Session, TrialDraw, TrialMetrics};
 
 /// The application id of needlesteer recordings (the viewer keys layouts by it).
 pub const APPLICATION_ID: &str = "needlesteer";
+/// How long the stream batches what is logged before it goes out, when it goes only to files
+/// (`--save`, `--stdout`; with a viewer, the SDK's default of 0.2 s keeps the view live). The
+/// .rrd keeps an index entry per chunk in memory until the file closes (its footer), so fewer,
+/// longer chunks mean a smaller file and less memory: a linked run's six 20 mm insertions took
+/// 1.5 MB and +3 MB of memory with 2 s, 5.1 MB and +9.5 MB with 0.2 s (docs/headless.md). A
+/// crash (not a stop: that flushes) loses at most this much of the recording.
+pub const RECORDING_FLUSH_TICK: Duration = Duration::from_secs(1);
 /// How long the end of a run waits for the sinks to take the last data.
 pub const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
 
@@ -232,9 +240,17 @@ pub(super) fn open_recording(
         viewers,
         files,
     } = sinks;
-    let rec = RecordingStreamBuilder::new(APPLICATION_ID)
+    let mut builder = RecordingStreamBuilder::new(APPLICATION_ID)
         .enabled(true)
-        .recording_name(name)
+        .recording_name(name);
+    if viewers.is_empty() {
+        // Only files: no one watches live, so batch longer (see RECORDING_FLUSH_TICK).
+        builder = builder.batcher_config(ChunkBatcherConfig {
+            flush_tick: RECORDING_FLUSH_TICK,
+            ..ChunkBatcherConfig::DEFAULT
+        });
+    }
+    let rec = builder
         .set_sinks(sinks)
         .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
     let scene = SceneStatic::from_scenario(sc);

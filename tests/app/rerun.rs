@@ -29,19 +29,24 @@ fn an_autopilot_run_streams_every_tick_to_a_rerun_server() {
     let got = tmp.path().join("got.rrd");
     let mut server = RerunServer::start(&got, &tmp.path().join("server.log"));
     let mut m = model();
-    let mut stream =
-        RerunStream::start(&StreamTarget::Connect(server.url()), &mut m).expect("stream");
+    // The model owns the stream: each frame's advance logs what the frame did.
+    m.toggle_rerun(&StreamTarget::Connect(server.url()));
+    assert!(m.rerun().stream.is_some(), "{:?}", m.rerun().error);
     let mut frames = 0;
     while !m.shown().session.is_finished() && frames < 5_000 {
         m.advance(0.1, &FrameInput::default());
-        stream.after_frame(&mut m).expect("log a frame");
+        assert!(m.rerun().error.is_none(), "{:?}", m.rerun().error);
         frames += 1;
     }
     assert!(m.shown().session.is_finished());
     let ticks = m.shown().history.ticks;
     let surface_ticks = m.shown().history.surface_ticks;
     assert!(ticks > 1000, "{ticks} ticks");
-    stream.stop(&mut m);
+    m.toggle_rerun(&StreamTarget::Spawn);
+    assert!(
+        m.rerun().stream.is_none(),
+        "the second toggle stops (and flushes) the stream"
+    );
     server.stop();
     verify(&got, false);
     let rec = Recording::read(&got);
@@ -71,6 +76,10 @@ fn an_unreachable_viewer_is_a_clear_error() {
     let err = RerunStream::start(&StreamTarget::Connect(url.clone()), &mut m)
         .err()
         .expect("no viewer listens there");
+    // Through the model, as the panel does: no stream, the reason kept for the panel.
+    m.toggle_rerun(&StreamTarget::Connect(url.clone()));
+    assert!(m.rerun().stream.is_none());
+    assert_eq!(m.rerun().error.as_deref(), Some(err.as_str()));
     assert!(err.contains(&url) || err.contains("viewer"), "{err}");
     // The app model is unaffected and keeps running.
     m.advance(1.0, &FrameInput::default());
