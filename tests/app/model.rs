@@ -25,7 +25,7 @@ fn model(dir: Option<&Path>) -> AppModel {
 }
 
 const FRAME: f64 = 1.0 / 30.0;
-const HOLD: FrameInput = FrameInput {
+pub(crate) const HOLD: FrameInput = FrameInput {
     insert_held: true,
     pedal: None,
     flip: false,
@@ -444,7 +444,7 @@ fn linked_model(dir: Option<&Path>) -> (AppModel, needlesteer::link::rig::Rig) {
 
 /// The short linked scenario with `image_device` (the rig sends its probe's frames then)
 /// against a rig with `options`.
-fn linked_model_with(
+pub(crate) fn linked_model_with(
     dir: Option<&Path>,
     image_device: Option<&str>,
     options: needlesteer::link::rig::RigOptions,
@@ -468,7 +468,12 @@ fn linked_model_with(
 }
 
 /// Wall-clock frames (the linked rig runs on the wall clock) until `done`, at most `secs`.
-fn wall_frames(m: &mut AppModel, input: FrameInput, secs: f64, done: impl Fn(&AppModel) -> bool) {
+pub(crate) fn wall_frames(
+    m: &mut AppModel,
+    input: FrameInput,
+    secs: f64,
+    done: impl Fn(&AppModel) -> bool,
+) {
     let end = std::time::Instant::now() + std::time::Duration::from_secs_f64(secs);
     while std::time::Instant::now() < end && !done(m) {
         m.advance(FRAME, &input);

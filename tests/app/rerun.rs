@@ -85,3 +85,36 @@ fn an_unreachable_viewer_is_a_clear_error() {
     m.advance(1.0, &FrameInput::default());
     assert!(m.shown().session.tip_position().z > 0.0);
 }
+
+#[test]
+fn the_app_linked_to_the_rig_streams_what_was_measured() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let got = tmp.path().join("got.rrd");
+    let mut server = RerunServer::start(&got, &tmp.path().join("server.log"));
+    let (mut m, rig) = super::model::linked_model_with(
+        None,
+        None,
+        needlesteer::link::rig::RigOptions {
+            port: 0,
+            ..Default::default()
+        },
+    );
+    m.toggle_rerun(&StreamTarget::Connect(server.url()));
+    assert!(m.rerun().stream.is_some(), "{:?}", m.rerun().error);
+    // Hold insert for a few seconds of the rig's wall clock.
+    super::model::wall_frames(&mut m, super::model::HOLD, 4.0, |_| false);
+    let depth = m.snapshot().depth;
+    assert!(depth > 5.0, "the linked needle went in: {depth} mm");
+    assert!(m.rerun().error.is_none(), "{:?}", m.rerun().error);
+    m.toggle_rerun(&StreamTarget::Spawn);
+    m.disconnect_link();
+    drop(rig);
+    server.stop();
+    verify(&got, false);
+    let rec = Recording::read(&got);
+    // The tracked tip moves in the stream (not the idle simulated needle at the entry point),
+    // with measured errors and no truth.
+    assert!(rec.rows(e::NEEDLE_TIP) > 5, "{:?}", rec.rows);
+    assert!(rec.rows(e::PLOT_ERROR_MEASURED) > 20, "{:?}", rec.rows);
+    assert_eq!(rec.rows(e::PLOT_ERROR_TRUE), 0, "{:?}", rec.rows);
+}
