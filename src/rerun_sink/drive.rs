@@ -24,10 +24,11 @@ use crate::session::{Session, TrialDraw, TrialMetrics};
 pub const APPLICATION_ID: &str = "needlesteer";
 /// How long the stream batches what is logged before it goes out, when it goes only to files
 /// (`--save`, `--stdout`; with a viewer, the SDK's default of 0.2 s keeps the view live). The
-/// .rrd keeps an index entry per chunk in memory until the file closes (its footer), so fewer,
-/// longer chunks mean a smaller file and less memory: a linked run's six 20 mm insertions took
-/// 1.5 MB and +3 MB of memory with 2 s, 5.1 MB and +9.5 MB with 0.2 s (docs/headless.md). A
-/// crash (not a stop: that flushes) loses at most this much of the recording.
+/// .rrd writer keeps an index entry per chunk in memory until the file closes (the footer), so
+/// fewer, longer chunks make a smaller file and less memory: six 20 mm linked insertions in
+/// 5.5 min took 1.7 MB and +4.1 MB of memory with 1 s, 5.1 MB and +9.5 MB with 0.2 s
+/// (docs/link.md, "Long linked runs"). A crash (not a stop: that flushes) loses at most this
+/// much of the recording.
 pub const RECORDING_FLUSH_TICK: Duration = Duration::from_secs(1);
 /// How long the end of a run waits for the sinks to take the last data.
 pub const FLUSH_TIMEOUT: Duration = Duration::from_secs(10);
