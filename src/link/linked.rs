@@ -150,55 +150,98 @@ impl RobotTrack {
     }
 }
 
+/// The run's fixed settings, from the scenario.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Settings {
+    /// The tracker's period, s.
+    period: f64,
+    /// The command heartbeat's period, s.
+    command_period: f64,
+    /// How long to wait for the connections, s.
+    connect_timeout: f64,
+    /// The target, mm.
+    target: DVec3,
+    /// The target's radius, mm.
+    target_radius: f64,
+    /// `insertion.max_time`, s.
+    max_time: f64,
+    /// The needle's nominal curvature, 1/mm (the kept-bevel prediction).
+    pub(super) curvature: f64,
+    /// The design's θ*, rad.
+    pub(super) theta_max: f64,
+}
+
+/// The run's clocks.
+#[derive(Debug, Clone, Copy)]
+struct Clocks {
+    /// When the run started.
+    started: Instant,
+    /// The wall clock (s since 1970) at `started`, for latencies against acquisition stamps.
+    started_wall: f64,
+    /// When the speed profile started ([`LinkedRun::step_profile`]), s.
+    profile_start: Option<f64>,
+}
+
+/// A replay's state (both empty in a live run).
+#[derive(Debug, Clone, Default)]
+struct ReplayState {
+    /// The instant of the record being replayed (None: the wall clock).
+    now: Option<Instant>,
+    /// The commands the replay sent for the record being replayed.
+    sent: Vec<NeedleCommand>,
+}
+
+/// What goes to the robot.
+#[derive(Debug, Clone, Copy, Default)]
+struct Commands {
+    /// The cumulative roll the robot is asked for, rad.
+    roll_target: f64,
+    /// The last command's sequence number.
+    seq: u64,
+    /// The last command: when, its speed and its roll.
+    last_sent: Option<(Instant, f64, f64)>,
+}
+
+/// The ultrasound frames (with `link.image_device`).
+#[derive(Debug, Clone, Default)]
+struct Images {
+    /// Detection and shape fit of the frames.
+    feed: Option<FrameFeed>,
+    /// The newest frame and what the feed made of it.
+    last: Option<(Box<ImageSample>, FeedOutcome)>,
+    /// The newest frame as shown (live: the newest received; replayed: the newest journaled).
+    shown: Option<Arc<ReceivedImage>>,
+    /// Which frames the journal keeps.
+    thinner: ImageThinner,
+}
+
 /// A linked insertion.
 pub struct LinkedRun {
     steer: Steering,
     guard: SpeedGuard,
     /// The connections (None: a replay, which reads a journal instead).
     client: Option<LinkClient>,
-    started: Instant,
-    /// A replay's clock: the instant of the record being replayed (None: the wall clock).
-    replay_now: Option<Instant>,
+    pub(super) cfg: Settings,
+    clock: Clocks,
+    replay: ReplayState,
     /// What the controller side took in and sent, kept for the owner to drain
     /// ([`keep_records`](Self::keep_records)).
     journal: Option<JournalSink>,
     /// The scenario, for the journal's first record.
     scenario: Box<Scenario>,
-    /// The commands a replay sent.
-    replay_sent: Vec<NeedleCommand>,
-    period: f64,
-    command_period: f64,
-    connect_timeout: f64,
-    target: DVec3,
-    target_radius: f64,
-    max_time: f64,
     tracker: TrackerClock,
     robot: RobotTrack,
-    roll_target: f64,
-    seq: u64,
-    last_sent: Option<(Instant, f64, f64)>,
+    cmd: Commands,
     last_guard: Option<GuardOutput>,
-    pub(super) curvature: f64,
-    pub(super) theta_max: f64,
     stats: LinkedStats,
     finish: Option<LinkedFinish>,
-    /// Detection and shape fit of the ultrasound frames (with `link.image_device`).
-    feed: Option<FrameFeed>,
-    last_image: Option<(Box<ImageSample>, FeedOutcome)>,
-    /// The newest frame as shown (live: the newest received; replayed: the newest journaled).
-    received: Option<Arc<ReceivedImage>>,
-    /// Which frames the journal keeps.
-    image_thinner: ImageThinner,
+    images: Images,
     /// Why the run was stopped from outside, once it was.
     stop_cause: Option<StopCause>,
     /// The final stop was sent and the connections closed.
     closed: bool,
-    /// The wall clock (s since 1970) at `started`, for latencies against acquisition stamps.
-    started_wall: f64,
     /// With `link.clock_synced`, arrival − acquisition of the first samples until measured.
     latency_samples: Option<Vec<f64>>,
-    /// When the speed profile started ([`step_profile`](Self::step_profile)), s.
-    profile_start: Option<f64>,
 }
 
 impl LinkedRun {
@@ -233,57 +276,62 @@ impl LinkedRun {
             steer,
             guard: SpeedGuard::new(limits, resume),
             client,
-            started: Instant::now(),
-            replay_now: None,
+            cfg: Settings {
+                period: 1.0 / sc.sensing.rate,
+                command_period: l.command_period,
+                connect_timeout: l.connect_timeout,
+                target: DVec3::new(0.0, sc.target.deflection, sc.insertion.depth),
+                target_radius: sc.target.radius,
+                max_time: sc.max_time(),
+                curvature: sc.needle.curvature,
+                theta_max: sc.design.theta_max,
+            },
+            clock: Clocks {
+                started: Instant::now(),
+                started_wall: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0.0, |d| d.as_secs_f64()),
+                profile_start: None,
+            },
+            replay: ReplayState::default(),
             journal: None,
             scenario: Box::new(sc.clone()),
-            replay_sent: Vec::new(),
-            period: 1.0 / sc.sensing.rate,
-            command_period: l.command_period,
-            connect_timeout: l.connect_timeout,
-            target: DVec3::new(0.0, sc.target.deflection, sc.insertion.depth),
-            target_radius: sc.target.radius,
-            max_time: sc.max_time(),
             tracker: TrackerClock::default(),
             robot: RobotTrack::default(),
-            roll_target,
-            seq: 0,
-            last_sent: None,
+            cmd: Commands {
+                roll_target,
+                ..Commands::default()
+            },
             last_guard: None,
-            curvature: sc.needle.curvature,
-            theta_max: sc.design.theta_max,
             stats: LinkedStats {
                 latency_compensated_s: l.tracker_latency,
                 ..LinkedStats::default()
             },
             finish: None,
-            feed: l.image_device.as_ref().map(|_| {
-                FrameFeed::new(
-                    sc.ultrasound.clone(),
-                    Xoshiro256PlusPlus::seed_from_u64(sc.monte_carlo.seed),
-                )
-            }),
-            last_image: None,
-            received: None,
-            image_thinner: ImageThinner::default(),
+            images: Images {
+                feed: l.image_device.as_ref().map(|_| {
+                    FrameFeed::new(
+                        sc.ultrasound.clone(),
+                        Xoshiro256PlusPlus::seed_from_u64(sc.monte_carlo.seed),
+                    )
+                }),
+                ..Images::default()
+            },
             stop_cause: None,
             closed: false,
-            started_wall: std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0.0, |d| d.as_secs_f64()),
             latency_samples: l.clock_synced.then(Vec::new),
-            profile_start: None,
         }
     }
 
     /// Now: the wall clock, or in a replay the instant of the record being replayed.
     fn now(&self) -> Instant {
-        self.replay_now.unwrap_or_else(Instant::now)
+        self.replay.now.unwrap_or_else(Instant::now)
     }
 
     /// Nanoseconds since the run started, for the journal.
     fn ns(&self, at: Instant) -> u64 {
-        u64::try_from(at.saturating_duration_since(self.started).as_nanos()).unwrap_or(u64::MAX)
+        u64::try_from(at.saturating_duration_since(self.clock.started).as_nanos())
+            .unwrap_or(u64::MAX)
     }
 
     /// Seconds since the run started (in a replay: to the record being replayed).
@@ -292,7 +340,8 @@ impl LinkedRun {
     }
 
     fn secs(&self, at: Instant) -> f64 {
-        at.saturating_duration_since(self.started).as_secs_f64()
+        at.saturating_duration_since(self.clock.started)
+            .as_secs_f64()
     }
 
     /// Handle what has arrived and what arrives for up to `budget`, and keep the command
@@ -320,8 +369,8 @@ impl LinkedRun {
             if now >= end {
                 return;
             }
-            let due = self.last_sent.map_or(now, |(t, _, _)| {
-                t + Duration::from_secs_f64(self.command_period)
+            let due = self.cmd.last_sent.map_or(now, |(t, _, _)| {
+                t + Duration::from_secs_f64(self.cfg.command_period)
             });
             let wait = due.min(end).saturating_duration_since(now);
             let waited = self
@@ -374,7 +423,7 @@ impl LinkedRun {
             depth: r.depth,
             roll_wrapped: r.roll_wrapped,
         });
-        self.robot.update(r, self.roll_target);
+        self.robot.update(r, self.cmd.roll_target);
         self.stats.robot_reports += 1;
     }
 
@@ -388,7 +437,7 @@ impl LinkedRun {
     /// robot reports, and that fit as the tracker's sample. A frame without the needle is a
     /// dropout; frames that stop coming make the tracker stale, and the guard stops the robot.
     fn on_image<O: Observer>(&mut self, img: Box<ImageSample>, requested: f64, obs: &mut O) {
-        let (Some(feed), Some(inserted)) = (self.feed.as_mut(), self.robot.depth) else {
+        let (Some(feed), Some(inserted)) = (self.images.feed.as_mut(), self.robot.depth) else {
             self.refuse_image("an ultrasound frame before the robot's first report".into());
             return;
         };
@@ -411,14 +460,14 @@ impl LinkedRun {
         ));
         let t = self.secs(img.arrival);
         let speed = self.last_guard.map_or(0.0, |g| g.speed);
-        if self.journal.is_some() && self.image_thinner.keep(t, inserted, speed) {
+        if self.journal.is_some() && self.images.thinner.keep(t, inserted, speed) {
             self.record(|run| LinkRecord::Image {
                 at_ns: run.ns(img.arrival),
                 image: Box::new((*shown).clone()),
             });
         }
-        self.received = Some(shown);
-        self.last_image = Some((img, out));
+        self.images.shown = Some(shown);
+        self.images.last = Some((img, out));
         if let Some(s) = sample {
             self.handle(LinkInput::Tracker(s), requested, obs);
         }
@@ -453,7 +502,7 @@ impl LinkedRun {
     /// Wait until the tracker and the robot connections are up, at most `link.connect_timeout`;
     /// the error names what could not be reached and why.
     pub fn wait_connected(&self) -> Result<(), String> {
-        let deadline = Instant::now() + Duration::from_secs_f64(self.connect_timeout);
+        let deadline = Instant::now() + Duration::from_secs_f64(self.cfg.connect_timeout);
         let Some(client) = self.client.as_ref() else {
             return Err("a replay has no connections".into());
         };
@@ -477,7 +526,7 @@ impl LinkedRun {
                     .collect();
                 return Err(format!(
                     "not connected after link.connect_timeout = {} s: {}",
-                    self.connect_timeout,
+                    self.cfg.connect_timeout,
                     why.join("; ")
                 ));
             }
@@ -489,7 +538,7 @@ impl LinkedRun {
     /// One pump of `budget` at the scenario's speed schedule (`[[insertion.schedule]]`), timed
     /// from the first call.
     pub fn step_profile<O: Observer>(&mut self, budget: Duration, obs: &mut O) {
-        let start = *self.profile_start.get_or_insert(self.time());
+        let start = *self.clock.profile_start.get_or_insert(self.time());
         let v = self.scenario.scheduled_speed(self.time() - start);
         self.pump(v, budget, obs);
     }
@@ -500,7 +549,7 @@ impl LinkedRun {
     fn slot_of(&mut self, s: &TrackerSample, t: f64) -> u64 {
         let acquired = s.acquired.unwrap_or(t);
         let origin = *self.tracker.origin.get_or_insert(acquired);
-        let slot = ((acquired - origin) / self.period).round();
+        let slot = ((acquired - origin) / self.cfg.period).round();
         if let (Some(last), Some(last_arrival)) =
             (self.tracker.last_slot, self.tracker.last_arrival)
         {
@@ -508,12 +557,12 @@ impl LinkedRun {
                 + (s.arrival
                     .saturating_duration_since(last_arrival)
                     .as_secs_f64()
-                    / self.period)
+                    / self.cfg.period)
                     .round()
                     .max(1.0);
-            if !slot.is_finite() || (slot - expected).abs() * self.period > 1.0 {
+            if !slot.is_finite() || (slot - expected).abs() * self.cfg.period > 1.0 {
                 self.stats.tracker_resyncs += 1;
-                self.tracker.origin = Some(acquired - expected * self.period);
+                self.tracker.origin = Some(acquired - expected * self.cfg.period);
                 return expected as u64;
             }
         }
@@ -537,7 +586,7 @@ impl LinkedRun {
             });
         }
         let since = t - self.tracker.first_at.unwrap_or(t);
-        let speed = self.last_sent.map_or(0.0, |(_, v, _)| v);
+        let speed = self.cmd.last_sent.map_or(0.0, |(_, v, _)| v);
         // Slots skipped between two samples are dropouts for the fit; a gap longer than the fit's
         // window clears it.
         let gaps = self.tracker.last_slot.map_or(0, |l| slot - l - 1);
@@ -599,7 +648,7 @@ impl LinkedRun {
                 time: t,
                 position,
                 theta,
-                roll: self.robot.roll.unwrap_or(self.roll_target),
+                roll: self.robot.roll.unwrap_or(self.cmd.roll_target),
                 tip_roll: None,
                 bevel: self.steer.bevel(),
                 rotating: self.rotating(),
@@ -619,13 +668,13 @@ impl LinkedRun {
             let tip = DVec3::new(s.position.x, est.y, s.position.z);
             let dir = DVec3::new(0.0, est.dy_dz, 1.0).normalize();
             if let Some(c) = &self.client {
-                c.publish(tip, dir, self.target, self.target_radius);
+                c.publish(tip, dir, self.cfg.target, self.cfg.target_radius);
             }
         }
     }
 
     fn execute<O: Observer>(&mut self, order: RollOrder, t: f64, depth: f64, obs: &mut O) {
-        self.roll_target += order.angle;
+        self.cmd.roll_target += order.angle;
         obs.on_event(&Event::FlipStarted {
             number: order.number,
             time: t,
@@ -641,7 +690,7 @@ impl LinkedRun {
     pub fn rotating(&self) -> bool {
         self.robot
             .roll
-            .is_some_and(|r| (r - self.roll_target).abs() > ROLL_ARRIVED)
+            .is_some_and(|r| (r - self.cmd.roll_target).abs() > ROLL_ARRIVED)
     }
 
     /// Evaluate the guard and send the command when it changed or is due (or answers a sample).
@@ -699,14 +748,14 @@ impl LinkedRun {
                 let e = self
                     .tracker
                     .last
-                    .map_or(f64::NAN, |s| s.position.y - self.target.y);
+                    .map_or(f64::NAN, |s| s.position.y - self.cfg.target.y);
                 obs.on_event(&Event::TargetReached {
                     time: t,
                     depth,
                     error: e,
                     out_of_plane: self.tracker.last.map_or(f64::NAN, |s| s.position.x),
                 });
-            } else if t >= self.max_time {
+            } else if t >= self.cfg.max_time {
                 self.finish = Some(LinkedFinish::TimedOut);
             }
         }
@@ -715,10 +764,10 @@ impl LinkedRun {
         } else {
             out.speed
         };
-        let due = self.last_sent.is_none_or(|(at, v, r)| {
-            now.saturating_duration_since(at).as_secs_f64() >= self.command_period
+        let due = self.cmd.last_sent.is_none_or(|(at, v, r)| {
+            now.saturating_duration_since(at).as_secs_f64() >= self.cfg.command_period
                 || v != speed
-                || r != self.roll_target
+                || r != self.cmd.roll_target
         });
         // An evaluation that changed nothing and sent nothing has no effect: the journal leaves
         // it out (the app's link thread evaluates every few milliseconds).
@@ -733,7 +782,7 @@ impl LinkedRun {
         }
         if sends {
             self.send(speed, now);
-            if let Some(a) = answers.filter(|_| self.replay_now.is_none()) {
+            if let Some(a) = answers.filter(|_| self.replay.now.is_none()) {
                 let l = &mut self.stats.latencies;
                 if l.len() >= LATENCY_WINDOW {
                     l.drain(..LATENCY_WINDOW / 2);
@@ -751,11 +800,11 @@ impl LinkedRun {
         if self.closed {
             return;
         }
-        self.seq += 1;
+        self.cmd.seq += 1;
         let cmd = NeedleCommand {
-            seq: self.seq,
+            seq: self.cmd.seq,
             speed,
-            roll: self.roll_target,
+            roll: self.cmd.roll_target,
         };
         self.record(|run| LinkRecord::Sent {
             at_ns: run.ns(now),
@@ -764,7 +813,7 @@ impl LinkedRun {
         let sent = match &self.client {
             Some(c) => c.send_command(&cmd),
             None => {
-                self.replay_sent.push(cmd);
+                self.replay.sent.push(cmd);
                 true
             }
         };
@@ -773,7 +822,7 @@ impl LinkedRun {
         } else {
             self.stats.commands_failed += 1;
         }
-        self.last_sent = Some((now, speed, self.roll_target));
+        self.cmd.last_sent = Some((now, speed, self.cmd.roll_target));
     }
 
     /// The clinician pressed again: clears a latched alarm once the data is fresh.
@@ -814,13 +863,13 @@ impl LinkedRun {
     }
     /// The newest ultrasound frame and what the feed found in it (with `link.image_device`).
     pub fn last_image(&self) -> Option<(&ImageSample, &FeedOutcome)> {
-        self.last_image.as_ref().map(|(i, o)| (&**i, o))
+        self.images.last.as_ref().map(|(i, o)| (&**i, o))
     }
 
     /// The newest ultrasound frame as shown: live, the newest received; in a replay, the
     /// newest the journal kept (at its image rate). Shared: a front end clones the handle.
     pub fn received_image(&self) -> Option<&Arc<ReceivedImage>> {
-        self.received.as_ref()
+        self.images.shown.as_ref()
     }
     /// The newest tracker sample.
     pub fn last_sample(&self) -> Option<TrackerSample> {
@@ -838,7 +887,7 @@ impl LinkedRun {
     }
     /// The cumulative roll target sent to the robot, rad.
     pub fn roll_target(&self) -> f64 {
-        self.roll_target
+        self.cmd.roll_target
     }
     /// How the run ended, if it has.
     pub fn finish(&self) -> Option<LinkedFinish> {
@@ -846,7 +895,7 @@ impl LinkedRun {
     }
     /// The target depth, mm.
     pub fn target_depth(&self) -> f64 {
-        self.target.z
+        self.cfg.target.z
     }
 
     /// Send speed 0 now (a few times over 30 ms, so one lost frame does not matter), e.g.
@@ -859,7 +908,7 @@ impl LinkedRun {
         self.record(|run| LinkRecord::StopMotion { at_ns: run.ns(now) });
         for _ in 0..3 {
             self.send(0.0, now);
-            if self.replay_now.is_none() {
+            if self.replay.now.is_none() {
                 std::thread::sleep(Duration::from_millis(10));
             }
         }

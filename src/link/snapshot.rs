@@ -115,7 +115,7 @@ impl LinkedRun {
                 position.z,
                 e.y,
                 e.dy_dz,
-                self.curvature * f64::from(bevel),
+                self.cfg.curvature * f64::from(bevel),
                 self.target_depth(),
             )
             .map(|y| y - yd)
@@ -144,7 +144,7 @@ impl LinkedRun {
                 error_measured: steer.last_measured().map(|m| m - yd),
                 error_rate: estimate.map(|e| e.dy_dt),
                 theta,
-                theta_max: self.theta_max,
+                theta_max: self.cfg.theta_max,
                 flips: steer.flips(),
                 budget: steer.max_rotations(),
                 speed: guard.map_or(0.0, |g| g.speed),

@@ -20,7 +20,7 @@ impl LinkedRun {
     /// wrote it, given the scenario of the journal's first record.
     pub fn replayer(sc: &Scenario, resume: Resume) -> Self {
         let mut run = Self::with_client(sc, resume, None);
-        run.replay_now = Some(run.started);
+        run.replay.now = Some(run.clock.started);
         run
     }
 
@@ -57,7 +57,7 @@ impl LinkedRun {
     fn start_journal(&mut self, mut sink: JournalSink) {
         if self.journal.is_none() {
             sink.push(LinkRecord::Started {
-                wall: self.started_wall,
+                wall: self.clock.started_wall,
                 scenario: self.scenario.clone(),
                 resume: self.guard.resume(),
             });
@@ -83,12 +83,12 @@ impl LinkedRun {
     /// to the record's instant and the record is applied as the live run applied it. Returns
     /// the commands it sent.
     pub fn replay<O: Observer>(&mut self, r: &LinkRecord, obs: &mut O) -> Vec<NeedleCommand> {
-        let started = self.started;
+        let started = self.clock.started;
         let at = move |ns: u64| started + Duration::from_nanos(ns);
-        self.replay_now = Some(r.at_ns().map_or(self.now(), at));
-        self.replay_sent.clear();
+        self.replay.now = Some(r.at_ns().map_or(self.now(), at));
+        self.replay.sent.clear();
         match r {
-            LinkRecord::Started { wall, .. } => self.started_wall = *wall,
+            LinkRecord::Started { wall, .. } => self.clock.started_wall = *wall,
             LinkRecord::Tracker {
                 at_ns,
                 acquired,
@@ -130,11 +130,11 @@ impl LinkedRun {
             LinkRecord::Halt { cause, .. } => self.halt(*cause, obs),
             LinkRecord::Image { image, .. } => {
                 if image.is_whole() {
-                    self.received = Some(std::sync::Arc::new((**image).clone()));
+                    self.images.shown = Some(std::sync::Arc::new((**image).clone()));
                 }
             }
             LinkRecord::Sent { .. } => {}
         }
-        std::mem::take(&mut self.replay_sent)
+        std::mem::take(&mut self.replay.sent)
     }
 }

@@ -18,7 +18,7 @@ impl LinkedRun {
             );
             return;
         };
-        v.push(self.started_wall + t - acquired);
+        v.push(self.clock.started_wall + t - acquired);
         if v.len() < LATENCY_SAMPLES {
             return;
         }
