@@ -125,24 +125,44 @@ pub struct SceneRenderer {
     globals: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     attachments: Option<Attachments>,
-    tissue_cache: Option<TissueCache>,
-    tissue_cache_hits: u64,
+    tissue: TissuePass,
+    tube: TubeMesh,
+    buffers: FrameBuffers,
+    scratch: Scratch,
+}
+
+/// The tissue pass: its cached image, and the reduced-resolution pass while the camera moves.
+struct TissuePass {
+    /// The last full-resolution tissue image and what it was drawn for.
+    cache: Option<TissueCache>,
+    /// Frames that reused the cache.
+    cache_hits: u64,
     /// The tissue at reduced resolution while the camera moves.
     moving: MovingTissue,
     /// The uniforms of the last frame's tissue pass (a change since: the camera moves).
-    last_tissue: Option<Globals>,
+    last: Option<Globals>,
+    /// Frames drawn at reduced resolution.
     moving_frames: u64,
+    /// The camera stopped: the next frame refines to full resolution.
     refine_pending: bool,
-    tube: TubeMesh,
+}
+
+/// The per-frame geometry's GPU buffers (each grows as needed and is reused).
+struct FrameBuffers {
     tube_vertices: GrowBuffer,
     tube_indices: GrowBuffer,
     meshes: GrowBuffer,
     flats: GrowBuffer,
     lines_depth: GrowBuffer,
     lines_overlay: GrowBuffer,
-    mesh_scratch: Vec<MeshVertex>,
-    flat_scratch: Vec<FlatVertex>,
-    line_scratch: LineBatch,
+}
+
+/// CPU-side geometry built each frame before upload (kept to reuse its allocations).
+#[derive(Default)]
+struct Scratch {
+    meshes: Vec<MeshVertex>,
+    flats: Vec<FlatVertex>,
+    lines: LineBatch,
 }
 
 impl SceneRenderer {
@@ -178,10 +198,6 @@ impl SceneRenderer {
         let vb = wgpu::BufferUsages::VERTEX;
         let moving = MovingTissue::new(device, target_format, &pipelines.globals_layout);
         Self {
-            moving,
-            last_tissue: None,
-            moving_frames: 0,
-            refine_pending: false,
             pipelines,
             image_quad,
             format: target_format,
@@ -189,18 +205,24 @@ impl SceneRenderer {
             globals,
             bind_group,
             attachments: None,
-            tissue_cache: None,
-            tissue_cache_hits: 0,
+            tissue: TissuePass {
+                cache: None,
+                cache_hits: 0,
+                moving,
+                last: None,
+                moving_frames: 0,
+                refine_pending: false,
+            },
             tube: TubeMesh::default(),
-            tube_vertices: GrowBuffer::new("needle tube vertices", vb),
-            tube_indices: GrowBuffer::new("needle tube indices", wgpu::BufferUsages::INDEX),
-            meshes: GrowBuffer::new("meshes", vb),
-            flats: GrowBuffer::new("flat geometry", vb),
-            lines_depth: GrowBuffer::new("lines", vb),
-            lines_overlay: GrowBuffer::new("overlay lines", vb),
-            mesh_scratch: Vec::new(),
-            flat_scratch: Vec::new(),
-            line_scratch: LineBatch::default(),
+            buffers: FrameBuffers {
+                tube_vertices: GrowBuffer::new("needle tube vertices", vb),
+                tube_indices: GrowBuffer::new("needle tube indices", wgpu::BufferUsages::INDEX),
+                meshes: GrowBuffer::new("meshes", vb),
+                flats: GrowBuffer::new("flat geometry", vb),
+                lines_depth: GrowBuffer::new("lines", vb),
+                lines_overlay: GrowBuffer::new("overlay lines", vb),
+            },
+            scratch: Scratch::default(),
         }
     }
 
@@ -226,19 +248,19 @@ impl SceneRenderer {
 
     /// Frames so far whose tissue pass was copied from the cache instead of drawn.
     pub fn tissue_cache_hits(&self) -> u64 {
-        self.tissue_cache_hits
+        self.tissue.cache_hits
     }
 
     /// Frames so far whose tissue was drawn at reduced resolution because the camera moved.
     pub fn moving_frames(&self) -> u64 {
-        self.moving_frames
+        self.tissue.moving_frames
     }
 
     /// True when the last frame's tissue was drawn at reduced resolution: draw one more frame
     /// once the camera rests, and it is drawn sharp (a front end that repaints only on input
     /// should ask for that frame).
     pub fn needs_refine(&self) -> bool {
-        self.refine_pending
+        self.tissue.refine_pending
     }
 
     /// Ultrasound frames uploaded to the image quad's texture so far.
@@ -333,16 +355,23 @@ impl SceneRenderer {
         self.prepare_flats(device, queue, snapshot, &ds, options);
         self.image_quad
             .prepare(device, queue, snapshot, &ds, options);
-        overlay::build(&mut self.line_scratch, snapshot, &ds, camera, size, options);
-        self.lines_depth.upload(
-            device,
-            queue,
-            bytemuck::cast_slice(&self.line_scratch.depth),
+        overlay::build(
+            &mut self.scratch.lines,
+            snapshot,
+            &ds,
+            camera,
+            size,
+            options,
         );
-        self.lines_overlay.upload(
+        self.buffers.lines_depth.upload(
             device,
             queue,
-            bytemuck::cast_slice(&self.line_scratch.overlay),
+            bytemuck::cast_slice(&self.scratch.lines.depth),
+        );
+        self.buffers.lines_overlay.upload(
+            device,
+            queue,
+            bytemuck::cast_slice(&self.scratch.lines.overlay),
         );
         Some(PreparedFrame {
             size,
@@ -351,10 +380,10 @@ impl SceneRenderer {
             tube_vertex_bytes,
             tube_index_bytes,
             tube_indices: self.tube.indices.len() as u32,
-            mesh_vertices: self.mesh_scratch.len() as u32,
-            flat_vertices: self.flat_scratch.len() as u32,
-            depth_lines: self.line_scratch.depth.len() as u32,
-            overlay_lines: self.line_scratch.overlay.len() as u32,
+            mesh_vertices: self.scratch.meshes.len() as u32,
+            flat_vertices: self.scratch.flats.len() as u32,
+            depth_lines: self.scratch.lines.depth.len() as u32,
+            overlay_lines: self.scratch.lines.overlay.len() as u32,
         })
     }
 
@@ -371,20 +400,20 @@ impl SceneRenderer {
         let rebuilt = self.tube.update(snapshot.path, ds, radius);
         let vbytes = std::mem::size_of_val(self.tube.vertices.as_slice()) as u64;
         let ibytes = std::mem::size_of_val(self.tube.indices.as_slice()) as u64;
-        let grown_v = self.tube_vertices.reserve(device, vbytes);
-        let grown_i = self.tube_indices.reserve(device, ibytes);
+        let grown_v = self.buffers.tube_vertices.reserve(device, vbytes);
+        let grown_i = self.buffers.tube_indices.reserve(device, ibytes);
         if rebuilt || grown_v || grown_i {
             self.tube.dirty_vertex = 0;
             self.tube.dirty_index = 0;
         }
-        if let Some(b) = &self.tube_vertices.buffer
+        if let Some(b) = &self.buffers.tube_vertices.buffer
             && self.tube.dirty_vertex < self.tube.vertices.len()
         {
             let from = self.tube.dirty_vertex;
             let off = (from * std::mem::size_of::<MeshVertex>()) as u64;
             queue.write_buffer(b, off, bytemuck::cast_slice(&self.tube.vertices[from..]));
         }
-        if let Some(b) = &self.tube_indices.buffer
+        if let Some(b) = &self.buffers.tube_indices.buffer
             && self.tube.dirty_index < self.tube.indices.len()
         {
             let from = self.tube.dirty_index;
@@ -405,13 +434,13 @@ impl SceneRenderer {
         ds: &DisplaySpace,
         radius: f32,
     ) {
-        self.mesh_scratch.clear();
+        self.scratch.meshes.clear();
         let scene = snapshot.scene;
         if !snapshot.path.is_empty() {
             let tip = ds.point(snapshot.tip.position);
             let color = tube::bevel_color(snapshot.tip.roll.cos() as f32);
             geometry::bevel_glyph(
-                &mut self.mesh_scratch,
+                &mut self.scratch.meshes,
                 ds,
                 tip,
                 snapshot.tip.frame,
@@ -421,14 +450,15 @@ impl SceneRenderer {
         }
         if scene.target_radius > 0.0 {
             geometry::sphere(
-                &mut self.mesh_scratch,
+                &mut self.scratch.meshes,
                 ds.point(snapshot.target),
                 scene.target_radius as f32,
                 palette::TARGET.linear(),
             );
         }
-        self.meshes
-            .upload(device, queue, bytemuck::cast_slice(&self.mesh_scratch));
+        self.buffers
+            .meshes
+            .upload(device, queue, bytemuck::cast_slice(&self.scratch.meshes));
     }
 
     /// Translucent flat geometry: the sliding-surface ribbon and the ultrasound plane.
@@ -440,12 +470,12 @@ impl SceneRenderer {
         ds: &DisplaySpace,
         options: &RenderOptions,
     ) {
-        self.flat_scratch.clear();
+        self.scratch.flats.clear();
         let scene = snapshot.scene;
         if options.show_surface_ribbon {
             let s_s = snapshot.controller.switching_threshold;
             geometry::surface_ribbon(
-                &mut self.flat_scratch,
+                &mut self.scratch.flats,
                 ds,
                 snapshot.path,
                 scene.target.y,
@@ -459,13 +489,14 @@ impl SceneRenderer {
                 scene.ultrasound_half_size as f32,
             );
             geometry::quad(
-                &mut self.flat_scratch,
+                &mut self.scratch.flats,
                 q,
                 palette::ULTRASOUND.with_alpha(0.10).linear(),
             );
         }
-        self.flats
-            .upload(device, queue, bytemuck::cast_slice(&self.flat_scratch));
+        self.buffers
+            .flats
+            .upload(device, queue, bytemuck::cast_slice(&self.scratch.flats));
     }
 
     /// Record the passes that draw a prepared frame into `target_texture` (of the prepared
@@ -519,13 +550,13 @@ impl SceneRenderer {
                 pass.set_pipeline(&self.pipelines.tissue);
                 pass.draw(0..36, 0..1);
             }
-            Background::Coarse => self.moving.scale_up(&mut pass),
+            Background::Coarse => self.tissue.moving.scale_up(&mut pass),
             Background::InPass | Background::InTarget => {}
         }
         pass.set_pipeline(&self.pipelines.mesh);
         if let (Some(v), Some(i)) = (
-            self.tube_vertices.slice(frame.tube_vertex_bytes),
-            self.tube_indices.slice(frame.tube_index_bytes),
+            self.buffers.tube_vertices.slice(frame.tube_vertex_bytes),
+            self.buffers.tube_indices.slice(frame.tube_index_bytes),
         ) && frame.tube_indices > 0
         {
             pass.set_vertex_buffer(0, v);
@@ -533,12 +564,12 @@ impl SceneRenderer {
             pass.draw_indexed(0..frame.tube_indices, 0, 0..1);
         }
         let mesh_bytes = u64::from(frame.mesh_vertices) * std::mem::size_of::<MeshVertex>() as u64;
-        if let Some(v) = self.meshes.slice(mesh_bytes) {
+        if let Some(v) = self.buffers.meshes.slice(mesh_bytes) {
             pass.set_vertex_buffer(0, v);
             pass.draw(0..frame.mesh_vertices, 0..1);
         }
         let flat_bytes = u64::from(frame.flat_vertices) * std::mem::size_of::<FlatVertex>() as u64;
-        if let Some(v) = self.flats.slice(flat_bytes) {
+        if let Some(v) = self.buffers.flats.slice(flat_bytes) {
             pass.set_pipeline(&self.pipelines.flat);
             pass.set_vertex_buffer(0, v);
             pass.draw(0..frame.flat_vertices, 0..1);
@@ -547,12 +578,12 @@ impl SceneRenderer {
         let stride = std::mem::size_of::<LineInstance>() as u64;
         for (buf, count, pipeline) in [
             (
-                &self.lines_depth,
+                &self.buffers.lines_depth,
                 frame.depth_lines,
                 &self.pipelines.lines_depth,
             ),
             (
-                &self.lines_overlay,
+                &self.buffers.lines_overlay,
                 frame.overlay_lines,
                 &self.pipelines.lines_overlay,
             ),
@@ -577,13 +608,13 @@ impl SceneRenderer {
         options: &RenderOptions,
     ) -> Background {
         let size = target.size();
-        if let Some(c) = &self.tissue_cache
+        if let Some(c) = &self.tissue.cache
             && c.texture.size() == size
             && bytemuck::bytes_of(&c.globals) == bytemuck::bytes_of(globals)
         {
-            self.tissue_cache_hits += 1;
-            self.last_tissue = Some(*globals);
-            self.refine_pending = false;
+            self.tissue.cache_hits += 1;
+            self.tissue.last = Some(*globals);
+            self.tissue.refine_pending = false;
             encoder.copy_texture_to_texture(
                 c.texture.as_image_copy(),
                 target.as_image_copy(),
@@ -596,14 +627,15 @@ impl SceneRenderer {
         };
         let view = target.create_view(&Default::default());
         let moving = self
-            .last_tissue
+            .tissue
+            .last
             .is_some_and(|l| bytemuck::bytes_of(&l) != bytemuck::bytes_of(globals));
-        self.last_tissue = Some(*globals);
-        self.refine_pending = moving;
+        self.tissue.last = Some(*globals);
+        self.tissue.refine_pending = moving;
         if moving {
-            self.moving_frames += 1;
+            self.tissue.moving_frames += 1;
             let clear = clear_op(self.clear_color(options));
-            self.moving.draw_coarse(
+            self.tissue.moving.draw_coarse(
                 device,
                 encoder,
                 [size.width, size.height],
@@ -620,7 +652,7 @@ impl SceneRenderer {
             pass.set_pipeline(&self.pipelines.tissue);
             pass.draw(0..36, 0..1);
         }
-        let texture = match self.tissue_cache.take() {
+        let texture = match self.tissue.cache.take() {
             Some(c) if c.texture.size() == size => c.texture,
             _ => device.create_texture(&wgpu::TextureDescriptor {
                 label: Some("needlesteer tissue cache"),
@@ -634,7 +666,7 @@ impl SceneRenderer {
             }),
         };
         encoder.copy_texture_to_texture(target.as_image_copy(), texture.as_image_copy(), size);
-        self.tissue_cache = Some(TissueCache {
+        self.tissue.cache = Some(TissueCache {
             globals: *globals,
             texture,
         });
