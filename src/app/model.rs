@@ -43,6 +43,20 @@ pub struct ModelConfig {
     pub time_scale: f64,
 }
 
+/// The app's link to a tracker and a robot: the rig's worker while linked, its newest status,
+/// and the Rig panel's settings.
+pub struct AppLink {
+    rig: Option<LinkedRig>,
+    status: Option<LinkStatus>,
+    was_pressing: bool,
+    /// The Rig panel's tracker URL.
+    pub tracker_url: String,
+    /// The Rig panel's robot URL (empty: the tracker's).
+    pub robot_url: String,
+    /// The rest of the link's settings (the scenario's `[link]` table with any flags applied).
+    spec: crate::scenario::LinkSpec,
+}
+
 /// The app's state.
 pub struct AppModel {
     loaded: LoadedScenario,
@@ -70,15 +84,8 @@ pub struct AppModel {
     pub notice: Option<String>,
     replay: Option<Replay>,
     collect_outbox: bool,
-    linked: Option<LinkedRig>,
-    link_status: Option<LinkStatus>,
-    was_pressing: bool,
-    /// The Rig panel's tracker URL.
-    pub link_tracker: String,
-    /// The Rig panel's robot URL (empty: the tracker's).
-    pub link_robot: String,
-    /// The rest of the link's settings (the scenario's `[link]` table with any flags applied).
-    link_spec: crate::scenario::LinkSpec,
+    /// The link to a tracker and a robot, and the Rig panel's settings.
+    pub link: AppLink,
     /// The live run's stream to a Rerun viewer ("Stream to Rerun").
     rerun: RerunOutput,
 }
@@ -114,12 +121,14 @@ impl AppModel {
             notice: None,
             replay: None,
             collect_outbox: false,
-            linked: None,
-            link_status: None,
-            was_pressing: false,
-            link_tracker,
-            link_robot,
-            link_spec,
+            link: AppLink {
+                rig: None,
+                status: None,
+                was_pressing: false,
+                tracker_url: link_tracker,
+                robot_url: link_robot,
+                spec: link_spec,
+            },
             rerun: RerunOutput::default(),
         };
         m.start_recording();
@@ -156,7 +165,7 @@ impl AppModel {
     }
 
     fn close_recording(&mut self) {
-        let (finished, metrics) = match (&self.linked, &self.link_status) {
+        let (finished, metrics) = match (&self.link.rig, &self.link.status) {
             // Linked: there is no truth; the summary holds what was measured.
             (Some(_), status) => {
                 let status = status.as_ref();
@@ -216,7 +225,7 @@ impl AppModel {
     /// The scene snapshot of the live run (not a replay's): a linked run's is built from what
     /// was measured.
     pub fn live_snapshot(&self) -> SceneSnapshot<'_> {
-        match &self.link_status {
+        match &self.link.status {
             Some(st) => st.snapshot(&self.scene, &self.live.path.points),
             None => self.live.snapshot(&self.scene),
         }
@@ -240,14 +249,14 @@ impl AppModel {
 
     /// True while linked to a tracker and a robot.
     pub fn is_linked(&self) -> bool {
-        self.linked.is_some()
+        self.link.rig.is_some()
     }
 
     /// Whether the run shown is a linked one: live while linked, or a linked session's replay.
     pub fn shows_linked_run(&self) -> bool {
         self.replay
             .as_ref()
-            .map_or(self.linked.is_some(), |r| r.linked.is_some())
+            .map_or(self.link.rig.is_some(), |r| r.linked.is_some())
     }
 
     /// The newest ultrasound frame of the linked run shown: live, the newest received; in a
@@ -255,23 +264,24 @@ impl AppModel {
     pub fn received_image(&self) -> Option<std::sync::Arc<crate::link::ReceivedImage>> {
         match &self.replay {
             Some(r) => r.linked.as_ref()?.run().received_image().cloned(),
-            None => self.link_status.as_ref()?.image.clone(),
+            None => self.link.status.as_ref()?.image.clone(),
         }
     }
 
     /// The link's state (None when simulated or before the link's first report).
     pub fn link_status(&self) -> Option<&LinkStatus> {
-        self.link_status.as_ref()
+        self.link.status.as_ref()
     }
 
     /// The link's settings in use (the scenario's `[link]` table with any flags applied).
     pub fn link_spec(&self) -> &crate::scenario::LinkSpec {
-        &self.link_spec
+        &self.link.spec
     }
 
     /// The linked rig's URLs, when linked.
     pub fn link_urls(&self) -> Option<(&str, &str)> {
-        self.linked
+        self.link
+            .rig
             .as_ref()
             .map(|r| (r.tracker.as_str(), r.robot.as_str()))
     }
@@ -280,11 +290,11 @@ impl AppModel {
     /// the rest). On a bad URL the simulated run stays and the error is kept in `notice`.
     pub fn connect_link(&mut self) -> bool {
         let mut sc = self.loaded.scenario.clone();
-        sc.link = self.link_spec.clone();
-        sc.link.tracker = Some(self.link_tracker.trim().to_string());
-        let robot = self.link_robot.trim();
+        sc.link = self.link.spec.clone();
+        sc.link.tracker = Some(self.link.tracker_url.trim().to_string());
+        let robot = self.link.robot_url.trim();
         sc.link.robot = Some(if robot.is_empty() {
-            self.link_tracker.trim().to_string()
+            self.link.tracker_url.trim().to_string()
         } else {
             robot.to_string()
         });
@@ -302,19 +312,19 @@ impl AppModel {
             self.notice = Some(format!("cannot link: {}", bad.join("; ")));
             return false;
         }
-        self.linked = None;
-        self.link_status = None;
+        self.link.rig = None;
+        self.link.status = None;
         self.replay = None;
         self.reset();
-        self.link_spec = sc.link.clone();
+        self.link.spec = sc.link.clone();
         let journal = self
             .recording_dir()
             .map(|d| d.join(crate::link::JOURNAL_FILE));
         match LinkedRig::start(&sc, self.authority, journal.as_deref()) {
             Ok(rig) => {
-                self.link_tracker = rig.tracker.clone();
-                self.link_robot = rig.robot.clone();
-                self.linked = Some(rig);
+                self.link.tracker_url = rig.tracker.clone();
+                self.link.robot_url = rig.robot.clone();
+                self.link.rig = Some(rig);
                 self.autopilot = false;
                 self.notice = None;
                 true
@@ -328,23 +338,23 @@ impl AppModel {
 
     /// Stop the robot, close the link and go back to a simulated run.
     pub fn disconnect_link(&mut self) {
-        if self.linked.is_some() {
+        if self.link.rig.is_some() {
             self.close_recording();
-            self.linked = None;
-            self.link_status = None;
+            self.link.rig = None;
+            self.link.status = None;
             self.reset();
         }
     }
 
     fn advance_linked(&mut self, input: &FrameInput) {
-        let Some(rig) = self.linked.as_ref() else {
+        let Some(rig) = self.link.rig.as_ref() else {
             return;
         };
         let pressing = input.insert_held || input.pedal.unwrap_or(0.0) > 0.02;
-        if pressing && !self.was_pressing {
+        if pressing && !self.link.was_pressing {
             rig.press();
         }
-        self.was_pressing = pressing;
+        self.link.was_pressing = pressing;
         // As in a simulated run, the clinician may flip in any mode.
         if input.flip {
             rig.flip();
@@ -357,10 +367,11 @@ impl AppModel {
         let status = rig.status();
         let finished = status.as_ref().is_some_and(|s| s.finish.is_some());
         let was_finished = self
-            .link_status
+            .link
+            .status
             .as_ref()
             .is_some_and(|s| s.finish.is_some());
-        self.link_status = status;
+        self.link.status = status;
         if finished && !was_finished {
             self.close_recording();
         }
@@ -399,7 +410,7 @@ impl AppModel {
     /// Speed the session is commanded this frame, mm/s.
     pub fn commanded_speed(&self, input: &FrameInput) -> f64 {
         let s = &self.live.session;
-        let (finished, time) = match (&self.linked, &self.link_status) {
+        let (finished, time) = match (&self.link.rig, &self.link.status) {
             (Some(_), Some(st)) => (st.finish.is_some(), st.view.time),
             (Some(_), None) => (false, 0.0),
             (None, _) => (s.is_finished(), s.time()),
@@ -464,12 +475,12 @@ impl AppModel {
 
     fn advance_run(&mut self, wall_dt: f64, input: &FrameInput) {
         self.app_time += wall_dt.max(0.0)
-            * if self.linked.is_some() {
+            * if self.link.rig.is_some() {
                 1.0
             } else {
                 self.config.time_scale
             };
-        if self.linked.is_some() {
+        if self.link.rig.is_some() {
             // Linked: the wall clock is the rig's; replays pause the clinician's input only.
             let input = if self.replay.is_some() {
                 FrameInput::default()
@@ -506,7 +517,7 @@ impl AppModel {
 
     /// The clinician flips now (F key, gamepad, button). Returns the reaction time to advice.
     pub fn flip(&mut self) -> Option<f64> {
-        if let Some(rig) = &self.linked {
+        if let Some(rig) = &self.link.rig {
             // The reaction time comes back with the rig's next report.
             rig.flip();
             return None;
@@ -522,7 +533,7 @@ impl AppModel {
     pub fn set_authority(&mut self, a: Authority) {
         if a != self.authority {
             self.authority = a;
-            if let Some(rig) = &self.linked {
+            if let Some(rig) = &self.link.rig {
                 rig.set_authority(a);
             }
             self.live
@@ -532,11 +543,11 @@ impl AppModel {
 
     /// Start the scenario again (a new session folder); keeps the mode and the set speed.
     pub fn reset(&mut self) {
-        if self.linked.is_some() {
+        if self.link.rig.is_some() {
             // A new linked session: the same tracker and robot, a fresh controller side.
             self.close_recording();
-            self.linked = None;
-            self.link_status = None;
+            self.link.rig = None;
+            self.link.status = None;
             self.connect_link();
             return;
         }
@@ -654,7 +665,7 @@ impl AppModel {
         self.close_recording();
         // The linked rig's worker sends speed 0 with the roll held and closes the connections
         // as it is dropped, before the window goes.
-        self.linked = None;
+        self.link.rig = None;
     }
 }
 

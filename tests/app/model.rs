@@ -462,7 +462,7 @@ pub(crate) fn linked_model_with(
         },
     );
     m.set_speed = 5.0;
-    m.link_tracker = format!("igtl://{}", rig.addr());
+    m.link.tracker_url = format!("igtl://{}", rig.addr());
     assert!(m.connect_link(), "{:?}", m.notice);
     (m, rig)
 }
@@ -622,7 +622,7 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
 #[test]
 fn linked_a_bad_url_keeps_the_simulated_rig_and_says_why() {
     let mut m = model(None);
-    m.link_tracker = "http://nowhere".into();
+    m.link.tracker_url = "http://nowhere".into();
     assert!(!m.connect_link());
     assert!(!m.is_linked());
     let n = m.notice.clone().unwrap_or_default();

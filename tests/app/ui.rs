@@ -243,7 +243,7 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
             time_scale: 1.0,
         },
     );
-    model.link_tracker = format!("igtl://{}", rig.addr());
+    model.link.tracker_url = format!("igtl://{}", rig.addr());
     assert!(model.connect_link(), "{:?}", model.notice);
     model.autopilot = true; // as `--autopilot` does after connecting
     let mut h = harness_of(model);

@@ -14,11 +14,11 @@ pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
         ui.label("simulated: the needle, tissue and tracker run in this app");
         egui::Grid::new("rig_urls").num_columns(2).show(ui, |ui| {
             ui.label("tracker");
-            ui.add(egui::TextEdit::singleline(&mut model.link_tracker).desired_width(190.0));
+            ui.add(egui::TextEdit::singleline(&mut model.link.tracker_url).desired_width(190.0));
             ui.end_row();
             ui.label("robot");
             ui.add(
-                egui::TextEdit::singleline(&mut model.link_robot)
+                egui::TextEdit::singleline(&mut model.link.robot_url)
                     .hint_text("same as tracker")
                     .desired_width(190.0),
             );
