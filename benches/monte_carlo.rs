@@ -4,7 +4,7 @@
 //! Carlo (lanes, rayon, all cores). The goal is 90,000 trials/s on two cores (docs/bench.md).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use needlesteer::montecarlo::run_trials;
+use needlesteer::montecarlo::simulate_trials;
 use needlesteer::scenario;
 use needlesteer::session::{Session, lanes};
 
@@ -31,7 +31,7 @@ fn bench(c: &mut Criterion) {
     group.throughput(Throughput::Elements(n));
     group.sample_size(10);
     group.bench_function("4096 trials (lanes, rayon, all cores)", |b| {
-        b.iter(|| run_trials(&sc, 1, n, |_| {}))
+        b.iter(|| simulate_trials(&sc, 1, n, |_| {}))
     });
     group.finish();
 }

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use crate::scenario::Scenario;
 use crate::session::{TrialMetrics, lanes};
-use crate::stats::{RunStats, RunStatsBuilder};
+use crate::stats::{TrialStats, TrialStatsBuilder};
 
 /// Trials per chunk: large enough that the wait for a chunk's last block and the reporting cost
 /// little (a chunk of paper-set1 takes about 90 ms on two cores), small enough that a chunk's
@@ -49,7 +49,7 @@ pub fn for_each_chunk<F: FnMut(&[TrialMetrics])>(
 
 /// Run `trials` trials of `sc` with master seed `seed`, in parallel, and keep every trial, in
 /// order. `progress` is called with the number of trials done after each chunk.
-pub fn run_trials<F: FnMut(u64)>(
+pub fn simulate_trials<F: FnMut(u64)>(
     sc: &Scenario,
     seed: u64,
     trials: u64,
@@ -66,15 +66,15 @@ pub fn run_trials<F: FnMut(u64)>(
 
 /// The statistics of `trials` trials in constant memory (no trial is kept). `progress` gets the
 /// trials done after each chunk; once `stop` is set the run ends after the current chunk and the
-/// statistics cover the trials run so far (`RunStats::trials` says how many).
+/// statistics cover the trials run so far (`TrialStats::trials` says how many).
 pub fn summarize_trials<F: FnMut(u64)>(
     sc: &Scenario,
     seed: u64,
     trials: u64,
     stop: &AtomicBool,
     mut progress: F,
-) -> RunStats {
-    let mut stats = RunStatsBuilder::default();
+) -> TrialStats {
+    let mut stats = TrialStatsBuilder::default();
     for_each_chunk(sc, seed, trials, stop, |chunk| {
         stats.extend(chunk);
         progress(stats.trials());

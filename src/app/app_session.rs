@@ -8,7 +8,7 @@ use crate::session::{Session, TrialDraw};
 
 use super::history::History;
 use super::linked_rig::Feed;
-use super::recording::{ClinicianInput, SessionWriter};
+use super::recording::{ClinicianInput, RecordingWriter};
 
 /// Longest interactive session, s (24 h).
 pub const INTERACTIVE_MAX_TIME: f64 = 86_400.0;
@@ -40,7 +40,7 @@ pub struct Outbox {
 struct Fanout<'a> {
     path: &'a mut PathRecorder,
     history: &'a mut History,
-    recorder: Option<&'a mut SessionWriter>,
+    recorder: Option<&'a mut RecordingWriter>,
     outbox: Option<&'a mut Outbox>,
 }
 
@@ -90,7 +90,7 @@ impl AppSession {
     pub fn apply(
         &mut self,
         input: ClinicianInput,
-        mut recorder: Option<&mut SessionWriter>,
+        mut recorder: Option<&mut RecordingWriter>,
     ) -> Option<f64> {
         if let Some(r) = recorder.as_deref_mut() {
             match input {
@@ -137,7 +137,7 @@ impl AppSession {
     /// Take what a linked rig reported (its ticks and events feed the same path, plots,
     /// recording and stream as a simulated session's). Returns the reaction time of a flip
     /// that answered advice.
-    pub fn absorb(&mut self, feed: Feed, recorder: Option<&mut SessionWriter>) -> Option<f64> {
+    pub fn absorb(&mut self, feed: Feed, recorder: Option<&mut RecordingWriter>) -> Option<f64> {
         let mut obs = Fanout {
             path: &mut self.path,
             history: &mut self.history,

@@ -123,10 +123,10 @@ impl LinkedRig {
         run.set_authority(authority);
         let controls = Arc::new(Mutex::new(Controls::default()));
         let (tx, feed) = channel();
-        let worker = Arc::clone(&controls);
+        let controls_for_worker = Arc::clone(&controls);
         let thread = std::thread::Builder::new()
             .name("linked rig".into())
-            .spawn(move || drive(run, &worker, &tx))
+            .spawn(move || worker(run, &controls_for_worker, &tx))
             .map_err(|e| format!("cannot start the link thread: {e}"))?;
         Ok(Self {
             controls,
@@ -177,7 +177,7 @@ impl Drop for LinkedRig {
     }
 }
 
-fn drive(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
+fn worker(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
     let mut window: (Instant, u64) = (Instant::now(), 0);
     let mut rate = 0.0;
     loop {

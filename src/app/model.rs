@@ -11,9 +11,11 @@ use crate::steering::Authority;
 use super::app_session::{AppSession, Outbox};
 use super::design_check::DesignState;
 use super::linked_rig::{LinkStatus, LinkedRig};
-use super::recording::{ClinicianInput, SessionMeta, SessionSummary, SessionWriter, unix_now};
+use super::recording::{
+    ClinicianInput, RecordingMeta, RecordingSummary, RecordingWriter, unix_now,
+};
 use super::replay::Replay;
-use super::rerun_stream::{RerunOutput, RerunStream, StreamTarget};
+use super::rerun_stream::{LiveFrame, RerunOutput, RerunStream, StreamTarget};
 
 /// Largest speed the slider and the pedal command, mm/s.
 pub const MAX_SPEED: f64 = 10.0;
@@ -62,7 +64,7 @@ pub struct AppModel {
     loaded: LoadedScenario,
     scene: SceneStatic,
     live: AppSession,
-    recorder: Option<SessionWriter>,
+    recording: Option<RecordingWriter>,
     recording_warning: Option<String>,
     config: ModelConfig,
     trial: u64,
@@ -108,7 +110,7 @@ impl AppModel {
             design: DesignState::from_scenario(sc),
             loaded,
             live,
-            recorder: None,
+            recording: None,
             recording_warning: None,
             config,
             trial: 0,
@@ -139,14 +141,14 @@ impl AppModel {
         let Some(root) = self.config.sessions_dir.clone() else {
             return;
         };
-        let meta = SessionMeta {
+        let meta = RecordingMeta {
             origin: self.loaded.origin.clone(),
             seed: self.config.seed,
             trial: self.trial,
             started_unix_s: unix_now(),
             version: env!("CARGO_PKG_VERSION").to_string(),
         };
-        match SessionWriter::create(
+        match RecordingWriter::create(
             &root,
             &self.loaded.scenario.name,
             &self.loaded.source,
@@ -154,10 +156,10 @@ impl AppModel {
         ) {
             Ok(r) => {
                 self.recording_warning = None;
-                self.recorder = Some(r);
+                self.recording = Some(r);
             }
             Err(e) => {
-                self.recorder = None;
+                self.recording = None;
                 self.recording_warning =
                     Some(format!("not recording: {e:#} (tried {})", root.display()));
             }
@@ -183,8 +185,8 @@ impl AppModel {
             }
             (None, _) => (self.live.session.is_finished(), self.live.session.metrics()),
         };
-        if let Some(r) = self.recorder.as_mut() {
-            r.finish(&SessionSummary {
+        if let Some(r) = self.recording.as_mut() {
+            r.finish(&RecordingSummary {
                 finished,
                 metrics,
                 reaction_times_s: self.live.reaction_times.clone(),
@@ -362,7 +364,7 @@ impl AppModel {
         let speed = self.commanded_speed(input);
         rig.request(speed);
         for feed in rig.drain() {
-            self.live.absorb(feed, self.recorder.as_mut());
+            self.live.absorb(feed, self.recording.as_mut());
         }
         let status = rig.status();
         let finished = status.as_ref().is_some_and(|s| s.finish.is_some());
@@ -375,7 +377,7 @@ impl AppModel {
         if finished && !was_finished {
             self.close_recording();
         }
-        if let Some(r) = self.recorder.as_mut() {
+        if let Some(r) = self.recording.as_mut() {
             r.maybe_flush();
         }
     }
@@ -387,7 +389,7 @@ impl AppModel {
 
     /// The session folder being written, if recording.
     pub fn recording_dir(&self) -> Option<&Path> {
-        self.recorder
+        self.recording
             .as_ref()
             .filter(|r| r.error().is_none())
             .map(|r| r.dir())
@@ -396,7 +398,7 @@ impl AppModel {
     /// Why the run is not (or no longer) recorded, if so.
     pub fn recording_warning(&self) -> Option<String> {
         self.recording_warning.clone().or_else(|| {
-            self.recorder
+            self.recording
                 .as_ref()
                 .and_then(|r| r.error().map(str::to_string))
         })
@@ -441,11 +443,13 @@ impl AppModel {
     /// [`rerun`](Self::rerun)'s `error`, never a panic.
     pub fn toggle_rerun(&mut self, target: &StreamTarget) {
         if let Some(s) = self.rerun.stream.take() {
-            s.stop(self);
+            self.set_collect_outbox(false);
+            s.stop();
             return;
         }
-        match RerunStream::start(target, self) {
+        match RerunStream::start(target, &self.loaded, &self.scene, self.trial) {
             Ok(s) => {
+                self.set_collect_outbox(true);
                 self.rerun.stream = Some(s);
                 self.rerun.error = None;
             }
@@ -464,11 +468,20 @@ impl AppModel {
         let Some(mut s) = self.rerun.stream.take() else {
             return;
         };
-        match s.after_frame(self) {
+        let outbox = self.take_outbox();
+        let frame = LiveFrame {
+            trial: self.trial,
+            loaded: &self.loaded,
+            scene: &self.scene,
+            outbox: &outbox,
+            snapshot: self.live_snapshot(),
+        };
+        match s.after_frame(&frame) {
             Ok(()) => self.rerun.stream = Some(s),
             Err(e) => {
                 self.rerun.error = Some(e);
-                s.stop(self);
+                self.set_collect_outbox(false);
+                s.stop();
             }
         }
     }
@@ -497,7 +510,7 @@ impl AppModel {
         let dt = (wall_dt.max(0.0) * self.config.time_scale).min(60.0);
         if self.replay.is_none() && !self.live.session.is_finished() && dt > 0.0 && !self.paused {
             self.live
-                .apply(ClinicianInput::Step { dt, speed }, self.recorder.as_mut());
+                .apply(ClinicianInput::Step { dt, speed }, self.recording.as_mut());
             if self.live.session.is_finished() {
                 self.close_recording();
             }
@@ -510,7 +523,7 @@ impl AppModel {
                 self.autopilot = true;
             }
         }
-        if let Some(r) = self.recorder.as_mut() {
+        if let Some(r) = self.recording.as_mut() {
             r.maybe_flush();
         }
     }
@@ -526,7 +539,7 @@ impl AppModel {
             return None;
         }
         self.live
-            .apply(ClinicianInput::Flip, self.recorder.as_mut())
+            .apply(ClinicianInput::Flip, self.recording.as_mut())
     }
 
     /// Change who flips.
@@ -537,7 +550,7 @@ impl AppModel {
                 rig.set_authority(a);
             }
             self.live
-                .apply(ClinicianInput::Authority(a), self.recorder.as_mut());
+                .apply(ClinicianInput::Authority(a), self.recording.as_mut());
         }
     }
 
@@ -562,7 +575,7 @@ impl AppModel {
         if self.authority != Authority::Automatic {
             self.live.apply(
                 ClinicianInput::Authority(self.authority),
-                self.recorder.as_mut(),
+                self.recording.as_mut(),
             );
         }
     }
@@ -660,7 +673,7 @@ impl AppModel {
     /// Close the recording (summary) and stop a linked robot before the app exits.
     pub fn shutdown(&mut self) {
         if let Some(s) = self.rerun.stream.take() {
-            s.stop(self);
+            s.stop();
         }
         self.close_recording();
         // The linked rig's worker sends speed 0 with the roll held and closes the connections

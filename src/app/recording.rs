@@ -91,7 +91,7 @@ pub fn parse_authority(s: &str) -> Option<Authority> {
 
 /// `meta.json`: what is needed to rebuild the session.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SessionMeta {
+pub struct RecordingMeta {
     /// Where the scenario came from (file path or `bundled:NAME`).
     pub origin: String,
     /// Master seed, trial index of the random draws.
@@ -106,7 +106,7 @@ pub struct SessionMeta {
 
 /// `summary.json`, written when the run ends (or the app closes it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SessionSummary {
+pub struct RecordingSummary {
     /// True when the tip reached the target depth.
     pub finished: bool,
     /// The run's metrics.
@@ -131,7 +131,7 @@ enum AppEvent<'a> {
 }
 
 /// Writes one session folder as the run goes.
-pub struct SessionWriter {
+pub struct RecordingWriter {
     dir: PathBuf,
     ticks: BufWriter<File>,
     events: BufWriter<File>,
@@ -192,13 +192,13 @@ fn slug(name: &str) -> String {
         .join("-")
 }
 
-impl SessionWriter {
+impl RecordingWriter {
     /// Create a new session folder under `root` and write the scenario copy and meta.
     pub fn create(
         root: &Path,
         scenario_name: &str,
         scenario_source: &str,
-        meta: &SessionMeta,
+        meta: &RecordingMeta,
     ) -> Result<Self> {
         fs::create_dir_all(root)
             .with_context(|| format!("cannot create the sessions folder {}", root.display()))?;
@@ -356,7 +356,7 @@ impl SessionWriter {
     }
 
     /// Write `summary.json` and flush; later writes are ignored.
-    pub fn finish(&mut self, summary: &SessionSummary) {
+    pub fn finish(&mut self, summary: &RecordingSummary) {
         if self.closed {
             return;
         }
@@ -384,7 +384,7 @@ fn opt(v: Option<f64>) -> String {
     v.map_or(String::new(), |v| format!("{v:?}"))
 }
 
-impl SessionWriter {
+impl RecordingWriter {
     fn write_tick(&mut self, t: &Tick) {
         let r = writeln!(
             self.ticks,
@@ -412,7 +412,7 @@ impl SessionWriter {
     }
 }
 
-impl Observer for SessionWriter {
+impl Observer for RecordingWriter {
     fn on_tick(&mut self, t: &Tick) {
         if self.error.is_some() || self.closed {
             return;
@@ -434,7 +434,7 @@ impl Observer for SessionWriter {
     }
 }
 
-impl Drop for SessionWriter {
+impl Drop for RecordingWriter {
     fn drop(&mut self) {
         self.flush();
     }

@@ -12,7 +12,7 @@ use crate::scene::SceneStatic;
 
 use super::app_session::AppSession;
 use super::linked_replay::LinkedPlayback;
-use super::recording::{ClinicianInput, SessionMeta, SessionSummary};
+use super::recording::{ClinicianInput, RecordingMeta, RecordingSummary};
 
 /// A recorded session opened for replay.
 pub struct Replay {
@@ -23,11 +23,11 @@ pub struct Replay {
     /// Its static scene.
     pub scene: SceneStatic,
     /// Seed and trial.
-    pub meta: SessionMeta,
+    pub meta: RecordingMeta,
     /// The recorded inputs.
     pub inputs: Vec<ClinicianInput>,
     /// The recorded summary, if the run was closed.
-    pub summary: Option<SessionSummary>,
+    pub summary: Option<RecordingSummary>,
     /// Simulated duration of the recording, s.
     pub duration: f64,
     /// The replayed run at the slider's time (for a linked session: the path, plots and
@@ -48,7 +48,7 @@ impl Replay {
         let source = read("scenario.toml")?;
         let file = dir.join("scenario.toml").display().to_string();
         let scenario = Scenario::from_toml(&source, &file)?;
-        let meta: SessionMeta = serde_json::from_str(&read("meta.json")?).with_context(|| {
+        let meta: RecordingMeta = serde_json::from_str(&read("meta.json")?).with_context(|| {
             format!(
                 "{}: not a session meta file",
                 dir.join("meta.json").display()

@@ -5,7 +5,9 @@
 
 use crate::rerun_sink::{self, APPLICATION_ID, LayoutHints, SceneLogger, SinkRequest, send_layout};
 
-use super::model::AppModel;
+use super::app_session::Outbox;
+use crate::scenario::LoadedScenario;
+use crate::scene::{SceneSnapshot, SceneStatic};
 
 /// Port a spawned viewer listens on (Rerun's default).
 pub const SPAWN_PORT: u16 = 9876;
@@ -39,16 +41,33 @@ pub struct RerunStream {
     pub label: String,
 }
 
-fn open_recording(req: &SinkRequest, model: &AppModel) -> Result<SceneLogger, String> {
+/// What the live run did this frame, for the stream (built by the model, which owns both).
+pub struct LiveFrame<'a> {
+    /// The live run's number (a new number: a new run, a new recording).
+    pub trial: u64,
+    /// Its scenario.
+    pub loaded: &'a LoadedScenario,
+    /// Its static scene.
+    pub scene: &'a SceneStatic,
+    /// Its ticks and events since the last frame.
+    pub outbox: &'a Outbox,
+    /// What it shows now.
+    pub snapshot: SceneSnapshot<'a>,
+}
+
+fn open_recording(
+    req: &SinkRequest,
+    loaded: &LoadedScenario,
+    scene: &SceneStatic,
+    trial: u64,
+) -> Result<SceneLogger, String> {
     let sinks = rerun_sink::open(req)?;
-    let loaded = model.live_loaded();
     let sc = &loaded.scenario;
     let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
-        .recording_name(format!("{} · app run {}", sc.name, model.trial()))
+        .recording_name(format!("{} · app run {}", sc.name, trial))
         .set_sinks(sinks.sinks)
         .map_err(|e| format!("cannot open the Rerun stream: {e}"))?;
     let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
-    let scene = model.live_scene();
     let hints = LayoutHints {
         switching_threshold: Some(sc.controller.switching_threshold),
     };
@@ -59,9 +78,14 @@ fn open_recording(req: &SinkRequest, model: &AppModel) -> Result<SceneLogger, St
 }
 
 impl RerunStream {
-    /// Open the stream for the model's live run (spawning the viewer if asked). The model is
-    /// told to collect its ticks and events for [`RerunStream::after_frame`].
-    pub fn start(target: &StreamTarget, model: &mut AppModel) -> Result<Self, String> {
+    /// Open the stream for run `trial` of `loaded` (spawning the viewer if asked). The owner
+    /// collects the run's ticks and events for [`RerunStream::after_frame`].
+    pub fn start(
+        target: &StreamTarget,
+        loaded: &LoadedScenario,
+        scene: &SceneStatic,
+        trial: u64,
+    ) -> Result<Self, String> {
         let (req, url, label) = match target {
             StreamTarget::Spawn => (
                 SinkRequest {
@@ -80,30 +104,28 @@ impl RerunStream {
                 format!("viewer at {url}"),
             ),
         };
-        let logger = open_recording(&req, model)?;
-        model.set_collect_outbox(true);
-        let _ = model.take_outbox();
+        let logger = open_recording(&req, loaded, scene, trial)?;
         Ok(Self {
             url,
             logger,
-            trial: model.trial(),
+            trial,
             label,
         })
     }
 
     /// Log what the live run did this frame. A new run (reset, new scenario) starts a new
     /// recording in the same viewer.
-    pub fn after_frame(&mut self, model: &mut AppModel) -> Result<(), String> {
-        if model.trial() != self.trial {
+    pub fn after_frame(&mut self, frame: &LiveFrame<'_>) -> Result<(), String> {
+        if frame.trial != self.trial {
             let req = SinkRequest {
                 connect: vec![self.url.clone()],
                 ..SinkRequest::default()
             };
             let _ = self.logger.log_held_tick();
-            self.logger = open_recording(&req, model)?;
-            self.trial = model.trial();
+            self.logger = open_recording(&req, frame.loaded, frame.scene, frame.trial)?;
+            self.trial = frame.trial;
         }
-        let out = model.take_outbox();
+        let out = frame.outbox;
         let fail = |e: rerun::RecordingStreamError| format!("cannot log to the Rerun stream: {e}");
         for event in &out.events {
             self.logger.log_event(event).map_err(fail)?;
@@ -111,7 +133,7 @@ impl RerunStream {
         if out.ticks.is_empty() && out.events.is_empty() {
             return Ok(());
         }
-        let snap = model.live_snapshot();
+        let snap = &frame.snapshot;
         let mut logged = !out.events.is_empty();
         for tick in &out.ticks {
             logged |= self
@@ -121,14 +143,13 @@ impl RerunStream {
         }
         // At rest, frames whose ticks were thinned out send nothing.
         if logged {
-            self.logger.log_snapshot(&snap, false).map_err(fail)?;
+            self.logger.log_snapshot(snap, false).map_err(fail)?;
         }
         Ok(())
     }
 
-    /// Stop: flush what is queued (bounded) and stop collecting.
-    pub fn stop(mut self, model: &mut AppModel) {
-        model.set_collect_outbox(false);
+    /// Stop: flush what is queued (bounded).
+    pub fn stop(mut self) {
         let _ = self.logger.log_held_tick();
         let _ = self
             .logger

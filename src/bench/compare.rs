@@ -4,9 +4,9 @@
 
 use serde::Serialize;
 
-use crate::montecarlo::run_trials;
+use crate::montecarlo::simulate_trials;
 use crate::scenario::{ControllerKind, RotationSpeed, Scenario, SurfaceKind, violations};
-use crate::stats::RunStats;
+use crate::stats::TrialStats;
 
 /// Rotation speed used for duty cycling when the scenario flips instantaneously, rad/s (5π,
 /// the paper's rotation speed).
@@ -75,7 +75,7 @@ pub struct CompareRow {
     pub controller: &'static str,
     /// Statistics over the trials.
     #[serde(flatten)]
-    pub stats: RunStats,
+    pub stats: TrialStats,
     /// Fraction of trials with more rotations than the scenario's controller.max_rotations.
     pub over_budget_fraction: f64,
     /// Per-trial |targeting error|, mm (for paired comparisons and figures).
@@ -178,7 +178,7 @@ pub fn compare_controllers<F: FnMut(u64)>(
                 list.join("; ")
             ));
         }
-        let metrics = run_trials(&sc, seed, trials, |d| progress(done + d));
+        let metrics = simulate_trials(&sc, seed, trials, |d| progress(done + d));
         done += trials;
         let budget_limit = base.controller.max_rotations;
         let over = metrics
@@ -189,7 +189,7 @@ pub fn compare_controllers<F: FnMut(u64)>(
         rows.push(CompareRow {
             variant,
             controller: variant.name(),
-            stats: RunStats::from_trials(&metrics),
+            stats: TrialStats::from_trials(&metrics),
             over_budget_fraction: over,
             targeting_errors_mm: metrics.iter().map(|t| t.target_error_mm.abs()).collect(),
         });

@@ -5,9 +5,9 @@
 
 use serde::Serialize;
 
-use crate::montecarlo::run_trials;
+use crate::montecarlo::simulate_trials;
 use crate::scenario::{Scenario, violations};
-use crate::stats::RunStats;
+use crate::stats::TrialStats;
 
 /// The latencies benched, s: none, and the 50, 100 and 200 ms of a slow ultrasound pipeline.
 pub const LATENCIES: [f64; 4] = [0.0, 0.05, 0.1, 0.2];
@@ -21,7 +21,7 @@ pub struct LatencyRow {
     pub compensated: bool,
     /// Statistics over the trials.
     #[serde(flatten)]
-    pub stats: RunStats,
+    pub stats: TrialStats,
 }
 
 /// The whole comparison.
@@ -72,12 +72,12 @@ pub fn compare_latencies<F: FnMut(u64)>(
         };
         for &compensated in modes {
             let s = latency_scenario(sc, latency, compensated)?;
-            let metrics = run_trials(&s, seed, trials, |d| progress(done + d));
+            let metrics = simulate_trials(&s, seed, trials, |d| progress(done + d));
             done += trials;
             rows.push(LatencyRow {
                 latency_s: latency,
                 compensated,
-                stats: RunStats::from_trials(&metrics),
+                stats: TrialStats::from_trials(&metrics),
             });
         }
     }

@@ -6,7 +6,7 @@ use serde::Serialize;
 use super::paper::PaperRow;
 use super::stats::BatchStats;
 use crate::session::TrialMetrics;
-use crate::stats::RunStats;
+use crate::stats::TrialStats;
 
 /// One set's results.
 #[derive(Debug, Clone, Serialize)]
@@ -23,7 +23,7 @@ pub struct SetResult {
     pub target_radius_mm: f64,
     /// The table's columns over all trials.
     #[serde(flatten)]
-    pub stats: RunStats,
+    pub stats: TrialStats,
     /// Extremes over batches of the paper's size (paper sets only).
     pub batch: Option<BatchStats>,
     /// The paper's own row (paper sets only).

@@ -1,14 +1,14 @@
 //! `bench --sets`: Monte Carlo over a list of scenarios (by default the six Table II sets), one
-//! [`RunStats`] row per set next to the paper's row. Trials run through
-//! [`montecarlo::run_trials`], so results are bit-identical for a seed whatever the thread count.
+//! [`TrialStats`] row per set next to the paper's row. Trials run through
+//! [`montecarlo::simulate_trials`], so results are bit-identical for a seed whatever the thread count.
 
 use super::paper::{paper_row, paper_set_names, physics_set_names};
 use super::report::{BenchReport, SetResult};
 use super::stats::BatchStats;
 use super::trends::paper_trends;
-use crate::montecarlo::run_trials;
+use crate::montecarlo::simulate_trials;
 use crate::scenario::{self, Scenario, ScenarioError};
-use crate::stats::RunStats;
+use crate::stats::TrialStats;
 
 /// A scenario to bench, with a short id (the bundled name or the file stem).
 #[derive(Debug, Clone)]
@@ -61,7 +61,7 @@ pub fn run_sets<F: FnMut(u64)>(
     for set in sets {
         let sc = &set.scenario;
         let set_seed = seed.unwrap_or(sc.monte_carlo.seed);
-        let metrics = run_trials(sc, set_seed, trials, |d| progress(done + d));
+        let metrics = simulate_trials(sc, set_seed, trials, |d| progress(done + d));
         done += trials;
         let paper = paper_row(&set.id).copied();
         results.push(SetResult {
@@ -70,7 +70,7 @@ pub fn run_sets<F: FnMut(u64)>(
             origin: set.origin.clone(),
             seed: set_seed,
             target_radius_mm: sc.target.radius,
-            stats: RunStats::from_trials(&metrics),
+            stats: TrialStats::from_trials(&metrics),
             batch: paper.and_then(|p| BatchStats::from_trials(&metrics, p.trials)),
             paper,
             trials: metrics,

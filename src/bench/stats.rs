@@ -1,6 +1,6 @@
 //! How the bench reads the paper's Table II columns ([`COLUMNS`]), the extremes of paper-sized
 //! batches, and small order statistics. The metrics themselves are
-//! [`crate::stats::RunStats`]. Errors are the true deflection error e = y − y_d in mm, sampled
+//! [`crate::stats::TrialStats`]. Errors are the true deflection error e = y − y_d in mm, sampled
 //! at every controller tick (20 Hz) from the moment the tracker sees the tip to the target
 //! depth, plus one sample exactly at the target depth.
 

@@ -11,7 +11,7 @@ use super::param::{self, Param};
 use crate::montecarlo;
 use crate::scenario::Scenario;
 use crate::session::{TrialMetrics, lanes};
-use crate::stats::RunStats;
+use crate::stats::TrialStats;
 
 /// Largest number of grid points accepted.
 pub const MAX_POINTS: usize = 100_000;
@@ -206,7 +206,7 @@ pub struct SweepPoint {
     /// Parameter values, in axis order.
     pub values: Vec<f64>,
     /// Statistics over the trials at this point.
-    pub stats: RunStats,
+    pub stats: TrialStats,
     /// True when on the Pareto front of (mean rotations, mean targeting error).
     pub pareto: bool,
 }
@@ -265,7 +265,7 @@ pub fn sweep_grid_with_progress<F: FnMut(u64)>(
                 lanes::simulate_range(&chunk[(j / blocks) as usize], seed, from..to)
             })
             .collect();
-        stats.extend(metrics.chunks(trials as usize).map(RunStats::from_trials));
+        stats.extend(metrics.chunks(trials as usize).map(TrialStats::from_trials));
         progress(((b * per_batch + chunk.len()) as u64) * trials);
     }
     let front = pareto_front(&stats);
@@ -289,8 +289,8 @@ pub fn sweep_grid_with_progress<F: FnMut(u64)>(
 
 /// Indices of the points not dominated in (mean rotations, mean |targeting error|), both
 /// minimised, sorted by mean rotations.
-pub fn pareto_front(stats: &[RunStats]) -> Vec<usize> {
-    let key = |s: &RunStats| (s.mean_rotations, s.target_mean_abs_error_mm);
+pub fn pareto_front(stats: &[TrialStats]) -> Vec<usize> {
+    let key = |s: &TrialStats| (s.mean_rotations, s.target_mean_abs_error_mm);
     let mut front: Vec<usize> = (0..stats.len())
         .filter(|&i| {
             let (ri, ei) = key(&stats[i]);

@@ -3,7 +3,7 @@
 
 use super::paper::PHYSICS_SUFFIX;
 use super::report::{SetResult, Trend};
-use crate::stats::RunStats;
+use crate::stats::TrialStats;
 
 /// "Similar error" (set 4 vs set 1): mean abs error within this relative difference. The paper
 /// itself calls 0.46 vs 0.62 mm (26 % apart) "comparable".
@@ -21,7 +21,7 @@ fn family_trends(results: &[SetResult], suffix: &str, model: &'static str) -> Ve
     let find_result = |id: &str| -> Option<&SetResult> {
         results.iter().find(|r| r.id == format!("{id}{suffix}"))
     };
-    let find = |id: &str| -> Option<&RunStats> { find_result(id).map(|r| &r.stats) };
+    let find = |id: &str| -> Option<&TrialStats> { find_result(id).map(|r| &r.stats) };
     let mut out = Vec::new();
     let s1 = find("paper-set1");
     if let (Some(a), Some(b)) = (s1, find("paper-set2")) {

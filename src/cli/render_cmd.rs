@@ -9,7 +9,7 @@ use clap::{Args, ValueEnum};
 use crate::render::{Camera, Offscreen, RenderOptions, ViewPreset};
 use crate::scenario;
 use crate::scene::{PathRecorder, SceneStatic};
-use crate::session::driver;
+use crate::session::stepping;
 use crate::session::{Session, TrialDraw};
 
 /// The preset views on the command line.
@@ -150,7 +150,7 @@ pub fn render(args: RenderArgs) -> Result<()> {
         Some(d) => d,
         None => f64::INFINITY,
     };
-    let (session, path) = driver::run_to_depth(sc, seed, depth);
+    let (session, path) = stepping::run_to_depth(sc, seed, depth);
     let snapshot = session.snapshot(&scene, &path.points);
     let mut off = Offscreen::new(size)?;
     off.render(&snapshot, &camera, &options)?;
@@ -184,7 +184,7 @@ fn bench(
 ) -> Result<()> {
     let mut camera = *camera;
     let mut off = Offscreen::new(size)?;
-    let end = driver::full_run_time(sc, seed);
+    let end = stepping::full_run_time(sc, seed);
     let mut session = Session::new(sc, &TrialDraw::draw(sc, seed, 0));
     let mut path = PathRecorder::new();
     let mut times = Vec::with_capacity(frames as usize);

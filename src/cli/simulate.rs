@@ -15,7 +15,7 @@ use crate::bench::output::{TrialCsvWriter, write_text};
 use crate::montecarlo::for_each_chunk;
 use crate::scenario;
 use crate::session::TrialMetrics;
-use crate::stats::{RunStats, RunStatsBuilder};
+use crate::stats::{TrialStats, TrialStatsBuilder};
 
 /// Runs of at most this many trials print one line per trial.
 const TABLE_TRIALS: u64 = 20;
@@ -66,7 +66,7 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
     let stop = stop_on_ctrl_c();
     let bar = progress_bar(trials, "trials");
     let started = Instant::now();
-    let mut stats = RunStatsBuilder::default();
+    let mut stats = TrialStatsBuilder::default();
     let mut kept: Vec<TrialMetrics> = Vec::new();
     let mut write_error = None;
     let done = pool.install(|| {
@@ -151,7 +151,7 @@ fn print_trials(trials: &[TrialMetrics]) {
     }
 }
 
-fn print_summary(name: &str, seed: u64, s: &RunStats) {
+fn print_summary(name: &str, seed: u64, s: &TrialStats) {
     println!("{name} (seed {seed})");
     println!(
         "  trials                      {} ({} reached the target depth)",

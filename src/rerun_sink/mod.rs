@@ -5,26 +5,26 @@
 
 mod blueprint;
 mod colors;
-mod drive;
 pub mod entities;
 mod image_log;
+mod stream;
 pub use image_log::DEFAULT_IMAGE_RATE;
-mod linked_drive;
 mod pacing;
 mod scene_log;
 mod setup;
 mod side_log;
+mod stream_linked;
 mod viewer_sink;
 
-pub use crate::session::driver::next_tick_time;
+pub use crate::session::stepping::next_tick_time;
 pub use blueprint::{LayoutHints, send_default_layout, send_layout};
-pub use drive::{
-    APPLICATION_ID, FLUSH_TIMEOUT, StreamOutcome, StreamSpec, ViewerReport, stream_session,
-};
-pub use linked_drive::stream_linked;
 pub use pacing::{MAX_SPEED_MM_S, Pacer, Pacing, SpeedProfile};
 pub use scene_log::{SceneLogger, depth_um, event_depth};
 pub use setup::{
     DEFAULT_CONNECT_URL, OpenSinks, SinkRequest, ViewerHandle, check_writable, open, preflight,
 };
+pub use stream::{
+    APPLICATION_ID, FLUSH_TIMEOUT, StreamOutcome, StreamSpec, ViewerReport, stream_session,
+};
+pub use stream_linked::stream_linked;
 pub use viewer_sink::{STALL_TIMEOUT, ViewerLoss, ViewerSink, ViewerStats};

@@ -148,7 +148,7 @@ impl Session {
             self.plant.needle.advance_arc(&arc);
             self.clock.time = next_clock;
             self.clock.clock_index += 1;
-            self.record
+            self.measured
                 .accumulator
                 .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
         }
@@ -204,7 +204,7 @@ impl Session {
             Exit::Flip(d) => {
                 self.apply(d, obs);
                 let e = self.plant.needle.y() - self.cfg.target_deflection;
-                self.record.accumulator.error_sample(e);
+                self.measured.accumulator.error_sample(e);
                 self.check_angle(obs);
             }
             Exit::AngleWarning => self.check_angle(obs),
@@ -227,8 +227,8 @@ impl Session {
         let y_d = self.cfg.target_deflection;
         let tan_max = self.cfg.tan_theta_max;
         let bevel = self.steer.bevel;
-        let mut acc = self.record.accumulator.clone();
-        let mut angle_warned = self.record.angle_warned;
+        let mut acc = self.measured.accumulator.clone();
+        let mut angle_warned = self.measured.angle_warned;
         let mut time = self.clock.time;
         let mut clock = self.clock.clock_index;
         let input = |time: f64, value: f64, slope: f64| {
@@ -308,8 +308,8 @@ impl Session {
         self.plant.needle = wrap(tip);
         self.clock.time = time;
         self.clock.clock_index = clock;
-        self.record.accumulator = acc;
-        self.record.angle_warned = angle_warned;
+        self.measured.accumulator = acc;
+        self.measured.angle_warned = angle_warned;
         if let Some(LastTick::Decided(measured, value, slope, d)) = last {
             self.steer.last_measured = Some(measured);
             self.steer.last_estimate = Some(estimate(value, slope, speed));
@@ -330,7 +330,7 @@ impl Session {
             self.plant.needle.advance_arc(&span.arc);
             self.clock.time = next_clock;
             self.clock.clock_index += 1;
-            self.record
+            self.measured
                 .accumulator
                 .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
             let truth = CaptureTruth {

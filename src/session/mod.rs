@@ -7,11 +7,11 @@
 
 mod cruise;
 mod draw;
-pub mod driver;
 pub mod lanes;
 mod metrics;
 mod needle;
 mod snapshot;
+pub mod stepping;
 
 use std::collections::VecDeque;
 
@@ -181,7 +181,7 @@ struct Clock {
 }
 
 /// What is measured of the run: the metric sums, the metrics, the end, warning latches.
-struct Record {
+struct Measurements {
     accumulator: MetricsAccumulator,
     metrics: TrialMetrics,
     finish: Option<Finish>,
@@ -194,7 +194,7 @@ pub struct Session {
     cfg: Config,
     plant: Plant,
     clock: Clock,
-    record: Record,
+    measured: Measurements,
     steer: Steering,
 }
 
@@ -260,7 +260,7 @@ impl Session {
                 at_clock: false,
                 sensing_since: None,
             },
-            record: Record {
+            measured: Measurements {
                 accumulator: MetricsAccumulator::default(),
                 metrics: TrialMetrics {
                     trial: draw.index,
@@ -283,7 +283,7 @@ impl Session {
     /// Run to the end with the scenario's speed schedule; returns the trial's metrics.
     pub fn run_to_end<O: Observer>(&mut self, obs: &mut O) -> TrialMetrics {
         self.clock.scheduled = true;
-        while self.record.finish.is_none() {
+        while self.measured.finish.is_none() {
             let stop = self.cfg.max_time + self.cfg.period;
             self.advance_to(stop, obs);
         }
@@ -305,7 +305,7 @@ impl Session {
 
     /// Advance simulated time to `t_stop` (s) or until the run ends.
     pub fn advance_to<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
-        while self.record.finish.is_none() && self.clock.time < t_stop {
+        while self.measured.finish.is_none() && self.clock.time < t_stop {
             self.cruise(t_stop, obs);
             if self.clock.time >= self.cfg.max_time {
                 self.time_out(obs);
@@ -410,7 +410,7 @@ impl Session {
         if fits {
             self.plant.roll += base_rate * dt;
             self.plant.tip_roll += roll_rate * dt;
-            self.record
+            self.measured
                 .accumulator
                 .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
             return true;
@@ -433,7 +433,7 @@ impl Session {
         self.plant.roll += base_rate * tb;
         self.plant.tip_roll += roll_rate * tb;
         self.clock.time += tb;
-        self.record
+        self.measured
             .accumulator
             .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
         if boundary >= self.cfg.target_depth {
@@ -579,16 +579,16 @@ impl Session {
             obs,
         );
         if verdict.dropout {
-            self.record.metrics.dropouts += 1;
+            self.measured.metrics.dropouts += 1;
         }
         if verdict.rejected {
-            self.record.metrics.outliers_rejected += 1;
+            self.measured.metrics.outliers_rejected += 1;
         }
         if let Some(order) = verdict.order {
             self.execute(order, obs);
         }
         let e = self.plant.needle.y() - self.cfg.target_deflection;
-        self.record.accumulator.error_sample(e);
+        self.measured.accumulator.error_sample(e);
         self.check_angle(obs);
         if O::WANTS_TICKS {
             let tick = self.tick(verdict.measured, verdict.estimate, verdict.decision);
@@ -625,8 +625,8 @@ impl Session {
 
     fn check_angle<O: Observer>(&mut self, obs: &mut O) {
         let tan = self.plant.needle.tan_theta().abs();
-        if !self.record.angle_warned && tan > self.cfg.tan_theta_max {
-            self.record.angle_warned = true;
+        if !self.measured.angle_warned && tan > self.cfg.tan_theta_max {
+            self.measured.angle_warned = true;
             if !O::WANTS_EVENTS {
                 return;
             }
@@ -641,7 +641,7 @@ impl Session {
                 ),
             });
         } else if tan < 0.9 * self.cfg.tan_theta_max {
-            self.record.angle_warned = false;
+            self.measured.angle_warned = false;
         }
     }
 
@@ -662,9 +662,9 @@ impl Session {
         let duration = order
             .spin_duration
             .unwrap_or(std::f64::consts::PI / self.cfg.rotation_rate);
-        self.record.metrics.rotations += order.half_turns;
-        self.record.metrics.flip_depths_mm.push(depth);
-        self.record.metrics.total_rotation_rad += order.angle.abs();
+        self.measured.metrics.rotations += order.half_turns;
+        self.measured.metrics.flip_depths_mm.push(depth);
+        self.measured.metrics.total_rotation_rad += order.angle.abs();
         self.plant.bevel = order.to_bevel;
         obs.on_event(&Event::FlipStarted {
             number: order.number,
@@ -726,11 +726,11 @@ impl Session {
     }
 
     fn reach_target<O: Observer>(&mut self, obs: &mut O) {
-        self.record.finish = Some(Finish::TargetReached);
-        self.record.metrics.reached = true;
+        self.measured.finish = Some(Finish::TargetReached);
+        self.measured.metrics.reached = true;
         // The path's last sample is to y_d like the others; the targeting error is to where
         // the target is now (the same unless the tissue moved it).
-        self.record
+        self.measured
             .accumulator
             .error_sample(self.plant.needle.y() - self.cfg.target_deflection);
         let error = self.plant.needle.y() - self.target_position().y;
@@ -744,7 +744,7 @@ impl Session {
     }
 
     fn time_out<O: Observer>(&mut self, obs: &mut O) {
-        self.record.finish = Some(Finish::TimedOut);
+        self.measured.finish = Some(Finish::TimedOut);
         self.close_metrics();
         if !O::WANTS_EVENTS {
             return;
@@ -764,21 +764,21 @@ impl Session {
 
     fn close_metrics(&mut self) {
         let target = self.target_position();
-        self.record.metrics.target_error_mm = self.plant.needle.y() - target.y;
-        self.record.metrics.target_out_of_plane_mm = self.plant.needle.x() - target.x;
-        self.record.metrics.duration_s = self.clock.time;
-        self.record.accumulator.fill(&mut self.record.metrics);
+        self.measured.metrics.target_error_mm = self.plant.needle.y() - target.y;
+        self.measured.metrics.target_out_of_plane_mm = self.plant.needle.x() - target.x;
+        self.measured.metrics.duration_s = self.clock.time;
+        self.measured.accumulator.fill(&mut self.measured.metrics);
     }
 
     /// The metrics so far (final once the run has finished).
     pub fn metrics(&self) -> TrialMetrics {
-        let mut m = self.record.metrics.clone();
-        if self.record.finish.is_none() {
+        let mut m = self.measured.metrics.clone();
+        if self.measured.finish.is_none() {
             let target = self.target_position();
             m.target_error_mm = self.plant.needle.y() - target.y;
             m.target_out_of_plane_mm = self.plant.needle.x() - target.x;
             m.duration_s = self.clock.time;
-            self.record.accumulator.fill(&mut m);
+            self.measured.accumulator.fill(&mut m);
         }
         m
     }
@@ -805,7 +805,7 @@ impl Session {
     /// reaction time to the advice (s) if there was one, or `None` when no flip happened
     /// (a rotation is in progress, the budget is spent or the run is over).
     pub fn clinician_flip<O: Observer>(&mut self, obs: &mut O) -> Option<Option<f64>> {
-        if self.record.finish.is_some() || self.plant.rotation.is_some() {
+        if self.measured.finish.is_some() || self.plant.rotation.is_some() {
             return None;
         }
         let (order, reaction) =
@@ -880,11 +880,11 @@ impl Session {
     }
     /// How the run ended, if it has.
     pub fn finish(&self) -> Option<Finish> {
-        self.record.finish
+        self.measured.finish
     }
     /// True once the run is over.
     pub fn is_finished(&self) -> bool {
-        self.record.finish.is_some()
+        self.measured.finish.is_some()
     }
     /// The latest estimate.
     pub fn last_estimate(&self) -> Option<Estimate> {

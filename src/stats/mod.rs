@@ -7,7 +7,7 @@
 //! - `target_…`: e at the target depth, e(L), one value per trial;
 //! - `mean_…` / `max_…` without a prefix: over trials.
 //!
-//! [`RunStatsBuilder`] takes trials one at a time, in order, in constant memory (the p95 is exact
+//! [`TrialStatsBuilder`] takes trials one at a time, in order, in constant memory (the p95 is exact
 //! up to 65 536 trials, then within 0.1 %), so a summary of any number of trials can
 //! stream; the result is bit-identical for the same trials in the same order.
 
@@ -21,7 +21,7 @@ use crate::session::TrialMetrics;
 
 /// The metrics of a run of trials (errors in mm, angles in rad). Key definitions: docs/metrics.md.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-pub struct RunStats {
+pub struct TrialStats {
     /// Number of trials.
     pub trials: u64,
     /// Trials that reached the target depth.
@@ -60,9 +60,9 @@ pub struct RunStats {
     pub max_out_of_plane_mm: f64,
 }
 
-/// Running sums behind [`RunStats`]: push trials in order, then [`RunStatsBuilder::finish`].
+/// Running sums behind [`TrialStats`]: push trials in order, then [`TrialStatsBuilder::finish`].
 #[derive(Debug, Clone, Default)]
-pub struct RunStatsBuilder {
+pub struct TrialStatsBuilder {
     trials: u64,
     reached: u64,
     min_rotations: u32,
@@ -83,7 +83,7 @@ pub struct RunStatsBuilder {
     max_out_of_plane: f64,
 }
 
-impl RunStatsBuilder {
+impl TrialStatsBuilder {
     /// Add one trial (trials must come in a fixed order for reproducible sums).
     pub fn push(&mut self, t: &TrialMetrics) {
         self.trials += 1;
@@ -126,15 +126,15 @@ impl RunStatsBuilder {
     }
 
     /// The statistics of the trials pushed so far (all zero for none).
-    pub fn finish(&self) -> RunStats {
+    pub fn finish(&self) -> TrialStats {
         if self.trials == 0 {
-            return RunStats::default();
+            return TrialStats::default();
         }
         let n = self.trials as f64;
         let ticks = self.path_ticks.max(1.0);
         let mean_abs = self.path_sum_abs / ticks;
         let mean_sq = self.path_sum_sq / ticks;
-        RunStats {
+        TrialStats {
             trials: self.trials,
             reached: self.reached,
             min_rotations: self.min_rotations,
@@ -157,10 +157,10 @@ impl RunStatsBuilder {
     }
 }
 
-impl RunStats {
+impl TrialStats {
     /// The statistics of `trials`, in their order.
     pub fn from_trials(trials: &[TrialMetrics]) -> Self {
-        let mut b = RunStatsBuilder::default();
+        let mut b = TrialStatsBuilder::default();
         b.extend(trials);
         b.finish()
     }

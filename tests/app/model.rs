@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use needlesteer::app::design_check::Status;
 use needlesteer::app::model::{AppModel, FrameInput, ModelConfig, REPEAT_REST_S};
-use needlesteer::app::recording::SessionSummary;
+use needlesteer::app::recording::RecordingSummary;
 use needlesteer::app::replay::Replay;
 use needlesteer::events::Event;
 use needlesteer::scenario;
@@ -247,7 +247,7 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     ] {
         assert!(dir.join(f).is_file(), "missing {f}");
     }
-    let summary: SessionSummary =
+    let summary: RecordingSummary =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
             .expect("parse");
     assert!(summary.finished);
@@ -381,7 +381,7 @@ fn repeated_insertions_reset_between_runs_and_keep_memory_per_run() {
             let p = e.as_ref().expect("entry").path().join("summary.json");
             std::fs::read_to_string(p)
                 .ok()
-                .and_then(|t| serde_json::from_str::<SessionSummary>(&t).ok())
+                .and_then(|t| serde_json::from_str::<RecordingSummary>(&t).ok())
                 .is_some_and(|s| s.finished && s.metrics.reached)
         })
         .count();

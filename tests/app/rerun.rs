@@ -73,7 +73,8 @@ fn an_unreachable_viewer_is_a_clear_error() {
     let mut m = model();
     let port = crate::rerun_cli::free_port();
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
-    let err = RerunStream::start(&StreamTarget::Connect(url.clone()), &mut m)
+    let target = StreamTarget::Connect(url.clone());
+    let err = RerunStream::start(&target, m.live_loaded(), m.live_scene(), m.trial())
         .err()
         .expect("no viewer listens there");
     // Through the model, as the panel does: no stream, the reason kept for the panel.

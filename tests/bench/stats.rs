@@ -1,9 +1,9 @@
-//! The metrics of a run ([`RunStats`]) on hand-made trial results: each key's definition, and the
+//! The metrics of a run ([`TrialStats`]) on hand-made trial results: each key's definition, and the
 //! bounded-memory quantile behind the p95.
 
 use needlesteer::bench::stats::{BatchStats, median, percentile};
 use needlesteer::session::TrialMetrics;
-use needlesteer::stats::RunStats;
+use needlesteer::stats::TrialStats;
 
 fn trial(
     i: u64,
@@ -39,7 +39,7 @@ fn two() -> Vec<TrialMetrics> {
 
 #[test]
 fn rotations_columns() {
-    let s = RunStats::from_trials(&two());
+    let s = TrialStats::from_trials(&two());
     assert_eq!((s.min_rotations, s.max_rotations), (3, 6));
     assert_eq!(s.mean_rotations, 4.5);
     assert!((s.mean_total_rotation_rad - 4.5 * std::f64::consts::PI).abs() < 1e-12);
@@ -47,7 +47,7 @@ fn rotations_columns() {
 
 #[test]
 fn error_columns_are_pooled_over_ticks() {
-    let s = RunStats::from_trials(&two());
+    let s = TrialStats::from_trials(&two());
     // Pooled ticks: |e| = 1,1,1,1,0,2 → mean 1; e² = 1,1,1,1,0,4 → mean 8/6.
     assert!((s.path_mean_abs_error_mm - 1.0).abs() < 1e-12);
     assert!((s.path_rmse_mm - (8.0f64 / 6.0).sqrt()).abs() < 1e-12);
@@ -65,7 +65,7 @@ fn error_columns_are_pooled_over_ticks() {
 
 #[test]
 fn max_and_targeting_columns() {
-    let s = RunStats::from_trials(&two());
+    let s = TrialStats::from_trials(&two());
     assert!(
         (s.mean_path_max_abs_error_mm - 1.5).abs() < 1e-12,
         "mean over trials of max |e|"
@@ -92,7 +92,7 @@ fn unequal_sample_counts_weight_by_ticks_not_trials() {
         trial(0, 1, 0.0, 3, 3.0, 3.0, 3.0),
         trial(1, 1, 0.0, 1, 1.0, 1.0, 1.0),
     ];
-    let s = RunStats::from_trials(&t);
+    let s = TrialStats::from_trials(&t);
     assert!((s.path_mean_abs_error_mm - 2.5).abs() < 1e-12);
 }
 
@@ -125,7 +125,7 @@ fn percentile_and_median() {
 
 #[test]
 fn empty_input_gives_zeros() {
-    assert_eq!(RunStats::from_trials(&[]), RunStats::default());
+    assert_eq!(TrialStats::from_trials(&[]), TrialStats::default());
 }
 
 #[test]
@@ -162,7 +162,7 @@ fn streamed_quantile_is_exact_then_within_its_bin_width() {
 
 #[test]
 fn streamed_statistics_equal_the_slice_statistics_in_any_chunking() {
-    use needlesteer::stats::RunStatsBuilder;
+    use needlesteer::stats::TrialStatsBuilder;
     let trials: Vec<TrialMetrics> = (0..50)
         .map(|i| {
             let e = ((i * 37) % 11) as f64 / 7.0 - 0.7;
@@ -177,8 +177,8 @@ fn streamed_statistics_equal_the_slice_statistics_in_any_chunking() {
             )
         })
         .collect();
-    let whole = RunStats::from_trials(&trials);
-    let mut b = RunStatsBuilder::default();
+    let whole = TrialStats::from_trials(&trials);
+    let mut b = TrialStatsBuilder::default();
     for chunk in trials.chunks(7) {
         b.extend(chunk);
     }

@@ -4,7 +4,7 @@
 use needlesteer::bench::sweep::{self, Grid, pareto_front, parse_values};
 use needlesteer::scenario;
 use needlesteer::session::Session;
-use needlesteer::stats::RunStats;
+use needlesteer::stats::TrialStats;
 
 fn set1() -> scenario::Scenario {
     scenario::load("paper-set1").expect("bundled").scenario
@@ -83,7 +83,7 @@ fn one_point_sweep_equals_simulate() {
         .map(|i| Session::simulate(&sc, seed, i))
         .collect();
     assert_eq!(r.points.len(), 1);
-    assert_eq!(r.points[0].stats, RunStats::from_trials(&direct));
+    assert_eq!(r.points[0].stats, TrialStats::from_trials(&direct));
 }
 
 #[test]
@@ -105,16 +105,16 @@ fn sweep_changes_the_parameter_and_is_deterministic() {
     let mut sc2 = sc.clone();
     sc2.controller.switching_threshold = 0.5;
     let direct: Vec<_> = (0..16).map(|i| Session::simulate(&sc2, 3, i)).collect();
-    assert_eq!(a.points[1].stats, RunStats::from_trials(&direct));
+    assert_eq!(a.points[1].stats, TrialStats::from_trials(&direct));
     assert!(!a.pareto_front.is_empty());
 }
 
 #[test]
 fn pareto_front_on_hand_made_points() {
-    let p = |r: f64, e: f64| RunStats {
+    let p = |r: f64, e: f64| TrialStats {
         mean_rotations: r,
         target_mean_abs_error_mm: e,
-        ..RunStats::default()
+        ..TrialStats::default()
     };
     // (2, 1.0) and (4, 0.5) and (8, 0.2) are optimal; (4, 0.9) and (9, 0.2) are dominated.
     let pts = vec![

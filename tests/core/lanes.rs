@@ -90,6 +90,6 @@ fn scenarios_the_lanes_do_not_cover_run_trial_by_trial() {
 #[test]
 fn monte_carlo_runs_through_the_lanes_in_trial_order() {
     let sc = scenario::load("paper-set1").unwrap().scenario;
-    let all = montecarlo::run_trials(&sc, 3, 300, |_| {});
+    let all = montecarlo::simulate_trials(&sc, 3, 300, |_| {});
     assert_eq!(all, one_by_one(&sc, 3, 300));
 }

@@ -210,12 +210,12 @@ fn same_seed_is_bit_identical_whatever_the_thread_count() {
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| needlesteer::montecarlo::run_trials(&sc, 42, 300, |_| {}))
+        pool.install(|| needlesteer::montecarlo::simulate_trials(&sc, 42, 300, |_| {}))
     };
     let one = run(1);
     let four = run(4);
     assert_eq!(one, four);
-    let other_seed = needlesteer::montecarlo::run_trials(&sc, 43, 300, |_| {});
+    let other_seed = needlesteer::montecarlo::simulate_trials(&sc, 43, 300, |_| {});
     assert_ne!(one, other_seed);
 }
 

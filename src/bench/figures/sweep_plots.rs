@@ -11,10 +11,10 @@ use plotters::style::full_palette::{GREY_400, GREY_600};
 use super::{FAMILY, ensure_font, padded, plot_err};
 use crate::bench::compare::CompareResult;
 use crate::bench::sweep::SweepResult;
-use crate::stats::RunStats;
+use crate::stats::TrialStats;
 
 /// A statistic drawn in a heat map.
-type Metric = fn(&RunStats) -> f64;
+type Metric = fn(&TrialStats) -> f64;
 
 /// Write `tradeoff.png` and, for 2-D grids, `heatmap-error.png` and `heatmap-rotations.png`.
 pub fn sweep_figures(dir: &Path, r: &SweepResult) -> Result<Vec<PathBuf>> {
@@ -164,7 +164,7 @@ fn draw_heatmap<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     r: &SweepResult,
     label: &str,
-    f: fn(&RunStats) -> f64,
+    f: fn(&TrialStats) -> f64,
 ) -> Result<()> {
     let (ax, ay) = (&r.grid.axes[0], &r.grid.axes[1]);
     let (nx, ny) = (ax.values.len(), ay.values.len());

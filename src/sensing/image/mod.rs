@@ -24,7 +24,7 @@ pub use shape_fit::{CrossSection, ShapeEstimate, fit};
 
 /// What the tracker did with its last frame (cheap: kept for every frame, for the views).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FrameRecord {
+pub struct TrackedFrame {
     /// Frame index (the tracker's count of frames).
     pub index: u64,
     /// Depth of the image plane, mm.
@@ -47,7 +47,7 @@ pub struct FrameRecord {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImageFrame {
     /// What the tracker did with it.
-    pub record: FrameRecord,
+    pub record: TrackedFrame,
     /// The whole image (envelope).
     pub image: Envelope,
     /// The image as shown (log-compressed, 8-bit), row-major, `image.window.width` per row.
@@ -78,7 +78,7 @@ pub struct ImageTracker {
     inserted: f64,
     detections: VecDeque<CrossSection>,
     last_fit: Option<ShapeEstimate>,
-    last_record: Option<FrameRecord>,
+    last_record: Option<TrackedFrame>,
     last: Option<FrameOutcome>,
 }
 
@@ -107,7 +107,7 @@ impl ImageTracker {
     }
 
     /// What the tracker did with its last frame.
-    pub fn last_record(&self) -> Option<&FrameRecord> {
+    pub fn last_record(&self) -> Option<&TrackedFrame> {
         self.last_record.as_ref()
     }
 
@@ -193,7 +193,7 @@ impl ImageTracker {
         let image = synthesize(p, self.speckle_seed, frame, &content, searched);
         let detection = detect(p, &image);
         let px = |[x, y]: [f64; 2]| [p.col_of(x), p.row_of(y)];
-        self.last_record = Some(FrameRecord {
+        self.last_record = Some(TrackedFrame {
             index: frame,
             plane_z,
             content,

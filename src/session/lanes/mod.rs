@@ -211,11 +211,11 @@ impl Session {
         ln.time[l] = self.clock.time;
         ln.sensing_since[l] = span.sensing_since;
         ln.bevel[l] = self.steer.bevel as f64;
-        let acc = &self.record.accumulator;
+        let acc = &self.measured.accumulator;
         (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]) = (acc.sum_abs, acc.sum_sq, acc.max_abs);
         (ln.max_tan[l], ln.max_x[l]) = (acc.max_tan_theta, acc.max_x);
         ln.count[l] = acc.n as u64;
-        ln.warned[l] = self.record.angle_warned;
+        ln.warned[l] = self.measured.angle_warned;
         ln.ticked[l] = false;
         let (_, rng) = self.plant.sensor.plain_noise().expect("lane_span checked");
         for (k, w) in rng.state().into_iter().enumerate() {
@@ -254,11 +254,11 @@ impl Session {
         tip.frame.z_axis = DVec3::new(ln.zx[l], ln.zy[l], ln.zz[l]);
         self.clock.time = ln.time[l];
         self.clock.clock_index = ln.clock[l] as u64;
-        let acc = &mut self.record.accumulator;
+        let acc = &mut self.measured.accumulator;
         (acc.sum_abs, acc.sum_sq, acc.max_abs) = (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]);
         (acc.max_tan_theta, acc.max_x) = (ln.max_tan[l], ln.max_x[l]);
         acc.n = ln.count[l] as u32;
-        self.record.angle_warned = ln.warned[l];
+        self.measured.angle_warned = ln.warned[l];
         let (_, rng) = self.plant.sensor.plain_noise().expect("a lane's tracker");
         *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
         let fit = self.steer.estimator.plain_time_fit().expect("a lane's fit");

@@ -4,9 +4,9 @@
 //! profile on the wall clock through the speed guard. With `link.image_device`, the probe's
 //! received frames go to `world/ultrasound/image` as the simulated probe's do.
 
-use super::drive::{StreamOutcome, open_recording, stream_insertion};
 use super::pacing::Pacing;
 use super::setup::OpenSinks;
+use super::stream::{StreamOutcome, open_recording, stream_insertion};
 use crate::events::Event;
 use crate::link::{LinkedFinish, LinkedRun};
 use crate::scenario::Scenario;
