@@ -15,22 +15,45 @@ fn bits(c: &NeedleCommand) -> (u64, u64, u64) {
     (c.seq, c.speed.to_bits(), c.roll.to_bits())
 }
 
+/// A linked run of `sc` through a rig with `options`, keeping its journal, once connected.
+fn journaled_run(
+    sc: needlesteer::scenario::Scenario,
+    options: RigOptions,
+) -> (
+    LinkedRun,
+    needlesteer::link::rig::Rig,
+    needlesteer::scenario::Scenario,
+) {
+    let rig = rig_on_a_free_port(&sc, options);
+    let linked = linked_to(sc, rig.addr());
+    let mut run = LinkedRun::new(&linked, Resume::OnPress).expect("linked");
+    run.keep_records();
+    run.wait_connected().expect("connected");
+    (run, rig, linked)
+}
+
+/// The commands a journal says were sent.
+fn sent_commands(records: &[LinkRecord]) -> Vec<(u64, u64, u64)> {
+    records
+        .iter()
+        .filter_map(|r| match r {
+            LinkRecord::Sent { command, .. } => Some(bits(command)),
+            _ => None,
+        })
+        .collect()
+}
+
 #[test]
 fn a_linked_run_replays_from_its_journal_bit_for_bit() {
-    let sc = short_scenario();
-    let rig = rig_on_a_free_port(
-        &sc,
+    let (mut run, rig, linked) = journaled_run(
+        short_scenario(),
         RigOptions {
             seed: 4,
             dropout: 0.1,
             ..RigOptions::default()
         },
     );
-    let linked = linked_to(sc.clone(), rig.addr());
-    let mut run = LinkedRun::new(&linked, Resume::OnPress).expect("linked");
-    run.keep_records();
     let mut live = Trace::default();
-    run.wait_connected().expect("connected");
     // The clinician: advisory mode for a while (flips confirmed by hand), then automatic,
     // pressing again now and then.
     run.set_authority(Authority::Advisory);
@@ -62,13 +85,7 @@ fn a_linked_run_replays_from_its_journal_bit_for_bit() {
     let read = read_records(file.as_slice()).expect("read");
     assert_eq!(read, records);
 
-    let sent: Vec<_> = records
-        .iter()
-        .filter_map(|r| match r {
-            LinkRecord::Sent { command, .. } => Some(bits(command)),
-            _ => None,
-        })
-        .collect();
+    let sent = sent_commands(&records);
     assert!(sent.len() > 100, "{} commands", sent.len());
     assert!(live.ticks.len() > 50 && live_flips >= 1);
 
@@ -170,18 +187,14 @@ fn headless_journals_and_replay_checks_every_command_against_it() {
 fn a_replay_shows_the_ultrasound_frames_the_journal_kept_at_the_image_rate() {
     let mut sc = short_scenario();
     sc.link.image_device = Some("Image_Reference".into());
-    let rig = rig_on_a_free_port(
-        &sc,
+    let (mut run, rig, linked) = journaled_run(
+        sc,
         RigOptions {
             seed: 2,
             ..RigOptions::default()
         },
     );
-    let linked = linked_to(sc.clone(), rig.addr());
-    let mut run = LinkedRun::new(&linked, Resume::OnPress).expect("linked");
-    run.keep_records();
     let mut live = Trace::default();
-    run.wait_connected().expect("connected");
     let t0 = Instant::now();
     while run.finish().is_none() && t0.elapsed() < Duration::from_secs(25) {
         run.pump(5.0, Duration::from_millis(20), &mut live);
@@ -278,13 +291,7 @@ fn a_replay_shows_the_ultrasound_frames_the_journal_kept_at_the_image_rate() {
         }
     }
     assert_eq!(shown, kept.len());
-    let sent: Vec<_> = records
-        .iter()
-        .filter_map(|r| match r {
-            LinkRecord::Sent { command, .. } => Some(bits(command)),
-            _ => None,
-        })
-        .collect();
+    let sent = sent_commands(&records);
     assert_eq!(replay_sent, sent);
     assert_eq!(replayed.ticks, live.ticks);
 }
