@@ -1,6 +1,7 @@
 //! The journal of a linked run: what its controller side took in (tracker samples, robot
 //! reports, the guard's evaluations with the robot connection's state, the clinician's
-//! actions) and what it sent, with each instant in nanoseconds since the run started. A
+//! actions), what it sent, and the ultrasound frames as shown at the recording's image rate,
+//! with each instant in nanoseconds since the run started. A
 //! replayer ([`LinkedRun::replayer`](super::LinkedRun::replayer)) applies the records in order
 //! and gives the same estimates, decisions, events and commands bit for bit: times are whole
 //! nanoseconds, the numbers JSON round-trip exactly. One JSON object a line, gzip-compressed
