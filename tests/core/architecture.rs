@@ -306,10 +306,12 @@ fn mentions_crate(src: &str, krate: &str) -> bool {
 #[test]
 fn the_core_imports_no_ui_gpu_or_rerun_crate() {
     const CORE: &[&str] = &[
+        "bench",
         "control",
         "design",
         "events",
         "gray_jpeg",
+        "insertion",
         "kinematics",
         "link",
         "mechanics",
