@@ -297,3 +297,47 @@ fn sigint_to_the_linked_app_stops_the_robot_and_exits_130() {
     assert!(stderr.contains("interrupted by SIGINT"), "{stderr}");
     assert_stopped_cleanly(rig);
 }
+
+/// `KEY=value` of process `pid`'s environment.
+fn env_of(pid: u32, key: &str) -> Option<String> {
+    let environ = std::fs::read(format!("/proc/{pid}/environ")).ok()?;
+    environ.split(|&b| b == 0).find_map(|kv| {
+        let kv = std::str::from_utf8(kv).ok()?;
+        kv.strip_prefix(key)?.strip_prefix('=').map(str::to_string)
+    })
+}
+
+#[test]
+fn the_window_managers_close_button_on_the_linked_app_stops_the_robot() {
+    use std::os::unix::process::CommandExt;
+    let rig = linked_app_rig();
+    let url = format!("igtl://{}", rig.addr());
+    let mut child = linked_app(&url, "120")
+        .process_group(0)
+        .spawn()
+        .expect("xvfb-run must be installed");
+    wait_until_moving(&rig, &mut child, 1.0);
+    let pid = app_pid_in_group(child.id()).expect("the app's process");
+    // Xvfb has no window manager: send the WM_DELETE_WINDOW message a close button sends.
+    let display = env_of(pid, "DISPLAY").expect("the app's DISPLAY");
+    let mut close = Command::new("python3");
+    close
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/support/wm_close.py"
+        ))
+        .arg("needlesteer")
+        .env("DISPLAY", &display);
+    if let Some(auth) = env_of(pid, "XAUTHORITY") {
+        close.env("XAUTHORITY", auth);
+    }
+    let out = close.output().expect("python3");
+    assert!(
+        out.status.success(),
+        "wm_close.py: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let status = wait_bounded(&mut child, Duration::from_secs(30));
+    assert!(status.success(), "the app failed: {status}");
+    assert_stopped_cleanly(rig);
+}
