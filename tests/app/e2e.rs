@@ -331,7 +331,15 @@ fn the_window_managers_close_button_on_the_linked_app_stops_the_robot() {
     if let Some(auth) = env_of(pid, "XAUTHORITY") {
         close.env("XAUTHORITY", auth);
     }
-    let out = close.output().expect("python3");
+    // The window may be mapped a moment after the link moves the needle: a few tries.
+    let mut out = close.output().expect("python3");
+    for _ in 0..20 {
+        if out.status.code() != Some(1) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(250));
+        out = close.output().expect("python3");
+    }
     assert!(
         out.status.success(),
         "wm_close.py: {}",
