@@ -27,7 +27,7 @@
 //!    the wall clock, its journal and replay, and `rig`, the simulated tracker and robot), and
 //!    [`insertion`], the one interface a front end drives either through.
 //! 7. **Runs of many trials**: [`montecarlo`], [`stats`] (one set of metric names),
-//!    [`bench`] (the paper's experiments and beyond).
+//!    [`bench`](mod@bench) (the paper's experiments and beyond).
 //! 8. **Front ends**, behind cargo features: `render` (wgpu + WGSL), `rerun_sink` (the Rerun
 //!    stream), `app` (the clinician's egui app), and [`cli`] (the command line over all of
 //!    them).

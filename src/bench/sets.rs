@@ -1,6 +1,7 @@
 //! `bench --sets`: Monte Carlo over a list of scenarios (by default the six Table II sets), one
 //! [`TrialStats`] row per set next to the paper's row. Trials run through
-//! [`montecarlo::simulate_trials`], so results are bit-identical for a seed whatever the thread count.
+//! [`montecarlo::simulate_trials`](crate::montecarlo::simulate_trials), so results are
+//! bit-identical for a seed whatever the thread count.
 
 use super::paper::{paper_row, paper_set_names, physics_set_names};
 use super::report::{BenchReport, SetResult};

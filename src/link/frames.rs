@@ -14,7 +14,7 @@ pub struct Frames {
 
 impl Frames {
     /// From a row-major 4×4 rigid transform (refused unless rigid, see
-    /// [`rigid_problem`](crate::scenario::rigid_problem)).
+    /// [`rigid_problem`]).
     pub fn from_row_major(m: &[f64; 16]) -> Result<Self, String> {
         rigid_problem(m)?;
         let r = Matrix3::new(m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]);
