@@ -272,18 +272,25 @@ fn closing_the_linked_app_stops_the_robot() {
     assert_stopped_cleanly(rig);
 }
 
-#[test]
-fn sigint_to_the_linked_app_stops_the_robot_and_exits_130() {
+/// The linked app in its own process group (for signals and its environment), once the rig
+/// has moved the needle for a second: the rig, xvfb-run and the app's pid.
+fn linked_app_moving(stderr: Stdio) -> (needlesteer::link::rig::Rig, Child, u32) {
     use std::os::unix::process::CommandExt;
     let rig = linked_app_rig();
     let url = format!("igtl://{}", rig.addr());
     let mut child = linked_app(&url, "120")
         .process_group(0)
-        .stderr(Stdio::piped())
+        .stderr(stderr)
         .spawn()
         .expect("xvfb-run must be installed");
     wait_until_moving(&rig, &mut child, 1.0);
     let pid = app_pid_in_group(child.id()).expect("the app's process");
+    (rig, child, pid)
+}
+
+#[test]
+fn sigint_to_the_linked_app_stops_the_robot_and_exits_130() {
+    let (rig, mut child, pid) = linked_app_moving(Stdio::piped());
     let _ = Command::new("kill")
         .args(["-INT", &pid.to_string()])
         .status();
@@ -309,15 +316,7 @@ fn env_of(pid: u32, key: &str) -> Option<String> {
 
 #[test]
 fn the_window_managers_close_button_on_the_linked_app_stops_the_robot() {
-    use std::os::unix::process::CommandExt;
-    let rig = linked_app_rig();
-    let url = format!("igtl://{}", rig.addr());
-    let mut child = linked_app(&url, "120")
-        .process_group(0)
-        .spawn()
-        .expect("xvfb-run must be installed");
-    wait_until_moving(&rig, &mut child, 1.0);
-    let pid = app_pid_in_group(child.id()).expect("the app's process");
+    let (rig, mut child, pid) = linked_app_moving(Stdio::inherit());
     // Xvfb has no window manager: send the WM_DELETE_WINDOW message a close button sends.
     let display = env_of(pid, "DISPLAY").expect("the app's DISPLAY");
     let mut close = Command::new("python3");
