@@ -37,6 +37,8 @@ pub struct RigPlant {
     tip_roll: f64,
     /// The latest insertion speed, mm/s (for the speed law).
     last_speed: f64,
+    /// While a rotation is under way with torsion: the shaft's lag where it started, rad.
+    rotation_lag: Option<f64>,
 }
 
 impl RigPlant {
@@ -76,6 +78,7 @@ impl RigPlant {
             mech: Mechanics::for_scenario(sc),
             tip_roll: initial_roll,
             last_speed: sc.insertion.speed,
+            rotation_lag: None,
         }
     }
 
@@ -113,6 +116,7 @@ impl RigPlant {
         while left > 0.0 {
             let remaining = roll_target - self.roll;
             let (rate, mut t) = if remaining.abs() < 1e-12 {
+                self.rotation_lag = None;
                 (0.0, left)
             } else if !self.rotation_rate.is_finite() {
                 self.set_roll(roll_target);
@@ -125,16 +129,27 @@ impl RigPlant {
             // With torsion the tip stays while the shaft winds up: split the step there.
             let mut tip_rate = rate;
             if let (Some(torsion), true) = (&self.mech.torsion, rate != 0.0) {
-                let slack =
-                    Torsion::slack(self.roll, self.tip_roll, torsion.lag(self.inserted), rate);
+                // The shaft's lag where the rotation started, as the session takes it.
+                let z = self.needle.z();
+                let lag = *self.rotation_lag.get_or_insert_with(|| torsion.lag(z));
+                let slack = Torsion::slack(self.roll, self.tip_roll, lag, rate);
                 if slack > 1e-12 {
                     tip_rate = 0.0;
                     t = t.min(slack / rate.abs());
                 }
             }
-            let kappa = self
-                .mech
-                .curvature(self.profile.curvature_at(self.needle.z().max(0.0)), speed);
+            let z = self.needle.z().max(0.0);
+            let kappa = self.mech.curvature(self.profile.curvature_at(z), speed);
+            // A layer boundary inside the step ends it there, as in the session: the next
+            // piece takes the next layer's curvature (exact, not the step's start value).
+            let boundary = self.profile.end_of(self.profile.index_at(z));
+            if let Some(tb) = self
+                .needle
+                .time_to_depth(kappa, self.bevel, speed, tip_rate, t, boundary)
+                .filter(|&tb| tb < t)
+            {
+                t = tb.max(1e-12);
+            }
             self.needle.advance(kappa, self.bevel, speed, tip_rate, t);
             self.inserted += speed * t;
             self.tip_roll += tip_rate * t;
@@ -166,7 +181,7 @@ impl RigPlant {
     fn set_roll(&mut self, roll: f64) {
         let before = self.bevel;
         if let Some(torsion) = &self.mech.torsion {
-            let tip = Torsion::tip_roll(roll, self.tip_roll, torsion.lag(self.inserted));
+            let tip = Torsion::tip_roll(roll, self.tip_roll, torsion.lag(self.needle.z()));
             self.needle.roll_instantly(tip - self.tip_roll);
             self.tip_roll = tip;
             self.roll = roll;
@@ -300,17 +315,19 @@ mod tests {
             for _ in 0..1000 {
                 p.advance(0.01, 2.0, 0.0);
             }
-            // Half a turn from rest: the tip lags by the steady lag (the depth moves 0.4 mm
-            // while the base turns; the engagement uses the lag where the tip starts).
+            // Half a turn from rest: the tip lags by the steady lag where the rotation
+            // started (the tip's depth then, as the session takes it; the needle moves 0.4 mm
+            // while the base turns).
+            let z0 = p.tip().z;
             for _ in 0..30 {
                 p.advance(0.01, 2.0, pi);
             }
             let lag = p.roll() - p.tip_roll();
             assert!((p.roll() - pi).abs() < 1e-12);
             assert!(
-                lag > lag_at(20.0) - 1e-9 && lag < lag_at(21.0),
+                (lag - lag_at(z0)).abs() < 1e-9,
                 "{rotation:?}: {lag} vs {}",
-                lag_at(20.0)
+                lag_at(z0)
             );
             // Back again: 2Δ of slack, then the tip ends Δ past the base.
             for _ in 0..30 {
@@ -330,5 +347,67 @@ mod tests {
             p.advance(0.01, 2.0, 0.0);
         }
         assert!(p.visible());
+    }
+
+    /// The worst distance between the session's true tip at each of its ticks and the rig's
+    /// tip driven by the same commands: the scenario's speed schedule and, at each flip the
+    /// session's controller started, the roll target moved by the flip's angle. The rig is
+    /// stepped to each tick and each flip instant exactly.
+    fn worst_tip_gap(sc: &Scenario) -> (f64, usize, usize) {
+        use crate::events::{Event, Trace};
+        use crate::session::Session;
+        let draw = TrialDraw::draw(sc, 1, 0);
+        let mut session = Session::new(sc, &draw);
+        let mut trace = Trace::default();
+        session.run_to_end(&mut trace);
+        let flips: Vec<(f64, f64)> = trace
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                Event::FlipStarted { time, angle, .. } => Some((*time, *angle)),
+                _ => None,
+            })
+            .collect();
+        let mut rig = RigPlant::new(sc, &draw);
+        let mut roll_target = rig.roll();
+        let (mut t, mut next, mut worst) = (0.0_f64, 0, 0.0_f64);
+        for tick in &trace.ticks {
+            while t < tick.time {
+                while next < flips.len() && flips[next].0 <= t {
+                    roll_target += flips[next].1;
+                    next += 1;
+                }
+                let until = flips.get(next).map_or(tick.time, |f| f.0.min(tick.time));
+                let step = (until - t).min(0.01);
+                rig.advance(step, sc.scheduled_speed(t), roll_target);
+                t += step;
+            }
+            worst = worst.max((rig.tip() - tick.position).length());
+        }
+        (worst, trace.ticks.len(), flips.len())
+    }
+
+    #[test]
+    fn the_rig_and_the_session_give_the_same_tip_for_the_same_commands() {
+        let cases = ["paper-set1", "paper-set1-physics", "teaching"]
+            .into_iter()
+            .flat_map(|name| {
+                let sc = bundled(name).unwrap();
+                let mut flips_at_once = sc.clone();
+                flips_at_once.needle.rotation_speed = RotationSpeed::Instantaneous;
+                [(name, sc), (name, flips_at_once)]
+            });
+        for (name, sc) in cases {
+            let name = format!("{name} ({:?})", sc.needle.rotation_speed);
+            let (worst, ticks, flips) = worst_tip_gap(&sc);
+            assert!(
+                ticks > 500 && flips >= 2,
+                "{name}: {ticks} ticks, {flips} flips"
+            );
+            assert!(
+                worst < 1e-3,
+                "{name}: the rig's tip is {worst} mm from the session's"
+            );
+        }
     }
 }
