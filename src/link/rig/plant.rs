@@ -1,7 +1,9 @@
 //! The rig simulator's plant: the core's needle and tissue models driven by a robot's speed and
 //! roll commands in fixed wall-clock steps, with the scenario's tracker noise. Within a step the
-//! needle moves on the exact arc (or twist while rolling); a roll that ends inside a step splits
-//! it. Units: mm, s, rad.
+//! needle moves on the exact arc (or twist while rolling); a roll that ends, a shaft that
+//! engages or a layer boundary inside a step splits it. Given the commands a session's
+//! controller gave, it moves the tip where the session did, to rounding
+//! (`the_rig_and_the_session_give_the_same_tip_for_the_same_commands`). Units: mm, s, rad.
 
 use glam::{DMat3, DVec3};
 use rand::SeedableRng;
