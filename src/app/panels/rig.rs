@@ -10,6 +10,17 @@ use super::{amber, bad, good};
 /// Show the Rig panel.
 pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
     ui.heading("Rig");
+    if model.replay().is_some_and(|r| r.linked.is_some()) {
+        // The view shows a linked session's journal; this panel is about the live rig.
+        ui.label(
+            RichText::new(
+                "replaying a linked session: what its tracker and robot reported, from its \
+                 journal. Below: the live rig.",
+            )
+            .color(amber())
+            .small(),
+        );
+    }
     if !model.is_linked() {
         ui.label("simulated: the needle, tissue and tracker run in this app");
         egui::Grid::new("rig_urls").num_columns(2).show(ui, |ui| {
