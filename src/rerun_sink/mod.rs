@@ -1,4 +1,4 @@
-//! Headless streaming of a live session to a Rerun viewer (feature `rerun-sink`): connect to a
+//! Headless streaming of an insertion to a Rerun viewer (feature `rerun-sink`): connect to a
 //! running viewer, spawn one, save an .rrd file or write the stream to standard output, all
 //! from the same [`crate::scene::SceneSnapshot`] the GPU renderer draws. Sits on top of the
 //! core and only reads its state. Units: mm, s, rad.

@@ -1,7 +1,9 @@
-//! Runs one session and streams it: the session advances from one tracker tick to the next
-//! (exactly the steps of `Session::run_to_end`), and after each step the scene snapshot is built and
-//! logged, the events of the step are logged, the viewers' health is checked and the pacer
-//! holds the run to wall-clock time if asked. Units: mm, s, rad.
+//! Streams one insertion, simulated or linked, through the one driver ([`stream_insertion`],
+//! over [`crate::insertion::Insertion`]): a session advances from one tracker tick to the next
+//! (exactly the steps of `Session::run_to_end`), a linked run by one pump of its speed
+//! profile; after each step the events are logged, then the scene snapshot and the ticks'
+//! series, the viewers' health is checked and the pacer holds a simulated run to wall-clock
+//! time if asked. Units: mm, s, rad.
 
 use std::time::{Duration, Instant};
 
