@@ -400,3 +400,24 @@ fn stepping_tick_by_tick_equals_run() {
     assert_eq!(whole.ticks.len(), stepped.ticks.len());
     assert_eq!(m1, m2);
 }
+
+#[test]
+fn a_session_through_the_run_interface_gives_simulate_bit_for_bit() {
+    use needlesteer::insertion::{self, Insertion};
+    for name in ["paper-set1", "paper-set1-physics", "teaching"] {
+        let sc = needlesteer::scenario::load(name).expect("bundled").scenario;
+        for trial in 0..3 {
+            let mut session = Session::new(&sc, &TrialDraw::draw(&sc, 7, trial));
+            let mut trace = Trace::default();
+            insertion::run_to_end(&mut session, &mut trace).expect("it advances");
+            assert!(Insertion::is_finished(&session));
+            let through = Insertion::metrics(&session, &trace.events);
+            let direct = Session::simulate(&sc, 7, trial);
+            assert_eq!(
+                format!("{through:?}"),
+                format!("{direct:?}"),
+                "{name} trial {trial}"
+            );
+        }
+    }
+}
