@@ -12,7 +12,7 @@ use std::io::{BufRead, Write};
 use serde::{Deserialize, Serialize};
 
 use super::command::NeedleCommand;
-use super::received_image::ReceivedImage;
+use super::received_image::JournalImage;
 use crate::scenario::Scenario;
 use crate::shutdown::StopCause;
 use crate::steering::{Authority, Resume};
@@ -101,8 +101,8 @@ pub enum LinkRecord {
     Image {
         /// Arrival, ns since the start.
         at_ns: u64,
-        /// The frame.
-        image: Box<ReceivedImage>,
+        /// The frame, its pixels a JPEG.
+        image: Box<JournalImage>,
     },
     /// A command went out (an output: a replay checks its own against these).
     Sent {

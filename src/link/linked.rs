@@ -3,6 +3,7 @@
 //! path is the tracked tip (one [`Tick`] per tracker sample, with `error: None`), the error is
 //! the measured one. Units: mm, s, rad.
 
+use std::cell::OnceCell;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -14,7 +15,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::client::{ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample};
 use super::command::NeedleCommand;
 use super::journal::{JournalSink, LinkRecord};
-use super::received_image::{ImageThinner, ReceivedImage};
+use super::received_image::{ImageThinner, JournalImage, ReceivedImage};
 use crate::events::{Event, Observer, Tick};
 use crate::scenario::Scenario;
 use crate::sensing::CaptureTruth;
@@ -209,8 +210,11 @@ struct Images {
     feed: Option<FrameFeed>,
     /// The newest frame and what the feed made of it.
     last: Option<(Box<ImageSample>, FeedOutcome)>,
-    /// The newest frame as shown (live: the newest received; replayed: the newest journaled).
-    shown: Option<Arc<ReceivedImage>>,
+    /// In a replay: the newest frame the journal kept, still a JPEG.
+    journaled: Option<Box<JournalImage>>,
+    /// The newest frame as shown, built from `last` (or decoded from `journaled`) when first
+    /// asked for, so frames no view shows cost nothing; emptied by every new frame.
+    shown: OnceCell<Option<Arc<ReceivedImage>>>,
     /// Which frames the journal keeps.
     thinner: ImageThinner,
 }
@@ -452,22 +456,18 @@ impl LinkedRun {
         if out.detection.is_some() {
             self.stats.image_detections += 1;
         }
-        let shown = Arc::new(ReceivedImage::of_sample(
-            self.image_index(),
-            &img,
-            out,
-            &self.scenario.ultrasound,
-        ));
-        let t = self.secs(img.arrival);
+        let (t, at_ns) = (self.secs(img.arrival), self.ns(img.arrival));
+        self.images.last = Some((img, out));
+        self.images.shown = OnceCell::new();
         let speed = self.last_guard.map_or(0.0, |g| g.speed);
         if self.journal.is_some() && self.images.thinner.keep(t, inserted, speed) {
-            self.record(|run| LinkRecord::Image {
-                at_ns: run.ns(img.arrival),
-                image: Box::new((*shown).clone()),
-            });
+            let image = self
+                .received_image()
+                .map(|i| Box::new(JournalImage::encode(i)));
+            if let Some(image) = image {
+                self.record(|_| LinkRecord::Image { at_ns, image });
+            }
         }
-        self.images.shown = Some(shown);
-        self.images.last = Some((img, out));
         if let Some(s) = sample {
             self.handle(LinkInput::Tracker(s), requested, obs);
         }
@@ -869,7 +869,21 @@ impl LinkedRun {
     /// The newest ultrasound frame as shown: live, the newest received; in a replay, the
     /// newest the journal kept (at its image rate). Shared: a front end clones the handle.
     pub fn received_image(&self) -> Option<&Arc<ReceivedImage>> {
-        self.images.shown.as_ref()
+        self.images
+            .shown
+            .get_or_init(|| {
+                if let Some(j) = &self.images.journaled {
+                    return j.decode().ok().map(Arc::new);
+                }
+                let (sample, outcome) = self.images.last.as_ref()?;
+                Some(Arc::new(ReceivedImage::of_sample(
+                    self.image_index(),
+                    sample,
+                    *outcome,
+                    &self.scenario.ultrasound,
+                )))
+            })
+            .as_ref()
     }
     /// The newest tracker sample.
     pub fn last_sample(&self) -> Option<TrackerSample> {

@@ -23,5 +23,5 @@ pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, ConnectionCounts, I
 pub use frames::Frames;
 pub use journal::{JOURNAL_FILE, LinkRecord};
 pub use linked::{LinkedFinish, LinkedRun, LinkedStats};
-pub use received_image::ReceivedImage;
+pub use received_image::{JournalImage, ReceivedImage};
 pub use snapshot::MeasuredView;

@@ -1,7 +1,8 @@
 //! An ultrasound frame received over the link as the clinician sees it: the 8-bit
 //! log-compressed display, what the detector and the shape fit made of it, and where its
-//! IJK-to-world matrix puts it. The live run builds one per frame; the journal keeps them at
-//! the recording's image rate (more often while the needle moves than at rest), so a replay
+//! IJK-to-world matrix puts it. The live run builds one when a view asks for the newest frame;
+//! the journal keeps frames at the recording's image rate (more often while the needle moves
+//! than at rest) as [`JournalImage`]s, JPEGs decoded only when a replay shows one, so a replay
 //! shows the frames the clinician saw.
 
 use base64::Engine as _;
@@ -20,10 +21,8 @@ pub const JOURNAL_IMAGE_RATE: f64 = 2.0;
 /// speckle only; this keeps an idle hour's frames to 12, about 0.25 MB).
 pub const JOURNAL_REST_IMAGE_INTERVAL: f64 = 300.0;
 
-/// One received frame, as shown. In the journal its pixels are a JPEG at
-/// [`gray_jpeg::QUALITY`] in base64, like the Rerun stream's frames.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(into = "StoredImage", try_from = "StoredImage")]
+/// One received frame, as shown.
+#[derive(Debug, Clone, PartialEq)]
 pub struct ReceivedImage {
     /// Frames taken when this one came (a new number: a new frame).
     pub index: u64,
@@ -114,9 +113,12 @@ impl ImageThinner {
     }
 }
 
-/// A [`ReceivedImage`] as the journal stores it.
-#[derive(Serialize, Deserialize)]
-struct StoredImage {
+/// A [`ReceivedImage`] as the journal stores it: its pixels a gray JPEG at
+/// [`gray_jpeg::QUALITY`] in base64, like the Rerun stream's frames. Kept encoded in memory
+/// too, so an opened journal costs a fraction of its frames' pixels; [`decode`](Self::decode)
+/// when one is shown.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JournalImage {
     index: u64,
     width: u32,
     height: u32,
@@ -126,44 +128,48 @@ struct StoredImage {
     placement: ImagePlacement,
 }
 
-impl From<ReceivedImage> for StoredImage {
-    fn from(i: ReceivedImage) -> Self {
-        let jpeg = gray_jpeg::encode(&i.gray, i.width, i.height, gray_jpeg::QUALITY)
+impl JournalImage {
+    /// `image`, its pixels JPEG-compressed.
+    pub fn encode(image: &ReceivedImage) -> Self {
+        let jpeg = gray_jpeg::encode(&image.gray, image.width, image.height, gray_jpeg::QUALITY)
             .map(|j| base64::engine::general_purpose::STANDARD.encode(j))
             .unwrap_or_default();
         Self {
-            index: i.index,
-            width: i.width,
-            height: i.height,
+            index: image.index,
+            width: image.width,
+            height: image.height,
             jpeg,
-            outcome: i.outcome,
-            placement: i.placement,
+            outcome: image.outcome,
+            placement: image.placement,
         }
     }
-}
 
-impl TryFrom<StoredImage> for ReceivedImage {
-    type Error = String;
+    /// The frame's number (see [`ReceivedImage::index`]).
+    pub fn index(&self) -> u64 {
+        self.index
+    }
 
-    fn try_from(s: StoredImage) -> Result<Self, String> {
+    /// The frame with its pixels back (lossy: the JPEG's); the error names the frame and what
+    /// is wrong (a journal edited by hand).
+    pub fn decode(&self) -> Result<ReceivedImage, String> {
         let bytes = base64::engine::general_purpose::STANDARD
-            .decode(s.jpeg.as_bytes())
-            .map_err(|e| format!("image {}: the pixels are not base64: {e}", s.index))?;
+            .decode(self.jpeg.as_bytes())
+            .map_err(|e| format!("image {}: the pixels are not base64: {e}", self.index))?;
         let (gray, w, h) =
-            gray_jpeg::decode(&bytes).map_err(|e| format!("image {}: {e}", s.index))?;
-        if (w, h) != (s.width, s.height) {
+            gray_jpeg::decode(&bytes).map_err(|e| format!("image {}: {e}", self.index))?;
+        if (w, h) != (self.width, self.height) {
             return Err(format!(
                 "image {}: a {w} × {h} JPEG for a {} × {} frame",
-                s.index, s.width, s.height
+                self.index, self.width, self.height
             ));
         }
-        Ok(Self {
-            index: s.index,
-            width: s.width,
-            height: s.height,
+        Ok(ReceivedImage {
+            index: self.index,
+            width: self.width,
+            height: self.height,
             gray,
-            outcome: s.outcome,
-            placement: s.placement,
+            outcome: self.outcome,
+            placement: self.placement,
         })
     }
 }
@@ -228,7 +234,7 @@ mod tests {
     }
 
     #[test]
-    fn a_received_image_goes_through_json_as_a_jpeg_and_comes_back_close() {
+    fn a_received_image_is_journaled_as_a_jpeg_and_comes_back_close() {
         let (w, h) = (32_u32, 24_u32);
         let img = ReceivedImage {
             index: 7,
@@ -248,9 +254,12 @@ mod tests {
                 row_step: DVec3::new(0.0, -0.1, 0.0),
             },
         };
-        let text = serde_json::to_string(&img).unwrap();
+        let stored = JournalImage::encode(&img);
+        let text = serde_json::to_string(&stored).unwrap();
         assert!(text.contains("\"jpeg\":\"/9j/"), "a base64 JPEG: {text}");
-        let back: ReceivedImage = serde_json::from_str(&text).unwrap();
+        let read: JournalImage = serde_json::from_str(&text).unwrap();
+        assert_eq!(read, stored, "exact through JSON");
+        let back = read.decode().unwrap();
         assert_eq!(
             (
                 back.index,
@@ -274,9 +283,10 @@ mod tests {
         let with = |key: &str, v: serde_json::Value| {
             let mut v2 = value.clone();
             v2[key] = v;
-            serde_json::from_value::<ReceivedImage>(v2)
+            serde_json::from_value::<JournalImage>(v2)
+                .unwrap()
+                .decode()
                 .unwrap_err()
-                .to_string()
         };
         let err = with("jpeg", "not base64!".into());
         assert!(err.contains("not base64"), "{err}");

@@ -207,7 +207,7 @@ fn a_replay_shows_the_ultrasound_frames_the_journal_kept_at_the_image_rate() {
     drop(run);
     let _ = rig.stop();
 
-    let kept: Vec<(u64, &needlesteer::link::ReceivedImage)> = records
+    let kept: Vec<(u64, &needlesteer::link::JournalImage)> = records
         .iter()
         .filter_map(|r| match r {
             LinkRecord::Image { at_ns, image } => Some((*at_ns, &**image)),
@@ -223,38 +223,21 @@ fn a_replay_shows_the_ultrasound_frames_the_journal_kept_at_the_image_rate() {
         "{} of {frames} frames kept over {span:.2} s: {rate:.2} a second",
         kept.len()
     );
-    for (_, img) in &kept {
+    for (_, kept) in &kept {
+        let img = kept.decode().expect("a kept frame decodes");
         assert!(img.is_whole() && img.gray.iter().any(|&g| g > 0));
         assert!(
             img.outcome.detection.is_some(),
             "the needle is in the kept frames"
         );
     }
-    assert!(newest.index >= kept.last().expect("kept").1.index);
+    assert!(newest.index >= kept.last().expect("kept").1.index());
 
-    // Through the file format: the frames as JPEGs (like the Rerun stream's), the rest exact.
+    // Through the file format exactly (the frames are JPEGs in memory too).
     let mut file = Vec::new();
     write_records(&mut file, &records).expect("write");
     let read = read_records(file.as_slice()).expect("read");
-    assert_eq!(read.len(), records.len());
-    for (back, r) in read.iter().zip(&records) {
-        match (back, r) {
-            (LinkRecord::Image { image: b, .. }, LinkRecord::Image { image: i, .. }) => {
-                assert_eq!(
-                    (b.index, b.outcome, b.placement),
-                    (i.index, i.outcome, i.placement)
-                );
-                let diff = b
-                    .gray
-                    .iter()
-                    .zip(&i.gray)
-                    .map(|(x, y)| u64::from(x.abs_diff(*y)));
-                let mean = diff.sum::<u64>() as f64 / i.gray.len() as f64;
-                assert!(mean < 8.0, "mean |difference| {mean} grey levels");
-            }
-            _ => assert_eq!(back, r),
-        }
-    }
+    assert_eq!(read, records);
     let jpeg_bytes: usize = kept
         .iter()
         .map(|(_, i)| serde_json::to_string(i).expect("json").len())
@@ -275,7 +258,8 @@ fn a_replay_shows_the_ultrasound_frames_the_journal_kept_at_the_image_rate() {
     for r in &read {
         replay_sent.extend(replay.replay(r, &mut replayed).iter().map(bits));
         if let LinkRecord::Image { image, .. } = r {
-            assert_eq!(replay.received_image().map(|i| &**i), Some(&**image));
+            let decoded = image.decode().expect("decodes");
+            assert_eq!(replay.received_image().map(|i| &**i), Some(&decoded));
             shown += 1;
         }
         if let (Some(img), Some(t)) = (replay.received_image(), r.at_ns()) {

@@ -129,9 +129,9 @@ impl LinkedRun {
             LinkRecord::StopMotion { .. } => self.stop_motion(),
             LinkRecord::Halt { cause, .. } => self.halt(*cause, obs),
             LinkRecord::Image { image, .. } => {
-                if image.is_whole() {
-                    self.images.shown = Some(std::sync::Arc::new((**image).clone()));
-                }
+                // Decoded only if a view shows it (a seek passes many).
+                self.images.journaled = Some(image.clone());
+                self.images.shown = std::cell::OnceCell::new();
             }
             LinkRecord::Sent { .. } => {}
         }
