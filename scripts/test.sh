@@ -20,6 +20,7 @@ APT_PACKAGES=(
   mesa-vulkan-drivers libvulkan1          # lavapipe: wgpu's software adapter
   xvfb xauth x11-utils imagemagick        # a real window under Xvfb and screenshots of it
   libxkbcommon-x11-0 libx11-xcb1 libxcursor1 libxi6 libxrandr2 libwayland-client0 libegl1
+  libx11-6                                # tests/support/wm_close.py: a close button's message
   fonts-dejavu-core
   libopenigtlink-dev cmake g++ make       # the OpenIGTLink C++ reference library, for the link's peer test
 )
