@@ -353,6 +353,7 @@ impl Steering {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::events::Trace;
 
     #[test]
     fn the_estimate_is_predicted_forward_by_the_compensated_latency() {
@@ -374,7 +375,6 @@ mod tests {
         st.set_latency_compensation(-1.0);
         assert_eq!(st.latency_compensation(), 0.0);
     }
-    use crate::events::Trace;
 
     fn steering() -> Steering {
         let mut sc = crate::scenario::load("paper-set1").unwrap().scenario;
