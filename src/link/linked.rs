@@ -231,7 +231,7 @@ pub struct LinkedRun {
     /// What the controller side took in and sent, kept for the owner to drain
     /// ([`keep_records`](Self::keep_records)).
     journal: Option<JournalSink>,
-    /// The scenario, for the journal's first record.
+    /// The scenario: its speed schedule, its probe's display, the journal's first record.
     scenario: Box<Scenario>,
     tracker: TrackerClock,
     robot: RobotTrack,
