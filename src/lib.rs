@@ -22,8 +22,9 @@
 //! 4. **The controller side**: [`steering`] (estimate → decision → flip, the budget, the
 //!    clinician's authority, the speed guard), whoever moves the needle.
 //! 5. **What is shown**: [`scene`] (the renderer-agnostic snapshot every view reads).
-//! 6. **Who moves the needle**: [`session`] (the simulated plant with the controller side on
-//!    simulated time; its Monte Carlo lanes), [`link`] (the controller side on OpenIGTLink, on
+//! 6. **Who moves the needle**: [`plant`] (the simulated world, once: needle, tissue,
+//!    actuator), [`session`] (that plant with a tracker and the controller side on simulated
+//!    time; its Monte Carlo lanes), [`link`] (the controller side on OpenIGTLink, on
 //!    the wall clock, its journal and replay, and `rig`, the simulated tracker and robot), and
 //!    [`insertion`], the one interface a front end drives either through.
 //! 7. **Runs of many trials**: [`montecarlo`], [`stats`] (one set of metric names),
@@ -48,6 +49,7 @@ pub mod link;
 pub mod mechanics;
 pub mod montecarlo;
 pub mod palette;
+pub mod plant;
 pub mod process_memory;
 #[cfg(feature = "render")]
 pub mod render;

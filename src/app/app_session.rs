@@ -2,9 +2,10 @@
 //! history, advanced together. Used for the live session and for replays.
 
 use crate::events::{Event, Observer, Tick};
+use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
-use crate::session::{Session, TrialDraw};
+use crate::session::Session;
 
 use super::history::History;
 use super::linked_rig::Feed;

@@ -6,8 +6,9 @@ use serde::Serialize;
 
 use super::stats::percentile;
 use crate::events::{Event, Observer, Tick};
+use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
-use crate::session::{Session, TrialDraw, TrialMetrics};
+use crate::session::{Session, TrialMetrics};
 
 /// One point of a traced trial.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -9,8 +9,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::events::{Observer, Tick};
+use crate::plant::TrialDraw;
 use crate::scenario::{Scenario, SensingKind};
-use crate::session::{Session, TrialDraw};
+use crate::session::Session;
 
 /// Readings further than this many robust σ from the bias count as outliers.
 pub const OUTLIER_SIGMAS: f64 = 5.0;

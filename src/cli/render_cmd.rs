@@ -6,11 +6,12 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
+use crate::plant::TrialDraw;
 use crate::render::{Camera, Offscreen, RenderOptions, ViewPreset};
 use crate::scenario;
 use crate::scene::{PathRecorder, SceneStatic};
+use crate::session::Session;
 use crate::session::stepping;
-use crate::session::{Session, TrialDraw};
 
 /// The preset views on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -18,9 +18,10 @@ use super::setup::{OpenSinks, ViewerHandle};
 use super::viewer_sink::ViewerLoss;
 use crate::events::{Event, Observer, Tick};
 use crate::insertion::Insertion;
+use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
-use crate::session::{Session, TrialDraw, TrialMetrics};
+use crate::session::{Session, TrialMetrics};
 
 /// The application id of needlesteer recordings (the viewer keys layouts by it).
 pub const APPLICATION_ID: &str = "needlesteer";

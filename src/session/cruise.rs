@@ -10,7 +10,8 @@
 
 use rand_distr::{Distribution, StandardNormal};
 
-use super::{Needle, Session};
+use super::Session;
+use crate::plant::Needle;
 
 use crate::events::Observer;
 
@@ -129,8 +130,8 @@ impl Session {
         if !self.clock.at_clock
             || self.plant.rotation.is_some()
             || self.plant.speed <= 0.0
-            || !self.plant.pending.is_empty()
-            || self.plant.sensor.image().is_some()
+            || !self.sensors.pending.is_empty()
+            || self.sensors.tracker.image().is_some()
         {
             return;
         }
@@ -163,8 +164,8 @@ impl Session {
             || self.cfg.latency > 0.0
             || self.steer.authority() != Authority::Automatic
             || self.plant.speed <= 0.0
-            || self.plant.sensor.image().is_some()
-            || self.cfg.mech.behind_tip.is_some()
+            || self.sensors.tracker.image().is_some()
+            || self.plant.mech.behind_tip.is_some()
         {
             return None;
         }
@@ -240,7 +241,7 @@ impl Session {
         let mut last: Option<LastTick> = None;
         let exit;
         {
-            let Some((noise, rng_slot)) = self.plant.sensor.plain_noise() else {
+            let Some((noise, rng_slot)) = self.sensors.tracker.plain_noise() else {
                 return self.generic_cruise(span, obs, false);
             };
             let Some(fit) = self.steer.estimator.plain_time_fit() else {
@@ -340,7 +341,7 @@ impl Session {
                 speed: self.plant.speed,
             };
             // Only the Gaussian tracker cruises (the image tracker returns above): no frame timing.
-            let reading = self.plant.sensor.measure(truth.y, 0.0, 1.0);
+            let reading = self.sensors.tracker.measure(truth.y, 0.0, 1.0);
             let (bevel, flips) = (self.plant.bevel, self.steer.flips());
             // Exactly what the general loop does with a reading.
             self.deliver(reading, truth, obs);

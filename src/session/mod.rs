@@ -1,101 +1,33 @@
-//! A session: the simulated plant (needle, tissue, tracker, actuator: the truth) and the
-//! controller side ([`Steering`]: estimator, controller, flip scheduling) advanced together on
-//! simulated time. The plant is in-process here; over a link the same [`Steering`] is fed by a
-//! real or remote plant (`crate::link`). Between events (tracker ticks, rotation start/end, speed changes, segment
+//! A session: the simulated [`Plant`] (needle, tissue, actuator: the truth), the tracker that
+//! samples it, and the controller side ([`Steering`]: estimator, controller, flip scheduling)
+//! advanced together on simulated time. Over a link the same [`Steering`] is fed by a real or
+//! remote plant (`crate::link`; `needlesteer rig` steps this same [`Plant`] on the wall
+//! clock). Between events (tracker ticks, rotation start/end, speed changes, segment
 //! boundaries, the target depth) the tip moves on one exact arc or twist; a boundary inside a
 //! step is solved for, so the run stops exactly at the target depth. Units: mm, s, rad.
 
 mod cruise;
-mod draw;
 pub mod lanes;
 mod metrics;
-mod needle;
 mod snapshot;
 pub mod stepping;
 
 use std::collections::VecDeque;
 
 use glam::{DMat3, DVec3};
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 
-pub use draw::{TrialDraw, mix64, stream_seed};
 pub use metrics::{MetricsAccumulator, TrialMetrics};
-pub use needle::Needle;
 
 use crate::control::Decision;
 use crate::events::{Event, Observer, Tick, WarningKind};
-use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
-use crate::mechanics::{Mechanics, Torsion};
-use crate::scenario::{RotationSpeed, Scenario, SpeedStep};
+use crate::mechanics::Mechanics;
+use crate::plant::{Moved, Needle, NeedleModel, Plant, Rotation, TrialDraw};
+use crate::scenario::{Scenario, SpeedStep};
 use crate::sensing::{CaptureTruth, Estimate, Reading, Tracker};
 use crate::steering::{Advice, Authority, RollOrder, Steering};
 use crate::tissue::TissueProfile;
 
 /// Which needle model a session integrates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NeedleModel {
-    /// The paper's planar unicycle (eq. 1–3).
-    Planar,
-    /// Webster's spatial bevel-tip model on SE(3).
-    Spatial,
-}
-
-impl NeedleModel {
-    /// The model a scenario implies: planar for instantaneous flips, spatial otherwise.
-    pub fn for_scenario(sc: &Scenario) -> Self {
-        if Torsion::for_scenario(sc).is_some() {
-            // A flip that stops short leaves the bevel out of the plane.
-            return NeedleModel::Spatial;
-        }
-        match sc.needle.rotation_speed {
-            RotationSpeed::Instantaneous => NeedleModel::Planar,
-            RotationSpeed::Finite(_) => NeedleModel::Spatial,
-        }
-    }
-}
-
-/// Trial `draw` of `sc` at the entry point: its tissue profile, the needle of `model` and the
-/// initial bevel side. Every plant, in-process or the rig's, starts from these.
-pub fn initial_plant(
-    sc: &Scenario,
-    draw: &TrialDraw,
-    model: NeedleModel,
-) -> (TissueProfile, Needle, i8) {
-    let mut tissue_rng = Xoshiro256PlusPlus::seed_from_u64(draw.tissue_seed);
-    let profile = TissueProfile::build(
-        &sc.tissue,
-        sc.needle.curvature,
-        draw.curvature_scale,
-        sc.insertion.depth,
-        &mut tissue_rng,
-    );
-    let bevel = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
-    let needle = match model {
-        NeedleModel::Planar => Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle)),
-        NeedleModel::Spatial => {
-            Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
-        }
-    };
-    (profile, needle, bevel)
-}
-
-/// An axial rotation in progress.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rotation {
-    /// Flip number.
-    pub number: u32,
-    /// Start time, s.
-    pub start: f64,
-    /// End time, s.
-    pub end: f64,
-    /// Signed roll rate of the base, rad/s.
-    pub rate: f64,
-    /// When the tip starts to turn, s: the start, unless the shaft's torsion must first wind
-    /// up (`needle.torsion`); the tip turns at the base's rate from then to the end.
-    pub tip_start: f64,
-}
-
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Finish {
@@ -103,25 +35,6 @@ pub enum Finish {
     TargetReached,
     /// insertion.max_time ran out.
     TimedOut,
-}
-
-/// The last arc computed: between events the tip keeps the same curvature and arc length per
-/// tracker tick, so the sin/cos of k·s are reused instead of recomputed.
-#[derive(Default)]
-struct ArcCache {
-    key: (f64, f64),
-    arc: Option<ArcStep>,
-}
-
-impl ArcCache {
-    #[inline]
-    fn get(&mut self, k: f64, s: f64) -> &ArcStep {
-        if self.arc.is_none() || self.key != (k, s) {
-            self.key = (k, s);
-            self.arc = Some(arc_displacement(k, s));
-        }
-        self.arc.as_ref().expect("just filled")
-    }
 }
 
 struct Pending {
@@ -140,34 +53,16 @@ struct Config {
     max_time: f64,
     theta_max: f64,
     tan_theta_max: f64,
-    rotation_rate: f64,
     schedule: Vec<SpeedStep>,
     layer_names: Vec<String>,
-    /// Echogenicity of each layer (image tracker).
-    layer_echogenicity: Vec<f64>,
-    /// How far the image plane sits behind the tip, mm (image tracker).
-    plane_offset: f64,
-    /// The physics beyond the kinematic model that the scenario turns on.
-    mech: Mechanics,
     /// The planned target (0, y_d, depth), mm.
     target: DVec3,
 }
 
-/// The simulated plant: needle, tissue, actuator and tracker (the truth).
-struct Plant {
-    needle: Needle,
-    bevel: i8,
-    roll: f64,
-    /// The tip's roll, rad: the base's `roll` unless the shaft twists (`needle.torsion`).
-    tip_roll: f64,
-    rotation: Option<Rotation>,
-    profile: TissueProfile,
-    segment: usize,
-    segment_end: f64,
-    speed: f64,
-    sensor: Tracker,
+/// The tracker sampling the plant, and its readings on their way (the latency).
+struct Sensors {
+    tracker: Tracker,
     pending: VecDeque<Pending>,
-    arcs: ArcCache,
 }
 
 /// Simulated time and the event clocks: tracker slots, the speed schedule, sensing start.
@@ -193,6 +88,7 @@ struct Measurements {
 pub struct Session {
     cfg: Config,
     plant: Plant,
+    sensors: Sensors,
     clock: Clock,
     measured: Measurements,
     steer: Steering,
@@ -208,11 +104,6 @@ impl Session {
     /// Like [`new`](Self::new) with an explicit model: the spatial model with instantaneous
     /// flips must reproduce the planar one exactly (used to verify the reduction).
     pub fn with_model(sc: &Scenario, draw: &TrialDraw, model: NeedleModel) -> Self {
-        let (profile, needle, bevel) = initial_plant(sc, draw, model);
-        let segment = profile.index_at(0.0);
-        let segment_end = profile.end_of(segment);
-        let schedule = sc.insertion.schedule.clone();
-        let initial_speed = sc.scheduled_speed(0.0);
         Self {
             cfg: Config {
                 target_depth: sc.insertion.depth,
@@ -223,34 +114,16 @@ impl Session {
                 max_time: sc.max_time(),
                 theta_max: sc.design.theta_max,
                 tan_theta_max: sc.design.theta_max.tan(),
-                rotation_rate: sc.needle.rotation_speed.rad_per_s(),
-                schedule,
+                schedule: sc.insertion.schedule.clone(),
                 layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
-                layer_echogenicity: sc
-                    .tissue
-                    .layers
-                    .iter()
-                    .map(|l| crate::sensing::image::echogenicity(&l.name))
-                    .collect(),
-                plane_offset: sc.ultrasound.plane_offset,
-                mech: Mechanics::for_scenario(sc),
                 target: DVec3::new(0.0, sc.target.deflection, sc.insertion.depth),
             },
-            plant: Plant {
-                needle,
-                bevel,
-                roll: if bevel > 0 { 0.0 } else { std::f64::consts::PI },
-                tip_roll: if bevel > 0 { 0.0 } else { std::f64::consts::PI },
-                rotation: None,
-                profile,
-                segment,
-                segment_end,
-                speed: initial_speed,
-                sensor: Tracker::new(sc, draw.sensor_seed),
+            plant: Plant::new(sc, draw, model),
+            sensors: Sensors {
+                tracker: Tracker::new(sc, draw.sensor_seed),
                 pending: VecDeque::with_capacity(
                     ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,
                 ),
-                arcs: ArcCache::default(),
             },
             clock: Clock {
                 time: 0.0,
@@ -294,11 +167,7 @@ impl Session {
     /// the scenario's schedule is ignored from now on.
     pub fn step<O: Observer>(&mut self, dt: f64, speed: f64, obs: &mut O) {
         self.clock.scheduled = false;
-        self.plant.speed = if speed.is_finite() {
-            speed.max(0.0)
-        } else {
-            0.0
-        };
+        self.plant.set_speed(speed);
         let stop = self.clock.time + dt.max(0.0);
         self.advance_to(stop, obs);
     }
@@ -325,7 +194,7 @@ impl Session {
                 }
             };
             earlier(self.cfg.max_time);
-            if let Some(p) = self.plant.pending.front() {
+            if let Some(p) = self.sensors.pending.front() {
                 earlier(p.deliver_at);
             }
             if let Some(r) = &self.plant.rotation {
@@ -362,7 +231,7 @@ impl Session {
             if let Some(s) = next_step
                 && self.clock.time >= s.at
             {
-                self.plant.speed = s.speed;
+                self.plant.set_speed(s.speed);
                 self.clock.schedule_index += 1;
             }
             if self.clock.time >= next_clock {
@@ -370,11 +239,11 @@ impl Session {
                 self.clock.clock_index += 1;
                 self.on_clock(obs);
             }
-            while let Some(p) = self.plant.pending.front() {
+            while let Some(p) = self.sensors.pending.front() {
                 if p.deliver_at > self.clock.time {
                     break;
                 }
-                let p = self.plant.pending.pop_front().expect("front exists");
+                let p = self.sensors.pending.pop_front().expect("front exists");
                 self.deliver(p.reading, p.truth, obs);
             }
         }
@@ -383,73 +252,23 @@ impl Session {
     /// Move `dt` s; returns false (having moved only up to it) if a boundary was met first.
     #[inline]
     fn move_or_stop_at_boundary<O: Observer>(&mut self, dt: f64, obs: &mut O) -> bool {
-        let kappa = self.kappa_now();
-        let base_rate = self.plant.rotation.map_or(0.0, |r| r.rate);
-        let roll_rate = self.tip_roll_rate();
         let boundary = self.plant.segment_end.min(self.cfg.target_depth);
-        let fits = if roll_rate == 0.0 {
-            let k = match self.plant.needle {
-                Needle::Planar(_) => kappa * self.plant.bevel as f64,
-                Needle::Spatial(_) => kappa,
-            };
-            let arc = *self.plant.arcs.get(k, self.plant.speed * dt);
-            let fits = self.plant.needle.z_after(&arc) < boundary;
-            if fits {
-                self.plant.needle.advance_arc(&arc);
-            }
-            fits
-        } else {
-            let mut next = self.plant.needle;
-            next.advance(kappa, self.plant.bevel, self.plant.speed, roll_rate, dt);
-            let fits = next.z() < boundary;
-            if fits {
-                self.plant.needle = next;
-            }
-            fits
-        };
-        if fits {
-            self.plant.roll += base_rate * dt;
-            self.plant.tip_roll += roll_rate * dt;
-            self.measured
-                .accumulator
-                .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
-            return true;
-        }
-        let tb = self
-            .plant
-            .needle
-            .time_to_depth(
-                kappa,
-                self.plant.bevel,
-                self.plant.speed,
-                roll_rate,
-                dt,
-                boundary,
-            )
-            .unwrap_or(dt);
-        self.plant
-            .needle
-            .advance(kappa, self.plant.bevel, self.plant.speed, roll_rate, tb);
-        self.plant.roll += base_rate * tb;
-        self.plant.tip_roll += roll_rate * tb;
-        self.clock.time += tb;
+        let moved = self.plant.move_within(dt, self.clock.time, boundary);
         self.measured
             .accumulator
             .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
+        let Moved::ToBoundary(tb) = moved else {
+            return true;
+        };
+        self.clock.time += tb;
         if boundary >= self.cfg.target_depth {
             self.reach_target(obs);
-        } else {
-            let old_layer = self.plant.profile.segments()[self.plant.segment].layer;
-            self.plant.segment += 1;
-            self.plant.segment_end = self.plant.profile.end_of(self.plant.segment);
-            let layer = self.plant.profile.segments()[self.plant.segment].layer;
-            if layer != old_layer {
-                obs.on_event(&Event::LayerEntered {
-                    time: self.clock.time,
-                    depth: self.plant.needle.z(),
-                    layer: self.cfg.layer_names[layer].clone(),
-                });
-            }
+        } else if let Some(layer) = self.plant.enter_next_segment() {
+            obs.on_event(&Event::LayerEntered {
+                time: self.clock.time,
+                depth: self.plant.needle.z(),
+                layer: self.cfg.layer_names[layer].clone(),
+            });
         }
         false
     }
@@ -457,38 +276,13 @@ impl Session {
     /// The path curvature at the tip now, 1/mm: the tissue's, times the speed law if it is on.
     #[inline]
     pub(crate) fn kappa_now(&self) -> f64 {
-        let kappa = self.plant.profile.segments()[self.plant.segment].curvature;
-        self.cfg.mech.curvature(kappa, self.plant.speed)
-    }
-
-    /// The tip's roll rate now, rad/s: the base's once the tip turns, 0 while the shaft winds up.
-    #[inline]
-    fn tip_roll_rate(&self) -> f64 {
-        match self.plant.rotation {
-            Some(r) if self.clock.time >= r.tip_start => r.rate,
-            _ => 0.0,
-        }
-    }
-
-    /// What the Gaussian tracker looks at: the tip's deflection, or the shaft's
-    /// `sensing.behind_tip` mm behind it.
-    fn sensed_deflection(&self) -> f64 {
-        let y = self.plant.needle.y();
-        if self.cfg.mech.behind_tip.is_none() {
-            return y;
-        }
-        self.cfg.mech.reading(
-            y,
-            self.plant.needle.theta(),
-            self.kappa_now() * self.plant.tip_roll.cos(),
-            self.plant.needle.z(),
-        )
+        self.plant.kappa()
     }
 
     /// Where the target is now, mm: as planned, or pushed by the bevel's force on the tissue
     /// (`target.bevel_force`).
     pub fn target_position(&self) -> DVec3 {
-        match &self.cfg.mech.push {
+        match &self.plant.mech.push {
             Some(push) => {
                 let side = self.tip_frame().y_axis;
                 self.cfg.target
@@ -500,18 +294,16 @@ impl Session {
 
     /// The physics beyond the kinematic model that this session runs.
     pub fn mechanics(&self) -> &Mechanics {
-        &self.cfg.mech
+        &self.plant.mech
     }
 
     /// Echogenicity of the tissue layer at the image plane (1 for the Gaussian tracker, which
     /// makes no image).
     fn echogenicity_at_the_plane(&self) -> f64 {
-        if self.plant.sensor.image().is_none() {
+        if self.sensors.tracker.image().is_none() {
             return 1.0;
         }
-        let plane = (self.plant.needle.z() - self.cfg.plane_offset).max(0.0);
-        let layer = self.plant.profile.segments()[self.plant.profile.index_at(plane)].layer;
-        self.cfg.layer_echogenicity[layer]
+        self.plant.echogenicity_at_the_plane()
     }
 
     fn truth(&self) -> CaptureTruth {
@@ -524,7 +316,9 @@ impl Session {
     }
 
     fn on_clock<O: Observer>(&mut self, obs: &mut O) {
-        self.plant.sensor.observe_tip(self.plant.needle.position());
+        self.sensors
+            .tracker
+            .observe_tip(self.plant.needle.position());
         if self.clock.sensing_since.is_none() && self.plant.needle.z() >= self.cfg.pre_insertion {
             self.clock.sensing_since = Some(self.clock.time);
             obs.on_event(&Event::SensingStarted {
@@ -541,12 +335,12 @@ impl Session {
         }
         let truth = self.truth();
         let echo = self.echogenicity_at_the_plane();
-        let reading = self
-            .plant
-            .sensor
-            .measure(self.sensed_deflection(), self.cfg.period, echo);
+        let reading =
+            self.sensors
+                .tracker
+                .measure(self.plant.sensed_deflection(), self.cfg.period, echo);
         if self.cfg.latency > 0.0 {
-            self.plant.pending.push_back(Pending {
+            self.sensors.pending.push_back(Pending {
                 deliver_at: self.clock.time + self.cfg.latency,
                 reading,
                 truth,
@@ -618,7 +412,7 @@ impl Session {
             surface: decision.map(|d| d.s),
             reason: decision.map(|d| d.reason),
             flips: self.steer.flips(),
-            target: self.cfg.mech.push.map(|_| self.target_position()),
+            target: self.plant.mech.push.map(|_| self.target_position()),
             robot_depth: None,
         }
     }
@@ -661,11 +455,10 @@ impl Session {
         let depth = self.plant.needle.z();
         let duration = order
             .spin_duration
-            .unwrap_or(std::f64::consts::PI / self.cfg.rotation_rate);
+            .unwrap_or(std::f64::consts::PI / self.plant.rotation_rate());
         self.measured.metrics.rotations += order.half_turns;
         self.measured.metrics.flip_depths_mm.push(depth);
         self.measured.metrics.total_rotation_rad += order.angle.abs();
-        self.plant.bevel = order.to_bevel;
         obs.on_event(&Event::FlipStarted {
             number: order.number,
             time: self.clock.time,
@@ -675,38 +468,14 @@ impl Session {
             angle: order.angle,
             reason: order.decision.reason,
         });
-        let slack = match &self.cfg.mech.torsion {
-            Some(t) => Torsion::slack(
-                self.plant.roll,
-                self.plant.tip_roll,
-                t.lag(depth),
-                order.angle,
-            ),
-            None => 0.0,
-        };
-        if duration.is_finite() && duration > 0.0 {
-            let rate = order.angle / duration;
-            self.plant.rotation = Some(Rotation {
-                number: order.number,
-                start: self.clock.time,
-                end: self.clock.time + duration,
-                rate,
-                tip_start: self.clock.time + (slack / rate.abs()).min(duration),
-            });
-        } else if self.cfg.mech.torsion.is_some() {
-            let turn = (order.angle.abs() - slack).max(0.0) * order.angle.signum();
-            self.plant.needle.roll_instantly(turn);
-            self.plant.roll += order.angle;
-            self.plant.tip_roll += turn;
-            obs.on_event(&Event::FlipFinished {
-                number: order.number,
-                time: self.clock.time,
-                depth,
-            });
-        } else {
-            self.plant.needle.flip_instantly();
-            self.plant.roll += order.angle;
-            self.plant.tip_roll += order.angle;
+        let finished = self.plant.start_rotation(
+            order.number,
+            order.angle,
+            order.to_bevel,
+            duration,
+            self.clock.time,
+        );
+        if finished {
             obs.on_event(&Event::FlipFinished {
                 number: order.number,
                 time: self.clock.time,
@@ -716,7 +485,7 @@ impl Session {
     }
 
     fn finish_rotation<O: Observer>(&mut self, obs: &mut O) {
-        if let Some(r) = self.plant.rotation.take() {
+        if let Some(r) = self.plant.end_rotation() {
             obs.on_event(&Event::FlipFinished {
                 number: r.number,
                 time: self.clock.time,
@@ -916,7 +685,7 @@ impl Session {
     }
     /// Index of the tissue layer at the tip.
     pub fn current_layer(&self) -> usize {
-        self.plant.profile.segments()[self.plant.segment].layer
+        self.plant.layer()
     }
     /// Curvature at the tip, 1/mm (with the speed law, if it is on, at the current speed).
     pub fn current_curvature(&self) -> f64 {
@@ -924,7 +693,7 @@ impl Session {
     }
     /// The tracker (the image tracker's frames, for the views).
     pub fn tracker(&self) -> &Tracker {
-        &self.plant.sensor
+        &self.sensors.tracker
     }
 
     /// Tracker period, s.

@@ -5,9 +5,10 @@
 //! Units: mm, s.
 
 use crate::events::Observer;
+use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
 use crate::scene::PathRecorder;
-use crate::session::{Session, TrialDraw};
+use crate::session::Session;
 
 /// The next instant after `t` (s) at which the session can emit a tick: a tracker clock slot
 /// `k·period` or a delivery `k·period + latency`, computed exactly as the session does.

@@ -3,8 +3,9 @@
 
 use needlesteer::design::{DesignInput, design};
 use needlesteer::events::{Event, Trace};
+use needlesteer::plant::TrialDraw;
 use needlesteer::scenario::{self, DerivativeKind, RotationSpeed};
-use needlesteer::session::{Session, TrialDraw};
+use needlesteer::session::Session;
 use proptest::prelude::*;
 
 proptest! {

@@ -6,8 +6,9 @@ use std::process::Command;
 
 use needlesteer::events::{Event, Trace};
 use needlesteer::mechanics::{TissuePush, Torsion};
+use needlesteer::plant::TrialDraw;
 use needlesteer::scenario::{self, ControllerKind, DerivativeKind, RotationSpeed, Scenario};
-use needlesteer::session::{Session, TrialDraw};
+use needlesteer::session::Session;
 
 fn ideal_set1() -> Scenario {
     let mut sc = scenario::load("paper-set1").expect("bundled").scenario;

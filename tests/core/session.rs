@@ -3,10 +3,11 @@
 
 use needlesteer::events::{Event, Trace, WarningKind};
 use needlesteer::kinematics::PlanarTip;
+use needlesteer::plant::{NeedleModel, TrialDraw};
 use needlesteer::scenario::{
     self, ControllerKind, DerivativeKind, RotationDirection, RotationSpeed, Scenario, SpeedStep,
 };
-use needlesteer::session::{NeedleModel, Session, TrialDraw};
+use needlesteer::session::Session;
 
 fn paper_set1() -> Scenario {
     scenario::load("paper-set1")

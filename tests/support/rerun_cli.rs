@@ -12,8 +12,9 @@ use std::process::{Child, Command, ExitStatus, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use needlesteer::events::{Event, Trace};
+use needlesteer::plant::TrialDraw;
 use needlesteer::scenario;
-use needlesteer::session::{Session, TrialDraw};
+use needlesteer::session::Session;
 
 /// The Rerun version the tests need.
 pub const RERUN_VERSION: &str = "0.36.3";

@@ -1,92 +1,69 @@
-//! The rig simulator's plant: the core's needle and tissue models driven by a robot's speed and
-//! roll commands in fixed wall-clock steps, with the scenario's tracker noise. Within a step the
-//! needle moves on the exact arc (or twist while rolling); a roll that ends, a shaft that
-//! engages or a layer boundary inside a step splits it. Given the commands a session's
-//! controller gave, it moves the tip where the session did, to rounding
+//! The rig's plant on the wall clock: the core's [`Plant`] (the same needle, tissue and
+//! actuator an in-process session steps) driven by a robot's speed and roll commands in
+//! wall-clock steps, with the scenario's tracker noise and, with `link.image_device`, the
+//! transverse probe. A new roll target starts a rotation from where the base is; a rotation's
+//! end, the tip starting to turn and a layer boundary inside a step split it. Given the
+//! commands a session's controller gave, it moves the tip where the session did, to rounding
 //! (`the_rig_and_the_session_give_the_same_tip_for_the_same_commands`). Units: mm, s, rad.
 
 use glam::{DMat3, DVec3};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::mechanics::{Mechanics, Torsion};
+use crate::plant::{Moved, NeedleModel, Plant, TrialDraw};
 use crate::scenario::Scenario;
 use crate::sensing::GaussianTracker;
-use crate::sensing::image::{ImageFrame, ImageTracker, echogenicity};
+use crate::sensing::image::{ImageFrame, ImageTracker};
 use crate::sensing::rng::Xoshiro256pp;
-use crate::session::{Needle, NeedleModel, TrialDraw, initial_plant};
-use crate::tissue::TissueProfile;
 
 /// The simulated needle, tissue and tracker of `needlesteer rig`.
 pub struct RigPlant {
-    needle: Needle,
-    profile: TissueProfile,
+    plant: Plant,
+    /// The plant's time, s (the rig's clock since it started).
+    time: f64,
+    /// The cumulative roll the robot was last told to reach, rad.
+    roll_target: f64,
+    /// Rotations started (a new roll target each).
+    rotations: u32,
     sensor: GaussianTracker,
-    inserted: f64,
-    roll: f64,
-    bevel: i8,
-    initial_roll: f64,
-    rotation_rate: f64,
-    pre_insertion: f64,
     /// The transverse probe on its stage (with `link.image_device`): the synthetic probe of
     /// `sensing.kind = "image"`, whose frames the rig sends as IMAGE.
     probe: Option<ImageTracker>,
-    layer_echogenicity: Vec<f64>,
-    plane_offset: f64,
-    /// The physics beyond the kinematic model (the same as an in-process session's).
-    mech: Mechanics,
-    /// The tip's roll, rad: the base's unless the shaft twists.
-    tip_roll: f64,
-    /// The latest insertion speed, mm/s (for the speed law).
-    last_speed: f64,
-    /// While a rotation is under way with torsion: the shaft's lag where it started, rad.
-    rotation_lag: Option<f64>,
+    inserted: f64,
+    pre_insertion: f64,
 }
 
 impl RigPlant {
-    /// Trial `draw` of `sc` (the same draws as an in-process run of that trial).
+    /// Trial `draw` of `sc` (the same draws as an in-process run of that trial), at rest.
     pub fn new(sc: &Scenario, draw: &TrialDraw) -> Self {
-        let (profile, needle, bevel) = initial_plant(sc, draw, NeedleModel::for_scenario(sc));
-        let initial_roll = if bevel > 0 { 0.0 } else { std::f64::consts::PI };
+        let mut plant = Plant::new(sc, draw, NeedleModel::for_scenario(sc));
+        plant.set_speed(0.0);
         let probe = sc.link.image_device.as_ref().map(|_| {
             let mut probe = ImageTracker::new(
                 sc.ultrasound.clone(),
                 Xoshiro256PlusPlus::seed_from_u64(draw.sensor_seed ^ 0x9E37_79B9),
             );
-            probe.observe_tip(needle.position());
+            probe.observe_tip(plant.tip());
             probe
         });
         Self {
-            needle,
-            profile,
+            roll_target: plant.roll(),
+            plant,
+            time: 0.0,
+            rotations: 0,
             sensor: GaussianTracker::new(
                 &sc.sensing,
                 Xoshiro256pp::seed_from_u64(draw.sensor_seed),
             ),
-            inserted: 0.0,
-            roll: initial_roll,
-            bevel,
-            initial_roll,
-            rotation_rate: sc.needle.rotation_speed.rad_per_s(),
-            pre_insertion: sc.needle.pre_insertion,
             probe,
-            layer_echogenicity: sc
-                .tissue
-                .layers
-                .iter()
-                .map(|l| echogenicity(&l.name))
-                .collect(),
-            plane_offset: sc.ultrasound.plane_offset,
-            mech: Mechanics::for_scenario(sc),
-            tip_roll: initial_roll,
-            last_speed: sc.insertion.speed,
-            rotation_lag: None,
+            inserted: 0.0,
+            pre_insertion: sc.needle.pre_insertion,
         }
     }
 
     /// Record the tip for the probe (call at every tracker instant; nothing without a probe).
     pub fn follow_tip(&mut self) {
-        let tip = self.needle.position();
+        let tip = self.plant.tip();
         if let Some(p) = self.probe.as_mut() {
             p.observe_tip(tip);
         }
@@ -95,9 +72,7 @@ impl RigPlant {
     /// The probe's next frame, `dt` s after its last (the stage follows the tip); `None`
     /// without a probe.
     pub fn image(&mut self, dt: f64) -> Option<ImageFrame> {
-        let plane = (self.inserted - self.plane_offset).max(0.0);
-        let layer = self.profile.segments()[self.profile.index_at(plane)].layer;
-        let echo = self.layer_echogenicity.get(layer).copied().unwrap_or(1.0);
+        let echo = self.plant.echogenicity_at_the_plane();
         let probe = self.probe.as_mut()?;
         probe.measure(dt, echo);
         probe.render_last_frame()
@@ -106,106 +81,65 @@ impl RigPlant {
     /// Advance `dt` s at insertion speed `speed` mm/s, rolling toward the cumulative target
     /// `roll_target` rad at the needle's rotation speed.
     pub fn advance(&mut self, dt: f64, speed: f64, roll_target: f64) {
-        let speed = if speed.is_finite() {
-            speed.max(0.0)
-        } else {
-            0.0
-        };
-        if speed > 0.0 {
-            self.last_speed = speed;
+        self.plant.set_speed(speed);
+        if roll_target.is_finite() && roll_target != self.roll_target {
+            self.roll_to(roll_target);
         }
-        let mut left = dt.max(0.0);
-        while left > 0.0 {
-            let remaining = roll_target - self.roll;
-            let (rate, mut t) = if remaining.abs() < 1e-12 {
-                self.rotation_lag = None;
-                (0.0, left)
-            } else if !self.rotation_rate.is_finite() {
-                self.set_roll(roll_target);
-                continue;
-            } else {
-                let rate = self.rotation_rate.copysign(remaining);
-                (rate, (remaining.abs() / self.rotation_rate).min(left))
-            };
-            let roll_ends = t < left;
-            // With torsion the tip stays while the shaft winds up: split the step there.
-            let mut tip_rate = rate;
-            if let (Some(torsion), true) = (&self.mech.torsion, rate != 0.0) {
-                // The shaft's lag where the rotation started, as the session takes it.
-                let z = self.needle.z();
-                let lag = *self.rotation_lag.get_or_insert_with(|| torsion.lag(z));
-                let slack = Torsion::slack(self.roll, self.tip_roll, lag, rate);
-                if slack > 1e-12 {
-                    tip_rate = 0.0;
-                    t = t.min(slack / rate.abs());
+        let end = self.time + dt.max(0.0);
+        while self.time < end {
+            let mut until = end;
+            if let Some(r) = self.plant.rotation() {
+                until = until.min(r.end);
+                if r.tip_start > self.time {
+                    until = until.min(r.tip_start);
                 }
             }
-            let z = self.needle.z().max(0.0);
-            let kappa = self.mech.curvature(self.profile.curvature_at(z), speed);
-            // A layer boundary inside the step ends it there, as in the session: the next
-            // piece takes the next layer's curvature (exact, not the step's start value).
-            let boundary = self.profile.end_of(self.profile.index_at(z));
-            if let Some(tb) = self
-                .needle
-                .time_to_depth(kappa, self.bevel, speed, tip_rate, t, boundary)
-                .filter(|&tb| tb < t)
+            let step = until - self.time;
+            let moved = match self
+                .plant
+                .move_within(step, self.time, self.plant.segment_end)
             {
-                t = tb.max(1e-12);
+                Moved::Whole => step,
+                Moved::ToBoundary(tb) => {
+                    self.plant.enter_next_segment();
+                    tb
+                }
+            };
+            self.inserted += self.plant.speed() * moved;
+            self.time = if moved < step {
+                self.time + moved
+            } else {
+                until
+            };
+            if self.plant.rotation().is_some_and(|r| self.time >= r.end) {
+                self.plant.end_rotation();
             }
-            self.needle.advance(kappa, self.bevel, speed, tip_rate, t);
-            self.inserted += speed * t;
-            self.tip_roll += tip_rate * t;
-            if rate != 0.0 {
-                let next = self.roll + rate * t;
-                // Land exactly on the target at the end of the roll.
-                self.roll = if roll_ends && t >= remaining.abs() / self.rotation_rate {
-                    roll_target
-                } else {
-                    next
-                };
-                self.bevel = self.bevel_of(self.roll);
-            }
-            left -= t;
         }
     }
 
-    fn bevel_of(&self, roll: f64) -> i8 {
-        if (roll - self.initial_roll).cos() >= 0.0 {
-            if self.initial_roll == 0.0 { 1 } else { -1 }
-        } else if self.initial_roll == 0.0 {
-            -1
-        } else {
-            1
-        }
-    }
-
-    /// An instantaneous roll (instantaneous rotation speed): the planar model flips its bevel.
-    fn set_roll(&mut self, roll: f64) {
-        let before = self.bevel;
-        if let Some(torsion) = &self.mech.torsion {
-            let tip = Torsion::tip_roll(roll, self.tip_roll, torsion.lag(self.needle.z()));
-            self.needle.roll_instantly(tip - self.tip_roll);
-            self.tip_roll = tip;
-            self.roll = roll;
-            self.bevel = self.bevel_of(roll);
+    /// A new roll target: rotate the base from where it is, at the actuator's speed.
+    fn roll_to(&mut self, target: f64) {
+        self.roll_target = target;
+        self.plant.end_rotation();
+        let angle = target - self.plant.roll();
+        if angle.abs() < 1e-12 {
             return;
         }
-        self.roll = roll;
-        self.tip_roll = roll;
-        self.bevel = self.bevel_of(roll);
-        if self.bevel != before {
-            self.needle.flip_instantly();
-        }
+        self.rotations += 1;
+        let to_bevel = self.plant.bevel_at(target);
+        let duration = angle.abs() / self.plant.rotation_rate();
+        self.plant
+            .start_rotation(self.rotations, angle, to_bevel, duration, self.time);
     }
 
     /// The true tip position, mm.
     pub fn tip(&self) -> DVec3 {
-        self.needle.position()
+        self.plant.tip()
     }
 
     /// The true tip frame (columns x_b, y_b = bevel side, z_b = tangent).
     pub fn frame(&self) -> DMat3 {
-        self.needle.frame(self.bevel)
+        self.plant.frame()
     }
 
     /// Inserted length, mm.
@@ -215,39 +149,29 @@ impl RigPlant {
 
     /// Cumulative roll of the base, rad.
     pub fn roll(&self) -> f64 {
-        self.roll
+        self.plant.roll()
     }
 
     /// Cumulative roll of the tip, rad (lags the base's with `needle.torsion`).
     pub fn tip_roll(&self) -> f64 {
-        self.tip_roll
+        self.plant.tip_roll()
     }
 
     /// True once the tip has reached the ultrasound plane (the pre-insertion depth).
     pub fn visible(&self) -> bool {
-        self.needle.z() >= self.pre_insertion
+        self.plant.needle().z() >= self.pre_insertion
     }
 
     /// One tracker reading of the deflection, mm (`None`: a dropout).
     pub fn measure(&mut self) -> Option<f64> {
-        // The speed the shaft was cut at is not kept: the law at the latest speed.
-        let k = self.mech.curvature(
-            self.profile.curvature_at(self.needle.z().max(0.0)),
-            self.last_speed,
-        );
-        let y = self.mech.reading(
-            self.needle.y(),
-            self.needle.theta(),
-            k * self.tip_roll.cos(),
-            self.needle.z(),
-        );
-        self.sensor.measure(y).value()
+        self.sensor.measure(self.plant.sensed_deflection()).value()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mechanics::Torsion;
     use crate::scenario::RotationSpeed;
 
     fn bundled(name: &str) -> Option<Scenario> {
@@ -407,7 +331,7 @@ mod tests {
                 "{name}: {ticks} ticks, {flips} flips"
             );
             assert!(
-                worst < 1e-3,
+                worst < 1e-8,
                 "{name}: the rig's tip is {worst} mm from the session's"
             );
         }

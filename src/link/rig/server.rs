@@ -18,8 +18,8 @@ use crate::link::command::NeedleCommand;
 use crate::link::frames::Frames;
 use crate::link::igtl::{self, Content, Decoded, Decoder, Message, Timestamp, Transform};
 use crate::link::image_frame::image_of_gray;
+use crate::plant::TrialDraw;
 use crate::scenario::{IDENTITY_4X4, Scenario};
-use crate::session::TrialDraw;
 
 /// Clients served at once; more are refused (each has a reader thread).
 pub const MAX_CLIENTS: usize = 8;

@@ -21,8 +21,9 @@ pub use kernel::LANES;
 use kernel::{Exits, Lanes, Shared};
 
 use super::cruise::{Exit, Span, control_input, estimate};
-use super::{Needle, Session, TrialDraw, TrialMetrics};
+use super::{Session, TrialMetrics};
 use crate::control::SlidingController;
+use crate::plant::{Needle, TrialDraw};
 use crate::scenario::{DerivativeKind, RotationSpeed, Scenario, SensingKind, SurfaceKind};
 use crate::sensing::rng::Xoshiro256pp;
 
@@ -161,7 +162,7 @@ impl Session {
             return None;
         }
         let ctl = self.sliding_time_controller()?;
-        let (noise, _) = self.plant.sensor.plain_noise()?;
+        let (noise, _) = self.sensors.tracker.plain_noise()?;
         let fit = self
             .steer
             .estimator
@@ -217,7 +218,11 @@ impl Session {
         ln.count[l] = acc.n as u64;
         ln.warned[l] = self.measured.angle_warned;
         ln.ticked[l] = false;
-        let (_, rng) = self.plant.sensor.plain_noise().expect("lane_span checked");
+        let (_, rng) = self
+            .sensors
+            .tracker
+            .plain_noise()
+            .expect("lane_span checked");
         for (k, w) in rng.state().into_iter().enumerate() {
             ln.rng[k][l] = w;
         }
@@ -259,7 +264,11 @@ impl Session {
         (acc.max_tan_theta, acc.max_x) = (ln.max_tan[l], ln.max_x[l]);
         acc.n = ln.count[l] as u32;
         self.measured.angle_warned = ln.warned[l];
-        let (_, rng) = self.plant.sensor.plain_noise().expect("a lane's tracker");
+        let (_, rng) = self
+            .sensors
+            .tracker
+            .plain_noise()
+            .expect("a lane's tracker");
         *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
         let fit = self.steer.estimator.plain_time_fit().expect("a lane's fit");
         let data = std::array::from_fn(|j| ln.m[j][l]);

@@ -1,0 +1,406 @@
+//! The simulated world, once: the needle (the planar or the spatial tip model), the tissue it
+//! cuts, the actuator that inserts and rolls it (with the shaft's torsion), and what a tracker
+//! looks at (the shaft behind the tip, the layer at the image plane). The in-process
+//! [`Session`](crate::session::Session) steps it on simulated time; `needlesteer rig`
+//! (`link::rig`) steps it on the wall clock. Between events the needle moves on exact arcs;
+//! a layer boundary inside a move ends the move there ([`Plant::move_within`]).
+//!
+//! Who owns the clock owns the events: the plant has no time of its own, and callers pass
+//! the instant a rotation starts and read back when it ends.
+
+mod draw;
+mod needle;
+
+use glam::{DMat3, DVec3};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+pub use draw::{TrialDraw, mix64, stream_seed};
+pub use needle::Needle;
+
+use crate::kinematics::{ArcStep, PlanarTip, SpatialTip, arc_displacement};
+use crate::mechanics::{Mechanics, Torsion};
+use crate::scenario::{RotationSpeed, Scenario};
+use crate::sensing::image::echogenicity;
+use crate::tissue::TissueProfile;
+
+/// Which needle model a plant runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NeedleModel {
+    /// The paper's planar unicycle (eq. 1–3).
+    Planar,
+    /// Webster's spatial bevel-tip model on SE(3).
+    Spatial,
+}
+
+impl NeedleModel {
+    /// The model a scenario implies: planar for instantaneous flips, spatial otherwise.
+    pub fn for_scenario(sc: &Scenario) -> Self {
+        if Torsion::for_scenario(sc).is_some() {
+            // A flip that stops short leaves the bevel out of the plane.
+            return NeedleModel::Spatial;
+        }
+        match sc.needle.rotation_speed {
+            RotationSpeed::Instantaneous => NeedleModel::Planar,
+            RotationSpeed::Finite(_) => NeedleModel::Spatial,
+        }
+    }
+}
+
+/// An axial rotation in progress.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotation {
+    /// Flip number.
+    pub number: u32,
+    /// Start time, s.
+    pub start: f64,
+    /// End time, s.
+    pub end: f64,
+    /// Signed roll rate of the base, rad/s.
+    pub rate: f64,
+    /// When the tip starts to turn, s: the start, unless the shaft's torsion must first wind
+    /// up (`needle.torsion`); the tip turns at the base's rate from then to the end.
+    pub tip_start: f64,
+}
+
+/// How far a [`Plant::move_within`] went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Moved {
+    /// The whole interval: the boundary is still ahead.
+    Whole,
+    /// Only this many seconds: the tip is on the boundary.
+    ToBoundary(f64),
+}
+
+/// The last arc computed: between events the tip keeps the same curvature and arc length per
+/// tracker tick, so the sin/cos of k·s are reused instead of recomputed.
+#[derive(Default)]
+pub(crate) struct ArcCache {
+    key: (f64, f64),
+    arc: Option<ArcStep>,
+}
+
+impl ArcCache {
+    #[inline]
+    pub(crate) fn get(&mut self, k: f64, s: f64) -> &ArcStep {
+        if self.arc.is_none() || self.key != (k, s) {
+            self.key = (k, s);
+            self.arc = Some(arc_displacement(k, s));
+        }
+        self.arc.as_ref().expect("just filled")
+    }
+}
+
+/// The needle in its tissue with its actuator: the truth every tracker samples.
+///
+/// The fields are the crate's so the session's fast paths can keep the tip in registers; they
+/// change only through the plant's methods and those paths (which do the same arithmetic).
+pub struct Plant {
+    pub(crate) needle: Needle,
+    /// The bevel side the needle has or is rotating to: +1 (mode 1, bending toward +y at
+    /// roll 0) or −1.
+    pub(crate) bevel: i8,
+    /// Cumulative roll of the base (what the motor turned), rad.
+    pub(crate) roll: f64,
+    /// The tip's roll, rad: the base's `roll` unless the shaft twists (`needle.torsion`).
+    pub(crate) tip_roll: f64,
+    pub(crate) rotation: Option<Rotation>,
+    pub(crate) profile: TissueProfile,
+    /// The profile segment at the tip, and the depth where it ends.
+    pub(crate) segment: usize,
+    pub(crate) segment_end: f64,
+    /// Insertion speed now, mm/s.
+    pub(crate) speed: f64,
+    /// The latest positive insertion speed, mm/s: the speed the shaft at the tip was cut at.
+    cut_speed: f64,
+    pub(crate) arcs: ArcCache,
+    /// The physics beyond the kinematic model that the scenario turns on.
+    pub(crate) mech: Mechanics,
+    /// The base's roll at the start: 0 for bevel side +1, π for −1.
+    initial_roll: f64,
+    /// The actuator's roll speed, rad/s (infinite: flips are instantaneous).
+    rotation_rate: f64,
+    /// Echogenicity of each tissue layer (the image plane's brightness).
+    layer_echogenicity: Vec<f64>,
+    /// How far the image plane sits behind the tip, mm.
+    plane_offset: f64,
+}
+
+impl Plant {
+    /// Trial `draw` of `sc` at the entry point with the needle of `model`, inserting at the
+    /// scenario's initial speed.
+    pub fn new(sc: &Scenario, draw: &TrialDraw, model: NeedleModel) -> Self {
+        let mut tissue_rng = Xoshiro256PlusPlus::seed_from_u64(draw.tissue_seed);
+        let profile = TissueProfile::build(
+            &sc.tissue,
+            sc.needle.curvature,
+            draw.curvature_scale,
+            sc.insertion.depth,
+            &mut tissue_rng,
+        );
+        let bevel = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
+        let needle = match model {
+            NeedleModel::Planar => Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle)),
+            NeedleModel::Spatial => {
+                Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
+            }
+        };
+        let initial_roll = if bevel > 0 { 0.0 } else { std::f64::consts::PI };
+        let segment = profile.index_at(0.0);
+        let speed = sc.scheduled_speed(0.0);
+        Self {
+            needle,
+            bevel,
+            roll: initial_roll,
+            tip_roll: initial_roll,
+            rotation: None,
+            segment,
+            segment_end: profile.end_of(segment),
+            profile,
+            speed,
+            cut_speed: speed,
+            arcs: ArcCache::default(),
+            mech: Mechanics::for_scenario(sc),
+            initial_roll,
+            rotation_rate: sc.needle.rotation_speed.rad_per_s(),
+            layer_echogenicity: sc
+                .tissue
+                .layers
+                .iter()
+                .map(|l| echogenicity(&l.name))
+                .collect(),
+            plane_offset: sc.ultrasound.plane_offset,
+        }
+    }
+
+    /// Set the insertion speed, mm/s (negative or non-finite: 0).
+    pub fn set_speed(&mut self, speed: f64) {
+        self.speed = if speed.is_finite() {
+            speed.max(0.0)
+        } else {
+            0.0
+        };
+        if self.speed > 0.0 {
+            self.cut_speed = self.speed;
+        }
+    }
+
+    /// The path curvature at the tip now, 1/mm: the tissue's, times the speed law if it is on.
+    #[inline]
+    pub fn kappa(&self) -> f64 {
+        let kappa = self.profile.segments()[self.segment].curvature;
+        self.mech.curvature(kappa, self.speed)
+    }
+
+    /// The tip's roll rate at `time`, rad/s: the base's once the tip turns, 0 while the shaft
+    /// winds up or with no rotation under way.
+    #[inline]
+    pub fn tip_roll_rate(&self, time: f64) -> f64 {
+        match self.rotation {
+            Some(r) if time >= r.tip_start => r.rate,
+            _ => 0.0,
+        }
+    }
+
+    /// Move for `dt` s from `time` at the current speed and rotation, unless the tip would
+    /// reach depth `boundary` first: then move exactly to it. The caller ends the segment
+    /// ([`enter_next_segment`](Self::enter_next_segment)) or the insertion there.
+    #[inline]
+    pub fn move_within(&mut self, dt: f64, time: f64, boundary: f64) -> Moved {
+        let kappa = self.kappa();
+        let base_rate = self.rotation.map_or(0.0, |r| r.rate);
+        let roll_rate = self.tip_roll_rate(time);
+        let fits = if roll_rate == 0.0 {
+            let k = match self.needle {
+                Needle::Planar(_) => kappa * self.bevel as f64,
+                Needle::Spatial(_) => kappa,
+            };
+            let arc = *self.arcs.get(k, self.speed * dt);
+            let fits = self.needle.z_after(&arc) < boundary;
+            if fits {
+                self.needle.advance_arc(&arc);
+            }
+            fits
+        } else {
+            let mut next = self.needle;
+            next.advance(kappa, self.bevel, self.speed, roll_rate, dt);
+            let fits = next.z() < boundary;
+            if fits {
+                self.needle = next;
+            }
+            fits
+        };
+        if fits {
+            self.roll += base_rate * dt;
+            self.tip_roll += roll_rate * dt;
+            return Moved::Whole;
+        }
+        let tb = self
+            .needle
+            .time_to_depth(kappa, self.bevel, self.speed, roll_rate, dt, boundary)
+            .unwrap_or(dt);
+        self.needle
+            .advance(kappa, self.bevel, self.speed, roll_rate, tb);
+        self.roll += base_rate * tb;
+        self.tip_roll += roll_rate * tb;
+        Moved::ToBoundary(tb)
+    }
+
+    /// Step into the next segment of the profile (the tip is on the current one's end);
+    /// returns the new segment's layer index if the layer changed.
+    pub fn enter_next_segment(&mut self) -> Option<usize> {
+        if self.segment + 1 >= self.profile.segments().len() {
+            return None;
+        }
+        let old_layer = self.profile.segments()[self.segment].layer;
+        self.segment += 1;
+        self.segment_end = self.profile.end_of(self.segment);
+        let layer = self.profile.segments()[self.segment].layer;
+        (layer != old_layer).then_some(layer)
+    }
+
+    /// Start rotation `number` at `time`: turn the base by `angle` rad in `duration` s to
+    /// bevel side `to_bevel`. Returns true if it finished at once (a duration of 0 or not
+    /// finite: instantaneous rotation speed); no [`Rotation`] is then under way.
+    pub fn start_rotation(
+        &mut self,
+        number: u32,
+        angle: f64,
+        to_bevel: i8,
+        duration: f64,
+        time: f64,
+    ) -> bool {
+        let depth = self.needle.z();
+        let flips = to_bevel != self.bevel;
+        self.bevel = to_bevel;
+        let slack = match &self.mech.torsion {
+            Some(t) => Torsion::slack(self.roll, self.tip_roll, t.lag(depth), angle),
+            None => 0.0,
+        };
+        if duration.is_finite() && duration > 0.0 {
+            let rate = angle / duration;
+            self.rotation = Some(Rotation {
+                number,
+                start: time,
+                end: time + duration,
+                rate,
+                tip_start: time + (slack / rate.abs()).min(duration),
+            });
+            return false;
+        }
+        self.rotation = None;
+        if self.mech.torsion.is_some() {
+            let turn = (angle.abs() - slack).max(0.0) * angle.signum();
+            self.needle.roll_instantly(turn);
+            self.roll += angle;
+            self.tip_roll += turn;
+        } else {
+            if flips {
+                self.needle.flip_instantly();
+            }
+            self.roll += angle;
+            self.tip_roll += angle;
+        }
+        true
+    }
+
+    /// End the rotation under way (its end time has come); returns it.
+    pub fn end_rotation(&mut self) -> Option<Rotation> {
+        self.rotation.take()
+    }
+
+    /// The bevel side at cumulative base roll `roll`, rad: the initial side while the roll is
+    /// within a quarter turn of an even number of half turns from the start.
+    pub fn bevel_at(&self, roll: f64) -> i8 {
+        let initial = if self.initial_roll == 0.0 { 1 } else { -1 };
+        if (roll - self.initial_roll).cos() >= 0.0 {
+            initial
+        } else {
+            -initial
+        }
+    }
+
+    /// What the Gaussian tracker looks at: the tip's deflection, or the shaft's
+    /// `sensing.behind_tip` mm behind it (on the arc cut at the latest positive speed).
+    pub fn sensed_deflection(&self) -> f64 {
+        let y = self.needle.y();
+        if self.mech.behind_tip.is_none() {
+            return y;
+        }
+        let kappa = self.profile.segments()[self.segment].curvature;
+        let k = self.mech.curvature(kappa, self.cut_speed);
+        self.mech.reading(
+            y,
+            self.needle.theta(),
+            k * self.tip_roll.cos(),
+            self.needle.z(),
+        )
+    }
+
+    /// Echogenicity of the tissue layer at the image plane, `plane_offset` mm behind the tip.
+    pub fn echogenicity_at_the_plane(&self) -> f64 {
+        let plane = (self.needle.z() - self.plane_offset).max(0.0);
+        let layer = self.profile.segments()[self.profile.index_at(plane)].layer;
+        self.layer_echogenicity.get(layer).copied().unwrap_or(1.0)
+    }
+
+    /// The needle model and its pose.
+    pub fn needle(&self) -> &Needle {
+        &self.needle
+    }
+
+    /// Tip position (x, y, z), mm.
+    pub fn tip(&self) -> DVec3 {
+        self.needle.position()
+    }
+
+    /// Tip frame (columns x_b, y_b = bevel side, z_b = tangent).
+    pub fn frame(&self) -> DMat3 {
+        self.needle.frame(self.bevel)
+    }
+
+    /// The bevel side the needle has or is rotating to.
+    pub fn bevel(&self) -> i8 {
+        self.bevel
+    }
+
+    /// Cumulative roll of the base, rad.
+    pub fn roll(&self) -> f64 {
+        self.roll
+    }
+
+    /// Cumulative roll of the tip, rad (lags the base's with `needle.torsion`).
+    pub fn tip_roll(&self) -> f64 {
+        self.tip_roll
+    }
+
+    /// The rotation under way.
+    pub fn rotation(&self) -> Option<Rotation> {
+        self.rotation
+    }
+
+    /// Insertion speed now, mm/s.
+    pub fn speed(&self) -> f64 {
+        self.speed
+    }
+
+    /// The actuator's roll speed, rad/s (infinite: instantaneous flips).
+    pub fn rotation_rate(&self) -> f64 {
+        self.rotation_rate
+    }
+
+    /// The tissue's curvature profile.
+    pub fn profile(&self) -> &TissueProfile {
+        &self.profile
+    }
+
+    /// Index of the tissue layer at the tip.
+    pub fn layer(&self) -> usize {
+        self.profile.segments()[self.segment].layer
+    }
+
+    /// The physics beyond the kinematic model that this plant runs.
+    pub fn mechanics(&self) -> &Mechanics {
+        &self.mech
+    }
+}
