@@ -1,71 +1,29 @@
-//! One run of a scenario as the app shows it: the session, the needle path and the plot
-//! history, advanced together. Used for the live session and for replays.
+//! One simulated run as the app shows it: the session and its views' data (path, plots,
+//! reaction times), advanced together, behind [`ClinicianRun`]. Used for the live session and
+//! for a simulated recording's replay.
 
-use crate::events::{Event, Observer, Tick};
 use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
-use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
-use crate::session::Session;
+use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::{Session, TrialMetrics};
+use crate::steering::Authority;
 
-use super::history::History;
-use super::linked_rig::Feed;
+use super::clinician_run::{ClinicianFrame, ClinicianRun};
 use super::recording::{ClinicianInput, RecordingWriter};
+use super::run_views::RunViews;
 
 /// Longest interactive session, s (24 h).
 pub const INTERACTIVE_MAX_TIME: f64 = 86_400.0;
+
+/// Longest simulated step one frame may take, s (a frame after the machine slept).
+const MAX_FRAME_STEP: f64 = 60.0;
 
 /// A session with its views' data.
 pub struct AppSession {
     /// The session.
     pub session: Session,
-    /// The needle path for the renderer.
-    pub path: PathRecorder,
-    /// Plot samples and events.
-    pub history: History,
-    /// Reaction times to advised flips, s.
-    pub reaction_times: Vec<f64>,
-    /// Ticks and events not yet taken by a stream (collected only while Some).
-    pub outbox: Option<Outbox>,
-}
-
-/// Ticks and events kept for a consumer that takes them once per frame (the Rerun stream).
-#[derive(Debug, Default)]
-pub struct Outbox {
-    /// Tracker ticks, oldest first.
-    pub ticks: Vec<Tick>,
-    /// Session events, oldest first.
-    pub events: Vec<Event>,
-}
-
-/// Fans the session's output out to the path, the history and the recorder.
-struct Fanout<'a> {
-    path: &'a mut PathRecorder,
-    history: &'a mut History,
-    recorder: Option<&'a mut RecordingWriter>,
-    outbox: Option<&'a mut Outbox>,
-}
-
-impl Observer for Fanout<'_> {
-    fn on_tick(&mut self, tick: &Tick) {
-        self.path.on_tick(tick);
-        self.history.on_tick(tick);
-        if let Some(r) = self.recorder.as_deref_mut() {
-            r.on_tick(tick);
-        }
-        if let Some(o) = self.outbox.as_deref_mut() {
-            o.ticks.push(*tick);
-        }
-    }
-    fn on_event(&mut self, event: &Event) {
-        self.path.on_event(event);
-        self.history.on_event(event);
-        if let Some(r) = self.recorder.as_deref_mut() {
-            r.on_event(event);
-        }
-        if let Some(o) = self.outbox.as_deref_mut() {
-            o.events.push(event.clone());
-        }
-    }
+    /// Its path, plots and reaction times.
+    pub views: RunViews,
 }
 
 impl AppSession {
@@ -76,13 +34,9 @@ impl AppSession {
         let mut sc = sc.clone();
         sc.insertion.max_time = Some(sc.max_time().max(INTERACTIVE_MAX_TIME));
         let sc = &sc;
-        let session = Session::new(sc, &TrialDraw::draw(sc, seed, trial));
         Self {
-            session,
-            path: PathRecorder::new(),
-            history: History::new(sc.target.deflection),
-            reaction_times: Vec::new(),
-            outbox: None,
+            session: Session::new(sc, &TrialDraw::draw(sc, seed, trial)),
+            views: RunViews::new(sc.target.deflection),
         }
     }
 
@@ -99,16 +53,11 @@ impl AppSession {
                 _ => r.input(&input),
             }
         }
-        let mut obs = Fanout {
-            path: &mut self.path,
-            history: &mut self.history,
-            recorder,
-            outbox: self.outbox.as_mut(),
-        };
+        let mut obs = self.views.fanout(recorder);
         match input {
             ClinicianInput::Step { dt, speed } => {
                 self.session.step(dt, speed, &mut obs);
-                self.path.push_point(self.session.path_point());
+                self.views.path.push_point(self.session.path_point());
                 None
             }
             ClinicianInput::Flip => {
@@ -121,7 +70,7 @@ impl AppSession {
                     }
                 }
                 if let Some(rt) = reaction {
-                    self.reaction_times.push(rt);
+                    self.views.reaction_times.push(rt);
                 }
                 reaction
             }
@@ -134,32 +83,59 @@ impl AppSession {
             }
         }
     }
+}
 
-    /// Take what a linked rig reported (its ticks and events feed the same path, plots,
-    /// recording and stream as a simulated session's). Returns the reaction time of a flip
-    /// that answered advice.
-    pub fn absorb(&mut self, feed: Feed, recorder: Option<&mut RecordingWriter>) -> Option<f64> {
-        let mut obs = Fanout {
-            path: &mut self.path,
-            history: &mut self.history,
-            recorder,
-            outbox: self.outbox.as_mut(),
-        };
-        match feed {
-            Feed::Tick(t) => obs.on_tick(&t),
-            Feed::Event(e) => obs.on_event(&e),
-            Feed::Flipped(reaction) => {
-                if let Some(rt) = reaction {
-                    self.reaction_times.push(rt);
-                }
-                return reaction;
-            }
-        }
-        None
+impl ClinicianRun for AppSession {
+    fn views(&self) -> &RunViews {
+        &self.views
     }
 
-    /// The scene snapshot now.
-    pub fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
-        self.session.snapshot(scene, &self.path.points)
+    fn views_mut(&mut self) -> &mut RunViews {
+        &mut self.views
+    }
+
+    fn time(&self) -> f64 {
+        self.session.time()
+    }
+
+    fn is_finished(&self) -> bool {
+        self.session.is_finished()
+    }
+
+    fn advance(&mut self, frame: &ClinicianFrame, recorder: Option<&mut RecordingWriter>) -> f64 {
+        let dt = (frame.wall_dt.max(0.0) * frame.time_scale).min(MAX_FRAME_STEP);
+        if !frame.paused && !self.session.is_finished() && dt > 0.0 {
+            self.apply(
+                ClinicianInput::Step {
+                    dt,
+                    speed: frame.speed,
+                },
+                recorder,
+            );
+        }
+        dt
+    }
+
+    fn flip(&mut self, recorder: Option<&mut RecordingWriter>) -> Option<f64> {
+        if self.session.is_finished() {
+            return None;
+        }
+        self.apply(ClinicianInput::Flip, recorder)
+    }
+
+    fn set_authority(&mut self, authority: Authority, recorder: Option<&mut RecordingWriter>) {
+        self.apply(ClinicianInput::Authority(authority), recorder);
+    }
+
+    fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
+        self.session.snapshot(scene, &self.views.path.points)
+    }
+
+    fn summary(&self) -> (bool, TrialMetrics) {
+        (self.session.is_finished(), self.session.metrics())
+    }
+
+    fn session(&self) -> Option<&Session> {
+        Some(&self.session)
     }
 }

@@ -187,7 +187,7 @@ impl GuiApp {
             )
         });
         if pause || pad.pause {
-            self.model.paused = !self.model.paused;
+            self.model.teleop.paused = !self.model.teleop.paused;
         }
         if reset {
             self.model.reset();
@@ -196,7 +196,7 @@ impl GuiApp {
             self.help.toggle();
         }
         if autopilot {
-            self.model.autopilot = !self.model.autopilot;
+            self.model.teleop.autopilot = !self.model.teleop.autopilot;
         }
         FrameInput {
             insert_held: insert,
@@ -349,8 +349,8 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
             time_scale: opts.time_scale,
         },
     );
-    model.autopilot = opts.autopilot;
-    model.repeat_insertions = opts.repeat_insertions;
+    model.teleop.autopilot = opts.autopilot;
+    model.teleop.repeat_insertions = opts.repeat_insertions;
     model.set_authority(opts.authority);
     if let Some(link) = &opts.link {
         let mut sc = model.live_loaded().scenario.clone();
@@ -360,7 +360,7 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
         }
     }
     // Connecting turns the autopilot off; the flag asks for it explicitly.
-    model.autopilot = opts.autopilot;
+    model.teleop.autopilot = opts.autopilot;
     if let Some(dir) = &opts.replay {
         if !model.open_replay(dir) {
             anyhow::bail!("--replay: {}", model.notice.clone().unwrap_or_default());

@@ -1,20 +1,23 @@
 //! Replaying a linked session folder: its link journal (`link.jsonl.gz`, what the controller side
 //! took in) through a replayer of the same controller side, with no connection. The ticks and
-//! events feed the replay's [`AppSession`] (path, plots, event list) as the live feed did; the
+//! events feed the replay's [`RunViews`] (path, plots, event list) as the live feed did; the
 //! slider seeks forward by applying records and backward by starting again (replaying a
 //! journal takes milliseconds per minute of session).
 
 use std::path::Path;
+use std::sync::Arc;
 
 use anyhow::Result;
 
-use super::app_session::AppSession;
-use super::linked_rig::Feed;
-use crate::events::{Event, Observer, Tick};
+use super::clinician_run::{ClinicianFrame, ClinicianRun};
+use super::recording::RecordingWriter;
+use super::run_views::RunViews;
 use crate::link::journal::read_journal;
-use crate::link::{LinkRecord, LinkedRun, MeasuredView};
+use crate::link::{LinkRecord, LinkedFinish, LinkedRun, MeasuredView, ReceivedImage};
 use crate::scenario::Scenario;
-use crate::steering::Resume;
+use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::TrialMetrics;
+use crate::steering::{Authority, Resume};
 
 /// A linked session's journal opened for replay.
 pub struct LinkedPlayback {
@@ -23,19 +26,10 @@ pub struct LinkedPlayback {
     resume: Resume,
     run: LinkedRun,
     applied: usize,
+    /// The path, plots and events the replayed records gave.
+    views: RunViews,
     /// Seconds from the first to the last record.
     pub duration: f64,
-}
-
-struct FeedInto<'a>(&'a mut AppSession);
-
-impl Observer for FeedInto<'_> {
-    fn on_tick(&mut self, tick: &Tick) {
-        self.0.absorb(Feed::Tick(*tick), None);
-    }
-    fn on_event(&mut self, event: &Event) {
-        self.0.absorb(Feed::Event(event.clone()), None);
-    }
 }
 
 impl LinkedPlayback {
@@ -54,6 +48,7 @@ impl LinkedPlayback {
         let duration = records.iter().map(LinkRecord::time).fold(0.0, f64::max);
         let run = LinkedRun::replayer(&scenario, resume);
         Ok(Self {
+            views: RunViews::new(scenario.target.deflection),
             records,
             scenario,
             resume,
@@ -68,14 +63,14 @@ impl LinkedPlayback {
         self.run.time()
     }
 
-    /// Replay to `t` s into the session, feeding `session` (rebuilt by `fresh` when going back).
-    pub fn seek(&mut self, t: f64, session: &mut AppSession, fresh: impl FnOnce() -> AppSession) {
+    /// Replay to `t` s into the session (from the start again when going back).
+    pub fn seek(&mut self, t: f64) {
         if self.applied > 0 && t < self.run.time() {
             self.run = LinkedRun::replayer(&self.scenario, self.resume);
             self.applied = 0;
-            *session = fresh();
+            self.views = RunViews::new(self.scenario.target.deflection);
         }
-        let mut obs = FeedInto(session);
+        let mut obs = self.views.fanout(None);
         while let Some(r) = self.records.get(self.applied) {
             if r.time() > t + 1e-9 {
                 break;
@@ -93,5 +88,63 @@ impl LinkedPlayback {
     /// The replayed run (its controller side, guard and counters).
     pub fn run(&self) -> &LinkedRun {
         &self.run
+    }
+}
+
+impl ClinicianRun for LinkedPlayback {
+    fn views(&self) -> &RunViews {
+        &self.views
+    }
+
+    fn views_mut(&mut self) -> &mut RunViews {
+        &mut self.views
+    }
+
+    fn time(&self) -> f64 {
+        self.run.time()
+    }
+
+    fn is_finished(&self) -> bool {
+        self.run.finish().is_some()
+    }
+
+    /// A replay moves only with its slider.
+    fn advance(&mut self, _frame: &ClinicianFrame, _recorder: Option<&mut RecordingWriter>) -> f64 {
+        0.0
+    }
+
+    fn flip(&mut self, _recorder: Option<&mut RecordingWriter>) -> Option<f64> {
+        None
+    }
+
+    fn set_authority(&mut self, _authority: Authority, _recorder: Option<&mut RecordingWriter>) {}
+
+    fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
+        let image = self.run.received_image().map(|i| i.view());
+        self.view()
+            .snapshot_with_image(scene, &self.views.path.points, image)
+    }
+
+    fn summary(&self) -> (bool, TrialMetrics) {
+        let c = self.view().controller;
+        let finished = self.is_finished();
+        (
+            finished,
+            TrialMetrics {
+                reached: self.run.finish() == Some(LinkedFinish::TargetReached),
+                rotations: c.flips,
+                target_error_mm: c.error_measured.unwrap_or(f64::NAN),
+                duration_s: self.time(),
+                ..TrialMetrics::default()
+            },
+        )
+    }
+
+    fn is_measured(&self) -> bool {
+        true
+    }
+
+    fn received_image(&self) -> Option<Arc<ReceivedImage>> {
+        self.run.received_image().cloned()
     }
 }

@@ -68,14 +68,13 @@ impl LinkStatus {
     }
 }
 
-#[derive(Default)]
 struct Controls {
     requested: f64,
     press: bool,
     flip: bool,
     authority: Option<Authority>,
     stop: bool,
-    status: Option<LinkStatus>,
+    status: LinkStatus,
 }
 
 struct FeedObserver<'a>(&'a Sender<Feed>);
@@ -121,7 +120,14 @@ impl LinkedRig {
             eprintln!("warning: {e}: this linked session cannot be replayed");
         }
         run.set_authority(authority);
-        let controls = Arc::new(Mutex::new(Controls::default()));
+        let controls = Arc::new(Mutex::new(Controls {
+            requested: 0.0,
+            press: false,
+            flip: false,
+            authority: None,
+            stop: false,
+            status: status_of(&run, 0.0),
+        }));
         let (tx, feed) = channel();
         let controls_for_worker = Arc::clone(&controls);
         let thread = std::thread::Builder::new()
@@ -162,18 +168,26 @@ impl LinkedRig {
         self.feed.try_iter().collect()
     }
 
-    /// The latest status (None until the worker's first pass).
-    pub fn status(&self) -> Option<LinkStatus> {
+    /// The latest status (the run's state when it started, until the worker's first pass).
+    pub fn status(&self) -> LinkStatus {
         lock(&self.controls).status.clone()
+    }
+}
+
+impl LinkedRig {
+    /// Stop: the worker sends speed 0 with the roll held, closes the connections and ends
+    /// (waited for here). Dropping the rig does the same.
+    pub fn stop(&mut self) {
+        lock(&self.controls).stop = true;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
     }
 }
 
 impl Drop for LinkedRig {
     fn drop(&mut self) {
-        lock(&self.controls).stop = true;
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
+        self.stop();
     }
 }
 
@@ -212,24 +226,29 @@ fn worker(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
             rate = (samples - window.1) as f64 / elapsed;
             window = (Instant::now(), samples);
         }
-        let guard = run.guard_output();
-        let status = LinkStatus {
-            view: run.measured_view(),
-            connections: run.connections(),
-            alarm: run.alarm(),
-            waiting: guard.is_none_or(|g| g.waiting),
-            sample_age: run.sample_age(),
-            sample_rate: rate,
-            dropped: run.stats().tracker_gaps + run.stats().tracker_late,
-            speed_sent: guard.map_or(0.0, |g| g.speed),
-            robot_depth: run.robot_state().0,
-            finish: run.finish(),
-            image: run.received_image().cloned(),
-        };
-        lock(controls).status = Some(status);
+        let status = status_of(&run, rate);
+        lock(controls).status = status;
         if run.finish().is_some() {
             // Hold: keep the zero-speed heartbeat going until the clinician disconnects.
             std::thread::sleep(Duration::from_millis(5));
         }
+    }
+}
+
+/// What the UI is shown of `run`, with `rate` tracker samples per second.
+fn status_of(run: &LinkedRun, rate: f64) -> LinkStatus {
+    let guard = run.guard_output();
+    LinkStatus {
+        view: run.measured_view(),
+        connections: run.connections(),
+        alarm: run.alarm(),
+        waiting: guard.is_none_or(|g| g.waiting),
+        sample_age: run.sample_age(),
+        sample_rate: rate,
+        dropped: run.stats().tracker_gaps + run.stats().tracker_late,
+        speed_sent: guard.map_or(0.0, |g| g.speed),
+        robot_depth: run.robot_state().0,
+        finish: run.finish(),
+        image: run.received_image().cloned(),
     }
 }

@@ -8,10 +8,12 @@
 //! never waits for a frame.
 
 pub mod app_session;
+pub mod clinician_run;
 pub mod design_check;
 pub mod gamepad;
 pub mod gui;
 pub mod history;
+pub mod linked_live;
 pub mod linked_replay;
 pub mod linked_rig;
 pub mod model;
@@ -20,6 +22,7 @@ pub mod perf;
 pub mod recording;
 pub mod replay;
 pub mod rerun_stream;
+pub mod run_views;
 mod screenshot;
 pub mod tradeoff;
 mod viewport;

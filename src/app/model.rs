@@ -8,14 +8,15 @@ use crate::scenario::{self, LoadedScenario, Scenario};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::steering::Authority;
 
-use super::app_session::{AppSession, Outbox};
+use super::app_session::AppSession;
+use super::clinician_run::{ClinicianFrame, ClinicianRun};
 use super::design_check::DesignState;
+use super::linked_live::LiveLinkedRun;
 use super::linked_rig::{LinkStatus, LinkedRig};
-use super::recording::{
-    ClinicianInput, RecordingMeta, RecordingSummary, RecordingWriter, unix_now,
-};
+use super::recording::{RecordingMeta, RecordingSummary, RecordingWriter, unix_now};
 use super::replay::Replay;
 use super::rerun_stream::{LiveFrame, RerunOutput, RerunStream, StreamTarget};
+use super::run_views::Outbox;
 
 /// Largest speed the slider and the pedal command, mm/s.
 pub const MAX_SPEED: f64 = 10.0;
@@ -45,12 +46,26 @@ pub struct ModelConfig {
     pub time_scale: f64,
 }
 
-/// The app's link to a tracker and a robot: the rig's worker while linked, its newest status,
-/// and the Rig panel's settings.
-pub struct AppLink {
-    rig: Option<LinkedRig>,
-    status: Option<LinkStatus>,
+/// How the clinician inserts the needle, from the keys, the pedal and the top bar.
+#[derive(Debug, Clone, Default)]
+pub struct Teleop {
+    /// Set speed for the insert key, mm/s (0–`MAX_SPEED`).
+    pub set_speed: f64,
+    /// Autopilot: insert at the scenario's speed schedule.
+    pub autopilot: bool,
+    /// Paused: no insertion.
+    pub paused: bool,
+    /// Soak: after each finished insertion rest [`REPEAT_REST_S`], then reset (the autopilot
+    /// drives the next one).
+    pub repeat_insertions: bool,
+    /// Seconds the finished insertion has rested (the soak).
+    rested: f64,
+    /// The insert control was held last frame (a new press is an edge).
     was_pressing: bool,
+}
+
+/// The Rig panel's settings of the link to a tracker and a robot.
+pub struct AppLink {
     /// The Rig panel's tracker URL.
     pub tracker_url: String,
     /// The Rig panel's robot URL (empty: the tracker's).
@@ -63,21 +78,14 @@ pub struct AppLink {
 pub struct AppModel {
     loaded: LoadedScenario,
     scene: SceneStatic,
-    live: AppSession,
+    /// The live run: a simulated session, or a tracker and a robot over the link.
+    live: Box<dyn ClinicianRun>,
     recording: Option<RecordingWriter>,
     recording_warning: Option<String>,
     config: ModelConfig,
     trial: u64,
-    /// Set speed for the insert key, mm/s (0–`MAX_SPEED`).
-    pub set_speed: f64,
-    /// Autopilot: insert at the scenario's speed schedule.
-    pub autopilot: bool,
-    /// Paused: no insertion.
-    pub paused: bool,
-    /// Soak: after each finished insertion rest [`REPEAT_REST_S`], then reset (the autopilot
-    /// drives the next one).
-    pub repeat_insertions: bool,
-    rested: f64,
+    /// How the clinician inserts: the set speed, the autopilot, the pause, the soak.
+    pub teleop: Teleop,
     app_time: f64,
     authority: Authority,
     /// The design assistant's values.
@@ -96,7 +104,7 @@ impl AppModel {
     /// A model with `loaded` as the scenario.
     pub fn new(loaded: LoadedScenario, config: ModelConfig) -> Self {
         let sc = &loaded.scenario;
-        let live = AppSession::new(sc, config.seed, 0);
+        let live = Box::new(AppSession::new(sc, config.seed, 0));
         let link_tracker = sc
             .link
             .tracker
@@ -106,7 +114,10 @@ impl AppModel {
         let link_spec = sc.link.clone();
         let mut m = Self {
             scene: SceneStatic::from_scenario(sc),
-            set_speed: sc.insertion.speed.clamp(0.0, MAX_SPEED),
+            teleop: Teleop {
+                set_speed: sc.insertion.speed.clamp(0.0, MAX_SPEED),
+                ..Teleop::default()
+            },
             design: DesignState::from_scenario(sc),
             loaded,
             live,
@@ -114,19 +125,12 @@ impl AppModel {
             recording_warning: None,
             config,
             trial: 0,
-            autopilot: false,
-            paused: false,
-            repeat_insertions: false,
-            rested: 0.0,
             app_time: 0.0,
             authority: Authority::Automatic,
             notice: None,
             replay: None,
             collect_outbox: false,
             link: AppLink {
-                rig: None,
-                status: None,
-                was_pressing: false,
                 tracker_url: link_tracker,
                 robot_url: link_robot,
                 spec: link_spec,
@@ -167,29 +171,12 @@ impl AppModel {
     }
 
     fn close_recording(&mut self) {
-        let (finished, metrics) = match (&self.link.rig, &self.link.status) {
-            // Linked: there is no truth; the summary holds what was measured.
-            (Some(_), status) => {
-                let status = status.as_ref();
-                let c = status.map(|s| s.view.controller);
-                (
-                    status.is_some_and(|s| s.finish.is_some()),
-                    crate::session::TrialMetrics {
-                        reached: status.is_some_and(|s| s.finish.is_some()),
-                        rotations: c.map_or(0, |c| c.flips),
-                        target_error_mm: c.and_then(|c| c.error_measured).unwrap_or(f64::NAN),
-                        duration_s: status.map_or(0.0, |s| s.view.time),
-                        ..Default::default()
-                    },
-                )
-            }
-            (None, _) => (self.live.session.is_finished(), self.live.session.metrics()),
-        };
+        let (finished, metrics) = self.live.summary();
         if let Some(r) = self.recording.as_mut() {
             r.finish(&RecordingSummary {
                 finished,
                 metrics,
-                reaction_times_s: self.live.reaction_times.clone(),
+                reaction_times_s: self.live.views().reaction_times.clone(),
             });
         }
     }
@@ -205,13 +192,16 @@ impl AppModel {
     }
 
     /// The run shown (the replay while one is open, else the live run).
-    pub fn shown(&self) -> &AppSession {
-        self.replay.as_ref().map_or(&self.live, |r| &r.session)
+    pub fn shown(&self) -> &dyn ClinicianRun {
+        match &self.replay {
+            Some(r) => r.shown(),
+            None => self.live.as_ref(),
+        }
     }
 
     /// The live run.
-    pub fn live(&self) -> &AppSession {
-        &self.live
+    pub fn live(&self) -> &dyn ClinicianRun {
+        self.live.as_ref()
     }
 
     /// The live run's scenario (not a replay's).
@@ -227,52 +217,33 @@ impl AppModel {
     /// The scene snapshot of the live run (not a replay's): a linked run's is built from what
     /// was measured.
     pub fn live_snapshot(&self) -> SceneSnapshot<'_> {
-        match &self.link.status {
-            Some(st) => st.snapshot(&self.scene, &self.live.path.points),
-            None => self.live.snapshot(&self.scene),
-        }
+        self.live.snapshot(&self.scene)
     }
 
     /// The scene snapshot of the run shown: a linked run's is built from what was measured.
     pub fn snapshot(&self) -> SceneSnapshot<'_> {
-        if let Some(r) = &self.replay
-            && let Some(linked) = &r.linked
-        {
-            let image = linked.run().received_image().map(|i| i.view());
-            return linked
-                .view()
-                .snapshot_with_image(&r.scene, &r.session.path.points, image);
-        }
-        match &self.replay {
-            Some(r) => r.session.snapshot(&r.scene),
-            None => self.live_snapshot(),
-        }
+        self.shown().snapshot(self.scene())
     }
 
     /// True while linked to a tracker and a robot.
     pub fn is_linked(&self) -> bool {
-        self.link.rig.is_some()
+        self.live.link_urls().is_some()
     }
 
     /// Whether the run shown is a linked one: live while linked, or a linked session's replay.
     pub fn shows_linked_run(&self) -> bool {
-        self.replay
-            .as_ref()
-            .map_or(self.link.rig.is_some(), |r| r.linked.is_some())
+        self.shown().is_measured()
     }
 
     /// The newest ultrasound frame of the linked run shown: live, the newest received; in a
     /// linked session's replay, the newest its journal kept at the slider's instant.
     pub fn received_image(&self) -> Option<std::sync::Arc<crate::link::ReceivedImage>> {
-        match &self.replay {
-            Some(r) => r.linked.as_ref()?.run().received_image().cloned(),
-            None => self.link.status.as_ref()?.image.clone(),
-        }
+        self.shown().received_image()
     }
 
-    /// The link's state (None when simulated or before the link's first report).
+    /// The live link's state (None when simulated).
     pub fn link_status(&self) -> Option<&LinkStatus> {
-        self.link.status.as_ref()
+        self.live.link_status()
     }
 
     /// The link's settings in use (the scenario's `[link]` table with any flags applied).
@@ -282,10 +253,7 @@ impl AppModel {
 
     /// The linked rig's URLs, when linked.
     pub fn link_urls(&self) -> Option<(&str, &str)> {
-        self.link
-            .rig
-            .as_ref()
-            .map(|r| (r.tracker.as_str(), r.robot.as_str()))
+        self.live.link_urls()
     }
 
     /// Link to the tracker and robot of the Rig panel's URLs (the scenario's `[link]` table for
@@ -314,10 +282,8 @@ impl AppModel {
             self.notice = Some(format!("cannot link: {}", bad.join("; ")));
             return false;
         }
-        self.link.rig = None;
-        self.link.status = None;
         self.replay = None;
-        self.reset();
+        self.reset_simulated();
         self.link.spec = sc.link.clone();
         let journal = self
             .recording_dir()
@@ -326,8 +292,9 @@ impl AppModel {
             Ok(rig) => {
                 self.link.tracker_url = rig.tracker.clone();
                 self.link.robot_url = rig.robot.clone();
-                self.link.rig = Some(rig);
-                self.autopilot = false;
+                self.live = Box::new(LiveLinkedRun::new(rig, sc.target.deflection));
+                self.set_collect_outbox(self.collect_outbox);
+                self.teleop.autopilot = false;
                 self.notice = None;
                 true
             }
@@ -340,45 +307,8 @@ impl AppModel {
 
     /// Stop the robot, close the link and go back to a simulated run.
     pub fn disconnect_link(&mut self) {
-        if self.link.rig.is_some() {
-            self.close_recording();
-            self.link.rig = None;
-            self.link.status = None;
-            self.reset();
-        }
-    }
-
-    fn advance_linked(&mut self, input: &FrameInput) {
-        let Some(rig) = self.link.rig.as_ref() else {
-            return;
-        };
-        let pressing = input.insert_held || input.pedal.unwrap_or(0.0) > 0.02;
-        if pressing && !self.link.was_pressing {
-            rig.press();
-        }
-        self.link.was_pressing = pressing;
-        // As in a simulated run, the clinician may flip in any mode.
-        if input.flip {
-            rig.flip();
-        }
-        let speed = self.commanded_speed(input);
-        rig.request(speed);
-        for feed in rig.drain() {
-            self.live.absorb(feed, self.recording.as_mut());
-        }
-        let status = rig.status();
-        let finished = status.as_ref().is_some_and(|s| s.finish.is_some());
-        let was_finished = self
-            .link
-            .status
-            .as_ref()
-            .is_some_and(|s| s.finish.is_some());
-        self.link.status = status;
-        if finished && !was_finished {
-            self.close_recording();
-        }
-        if let Some(r) = self.recording.as_mut() {
-            r.maybe_flush();
+        if self.is_linked() {
+            self.reset_simulated();
         }
     }
 
@@ -411,23 +341,18 @@ impl AppModel {
 
     /// Speed the session is commanded this frame, mm/s.
     pub fn commanded_speed(&self, input: &FrameInput) -> f64 {
-        let s = &self.live.session;
-        let (finished, time) = match (&self.link.rig, &self.link.status) {
-            (Some(_), Some(st)) => (st.finish.is_some(), st.view.time),
-            (Some(_), None) => (false, 0.0),
-            (None, _) => (s.is_finished(), s.time()),
-        };
-        if self.paused || finished || self.replay.is_some() {
+        let (finished, time) = (self.live.is_finished(), self.live.time());
+        if self.teleop.paused || finished || self.replay.is_some() {
             return 0.0;
         }
-        if self.autopilot {
+        if self.teleop.autopilot {
             return self.loaded.scenario.scheduled_speed(time);
         }
         let pedal = input.pedal.unwrap_or(0.0).clamp(0.0, 1.0);
         if input.insert_held {
-            self.set_speed
+            self.teleop.set_speed
         } else if pedal > 0.02 {
-            pedal * self.set_speed
+            pedal * self.teleop.set_speed
         } else {
             0.0
         }
@@ -487,40 +412,41 @@ impl AppModel {
     }
 
     fn advance_run(&mut self, wall_dt: f64, input: &FrameInput) {
-        self.app_time += wall_dt.max(0.0)
-            * if self.link.rig.is_some() {
-                1.0
-            } else {
-                self.config.time_scale
-            };
-        if self.link.rig.is_some() {
-            // Linked: the wall clock is the rig's; replays pause the clinician's input only.
-            let input = if self.replay.is_some() {
-                FrameInput::default()
-            } else {
-                *input
-            };
-            self.advance_linked(&input);
-            return;
-        }
-        if self.replay.is_none() && input.flip {
+        // A replay holds the live run: the clinician's input goes to the replay's slider only.
+        let input = if self.replay.is_some() {
+            FrameInput::default()
+        } else {
+            *input
+        };
+        if input.flip {
             self.flip();
         }
-        let speed = self.commanded_speed(input);
-        let dt = (wall_dt.max(0.0) * self.config.time_scale).min(60.0);
-        if self.replay.is_none() && !self.live.session.is_finished() && dt > 0.0 && !self.paused {
-            self.live
-                .apply(ClinicianInput::Step { dt, speed }, self.recording.as_mut());
-            if self.live.session.is_finished() {
-                self.close_recording();
-            }
+        let pressing = input.insert_held || input.pedal.unwrap_or(0.0) > 0.02;
+        let frame = ClinicianFrame {
+            wall_dt,
+            time_scale: self.config.time_scale,
+            speed: self.commanded_speed(&input),
+            pressed: pressing && !self.teleop.was_pressing,
+            paused: self.teleop.paused || self.replay.is_some(),
+        };
+        self.teleop.was_pressing = pressing;
+        let was_finished = self.live.is_finished();
+        let dt = self.live.advance(&frame, self.recording.as_mut());
+        self.app_time += dt;
+        if self.live.is_finished() && !was_finished {
+            self.close_recording();
         }
-        if self.repeat_insertions && self.replay.is_none() && self.live.session.is_finished() {
-            self.rested += dt;
-            if self.rested >= REPEAT_REST_S {
-                self.rested = 0.0;
+        // A soak repeats simulated insertions only: it never drives a robot by itself.
+        if self.teleop.repeat_insertions
+            && self.replay.is_none()
+            && self.live.is_finished()
+            && !self.is_linked()
+        {
+            self.teleop.rested += dt;
+            if self.teleop.rested >= REPEAT_REST_S {
+                self.teleop.rested = 0.0;
                 self.reset();
-                self.autopilot = true;
+                self.teleop.autopilot = true;
             }
         }
         if let Some(r) = self.recording.as_mut() {
@@ -528,55 +454,50 @@ impl AppModel {
         }
     }
 
-    /// The clinician flips now (F key, gamepad, button). Returns the reaction time to advice.
+    /// The clinician flips now (F key, gamepad, button). Returns the reaction time to advice
+    /// (a linked run's comes back with its next report).
     pub fn flip(&mut self) -> Option<f64> {
-        if let Some(rig) = &self.link.rig {
-            // The reaction time comes back with the rig's next report.
-            rig.flip();
+        if self.replay.is_some() {
             return None;
         }
-        if self.replay.is_some() || self.live.session.is_finished() {
-            return None;
-        }
-        self.live
-            .apply(ClinicianInput::Flip, self.recording.as_mut())
+        self.live.flip(self.recording.as_mut())
     }
 
     /// Change who flips.
     pub fn set_authority(&mut self, a: Authority) {
         if a != self.authority {
             self.authority = a;
-            if let Some(rig) = &self.link.rig {
-                rig.set_authority(a);
-            }
-            self.live
-                .apply(ClinicianInput::Authority(a), self.recording.as_mut());
+            self.live.set_authority(a, self.recording.as_mut());
         }
     }
 
-    /// Start the scenario again (a new session folder); keeps the mode and the set speed.
+    /// Start the scenario again (a new session folder); keeps the mode and the set speed. A
+    /// linked run starts a new linked session with the same tracker and robot.
     pub fn reset(&mut self) {
-        if self.link.rig.is_some() {
-            // A new linked session: the same tracker and robot, a fresh controller side.
-            self.close_recording();
-            self.link.rig = None;
-            self.link.status = None;
+        if self.is_linked() {
             self.connect_link();
-            return;
+        } else {
+            self.reset_simulated();
         }
+    }
+
+    /// Close the live run (a linked robot stops as its worker goes) and start a simulated one.
+    fn reset_simulated(&mut self) {
         self.close_recording();
         self.trial += 1;
-        self.live = AppSession::new(&self.loaded.scenario, self.config.seed, self.trial);
-        if self.collect_outbox {
-            self.live.outbox = Some(Outbox::default());
-        }
-        self.paused = false;
+        // Dropping a linked run's worker sends speed 0 with the roll held and closes the
+        // connections before the new run starts.
+        self.live = Box::new(AppSession::new(
+            &self.loaded.scenario,
+            self.config.seed,
+            self.trial,
+        ));
+        self.set_collect_outbox(self.collect_outbox);
+        self.teleop.paused = false;
         self.start_recording();
         if self.authority != Authority::Automatic {
-            self.live.apply(
-                ClinicianInput::Authority(self.authority),
-                self.recording.as_mut(),
-            );
+            self.live
+                .set_authority(self.authority, self.recording.as_mut());
         }
     }
 
@@ -598,7 +519,7 @@ impl AppModel {
     fn replace_scenario(&mut self, l: LoadedScenario) {
         self.scene = SceneStatic::from_scenario(&l.scenario);
         self.design = DesignState::from_scenario(&l.scenario);
-        self.set_speed = l.scenario.insertion.speed.clamp(0.0, MAX_SPEED);
+        self.teleop.set_speed = l.scenario.insertion.speed.clamp(0.0, MAX_SPEED);
         self.loaded = l;
         self.notice = None;
         self.replay = None;
@@ -621,7 +542,7 @@ impl AppModel {
         match Replay::open(dir) {
             Ok(r) => {
                 self.replay = Some(r);
-                self.paused = true;
+                self.teleop.paused = true;
                 true
             }
             Err(e) => {
@@ -659,12 +580,12 @@ impl AppModel {
     /// Collect the live run's ticks and events for [`AppModel::take_outbox`] (a stream).
     pub fn set_collect_outbox(&mut self, on: bool) {
         self.collect_outbox = on;
-        self.live.outbox = on.then(Outbox::default);
+        self.live.views_mut().outbox = on.then(Outbox::default);
     }
 
     /// The ticks and events of the live run since the last call (empty unless collecting).
     pub fn take_outbox(&mut self) -> Outbox {
-        match self.live.outbox.as_mut() {
+        match self.live.views_mut().outbox.as_mut() {
             Some(o) => std::mem::take(o),
             None => Outbox::default(),
         }
@@ -676,9 +597,7 @@ impl AppModel {
             s.stop();
         }
         self.close_recording();
-        // The linked rig's worker sends speed 0 with the roll held and closes the connections
-        // as it is dropped, before the window goes.
-        self.link.rig = None;
+        self.live.stop();
     }
 }
 

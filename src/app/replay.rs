@@ -11,6 +11,7 @@ use crate::scenario::{LoadedScenario, Scenario};
 use crate::scene::SceneStatic;
 
 use super::app_session::AppSession;
+use super::clinician_run::ClinicianRun;
 use super::linked_replay::LinkedPlayback;
 use super::recording::{ClinicianInput, RecordingMeta, RecordingSummary};
 
@@ -30,12 +31,17 @@ pub struct Replay {
     pub summary: Option<RecordingSummary>,
     /// Simulated duration of the recording, s.
     pub duration: f64,
-    /// The replayed run at the slider's time (for a linked session: the path, plots and
-    /// events its journal's replay gave).
-    pub session: AppSession,
-    /// A linked session's journal, replayed through the controller side.
-    pub linked: Option<LinkedPlayback>,
+    /// The replayed run at the slider's time.
+    pub run: ReplayedRun,
     applied: usize,
+}
+
+/// What a recording replays.
+pub enum ReplayedRun {
+    /// A simulated session, rebuilt from the scenario, the seed and the clinician's inputs.
+    Simulated(Box<AppSession>),
+    /// A linked session's journal, replayed through the controller side.
+    Linked(Box<LinkedPlayback>),
 }
 
 impl Replay {
@@ -85,13 +91,14 @@ impl Replay {
             })
             .sum();
         let journal = dir.join(crate::link::JOURNAL_FILE);
-        let linked = if journal.exists() {
-            Some(LinkedPlayback::open(&journal)?)
+        let (run, duration) = if journal.exists() {
+            let linked = LinkedPlayback::open(&journal)?;
+            let duration = linked.duration;
+            (ReplayedRun::Linked(Box::new(linked)), duration)
         } else {
-            None
+            let session = AppSession::new(&scenario, meta.seed, meta.trial);
+            (ReplayedRun::Simulated(Box::new(session)), duration)
         };
-        let duration = linked.as_ref().map_or(duration, |l| l.duration);
-        let session = AppSession::new(&scenario, meta.seed, meta.trial);
         let scene = SceneStatic::from_scenario(&scenario);
         let loaded = LoadedScenario {
             scenario,
@@ -106,38 +113,50 @@ impl Replay {
             inputs,
             summary,
             duration,
-            session,
-            linked,
+            run,
             applied: 0,
         })
     }
 
+    /// The replayed run, behind the interface the views read.
+    pub fn shown(&self) -> &dyn ClinicianRun {
+        match &self.run {
+            ReplayedRun::Simulated(s) => s.as_ref(),
+            ReplayedRun::Linked(l) => l.as_ref(),
+        }
+    }
+
+    /// A linked session's journal replay, if this is one.
+    pub fn linked(&self) -> Option<&LinkedPlayback> {
+        match &self.run {
+            ReplayedRun::Linked(l) => Some(l.as_ref()),
+            ReplayedRun::Simulated(_) => None,
+        }
+    }
+
     /// Replayed time, s (simulated; for a linked session, since the run started).
     pub fn time(&self) -> f64 {
-        self.linked
-            .as_ref()
-            .map_or_else(|| self.session.session.time(), LinkedPlayback::time)
+        self.shown().time()
     }
 
     /// Move to time `t` (s): forward by applying inputs (a linked session: journal records),
     /// backward by re-running.
     pub fn seek(&mut self, t: f64) {
-        if let Some(linked) = self.linked.as_mut() {
-            let (sc, seed, trial) = (&self.loaded.scenario, self.meta.seed, self.meta.trial);
-            linked.seek(t, &mut self.session, || AppSession::new(sc, seed, trial));
-            return;
-        }
-        if t < self.session.session.time() {
-            self.session = AppSession::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
+        let session = match &mut self.run {
+            ReplayedRun::Linked(linked) => return linked.seek(t),
+            ReplayedRun::Simulated(session) => session,
+        };
+        if t < session.session.time() {
+            **session = AppSession::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
             self.applied = 0;
         }
         while let Some(&input) = self.inputs.get(self.applied) {
             if let ClinicianInput::Step { dt, .. } = input
-                && self.session.session.time() + dt > t + 1e-9
+                && session.session.time() + dt > t + 1e-9
             {
                 break;
             }
-            self.session.apply(input, None);
+            session.apply(input, None);
             self.applied += 1;
         }
     }

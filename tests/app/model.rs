@@ -55,18 +55,28 @@ fn frames_until(
 #[test]
 fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
     let mut m = model(None);
-    m.set_speed = 4.0;
+    m.teleop.set_speed = 4.0;
     for _ in 0..60 {
         m.advance(FRAME, &HOLD);
     }
-    let z = m.shown().session.tip_position().z;
+    let z = m
+        .shown()
+        .session()
+        .expect("a simulated run")
+        .tip_position()
+        .z;
     // 2 s at 4 mm/s; the tip angle is a few mrad, so depth ≈ arc length.
     assert!((z - 8.0).abs() < 0.02, "depth after 2 s at 4 mm/s: {z}");
-    assert!((m.shown().session.time() - 2.0).abs() < 1e-9);
+    assert!((m.shown().time() - 2.0).abs() < 1e-9);
     for _ in 0..30 {
         m.advance(FRAME, &IDLE);
     }
-    let z2 = m.shown().session.tip_position().z;
+    let z2 = m
+        .shown()
+        .session()
+        .expect("a simulated run")
+        .tip_position()
+        .z;
     assert_eq!(z2, z, "released: the depth must not change");
     // The pedal commands a fraction of the set speed.
     for _ in 0..30 {
@@ -79,7 +89,12 @@ fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
             },
         );
     }
-    let z3 = m.shown().session.tip_position().z;
+    let z3 = m
+        .shown()
+        .session()
+        .expect("a simulated run")
+        .tip_position()
+        .z;
     assert!(
         (z3 - z2 - 2.0).abs() < 0.02,
         "1 s at half of 4 mm/s: {}",
@@ -90,29 +105,39 @@ fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
 #[test]
 fn pause_stops_the_insertion() {
     let mut m = model(None);
-    m.paused = true;
+    m.teleop.paused = true;
     for _ in 0..30 {
         m.advance(FRAME, &HOLD);
     }
-    assert_eq!(m.shown().session.tip_position().z, 0.0);
+    assert_eq!(
+        m.shown()
+            .session()
+            .expect("a simulated run")
+            .tip_position()
+            .z,
+        0.0
+    );
 }
 
 #[test]
 fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
     let mut m = model(None);
-    m.autopilot = true;
-    let n = frames_until(&mut m, IDLE, 30 * 200, |m| m.shown().session.is_finished());
-    assert!(
-        m.shown().session.is_finished(),
-        "not finished after {n} frames"
-    );
-    let z = m.shown().session.tip_position().z;
+    m.teleop.autopilot = true;
+    let n = frames_until(&mut m, IDLE, 30 * 200, |m| m.shown().is_finished());
+    assert!(m.shown().is_finished(), "not finished after {n} frames");
+    let z = m
+        .shown()
+        .session()
+        .expect("a simulated run")
+        .tip_position()
+        .z;
     assert!(
         (z - 120.0).abs() < 1e-6,
         "ends at the target depth, got {z}"
     );
     let flips = m
         .shown()
+        .views()
         .history
         .events
         .iter()
@@ -122,9 +147,10 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
         flips >= 2,
         "the controller flips during the insertion ({flips} flips)"
     );
-    assert_eq!(flips, m.shown().history.flips.len());
+    assert_eq!(flips, m.shown().views().history.flips.len());
     assert!(
         m.shown()
+            .views()
             .history
             .events
             .iter()
@@ -132,9 +158,14 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
     );
     // Plot data: every tracker tick (20 Hz for 60 s) folded into depth columns, at most one
     // column per 0.05 mm of the path.
-    let h = &m.shown().history;
+    let h = &m.shown().views().history;
     assert!(h.ticks > 1000, "{} ticks", h.ticks);
-    let depth = m.shown().session.tip_position().z;
+    let depth = m
+        .shown()
+        .session()
+        .expect("a simulated run")
+        .tip_position()
+        .z;
     assert!(
         h.columns.len() as f64 <= depth / 0.05 + 2.0 && h.columns.len() > 100,
         "{} columns over {depth} mm",
@@ -146,29 +177,48 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
 fn advisory_mode_waits_for_the_confirmation_and_records_the_reaction_time() {
     let mut m = model(None);
     m.set_authority(Authority::Advisory);
-    m.autopilot = true;
+    m.teleop.autopilot = true;
     frames_until(&mut m, IDLE, 30 * 200, |m| {
-        m.shown().session.advice().is_some() || m.shown().session.is_finished()
+        m.shown()
+            .session()
+            .expect("a simulated run")
+            .advice()
+            .is_some()
+            || m.shown().is_finished()
     });
     assert!(
-        m.shown().session.advice().is_some(),
+        m.shown()
+            .session()
+            .expect("a simulated run")
+            .advice()
+            .is_some(),
         "the controller should ask for a flip during the insertion"
     );
-    let flips = m.shown().session.flips();
+    let flips = m.shown().session().expect("a simulated run").flips();
     // Two seconds without confirmation: no flip happens.
     for _ in 0..60 {
         m.advance(FRAME, &IDLE);
     }
     assert_eq!(
-        m.shown().session.flips(),
+        m.shown().session().expect("a simulated run").flips(),
         flips,
         "advisory mode must not flip on its own"
     );
-    assert!(m.shown().session.advice().is_some());
+    assert!(
+        m.shown()
+            .session()
+            .expect("a simulated run")
+            .advice()
+            .is_some()
+    );
     m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
-    assert_eq!(m.shown().session.flips(), flips + 1);
+    assert_eq!(
+        m.shown().session().expect("a simulated run").flips(),
+        flips + 1
+    );
     let rt = m
         .shown()
+        .views()
         .reaction_times
         .last()
         .copied()
@@ -215,7 +265,7 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let mut m = model(Some(tmp.path()));
     // A varied run: manual speed, a pause, autopilot, an advisory phase with a late confirmation.
-    m.set_speed = 3.0;
+    m.teleop.set_speed = 3.0;
     for _ in 0..90 {
         m.advance(FRAME, &HOLD);
     }
@@ -223,18 +273,23 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
         m.advance(FRAME, &IDLE);
     }
     m.set_authority(Authority::Advisory);
-    m.autopilot = true;
+    m.teleop.autopilot = true;
     frames_until(&mut m, IDLE, 30 * 200, |m| {
-        m.shown().session.advice().is_some() || m.shown().session.is_finished()
+        m.shown()
+            .session()
+            .expect("a simulated run")
+            .advice()
+            .is_some()
+            || m.shown().is_finished()
     });
     for _ in 0..15 {
         m.advance(FRAME, &IDLE);
     }
     m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
     m.set_authority(Authority::Automatic);
-    frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().session.is_finished());
-    assert!(m.shown().session.is_finished());
-    let live = m.shown().session.metrics();
+    frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().is_finished());
+    assert!(m.shown().is_finished());
+    let live = m.shown().session().expect("a simulated run").metrics();
     drop(m);
     let dir = only_session(tmp.path());
     for f in [
@@ -261,12 +316,15 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
         "seek to the middle: {}",
         r.time()
     );
-    assert!(!r.session.session.is_finished());
+    assert!(!r.shown().is_finished());
     r.seek(1.0);
     assert!(r.time() <= 1.0 + 1e-9);
     r.seek_end();
-    assert!(r.session.session.is_finished());
-    assert_eq!(r.session.session.metrics(), summary.metrics);
+    assert!(r.shown().is_finished());
+    assert_eq!(
+        r.shown().session().expect("a simulated replay").metrics(),
+        summary.metrics
+    );
     // The ticks CSV holds one row per tracker tick up to the end.
     let ticks = std::fs::read_to_string(dir.join("ticks.csv")).expect("ticks");
     let last: f64 = ticks
@@ -295,15 +353,18 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let mut m = model(Some(tmp.path()));
     // Insert a little, rest for an hour of frames, insert again, then let the autopilot finish.
-    m.set_speed = 3.0;
+    m.teleop.set_speed = 3.0;
     for _ in 0..60 {
         m.advance(FRAME, &HOLD);
     }
-    let (columns, points) = (m.shown().history.columns.len(), m.shown().path.points.len());
+    let (columns, points) = (
+        m.shown().views().history.columns.len(),
+        m.shown().views().path.points.len(),
+    );
     for _ in 0..30 * 3600 {
         m.advance(FRAME, &IDLE);
     }
-    let h = &m.shown().history;
+    let h = &m.shown().views().history;
     assert!(h.ticks > 72_000, "{} ticks", h.ticks);
     assert!(
         h.columns.len() <= columns + 1,
@@ -311,7 +372,7 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
         h.columns.len()
     );
     assert!(
-        m.shown().path.points.len() <= points + 1,
+        m.shown().views().path.points.len() <= points + 1,
         "the rest adds no path point"
     );
     let dir = only_session(tmp.path());
@@ -323,11 +384,11 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
     for _ in 0..30 {
         m.advance(FRAME, &HOLD);
     }
-    m.autopilot = true;
-    frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().session.is_finished());
-    assert!(m.shown().session.is_finished());
-    let live = m.shown().session.metrics();
-    let (live_time, live_ticks) = (m.shown().session.time(), m.shown().history.ticks);
+    m.teleop.autopilot = true;
+    frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().is_finished());
+    assert!(m.shown().is_finished());
+    let live = m.shown().session().expect("a simulated run").metrics();
+    let (live_time, live_ticks) = (m.shown().time(), m.shown().views().history.ticks);
     drop(m);
     // ticks.csv: every tick in motion, one a second at rest (with the rest's last one).
     let ticks = std::fs::read_to_string(dir.join("ticks.csv")).expect("ticks");
@@ -339,9 +400,12 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
     let mut r = Replay::open(&dir).expect("open replay");
     assert!(r.inputs.len() < 2000, "{} inputs", r.inputs.len());
     r.seek_end();
-    assert_eq!(r.session.session.time(), live_time, "bit-identical time");
-    assert_eq!(r.session.history.ticks, live_ticks);
-    assert_eq!(r.session.session.metrics(), live);
+    assert_eq!(r.shown().time(), live_time, "bit-identical time");
+    assert_eq!(r.shown().views().history.ticks, live_ticks);
+    assert_eq!(
+        r.shown().session().expect("a simulated replay").metrics(),
+        live
+    );
 }
 
 #[test]
@@ -356,10 +420,10 @@ fn repeated_insertions_reset_between_runs_and_keep_memory_per_run() {
             time_scale: 100.0,
         },
     );
-    m.autopilot = true;
-    m.repeat_insertions = true;
+    m.teleop.autopilot = true;
+    m.teleop.repeat_insertions = true;
     // A finished run stays on screen for REPEAT_REST_S of simulated time before the reset.
-    frames_until(&mut m, IDLE, 30 * 60, |m| m.shown().session.is_finished());
+    frames_until(&mut m, IDLE, 30 * 60, |m| m.shown().is_finished());
     // The rest counts from the frame the run finished in (its whole step).
     let step = FRAME * 100.0;
     let frames = frames_until(&mut m, IDLE, 30 * 60, |m| m.trial() >= 1) + 1;
@@ -370,9 +434,9 @@ fn repeated_insertions_reset_between_runs_and_keep_memory_per_run() {
     );
     frames_until(&mut m, IDLE, 30 * 60, |m| m.trial() >= 3);
     assert!(m.trial() >= 3, "trial {}", m.trial());
-    assert!(m.autopilot, "the autopilot drives every run");
+    assert!(m.teleop.autopilot, "the autopilot drives every run");
     assert!(
-        m.shown().history.ticks < 2000,
+        m.shown().views().history.ticks < 2000,
         "the history is the current run's"
     );
     let finished = std::fs::read_dir(tmp.path())
@@ -405,7 +469,14 @@ fn an_unwritable_sessions_folder_warns_and_keeps_running() {
     for _ in 0..30 {
         m.advance(FRAME, &HOLD);
     }
-    assert!(m.shown().session.tip_position().z > 1.0);
+    assert!(
+        m.shown()
+            .session()
+            .expect("a simulated run")
+            .tip_position()
+            .z
+            > 1.0
+    );
 }
 
 #[test]
@@ -461,7 +532,7 @@ pub(crate) fn linked_model_with(
             time_scale: 1.0,
         },
     );
-    m.set_speed = 5.0;
+    m.teleop.set_speed = 5.0;
     m.link.tracker_url = format!("igtl://{}", rig.addr());
     assert!(m.connect_link(), "{:?}", m.notice);
     (m, rig)
@@ -498,12 +569,13 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     assert!(snap.controller.error_measured.is_some());
     // The tracker saw the tip from 5 mm (1 s) to 2.5 s of motion: about 30 samples.
     assert!(
-        m.shown().path.points.len() > 15,
+        m.shown().views().path.points.len() > 15,
         "{}",
-        m.shown().path.points.len()
+        m.shown().views().path.points.len()
     );
     assert!(
         m.shown()
+            .views()
             .history
             .columns
             .iter()
@@ -525,7 +597,7 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     let st = m.link_status().expect("status");
     assert_eq!(st.alarm, None);
     assert!(st.speed_sent > 0.0);
-    assert!(m.shown().history.events.iter().any(|e| matches!(
+    assert!(m.shown().views().history.events.iter().any(|e| matches!(
         e,
         Event::Alarm {
             alarm: Alarm::TrackerStale,
@@ -561,8 +633,8 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
         "the linked run reached the target"
     );
     wall_frames(&mut m, IDLE, 0.3, |_| false);
-    let live_events = m.shown().history.events.clone();
-    let live_points: Vec<_> = m.shown().path.points.clone();
+    let live_events = m.shown().views().history.events.clone();
+    let live_points: Vec<_> = m.shown().views().path.points.clone();
     assert!(
         live_events.iter().any(|e| matches!(e, Event::Alarm { .. }))
             && live_events
@@ -583,12 +655,12 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
     let session = linked[0].clone();
     assert!(m.open_replay(&session), "{:?}", m.notice);
     let duration = m.replay().expect("replay").duration;
-    assert!(m.replay().is_some_and(|r| r.linked.is_some()));
+    assert!(m.replay().is_some_and(|r| r.linked().is_some()));
     m.seek_replay(duration + 1.0);
-    assert_eq!(m.shown().history.events, live_events, "the events");
+    assert_eq!(m.shown().views().history.events, live_events, "the events");
     // Bit for bit (the first points' s is NaN, which `==` never equals).
     assert_eq!(
-        format!("{:?}", m.shown().path.points),
+        format!("{:?}", m.shown().views().path.points),
         format!("{live_points:?}"),
         "the path"
     );
@@ -605,7 +677,7 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
     m.seek_replay(alarm_at + 0.01);
     let replayed_alarm = m
         .replay()
-        .and_then(|r| r.linked.as_ref())
+        .and_then(|r| r.linked())
         .and_then(|l| l.run().alarm());
     assert!(
         replayed_alarm.is_some(),
@@ -613,10 +685,10 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
     );
     // Back to the middle: part of it; forward again: all of it.
     m.seek_replay(duration / 2.0);
-    assert!(m.shown().history.events.len() < live_events.len());
+    assert!(m.shown().views().history.events.len() < live_events.len());
     assert!(m.snapshot().depth < end_depth);
     m.seek_replay(duration + 1.0);
-    assert_eq!(m.shown().history.events, live_events);
+    assert_eq!(m.shown().views().history.events, live_events);
 }
 
 #[test]

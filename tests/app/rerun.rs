@@ -19,7 +19,7 @@ fn model() -> AppModel {
             time_scale: 1.0,
         },
     );
-    m.autopilot = true;
+    m.teleop.autopilot = true;
     m
 }
 
@@ -33,14 +33,14 @@ fn an_autopilot_run_streams_every_tick_to_a_rerun_server() {
     m.toggle_rerun(&StreamTarget::Connect(server.url()));
     assert!(m.rerun().stream.is_some(), "{:?}", m.rerun().error);
     let mut frames = 0;
-    while !m.shown().session.is_finished() && frames < 5_000 {
+    while !m.shown().is_finished() && frames < 5_000 {
         m.advance(0.1, &FrameInput::default());
         assert!(m.rerun().error.is_none(), "{:?}", m.rerun().error);
         frames += 1;
     }
-    assert!(m.shown().session.is_finished());
-    let ticks = m.shown().history.ticks;
-    let surface_ticks = m.shown().history.surface_ticks;
+    assert!(m.shown().is_finished());
+    let ticks = m.shown().views().history.ticks;
+    let surface_ticks = m.shown().views().history.surface_ticks;
     assert!(ticks > 1000, "{ticks} ticks");
     m.toggle_rerun(&StreamTarget::Spawn);
     assert!(
@@ -84,7 +84,14 @@ fn an_unreachable_viewer_is_a_clear_error() {
     assert!(err.contains(&url) || err.contains("viewer"), "{err}");
     // The app model is unaffected and keeps running.
     m.advance(1.0, &FrameInput::default());
-    assert!(m.shown().session.tip_position().z > 0.0);
+    assert!(
+        m.shown()
+            .session()
+            .expect("a simulated run")
+            .tip_position()
+            .z
+            > 0.0
+    );
 }
 
 #[test]

@@ -61,13 +61,19 @@ fn harness_of(model: AppModel) -> Harness<'static, GuiApp> {
 }
 
 fn depth(h: &Harness<'_, GuiApp>) -> f64 {
-    h.state().model().shown().session.tip_position().z
+    h.state()
+        .model()
+        .shown()
+        .session()
+        .expect("a simulated run")
+        .tip_position()
+        .z
 }
 
 #[test]
 fn holding_up_inserts_at_the_set_speed_and_releasing_stops() {
     let mut h = harness(1.0);
-    h.state_mut().model_mut().set_speed = 4.0;
+    h.state_mut().model_mut().teleop.set_speed = 4.0;
     let z0 = depth(&h);
     h.key_down(eframe::egui::Key::ArrowUp);
     h.run_steps(40); // 2 s
@@ -96,7 +102,7 @@ fn the_autopilot_key_runs_an_insertion_with_flips_and_space_pauses_it() {
     let mut h = harness(20.0);
     h.key_press(eframe::egui::Key::A);
     h.run_steps(10);
-    assert!(h.state().model().autopilot);
+    assert!(h.state().model().teleop.autopilot);
     let z = depth(&h);
     assert!(z > 5.0, "autopilot: depth {z}");
     h.key_press(eframe::egui::Key::Space);
@@ -107,11 +113,9 @@ fn the_autopilot_key_runs_an_insertion_with_flips_and_space_pauses_it() {
     h.key_press(eframe::egui::Key::Space);
     h.run_steps(200);
     let run = h.state().model().shown();
-    assert!(
-        run.session.is_finished(),
-        "the insertion ends at the target depth"
-    );
+    assert!(run.is_finished(), "the insertion ends at the target depth");
     let flips = run
+        .views()
         .history
         .events
         .iter()
@@ -132,7 +136,14 @@ fn advisory_mode_from_the_top_bar_waits_for_f() {
     let mut advised = false;
     for _ in 0..400 {
         h.run_steps(1);
-        if h.state().model().shown().session.advice().is_some() {
+        if h.state()
+            .model()
+            .shown()
+            .session()
+            .expect("a simulated run")
+            .advice()
+            .is_some()
+        {
             advised = true;
             break;
         }
@@ -141,15 +152,23 @@ fn advisory_mode_from_the_top_bar_waits_for_f() {
     h.run_steps(2); // 2 simulated s
     let run = h.state().model().shown();
     assert!(
-        run.session.advice().is_some(),
+        run.session().expect("a simulated run").advice().is_some(),
         "advice waits for the clinician"
     );
-    assert_eq!(run.session.metrics().rotations, 0, "no flip without F");
+    assert_eq!(
+        run.session().expect("a simulated run").metrics().rotations,
+        0,
+        "no flip without F"
+    );
     h.key_press(eframe::egui::Key::F);
     h.run_steps(2);
     let run = h.state().model().shown();
-    assert_eq!(run.reaction_times.len(), 1, "F confirms the advice");
-    assert!(run.reaction_times[0] >= 1.9, "{:?}", run.reaction_times);
+    assert_eq!(run.views().reaction_times.len(), 1, "F confirms the advice");
+    assert!(
+        run.views().reaction_times[0] >= 1.9,
+        "{:?}",
+        run.views().reaction_times
+    );
 }
 
 #[test]
@@ -245,7 +264,7 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
     );
     model.link.tracker_url = format!("igtl://{}", rig.addr());
     assert!(model.connect_link(), "{:?}", model.notice);
-    model.autopilot = true; // as `--autopilot` does after connecting
+    model.teleop.autopilot = true; // as `--autopilot` does after connecting
     let mut h = harness_of(model);
 
     let good = palette_colour(needlesteer::palette::GOOD);
@@ -295,7 +314,7 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
         st.sample_age.is_some_and(|a| a > m.link_spec().stale_after),
         "still stale: {st:?}"
     );
-    assert!(m.autopilot);
+    assert!(m.teleop.autopilot);
     assert!(
         m.snapshot().controller.predicted_final_error.is_some(),
         "the last fresh estimate still predicts: the overlay must withhold it"
@@ -377,7 +396,7 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
     h.key_press(eframe::egui::Key::A);
     h.step();
     h.step();
-    assert!(!h.state().model().autopilot);
+    assert!(!h.state().model().teleop.autopilot);
     check_banner(
         &drawn_texts(&h),
         "to resume, release and press insert (Up/W) again once the tracker is back",
@@ -397,7 +416,7 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
         assert!(Instant::now() < end, "the tracker never came back");
     }
     h.step();
-    assert!(h.state().model().autopilot);
+    assert!(h.state().model().teleop.autopilot);
     let texts = drawn_texts(&h);
     check_banner(
         &texts,

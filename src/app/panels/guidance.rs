@@ -56,7 +56,7 @@ pub fn flip_cue(snap: &SceneSnapshot<'_>, advice: bool) -> FlipCue {
 pub fn alarm_in_force(model: &AppModel) -> Option<Alarm> {
     if let Some(replay) = model.replay() {
         // A linked session's replay: the alarm the live run had at the slider's instant.
-        return replay.linked.as_ref().and_then(|l| l.run().alarm());
+        return replay.linked().and_then(|l| l.run().alarm());
     }
     if !model.is_linked() {
         return None;
@@ -153,6 +153,7 @@ pub fn warnings(model: &AppModel) -> Vec<String> {
         ));
     }
     if run
+        .views()
         .history
         .last_dropout
         .is_some_and(|t| snap.time - t < 1.0)
@@ -209,7 +210,8 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
     if resp.hovered() {
         let scroll = ui.input(|i| i.smooth_scroll_delta.y);
         if scroll != 0.0 {
-            model.set_speed = (model.set_speed + f64::from(scroll) * 0.01).clamp(0.0, MAX_SPEED);
+            model.teleop.set_speed =
+                (model.teleop.set_speed + f64::from(scroll) * 0.01).clamp(0.0, MAX_SPEED);
         }
     }
     let p = ui.painter_at(rect.expand(20.0));
@@ -232,7 +234,7 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
             good()
         }
     };
-    let set = x(model.set_speed);
+    let set = x(model.teleop.set_speed);
     p.line_segment(
         [
             Pos2::new(set, rect.top() - 4.0),
@@ -245,11 +247,11 @@ fn gauge(ui: &mut egui::Ui, rect: Rect, model: &mut AppModel) {
     let label = match band {
         Some((lo, hi)) => format!(
             "speed {speed:.1} mm/s (set {:.1}) · safe band {lo:.2}–{hi:.2} mm/s (eq. 11, 20)",
-            model.set_speed
+            model.teleop.set_speed
         ),
         None => format!(
             "speed {speed:.1} mm/s (set {:.1}) · depth-based surface: no speed limit from eq. 11/20",
-            model.set_speed
+            model.teleop.set_speed
         ),
     };
     p.text(
@@ -298,7 +300,7 @@ impl Default for GuidanceOverlay {
 
 impl View for GuidanceOverlay {
     fn ui(&mut self, ui: &mut egui::Ui, model: &mut AppModel, _frame: &FrameInfo<'_>) {
-        let reactions = &model.live().reaction_times;
+        let reactions = &model.live().views().reaction_times;
         if reactions.len() > self.reactions_seen {
             self.last_reaction = reactions.last().copied();
         }
@@ -573,7 +575,7 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
     );
     p.galley(at, galley, Color32::WHITE);
     if let Some(alarm) = st.alarm {
-        let (headline, resume) = alarm_banner_text(alarm, model.autopilot, back);
+        let (headline, resume) = alarm_banner_text(alarm, model.teleop.autopilot, back);
         banner(p, rect, &headline, resume.as_deref(), bad());
     } else if st.waiting {
         banner(

@@ -74,8 +74,9 @@ fn depth_plot<'a>(
 fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let ss = model.loaded().scenario.controller.switching_threshold;
-    let pts = run.history.depth_series(|s| s.surface);
+    let pts = run.views().history.depth_series(|s| s.surface);
     let flips: Vec<[f64; 2]> = run
+        .views()
         .history
         .flips
         .iter()
@@ -110,8 +111,8 @@ fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let r = model.scene().target_radius;
-    let truth = run.history.depth_series(|s| s.error_true);
-    let meas = run.history.depth_series(|s| s.error_measured);
+    let truth = run.views().history.depth_series(|s| s.error_true);
+    let meas = run.views().history.depth_series(|s| s.error_measured);
     depth_plot("plot_e", w, h, "error e (mm)", model, 2.0 * r).show(ui, |p| {
         p.span(
             Span::new("target ±r", -r..=r)
@@ -134,7 +135,10 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let tmax = model.scene().theta_max.to_degrees();
-    let pts = run.history.depth_series(|s| Some(s.theta.to_degrees()));
+    let pts = run
+        .views()
+        .history
+        .depth_series(|s| Some(s.theta.to_degrees()));
     depth_plot("plot_theta", w, h, "θ (deg)", model, 1.3 * tmax).show(ui, |p| {
         p.hline(HLine::new("±θ*", tmax).color(bad()));
         p.hline(HLine::new("±θ*", -tmax).color(bad()));
@@ -151,6 +155,7 @@ fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 fn lag_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let pts = run
+        .views()
         .history
         .depth_series(|s| s.roll_lag.map(f64::to_degrees));
     depth_plot("plot_roll_lag", w, h, "base − tip roll (deg)", model, 5.0).show(ui, |p| {
@@ -172,7 +177,7 @@ fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     };
     let c = ctl.c;
     let ss = ctl.switching_threshold;
-    let traj = run.history.trajectory(|s| {
+    let traj = run.views().history.trajectory(|s| {
         let e = s.error_estimated?;
         let r = if depth { s.error_slope? } else { s.error_rate? };
         Some([e, r])

@@ -10,7 +10,7 @@ use super::{amber, bad, good};
 /// Show the Rig panel.
 pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
     ui.heading("Rig");
-    if model.replay().is_some_and(|r| r.linked.is_some()) {
+    if model.replay().is_some_and(|r| r.linked().is_some()) {
         // The view shows a linked session's journal; this panel is about the live rig.
         ui.label(
             RichText::new(

@@ -96,7 +96,7 @@ impl View for SidePanel {
 fn teleop(ui: &mut egui::Ui, model: &mut AppModel, gamepad: &str) {
     ui.heading("Insertion");
     ui.add(
-        egui::Slider::new(&mut model.set_speed, 0.0..=MAX_SPEED)
+        egui::Slider::new(&mut model.teleop.set_speed, 0.0..=MAX_SPEED)
             .text("mm/s set speed")
             .fixed_decimals(1),
     );
@@ -147,8 +147,8 @@ fn controller(ui: &mut egui::Ui, model: &AppModel) {
             format!("{:.0} Hz, σ {:.2} mm", sc.sensing.rate, sc.sensing.noise),
         );
     });
-    if !model.shown().reaction_times.is_empty() {
-        let rt = &model.shown().reaction_times;
+    if !model.shown().views().reaction_times.is_empty() {
+        let rt = &model.shown().views().reaction_times;
         let mean = rt.iter().sum::<f64>() / rt.len() as f64;
         ui.label(format!(
             "reaction time to advice: last {:.2} s, mean {mean:.2} s ({} flips)",
@@ -261,7 +261,7 @@ fn design(ui: &mut egui::Ui, model: &mut AppModel, tradeoff_view: &mut TradeoffV
 
 fn events(ui: &mut egui::Ui, model: &AppModel) {
     ui.heading("Events");
-    let ev = &model.shown().history.events;
+    let ev = &model.shown().views().history.events;
     egui::ScrollArea::vertical()
         .id_salt("events")
         .max_height(160.0)

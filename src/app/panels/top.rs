@@ -59,13 +59,13 @@ impl TopBar {
             ui.selectable_value(&mut mode, Authority::Manual, "manual").on_hover_text("you flip; the advice is shown");
             model.set_authority(mode);
             ui.separator();
-            let ap = if model.autopilot { RichText::new("Autopilot ON").color(good()).strong() } else { RichText::new("Autopilot") };
-            if ui.selectable_label(model.autopilot, ap).on_hover_text("A: insert at the scenario's speed schedule").clicked() {
-                model.autopilot = !model.autopilot;
+            let ap = if model.teleop.autopilot { RichText::new("Autopilot ON").color(good()).strong() } else { RichText::new("Autopilot") };
+            if ui.selectable_label(model.teleop.autopilot, ap).on_hover_text("A: insert at the scenario's speed schedule").clicked() {
+                model.teleop.autopilot = !model.teleop.autopilot;
             }
-            let pause = if model.paused { RichText::new("Resume").color(amber()) } else { RichText::new("Pause") };
+            let pause = if model.teleop.paused { RichText::new("Resume").color(amber()) } else { RichText::new("Pause") };
             if ui.button(pause).on_hover_text("Space").clicked() {
-                model.paused = !model.paused;
+                model.teleop.paused = !model.teleop.paused;
             }
             if ui.button("Reset").on_hover_text("R").clicked() {
                 model.reset();

@@ -20,8 +20,11 @@ pub struct UltrasoundPanel {
 impl UltrasoundPanel {
     /// The collapsible section in the side panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, model: &AppModel) {
-        let imaging =
-            model.shown().session.tracker().image().is_some() || model.received_image().is_some();
+        let imaging = model
+            .shown()
+            .session()
+            .is_some_and(|s| s.tracker().image().is_some())
+            || model.received_image().is_some();
         // A new id when frames appear, so the section opens then (default_open counts only
         // the first time a header is shown).
         egui::CollapsingHeader::new(RichText::new("Ultrasound image").heading())
@@ -31,10 +34,10 @@ impl UltrasoundPanel {
     }
 
     fn contents(&mut self, ui: &mut egui::Ui, model: &AppModel) {
-        if model.shows_linked_run() {
+        // A linked run has no simulated tracker: what it shows came over the link.
+        let Some(session) = model.shown().session() else {
             return self.linked_contents(ui, model);
-        }
-        let session = &model.shown().session;
+        };
         let Some(tracker) = session.tracker().image() else {
             ui.small(
                 "the tracker is the Gaussian model (sensing.kind = \"noise\"); set \

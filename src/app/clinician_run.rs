@@ -1,0 +1,98 @@
+//! The one interface the app drives a live insertion through, whoever moves the needle: the
+//! simulated session in process ([`AppSession`](super::app_session::AppSession)), a tracker
+//! and a robot over the link ([`LiveLinkedRun`](super::linked_live::LiveLinkedRun)), and the
+//! replays of either. The model hands it the clinician's frame (speed, presses, flips, mode)
+//! and reads back the snapshot, the views' data and the summary; it never asks which kind it
+//! holds except for what only one kind has (the truth of a simulation, a link's status).
+
+use std::sync::Arc;
+
+use crate::link::ReceivedImage;
+use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::{Session, TrialMetrics};
+use crate::steering::Authority;
+
+use super::linked_rig::LinkStatus;
+use super::recording::RecordingWriter;
+use super::run_views::RunViews;
+
+/// The clinician's input to a run for one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClinicianFrame {
+    /// Wall-clock seconds since the last frame.
+    pub wall_dt: f64,
+    /// Simulated seconds per wall-clock second (a simulation's; a linked run's clock is the
+    /// wall's).
+    pub time_scale: f64,
+    /// The speed asked for, mm/s (0 while paused, finished or replaying).
+    pub speed: f64,
+    /// The insert control was pressed anew this frame (clears a latched alarm once fresh).
+    pub pressed: bool,
+    /// The run is paused (a replay is open or the clinician paused): a simulation's clock
+    /// stops; a linked run's cannot, and its needle is held by the zero speed.
+    pub paused: bool,
+}
+
+/// A run the clinician drives or watches.
+pub trait ClinicianRun {
+    /// The path, plots and reaction times drawn from the run's ticks and events.
+    fn views(&self) -> &RunViews;
+
+    /// The same, to fill or to collect the outbox.
+    fn views_mut(&mut self) -> &mut RunViews;
+
+    /// Seconds since the run started (simulated, or the link's wall clock).
+    fn time(&self) -> f64;
+
+    /// Whether the run ended (target reached, or timed out).
+    fn is_finished(&self) -> bool;
+
+    /// One frame of the clinician's input; ticks and events go to the views and to
+    /// `recorder`. Returns the run seconds the frame stood for (a simulation's scaled time, a
+    /// linked run's wall time).
+    fn advance(&mut self, frame: &ClinicianFrame, recorder: Option<&mut RecordingWriter>) -> f64;
+
+    /// The clinician flips now. Returns the reaction time to advice, when known at once (a
+    /// linked run's comes back with its next report).
+    fn flip(&mut self, recorder: Option<&mut RecordingWriter>) -> Option<f64>;
+
+    /// Change who flips.
+    fn set_authority(&mut self, authority: Authority, recorder: Option<&mut RecordingWriter>);
+
+    /// What is to be shown now (a linked run's built from what was measured).
+    fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a>;
+
+    /// Make sure the needle is stopped before the app goes (a linked run's worker sends speed
+    /// 0 with the roll held and closes its connections; a simulation has nothing to do).
+    fn stop(&mut self) {}
+
+    /// Whether it finished, and its metrics: from the truth in a simulation, from what was
+    /// measured over a link.
+    fn summary(&self) -> (bool, TrialMetrics);
+
+    /// Whether what is shown was measured (a linked run, live or replayed) rather than
+    /// simulated.
+    fn is_measured(&self) -> bool {
+        false
+    }
+
+    /// The simulated session, with its truth (its tracker's frames), if this is one.
+    fn session(&self) -> Option<&Session> {
+        None
+    }
+
+    /// The link's state, if this is a live linked run (None before its first report too).
+    fn link_status(&self) -> Option<&LinkStatus> {
+        None
+    }
+
+    /// The tracker's and the robot's URLs, if this is a live linked run.
+    fn link_urls(&self) -> Option<(&str, &str)> {
+        None
+    }
+
+    /// The newest ultrasound frame received over the link, if any.
+    fn received_image(&self) -> Option<Arc<ReceivedImage>> {
+        None
+    }
+}

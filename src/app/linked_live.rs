@@ -1,0 +1,117 @@
+//! A live linked run as the app drives it, behind [`ClinicianRun`]: the link's worker
+//! ([`LinkedRig`], on its own thread), its newest status, and the views' data its ticks and
+//! events fill. There is no truth here: the summary and the snapshot are what was measured.
+
+use std::sync::Arc;
+
+use crate::link::{LinkedFinish, ReceivedImage};
+use crate::scene::{SceneSnapshot, SceneStatic};
+use crate::session::TrialMetrics;
+use crate::steering::Authority;
+
+use super::clinician_run::{ClinicianFrame, ClinicianRun};
+use super::linked_rig::{LinkStatus, LinkedRig};
+use super::recording::RecordingWriter;
+use super::run_views::RunViews;
+
+/// The app's live run over the link.
+pub struct LiveLinkedRun {
+    rig: LinkedRig,
+    status: LinkStatus,
+    views: RunViews,
+}
+
+impl LiveLinkedRun {
+    /// The run of a started `rig`, drawn toward deflection `target_deflection` (mm).
+    pub fn new(rig: LinkedRig, target_deflection: f64) -> Self {
+        Self {
+            status: rig.status(),
+            rig,
+            views: RunViews::new(target_deflection),
+        }
+    }
+}
+
+impl ClinicianRun for LiveLinkedRun {
+    fn views(&self) -> &RunViews {
+        &self.views
+    }
+
+    fn views_mut(&mut self) -> &mut RunViews {
+        &mut self.views
+    }
+
+    fn time(&self) -> f64 {
+        self.status.view.time
+    }
+
+    fn is_finished(&self) -> bool {
+        self.status.finish.is_some()
+    }
+
+    fn advance(
+        &mut self,
+        frame: &ClinicianFrame,
+        mut recorder: Option<&mut RecordingWriter>,
+    ) -> f64 {
+        if frame.pressed && !frame.paused {
+            self.rig.press();
+        }
+        self.rig
+            .request(if frame.paused { 0.0 } else { frame.speed });
+        for feed in self.rig.drain() {
+            self.views.absorb(feed, recorder.as_deref_mut());
+        }
+        self.status = self.rig.status();
+        frame.wall_dt.max(0.0)
+    }
+
+    fn flip(&mut self, _recorder: Option<&mut RecordingWriter>) -> Option<f64> {
+        // The reaction time comes back with the worker's next report.
+        self.rig.flip();
+        None
+    }
+
+    fn set_authority(&mut self, authority: Authority, _recorder: Option<&mut RecordingWriter>) {
+        self.rig.set_authority(authority);
+    }
+
+    fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
+        self.status.snapshot(scene, &self.views.path.points)
+    }
+
+    fn stop(&mut self) {
+        self.rig.stop();
+    }
+
+    fn summary(&self) -> (bool, TrialMetrics) {
+        let c = self.status.view.controller;
+        let finished = self.is_finished();
+        (
+            finished,
+            TrialMetrics {
+                reached: self.status.finish == Some(LinkedFinish::TargetReached),
+                rotations: c.flips,
+                target_error_mm: c.error_measured.unwrap_or(f64::NAN),
+                duration_s: self.time(),
+                ..TrialMetrics::default()
+            },
+        )
+    }
+
+    fn is_measured(&self) -> bool {
+        true
+    }
+
+    fn link_status(&self) -> Option<&LinkStatus> {
+        Some(&self.status)
+    }
+
+    fn link_urls(&self) -> Option<(&str, &str)> {
+        Some((self.rig.tracker.as_str(), self.rig.robot.as_str()))
+    }
+
+    fn received_image(&self) -> Option<Arc<ReceivedImage>> {
+        self.status.image.clone()
+    }
+}
