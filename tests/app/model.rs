@@ -12,6 +12,11 @@ use needlesteer::events::Event;
 use needlesteer::scenario;
 use needlesteer::steering::Authority;
 
+/// The simulated session shown (every run here is simulated unless it links).
+fn sim<B: std::borrow::Borrow<AppModel>>(m: &B) -> &needlesteer::session::Session {
+    m.borrow().shown().session().expect("a simulated run")
+}
+
 fn model(dir: Option<&Path>) -> AppModel {
     let loaded = scenario::load("paper-set1").expect("bundled scenario");
     AppModel::new(
@@ -59,24 +64,14 @@ fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
     for _ in 0..60 {
         m.advance(FRAME, &HOLD);
     }
-    let z = m
-        .shown()
-        .session()
-        .expect("a simulated run")
-        .tip_position()
-        .z;
+    let z = m.snapshot().tip.position.z;
     // 2 s at 4 mm/s; the tip angle is a few mrad, so depth ≈ arc length.
     assert!((z - 8.0).abs() < 0.02, "depth after 2 s at 4 mm/s: {z}");
     assert!((m.shown().time() - 2.0).abs() < 1e-9);
     for _ in 0..30 {
         m.advance(FRAME, &IDLE);
     }
-    let z2 = m
-        .shown()
-        .session()
-        .expect("a simulated run")
-        .tip_position()
-        .z;
+    let z2 = m.snapshot().tip.position.z;
     assert_eq!(z2, z, "released: the depth must not change");
     // The pedal commands a fraction of the set speed.
     for _ in 0..30 {
@@ -89,12 +84,7 @@ fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
             },
         );
     }
-    let z3 = m
-        .shown()
-        .session()
-        .expect("a simulated run")
-        .tip_position()
-        .z;
+    let z3 = m.snapshot().tip.position.z;
     assert!(
         (z3 - z2 - 2.0).abs() < 0.02,
         "1 s at half of 4 mm/s: {}",
@@ -109,14 +99,7 @@ fn pause_stops_the_insertion() {
     for _ in 0..30 {
         m.advance(FRAME, &HOLD);
     }
-    assert_eq!(
-        m.shown()
-            .session()
-            .expect("a simulated run")
-            .tip_position()
-            .z,
-        0.0
-    );
+    assert_eq!(m.snapshot().tip.position.z, 0.0);
 }
 
 #[test]
@@ -125,12 +108,7 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
     m.teleop.autopilot = true;
     let n = frames_until(&mut m, IDLE, 30 * 200, |m| m.shown().is_finished());
     assert!(m.shown().is_finished(), "not finished after {n} frames");
-    let z = m
-        .shown()
-        .session()
-        .expect("a simulated run")
-        .tip_position()
-        .z;
+    let z = m.snapshot().tip.position.z;
     assert!(
         (z - 120.0).abs() < 1e-6,
         "ends at the target depth, got {z}"
@@ -160,12 +138,7 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
     // column per 0.05 mm of the path.
     let h = &m.shown().views().history;
     assert!(h.ticks > 1000, "{} ticks", h.ticks);
-    let depth = m
-        .shown()
-        .session()
-        .expect("a simulated run")
-        .tip_position()
-        .z;
+    let depth = m.snapshot().tip.position.z;
     assert!(
         h.columns.len() as f64 <= depth / 0.05 + 2.0 && h.columns.len() > 100,
         "{} columns over {depth} mm",
@@ -179,43 +152,25 @@ fn advisory_mode_waits_for_the_confirmation_and_records_the_reaction_time() {
     m.set_authority(Authority::Advisory);
     m.teleop.autopilot = true;
     frames_until(&mut m, IDLE, 30 * 200, |m| {
-        m.shown()
-            .session()
-            .expect("a simulated run")
-            .advice()
-            .is_some()
-            || m.shown().is_finished()
+        sim(&m).advice().is_some() || m.shown().is_finished()
     });
     assert!(
-        m.shown()
-            .session()
-            .expect("a simulated run")
-            .advice()
-            .is_some(),
+        sim(&m).advice().is_some(),
         "the controller should ask for a flip during the insertion"
     );
-    let flips = m.shown().session().expect("a simulated run").flips();
+    let flips = sim(&m).flips();
     // Two seconds without confirmation: no flip happens.
     for _ in 0..60 {
         m.advance(FRAME, &IDLE);
     }
     assert_eq!(
-        m.shown().session().expect("a simulated run").flips(),
+        sim(&m).flips(),
         flips,
         "advisory mode must not flip on its own"
     );
-    assert!(
-        m.shown()
-            .session()
-            .expect("a simulated run")
-            .advice()
-            .is_some()
-    );
+    assert!(sim(&m).advice().is_some());
     m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
-    assert_eq!(
-        m.shown().session().expect("a simulated run").flips(),
-        flips + 1
-    );
+    assert_eq!(sim(&m).flips(), flips + 1);
     let rt = m
         .shown()
         .views()
@@ -275,12 +230,7 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     m.set_authority(Authority::Advisory);
     m.teleop.autopilot = true;
     frames_until(&mut m, IDLE, 30 * 200, |m| {
-        m.shown()
-            .session()
-            .expect("a simulated run")
-            .advice()
-            .is_some()
-            || m.shown().is_finished()
+        sim(&m).advice().is_some() || m.shown().is_finished()
     });
     for _ in 0..15 {
         m.advance(FRAME, &IDLE);
@@ -289,7 +239,7 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     m.set_authority(Authority::Automatic);
     frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().is_finished());
     assert!(m.shown().is_finished());
-    let live = m.shown().session().expect("a simulated run").metrics();
+    let live = sim(&m).metrics();
     drop(m);
     let dir = only_session(tmp.path());
     for f in [
@@ -387,7 +337,7 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
     m.teleop.autopilot = true;
     frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().is_finished());
     assert!(m.shown().is_finished());
-    let live = m.shown().session().expect("a simulated run").metrics();
+    let live = sim(&m).metrics();
     let (live_time, live_ticks) = (m.shown().time(), m.shown().views().history.ticks);
     drop(m);
     // ticks.csv: every tick in motion, one a second at rest (with the rest's last one).
@@ -469,14 +419,7 @@ fn an_unwritable_sessions_folder_warns_and_keeps_running() {
     for _ in 0..30 {
         m.advance(FRAME, &HOLD);
     }
-    assert!(
-        m.shown()
-            .session()
-            .expect("a simulated run")
-            .tip_position()
-            .z
-            > 1.0
-    );
+    assert!(m.snapshot().tip.position.z > 1.0);
 }
 
 #[test]

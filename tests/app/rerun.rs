@@ -84,14 +84,7 @@ fn an_unreachable_viewer_is_a_clear_error() {
     assert!(err.contains(&url) || err.contains("viewer"), "{err}");
     // The app model is unaffected and keeps running.
     m.advance(1.0, &FrameInput::default());
-    assert!(
-        m.shown()
-            .session()
-            .expect("a simulated run")
-            .tip_position()
-            .z
-            > 0.0
-    );
+    assert!(m.snapshot().tip.position.z > 0.0);
 }
 
 #[test]
