@@ -169,6 +169,16 @@ fn print_summary(name: &str, seed: u64, s: &TrialStats) {
         s.target_max_abs_error_mm,
         s.target_mean_error_mm
     );
+    if let Some(d3) = &s.target_3d {
+        println!(
+            "  3D error at the target      mean {:.3} ± {:.3} mm, max {:.3} mm (|x − x_d| {:.3}, |y − y_d| {:.3} mm)",
+            d3.mean_error_mm,
+            d3.std_error_mm,
+            d3.max_error_mm,
+            d3.mean_abs_lateral_error_mm,
+            d3.mean_abs_deflection_error_mm
+        );
+    }
     println!(
         "  |e| along the path (pooled) mean {:.3} ± {:.3} mm, RMSE {:.3} mm",
         s.path_mean_abs_error_mm, s.path_std_abs_error_mm, s.path_rmse_mm

@@ -111,6 +111,8 @@ mod tests {
             de_dt: 0.0,
             de_dz: 0.0,
             bevel: 1,
+            lateral: None,
+            roll: 0.0,
         };
         assert_eq!(dc.decide(&input).action, Action::Keep);
     }

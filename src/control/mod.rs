@@ -7,10 +7,12 @@
 mod baselines;
 mod duty_cycle;
 mod sliding;
+pub mod sliding3d;
 
 pub use baselines::{BangBang, Threshold};
 pub use duty_cycle::DutyCycle;
 pub use sliding::{SlidingController, SlidingSurface};
+pub use sliding3d::Sliding3d;
 
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +33,22 @@ pub struct ControlInput {
     pub de_dz: f64,
     /// The bevel side the needle has, or is rotating to (+1 / −1).
     pub bevel: i8,
+    /// The out-of-plane channel (x), for the 3D controller; `None` where it is not measured.
+    pub lateral: Option<LateralInput>,
+    /// The roll the controller side believes the bevel has (or is rolling to), rad: 0 bends
+    /// toward +y, and a roll φ right-handed about +z bends toward (−sin φ, cos φ).
+    pub roll: f64,
+}
+
+/// The estimated out-of-plane error at one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LateralInput {
+    /// e_x = x − x_d, mm.
+    pub e: f64,
+    /// de_x/dt, mm/s.
+    pub de_dt: f64,
+    /// de_x/dz (dimensionless).
+    pub de_dz: f64,
 }
 
 /// What the session should do.
@@ -41,6 +59,12 @@ pub enum Action {
     Keep,
     /// Rotate the needle 180°.
     Flip,
+    /// Roll the bevel by this angle, rad, in (−π, π] (the 3D controller; a half turn's
+    /// direction is the rotation policy's).
+    Roll {
+        /// The roll to add, rad.
+        angle: f64,
+    },
     /// Spin the needle for this many seconds (whole turns), then hold (duty cycling).
     Spin {
         /// Duration, s.
@@ -76,6 +100,8 @@ pub enum Reason {
     DutyCycleSpin,
     /// Duty-cycle insertion phase.
     DutyCycleInsert,
+    /// |s| past s_s with the bending direction away from −s (3D).
+    Reorient,
 }
 
 /// A controller's output at one sample.
@@ -102,6 +128,8 @@ pub enum Controller {
     Threshold(Threshold),
     /// Duty-cycled spinning.
     DutyCycle(DutyCycle),
+    /// The sliding law in 3D.
+    Sliding3d(Sliding3d),
 }
 
 impl Controller {
@@ -129,6 +157,12 @@ impl Controller {
                 sc.controller.duty_cycle_period,
                 sc.needle.rotation_speed.rad_per_s(),
             )),
+            ControllerKind::Sliding3d => Controller::Sliding3d(Sliding3d {
+                surface,
+                switching_threshold: sc.controller.switching_threshold,
+                holdoff,
+                reorient_threshold: sc.controller.reorient_threshold,
+            }),
         }
     }
 
@@ -145,6 +179,7 @@ impl Controller {
             Controller::BangBang(c) => c.decide(input),
             Controller::Threshold(c) => c.decide(input),
             Controller::DutyCycle(c) => c.decide(input),
+            Controller::Sliding3d(c) => c.decide(input),
         }
     }
 
@@ -152,6 +187,7 @@ impl Controller {
     pub fn switching_threshold(&self) -> Option<f64> {
         match self {
             Controller::Sliding(c) => Some(c.switching_threshold),
+            Controller::Sliding3d(c) => Some(c.switching_threshold),
             _ => None,
         }
     }
@@ -162,6 +198,11 @@ impl Controller {
             Controller::Sliding(c) => Some(*c),
             _ => None,
         }
+    }
+
+    /// True for the controllers that steer out of the plane (they need the lateral channel).
+    pub fn is_3d(&self) -> bool {
+        matches!(self, Controller::Sliding3d(_))
     }
 
     /// True for controllers whose rotations are not 180° flips limited by the flip budget.

@@ -96,6 +96,8 @@ mod tests {
             de_dt: 0.0,
             de_dz: 0.0,
             bevel,
+            lateral: None,
+            roll: 0.0,
         }
     }
 

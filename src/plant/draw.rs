@@ -16,6 +16,12 @@ pub struct TrialDraw {
     pub initial_angle: f64,
     /// Curvature scale for the whole trial.
     pub curvature_scale: f64,
+    /// Out-of-plane offset of the entry point, mm.
+    pub initial_lateral: f64,
+    /// Initial yaw (tangent toward +x), rad.
+    pub initial_yaw: f64,
+    /// Initial roll error of the bevel, rad.
+    pub initial_roll: f64,
     /// Seed of the tissue's variation along depth.
     pub tissue_seed: u64,
     /// Seed of the tracker's noise.
@@ -42,10 +48,25 @@ impl TrialDraw {
         let mc = &sc.monte_carlo;
         let g1: f64 = StandardNormal.sample(&mut rng);
         let g2: f64 = StandardNormal.sample(&mut rng);
+        // Drawn after the in-plane draws, so those stay what they were without them.
+        let mut draw_3d = |nominal: f64, std: f64| {
+            if std == 0.0 {
+                return nominal;
+            }
+            let g: f64 = StandardNormal.sample(&mut rng);
+            nominal + std * g
+        };
+        let n = &sc.needle;
+        let initial_lateral = draw_3d(n.initial_lateral, mc.initial_lateral_std);
+        let initial_yaw = draw_3d(n.initial_yaw, mc.initial_yaw_std);
+        let initial_roll = draw_3d(n.initial_roll, mc.initial_roll_std);
         Self {
             index,
             initial_angle: sc.needle.initial_angle + mc.initial_angle_std * g1,
             curvature_scale: (1.0 + mc.curvature_std * g2).max(0.05),
+            initial_lateral,
+            initial_yaw,
+            initial_roll,
             tissue_seed: stream_seed(seed, index, 1),
             sensor_seed: stream_seed(seed, index, 2),
         }

@@ -34,8 +34,12 @@ pub enum NeedleModel {
 }
 
 impl NeedleModel {
-    /// The model a scenario implies: planar for instantaneous flips, spatial otherwise.
+    /// The model a scenario implies: planar for instantaneous flips in the plane, spatial
+    /// otherwise.
     pub fn for_scenario(sc: &Scenario) -> Self {
+        if sc.is_3d() {
+            return NeedleModel::Spatial;
+        }
         if Torsion::for_scenario(sc).is_some() {
             // A flip that stops short leaves the bevel out of the plane.
             return NeedleModel::Spatial;
@@ -126,6 +130,21 @@ pub struct Plant {
     plane_offset: f64,
 }
 
+/// The spatial tip at trial `draw`'s entry pose: at (x0, 0, 0), its tangent at θ0 in the y–z
+/// plane turned by the yaw toward +x (about the world's y axis), and its bevel on side `bevel`
+/// rolled by the roll error (right-handed about the tangent).
+fn entry_pose(draw: &TrialDraw, bevel: i8) -> SpatialTip {
+    let position = DVec3::new(draw.initial_lateral, 0.0, 0.0);
+    let mut tip = SpatialTip::new(position, draw.initial_angle, bevel);
+    if draw.initial_yaw != 0.0 {
+        tip.frame = DMat3::from_rotation_y(draw.initial_yaw) * tip.frame;
+    }
+    if draw.initial_roll != 0.0 {
+        tip.roll_by(draw.initial_roll);
+    }
+    tip
+}
+
 impl Plant {
     /// Trial `draw` of `sc` at the entry point with the needle of `model`, inserting at the
     /// scenario's initial speed.
@@ -141,18 +160,18 @@ impl Plant {
         let bevel = if sc.needle.initial_bevel >= 0 { 1 } else { -1 };
         let needle = match model {
             NeedleModel::Planar => Needle::Planar(PlanarTip::new(0.0, 0.0, draw.initial_angle)),
-            NeedleModel::Spatial => {
-                Needle::Spatial(SpatialTip::new(DVec3::ZERO, draw.initial_angle, bevel))
-            }
+            NeedleModel::Spatial => Needle::Spatial(entry_pose(draw, bevel)),
         };
         let initial_roll = if bevel > 0 { 0.0 } else { std::f64::consts::PI };
+        // The bevel's true roll: where the controller believes it, plus the drawn error.
+        let true_roll = initial_roll + draw.initial_roll;
         let segment = profile.index_at(0.0);
         let speed = sc.scheduled_speed(0.0);
         Self {
             needle,
             bevel,
-            roll: initial_roll,
-            tip_roll: initial_roll,
+            roll: true_roll,
+            tip_roll: true_roll,
             rotation: None,
             segment,
             segment_end: profile.end_of(segment),
@@ -295,8 +314,11 @@ impl Plant {
             self.roll += angle;
             self.tip_roll += turn;
         } else {
-            if flips {
+            // A half turn flips exactly (the planar model keeps its side in `bevel`).
+            if flips && angle.abs() == std::f64::consts::PI {
                 self.needle.flip_instantly();
+            } else {
+                self.needle.roll_instantly(angle);
             }
             self.roll += angle;
             self.tip_roll += angle;

@@ -4,6 +4,7 @@
 mod bundled;
 mod link;
 mod model;
+mod reach;
 mod ultrasound;
 mod validate;
 
@@ -14,6 +15,7 @@ pub use link::{
     DEFAULT_BASE_DEVICE, DEFAULT_COMMAND_DEVICE, DEFAULT_TIP_DEVICE, IDENTITY_4X4, IgtlUrl,
 };
 pub use model::*;
+pub use reach::{Reach, reach};
 pub use ultrasound::UltrasoundSpec;
 pub use validate::{Violation, rigid_problem, violations};
 

@@ -134,6 +134,16 @@ pub struct NeedleSpec {
     /// turns with the base).
     #[serde(default)]
     pub torsion: TorsionSpec,
+    /// Out-of-plane offset x(0) of the entry point, mm.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub initial_lateral: f64,
+    /// Initial yaw, rad: the tangent turned toward +x about the y axis (0: in the y–z plane).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub initial_yaw: f64,
+    /// Initial roll error, rad: how far the bevel truly is from where the controller believes
+    /// it (right-handed about +z; bending direction (−sin φ, cos φ) in (x, y)).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub initial_roll: f64,
 }
 
 /// `[needle.torsion]`: the shaft's torsional compliance against Coulomb friction along the
@@ -239,6 +249,9 @@ pub struct TargetSpec {
     /// Desired deflection y_d at the target depth, mm.
     #[serde(default)]
     pub deflection: f64,
+    /// Desired out-of-plane position x_d at the target depth, mm (0: in the steering plane).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lateral: f64,
     /// Radius of the drawn target, mm.
     #[serde(default = "one_f64")]
     pub radius: f64,
@@ -264,6 +277,10 @@ pub enum ControllerKind {
     Threshold,
     /// Duty-cycled spinning for a desired curvature (eq. 22–23).
     DutyCycle,
+    /// The sliding law in 3D: s = b·ė + c·e in the transverse plane, the bevel rolled so the
+    /// curvature points along −s (`docs/steering3d.md`).
+    #[serde(rename = "sliding3d")]
+    Sliding3d,
 }
 
 /// Which derivative the sliding surface uses.
@@ -314,6 +331,13 @@ pub struct ControllerSpec {
     /// Duty-cycle period T_rot + T_ins, s.
     #[serde(default = "one_f64")]
     pub duty_cycle_period: f64,
+    /// For kind = "sliding3d": past s_s, roll once the bending direction is this far from −s,
+    /// rad (default π/3).
+    #[serde(
+        default = "default_reorient_threshold",
+        skip_serializing_if = "is_default_reorient_threshold"
+    )]
+    pub reorient_threshold: f64,
 }
 
 /// How the derivative of the deflection is estimated.
@@ -352,6 +376,10 @@ pub struct SensingSpec {
     /// Gaussian noise std on y, mm.
     #[serde(default = "default_noise")]
     pub noise: f64,
+    /// Gaussian noise std on x, mm (the out-of-plane coordinate of the cross-section; default
+    /// `noise`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_x: Option<f64>,
     /// Delay from image to controller, s.
     #[serde(default)]
     pub latency: f64,
@@ -414,8 +442,26 @@ pub struct MonteCarloSpec {
     /// Relative std of the per-trial curvature scale.
     #[serde(default)]
     pub curvature_std: f64,
+    /// Std of the entry point's out-of-plane offset, mm.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub initial_lateral_std: f64,
+    /// Std of the initial yaw, rad.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub initial_yaw_std: f64,
+    /// Std of the initial roll error, rad.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub initial_roll_std: f64,
 }
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+fn default_reorient_threshold() -> f64 {
+    std::f64::consts::FRAC_PI_3
+}
+fn is_default_reorient_threshold(v: &f64) -> bool {
+    *v == default_reorient_threshold()
+}
 fn one_i8() -> i8 {
     1
 }
@@ -537,6 +583,7 @@ impl Default for TargetSpec {
     fn default() -> Self {
         Self {
             deflection: 0.0,
+            lateral: 0.0,
             radius: 1.0,
             bevel_force: 0.0,
         }
@@ -557,6 +604,7 @@ impl Default for ControllerSpec {
             deflection_threshold: default_deflection_threshold(),
             duty_cycle_curvature: 0.0,
             duty_cycle_period: 1.0,
+            reorient_threshold: default_reorient_threshold(),
         }
     }
 }
@@ -567,6 +615,7 @@ impl Default for SensingSpec {
             kind: SensingKind::Noise,
             rate: default_rate(),
             noise: default_noise(),
+            noise_x: None,
             latency: 0.0,
             compensate_latency: false,
             dropout: 0.0,
@@ -597,6 +646,9 @@ impl Default for MonteCarloSpec {
             seed: 1,
             initial_angle_std: 0.0,
             curvature_std: 0.0,
+            initial_lateral_std: 0.0,
+            initial_yaw_std: 0.0,
+            initial_roll_std: 0.0,
         }
     }
 }
@@ -614,6 +666,22 @@ impl Scenario {
         self.insertion
             .max_time
             .unwrap_or(4.0 * self.insertion.depth / self.insertion.speed + 10.0)
+    }
+
+    /// True when the insertion leaves the steering plane by design: a target off it, an entry
+    /// pose off it (nominal or drawn), or the 3D controller. Such a run needs the spatial
+    /// needle model.
+    pub fn is_3d(&self) -> bool {
+        let n = &self.needle;
+        let mc = &self.monte_carlo;
+        self.controller.kind == ControllerKind::Sliding3d
+            || self.target.lateral != 0.0
+            || n.initial_lateral != 0.0
+            || n.initial_yaw != 0.0
+            || n.initial_roll != 0.0
+            || mc.initial_lateral_std != 0.0
+            || mc.initial_yaw_std != 0.0
+            || mc.initial_roll_std != 0.0
     }
 
     /// Commanded speed at time `t` (s) from the schedule, mm/s.

@@ -50,7 +50,46 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     check_design(&mut c, sc);
     check_monte_carlo(&mut c, sc);
     check_link(&mut c, &sc.link);
+    if c.found.is_empty() {
+        check_reach(&mut c, sc);
+    }
     c.found
+}
+
+/// The target must be reachable: one arc with κ ≤ `needle.curvature` from the entry pose
+/// (`scenario::reach`).
+fn check_reach(c: &mut Checker, sc: &Scenario) {
+    let r = super::reach::reach(sc, sc.needle.curvature);
+    if r.reachable() {
+        return;
+    }
+    let key = if sc.target.lateral != 0.0 {
+        "target.lateral"
+    } else {
+        "target.deflection"
+    };
+    let why = if r.along <= 0.0 {
+        "it is not ahead of the entry pose".to_string()
+    } else {
+        format!(
+            "it needs κ = {:.5} 1/mm, more than needle.curvature = {:.5} 1/mm: one arc \
+             reaches {:.2} mm off the entry axis at {:.1} mm, the target is {:.2} mm off (short by \
+             {:.2} mm)",
+            r.needed_curvature,
+            r.available_curvature,
+            r.reach,
+            r.along,
+            r.offset,
+            -r.margin()
+        )
+    };
+    c.fail(
+        key,
+        format!(
+            "puts the target at (x, y) = ({}, {}) mm, which is not reachable: {why}",
+            sc.target.lateral, sc.target.deflection
+        ),
+    );
 }
 
 /// `[needle]`, its `[needle.torsion]` included.
@@ -90,6 +129,17 @@ fn check_needle(c: &mut Checker, sc: &Scenario) {
         "mm (below insertion.depth)",
     );
     c.range("needle.radius", n.radius, 0.0, 5.0, true, "mm");
+    c.range(
+        "needle.initial_lateral",
+        n.initial_lateral,
+        -20.0,
+        20.0,
+        false,
+        "mm",
+    );
+    c.range("needle.initial_yaw", n.initial_yaw, -0.5, 0.5, false, "rad");
+    let pi = std::f64::consts::PI;
+    c.range("needle.initial_roll", n.initial_roll, -pi, pi, false, "rad");
     let tq = &n.torsion;
     c.range(
         "needle.torsion.friction",
@@ -283,6 +333,14 @@ fn check_target(c: &mut Checker, sc: &Scenario) {
         false,
         "mm",
     );
+    c.range(
+        "target.lateral",
+        sc.target.lateral,
+        -50.0,
+        50.0,
+        false,
+        "mm",
+    );
     c.range("target.radius", sc.target.radius, 0.0, 20.0, true, "mm");
     c.range(
         "target.bevel_force",
@@ -312,6 +370,14 @@ fn check_controller(c: &mut Checker, sc: &Scenario) {
         "mm",
     );
     c.range("controller.holdoff", ctl.holdoff, 0.0, 1e4, false, "s");
+    c.range(
+        "controller.reorient_threshold",
+        ctl.reorient_threshold,
+        0.0,
+        std::f64::consts::PI,
+        true,
+        "rad",
+    );
     c.range(
         "controller.deflection_threshold",
         ctl.deflection_threshold,
@@ -360,6 +426,9 @@ fn check_sensing(c: &mut Checker, sc: &Scenario) {
     let s = &sc.sensing;
     c.range("sensing.rate", s.rate, 0.0, 1000.0, true, "Hz");
     c.range("sensing.noise", s.noise, 0.0, 10.0, false, "mm");
+    if let Some(nx) = s.noise_x {
+        c.range("sensing.noise_x", nx, 0.0, 10.0, false, "mm");
+    }
     c.range("sensing.latency", s.latency, 0.0, 5.0, false, "s");
     c.range(
         "sensing.dropout",
@@ -473,6 +542,30 @@ fn check_monte_carlo(c: &mut Checker, sc: &Scenario) {
         0.5,
         false,
         "(relative)",
+    );
+    c.range(
+        "monte_carlo.initial_lateral_std",
+        mc.initial_lateral_std,
+        0.0,
+        10.0,
+        false,
+        "mm",
+    );
+    c.range(
+        "monte_carlo.initial_yaw_std",
+        mc.initial_yaw_std,
+        0.0,
+        0.2,
+        false,
+        "rad",
+    );
+    c.range(
+        "monte_carlo.initial_roll_std",
+        mc.initial_roll_std,
+        0.0,
+        1.0,
+        false,
+        "rad",
     );
 }
 

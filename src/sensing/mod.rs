@@ -13,4 +13,4 @@ pub use depthfit::{DepthFitValue, DepthPolyfit};
 pub use estimator::{CaptureTruth, Estimate, Estimator, EstimatorOutput};
 pub use gaussian::{GaussianTracker, Reading};
 pub use polyfit::{FitValue, MAX_DEGREE, TimePolyfit};
-pub use tracker::Tracker;
+pub use tracker::{LateralNoise, Tracker};

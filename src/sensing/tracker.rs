@@ -19,6 +19,36 @@ pub enum Tracker {
     Image(Box<ImageTracker>),
 }
 
+/// The Gaussian tracker's out-of-plane axis: its noise std (mm) and its own generator, so the
+/// in-plane readings are drawn exactly as without it.
+#[derive(Debug, Clone)]
+pub struct LateralNoise {
+    noise: f64,
+    rng: Xoshiro256pp,
+}
+
+impl LateralNoise {
+    /// The x axis of `sc`'s Gaussian tracker (`sensing.noise_x`, default `sensing.noise`), for
+    /// the trial whose tracker seed is `seed`.
+    pub fn new(sc: &Scenario, seed: u64) -> Self {
+        Self {
+            noise: sc.sensing.noise_x.unwrap_or(sc.sensing.noise),
+            rng: Xoshiro256pp::seed_from_u64(seed ^ 0x5851_F42D_4C95_7F2D),
+        }
+    }
+
+    /// A reading of the true x, mm.
+    pub fn measure(&mut self, x_true: f64) -> f64 {
+        if self.noise > 0.0 {
+            let g: f64 =
+                rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut self.rng);
+            x_true + self.noise * g
+        } else {
+            x_true
+        }
+    }
+}
+
 impl Tracker {
     /// The tracker `sc.sensing.kind` asks for, drawing from a xoshiro256++ generator seeded
     /// with `seed`.
@@ -64,6 +94,16 @@ impl Tracker {
                 },
                 None => Reading::Missing,
             },
+        }
+    }
+
+    /// The out-of-plane coordinate of the reading [`measure`](Self::measure) just took, mm:
+    /// the Gaussian model's x with `lateral`'s noise, or the image's detected x at its plane
+    /// (the shape fit extrapolates y only). `None`: not found.
+    pub fn measure_lateral(&mut self, x_true: f64, lateral: &mut LateralNoise) -> Option<f64> {
+        match self {
+            Self::Noise(_) => Some(lateral.measure(x_true)),
+            Self::Image(t) => t.last_record()?.detection.map(|d| d.x),
         }
     }
 

@@ -157,7 +157,8 @@ impl Session {
 
     /// What stays fixed while whole periods run without events up to `t_stop`, if the session
     /// can run them now: at a clock slot, not rotating, no latency, automatic, moving, sensing
-    /// with the Gaussian tracker.
+    /// with the Gaussian tracker, in the plane (a 3D controller's x readings go the general
+    /// way).
     pub(super) fn cruise_span(&mut self, t_stop: f64) -> Option<Span> {
         if !self.clock.at_clock
             || self.plant.rotation.is_some()
@@ -166,6 +167,7 @@ impl Session {
             || self.plant.speed <= 0.0
             || self.sensors.tracker.image().is_some()
             || self.plant.mech.behind_tip.is_some()
+            || self.steer.wants_lateral()
         {
             return None;
         }
@@ -344,7 +346,7 @@ impl Session {
             let reading = self.sensors.tracker.measure(truth.y, 0.0, 1.0);
             let (bevel, flips) = (self.plant.bevel, self.steer.flips());
             // Exactly what the general loop does with a reading.
-            self.deliver(reading, truth, obs);
+            self.deliver(reading, truth, None, obs);
             // A flip (or a spin) changes the arc: hand back to the general loop.
             if self.plant.bevel != bevel
                 || self.steer.flips() != flips
@@ -392,6 +394,9 @@ pub(super) fn control_input(
         de_dt: slope,
         de_dz: if speed > 1e-9 { slope / speed } else { 0.0 },
         bevel,
+        // The fast paths serve the planar sliding law, which reads neither.
+        lateral: None,
+        roll: 0.0,
     }
 }
 

@@ -16,8 +16,12 @@ pub struct TrialMetrics {
     pub flip_depths_mm: Vec<f64>,
     /// Signed targeting error y − y_d at the target depth, mm.
     pub target_error_mm: f64,
-    /// Out-of-plane x at the target depth, mm.
+    /// Out-of-plane error x − x_d at the target depth, mm (x itself for a target in the
+    /// plane).
     pub target_out_of_plane_mm: f64,
+    /// The trial steered in 3D (`Scenario::is_3d`): its statistics add the 3D targeting error.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub three_d: bool,
     /// Mean of |e| over the controller ticks, mm.
     pub path_mean_abs_error_mm: f64,
     /// Root mean square of e over the controller ticks, mm.

@@ -22,8 +22,9 @@ use crate::control::Decision;
 use crate::events::{Event, Observer, Tick, WarningKind};
 use crate::mechanics::Mechanics;
 use crate::plant::{Moved, Needle, NeedleModel, Plant, Rotation, TrialDraw};
+use crate::scenario::ControllerKind;
 use crate::scenario::{Scenario, SpeedStep};
-use crate::sensing::{CaptureTruth, Estimate, Reading, Tracker};
+use crate::sensing::{CaptureTruth, Estimate, LateralNoise, Reading, Tracker};
 use crate::steering::{Advice, Authority, RollOrder, Steering};
 use crate::tissue::TissueProfile;
 
@@ -41,6 +42,8 @@ struct Pending {
     deliver_at: f64,
     reading: Reading,
     truth: CaptureTruth,
+    /// For a 3D controller: the reading's x and the truth the x estimator may use.
+    lateral: Option<(Option<f64>, CaptureTruth)>,
 }
 
 /// What a session does not change: the scenario's limits and timing.
@@ -62,6 +65,8 @@ struct Config {
 /// The tracker sampling the plant, and its readings on their way (the latency).
 struct Sensors {
     tracker: Tracker,
+    /// The x axis of the readings, for a 3D controller.
+    lateral: Option<LateralNoise>,
     pending: VecDeque<Pending>,
 }
 
@@ -116,11 +121,13 @@ impl Session {
                 tan_theta_max: sc.design.theta_max.tan(),
                 schedule: sc.insertion.schedule.clone(),
                 layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
-                target: DVec3::new(0.0, sc.target.deflection, sc.insertion.depth),
+                target: DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth),
             },
             plant: Plant::new(sc, draw, model),
             sensors: Sensors {
                 tracker: Tracker::new(sc, draw.sensor_seed),
+                lateral: matches!(sc.controller.kind, ControllerKind::Sliding3d)
+                    .then(|| LateralNoise::new(sc, draw.sensor_seed)),
                 pending: VecDeque::with_capacity(
                     ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,
                 ),
@@ -139,6 +146,7 @@ impl Session {
                     trial: draw.index,
                     initial_angle_rad: draw.initial_angle,
                     curvature_scale: draw.curvature_scale,
+                    three_d: sc.is_3d(),
                     ..TrialMetrics::default()
                 },
                 finish: None,
@@ -244,7 +252,7 @@ impl Session {
                     break;
                 }
                 let p = self.sensors.pending.pop_front().expect("front exists");
-                self.deliver(p.reading, p.truth, obs);
+                self.deliver(p.reading, p.truth, p.lateral, obs);
             }
         }
     }
@@ -306,6 +314,17 @@ impl Session {
         self.plant.echogenicity_at_the_plane()
     }
 
+    /// What the x estimator may use of the truth: x as its `y`, dx/dz as its `tan_theta`.
+    fn lateral_truth(&self) -> CaptureTruth {
+        let tangent = self.plant.needle.frame(self.plant.bevel).z_axis;
+        CaptureTruth {
+            z: self.plant.needle.z(),
+            y: self.plant.needle.x(),
+            tan_theta: tangent.x / tangent.z,
+            speed: self.plant.speed,
+        }
+    }
+
     fn truth(&self) -> CaptureTruth {
         CaptureTruth {
             z: self.plant.needle.z(),
@@ -339,14 +358,26 @@ impl Session {
             self.sensors
                 .tracker
                 .measure(self.plant.sensed_deflection(), self.cfg.period, echo);
+        let lateral = match (self.sensors.lateral.as_mut(), reading) {
+            (Some(noise), Reading::Found { .. }) => {
+                let x = self
+                    .sensors
+                    .tracker
+                    .measure_lateral(self.plant.needle.x(), noise);
+                Some((x, self.lateral_truth()))
+            }
+            (Some(_), Reading::Missing) => Some((None, self.lateral_truth())),
+            (None, _) => None,
+        };
         if self.cfg.latency > 0.0 {
             self.sensors.pending.push_back(Pending {
                 deliver_at: self.clock.time + self.cfg.latency,
                 reading,
                 truth,
+                lateral,
             });
         } else {
-            self.deliver(reading, truth, obs);
+            self.deliver(reading, truth, lateral, obs);
         }
     }
 
@@ -358,10 +389,25 @@ impl Session {
             Some(y) => Reading::Found { y, outlier: false },
             None => Reading::Missing,
         };
-        self.deliver(reading, truth, obs);
+        let lateral = self
+            .steer
+            .wants_lateral()
+            .then(|| (Some(self.plant.needle.x()), self.lateral_truth()));
+        self.deliver(reading, truth, lateral, obs);
     }
 
-    fn deliver<O: Observer>(&mut self, reading: Reading, captured: CaptureTruth, obs: &mut O) {
+    /// Hand one reading (with its x for a 3D controller) to the controller side and carry out
+    /// what it orders.
+    pub(super) fn deliver<O: Observer>(
+        &mut self,
+        reading: Reading,
+        captured: CaptureTruth,
+        lateral: Option<(Option<f64>, CaptureTruth)>,
+        obs: &mut O,
+    ) {
+        if let Some((x, truth)) = lateral {
+            self.steer.on_lateral_reading(x, &truth);
+        }
         let since_sensing = self.clock.time - self.clock.sensing_since.unwrap_or(self.clock.time);
         let verdict = self.steer.on_reading(
             self.clock.time,
@@ -455,7 +501,7 @@ impl Session {
         let depth = self.plant.needle.z();
         let duration = order
             .spin_duration
-            .unwrap_or(std::f64::consts::PI / self.plant.rotation_rate());
+            .unwrap_or(order.angle.abs() / self.plant.rotation_rate());
         self.measured.metrics.rotations += order.half_turns;
         self.measured.metrics.flip_depths_mm.push(depth);
         self.measured.metrics.total_rotation_rad += order.angle.abs();

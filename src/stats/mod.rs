@@ -58,6 +58,24 @@ pub struct TrialStats {
     pub max_abs_angle_rad: f64,
     /// Largest out-of-plane |x| over all trials, mm.
     pub max_out_of_plane_mm: f64,
+    /// For trials steered in 3D: the targeting error in the transverse plane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_3d: Option<Target3dStats>,
+}
+
+/// The targeting error of 3D trials: |e(L)| = |(x − x_d, y − y_d)| at the target depth, mm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct Target3dStats {
+    /// Mean over trials of the 3D error, mm.
+    pub mean_error_mm: f64,
+    /// Population σ over trials of the 3D error, mm.
+    pub std_error_mm: f64,
+    /// Largest 3D error, mm.
+    pub max_error_mm: f64,
+    /// Mean over trials of |x − x_d|, mm.
+    pub mean_abs_lateral_error_mm: f64,
+    /// Mean over trials of |y − y_d|, mm.
+    pub mean_abs_deflection_error_mm: f64,
 }
 
 /// Running sums behind [`TrialStats`]: push trials in order, then [`TrialStatsBuilder::finish`].
@@ -81,6 +99,18 @@ pub struct TrialStatsBuilder {
     sum_total_rotation: f64,
     max_abs_angle: f64,
     max_out_of_plane: f64,
+    three_d: ThreeDSums,
+}
+
+/// The 3D trials' sums (Welford for the error's spread).
+#[derive(Debug, Clone, Default)]
+struct ThreeDSums {
+    n: u64,
+    mean: f64,
+    m2: f64,
+    max: f64,
+    sum_abs_x: f64,
+    sum_abs_y: f64,
 }
 
 impl TrialStatsBuilder {
@@ -111,6 +141,17 @@ impl TrialStatsBuilder {
         self.sum_total_rotation += t.total_rotation_rad;
         self.max_abs_angle = self.max_abs_angle.max(t.max_abs_angle_rad);
         self.max_out_of_plane = self.max_out_of_plane.max(t.max_out_of_plane_mm);
+        if t.three_d {
+            let d3 = &mut self.three_d;
+            let e = t.target_error_mm.hypot(t.target_out_of_plane_mm);
+            d3.n += 1;
+            let d = e - d3.mean;
+            d3.mean += d / d3.n as f64;
+            d3.m2 += d * (e - d3.mean);
+            d3.max = d3.max.max(e);
+            d3.sum_abs_x += t.target_out_of_plane_mm.abs();
+            d3.sum_abs_y += t.target_error_mm.abs();
+        }
     }
 
     /// Add trials in order.
@@ -153,6 +194,17 @@ impl TrialStatsBuilder {
             mean_total_rotation_rad: self.sum_total_rotation / n,
             max_abs_angle_rad: self.max_abs_angle,
             max_out_of_plane_mm: self.max_out_of_plane,
+            target_3d: (self.three_d.n > 0).then(|| {
+                let d3 = &self.three_d;
+                let n = d3.n as f64;
+                Target3dStats {
+                    mean_error_mm: d3.mean,
+                    std_error_mm: (d3.m2 / n).max(0.0).sqrt(),
+                    max_error_mm: d3.max,
+                    mean_abs_lateral_error_mm: d3.sum_abs_x / n,
+                    mean_abs_deflection_error_mm: d3.sum_abs_y / n,
+                }
+            }),
         }
     }
 }

@@ -11,7 +11,7 @@ mod orders;
 pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
 pub use orders::{Advice, Authority, RollOrder};
 
-use crate::control::{Action, ControlInput, Controller, Decision, Reason};
+use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, WarningKind};
 use crate::scenario::{RotationDirection, Scenario};
 use crate::sensing::{CaptureTruth, Estimate, Estimator};
@@ -33,6 +33,32 @@ pub struct Verdict {
     pub rejected: bool,
 }
 
+/// The out-of-plane channel of the controller side: x's own estimator, on the same fit as y's.
+#[derive(Debug, Clone)]
+pub struct Lateral {
+    estimator: Estimator,
+    target: f64,
+    last_estimate: Option<Estimate>,
+    last_measured: Option<f64>,
+}
+
+impl Lateral {
+    /// The latest estimate of x (its `y` field is x, mm; its derivatives are x's).
+    pub fn last_estimate(&self) -> Option<Estimate> {
+        self.last_estimate
+    }
+
+    /// The latest accepted x reading, mm.
+    pub fn last_measured(&self) -> Option<f64> {
+        self.last_measured
+    }
+
+    /// x_d, mm.
+    pub fn target(&self) -> f64 {
+        self.target
+    }
+}
+
 /// The controller side's state: estimator, controller and flip scheduling.
 pub struct Steering {
     pub(crate) estimator: Estimator,
@@ -47,6 +73,10 @@ pub struct Steering {
     pub(crate) last_measured: Option<f64>,
     flips: u32,
     pub(crate) bevel: i8,
+    /// The roll the controller side ordered so far (where it believes the bevel is), rad.
+    roll: f64,
+    /// The out-of-plane channel, for a 3D controller.
+    lateral: Option<Lateral>,
     budget_warned: bool,
     /// The tracker's latency the controller compensates, s (0: none).
     latency_compensation: f64,
@@ -68,6 +98,21 @@ impl Steering {
             last_measured: None,
             flips: 0,
             bevel: if sc.needle.initial_bevel >= 0 { 1 } else { -1 },
+            roll: if sc.needle.initial_bevel >= 0 {
+                0.0
+            } else {
+                std::f64::consts::PI
+            },
+            lateral: matches!(
+                sc.controller.kind,
+                crate::scenario::ControllerKind::Sliding3d
+            )
+            .then(|| Lateral {
+                estimator: Estimator::for_scenario(sc),
+                target: sc.target.lateral,
+                last_estimate: None,
+                last_measured: None,
+            }),
             budget_warned: false,
             latency_compensation: if sc.sensing.compensate_latency {
                 sc.sensing.latency
@@ -100,6 +145,35 @@ impl Steering {
         } else {
             est
         }
+    }
+
+    /// Whether the controller steers out of the plane: it wants each reading's x
+    /// ([`on_lateral_reading`](Self::on_lateral_reading)) before the reading itself.
+    pub fn wants_lateral(&self) -> bool {
+        self.lateral.is_some()
+    }
+
+    /// The out-of-plane channel, for a 3D controller.
+    pub fn lateral(&self) -> Option<&Lateral> {
+        self.lateral.as_ref()
+    }
+
+    /// The roll the controller side ordered so far, rad (0: bending toward +y).
+    pub fn roll(&self) -> f64 {
+        self.roll
+    }
+
+    /// Take the x (mm) of the reading [`on_reading`](Self::on_reading) takes next, captured
+    /// at `capture` (its `y` and `tan_theta` the truth's x and dx/dz, for the exact
+    /// estimator). `None`: not found. Nothing without a 3D controller.
+    pub fn on_lateral_reading(&mut self, value: Option<f64>, capture: &CaptureTruth) {
+        let Some(lat) = self.lateral.as_mut() else {
+            return;
+        };
+        let value = value.filter(|v| v.is_finite());
+        let out = lat.estimator.push(value, capture);
+        lat.last_measured = value.filter(|_| !out.rejected);
+        lat.last_estimate = out.estimate;
     }
 
     /// Take one tracker reading (`None`: the tracker did not find the tip) captured at `capture`
@@ -161,6 +235,14 @@ impl Steering {
         verdict.measured = value.filter(|v| v.is_finite() && !out.rejected);
         self.last_measured = verdict.measured;
         self.last_estimate = out.estimate;
+        let lateral = self.lateral.as_ref().and_then(|l| {
+            let est = self.predicted(l.last_estimate?);
+            Some(LateralInput {
+                e: est.y - l.target,
+                de_dt: est.dy_dt,
+                de_dz: est.dy_dz,
+            })
+        });
         verdict.decision = out.estimate.map(|est| {
             let est = self.predicted(est);
             self.controller.decide(&ControlInput {
@@ -170,6 +252,8 @@ impl Steering {
                 de_dt: est.dy_dt,
                 de_dz: est.dy_dz,
                 bevel: self.bevel,
+                lateral,
+                roll: self.roll,
             })
         });
         self.last_decision = verdict.decision;
@@ -196,9 +280,9 @@ impl Steering {
                 }
                 None
             }
-            Action::Flip if hold => None,
-            Action::Flip => match self.authority {
-                Authority::Automatic => self.flip(d.s, d.reason, time, depth, obs),
+            Action::Flip | Action::Roll { .. } if hold => None,
+            Action::Flip | Action::Roll { .. } => match self.authority {
+                Authority::Automatic => self.rotate(d, time, depth, obs),
                 Authority::Advisory | Authority::Manual => {
                     if self.advice.is_none() {
                         self.advice = Some(Advice {
@@ -220,6 +304,7 @@ impl Steering {
             Action::Spin { .. } if hold => None,
             Action::Spin { duration, turns } => {
                 self.flips += 1;
+                self.roll += std::f64::consts::TAU * turns as f64;
                 Some(RollOrder {
                     number: self.flips,
                     angle: std::f64::consts::TAU * turns as f64,
@@ -232,11 +317,11 @@ impl Steering {
         }
     }
 
-    /// A 180° flip, if the budget allows (a spent budget is warned about once).
-    fn flip<O: Observer>(
+    /// The rotation decision `d` asks for (a 180° flip, or a 3D controller's roll), if the
+    /// budget allows (a spent budget is warned about once).
+    fn rotate<O: Observer>(
         &mut self,
-        surface: f64,
-        reason: Reason,
+        d: Decision,
         time: f64,
         depth: f64,
         obs: &mut O,
@@ -253,24 +338,31 @@ impl Steering {
             }
             return None;
         }
-        let direction = match self.direction {
+        use std::f64::consts::{PI, TAU};
+        let policy = match self.direction {
             RotationDirection::Same => 1.0,
             RotationDirection::Alternate => [1.0, -1.0][(self.flips % 2) as usize],
             RotationDirection::Balanced => [1.0, 1.0, -1.0, -1.0][(self.flips % 4) as usize],
         };
+        let angle = match d.action {
+            // A half turn (within rounding of the summed rolls) goes the policy's way.
+            Action::Roll { angle } if angle.abs() < PI - 1e-9 => match self.direction {
+                // Always the same way: the positive roll to the same direction.
+                RotationDirection::Same => angle.rem_euclid(TAU),
+                _ => angle,
+            },
+            _ => PI * policy,
+        };
         self.flips += 1;
-        self.bevel = -self.bevel;
+        self.roll += angle;
+        self.bevel = if self.roll.cos() >= 0.0 { 1 } else { -1 };
         Some(RollOrder {
             number: self.flips,
-            angle: std::f64::consts::PI * direction,
+            angle,
             half_turns: 1,
             to_bevel: self.bevel,
             spin_duration: None,
-            decision: Decision {
-                action: Action::Flip,
-                reason,
-                s: surface,
-            },
+            decision: d,
         })
     }
 
@@ -284,9 +376,12 @@ impl Steering {
         obs: &mut O,
     ) -> Option<(RollOrder, Option<f64>)> {
         let advice = self.advice.take();
-        let s = self.last_decision.map_or(0.0, |d| d.s);
-        let reason = advice.map_or(Reason::Never, |a| a.decision.reason);
-        let order = self.flip(s, reason, time, depth, obs)?;
+        let decision = Decision {
+            action: advice.map_or(Action::Flip, |a| a.decision.action),
+            reason: advice.map_or(Reason::Never, |a| a.decision.reason),
+            s: self.last_decision.map_or(0.0, |d| d.s),
+        };
+        let order = self.rotate(decision, time, depth, obs)?;
         Some((order, advice.map(|a| time - a.since)))
     }
 

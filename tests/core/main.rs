@@ -11,3 +11,4 @@ mod mechanics;
 mod polyfit;
 mod scenarios;
 mod session;
+mod steering3d;

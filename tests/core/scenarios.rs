@@ -178,3 +178,62 @@ fn the_image_tracker_drives_paper_set1_to_the_target() {
         "a seeded image run is reproducible"
     );
 }
+
+#[test]
+fn an_unreachable_target_is_refused_with_the_shortfall_by_the_library_and_the_cli() {
+    // paper-set1's needle bends with κ = 0.003 1/mm: at 120 mm one arc gets 22.3 mm off the
+    // axis. 20 mm off is reachable; 25 mm, in or out of the plane, is not.
+    let reachable = base().replace("[target]", "[target]\nlateral = 12.0");
+    let reachable = set_key(&reachable, "deflection", "16.0");
+    assert!(Scenario::from_toml(&reachable, "ok.toml").is_ok());
+    let msg = refused(&set_key(&base(), "deflection", "25.0"));
+    assert!(
+        msg.contains("target.deflection")
+            && msg.contains("not reachable")
+            && msg.contains("reaches 22.35 mm")
+            && msg.contains("short by 2.65 mm"),
+        "{msg}"
+    );
+    let lateral = base().replace("[target]", "[target]\nlateral = -25.0");
+    let msg = refused(&lateral);
+    assert!(
+        msg.contains("target.lateral") && msg.contains("not reachable"),
+        "{msg}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("far.toml");
+    std::fs::write(&path, &lateral).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+        .args(["simulate", "--scenario"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("far.toml") && err.contains("not reachable") && !err.contains("panicked"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_3d_keys_are_range_checked() {
+    let msg = refused(&base().replace("[target]", "[target]\nlateral = 80.0"));
+    assert!(
+        msg.contains("target.lateral") && msg.contains("[-50, 50] mm"),
+        "{msg}"
+    );
+    let msg = refused(&base().replace(
+        "initial_angle = 0.0",
+        "initial_angle = 0.0\ninitial_roll = 4.0",
+    ));
+    assert!(msg.contains("needle.initial_roll"), "{msg}");
+    let msg = refused(&set_key(&base(), "kind", "\"sliding3d\"").replace(
+        "max_rotations = 20",
+        "max_rotations = 20\nreorient_threshold = 0.0",
+    ));
+    assert!(
+        msg.contains("controller.reorient_threshold") && msg.contains("(0, 3.14"),
+        "{msg}"
+    );
+}

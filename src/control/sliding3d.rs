@@ -1,0 +1,209 @@
+//! The sliding law in 3D (`controller.kind = "sliding3d"`; Fallahi et al., CEP 2017, in the
+//! form of `docs/steering3d.md`): the sliding vector s = b·ė + c·e in the transverse plane,
+//! with e = (x − x_d, y − y_d). While |s| ≤ s_s the bevel holds. Past it, once the bending
+//! direction is more than `reorient_threshold` from −s, the bevel is rolled so the curvature
+//! points along −s, and held there until that happens again. With x ≡ 0 this is Table I: −s
+//! is ±y and the bending direction ±y, 0 or π from it, so a roll is a half turn exactly when
+//! the planar law flips.
+//!
+//! One threshold, not a second, tighter one for the moment |s| rises past s_s: re-aiming on
+//! every rise rolled 19 times per insertion on paper-set1 with an off-plane target (x_d = 3,
+//! y_d = 2 mm) for a mean 3D error of 0.49 mm; one threshold of π/3 rolled 9 times for 0.17 mm
+//! (200 trials each, `docs/steering3d.md`).
+//!
+//! Roll convention: at roll 0 the bevel bends the needle toward +y; a roll φ, right-handed
+//! about +z, turns the bending direction to (−sin φ, cos φ) in (x, y).
+
+use super::{Action, ControlInput, Decision, Reason, SlidingSurface};
+
+/// The 3D sliding controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sliding3d {
+    /// The surface (applied per axis).
+    pub surface: SlidingSurface,
+    /// s_s, mm: the radius of the band |s| ≤ s_s.
+    pub switching_threshold: f64,
+    /// No rolls for this long after sensing starts, s.
+    pub holdoff: f64,
+    /// Past s_s, the angle between the bending direction and −s that rolls the bevel, rad.
+    pub reorient_threshold: f64,
+}
+
+/// The bending direction (x, y) of roll `phi`, rad.
+#[inline]
+pub fn bending_direction(phi: f64) -> (f64, f64) {
+    let (s, c) = phi.sin_cos();
+    (-s, c)
+}
+
+/// The roll (rad, in (−π, π]) whose bending direction is (`dx`, `dy`).
+#[inline]
+pub fn roll_toward(dx: f64, dy: f64) -> f64 {
+    (-dx).atan2(dy)
+}
+
+/// `a` wrapped into (−π, π].
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
+
+impl Sliding3d {
+    /// The sliding vector (s_x, s_y) at this input, mm (s_x = 0 with no lateral channel).
+    #[inline]
+    pub fn vector(&self, input: &ControlInput) -> (f64, f64) {
+        let s_y = self.surface.value(input);
+        let s_x = input.lateral.map_or(0.0, |l| {
+            self.surface.value(&ControlInput {
+                e: l.e,
+                de_dt: l.de_dt,
+                de_dz: l.de_dz,
+                ..*input
+            })
+        });
+        (s_x, s_y)
+    }
+
+    /// Decide at one sample: keep, or roll by an angle in (−π, π] (a half turn's direction is
+    /// the steering side's rotation policy).
+    pub fn decide(&self, input: &ControlInput) -> Decision {
+        let (s_x, s_y) = self.vector(input);
+        let keep = |reason| Decision {
+            action: Action::Keep,
+            reason,
+            s: s_y,
+        };
+        if input.since_sensing < self.holdoff {
+            return keep(Reason::Holdoff);
+        }
+        let magnitude = s_x.hypot(s_y);
+        if magnitude <= self.switching_threshold {
+            return keep(Reason::InBand);
+        }
+        let wanted = roll_toward(-s_x / magnitude, -s_y / magnitude);
+        let angle = wrap_angle(wanted - input.roll);
+        if angle.abs() <= self.reorient_threshold {
+            return keep(Reason::AlreadyInMode);
+        }
+        Decision {
+            action: Action::Roll { angle },
+            reason: Reason::Reorient,
+            s: s_y,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{LateralInput, SlidingController};
+    use crate::scenario::SurfaceKind;
+    use std::f64::consts::PI;
+
+    fn surface() -> SlidingSurface {
+        SlidingSurface {
+            kind: SurfaceKind::Time,
+            b: 15.0,
+            c: 1.0,
+        }
+    }
+
+    fn input(e_x: Option<f64>, e_y: f64, roll: f64) -> ControlInput {
+        ControlInput {
+            time: 10.0,
+            since_sensing: 10.0,
+            e: e_y,
+            de_dt: 0.0,
+            de_dz: 0.0,
+            bevel: if roll.cos() >= 0.0 { 1 } else { -1 },
+            lateral: e_x.map(|e| LateralInput {
+                e,
+                de_dt: 0.0,
+                de_dz: 0.0,
+            }),
+            roll,
+        }
+    }
+
+    #[test]
+    fn the_roll_convention_turns_the_bending_direction_right_handed() {
+        let (x, y) = bending_direction(0.0);
+        assert!((x - 0.0).abs() < 1e-15 && (y - 1.0).abs() < 1e-15);
+        // A quarter turn about +z takes +y to −x.
+        let (x, y) = bending_direction(PI / 2.0);
+        assert!((x + 1.0).abs() < 1e-15 && y.abs() < 1e-15);
+        for phi in [-3.0, -1.0, 0.0, 0.5, 2.0, 3.1] {
+            let (dx, dy) = bending_direction(phi);
+            assert!((roll_toward(dx, dy) - phi).abs() < 1e-12);
+        }
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn in_the_plane_it_flips_exactly_when_table_one_does() {
+        let planar = SlidingController {
+            surface: surface(),
+            switching_threshold: 1.0,
+            holdoff: 0.0,
+        };
+        let spatial = Sliding3d {
+            surface: surface(),
+            switching_threshold: 1.0,
+            holdoff: 0.0,
+            reorient_threshold: PI / 3.0,
+        };
+        let seq = [
+            0.0, 0.5, 0.99, 1.0, 1.01, 1.5, 0.5, -0.5, -1.0, -1.2, -2.0, -0.3, 1.2, 0.2, 3.0,
+        ];
+        let (mut bevel, mut roll) = (1i8, 0.0f64);
+        for e in seq {
+            let p = planar.decide(&ControlInput {
+                bevel,
+                ..input(None, e, 0.0)
+            });
+            let s = spatial.decide(&input(Some(0.0), e, roll));
+            match (p.action, s.action) {
+                (Action::Flip, Action::Roll { angle }) => {
+                    assert!((angle.abs() - PI).abs() < 1e-12, "{angle}");
+                    bevel = -bevel;
+                    roll += angle;
+                }
+                (Action::Keep, Action::Keep) => {}
+                other => panic!("at e = {e}: {other:?}"),
+            }
+            assert_eq!(p.s, s.s);
+        }
+        assert_eq!(bevel, -1, "three flips");
+    }
+
+    #[test]
+    fn past_the_band_it_rolls_the_curvature_along_minus_s() {
+        let c = Sliding3d {
+            surface: surface(),
+            switching_threshold: 1.0,
+            holdoff: 0.0,
+            reorient_threshold: PI / 4.0,
+        };
+        // e = (2, 0): the tip is off toward +x; −s points to −x, roll π/2.
+        let d = c.decide(&input(Some(2.0), 0.0, 0.0));
+        let Action::Roll { angle } = d.action else {
+            panic!("{d:?}");
+        };
+        assert!((angle - PI / 2.0).abs() < 1e-12, "{angle}");
+        // Still past the band and within the re-orientation threshold: hold.
+        let d = c.decide(&input(Some(2.0), 0.5, PI / 2.0));
+        assert_eq!(d.action, Action::Keep);
+        // −s now 60° away: roll again.
+        let d = c.decide(&input(Some(1.0), -1.8, PI / 2.0));
+        assert!(matches!(d.action, Action::Roll { .. }), "{d:?}");
+        // In the band: hold whatever the direction.
+        let d = c.decide(&input(Some(0.2), -0.1, 0.0));
+        assert_eq!((d.action, d.reason), (Action::Keep, Reason::InBand));
+        // Past it by 20° off −s: within the threshold, hold.
+        let d = c.decide(&input(Some(-0.4), -1.1, 0.0));
+        assert_eq!((d.action, d.reason), (Action::Keep, Reason::AlreadyInMode));
+    }
+}
