@@ -48,8 +48,12 @@ fn check(name: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
 
 /// Run `design`.
 pub fn check_design(args: DesignArgs) -> Result<()> {
-    let mut input = match &args.scenario {
-        Some(spec) => DesignInput::from_scenario(&scenario::load(spec)?.scenario),
+    let loaded = match &args.scenario {
+        Some(spec) => Some(scenario::load(spec)?.scenario),
+        None => None,
+    };
+    let mut input = match &loaded {
+        Some(sc) => DesignInput::from_scenario(sc),
         None => DesignInput {
             theta_max: 0.03,
             curvature: 1e-3,
@@ -108,9 +112,36 @@ pub fn check_design(args: DesignArgs) -> Result<()> {
         input.target_deflection,
         input.initial_deflection,
     );
+    let reach = loaded.as_ref().map(|sc| {
+        (
+            scenario::reach(sc, input.curvature),
+            scenario::reach(sc, sc.needle.curvature),
+            sc,
+        )
+    });
     if args.json {
         let mut v = serde_json::to_value(report)?;
         v["suggested"] = serde_json::to_value(suggestion)?;
+        if let Some((guaranteed, possible, sc)) = &reach {
+            v["reach"] = serde_json::json!({
+                "offset_mm": guaranteed.offset,
+                "with_design_curvature": {
+                    "curvature": guaranteed.available_curvature,
+                    "needed_curvature": guaranteed.needed_curvature,
+                    "reach_mm": guaranteed.reach,
+                    "margin_mm": guaranteed.margin(),
+                    "reachable": guaranteed.reachable(),
+                },
+                "with_needle_curvature": {
+                    "curvature": possible.available_curvature,
+                    "reach_mm": possible.reach,
+                    "margin_mm": possible.margin(),
+                    "reachable": possible.reachable(),
+                },
+                "reorient_threshold": (sc.controller.kind == scenario::ControllerKind::Sliding3d)
+                    .then_some(sc.controller.reorient_threshold),
+            });
+        }
         println!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
     }
@@ -169,6 +200,9 @@ pub fn check_design(args: DesignArgs) -> Result<()> {
         "  safe speed band (eq. 11 and 20)   [{:.4}, {:.4}] mm/s",
         r.speed_min, r.speed_max
     );
+    if let Some((guaranteed, possible, sc)) = &reach {
+        print_reach(guaranteed, possible, sc, r.ratio, r.tan_theta_max);
+    }
     match suggestion {
         Some(s) => println!(
             "  suggested for θ* = {}:  b = {:.3} s, c = {}, s_s = {:.3} mm (eq. 21 bound {:.3} mm)",
@@ -179,4 +213,38 @@ pub fn check_design(args: DesignArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The target's reach from the entry pose, and the 3D law's reading of eq. 11.
+fn print_reach(
+    guaranteed: &scenario::Reach,
+    possible: &scenario::Reach,
+    sc: &scenario::Scenario,
+    ratio: f64,
+    tan_theta_max: f64,
+) {
+    let verdict = if guaranteed.reachable() {
+        format!("reachable, margin {:.2} mm", guaranteed.margin())
+    } else if possible.reachable() {
+        format!(
+            "NOT guaranteed: short by {:.2} mm at k0; reachable at the needle's κ = {} 1/mm (margin {:.2} mm)",
+            -guaranteed.margin(),
+            possible.available_curvature,
+            possible.margin()
+        )
+    } else {
+        format!("UNREACHABLE: short by {:.2} mm even at the needle's κ", -possible.margin())
+    };
+    println!(
+        "  reach   target (x_d, y_d) = ({}, {}) mm, {:.2} mm off the entry axis at {:.1} mm; one arc with k0 gets {:.2} mm off: {verdict}",
+        sc.target.lateral, sc.target.deflection, guaranteed.offset, guaranteed.along, guaranteed.reach
+    );
+    if sc.controller.kind == scenario::ControllerKind::Sliding3d {
+        let alpha = sc.controller.reorient_threshold;
+        let r3 = ratio * alpha.cos();
+        println!(
+            "  3D law  bending within α = {alpha:.3} rad of −s: eq. 11 with k0·cos α: {r3:.5} > tan θ* = {tan_theta_max:.5}   {}; eq. 20 and 21 as above, with |s| and |s(0)| = c·|e(0)| (docs/steering3d.md)",
+            if r3 > tan_theta_max { "holds" } else { "VIOLATED: lower α or raise b" }
+        );
+    }
 }

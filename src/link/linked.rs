@@ -605,6 +605,7 @@ impl LinkedRun {
                 tan_theta: 0.0,
                 speed,
             };
+            self.steer.on_lateral_reading(None, &capture);
             self.steer
                 .on_reading(t, since, s.position.z, None, &capture, true, obs);
         }
@@ -622,6 +623,20 @@ impl LinkedRun {
             tan_theta,
             speed,
         };
+        // The pose's x is the cross-section's other coordinate: a 3D controller's x channel.
+        if self.steer.wants_lateral() {
+            let tan_yaw = s
+                .direction
+                .filter(|d| d.z > 1e-6)
+                .map_or(0.0, |d| d.x / d.z);
+            let capture_x = CaptureTruth {
+                y: s.position.x,
+                tan_theta: tan_yaw,
+                ..capture
+            };
+            self.steer
+                .on_lateral_reading(Some(s.position.x), &capture_x);
+        }
         // No rotation starts on data the guard does not trust, nor while one is under way.
         let trusted = self.last_guard.is_some_and(|g| g.alarm.is_none()) || first;
         let hold = rotating || !trusted;

@@ -453,6 +453,37 @@ fn paper_set1_through_the_rig_matches_the_in_process_run() {
     assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
 }
 
+#[test]
+fn an_off_plane_target_through_the_rig_matches_the_in_process_run() {
+    // The 3D controller on the tracked pose's x and y; the rig steps the same plant with its
+    // rolls of any angle.
+    let mut sc = short_scenario();
+    sc.controller.kind = needlesteer::scenario::ControllerKind::Sliding3d;
+    sc.target.lateral = 1.5;
+    sc.target.deflection = 1.0;
+    // A 40 mm insertion at 5 mm/s: a lighter derivative gain reaches the point in time (mean
+    // 3D error 0.37 mm over 40 trials in process, against 1.25 mm with the scenario's b = 16 s).
+    sc.controller.b = 4.0;
+    let in_process = needlesteer::session::Session::simulate(&sc, 1, 0);
+    let (run, trace, truth) = through_the_rig(&sc, 1);
+    let (a, b) = (run.steering().flips(), in_process.rotations);
+    let linked_3d = truth
+        .target_error_mm
+        .hypot(truth.tip_mm[0] - sc.target.lateral);
+    let local_3d = in_process
+        .target_error_mm
+        .hypot(in_process.target_out_of_plane_mm);
+    eprintln!(
+        "3D through the rig: {a} rolls, 3D error {linked_3d:.4} mm; in process: {b} rolls, {local_3d:.4} mm"
+    );
+    assert!(a >= 1 && a.abs_diff(b) <= 2, "linked {a} rolls, in-process {b}");
+    assert!(
+        (linked_3d - local_3d).abs() <= 0.3 && linked_3d < 0.8,
+        "linked 3D error {linked_3d:.3} mm, in-process {local_3d:.3} mm"
+    );
+    assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
+}
+
 /// The scenario with the tip tracked in the rig's ultrasound frames (OpenIGTLink IMAGE).
 fn with_images(mut sc: Scenario) -> Scenario {
     sc.link.image_device = Some("Image_Reference".into());

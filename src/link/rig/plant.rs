@@ -12,7 +12,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::plant::{Moved, NeedleModel, Plant, TrialDraw};
 use crate::scenario::Scenario;
-use crate::sensing::GaussianTracker;
+use crate::sensing::{GaussianTracker, LateralNoise};
 use crate::sensing::image::{ImageFrame, ImageTracker};
 use crate::sensing::rng::Xoshiro256pp;
 
@@ -26,6 +26,8 @@ pub struct RigPlant {
     /// Rotations started (a new roll target each).
     rotations: u32,
     sensor: GaussianTracker,
+    /// The tracked pose's x axis, for a scenario steered in 3D (`None`: x is sent as it is).
+    lateral: Option<LateralNoise>,
     /// The transverse probe on its stage (with `link.image_device`): the synthetic probe of
     /// `sensing.kind = "image"`, whose frames the rig sends as IMAGE.
     probe: Option<ImageTracker>,
@@ -55,6 +57,7 @@ impl RigPlant {
                 &sc.sensing,
                 Xoshiro256pp::seed_from_u64(draw.sensor_seed),
             ),
+            lateral: sc.is_3d().then(|| LateralNoise::new(sc, draw.sensor_seed)),
             probe,
             inserted: 0.0,
             pre_insertion: sc.needle.pre_insertion,
@@ -165,6 +168,13 @@ impl RigPlant {
     /// One tracker reading of the deflection, mm (`None`: a dropout).
     pub fn measure(&mut self) -> Option<f64> {
         self.sensor.measure(self.plant.sensed_deflection()).value()
+    }
+
+    /// The reading's out-of-plane x, mm: with the tracker's x noise in a scenario steered in
+    /// 3D, the true x otherwise.
+    pub fn measure_lateral(&mut self) -> f64 {
+        let x = self.plant.tip().x;
+        self.lateral.as_mut().map_or(x, |l| l.measure(x))
     }
 }
 

@@ -401,6 +401,7 @@ fn serve(
                             Some(y) => {
                                 let mut p = plant.tip();
                                 p.y = y;
+                                p.x = plant.measure_lateral();
                                 let f = plant.frame();
                                 let rot = [
                                     f.x_axis.x, f.x_axis.y, f.x_axis.z, f.y_axis.x, f.y_axis.y,
