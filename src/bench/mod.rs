@@ -6,6 +6,7 @@
 pub mod compare;
 #[cfg(feature = "figures")]
 pub mod figures;
+pub mod grid3d;
 pub mod latency;
 pub mod output;
 pub mod paper;

@@ -18,11 +18,12 @@ use crate::scenario;
 pub struct BenchArgs {
     /// A comma-separated list of scenario files or bundled names; `paper` stands for the six
     /// bundled Table II sets, `paper-physics` for the same sets with the physics the kinematic
-    /// model lacks (`paper,paper-physics`: both).
+    /// model lacks (`paper,paper-physics`: both), `3d` for the 3D steering grid (targets off the
+    /// plane, planar and 3D law on the same trials).
     #[arg(
         long,
         conflicts_with = "compare",
-        value_name = "paper|paper-physics|LIST"
+        value_name = "paper|paper-physics|3d|LIST"
     )]
     pub sets: Option<String>,
     /// Run every controller kind (none, bang-bang, threshold, duty-cycle, sliding time- and
@@ -96,6 +97,7 @@ fn load_sets(spec: &str) -> Result<Vec<BenchSet>> {
         match s {
             "paper" => sets.extend(paper_sets()?),
             "paper-physics" => sets.extend(physics_sets()?),
+            "3d" => sets.extend(crate::bench::grid3d::grid_3d_sets()?),
             _ => sets.push(BenchSet::load(s).with_context(|| format!("--sets {s}"))?),
         }
     }
@@ -104,6 +106,7 @@ fn load_sets(spec: &str) -> Result<Vec<BenchSet>> {
 
 fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
     let sets = load_sets(spec)?;
+    let grid_3d = spec.trim() == "3d";
     check_kept(trials, sets.len() as u64, KEPT_HINT)?;
     let total = trials * sets.len() as u64;
     let bar = progress_bar(total, "bench");
@@ -117,7 +120,11 @@ fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
             serde_json::to_string_pretty(&output::bench_json(&report, elapsed))?
         );
     } else {
-        print!("{}", table::markdown(&report));
+        if grid_3d {
+            print!("{}", crate::bench::grid3d::markdown(&report, &sets));
+        } else {
+            print!("{}", table::markdown(&report));
+        }
         println!(
             "\n{} sets × {} trials = {total} trials in {elapsed:.3} s ({:.0} trials/s on {} threads)",
             sets.len(),
@@ -128,7 +135,7 @@ fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
     }
     if let Some(dir) = &args.output.out {
         let mut files = output::write_bench(dir, &report, elapsed)?;
-        if !args.figures.no_figures {
+        if !args.figures.no_figures && !grid_3d {
             files.extend(figures_for_sets(dir, &sets, &report)?);
         }
         for f in files {

@@ -233,18 +233,29 @@ fn print_reach(
             possible.margin()
         )
     } else {
-        format!("UNREACHABLE: short by {:.2} mm even at the needle's κ", -possible.margin())
+        format!(
+            "UNREACHABLE: short by {:.2} mm even at the needle's κ",
+            -possible.margin()
+        )
     };
     println!(
         "  reach   target (x_d, y_d) = ({}, {}) mm, {:.2} mm off the entry axis at {:.1} mm; one arc with k0 gets {:.2} mm off: {verdict}",
-        sc.target.lateral, sc.target.deflection, guaranteed.offset, guaranteed.along, guaranteed.reach
+        sc.target.lateral,
+        sc.target.deflection,
+        guaranteed.offset,
+        guaranteed.along,
+        guaranteed.reach
     );
     if sc.controller.kind == scenario::ControllerKind::Sliding3d {
         let alpha = sc.controller.reorient_threshold;
         let r3 = ratio * alpha.cos();
         println!(
             "  3D law  bending within α = {alpha:.3} rad of −s: eq. 11 with k0·cos α: {r3:.5} > tan θ* = {tan_theta_max:.5}   {}; eq. 20 and 21 as above, with |s| and |s(0)| = c·|e(0)| (docs/steering3d.md)",
-            if r3 > tan_theta_max { "holds" } else { "VIOLATED: lower α or raise b" }
+            if r3 > tan_theta_max {
+                "holds"
+            } else {
+                "VIOLATED: lower α or raise b"
+            }
         );
     }
 }

@@ -476,7 +476,10 @@ fn an_off_plane_target_through_the_rig_matches_the_in_process_run() {
     eprintln!(
         "3D through the rig: {a} rolls, 3D error {linked_3d:.4} mm; in process: {b} rolls, {local_3d:.4} mm"
     );
-    assert!(a >= 1 && a.abs_diff(b) <= 2, "linked {a} rolls, in-process {b}");
+    assert!(
+        a >= 1 && a.abs_diff(b) <= 2,
+        "linked {a} rolls, in-process {b}"
+    );
     assert!(
         (linked_3d - local_3d).abs() <= 0.3 && linked_3d < 0.8,
         "linked 3D error {linked_3d:.3} mm, in-process {local_3d:.3} mm"

@@ -12,9 +12,9 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::plant::{Moved, NeedleModel, Plant, TrialDraw};
 use crate::scenario::Scenario;
-use crate::sensing::{GaussianTracker, LateralNoise};
 use crate::sensing::image::{ImageFrame, ImageTracker};
 use crate::sensing::rng::Xoshiro256pp;
+use crate::sensing::{GaussianTracker, LateralNoise};
 
 /// The simulated needle, tissue and tracker of `needlesteer rig`.
 pub struct RigPlant {
