@@ -81,7 +81,7 @@ impl SceneStatic {
             })
             .filter(|l| l.start < block_depth)
             .collect();
-        let target = DVec3::new(0.0, sc.target.deflection, depth);
+        let target = DVec3::new(sc.target.lateral, sc.target.deflection, depth);
         Self {
             imaging: sc.sensing.kind == crate::scenario::SensingKind::Image
                 || sc.link.image_device.is_some(),
@@ -249,6 +249,50 @@ pub struct ControllerView {
     pub sensing: bool,
     /// The run is over.
     pub finished: bool,
+    /// The transverse plane of a 3D controller: the error, the sliding vector and the bending
+    /// direction in (x, y) (`None` for the planar laws).
+    pub transverse: Option<TransverseView>,
+}
+
+impl TransverseView {
+    /// The view of `plane` with the tip at depth `z` (mm) bending with curvature `kappa`
+    /// (1/mm) toward a target at depth `z_target`.
+    pub fn of(plane: &crate::steering::TransversePlane, z: f64, kappa: f64, z_target: f64) -> Self {
+        let (s, c) = plane.roll.sin_cos();
+        let (bx, by) = (-s, c);
+        let landing =
+            kept_bevel_deflection(z, plane.error[0], plane.slope[0], kappa * bx, z_target)
+                .zip(kept_bevel_deflection(
+                    z,
+                    plane.error[1],
+                    plane.slope[1],
+                    kappa * by,
+                    z_target,
+                ))
+                .map(|(x, y)| [x, y]);
+        Self {
+            error: plane.error,
+            surface: plane.surface,
+            roll: plane.roll,
+            predicted_landing: landing,
+        }
+    }
+}
+
+/// What a 3D controller sees in the transverse plane at the tip's depth, mm (x out of the
+/// steering plane, y the deflection).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransverseView {
+    /// Estimated e = (x − x_d, y − y_d), mm.
+    pub error: [f64; 2],
+    /// The sliding vector s = b·ė + c·e, mm.
+    pub surface: [f64; 2],
+    /// The roll the controller side ordered (where it believes the bevel is), rad: the
+    /// bending direction is (−sin φ, cos φ).
+    pub roll: f64,
+    /// Where the tip lands at the target depth if the bevel is kept, as an error (x − x_d,
+    /// y − y_d), mm (`None` where the arc does not reach that depth).
+    pub predicted_landing: Option<[f64; 2]>,
 }
 
 /// What is to be shown at one instant. `path` borrows the recorder's points so views can append

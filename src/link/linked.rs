@@ -284,7 +284,7 @@ impl LinkedRun {
                 period: 1.0 / sc.sensing.rate,
                 command_period: l.command_period,
                 connect_timeout: l.connect_timeout,
-                target: DVec3::new(0.0, sc.target.deflection, sc.insertion.depth),
+                target: DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth),
                 target_radius: sc.target.radius,
                 max_time: sc.max_time(),
                 curvature: sc.needle.curvature,

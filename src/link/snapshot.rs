@@ -6,8 +6,8 @@ use glam::{DMat3, DVec3};
 
 use super::linked::LinkedRun;
 use crate::scene::{
-    ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, UltrasoundImage,
-    kept_bevel_deflection,
+    ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, TransverseView,
+    UltrasoundImage, kept_bevel_deflection,
 };
 
 /// The owned part of a linked run's snapshot (everything but the static scene and the path), for
@@ -155,6 +155,9 @@ impl LinkedRun {
                 predicted_final_error,
                 sensing: sample.is_some(),
                 finished: self.finish().is_some(),
+                transverse: steer.transverse_plane().map(|p| {
+                    TransverseView::of(&p, position.z, self.cfg.curvature, self.target_depth())
+                }),
             },
         }
     }

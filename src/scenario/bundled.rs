@@ -27,6 +27,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../assets/scenarios/paper-set6.toml"),
     ),
     (
+        "steer-3d",
+        include_str!("../../assets/scenarios/steer-3d.toml"),
+    ),
+    (
         "paper-set1-physics",
         include_str!("../../assets/scenarios/paper-set1-physics.toml"),
     ),

@@ -6,8 +6,8 @@ use glam::DVec3;
 
 use super::Session;
 use crate::scene::{
-    ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, UltrasoundImage,
-    kept_bevel_deflection,
+    ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, TransverseView,
+    UltrasoundImage, kept_bevel_deflection,
 };
 use crate::steering::Authority;
 
@@ -73,6 +73,14 @@ impl Session {
                 predicted_final_error,
                 sensing: session.sensing_since().is_some(),
                 finished: session.is_finished(),
+                transverse: session.steering().transverse_plane().map(|p| {
+                    TransverseView::of(
+                        &p,
+                        tip.z,
+                        session.current_curvature(),
+                        session.target_depth(),
+                    )
+                }),
             },
         }
     }

@@ -33,6 +33,20 @@ pub struct Verdict {
     pub rejected: bool,
 }
 
+/// What a 3D controller sees in the transverse plane: the estimated error, its slope along
+/// depth, the sliding vector and the roll it ordered, per axis (x, y), mm.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransversePlane {
+    /// e = (x − x_d, y − y_d), mm.
+    pub error: [f64; 2],
+    /// (dx/dz, dy/dz) of the estimate.
+    pub slope: [f64; 2],
+    /// s = b·ė + c·e, mm.
+    pub surface: [f64; 2],
+    /// The roll ordered so far, rad: the bending direction is (−sin φ, cos φ).
+    pub roll: f64,
+}
+
 /// The out-of-plane channel of the controller side: x's own estimator, on the same fit as y's.
 #[derive(Debug, Clone)]
 pub struct Lateral {
@@ -156,6 +170,40 @@ impl Steering {
     /// The out-of-plane channel, for a 3D controller.
     pub fn lateral(&self) -> Option<&Lateral> {
         self.lateral.as_ref()
+    }
+
+    /// What a 3D controller sees in the transverse plane now; `None` for a planar law or
+    /// before both axes have an estimate.
+    pub fn transverse_plane(&self) -> Option<TransversePlane> {
+        let Controller::Sliding3d(ctl) = &self.controller else {
+            return None;
+        };
+        let lat = self.lateral.as_ref()?;
+        let (ex, ey) = (
+            self.predicted(lat.last_estimate?),
+            self.predicted(self.last_estimate?),
+        );
+        let input = ControlInput {
+            time: 0.0,
+            since_sensing: 0.0,
+            e: ey.y - self.target_deflection,
+            de_dt: ey.dy_dt,
+            de_dz: ey.dy_dz,
+            bevel: self.bevel,
+            lateral: Some(LateralInput {
+                e: ex.y - lat.target,
+                de_dt: ex.dy_dt,
+                de_dz: ex.dy_dz,
+            }),
+            roll: self.roll,
+        };
+        let (s_x, s_y) = ctl.vector(&input);
+        Some(TransversePlane {
+            error: [ex.y - lat.target, input.e],
+            slope: [ex.dy_dz, ey.dy_dz],
+            surface: [s_x, s_y],
+            roll: self.roll,
+        })
     }
 
     /// The roll the controller side ordered so far, rad (0: bending toward +y).

@@ -454,3 +454,33 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
     drop(h);
     drop(rig);
 }
+
+#[test]
+fn a_3d_scenario_shows_the_transverse_view_and_a_planar_one_does_not() {
+    let model = |name: &str| {
+        AppModel::new(
+            scenario::load(name).expect("bundled scenario"),
+            ModelConfig {
+                sessions_dir: None,
+                seed: 3,
+                time_scale: 20.0,
+            },
+        )
+    };
+    let mut h = harness_of(model("steer-3d"));
+    h.state_mut().model_mut().teleop.autopilot = true;
+    // Sensing starts at 5 mm and the fit needs its window: 30 simulated s.
+    h.run_steps(120);
+    assert!(h.query_by_label("Transverse view").is_some());
+    assert!(
+        h.query_by_label_contains("of s_s 1.00 mm").is_some(),
+        "the view states |s| against s_s"
+    );
+    let snap = h.state().model().snapshot();
+    let view = snap.controller.transverse.expect("a 3D controller's view");
+    assert!(view.predicted_landing.is_some());
+    let mut planar = harness_of(model("paper-set1"));
+    planar.state_mut().model_mut().teleop.autopilot = true;
+    planar.run_steps(120);
+    assert!(planar.query_by_label("Transverse view").is_none());
+}

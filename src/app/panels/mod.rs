@@ -8,6 +8,7 @@ pub mod rerun_controls;
 pub mod rig;
 pub mod side;
 pub mod top;
+pub mod transverse;
 pub mod ultrasound;
 
 use eframe::egui::{self, Color32};

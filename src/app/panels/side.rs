@@ -77,6 +77,7 @@ impl View for SidePanel {
                         ui.separator();
                         super::rig::show(ui, model);
                         ui.separator();
+                        super::transverse::show(ui, model);
                         self.ultrasound.ui(ui, model);
                         ui.separator();
                         controller(ui, model);
