@@ -55,6 +55,9 @@ pub struct SceneStatic {
     /// There are ultrasound images to show: the image tracker's (`sensing.kind = "image"`) or
     /// a probe's over the link (`link.image_device`).
     pub imaging: bool,
+    /// The controller steers in 3D (`controller.kind = "sliding3d"`): the transverse plane is
+    /// worth showing.
+    pub steers_3d: bool,
 }
 
 impl SceneStatic {
@@ -96,6 +99,7 @@ impl SceneStatic {
             theta_max: sc.design.theta_max,
             title: sc.name.clone(),
             torsion: mech.torsion.is_some(),
+            steers_3d: sc.controller.kind == crate::scenario::ControllerKind::Sliding3d,
             target_moves: mech.push.is_some(),
         }
     }
@@ -257,7 +261,7 @@ pub struct ControllerView {
 impl TransverseView {
     /// The view of `plane` with the tip at depth `z` (mm) bending with curvature `kappa`
     /// (1/mm) toward a target at depth `z_target`.
-    pub fn of(plane: &crate::steering::TransversePlane, z: f64, kappa: f64, z_target: f64) -> Self {
+    pub fn of(plane: &crate::events::Transverse, z: f64, kappa: f64, z_target: f64) -> Self {
         let (s, c) = plane.roll.sin_cos();
         let (bx, by) = (-s, c);
         let landing =
@@ -519,6 +523,7 @@ mod tests {
             flips: 0,
             target: None,
             robot_depth: Some(robot),
+            transverse: None,
         };
         for i in 0..100 {
             let z = 5.0 + 0.1 * f64::from(i);

@@ -139,14 +139,23 @@ fn print_outcome(o: &StreamOutcome, args: &HeadlessArgs) {
         "  simulated {:.2} s in {:.2} s ({speedup:.1}× real time): {} ticks, {} controller ticks, {} events",
         o.sim_time, o.wall_s, o.ticks, o.controller_ticks, o.events
     );
+    let error = if m.three_d {
+        format!(
+            "3D error {:.3} mm (x − x_d {:+.3}, y − y_d {:+.3})",
+            m.target_error_mm.hypot(m.target_out_of_plane_mm),
+            m.target_out_of_plane_mm,
+            m.target_error_mm
+        )
+    } else {
+        format!("error {:+.3} mm", m.target_error_mm)
+    };
     eprintln!(
-        "  {}: error {:+.3} mm, {} rotations, mean |e| {:.3} mm, max |e| {:.3} mm",
+        "  {}: {error}, {} rotations, mean |e| {:.3} mm, max |e| {:.3} mm",
         if m.reached {
             "target depth reached"
         } else {
             "timed out"
         },
-        m.target_error_mm,
         m.rotations,
         m.path_mean_abs_error_mm,
         m.path_max_abs_error_mm

@@ -60,6 +60,25 @@ pub struct Tick {
     /// tracked tip, which moves by its noise even at rest); `None` in simulation.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot_depth: Option<f64>,
+    /// What a 3D controller saw in the transverse plane at this tick (`None` for a planar
+    /// law, or before both axes have an estimate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transverse: Option<Transverse>,
+}
+
+/// What a 3D controller sees in the transverse plane, per axis (x out of the steering plane,
+/// y the deflection).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Transverse {
+    /// Estimated e = (x − x_d, y − y_d), mm.
+    pub error: [f64; 2],
+    /// (dx/dz, dy/dz) of the estimate.
+    pub slope: [f64; 2],
+    /// The sliding vector s = b·ė + c·e, mm.
+    pub surface: [f64; 2],
+    /// The roll the controller side ordered so far, rad: the bending direction is
+    /// (−sin φ, cos φ).
+    pub roll: f64,
 }
 
 impl Tick {

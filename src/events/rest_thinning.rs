@@ -120,6 +120,7 @@ mod tests {
             flips: 0,
             target: None,
             robot_depth: None,
+            transverse: None,
         }
     }
 

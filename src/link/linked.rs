@@ -677,6 +677,7 @@ impl LinkedRun {
                 flips: self.steer.flips(),
                 target: None,
                 robot_depth: self.robot.depth,
+                transverse: self.steer.transverse_plane(),
             });
         }
         if let Some(est) = verdict.estimate {

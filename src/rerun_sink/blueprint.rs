@@ -191,6 +191,20 @@ fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
     if scene.torsion {
         more.push(plot("roll base, tip (rad)", &["/plots/roll/**"]));
     }
+    if scene.steers_3d {
+        more.insert(
+            0,
+            plot_with(
+                "transverse e, s (mm): x, y",
+                &["/plots/transverse/**"],
+                s_range,
+            ),
+        );
+        more.push(plot(
+            "bevel angle (rad)",
+            &[&format!("/{}", e::PLOT_BEVEL_ANGLE)],
+        ));
+    }
     let texts = split(
         ContainerKind::Tabs,
         &[],

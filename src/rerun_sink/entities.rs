@@ -108,6 +108,17 @@ pub const PLOT_ROLL_BASE: &str = "plots/roll/base";
 /// Roll of the tip, rad; logged when the shaft twists (`needle.torsion`).
 pub const PLOT_ROLL_TIP: &str = "plots/roll/tip";
 
+/// A 3D controller's transverse plane (`controller.kind = "sliding3d"`): e_x = x − x_d, mm.
+pub const PLOT_TRANSVERSE_ERROR_X: &str = "plots/transverse/error/x";
+/// e_y = y − y_d as the 3D controller estimates it, mm.
+pub const PLOT_TRANSVERSE_ERROR_Y: &str = "plots/transverse/error/y";
+/// s_x of the sliding vector, mm.
+pub const PLOT_TRANSVERSE_SURFACE_X: &str = "plots/transverse/surface/x";
+/// s_y of the sliding vector, mm.
+pub const PLOT_TRANSVERSE_SURFACE_Y: &str = "plots/transverse/surface/y";
+/// The bevel's angle the controller ordered, rad in [0, 2π): 0 bends toward +y, π/2 toward −x.
+pub const PLOT_BEVEL_ANGLE: &str = "plots/bevel_angle";
+
 /// Text log of flips, dropouts, warnings and the final metrics.
 pub const EVENTS: &str = "events";
 /// The scenario's TOML text (static).

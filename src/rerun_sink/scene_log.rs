@@ -97,6 +97,8 @@ struct Series {
     target: Option<glam::DVec3>,
     /// The tracker's reading at this tick: (depth, measured deflection y), mm.
     measured_point: Option<(f64, f64)>,
+    /// A 3D controller's (e_x, e_y), (s_x, s_y) and the roll it ordered.
+    transverse: Option<([f64; 2], [f64; 2], f64)>,
 }
 
 impl SceneLogger {
@@ -337,6 +339,7 @@ impl SceneLogger {
             measured_point: c
                 .error_measured
                 .map(|m| (snap.depth, m + self.target_deflection)),
+            transverse: c.transverse.map(|t| (t.error, t.surface, t.roll)),
         })
     }
 
@@ -392,6 +395,7 @@ impl SceneLogger {
                 .then(|| (tick.roll, tick.tip_roll.unwrap_or(tick.roll))),
             target: tick.target,
             measured_point: tick.measured.map(|m| (tick.depth(), m)),
+            transverse: tick.transverse.map(|t| (t.error, t.surface, t.roll)),
         })
     }
 
@@ -430,6 +434,16 @@ impl SceneLogger {
             )?;
         }
         rec.log(e::PLOT_OUT_OF_PLANE, &Scalars::single(v.out_of_plane))?;
+        if let Some(([ex, ey], [sx, sy], roll)) = v.transverse {
+            rec.log(e::PLOT_TRANSVERSE_ERROR_X, &Scalars::single(ex))?;
+            rec.log(e::PLOT_TRANSVERSE_ERROR_Y, &Scalars::single(ey))?;
+            rec.log(e::PLOT_TRANSVERSE_SURFACE_X, &Scalars::single(sx))?;
+            rec.log(e::PLOT_TRANSVERSE_SURFACE_Y, &Scalars::single(sy))?;
+            rec.log(
+                e::PLOT_BEVEL_ANGLE,
+                &Scalars::single(roll.rem_euclid(std::f64::consts::TAU)),
+            )?;
+        }
         Ok(())
     }
 

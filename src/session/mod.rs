@@ -460,6 +460,7 @@ impl Session {
             flips: self.steer.flips(),
             target: self.plant.mech.push.map(|_| self.target_position()),
             robot_depth: None,
+            transverse: self.steer.transverse_plane(),
         }
     }
 

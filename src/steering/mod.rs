@@ -12,7 +12,7 @@ pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, Speed
 pub use orders::{Advice, Authority, RollOrder};
 
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
-use crate::events::{Event, Observer, WarningKind};
+use crate::events::{Event, Observer, Transverse, WarningKind};
 use crate::scenario::{RotationDirection, Scenario};
 use crate::sensing::{CaptureTruth, Estimate, Estimator};
 
@@ -31,20 +31,6 @@ pub struct Verdict {
     pub dropout: bool,
     /// The outlier gate refused the reading.
     pub rejected: bool,
-}
-
-/// What a 3D controller sees in the transverse plane: the estimated error, its slope along
-/// depth, the sliding vector and the roll it ordered, per axis (x, y), mm.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TransversePlane {
-    /// e = (x − x_d, y − y_d), mm.
-    pub error: [f64; 2],
-    /// (dx/dz, dy/dz) of the estimate.
-    pub slope: [f64; 2],
-    /// s = b·ė + c·e, mm.
-    pub surface: [f64; 2],
-    /// The roll ordered so far, rad: the bending direction is (−sin φ, cos φ).
-    pub roll: f64,
 }
 
 /// The out-of-plane channel of the controller side: x's own estimator, on the same fit as y's.
@@ -174,7 +160,7 @@ impl Steering {
 
     /// What a 3D controller sees in the transverse plane now; `None` for a planar law or
     /// before both axes have an estimate.
-    pub fn transverse_plane(&self) -> Option<TransversePlane> {
+    pub fn transverse_plane(&self) -> Option<Transverse> {
         let Controller::Sliding3d(ctl) = &self.controller else {
             return None;
         };
@@ -198,7 +184,7 @@ impl Steering {
             roll: self.roll,
         };
         let (s_x, s_y) = ctl.vector(&input);
-        Some(TransversePlane {
+        Some(Transverse {
             error: [ex.y - lat.target, input.e],
             slope: [ex.dy_dz, ey.dy_dz],
             surface: [s_x, s_y],
