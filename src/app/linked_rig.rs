@@ -20,7 +20,7 @@ use crate::steering::Resume;
 #[derive(Debug, Clone)]
 pub enum Feed {
     /// A tracker sample's tick.
-    Tick(Tick),
+    Tick(Box<Tick>),
     /// An event.
     Event(Event),
     /// A clinician flip happened; the reaction time to the advice, if there was advice, s.
@@ -81,7 +81,7 @@ struct FeedObserver<'a>(&'a Sender<Feed>);
 
 impl Observer for FeedObserver<'_> {
     fn on_tick(&mut self, tick: &Tick) {
-        let _ = self.0.send(Feed::Tick(*tick));
+        let _ = self.0.send(Feed::Tick(Box::new(*tick)));
     }
     fn on_event(&mut self, event: &Event) {
         let _ = self.0.send(Feed::Event(event.clone()));
