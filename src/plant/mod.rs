@@ -359,6 +359,29 @@ impl Plant {
         )
     }
 
+    /// The out-of-plane x the Gaussian tracker looks at, mm: the tip's, or the shaft's
+    /// `sensing.behind_tip` mm behind it, on the arc the tip is on (its frame's bending
+    /// direction, at the curvature it was cut with). The planar model has x = 0.
+    pub fn sensed_lateral(&self) -> f64 {
+        let Needle::Spatial(tip) = &self.needle else {
+            return 0.0;
+        };
+        let Some(back) = self.mech.behind_tip else {
+            return tip.position.x;
+        };
+        let back = back.min(tip.position.z.max(0.0));
+        let kappa = self.profile.segments()[self.segment].curvature;
+        let k = self.mech.curvature(kappa, self.cut_speed);
+        // The circle tangent to z_b at the tip, bending toward y_b: behind the tip it sits
+        // (1 − cos k·s)/k toward y_b and sin(k·s)/k back along z_b.
+        let (along, toward) = if k * back < 1e-9 {
+            (back, 0.0)
+        } else {
+            ((k * back).sin() / k, (1.0 - (k * back).cos()) / k)
+        };
+        tip.position.x - tip.frame.z_axis.x * along + tip.frame.y_axis.x * toward
+    }
+
     /// Echogenicity of the tissue layer at the image plane, `plane_offset` mm behind the tip.
     pub fn echogenicity_at_the_plane(&self) -> f64 {
         let plane = (self.needle.z() - self.plane_offset).max(0.0);

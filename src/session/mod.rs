@@ -363,7 +363,7 @@ impl Session {
                 let x = self
                     .sensors
                     .tracker
-                    .measure_lateral(self.plant.needle.x(), noise);
+                    .measure_lateral(self.plant.sensed_lateral(), noise);
                 Some((x, self.lateral_truth()))
             }
             (Some(_), Reading::Missing) => Some((None, self.lateral_truth())),

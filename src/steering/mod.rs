@@ -77,6 +77,9 @@ pub struct Steering {
     roll: f64,
     /// The out-of-plane channel, for a 3D controller.
     lateral: Option<Lateral>,
+    /// How far behind the tip the tracker reads (`sensing.behind_tip`), mm: the 3D controller
+    /// carries each axis's estimate forward by it along the fitted slope.
+    lookahead: f64,
     budget_warned: bool,
     /// The tracker's latency the controller compensates, s (0: none).
     latency_compensation: f64,
@@ -114,6 +117,7 @@ impl Steering {
                 last_measured: None,
             }),
             budget_warned: false,
+            lookahead: sc.sensing.behind_tip,
             latency_compensation: if sc.sensing.compensate_latency {
                 sc.sensing.latency
             } else {
@@ -147,6 +151,17 @@ impl Steering {
         }
     }
 
+    /// The estimate the 3D controller acts on: [`predicted`](Self::predicted) by the latency,
+    /// then carried from the tracked point `sensing.behind_tip` mm behind the tip to the tip
+    /// along the fitted slope (its direction is what the rolls aim, so a lag there overshoots).
+    fn at_tip(&self, est: Estimate) -> Estimate {
+        let est = self.predicted(est);
+        Estimate {
+            y: est.y + est.dy_dz * self.lookahead,
+            ..est
+        }
+    }
+
     /// Whether the controller steers out of the plane: it wants each reading's x
     /// ([`on_lateral_reading`](Self::on_lateral_reading)) before the reading itself.
     pub fn wants_lateral(&self) -> bool {
@@ -166,8 +181,8 @@ impl Steering {
         };
         let lat = self.lateral.as_ref()?;
         let (ex, ey) = (
-            self.predicted(lat.last_estimate?),
-            self.predicted(self.last_estimate?),
+            self.at_tip(lat.last_estimate?),
+            self.at_tip(self.last_estimate?),
         );
         let input = ControlInput {
             time: 0.0,
@@ -270,7 +285,7 @@ impl Steering {
         self.last_measured = verdict.measured;
         self.last_estimate = out.estimate;
         let lateral = self.lateral.as_ref().and_then(|l| {
-            let est = self.predicted(l.last_estimate?);
+            let est = self.at_tip(l.last_estimate?);
             Some(LateralInput {
                 e: est.y - l.target,
                 de_dt: est.dy_dt,
@@ -278,7 +293,11 @@ impl Steering {
             })
         });
         verdict.decision = out.estimate.map(|est| {
-            let est = self.predicted(est);
+            let est = if self.lateral.is_some() {
+                self.at_tip(est)
+            } else {
+                self.predicted(est)
+            };
             self.controller.decide(&ControlInput {
                 time,
                 since_sensing,

@@ -173,7 +173,7 @@ impl RigPlant {
     /// The reading's out-of-plane x, mm: with the tracker's x noise in a scenario steered in
     /// 3D, the true x otherwise.
     pub fn measure_lateral(&mut self) -> f64 {
-        let x = self.plant.tip().x;
+        let x = self.plant.sensed_lateral();
         self.lateral.as_mut().map_or(x, |l| l.measure(x))
     }
 }
