@@ -17,9 +17,18 @@ use crate::stats::{TrialStats, TrialStatsBuilder};
 /// metrics take about 2 MB.
 pub const CHUNK: u64 = 8192;
 
-/// Trials per parallel task: each runs in lock-step lanes ([`lanes::simulate_range`]); the last
-/// few of a block run alone, so a block is long, yet a chunk still has 32 blocks to share out.
+/// Trials per parallel task at most: each runs in lock-step lanes ([`lanes::simulate_range`]);
+/// the last few of a block run alone, so a block is long, yet a chunk still has 32 blocks to
+/// share out.
 pub const BLOCK: u64 = 256;
+
+/// Trials per parallel task for a chunk of `n` trials: [`BLOCK`], or fewer so every thread
+/// gets about four tasks (a run of a few hundred slow trials, the image tracker's, would
+/// otherwise be one block on one core).
+pub fn block_size(n: u64) -> u64 {
+    let threads = rayon::current_num_threads().max(1) as u64;
+    n.div_ceil(4 * threads).clamp(1, BLOCK)
+}
 
 /// Run trials `0..trials` of `sc` with master seed `seed` in parallel chunks, handing each
 /// chunk to `on_chunk` in trial order. Stops early, between chunks, once `stop` is set.
@@ -36,10 +45,11 @@ pub fn for_each_chunk<F: FnMut(&[TrialMetrics])>(
     while start < trials && !stop.load(Ordering::Relaxed) {
         let end = (start + CHUNK).min(trials);
         chunk.clear();
-        let blocks = (end - start).div_ceil(BLOCK);
+        let block = block_size(end - start);
+        let blocks = (end - start).div_ceil(block);
         chunk.par_extend((0..blocks).into_par_iter().flat_map_iter(|b| {
-            let from = start + b * BLOCK;
-            lanes::simulate_range(sc, seed, from..(from + BLOCK).min(end))
+            let from = start + b * block;
+            lanes::simulate_range(sc, seed, from..(from + block).min(end))
         }));
         on_chunk(&chunk);
         start = end;
