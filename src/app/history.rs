@@ -38,6 +38,8 @@ pub struct PlotSample {
     pub theta: f64,
     /// How far the tip's roll lags the base's, rad (`None` where the tip's roll is unknown).
     pub roll_lag: Option<f64>,
+    /// A 3D controller's estimated out-of-plane error e_x = x − x_d, mm.
+    pub lateral_error: Option<f64>,
 }
 
 impl PlotSample {
@@ -58,6 +60,7 @@ impl PlotSample {
             error_slope: f(self.error_slope, o.error_slope),
             theta: pick(self.theta, o.theta),
             roll_lag: f(self.roll_lag, o.roll_lag),
+            lateral_error: f(self.lateral_error, o.lateral_error),
         }
     }
 }
@@ -218,6 +221,7 @@ impl Observer for History {
             error_slope: tick.estimate.map(|e| e.dy_dz),
             theta: tick.theta,
             roll_lag: tick.tip_roll.map(|t| tick.roll - t),
+            lateral_error: tick.transverse.map(|t| t.error[0]),
         };
         self.push(s);
     }
@@ -263,6 +267,7 @@ mod tests {
             error_slope: None,
             theta: 0.0,
             roll_lag: None,
+            lateral_error: None,
         }
     }
 

@@ -386,6 +386,17 @@ fn show(
             if let (Some(m), Some(_)) = (c.error_measured, c.error_true) {
                 ui.label(format!("measured {m:+.2} mm"));
             }
+            // A 3D controller: the error has two axes; the headline is y's.
+            if let Some(t) = &c.transverse {
+                let [ex, ey] = t.error;
+                ui.label(
+                    RichText::new(format!(
+                        "3D error {:.2} mm (x {ex:+.2}, y {ey:+.2})",
+                        ex.hypot(ey)
+                    ))
+                    .size(15.0),
+                );
+            }
             match (alarm, c.predicted_final_error) {
                 // The estimate behind it is from before the alarm: not shown as current.
                 (Some(a), _) => {
@@ -395,12 +406,19 @@ fn show(
                     ui.label(RichText::new(flip_cue_withheld(a, back)).size(15.0).color(bad()));
                 }
                 (None, Some(p)) => {
-                    let pcol = if p.abs() <= r { good() } else { amber() };
-                    ui.label(
-                        RichText::new(format!("at target if bevel kept: {p:+.2} mm"))
-                            .size(15.0)
-                            .color(pcol),
-                    );
+                    // In 3D the kept bevel's landing point is off both axes.
+                    let (off, text) = match c.transverse.and_then(|t| t.predicted_landing) {
+                        Some([lx, ly]) => (
+                            lx.hypot(ly),
+                            format!(
+                                "at target if bevel kept: {:.2} mm off (x {lx:+.2}, y {ly:+.2})",
+                                lx.hypot(ly)
+                            ),
+                        ),
+                        None => (p.abs(), format!("at target if bevel kept: {p:+.2} mm")),
+                    };
+                    let pcol = if off <= r { good() } else { amber() };
+                    ui.label(RichText::new(text).size(15.0).color(pcol));
                 }
                 (None, None) => {
                     ui.label("at target if bevel kept: —");

@@ -113,6 +113,7 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let r = model.scene().target_radius;
     let truth = run.views().history.depth_series(|s| s.error_true);
     let meas = run.views().history.depth_series(|s| s.error_measured);
+    let lateral = run.views().history.depth_series(|s| s.lateral_error);
     depth_plot("plot_e", w, h, "error e (mm)", model, 2.0 * r).show(ui, |p| {
         p.span(
             Span::new("target ±r", -r..=r)
@@ -129,6 +130,13 @@ fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
                 .color(ui_color(palette::TRUTH))
                 .width(1.8),
         );
+        if !lateral.is_empty() {
+            p.line(
+                Line::new("e_x (3D)", PlotPoints::new(lateral))
+                    .color(ui_color(palette::OUT_OF_PLANE))
+                    .width(1.5),
+            );
+        }
     });
 }
 
