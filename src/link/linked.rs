@@ -613,10 +613,13 @@ impl LinkedRun {
         self.tracker.last_arrival = Some(s.arrival);
         self.tracker.last = Some(s);
         self.stats.tracker_samples += 1;
-        let tan_theta = s
-            .direction
-            .filter(|d| d.z > 1e-6)
-            .map_or(0.0, |d| d.y / d.z);
+        // The tracked tangent's slope along depth, of y or of x (0 without a usable tangent).
+        let slope = |of: fn(DVec3) -> f64| {
+            s.direction
+                .filter(|d| d.z > 1e-6)
+                .map_or(0.0, |d| of(d) / d.z)
+        };
+        let tan_theta = slope(|d| d.y);
         let capture = CaptureTruth {
             z: s.position.z,
             y: s.position.y,
@@ -625,13 +628,9 @@ impl LinkedRun {
         };
         // The pose's x is the cross-section's other coordinate: a 3D controller's x channel.
         if self.steer.wants_lateral() {
-            let tan_yaw = s
-                .direction
-                .filter(|d| d.z > 1e-6)
-                .map_or(0.0, |d| d.x / d.z);
             let capture_x = CaptureTruth {
                 y: s.position.x,
-                tan_theta: tan_yaw,
+                tan_theta: slope(|d| d.x),
                 ..capture
             };
             self.steer

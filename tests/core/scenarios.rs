@@ -106,18 +106,23 @@ fn missing_file_names_the_path() {
     }
 }
 
-#[test]
-fn cli_refuses_bad_scenarios_with_non_zero_exit() {
+/// `simulate` on `text` written to a file `name`: it must exit 2; returns its stderr.
+fn simulate_refuses(text: &str, name: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("neg.toml");
-    std::fs::write(&path, set_key(&base(), "speed", "-2.0")).unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
         .args(["simulate", "--scenario"])
         .arg(&path)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn cli_refuses_bad_scenarios_with_non_zero_exit() {
+    let err = simulate_refuses(&set_key(&base(), "speed", "-2.0"), "neg.toml");
     assert!(
         err.contains("neg.toml") && err.contains("insertion.speed") && err.contains("mm/s"),
         "{err}"
@@ -200,16 +205,7 @@ fn an_unreachable_target_is_refused_with_the_shortfall_by_the_library_and_the_cl
         msg.contains("target.lateral") && msg.contains("not reachable"),
         "{msg}"
     );
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("far.toml");
-    std::fs::write(&path, &lateral).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
-        .args(["simulate", "--scenario"])
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = simulate_refuses(&lateral, "far.toml");
     assert!(
         err.contains("far.toml") && err.contains("not reachable") && !err.contains("panicked"),
         "{err}"
