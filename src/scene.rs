@@ -246,6 +246,9 @@ pub struct ControllerView {
     pub flip_advised: bool,
     /// The controller advises (advisory) or recommends (manual) a flip now.
     pub advice_pending: bool,
+    /// The roll the advice asks for, rad, when a 3D controller advises a roll of any angle
+    /// (`None`: a 180° flip, or no advice).
+    pub advised_roll: Option<f64>,
     /// Predicted error at the target depth if the bevel is kept (extrapolating the current arc
     /// from the estimated state), mm.
     pub predicted_final_error: Option<f64>,

@@ -152,6 +152,10 @@ impl LinkedRun {
                 flip_advised: steer.advice().is_some()
                     && steer.authority() == crate::steering::Authority::Advisory,
                 advice_pending: steer.advice().is_some(),
+                advised_roll: steer.advice().and_then(|a| match a.decision.action {
+                    crate::control::Action::Roll { angle } => Some(angle),
+                    _ => None,
+                }),
                 predicted_final_error,
                 sensing: sample.is_some(),
                 finished: self.finish().is_some(),

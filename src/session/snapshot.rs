@@ -70,6 +70,10 @@ impl Session {
                 authority: session.authority(),
                 flip_advised: advice.is_some() && session.authority() == Authority::Advisory,
                 advice_pending: advice.is_some(),
+                advised_roll: advice.and_then(|a| match a.decision.action {
+                    crate::control::Action::Roll { angle } => Some(angle),
+                    _ => None,
+                }),
                 predicted_final_error,
                 sensing: session.sensing_since().is_some(),
                 finished: session.is_finished(),

@@ -484,3 +484,62 @@ fn a_3d_scenario_shows_the_transverse_view_and_a_planar_one_does_not() {
     planar.run_steps(120);
     assert!(planar.query_by_label("Transverse view").is_none());
 }
+
+#[test]
+fn advisory_mode_with_the_3d_controller_advises_a_roll_angle_and_f_carries_it_out() {
+    let mut model = AppModel::new(
+        scenario::load("steer-3d").expect("bundled scenario"),
+        ModelConfig {
+            sessions_dir: None,
+            seed: 3,
+            time_scale: 4.0,
+        },
+    );
+    model.set_authority(needlesteer::steering::Authority::Advisory);
+    model.teleop.autopilot = true;
+    let mut h = harness_of(model);
+    let mut steps = 0;
+    while h
+        .state()
+        .model()
+        .snapshot()
+        .controller
+        .advised_roll
+        .is_none()
+        && steps < 2000
+    {
+        h.run_steps(1);
+        steps += 1;
+    }
+    let roll = h
+        .state()
+        .model()
+        .snapshot()
+        .controller
+        .advised_roll
+        .expect("the 3D controller advises a roll");
+    assert!(
+        roll.abs() > 0.1 && roll.abs() <= std::f64::consts::PI,
+        "{roll}"
+    );
+    let before = h.state().model().snapshot().controller.flips;
+    h.key_press(eframe::egui::Key::F);
+    h.run_steps(1);
+    assert_eq!(h.state().model().snapshot().controller.flips, before + 1);
+    // F carried out the advised roll, not a half turn.
+    let angle = h
+        .state()
+        .model()
+        .shown()
+        .views()
+        .history
+        .events
+        .iter()
+        .rev()
+        .find_map(|e| match e {
+            Event::FlipStarted { angle, .. } => Some(*angle),
+            _ => None,
+        })
+        .expect("the roll started");
+    assert_eq!(angle, roll);
+}

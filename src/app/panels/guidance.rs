@@ -482,7 +482,7 @@ fn show(
         }
         // Withheld (said in the readout box): no cue from the data before the alarm.
         (_, Some(_)) => (String::new(), Color32::WHITE),
-        (cue, None) => cue_text(cue, model.authority(), blink),
+        (cue, None) => cue_text(cue, model.authority(), blink, c.advised_roll),
     };
     if !text.is_empty() {
         p.text(
@@ -516,15 +516,25 @@ fn robot_data_fresh(alarm: Alarm) -> bool {
     !matches!(alarm, Alarm::RobotStale | Alarm::RobotDisconnected)
 }
 
-/// The flip cue's text and colour with fresh data.
-fn cue_text(cue: FlipCue, authority: Authority, blink: bool) -> (String, Color32) {
+/// The flip cue's text and colour with fresh data (`roll`: a 3D controller's advised roll,
+/// rad, said as an angle instead of a flip).
+fn cue_text(
+    cue: FlipCue,
+    authority: Authority,
+    blink: bool,
+    roll: Option<f64>,
+) -> (String, Color32) {
+    let what = match roll {
+        Some(a) => format!("ROLL {:+.0}°", a.to_degrees()),
+        None => "FLIP".to_string(),
+    };
     match cue {
         FlipCue::Flipping(f) => (format!("FLIPPING {:.0} %", 100.0 * f), amber()),
         FlipCue::Advised if authority == Authority::Advisory => (
-            "FLIP — press F".to_string(),
+            format!("{what} — press F"),
             if blink { bad() } else { amber() },
         ),
-        FlipCue::Advised => ("controller advises: FLIP (F)".to_string(), amber()),
+        FlipCue::Advised => (format!("controller advises: {what} (F)"), amber()),
         FlipCue::Coming => ("flip coming".to_string(), amber()),
         FlipCue::None => (String::new(), Color32::WHITE),
     }
@@ -640,6 +650,16 @@ fn banner(p: &egui::Painter, rect: Rect, headline: &str, detail: Option<&str>, c
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_3d_controllers_advice_is_said_as_a_roll_angle() {
+        let (text, _) = cue_text(FlipCue::Advised, Authority::Advisory, false, Some(1.0));
+        assert_eq!(text, "ROLL +57° — press F");
+        let (text, _) = cue_text(FlipCue::Advised, Authority::Manual, false, Some(-0.5));
+        assert_eq!(text, "controller advises: ROLL -29° (F)");
+        let (text, _) = cue_text(FlipCue::Advised, Authority::Advisory, false, None);
+        assert_eq!(text, "FLIP — press F");
+    }
 
     #[test]
     fn the_speed_bar_is_green_inside_amber_at_a_marginal_bound_red_outside() {
