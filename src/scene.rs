@@ -99,7 +99,7 @@ impl SceneStatic {
             theta_max: sc.design.theta_max,
             title: sc.name.clone(),
             torsion: mech.torsion.is_some(),
-            steers_3d: sc.controller.kind == crate::scenario::ControllerKind::Sliding3d,
+            steers_3d: sc.controller.kind_is_3d(),
             target_moves: mech.push.is_some(),
         }
     }

@@ -12,7 +12,7 @@ pub mod sliding3d;
 pub use baselines::{BangBang, Threshold};
 pub use duty_cycle::DutyCycle;
 pub use sliding::{SlidingController, SlidingSurface};
-pub use sliding3d::Sliding3d;
+pub use sliding3d::{Sliding3d, Spin3d};
 
 use serde::{Deserialize, Serialize};
 
@@ -49,6 +49,8 @@ pub struct LateralInput {
     pub de_dt: f64,
     /// de_x/dz (dimensionless).
     pub de_dz: f64,
+    /// Depth still to go to the target, mm.
+    pub to_go: f64,
 }
 
 /// What the session should do.
@@ -102,6 +104,8 @@ pub enum Reason {
     DutyCycleInsert,
     /// |s| past s_s with the bending direction away from −s (3D).
     Reorient,
+    /// A constant-speed spin step toward the side the target is on (the 3D spin baseline).
+    SpinTowardTarget,
 }
 
 /// A controller's output at one sample.
@@ -114,6 +118,10 @@ pub struct Decision {
     /// The sliding-surface value s (mm) at this sample.
     pub s: f64,
 }
+
+/// The share of a tracker period a spin step of the 3D spin baseline takes at the actuator's
+/// speed: just under one, so each step has ended when the next sample comes.
+pub const SPIN_STEP_SHARE: f64 = 0.999;
 
 /// Every controller kind behind one enum (static dispatch on the hot path).
 #[derive(Debug, Clone)]
@@ -130,6 +138,8 @@ pub enum Controller {
     DutyCycle(DutyCycle),
     /// The sliding law in 3D.
     Sliding3d(Sliding3d),
+    /// The 3D spin baseline.
+    Spin3d(Spin3d),
 }
 
 impl Controller {
@@ -163,6 +173,11 @@ impl Controller {
                 holdoff,
                 reorient_threshold: sc.controller.reorient_threshold,
             }),
+            ControllerKind::Spin3d => Controller::Spin3d(Spin3d {
+                surface,
+                holdoff,
+                step: sc.needle.rotation_speed.rad_per_s() / sc.sensing.rate * SPIN_STEP_SHARE,
+            }),
         }
     }
 
@@ -180,6 +195,7 @@ impl Controller {
             Controller::Threshold(c) => c.decide(input),
             Controller::DutyCycle(c) => c.decide(input),
             Controller::Sliding3d(c) => c.decide(input),
+            Controller::Spin3d(c) => c.decide(input),
         }
     }
 
@@ -202,11 +218,11 @@ impl Controller {
 
     /// True for the controllers that steer out of the plane (they need the lateral channel).
     pub fn is_3d(&self) -> bool {
-        matches!(self, Controller::Sliding3d(_))
+        matches!(self, Controller::Sliding3d(_) | Controller::Spin3d(_))
     }
 
     /// True for controllers whose rotations are not 180° flips limited by the flip budget.
     pub fn spins(&self) -> bool {
-        matches!(self, Controller::DutyCycle(_))
+        matches!(self, Controller::DutyCycle(_) | Controller::Spin3d(_))
     }
 }

@@ -95,6 +95,56 @@ impl Sliding3d {
     }
 }
 
+/// The 3D spin baseline after Rucker et al., *Sliding mode control of steerable needles*
+/// (IEEE T-RO 2013): the needle spins at a constant speed, its direction switching on the side
+/// of the target in the tip frame, so the bending direction chatters about the direction that
+/// turns the tangent toward the target (the rolls are continuous: they count in
+/// `total_rotation_rad`, not as flips). In the transverse plane the line of sight to the target
+/// leans off the tangent by −(e + de/dz·Δz)/Δz, Δz the depth to go.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spin3d {
+    /// The surface (only its error is used: the target's direction is −e).
+    pub surface: SlidingSurface,
+    /// No spinning for this long after sensing starts, s.
+    pub holdoff: f64,
+    /// One tracker period's roll at the actuator's speed, rad.
+    pub step: f64,
+}
+
+impl Spin3d {
+    /// One spin step toward the target's side, or keep before the hold-off ends or at the
+    /// target.
+    pub fn decide(&self, input: &ControlInput) -> Decision {
+        // Where the line of sight to the target leans off the tangent, × the depth to go.
+        let (lean_x, lean_y) = match input.lateral {
+            Some(l) => (
+                -(l.e + l.de_dz * l.to_go.max(1.0)),
+                -(input.e + input.de_dz * l.to_go.max(1.0)),
+            ),
+            None => (0.0, -input.e),
+        };
+        let keep = |reason| Decision {
+            action: Action::Keep,
+            reason,
+            s: input.e,
+        };
+        if input.since_sensing < self.holdoff {
+            return keep(Reason::Holdoff);
+        }
+        if lean_x == 0.0 && lean_y == 0.0 {
+            return keep(Reason::InBand);
+        }
+        let side = wrap_angle(roll_toward(lean_x, lean_y) - input.roll);
+        Decision {
+            action: Action::Roll {
+                angle: self.step.copysign(side),
+            },
+            reason: Reason::SpinTowardTarget,
+            s: input.e,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,6 +172,7 @@ mod tests {
                 e,
                 de_dt: 0.0,
                 de_dz: 0.0,
+                to_go: 50.0,
             }),
             roll,
         }
@@ -177,6 +228,21 @@ mod tests {
             assert_eq!(p.s, s.s);
         }
         assert_eq!(bevel, -1, "three flips");
+    }
+
+    #[test]
+    fn the_spin_baseline_turns_toward_the_targets_side() {
+        let c = Spin3d {
+            surface: surface(),
+            holdoff: 0.0,
+            step: 0.7,
+        };
+        // The target toward −x from the tip (e_x > 0): bend toward −x, a positive roll from 0.
+        let d = c.decide(&input(Some(2.0), 0.0, 0.0));
+        assert_eq!(d.action, Action::Roll { angle: 0.7 });
+        // Past it: back the other way.
+        let d = c.decide(&input(Some(2.0), 0.0, 2.0));
+        assert_eq!(d.action, Action::Roll { angle: -0.7 });
     }
 
     #[test]

@@ -281,6 +281,10 @@ pub enum ControllerKind {
     /// curvature points along −s (`docs/steering3d.md`).
     #[serde(rename = "sliding3d")]
     Sliding3d,
+    /// A baseline in 3D after Rucker et al. (T-RO 2013): the needle spins at its rotation speed,
+    /// the direction switching on the side of the target in the tip frame.
+    #[serde(rename = "spin3d")]
+    Spin3d,
 }
 
 /// Which derivative the sliding surface uses.
@@ -654,6 +658,14 @@ impl Default for MonteCarloSpec {
 }
 
 impl ControllerSpec {
+    /// Whether the controller steers out of the plane (it reads the tracker's x).
+    pub fn kind_is_3d(&self) -> bool {
+        matches!(
+            self.kind,
+            ControllerKind::Sliding3d | ControllerKind::Spin3d
+        )
+    }
+
     /// b_z of the depth surface in mm: explicit, or b × the scenario's nominal speed.
     pub fn depth_b(&self, nominal_speed: f64) -> f64 {
         self.b_depth.unwrap_or(self.b * nominal_speed)
@@ -674,8 +686,10 @@ impl Scenario {
     pub fn is_3d(&self) -> bool {
         let n = &self.needle;
         let mc = &self.monte_carlo;
-        self.controller.kind == ControllerKind::Sliding3d
-            || self.target.lateral != 0.0
+        matches!(
+            self.controller.kind,
+            ControllerKind::Sliding3d | ControllerKind::Spin3d
+        ) || self.target.lateral != 0.0
             || n.initial_lateral != 0.0
             || n.initial_yaw != 0.0
             || n.initial_roll != 0.0

@@ -402,6 +402,12 @@ fn check_controller(c: &mut Checker, sc: &Scenario) {
         false,
         "s",
     );
+    if ctl.kind == ControllerKind::Spin3d && n.rotation_speed == RotationSpeed::Instantaneous {
+        c.fail(
+            "needle.rotation_speed",
+            "is \"inf\", but controller.kind = \"spin3d\" spins the needle at it and needs a finite rad/s".into(),
+        );
+    }
     if ctl.kind == ControllerKind::DutyCycle {
         if n.rotation_speed == RotationSpeed::Instantaneous {
             c.fail(

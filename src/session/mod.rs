@@ -22,7 +22,6 @@ use crate::control::Decision;
 use crate::events::{Event, Observer, Tick, WarningKind};
 use crate::mechanics::Mechanics;
 use crate::plant::{Moved, Needle, NeedleModel, Plant, Rotation, TrialDraw};
-use crate::scenario::ControllerKind;
 use crate::scenario::{Scenario, SpeedStep};
 use crate::sensing::{CaptureTruth, Estimate, LateralNoise, Reading, Tracker};
 use crate::steering::{Advice, Authority, RollOrder, Steering};
@@ -126,7 +125,9 @@ impl Session {
             plant: Plant::new(sc, draw, model),
             sensors: Sensors {
                 tracker: Tracker::new(sc, draw.sensor_seed),
-                lateral: matches!(sc.controller.kind, ControllerKind::Sliding3d)
+                lateral: sc
+                    .controller
+                    .kind_is_3d()
                     .then(|| LateralNoise::new(sc, draw.sensor_seed)),
                 pending: VecDeque::with_capacity(
                     ((sc.sensing.latency * sc.sensing.rate).ceil() as usize) + 2,

@@ -38,6 +38,8 @@ pub struct Verdict {
 pub struct Lateral {
     estimator: Estimator,
     target: f64,
+    /// The target's depth, mm.
+    target_depth: f64,
     last_estimate: Option<Estimate>,
     last_measured: Option<f64>,
 }
@@ -106,13 +108,10 @@ impl Steering {
             } else {
                 std::f64::consts::PI
             },
-            lateral: matches!(
-                sc.controller.kind,
-                crate::scenario::ControllerKind::Sliding3d
-            )
-            .then(|| Lateral {
+            lateral: sc.controller.kind_is_3d().then(|| Lateral {
                 estimator: Estimator::for_scenario(sc),
                 target: sc.target.lateral,
+                target_depth: sc.insertion.depth,
                 last_estimate: None,
                 last_measured: None,
             }),
@@ -195,6 +194,7 @@ impl Steering {
                 e: ex.y - lat.target,
                 de_dt: ex.dy_dt,
                 de_dz: ex.dy_dz,
+                to_go: 0.0,
             }),
             roll: self.roll,
         };
@@ -290,6 +290,7 @@ impl Steering {
                 e: est.y - l.target,
                 de_dt: est.dy_dt,
                 de_dz: est.dy_dz,
+                to_go: l.target_depth - depth,
             })
         });
         verdict.decision = out.estimate.map(|est| {
@@ -379,7 +380,9 @@ impl Steering {
         depth: f64,
         obs: &mut O,
     ) -> Option<RollOrder> {
-        if self.flips >= self.max_rotations {
+        // A spinning controller's continuous rolls are not flips: no budget, no half turns.
+        let spins = self.controller.spins();
+        if !spins && self.flips >= self.max_rotations {
             if !self.budget_warned {
                 self.budget_warned = true;
                 obs.on_event(&Event::Warning {
@@ -399,6 +402,7 @@ impl Steering {
         };
         let angle = match d.action {
             // A half turn (within rounding of the summed rolls) goes the policy's way.
+            Action::Roll { angle } if spins => angle,
             Action::Roll { angle } if angle.abs() < PI - 1e-9 => match self.direction {
                 // Always the same way: the positive roll to the same direction.
                 RotationDirection::Same => angle.rem_euclid(TAU),
@@ -412,7 +416,7 @@ impl Steering {
         Some(RollOrder {
             number: self.flips,
             angle,
-            half_turns: 1,
+            half_turns: u32::from(!spins),
             to_bevel: self.bevel,
             spin_duration: None,
             decision: d,

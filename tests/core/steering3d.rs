@@ -140,3 +140,32 @@ fn an_entry_pose_off_the_plane_is_drawn_per_trial() {
     let m = Session::simulate(&sc, 1, 0);
     assert!(m.reached);
 }
+
+#[test]
+fn the_spin_baseline_reaches_an_off_plane_target_by_spinning_all_the_way() {
+    let mut sc = set1();
+    sc.controller.kind = ControllerKind::Spin3d;
+    sc.target.lateral = 3.0;
+    sc.target.deflection = 2.0;
+    let (mut sum, mut roll, n) = (0.0, 0.0, 20);
+    for index in 0..n {
+        let m = Session::simulate(&sc, 7, index);
+        assert!(m.reached && m.three_d);
+        assert_eq!(m.rotations, 0, "its continuous rolls are not flips");
+        sum += m.target_error_mm.hypot(m.target_out_of_plane_mm);
+        roll += m.total_rotation_rad;
+    }
+    let (mean, roll) = (sum / n as f64, roll / n as f64);
+    // Measured: 0.025 mm for 777 rad of roll (124 turns) in 120 mm.
+    assert!(mean < 0.1, "spin3d: mean 3D error {mean} mm");
+    assert!(roll > 500.0, "spin3d: {roll} rad of roll");
+    let mut instant = sc.clone();
+    instant.needle.rotation_speed = RotationSpeed::Instantaneous;
+    let refused = needlesteer::scenario::violations(&instant);
+    assert!(
+        refused
+            .iter()
+            .any(|v| v.key == "needle.rotation_speed" && v.message.contains("spin3d")),
+        "{refused:?}"
+    );
+}
