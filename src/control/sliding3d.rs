@@ -78,15 +78,21 @@ impl Sliding3d {
         if input.since_sensing < self.holdoff {
             return keep(Reason::Holdoff);
         }
-        let magnitude = s_x.hypot(s_y);
-        if magnitude <= self.switching_threshold {
+        // Squares and a dot product on the hot path; the angle itself only for a roll.
+        let squared = s_x * s_x + s_y * s_y;
+        let s_s = self.switching_threshold;
+        if squared <= s_s * s_s {
             return keep(Reason::InBand);
+        }
+        let magnitude = squared.sqrt();
+        let (bx, by) = bending_direction(input.roll);
+        // cos of the angle between the bending direction and −s.
+        let cos_off = -(bx * s_x + by * s_y) / magnitude;
+        if cos_off >= self.reorient_threshold.cos() {
+            return keep(Reason::AlreadyInMode);
         }
         let wanted = roll_toward(-s_x / magnitude, -s_y / magnitude);
         let angle = wrap_angle(wanted - input.roll);
-        if angle.abs() <= self.reorient_threshold {
-            return keep(Reason::AlreadyInMode);
-        }
         Decision {
             action: Action::Roll { angle },
             reason: Reason::Reorient,
