@@ -167,12 +167,12 @@ impl Controller {
                 sc.controller.duty_cycle_period,
                 sc.needle.rotation_speed.rad_per_s(),
             )),
-            ControllerKind::Sliding3d => Controller::Sliding3d(Sliding3d {
+            ControllerKind::Sliding3d => Controller::Sliding3d(Sliding3d::new(
                 surface,
-                switching_threshold: sc.controller.switching_threshold,
+                sc.controller.switching_threshold,
                 holdoff,
-                reorient_threshold: sc.controller.reorient_threshold,
-            }),
+                sc.controller.reorient_threshold,
+            )),
             ControllerKind::Spin3d => Controller::Spin3d(Spin3d {
                 surface,
                 holdoff,

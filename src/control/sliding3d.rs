@@ -27,6 +27,28 @@ pub struct Sliding3d {
     pub holdoff: f64,
     /// Past s_s, the angle between the bending direction and −s that rolls the bevel, rad.
     pub reorient_threshold: f64,
+    /// Its cosine (compared with every tick's).
+    cos_reorient: f64,
+}
+
+impl Sliding3d {
+    /// The law with `surface`, the band s_s = `switching_threshold` (mm), no rolls for
+    /// `holdoff` s after sensing starts, and the re-orientation angle `reorient_threshold`
+    /// (rad).
+    pub fn new(
+        surface: SlidingSurface,
+        switching_threshold: f64,
+        holdoff: f64,
+        reorient_threshold: f64,
+    ) -> Self {
+        Self {
+            surface,
+            switching_threshold,
+            holdoff,
+            reorient_threshold,
+            cos_reorient: reorient_threshold.cos(),
+        }
+    }
 }
 
 /// The bending direction (x, y) of roll `phi`, rad.
@@ -88,7 +110,7 @@ impl Sliding3d {
         let (bx, by) = bending_direction(input.roll);
         // cos of the angle between the bending direction and −s.
         let cos_off = -(bx * s_x + by * s_y) / magnitude;
-        if cos_off >= self.reorient_threshold.cos() {
+        if cos_off >= self.cos_reorient {
             return keep(Reason::AlreadyInMode);
         }
         let wanted = roll_toward(-s_x / magnitude, -s_y / magnitude);
@@ -206,12 +228,7 @@ mod tests {
             switching_threshold: 1.0,
             holdoff: 0.0,
         };
-        let spatial = Sliding3d {
-            surface: surface(),
-            switching_threshold: 1.0,
-            holdoff: 0.0,
-            reorient_threshold: PI / 3.0,
-        };
+        let spatial = Sliding3d::new(surface(), 1.0, 0.0, PI / 3.0);
         let seq = [
             0.0, 0.5, 0.99, 1.0, 1.01, 1.5, 0.5, -0.5, -1.0, -1.2, -2.0, -0.3, 1.2, 0.2, 3.0,
         ];
@@ -253,12 +270,7 @@ mod tests {
 
     #[test]
     fn past_the_band_it_rolls_the_curvature_along_minus_s() {
-        let c = Sliding3d {
-            surface: surface(),
-            switching_threshold: 1.0,
-            holdoff: 0.0,
-            reorient_threshold: PI / 4.0,
-        };
+        let c = Sliding3d::new(surface(), 1.0, 0.0, PI / 4.0);
         // e = (2, 0): the tip is off toward +x; −s points to −x, roll π/2.
         let d = c.decide(&input(Some(2.0), 0.0, 0.0));
         let Action::Roll { angle } = d.action else {
