@@ -27,7 +27,8 @@ pub const CONTROLLERS: [ControllerKind; 3] = [
     ControllerKind::Spin3d,
 ];
 
-fn kind_name(kind: ControllerKind) -> &'static str {
+/// The controller's name in the grid's table and figure.
+pub fn kind_name(kind: ControllerKind) -> &'static str {
     match kind {
         ControllerKind::Sliding3d => "sliding3d",
         ControllerKind::Spin3d => "spin3d",

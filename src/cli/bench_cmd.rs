@@ -135,8 +135,12 @@ fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
     }
     if let Some(dir) = &args.output.out {
         let mut files = output::write_bench(dir, &report, elapsed)?;
-        if !args.figures.no_figures && !grid_3d {
-            files.extend(figures_for_sets(dir, &sets, &report)?);
+        if !args.figures.no_figures {
+            if grid_3d {
+                files.extend(figures_for_grid_3d(dir, &sets, &report)?);
+            } else {
+                files.extend(figures_for_sets(dir, &sets, &report)?);
+            }
         }
         for f in files {
             eprintln!("wrote {}", f.display());
@@ -155,6 +159,29 @@ fn figures_for_sets(
     let files = crate::bench::figures::bench_figures(&dir.join("figures"), sets, report)?;
     eprintln!("figures drawn in {:.2} s", started.elapsed().as_secs_f64());
     Ok(files)
+}
+
+#[cfg(feature = "figures")]
+fn figures_for_grid_3d(
+    dir: &std::path::Path,
+    sets: &[BenchSet],
+    report: &crate::bench::BenchReport,
+) -> Result<Vec<PathBuf>> {
+    Ok(vec![crate::bench::figures::grid3d_figure(
+        &dir.join("figures"),
+        sets,
+        report,
+    )?])
+}
+
+#[cfg(not(feature = "figures"))]
+fn figures_for_grid_3d(
+    _: &std::path::Path,
+    _: &[BenchSet],
+    _: &crate::bench::BenchReport,
+) -> Result<Vec<PathBuf>> {
+    eprintln!("note: built without the `figures` feature: no PNG figures");
+    Ok(Vec::new())
 }
 
 #[cfg(not(feature = "figures"))]

@@ -3,6 +3,7 @@
 //! font; no system font is looked up). Axes are in mm.
 
 mod fig5;
+mod grid3d_plot;
 mod sweep_plots;
 
 use std::path::{Path, PathBuf};
@@ -12,6 +13,7 @@ use anyhow::{Context, Result};
 use plotters::prelude::*;
 
 pub use fig5::{draw_set_row, set_figures};
+pub use grid3d_plot::grid3d_figure;
 pub use sweep_plots::{compare_figure, sweep_figures};
 
 use super::report::BenchReport;
