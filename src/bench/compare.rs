@@ -28,17 +28,23 @@ pub enum Variant {
     SlidingTime,
     /// The sliding controller on the depth surface s = b_z·de/dz + c·e.
     SlidingDepth,
+    /// The sliding law in 3D (s in the transverse plane, rolls of any angle).
+    Sliding3d,
+    /// The 3D spin baseline after Rucker et al. 2013.
+    Spin3d,
 }
 
 impl Variant {
     /// All variants, in table order.
-    pub const ALL: [Variant; 6] = [
+    pub const ALL: [Variant; 8] = [
         Variant::None,
         Variant::BangBang,
         Variant::Threshold,
         Variant::DutyCycle,
         Variant::SlidingTime,
         Variant::SlidingDepth,
+        Variant::Sliding3d,
+        Variant::Spin3d,
     ];
 
     /// Display name.
@@ -50,6 +56,8 @@ impl Variant {
             Variant::DutyCycle => "duty-cycle",
             Variant::SlidingTime => "sliding (time-based)",
             Variant::SlidingDepth => "sliding (depth-based)",
+            Variant::Sliding3d => "sliding3d",
+            Variant::Spin3d => "spin3d (Rucker-style spin)",
         }
     }
 }
@@ -148,12 +156,23 @@ pub fn variant_scenario(
             ctl.kind = ControllerKind::Sliding;
             ctl.surface = SurfaceKind::Depth;
         }
+        Variant::Sliding3d => ctl.kind = ControllerKind::Sliding3d,
+        Variant::Spin3d => {
+            ctl.kind = ControllerKind::Spin3d;
+            if sc.needle.rotation_speed == RotationSpeed::Instantaneous {
+                sc.needle.rotation_speed = RotationSpeed::Finite(DUTY_CYCLE_FALLBACK_RATE);
+                notes.push(format!(
+                    "needle.rotation_speed is \"inf\"; the spin baseline spins the needle at a finite rate, so its \
+                     row uses {DUTY_CYCLE_FALLBACK_RATE:.3} rad/s (5π, the paper's)."
+                ));
+            }
+        }
     }
     sc
 }
 
 /// Run every controller on trials 0..`trials` of `base` under master seed `seed`.
-/// `progress` gets the total trials done (out of 6 × `trials`).
+/// `progress` gets the total trials done (out of [`Variant::ALL`]`.len()` × `trials`).
 pub fn compare_controllers<F: FnMut(u64)>(
     base: &Scenario,
     trials: u64,

@@ -164,19 +164,21 @@ pub fn compare_markdown(result: &CompareResult) -> String {
     );
     let _ = writeln!(out, "Flip budget: {}\n", result.budget_note);
     out.push_str(
-        "| controller | mean targeting error [mm] | 95th pct [mm] | max targeting error [mm] | mean abs error [mm] | rotations min–max | mean rotations | mean total rotation [rad] | over budget |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| controller | mean targeting error [mm] | 95th pct [mm] | max targeting error [mm] | mean abs error [mm] | mean 3D error [mm] | rotations min–max | mean rotations | mean total rotation [rad] | over budget |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for row in &result.rows {
         let s = &row.stats;
         let _ = writeln!(
             out,
-            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {}–{} | {:.2} | {:.1} | {:.1} % |",
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {}–{} | {:.2} | {:.1} | {:.1} % |",
             row.controller,
             s.target_mean_abs_error_mm,
             s.target_p95_abs_error_mm,
             s.target_max_abs_error_mm,
             s.path_mean_abs_error_mm,
+            s.target_3d
+                .map_or("—".to_string(), |d| format!("{:.3}", d.mean_error_mm)),
             s.min_rotations,
             s.max_rotations,
             s.mean_rotations,
