@@ -170,6 +170,16 @@ fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
         });
         lower_shares = vec![1.2, 1.0, 0.9];
     }
+    if scene.steers_3d {
+        lower.push(Node::View {
+            class: "2D",
+            name: "Transverse: target at the centre, x →, y ↑ (mm)".to_string(),
+            origin: format!("/{}", e::TRANSVERSE),
+            contents: vec!["$origin/**".to_string()],
+            props: Props::default(),
+        });
+        lower_shares.push(0.9);
+    }
     let left = split(
         ContainerKind::Vertical,
         &[2.1, 1.0],

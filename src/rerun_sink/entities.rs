@@ -119,6 +119,18 @@ pub const PLOT_TRANSVERSE_SURFACE_Y: &str = "plots/transverse/surface/y";
 /// The bevel's angle the controller ordered, rad in [0, 2π): 0 bends toward +y, π/2 toward −x.
 pub const PLOT_BEVEL_ANGLE: &str = "plots/bevel_angle";
 
+/// Root of the 2D transverse view of a 3D controller: the plane across the needle at the tip's
+/// depth, centred on the target's projection, x right and y up (view y = −y), mm.
+pub const TRANSVERSE: &str = "transverse";
+/// The target's projection and the s_s circle (logged once).
+pub const TRANSVERSE_BAND: &str = "transverse/band";
+/// The tip's cross-section, at e = (x − x_d, y − y_d), per tick.
+pub const TRANSVERSE_TIP: &str = "transverse/tip";
+/// The sliding vector s from the centre, per tick.
+pub const TRANSVERSE_SURFACE: &str = "transverse/surface";
+/// The bending direction the controller ordered, from the tip, per tick.
+pub const TRANSVERSE_BENDING: &str = "transverse/bending";
+
 /// Text log of flips, dropouts, warnings and the final metrics.
 pub const EVENTS: &str = "events";
 /// The scenario's TOML text (static).

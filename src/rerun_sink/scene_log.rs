@@ -6,9 +6,9 @@
 
 use rerun::components::{FillMode, InterpolationMode, MediaType, TextLogLevel};
 use rerun::{
-    AnyValues, Arrows3D, Boxes3D, LineStrips3D, Points3D, RecordingStream, RecordingStreamResult,
-    Rgba32, Scalars, SeriesLines, SeriesPoints, TextDocument, TextLog, Transform3D,
-    ViewCoordinates,
+    AnyValues, Arrows2D, Arrows3D, Boxes3D, LineStrips2D, LineStrips3D, Points2D, Points3D,
+    RecordingStream, RecordingStreamResult, Rgba32, Scalars, SeriesLines, SeriesPoints,
+    TextDocument, TextLog, Transform3D, ViewCoordinates,
 };
 
 use super::colors::rgba;
@@ -79,6 +79,8 @@ pub struct SceneLogger {
     logged_tip: Option<(glam::DVec3, glam::DMat3)>,
     /// The ultrasound plane's centre last logged.
     logged_plane: Option<glam::DVec3>,
+    /// The transverse view's s_s circle went out.
+    transverse_band: bool,
 }
 
 /// The time-series values of one tracker tick.
@@ -116,6 +118,7 @@ impl SceneLogger {
             side: SideLog::new(),
             logged_tip: None,
             logged_plane: None,
+            transverse_band: false,
         }
     }
 
@@ -434,6 +437,10 @@ impl SceneLogger {
             )?;
         }
         rec.log(e::PLOT_OUT_OF_PLANE, &Scalars::single(v.out_of_plane))?;
+        if let Some((error, surface, roll)) = v.transverse {
+            self.log_transverse(error, surface, roll, v.threshold)?;
+        }
+        let rec = &self.rec;
         if let Some(([ex, ey], [sx, sy], roll)) = v.transverse {
             rec.log(e::PLOT_TRANSVERSE_ERROR_X, &Scalars::single(ex))?;
             rec.log(e::PLOT_TRANSVERSE_ERROR_Y, &Scalars::single(ey))?;
@@ -444,6 +451,63 @@ impl SceneLogger {
                 &Scalars::single(roll.rem_euclid(std::f64::consts::TAU)),
             )?;
         }
+        Ok(())
+    }
+
+    /// The 2D transverse view at this tick: the tip at e, s from the centre, the bending
+    /// direction from the tip (view y = −y), and once the target with the s_s circle.
+    fn log_transverse(
+        &mut self,
+        [ex, ey]: [f64; 2],
+        [sx, sy]: [f64; 2],
+        roll: f64,
+        threshold: Option<f64>,
+    ) -> RecordingStreamResult<()> {
+        let rec = &self.rec;
+        if !self.transverse_band
+            && let Some(s_s) = threshold
+        {
+            self.transverse_band = true;
+            let circle: Vec<[f32; 2]> = (0..=64)
+                .map(|i| {
+                    let a = f64::from(i) * std::f64::consts::TAU / 64.0;
+                    [(s_s * a.cos()) as f32, (s_s * a.sin()) as f32]
+                })
+                .collect();
+            rec.log_static(
+                e::TRANSVERSE_BAND,
+                &LineStrips2D::new([circle])
+                    .with_colors([rgba(palette::THRESHOLD)])
+                    .with_labels(["±s_s"]),
+            )?;
+            rec.log_static(
+                format!("{}/target", e::TRANSVERSE),
+                &Points2D::new([[0.0f32, 0.0]])
+                    .with_radii([0.15f32])
+                    .with_colors([rgba(palette::TARGET)])
+                    .with_labels(["target"]),
+            )?;
+        }
+        let tip = [ex as f32, -ey as f32];
+        rec.log(
+            e::TRANSVERSE_TIP,
+            &Points2D::new([tip])
+                .with_radii([0.12f32])
+                .with_colors([rgba(palette::MODE1)]),
+        )?;
+        rec.log(
+            e::TRANSVERSE_SURFACE,
+            &Arrows2D::from_vectors([[sx as f32, -sy as f32]])
+                .with_colors([rgba(palette::SURFACE)])
+                .with_labels(["s"]),
+        )?;
+        let (bx, by) = (-roll.sin(), roll.cos());
+        rec.log(
+            e::TRANSVERSE_BENDING,
+            &Arrows2D::from_vectors([[bx as f32, -by as f32]])
+                .with_origins([tip])
+                .with_colors([rgba(palette::MODE1)]),
+        )?;
         Ok(())
     }
 

@@ -538,3 +538,52 @@ fn the_side_view_holds_the_exaggerated_path_the_target_and_the_flips() {
         assert!(all.contains(needle), "the blueprint lacks `{needle}`");
     }
 }
+
+/// A 3D controller's transverse plane is in the stream: its scalars and its 2D view, at a row
+/// per tick once both axes have an estimate; a planar run has none of it.
+#[test]
+fn a_3d_run_streams_its_transverse_plane() {
+    let dir = scratch("steer3d");
+    let out = dir.join("steer3d.rrd");
+    let args = [
+        "headless",
+        "--scenario",
+        "steer-3d",
+        "--save",
+        out.to_str().unwrap(),
+    ];
+    assert_ok(&needlesteer(&args, &dir, LIMIT), "steer-3d");
+    verify(&out, true);
+    let rec = Recording::read(&out);
+    let exp = expected("steer-3d");
+    let with_plane = exp
+        .trace
+        .ticks
+        .iter()
+        .filter(|t| t.transverse.is_some())
+        .count() as u64;
+    assert!(with_plane > 1000, "{with_plane} ticks with the transverse plane");
+    for entity in [
+        e::PLOT_TRANSVERSE_ERROR_X,
+        e::PLOT_TRANSVERSE_SURFACE_Y,
+        e::PLOT_BEVEL_ANGLE,
+        e::TRANSVERSE_TIP,
+        e::TRANSVERSE_SURFACE,
+        e::TRANSVERSE_BENDING,
+    ] {
+        assert_eq!(rec.rows(entity), with_plane, "`{entity}`: one row per tick");
+    }
+    let plain = dir.join("plain.rrd");
+    let args = [
+        "headless",
+        "--scenario",
+        "teaching",
+        "--save",
+        plain.to_str().unwrap(),
+    ];
+    assert_ok(&needlesteer(&args, &dir, LIMIT), "teaching");
+    let rec = Recording::read(&plain);
+    for entity in [e::PLOT_TRANSVERSE_ERROR_X, e::TRANSVERSE_TIP] {
+        assert_eq!(rec.rows(entity), 0, "`{entity}` logged by a planar law");
+    }
+}
