@@ -132,13 +132,7 @@ pub fn variant_scenario(
         Variant::Threshold => ctl.kind = ControllerKind::Threshold,
         Variant::DutyCycle => {
             ctl.kind = ControllerKind::DutyCycle;
-            if sc.needle.rotation_speed == RotationSpeed::Instantaneous {
-                sc.needle.rotation_speed = RotationSpeed::Finite(DUTY_CYCLE_FALLBACK_RATE);
-                notes.push(format!(
-                    "needle.rotation_speed is \"inf\"; duty cycling spins the needle and needs a finite rate, so the \
-                     duty-cycle row uses {DUTY_CYCLE_FALLBACK_RATE:.3} rad/s (5π, the paper's)."
-                ));
-            }
+            spin_at_a_finite_rate(&mut sc, "duty cycling", "the duty-cycle row", notes);
             let k = sc.needle.curvature;
             if sc.controller.duty_cycle_curvature.abs() > k {
                 sc.controller.duty_cycle_curvature =
@@ -159,16 +153,22 @@ pub fn variant_scenario(
         Variant::Sliding3d => ctl.kind = ControllerKind::Sliding3d,
         Variant::Spin3d => {
             ctl.kind = ControllerKind::Spin3d;
-            if sc.needle.rotation_speed == RotationSpeed::Instantaneous {
-                sc.needle.rotation_speed = RotationSpeed::Finite(DUTY_CYCLE_FALLBACK_RATE);
-                notes.push(format!(
-                    "needle.rotation_speed is \"inf\"; the spin baseline spins the needle at a finite rate, so its \
-                     row uses {DUTY_CYCLE_FALLBACK_RATE:.3} rad/s (5π, the paper's)."
-                ));
-            }
+            spin_at_a_finite_rate(&mut sc, "the spin baseline", "its row", notes);
         }
     }
     sc
+}
+
+/// A controller that spins the needle needs a finite rotation speed: with "inf", `who` (in
+/// `row`) uses the paper's 5π rad/s, and a note says so.
+fn spin_at_a_finite_rate(sc: &mut Scenario, who: &str, row: &str, notes: &mut Vec<String>) {
+    if sc.needle.rotation_speed == RotationSpeed::Instantaneous {
+        sc.needle.rotation_speed = RotationSpeed::Finite(DUTY_CYCLE_FALLBACK_RATE);
+        notes.push(format!(
+            "needle.rotation_speed is \"inf\"; {who} spins the needle and needs a finite rate, so {row} uses \
+             {DUTY_CYCLE_FALLBACK_RATE:.3} rad/s (5π, the paper's)."
+        ));
+    }
 }
 
 /// Run every controller on trials 0..`trials` of `base` under master seed `seed`.

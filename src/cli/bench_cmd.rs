@@ -136,11 +136,7 @@ fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
     if let Some(dir) = &args.output.out {
         let mut files = output::write_bench(dir, &report, elapsed)?;
         if !args.figures.no_figures {
-            if grid_3d {
-                files.extend(figures_for_grid_3d(dir, &sets, &report)?);
-            } else {
-                files.extend(figures_for_sets(dir, &sets, &report)?);
-            }
+            files.extend(figures_for_sets(dir, &sets, &report, grid_3d)?);
         }
         for f in files {
             eprintln!("wrote {}", f.display());
@@ -154,34 +150,17 @@ fn figures_for_sets(
     dir: &std::path::Path,
     sets: &[BenchSet],
     report: &crate::bench::BenchReport,
+    grid_3d: bool,
 ) -> Result<Vec<PathBuf>> {
     let started = Instant::now();
-    let files = crate::bench::figures::bench_figures(&dir.join("figures"), sets, report)?;
+    let dir = dir.join("figures");
+    let files = if grid_3d {
+        vec![crate::bench::figures::grid3d_figure(&dir, sets, report)?]
+    } else {
+        crate::bench::figures::bench_figures(&dir, sets, report)?
+    };
     eprintln!("figures drawn in {:.2} s", started.elapsed().as_secs_f64());
     Ok(files)
-}
-
-#[cfg(feature = "figures")]
-fn figures_for_grid_3d(
-    dir: &std::path::Path,
-    sets: &[BenchSet],
-    report: &crate::bench::BenchReport,
-) -> Result<Vec<PathBuf>> {
-    Ok(vec![crate::bench::figures::grid3d_figure(
-        &dir.join("figures"),
-        sets,
-        report,
-    )?])
-}
-
-#[cfg(not(feature = "figures"))]
-fn figures_for_grid_3d(
-    _: &std::path::Path,
-    _: &[BenchSet],
-    _: &crate::bench::BenchReport,
-) -> Result<Vec<PathBuf>> {
-    eprintln!("note: built without the `figures` feature: no PNG figures");
-    Ok(Vec::new())
 }
 
 #[cfg(not(feature = "figures"))]
@@ -189,6 +168,7 @@ fn figures_for_sets(
     _: &std::path::Path,
     _: &[BenchSet],
     _: &crate::bench::BenchReport,
+    _: bool,
 ) -> Result<Vec<PathBuf>> {
     eprintln!("note: built without the `figures` feature: no PNG figures");
     Ok(Vec::new())

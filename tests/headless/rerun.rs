@@ -414,20 +414,25 @@ fn an_image_tracker_run_streams_its_ultrasound_images_within_10_mb_per_minute() 
     );
 }
 
-#[test]
-fn a_twisting_shaft_and_a_pushed_target_are_in_the_stream() {
-    let dir = scratch("physics");
-    let out = dir.join("physics.rrd");
+/// `headless --scenario NAME --save DIR/NAME.rrd`, which must succeed and verify; its recording.
+fn saved(dir: &Path, scenario: &str) -> Recording {
+    let out = dir.join(format!("{scenario}.rrd"));
     let args = [
         "headless",
         "--scenario",
-        "teaching-physics",
+        scenario,
         "--save",
         out.to_str().unwrap(),
     ];
-    assert_ok(&needlesteer(&args, &dir, LIMIT), "teaching-physics");
+    assert_ok(&needlesteer(&args, dir, LIMIT), scenario);
     verify(&out, true);
-    let rec = Recording::read(&out);
+    Recording::read(&out)
+}
+
+#[test]
+fn a_twisting_shaft_and_a_pushed_target_are_in_the_stream() {
+    let dir = scratch("physics");
+    let rec = saved(&dir, "teaching-physics");
     let exp = expected("teaching-physics");
     let ticks = exp.trace.ticks.len() as u64;
     for entity in [e::PLOT_ROLL_BASE, e::PLOT_ROLL_TIP, e::TARGET_NOW] {
@@ -442,16 +447,7 @@ fn a_twisting_shaft_and_a_pushed_target_are_in_the_stream() {
         "teaching-physics shows no lag"
     );
     // Without the models none of it is logged.
-    let plain = dir.join("plain.rrd");
-    let args = [
-        "headless",
-        "--scenario",
-        "teaching",
-        "--save",
-        plain.to_str().unwrap(),
-    ];
-    assert_ok(&needlesteer(&args, &dir, LIMIT), "teaching");
-    let rec = Recording::read(&plain);
+    let rec = saved(&dir, "teaching");
     for entity in [e::PLOT_ROLL_BASE, e::PLOT_ROLL_TIP, e::TARGET_NOW] {
         assert_eq!(rec.rows(entity), 0, "`{entity}` logged without its model");
     }
@@ -544,17 +540,7 @@ fn the_side_view_holds_the_exaggerated_path_the_target_and_the_flips() {
 #[test]
 fn a_3d_run_streams_its_transverse_plane() {
     let dir = scratch("steer3d");
-    let out = dir.join("steer3d.rrd");
-    let args = [
-        "headless",
-        "--scenario",
-        "steer-3d",
-        "--save",
-        out.to_str().unwrap(),
-    ];
-    assert_ok(&needlesteer(&args, &dir, LIMIT), "steer-3d");
-    verify(&out, true);
-    let rec = Recording::read(&out);
+    let rec = saved(&dir, "steer-3d");
     let exp = expected("steer-3d");
     let with_plane = exp
         .trace
@@ -562,7 +548,10 @@ fn a_3d_run_streams_its_transverse_plane() {
         .iter()
         .filter(|t| t.transverse.is_some())
         .count() as u64;
-    assert!(with_plane > 1000, "{with_plane} ticks with the transverse plane");
+    assert!(
+        with_plane > 1000,
+        "{with_plane} ticks with the transverse plane"
+    );
     for entity in [
         e::PLOT_TRANSVERSE_ERROR_X,
         e::PLOT_TRANSVERSE_SURFACE_Y,
@@ -573,16 +562,7 @@ fn a_3d_run_streams_its_transverse_plane() {
     ] {
         assert_eq!(rec.rows(entity), with_plane, "`{entity}`: one row per tick");
     }
-    let plain = dir.join("plain.rrd");
-    let args = [
-        "headless",
-        "--scenario",
-        "teaching",
-        "--save",
-        plain.to_str().unwrap(),
-    ];
-    assert_ok(&needlesteer(&args, &dir, LIMIT), "teaching");
-    let rec = Recording::read(&plain);
+    let rec = saved(&dir, "teaching");
     for entity in [e::PLOT_TRANSVERSE_ERROR_X, e::TRANSVERSE_TIP] {
         assert_eq!(rec.rows(entity), 0, "`{entity}` logged by a planar law");
     }
