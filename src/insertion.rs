@@ -8,7 +8,7 @@
 use std::time::Duration;
 
 use crate::events::{Event, Observer};
-use crate::link::{LinkedFinish, LinkedRun};
+use crate::link::LinkedRun;
 use crate::scene::{PathPoint, SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialMetrics};
 
@@ -110,10 +110,7 @@ impl Insertion for LinkedRun {
     }
 
     fn metrics(&self, events: &[Event]) -> TrialMetrics {
-        let view = self.measured_view();
         TrialMetrics {
-            reached: self.finish() == Some(LinkedFinish::TargetReached),
-            rotations: self.steering().flips(),
             flip_depths_mm: events
                 .iter()
                 .filter_map(|e| match e {
@@ -121,9 +118,7 @@ impl Insertion for LinkedRun {
                     _ => None,
                 })
                 .collect(),
-            target_error_mm: view.controller.error_measured.unwrap_or(f64::NAN),
-            duration_s: view.time,
-            ..TrialMetrics::default()
+            ..self.measured_view().metrics(self.finish())
         }
     }
 }

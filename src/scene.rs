@@ -55,8 +55,8 @@ pub struct SceneStatic {
     /// There are ultrasound images to show: the image tracker's (`sensing.kind = "image"`) or
     /// a probe's over the link (`link.image_device`).
     pub imaging: bool,
-    /// The controller steers in 3D (`controller.kind = "sliding3d"`): the transverse plane is
-    /// worth showing.
+    /// The 3D sliding law steers (`controller.kind = "sliding3d"`): its transverse plane (e,
+    /// s, s_s, the bending direction) is worth showing.
     pub steers_3d: bool,
 }
 
@@ -99,7 +99,7 @@ impl SceneStatic {
             theta_max: sc.design.theta_max,
             title: sc.name.clone(),
             torsion: mech.torsion.is_some(),
-            steers_3d: sc.controller.kind_is_3d(),
+            steers_3d: sc.controller.kind == crate::scenario::ControllerKind::Sliding3d,
             target_moves: mech.push.is_some(),
         }
     }

@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use crate::link::{LinkedFinish, ReceivedImage};
+use crate::link::ReceivedImage;
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::TrialMetrics;
 use crate::steering::Authority;
@@ -85,17 +85,9 @@ impl ClinicianRun for LiveLinkedRun {
     }
 
     fn summary(&self) -> (bool, TrialMetrics) {
-        let c = self.status.view.controller;
-        let finished = self.is_finished();
         (
-            finished,
-            TrialMetrics {
-                reached: self.status.finish == Some(LinkedFinish::TargetReached),
-                rotations: c.flips,
-                target_error_mm: c.error_measured.unwrap_or(f64::NAN),
-                duration_s: self.time(),
-                ..TrialMetrics::default()
-            },
+            self.is_finished(),
+            self.status.view.metrics(self.status.finish),
         )
     }
 

@@ -13,7 +13,7 @@ use super::clinician_run::{ClinicianFrame, ClinicianRun};
 use super::recording::RecordingWriter;
 use super::run_views::RunViews;
 use crate::link::journal::read_journal;
-use crate::link::{LinkRecord, LinkedFinish, LinkedRun, MeasuredView, ReceivedImage};
+use crate::link::{LinkRecord, LinkedRun, MeasuredView, ReceivedImage};
 use crate::scenario::Scenario;
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::TrialMetrics;
@@ -126,18 +126,7 @@ impl ClinicianRun for LinkedPlayback {
     }
 
     fn summary(&self) -> (bool, TrialMetrics) {
-        let c = self.view().controller;
-        let finished = self.is_finished();
-        (
-            finished,
-            TrialMetrics {
-                reached: self.run.finish() == Some(LinkedFinish::TargetReached),
-                rotations: c.flips,
-                target_error_mm: c.error_measured.unwrap_or(f64::NAN),
-                duration_s: self.time(),
-                ..TrialMetrics::default()
-            },
-        )
+        (self.is_finished(), self.view().metrics(self.run.finish()))
     }
 
     fn is_measured(&self) -> bool {

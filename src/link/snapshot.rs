@@ -4,11 +4,12 @@
 
 use glam::{DMat3, DVec3};
 
-use super::linked::LinkedRun;
+use super::linked::{LinkedFinish, LinkedRun};
 use crate::scene::{
     ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, TransverseView,
     UltrasoundImage, kept_bevel_deflection,
 };
+use crate::session::TrialMetrics;
 
 /// The owned part of a linked run's snapshot (everything but the static scene and the path), for
 /// a front end that builds its snapshot on another thread.
@@ -28,6 +29,18 @@ pub struct MeasuredView {
 }
 
 impl MeasuredView {
+    /// A run's metrics from what was measured (there is no truth over a link): reached when it
+    /// ended `finish` = at the target, the flips, the measured error and the time.
+    pub fn metrics(&self, finish: Option<LinkedFinish>) -> TrialMetrics {
+        TrialMetrics {
+            reached: finish == Some(LinkedFinish::TargetReached),
+            rotations: self.controller.flips,
+            target_error_mm: self.controller.error_measured.unwrap_or(f64::NAN),
+            duration_s: self.time,
+            ..TrialMetrics::default()
+        }
+    }
+
     /// The full snapshot with the static scene and the path (no ultrasound image: see
     /// [`snapshot_with_image`](Self::snapshot_with_image)).
     pub fn snapshot<'a>(&self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {

@@ -178,11 +178,8 @@ impl Steering {
         let Controller::Sliding3d(ctl) = &self.controller else {
             return None;
         };
-        let lat = self.lateral.as_ref()?;
-        let (ex, ey) = (
-            self.at_tip(lat.last_estimate?),
-            self.at_tip(self.last_estimate?),
-        );
+        let lateral = self.lateral_input(0.0)?;
+        let ey = self.at_tip(self.last_estimate?);
         let input = ControlInput {
             time: 0.0,
             since_sensing: 0.0,
@@ -190,20 +187,28 @@ impl Steering {
             de_dt: ey.dy_dt,
             de_dz: ey.dy_dz,
             bevel: self.bevel,
-            lateral: Some(LateralInput {
-                e: ex.y - lat.target,
-                de_dt: ex.dy_dt,
-                de_dz: ex.dy_dz,
-                to_go: 0.0,
-            }),
+            lateral: Some(lateral),
             roll: self.roll,
         };
         let (s_x, s_y) = ctl.vector(&input);
         Some(Transverse {
-            error: [ex.y - lat.target, input.e],
-            slope: [ex.dy_dz, ey.dy_dz],
+            error: [lateral.e, input.e],
+            slope: [lateral.de_dz, ey.dy_dz],
             surface: [s_x, s_y],
             roll: self.roll,
+        })
+    }
+
+    /// The x channel as a 3D controller takes it, `to_go` mm before the target's depth; `None`
+    /// without a 3D controller or before x has an estimate.
+    fn lateral_input(&self, to_go: f64) -> Option<LateralInput> {
+        let l = self.lateral.as_ref()?;
+        let est = self.at_tip(l.last_estimate?);
+        Some(LateralInput {
+            e: est.y - l.target,
+            de_dt: est.dy_dt,
+            de_dz: est.dy_dz,
+            to_go,
         })
     }
 
@@ -284,15 +289,10 @@ impl Steering {
         verdict.measured = value.filter(|v| v.is_finite() && !out.rejected);
         self.last_measured = verdict.measured;
         self.last_estimate = out.estimate;
-        let lateral = self.lateral.as_ref().and_then(|l| {
-            let est = self.at_tip(l.last_estimate?);
-            Some(LateralInput {
-                e: est.y - l.target,
-                de_dt: est.dy_dt,
-                de_dz: est.dy_dz,
-                to_go: l.target_depth - depth,
-            })
-        });
+        let lateral = self
+            .lateral
+            .as_ref()
+            .and_then(|l| self.lateral_input(l.target_depth - depth));
         verdict.decision = out.estimate.map(|est| {
             let est = if self.lateral.is_some() {
                 self.at_tip(est)
@@ -401,13 +401,14 @@ impl Steering {
             RotationDirection::Balanced => [1.0, 1.0, -1.0, -1.0][(self.flips % 4) as usize],
         };
         let angle = match d.action {
-            // A half turn (within rounding of the summed rolls) goes the policy's way.
+            // A spin step goes the way the controller says.
             Action::Roll { angle } if spins => angle,
             Action::Roll { angle } if angle.abs() < PI - 1e-9 => match self.direction {
                 // Always the same way: the positive roll to the same direction.
                 RotationDirection::Same => angle.rem_euclid(TAU),
                 _ => angle,
             },
+            // A flip, or a half turn (within rounding of the summed rolls): the policy's way.
             _ => PI * policy,
         };
         self.flips += 1;
