@@ -32,11 +32,13 @@ pub enum Variant {
     Sliding3d,
     /// The 3D spin baseline after Rucker et al. 2013.
     Spin3d,
+    /// The 3D duty-cycled proportional baseline after Minhas et al. 2007.
+    Duty3d,
 }
 
 impl Variant {
     /// All variants, in table order.
-    pub const ALL: [Variant; 8] = [
+    pub const ALL: [Variant; 9] = [
         Variant::None,
         Variant::BangBang,
         Variant::Threshold,
@@ -45,6 +47,7 @@ impl Variant {
         Variant::SlidingDepth,
         Variant::Sliding3d,
         Variant::Spin3d,
+        Variant::Duty3d,
     ];
 
     /// Display name.
@@ -58,6 +61,7 @@ impl Variant {
             Variant::SlidingDepth => "sliding (depth-based)",
             Variant::Sliding3d => "sliding3d",
             Variant::Spin3d => "spin3d (Rucker-style spin)",
+            Variant::Duty3d => "duty3d (duty-cycled, proportional)",
         }
     }
 }
@@ -154,6 +158,10 @@ pub fn variant_scenario(
         Variant::Spin3d => {
             ctl.kind = ControllerKind::Spin3d;
             spin_at_a_finite_rate(&mut sc, "the spin baseline", "its row", notes);
+        }
+        Variant::Duty3d => {
+            ctl.kind = ControllerKind::Duty3d;
+            spin_at_a_finite_rate(&mut sc, "the duty-cycled 3D baseline", "its row", notes);
         }
     }
     sc

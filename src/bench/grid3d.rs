@@ -1,7 +1,9 @@
 //! `bench --sets 3d`: the 3D steering bench. Targets at the set-1 depth on a grid of lateral
 //! offsets x_d × deflections y_d, with and without the physics beyond the kinematic model, for
-//! the planar law (`sliding`, which steers y only), the 3D law (`sliding3d`) and the spin
-//! baseline after Rucker et al. 2013 (`spin3d`) on the same trials. The table gives the 3D targeting error |(x − x_d, y − y_d)| at the target depth,
+//! the planar law (`sliding`, which steers y only), the 3D law (`sliding3d`), the spin
+//! baseline after Rucker et al. 2013 (`spin3d`) and duty-cycled spinning after Minhas et al.
+//! 2007 (`duty3d`) on the same trials. The table gives the 3D targeting error
+//! |(x − x_d, y − y_d)| at the target depth,
 //! per axis, the rolls and the total roll, and whether the design's curvature estimate
 //! guarantees the cell (`scenario::reach`; every cell is within the needle's own reach).
 
@@ -21,10 +23,11 @@ pub const DEFLECTIONS: [f64; 5] = [0.0, 2.0, -2.0, 5.0, -5.0];
 pub const BASES: [&str; 2] = ["paper-set1", "paper-set1-physics"];
 
 /// The controllers of the grid, on the same trials.
-pub const CONTROLLERS: [ControllerKind; 3] = [
+pub const CONTROLLERS: [ControllerKind; 4] = [
     ControllerKind::Sliding,
     ControllerKind::Sliding3d,
     ControllerKind::Spin3d,
+    ControllerKind::Duty3d,
 ];
 
 /// The controller's name in the grid's table and figure.
@@ -32,6 +35,7 @@ pub fn kind_name(kind: ControllerKind) -> &'static str {
     match kind {
         ControllerKind::Sliding3d => "sliding3d",
         ControllerKind::Spin3d => "spin3d",
+        ControllerKind::Duty3d => "duty3d",
         _ => "sliding",
     }
 }

@@ -5,12 +5,14 @@
 //! Bevel convention: `+1` = mode 1 (k > 0, curves toward +y), `−1` = mode 2 (k < 0).
 
 mod baselines;
+mod duty3d;
 mod duty_cycle;
 mod sliding;
 pub mod sliding3d;
 
 pub use baselines::{BangBang, Threshold};
 pub use duty_cycle::DutyCycle;
+pub use duty3d::Duty3d;
 pub use sliding::{SlidingController, SlidingSurface};
 pub use sliding3d::{Sliding3d, Spin3d};
 
@@ -140,6 +142,8 @@ pub enum Controller {
     Sliding3d(Sliding3d),
     /// The 3D spin baseline.
     Spin3d(Spin3d),
+    /// The 3D duty-cycled proportional baseline.
+    Duty3d(Duty3d),
 }
 
 impl Controller {
@@ -178,11 +182,19 @@ impl Controller {
                 holdoff,
                 step: sc.needle.rotation_speed.rad_per_s() / sc.sensing.rate * SPIN_STEP_SHARE,
             }),
+            ControllerKind::Duty3d => Controller::Duty3d(Duty3d::new(
+                surface,
+                holdoff,
+                sc.needle.curvature,
+                sc.controller.duty_cycle_period,
+                sc.needle.rotation_speed.rad_per_s(),
+                sc.sensing.rate,
+            )),
         }
     }
 
     /// Decide at one tracker sample.
-    #[inline]
+    #[inline(always)]
     pub fn decide(&mut self, input: &ControlInput) -> Decision {
         match self {
             Controller::Sliding(c) => c.decide(input),
@@ -196,6 +208,21 @@ impl Controller {
             Controller::DutyCycle(c) => c.decide(input),
             Controller::Sliding3d(c) => c.decide(input),
             Controller::Spin3d(c) => c.decide(input),
+            Controller::Duty3d(c) => c.decide(input),
+        }
+    }
+
+    /// How long after the tracker first sees the tip the controller only keeps, s: no
+    /// decision of its needs an estimate before then.
+    pub fn holdoff(&self) -> f64 {
+        match self {
+            Controller::Sliding(c) => c.holdoff,
+            Controller::BangBang(c) => c.holdoff,
+            Controller::Threshold(c) => c.holdoff,
+            Controller::Sliding3d(c) => c.holdoff,
+            Controller::Spin3d(c) => c.holdoff,
+            Controller::Duty3d(c) => c.holdoff,
+            Controller::None(_) | Controller::DutyCycle(_) => 0.0,
         }
     }
 
@@ -218,11 +245,17 @@ impl Controller {
 
     /// True for the controllers that steer out of the plane (they need the lateral channel).
     pub fn is_3d(&self) -> bool {
-        matches!(self, Controller::Sliding3d(_) | Controller::Spin3d(_))
+        matches!(
+            self,
+            Controller::Sliding3d(_) | Controller::Spin3d(_) | Controller::Duty3d(_)
+        )
     }
 
     /// True for controllers whose rotations are not 180° flips limited by the flip budget.
     pub fn spins(&self) -> bool {
-        matches!(self, Controller::DutyCycle(_) | Controller::Spin3d(_))
+        matches!(
+            self,
+            Controller::DutyCycle(_) | Controller::Spin3d(_) | Controller::Duty3d(_)
+        )
     }
 }

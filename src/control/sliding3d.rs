@@ -90,6 +90,7 @@ impl Sliding3d {
 
     /// Decide at one sample: keep, or roll by an angle in (−π, π] (a half turn's direction is
     /// the steering side's rotation policy).
+    #[inline]
     pub fn decide(&self, input: &ControlInput) -> Decision {
         let (s_x, s_y) = self.vector(input);
         let keep = |reason| Decision {

@@ -285,6 +285,10 @@ pub enum ControllerKind {
     /// the direction switching on the side of the target in the tip frame.
     #[serde(rename = "spin3d")]
     Spin3d,
+    /// A baseline in 3D after Minhas et al. (EMBC 2007): duty-cycled spinning as a proportional
+    /// law, the duty factor from the curvature one arc needs to reach the target.
+    #[serde(rename = "duty3d")]
+    Duty3d,
 }
 
 /// Which derivative the sliding surface uses.
@@ -416,6 +420,11 @@ pub struct SensingSpec {
     /// (a transverse image plane that trails the tip; 0 = at the tip).
     #[serde(default)]
     pub behind_tip: f64,
+    /// The curvature (1/mm) a 3D controller takes the shaft behind the tip to bend with when
+    /// it carries a `behind_tip` reading to the tip (`steering::ShaftLookback`): the
+    /// calibrated nominal, not the trial's truth. None: `needle.curvature`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shaft_curvature: Option<f64>,
 }
 
 /// `[design]`.
@@ -630,6 +639,7 @@ impl Default for SensingSpec {
             window: default_window(),
             degree: default_degree(),
             behind_tip: 0.0,
+            shaft_curvature: None,
         }
     }
 }
@@ -662,7 +672,7 @@ impl ControllerSpec {
     pub fn kind_is_3d(&self) -> bool {
         matches!(
             self.kind,
-            ControllerKind::Sliding3d | ControllerKind::Spin3d
+            ControllerKind::Sliding3d | ControllerKind::Spin3d | ControllerKind::Duty3d
         )
     }
 
@@ -688,7 +698,7 @@ impl Scenario {
         let mc = &self.monte_carlo;
         matches!(
             self.controller.kind,
-            ControllerKind::Sliding3d | ControllerKind::Spin3d
+            ControllerKind::Sliding3d | ControllerKind::Spin3d | ControllerKind::Duty3d
         ) || self.target.lateral != 0.0
             || n.initial_lateral != 0.0
             || n.initial_yaw != 0.0

@@ -402,10 +402,19 @@ fn check_controller(c: &mut Checker, sc: &Scenario) {
         false,
         "s",
     );
-    if ctl.kind == ControllerKind::Spin3d && n.rotation_speed == RotationSpeed::Instantaneous {
+    let spinning_3d = match ctl.kind {
+        ControllerKind::Spin3d => Some("spin3d"),
+        ControllerKind::Duty3d => Some("duty3d"),
+        _ => None,
+    };
+    if let Some(kind) = spinning_3d
+        && n.rotation_speed == RotationSpeed::Instantaneous
+    {
         c.fail(
             "needle.rotation_speed",
-            "is \"inf\", but controller.kind = \"spin3d\" spins the needle at it and needs a finite rad/s".into(),
+            format!(
+                "is \"inf\", but controller.kind = \"{kind}\" spins the needle at it and needs a finite rad/s"
+            ),
         );
     }
     if ctl.kind == ControllerKind::DutyCycle {
@@ -470,6 +479,9 @@ fn check_sensing(c: &mut Checker, sc: &Scenario) {
     );
     c.range("sensing.window", s.window, 0.0, 60.0, true, "s");
     c.range("sensing.behind_tip", s.behind_tip, 0.0, 50.0, false, "mm");
+    if let Some(k) = s.shaft_curvature {
+        c.range("sensing.shaft_curvature", k, 0.0, 0.1, false, "1/mm");
+    }
     if s.behind_tip > 0.0 && s.kind == super::model::SensingKind::Image {
         c.fail(
             "sensing.behind_tip",

@@ -83,6 +83,29 @@ impl Estimator {
         }
     }
 
+    /// Feed one clock slot like [`push`](Self::push) for a caller that does not need the
+    /// estimate now (a controller in its hold-off with nobody watching): the time-domain fit
+    /// without an outlier gate takes the reading without solving for the fit, which leaves it
+    /// exactly where `push` would (the fit is a function of the moments alone).
+    #[inline]
+    pub fn push_unsolved(&mut self, reading: Option<f64>, truth: &CaptureTruth) -> EstimatorOutput {
+        if self.gate == 0.0
+            && let Kind::Time(fit) = &mut self.kind
+        {
+            match reading {
+                Some(y) if fit.is_full() && y.is_finite() => {
+                    fit.push_full(y);
+                }
+                _ => fit.push_partial(reading),
+            }
+            return EstimatorOutput {
+                estimate: None,
+                rejected: false,
+            };
+        }
+        self.push(reading, truth)
+    }
+
     /// Feed one clock slot: the reading (None if missing or non-finite) and the truth at capture.
     #[inline]
     pub fn push(&mut self, reading: Option<f64>, truth: &CaptureTruth) -> EstimatorOutput {

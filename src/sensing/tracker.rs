@@ -98,12 +98,12 @@ impl Tracker {
     }
 
     /// The out-of-plane coordinate of the reading [`measure`](Self::measure) just took, mm:
-    /// the Gaussian model's x with `lateral`'s noise, or the image's detected x at its plane
-    /// (the shape fit extrapolates y only). `None`: not found.
+    /// the Gaussian model's x with `lateral`'s noise, or the image's shape fit of x(z)
+    /// extrapolated to the tip, as its y is (the same frame's fit). `None`: not found.
     pub fn measure_lateral(&mut self, x_true: f64, lateral: &mut LateralNoise) -> Option<f64> {
         match self {
             Self::Noise(_) => Some(lateral.measure(x_true)),
-            Self::Image(t) => t.last_record()?.detection.map(|d| d.x),
+            Self::Image(t) => t.last_outcome()?.estimate.map(|e| e.x),
         }
     }
 

@@ -165,10 +165,15 @@ impl Session {
     /// Run to the end with the scenario's speed schedule; returns the trial's metrics.
     pub fn run_to_end<O: Observer>(&mut self, obs: &mut O) -> TrialMetrics {
         self.clock.scheduled = true;
+        // Run to its end unwatched, no state in between is read: the hold-off's fits need no
+        // solves.
+        self.steer
+            .set_unwatched_to_the_end(!O::WANTS_TICKS && !O::WANTS_EVENTS);
         while self.measured.finish.is_none() {
             let stop = self.cfg.max_time + self.cfg.period;
             self.advance_to(stop, obs);
         }
+        self.steer.set_unwatched_to_the_end(false);
         self.metrics()
     }
 

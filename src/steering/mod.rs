@@ -7,9 +7,11 @@
 
 mod guard;
 mod orders;
+mod shaft;
 
 pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
 pub use orders::{Advice, Authority, RollOrder};
+pub use shaft::ShaftLookback;
 
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, Transverse, WarningKind};
@@ -79,9 +81,14 @@ pub struct Steering {
     roll: f64,
     /// The out-of-plane channel, for a 3D controller.
     lateral: Option<Lateral>,
-    /// How far behind the tip the tracker reads (`sensing.behind_tip`), mm: the 3D controller
-    /// carries each axis's estimate forward by it along the fitted slope.
-    lookahead: f64,
+    /// For a 3D controller with a tracker behind the tip: each axis's carry from the shaft to
+    /// the tip, x then y.
+    lookback: Option<[ShaftLookback; 2]>,
+    /// The x reading [`on_reading`](Self::on_reading) takes before its own, as
+    /// [`on_lateral_reading`](Self::on_lateral_reading) left it.
+    pending_lateral: Option<(Option<f64>, CaptureTruth)>,
+    /// Nobody reads the state until the run ends (a Monte Carlo trial run to its end).
+    unwatched_to_the_end: bool,
     budget_warned: bool,
     /// The tracker's latency the controller compensates, s (0: none).
     latency_compensation: f64,
@@ -115,14 +122,27 @@ impl Steering {
                 last_estimate: None,
                 last_measured: None,
             }),
+            pending_lateral: None,
+            unwatched_to_the_end: false,
             budget_warned: false,
-            lookahead: sc.sensing.behind_tip,
+            lookback: (sc.controller.kind_is_3d() && sc.sensing.behind_tip > 0.0).then(|| {
+                let k = sc.sensing.shaft_curvature.unwrap_or(sc.needle.curvature);
+                [ShaftLookback::new(sc.sensing.behind_tip, k); 2]
+            }),
             latency_compensation: if sc.sensing.compensate_latency {
                 sc.sensing.latency
             } else {
                 0.0
             },
         }
+    }
+
+    /// Whether the run goes to its end with nobody reading the state in between (a Monte Carlo
+    /// trial): then the hold-off's readings go into the fits without solving for estimates no
+    /// decision needs, and [`last_estimate`](Self::last_estimate) and
+    /// [`last_decision`](Self::last_decision) are `None` until the hold-off ends.
+    pub fn set_unwatched_to_the_end(&mut self, on: bool) {
+        self.unwatched_to_the_end = on;
     }
 
     /// Compensate a tracker latency of `secs` s: each decision is taken on the estimate
@@ -150,14 +170,37 @@ impl Steering {
         }
     }
 
-    /// The estimate the 3D controller acts on: [`predicted`](Self::predicted) by the latency,
-    /// then carried from the tracked point `sensing.behind_tip` mm behind the tip to the tip
-    /// along the fitted slope (its direction is what the rolls aim, so a lag there overshoots).
-    fn at_tip(&self, est: Estimate) -> Estimate {
+    /// The estimate the 3D controller acts on for axis `axis` (0: x, 1: y):
+    /// [`predicted`](Self::predicted) by the latency, then carried from the tracked point on
+    /// the shaft to the tip ([`ShaftLookback`]; its slope is what the rolls aim by, so a lag
+    /// there overshoots).
+    fn at_tip(&self, est: Estimate, axis: usize) -> Estimate {
         let est = self.predicted(est);
-        Estimate {
-            y: est.y + est.dy_dz * self.lookahead,
-            ..est
+        match &self.lookback {
+            Some(l) => l[axis].at_tip(est),
+            None => est,
+        }
+    }
+
+    /// The ordered bending direction's component on axis `axis` (0: x, 1: y).
+    fn bend(&self, axis: usize) -> f64 {
+        if axis == 0 {
+            -self.roll.sin()
+        } else {
+            self.roll.cos()
+        }
+    }
+
+    /// The reading the estimator of axis `axis` fits: `value` as read, or carried by the
+    /// shaft's lookback.
+    fn reading_to_fit(&mut self, value: Option<f64>, depth: f64, axis: usize) -> Option<f64> {
+        if self.lookback.is_none() {
+            return value;
+        }
+        let bend = self.bend(axis);
+        match &mut self.lookback {
+            Some(l) => l[axis].reading_to_fit(value, depth, bend),
+            None => value,
         }
     }
 
@@ -179,7 +222,7 @@ impl Steering {
             return None;
         };
         let lateral = self.lateral_input(0.0)?;
-        let ey = self.at_tip(self.last_estimate?);
+        let ey = self.at_tip(self.last_estimate?, 1);
         let input = ControlInput {
             time: 0.0,
             since_sensing: 0.0,
@@ -203,7 +246,7 @@ impl Steering {
     /// without a 3D controller or before x has an estimate.
     fn lateral_input(&self, to_go: f64) -> Option<LateralInput> {
         let l = self.lateral.as_ref()?;
-        let est = self.at_tip(l.last_estimate?);
+        let est = self.at_tip(l.last_estimate?, 0);
         Some(LateralInput {
             e: est.y - l.target,
             de_dt: est.dy_dt,
@@ -221,11 +264,26 @@ impl Steering {
     /// at `capture` (its `y` and `tan_theta` the truth's x and dx/dz, for the exact
     /// estimator). `None`: not found. Nothing without a 3D controller.
     pub fn on_lateral_reading(&mut self, value: Option<f64>, capture: &CaptureTruth) {
-        let Some(lat) = self.lateral.as_mut() else {
+        if self.lateral.is_some() {
+            self.pending_lateral = Some((value, *capture));
+        }
+    }
+
+    /// Take the pending x reading into x's estimator; `solve`: with its estimate.
+    fn take_lateral(&mut self, solve: bool) {
+        let Some((value, capture)) = self.pending_lateral.take() else {
             return;
         };
         let value = value.filter(|v| v.is_finite());
-        let out = lat.estimator.push(value, capture);
+        let fit = self.reading_to_fit(value, capture.z, 0);
+        let Some(lat) = self.lateral.as_mut() else {
+            return;
+        };
+        let out = if solve {
+            lat.estimator.push(fit, &capture)
+        } else {
+            lat.estimator.push_unsolved(fit, &capture)
+        };
         lat.last_measured = value.filter(|_| !out.rejected);
         lat.last_estimate = out.estimate;
     }
@@ -250,7 +308,21 @@ impl Steering {
     ) -> Verdict {
         let advancing = capture.speed > 0.0;
         let hold = hold || !advancing;
-        let out = self.estimator.push(value, capture);
+        // Nobody reads a Monte Carlo trial's state before its end, and in the hold-off no
+        // decision needs an estimate: the fits take the readings without solving (the
+        // estimates after it are the same).
+        let solve = !self.unwatched_to_the_end
+            || O::WANTS_TICKS
+            || O::WANTS_EVENTS
+            || self.authority != Authority::Automatic
+            || since_sensing >= self.controller.holdoff();
+        self.take_lateral(solve);
+        let fit = self.reading_to_fit(value, capture.z, 1);
+        let out = if solve {
+            self.estimator.push(fit, capture)
+        } else {
+            self.estimator.push_unsolved(fit, capture)
+        };
         let mut verdict = Verdict {
             measured: None,
             estimate: out.estimate,
@@ -295,7 +367,7 @@ impl Steering {
             .and_then(|l| self.lateral_input(l.target_depth - depth));
         verdict.decision = out.estimate.map(|est| {
             let est = if self.lateral.is_some() {
-                self.at_tip(est)
+                self.at_tip(est, 1)
             } else {
                 self.predicted(est)
             };

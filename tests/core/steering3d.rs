@@ -169,3 +169,56 @@ fn the_spin_baseline_reaches_an_off_plane_target_by_spinning_all_the_way() {
         "{refused:?}"
     );
 }
+
+/// The mean 3D error (mm) and total roll (rad) of `n` trials of `sc`.
+fn mean_error_and_roll(sc: &Scenario, n: u64) -> (f64, f64) {
+    let (mut sum, mut roll) = (0.0, 0.0);
+    for index in 0..n {
+        let m = Session::simulate(sc, 7, index);
+        assert!(m.reached && m.three_d);
+        sum += m.target_error_mm.hypot(m.target_out_of_plane_mm);
+        roll += m.total_rotation_rad;
+    }
+    (sum / n as f64, roll / n as f64)
+}
+
+#[test]
+fn the_duty_cycled_baseline_reaches_an_off_plane_target_in_proportion() {
+    let mut sc = set1();
+    sc.controller.kind = ControllerKind::Duty3d;
+    sc.target.lateral = 3.0;
+    sc.target.deflection = 2.0;
+    let (mean, roll) = mean_error_and_roll(&sc, 20);
+    // Measured: 0.051 mm for 403 rad of roll in 120 mm (these 20 trials).
+    assert!(mean < 0.2, "duty3d: mean 3D error {mean} mm");
+    assert!(roll > 50.0, "duty3d: {roll} rad of roll");
+    let mut instant = sc.clone();
+    instant.needle.rotation_speed = RotationSpeed::Instantaneous;
+    let refused = needlesteer::scenario::violations(&instant);
+    assert!(
+        refused
+            .iter()
+            .any(|v| v.key == "needle.rotation_speed" && v.message.contains("duty3d")),
+        "{refused:?}"
+    );
+}
+
+#[test]
+fn with_a_tracker_behind_the_tip_the_shaft_is_carried_to_the_tip_by_the_ordered_bending() {
+    // Set 1 with the physics, the target 5 mm off the plane: reading the shaft 8 mm behind the
+    // tip, the fitted slope lags the tip's by κ·L, and aimed by it the rolls overshoot in x.
+    let mut sc = scenario::load("paper-set1-physics")
+        .expect("bundled")
+        .scenario;
+    sc.controller.kind = ControllerKind::Sliding3d;
+    sc.target.lateral = 5.0;
+    sc.target.deflection = 2.0;
+    let (carried, _) = mean_error_and_roll(&sc, 20);
+    let mut uncarried = sc.clone();
+    uncarried.sensing.shaft_curvature = Some(0.0);
+    let (lagging, _) = mean_error_and_roll(&uncarried, 20);
+    // Measured on these 20 trials: 0.17 mm carried by the bending, 1.49 mm carried along the
+    // fitted slope alone (200 trials, bench --sets 3d: 0.19 mm carried).
+    assert!(carried < 0.4, "carried by the bending: {carried} mm");
+    assert!(lagging > 2.0 * carried, "{lagging} mm against {carried} mm");
+}

@@ -104,10 +104,11 @@ fn draw_panel<DB: DrawingBackend>(
                 .map_err(plot_err)?;
         }
     }
-    let colours = [
+    let colours: [RGBColor; CONTROLLERS.len()] = [
         RGBColor(120, 120, 120),
         RGBColor(20, 90, 220),
         RGBColor(220, 110, 20),
+        RGBColor(30, 150, 80),
     ];
     for (kind, colour) in CONTROLLERS.iter().zip(colours) {
         let name = kind_name(*kind);

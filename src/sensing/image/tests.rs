@@ -185,3 +185,33 @@ fn the_view_image_is_the_image_the_detector_read() {
     assert_eq!(detect(&p, &read), r.detection);
     assert_eq!(frame.gray.len(), (p.width * p.height) as usize);
 }
+
+#[test]
+fn off_the_plane_the_fit_carries_x_to_the_tip_as_it_does_y() {
+    // A needle curving out of the plane (toward +x) and in it: the detection's x is where the
+    // shaft crosses the plane behind the tip; the shape fit's x is at the tip.
+    let p = params();
+    let mut t = ImageTracker::new(p.clone(), Xoshiro256PlusPlus::seed_from_u64(3));
+    let (kx, ky) = (0.0004, 0.0003);
+    let (mut fit_sq, mut plane_sq, mut n) = (0.0, 0.0, 0);
+    for i in 0..600 {
+        let z = 5.0 + 0.1 * i as f64;
+        let (x, y) = (0.5 * kx * z * z, 0.5 * ky * z * z);
+        t.observe_tip(glam::DVec3::new(x, y, z));
+        let out = t.measure(0.05, 1.0);
+        if let (Some(e), Some(d)) = (out.estimate, out.detection)
+            && z > 30.0
+        {
+            fit_sq += (e.x - x).powi(2);
+            plane_sq += (d.x - x).powi(2);
+            n += 1;
+        }
+    }
+    assert!(n > 340, "{n} estimates");
+    let (fit, plane) = ((fit_sq / n as f64).sqrt(), (plane_sq / n as f64).sqrt());
+    assert!(fit < 0.15, "x at the tip: RMS {fit} mm");
+    assert!(
+        plane > 2.0 * fit,
+        "x at the plane: RMS {plane} mm against {fit}"
+    );
+}
