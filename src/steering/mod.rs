@@ -262,7 +262,8 @@ impl Steering {
 
     /// Take the x (mm) of the reading [`on_reading`](Self::on_reading) takes next, captured
     /// at `capture` (its `y` and `tan_theta` the truth's x and dx/dz, for the exact
-    /// estimator). `None`: not found. Nothing without a 3D controller.
+    /// estimator). `None`: not found. Nothing without a 3D controller. x's estimator takes it
+    /// in `on_reading`, just before y's takes its reading.
     pub fn on_lateral_reading(&mut self, value: Option<f64>, capture: &CaptureTruth) {
         if self.lateral.is_some() {
             self.pending_lateral = Some((value, *capture));

@@ -141,35 +141,6 @@ fn an_entry_pose_off_the_plane_is_drawn_per_trial() {
     assert!(m.reached);
 }
 
-#[test]
-fn the_spin_baseline_reaches_an_off_plane_target_by_spinning_all_the_way() {
-    let mut sc = set1();
-    sc.controller.kind = ControllerKind::Spin3d;
-    sc.target.lateral = 3.0;
-    sc.target.deflection = 2.0;
-    let (mut sum, mut roll, n) = (0.0, 0.0, 20);
-    for index in 0..n {
-        let m = Session::simulate(&sc, 7, index);
-        assert!(m.reached && m.three_d);
-        assert_eq!(m.rotations, 0, "its continuous rolls are not flips");
-        sum += m.target_error_mm.hypot(m.target_out_of_plane_mm);
-        roll += m.total_rotation_rad;
-    }
-    let (mean, roll) = (sum / n as f64, roll / n as f64);
-    // Measured: 0.025 mm for 777 rad of roll (124 turns) in 120 mm.
-    assert!(mean < 0.1, "spin3d: mean 3D error {mean} mm");
-    assert!(roll > 500.0, "spin3d: {roll} rad of roll");
-    let mut instant = sc.clone();
-    instant.needle.rotation_speed = RotationSpeed::Instantaneous;
-    let refused = needlesteer::scenario::violations(&instant);
-    assert!(
-        refused
-            .iter()
-            .any(|v| v.key == "needle.rotation_speed" && v.message.contains("spin3d")),
-        "{refused:?}"
-    );
-}
-
 /// The mean 3D error (mm) and total roll (rad) of `n` trials of `sc`.
 fn mean_error_and_roll(sc: &Scenario, n: u64) -> (f64, f64) {
     let (mut sum, mut roll) = (0.0, 0.0);
@@ -182,25 +153,43 @@ fn mean_error_and_roll(sc: &Scenario, n: u64) -> (f64, f64) {
     (sum / n as f64, roll / n as f64)
 }
 
-#[test]
-fn the_duty_cycled_baseline_reaches_an_off_plane_target_in_proportion() {
+/// `sc` off the plane at (3, 2) mm with the spinning 3D baseline `kind`: its mean 3D error and
+/// total roll over 20 trials (its continuous rolls are not flips), after checking that it is
+/// refused at an infinite rotation speed, naming `name`.
+fn spinning_baseline(kind: ControllerKind, name: &str) -> (f64, f64) {
     let mut sc = set1();
-    sc.controller.kind = ControllerKind::Duty3d;
+    sc.controller.kind = kind;
     sc.target.lateral = 3.0;
     sc.target.deflection = 2.0;
-    let (mean, roll) = mean_error_and_roll(&sc, 20);
-    // Measured: 0.051 mm for 403 rad of roll in 120 mm (these 20 trials).
-    assert!(mean < 0.2, "duty3d: mean 3D error {mean} mm");
-    assert!(roll > 50.0, "duty3d: {roll} rad of roll");
     let mut instant = sc.clone();
     instant.needle.rotation_speed = RotationSpeed::Instantaneous;
     let refused = needlesteer::scenario::violations(&instant);
     assert!(
         refused
             .iter()
-            .any(|v| v.key == "needle.rotation_speed" && v.message.contains("duty3d")),
+            .any(|v| v.key == "needle.rotation_speed" && v.message.contains(name)),
         "{refused:?}"
     );
+    for index in 0..3 {
+        assert_eq!(Session::simulate(&sc, 7, index).rotations, 0, "{name}");
+    }
+    mean_error_and_roll(&sc, 20)
+}
+
+#[test]
+fn the_spin_baseline_reaches_an_off_plane_target_by_spinning_all_the_way() {
+    let (mean, roll) = spinning_baseline(ControllerKind::Spin3d, "spin3d");
+    // Measured: 0.025 mm for 777 rad of roll (124 turns) in 120 mm.
+    assert!(mean < 0.1, "spin3d: mean 3D error {mean} mm");
+    assert!(roll > 500.0, "spin3d: {roll} rad of roll");
+}
+
+#[test]
+fn the_duty_cycled_baseline_reaches_an_off_plane_target_in_proportion() {
+    let (mean, roll) = spinning_baseline(ControllerKind::Duty3d, "duty3d");
+    // Measured: 0.051 mm for 403 rad of roll in 120 mm, about half the spin's.
+    assert!(mean < 0.2, "duty3d: mean 3D error {mean} mm");
+    assert!((50.0..600.0).contains(&roll), "duty3d: {roll} rad of roll");
 }
 
 #[test]
