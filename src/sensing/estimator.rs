@@ -92,12 +92,7 @@ impl Estimator {
         if self.gate == 0.0
             && let Kind::Time(fit) = &mut self.kind
         {
-            match reading {
-                Some(y) if fit.is_full() && y.is_finite() => {
-                    fit.push_full(y);
-                }
-                _ => fit.push_partial(reading),
-            }
+            fit.push_unsolved(reading);
             return EstimatorOutput {
                 estimate: None,
                 rejected: false,

@@ -135,6 +135,19 @@ impl TimePolyfit {
         self.current()
     }
 
+    /// [`push`](Self::push) without solving for the fit, for a caller that does not need it
+    /// now: the moments end where `push` leaves them.
+    #[inline]
+    pub(crate) fn push_unsolved(&mut self, sample: Option<f64>) {
+        if self.valid == self.n
+            && let Some(y) = sample.filter(|v| v.is_finite())
+        {
+            self.push_full(y);
+        } else {
+            self.push_partial(sample);
+        }
+    }
+
     /// [`push`](Self::push) outside the steady state, without solving for the fit: the moments
     /// only. The fit is then [`current`](Self::current), a function of the moments alone, so a
     /// caller that does not need every fit (the controller's hold-off) skips the solves.

@@ -182,24 +182,12 @@ impl Steering {
         }
     }
 
-    /// The ordered bending direction's component on axis `axis` (0: x, 1: y).
-    fn bend(&self, axis: usize) -> f64 {
-        if axis == 0 {
-            -self.roll.sin()
-        } else {
-            self.roll.cos()
-        }
-    }
-
     /// The reading the estimator of axis `axis` fits: `value` as read, or carried by the
     /// shaft's lookback.
     fn reading_to_fit(&mut self, value: Option<f64>, depth: f64, axis: usize) -> Option<f64> {
-        if self.lookback.is_none() {
-            return value;
-        }
-        let bend = self.bend(axis);
+        let roll = self.roll;
         match &mut self.lookback {
-            Some(l) => l[axis].reading_to_fit(value, depth, bend),
+            Some(l) => l[axis].reading_to_fit(value, depth, bend(roll, axis)),
             None => value,
         }
     }
@@ -574,6 +562,12 @@ impl Steering {
     pub fn switching_threshold(&self) -> Option<f64> {
         self.controller.switching_threshold()
     }
+}
+
+/// The component on axis `axis` (0: x, 1: y) of the bending direction at roll `roll`, rad.
+fn bend(roll: f64, axis: usize) -> f64 {
+    let (x, y) = crate::control::sliding3d::bending_direction(roll);
+    if axis == 0 { x } else { y }
 }
 
 #[cfg(test)]
