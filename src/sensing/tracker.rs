@@ -37,6 +37,13 @@ impl LateralNoise {
         }
     }
 
+    /// The noise σ (mm) and the generator, for a fast path that draws exactly as
+    /// [`measure`](Self::measure) does.
+    #[inline]
+    pub(crate) fn plain(&mut self) -> (f64, &mut Xoshiro256pp) {
+        (self.noise, &mut self.rng)
+    }
+
     /// A reading of the true x, mm.
     pub fn measure(&mut self, x_true: f64) -> f64 {
         if self.noise > 0.0 {

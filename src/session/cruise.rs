@@ -15,14 +15,14 @@ use crate::plant::Needle;
 
 use crate::events::Observer;
 
-use crate::control::{Action, ControlInput, Decision, SlidingController};
+use crate::control::{Action, ControlInput, Controller, Decision, SlidingController};
 use crate::kinematics::{ArcStep, PlanarTip, SpatialTip};
 use crate::scenario::SurfaceKind;
 use crate::sensing::{CaptureTruth, Estimate};
 use crate::steering::Authority;
 
 /// The tip operations the fast loop needs, with exactly `Needle`'s arithmetic.
-trait Tip: Copy {
+pub(super) trait Tip: Copy {
     fn z_after(&self, a: &ArcStep) -> f64;
     fn advance(&mut self, a: &ArcStep);
     fn y(&self) -> f64;
@@ -118,6 +118,11 @@ impl Session {
                 Needle::Planar(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Planar),
                 Needle::Spatial(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Spatial),
             }
+        } else if let Controller::Sliding3d(ctl) = self.steer.controller
+            && ctl.surface.kind == SurfaceKind::Time
+            && let Needle::Spatial(tip) = self.plant.needle
+        {
+            self.sliding3d_cruise(tip, ctl, &span, obs);
         } else {
             self.generic_cruise(&span, obs, false);
         }
@@ -157,8 +162,7 @@ impl Session {
 
     /// What stays fixed while whole periods run without events up to `t_stop`, if the session
     /// can run them now: at a clock slot, not rotating, no latency, automatic, moving, sensing
-    /// with the Gaussian tracker, in the plane (a 3D controller's x readings go the general
-    /// way).
+    /// with the Gaussian tracker at the tip.
     pub(super) fn cruise_span(&mut self, t_stop: f64) -> Option<Span> {
         if !self.clock.at_clock
             || self.plant.rotation.is_some()
@@ -167,7 +171,6 @@ impl Session {
             || self.plant.speed <= 0.0
             || self.sensors.tracker.image().is_some()
             || self.plant.mech.behind_tip.is_some()
-            || self.steer.wants_lateral()
         {
             return None;
         }
@@ -324,7 +327,12 @@ impl Session {
     /// Any controller and estimator: the general per-period steps without the event selection.
     /// With `until_full` it hands back as soon as the time fit's window is full, for the tight
     /// loop to take over.
-    fn generic_cruise<O: Observer>(&mut self, span: &Span, obs: &mut O, until_full: bool) {
+    pub(super) fn generic_cruise<O: Observer>(
+        &mut self,
+        span: &Span,
+        obs: &mut O,
+        until_full: bool,
+    ) {
         loop {
             let next_clock = self.clock.clock_index as f64 * self.cfg.period;
             if next_clock >= span.limit || self.plant.needle.z_after(&span.arc) >= span.boundary {
@@ -344,9 +352,10 @@ impl Session {
             };
             // Only the Gaussian tracker cruises (the image tracker returns above): no frame timing.
             let reading = self.sensors.tracker.measure(truth.y, 0.0, 1.0);
+            let lateral = self.lateral_reading(reading);
             let (bevel, flips) = (self.plant.bevel, self.steer.flips());
             // Exactly what the general loop does with a reading.
-            self.deliver(reading, truth, None, obs);
+            self.deliver(reading, truth, lateral, obs);
             // A flip (or a spin) changes the arc: hand back to the general loop.
             if self.plant.bevel != bevel
                 || self.steer.flips() != flips

@@ -7,6 +7,7 @@
 //! step is solved for, so the run stops exactly at the target depth. Units: mm, s, rad.
 
 mod cruise;
+mod cruise3d;
 pub mod lanes;
 mod metrics;
 mod snapshot;
@@ -364,17 +365,7 @@ impl Session {
             self.sensors
                 .tracker
                 .measure(self.plant.sensed_deflection(), self.cfg.period, echo);
-        let lateral = match (self.sensors.lateral.as_mut(), reading) {
-            (Some(noise), Reading::Found { .. }) => {
-                let x = self
-                    .sensors
-                    .tracker
-                    .measure_lateral(self.plant.sensed_lateral(), noise);
-                Some((x, self.lateral_truth()))
-            }
-            (Some(_), Reading::Missing) => Some((None, self.lateral_truth())),
-            (None, _) => None,
-        };
+        let lateral = self.lateral_reading(reading);
         if self.cfg.latency > 0.0 {
             self.sensors.pending.push_back(Pending {
                 deliver_at: self.clock.time + self.cfg.latency,
@@ -385,6 +376,24 @@ impl Session {
         } else {
             self.deliver(reading, truth, lateral, obs);
         }
+    }
+
+    /// The x of a reading just taken, with x's truth at capture, for a 3D controller: none
+    /// when the tracker did not find the tip.
+    #[inline(always)]
+    pub(super) fn lateral_reading(
+        &mut self,
+        reading: Reading,
+    ) -> Option<(Option<f64>, CaptureTruth)> {
+        let noise = self.sensors.lateral.as_mut()?;
+        let x = match reading {
+            Reading::Found { .. } => self
+                .sensors
+                .tracker
+                .measure_lateral(self.plant.sensed_lateral(), noise),
+            Reading::Missing => None,
+        };
+        Some((x, self.lateral_truth()))
     }
 
     /// Feed an externally supplied reading (e.g. a non-finite value from a faulty tracker) as

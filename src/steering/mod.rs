@@ -16,7 +16,7 @@ pub use shaft::ShaftLookback;
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, Transverse, WarningKind};
 use crate::scenario::{RotationDirection, Scenario};
-use crate::sensing::{CaptureTruth, Estimate, Estimator};
+use crate::sensing::{CaptureTruth, Estimate, Estimator, TimePolyfit};
 
 /// What the controller side made of one tracker reading.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +60,11 @@ impl Lateral {
     /// x_d, mm.
     pub fn target(&self) -> f64 {
         self.target
+    }
+
+    /// The target's depth, mm (the depth to go is measured to it).
+    pub fn target_depth(&self) -> f64 {
+        self.target_depth
     }
 }
 
@@ -243,6 +248,49 @@ impl Steering {
         })
     }
 
+    /// Whether a reading `since_sensing` s after sensing started is fitted with its estimate
+    /// solved (or only taken into the fit: in an unwatched run's hold-off, where no decision
+    /// needs it).
+    #[inline]
+    fn solves<O: Observer>(&self, since_sensing: f64) -> bool {
+        self.solves_in_holdoff::<O>() || since_sensing >= self.controller.holdoff()
+    }
+
+    /// Whether readings in the hold-off are fitted with their estimates solved: unless the run
+    /// goes to its end unwatched ([`set_unwatched_to_the_end`](Self::set_unwatched_to_the_end))
+    /// under automatic control and `O` wants neither ticks nor events.
+    #[inline]
+    pub(crate) fn solves_in_holdoff<O: Observer>(&self) -> bool {
+        !self.unwatched_to_the_end
+            || O::WANTS_TICKS
+            || O::WANTS_EVENTS
+            || self.authority != Authority::Automatic
+    }
+
+    /// For the 3D fast path: x's and y's plain time fits, when each fit's estimate reaches the
+    /// controller as it is (no shaft lookback, no latency compensation) and no x reading is
+    /// pending.
+    pub(crate) fn plain_time_fits_3d(&mut self) -> Option<(&mut TimePolyfit, &mut TimePolyfit)> {
+        if self.lookback.is_some()
+            || self.latency_compensation != 0.0
+            || self.pending_lateral.is_some()
+        {
+            return None;
+        }
+        let x = self.lateral.as_mut()?.estimator.plain_time_fit()?;
+        let y = self.estimator.plain_time_fit()?;
+        Some((x, y))
+    }
+
+    /// What a reading leaves of x for the display (the 3D fast path's exit): the accepted x
+    /// reading and x's estimate.
+    pub(crate) fn set_lateral_last(&mut self, measured: Option<f64>, estimate: Option<Estimate>) {
+        if let Some(l) = self.lateral.as_mut() {
+            l.last_measured = measured;
+            l.last_estimate = estimate;
+        }
+    }
+
     /// The roll the controller side ordered so far, rad (0: bending toward +y).
     pub fn roll(&self) -> f64 {
         self.roll
@@ -300,11 +348,7 @@ impl Steering {
         // Nobody reads a Monte Carlo trial's state before its end, and in the hold-off no
         // decision needs an estimate: the fits take the readings without solving (the
         // estimates after it are the same).
-        let solve = !self.unwatched_to_the_end
-            || O::WANTS_TICKS
-            || O::WANTS_EVENTS
-            || self.authority != Authority::Automatic
-            || since_sensing >= self.controller.holdoff();
+        let solve = self.solves::<O>(since_sensing);
         self.take_lateral(solve);
         let fit = self.reading_to_fit(value, capture.z, 1);
         let out = if solve {

@@ -329,14 +329,25 @@ fn speed_schedule_and_clinician_steps_agree() {
 #[test]
 fn fast_path_gives_bit_identical_results_to_the_general_path() {
     // `()` wants no ticks, so Monte Carlo runs take the fast path; a Trace forces the general
-    // loop. Both must agree to the last bit, with and without sensing faults.
-    for name in [
+    // loop. Both must agree to the last bit, with and without sensing faults; in 3D for each
+    // controller (the sliding law has a tight loop of its own, the baselines the generic one).
+    let load = |name: &str| scenario::load(name).unwrap().scenario;
+    let mut cases: Vec<(String, Scenario)> = [
         "paper-set1",
         "paper-set3",
         "paper-set6",
         "clinician-varying-speed",
-    ] {
-        let mut sc = scenario::load(name).unwrap().scenario;
+        "steer-3d",
+    ]
+    .into_iter()
+    .map(|name| (name.to_string(), load(name)))
+    .collect();
+    for kind in [ControllerKind::Spin3d, ControllerKind::Duty3d] {
+        let mut sc = load("steer-3d");
+        sc.controller.kind = kind;
+        cases.push((format!("steer-3d {kind:?}"), sc));
+    }
+    for (name, mut sc) in cases {
         for (dropout, outliers, gate) in [(0.0, 0.0, 0.0), (0.1, 0.02, 1.0)] {
             sc.sensing.dropout = dropout;
             sc.sensing.outlier_rate = outliers;
@@ -356,7 +367,7 @@ fn fast_path_leaves_the_general_paths_state_at_every_stop() {
     // Stopping inside the hold-off (window still filling: the fast path skips the solves and
     // makes the last one at its exit), just after it, and later: the estimate, the decision,
     // the reading and the pose must be the general loop's, bit for bit.
-    for name in ["paper-set1", "paper-set6"] {
+    for name in ["paper-set1", "paper-set6", "steer-3d"] {
         let mut sc = scenario::load(name).unwrap().scenario;
         for holdoff in [sc.controller.holdoff, 2.0, 0.0] {
             sc.controller.holdoff = holdoff;
@@ -373,6 +384,13 @@ fn fast_path_leaves_the_general_paths_state_at_every_stop() {
                 assert_eq!(fast.last_measured(), general.last_measured(), "{at}");
                 assert_eq!(fast.time(), general.time(), "{at}");
                 assert_eq!(fast.metrics(), general.metrics(), "{at}");
+                assert_eq!(fast.roll(), general.roll(), "{at}");
+                let x = |s: &Session| {
+                    s.steering()
+                        .lateral()
+                        .map(|l| (l.last_estimate(), l.last_measured()))
+                };
+                assert_eq!(x(&fast), x(&general), "{at}");
             }
             assert!(fast.last_estimate().is_some());
         }
