@@ -49,6 +49,7 @@ pub mod link;
 pub mod mechanics;
 pub mod montecarlo;
 pub mod palette;
+pub mod planning;
 pub mod plant;
 pub mod process_memory;
 #[cfg(feature = "render")]

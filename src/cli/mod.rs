@@ -12,6 +12,7 @@ mod headless_args;
 mod headless_linked;
 mod interrupt;
 mod link_args;
+mod plan_cmd;
 mod progress;
 #[cfg(feature = "render")]
 mod render_cmd;
@@ -48,6 +49,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Check b, c, s_s against eq. 11, 20, 21 and suggest values.
     Design(design_cmd::DesignArgs),
+    /// The path the planner finds around a scenario's obstacles (docs/planning.md).
+    Plan(plan_cmd::PlanArgs),
     /// List the bundled scenarios (or print one).
     Scenarios(scenarios_cmd::ScenariosArgs),
     /// Experiment bench: Table II as Monte Carlo next to the paper, or every controller compared.
@@ -72,6 +75,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate::simulate(args),
         Some(Command::Design(args)) => design_cmd::check_design(args),
+        Some(Command::Plan(args)) => plan_cmd::plan(args),
         Some(Command::Scenarios(args)) => scenarios_cmd::scenarios(args),
         Some(Command::Bench(args)) => bench_cmd::bench(args),
         Some(Command::Sweep(args)) => sweep_cmd::sweep(args),

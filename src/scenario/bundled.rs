@@ -31,6 +31,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../assets/scenarios/steer-3d.toml"),
     ),
     (
+        "avoid-obstacles",
+        include_str!("../../assets/scenarios/avoid-obstacles.toml"),
+    ),
+    (
         "paper-set1-physics",
         include_str!("../../assets/scenarios/paper-set1-physics.toml"),
     ),

@@ -4,9 +4,11 @@
 mod bundled;
 mod link;
 mod model;
+mod obstacles;
 mod reach;
 mod ultrasound;
 mod validate;
+mod validate_obstacles;
 
 use std::path::{Path, PathBuf};
 
@@ -15,7 +17,7 @@ pub use link::{
     DEFAULT_BASE_DEVICE, DEFAULT_COMMAND_DEVICE, DEFAULT_TIP_DEVICE, IDENTITY_4X4, IgtlUrl,
 };
 pub use model::*;
-pub use reach::{Reach, reach};
+pub use reach::{Reach, entry_pose, reach, target_point};
 pub use ultrasound::UltrasoundSpec;
 pub use validate::{Violation, rigid_problem, violations};
 

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 pub use super::link::LinkSpec;
+pub use super::obstacles::{ObstacleKind, ObstacleSpec, PlannerSpec, Shape};
 
 /// A whole scenario: needle, tissue, insertion, target, controller, sensing, design, Monte Carlo.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,6 +43,12 @@ pub struct Scenario {
     /// The OpenIGTLink link to a tracker and a robot (unused by simulated runs).
     #[serde(default, skip_serializing_if = "LinkSpec::is_default")]
     pub link: LinkSpec,
+    /// The path planner around the obstacles.
+    #[serde(default, skip_serializing_if = "PlannerSpec::is_default")]
+    pub planner: PlannerSpec,
+    /// What the needle must not touch; any obstacle turns planning on (`docs/planning.md`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<ObstacleSpec>,
 }
 
 /// Axial rotation speed: a finite rate in rad/s or `"inf"` for instantaneous flips.

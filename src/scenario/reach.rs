@@ -50,11 +50,23 @@ fn entry_tangent(sc: &Scenario) -> DVec3 {
     DVec3::new(c * sy, s, c * cy)
 }
 
+/// The nominal entry pose: the tip's position (mm) and unit tangent.
+pub fn entry_pose(sc: &Scenario) -> (DVec3, DVec3) {
+    (
+        DVec3::new(sc.needle.initial_lateral, 0.0, 0.0),
+        entry_tangent(sc),
+    )
+}
+
+/// Where the target is planned, mm: (x_d, y_d, depth).
+pub fn target_point(sc: &Scenario) -> DVec3 {
+    DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth)
+}
+
 /// The reach of `sc`'s target from its nominal entry pose with curvature at most `k` (1/mm).
 pub fn reach(sc: &Scenario, k: f64) -> Reach {
-    let p0 = DVec3::new(sc.needle.initial_lateral, 0.0, 0.0);
-    let target = DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth);
-    let t0 = entry_tangent(sc);
+    let (p0, t0) = entry_pose(sc);
+    let target = target_point(sc);
     let d = target - p0;
     let along = d.dot(t0);
     let offset = (d - t0 * along).length();

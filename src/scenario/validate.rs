@@ -13,12 +13,20 @@ pub struct Violation {
     pub message: String,
 }
 
-struct Checker {
+pub(super) struct Checker {
     found: Vec<Violation>,
 }
 
 impl Checker {
-    fn range(&mut self, key: &str, value: f64, lo: f64, hi: f64, lo_open: bool, unit: &str) {
+    pub(super) fn range(
+        &mut self,
+        key: &str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+        lo_open: bool,
+        unit: &str,
+    ) {
         let ok = value.is_finite() && if lo_open { value > lo } else { value >= lo } && value <= hi;
         if !ok {
             let bracket = if lo_open { "(" } else { "[" };
@@ -29,7 +37,7 @@ impl Checker {
         }
     }
 
-    fn fail(&mut self, key: &str, message: String) {
+    pub(super) fn fail(&mut self, key: &str, message: String) {
         self.found.push(Violation {
             key: key.to_string(),
             message,
@@ -50,8 +58,11 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     check_design(&mut c, sc);
     check_monte_carlo(&mut c, sc);
     check_link(&mut c, &sc.link);
+    super::validate_obstacles::check_obstacles(&mut c, sc);
+    super::validate_obstacles::check_planner(&mut c, sc);
     if c.found.is_empty() {
         check_reach(&mut c, sc);
+        super::validate_obstacles::check_obstacle_ends(&mut c, sc);
     }
     c.found
 }

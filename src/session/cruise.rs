@@ -102,7 +102,8 @@ impl Session {
     /// Run whole periods on a fast path up to `t_stop` (s); returns without doing anything
     /// when the preconditions do not hold.
     pub(super) fn cruise<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
-        if O::WANTS_TICKS {
+        // Obstacles: every step's clearance is measured, and a plan moves y_d with depth.
+        if O::WANTS_TICKS || !self.measured.obstacles.is_empty() || self.steer.plan().is_some() {
             return;
         }
         if self.clock.sensing_since.is_none() {
@@ -209,7 +210,7 @@ impl Session {
             Exit::Limit => {}
             Exit::Flip(d) => {
                 self.apply(d, obs);
-                let e = self.plant.needle.y() - self.cfg.target_deflection;
+                let e = self.path_error();
                 self.measured.accumulator.error_sample(e);
                 self.check_angle(obs);
             }

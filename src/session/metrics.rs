@@ -46,6 +46,13 @@ pub struct TrialMetrics {
     pub initial_angle_rad: f64,
     /// The trial's curvature scale.
     pub curvature_scale: f64,
+    /// The least clearance of the tip to any obstacle's margin over the insertion, mm
+    /// (negative: it went inside one); none without obstacles.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_clearance_mm: Option<f64>,
+    /// The tip entered an obstacle's margin.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub margin_entered: bool,
 }
 
 /// Running sums behind [`TrialMetrics`].

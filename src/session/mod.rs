@@ -86,6 +86,10 @@ struct Measurements {
     metrics: TrialMetrics,
     finish: Option<Finish>,
     angle_warned: bool,
+    /// The scenario's obstacles, the truth the clearance is measured to.
+    obstacles: Vec<crate::planning::Obstacle>,
+    /// The least clearance of the tip to their margins so far, mm (∞ without obstacles).
+    least_clearance: f64,
 }
 
 /// A running insertion: the simulated plant and the controller side ([`Steering`]) on one
@@ -153,6 +157,8 @@ impl Session {
                 },
                 finish: None,
                 angle_warned: false,
+                obstacles: crate::planning::obstacles_of(&sc.obstacles),
+                least_clearance: f64::INFINITY,
             },
             steer: Steering::for_scenario(sc),
         }
@@ -272,6 +278,9 @@ impl Session {
         self.measured
             .accumulator
             .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
+        if !self.measured.obstacles.is_empty() {
+            self.sample_clearance();
+        }
         let Moved::ToBoundary(tb) = moved else {
             return true;
         };
@@ -286,6 +295,23 @@ impl Session {
             });
         }
         false
+    }
+
+    /// The true e: y − y_d, y_d the plan's at the tip's depth when there is a plan.
+    #[inline]
+    pub(super) fn path_error(&self) -> f64 {
+        match self.steer.plan() {
+            None => self.plant.needle.y() - self.cfg.target_deflection,
+            Some(_) => self.plant.needle.y() - self.steer.desired(self.plant.needle.z()).y,
+        }
+    }
+
+    /// Take the tip's clearance to the obstacles into the metrics.
+    fn sample_clearance(&mut self) {
+        let tip = self.plant.needle.position();
+        if let Some((c, _)) = crate::planning::nearest(&self.measured.obstacles, tip) {
+            self.measured.least_clearance = self.measured.least_clearance.min(c);
+        }
     }
 
     /// The path curvature at the tip now, 1/mm: the tissue's, times the speed law if it is on.
@@ -442,7 +468,7 @@ impl Session {
         if let Some(order) = verdict.order {
             self.execute(order, obs);
         }
-        let e = self.plant.needle.y() - self.cfg.target_deflection;
+        let e = self.path_error();
         self.measured.accumulator.error_sample(e);
         self.check_angle(obs);
         if O::WANTS_TICKS {
@@ -466,7 +492,7 @@ impl Session {
             bevel: self.plant.bevel,
             rotating: self.plant.rotation.is_some(),
             speed: self.plant.speed,
-            error: Some(self.plant.needle.y() - self.cfg.target_deflection),
+            error: Some(self.path_error()),
             sensed: self.clock.sensing_since.is_some(),
             measured,
             estimate,
@@ -561,9 +587,7 @@ impl Session {
         self.measured.metrics.reached = true;
         // The path's last sample is to y_d like the others; the targeting error is to where
         // the target is now (the same unless the tissue moved it).
-        self.measured
-            .accumulator
-            .error_sample(self.plant.needle.y() - self.cfg.target_deflection);
+        self.measured.accumulator.error_sample(self.path_error());
         let error = self.plant.needle.y() - self.target_position().y;
         self.close_metrics();
         obs.on_event(&Event::TargetReached {
@@ -599,6 +623,15 @@ impl Session {
         self.measured.metrics.target_out_of_plane_mm = self.plant.needle.x() - target.x;
         self.measured.metrics.duration_s = self.clock.time;
         self.measured.accumulator.fill(&mut self.measured.metrics);
+        self.fill_clearance_into_metrics();
+    }
+
+    fn fill_clearance_into_metrics(&mut self) {
+        let m = &mut self.measured;
+        if !m.obstacles.is_empty() {
+            m.metrics.min_clearance_mm = Some(m.least_clearance);
+            m.metrics.margin_entered = m.least_clearance < 0.0;
+        }
     }
 
     /// The metrics so far (final once the run has finished).
@@ -610,6 +643,10 @@ impl Session {
             m.target_out_of_plane_mm = self.plant.needle.x() - target.x;
             m.duration_s = self.clock.time;
             self.measured.accumulator.fill(&mut m);
+            if !self.measured.obstacles.is_empty() {
+                m.min_clearance_mm = Some(self.measured.least_clearance);
+                m.margin_entered = self.measured.least_clearance < 0.0;
+            }
         }
         m
     }

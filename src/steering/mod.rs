@@ -15,6 +15,7 @@ pub use shaft::ShaftLookback;
 
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, Transverse, WarningKind};
+use crate::planning::{Desired, NoPlan, Plan};
 use crate::scenario::{RotationDirection, Scenario};
 use crate::sensing::{CaptureTruth, Estimate, Estimator, TimePolyfit};
 
@@ -94,6 +95,13 @@ pub struct Steering {
     pending_lateral: Option<(Option<f64>, CaptureTruth)>,
     /// Nobody reads the state until the run ends (a Monte Carlo trial run to its end).
     unwatched_to_the_end: bool,
+    /// The path planned around the obstacles: its (x, y) at each depth replaces the fixed
+    /// target in e.
+    plan: Option<Plan>,
+    /// Why the scenario's obstacles have no plan (the controller then steers at the target).
+    no_plan: Option<NoPlan>,
+    /// The depth of the last reading, mm.
+    last_depth: f64,
     budget_warned: bool,
     /// The tracker's latency the controller compensates, s (0: none).
     latency_compensation: f64,
@@ -102,6 +110,14 @@ pub struct Steering {
 impl Steering {
     /// The controller side a scenario asks for, with the needle's initial bevel.
     pub fn for_scenario(sc: &Scenario) -> Self {
+        let (plan, no_plan) = if sc.obstacles.is_empty() {
+            (None, None)
+        } else {
+            match crate::planning::plan_scenario(sc) {
+                Ok(p) => (Some(p.plan), None),
+                Err(e) => (None, Some(e)),
+            }
+        };
         Self {
             estimator: Estimator::for_scenario(sc),
             controller: Controller::for_scenario(sc),
@@ -129,6 +145,9 @@ impl Steering {
             }),
             pending_lateral: None,
             unwatched_to_the_end: false,
+            plan,
+            no_plan,
+            last_depth: 0.0,
             budget_warned: false,
             lookback: (sc.controller.kind_is_3d() && sc.sensing.behind_tip > 0.0).then(|| {
                 let k = sc.sensing.shaft_curvature.unwrap_or(sc.needle.curvature);
@@ -214,14 +233,15 @@ impl Steering {
         let Controller::Sliding3d(ctl) = &self.controller else {
             return None;
         };
-        let lateral = self.lateral_input(0.0)?;
+        let want = self.desired(self.last_depth);
+        let lateral = self.lateral_input(0.0, &want, 0.0)?;
         let ey = self.at_tip(self.last_estimate?, 1);
         let input = ControlInput {
             time: 0.0,
             since_sensing: 0.0,
-            e: ey.y - self.target_deflection,
+            e: ey.y - want.y,
             de_dt: ey.dy_dt,
-            de_dz: ey.dy_dz,
+            de_dz: ey.dy_dz - want.dy_dz,
             bevel: self.bevel,
             lateral: Some(lateral),
             roll: self.roll,
@@ -237,13 +257,13 @@ impl Steering {
 
     /// The x channel as a 3D controller takes it, `to_go` mm before the target's depth; `None`
     /// without a 3D controller or before x has an estimate.
-    fn lateral_input(&self, to_go: f64) -> Option<LateralInput> {
+    fn lateral_input(&self, to_go: f64, want: &Desired, speed: f64) -> Option<LateralInput> {
         let l = self.lateral.as_ref()?;
         let est = self.at_tip(l.last_estimate?, 0);
         Some(LateralInput {
-            e: est.y - l.target,
-            de_dt: est.dy_dt,
-            de_dz: est.dy_dz,
+            e: est.y - want.x,
+            de_dt: est.dy_dt - want.dx_dz * speed,
+            de_dz: est.dy_dz - want.dx_dz,
             to_go,
         })
     }
@@ -289,6 +309,35 @@ impl Steering {
             l.last_measured = measured;
             l.last_estimate = estimate;
         }
+    }
+
+    /// The path planned around the scenario's obstacles, if there is one.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.plan.as_ref()
+    }
+
+    /// Why the scenario's obstacles have no plan, if they have none.
+    pub fn no_plan(&self) -> Option<&NoPlan> {
+        self.no_plan.as_ref()
+    }
+
+    /// Follow `plan` from now on (a re-plan), or steer at the fixed target (`None`).
+    pub fn set_plan(&mut self, plan: Option<Plan>) {
+        self.plan = plan;
+    }
+
+    /// Where the tip should be at depth `z` (mm): on the plan, or at the fixed target.
+    pub fn desired(&self, z: f64) -> Desired {
+        let fixed = Desired {
+            x: self.lateral.as_ref().map_or(0.0, |l| l.target),
+            y: self.target_deflection,
+            dx_dz: 0.0,
+            dy_dz: 0.0,
+        };
+        self.plan
+            .as_ref()
+            .and_then(|p| p.desired(z))
+            .unwrap_or(fixed)
     }
 
     /// The roll the controller side ordered so far, rad (0: bending toward +y).
@@ -394,10 +443,12 @@ impl Steering {
         verdict.measured = value.filter(|v| v.is_finite() && !out.rejected);
         self.last_measured = verdict.measured;
         self.last_estimate = out.estimate;
+        self.last_depth = capture.z;
+        let want = self.desired(capture.z);
         let lateral = self
             .lateral
             .as_ref()
-            .and_then(|l| self.lateral_input(l.target_depth - depth));
+            .and_then(|l| self.lateral_input(l.target_depth - depth, &want, capture.speed));
         verdict.decision = out.estimate.map(|est| {
             let est = if self.lateral.is_some() {
                 self.at_tip(est, 1)
@@ -407,9 +458,9 @@ impl Steering {
             self.controller.decide(&ControlInput {
                 time,
                 since_sensing,
-                e: est.y - self.target_deflection,
-                de_dt: est.dy_dt,
-                de_dz: est.dy_dz,
+                e: est.y - want.y,
+                de_dt: est.dy_dt - want.dy_dz * capture.speed,
+                de_dz: est.dy_dz - want.dy_dz,
                 bevel: self.bevel,
                 lateral,
                 roll: self.roll,

@@ -8,6 +8,7 @@ mod cli;
 mod design_property;
 mod lanes;
 mod mechanics;
+mod planning;
 mod polyfit;
 mod scenarios;
 mod session;

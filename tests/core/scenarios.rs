@@ -233,3 +233,69 @@ fn the_3d_keys_are_range_checked() {
         "{msg}"
     );
 }
+
+#[test]
+fn obstacles_are_checked_and_named() {
+    let with = |table: &str| format!("{}\n{table}", base());
+    // A key the kind does not have, one it needs, a zero normal, a negative radius and margin.
+    let e = refused(&with(
+        "[[obstacles]]\nname = \"vessel\"\nkind = \"capsule\"\nfrom = [0.0, 3.0, 50.0]\ncenter = [0.0, 0.0, 1.0]\nradius = -1.0\nmargin = -0.5",
+    ));
+    assert!(
+        e.contains("`obstacles[0].center` is not a key of a capsule"),
+        "{e}"
+    );
+    assert!(
+        e.contains("`obstacles[0].to` is missing: a capsule needs it"),
+        "{e}"
+    );
+    assert!(
+        e.contains("`obstacles[0].radius` is -1, allowed range (0, 500] mm"),
+        "{e}"
+    );
+    assert!(
+        e.contains("`obstacles[0].margin` is -0.5, allowed range [0, 50] mm"),
+        "{e}"
+    );
+    let e = refused(&with(
+        "[[obstacles]]\nkind = \"halfspace\"\npoint = [0.0, 5.0, 0.0]\nnormal = [0.0, 0.0, 0.0]",
+    ));
+    assert!(e.contains("`obstacles[0].normal` is zero"), "{e}");
+    // One that holds the target or the entry point within its margin.
+    let e = refused(&with(
+        "[[obstacles]]\nname = \"node\"\nkind = \"sphere\"\ncenter = [0.0, 0.4, 120.0]\nradius = 0.5\nmargin = 0.5",
+    ));
+    assert!(
+        e.contains(
+            "`obstacles[0]` \"node\" holds the target (0.0, 0.0, 120.0) mm within its margin"
+        ),
+        "{e}"
+    );
+    let e = refused(&with(
+        "[[obstacles]]\nkind = \"halfspace\"\npoint = [0.0, -0.2, 0.0]\nnormal = [0.0, -1.0, 0.0]\nmargin = 0.5",
+    ));
+    assert!(e.contains("halfspace #0 holds the entry point"), "{e}");
+    let e = refused(&with("[planner]\ncurvature_safety = 1.5"));
+    assert!(
+        e.contains("`planner.curvature_safety` is 1.5, allowed range (0, 1]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_bundled_obstacle_scenario_plans_around_them_and_the_session_follows() {
+    let sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    let planned = needlesteer::planning::plan_scenario(&sc).expect("a way round");
+    assert!(planned.plan.clearance >= 0.0 && planned.plan.committed == 1);
+    assert!(planned.plan.max_curvature() <= needlesteer::planning::kappa_max(&sc));
+    // Followed by the sliding law in most trials without touching a margin, to the target.
+    let trials: Vec<_> = (0..20)
+        .map(|i| needlesteer::session::Session::simulate(&sc, 1, i))
+        .collect();
+    let entered = trials.iter().filter(|m| m.margin_entered).count();
+    assert!(entered <= 1, "{entered} of 20 entered a margin");
+    for m in &trials {
+        assert!(m.reached && m.target_error_mm.abs() < 1.0, "{m:?}");
+        assert!(m.min_clearance_mm.is_some());
+    }
+}

@@ -30,7 +30,8 @@ use crate::sensing::rng::Xoshiro256pp;
 /// True when trials of `sc` can run in lock-step lanes.
 pub fn covers(sc: &Scenario) -> bool {
     let s = &sc.sensing;
-    crate::mechanics::Mechanics::for_scenario(sc).is_off()
+    sc.obstacles.is_empty()
+        && crate::mechanics::Mechanics::for_scenario(sc).is_off()
         && matches!(sc.needle.rotation_speed, RotationSpeed::Finite(_))
         && s.kind == SensingKind::Noise
         && s.dropout == 0.0

@@ -1,0 +1,300 @@
+//! The planner: a rapidly-exploring random tree of constant-curvature arcs with
+//! reachability-guided sampling (Patil & Alterovitz 2010). A sample extends only the nearest
+//! node that can reach it with an arc of curvature ≤ κ_max, and a node is kept only if it can
+//! still reach the target, so every branch stays steerable. Each new node tries the target
+//! with one arc; the path found is then shortened by joining its points with fewer arcs.
+//! Seeded and deterministic within its node budget; it says why when there is no plan.
+
+use std::time::Instant;
+
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::arc::Arc;
+use super::plan::{CLEARANCE_SPACING, Plan};
+use super::shape::{Obstacle, nearest};
+use crate::scenario::PlannerSpec;
+
+/// What to plan: from a tip pose to a target among obstacles, with bounded curvature.
+#[derive(Debug, Clone, Copy)]
+pub struct Problem<'a> {
+    /// The tip's position, mm.
+    pub start: DVec3,
+    /// The tip's unit tangent.
+    pub tangent: DVec3,
+    /// The target, mm.
+    pub target: DVec3,
+    /// What must not be touched, each with its margin.
+    pub obstacles: &'a [Obstacle],
+    /// The plan's curvature bound, 1/mm.
+    pub kappa_max: f64,
+    /// Keep the plan in the plane of the start's tangent and the target (a planar
+    /// controller steers in one plane only).
+    pub planar: bool,
+}
+
+/// Why there is no plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NoPlan {
+    /// No arc with κ ≤ κ_max reaches the target from the start (nor does any path: bending
+    /// hardest from the start gets farthest off the tangent).
+    #[error(
+        "the target is not reachable: it needs κ = {needed:.5} 1/mm, the plan may bend at most \
+         {available:.5} 1/mm"
+    )]
+    Unreachable {
+        /// The curvature of the one arc to it, 1/mm (∞: it is not ahead).
+        needed: f64,
+        /// κ_max, 1/mm.
+        available: f64,
+    },
+    /// The start is inside an obstacle's margin.
+    #[error("the tip is inside the margin of obstacle {obstacle} ({clearance:.2} mm)")]
+    StartBlocked {
+        /// The obstacle's name.
+        obstacle: String,
+        /// The start's clearance, mm (negative).
+        clearance: f64,
+    },
+    /// The target is inside an obstacle's margin.
+    #[error("the target is inside the margin of obstacle {obstacle} ({clearance:.2} mm)")]
+    TargetBlocked {
+        /// The obstacle's name.
+        obstacle: String,
+        /// The target's clearance, mm (negative).
+        clearance: f64,
+    },
+    /// The arc the needle runs before the controller may roll it (the pre-insertion and the
+    /// hold-off, bending toward the initial bevel) enters an obstacle's margin.
+    #[error(
+        "the first {length:.1} mm, which the needle runs toward its initial bevel before the \
+         controller may roll it, enter the margin of obstacle {obstacle}"
+    )]
+    CommittedBlocked {
+        /// The obstacle's name.
+        obstacle: String,
+        /// The committed arc's length, mm.
+        length: f64,
+    },
+    /// The tree's node budget was spent, or it stopped growing, without a path: the way is
+    /// blocked or narrower than the tree found.
+    #[error("no path found in {nodes} nodes: the way is blocked or too narrow")]
+    NotFound {
+        /// Nodes grown.
+        nodes: usize,
+    },
+    /// The time budget was spent first.
+    #[error("no path found within the time budget ({seconds:.3} s, {nodes} nodes)")]
+    OutOfTime {
+        /// Nodes grown.
+        nodes: usize,
+        /// The budget, s.
+        seconds: f64,
+    },
+}
+
+/// A plan and what it took.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planned {
+    /// The plan.
+    pub plan: Plan,
+    /// Nodes the tree grew (0: the direct arc was clear).
+    pub nodes: usize,
+    /// Wall-clock time spent, s.
+    pub seconds: f64,
+}
+
+struct Node {
+    position: DVec3,
+    tangent: DVec3,
+    parent: usize,
+    arc: Option<Arc>,
+}
+
+/// Whether one arc with κ ≤ `kappa_max` from (`p`, `t`) reaches `q`: q ahead and
+/// 2·|d⊥| ≤ κ_max·|d|².
+#[inline]
+pub fn reaches(p: DVec3, t: DVec3, q: DVec3, kappa_max: f64) -> bool {
+    let d = q - p;
+    let along = d.dot(t);
+    if along <= 0.0 {
+        return false;
+    }
+    let d2 = d.length_squared();
+    let off2 = (d2 - along * along).max(0.0);
+    4.0 * off2 <= kappa_max * kappa_max * d2 * d2
+}
+
+/// Plan `problem` with `spec`'s seed and budgets.
+pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
+    let began = Instant::now();
+    let p = problem;
+    let obstacles = p.obstacles;
+    let blocked = |q: DVec3| nearest(obstacles, q).filter(|(c, _)| *c < 0.0);
+    if let Some((clearance, i)) = blocked(p.start) {
+        return Err(NoPlan::StartBlocked {
+            obstacle: obstacles[i].name.clone(),
+            clearance,
+        });
+    }
+    if let Some((clearance, i)) = blocked(p.target) {
+        return Err(NoPlan::TargetBlocked {
+            obstacle: obstacles[i].name.clone(),
+            clearance,
+        });
+    }
+    let clear = |a: &Arc| a.clears(obstacles, CLEARANCE_SPACING);
+    let Some(direct) = Arc::through(p.start, p.tangent, p.target) else {
+        return Err(NoPlan::Unreachable {
+            needed: f64::INFINITY,
+            available: p.kappa_max,
+        });
+    };
+    if direct.kappa > p.kappa_max {
+        return Err(NoPlan::Unreachable {
+            needed: direct.kappa,
+            available: p.kappa_max,
+        });
+    }
+    let done = |arcs: Vec<Arc>, nodes: usize| Planned {
+        plan: Plan::new(arcs, p.kappa_max, obstacles),
+        nodes,
+        seconds: began.elapsed().as_secs_f64(),
+    };
+    if clear(&direct) {
+        return Ok(done(vec![direct], 0));
+    }
+
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
+    let depth = p.target.z - p.start.z;
+    // Across the start's tangent: in the plane, the steering plane's direction; in 3D, two.
+    let across = (DVec3::Y - p.tangent * p.tangent.y)
+        .try_normalize()
+        .unwrap_or(DVec3::X);
+    let across2 = p.tangent.cross(across);
+    let mut nodes = vec![Node {
+        position: p.start,
+        tangent: p.tangent,
+        parent: 0,
+        arc: None,
+    }];
+    // The tree has stopped growing: every reachable way is blocked (or too narrow for it).
+    let stall_limit = 2000;
+    let mut since_growth = 0;
+    for iteration in 0.. {
+        if nodes.len() >= spec.max_nodes || since_growth >= stall_limit {
+            break;
+        }
+        since_growth += 1;
+        if iteration % 64 == 63 && began.elapsed().as_secs_f64() > spec.time_budget {
+            return Err(NoPlan::OutOfTime {
+                nodes: nodes.len(),
+                seconds: spec.time_budget,
+            });
+        }
+        let q = if rng.random::<f64>() < spec.goal_bias {
+            p.target
+        } else {
+            // Uniform in the disc an arc of κ_max reaches from the start at a random depth
+            // (the reachability-guided sampling: no sample the root cannot steer to).
+            let along = rng.random_range(0.0..=depth);
+            let radius = p.kappa_max * along * along / 2.0 + 0.25;
+            let (a, b) = (rng.random_range(-1.0..=1.0), rng.random_range(-1.0..=1.0));
+            let centre = p.start + p.tangent * along;
+            if p.planar {
+                centre + across * (a * radius)
+            } else if a * a + b * b <= 1.0 {
+                centre + (across * a + across2 * b) * radius
+            } else {
+                continue;
+            }
+        };
+        let Some(from) = nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| reaches(n.position, n.tangent, q, p.kappa_max))
+            .min_by(|a, b| {
+                let da = (q - a.1.position).length_squared();
+                let db = (q - b.1.position).length_squared();
+                da.total_cmp(&db)
+            })
+            .map(|(i, _)| i)
+        else {
+            continue;
+        };
+        let n = &nodes[from];
+        let Some(arc) = Arc::through(n.position, n.tangent, q) else {
+            continue;
+        };
+        let arc = arc.cut(spec.step);
+        let (end, end_tangent) = (arc.end(), arc.end_tangent());
+        if arc.length < 1e-6 || !reaches(end, end_tangent, p.target, p.kappa_max) || !clear(&arc) {
+            continue;
+        }
+        since_growth = 0;
+        nodes.push(Node {
+            position: end,
+            tangent: end_tangent,
+            parent: from,
+            arc: Some(arc),
+        });
+        if let Some(last) = Arc::through(end, end_tangent, p.target)
+            && last.kappa <= p.kappa_max
+            && clear(&last)
+        {
+            let mut arcs = vec![last];
+            let mut at = nodes.len() - 1;
+            while let Some(a) = nodes[at].arc {
+                arcs.push(a);
+                at = nodes[at].parent;
+            }
+            arcs.reverse();
+            let grown = nodes.len();
+            let arcs = shortened(p, &arcs, &clear).unwrap_or_else(|| truncated(p, arcs, &clear));
+            return Ok(done(arcs, grown));
+        }
+    }
+    Err(NoPlan::NotFound { nodes: nodes.len() })
+}
+
+/// `arcs` up to the first pose from which one clear, steerable arc reaches the target, and
+/// that arc (the tree's arcs before it are kept as they are, so the path stays valid).
+fn truncated(p: &Problem, mut arcs: Vec<Arc>, clear: &dyn Fn(&Arc) -> bool) -> Vec<Arc> {
+    for k in 0..arcs.len() {
+        let (at, tangent) = if k == 0 {
+            (p.start, p.tangent)
+        } else {
+            (arcs[k - 1].end(), arcs[k - 1].end_tangent())
+        };
+        if let Some(last) = Arc::through(at, tangent, p.target)
+            && last.kappa <= p.kappa_max
+            && clear(&last)
+        {
+            arcs.truncate(k);
+            arcs.push(last);
+            return arcs;
+        }
+    }
+    arcs
+}
+
+/// The path through the ends of `arcs` joined with as few arcs as it can: from each pose, the
+/// farthest later point one clear, steerable arc reaches. `None` if a pose reaches none.
+fn shortened(p: &Problem, arcs: &[Arc], clear: &dyn Fn(&Arc) -> bool) -> Option<Vec<Arc>> {
+    let points: Vec<DVec3> = arcs.iter().map(Arc::end).collect();
+    let last = points.len() - 1;
+    let (mut at, mut tangent, mut next) = (p.start, p.tangent, 0);
+    let mut out = Vec::new();
+    while next <= last {
+        let (arc, j) = (next..=last).rev().find_map(|j| {
+            let arc = Arc::through(at, tangent, points[j])?;
+            let steerable = arc.kappa <= p.kappa_max
+                && (j == last || reaches(arc.end(), arc.end_tangent(), p.target, p.kappa_max));
+            (steerable && clear(&arc)).then_some((arc, j))
+        })?;
+        out.push(arc);
+        (at, tangent, next) = (arc.end(), arc.end_tangent(), j + 1);
+    }
+    Some(out)
+}

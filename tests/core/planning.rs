@@ -1,0 +1,167 @@
+//! The planner around obstacles (`docs/planning.md`): what it finds clears every margin, bends
+//! no harder than its bound and is deterministic; where there is no way it says why.
+
+use glam::DVec3;
+use needlesteer::planning::{
+    self, FieldSpec, NoPlan, Obstacle, Plan, Problem, Shape, obstacles_of, random_field,
+};
+use needlesteer::scenario::PlannerSpec;
+
+const KAPPA: f64 = 0.0018;
+
+fn sphere(name: &str, center: DVec3, radius: f64) -> Obstacle {
+    Obstacle {
+        name: name.into(),
+        shape: Shape::Sphere { center, radius },
+        margin: 0.5,
+    }
+}
+
+/// The default planner without a wall-clock budget (debug builds are slow; the plans are
+/// the same).
+fn spec() -> PlannerSpec {
+    PlannerSpec {
+        time_budget: 60.0,
+        ..PlannerSpec::default()
+    }
+}
+
+fn problem(obstacles: &[Obstacle], target: DVec3, planar: bool) -> Problem<'_> {
+    Problem {
+        start: DVec3::ZERO,
+        tangent: DVec3::Z,
+        target,
+        obstacles,
+        kappa_max: KAPPA,
+        planar,
+    }
+}
+
+/// Checked finely, not with the planner's own bound: continuous in position and tangent, ends
+/// at the target, every arc within κ_max, every point 0.01 mm apart outside every margin.
+fn assert_valid(plan: &Plan, p: &Problem) {
+    let (mut at, mut tangent) = (p.start, p.tangent);
+    for arc in &plan.arcs {
+        assert!((arc.start - at).length() < 1e-9 && (arc.tangent - tangent).length() < 1e-9);
+        assert!(arc.kappa <= p.kappa_max * (1.0 + 1e-12), "κ {}", arc.kappa);
+        let n = (arc.length / 0.01).ceil() as usize;
+        for i in 0..=n {
+            let q = arc.point(arc.length * i as f64 / n as f64);
+            for o in p.obstacles {
+                assert!(o.clearance(q) >= 0.0, "{q:?} inside {}'s margin", o.name);
+            }
+            if p.planar {
+                assert!(q.x.abs() < 1e-9, "off the plane at {q:?}");
+            }
+        }
+        (at, tangent) = (arc.end(), arc.end_tangent());
+    }
+    assert!((at - p.target).length() < 1e-9, "ends at {at:?}");
+    assert!(plan.clearance >= 0.0);
+}
+
+#[test]
+fn a_clear_way_is_the_one_direct_arc() {
+    let target = DVec3::new(1.0, 2.0, 120.0);
+    let planned = planning::plan(&problem(&[], target, false), &spec()).unwrap();
+    assert_eq!(planned.plan.arcs.len(), 1);
+    assert_eq!(planned.nodes, 0);
+    assert_valid(&planned.plan, &problem(&[], target, false));
+}
+
+#[test]
+fn an_obstacle_on_the_direct_arc_is_planned_around_in_the_plane_and_in_3d() {
+    let target = DVec3::new(0.0, 0.0, 120.0);
+    let field = [sphere("lesion", DVec3::new(0.0, 0.0, 60.0), 1.0)];
+    for planar in [true, false] {
+        let p = problem(&field, target, planar);
+        let planned = planning::plan(&p, &spec()).expect("a way round");
+        assert!(planned.plan.arcs.len() >= 2, "{planar}: {:?}", planned.plan);
+        assert_valid(&planned.plan, &p);
+        // The same seed, the same plan.
+        let again = planning::plan(&p, &spec()).unwrap();
+        assert_eq!(again.plan, planned.plan);
+    }
+}
+
+#[test]
+fn where_there_is_no_way_it_says_why() {
+    let spec = spec();
+    let target = DVec3::new(0.0, 0.0, 120.0);
+    // A ball wider than the band any arc of κ_max reaches at its depth (±3.2 mm at 60 mm).
+    let wall = [sphere("wall", DVec3::new(0.0, 0.0, 60.0), 20.0)];
+    let blocked = planning::plan(&problem(&wall, target, false), &spec);
+    assert!(
+        matches!(blocked, Err(NoPlan::NotFound { .. })),
+        "{blocked:?}"
+    );
+    let far = DVec3::new(0.0, 30.0, 120.0);
+    let out = planning::plan(&problem(&[], far, false), &spec);
+    assert!(
+        matches!(out, Err(NoPlan::Unreachable { needed, .. }) if needed > KAPPA),
+        "{out:?}"
+    );
+    let on_target = [sphere("node", target, 1.0)];
+    let at = planning::plan(&problem(&on_target, target, false), &spec);
+    assert!(
+        matches!(&at, Err(NoPlan::TargetBlocked { obstacle, .. }) if obstacle == "node"),
+        "{at:?}"
+    );
+    let at_entry = [sphere("skin", DVec3::ZERO, 1.0)];
+    let start = planning::plan(&problem(&at_entry, target, false), &spec);
+    assert!(
+        matches!(start, Err(NoPlan::StartBlocked { .. })),
+        "{start:?}"
+    );
+    let tight = PlannerSpec {
+        time_budget: 1e-9,
+        ..spec
+    };
+    let crowded = field(20, 3, false);
+    let late = planning::plan(&problem(&crowded, target, false), &tight);
+    assert!(
+        matches!(late, Err(NoPlan::OutOfTime { .. }) | Ok(_)),
+        "{late:?}"
+    );
+    assert!(blocked.unwrap_err().to_string().contains("blocked"));
+}
+
+fn field(count: usize, seed: u64, planar: bool) -> Vec<Obstacle> {
+    obstacles_of(&random_field(
+        &FieldSpec {
+            count,
+            entry: DVec3::ZERO,
+            target: DVec3::new(0.0, 2.0, 120.0),
+            kappa_max: KAPPA,
+            margin: 0.5,
+            planar,
+        },
+        seed,
+    ))
+}
+
+#[test]
+fn plans_over_random_fields_clear_every_margin_and_repeat() {
+    // A small budget keeps the debug build quick; what is found must be valid and repeat.
+    let spec = PlannerSpec {
+        max_nodes: 600,
+        ..spec()
+    };
+    let target = DVec3::new(0.0, 2.0, 120.0);
+    let mut found = 0;
+    for seed in 0..12 {
+        let planar = seed % 2 == 0;
+        let obstacles = field(1 + seed as usize % 6, seed, planar);
+        let p = problem(&obstacles, target, planar);
+        match planning::plan(&p, &spec) {
+            Ok(planned) => {
+                found += 1;
+                assert_valid(&planned.plan, &p);
+                assert_eq!(planning::plan(&p, &spec).unwrap().plan, planned.plan);
+            }
+            Err(NoPlan::NotFound { .. }) => {}
+            Err(other) => panic!("field {seed}: {other}"),
+        }
+    }
+    assert!(found >= 3, "{found} of 12 fields planned");
+}
