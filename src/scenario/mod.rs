@@ -8,7 +8,6 @@ mod obstacles;
 mod reach;
 mod ultrasound;
 mod validate;
-mod validate_obstacles;
 
 use std::path::{Path, PathBuf};
 

@@ -1,5 +1,7 @@
 //! Range checks for a parsed scenario: each failure names the key, the value and the allowed range.
 
+mod obstacles;
+
 use super::link::{IgtlUrl, LinkSpec};
 use super::model::{ControllerKind, RotationSpeed, Scenario};
 use super::ultrasound::UltrasoundSpec;
@@ -58,11 +60,11 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     check_design(&mut c, sc);
     check_monte_carlo(&mut c, sc);
     check_link(&mut c, &sc.link);
-    super::validate_obstacles::check_obstacles(&mut c, sc);
-    super::validate_obstacles::check_planner(&mut c, sc);
+    obstacles::check_obstacles(&mut c, sc);
+    obstacles::check_planner(&mut c, sc);
     if c.found.is_empty() {
         check_reach(&mut c, sc);
-        super::validate_obstacles::check_obstacle_ends(&mut c, sc);
+        obstacles::check_obstacle_ends(&mut c, sc);
     }
     c.found
 }

@@ -1,8 +1,8 @@
 //! Range checks for `[[obstacles]]` and `[planner]`: each failure names the obstacle, the key
 //! and what is allowed; an obstacle whose margin holds the entry point or the target is refused.
 
-use super::model::{ObstacleKind, ObstacleSpec, Scenario};
-use super::validate::Checker;
+use super::Checker;
+use crate::scenario::{ObstacleKind, ObstacleSpec, Scenario};
 
 /// The point keys of an obstacle table, and which kinds have each.
 const POINT_KEYS: [(&str, &[ObstacleKind]); 5] = [
@@ -92,8 +92,8 @@ pub(super) fn check_obstacles(c: &mut Checker, sc: &Scenario) {
 
 /// An obstacle whose margin holds the entry point or the target: no plan can start or end.
 pub(super) fn check_obstacle_ends(c: &mut Checker, sc: &Scenario) {
-    let (entry, _) = super::entry_pose(sc);
-    let target = super::target_point(sc);
+    let (entry, _) = crate::scenario::entry_pose(sc);
+    let target = crate::scenario::target_point(sc);
     for (i, o) in sc.obstacles.iter().enumerate() {
         for (what, p) in [("the entry point", entry), ("the target", target)] {
             if let Some(clearance) = o.clearance(p)
