@@ -8,6 +8,7 @@ pub mod compare;
 pub mod figures;
 pub mod grid3d;
 pub mod latency;
+pub mod obstacles;
 pub mod output;
 pub mod paper;
 pub mod param;

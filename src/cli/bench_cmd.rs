@@ -38,6 +38,14 @@ pub struct BenchArgs {
     /// scenario, with and without predicting the estimate forward by it.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["sets", "compare", "tracker_stats"])]
     pub latency: Option<String>,
+    /// The planner and the controller over random obstacle fields (1, 5, 10 and 20 spheres
+    /// and capsules) drawn into this scenario, next to steering straight at the target;
+    /// `--trials` is per field (default 20).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["sets", "compare", "tracker_stats", "latency"])]
+    pub obstacles: Option<String>,
+    /// With --obstacles, random fields per obstacle count.
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub fields: u64,
     /// Trials, seed and threads.
     #[command(flatten)]
     pub run: TrialArgs,
@@ -55,6 +63,9 @@ pub struct BenchArgs {
 /// Trials of `--tracker-stats` when `--trials` is not given (image trials are costly).
 const DEFAULT_TRACKER_TRIALS: u64 = 50;
 
+/// Trials per field of `--obstacles` when `--trials` is not given.
+const DEFAULT_FIELD_TRIALS: u64 = 20;
+
 /// Trials per set or per controller when `--trials` is not given.
 const DEFAULT_TRIALS: u64 = 1000;
 
@@ -67,6 +78,10 @@ pub fn bench(args: BenchArgs) -> Result<()> {
     if let Some(file) = &args.tracker_stats {
         let trials = args.run.trials_or(DEFAULT_TRACKER_TRIALS)?;
         return pool.install(|| run_tracker_stats_cmd(&args, trials, file));
+    }
+    if let Some(file) = &args.obstacles {
+        let trials = args.run.trials_or(DEFAULT_FIELD_TRIALS)?;
+        return pool.install(|| run_obstacles_cmd(&args, trials, file));
     }
     let trials = args.run.trials_or(DEFAULT_TRIALS)?;
     if let Some(file) = &args.latency {
@@ -245,6 +260,33 @@ fn run_latency_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
             "\n{rows} rows × {trials} trials in {:.2} s",
             started.elapsed().as_secs_f64()
         );
+    }
+    Ok(())
+}
+
+fn run_obstacles_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
+    use crate::bench::obstacles;
+    let loaded = scenario::load(file).context("--obstacles")?;
+    let sc = &loaded.scenario;
+    let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
+    let started = Instant::now();
+    let result = obstacles::bench_obstacles(sc, args.fields as usize, trials, seed)
+        .map_err(|e| anyhow::anyhow!("--obstacles {file}: {e}"))?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let markdown = obstacles::obstacles_markdown(&result);
+    if args.output.json {
+        println!("{}", serde_json::to_string_pretty(&result)?);
+    } else {
+        print!("{markdown}");
+        println!("\nin {elapsed:.2} s");
+    }
+    if let Some(dir) = &args.output.out {
+        std::fs::create_dir_all(dir).with_context(|| format!("--out {}", dir.display()))?;
+        output::write_text(&dir.join("obstacles.md"), &markdown)?;
+        output::write_text(
+            &dir.join("obstacles.json"),
+            &serde_json::to_string_pretty(&result)?,
+        )?;
     }
     Ok(())
 }

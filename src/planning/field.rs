@@ -23,18 +23,21 @@ pub struct FieldSpec {
     pub margin: f64,
     /// Draw only in the y–z plane's neighbourhood (x of every obstacle 0, capsules along x).
     pub planar: bool,
+    /// No obstacle before this depth, mm (past the needle's committed arc).
+    pub from_depth: f64,
 }
 
-/// `spec.count` obstacles drawn with `seed`: a sphere of radius 0.5–2 mm or a capsule of
-/// radius 0.3–1 mm and 4–16 mm long across the insertion axis, at a depth between 15 mm from
-/// the entry and 15 mm before the target, within the reachable band about the line to the
+/// `spec.count` obstacles drawn with `seed`: a sphere of radius 0.3–1.2 mm or a capsule of
+/// radius 0.2–0.6 mm and 4–16 mm long across the insertion axis, at a depth between
+/// `from_depth` and 15 mm before the target, within the reachable band about the line to the
 /// target. None holds the entry or the target within its margin plus 1 mm.
 pub fn random_field(spec: &FieldSpec, seed: u64) -> Vec<ObstacleSpec> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let depth = spec.target.z - spec.entry.z;
     let mut out = Vec::with_capacity(spec.count);
     while out.len() < spec.count {
-        let f = rng.random_range(15.0 / depth..=1.0 - 15.0 / depth);
+        let first = ((spec.from_depth - spec.entry.z) / depth).clamp(0.0, 1.0 - 15.0 / depth);
+        let f = rng.random_range(first..=1.0 - 15.0 / depth);
         let along = f * depth;
         // The farthest an arc of κ_max gets off the line at this depth, either way.
         let band = spec.kappa_max * along * along / 2.0 + 0.5;
@@ -50,7 +53,7 @@ pub fn random_field(spec: &FieldSpec, seed: u64) -> Vec<ObstacleSpec> {
                 name: format!("sphere {}", out.len()),
                 kind: ObstacleKind::Sphere,
                 center: Some(c.to_array()),
-                radius: Some(rng.random_range(0.5..=2.0)),
+                radius: Some(rng.random_range(0.3..=1.2)),
                 from: None,
                 to: None,
                 point: None,
@@ -69,7 +72,7 @@ pub fn random_field(spec: &FieldSpec, seed: u64) -> Vec<ObstacleSpec> {
                 name: format!("vessel {}", out.len()),
                 kind: ObstacleKind::Capsule,
                 center: None,
-                radius: Some(rng.random_range(0.3..=1.0)),
+                radius: Some(rng.random_range(0.2..=0.6)),
                 from: Some((c - axis).to_array()),
                 to: Some((c + axis).to_array()),
                 point: None,

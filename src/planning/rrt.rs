@@ -94,6 +94,20 @@ pub enum NoPlan {
     },
 }
 
+impl NoPlan {
+    /// The reason in two words, for counts.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            NoPlan::Unreachable { .. } => "unreachable",
+            NoPlan::StartBlocked { .. } => "start blocked",
+            NoPlan::TargetBlocked { .. } => "target blocked",
+            NoPlan::CommittedBlocked { .. } => "committed arc blocked",
+            NoPlan::NotFound { .. } => "not found",
+            NoPlan::OutOfTime { .. } => "out of time",
+        }
+    }
+}
+
 /// A plan and what it took.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Planned {

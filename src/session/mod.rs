@@ -688,6 +688,12 @@ impl Session {
         &self.steer
     }
 
+    /// Have the controller side follow `plan` from now on, or steer straight at the target
+    /// (`None`: the bench's no-planner baseline). The obstacles stay measured.
+    pub fn set_plan(&mut self, plan: Option<crate::planning::Plan>) {
+        self.steer.set_plan(plan);
+    }
+
     // ----- Read-only state for views -----
 
     /// Simulated time, s.

@@ -2,6 +2,7 @@
 //! One test binary for all of it (each binary links the whole crate).
 
 mod grid3d;
+mod obstacles;
 mod outputs;
 mod stats;
 mod sweep;

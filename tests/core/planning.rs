@@ -135,6 +135,7 @@ fn field(count: usize, seed: u64, planar: bool) -> Vec<Obstacle> {
             kappa_max: KAPPA,
             margin: 0.5,
             planar,
+            from_depth: 15.0,
         },
         seed,
     ))

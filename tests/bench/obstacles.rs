@@ -1,0 +1,54 @@
+//! `bench --obstacles`: the planner and the straight baseline on the same random fields and
+//! trials, counted over the fields with a plan, and the same seed giving the same bench.
+
+use needlesteer::bench::obstacles::{FIELD_SIZES, bench_obstacles, field_scenario};
+use needlesteer::scenario::{self, violations};
+
+#[test]
+fn the_planner_and_the_straight_baseline_run_the_same_fields_and_trials() {
+    let mut sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    // The node budget decides, not the wall clock (a debug build is slow), so runs repeat.
+    sc.planner.time_budget = 60.0;
+    sc.planner.max_nodes = 400;
+    let run = || bench_obstacles(&sc, 3, 2, 5).expect("valid fields");
+    let b = run();
+    assert_eq!(b.rows.len(), 2 * FIELD_SIZES.len());
+    let mut failed = 0;
+    for pair in b.rows.chunks(2) {
+        let (plan, straight) = (&pair[0], &pair[1]);
+        assert!(plan.planner && !straight.planner);
+        assert_eq!(plan.obstacles, straight.obstacles);
+        assert_eq!(plan.planned_fields, straight.planned_fields);
+        assert_eq!(plan.trials, plan.planned_fields * 2);
+        assert_eq!(plan.trials, straight.trials);
+        for share in [plan.success, plan.margin_entered, straight.success] {
+            assert!((0.0..=1.0).contains(&share));
+        }
+        failed += plan.fields - plan.planned_fields;
+    }
+    assert_eq!(b.no_plan.values().sum::<usize>(), failed);
+    // The same seed: the same fields, plans and trials (the plan times are the wall clock's).
+    let again = run();
+    for (a, b) in b.rows.iter().zip(&again.rows) {
+        assert_eq!(
+            (
+                a.success,
+                a.min_clearance_mm,
+                a.target_error_mm,
+                a.planned_fields
+            ),
+            (
+                b.success,
+                b.min_clearance_mm,
+                b.target_error_mm,
+                b.planned_fields
+            )
+        );
+    }
+    // Every field is a valid scenario with the obstacles asked for.
+    for count in FIELD_SIZES {
+        let field = field_scenario(&sc, count, 5, 0);
+        assert_eq!(field.obstacles.len(), count);
+        assert!(violations(&field).is_empty());
+    }
+}
