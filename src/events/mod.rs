@@ -98,6 +98,18 @@ pub enum WarningKind {
     AngleLimit,
     /// The run hit insertion.max_time before the target depth.
     TimedOut,
+    /// A re-plan found no path (the last plan is kept).
+    NoPlan,
+}
+
+/// Why the controller side planned again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReplanReason {
+    /// The tracked target moved from where the plan ends.
+    TargetMoved,
+    /// The tip's estimate left the tube around the plan (`planner.tube`).
+    LeftTheTube,
 }
 
 /// A discrete event of a session.
@@ -215,6 +227,21 @@ pub enum Event {
         /// Which rule.
         alarm: Alarm,
     },
+    /// The controller side planned again around the obstacles, from the tip's estimated
+    /// pose: the tracked target moved, or the tip left the tube around the plan.
+    Replanned {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// The new plan's arcs (0: no plan reaches it within the bound, but one clear arc the
+        /// needle can bend does: it is steered to directly).
+        arcs: usize,
+        /// The target planned to, mm (x, y, z).
+        target: [f64; 3],
+        /// Why.
+        reason: ReplanReason,
+    },
     /// The run was stopped from outside (a signal, the window closed, a panic): speed 0 was
     /// commanded with the roll held, and the connections closed.
     Stopped {
@@ -242,6 +269,7 @@ impl Event {
             | Event::TargetReached { time, .. }
             | Event::Alarm { time, .. }
             | Event::AlarmCleared { time, .. }
+            | Event::Replanned { time, .. }
             | Event::Stopped { time, .. } => *time,
         }
     }
@@ -260,6 +288,7 @@ impl Event {
             | Event::TargetReached { depth, .. }
             | Event::Alarm { depth, .. }
             | Event::AlarmCleared { depth, .. }
+            | Event::Replanned { depth, .. }
             | Event::Stopped { depth, .. } => *depth,
         }
     }
@@ -333,6 +362,27 @@ impl Event {
             Event::Alarm { time, depth, alarm } => {
                 format!("{time:7.2} s  {depth:6.1} mm  ALARM: {}", alarm.message())
             }
+            Event::Replanned {
+                time,
+                depth,
+                arcs,
+                target,
+                reason,
+            } => format!(
+                "{time:7.2} s  {depth:6.1} mm  re-planned ({}): {} to ({:.2}, {:.2}, {:.1}) mm",
+                match reason {
+                    ReplanReason::TargetMoved => "the target moved",
+                    ReplanReason::LeftTheTube => "the tip left the plan's tube",
+                },
+                if *arcs == 0 {
+                    "straight".to_string()
+                } else {
+                    format!("{arcs} arcs")
+                },
+                target[0],
+                target[1],
+                target[2]
+            ),
             Event::AlarmCleared { time, depth, alarm } => {
                 format!(
                     "{time:7.2} s  {depth:6.1} mm  alarm cleared ({alarm:?}): motion may resume"

@@ -21,6 +21,16 @@ pub fn kappa_max(sc: &Scenario) -> f64 {
     sc.design.curvature_estimate * sc.planner.curvature_safety
 }
 
+/// `sc`'s obstacles as the planner keeps clear of them: each margin widened by
+/// `planner.clearance` for the following error.
+pub fn planning_obstacles(sc: &Scenario) -> Vec<Obstacle> {
+    let mut obstacles = obstacles_of(&sc.obstacles);
+    for o in &mut obstacles {
+        o.margin += sc.planner.clearance;
+    }
+    obstacles
+}
+
 /// The arc the needle runs before the controller may roll it: from the entry pose, bending
 /// toward the initial bevel with the needle's nominal curvature, through the pre-insertion and
 /// the controller's hold-off at the insertion speed.
@@ -45,10 +55,7 @@ pub fn committed_arc(sc: &Scenario) -> Arc {
 /// following error: the committed arc ([`committed_arc`]), then arcs within the curvature
 /// bound from its end to the target.
 pub fn plan_scenario(sc: &Scenario) -> Result<Planned, NoPlan> {
-    let mut obstacles = obstacles_of(&sc.obstacles);
-    for o in &mut obstacles {
-        o.margin += sc.planner.clearance;
-    }
+    let obstacles = planning_obstacles(sc);
     let target = crate::scenario::target_point(sc);
     let first = committed_arc(sc);
     let first = match first.length_at_depth(target.z) {

@@ -4,6 +4,7 @@
 mod bundled;
 mod link;
 mod model;
+mod motion;
 mod obstacles;
 mod reach;
 mod ultrasound;

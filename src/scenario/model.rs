@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 pub use super::link::LinkSpec;
+pub use super::motion::{MotionKind, TargetMotionSpec};
 pub use super::obstacles::{ObstacleKind, ObstacleSpec, PlannerSpec, Shape};
 
 /// A whole scenario: needle, tissue, insertion, target, controller, sensing, design, Monte Carlo.
@@ -267,6 +268,9 @@ pub struct TargetSpec {
     /// stays where it was planned).
     #[serde(default)]
     pub bevel_force: f64,
+    /// How the target moves on its own (breathing, a step).
+    #[serde(default, skip_serializing_if = "TargetMotionSpec::is_none")]
+    pub motion: TargetMotionSpec,
 }
 
 /// Controller kinds available through the common interface.
@@ -606,6 +610,7 @@ impl Default for TargetSpec {
             lateral: 0.0,
             radius: 1.0,
             bevel_force: 0.0,
+            motion: TargetMotionSpec::default(),
         }
     }
 }

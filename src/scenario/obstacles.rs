@@ -171,6 +171,10 @@ pub struct PlannerSpec {
     pub goal_bias: f64,
     /// Clearance the plan keeps beyond every margin for the controller's following error, mm.
     pub clearance: f64,
+    /// Most re-plans per second while the tracked target moves, Hz (0: never re-plan).
+    pub rate: f64,
+    /// Re-plan at once when the tip's estimate is farther than this from the plan, mm.
+    pub tube: f64,
 }
 
 impl PlannerSpec {
@@ -190,6 +194,8 @@ impl Default for PlannerSpec {
             step: 10.0,
             goal_bias: 0.2,
             clearance: 1.0,
+            rate: 10.0,
+            tube: 2.0,
         }
     }
 }

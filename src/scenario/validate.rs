@@ -62,6 +62,7 @@ pub fn violations(sc: &Scenario) -> Vec<Violation> {
     check_link(&mut c, &sc.link);
     obstacles::check_obstacles(&mut c, sc);
     obstacles::check_planner(&mut c, sc);
+    obstacles::check_motion(&mut c, sc);
     if c.found.is_empty() {
         check_reach(&mut c, sc);
         obstacles::check_obstacle_ends(&mut c, sc);

@@ -102,8 +102,13 @@ impl Session {
     /// Run whole periods on a fast path up to `t_stop` (s); returns without doing anything
     /// when the preconditions do not hold.
     pub(super) fn cruise<O: Observer>(&mut self, t_stop: f64, obs: &mut O) {
-        // Obstacles: every step's clearance is measured, and a plan moves y_d with depth.
-        if O::WANTS_TICKS || !self.measured.obstacles.is_empty() || self.steer.plan().is_some() {
+        // Obstacles: every step's clearance is measured; a plan moves y_d with depth; a moving
+        // target is tracked at every reading.
+        if O::WANTS_TICKS
+            || !self.measured.obstacles.is_empty()
+            || self.steer.plan().is_some()
+            || !self.cfg.motion.is_none()
+        {
             return;
         }
         if self.clock.sensing_since.is_none() {

@@ -53,6 +53,13 @@ pub struct TrialMetrics {
     /// The tip entered an obstacle's margin.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub margin_entered: bool,
+    /// Re-plans the controller side made (the target moved, or the tip left the plan's tube).
+    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    pub replans: u32,
+}
+
+fn is_zero_u32(v: &u32) -> bool {
+    *v == 0
 }
 
 /// Running sums behind [`TrialMetrics`].

@@ -60,6 +60,8 @@ struct Config {
     layer_names: Vec<String>,
     /// The planned target (0, y_d, depth), mm.
     target: DVec3,
+    /// How the true target moves on its own.
+    motion: crate::scenario::TargetMotionSpec,
 }
 
 /// The tracker sampling the plant, and its readings on their way (the latency).
@@ -126,6 +128,7 @@ impl Session {
                 schedule: sc.insertion.schedule.clone(),
                 layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
                 target: DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth),
+                motion: sc.target.motion,
             },
             plant: Plant::new(sc, draw, model),
             sensors: Sensors {
@@ -323,14 +326,27 @@ impl Session {
     /// Where the target is now, mm: as planned, or pushed by the bevel's force on the tissue
     /// (`target.bevel_force`).
     pub fn target_position(&self) -> DVec3 {
+        let moved = if self.cfg.motion.is_none() {
+            self.cfg.target
+        } else {
+            self.cfg.target
+                + self
+                    .cfg
+                    .motion
+                    .offset(self.clock.time, self.plant.needle.z())
+        };
         match &self.plant.mech.push {
             Some(push) => {
                 let side = self.tip_frame().y_axis;
-                self.cfg.target
-                    + push.target_shift(self.plant.needle.position(), side, self.cfg.target)
+                moved + push.target_shift(self.plant.needle.position(), side, moved)
             }
-            None => self.cfg.target,
+            None => moved,
         }
+    }
+
+    /// Whether the true target moves (on its own or pushed by the bevel).
+    fn target_moves(&self) -> bool {
+        self.plant.mech.push.is_some() || !self.cfg.motion.is_none()
     }
 
     /// The physics beyond the kinematic model that this session runs.
@@ -449,6 +465,12 @@ impl Session {
         if let Some((x, truth)) = lateral {
             self.steer.on_lateral_reading(x, &truth);
         }
+        if !self.cfg.motion.is_none() {
+            // A tracked target: the controller side sees where it is now.
+            let target = self.target_position();
+            let depth = self.plant.needle.z();
+            self.steer.on_target(target, self.clock.time, depth, obs);
+        }
         let since_sensing = self.clock.time - self.clock.sensing_since.unwrap_or(self.clock.time);
         let verdict = self.steer.on_reading(
             self.clock.time,
@@ -499,7 +521,7 @@ impl Session {
             surface: decision.map(|d| d.s),
             reason: decision.map(|d| d.reason),
             flips: self.steer.flips(),
-            target: self.plant.mech.push.map(|_| self.target_position()),
+            target: self.target_moves().then(|| self.target_position()),
             robot_depth: None,
             transverse: self.steer.transverse_plane(),
         }
@@ -627,6 +649,7 @@ impl Session {
     }
 
     fn fill_clearance_into_metrics(&mut self) {
+        self.measured.metrics.replans = self.steer.replans();
         let m = &mut self.measured;
         if !m.obstacles.is_empty() {
             m.metrics.min_clearance_mm = Some(m.least_clearance);
@@ -647,6 +670,7 @@ impl Session {
                 m.min_clearance_mm = Some(self.measured.least_clearance);
                 m.margin_entered = self.measured.least_clearance < 0.0;
             }
+            m.replans = self.steer.replans();
         }
         m
     }

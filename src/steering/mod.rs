@@ -14,8 +14,9 @@ pub use orders::{Advice, Authority, RollOrder};
 pub use shaft::ShaftLookback;
 
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
-use crate::events::{Event, Observer, Transverse, WarningKind};
-use crate::planning::{Desired, NoPlan, Plan};
+use crate::events::{Event, Observer, ReplanReason, Transverse, WarningKind};
+use crate::planning::{Desired, NoPlan, Obstacle, Plan, Problem};
+use crate::scenario::PlannerSpec;
 use crate::scenario::{RotationDirection, Scenario};
 use crate::sensing::{CaptureTruth, Estimate, Estimator, TimePolyfit};
 
@@ -69,6 +70,30 @@ impl Lateral {
     }
 }
 
+/// What the controller side re-plans with: the obstacles (margins widened for following),
+/// the planner's settings, and where and when it planned last.
+#[derive(Debug, Clone)]
+struct Replanner {
+    obstacles: Vec<Obstacle>,
+    spec: PlannerSpec,
+    kappa_max: f64,
+    /// The needle's nominal curvature, 1/mm: a target past the plan's bound but within one
+    /// clear arc of it is steered to directly.
+    needle_kappa: f64,
+    planar: bool,
+    /// The target the plan ends at, mm.
+    planned_target: glam::DVec3,
+    /// When it last tried, s.
+    last_try: f64,
+    /// Re-plans made.
+    replans: u32,
+    /// The last try failed (warned once per streak).
+    failing: bool,
+}
+
+/// How far the tracked target may be from the plan's end before a re-plan, mm.
+const TARGET_MOVED: f64 = 0.1;
+
 /// The controller side's state: estimator, controller and flip scheduling.
 pub struct Steering {
     pub(crate) estimator: Estimator,
@@ -102,6 +127,10 @@ pub struct Steering {
     no_plan: Option<NoPlan>,
     /// The depth of the last reading, mm.
     last_depth: f64,
+    /// What re-planning needs, when the scenario has obstacles.
+    replanner: Option<Replanner>,
+    /// Where the tracker last saw the target, mm (none: it is where it was planned).
+    tracked_target: Option<glam::DVec3>,
     budget_warned: bool,
     /// The tracker's latency the controller compensates, s (0: none).
     latency_compensation: f64,
@@ -148,6 +177,18 @@ impl Steering {
             plan,
             no_plan,
             last_depth: 0.0,
+            replanner: (!sc.obstacles.is_empty()).then(|| Replanner {
+                obstacles: crate::planning::planning_obstacles(sc),
+                spec: sc.planner,
+                kappa_max: crate::planning::kappa_max(sc),
+                needle_kappa: sc.needle.curvature,
+                planar: !sc.controller.kind_is_3d(),
+                planned_target: crate::scenario::target_point(sc),
+                last_try: f64::NEG_INFINITY,
+                replans: 0,
+                failing: false,
+            }),
+            tracked_target: None,
             budget_warned: false,
             lookback: (sc.controller.kind_is_3d() && sc.sensing.behind_tip > 0.0).then(|| {
                 let k = sc.sensing.shaft_curvature.unwrap_or(sc.needle.curvature);
@@ -326,18 +367,158 @@ impl Steering {
         self.plan = plan;
     }
 
-    /// Where the tip should be at depth `z` (mm): on the plan, or at the fixed target.
+    /// Where the tip should be at depth `z` (mm): on the plan, or at the target (where the
+    /// tracker last saw it, or where it was planned).
     pub fn desired(&self, z: f64) -> Desired {
-        let fixed = Desired {
-            x: self.lateral.as_ref().map_or(0.0, |l| l.target),
-            y: self.target_deflection,
-            dx_dz: 0.0,
-            dy_dz: 0.0,
+        let fixed = match self.tracked_target {
+            Some(p) => Desired {
+                x: if self.lateral.is_some() { p.x } else { 0.0 },
+                y: p.y,
+                dx_dz: 0.0,
+                dy_dz: 0.0,
+            },
+            None => Desired {
+                x: self.lateral.as_ref().map_or(0.0, |l| l.target),
+                y: self.target_deflection,
+                dx_dz: 0.0,
+                dy_dz: 0.0,
+            },
         };
         self.plan
             .as_ref()
             .and_then(|p| p.desired(z))
             .unwrap_or(fixed)
+    }
+
+    /// Re-plans made so far.
+    pub fn replans(&self) -> u32 {
+        self.replanner.as_ref().map_or(0, |r| r.replans)
+    }
+
+    /// Where the tracker last saw the target, mm.
+    pub fn tracked_target(&self) -> Option<glam::DVec3> {
+        self.tracked_target
+    }
+
+    /// Take a tracked target position (mm) at `time` s with the tip at `depth` mm: the
+    /// controller steers to it from now on, and with obstacles re-plans to it (at most
+    /// `planner.rate` times a second) once it is more than 0.1 mm from where the plan ends.
+    pub fn on_target<O: Observer>(
+        &mut self,
+        target: glam::DVec3,
+        time: f64,
+        depth: f64,
+        obs: &mut O,
+    ) {
+        self.tracked_target = Some(target);
+        let due = self.replanner.as_ref().is_some_and(|r| {
+            r.spec.rate > 0.0
+                && (target - r.planned_target).length() > TARGET_MOVED
+                && time - r.last_try >= 1.0 / r.spec.rate
+        });
+        if due {
+            self.replan(time, depth, target, ReplanReason::TargetMoved, obs);
+        }
+    }
+
+    /// Plan again from the tip's estimated pose at `depth` to `target`; on failure the plan
+    /// in hand is kept and a warning says why (once per streak of failures).
+    fn replan<O: Observer>(
+        &mut self,
+        time: f64,
+        depth: f64,
+        target: glam::DVec3,
+        reason: ReplanReason,
+        obs: &mut O,
+    ) {
+        let Some(est) = self.last_estimate else {
+            return;
+        };
+        let lat = self.lateral.as_ref().and_then(|l| l.last_estimate);
+        let start = glam::DVec3::new(lat.map_or(0.0, |e| e.y), est.y, depth);
+        let tangent = glam::DVec3::new(lat.map_or(0.0, |e| e.dy_dz), est.dy_dz, 1.0).normalize();
+        let Some(r) = self.replanner.as_mut() else {
+            return;
+        };
+        r.last_try = time;
+        let problem = Problem {
+            start,
+            tangent,
+            target,
+            obstacles: &r.obstacles,
+            kappa_max: r.kappa_max,
+            planar: r.planar,
+        };
+        match crate::planning::plan(&problem, &r.spec) {
+            Ok(p) => {
+                r.planned_target = target;
+                r.replans += 1;
+                r.failing = false;
+                obs.on_event(&Event::Replanned {
+                    time,
+                    depth,
+                    arcs: p.plan.arcs.len(),
+                    target: target.to_array(),
+                    reason,
+                });
+                self.plan = Some(p.plan);
+                self.no_plan = None;
+            }
+            Err(e)
+                if crate::planning::Arc::through(start, tangent, target).is_some_and(|a| {
+                    a.kappa <= r.needle_kappa
+                        && a.clears(&r.obstacles, crate::planning::CLEARANCE_SPACING)
+                }) =>
+            {
+                // Past the plan's bound, but one clear arc the needle can bend reaches it:
+                // steer straight at it (the fixed-target law uses all the curvature there is).
+                r.planned_target = target;
+                r.replans += 1;
+                r.failing = false;
+                obs.on_event(&Event::Replanned {
+                    time,
+                    depth,
+                    arcs: 0,
+                    target: target.to_array(),
+                    reason,
+                });
+                self.plan = None;
+                self.no_plan = Some(e);
+            }
+            Err(e) => {
+                if !r.failing {
+                    obs.on_event(&Event::Warning {
+                        time,
+                        depth,
+                        kind: WarningKind::NoPlan,
+                        message: format!("no new plan, the last one is kept: {e}"),
+                    });
+                }
+                r.failing = true;
+                self.no_plan = Some(e);
+            }
+        }
+    }
+
+    /// With a plan: re-plan when the estimate at `depth` is farther than `planner.tube` from
+    /// it (tried at most `planner.rate` times a second).
+    fn check_tube<O: Observer>(&mut self, time: f64, depth: f64, obs: &mut O) {
+        let (Some(r), Some(est)) = (&self.replanner, self.last_estimate) else {
+            return;
+        };
+        if self.plan.is_none() || r.spec.rate <= 0.0 || time - r.last_try < 1.0 / r.spec.rate {
+            return;
+        }
+        let want = self.desired(depth);
+        let x = self
+            .lateral
+            .as_ref()
+            .and_then(|l| l.last_estimate)
+            .map_or(0.0, |e| e.y - want.x);
+        if x.hypot(est.y - want.y) > r.spec.tube {
+            let target = r.planned_target;
+            self.replan(time, depth, target, ReplanReason::LeftTheTube, obs);
+        }
     }
 
     /// The roll the controller side ordered so far, rad (0: bending toward +y).
@@ -444,6 +625,9 @@ impl Steering {
         self.last_measured = verdict.measured;
         self.last_estimate = out.estimate;
         self.last_depth = capture.z;
+        if self.replanner.is_some() {
+            self.check_tube(time, capture.z, obs);
+        }
         let want = self.desired(capture.z);
         let lateral = self
             .lateral

@@ -166,3 +166,48 @@ fn plans_over_random_fields_clear_every_margin_and_repeat() {
     }
     assert!(found >= 3, "{found} of 12 fields planned");
 }
+
+#[test]
+fn after_a_step_of_the_target_the_controller_re_plans_and_lands_on_it() {
+    use needlesteer::events::{Event, Trace};
+    use needlesteer::plant::TrialDraw;
+    use needlesteer::scenario::{self, MotionKind};
+    use needlesteer::session::Session;
+    let mut sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    sc.target.motion.kind = MotionKind::Step;
+    sc.target.motion.at_depth = 70.0;
+    sc.target.motion.by = [0.0, 1.5, 0.0];
+    assert!(scenario::violations(&sc).is_empty());
+    let mean_error = |sc: &scenario::Scenario| {
+        let trials: Vec<_> = (0..8).map(|i| Session::simulate(sc, 1, i)).collect();
+        let mean = trials.iter().map(|m| m.target_error_mm.abs()).sum::<f64>() / 8.0;
+        (mean, trials)
+    };
+    let (replanned, trials) = mean_error(&sc);
+    assert!(
+        trials.iter().all(|m| m.replans >= 1 && !m.margin_entered),
+        "{trials:?}"
+    );
+    // The error is to the moved target: without re-planning it is most of the step.
+    let mut fixed = sc.clone();
+    fixed.planner.rate = 0.0;
+    let (kept, trials) = mean_error(&fixed);
+    assert!(trials.iter().all(|m| m.replans == 0));
+    assert!(replanned < 0.6 && kept > 1.0, "{replanned} vs {kept}");
+    // The event says when, why and to where.
+    let mut trace = Trace::default();
+    Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run_to_end(&mut trace);
+    let replans: Vec<_> = trace
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Replanned { depth, target, .. } => Some((*depth, *target)),
+            _ => None,
+        })
+        .collect();
+    assert!(!replans.is_empty());
+    // At the step or, where no plan reaches the new target from there yet, at a later try.
+    let (depth, target) = replans[0];
+    assert!((70.0..120.0).contains(&depth), "{depth}");
+    assert!((target[1] - 1.5).abs() < 1e-12);
+}

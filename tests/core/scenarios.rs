@@ -299,3 +299,23 @@ fn the_bundled_obstacle_scenario_plans_around_them_and_the_session_follows() {
         assert!(m.min_clearance_mm.is_some());
     }
 }
+
+#[test]
+fn target_motion_keys_are_range_checked() {
+    let with = |table: &str| format!("{}\n{table}", base());
+    let e = refused(&with(
+        "[target.motion]\nkind = \"sine\"\namplitude = [0.0, 60.0, 0.0]\nperiod = 0.0",
+    ));
+    assert!(
+        e.contains("`target.motion.amplitude (y)` is 60, allowed range [-50, 50] mm"),
+        "{e}"
+    );
+    assert!(
+        e.contains("`target.motion.period` is 0, allowed range (0, 600] s"),
+        "{e}"
+    );
+    let e = refused(&with("[target.motion]\nkind = \"step\"\nat_depth = 200.0"));
+    assert!(e.contains("`target.motion.at_depth` is 200"), "{e}");
+    let e = refused(&with("[target.motion]\nkind = \"wobble\""));
+    assert!(e.contains("wobble"), "{e}");
+}

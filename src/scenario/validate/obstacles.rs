@@ -139,4 +139,42 @@ pub(super) fn check_planner(c: &mut Checker, sc: &Scenario) {
     c.range("planner.step", p.step, 0.0, 200.0, true, "mm");
     c.range("planner.goal_bias", p.goal_bias, 0.0, 1.0, false, "");
     c.range("planner.clearance", p.clearance, 0.0, 20.0, false, "mm");
+    c.range(
+        "planner.rate",
+        p.rate,
+        0.0,
+        1000.0,
+        false,
+        "Hz (0: never re-plan)",
+    );
+    c.range("planner.tube", p.tube, 0.0, 50.0, true, "mm");
+}
+
+/// `[target.motion]`.
+pub(super) fn check_motion(c: &mut Checker, sc: &Scenario) {
+    use crate::scenario::MotionKind;
+    let m = &sc.target.motion;
+    let axes = |c: &mut Checker, key: &str, v: [f64; 3]| {
+        for (axis, value) in ["x", "y", "z"].iter().zip(v) {
+            c.range(&format!("{key} ({axis})"), value, -50.0, 50.0, false, "mm");
+        }
+    };
+    match m.kind {
+        MotionKind::None => {}
+        MotionKind::Sine => {
+            axes(c, "target.motion.amplitude", m.amplitude);
+            c.range("target.motion.period", m.period, 0.0, 600.0, true, "s");
+        }
+        MotionKind::Step => {
+            axes(c, "target.motion.by", m.by);
+            c.range(
+                "target.motion.at_depth",
+                m.at_depth,
+                0.0,
+                sc.insertion.depth,
+                true,
+                "mm (up to insertion.depth)",
+            );
+        }
+    }
 }

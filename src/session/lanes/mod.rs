@@ -31,6 +31,7 @@ use crate::sensing::rng::Xoshiro256pp;
 pub fn covers(sc: &Scenario) -> bool {
     let s = &sc.sensing;
     sc.obstacles.is_empty()
+        && sc.target.motion.is_none()
         && crate::mechanics::Mechanics::for_scenario(sc).is_off()
         && matches!(sc.needle.rotation_speed, RotationSpeed::Finite(_))
         && s.kind == SensingKind::Noise
