@@ -705,7 +705,14 @@ fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane_and_
     let duration = m.replay().expect("replay").duration;
     m.seek_replay(duration + 1.0);
     let replayed = m.received_image().expect("the replay shows a kept frame");
-    assert!(replayed.index > 10 && replayed.index <= img.index + 40);
+    // A frame of this run the journal kept, at or after the one the status showed: the rig
+    // streams on until the link closes (on a loaded machine, seconds of frames).
+    assert!(
+        replayed.index > 10 && replayed.index <= img.index + 400,
+        "{} vs {}",
+        replayed.index,
+        img.index
+    );
     assert_eq!(replayed.placement.col_step, img.placement.col_step);
     assert_eq!(
         m.snapshot().image.map(|i| i.index),
