@@ -179,6 +179,12 @@ fn print_summary(name: &str, seed: u64, s: &TrialStats) {
             d3.mean_abs_deflection_error_mm
         );
     }
+    if let Some(o) = &s.obstacles {
+        println!(
+            "  clearance to the margins    least {:.3} mm, mean of each trial's least {:.3} mm; {} of {} trials in a margin; {:.2} re-plans per trial",
+            o.min_clearance_mm, o.mean_clearance_mm, o.trials_in_a_margin, s.trials, o.mean_replans
+        );
+    }
     println!(
         "  |e| along the path (pooled) mean {:.3} ± {:.3} mm, RMSE {:.3} mm",
         s.path_mean_abs_error_mm, s.path_std_abs_error_mm, s.path_rmse_mm

@@ -61,6 +61,22 @@ pub struct TrialStats {
     /// For trials steered in 3D: the targeting error in the transverse plane.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_3d: Option<Target3dStats>,
+    /// For trials among obstacles: their clearance and re-plans.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<ObstacleStats>,
+}
+
+/// The clearance of trials among obstacles (`docs/planning.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct ObstacleStats {
+    /// Trials whose tip entered an obstacle's margin.
+    pub trials_in_a_margin: u64,
+    /// The least clearance to a margin over all trials, mm.
+    pub min_clearance_mm: f64,
+    /// The mean over trials of each trial's least clearance, mm.
+    pub mean_clearance_mm: f64,
+    /// Mean re-plans per trial.
+    pub mean_replans: f64,
 }
 
 /// The targeting error of 3D trials: |e(L)| = |(x − x_d, y − y_d)| at the target depth, mm.
@@ -100,6 +116,17 @@ pub struct TrialStatsBuilder {
     max_abs_angle: f64,
     max_out_of_plane: f64,
     three_d: ThreeDSums,
+    obstacles: ObstacleSums,
+}
+
+/// Running sums behind [`ObstacleStats`].
+#[derive(Debug, Clone, Default)]
+struct ObstacleSums {
+    n: u64,
+    in_a_margin: u64,
+    min: f64,
+    sum: f64,
+    replans: f64,
 }
 
 /// The 3D trials' sums (Welford for the error's spread).
@@ -141,6 +168,14 @@ impl TrialStatsBuilder {
         self.sum_total_rotation += t.total_rotation_rad;
         self.max_abs_angle = self.max_abs_angle.max(t.max_abs_angle_rad);
         self.max_out_of_plane = self.max_out_of_plane.max(t.max_out_of_plane_mm);
+        if let Some(c) = t.min_clearance_mm {
+            let o = &mut self.obstacles;
+            o.min = if o.n == 0 { c } else { o.min.min(c) };
+            o.n += 1;
+            o.in_a_margin += u64::from(t.margin_entered);
+            o.sum += c;
+            o.replans += t.replans as f64;
+        }
         if t.three_d {
             let d3 = &mut self.three_d;
             let e = t.target_error_mm.hypot(t.target_out_of_plane_mm);
@@ -203,6 +238,15 @@ impl TrialStatsBuilder {
                     max_error_mm: d3.max,
                     mean_abs_lateral_error_mm: d3.sum_abs_x / n,
                     mean_abs_deflection_error_mm: d3.sum_abs_y / n,
+                }
+            }),
+            obstacles: (self.obstacles.n > 0).then(|| {
+                let o = &self.obstacles;
+                ObstacleStats {
+                    trials_in_a_margin: o.in_a_margin,
+                    min_clearance_mm: o.min,
+                    mean_clearance_mm: o.sum / o.n as f64,
+                    mean_replans: o.replans / o.n as f64,
                 }
             }),
         }

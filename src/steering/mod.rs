@@ -16,8 +16,7 @@ pub use shaft::ShaftLookback;
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, ReplanReason, Transverse, WarningKind};
 use crate::planning::{Desired, NoPlan, Obstacle, Plan, Problem};
-use crate::scenario::PlannerSpec;
-use crate::scenario::{RotationDirection, Scenario};
+use crate::scenario::{PlannerSpec, RotationDirection, Scenario};
 use crate::sensing::{CaptureTruth, Estimate, Estimator, TimePolyfit};
 
 /// What the controller side made of one tracker reading.
@@ -127,6 +126,8 @@ pub struct Steering {
     no_plan: Option<NoPlan>,
     /// The depth of the last reading, mm.
     last_depth: f64,
+    /// The insertion speed at the last reading, mm/s.
+    last_speed: f64,
     /// What re-planning needs, when the scenario has obstacles.
     replanner: Option<Replanner>,
     /// Where the tracker last saw the target, mm (none: it is where it was planned).
@@ -177,6 +178,7 @@ impl Steering {
             plan,
             no_plan,
             last_depth: 0.0,
+            last_speed: 0.0,
             replanner: (!sc.obstacles.is_empty()).then(|| Replanner {
                 obstacles: crate::planning::planning_obstacles(sc),
                 spec: sc.planner,
@@ -275,13 +277,13 @@ impl Steering {
             return None;
         };
         let want = self.desired(self.last_depth);
-        let lateral = self.lateral_input(0.0, &want, 0.0)?;
+        let lateral = self.lateral_input(0.0, &want, self.last_speed)?;
         let ey = self.at_tip(self.last_estimate?, 1);
         let input = ControlInput {
             time: 0.0,
             since_sensing: 0.0,
             e: ey.y - want.y,
-            de_dt: ey.dy_dt,
+            de_dt: ey.dy_dt - want.dy_dz * self.last_speed,
             de_dz: ey.dy_dz - want.dy_dz,
             bevel: self.bevel,
             lateral: Some(lateral),
@@ -625,6 +627,7 @@ impl Steering {
         self.last_measured = verdict.measured;
         self.last_estimate = out.estimate;
         self.last_depth = capture.z;
+        self.last_speed = capture.speed;
         if self.replanner.is_some() {
             self.check_tube(time, capture.z, obs);
         }
