@@ -298,6 +298,21 @@ fn the_bundled_obstacle_scenario_plans_around_them_and_the_session_follows() {
         assert!(m.reached && m.target_error_mm.abs() < 1.0, "{m:?}");
         assert!(m.min_clearance_mm.is_some());
     }
+    // The run's statistics say the same.
+    let stats = needlesteer::stats::TrialStats::from_trials(&trials)
+        .obstacles
+        .expect("among obstacles");
+    assert_eq!(stats.trials_in_a_margin as usize, entered);
+    let least = trials
+        .iter()
+        .filter_map(|m| m.min_clearance_mm)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(stats.min_clearance_mm, least);
+    assert!(
+        needlesteer::stats::TrialStats::from_trials(&[])
+            .obstacles
+            .is_none()
+    );
 }
 
 #[test]
