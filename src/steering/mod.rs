@@ -451,41 +451,18 @@ impl Steering {
             kappa_max: r.kappa_max,
             planar: r.planar,
         };
-        match crate::planning::plan(&problem, &r.spec) {
-            Ok(p) => {
-                r.planned_target = target;
-                r.replans += 1;
-                r.failing = false;
-                obs.on_event(&Event::Replanned {
-                    time,
-                    depth,
-                    arcs: p.plan.arcs.len(),
-                    target: target.to_array(),
-                    reason,
-                });
-                self.plan = Some(p.plan);
-                self.no_plan = None;
-            }
+        // The new plan (none: steer straight at the target), and why there is no plan.
+        let found = match crate::planning::plan(&problem, &r.spec) {
+            Ok(p) => Some((Some(p.plan), None)),
+            // Past the plan's bound, but one clear arc the needle can bend reaches it: steer
+            // straight at it (the fixed-target law uses all the curvature there is).
             Err(e)
                 if crate::planning::Arc::through(start, tangent, target).is_some_and(|a| {
                     a.kappa <= r.needle_kappa
                         && a.clears(&r.obstacles, crate::planning::CLEARANCE_SPACING)
                 }) =>
             {
-                // Past the plan's bound, but one clear arc the needle can bend reaches it:
-                // steer straight at it (the fixed-target law uses all the curvature there is).
-                r.planned_target = target;
-                r.replans += 1;
-                r.failing = false;
-                obs.on_event(&Event::Replanned {
-                    time,
-                    depth,
-                    arcs: 0,
-                    target: target.to_array(),
-                    reason,
-                });
-                self.plan = None;
-                self.no_plan = Some(e);
+                Some((None, Some(e)))
             }
             Err(e) => {
                 if !r.failing {
@@ -498,8 +475,24 @@ impl Steering {
                 }
                 r.failing = true;
                 self.no_plan = Some(e);
+                None
             }
-        }
+        };
+        let Some((plan, no_plan)) = found else {
+            return;
+        };
+        r.planned_target = target;
+        r.replans += 1;
+        r.failing = false;
+        obs.on_event(&Event::Replanned {
+            time,
+            depth,
+            arcs: plan.as_ref().map_or(0, |p| p.arcs.len()),
+            target: target.to_array(),
+            reason,
+        });
+        self.plan = plan;
+        self.no_plan = no_plan;
     }
 
     /// With a plan: re-plan when the estimate at `depth` is farther than `planner.tube` from
