@@ -514,7 +514,8 @@ impl Session {
             bevel: self.plant.bevel,
             rotating: self.plant.rotation.is_some(),
             speed: self.plant.speed,
-            error: Some(self.path_error()),
+            // To the target, as every view shows it (they do not draw a plan yet).
+            error: Some(self.plant.needle.y() - self.cfg.target_deflection),
             sensed: self.clock.sensing_since.is_some(),
             measured,
             estimate,
