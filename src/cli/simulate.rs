@@ -41,6 +41,14 @@ pub struct SimulateArgs {
 pub fn simulate(args: SimulateArgs) -> Result<()> {
     let loaded = scenario::load(&args.scenario)?;
     let sc = &loaded.scenario;
+    if !sc.obstacles.is_empty()
+        && let Err(why) = crate::planning::plan_scenario(sc)
+    {
+        eprintln!(
+            "{}: no plan around the obstacles, the controller steers straight at the target: {why}",
+            args.scenario
+        );
+    }
     let trials = args.run.trials_or(sc.monte_carlo.trials)?;
     let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
     let keep = if args.output.json {

@@ -211,3 +211,25 @@ fn after_a_step_of_the_target_the_controller_re_plans_and_lands_on_it() {
     assert!((70.0..120.0).contains(&depth), "{depth}");
     assert!((target[1] - 1.5).abs() < 1e-12);
 }
+
+#[test]
+fn without_a_plan_the_run_says_so_and_steers_at_the_target() {
+    use needlesteer::events::{Event, Trace, WarningKind};
+    use needlesteer::plant::TrialDraw;
+    use needlesteer::session::Session;
+    let mut sc = needlesteer::scenario::load("avoid-obstacles")
+        .unwrap()
+        .scenario;
+    // The lesion grown across every way the plan's curvature reaches.
+    sc.obstacles[0].center = Some([0.0, 0.0, 55.0]);
+    sc.obstacles[0].radius = Some(6.0);
+    sc.planner.max_nodes = 200;
+    let mut trace = Trace::default();
+    let m = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run_to_end(&mut trace);
+    let warned = trace.events.iter().any(|e| {
+        matches!(e, Event::Warning { kind: WarningKind::NoPlan, message, .. }
+            if message.contains("steers straight at the target"))
+    });
+    assert!(warned, "{:?}", trace.events);
+    assert!(m.reached && m.margin_entered, "{m:?}");
+}
