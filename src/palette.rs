@@ -61,8 +61,11 @@ pub const MODE1: Color = Color::rgb(1.0, 0.30, 0.05);
 pub const MODE2: Color = Color::rgb(0.05, 0.35, 1.0);
 /// The target (sphere, Rerun target point, the target ±r band).
 pub const TARGET: Color = Color::rgb(0.05, 0.85, 0.15);
-/// The desired path y = y_d: the target's green, paler, so the line does not read as the target.
+/// The desired path (y = y_d, or the plan around the obstacles): the target's green, paler, so
+/// the line does not read as the target.
 pub const DESIRED: Color = Color::rgb(0.45, 0.90, 0.50);
+/// An obstacle (a lesion, a vessel, bone): drawn translucent, its margin fainter still.
+pub const OBSTACLE: Color = Color::rgb(0.85, 0.22, 0.52);
 /// The sliding surface s.
 pub const SURFACE: Color = Color::rgb(0.95, 0.72, 0.10);
 /// The switching threshold ±s_s.
@@ -148,7 +151,9 @@ mod tests {
 
     #[test]
     fn the_two_modes_and_the_alarm_colours_are_distinct() {
-        let all = [MODE1, MODE2, TARGET, SURFACE, GOOD, AMBER, BAD, ULTRASOUND];
+        let all = [
+            MODE1, MODE2, TARGET, SURFACE, GOOD, AMBER, BAD, ULTRASOUND, OBSTACLE,
+        ];
         for (i, a) in all.iter().enumerate() {
             for b in &all[i + 1..] {
                 assert_ne!(a.srgb8(), b.srgb8());

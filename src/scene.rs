@@ -58,6 +58,8 @@ pub struct SceneStatic {
     /// The 3D sliding law steers (`controller.kind = "sliding3d"`): its transverse plane (e,
     /// s, s_s, the bending direction) is worth showing.
     pub steers_3d: bool,
+    /// The obstacles to keep clear of, with their own margins (`[[obstacles]]`).
+    pub obstacles: Vec<crate::planning::Obstacle>,
 }
 
 impl SceneStatic {
@@ -100,7 +102,8 @@ impl SceneStatic {
             title: sc.name.clone(),
             torsion: mech.torsion.is_some(),
             steers_3d: sc.controller.kind == crate::scenario::ControllerKind::Sliding3d,
-            target_moves: mech.push.is_some(),
+            target_moves: mech.push.is_some() || !sc.target.motion.is_none(),
+            obstacles: crate::planning::obstacles_of(&sc.obstacles),
         }
     }
 }
@@ -259,6 +262,45 @@ pub struct ControllerView {
     /// The transverse plane of a 3D controller: the error, the sliding vector and the bending
     /// direction in (x, y) (`None` for the planar laws).
     pub transverse: Option<TransverseView>,
+    /// How near the obstacles are (`None` without obstacles).
+    pub clearance: Option<ClearanceView>,
+}
+
+/// How near the tip and its path ahead are to the obstacles' margins, mm (negative: inside).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClearanceView {
+    /// The true tip's clearance to the nearest margin (`None` on a linked rig: no truth).
+    pub tip: Option<f64>,
+    /// The least clearance of the path ahead with the bevel kept (`planner.look_ahead` mm),
+    /// from the controller side's estimate, once it has one.
+    pub ahead: Option<f64>,
+    /// The obstacle nearest: the tip's (else the path ahead's), an index into
+    /// [`SceneStatic::obstacles`].
+    pub obstacle: Option<usize>,
+    /// The guard holds the needle: the path ahead enters a margin and no re-plan avoids it.
+    pub held: bool,
+}
+
+impl ClearanceView {
+    /// What `steer` knows of the obstacles, with the true tip's clearance and the obstacle it is
+    /// to when the caller knows the truth (a simulation); `None` without obstacles.
+    pub fn of(steer: &crate::steering::Steering, tip: Option<(f64, usize)>) -> Option<Self> {
+        if !steer.guards_obstacles() {
+            return None;
+        }
+        let ahead = steer.ahead();
+        Some(Self {
+            tip: tip.map(|t| t.0),
+            ahead: ahead.map(|a| a.clearance),
+            obstacle: tip.map(|t| t.1).or(ahead.map(|a| a.index)),
+            held: steer.obstacle_hold().is_some(),
+        })
+    }
+
+    /// The clearance to show first: the tip's, else the path ahead's.
+    pub fn headline(&self) -> Option<f64> {
+        self.tip.or(self.ahead)
+    }
 }
 
 impl TransverseView {
@@ -330,6 +372,11 @@ pub struct SceneSnapshot<'a> {
     /// Where the target is now, mm: the planned `scene.target`, unless the tissue moves it
     /// (`target.bevel_force`).
     pub target: DVec3,
+    /// The path the controller follows around the obstacles, if it has one.
+    pub plan: Option<&'a crate::planning::Plan>,
+    /// Which plan it is: 0 the first, one more at every re-plan (a view keeps the last few to
+    /// show them fading).
+    pub plan_revision: u32,
 }
 
 /// Where an ultrasound image lies: the centre of pixel (0, 0) and the steps from one column and

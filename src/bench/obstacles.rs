@@ -1,7 +1,8 @@
 //! `bench --obstacles FILE`: the planner and the controller over random obstacle fields
 //! (`planning::random_field`: 1 to 20 spheres and capsules between the entry and the target,
-//! seeded), next to a no-planner baseline (the same trials steered straight at the target).
-//! Success: no margin entered and the target within 1 mm. Statistics are over the fields that
+//! seeded), next to a no-planner baseline (the same trials steered straight at the target,
+//! never re-planned; the guard still stops them before a margin). Success: the target depth
+//! reached, no margin entered and the target within 1 mm. Statistics are over the fields that
 //! have a plan; the others are counted by the planner's reason. Core code, no UI.
 
 use std::collections::BTreeMap;
@@ -33,10 +34,13 @@ pub struct ObstacleRow {
     pub planned_fields: usize,
     /// Trials run (planned fields × trials per field).
     pub trials: usize,
-    /// Share of trials with no margin entered and |e| ≤ 1 mm at the target.
+    /// Share of trials that reached the target depth with no margin entered and |e| ≤ 1 mm.
     pub success: f64,
     /// Share of trials that entered a margin.
     pub margin_entered: f64,
+    /// Share of trials the guard stopped before an obstacle (the path ahead entered a margin
+    /// and no re-plan avoided it).
+    pub stopped: f64,
     /// The least clearance to a margin over all trials, mm.
     pub min_clearance_mm: f64,
     /// The mean of each trial's least clearance, mm.
@@ -105,11 +109,13 @@ fn run_field(sc: &Scenario, trials: u64, seed: u64) -> FieldRun {
         Err(e) => Err(e.kind().to_string()),
     };
     let (mut planned, mut straight) = (Vec::new(), Vec::new());
+    let mut no_planner = sc.clone();
+    no_planner.planner.rate = 0.0;
     if plan.is_ok() {
         for i in 0..trials {
             let draw = TrialDraw::draw(sc, seed, i);
             planned.push(Session::new(sc, &draw).run_to_end(&mut ()));
-            let mut blind = Session::new(sc, &draw);
+            let mut blind = Session::new(&no_planner, &draw);
             blind.set_plan(None);
             straight.push(blind.run_to_end(&mut ()));
         }
@@ -157,10 +163,11 @@ fn row(
         trials: trials.len(),
         success: trials
             .iter()
-            .filter(|t| !t.margin_entered && error_of(t) <= SUCCESS_ERROR_MM)
+            .filter(|t| t.reached && !t.margin_entered && error_of(t) <= SUCCESS_ERROR_MM)
             .count() as f64
             / n,
         margin_entered: trials.iter().filter(|t| t.margin_entered).count() as f64 / n,
+        stopped: trials.iter().filter(|t| t.obstacle_stops > 0).count() as f64 / n,
         min_clearance_mm: trials
             .iter()
             .map(|t| clearance(t))
@@ -227,30 +234,33 @@ pub fn bench_obstacles(
 /// The bench as a Markdown table.
 pub fn obstacles_markdown(b: &ObstacleBench) -> String {
     let mut out = format!(
-        "{}: {} random fields per size, {} trials each (seed {}); success = no margin entered \
-         and |e| ≤ {SUCCESS_ERROR_MM} mm, over the fields with a plan\n\n\
-         | obstacles | steering | planned fields | success | in a margin | min clearance (mm) \
-         | mean clearance (mm) | error (mm) | rotations | plan p50 / p99 (ms) | nodes |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+        "{}: {} random fields per size, {} trials each (seed {}); success = the target depth \
+         reached, no margin entered and |e| ≤ {SUCCESS_ERROR_MM} mm, over the fields with a \
+         plan\n\n\
+         | obstacles | steering | planned fields | success | in a margin | stopped by the guard \
+         | min clearance (mm) | mean clearance (mm) | error (mm) | rotations \
+         | plan p50 / p99 (ms) | nodes |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         b.scenario, b.fields, b.trials_per_field, b.seed
     );
     for r in &b.rows {
         let steering = if r.planner { "plan" } else { "straight" };
         if r.trials == 0 {
             out += &format!(
-                "| {} | {steering} | 0 of {} | — | — | — | — | — | — | — | — |\n",
+                "| {} | {steering} | 0 of {} | — | — | — | — | — | — | — | — | — |\n",
                 r.obstacles, r.fields
             );
             continue;
         }
         out += &format!(
-            "| {} | {} | {} of {} | {:.1} % | {:.1} % | {:.2} | {:.2} | {:.2} | {:.1} | {} | {} |\n",
+            "| {} | {} | {} of {} | {:.1} % | {:.1} % | {:.1} % | {:.2} | {:.2} | {:.2} | {:.1} | {} | {} |\n",
             r.obstacles,
             steering,
             r.planned_fields,
             r.fields,
             100.0 * r.success,
             100.0 * r.margin_entered,
+            100.0 * r.stopped,
             r.min_clearance_mm,
             r.mean_clearance_mm,
             r.target_error_mm,

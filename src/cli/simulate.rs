@@ -192,6 +192,12 @@ fn print_summary(name: &str, seed: u64, s: &TrialStats) {
             "  clearance to the margins    least {:.3} mm, mean of each trial's least {:.3} mm; {} of {} trials in a margin; {:.2} re-plans per trial",
             o.min_clearance_mm, o.mean_clearance_mm, o.trials_in_a_margin, s.trials, o.mean_replans
         );
+        if o.trials_stopped > 0 {
+            println!(
+                "  stopped before an obstacle  {} of {} trials (the path ahead entered a margin and no re-plan avoided it)",
+                o.trials_stopped, s.trials
+            );
+        }
     }
     println!(
         "  |e| along the path (pooled) mean {:.3} ± {:.3} mm, RMSE {:.3} mm",

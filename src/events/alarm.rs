@@ -15,6 +15,9 @@ pub enum Alarm {
     NoTrackerPastPreInsertion,
     /// The needle went more than the allowed overshoot past the target depth.
     PastTarget,
+    /// The tip's path ahead with the bevel kept enters an obstacle's margin and no re-plan
+    /// avoids it (`planner.look_ahead`).
+    ObstacleAhead,
 }
 
 impl Alarm {
@@ -28,7 +31,17 @@ impl Alarm {
                 "the tracker has not seen the tip past the pre-insertion: motion stopped"
             }
             Alarm::PastTarget => "needle past the target depth: motion stopped",
+            Alarm::ObstacleAhead => {
+                "the path ahead enters an obstacle's margin and no re-plan avoids it: motion stopped"
+            }
         }
+    }
+
+    /// True for alarms during which the guidance derived from the tracked data (the
+    /// prediction at the target, the flip cue) is withheld: all but the hold before an obstacle,
+    /// where the data is fresh and a flip may be what clears the way.
+    pub fn withholds_guidance(&self) -> bool {
+        !matches!(self, Alarm::ObstacleAhead)
     }
 
     /// True for alarms that latch: motion resumes only per the guard's resume policy.

@@ -110,6 +110,8 @@ pub enum ReplanReason {
     TargetMoved,
     /// The tip's estimate left the tube around the plan (`planner.tube`).
     LeftTheTube,
+    /// The guard's look-ahead found the path ahead entering an obstacle's margin.
+    ObstacleAhead,
 }
 
 /// A discrete event of a session.
@@ -373,6 +375,7 @@ impl Event {
                 match reason {
                     ReplanReason::TargetMoved => "the target moved",
                     ReplanReason::LeftTheTube => "the tip left the plan's tube",
+                    ReplanReason::ObstacleAhead => "an obstacle's margin ahead",
                 },
                 if *arcs == 0 {
                     "straight".to_string()

@@ -737,6 +737,7 @@ impl LinkedRun {
             robot_depth: self.robot.depth,
             tracker_age: age(self.tracker.last_arrival),
             tracker_depth: self.tracker.last.map(|s| s.position.z),
+            obstacle_ahead: self.steer.obstacle_hold().is_some(),
         };
         let (out, change) = self.guard.evaluate(&input);
         let depth = out.depth.unwrap_or(0.0);

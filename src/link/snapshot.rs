@@ -66,6 +66,8 @@ impl MeasuredView {
             image,
             controller: self.controller,
             target: scene.target,
+            plan: None,
+            plan_revision: 0,
         }
     }
 }
@@ -73,8 +75,21 @@ impl MeasuredView {
 impl LinkedRun {
     /// What is to be shown now (without the received ultrasound frame; with it:
     /// [`snapshot_with_image`](Self::snapshot_with_image)).
-    pub fn snapshot<'a>(&self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
-        self.measured_view().snapshot(scene, path)
+    pub fn snapshot<'a>(
+        &'a self,
+        scene: &'a SceneStatic,
+        path: &'a [PathPoint],
+    ) -> SceneSnapshot<'a> {
+        self.with_plan(self.measured_view().snapshot(scene, path))
+    }
+
+    /// `snap` with the plan the controller side follows.
+    fn with_plan<'a>(&'a self, snap: SceneSnapshot<'a>) -> SceneSnapshot<'a> {
+        SceneSnapshot {
+            plan: self.steering().plan(),
+            plan_revision: self.steering().replans(),
+            ..snap
+        }
     }
 
     /// What is to be shown now, with the newest received ultrasound frame (`link.image_device`;
@@ -87,7 +102,7 @@ impl LinkedRun {
         path: &'a [PathPoint],
     ) -> SceneSnapshot<'a> {
         let image = self.received_image().map(|i| i.view());
-        self.measured_view().snapshot_with_image(scene, path, image)
+        self.with_plan(self.measured_view().snapshot_with_image(scene, path, image))
     }
 
     /// Frames received and used so far (`stats.images` less the refused): a new number for a
@@ -175,6 +190,7 @@ impl LinkedRun {
                 transverse: steer.transverse_plane().map(|p| {
                     TransverseView::of(&p, position.z, self.cfg.curvature, self.target_depth())
                 }),
+                clearance: crate::scene::ClearanceView::of(steer, None),
             },
         }
     }

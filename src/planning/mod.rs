@@ -3,15 +3,17 @@
 
 mod arc;
 mod field;
+mod look_ahead;
 mod plan;
 mod rrt;
 mod shape;
 
 pub use arc::Arc;
 pub use field::{FieldSpec, random_field};
+pub use look_ahead::{Ahead, look_ahead};
 pub use plan::{CLEARANCE_SPACING, Desired, Plan};
 pub use rrt::{NoPlan, Planned, Problem, plan, reaches};
-pub use shape::{Obstacle, Shape, nearest, obstacles_of};
+pub use shape::{Obstacle, Shape, nearest, obstacles_of, plane_in_box};
 
 use crate::scenario::Scenario;
 

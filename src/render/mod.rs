@@ -7,9 +7,10 @@
 //!
 //! Passes, in one render pass: the tissue block and all its layers in ONE full-block pass
 //! that computes the layer tints per pixel (plus the mm grid on the back walls); the opaque
-//! meshes (needle tube, bevel glyph, target sphere); translucent flat geometry (ultrasound
-//! plane, sliding-surface ribbon); screen-space lines with a width in pixels and analytic
-//! anti-aliasing (block and layer outlines, desired path, crosshair, axis triad, labels).
+//! meshes (needle tube, bevel glyph, target sphere); the translucent lit shells of the
+//! obstacles and their margins; translucent flat geometry (ultrasound plane, sliding-surface
+//! ribbon); screen-space lines with a width in pixels and analytic
+//! anti-aliasing (block and layer outlines, desired path or plan with its fading re-plans, crosshair, axis triad, labels).
 
 mod camera;
 mod display;
@@ -20,6 +21,7 @@ mod gpu;
 mod image_quad;
 mod lines;
 mod moving_tissue;
+mod obstacles;
 mod offscreen;
 mod options;
 mod overlay;

@@ -61,7 +61,8 @@ pub fn build(
         }
     }
     let has_target = scene.target_radius > 0.0;
-    if has_target {
+    // With a plan, the plan is the desired path (drawn by the renderer's plan trail).
+    if has_target && snap.plan.is_none() {
         let [a, b] = scene.desired_path;
         lines::dashed(
             &mut out.depth,
@@ -72,6 +73,8 @@ pub fn build(
             2.0,
             DESIRED,
         );
+    }
+    if has_target {
         crosshair(out, ds, ds.point(scene.target), scene.target_radius as f32);
     }
     if options.show_ultrasound && !snap.path.is_empty() {

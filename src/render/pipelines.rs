@@ -1,4 +1,4 @@
-//! Creation of the four render pipelines (tissue, mesh, flat, lines) and their shared layout.
+//! Creation of the render pipelines (tissue, mesh, translucent mesh, flat, lines) and their shared layout.
 
 use super::gpu::{FlatVertex, Globals, LineInstance, MeshVertex};
 
@@ -15,6 +15,8 @@ pub struct Pipelines {
     pub tissue: wgpu::RenderPipeline,
     /// Lit opaque meshes.
     pub mesh: wgpu::RenderPipeline,
+    /// Lit translucent meshes (the obstacles' shells): depth-tested, not depth-writing.
+    pub mesh_translucent: wgpu::RenderPipeline,
     /// Translucent flat geometry.
     pub flat: wgpu::RenderPipeline,
     /// Depth-tested screen-space lines.
@@ -182,6 +184,15 @@ impl Pipelines {
             depth_compare: wgpu::CompareFunction::Less,
             blend: alpha_blend(),
         });
+        let mesh_translucent = build(Spec {
+            label: "mesh (translucent)",
+            module: &mesh_sm,
+            buffers: &mesh_buf,
+            cull: None,
+            depth_write: false,
+            depth_compare: wgpu::CompareFunction::LessEqual,
+            blend: alpha_blend(),
+        });
         let flat = build(Spec {
             label: "flat",
             module: &flat_sm,
@@ -213,6 +224,7 @@ impl Pipelines {
             globals_layout,
             tissue,
             mesh,
+            mesh_translucent,
             flat,
             lines_depth,
             lines_overlay,

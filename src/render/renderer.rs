@@ -9,6 +9,7 @@ use super::gpu::{FlatVertex, Globals, LineInstance, MAX_LAYERS, MeshVertex};
 use super::image_quad::ImageQuad;
 use super::lines::LineBatch;
 use super::moving_tissue::MovingTissue;
+use super::obstacles::{self, PlanTrail};
 use super::options::RenderOptions;
 use super::overlay;
 use super::pipelines::{DEPTH_FORMAT, Pipelines, begin_pass};
@@ -108,6 +109,7 @@ pub struct PreparedFrame {
     tube_index_bytes: u64,
     tube_indices: u32,
     mesh_vertices: u32,
+    shell_vertices: u32,
     flat_vertices: u32,
     depth_lines: u32,
     overlay_lines: u32,
@@ -129,6 +131,7 @@ pub struct SceneRenderer {
     tube: TubeMesh,
     buffers: FrameBuffers,
     scratch: Scratch,
+    plans: PlanTrail,
 }
 
 /// The tissue pass: its cached image, and the reduced-resolution pass while the camera moves.
@@ -152,6 +155,7 @@ struct FrameBuffers {
     tube_vertices: GrowBuffer,
     tube_indices: GrowBuffer,
     meshes: GrowBuffer,
+    shells: GrowBuffer,
     flats: GrowBuffer,
     lines_depth: GrowBuffer,
     lines_overlay: GrowBuffer,
@@ -161,6 +165,7 @@ struct FrameBuffers {
 #[derive(Default)]
 struct Scratch {
     meshes: Vec<MeshVertex>,
+    shells: Vec<MeshVertex>,
     flats: Vec<FlatVertex>,
     lines: LineBatch,
 }
@@ -218,11 +223,13 @@ impl SceneRenderer {
                 tube_vertices: GrowBuffer::new("needle tube vertices", vb),
                 tube_indices: GrowBuffer::new("needle tube indices", wgpu::BufferUsages::INDEX),
                 meshes: GrowBuffer::new("meshes", vb),
+                shells: GrowBuffer::new("obstacle shells", vb),
                 flats: GrowBuffer::new("flat geometry", vb),
                 lines_depth: GrowBuffer::new("lines", vb),
                 lines_overlay: GrowBuffer::new("overlay lines", vb),
             },
             scratch: Scratch::default(),
+            plans: PlanTrail::default(),
         }
     }
 
@@ -266,6 +273,11 @@ impl SceneRenderer {
     /// Ultrasound frames uploaded to the image quad's texture so far.
     pub fn ultrasound_uploads(&self) -> u64 {
         self.image_quad.uploads()
+    }
+
+    /// Plans drawn in the last frame: the current one and the fading re-plans before it.
+    pub fn plans_shown(&self) -> usize {
+        self.plans.shown()
     }
 
     /// Rings in the needle tube mesh (a thinned subset of the path points, see `tube`).
@@ -363,6 +375,8 @@ impl SceneRenderer {
             size,
             options,
         );
+        self.plans.update(snapshot);
+        self.plans.lines(&mut self.scratch.lines.depth, &ds);
         self.buffers.lines_depth.upload(
             device,
             queue,
@@ -381,6 +395,7 @@ impl SceneRenderer {
             tube_index_bytes,
             tube_indices: self.tube.indices.len() as u32,
             mesh_vertices: self.scratch.meshes.len() as u32,
+            shell_vertices: self.scratch.shells.len() as u32,
             flat_vertices: self.scratch.flats.len() as u32,
             depth_lines: self.scratch.lines.depth.len() as u32,
             overlay_lines: self.scratch.lines.overlay.len() as u32,
@@ -459,6 +474,11 @@ impl SceneRenderer {
         self.buffers
             .meshes
             .upload(device, queue, bytemuck::cast_slice(&self.scratch.meshes));
+        self.scratch.shells.clear();
+        obstacles::obstacle_shells(&mut self.scratch.shells, snapshot, ds);
+        self.buffers
+            .shells
+            .upload(device, queue, bytemuck::cast_slice(&self.scratch.shells));
     }
 
     /// Translucent flat geometry: the sliding-surface ribbon and the ultrasound plane.
@@ -567,6 +587,13 @@ impl SceneRenderer {
         if let Some(v) = self.buffers.meshes.slice(mesh_bytes) {
             pass.set_vertex_buffer(0, v);
             pass.draw(0..frame.mesh_vertices, 0..1);
+        }
+        let shell_bytes =
+            u64::from(frame.shell_vertices) * std::mem::size_of::<MeshVertex>() as u64;
+        if let Some(v) = self.buffers.shells.slice(shell_bytes) {
+            pass.set_pipeline(&self.pipelines.mesh_translucent);
+            pass.set_vertex_buffer(0, v);
+            pass.draw(0..frame.shell_vertices, 0..1);
         }
         let flat_bytes = u64::from(frame.flat_vertices) * std::mem::size_of::<FlatVertex>() as u64;
         if let Some(v) = self.buffers.flats.slice(flat_bytes) {

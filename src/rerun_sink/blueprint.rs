@@ -201,6 +201,16 @@ fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
     if scene.torsion {
         more.push(plot("roll base, tip (rad)", &["/plots/roll/**"]));
     }
+    if !scene.obstacles.is_empty() {
+        // First among the tabs: among obstacles the clearance is what a clinician watches.
+        more.insert(
+            0,
+            plot(
+                "clearance to the margins (mm): tip, ahead amber",
+                &["/plots/clearance/**"],
+            ),
+        );
+    }
     if scene.steers_3d {
         more.insert(
             0,

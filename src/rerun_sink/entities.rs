@@ -16,6 +16,11 @@ pub const TARGET: &str = "world/target";
 pub const TARGET_NOW: &str = "world/target/now";
 /// The desired straight path from the entry point to the target.
 pub const DESIRED_PATH: &str = "world/desired_path";
+/// Prefix of the obstacles (static): `world/obstacles/<name>`, its margin at
+/// `world/obstacles/<name>/margin`; the same names under `side/obstacles` and `top/obstacles`.
+pub const WORLD_OBSTACLES: &str = "world/obstacles";
+/// The plan around the obstacles, logged at every re-plan.
+pub const WORLD_PLAN: &str = "world/plan";
 /// The needle path: a segment per 2 mm of depth or bevel change (with the side view's).
 pub const NEEDLE_PATH: &str = "world/needle/path";
 /// The needle tip: its pose (translation + frame) and arrows for the bevel side and tangent.
@@ -45,6 +50,8 @@ pub const SIDE_GUIDES: &str = "side/guides";
 pub const SIDE_LABELS: &str = "side/labels";
 /// The desired path in the side view (static).
 pub const SIDE_DESIRED_PATH: &str = "side/desired_path";
+/// The plan in the side view, logged at every re-plan.
+pub const SIDE_PLAN: &str = "side/plan";
 /// The target and its radius (an ellipse: the radius exaggerated in y only) in the side view.
 pub const SIDE_TARGET: &str = "side/target";
 /// The needle path in the side view, coloured by bevel mode: a segment per 2 mm of depth or
@@ -63,6 +70,8 @@ pub const TOP: &str = "top";
 pub const TOP_DESIRED_PATH: &str = "top/desired_path";
 /// The target in the top view (static).
 pub const TOP_TARGET: &str = "top/target";
+/// The plan in the top view, logged at every re-plan.
+pub const TOP_PLAN: &str = "top/plan";
 /// The needle path in the top view, coloured by bevel mode.
 pub const TOP_PATH: &str = "top/needle/path";
 
@@ -85,6 +94,10 @@ pub const SIDE_ENTITIES: [&str; 9] = [
     SIDE_FINAL,
 ];
 
+/// The true tip's clearance to the nearest obstacle margin, mm (with obstacles; a simulation).
+pub const PLOT_CLEARANCE_TIP: &str = "plots/clearance/tip";
+/// The least clearance of the path ahead with the bevel kept (`planner.look_ahead`), mm.
+pub const PLOT_CLEARANCE_AHEAD: &str = "plots/clearance/ahead";
 /// Sliding surface s, mm.
 pub const PLOT_SURFACE: &str = "plots/sliding_surface";
 /// +s_s, mm.

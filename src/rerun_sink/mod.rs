@@ -7,6 +7,7 @@ mod blueprint;
 mod colors;
 pub mod entities;
 mod image_log;
+mod obstacle_log;
 mod stream;
 pub use image_log::DEFAULT_IMAGE_RATE;
 mod pacing;

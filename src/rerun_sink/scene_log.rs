@@ -14,6 +14,7 @@ use rerun::{
 use super::colors::rgba;
 use super::entities as e;
 use super::image_log::{DEFAULT_IMAGE_RATE, ImageLog};
+use super::obstacle_log::ObstacleLog;
 use super::side_log::SideLog;
 use crate::events::rest_thinning::RestThinner;
 use crate::events::{Event, Tick};
@@ -75,6 +76,8 @@ pub struct SceneLogger {
     torsion: bool,
     /// The 2D side and top views.
     side: SideLog,
+    /// The obstacles, the plan at every re-plan and the clearances.
+    obstacles: ObstacleLog,
     /// The tip pose last logged (position, frame).
     logged_tip: Option<(glam::DVec3, glam::DMat3)>,
     /// The ultrasound plane's centre last logged.
@@ -116,6 +119,7 @@ impl SceneLogger {
             at_rest: false,
             last_threshold: None,
             side: SideLog::new(),
+            obstacles: ObstacleLog::default(),
             logged_tip: None,
             logged_plane: None,
             transverse_band: false,
@@ -194,7 +198,7 @@ impl SceneLogger {
         rec.log_static(
             e::DESIRED_PATH,
             &LineStrips3D::new([vec![v3(scene.desired_path[0]), v3(scene.desired_path[1])]])
-                .with_colors([rgba(palette::DESIRED)])
+                .with_colors([rgba(super::side_log::straight_line_colour(scene))])
                 .with_radii([0.15_f32]),
         )?;
         // In the tip's own frame (columns x_b, y_b = bevel side, z_b = tangent), moved per tick.
@@ -272,6 +276,7 @@ impl SceneLogger {
             &line("−r target (mm)", rgba(palette::TARGET)).with_widths([1.0_f32]),
         )?;
         self.side.log_static(rec, scene)?;
+        self.obstacles.log_static(rec, scene)?;
 
         rec.log_static(
             e::SCENARIO,
@@ -324,6 +329,7 @@ impl SceneLogger {
         }
         // The path, in 3D and in the side and top views, in segments of 2 mm.
         self.side.add_path(rec, snap.path)?;
+        self.obstacles.log_snapshot(rec, snap)?;
         if !ticked {
             return Ok(());
         }

@@ -51,15 +51,39 @@ fn lateral_window(scene: &SceneStatic, lateral_target: f64) -> (f64, f64) {
     (centre, lateral_target.abs() / 2.0 + r + 1.5)
 }
 
+/// The straight desired path's colour: faint among obstacles, where the plan is the desired
+/// path.
+pub fn straight_line_colour(scene: &SceneStatic) -> Color {
+    if scene.obstacles.is_empty() {
+        palette::DESIRED
+    } else {
+        palette::DESIRED.with_alpha(0.3)
+    }
+}
+
 /// Default visual bounds of the side (`side = true`) or top view: ([x0, x1], [y0, y1]) in view
 /// units.
 pub fn view_bounds(scene: &SceneStatic, side: bool) -> ([f64; 2], [f64; 2]) {
     let ex = f64::from(e::EXAGGERATION);
     let lateral = if side { scene.target.y } else { scene.target.x };
     let (c, h) = lateral_window(scene, lateral);
+    let (mut lo, mut hi) = (c - h, c + h);
+    // The obstacles near the way in, margins included (a far wall of bone would shrink the
+    // path to a line: a window of at most 8 mm either side).
+    let axis = usize::from(side);
+    for o in &scene.obstacles {
+        let (a, b, r) = match o.shape {
+            crate::planning::Shape::Sphere { center, radius } => (center, center, radius),
+            crate::planning::Shape::Capsule { from, to, radius } => (from, to, radius),
+            crate::planning::Shape::Halfspace { .. } => continue,
+        };
+        let r = r + o.margin + 0.5;
+        lo = lo.min((a[axis].min(b[axis]) - r).max(-8.0));
+        hi = hi.max((a[axis].max(b[axis]) + r).min(8.0));
+    }
     (
         [-MARGIN_MM, scene.block_depth + MARGIN_MM],
-        [-ex * (c + h), -ex * (c - h)],
+        [-ex * hi, -ex * lo],
     )
 }
 
@@ -203,18 +227,20 @@ impl SideLog {
                 .with_labels(labels.iter().map(|(_, l, _)| l.clone()))
                 .with_show_labels(true),
         )?;
-        // Desired path and target (an ellipse: the radius is exaggerated across only).
+        // Desired path and target (an ellipse: the radius is exaggerated across only). Among
+        // obstacles the straight line is faint: the plan (`side/plan`) is the desired path.
         let [a, b] = scene.desired_path;
+        let desired = rgba(straight_line_colour(scene));
         rec.log_static(
             e::SIDE_DESIRED_PATH,
             &LineStrips2D::new([vec![self.side_pt(a), self.side_pt(b)]])
-                .with_colors([rgba(palette::DESIRED)])
+                .with_colors([desired])
                 .with_radii([ui(1.0)]),
         )?;
         rec.log_static(
             e::TOP_DESIRED_PATH,
             &LineStrips2D::new([vec![self.top_pt(a), self.top_pt(b)]])
-                .with_colors([rgba(palette::DESIRED)])
+                .with_colors([desired])
                 .with_radii([ui(1.0)]),
         )?;
         let ellipse = |pt: &dyn Fn(DVec3) -> [f32; 2], across: DVec3| -> Vec<[f32; 2]> {

@@ -175,6 +175,9 @@ pub struct PlannerSpec {
     pub rate: f64,
     /// Re-plan at once when the tip's estimate is farther than this from the plan, mm.
     pub tube: f64,
+    /// How far ahead of the tip the guard predicts its path with the bevel kept, mm: when
+    /// that path enters an obstacle's margin and no re-plan avoids it, the needle stops.
+    pub look_ahead: f64,
 }
 
 impl PlannerSpec {
@@ -196,6 +199,7 @@ impl Default for PlannerSpec {
             clearance: 1.0,
             rate: 10.0,
             tube: 2.0,
+            look_ahead: 5.0,
         }
     }
 }

@@ -56,6 +56,9 @@ pub struct TrialMetrics {
     /// Re-plans the controller side made (the target moved, or the tip left the plan's tube).
     #[serde(default, skip_serializing_if = "is_zero_u32")]
     pub replans: u32,
+    /// Times the guard's look-ahead stopped the needle before an obstacle's margin.
+    #[serde(default, skip_serializing_if = "is_zero_u32")]
+    pub obstacle_stops: u32,
 }
 
 fn is_zero_u32(v: &u32) -> bool {

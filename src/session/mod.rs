@@ -80,6 +80,9 @@ struct Clock {
     clock_index: u64,
     at_clock: bool,
     sensing_since: Option<f64>,
+    /// The guard holds the needle before an obstacle ([`Steering::obstacle_hold`]): the speed
+    /// asked for meanwhile, applied once the hold ends.
+    held: Option<f64>,
 }
 
 /// What is measured of the run: the metric sums, the metrics, the end, warning latches.
@@ -148,6 +151,7 @@ impl Session {
                 clock_index: 0,
                 at_clock: false,
                 sensing_since: None,
+                held: None,
             },
             measured: Measurements {
                 accumulator: MetricsAccumulator::default(),
@@ -191,7 +195,7 @@ impl Session {
     /// the scenario's schedule is ignored from now on.
     pub fn step<O: Observer>(&mut self, dt: f64, speed: f64, obs: &mut O) {
         self.clock.scheduled = false;
-        self.plant.set_speed(speed);
+        self.command_speed(speed);
         let stop = self.clock.time + dt.max(0.0);
         self.advance_to(stop, obs);
     }
@@ -255,7 +259,7 @@ impl Session {
             if let Some(s) = next_step
                 && self.clock.time >= s.at
             {
-                self.plant.set_speed(s.speed);
+                self.command_speed(s.speed);
                 self.clock.schedule_index += 1;
             }
             if self.clock.time >= next_clock {
@@ -504,6 +508,9 @@ impl Session {
         if let Some(order) = verdict.order {
             self.execute(order, obs);
         }
+        if self.steer.obstacle_hold().is_some() != self.clock.held.is_some() {
+            self.on_obstacle_hold(obs);
+        }
         let e = self.path_error();
         self.measured.accumulator.error_sample(e);
         self.check_angle(obs);
@@ -511,6 +518,39 @@ impl Session {
             let tick = self.tick(verdict.measured, verdict.estimate, verdict.decision);
             obs.on_tick(&tick);
         }
+    }
+
+    /// The speed asked for (the clinician's or the schedule's): the plant's, unless the guard
+    /// holds the needle before an obstacle.
+    fn command_speed(&mut self, speed: f64) {
+        match &mut self.clock.held {
+            Some(asked) => *asked = speed,
+            None => self.plant.set_speed(speed),
+        }
+    }
+
+    /// The guard's hold before an obstacle began or ended: stop the needle with an alarm, or
+    /// go on at the speed asked for meanwhile.
+    fn on_obstacle_hold<O: Observer>(&mut self, obs: &mut O) {
+        let (time, depth) = (self.clock.time, self.plant.needle.z());
+        let alarm = crate::events::Alarm::ObstacleAhead;
+        match self.clock.held.take() {
+            None => {
+                self.clock.held = Some(self.plant.speed);
+                self.plant.set_speed(0.0);
+                self.measured.metrics.obstacle_stops += 1;
+                obs.on_event(&Event::Alarm { time, depth, alarm });
+            }
+            Some(asked) => {
+                self.plant.set_speed(asked);
+                obs.on_event(&Event::AlarmCleared { time, depth, alarm });
+            }
+        }
+    }
+
+    /// The alarm in force: the guard holds the needle before an obstacle.
+    pub fn alarm(&self) -> Option<crate::events::Alarm> {
+        self.clock.held.map(|_| crate::events::Alarm::ObstacleAhead)
     }
 
     fn tick(

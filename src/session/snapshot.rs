@@ -54,6 +54,8 @@ impl Session {
             ultrasound: image,
             image: image.and_then(UltrasoundImage::of_tracker),
             target: session.target_position(),
+            plan: session.steering().plan(),
+            plan_revision: session.steering().replans(),
             controller: ControllerView {
                 surface: session.last_decision().map(|d| d.s),
                 switching_threshold: session.switching_threshold(),
@@ -85,6 +87,10 @@ impl Session {
                         session.target_depth(),
                     )
                 }),
+                clearance: crate::scene::ClearanceView::of(
+                    session.steering(),
+                    crate::planning::nearest(&self.measured.obstacles, tip),
+                ),
             },
         }
     }

@@ -71,6 +71,9 @@ pub struct TrialStats {
 pub struct ObstacleStats {
     /// Trials whose tip entered an obstacle's margin.
     pub trials_in_a_margin: u64,
+    /// Trials the guard stopped before an obstacle's margin (no re-plan avoided it).
+    #[serde(default)]
+    pub trials_stopped: u64,
     /// The least clearance to a margin over all trials, mm.
     pub min_clearance_mm: f64,
     /// The mean over trials of each trial's least clearance, mm.
@@ -124,6 +127,7 @@ pub struct TrialStatsBuilder {
 struct ObstacleSums {
     n: u64,
     in_a_margin: u64,
+    stopped: u64,
     min: f64,
     sum: f64,
     replans: f64,
@@ -173,6 +177,7 @@ impl TrialStatsBuilder {
             o.min = if o.n == 0 { c } else { o.min.min(c) };
             o.n += 1;
             o.in_a_margin += u64::from(t.margin_entered);
+            o.stopped += u64::from(t.obstacle_stops > 0);
             o.sum += c;
             o.replans += t.replans as f64;
         }
@@ -244,6 +249,7 @@ impl TrialStatsBuilder {
                 let o = &self.obstacles;
                 ObstacleStats {
                     trials_in_a_margin: o.in_a_margin,
+                    trials_stopped: o.stopped,
                     min_clearance_mm: o.min,
                     mean_clearance_mm: o.sum / o.n as f64,
                     mean_replans: o.replans / o.n as f64,

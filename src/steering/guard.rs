@@ -55,6 +55,9 @@ pub struct GuardInput {
     pub tracker_age: Option<f64>,
     /// The tracked tip depth in the insertion frame, mm.
     pub tracker_depth: Option<f64>,
+    /// The controller side holds the needle before an obstacle ([`super::Steering::obstacle_hold`]):
+    /// the path ahead enters a margin and no re-plan avoids it.
+    pub obstacle_ahead: bool,
 }
 
 /// The guard's answer.
@@ -157,6 +160,8 @@ impl SpeedGuard {
                 .map(|_| Alarm::NoTrackerPastPreInsertion)
         } else if !tracker_fresh {
             Some(Alarm::TrackerStale)
+        } else if input.obstacle_ahead {
+            Some(Alarm::ObstacleAhead)
         } else {
             None
         };
@@ -238,6 +243,7 @@ mod tests {
             robot_depth: Some(depth),
             tracker_age: Some(0.02),
             tracker_depth: Some(depth),
+            obstacle_ahead: false,
         }
     }
 
@@ -264,6 +270,32 @@ mod tests {
             });
             assert_eq!(out.0.speed, want, "requested {req}");
         }
+    }
+
+    #[test]
+    fn an_obstacle_ahead_stops_the_needle_until_the_way_is_clear() {
+        let mut g = SpeedGuard::new(limits(), Resume::OnPress);
+        let ahead = GuardInput {
+            obstacle_ahead: true,
+            ..healthy(1.0, 12.0)
+        };
+        let (out, change) = g.evaluate(&ahead);
+        assert_eq!(out.speed, 0.0);
+        assert_eq!(out.alarm, Some(Alarm::ObstacleAhead));
+        assert_eq!(change, Some(GuardChange::Raised(Alarm::ObstacleAhead)));
+        // No automatic flip while it stands (the needle does not advance); the clinician's may.
+        assert!(!out.may_decide);
+        // Not a latching alarm: once the controller side's hold ends the needle goes on, no
+        // press needed.
+        let (out, change) = g.evaluate(&healthy(1.1, 12.0));
+        assert_eq!(out.speed, 2.0);
+        assert_eq!(change, Some(GuardChange::Cleared(Alarm::ObstacleAhead)));
+        // Stale data outranks it: the alarm says what to fix first.
+        let both = GuardInput {
+            tracker_age: Some(1.0),
+            ..ahead
+        };
+        assert_eq!(g.evaluate(&both).0.alarm, Some(Alarm::TrackerStale));
     }
 
     #[test]

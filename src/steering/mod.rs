@@ -6,10 +6,12 @@
 //! same way. Units: mm, s, rad.
 
 mod guard;
+mod look_ahead;
 mod orders;
 mod shaft;
 
 pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
+pub use look_ahead::{AheadView, ObstacleHold};
 pub use orders::{Advice, Authority, RollOrder};
 pub use shaft::ShaftLookback;
 
@@ -74,6 +76,9 @@ impl Lateral {
 #[derive(Debug, Clone)]
 struct Replanner {
     obstacles: Vec<Obstacle>,
+    /// The obstacles with their own margins (not widened), that the guard's look-ahead keeps
+    /// clear of.
+    guarded: Vec<Obstacle>,
     spec: PlannerSpec,
     kappa_max: f64,
     /// The needle's nominal curvature, 1/mm: a target past the plan's bound but within one
@@ -133,6 +138,11 @@ pub struct Steering {
     /// Where the tracker last saw the target, mm (none: it is where it was planned).
     tracked_target: Option<glam::DVec3>,
     budget_warned: bool,
+    /// The look-ahead's last finding: the path ahead with the bevel kept, to the obstacles.
+    ahead: Option<AheadView>,
+    /// The look-ahead found the path ahead entering a margin that no re-plan avoids: the
+    /// needle must not advance.
+    hold: Option<ObstacleHold>,
     /// The tracker's latency the controller compensates, s (0: none).
     latency_compensation: f64,
 }
@@ -181,6 +191,7 @@ impl Steering {
             last_speed: 0.0,
             replanner: (!sc.obstacles.is_empty()).then(|| Replanner {
                 obstacles: crate::planning::planning_obstacles(sc),
+                guarded: crate::planning::obstacles_of(&sc.obstacles),
                 spec: sc.planner,
                 kappa_max: crate::planning::kappa_max(sc),
                 needle_kappa: sc.needle.curvature,
@@ -192,6 +203,8 @@ impl Steering {
             }),
             tracked_target: None,
             budget_warned: false,
+            ahead: None,
+            hold: None,
             lookback: (sc.controller.kind_is_3d() && sc.sensing.behind_tip > 0.0).then(|| {
                 let k = sc.sensing.shaft_curvature.unwrap_or(sc.needle.curvature);
                 [ShaftLookback::new(sc.sensing.behind_tip, k); 2]
@@ -423,8 +436,19 @@ impl Steering {
         }
     }
 
+    /// The tip's estimated position and unit tangent at `depth` (mm), once there is an
+    /// estimate.
+    pub(crate) fn estimated_pose(&self, depth: f64) -> Option<(glam::DVec3, glam::DVec3)> {
+        let est = self.last_estimate?;
+        let lat = self.lateral.as_ref().and_then(|l| l.last_estimate);
+        let start = glam::DVec3::new(lat.map_or(0.0, |e| e.y), est.y, depth);
+        let tangent = glam::DVec3::new(lat.map_or(0.0, |e| e.dy_dz), est.dy_dz, 1.0).normalize();
+        Some((start, tangent))
+    }
+
     /// Plan again from the tip's estimated pose at `depth` to `target`; on failure the plan
-    /// in hand is kept and a warning says why (once per streak of failures).
+    /// in hand is kept and a warning says why (once per streak of failures). Returns whether
+    /// it found a way (a plan, or one clear arc straight at the target).
     fn replan<O: Observer>(
         &mut self,
         time: f64,
@@ -432,15 +456,12 @@ impl Steering {
         target: glam::DVec3,
         reason: ReplanReason,
         obs: &mut O,
-    ) {
-        let Some(est) = self.last_estimate else {
-            return;
+    ) -> bool {
+        let Some((start, tangent)) = self.estimated_pose(depth) else {
+            return false;
         };
-        let lat = self.lateral.as_ref().and_then(|l| l.last_estimate);
-        let start = glam::DVec3::new(lat.map_or(0.0, |e| e.y), est.y, depth);
-        let tangent = glam::DVec3::new(lat.map_or(0.0, |e| e.dy_dz), est.dy_dz, 1.0).normalize();
         let Some(r) = self.replanner.as_mut() else {
-            return;
+            return false;
         };
         r.last_try = time;
         let problem = Problem {
@@ -479,7 +500,7 @@ impl Steering {
             }
         };
         let Some((plan, no_plan)) = found else {
-            return;
+            return false;
         };
         r.planned_target = target;
         r.replans += 1;
@@ -493,6 +514,7 @@ impl Steering {
         });
         self.plan = plan;
         self.no_plan = no_plan;
+        true
     }
 
     /// With a plan: re-plan when the estimate at `depth` is farther than `planner.tube` from
@@ -623,6 +645,7 @@ impl Steering {
         self.last_speed = capture.speed;
         if self.replanner.is_some() {
             self.check_tube(time, capture.z, obs);
+            self.check_ahead(time, capture.z, obs);
         }
         let want = self.desired(capture.z);
         let lateral = self

@@ -720,3 +720,47 @@ fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane_and_
         "the replay's 3D scene draws it"
     );
 }
+
+/// The guard before an obstacle in the app (issue 24): holding insert, the needle stops outside
+/// the vessel's margin and the snapshot every view reads says so; the clinician's flip turns the
+/// path ahead away and the needle goes on while insert is held.
+#[test]
+fn the_app_stops_before_an_obstacle_and_a_flip_clears_the_way() {
+    let mut loaded = scenario::load("avoid-obstacles").expect("bundled scenario");
+    let sc = &mut loaded.scenario;
+    sc.obstacles.truncate(1);
+    sc.obstacles[0].center = Some([0.0, -4.0, 60.0]);
+    sc.obstacles[0].radius = Some(1.5);
+    sc.planner.rate = 0.0;
+    sc.planner.look_ahead = 40.0;
+    let mut m = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: None,
+            seed: 1,
+            time_scale: 4.0,
+        },
+    );
+    m.set_authority(Authority::Manual);
+    let held = |m: &AppModel| m.snapshot().controller.clearance.is_some_and(|c| c.held);
+    let frames = frames_until(&mut m, HOLD, 3000, held);
+    assert!(frames < 3000, "never held: {:?}", sim(&m).metrics());
+    assert_eq!(
+        sim(&m).alarm(),
+        Some(needlesteer::events::Alarm::ObstacleAhead)
+    );
+    let at = sim(&m).tip_position();
+    frames_until(&mut m, HOLD, 30, |_| false);
+    assert!(
+        (sim(&m).tip_position() - at).length() < 1e-9,
+        "moved while held"
+    );
+    let c = m.snapshot().controller.clearance.unwrap();
+    assert!(c.ahead.unwrap() < 0.0 && c.tip.unwrap() > 0.0, "{c:?}");
+    m.advance(FRAME, &FrameInput { flip: true, ..HOLD });
+    let freed = frames_until(&mut m, HOLD, 300, |m| !held(m));
+    assert!(freed < 300, "still held after the flip");
+    frames_until(&mut m, HOLD, 120, |_| false);
+    assert!(sim(&m).tip_position().z > at.z + 1.0);
+    assert!(sim(&m).metrics().min_clearance_mm.unwrap() >= 0.0);
+}

@@ -213,8 +213,8 @@ fn after_a_step_of_the_target_the_controller_re_plans_and_lands_on_it() {
 }
 
 #[test]
-fn without_a_plan_the_run_says_so_and_steers_at_the_target() {
-    use needlesteer::events::{Event, Trace, WarningKind};
+fn without_a_plan_the_run_says_so_and_the_guard_stops_before_the_obstacle() {
+    use needlesteer::events::{Alarm, Event, Trace, WarningKind};
     use needlesteer::plant::TrialDraw;
     use needlesteer::session::Session;
     let mut sc = needlesteer::scenario::load("avoid-obstacles")
@@ -225,11 +225,105 @@ fn without_a_plan_the_run_says_so_and_steers_at_the_target() {
     sc.obstacles[0].radius = Some(6.0);
     sc.planner.max_nodes = 200;
     let mut trace = Trace::default();
-    let m = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0)).run_to_end(&mut trace);
+    let mut session = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0));
+    let m = session.run_to_end(&mut trace);
     let warned = trace.events.iter().any(|e| {
         matches!(e, Event::Warning { kind: WarningKind::NoPlan, message, .. }
             if message.contains("steers straight at the target"))
     });
     assert!(warned, "{:?}", trace.events);
-    assert!(m.reached && m.margin_entered, "{m:?}");
+    // Steered straight at the target, the path ahead meets the lesion's margin and no re-plan
+    // finds a way: the needle stops outside it, with the alarm, and stays stopped.
+    let stops: Vec<_> = trace
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Alarm {
+                alarm: Alarm::ObstacleAhead,
+                depth,
+                ..
+            } => Some(*depth),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(stops.len(), 1, "{:?}", trace.events);
+    assert!(
+        !m.reached && !m.margin_entered && m.obstacle_stops == 1,
+        "{m:?}"
+    );
+    let clearance = m.min_clearance_mm.unwrap();
+    assert!(
+        (0.0..sc.planner.look_ahead).contains(&clearance),
+        "{clearance}"
+    );
+    assert_eq!(session.alarm(), Some(Alarm::ObstacleAhead));
+    assert!(
+        (session.tip_position().z - stops[0]).abs() < 0.5,
+        "{stops:?}"
+    );
+    let hold = session.steering().obstacle_hold().expect("held");
+    assert_eq!(hold.obstacle, sc.obstacles[0].name);
+}
+
+#[test]
+fn a_flip_that_clears_the_way_releases_the_hold() {
+    use needlesteer::events::{Alarm, Event, Trace};
+    use needlesteer::plant::TrialDraw;
+    use needlesteer::session::Session;
+    // A vessel below the way, the bevel bending toward it, a long look-ahead and no
+    // re-planning: the guard stops the needle; the clinician's flip turns the path ahead away
+    // from it and the needle goes on.
+    let mut sc = needlesteer::scenario::load("avoid-obstacles")
+        .unwrap()
+        .scenario;
+    sc.obstacles.truncate(1);
+    sc.obstacles[0].center = Some([0.0, -4.0, 60.0]);
+    sc.obstacles[0].radius = Some(1.5);
+    sc.planner.rate = 0.0;
+    sc.planner.look_ahead = 40.0;
+    assert!(needlesteer::scenario::violations(&sc).is_empty());
+    let mut trace = Trace::default();
+    let mut session = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0));
+    session.set_plan(None);
+    let mut stopped_at = None;
+    for _ in 0..4000 {
+        session.step(0.05, sc.insertion.speed, &mut trace);
+        if session.alarm().is_some() {
+            stopped_at = Some(session.tip_position());
+            break;
+        }
+        if session.is_finished() {
+            break;
+        }
+    }
+    let Some(at) = stopped_at else {
+        panic!("no stop: {:?}", session.metrics());
+    };
+    // Held: time passes, the needle does not advance.
+    for _ in 0..20 {
+        session.step(0.05, sc.insertion.speed, &mut trace);
+    }
+    assert!((session.tip_position() - at).length() < 1e-9);
+    let hold = session.steering().obstacle_hold().expect("held").clone();
+    let ahead = session.steering().ahead().expect("a look-ahead").clone();
+    assert!(ahead.clearance < 0.0 && ahead.obstacle == hold.obstacle);
+    session.clinician_flip(&mut trace);
+    for _ in 0..200 {
+        session.step(0.05, sc.insertion.speed, &mut trace);
+        if session.alarm().is_none() {
+            break;
+        }
+    }
+    assert_eq!(session.alarm(), None, "{:?}", session.steering().ahead());
+    assert!(trace.events.iter().any(|e| matches!(
+        e,
+        Event::AlarmCleared {
+            alarm: Alarm::ObstacleAhead,
+            ..
+        }
+    )));
+    for _ in 0..40 {
+        session.step(0.05, sc.insertion.speed, &mut trace);
+    }
+    assert!(session.tip_position().z > at.z + 1.0);
 }

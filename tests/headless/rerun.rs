@@ -567,3 +567,44 @@ fn a_3d_run_streams_its_transverse_plane() {
         assert_eq!(rec.rows(entity), 0, "`{entity}` logged by a planar law");
     }
 }
+
+/// Obstacles (issue 24): each obstacle static in the 3D, side and top views, the plan in all
+/// three, and the tip's clearance as a series whose least value is the session's own.
+#[test]
+fn obstacles_the_plan_and_the_clearance_are_in_the_stream() {
+    let dir = scratch("obstacles");
+    let out = dir.join("avoid-obstacles.rrd");
+    let rec = saved(&dir, "avoid-obstacles");
+    for entity in [
+        "world/obstacles/lesion",
+        "world/obstacles/lesion/margin",
+        "world/obstacles/vessel",
+        "side/obstacles/lesion",
+        "side/obstacles/vessel",
+        "top/obstacles/vessel",
+        e::WORLD_PLAN,
+        e::SIDE_PLAN,
+        e::TOP_PLAN,
+    ] {
+        assert!(rec.rows(entity) >= 1, "`{entity}` missing");
+    }
+    let sc = needlesteer::scenario::load("avoid-obstacles")
+        .unwrap()
+        .scenario;
+    let m = needlesteer::session::Session::simulate(&sc, sc.monte_carlo.seed, 0);
+    let tip = scalar_values(&out, e::PLOT_CLEARANCE_TIP);
+    assert!(tip.len() > 500, "{} clearance samples", tip.len());
+    let least = tip.iter().copied().fold(f64::INFINITY, f64::min);
+    // The series samples the tip at each step; the session's least is over every move.
+    let truth = m.min_clearance_mm.unwrap();
+    assert!(
+        least >= truth - 1e-9 && least - truth < 0.05,
+        "{least} vs {truth}"
+    );
+    assert!(!scalar_values(&out, e::PLOT_CLEARANCE_AHEAD).is_empty());
+    // Without obstacles none of it is logged.
+    let rec = saved(&dir, "teaching");
+    for entity in [e::WORLD_PLAN, e::SIDE_PLAN, e::PLOT_CLEARANCE_TIP] {
+        assert_eq!(rec.rows(entity), 0, "`{entity}` logged without obstacles");
+    }
+}

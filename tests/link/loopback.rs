@@ -599,3 +599,48 @@ fn to_the_end(run: &mut LinkedRun, trace: &mut Trace) -> LinkedFinish {
     needlesteer::insertion::run_to_end(run, trace).expect("ran");
     run.finish().expect("finished")
 }
+
+/// The guard before an obstacle on a linked rig (issue 24): the controller side sees the path
+/// ahead enter a margin that no plan avoids, the speed guard raises the alarm and sends speed
+/// 0, and the rig's true tip stops outside the margin.
+#[test]
+fn the_guard_stops_a_linked_needle_before_an_obstacle_no_plan_avoids() {
+    let mut sc = short_scenario();
+    sc.obstacles = vec![needlesteer::scenario::ObstacleSpec {
+        name: "bone".into(),
+        kind: needlesteer::scenario::ObstacleKind::Sphere,
+        center: Some([0.0, sc.target.deflection, 25.0]),
+        radius: Some(6.0),
+        margin: 0.5,
+        from: None,
+        to: None,
+        point: None,
+        normal: None,
+    }];
+    assert!(needlesteer::scenario::violations(&sc).is_empty());
+    let rig = Rig::start(&sc, &rig_options()).expect("rig");
+    let linked = linked_to(sc.clone(), rig.addr());
+    let mut run = LinkedRun::new(&linked, Resume::AfterFresh).expect("linked run");
+    assert!(run.steering().plan().is_none(), "no way round it");
+    run.wait_connected().expect("connected");
+    let mut trace = Trace::default();
+    let end = Instant::now() + Duration::from_secs(15);
+    while Instant::now() < end && !alarms(&trace).contains(&Alarm::ObstacleAhead) {
+        run.pump(sc.insertion.speed, Duration::from_millis(20), &mut trace);
+    }
+    assert_eq!(alarms(&trace), vec![Alarm::ObstacleAhead]);
+    pump_for(&mut run, sc.insertion.speed, 1.0, &mut trace);
+    assert_eq!(
+        run.guard_output().and_then(|g| g.alarm),
+        Some(Alarm::ObstacleAhead)
+    );
+    assert_eq!(run.guard_output().map(|g| g.speed), Some(0.0));
+    std::thread::sleep(Duration::from_millis(100));
+    let truth = rig.stop();
+    let tip = glam::DVec3::from_array(truth.tip_mm);
+    let clearance = (tip - glam::DVec3::new(0.0, sc.target.deflection, 25.0)).length() - 6.5;
+    assert!(
+        (0.0..sc.planner.look_ahead + 1.0).contains(&clearance),
+        "the true tip {tip:?} is {clearance:.2} mm from the margin"
+    );
+}

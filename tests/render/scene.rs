@@ -506,3 +506,65 @@ fn orbiting_frames_keep_memory_flat() {
         "every frame after the first moved"
     );
 }
+
+/// Obstacles (issue 24): the lesion's shell is drawn where it projects, in the obstacle colour,
+/// and only when the scene has it; the plan replaces the straight desired line.
+#[test]
+fn obstacles_and_the_plan_are_drawn_where_they_project() {
+    let options = RenderOptions::default();
+    let sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 40.0);
+    let with = SceneStatic::from_scenario(&sc);
+    let mut without = with.clone();
+    without.obstacles.clear();
+    let camera = Camera::preset_with(ViewPreset::Side, &with, &options);
+    let mut off = offscreen([W, H]);
+    let mut draw = |scene: &SceneStatic, plan: bool| {
+        let mut snap = session.snapshot(scene, &path.points);
+        if !plan {
+            snap.plan = None;
+        }
+        off.render(&snap, &camera, &options).expect("render");
+        Image {
+            px: off.read_rgba().expect("read back"),
+            w: W,
+            h: H,
+        }
+    };
+    let lesion = DVec3::new(0.0, 1.4, 55.0);
+    let at = camera.project(lesion, [W, H], &options).expect("in view");
+    let pinkish = |c: [i32; 3]| c[0] > c[1] + 40 && c[2] > c[1] + 15;
+    let near = |img: &Image, p: Vec2, test: &dyn Fn([i32; 3]) -> bool| {
+        (-2..=2)
+            .any(|dy| (-2..=2).any(|dx| img.at(p.x as i64 + dx, p.y as i64 + dy).is_some_and(test)))
+    };
+    let shown = draw(&with, true);
+    assert!(
+        near(&shown, at, &pinkish),
+        "no obstacle colour at the lesion {at}"
+    );
+    assert!(
+        !near(&draw(&without, true), at, &pinkish),
+        "a lesion drawn without obstacles"
+    );
+    // The plan at 80 mm (ahead of the tip, where only the plan is drawn) runs below the
+    // straight line, in the desired path's green.
+    let plan = session.steering().plan().expect("a plan");
+    let (p, _) = plan.at_depth(80.0).expect("the plan reaches 80 mm");
+    assert!(p.y < -0.5, "{p:?}");
+    let greenish = |c: [i32; 3]| c[1] > c[0] + 40 && c[1] > c[2] + 40;
+    let on_plan = camera.project(p, [W, H], &options).unwrap();
+    let on_line = camera
+        .project(DVec3::new(0.0, 0.0, 80.0), [W, H], &options)
+        .unwrap();
+    assert!(near(&shown, on_plan, &greenish), "no plan at {on_plan}");
+    assert!(
+        !near(&shown, on_line, &greenish),
+        "the straight line is drawn with a plan"
+    );
+    let straight = draw(&with, false);
+    assert!(
+        near(&straight, on_line, &greenish),
+        "no straight line without a plan"
+    );
+}

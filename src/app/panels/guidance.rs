@@ -50,18 +50,24 @@ pub fn flip_cue(snap: &SceneSnapshot<'_>, advice: bool) -> FlipCue {
     }
 }
 
-/// The guard's alarm in force on the linked run the view shows (the live one, or a linked
-/// session's replay at the slider's instant): while there is one, the overlay withholds what it
+/// The alarm in force on the run the view shows: a linked run's guard (the live one, or a
+/// linked session's replay at the slider's instant), or in a simulation the hold before an
+/// obstacle that the snapshot reports. While a data alarm stands, the overlay withholds what it
 /// would derive from the tracked data.
 pub fn alarm_in_force(model: &AppModel) -> Option<Alarm> {
-    if let Some(replay) = model.replay() {
+    if let Some(linked) = model.replay().and_then(|r| r.linked()) {
         // A linked session's replay: the alarm the live run had at the slider's instant.
-        return replay.linked().and_then(|l| l.run().alarm());
+        return linked.run().alarm();
     }
-    if !model.is_linked() {
-        return None;
+    if model.is_linked() && model.replay().is_none() {
+        return model.link_status().and_then(|s| s.alarm);
     }
-    model.link_status().and_then(|s| s.alarm)
+    model
+        .snapshot()
+        .controller
+        .clearance
+        .filter(|c| c.held)
+        .map(|_| Alarm::ObstacleAhead)
 }
 
 /// True when the data whose loss raised `alarm` is fresh again while the alarm still latches
@@ -80,6 +86,7 @@ pub fn withheld_reason(alarm: Alarm, back: bool) -> &'static str {
         Alarm::RobotDisconnected => "robot not connected",
         Alarm::NoTrackerPastPreInsertion => "no tracker data",
         Alarm::PastTarget => "needle past the target",
+        Alarm::ObstacleAhead => "obstacle ahead",
     }
 }
 
@@ -99,6 +106,13 @@ pub fn flip_cue_withheld(alarm: Alarm, back: bool) -> String {
 /// not press, so with the autopilot on the instruction names the key that does; one press
 /// resumes the autopilot's schedule. `back`: the data is fresh again ([`data_back`]).
 pub fn resume_instruction(alarm: Alarm, autopilot: bool, back: bool) -> Option<String> {
+    if alarm == Alarm::ObstacleAhead {
+        return Some(
+            "flip the bevel away (F) or move the target: the needle goes on once the path ahead \
+             is clear or a new plan avoids the obstacle"
+                .into(),
+        );
+    }
     if !alarm.latches() {
         return None;
     }
@@ -332,6 +346,9 @@ fn show(
     let r = snap.scene.target_radius;
     let warn = warnings(model);
     let alarm = alarm_in_force(model);
+    // The alarms whose data the guidance would be drawn from (not the obstacle's hold: there
+    // the data is fresh, and a flip may be what clears the way).
+    let withheld = alarm.filter(|a| a.withholds_guidance());
     let sample_age = model.link_status().and_then(|s| s.sample_age);
     let stale_after = model.link_spec().stale_after;
     let back = alarm.is_some_and(|a| data_back(a, sample_age, stale_after));
@@ -397,7 +414,10 @@ fn show(
                     .size(15.0),
                 );
             }
-            match (alarm, c.predicted_final_error) {
+            if let Some(cl) = c.clearance {
+                clearance_line(ui, &cl, snap.scene);
+            }
+            match (withheld, c.predicted_final_error) {
                 // The estimate behind it is from before the alarm: not shown as current.
                 (Some(a), _) => {
                     ui.label(RichText::new(prediction_withheld(a, back)).size(15.0).color(bad()));
@@ -475,7 +495,7 @@ fn show(
         );
     }
     let blink = (ui.input(|i| i.time) * 3.0).fract() < 0.6;
-    let (text, col) = match (cue, alarm) {
+    let (text, col) = match (cue, withheld) {
         // A rotation under way is the robot's state: shown while the robot's data is fresh.
         (FlipCue::Flipping(f), Some(a)) if robot_data_fresh(a) => {
             (format!("FLIPPING {:.0} %", 100.0 * f), amber())
@@ -503,6 +523,12 @@ fn show(
         );
     }
     link_state(&p, rect, model);
+    if !model.is_linked()
+        && let Some(a) = alarm
+    {
+        let (headline, resume) = alarm_banner_text(a, model.teleop.autopilot, false);
+        banner(&p, rect, &headline, resume.as_deref(), bad());
+    }
     let room = strip.width() - 40.0 - crate::app::viewport::TOOLBAR_WIDTH;
     let g = Rect::from_min_size(
         Pos2::new(strip.left() + 20.0, strip.top() + 28.0),
@@ -616,6 +642,44 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
     }
 }
 
+/// The obstacles' line of the readout: the tip's clearance to the nearest margin (the path
+/// ahead's on a linked rig, where there is no truth), and the path ahead's when it is nearer,
+/// amber within 1 mm, the alarm colour inside a margin or while the guard holds the needle.
+fn clearance_line(
+    ui: &mut egui::Ui,
+    c: &crate::scene::ClearanceView,
+    scene: &crate::scene::SceneStatic,
+) {
+    let Some(headline) = c.headline() else {
+        return;
+    };
+    let name = c
+        .obstacle
+        .and_then(|i| scene.obstacles.get(i))
+        .map_or("an obstacle", |o| o.name.as_str());
+    let least = c.ahead.map_or(headline, |a| a.min(headline));
+    let col = if c.held || least < 0.0 {
+        bad()
+    } else if least < 1.0 {
+        amber()
+    } else {
+        good()
+    };
+    let mut text = match c.tip {
+        Some(t) => format!("clearance {t:.2} mm ({name})"),
+        None => format!("clearance ahead {headline:.2} mm ({name})"),
+    };
+    if let (Some(_), Some(a)) = (c.tip, c.ahead)
+        && a < headline
+    {
+        text += &format!(", ahead {a:.2}");
+    }
+    if c.held {
+        text += ": held";
+    }
+    ui.label(RichText::new(text).size(15.0).color(col).strong());
+}
+
 /// A band across the middle of the view: `headline` in large type and `detail` under it, both
 /// centred and wrapped to the view's width, so neither end is ever cut off.
 fn banner(p: &egui::Painter, rect: Rect, headline: &str, detail: Option<&str>, col: Color32) {
@@ -650,6 +714,17 @@ fn banner(p: &egui::Painter, rect: Rect, headline: &str, detail: Option<&str>, c
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_hold_before_an_obstacle_says_how_to_go_on_and_keeps_the_guidance() {
+        let (headline, resume) = alarm_banner_text(Alarm::ObstacleAhead, true, false);
+        assert!(headline.starts_with("STOPPED: the path ahead enters an obstacle's margin"));
+        assert!(resume.unwrap().contains("flip the bevel away (F)"));
+        // The data is fresh: the prediction and the flip cue stay (a flip may clear the way);
+        // a stale tracker's alarm withholds them.
+        assert!(!Alarm::ObstacleAhead.withholds_guidance());
+        assert!(Alarm::TrackerStale.withholds_guidance());
+    }
 
     #[test]
     fn a_3d_controllers_advice_is_said_as_a_roll_angle() {

@@ -148,6 +148,7 @@ pub(super) fn check_planner(c: &mut Checker, sc: &Scenario) {
         "Hz (0: never re-plan)",
     );
     c.range("planner.tube", p.tube, 0.0, 50.0, true, "mm");
+    c.range("planner.look_ahead", p.look_ahead, 0.0, 50.0, true, "mm");
 }
 
 /// `[target.motion]`.

@@ -1,0 +1,238 @@
+//! The obstacles as drawn: translucent shells of each shape and, fainter, of its margin, mapped
+//! through the display space (an exaggerated sphere is an ellipsoid, as the path is); and the
+//! plan the controller follows, with the last few re-plans fading behind it.
+
+use std::collections::VecDeque;
+
+use glam::{DVec3, Vec3};
+
+use super::display::DisplaySpace;
+use super::gpu::{LineInstance, MeshVertex};
+use super::lines;
+use crate::palette;
+use crate::planning::Shape;
+use crate::scene::SceneSnapshot;
+
+/// Rows from pole to pole (even) and columns around a sphere or capsule.
+const STACKS: usize = 14;
+const SLICES: usize = 24;
+
+/// Re-plans kept behind the current plan, fading.
+const PAST_PLANS: usize = 3;
+
+/// Append the translucent shells of every obstacle of `snap` (its own shape, then its
+/// margin): the one the guard holds the needle for, or whose margin the path ahead enters,
+/// in the alarm colour.
+pub fn obstacle_shells(out: &mut Vec<MeshVertex>, snap: &SceneSnapshot, ds: &DisplaySpace) {
+    let alert = snap.controller.clearance.and_then(|c| {
+        let entering = c.held || c.ahead.is_some_and(|a| a < 0.0) || c.tip.is_some_and(|t| t < 0.0);
+        c.obstacle.filter(|_| entering)
+    });
+    for (i, o) in snap.scene.obstacles.iter().enumerate() {
+        let base = if alert == Some(i) {
+            palette::BAD
+        } else {
+            palette::OBSTACLE
+        };
+        shell(out, ds, &o.shape, 0.0, base.with_alpha(0.75).linear());
+        if o.margin > 0.0 {
+            shell(out, ds, &o.shape, o.margin, base.with_alpha(0.18).linear());
+        }
+    }
+}
+
+/// The surface `grow` mm outside `shape`.
+fn shell(out: &mut Vec<MeshVertex>, ds: &DisplaySpace, shape: &Shape, grow: f64, color: [f32; 4]) {
+    match *shape {
+        Shape::Sphere { center, radius } => capsule(out, ds, center, center, radius + grow, color),
+        Shape::Capsule { from, to, radius } => capsule(out, ds, from, to, radius + grow, color),
+        Shape::Halfspace { point, normal } => {
+            let n = normal.normalize_or_zero();
+            plane(out, ds, point - n * grow, n, color);
+        }
+    }
+}
+
+/// A world-space surface point with its world normal, in display space (normals by the
+/// inverse transpose of the exaggeration).
+fn vertex(ds: &DisplaySpace, p: DVec3, n: DVec3, color: [f32; 4]) -> MeshVertex {
+    let e = f64::from(ds.exaggeration);
+    let dn = DVec3::new(n.x / e, n.y / e, n.z).normalize_or_zero();
+    MeshVertex {
+        position: ds.point(p).to_array(),
+        normal: dn.as_vec3().to_array(),
+        color,
+    }
+}
+
+/// The points within `radius` of the segment `from`–`to` (a sphere when they coincide): the
+/// hemisphere at `to`, the cylinder between the two equators, the hemisphere at `from`.
+fn capsule(
+    out: &mut Vec<MeshVertex>,
+    ds: &DisplaySpace,
+    from: DVec3,
+    to: DVec3,
+    radius: f64,
+    color: [f32; 4],
+) {
+    let w = (to - from).try_normalize().unwrap_or(DVec3::Z);
+    let u = w.any_orthonormal_vector();
+    let v = w.cross(u);
+    // Rows 0..=STACKS/2 on `to`'s hemisphere, then the same equator and on to the pole on
+    // `from`'s: the quads between the two equators are the cylinder.
+    let row = |r: usize| -> (f64, DVec3) {
+        let half = STACKS / 2;
+        let (i, center) = if r <= half { (r, to) } else { (r - 1, from) };
+        (i as f64 / STACKS as f64 * std::f64::consts::PI, center)
+    };
+    let at = |r: usize, j: usize| {
+        let (th, center) = row(r);
+        let ph = j as f64 / SLICES as f64 * std::f64::consts::TAU;
+        let n = u * (th.sin() * ph.cos()) + v * (th.sin() * ph.sin()) + w * th.cos();
+        vertex(ds, center + n * radius, n, color)
+    };
+    for r in 0..=STACKS {
+        for j in 0..SLICES {
+            let (a, b, c, d) = (at(r, j), at(r + 1, j), at(r + 1, j + 1), at(r, j + 1));
+            out.extend_from_slice(&[a, b, c, a, c, d]);
+        }
+    }
+}
+
+/// The plane through `point` with unit normal `n`, cut to the drawn block: the convex polygon
+/// where it crosses the block's edges, as a triangle fan.
+fn plane(out: &mut Vec<MeshVertex>, ds: &DisplaySpace, point: DVec3, n: DVec3, color: [f32; 4]) {
+    if n == DVec3::ZERO {
+        return;
+    }
+    let (lo, hi) = (ds.to_world(ds.block_min()), ds.to_world(ds.block_max()));
+    let hits = crate::planning::plane_in_box(point, n, lo, hi);
+    if hits.is_empty() {
+        return;
+    }
+    let mid = hits.iter().copied().sum::<DVec3>() / hits.len() as f64;
+    for k in 0..hits.len() {
+        let (a, b) = (hits[k], hits[(k + 1) % hits.len()]);
+        for p in [mid, a, b] {
+            out.push(vertex(ds, p, -n, color));
+        }
+    }
+}
+
+/// The plan and the last few re-plans before it, as world polylines: a long-lived view state
+/// fed one snapshot per frame.
+#[derive(Debug, Default)]
+pub struct PlanTrail {
+    /// The shown plan's revision, arc count and length bits (None: no plan shown).
+    key: Option<(u32, usize, u64)>,
+    current: Vec<DVec3>,
+    past: VecDeque<Vec<DVec3>>,
+}
+
+impl PlanTrail {
+    /// Take the snapshot's plan: a new one pushes the shown one into the fading past; a
+    /// revision lower than the shown one's is a new run, which forgets the past.
+    pub fn update(&mut self, snap: &SceneSnapshot) {
+        let key = snap
+            .plan
+            .map(|p| (snap.plan_revision, p.arcs.len(), p.length().to_bits()));
+        if key == self.key {
+            return;
+        }
+        if let (Some(new), Some(old)) = (key, self.key)
+            && new.0 < old.0
+        {
+            self.past.clear();
+            self.current.clear();
+        }
+        if !self.current.is_empty() {
+            self.past.push_front(std::mem::take(&mut self.current));
+            self.past.truncate(PAST_PLANS);
+        }
+        self.current = snap.plan.map(|p| p.polyline(1.0)).unwrap_or_default();
+        self.key = key;
+    }
+
+    /// The plans shown now (the current first, then the past, newest first).
+    pub fn shown(&self) -> usize {
+        usize::from(!self.current.is_empty()) + self.past.len()
+    }
+
+    /// Append the depth-tested lines: the current plan bright, each older one fainter.
+    pub fn lines(&self, out: &mut Vec<LineInstance>, ds: &DisplaySpace) {
+        let strip = |out: &mut Vec<LineInstance>, pts: &[DVec3], width: f32, alpha: f32| {
+            let color = palette::DESIRED.with_alpha(alpha).linear();
+            for w in pts.windows(2) {
+                let (a, b): (Vec3, Vec3) = (ds.point(w[0]), ds.point(w[1]));
+                out.push(lines::world(a, b, width, color));
+            }
+        };
+        for (i, past) in self.past.iter().enumerate() {
+            strip(out, past, 1.5, 0.45 / (i as f32 + 1.0));
+        }
+        strip(out, &self.current, 2.5, 0.95);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::SceneStatic;
+
+    fn ds() -> DisplaySpace {
+        let sc = crate::scenario::load("avoid-obstacles").unwrap().scenario;
+        DisplaySpace::new(&SceneStatic::from_scenario(&sc), 10.0)
+    }
+
+    #[test]
+    fn a_sphere_shell_lies_on_the_exaggerated_ellipsoid() {
+        let ds = ds();
+        let mut out = Vec::new();
+        let c = DVec3::new(0.0, 1.4, 55.0);
+        shell(
+            &mut out,
+            &ds,
+            &Shape::Sphere {
+                center: c,
+                radius: 0.8,
+            },
+            0.5,
+            [1.0; 4],
+        );
+        assert_eq!(out.len(), (STACKS + 1) * SLICES * 6);
+        for v in &out {
+            let p = ds.to_world(Vec3::from_array(v.position));
+            assert!(((p - c).length() - 1.3).abs() < 1e-4, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn a_halfspace_is_cut_to_the_block() {
+        let ds = ds();
+        let mut out = Vec::new();
+        let point = DVec3::new(0.0, -3.0, 0.0);
+        shell(
+            &mut out,
+            &ds,
+            &Shape::Halfspace {
+                point,
+                normal: -DVec3::Y,
+            },
+            0.0,
+            [1.0; 4],
+        );
+        // The plane y = −3 crosses the block's four edges along x and z... in a rectangle.
+        assert_eq!(out.len(), 4 * 3);
+        let (lo, hi) = (ds.to_world(ds.block_min()), ds.to_world(ds.block_max()));
+        for v in &out {
+            let p = ds.to_world(Vec3::from_array(v.position));
+            assert!((p.y + 3.0).abs() < 1e-4);
+            assert!(
+                p.x >= lo.x - 1e-4
+                    && p.x <= hi.x + 1e-4
+                    && p.z >= lo.z - 1e-4
+                    && p.z <= hi.z + 1e-4
+            );
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! The guard's rule for obstacles (`docs/planning.md`): on every reading, the tip's path over
+//! the next `planner.look_ahead` mm with the bevel kept, from the estimated pose, against every
+//! obstacle's own margin. When it enters one, the controller side tries a re-plan from here;
+//! when none avoids it, it holds the needle ([`Steering::obstacle_hold`]) until the path ahead
+//! is clear again (a flip, a moved target) or a re-plan finds a way. Whoever moves the needle
+//! stops it: the session in process, the speed guard of a linked rig.
+
+use super::Steering;
+use crate::events::{Observer, ReplanReason};
+use crate::planning::{Arc, look_ahead};
+
+/// How far clear the path ahead must be before a hold is released, mm: at rest the estimate
+/// moves by the tracker's noise only, and a hold should not flicker with it.
+const RELEASE_CLEARANCE: f64 = 0.2;
+
+/// What the look-ahead last found: the obstacle the path ahead comes nearest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AheadView {
+    /// The obstacle's name.
+    pub obstacle: String,
+    /// Its index in the scenario's `[[obstacles]]`.
+    pub index: usize,
+    /// The least clearance to its margin along the path ahead, mm (negative: it enters it).
+    pub clearance: f64,
+    /// How far ahead the least clearance is, mm.
+    pub at: f64,
+}
+
+/// Why the needle is held before an obstacle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObstacleHold {
+    /// The obstacle whose margin the path ahead enters.
+    pub obstacle: String,
+    /// The least clearance ahead when the hold began, mm (negative).
+    pub clearance: f64,
+    /// When the hold began, s.
+    pub since: f64,
+    /// The roll (rad) and tracked target (mm) at the last try: a new try waits until one of
+    /// them changes, since nothing else can open a way while the needle stands.
+    tried_with: (f64, Option<glam::DVec3>),
+}
+
+impl Steering {
+    /// The look-ahead's last finding, once there is an estimate and obstacles.
+    pub fn ahead(&self) -> Option<&AheadView> {
+        self.ahead.as_ref()
+    }
+
+    /// Whether the controller side keeps clear of obstacles (the scenario has some).
+    pub fn guards_obstacles(&self) -> bool {
+        self.replanner.is_some()
+    }
+
+    /// Why the needle must not advance now, if the path ahead enters an obstacle's margin and
+    /// no re-plan avoids it.
+    pub fn obstacle_hold(&self) -> Option<&ObstacleHold> {
+        self.hold.as_ref()
+    }
+
+    /// The rule, on a reading with the tip's estimate at `depth` mm.
+    pub(super) fn check_ahead<O: Observer>(&mut self, time: f64, depth: f64, obs: &mut O) {
+        let (Some(r), Some((start, tangent))) = (&self.replanner, self.estimated_pose(depth))
+        else {
+            return;
+        };
+        // The bevel kept: bending toward (−sin φ, cos φ, 0) of the roll ordered, ⟂ the tangent.
+        let (sin, cos) = self.roll.sin_cos();
+        let toward = glam::DVec3::new(-sin, cos, 0.0);
+        let normal = (toward - tangent * toward.dot(tangent))
+            .try_normalize()
+            .unwrap_or(glam::DVec3::Y);
+        let path = Arc {
+            start,
+            tangent,
+            normal,
+            kappa: r.needle_kappa,
+            length: r.spec.look_ahead,
+        };
+        let Some(found) = look_ahead(&path, &r.guarded) else {
+            return;
+        };
+        self.ahead = Some(AheadView {
+            obstacle: r.guarded[found.obstacle].name.clone(),
+            index: found.obstacle,
+            clearance: found.clearance,
+            at: found.at,
+        });
+        let release = if self.hold.is_some() {
+            RELEASE_CLEARANCE
+        } else {
+            0.0
+        };
+        if found.clearance >= release {
+            self.hold = None;
+            return;
+        }
+        let now_with = (self.roll, self.tracked_target);
+        if let Some(h) = &self.hold
+            && h.tried_with == now_with
+        {
+            return;
+        }
+        // A re-plan tried within the rate's period still stands (it found a way, or the hold
+        // would be on).
+        if self.hold.is_none() && r.spec.rate > 0.0 && time - r.last_try < 1.0 / r.spec.rate {
+            return;
+        }
+        let target = self.tracked_target.unwrap_or(r.planned_target);
+        let avoided =
+            r.spec.rate > 0.0 && self.replan(time, depth, target, ReplanReason::ObstacleAhead, obs);
+        self.hold = if avoided {
+            None
+        } else {
+            let name = self
+                .ahead
+                .as_ref()
+                .map_or_else(String::new, |a| a.obstacle.clone());
+            Some(ObstacleHold {
+                obstacle: name,
+                clearance: found.clearance,
+                since: self.hold.as_ref().map_or(time, |h| h.since),
+                tried_with: now_with,
+            })
+        };
+    }
+}
