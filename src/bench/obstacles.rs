@@ -53,7 +53,7 @@ pub struct ObstacleRow {
     pub plan_ms_p50: f64,
     /// 99th percentile of the plan time, ms.
     pub plan_ms_p99: f64,
-    /// Mean tree nodes per plan.
+    /// Mean nodes per plan (lattice poses in the plane, tree nodes in 3D).
     pub plan_nodes: f64,
 }
 
@@ -72,11 +72,16 @@ pub struct ObstacleBench {
     pub rows: Vec<ObstacleRow>,
     /// Fields without a plan, by the planner's reason (`NoPlan::kind`).
     pub no_plan: BTreeMap<String, usize>,
+    /// Median time to the answer on the fields without a plan, ms.
+    pub no_plan_ms_p50: f64,
+    /// 99th percentile of that time, ms.
+    pub no_plan_ms_p99: f64,
 }
 
 /// One field: its plan's time and nodes, or why it has none; each trial with and without it.
 struct FieldRun {
-    plan: Result<(f64, usize), String>,
+    /// The plan's time (ms) and nodes, or why there is none and how long that took to say.
+    plan: Result<(f64, usize), (String, f64)>,
     planned: Vec<TrialMetrics>,
     straight: Vec<TrialMetrics>,
 }
@@ -104,9 +109,10 @@ pub fn field_scenario(sc: &Scenario, count: usize, seed: u64, index: usize) -> S
 }
 
 fn run_field(sc: &Scenario, trials: u64, seed: u64) -> FieldRun {
+    let began = std::time::Instant::now();
     let plan = match planning::plan_scenario(sc) {
         Ok(p) => Ok((p.seconds * 1e3, p.nodes)),
-        Err(e) => Err(e.kind().to_string()),
+        Err(e) => Err((e.kind().to_string(), began.elapsed().as_secs_f64() * 1e3)),
     };
     let (mut planned, mut straight) = (Vec::new(), Vec::new());
     let mut no_planner = sc.clone();
@@ -192,6 +198,7 @@ pub fn bench_obstacles(
 ) -> Result<ObstacleBench, String> {
     let mut rows = Vec::new();
     let mut no_plan = BTreeMap::new();
+    let mut no_plan_ms = Vec::new();
     for count in FIELD_SIZES {
         let scenarios: Vec<Scenario> = (0..fields)
             .map(|i| field_scenario(sc, count, seed, i))
@@ -214,13 +221,15 @@ pub fn bench_obstacles(
             .collect();
         let nodes = planned.iter().sum::<usize>() as f64 / planned.len().max(1) as f64;
         for r in &runs {
-            if let Err(why) = &r.plan {
+            if let Err((why, ms)) = &r.plan {
                 *no_plan.entry(why.clone()).or_insert(0) += 1;
+                no_plan_ms.push(*ms);
             }
         }
         rows.push(row(count, true, &runs, &plan_ms, nodes));
         rows.push(row(count, false, &runs, &plan_ms, nodes));
     }
+    no_plan_ms.sort_by(f64::total_cmp);
     Ok(ObstacleBench {
         scenario: sc.name.clone(),
         seed,
@@ -228,6 +237,8 @@ pub fn bench_obstacles(
         trials_per_field: trials,
         rows,
         no_plan,
+        no_plan_ms_p50: quantile(&no_plan_ms, 0.5),
+        no_plan_ms_p99: quantile(&no_plan_ms, 0.99),
     })
 }
 
@@ -283,7 +294,12 @@ pub fn obstacles_markdown(b: &ObstacleBench) -> String {
             .iter()
             .map(|(why, n)| format!("{why}: {n}"))
             .collect();
-        out += &format!("\nfields without a plan: {}\n", counts.join(", "));
+        out += &format!(
+            "\nfields without a plan: {}; said in {:.2} ms (p50), {:.2} ms (p99)\n",
+            counts.join(", "),
+            b.no_plan_ms_p50,
+            b.no_plan_ms_p99
+        );
     }
     out
 }

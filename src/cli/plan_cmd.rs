@@ -60,7 +60,7 @@ pub fn plan(args: PlanArgs) -> Result<()> {
     }
     println!("{}", describe(p, &sc));
     println!(
-        "found in {:.1} ms ({} tree nodes)",
+        "found in {:.1} ms ({} nodes)",
         planned.seconds * 1e3,
         planned.nodes
     );

@@ -14,14 +14,14 @@ use glam::DVec3;
 
 use super::arc::Arc;
 use super::plan::CLEARANCE_SPACING;
-use super::rrt::{Problem, reaches};
+use super::problem::{Problem, reaches};
 
 /// Depth of one slice, mm.
-pub const SLICE: f64 = 4.0;
+pub const SLICE: f64 = 2.0;
 /// Lateral size of a cell, mm.
-pub const LATERAL_CELL: f64 = 0.2;
+pub const LATERAL_CELL: f64 = 0.1;
 /// Heading size of a cell, rad.
-pub const HEADING_CELL: f64 = 0.004;
+pub const HEADING_CELL: f64 = 0.002;
 
 /// How the lattice search ended without a path.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,9 +40,33 @@ struct Pose {
     arc: Option<Arc>,
 }
 
+/// `arcs` with each run of slices on one circle (the same curvature, bending the same way)
+/// joined into one arc: the same points, exactly.
+fn merged(arcs: Vec<Arc>) -> Vec<Arc> {
+    let mut out: Vec<Arc> = Vec::with_capacity(arcs.len());
+    for b in arcs {
+        if let Some(a) = out.last_mut() {
+            let (sin, cos) = (a.kappa * a.length).sin_cos();
+            let normal_at_end = a.normal * cos - a.tangent * sin;
+            let same = a.kappa == b.kappa
+                && (a.kappa == 0.0 || (b.normal - normal_at_end).length() < 1e-9);
+            if same {
+                a.length += b.length;
+                continue;
+            }
+        }
+        out.push(b);
+    }
+    out
+}
+
 /// Search the plane of `p`'s start tangent and the lateral axis for arcs around the obstacles.
 /// Returns the arcs from the start to the target and the poses expanded.
-pub fn search(p: &Problem, time_budget: f64, began: Instant) -> Result<(Vec<Arc>, usize), LatticeEnd> {
+pub fn search(
+    p: &Problem,
+    time_budget: f64,
+    began: Instant,
+) -> Result<(Vec<Arc>, usize), LatticeEnd> {
     let obstacles = p.obstacles;
     let clear = |a: &Arc| a.clears(obstacles, CLEARANCE_SPACING);
     let across = (DVec3::Y - p.tangent * p.tangent.y)
@@ -72,7 +96,7 @@ pub fn search(p: &Problem, time_budget: f64, began: Instant) -> Result<(Vec<Arc>
             at = poses[at].parent;
         }
         arcs.reverse();
-        arcs
+        merged(arcs)
     };
     let mut depth = p.start.z;
     let mut expanded = 0usize;
@@ -100,7 +124,9 @@ pub fn search(p: &Problem, time_budget: f64, began: Instant) -> Result<(Vec<Arc>
             expanded += 1;
             let (q, t) = (poses[i].position, poses[i].tangent);
             let side = m.cross(t).normalize();
-            for (kappa, normal) in [(p.kappa_max, side), (0.0, side), (p.kappa_max, -side)] {
+            // Straight first: where two poses share a cell, the one kept has bent the least,
+            // and keeps the most curvature for what comes after (a target that moves).
+            for (kappa, normal) in [(0.0, side), (p.kappa_max, side), (p.kappa_max, -side)] {
                 let probe = Arc {
                     start: q,
                     tangent: t,

@@ -3,16 +3,20 @@
 
 mod arc;
 mod field;
+mod lattice;
 mod look_ahead;
 mod plan;
+mod problem;
 mod rrt;
 mod shape;
 
 pub use arc::Arc;
 pub use field::{FieldSpec, random_field};
+pub use lattice::{HEADING_CELL, LATERAL_CELL, SLICE};
 pub use look_ahead::{Ahead, look_ahead};
 pub use plan::{CLEARANCE_SPACING, Desired, Plan};
-pub use rrt::{NoPlan, Planned, Problem, plan, reaches};
+pub use problem::{Problem, reaches};
+pub use rrt::{NoPlan, Planned, plan};
 pub use shape::{Obstacle, Shape, nearest, obstacles_of, plane_in_box};
 
 use crate::scenario::Scenario;

@@ -3,7 +3,9 @@
 //! node that can reach it with an arc of curvature ≤ κ_max, and a node is kept only if it can
 //! still reach the target, so every branch stays steerable. Each new node tries the target
 //! with one arc; the path found is then shortened by joining its points with fewer arcs.
-//! Seeded and deterministic within its node budget; it says why when there is no plan.
+//! Seeded and deterministic within its node budget; it says why when there is no plan. In the
+//! plane the complete lattice search of [`super::lattice`] takes the tree's place: it finds a
+//! path or shows there is none at its resolution.
 
 use std::time::Instant;
 
@@ -13,26 +15,9 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::arc::Arc;
 use super::plan::{CLEARANCE_SPACING, Plan};
-use super::shape::{Obstacle, nearest};
+use super::problem::{Problem, reaches};
+use super::shape::nearest;
 use crate::scenario::PlannerSpec;
-
-/// What to plan: from a tip pose to a target among obstacles, with bounded curvature.
-#[derive(Debug, Clone, Copy)]
-pub struct Problem<'a> {
-    /// The tip's position, mm.
-    pub start: DVec3,
-    /// The tip's unit tangent.
-    pub tangent: DVec3,
-    /// The target, mm.
-    pub target: DVec3,
-    /// What must not be touched, each with its margin.
-    pub obstacles: &'a [Obstacle],
-    /// The plan's curvature bound, 1/mm.
-    pub kappa_max: f64,
-    /// Keep the plan in the plane of the start's tangent and the target (a planar
-    /// controller steers in one plane only).
-    pub planar: bool,
-}
 
 /// Why there is no plan.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -84,6 +69,22 @@ pub enum NoPlan {
         /// Nodes grown.
         nodes: usize,
     },
+    /// In the plane, no path of the lattice's arcs (switching at its slice depths) gets round
+    /// the obstacles: the way is blocked at that resolution.
+    #[error(
+        "blocked: no path in the plane gets round the obstacles (searched {poses} poses at \
+         {slice} mm slices, cells {lateral} mm × {heading} rad)"
+    )]
+    Blocked {
+        /// Poses expanded.
+        poses: usize,
+        /// The lattice's slice depth, mm.
+        slice: f64,
+        /// Its cells' lateral size, mm.
+        lateral: f64,
+        /// Its cells' heading size, rad.
+        heading: f64,
+    },
     /// The time budget was spent first.
     #[error("no path found within the time budget ({seconds:.3} s, {nodes} nodes)")]
     OutOfTime {
@@ -103,6 +104,7 @@ impl NoPlan {
             NoPlan::TargetBlocked { .. } => "target blocked",
             NoPlan::CommittedBlocked { .. } => "committed arc blocked",
             NoPlan::NotFound { .. } => "not found",
+            NoPlan::Blocked { .. } => "blocked",
             NoPlan::OutOfTime { .. } => "out of time",
         }
     }
@@ -124,20 +126,6 @@ struct Node {
     tangent: DVec3,
     parent: usize,
     arc: Option<Arc>,
-}
-
-/// Whether one arc with κ ≤ `kappa_max` from (`p`, `t`) reaches `q`: q ahead and
-/// 2·|d⊥| ≤ κ_max·|d|².
-#[inline]
-pub fn reaches(p: DVec3, t: DVec3, q: DVec3, kappa_max: f64) -> bool {
-    let d = q - p;
-    let along = d.dot(t);
-    if along <= 0.0 {
-        return false;
-    }
-    let d2 = d.length_squared();
-    let off2 = (d2 - along * along).max(0.0);
-    4.0 * off2 <= kappa_max * kappa_max * d2 * d2
 }
 
 /// Plan `problem` with `spec`'s seed and budgets.
@@ -178,6 +166,25 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
     };
     if clear(&direct) {
         return Ok(done(vec![direct], 0));
+    }
+    if p.planar {
+        use super::lattice::{self, LatticeEnd};
+        return match lattice::search(p, spec.time_budget, began) {
+            Ok((arcs, poses)) => {
+                let arcs = shortened(p, &arcs, &clear).unwrap_or(arcs);
+                Ok(done(arcs, poses))
+            }
+            Err(LatticeEnd::Blocked { poses }) => Err(NoPlan::Blocked {
+                poses,
+                slice: lattice::SLICE,
+                lateral: lattice::LATERAL_CELL,
+                heading: lattice::HEADING_CELL,
+            }),
+            Err(LatticeEnd::OutOfTime { poses }) => Err(NoPlan::OutOfTime {
+                nodes: poses,
+                seconds: spec.time_budget,
+            }),
+        };
     }
 
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
@@ -303,7 +310,8 @@ fn shortened(p: &Problem, arcs: &[Arc], clear: &dyn Fn(&Arc) -> bool) -> Option<
     while next <= last {
         let (arc, j) = (next..=last).rev().find_map(|j| {
             let arc = Arc::through(at, tangent, points[j])?;
-            let steerable = arc.kappa <= p.kappa_max
+            // (One ulp over the bound is the same circle recomputed: an arc of κ_max itself.)
+            let steerable = arc.kappa <= p.kappa_max * (1.0 + 1e-12)
                 && (j == last || reaches(arc.end(), arc.end_tangent(), p.target, p.kappa_max));
             (steerable && clear(&arc)).then_some((arc, j))
         })?;

@@ -414,6 +414,16 @@ fn show(
                     .size(15.0),
                 );
             }
+            // Among obstacles the controller follows the plan: how far off it the tip is.
+            if let Some(want) = snap.plan.and_then(|p| p.desired(depth)) {
+                let off = snap.tip.position.y - want.y;
+                let col = if off.abs() <= r { good() } else { amber() };
+                ui.label(
+                    RichText::new(format!("off the plan {off:+.2} mm"))
+                        .size(15.0)
+                        .color(col),
+                );
+            }
             if let Some(cl) = c.clearance {
                 clearance_line(ui, &cl, snap.scene);
             }
