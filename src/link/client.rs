@@ -21,6 +21,8 @@ use crate::sensing::image::TransverseFrame;
 pub const ESTIMATE_DEVICE: &str = "NeedleEstToReference";
 /// Device name of the published target point.
 pub const TARGET_DEVICE: &str = "Target";
+/// Device name of the published plan: a `POINT` list along it, entry to target.
+pub const PLAN_DEVICE: &str = "Plan";
 
 /// One tracked tip pose, in the insertion frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,6 +35,15 @@ pub struct TrackerSample {
     pub position: DVec3,
     /// Tip direction (unit), when the message had an orientation.
     pub direction: Option<DVec3>,
+}
+
+/// One tracked target position (`link.target_device`), in the insertion frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetSample {
+    /// When it arrived.
+    pub arrival: Instant,
+    /// Target position, mm.
+    pub position: DVec3,
 }
 
 /// One robot state report.
@@ -62,6 +73,8 @@ pub struct ImageSample {
 pub enum LinkInput {
     /// A tip pose from the tracker.
     Tracker(TrackerSample),
+    /// Where the tracker sees the target (`link.target_device`).
+    Target(TargetSample),
     /// An ultrasound frame (with `link.image_device` set).
     Image(Box<ImageSample>),
     /// An ultrasound frame that cannot be used, and why (dropped and counted).
@@ -87,6 +100,7 @@ pub struct LinkClient {
     inbox: Receiver<Incoming>,
     frames: Frames,
     tip_device: String,
+    target_device: String,
     image_device: Option<String>,
     ultrasound: UltrasoundSpec,
     base_device: String,
@@ -152,6 +166,7 @@ impl LinkClient {
             inbox,
             frames,
             tip_device: spec.tip_device.clone(),
+            target_device: spec.target_device.clone(),
             image_device: spec.image_device.clone(),
             ultrasound: ultrasound.clone(),
             base_device: spec.base_device.clone(),
@@ -198,7 +213,23 @@ impl LinkClient {
             None => Some(self.tip_device.as_str()),
         };
         let is_tip = from_tracker && tip_device == Some(msg.device_name.as_str());
+        let is_target = from_tracker && msg.device_name == self.target_device;
+        let target = |p: [f32; 3]| {
+            let [x, y, z] = p.map(f64::from);
+            let position = self.frames.to_insertion(DVec3::new(x, y, z));
+            // A pose that is not finite is dropped, never steered to.
+            if position.is_finite() {
+                LinkInput::Target(TargetSample {
+                    arrival: m.arrival,
+                    position,
+                })
+            } else {
+                LinkInput::Ignored
+            }
+        };
         match &msg.content {
+            Content::Transform(t) if is_target => target(t.translation()),
+            Content::Position(p) if is_target => target(p.position),
             Content::Image(img)
                 if from_tracker && self.image_device.as_deref() == Some(&*msg.device_name) =>
             {
@@ -322,6 +353,42 @@ impl LinkClient {
             if let Ok(frame) = igtl::encode(&m) {
                 self.connections[i].send(&frame);
             }
+        }
+    }
+
+    /// Publish the plan (insertion frame, mm) as a `POINT` list (`Plan`: points `Plan-000`,
+    /// `Plan-001`, … in order along it), if there is a publish connection; none when `points`
+    /// is empty. 3D Slicer shows it as a markups list.
+    pub fn publish_plan(&self, points: &[DVec3]) {
+        let Some(i) = self.roles.publish else {
+            return;
+        };
+        if points.is_empty() {
+            return;
+        }
+        let [r, g, b, _] = crate::palette::DESIRED.srgb8();
+        let elements = points
+            .iter()
+            .enumerate()
+            .map(|(k, q)| {
+                let p = self.frames.to_reference(*q);
+                PointElement {
+                    name: format!("Plan-{k:03}"),
+                    group: "needlesteer-plan".into(),
+                    rgba: [r, g, b, 255],
+                    position: [p.x as f32, p.y as f32, p.z as f32],
+                    diameter: 0.5,
+                    owner: String::new(),
+                }
+            })
+            .collect();
+        let msg = Message {
+            device_name: PLAN_DEVICE.into(),
+            timestamp: Timestamp::now(),
+            content: Content::Point(elements),
+        };
+        if let Ok(frame) = igtl::encode(&msg) {
+            self.connections[i].send(&frame);
         }
     }
 

@@ -47,6 +47,13 @@ pub enum LinkRecord {
         /// Tip direction (unit).
         direction: Option<[f64; 3]>,
     },
+    /// Where the tracker saw the target (`link.target_device`), in the insertion frame.
+    Target {
+        /// Arrival, ns since the start.
+        at_ns: u64,
+        /// Target position, mm.
+        position: [f64; 3],
+    },
     /// A robot state report.
     Robot {
         /// Arrival, ns since the start.
@@ -119,6 +126,7 @@ impl LinkRecord {
         match *self {
             LinkRecord::Started { .. } => None,
             LinkRecord::Tracker { at_ns, .. }
+            | LinkRecord::Target { at_ns, .. }
             | LinkRecord::Robot { at_ns, .. }
             | LinkRecord::Guard { at_ns, .. }
             | LinkRecord::Release { at_ns }

@@ -57,6 +57,8 @@ pub struct LinkedStats {
     pub tracker_gaps: u64,
     /// Times the tracker's timestamps jumped by more than 1 s and its clock was re-anchored.
     pub tracker_resyncs: u64,
+    /// Tracked target positions received (`link.target_device`).
+    pub target_samples: u64,
     /// Robot state reports.
     pub robot_reports: u64,
     /// Commands sent.
@@ -201,6 +203,8 @@ struct Commands {
     seq: u64,
     /// The last command: when, its speed and its roll.
     last_sent: Option<(Instant, f64, f64)>,
+    /// The plan last published: its revision and when.
+    plan_sent: Option<(u32, Instant)>,
 }
 
 /// The ultrasound frames (with `link.image_device`).
@@ -398,6 +402,7 @@ impl LinkedRun {
                 }
             }
             LinkInput::Robot(r) => self.take_robot(&r),
+            LinkInput::Target(t) => self.take_target(t, obs),
             LinkInput::Image(img) => self.on_image(img, requested, obs),
             LinkInput::BadImage(why) => self.refuse_image(why),
             LinkInput::Ignored => self.stats.ignored_messages += 1,
@@ -418,6 +423,32 @@ impl LinkedRun {
         } else {
             self.on_tracker(s, obs);
         }
+    }
+
+    /// Where the tracker sees the target, journaled: the controller side steers to it from now
+    /// on and, among obstacles, re-plans to it (`Steering::on_target`).
+    pub(super) fn take_target<O: Observer>(&mut self, t: crate::link::TargetSample, obs: &mut O) {
+        self.record(|run| LinkRecord::Target {
+            at_ns: run.ns(t.arrival),
+            position: t.position.to_array(),
+        });
+        self.stats.target_samples += 1;
+        if self.finish.is_some() {
+            return;
+        }
+        let time = self.secs(t.arrival);
+        let depth = self
+            .tracker
+            .last
+            .map(|s| s.position.z)
+            .or(self.robot.depth)
+            .unwrap_or(0.0);
+        self.steer.on_target(t.position, time, depth, obs);
+    }
+
+    /// Where the target is now, mm: where the tracker last saw it, or the scenario's.
+    pub fn target(&self) -> DVec3 {
+        self.steer.tracked_target().unwrap_or(self.cfg.target)
     }
 
     /// A robot report, journaled.
@@ -674,7 +705,7 @@ impl LinkedRun {
                 surface: verdict.decision.map(|d| d.s),
                 reason: verdict.decision.map(|d| d.reason),
                 flips: self.steer.flips(),
-                target: None,
+                target: self.steer.tracked_target(),
                 robot_depth: self.robot.depth,
                 transverse: self.steer.transverse_plane(),
             });
@@ -683,8 +714,25 @@ impl LinkedRun {
             let tip = DVec3::new(s.position.x, est.y, s.position.z);
             let dir = DVec3::new(0.0, est.dy_dz, 1.0).normalize();
             if let Some(c) = &self.client {
-                c.publish(tip, dir, self.cfg.target, self.cfg.target_radius);
+                c.publish(tip, dir, self.target(), self.cfg.target_radius);
             }
+        }
+        self.publish_plan(s.arrival);
+    }
+
+    /// Send the plan to the publish connection when it changed, and every 2 s (a viewer that
+    /// connects late gets it too).
+    fn publish_plan(&mut self, now: Instant) {
+        let (Some(c), Some(plan)) = (&self.client, self.steer.plan()) else {
+            return;
+        };
+        let revision = self.steer.replans();
+        let due = self.cmd.plan_sent.is_none_or(|(r, at)| {
+            r != revision || now.saturating_duration_since(at) >= Duration::from_secs(2)
+        });
+        if due {
+            c.publish_plan(&plan.polyline(2.0));
+            self.cmd.plan_sent = Some((revision, now));
         }
     }
 

@@ -16,7 +16,7 @@ pub mod rig;
 mod snapshot;
 
 pub use client::{
-    ConnectionStatus, ImageSample, LinkClient, LinkInput, RobotReport, TrackerSample,
+    ConnectionStatus, ImageSample, LinkClient, LinkInput, RobotReport, TargetSample, TrackerSample,
 };
 pub use command::NeedleCommand;
 pub use connection::{BACKOFF_MAX, BACKOFF_START, Connection, ConnectionCounts, Incoming};

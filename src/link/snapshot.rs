@@ -26,6 +26,9 @@ pub struct MeasuredView {
     pub plane_z: Option<f64>,
     /// Controller values (`error_true` is `None`).
     pub controller: ControllerView,
+    /// Where the target is: where the tracker last saw it (`link.target_device`), or the
+    /// scenario's, mm.
+    pub target: DVec3,
 }
 
 impl MeasuredView {
@@ -65,7 +68,7 @@ impl MeasuredView {
             ultrasound: None,
             image,
             controller: self.controller,
-            target: scene.target,
+            target: self.target,
             plan: None,
             plan_revision: 0,
         }
@@ -137,7 +140,10 @@ impl LinkedRun {
             -roll.cos() * theta.sin(),
         );
         let frame = DMat3::from_cols(bevel_side.cross(tangent), bevel_side, tangent);
-        let yd = steer.target_deflection();
+        // The errors are to where the tracker sees the target, when it does.
+        let yd = steer
+            .tracked_target()
+            .map_or(steer.target_deflection(), |t| t.y);
         let predicted_final_error = estimate.and_then(|e| {
             kept_bevel_deflection(
                 position.z,
@@ -154,6 +160,7 @@ impl LinkedRun {
             (1.0 - left / std::f64::consts::PI).clamp(0.0, 1.0)
         });
         MeasuredView {
+            target: self.target(),
             time: self.time(),
             depth: position.z,
             plane_z: self.last_image().map(|(_, o)| o.plane_z),

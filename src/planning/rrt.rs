@@ -310,9 +310,14 @@ fn shortened(p: &Problem, arcs: &[Arc], clear: &dyn Fn(&Arc) -> bool) -> Option<
     while next <= last {
         let (arc, j) = (next..=last).rev().find_map(|j| {
             let arc = Arc::through(at, tangent, points[j])?;
-            // (One ulp over the bound is the same circle recomputed: an arc of κ_max itself.)
+            // One ulp over the bound is the same circle recomputed (an arc of κ_max itself):
+            // it is taken at the bound.
             let steerable = arc.kappa <= p.kappa_max * (1.0 + 1e-12)
                 && (j == last || reaches(arc.end(), arc.end_tangent(), p.target, p.kappa_max));
+            let arc = Arc {
+                kappa: arc.kappa.min(p.kappa_max),
+                ..arc
+            };
             (steerable && clear(&arc)).then_some((arc, j))
         })?;
         out.push(arc);

@@ -128,6 +128,10 @@ pub struct Plant {
     layer_echogenicity: Vec<f64>,
     /// How far the image plane sits behind the tip, mm.
     plane_offset: f64,
+    /// The planned target (x_d, y_d, depth), mm.
+    target: DVec3,
+    /// How the true target moves on its own (`[target.motion]`).
+    motion: crate::scenario::TargetMotionSpec,
 }
 
 /// The spatial tip at trial `draw`'s entry pose: at (x0, 0, 0), its tangent at θ0 in the y–z
@@ -189,7 +193,33 @@ impl Plant {
                 .map(|l| echogenicity(&l.name))
                 .collect(),
             plane_offset: sc.ultrasound.plane_offset,
+            target: DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth),
+            motion: sc.target.motion,
         }
+    }
+
+    /// Where the true target is at `time` s: as planned, moved on its own
+    /// (`[target.motion]`), and pushed by the bevel's force on the tissue
+    /// (`target.bevel_force`), mm. The one place the simulated world moves it: the session and
+    /// the rig both ask here.
+    pub fn target_at(&self, time: f64) -> DVec3 {
+        let moved = if self.motion.is_none() {
+            self.target
+        } else {
+            self.target + self.motion.offset(time, self.needle.z())
+        };
+        match &self.mech.push {
+            Some(push) => {
+                let side = self.needle.frame(self.bevel).y_axis;
+                moved + push.target_shift(self.needle.position(), side, moved)
+            }
+            None => moved,
+        }
+    }
+
+    /// Whether the true target moves (on its own or pushed by the bevel).
+    pub fn target_moves(&self) -> bool {
+        self.mech.push.is_some() || !self.motion.is_none()
     }
 
     /// Set the insertion speed, mm/s (negative or non-finite: 0).

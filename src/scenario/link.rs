@@ -5,6 +5,8 @@ use serde::{Deserialize, Serialize};
 
 /// Default OpenIGTLink device name of the tracked tip pose.
 pub const DEFAULT_TIP_DEVICE: &str = "NeedleTipToReference";
+/// The default device name of the tracked target pose.
+pub const DEFAULT_TARGET_DEVICE: &str = "TargetToReference";
 /// Default device name of the robot's state.
 pub const DEFAULT_BASE_DEVICE: &str = "NeedleBaseToRobot";
 /// Default device name of needlesteer's commands.
@@ -34,6 +36,11 @@ pub struct LinkSpec {
     /// Device name of the tracked tip pose.
     #[serde(default = "default_tip_device")]
     pub tip_device: String,
+    /// Device name of the tracked target pose (`TRANSFORM` or `POSITION`, e.g. a marker the
+    /// tracker sees): when it arrives, the controller side steers to it and re-plans; with
+    /// none, to the scenario's target.
+    #[serde(default = "default_target_device")]
+    pub target_device: String,
     /// Device name of the transverse ultrasound frames (OpenIGTLink `IMAGE`, e.g. PlusServer's
     /// `Image_Reference`): when set, the tip comes from these images (detection and shape fit,
     /// `[ultrasound]`'s settings) and the tracker's tip pose is not used.
@@ -78,6 +85,7 @@ impl Default for LinkSpec {
             robot: None,
             publish: None,
             tip_device: default_tip_device(),
+            target_device: default_target_device(),
             image_device: None,
             base_device: default_base_device(),
             command_device: default_command_device(),
@@ -101,6 +109,9 @@ impl LinkSpec {
 
 fn default_tip_device() -> String {
     DEFAULT_TIP_DEVICE.into()
+}
+fn default_target_device() -> String {
+    DEFAULT_TARGET_DEVICE.into()
 }
 fn default_base_device() -> String {
     DEFAULT_BASE_DEVICE.into()

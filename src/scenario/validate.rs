@@ -731,6 +731,7 @@ fn check_link(c: &mut Checker, l: &LinkSpec) {
     let image_device = l.image_device.as_ref();
     for (key, name) in [
         ("link.tip_device", &l.tip_device),
+        ("link.target_device", &l.target_device),
         ("link.base_device", &l.base_device),
         ("link.command_device", &l.command_device),
     ]

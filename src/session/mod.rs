@@ -58,8 +58,6 @@ struct Config {
     tan_theta_max: f64,
     schedule: Vec<SpeedStep>,
     layer_names: Vec<String>,
-    /// The planned target (0, y_d, depth), mm.
-    target: DVec3,
     /// How the true target moves on its own.
     motion: crate::scenario::TargetMotionSpec,
 }
@@ -130,7 +128,6 @@ impl Session {
                 tan_theta_max: sc.design.theta_max.tan(),
                 schedule: sc.insertion.schedule.clone(),
                 layer_names: sc.tissue.layers.iter().map(|l| l.name.clone()).collect(),
-                target: DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth),
                 motion: sc.target.motion,
             },
             plant: Plant::new(sc, draw, model),
@@ -327,30 +324,15 @@ impl Session {
         self.plant.kappa()
     }
 
-    /// Where the target is now, mm: as planned, or pushed by the bevel's force on the tissue
-    /// (`target.bevel_force`).
+    /// Where the target is now, mm: as planned, moved on its own (`[target.motion]`) or pushed
+    /// by the bevel's force on the tissue (`target.bevel_force`).
     pub fn target_position(&self) -> DVec3 {
-        let moved = if self.cfg.motion.is_none() {
-            self.cfg.target
-        } else {
-            self.cfg.target
-                + self
-                    .cfg
-                    .motion
-                    .offset(self.clock.time, self.plant.needle.z())
-        };
-        match &self.plant.mech.push {
-            Some(push) => {
-                let side = self.tip_frame().y_axis;
-                moved + push.target_shift(self.plant.needle.position(), side, moved)
-            }
-            None => moved,
-        }
+        self.plant.target_at(self.clock.time)
     }
 
     /// Whether the true target moves (on its own or pushed by the bevel).
     fn target_moves(&self) -> bool {
-        self.plant.mech.push.is_some() || !self.cfg.motion.is_none()
+        self.plant.target_moves()
     }
 
     /// The physics beyond the kinematic model that this session runs.

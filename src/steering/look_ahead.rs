@@ -105,7 +105,7 @@ impl Steering {
         if self.hold.is_none() && r.spec.rate > 0.0 && time - r.last_try < 1.0 / r.spec.rate {
             return;
         }
-        let target = self.tracked_target.unwrap_or(r.planned_target);
+        let target = self.aim.unwrap_or(r.planned_target);
         let avoided =
             r.spec.rate > 0.0 && self.replan(time, depth, target, ReplanReason::ObstacleAhead, obs);
         self.hold = if avoided {

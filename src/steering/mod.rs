@@ -9,11 +9,13 @@ mod guard;
 mod look_ahead;
 mod orders;
 mod shaft;
+mod target_predictor;
 
 pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
 pub use look_ahead::{AheadView, ObstacleHold};
 pub use orders::{Advice, Authority, RollOrder};
 pub use shaft::ShaftLookback;
+pub use target_predictor::TargetPredictor;
 
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, ReplanReason, Transverse, WarningKind};
@@ -137,6 +139,11 @@ pub struct Steering {
     replanner: Option<Replanner>,
     /// Where the tracker last saw the target, mm (none: it is where it was planned).
     tracked_target: Option<glam::DVec3>,
+    /// Where the tracked target will be when the tip arrives, mm: what the controller steers
+    /// and plans to (the tracked position when its motion is not predictable).
+    aim: Option<glam::DVec3>,
+    /// The tracked target's motion, fitted to predict `aim`.
+    predictor: TargetPredictor,
     budget_warned: bool,
     /// The look-ahead's last finding: the path ahead with the bevel kept, to the obstacles.
     ahead: Option<AheadView>,
@@ -202,6 +209,8 @@ impl Steering {
                 failing: false,
             }),
             tracked_target: None,
+            aim: None,
+            predictor: TargetPredictor::default(),
             budget_warned: false,
             ahead: None,
             hold: None,
@@ -385,7 +394,7 @@ impl Steering {
     /// Where the tip should be at depth `z` (mm): on the plan, or at the target (where the
     /// tracker last saw it, or where it was planned).
     pub fn desired(&self, z: f64) -> Desired {
-        let fixed = match self.tracked_target {
+        let fixed = match self.aim {
             Some(p) => Desired {
                 x: if self.lateral.is_some() { p.x } else { 0.0 },
                 y: p.y,
@@ -415,9 +424,16 @@ impl Steering {
         self.tracked_target
     }
 
+    /// Where the controller steers: where the tracked target will be when the tip arrives
+    /// (its periodic motion predicted), else where it was last seen, mm.
+    pub fn aim(&self) -> Option<glam::DVec3> {
+        self.aim
+    }
+
     /// Take a tracked target position (mm) at `time` s with the tip at `depth` mm: the
-    /// controller steers to it from now on, and with obstacles re-plans to it (at most
-    /// `planner.rate` times a second) once it is more than 0.1 mm from where the plan ends.
+    /// controller steers to where it will be when the tip arrives ([`aim`](Self::aim)), and
+    /// with obstacles re-plans to that (at most `planner.rate` times a second) once it is more
+    /// than 0.1 mm from where the plan ends.
     pub fn on_target<O: Observer>(
         &mut self,
         target: glam::DVec3,
@@ -426,13 +442,21 @@ impl Steering {
         obs: &mut O,
     ) {
         self.tracked_target = Some(target);
+        self.predictor.push(time, target);
+        // Where it will be when the tip gets there, at the speed now.
+        let arrival =
+            (self.last_speed > 0.0).then(|| time + (target.z - depth).max(0.0) / self.last_speed);
+        let aim = arrival
+            .and_then(|t| self.predictor.predict(t))
+            .map_or(target, |p| glam::DVec3::new(p.x, p.y, target.z));
+        self.aim = Some(aim);
         let due = self.replanner.as_ref().is_some_and(|r| {
             r.spec.rate > 0.0
-                && (target - r.planned_target).length() > TARGET_MOVED
+                && (aim - r.planned_target).length() > TARGET_MOVED
                 && time - r.last_try >= 1.0 / r.spec.rate
         });
         if due {
-            self.replan(time, depth, target, ReplanReason::TargetMoved, obs);
+            self.replan(time, depth, aim, ReplanReason::TargetMoved, obs);
         }
     }
 

@@ -649,3 +649,54 @@ fn the_guard_stops_a_linked_needle_before_an_obstacle_no_plan_avoids() {
         "the true tip {tip:?} is {clearance:.2} mm from the margin"
     );
 }
+
+/// A tracked moving target through the rig (issue 24): the rig's tracker sends where the target
+/// is (`TargetToReference`), the controller side steers to it, and the needle lands on the moved
+/// target; a run that does not listen for it lands where the target was.
+#[test]
+fn a_tracked_target_that_steps_is_followed_through_the_rig() {
+    let mut sc = short_scenario();
+    sc.target.motion.kind = needlesteer::scenario::MotionKind::Step;
+    sc.target.motion.at_depth = 8.0;
+    sc.target.motion.by = [0.0, 0.8, 0.0];
+    assert!(needlesteer::scenario::violations(&sc).is_empty());
+    let (run, _, truth) = through_the_rig(&sc, 1);
+    assert!(
+        truth.target_frames > 50,
+        "{} target frames",
+        truth.target_frames
+    );
+    assert!(run.stats().target_samples > 50);
+    let moved = glam::DVec3::from_array(truth.target_mm);
+    assert!(
+        (moved.y - (sc.target.deflection + 0.8)).abs() < 1e-6,
+        "{moved:?}"
+    );
+    assert!((run.target() - moved).length() < 1e-3, "{:?}", run.target());
+    let followed = truth.target_error_mm;
+    // Not listening for the target (another device name): it steers to where it was.
+    let mut deaf = sc.clone();
+    deaf.link.target_device = "SomeOtherMarker".into();
+    let rig = Rig::start(&sc, &rig_options()).expect("rig");
+    let mut run = LinkedRun::new(&linked_to(deaf, rig.addr()), Resume::AfterFresh).expect("run");
+    let mut trace = Trace::default();
+    assert_eq!(
+        to_the_end(&mut run, &mut trace),
+        LinkedFinish::TargetReached
+    );
+    std::thread::sleep(Duration::from_millis(100));
+    let ignored = rig.stop().target_error_mm;
+    assert_eq!(run.stats().target_samples, 0);
+    let planned = glam::DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth);
+    assert_eq!(run.target(), planned);
+    // The same trial in process, where the session hands the target to the controller side.
+    let in_process = needlesteer::session::Session::simulate(&sc, 1, 0).target_error_mm;
+    eprintln!(
+        "followed {followed:+.3} mm, ignored {ignored:+.3} mm, in process {in_process:+.3} mm"
+    );
+    // The link delivers what the session does: the same landing, to a few hundredths.
+    assert!(
+        (followed - in_process).abs() < 0.1 && ignored < followed - 0.05,
+        "followed {followed:+.3} mm, ignored {ignored:+.3} mm, in process {in_process:+.3} mm"
+    );
+}

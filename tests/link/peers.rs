@@ -186,3 +186,152 @@ fn the_openigtlink_reference_library_reads_our_commands_and_we_read_its_transfor
     assert!(commands.windows(2).all(|w| w[1].seq > w[0].seq));
     assert!(commands.iter().any(|c| c.speed == 1.0));
 }
+
+/// A short scenario with a lesion beside the way: it has a plan (the committed arc, then one
+/// arc to the target), published to `publish`.
+fn with_a_lesion_beside_the_way(publish: String) -> needlesteer::scenario::Scenario {
+    let mut sc = short_scenario();
+    sc.obstacles = vec![needlesteer::scenario::ObstacleSpec {
+        name: "lesion".into(),
+        kind: needlesteer::scenario::ObstacleKind::Sphere,
+        // Beside the way (a 40 mm insertion has no room to go round one in it).
+        center: Some([0.0, sc.target.deflection + 2.5, 25.0]),
+        radius: Some(0.6),
+        margin: 0.3,
+        from: None,
+        to: None,
+        point: None,
+        normal: None,
+    }];
+    sc.link.publish = Some(publish);
+    sc
+}
+
+/// The plan published for 3D Slicer as the OpenIGTLink C++ library reads it: `POINT` (what
+/// Slicer's OpenIGTLinkIF turns into a markups list), its points in order along the plan.
+#[test]
+fn the_openigtlink_reference_library_reads_the_published_plan() {
+    let mut peer = Command::new(cpp_peer())
+        .args(["0", "30", "10"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the C++ peer");
+    let mut err = BufReader::new(peer.stderr.take().expect("stderr"));
+    let mut line = String::new();
+    let port = loop {
+        line.clear();
+        assert!(
+            err.read_line(&mut line).expect("read") > 0,
+            "peer ended early"
+        );
+        if let Some(p) = line.trim().strip_prefix("LISTENING ") {
+            break p.parse::<u16>().expect("port");
+        }
+    };
+    // One connection: the tracker's, the robot's and the publish URL are the same.
+    let url = format!("igtl://127.0.0.1:{port}");
+    let sc = linked_to(
+        with_a_lesion_beside_the_way(url),
+        ([127, 0, 0, 1], port).into(),
+    );
+    let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
+    let want = run.steering().plan().expect("a plan").polyline(2.0);
+    let mut trace = Trace::default();
+    let end = Instant::now() + Duration::from_millis(1800);
+    while Instant::now() < end {
+        run.pump(1.0, Duration::from_millis(20), &mut trace);
+    }
+    drop(run);
+    let out = peer.wait_with_output().expect("peer exit");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(!stdout.contains("CRCFAIL"), "{stdout}");
+    let plan = stdout
+        .lines()
+        .find(|l| l.starts_with("POINT Plan "))
+        .unwrap_or_else(|| panic!("no plan read by the library:\n{stdout}"));
+    let f: Vec<&str> = plan.split_whitespace().collect();
+    assert_eq!(f[2].parse::<usize>().unwrap(), want.len(), "{plan}");
+    assert_eq!(
+        (f[3], f[7]),
+        ("Plan-000", format!("Plan-{:03}", want.len() - 1).as_str())
+    );
+    let at = |i: usize| {
+        glam::DVec3::new(
+            f[i].parse().unwrap(),
+            f[i + 1].parse().unwrap(),
+            f[i + 2].parse().unwrap(),
+        )
+    };
+    assert!(
+        (at(4) - want[0]).length() < 1e-3 && (at(8) - want[want.len() - 1]).length() < 1e-3,
+        "{plan}"
+    );
+}
+
+/// The plan published for 3D Slicer (issue 24) as pyigtl reads it: a `POINT` list from the
+/// entry to the target along the plan the controller follows, with the target beside it.
+#[test]
+fn pyigtl_reads_the_published_plan_as_a_point_list_along_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let port_file = dir.path().join("port");
+    let slicer = Command::new(python())
+        .arg(root().join("tests/peers/pyigtl_slicer.py"))
+        .args(["--port", "0", "--timeout", "30", "--port-file"])
+        .arg(&port_file)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the pyigtl Slicer stand-in");
+    let port = wait_for_file(&port_file, Duration::from_secs(20));
+    let sc = with_a_lesion_beside_the_way(format!("igtl://127.0.0.1:{}", port.trim()));
+    let rig = needlesteer::link::rig::Rig::start(
+        &sc,
+        &needlesteer::link::rig::RigOptions {
+            port: 0,
+            ..Default::default()
+        },
+    )
+    .expect("rig");
+    let mut run =
+        LinkedRun::new(&linked_to(sc.clone(), rig.addr()), Resume::AfterFresh).expect("linked run");
+    let plan = run
+        .steering()
+        .plan()
+        .unwrap_or_else(|| panic!("no plan: {:?}", run.steering().no_plan()))
+        .clone();
+    run.wait_connected().expect("connected");
+    let mut trace = Trace::default();
+    let end = Instant::now() + Duration::from_secs(8);
+    while Instant::now() < end && run.finish().is_none() {
+        run.pump(sc.insertion.speed, Duration::from_millis(20), &mut trace);
+    }
+    run.halt(needlesteer::shutdown::StopCause::Interrupt, &mut trace);
+    rig.stop();
+    let out = slicer.wait_with_output().expect("slicer exit");
+    let got: serde_json::Value = serde_json::from_slice(
+        out.stdout
+            .split(|b| *b == b'\n')
+            .rfind(|l| l.starts_with(b"{"))
+            .unwrap_or_else(|| panic!("{}", String::from_utf8_lossy(&out.stderr))),
+    )
+    .expect("JSON");
+    let positions = got["plan"]["positions"].as_array().expect("plan points");
+    let want = plan.polyline(2.0);
+    assert_eq!(positions.len(), want.len(), "{got}");
+    let at = |v: &serde_json::Value| {
+        let p: Vec<f64> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        glam::DVec3::new(p[0], p[1], p[2])
+    };
+    for (p, q) in positions.iter().zip(&want) {
+        assert!((at(p) - *q).length() < 1e-3, "{} vs {q}", at(p));
+    }
+    assert_eq!(got["plan"]["names"][0], "Plan-000");
+    let target = at(&got["target"]["positions"][0]);
+    assert!((target - *want.last().unwrap()).length() < 1e-3, "{target}");
+}

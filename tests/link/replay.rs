@@ -279,3 +279,56 @@ fn a_replay_shows_the_ultrasound_frames_the_journal_kept_at_the_image_rate() {
     assert_eq!(replay_sent, sent);
     assert_eq!(replayed.ticks, live.ticks);
 }
+
+/// A run with a tracked moving target among obstacles (issue 24) replays from its journal: the
+/// target samples, the predictions and re-plans they lead to, every command, tick and event.
+#[test]
+fn a_tracked_moving_target_among_obstacles_replays_bit_for_bit() {
+    let mut sc = short_scenario();
+    sc.target.motion.kind = needlesteer::scenario::MotionKind::Sine;
+    sc.target.motion.amplitude = [0.0, 0.8, 0.0];
+    sc.target.motion.period = 3.0;
+    sc.obstacles = vec![needlesteer::scenario::ObstacleSpec {
+        name: "lesion".into(),
+        kind: needlesteer::scenario::ObstacleKind::Sphere,
+        center: Some([0.0, sc.target.deflection + 2.5, 25.0]),
+        radius: Some(0.6),
+        margin: 0.3,
+        from: None,
+        to: None,
+        point: None,
+        normal: None,
+    }];
+    assert!(needlesteer::scenario::violations(&sc).is_empty());
+    let (mut run, rig, linked) = journaled_run(sc, RigOptions::default());
+    let mut live = Trace::default();
+    let t0 = Instant::now();
+    while run.finish().is_none() && t0.elapsed() < Duration::from_secs(25) {
+        run.pump(5.0, Duration::from_millis(20), &mut live);
+    }
+    run.stop_motion();
+    let records = run.take_records();
+    assert!(run.stats().target_samples > 50);
+    let live_aim = run.steering().aim();
+    drop(run);
+    let _ = rig.stop();
+    let targets = records
+        .iter()
+        .filter(|r| matches!(r, LinkRecord::Target { .. }))
+        .count();
+    assert!(targets > 50, "{targets} target records");
+    let mut file = Vec::new();
+    write_records(&mut file, &records).expect("write");
+    let read = read_records(file.as_slice()).expect("read");
+    assert_eq!(read, records);
+    let mut replay = LinkedRun::replayer(&linked, Resume::OnPress);
+    let mut replayed = Trace::default();
+    let mut replay_sent = Vec::new();
+    for r in &read {
+        replay_sent.extend(replay.replay(r, &mut replayed).iter().map(bits));
+    }
+    assert_eq!(replay_sent, sent_commands(&records), "the commands");
+    assert_eq!(replayed.ticks, live.ticks, "the ticks");
+    assert_eq!(replayed.events, live.events, "the events");
+    assert_eq!(replay.steering().aim(), live_aim);
+}

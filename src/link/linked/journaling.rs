@@ -103,6 +103,13 @@ impl LinkedRun {
                 },
                 obs,
             ),
+            LinkRecord::Target { at_ns, position } => self.take_target(
+                crate::link::TargetSample {
+                    arrival: at(*at_ns),
+                    position: DVec3::from_array(*position),
+                },
+                obs,
+            ),
             LinkRecord::Robot {
                 at_ns,
                 depth,

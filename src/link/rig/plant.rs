@@ -140,6 +140,12 @@ impl RigPlant {
         self.plant.tip()
     }
 
+    /// Where the true target is now, mm (the plant's: moved by `[target.motion]` and the
+    /// bevel's push, as in a session).
+    pub fn target(&self) -> DVec3 {
+        self.plant.target_at(self.time)
+    }
+
     /// The true tip frame (columns x_b, y_b = bevel side, z_b = tangent).
     pub fn frame(&self) -> DMat3 {
         self.plant.frame()

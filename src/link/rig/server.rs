@@ -98,8 +98,13 @@ pub struct RigSummary {
     pub duration_s: f64,
     /// True tip at the end, mm.
     pub tip_mm: [f64; 3],
-    /// True deflection error y − y_d at the end, mm.
+    /// True deflection error at the end, mm: y − y of the target where it is then (it moves
+    /// with `[target.motion]`).
     pub target_error_mm: f64,
+    /// Where the true target was at the end, mm.
+    pub target_mm: [f64; 3],
+    /// Target positions the tracker sent (`link.target_device`; only with `[target.motion]`).
+    pub target_frames: u64,
     /// Inserted length at the end, mm.
     pub inserted_mm: f64,
     /// Cumulative roll at the end, rad.
@@ -277,6 +282,8 @@ fn serve(
     sc.sensing.dropout = (sc.sensing.dropout + opts.dropout).clamp(0.0, 1.0);
     let mut plant = RigPlant::new(&sc, &TrialDraw::draw(&sc, opts.seed, opts.trial));
     let tip_device = sc.link.tip_device.clone();
+    let target_device = sc.link.target_device.clone();
+    let tracks_target = !sc.target.motion.is_none();
     let image_device = sc.link.image_device.clone();
     let identity = Frames::from_row_major(&IDENTITY_4X4).ok();
     let base_device = sc.link.base_device.clone();
@@ -414,6 +421,22 @@ fn serve(
                                 );
                                 // Stamped with the capture instant on the rig's clock.
                                 let stamp = Timestamp::from_secs_f64(epoch + sim_t);
+                                // A target that moves on its own is tracked too (a marker at
+                                // the lesion), sent before the tip's pose: the session hands
+                                // it to the controller side before each reading.
+                                if tracks_target {
+                                    let q = plant.target();
+                                    let pose = Transform::from_rotation_translation(
+                                        [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                                        [q.x as f32, q.y as f32, q.z as f32],
+                                    );
+                                    if let Some(frame) =
+                                        transform_frame(&target_device, pose, stamp)
+                                    {
+                                        summary.target_frames += 1;
+                                        in_flight.push_back((sim_t + latency, frame));
+                                    }
+                                }
                                 if let Some(frame) = transform_frame(&tip_device, t, stamp) {
                                     in_flight.push_back((sim_t + latency, frame));
                                 }
@@ -477,7 +500,9 @@ fn serve(
     summary.dropped_messages = shared.dropped.load(Ordering::Acquire);
     summary.duration_s = started.elapsed().as_secs_f64();
     summary.tip_mm = tip.to_array();
-    summary.target_error_mm = tip.y - sc.target.deflection;
+    let target = plant.target();
+    summary.target_mm = target.to_array();
+    summary.target_error_mm = tip.y - target.y;
     summary.inserted_mm = plant.inserted();
     summary.roll_rad = plant.roll();
     summary

@@ -11,6 +11,9 @@
 // igtl::MessageHeader, its body CRC checked with Unpack(1), and one line is
 // printed to stdout (flushed):
 //   NeedleCommand <content>   STRING whose device name is NeedleCommand
+//   POINT <device> <n> <name0> <x0> <y0> <z0> <name_last> <x> <y> <z>
+//                             POINT list, read with igtl::PointMessage (n points,
+//                             the first and the last)
 //   OTHER <type> <device>     any other message (CRC ok)
 //   CRCFAIL <type>            body CRC mismatch
 //   BADHEADER <version>       header the library cannot unpack (1.11: any header
@@ -39,6 +42,7 @@
 
 #include "igtlMessageBase.h"
 #include "igtlMessageHeader.h"
+#include "igtlPointMessage.h"
 #include "igtlServerSocket.h"
 #include "igtlStringMessage.h"
 #include "igtlTimeStamp.h"
@@ -97,9 +101,13 @@ void Receiver(igtl::Socket* socket, int fd) {
 
     igtl::MessageBase::Pointer msg;
     igtl::StringMessage::Pointer str;
+    igtl::PointMessage::Pointer pts;
     if (type == "STRING") {
       str = igtl::StringMessage::New();
       msg = str;
+    } else if (type == "POINT") {
+      pts = igtl::PointMessage::New();
+      msg = pts;
     } else {
       msg = igtl::MessageBase::New();  // generic: body is only received and CRC-checked
     }
@@ -115,7 +123,21 @@ void Receiver(igtl::Socket* socket, int fd) {
       Out("CRCFAIL " + type);
       continue;
     }
-    if (str.IsNotNull() && device == "NeedleCommand") {
+    if (pts.IsNotNull()) {
+      int n = pts->GetNumberOfPointElement();
+      std::string line = "POINT " + device + " " + std::to_string(n);
+      for (int k : {0, n - 1}) {
+        if (n == 0) break;
+        igtl::PointElement::Pointer e;
+        pts->GetPointElement(k, e);
+        igtlFloat32 xyz[3];
+        e->GetPosition(xyz);
+        char buf[160];
+        std::snprintf(buf, sizeof buf, " %s %.4f %.4f %.4f", e->GetName(), xyz[0], xyz[1], xyz[2]);
+        line += buf;
+      }
+      Out(line);
+    } else if (str.IsNotNull() && device == "NeedleCommand") {
       std::fprintf(stderr, "[igtl_peer] STRING encoding=%u\n", (unsigned)str->GetEncoding());
       Out(std::string("NeedleCommand ") + str->GetString());
     } else {

@@ -1,0 +1,182 @@
+//! Where a tracked target will be when the tip arrives. Breathing moves a target
+//! quasi-periodically, so the predictor fits the tracked positions of the last minute with one
+//! sinusoid per axis, y(t) = a + b·sin ωt + c·cos ωt, at the one ω of a grid of periods (2–60 s)
+//! that fits all axes best (linear least squares for each ω). When no period explains the motion
+//! (a step, a drift, too little history), it says so and the target is taken where it was last
+//! seen. Units: mm, s.
+
+use std::collections::VecDeque;
+
+use glam::DVec3;
+
+/// History kept, s.
+const WINDOW: f64 = 60.0;
+/// The fit is redone at most this often, s of target time.
+const REFIT_EVERY: f64 = 1.0;
+/// Samples closer than this to the last one kept are not kept (breathing is slow), s.
+const SPACING: f64 = 0.2;
+/// Candidate periods, s: log-spaced from the first to the last.
+const PERIODS: (f64, f64, usize) = (2.0, 60.0, 48);
+
+/// One sinusoid per axis at a shared angular frequency.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fit {
+    omega: f64,
+    /// The positions are fitted relative to this one (the first kept), for conditioning.
+    origin: DVec3,
+    /// Per axis (x, y, z): a, b, c.
+    coefficients: [[f64; 3]; 3],
+}
+
+impl Fit {
+    fn at(&self, t: f64) -> DVec3 {
+        let (s, c) = (self.omega * t).sin_cos();
+        let v = |k: [f64; 3]| k[0] + k[1] * s + k[2] * c;
+        self.origin
+            + DVec3::new(
+                v(self.coefficients[0]),
+                v(self.coefficients[1]),
+                v(self.coefficients[2]),
+            )
+    }
+}
+
+/// The tracked target's recent positions and the motion fitted to them.
+#[derive(Debug, Clone, Default)]
+pub struct TargetPredictor {
+    samples: VecDeque<(f64, DVec3)>,
+    fit: Option<Fit>,
+    fitted_at: Option<f64>,
+}
+
+impl TargetPredictor {
+    /// Take where the target was seen at `time`.
+    pub fn push(&mut self, time: f64, position: DVec3) {
+        if self
+            .samples
+            .back()
+            .is_some_and(|(t, _)| time - *t < SPACING)
+        {
+            return;
+        }
+        self.samples.push_back((time, position));
+        while self.samples.front().is_some_and(|(t, _)| time - t > WINDOW) {
+            self.samples.pop_front();
+        }
+        if self.fitted_at.is_none_or(|f| time - f >= REFIT_EVERY) {
+            self.fit = self.fitted();
+            self.fitted_at = Some(time);
+        }
+    }
+
+    /// Where the target will be at `time` by the fitted motion; `None` when no period explains
+    /// what was seen.
+    pub fn predict(&self, time: f64) -> Option<DVec3> {
+        self.fit.map(|f| f.at(time))
+    }
+
+    /// The best fit over the candidate periods, if it explains the motion: its amplitude at
+    /// least 0.2 mm and its RMS residual at most 0.1 mm or 15 % of the amplitude.
+    fn fitted(&self) -> Option<Fit> {
+        let n = self.samples.len();
+        let (t0, t1) = (self.samples.front()?.0, self.samples.back()?.0);
+        let span = t1 - t0;
+        if n < 10 {
+            return None;
+        }
+        let (p_lo, p_hi, count) = PERIODS;
+        let mut best: Option<(f64, Fit)> = None;
+        for i in 0..count {
+            let period = p_lo * (p_hi / p_lo).powf(i as f64 / (count - 1) as f64);
+            // A period is fitted only once it has been seen whole.
+            if period > span {
+                break;
+            }
+            let omega = std::f64::consts::TAU / period;
+            let Some((fit, residual)) = self.fit_at(omega) else {
+                continue;
+            };
+            if best.is_none_or(|(r, _)| residual < r) {
+                best = Some((residual, fit));
+            }
+        }
+        let (residual, fit) = best?;
+        let amplitude = fit
+            .coefficients
+            .iter()
+            .map(|k| k[1].hypot(k[2]))
+            .fold(0.0, f64::max);
+        let rms = (residual / n as f64).sqrt();
+        (amplitude >= 0.2 && rms <= 0.1_f64.max(0.15 * amplitude)).then_some(fit)
+    }
+
+    /// The least-squares sinusoids at `omega` and their summed squared residual (from the
+    /// normal equations: Σv² − kᵀ·Aᵀv per axis, with no second pass over the samples).
+    fn fit_at(&self, omega: f64) -> Option<(Fit, f64)> {
+        // Normal equations of [1, sin, cos], shared by the three axes.
+        let mut m = nalgebra::Matrix3::<f64>::zeros();
+        let mut rhs = [nalgebra::Vector3::<f64>::zeros(); 3];
+        let mut squares = 0.0;
+        let origin = self.samples.front()?.1;
+        for (t, p) in &self.samples {
+            let p = *p - origin;
+            let (s, c) = (omega * t).sin_cos();
+            let row = nalgebra::Vector3::new(1.0, s, c);
+            m += row * row.transpose();
+            for (k, v) in [p.x, p.y, p.z].into_iter().enumerate() {
+                rhs[k] += row * v;
+            }
+            squares += p.length_squared();
+        }
+        let chol = m.cholesky()?;
+        let mut coefficients = [[0.0; 3]; 3];
+        let mut explained = 0.0;
+        for k in 0..3 {
+            let sol = chol.solve(&rhs[k]);
+            explained += sol.dot(&rhs[k]);
+            coefficients[k] = [sol[0], sol[1], sol[2]];
+        }
+        let fit = Fit {
+            omega,
+            origin,
+            coefficients,
+        };
+        Some((fit, (squares - explained).max(0.0)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_breathing_target_is_predicted_a_quarter_period_ahead() {
+        let mut p = TargetPredictor::default();
+        let truth = |t: f64| DVec3::new(0.0, 5.0 * (std::f64::consts::TAU * t / 20.0).sin(), 120.0);
+        for i in 0..=500 {
+            let t = i as f64 * 0.05;
+            p.push(t, truth(t));
+        }
+        // 25 s seen: the 20 s period is in the grid to within its spacing.
+        let ahead = p.predict(30.0).expect("a fit");
+        assert!(
+            (ahead - truth(30.0)).length() < 0.6,
+            "{ahead} vs {}",
+            truth(30.0)
+        );
+    }
+
+    #[test]
+    fn a_step_or_too_little_history_is_not_predicted() {
+        let mut p = TargetPredictor::default();
+        for i in 0..=600 {
+            let t = i as f64 * 0.05;
+            let y = if t < 15.0 { 0.0 } else { 1.5 };
+            p.push(t, DVec3::new(0.0, y, 120.0));
+            if t < 2.0 {
+                assert_eq!(p.predict(t + 5.0), None);
+            }
+        }
+        assert_eq!(p.predict(35.0), None);
+    }
+}
