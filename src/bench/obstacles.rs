@@ -110,19 +110,22 @@ pub fn field_scenario(sc: &Scenario, count: usize, seed: u64, index: usize) -> S
 
 fn run_field(sc: &Scenario, trials: u64, seed: u64) -> FieldRun {
     let began = std::time::Instant::now();
-    let plan = match planning::plan_scenario(sc) {
+    let found = planning::plan_scenario(sc);
+    let plan = match &found {
         Ok(p) => Ok((p.seconds * 1e3, p.nodes)),
         Err(e) => Err((e.kind().to_string(), began.elapsed().as_secs_f64() * 1e3)),
     };
     let (mut planned, mut straight) = (Vec::new(), Vec::new());
     let mut no_planner = sc.clone();
     no_planner.planner.rate = 0.0;
-    if plan.is_ok() {
+    if let Ok(first) = found {
+        // One plan for the field's trials (it depends on the field alone).
         for i in 0..trials {
             let draw = TrialDraw::draw(sc, seed, i);
-            planned.push(Session::new(sc, &draw).run_to_end(&mut ()));
-            let mut blind = Session::new(&no_planner, &draw);
-            blind.set_plan(None);
+            let mut session = Session::with_first_plan(sc, &draw, Some(Ok(first.plan.clone())));
+            planned.push(session.run_to_end(&mut ()));
+            // Steered straight at the target, never re-planned: no plan at all.
+            let mut blind = Session::with_first_plan(&no_planner, &draw, None);
             straight.push(blind.run_to_end(&mut ()));
         }
     }

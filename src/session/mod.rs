@@ -116,6 +116,21 @@ impl Session {
     /// Like [`new`](Self::new) with an explicit model: the spatial model with instantaneous
     /// flips must reproduce the planar one exactly (used to verify the reduction).
     pub fn with_model(sc: &Scenario, draw: &TrialDraw, model: NeedleModel) -> Self {
+        Self::assembled(sc, draw, model, Steering::for_scenario(sc))
+    }
+
+    /// A session for one trial of `sc` whose controller side starts with `first`, the plan
+    /// [`crate::steering::first_plan`] made for `sc` once for all its trials.
+    pub fn with_first_plan(
+        sc: &Scenario,
+        draw: &TrialDraw,
+        first: Option<Result<crate::planning::Plan, crate::planning::NoPlan>>,
+    ) -> Self {
+        let steer = Steering::with_first_plan(sc, first);
+        Self::assembled(sc, draw, NeedleModel::for_scenario(sc), steer)
+    }
+
+    fn assembled(sc: &Scenario, draw: &TrialDraw, model: NeedleModel, steer: Steering) -> Self {
         Self {
             cfg: Config {
                 target_depth: sc.insertion.depth,
@@ -164,7 +179,7 @@ impl Session {
                 obstacles: crate::planning::obstacles_of(&sc.obstacles),
                 least_clearance: f64::INFINITY,
             },
-            steer: Steering::for_scenario(sc),
+            steer,
         }
     }
 

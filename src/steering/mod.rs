@@ -97,6 +97,12 @@ struct Replanner {
     failing: bool,
 }
 
+/// The plan a scenario's controller side starts with: `None` without obstacles, else the plan
+/// around them or why there is none (`planning::plan_scenario`).
+pub fn first_plan(sc: &Scenario) -> Option<Result<Plan, NoPlan>> {
+    (!sc.obstacles.is_empty()).then(|| crate::planning::plan_scenario(sc).map(|p| p.plan))
+}
+
 /// How far the tracked target may be from the plan's end before a re-plan, mm.
 const TARGET_MOVED: f64 = 0.1;
 
@@ -155,15 +161,19 @@ pub struct Steering {
 }
 
 impl Steering {
-    /// The controller side a scenario asks for, with the needle's initial bevel.
+    /// The controller side a scenario asks for, with the needle's initial bevel (planning
+    /// around its obstacles, if it has any).
     pub fn for_scenario(sc: &Scenario) -> Self {
-        let (plan, no_plan) = if sc.obstacles.is_empty() {
-            (None, None)
-        } else {
-            match crate::planning::plan_scenario(sc) {
-                Ok(p) => (Some(p.plan), None),
-                Err(e) => (None, Some(e)),
-            }
+        Self::with_first_plan(sc, first_plan(sc))
+    }
+
+    /// The same with the first plan already made ([`first_plan`] of the same scenario): the
+    /// trials of a Monte Carlo run share it, since it depends on the scenario alone.
+    pub fn with_first_plan(sc: &Scenario, first: Option<Result<Plan, NoPlan>>) -> Self {
+        let (plan, no_plan) = match first {
+            None => (None, None),
+            Some(Ok(p)) => (Some(p), None),
+            Some(Err(e)) => (None, Some(e)),
         };
         Self {
             estimator: Estimator::for_scenario(sc),

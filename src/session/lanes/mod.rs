@@ -49,6 +49,16 @@ pub fn covers(sc: &Scenario) -> bool {
 /// Trials `trials` of `sc` under master seed `seed`, in order: for each, exactly what
 /// [`Session::simulate`] returns.
 pub fn simulate_range(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<TrialMetrics> {
+    if !sc.obstacles.is_empty() {
+        // The first plan depends on the scenario alone: made once for the trials here.
+        let first = crate::steering::first_plan(sc);
+        return trials
+            .map(|i| {
+                Session::with_first_plan(sc, &TrialDraw::draw(sc, seed, i), first.clone())
+                    .run_to_end(&mut ())
+            })
+            .collect();
+    }
     if !covers(sc) {
         return trials.map(|i| Session::simulate(sc, seed, i)).collect();
     }
