@@ -12,7 +12,9 @@ use serde::Serialize;
 
 use crate::planning::{self, FieldSpec, random_field};
 use crate::plant::TrialDraw;
-use crate::scenario::{Scenario, entry_pose, target_point, violations};
+use crate::scenario::{
+    MotionKind, Scenario, TargetMotionSpec, entry_pose, target_point, violations,
+};
 use crate::session::{Session, TrialMetrics};
 
 /// The obstacle counts benched.
@@ -21,11 +23,16 @@ pub const FIELD_SIZES: [usize; 4] = [1, 5, 10, 20];
 /// The targeting error a success stays within, mm.
 pub const SUCCESS_ERROR_MM: f64 = 1.0;
 
-/// One field size, with the planner or without.
+/// How the bench moves the target (`--target-motion`).
+pub const MOTIONS: [&str; 3] = ["none", "sine 5 mm", "step 2–5 mm"];
+
+/// One field size, with the planner or without, with one target motion.
 #[derive(Debug, Clone, Serialize)]
 pub struct ObstacleRow {
     /// Obstacles per field.
     pub obstacles: usize,
+    /// How the target moved (one of [`MOTIONS`]).
+    pub motion: &'static str,
     /// Whether the controller followed the plan (false: steered straight at the target).
     pub planner: bool,
     /// Fields drawn.
@@ -84,6 +91,32 @@ struct FieldRun {
     plan: Result<(f64, usize), (String, f64)>,
     planned: Vec<TrialMetrics>,
     straight: Vec<TrialMetrics>,
+    /// With `--target-motion`: the planned trials again with each moving target of
+    /// [`MOTIONS`] after the first.
+    moving: Vec<Vec<TrialMetrics>>,
+}
+
+/// The moving targets of field `index` of `count` obstacles under `seed`: a breathing sine of
+/// 5 mm in y (20 s period), and a step of 2–5 mm up or down once the tip is 40–75 % of the way.
+fn field_motions(sc: &Scenario, count: usize, seed: u64, index: usize) -> [TargetMotionSpec; 2] {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
+        seed ^ 0x005E_ED0F_7A26 ^ ((count as u64) << 40) ^ index as u64,
+    );
+    let sine = TargetMotionSpec {
+        kind: MotionKind::Sine,
+        amplitude: [0.0, 5.0, 0.0],
+        period: 20.0,
+        ..TargetMotionSpec::default()
+    };
+    let size = rng.random_range(2.0..=5.0) * if rng.random::<bool>() { 1.0 } else { -1.0 };
+    let step = TargetMotionSpec {
+        kind: MotionKind::Step,
+        at_depth: sc.insertion.depth * rng.random_range(0.4..=0.75),
+        by: [0.0, size, 0.0],
+        ..TargetMotionSpec::default()
+    };
+    [sine, step]
 }
 
 /// `sc` with field `index` of `count` obstacles drawn under `seed`.
@@ -108,14 +141,14 @@ pub fn field_scenario(sc: &Scenario, count: usize, seed: u64, index: usize) -> S
     s
 }
 
-fn run_field(sc: &Scenario, trials: u64, seed: u64) -> FieldRun {
+fn run_field(sc: &Scenario, trials: u64, seed: u64, motions: &[TargetMotionSpec]) -> FieldRun {
     let began = std::time::Instant::now();
     let found = planning::plan_scenario(sc);
     let plan = match &found {
         Ok(p) => Ok((p.seconds * 1e3, p.nodes)),
         Err(e) => Err((e.kind().to_string(), began.elapsed().as_secs_f64() * 1e3)),
     };
-    let (mut planned, mut straight) = (Vec::new(), Vec::new());
+    let (mut planned, mut straight, mut moving) = (Vec::new(), Vec::new(), Vec::new());
     let mut no_planner = sc.clone();
     no_planner.planner.rate = 0.0;
     if let Ok(first) = found {
@@ -128,11 +161,25 @@ fn run_field(sc: &Scenario, trials: u64, seed: u64) -> FieldRun {
             let mut blind = Session::with_first_plan(&no_planner, &draw, None);
             straight.push(blind.run_to_end(&mut ()));
         }
+        for m in motions {
+            let mut moved = sc.clone();
+            moved.target.motion = *m;
+            moving.push(
+                (0..trials)
+                    .map(|i| {
+                        let draw = TrialDraw::draw(sc, seed, i);
+                        let first = Some(Ok(first.plan.clone()));
+                        Session::with_first_plan(&moved, &draw, first).run_to_end(&mut ())
+                    })
+                    .collect(),
+            );
+        }
     }
     FieldRun {
         plan,
         planned,
         straight,
+        moving,
     }
 }
 
@@ -153,19 +200,24 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 
 fn row(
     obstacles: usize,
-    planner: bool,
+    (planner, motion): (bool, usize),
     runs: &[FieldRun],
     plan_ms: &[f64],
     nodes: f64,
 ) -> ObstacleRow {
     let trials: Vec<&TrialMetrics> = runs
         .iter()
-        .flat_map(|r| if planner { &r.planned } else { &r.straight })
+        .flat_map(|r| match (planner, motion) {
+            (false, _) => r.straight.iter(),
+            (true, 0) => r.planned.iter(),
+            (true, m) => r.moving.get(m - 1).map_or([].iter(), |t| t.iter()),
+        })
         .collect();
     let n = trials.len().max(1) as f64;
     let clearance = |t: &TrialMetrics| t.min_clearance_mm.unwrap_or(f64::INFINITY);
     ObstacleRow {
         obstacles,
+        motion: MOTIONS[motion],
         planner,
         fields: runs.len(),
         planned_fields: runs.iter().filter(|r| r.plan.is_ok()).count(),
@@ -191,13 +243,15 @@ fn row(
 }
 
 /// Bench `sc` (its own obstacles replaced by each random field) over `fields` fields of each
-/// size in [`FIELD_SIZES`], `trials` trials each with and without the planner. An error names
-/// the scenario key a field would violate.
+/// size in [`FIELD_SIZES`], `trials` trials each with and without the planner, and with
+/// `target_motion` again with the planner for each moving target of [`MOTIONS`]. An error
+/// names the scenario key a field would violate.
 pub fn bench_obstacles(
     sc: &Scenario,
     fields: usize,
     trials: u64,
     seed: u64,
+    target_motion: bool,
 ) -> Result<ObstacleBench, String> {
     let mut rows = Vec::new();
     let mut no_plan = BTreeMap::new();
@@ -211,7 +265,15 @@ pub fn bench_obstacles(
         }
         let runs: Vec<FieldRun> = scenarios
             .par_iter()
-            .map(|s| run_field(s, trials, seed))
+            .enumerate()
+            .map(|(i, s)| {
+                let motions = if target_motion {
+                    field_motions(s, count, seed, i).to_vec()
+                } else {
+                    Vec::new()
+                };
+                run_field(s, trials, seed, &motions)
+            })
             .collect();
         let mut plan_ms: Vec<f64> = runs
             .iter()
@@ -229,8 +291,13 @@ pub fn bench_obstacles(
                 no_plan_ms.push(*ms);
             }
         }
-        rows.push(row(count, true, &runs, &plan_ms, nodes));
-        rows.push(row(count, false, &runs, &plan_ms, nodes));
+        rows.push(row(count, (true, 0), &runs, &plan_ms, nodes));
+        rows.push(row(count, (false, 0), &runs, &plan_ms, nodes));
+        if target_motion {
+            for m in 1..MOTIONS.len() {
+                rows.push(row(count, (true, m), &runs, &plan_ms, nodes));
+            }
+        }
     }
     no_plan_ms.sort_by(f64::total_cmp);
     Ok(ObstacleBench {
@@ -251,24 +318,25 @@ pub fn obstacles_markdown(b: &ObstacleBench) -> String {
         "{}: {} random fields per size, {} trials each (seed {}); success = the target depth \
          reached, no margin entered and |e| ≤ {SUCCESS_ERROR_MM} mm, over the fields with a \
          plan\n\n\
-         | obstacles | steering | planned fields | success | in a margin | stopped by the guard \
+         | obstacles | target | steering | planned fields | success | in a margin | stopped by the guard \
          | min clearance (mm) | mean clearance (mm) | error (mm) | rotations \
          | plan p50 / p99 (ms) | nodes |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         b.scenario, b.fields, b.trials_per_field, b.seed
     );
     for r in &b.rows {
         let steering = if r.planner { "plan" } else { "straight" };
         if r.trials == 0 {
             out += &format!(
-                "| {} | {steering} | 0 of {} | — | — | — | — | — | — | — | — | — |\n",
-                r.obstacles, r.fields
+                "| {} | {} | {steering} | 0 of {} | — | — | — | — | — | — | — | — | — |\n",
+                r.obstacles, r.motion, r.fields
             );
             continue;
         }
         out += &format!(
-            "| {} | {} | {} of {} | {:.1} % | {:.1} % | {:.1} % | {:.2} | {:.2} | {:.2} | {:.1} | {} | {} |\n",
+            "| {} | {} | {} | {} of {} | {:.1} % | {:.1} % | {:.1} % | {:.2} | {:.2} | {:.2} | {:.1} | {} | {} |\n",
             r.obstacles,
+            r.motion,
             steering,
             r.planned_fields,
             r.fields,

@@ -46,6 +46,10 @@ pub struct BenchArgs {
     /// With --obstacles, random fields per obstacle count.
     #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u64).range(1..=10_000))]
     pub fields: u64,
+    /// With --obstacles, run the planned trials again with a moving target: a 5 mm sine (20 s
+    /// period) and a step of 2–5 mm.
+    #[arg(long, requires = "obstacles")]
+    pub target_motion: bool,
     /// Trials, seed and threads.
     #[command(flatten)]
     pub run: TrialArgs,
@@ -270,8 +274,9 @@ fn run_obstacles_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
     let sc = &loaded.scenario;
     let seed = args.run.seed.unwrap_or(sc.monte_carlo.seed);
     let started = Instant::now();
-    let result = obstacles::bench_obstacles(sc, args.fields as usize, trials, seed)
-        .map_err(|e| anyhow::anyhow!("--obstacles {file}: {e}"))?;
+    let result =
+        obstacles::bench_obstacles(sc, args.fields as usize, trials, seed, args.target_motion)
+            .map_err(|e| anyhow::anyhow!("--obstacles {file}: {e}"))?;
     let elapsed = started.elapsed().as_secs_f64();
     let markdown = obstacles::obstacles_markdown(&result);
     if args.output.json {

@@ -10,7 +10,7 @@ fn the_planner_and_the_straight_baseline_run_the_same_fields_and_trials() {
     // The node budget decides, not the wall clock (a debug build is slow), so runs repeat.
     sc.planner.time_budget = 60.0;
     sc.planner.max_nodes = 400;
-    let run = || bench_obstacles(&sc, 3, 2, 5).expect("valid fields");
+    let run = || bench_obstacles(&sc, 3, 2, 5, false).expect("valid fields");
     let b = run();
     assert_eq!(b.rows.len(), 2 * FIELD_SIZES.len());
     let mut failed = 0;
@@ -50,5 +50,31 @@ fn the_planner_and_the_straight_baseline_run_the_same_fields_and_trials() {
         let field = field_scenario(&sc, count, 5, 0);
         assert_eq!(field.obstacles.len(), count);
         assert!(violations(&field).is_empty());
+    }
+}
+
+#[test]
+fn with_target_motion_the_planned_trials_run_again_with_each_moving_target() {
+    use needlesteer::bench::obstacles::MOTIONS;
+    let mut sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    sc.planner.time_budget = 60.0;
+    let b = bench_obstacles(&sc, 2, 1, 5, true).expect("valid fields");
+    assert_eq!(b.rows.len(), (MOTIONS.len() + 1) * FIELD_SIZES.len());
+    assert!(b.rows.iter().any(|r| r.motion != "none" && r.trials > 0));
+    for size in b.rows.chunks(MOTIONS.len() + 1) {
+        let still = &size[0];
+        assert_eq!((still.motion, still.planner), ("none", true));
+        for (moving, name) in size[2..].iter().zip(&MOTIONS[1..]) {
+            // The same fields and draws as the still target, with the target moving.
+            assert_eq!((moving.motion, moving.planner), (*name, true));
+            assert_eq!(moving.trials, still.trials);
+            assert_eq!(moving.planned_fields, still.planned_fields);
+            if moving.trials > 0 {
+                assert!(
+                    moving.target_error_mm != still.target_error_mm,
+                    "{moving:?}"
+                );
+            }
+        }
     }
 }
