@@ -79,6 +79,9 @@ pub struct ObstacleBench {
     pub rows: Vec<ObstacleRow>,
     /// Fields without a plan, by the planner's reason (`NoPlan::kind`).
     pub no_plan: BTreeMap<String, usize>,
+    /// The field the figure draws: the first with a plan among the most crowded that have
+    /// one, as (obstacles, index) for [`field_scenario`].
+    pub figure_field: Option<(usize, usize)>,
     /// Median time to the answer on the fields without a plan, ms.
     pub no_plan_ms_p50: f64,
     /// 99th percentile of that time, ms.
@@ -256,6 +259,7 @@ pub fn bench_obstacles(
     let mut rows = Vec::new();
     let mut no_plan = BTreeMap::new();
     let mut no_plan_ms = Vec::new();
+    let mut figure_field = None;
     for count in FIELD_SIZES {
         let scenarios: Vec<Scenario> = (0..fields)
             .map(|i| field_scenario(sc, count, seed, i))
@@ -285,6 +289,9 @@ pub fn bench_obstacles(
             .filter_map(|r| r.plan.as_ref().ok().map(|p| p.1))
             .collect();
         let nodes = planned.iter().sum::<usize>() as f64 / planned.len().max(1) as f64;
+        if let Some(i) = runs.iter().position(|r| r.plan.is_ok()) {
+            figure_field = Some((count, i));
+        }
         for r in &runs {
             if let Err((why, ms)) = &r.plan {
                 *no_plan.entry(why.clone()).or_insert(0) += 1;
@@ -307,6 +314,7 @@ pub fn bench_obstacles(
         trials_per_field: trials,
         rows,
         no_plan,
+        figure_field,
         no_plan_ms_p50: quantile(&no_plan_ms, 0.5),
         no_plan_ms_p99: quantile(&no_plan_ms, 0.99),
     })

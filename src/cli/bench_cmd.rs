@@ -292,8 +292,37 @@ fn run_obstacles_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {
             &dir.join("obstacles.json"),
             &serde_json::to_string_pretty(&result)?,
         )?;
+        if !args.figures.no_figures
+            && let Some((count, index)) = result.figure_field
+        {
+            let field = obstacles::field_scenario(sc, count, seed, index);
+            if let Some(f) = field_figure(&dir.join("figures"), &field, seed, trials.min(40))? {
+                eprintln!("wrote {}", f.display());
+            }
+        }
     }
     Ok(())
+}
+
+#[cfg(feature = "figures")]
+fn field_figure(
+    dir: &std::path::Path,
+    field: &crate::scenario::Scenario,
+    seed: u64,
+    trials: u64,
+) -> Result<Option<PathBuf>> {
+    crate::bench::figures::field_figure(dir, field, seed, trials).map(Some)
+}
+
+#[cfg(not(feature = "figures"))]
+fn field_figure(
+    _: &std::path::Path,
+    _: &crate::scenario::Scenario,
+    _: u64,
+    _: u64,
+) -> Result<Option<PathBuf>> {
+    eprintln!("note: built without the `figures` feature: no PNG figures");
+    Ok(None)
 }
 
 fn run_tracker_stats_cmd(args: &BenchArgs, trials: u64, file: &str) -> Result<()> {

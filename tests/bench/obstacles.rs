@@ -78,3 +78,23 @@ fn with_target_motion_the_planned_trials_run_again_with_each_moving_target() {
         }
     }
 }
+
+#[cfg(feature = "figures")]
+#[test]
+fn the_field_figure_draws_a_planned_field() {
+    let sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    let dir = tempfile::tempdir().unwrap();
+    let png = needlesteer::bench::figures::field_figure(dir.path(), &sc, 1, 3).expect("drawn");
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(
+        bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000,
+        "{} bytes",
+        bytes.len()
+    );
+    // A field with no plan says so rather than drawing one.
+    let mut blocked = sc.clone();
+    blocked.obstacles[0].center = Some([0.0, 0.0, 55.0]);
+    blocked.obstacles[0].radius = Some(6.0);
+    let e = needlesteer::bench::figures::field_figure(dir.path(), &blocked, 1, 3).unwrap_err();
+    assert!(e.to_string().contains("no plan"), "{e}");
+}
