@@ -437,13 +437,17 @@ impl LinkedRun {
             return;
         }
         let time = self.secs(t.arrival);
-        let depth = self
-            .tracker
+        let depth = self.depth_now();
+        self.steer.on_target(t.position, time, depth, obs);
+    }
+
+    /// The tip's depth as last known: the tracker's, else the robot's inserted length, mm.
+    pub(super) fn depth_now(&self) -> f64 {
+        self.tracker
             .last
             .map(|s| s.position.z)
             .or(self.robot.depth)
-            .unwrap_or(0.0);
-        self.steer.on_target(t.position, time, depth, obs);
+            .unwrap_or(0.0)
     }
 
     /// Where the target is now, mm: where the tracker last saw it, or the scenario's.

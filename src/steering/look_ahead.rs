@@ -95,14 +95,12 @@ impl Steering {
             return;
         }
         let now_with = (self.roll, self.tracked_target);
-        if let Some(h) = &self.hold
-            && h.tried_with == now_with
-        {
-            return;
-        }
-        // A re-plan tried within the rate's period still stands (it found a way, or the hold
-        // would be on).
-        if self.hold.is_none() && r.spec.rate > 0.0 && time - r.last_try < 1.0 / r.spec.rate {
+        // At most `planner.rate` tries a second, whichever rule made the last one (this one, a
+        // moved target, the tube): the path ahead is `look_ahead` mm long, so the tip is
+        // still short of the margin at the next. Held, a new try also waits for the roll or
+        // the target to change.
+        let recently = r.spec.rate > 0.0 && time - r.last_try < 1.0 / r.spec.rate;
+        if recently || self.hold.as_ref().is_some_and(|h| h.tried_with == now_with) {
             return;
         }
         let target = self.aim.unwrap_or(r.planned_target);

@@ -606,17 +606,7 @@ fn to_the_end(run: &mut LinkedRun, trace: &mut Trace) -> LinkedFinish {
 #[test]
 fn the_guard_stops_a_linked_needle_before_an_obstacle_no_plan_avoids() {
     let mut sc = short_scenario();
-    sc.obstacles = vec![needlesteer::scenario::ObstacleSpec {
-        name: "bone".into(),
-        kind: needlesteer::scenario::ObstacleKind::Sphere,
-        center: Some([0.0, sc.target.deflection, 25.0]),
-        radius: Some(6.0),
-        margin: 0.5,
-        from: None,
-        to: None,
-        point: None,
-        normal: None,
-    }];
+    sc.obstacles = vec![sphere("bone", [0.0, sc.target.deflection, 25.0], 6.0, 0.5)];
     assert!(needlesteer::scenario::violations(&sc).is_empty());
     let rig = Rig::start(&sc, &rig_options()).expect("rig");
     let linked = linked_to(sc.clone(), rig.addr());

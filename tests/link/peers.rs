@@ -49,6 +49,31 @@ fn cpp_peer() -> PathBuf {
     p
 }
 
+/// The C++ peer on a free port sending `pairs` transform pairs: the child and its port.
+fn start_cpp_peer(pairs: u32) -> (std::process::Child, u16) {
+    let mut peer = Command::new(cpp_peer())
+        .args(["0", &pairs.to_string(), "10"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start the C++ peer");
+    let mut err = BufReader::new(peer.stderr.take().expect("stderr"));
+    let mut line = String::new();
+    let port = loop {
+        line.clear();
+        assert!(
+            err.read_line(&mut line).expect("read") > 0,
+            "peer ended early"
+        );
+        if let Some(p) = line.trim().strip_prefix("LISTENING ") {
+            break p.parse::<u16>().expect("port");
+        }
+    };
+    // The rest of stderr is drained, so the peer never blocks on a full pipe.
+    std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
+    (peer, port)
+}
+
 pub(super) fn wait_for_file(path: &Path, limit: Duration) -> String {
     let start = Instant::now();
     while start.elapsed() < limit {
@@ -137,24 +162,7 @@ fn headless_closes_the_loop_through_a_pyigtl_peer() {
 
 #[test]
 fn the_openigtlink_reference_library_reads_our_commands_and_we_read_its_transforms() {
-    let mut peer = Command::new(cpp_peer())
-        .args(["0", "40", "10"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start the C++ peer");
-    let mut err = BufReader::new(peer.stderr.take().expect("stderr"));
-    let mut line = String::new();
-    let port = loop {
-        line.clear();
-        assert!(
-            err.read_line(&mut line).expect("read") > 0,
-            "peer ended early"
-        );
-        if let Some(p) = line.trim().strip_prefix("LISTENING ") {
-            break p.parse::<u16>().expect("port");
-        }
-    };
+    let (peer, port) = start_cpp_peer(40);
     let sc = linked_to(short_scenario(), ([127, 0, 0, 1], port).into());
     let mut run = LinkedRun::new(&sc, Resume::AfterFresh).expect("linked");
     let mut trace = Trace::default();
@@ -191,18 +199,13 @@ fn the_openigtlink_reference_library_reads_our_commands_and_we_read_its_transfor
 /// arc to the target), published to `publish`.
 fn with_a_lesion_beside_the_way(publish: String) -> needlesteer::scenario::Scenario {
     let mut sc = short_scenario();
-    sc.obstacles = vec![needlesteer::scenario::ObstacleSpec {
-        name: "lesion".into(),
-        kind: needlesteer::scenario::ObstacleKind::Sphere,
-        // Beside the way (a 40 mm insertion has no room to go round one in it).
-        center: Some([0.0, sc.target.deflection + 2.5, 25.0]),
-        radius: Some(0.6),
-        margin: 0.3,
-        from: None,
-        to: None,
-        point: None,
-        normal: None,
-    }];
+    // Beside the way (a 40 mm insertion has no room to go round one in it).
+    sc.obstacles = vec![sphere(
+        "lesion",
+        [0.0, sc.target.deflection + 2.5, 25.0],
+        0.6,
+        0.3,
+    )];
     sc.link.publish = Some(publish);
     sc
 }
@@ -211,24 +214,7 @@ fn with_a_lesion_beside_the_way(publish: String) -> needlesteer::scenario::Scena
 /// Slicer's OpenIGTLinkIF turns into a markups list), its points in order along the plan.
 #[test]
 fn the_openigtlink_reference_library_reads_the_published_plan() {
-    let mut peer = Command::new(cpp_peer())
-        .args(["0", "30", "10"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start the C++ peer");
-    let mut err = BufReader::new(peer.stderr.take().expect("stderr"));
-    let mut line = String::new();
-    let port = loop {
-        line.clear();
-        assert!(
-            err.read_line(&mut line).expect("read") > 0,
-            "peer ended early"
-        );
-        if let Some(p) = line.trim().strip_prefix("LISTENING ") {
-            break p.parse::<u16>().expect("port");
-        }
-    };
+    let (peer, port) = start_cpp_peer(30);
     // One connection: the tracker's, the robot's and the publish URL are the same.
     let url = format!("igtl://127.0.0.1:{port}");
     let sc = linked_to(

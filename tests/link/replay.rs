@@ -4,7 +4,7 @@
 
 use std::time::{Duration, Instant};
 
-use super::support::{linked_to, rig_on_a_free_port, short_scenario};
+use super::support::{linked_to, rig_on_a_free_port, short_scenario, sphere};
 use needlesteer::events::Trace;
 use needlesteer::link::journal::{read_records, write_records};
 use needlesteer::link::rig::RigOptions;
@@ -288,17 +288,12 @@ fn a_tracked_moving_target_among_obstacles_replays_bit_for_bit() {
     sc.target.motion.kind = needlesteer::scenario::MotionKind::Sine;
     sc.target.motion.amplitude = [0.0, 0.8, 0.0];
     sc.target.motion.period = 3.0;
-    sc.obstacles = vec![needlesteer::scenario::ObstacleSpec {
-        name: "lesion".into(),
-        kind: needlesteer::scenario::ObstacleKind::Sphere,
-        center: Some([0.0, sc.target.deflection + 2.5, 25.0]),
-        radius: Some(0.6),
-        margin: 0.3,
-        from: None,
-        to: None,
-        point: None,
-        normal: None,
-    }];
+    sc.obstacles = vec![sphere(
+        "lesion",
+        [0.0, sc.target.deflection + 2.5, 25.0],
+        0.6,
+        0.3,
+    )];
     assert!(needlesteer::scenario::violations(&sc).is_empty());
     let (mut run, rig, linked) = journaled_run(sc, RigOptions::default());
     let mut live = Trace::default();

@@ -25,6 +25,21 @@ pub fn short_scenario() -> Scenario {
     sc
 }
 
+/// A sphere obstacle named `name` at `center` (mm) with `radius` and `margin` (mm).
+pub fn sphere(name: &str, center: [f64; 3], radius: f64, margin: f64) -> scenario::ObstacleSpec {
+    scenario::ObstacleSpec {
+        name: name.into(),
+        kind: scenario::ObstacleKind::Sphere,
+        center: Some(center),
+        radius: Some(radius),
+        margin,
+        from: None,
+        to: None,
+        point: None,
+        normal: None,
+    }
+}
+
 /// The scenario linked to one URL for tracker and robot.
 pub fn linked_to(mut sc: Scenario, addr: SocketAddr) -> Scenario {
     let url = format!("igtl://{addr}");

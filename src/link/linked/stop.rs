@@ -32,12 +32,7 @@ impl LinkedRun {
             c.close(CLOSE_LINGER);
         }
         self.closed = true;
-        let depth = self
-            .tracker
-            .last
-            .map(|s| s.position.z)
-            .or(self.robot.depth)
-            .unwrap_or(0.0);
+        let depth = self.depth_now();
         obs.on_event(&Event::Stopped {
             time: self.secs(now),
             depth,
