@@ -20,14 +20,56 @@ const SLICES: usize = 24;
 /// Re-plans kept behind the current plan, fading.
 const PAST_PLANS: usize = 3;
 
-/// Append the translucent shells of every obstacle of `snap` (its own shape, then its
-/// margin): the one the guard holds the needle for, or whose margin the path ahead enters,
-/// in the alarm colour.
-pub fn obstacle_shells(out: &mut Vec<MeshVertex>, snap: &SceneSnapshot, ds: &DisplaySpace) {
-    let alert = snap.controller.clearance.and_then(|c| {
+/// What the shells of a frame depend on: the obstacles (a hash of what they are), the display
+/// space and the obstacle drawn in the alarm colour. Equal keys: the last frame's shells stand
+/// (the obstacles do not move during a run).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShellKey {
+    obstacles: u64,
+    space: (u32, u32, u32),
+    alert: Option<usize>,
+    nearest: Option<usize>,
+}
+
+/// The key of `snap`'s shells in `ds`.
+pub fn shell_key(snap: &SceneSnapshot, ds: &DisplaySpace) -> ShellKey {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    // Their every number, as text: a few microseconds for twenty.
+    format!("{:?}", snap.scene.obstacles).hash(&mut h);
+    ShellKey {
+        obstacles: h.finish(),
+        space: (
+            ds.exaggeration.to_bits(),
+            ds.half.to_bits(),
+            ds.depth.to_bits(),
+        ),
+        alert: alert(snap),
+        nearest: nearest(snap),
+    }
+}
+
+/// The obstacle nearest the tip (or its path ahead), whose margin is drawn.
+fn nearest(snap: &SceneSnapshot) -> Option<usize> {
+    snap.controller.clearance.and_then(|c| c.obstacle)
+}
+
+/// The obstacle the guard holds the needle for, or whose margin the tip or the path ahead
+/// enters.
+fn alert(snap: &SceneSnapshot) -> Option<usize> {
+    snap.controller.clearance.and_then(|c| {
         let entering = c.held || c.ahead.is_some_and(|a| a < 0.0) || c.tip.is_some_and(|t| t < 0.0);
         c.obstacle.filter(|_| entering)
-    });
+    })
+}
+
+/// Append the translucent shells of every obstacle of `snap`, and the margin of the one nearest
+/// the tip (every margin before the run starts; a software rasteriser pays for each translucent
+/// pixel, and the nearest is the one that matters): the one the guard holds the needle for, or
+/// whose margin the path ahead enters, in the alarm colour.
+pub fn obstacle_shells(out: &mut Vec<MeshVertex>, snap: &SceneSnapshot, ds: &DisplaySpace) {
+    let alert = alert(snap);
+    let nearest = nearest(snap);
     for (i, o) in snap.scene.obstacles.iter().enumerate() {
         let base = if alert == Some(i) {
             palette::BAD
@@ -35,7 +77,7 @@ pub fn obstacle_shells(out: &mut Vec<MeshVertex>, snap: &SceneSnapshot, ds: &Dis
             palette::OBSTACLE
         };
         shell(out, ds, &o.shape, 0.0, base.with_alpha(0.75).linear());
-        if o.margin > 0.0 {
+        if o.margin > 0.0 && nearest.is_none_or(|n| n == i) {
             shell(out, ds, &o.shape, o.margin, base.with_alpha(0.18).linear());
         }
     }

@@ -132,6 +132,8 @@ pub struct SceneRenderer {
     buffers: FrameBuffers,
     scratch: Scratch,
     plans: PlanTrail,
+    /// What the obstacle shells in their buffer were built for.
+    shells_drawn: Option<obstacles::ShellKey>,
 }
 
 /// The tissue pass: its cached image, and the reduced-resolution pass while the camera moves.
@@ -230,6 +232,7 @@ impl SceneRenderer {
             },
             scratch: Scratch::default(),
             plans: PlanTrail::default(),
+            shells_drawn: None,
         }
     }
 
@@ -474,11 +477,16 @@ impl SceneRenderer {
         self.buffers
             .meshes
             .upload(device, queue, bytemuck::cast_slice(&self.scratch.meshes));
-        self.scratch.shells.clear();
-        obstacles::obstacle_shells(&mut self.scratch.shells, snapshot, ds);
-        self.buffers
-            .shells
-            .upload(device, queue, bytemuck::cast_slice(&self.scratch.shells));
+        // Rebuilt and uploaded only when the obstacles, the display space or the alarm changed.
+        let key = obstacles::shell_key(snapshot, ds);
+        if self.shells_drawn != Some(key) {
+            self.scratch.shells.clear();
+            obstacles::obstacle_shells(&mut self.scratch.shells, snapshot, ds);
+            self.buffers
+                .shells
+                .upload(device, queue, bytemuck::cast_slice(&self.scratch.shells));
+            self.shells_drawn = Some(key);
+        }
     }
 
     /// Translucent flat geometry: the sliding-surface ribbon and the ultrasound plane.
