@@ -3,7 +3,7 @@
 //! for a simulated recording's replay.
 
 use crate::plant::TrialDraw;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, WorldEdit};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialMetrics};
 use crate::steering::Authority;
@@ -24,6 +24,10 @@ pub struct AppSession {
     pub session: Session,
     /// Its path, plots and reaction times.
     pub views: RunViews,
+    /// The scenario as the clinician's edits left it (its `insertion.max_time` as loaded).
+    world: Scenario,
+    /// The static scene of `world`, once an edit changed it.
+    edited: Option<SceneStatic>,
 }
 
 impl AppSession {
@@ -31,13 +35,35 @@ impl AppSession {
     /// for as long as they like: the scenario's `insertion.max_time` (meant for unattended
     /// runs) is raised to [`INTERACTIVE_MAX_TIME`] unless it is already longer.
     pub fn new(sc: &Scenario, seed: u64, trial: u64) -> Self {
+        let world = sc.clone();
         let mut sc = sc.clone();
         sc.insertion.max_time = Some(sc.max_time().max(INTERACTIVE_MAX_TIME));
         let sc = &sc;
         Self {
             session: Session::new(sc, &TrialDraw::draw(sc, seed, trial)),
             views: RunViews::new(sc.target.deflection),
+            world,
+            edited: None,
         }
+    }
+
+    /// Make a teaching edit of the world, recording it first when a recorder is given; an
+    /// edit the scenario's rules refuse changes nothing and says why.
+    pub fn edit(
+        &mut self,
+        edit: WorldEdit,
+        mut recorder: Option<&mut RecordingWriter>,
+    ) -> Result<(), String> {
+        let next = edit.applied(&self.world)?;
+        if let Some(r) = recorder.as_deref_mut() {
+            r.input(&ClinicianInput::Edit(edit));
+        }
+        let change = edit.describe(&self.world);
+        let mut obs = self.views.fanout(recorder);
+        self.session.on_world_edited(&next, &change, &mut obs);
+        self.edited = Some(SceneStatic::from_scenario(&next));
+        self.world = next;
+        Ok(())
     }
 
     /// Apply one clinician input (recording it first when a recorder is given). Returns the
@@ -47,6 +73,11 @@ impl AppSession {
         input: ClinicianInput,
         mut recorder: Option<&mut RecordingWriter>,
     ) -> Option<f64> {
+        if let ClinicianInput::Edit(edit) = input {
+            // Recorded only if kept (a replay's edits were kept when they were made).
+            let _ = self.edit(edit, recorder);
+            return None;
+        }
         if let Some(r) = recorder.as_deref_mut() {
             match input {
                 ClinicianInput::Step { dt, speed } => r.step(self.session.time(), dt, speed),
@@ -74,6 +105,7 @@ impl AppSession {
                 }
                 reaction
             }
+            ClinicianInput::Edit(_) => unreachable!("taken above"),
             ClinicianInput::Authority(a) => {
                 self.session.set_authority(a);
                 if let Some(r) = obs.recorder.as_deref_mut() {
@@ -128,7 +160,23 @@ impl ClinicianRun for AppSession {
     }
 
     fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
+        let scene = self.edited.as_ref().unwrap_or(scene);
         self.session.snapshot(scene, &self.views.path.points)
+    }
+
+    fn edit_world(
+        &mut self,
+        edit: WorldEdit,
+        recorder: Option<&mut RecordingWriter>,
+    ) -> Result<(), String> {
+        if self.session.is_finished() {
+            return Err("the insertion has ended: reset (R) to edit the next one".into());
+        }
+        self.edit(edit, recorder)
+    }
+
+    fn edited_world(&self) -> Option<(&Scenario, &SceneStatic)> {
+        self.edited.as_ref().map(|scene| (&self.world, scene))
     }
 
     fn summary(&self) -> (bool, TrialMetrics) {

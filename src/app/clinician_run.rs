@@ -8,6 +8,7 @@
 use std::sync::Arc;
 
 use crate::link::ReceivedImage;
+use crate::scenario::{Scenario, WorldEdit};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialMetrics};
 use crate::steering::Authority;
@@ -61,6 +62,27 @@ pub trait ClinicianRun {
 
     /// What is to be shown now (a linked run's built from what was measured).
     fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a>;
+
+    /// A teaching edit of the world (the target or an obstacle moved with the mouse): made and
+    /// recorded, or refused with why. Only a simulated world can be edited; a linked run's
+    /// target and obstacles are the rig's.
+    fn edit_world(
+        &mut self,
+        edit: WorldEdit,
+        recorder: Option<&mut RecordingWriter>,
+    ) -> Result<(), String> {
+        let _ = (edit, recorder);
+        Err(
+            "a linked run's target and obstacles are the rig's: edit them in a simulated \
+             session"
+                .into(),
+        )
+    }
+
+    /// The world as the clinician's edits left it, and its static scene, once edited.
+    fn edited_world(&self) -> Option<(&Scenario, &SceneStatic)> {
+        None
+    }
 
     /// Make sure the needle is stopped before the app goes (a linked run's worker sends speed
     /// 0 with the roll held and closes its connections; a simulation has nothing to do).

@@ -126,6 +126,11 @@ impl GuiApp {
         &mut self.model
     }
 
+    /// Where the 3D view was drawn last frame, logical px.
+    pub fn view_rect(&self) -> egui::Rect {
+        self.guidance.view
+    }
+
     fn with_parts(
         ctx: &egui::Context,
         wgpu: Option<&eframe::egui_wgpu::RenderState>,
@@ -304,6 +309,9 @@ impl GuiApp {
                 let strip_h = GUIDANCE_STRIP.min(rect.height() * 0.3);
                 let (view, strip) = rect.split_top_bottom_at_y(rect.bottom() - strip_h);
                 self.viewport.show(ui, view, strip, &self.model);
+                for edit in self.viewport.take_edits() {
+                    self.model.edit_world(edit);
+                }
                 self.guidance.view = view;
                 self.guidance.strip = strip;
                 self.guidance.ui(ui, &mut self.model, &info);

@@ -53,6 +53,9 @@ pub struct LinkStatus {
     /// The newest ultrasound frame (with `link.image_device`), shared: the status is cloned
     /// every UI frame, the image only when a new one arrives.
     pub image: Option<Arc<ReceivedImage>>,
+    /// The plan the controller side follows around the obstacles, shared like the image, and
+    /// its revision (the re-plans so far).
+    pub plan: (u32, Option<Arc<crate::planning::Plan>>),
 }
 
 impl LinkStatus {
@@ -63,8 +66,16 @@ impl LinkStatus {
         scene: &'a SceneStatic,
         path: &'a [PathPoint],
     ) -> SceneSnapshot<'a> {
-        self.view
-            .snapshot_with_image(scene, path, self.image.as_deref().map(ReceivedImage::view))
+        let snap = self.view.snapshot_with_image(
+            scene,
+            path,
+            self.image.as_deref().map(ReceivedImage::view),
+        );
+        SceneSnapshot {
+            plan: self.plan.1.as_deref(),
+            plan_revision: self.plan.0,
+            ..snap
+        }
     }
 }
 
@@ -126,7 +137,14 @@ impl LinkedRig {
             flip: false,
             authority: None,
             stop: false,
-            status: status_of(&run, 0.0),
+            status: status_of(
+                &run,
+                0.0,
+                (
+                    run.steering().replans(),
+                    run.steering().plan().cloned().map(Arc::new),
+                ),
+            ),
         }));
         let (tx, feed) = channel();
         let controls_for_worker = Arc::clone(&controls);
@@ -226,7 +244,16 @@ fn worker(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
             rate = (samples - window.1) as f64 / elapsed;
             window = (Instant::now(), samples);
         }
-        let status = status_of(&run, rate);
+        let plan = {
+            let held = &lock(controls).status.plan;
+            let now = (run.steering().replans(), run.steering().plan().is_some());
+            if (held.0, held.1.is_some()) == now {
+                held.clone()
+            } else {
+                (now.0, run.steering().plan().cloned().map(Arc::new))
+            }
+        };
+        let status = status_of(&run, rate, plan);
         lock(controls).status = status;
         if run.finish().is_some() {
             // Hold: keep the zero-speed heartbeat going until the clinician disconnects.
@@ -236,7 +263,11 @@ fn worker(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
 }
 
 /// What the UI is shown of `run`, with `rate` tracker samples per second.
-fn status_of(run: &LinkedRun, rate: f64) -> LinkStatus {
+fn status_of(
+    run: &LinkedRun,
+    rate: f64,
+    plan: (u32, Option<Arc<crate::planning::Plan>>),
+) -> LinkStatus {
     let guard = run.guard_output();
     LinkStatus {
         view: run.measured_view(),
@@ -250,5 +281,6 @@ fn status_of(run: &LinkedRun, rate: f64) -> LinkStatus {
         robot_depth: run.robot_state().0,
         finish: run.finish(),
         image: run.received_image().cloned(),
+        plan,
     }
 }

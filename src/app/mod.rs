@@ -26,5 +26,6 @@ pub mod run_views;
 mod screenshot;
 pub mod tradeoff;
 mod viewport;
+mod world_drag;
 
 pub use gui::{AppOptions, open_window};

@@ -24,6 +24,9 @@ pub const MAX_SPEED: f64 = 10.0;
 /// Simulated seconds a finished insertion stays on screen before `repeat_insertions` resets.
 pub const REPEAT_REST_S: f64 = 10.0;
 
+/// How the notice of a refused edit of the world begins.
+const REFUSED_EDIT: &str = "not moved: ";
+
 /// The operator's input during one frame.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FrameInput {
@@ -188,7 +191,43 @@ impl AppModel {
 
     /// The static scene shown.
     pub fn scene(&self) -> &SceneStatic {
-        self.replay.as_ref().map_or(&self.scene, |r| &r.scene)
+        let base = self.replay.as_ref().map_or(&self.scene, |r| &r.scene);
+        self.shown().edited_world().map_or(base, |(_, scene)| scene)
+    }
+
+    /// The scenario of the run shown as the clinician's edits left it.
+    pub fn world(&self) -> &Scenario {
+        match self.shown().edited_world() {
+            Some((world, _)) => world,
+            None => &self.loaded().scenario,
+        }
+    }
+
+    /// Make a teaching edit of the live simulated world (the target or an obstacle moved with
+    /// the mouse): recorded, and the plan follows at once. Refused (with why in `notice`)
+    /// while a replay is open, over a link, after the run ended, or where the scenario's rules
+    /// forbid it (an obstacle over the entry point or the target, a target out of reach).
+    pub fn edit_world(&mut self, edit: crate::scenario::WorldEdit) -> bool {
+        if self.replay.is_some() {
+            self.notice = Some("close the replay to edit the live run".into());
+            return false;
+        }
+        match self.live.edit_world(edit, self.recording.as_mut()) {
+            Ok(()) => {
+                if self
+                    .notice
+                    .as_deref()
+                    .is_some_and(|n| n.starts_with(REFUSED_EDIT))
+                {
+                    self.notice = None;
+                }
+                true
+            }
+            Err(e) => {
+                self.notice = Some(format!("{REFUSED_EDIT}{e}"));
+                false
+            }
+        }
     }
 
     /// The run shown (the replay while one is open, else the live run).
@@ -211,7 +250,9 @@ impl AppModel {
 
     /// The live run's static scene (not a replay's).
     pub fn live_scene(&self) -> &SceneStatic {
-        &self.scene
+        self.live
+            .edited_world()
+            .map_or(&self.scene, |(_, scene)| scene)
     }
 
     /// The scene snapshot of the live run (not a replay's): a linked run's is built from what
@@ -372,7 +413,7 @@ impl AppModel {
             s.stop();
             return;
         }
-        match RerunStream::start(target, &self.loaded, &self.scene, self.trial) {
+        match RerunStream::start(target, &self.loaded, self.live_scene(), self.trial) {
             Ok(s) => {
                 self.set_collect_outbox(true);
                 self.rerun.stream = Some(s);
@@ -397,7 +438,7 @@ impl AppModel {
         let frame = LiveFrame {
             trial: self.trial,
             loaded: &self.loaded,
-            scene: &self.scene,
+            scene: self.live_scene(),
             outbox: &outbox,
             snapshot: self.live_snapshot(),
         };
@@ -482,9 +523,20 @@ impl AppModel {
     }
 
     /// Close the live run (a linked robot stops as its worker goes) and start a simulated one.
+    /// The world as the clinician edited it stays for the next run (the new session folder's
+    /// `scenario.toml` has it); loading the scenario again starts from the file.
     fn reset_simulated(&mut self) {
         self.close_recording();
         self.trial += 1;
+        if let Some((world, scene)) = self.live.edited_world() {
+            let (world, scene) = (world.clone(), scene.clone());
+            if !self.loaded.origin.ends_with("(edited)") {
+                self.loaded.origin = format!("{} (edited)", self.loaded.origin);
+            }
+            self.loaded.source = world.to_toml();
+            self.loaded.scenario = world;
+            self.scene = scene;
+        }
         // Dropping a linked run's worker sends speed 0 with the roll held and closes the
         // connections before the new run starts.
         self.live = Box::new(AppSession::new(

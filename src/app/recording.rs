@@ -43,15 +43,20 @@ pub enum ClinicianInput {
     Flip,
     /// `session.set_authority(..)`.
     Authority(Authority),
+    /// A teaching edit of the world (`session.on_world_edited(..)`): the target or an
+    /// obstacle moved with the mouse.
+    Edit(crate::scenario::WorldEdit),
 }
 
 impl ClinicianInput {
-    /// One `inputs.csv` row (`kind,a,b`; f64 written round-trip exact).
+    /// One `inputs.csv` row (`kind,a,b`, an edit's up to five numbers; f64 written
+    /// round-trip exact).
     pub fn to_csv(&self) -> String {
         match self {
             ClinicianInput::Step { dt, speed } => format!("step,{dt:?},{speed:?}"),
             ClinicianInput::Flip => "flip,,".to_string(),
             ClinicianInput::Authority(a) => format!("authority,{},", authority_name(*a)),
+            ClinicianInput::Edit(e) => e.to_fields(),
         }
     }
 
@@ -65,7 +70,7 @@ impl ClinicianInput {
             }),
             "flip" => Some(ClinicianInput::Flip),
             "authority" => parse_authority(f.next()?).map(ClinicianInput::Authority),
-            _ => None,
+            kind => crate::scenario::WorldEdit::from_fields(kind, f).map(ClinicianInput::Edit),
         }
     }
 }
@@ -225,7 +230,7 @@ impl RecordingWriter {
         writeln!(ticks, "{TICKS_HEADER}")?;
         let events = open("events.jsonl")?;
         let mut inputs = open("inputs.csv")?;
-        writeln!(inputs, "kind,a,b")?;
+        writeln!(inputs, "kind,a,b,c,d,e")?;
         Ok(Self {
             dir,
             ticks,
@@ -481,6 +486,10 @@ mod tests {
             },
             ClinicianInput::Flip,
             ClinicianInput::Authority(Authority::Advisory),
+            ClinicianInput::Edit(crate::scenario::WorldEdit::MoveObstacle {
+                index: 2,
+                to: [0.1, -0.25, 61.0],
+            }),
         ] {
             assert_eq!(ClinicianInput::from_csv(&i.to_csv()), Some(i));
         }

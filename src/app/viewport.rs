@@ -12,6 +12,8 @@ use crate::render::{
 };
 
 use super::model::AppModel;
+use super::world_drag::{ViewGeometry, WorldDrag};
+use crate::scenario::WorldEdit;
 
 /// Width of the view toolbar (presets, exaggeration, ribbon), logical px.
 pub const TOOLBAR_WIDTH: f32 = 440.0;
@@ -43,6 +45,8 @@ pub struct Viewport {
     pub drew: bool,
     scene_name: String,
     orbit: bool,
+    /// Moving the target and the obstacles with the mouse (Ctrl held).
+    drag: WorldDrag,
 }
 
 impl Viewport {
@@ -74,6 +78,7 @@ impl Viewport {
             drew: false,
             scene_name: String::new(),
             orbit: false,
+            drag: WorldDrag::default(),
         }
     }
 
@@ -102,7 +107,10 @@ impl Viewport {
             self.reset_camera(model);
         }
         let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
-        self.interact(ui, &resp, rect);
+        let editing = self.edit_world(ui, &resp, rect, model);
+        if !editing {
+            self.interact(ui, &resp, rect);
+        }
         if self.orbit
             && let Some(cam) = self.camera.as_mut()
         {
@@ -164,7 +172,30 @@ impl Viewport {
             Color32::WHITE,
         );
         self.drew = true;
+        if let Some(view) = geometry(self.camera.as_ref(), &self.options, rect, model) {
+            self.drag.paint(ui, &view);
+        }
         self.toolbar(ui, strip, model);
+    }
+
+    /// The mouse's edits of a live simulated world (Ctrl held); returns whether it took the
+    /// pointer this frame.
+    fn edit_world(
+        &mut self,
+        ui: &egui::Ui,
+        resp: &egui::Response,
+        rect: Rect,
+        model: &AppModel,
+    ) -> bool {
+        match geometry(self.camera.as_ref(), &self.options, rect, model) {
+            Some(view) => self.drag.interact(ui, resp, &view),
+            None => false,
+        }
+    }
+
+    /// The mouse's edits of the world since the last call, for the model to make.
+    pub fn take_edits(&mut self) -> Vec<WorldEdit> {
+        self.drag.take_edits()
     }
 
     fn interact(&mut self, ui: &egui::Ui, resp: &egui::Response, rect: Rect) {
@@ -255,6 +286,27 @@ impl Viewport {
             self.reset_camera(model);
         }
     }
+}
+
+/// What the mouse may edit in the view: the live simulated world (not a replay, not a
+/// linked run's) once there is a camera.
+fn geometry<'a>(
+    camera: Option<&'a Camera>,
+    options: &'a RenderOptions,
+    rect: Rect,
+    model: &'a AppModel,
+) -> Option<ViewGeometry<'a>> {
+    if model.replay().is_some() || model.is_linked() {
+        return None;
+    }
+    let target = model.live().session()?.target_position();
+    Some(ViewGeometry {
+        camera: camera?,
+        options,
+        rect,
+        world: model.world(),
+        target,
+    })
 }
 
 impl Gpu {

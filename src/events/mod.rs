@@ -112,6 +112,9 @@ pub enum ReplanReason {
     LeftTheTube,
     /// The guard's look-ahead found the path ahead entering an obstacle's margin.
     ObstacleAhead,
+    /// The world was edited: the target moved or an obstacle placed, moved or taken away
+    /// (teaching, `scenario::WorldEdit`).
+    WorldEdited,
 }
 
 /// A discrete event of a session.
@@ -244,6 +247,16 @@ pub enum Event {
         /// Why.
         reason: ReplanReason,
     },
+    /// The world was edited (teaching, `scenario::WorldEdit`): the target moved across, or
+    /// an obstacle was placed, moved or taken away.
+    WorldEdited {
+        /// s.
+        time: f64,
+        /// mm.
+        depth: f64,
+        /// What changed, in words.
+        change: String,
+    },
     /// The run was stopped from outside (a signal, the window closed, a panic): speed 0 was
     /// commanded with the roll held, and the connections closed.
     Stopped {
@@ -272,6 +285,7 @@ impl Event {
             | Event::Alarm { time, .. }
             | Event::AlarmCleared { time, .. }
             | Event::Replanned { time, .. }
+            | Event::WorldEdited { time, .. }
             | Event::Stopped { time, .. } => *time,
         }
     }
@@ -291,6 +305,7 @@ impl Event {
             | Event::Alarm { depth, .. }
             | Event::AlarmCleared { depth, .. }
             | Event::Replanned { depth, .. }
+            | Event::WorldEdited { depth, .. }
             | Event::Stopped { depth, .. } => *depth,
         }
     }
@@ -376,6 +391,7 @@ impl Event {
                     ReplanReason::TargetMoved => "the target moved",
                     ReplanReason::LeftTheTube => "the tip left the plan's tube",
                     ReplanReason::ObstacleAhead => "an obstacle's margin ahead",
+                    ReplanReason::WorldEdited => "the target or an obstacle was moved",
                 },
                 if *arcs == 0 {
                     "straight".to_string()
@@ -391,6 +407,11 @@ impl Event {
                     "{time:7.2} s  {depth:6.1} mm  alarm cleared ({alarm:?}): motion may resume"
                 )
             }
+            Event::WorldEdited {
+                time,
+                depth,
+                change,
+            } => format!("{time:7.2} s  {depth:6.1} mm  edited: {change}"),
             Event::Stopped { time, depth, cause } => format!(
                 "{time:7.2} s  {depth:6.1} mm  STOPPED: {}: speed 0 sent, roll held",
                 cause.describe()

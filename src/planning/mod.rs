@@ -17,7 +17,7 @@ pub use look_ahead::{Ahead, look_ahead};
 pub use plan::{CLEARANCE_SPACING, Desired, Plan};
 pub use problem::{Problem, reaches};
 pub use rrt::{NoPlan, Planned, plan};
-pub use shape::{Obstacle, Shape, nearest, obstacles_of, plane_in_box};
+pub use shape::{Obstacle, Shape, fingerprint, nearest, obstacles_of, plane_in_box};
 
 use crate::scenario::Scenario;
 

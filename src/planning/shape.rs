@@ -40,6 +40,36 @@ impl Obstacle {
     }
 }
 
+/// A fingerprint of `obstacles`, their names and every number: equal while none was placed,
+/// moved or taken away (what a view's cache of them is keyed by).
+pub fn fingerprint(obstacles: &[Obstacle]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    for o in obstacles {
+        o.name.hash(&mut h);
+        let mut put = |v: f64| v.to_bits().hash(&mut h);
+        put(o.margin);
+        match o.shape {
+            Shape::Sphere { center, radius } => {
+                center.to_array().into_iter().for_each(&mut put);
+                put(radius);
+            }
+            Shape::Capsule { from, to, radius } => {
+                from.to_array().into_iter().for_each(&mut put);
+                to.to_array().into_iter().for_each(&mut put);
+                put(radius);
+            }
+            Shape::Halfspace { point, normal } => {
+                point.to_array().into_iter().for_each(&mut put);
+                normal.to_array().into_iter().for_each(&mut put);
+            }
+        }
+        // The kind, so that no two kinds' numbers read alike.
+        std::mem::discriminant(&o.shape).hash(&mut h);
+    }
+    h.finish()
+}
+
 /// The obstacles of a scenario, in its order.
 pub fn obstacles_of(specs: &[ObstacleSpec]) -> Vec<Obstacle> {
     specs

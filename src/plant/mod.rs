@@ -217,6 +217,12 @@ impl Plant {
         }
     }
 
+    /// Move the true target's planned position to `p`, mm (a teaching edit): its own motion
+    /// and the bevel's push go on from there.
+    pub fn set_target(&mut self, p: DVec3) {
+        self.target = p;
+    }
+
     /// Whether the true target moves (on its own or pushed by the bevel).
     pub fn target_moves(&self) -> bool {
         self.mech.push.is_some() || !self.motion.is_none()

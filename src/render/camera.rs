@@ -186,6 +186,38 @@ impl Camera {
         self.display_view_proj(aspect, options) * Mat4::from_scale(Vec3::new(e, e, 1.0))
     }
 
+    /// How far a world point at `world_mm` moves (mm) when it is dragged by `delta_px` (x
+    /// right, y down) in an image `height_px` high, within the plane through it parallel to
+    /// the screen: the inverse of [`project`](Self::project) for a drag. Zero for a zero
+    /// height or a point behind a perspective eye.
+    pub fn drag_to_world(
+        &self,
+        world_mm: DVec3,
+        delta_px: Vec2,
+        height_px: f32,
+        options: &RenderOptions,
+    ) -> DVec3 {
+        if !(height_px > 0.0 && delta_px.is_finite()) {
+            return DVec3::ZERO;
+        }
+        let e = options.effective_exaggeration() as f64;
+        let scale = DVec3::new(e, e, 1.0);
+        let half_tan = (self.fov_y * 0.5).tan();
+        let visible = if self.orthographic {
+            2.0 * self.distance * half_tan
+        } else {
+            let p = (world_mm * scale).as_vec3();
+            let ahead = (p - self.eye(options)).dot(-self.back());
+            if ahead <= 0.0 {
+                return DVec3::ZERO;
+            }
+            2.0 * ahead * half_tan
+        };
+        let per_px = visible / height_px;
+        let d = (self.right() * delta_px.x - self.up() * delta_px.y) * per_px;
+        d.as_dvec3() / scale
+    }
+
     /// Pixel coordinates (x right, y down, origin top-left) of a world point in an image of
     /// `size` px; `None` behind the camera, outside the view volume or for a zero size.
     pub fn project(
@@ -210,5 +242,40 @@ impl Camera {
             (ndc.x * 0.5 + 0.5) * size[0] as f32,
             (0.5 - ndc.y * 0.5) * size[1] as f32,
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_drag_moves_the_point_under_the_cursor_by_the_drag() {
+        let scene = SceneStatic::from_scenario(
+            &crate::scenario::load("avoid-obstacles")
+                .expect("bundled")
+                .scenario,
+        );
+        let options = RenderOptions::default();
+        let size = [1200, 700];
+        let p = DVec3::new(0.0, 1.4, 55.0);
+        let delta = Vec2::new(37.0, -21.0);
+        for preset in [ViewPreset::Side, ViewPreset::Top, ViewPreset::AlongNeedle] {
+            let mut cam = Camera::preset_with(preset, &scene, &options);
+            cam.orbit(0.3, 0.2);
+            let at = cam.project(p, size, &options).expect("in view");
+            let moved = p + cam.drag_to_world(p, delta, size[1] as f32, &options);
+            let now = cam.project(moved, size, &options).expect("in view");
+            assert!(
+                (now - at - delta).length() < 0.05,
+                "{preset:?}: {at} -> {now}, wanted {delta}"
+            );
+        }
+        let side = Camera::preset_with(ViewPreset::Side, &scene, &options);
+        let d = side.drag_to_world(p, delta, size[1] as f32, &options);
+        assert!(
+            d.x.abs() < 1e-9,
+            "a side-view drag stays in the y–z plane: {d}"
+        );
     }
 }

@@ -22,7 +22,7 @@ const PAST_PLANS: usize = 3;
 
 /// What the shells of a frame depend on: the obstacles (a hash of what they are), the display
 /// space and the obstacle drawn in the alarm colour. Equal keys: the last frame's shells stand
-/// (the obstacles do not move during a run).
+/// (the obstacles move only when the clinician edits them).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShellKey {
     obstacles: u64,
@@ -33,12 +33,8 @@ pub struct ShellKey {
 
 /// The key of `snap`'s shells in `ds`.
 pub fn shell_key(snap: &SceneSnapshot, ds: &DisplaySpace) -> ShellKey {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    // Their every number, as text: a few microseconds for twenty.
-    format!("{:?}", snap.scene.obstacles).hash(&mut h);
     ShellKey {
-        obstacles: h.finish(),
+        obstacles: crate::planning::fingerprint(&snap.scene.obstacles),
         space: (
             ds.exaggeration.to_bits(),
             ds.half.to_bits(),

@@ -24,19 +24,47 @@ fn v3(p: DVec3) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
 }
 
-/// The plan's revision last logged, so a plan goes out once per re-plan.
+/// The plan's revision last logged, so a plan goes out once per re-plan; the obstacles
+/// logged, so that an edit logs them again.
 #[derive(Debug, Default)]
 pub struct ObstacleLog {
     logged: Option<(u32, bool)>,
+    /// The fingerprint of the obstacles logged and their entities.
+    shown: Option<(u64, Vec<String>)>,
+}
+
+/// The entities obstacle `i` of `name` is logged to.
+fn entities_of(name: &str, i: usize) -> [String; 4] {
+    let part = e::layer_part(name, i);
+    let path = format!("{}/{part}", e::WORLD_OBSTACLES);
+    [
+        format!("{path}/margin"),
+        path,
+        format!("{}/obstacles/{part}", e::SIDE),
+        format!("{}/obstacles/{part}", e::TOP),
+    ]
 }
 
 impl ObstacleLog {
-    /// Log every obstacle of `scene` (nothing without obstacles).
+    /// Log every obstacle of `scene` (nothing without obstacles), static: the world as it is
+    /// now. Logged again after an edit, when the entities of obstacles taken away are cleared.
     pub fn log_static(
-        &self,
+        &mut self,
         rec: &RecordingStream,
         scene: &SceneStatic,
     ) -> RecordingStreamResult<()> {
+        let now: Vec<String> = scene
+            .obstacles
+            .iter()
+            .enumerate()
+            .flat_map(|(i, o)| entities_of(&o.name, i))
+            .collect();
+        if let Some((_, before)) = self.shown.take() {
+            for gone in before.iter().filter(|p| !now.contains(p)) {
+                rec.log_static(gone.as_str(), &rerun::Clear::flat())?;
+            }
+        }
+        self.shown = Some((crate::planning::fingerprint(&scene.obstacles), now));
         if scene.obstacles.is_empty() {
             return Ok(());
         }
@@ -137,6 +165,12 @@ impl ObstacleLog {
         rec: &RecordingStream,
         snap: &SceneSnapshot<'_>,
     ) -> RecordingStreamResult<()> {
+        let edited = self.shown.as_ref().is_some_and(|(fingerprint, _)| {
+            *fingerprint != crate::planning::fingerprint(&snap.scene.obstacles)
+        });
+        if edited {
+            self.log_static(rec, snap.scene)?;
+        }
         if snap.scene.obstacles.is_empty() {
             return Ok(());
         }

@@ -2,6 +2,7 @@
 //! Loading refuses a bad file before anything runs, naming the file, the key and the range.
 
 mod bundled;
+mod edit;
 mod link;
 mod model;
 mod motion;
@@ -13,6 +14,7 @@ mod validate;
 use std::path::{Path, PathBuf};
 
 pub use bundled::{BUNDLED, bundled, bundled_names};
+pub use edit::{PLACED_RADIUS, WorldEdit, anchor};
 pub use link::{
     DEFAULT_BASE_DEVICE, DEFAULT_COMMAND_DEVICE, DEFAULT_TIP_DEVICE, IDENTITY_4X4, IgtlUrl,
 };

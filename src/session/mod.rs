@@ -545,6 +545,26 @@ impl Session {
         }
     }
 
+    /// Take a teaching edit of the world: `edited` is the scenario with it made
+    /// ([`crate::scenario::WorldEdit::applied`]), `change` says what it was. The true target
+    /// and obstacles move at once, and the controller side steers and plans to them
+    /// ([`Steering::on_world_edited`]).
+    pub fn on_world_edited<O: Observer>(&mut self, edited: &Scenario, change: &str, obs: &mut O) {
+        let (time, depth) = (self.clock.time, self.plant.needle.z());
+        obs.on_event(&Event::WorldEdited {
+            time,
+            depth,
+            change: change.to_string(),
+        });
+        self.cfg.target_deflection = edited.target.deflection;
+        self.plant.set_target(crate::scenario::target_point(edited));
+        self.measured.obstacles = crate::planning::obstacles_of(&edited.obstacles);
+        self.steer.on_world_edited(edited, time, depth, obs);
+        if self.steer.obstacle_hold().is_some() != self.clock.held.is_some() {
+            self.on_obstacle_hold(obs);
+        }
+    }
+
     /// The alarm in force: the guard holds the needle before an obstacle.
     pub fn alarm(&self) -> Option<crate::events::Alarm> {
         self.clock.held.map(|_| crate::events::Alarm::ObstacleAhead)

@@ -97,6 +97,24 @@ struct Replanner {
     failing: bool,
 }
 
+impl Replanner {
+    /// What re-planning around `sc`'s obstacles needs; `None` without obstacles.
+    fn for_scenario(sc: &Scenario) -> Option<Self> {
+        (!sc.obstacles.is_empty()).then(|| Replanner {
+            obstacles: crate::planning::planning_obstacles(sc),
+            guarded: crate::planning::obstacles_of(&sc.obstacles),
+            spec: sc.planner,
+            kappa_max: crate::planning::kappa_max(sc),
+            needle_kappa: sc.needle.curvature,
+            planar: !sc.controller.kind_is_3d(),
+            planned_target: crate::scenario::target_point(sc),
+            last_try: f64::NEG_INFINITY,
+            replans: 0,
+            failing: false,
+        })
+    }
+}
+
 /// The plan a scenario's controller side starts with: `None` without obstacles, else the plan
 /// around them or why there is none (`planning::plan_scenario`).
 pub fn first_plan(sc: &Scenario) -> Option<Result<Plan, NoPlan>> {
@@ -206,18 +224,7 @@ impl Steering {
             no_plan,
             last_depth: 0.0,
             last_speed: 0.0,
-            replanner: (!sc.obstacles.is_empty()).then(|| Replanner {
-                obstacles: crate::planning::planning_obstacles(sc),
-                guarded: crate::planning::obstacles_of(&sc.obstacles),
-                spec: sc.planner,
-                kappa_max: crate::planning::kappa_max(sc),
-                needle_kappa: sc.needle.curvature,
-                planar: !sc.controller.kind_is_3d(),
-                planned_target: crate::scenario::target_point(sc),
-                last_try: f64::NEG_INFINITY,
-                replans: 0,
-                failing: false,
-            }),
+            replanner: Replanner::for_scenario(sc),
             tracked_target: None,
             aim: None,
             predictor: TargetPredictor::default(),
@@ -467,6 +474,72 @@ impl Steering {
         });
         if due {
             self.replan(time, depth, aim, ReplanReason::TargetMoved, obs);
+        }
+    }
+
+    /// The world was edited (teaching, [`crate::scenario::WorldEdit`]): `sc` has the new
+    /// target and obstacles. The controller side steers to that target and plans around those
+    /// obstacles at once: from the tip's estimated pose once there is one, else from the entry
+    /// as a fresh run would. A failed re-plan keeps the plan in hand and warns; the guard's
+    /// look-ahead still holds the needle before any margin.
+    pub fn on_world_edited<O: Observer>(
+        &mut self,
+        sc: &Scenario,
+        time: f64,
+        depth: f64,
+        obs: &mut O,
+    ) {
+        self.target_deflection = sc.target.deflection;
+        if let Some(l) = self.lateral.as_mut() {
+            l.target = sc.target.lateral;
+        }
+        let replans = self.replanner.as_ref().map_or(0, |r| r.replans);
+        self.replanner = Replanner::for_scenario(sc).map(|r| Replanner { replans, ..r });
+        // Indices into the old obstacles: the next reading finds them again.
+        self.ahead = None;
+        if self.replanner.is_none() {
+            (self.plan, self.no_plan, self.hold) = (None, None, None);
+            return;
+        }
+        let target = match self.tracked_target {
+            Some(_) => self.aim.unwrap_or(crate::scenario::target_point(sc)),
+            None => crate::scenario::target_point(sc),
+        };
+        if self.estimated_pose(depth).is_some() {
+            if self.replan(time, depth, target, ReplanReason::WorldEdited, obs) {
+                self.hold = None;
+            }
+            return;
+        }
+        if let Some(r) = self.replanner.as_mut() {
+            r.last_try = time;
+        }
+        match crate::planning::plan_scenario(sc) {
+            Ok(p) => {
+                obs.on_event(&Event::Replanned {
+                    time,
+                    depth,
+                    arcs: p.plan.arcs.len(),
+                    target: target.to_array(),
+                    reason: ReplanReason::WorldEdited,
+                });
+                if let Some(r) = self.replanner.as_mut() {
+                    r.replans += 1;
+                }
+                (self.plan, self.no_plan) = (Some(p.plan), None);
+            }
+            Err(e) => {
+                obs.on_event(&Event::Warning {
+                    time,
+                    depth,
+                    kind: WarningKind::NoPlan,
+                    message: format!(
+                        "no plan around the obstacles as edited, the controller steers \
+                         straight at the target: {e}"
+                    ),
+                });
+                (self.plan, self.no_plan) = (None, Some(e));
+            }
         }
     }
 

@@ -764,3 +764,138 @@ fn the_app_stops_before_an_obstacle_and_a_flip_clears_the_way() {
     assert!(sim(&m).tip_position().z > at.z + 1.0);
     assert!(sim(&m).metrics().min_clearance_mm.unwrap() >= 0.0);
 }
+
+#[test]
+fn edits_of_the_world_are_recorded_replay_exactly_and_stay_for_the_next_run() {
+    use needlesteer::scenario::WorldEdit;
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let loaded = scenario::load("avoid-obstacles").expect("bundled scenario");
+    let mut m = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: Some(tmp.path().to_path_buf()),
+            seed: 5,
+            time_scale: 4.0,
+        },
+    );
+    m.teleop.autopilot = true;
+    // Half way, the target moves up and a sphere goes in below the way; a sphere over the
+    // target is refused and changes nothing.
+    frames_until(&mut m, IDLE, 30 * 60, |m| sim(m).tip_position().z >= 50.0);
+    assert!(m.edit_world(WorldEdit::MoveTarget { x: 0.0, y: 1.0 }));
+    let target = scenario::target_point(m.world());
+    assert!(!m.edit_world(WorldEdit::AddSphere {
+        center: target.to_array(),
+        radius: 2.0,
+        margin: 0.5,
+    }));
+    assert!(
+        m.notice.as_deref().is_some_and(|n| n.contains("target")),
+        "{:?}",
+        m.notice
+    );
+    assert!(m.edit_world(WorldEdit::AddSphere {
+        center: [0.0, -6.0, 85.0],
+        radius: 1.0,
+        margin: 0.5,
+    }));
+    assert_eq!(m.notice, None);
+    assert_eq!(m.scene().obstacles.len(), 3);
+    frames_until(&mut m, IDLE, 30 * 200, |m| m.shown().is_finished());
+    let live = sim(&m).metrics();
+    assert!(live.reached && !live.margin_entered, "{live:?}");
+    assert!(live.target_error_mm.abs() < 1.0, "{live:?}");
+    let world = m.world().clone();
+    // The next run starts in the edited world.
+    m.reset();
+    assert_eq!(m.live_loaded().scenario.obstacles, world.obstacles);
+    assert_eq!(m.live_loaded().scenario.target.deflection, 1.0);
+    assert!(m.live_loaded().origin.ends_with("(edited)"));
+    drop(m);
+    let mut sessions: Vec<_> = std::fs::read_dir(tmp.path())
+        .expect("sessions")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    sessions.sort();
+    let first = &sessions[0];
+    let inputs = std::fs::read_to_string(first.join("inputs.csv")).expect("inputs");
+    assert_eq!(
+        inputs
+            .lines()
+            .filter(|l| l.starts_with("add_sphere,"))
+            .count(),
+        1
+    );
+    assert_eq!(
+        inputs
+            .lines()
+            .filter(|l| l.starts_with("move_target,"))
+            .count(),
+        1
+    );
+    let mut r = Replay::open(first).expect("open replay");
+    r.seek_end();
+    assert_eq!(r.shown().session().expect("simulated").metrics(), live);
+    assert_eq!(r.loaded.scenario.obstacles.len(), 2, "the file as it was");
+    // The next session's scenario file is the edited world.
+    let next = scenario::Scenario::from_toml(
+        &std::fs::read_to_string(sessions[1].join("scenario.toml")).expect("scenario"),
+        "next",
+    )
+    .expect("parses");
+    assert_eq!(next.obstacles, world.obstacles);
+}
+
+#[test]
+fn linked_with_obstacles_the_app_draws_the_plan_the_controller_side_follows() {
+    let mut loaded = super::short_linked_scenario();
+    let sc = &mut loaded.scenario;
+    sc.obstacles = scenario::load("avoid-obstacles")
+        .expect("bundled scenario")
+        .scenario
+        .obstacles;
+    sc.obstacles.truncate(1);
+    sc.obstacles[0].center = Some([0.0, -3.0, 25.0]);
+    // Within the plan's curvature bound over the short insertion of the stiffer needle.
+    sc.target.deflection = 0.5;
+    sc.design.curvature_estimate = 0.005;
+    assert!(
+        scenario::violations(sc).is_empty(),
+        "{:?}",
+        scenario::violations(sc)
+    );
+    let first = needlesteer::steering::first_plan(sc).expect("obstacles");
+    assert!(first.is_ok(), "{first:?}");
+    let options = needlesteer::link::rig::RigOptions {
+        port: 0,
+        ..Default::default()
+    };
+    let rig = needlesteer::link::rig::Rig::start(sc, &options).expect("rig");
+    let mut m = AppModel::new(
+        loaded,
+        ModelConfig {
+            sessions_dir: None,
+            seed: 7,
+            time_scale: 1.0,
+        },
+    );
+    m.link.tracker_url = format!("igtl://{}", rig.addr());
+    assert!(m.connect_link(), "{:?}", m.notice);
+    wall_frames(&mut m, IDLE, 5.0, |m| m.link_status().is_some());
+    let snap = m.snapshot();
+    let plan = snap.plan.expect("the plan is drawn over the link too");
+    assert!(
+        plan.end().is_some_and(|e| (e.z - 40.0).abs() < 1e-6),
+        "{plan:?}"
+    );
+    assert!(!snap.scene.obstacles.is_empty());
+    // Editing is the simulated world's only.
+    assert!(!m.edit_world(needlesteer::scenario::WorldEdit::RemoveObstacle { index: 0 }));
+    assert!(
+        m.notice.as_deref().is_some_and(|n| n.contains("rig")),
+        "{:?}",
+        m.notice
+    );
+    m.disconnect_link();
+    drop(rig);
+}

@@ -11,12 +11,17 @@ use needlesteer::rerun_sink::entities as e;
 use needlesteer::scenario;
 
 fn model() -> AppModel {
+    model_of("paper-set1", 1.0)
+}
+
+/// The app on bundled scenario `spec` at `time_scale`, the autopilot on.
+fn model_of(spec: &str, time_scale: f64) -> AppModel {
     let mut m = AppModel::new(
-        scenario::load("paper-set1").expect("bundled scenario"),
+        scenario::load(spec).expect("bundled scenario"),
         ModelConfig {
             sessions_dir: None,
             seed: 5,
-            time_scale: 1.0,
+            time_scale,
         },
     );
     m.teleop.autopilot = true;
@@ -118,4 +123,44 @@ fn the_app_linked_to_the_rig_streams_what_was_measured() {
     assert!(rec.rows(e::NEEDLE_TIP) > 5, "{:?}", rec.rows);
     assert!(rec.rows(e::PLOT_ERROR_MEASURED) > 20, "{:?}", rec.rows);
     assert_eq!(rec.rows(e::PLOT_ERROR_TRUE), 0, "{:?}", rec.rows);
+}
+
+#[test]
+fn an_edit_of_the_world_is_streamed_the_placed_sphere_logged_and_the_event_too() {
+    use needlesteer::scenario::WorldEdit;
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let got = tmp.path().join("got.rrd");
+    let mut server = RerunServer::start(&got, &tmp.path().join("server.log"));
+    let mut m = model_of("avoid-obstacles", 4.0);
+    m.toggle_rerun(&StreamTarget::Connect(server.url()));
+    assert!(m.rerun().stream.is_some(), "{:?}", m.rerun().error);
+    for _ in 0..20 {
+        m.advance(0.1, &FrameInput::default());
+    }
+    assert!(m.edit_world(WorldEdit::AddSphere {
+        center: [0.0, 5.0, 40.0],
+        radius: 1.0,
+        margin: 0.5,
+    }));
+    for _ in 0..20 {
+        m.advance(0.1, &FrameInput::default());
+    }
+    assert!(m.rerun().error.is_none(), "{:?}", m.rerun().error);
+    m.toggle_rerun(&StreamTarget::Spawn);
+    server.stop();
+    verify(&got, false);
+    let rec = Recording::read(&got);
+    let placed = format!("{}/placed_3", e::WORLD_OBSTACLES);
+    assert!(
+        rec.rows(&placed) >= 1,
+        "{:?}",
+        rec.rows.keys().collect::<Vec<_>>()
+    );
+    assert!(
+        rec.event_lines
+            .iter()
+            .any(|l| l.contains("edited: a sphere")),
+        "{:?}",
+        rec.event_lines
+    );
 }

@@ -543,3 +543,127 @@ fn advisory_mode_with_the_3d_controller_advises_a_roll_angle_and_f_carries_it_ou
         .expect("the roll started");
     assert_eq!(angle, roll);
 }
+
+/// A primary or secondary press and release at `at` with Ctrl held.
+fn ctrl_click(
+    h: &mut Harness<'_, GuiApp>,
+    at: eframe::egui::Pos2,
+    button: eframe::egui::PointerButton,
+) {
+    use eframe::egui::{Event as E, Modifiers};
+    h.event(E::ModifiersChanged(Modifiers::COMMAND));
+    h.event(E::PointerMoved(at));
+    for pressed in [true, false] {
+        h.event(E::PointerButton {
+            pos: at,
+            button,
+            pressed,
+            modifiers: Modifiers::COMMAND,
+        });
+    }
+    h.run_steps(2);
+}
+
+#[test]
+fn with_ctrl_the_mouse_places_moves_and_takes_away_an_obstacle_and_the_plan_follows() {
+    use eframe::egui::{Event as E, Modifiers, PointerButton, vec2};
+    let model = AppModel::new(
+        scenario::load("avoid-obstacles").expect("bundled scenario"),
+        ModelConfig {
+            sessions_dir: None,
+            seed: 3,
+            time_scale: 1.0,
+        },
+    );
+    let mut h = harness_of(model);
+    h.run_steps(3);
+    let view = h.state().view_rect();
+    let plan_of = |h: &Harness<'_, GuiApp>| {
+        h.state()
+            .model()
+            .shown()
+            .session()
+            .and_then(|s| s.steering().plan().cloned())
+    };
+    let first_plan = plan_of(&h);
+    // Empty tissue a quarter of the way in, well above the needle's way.
+    let at = view.center() + vec2(-0.2 * view.width(), -0.33 * view.height());
+    assert!(view.contains(at + vec2(0.0, -40.0)));
+    ctrl_click(&mut h, at, PointerButton::Primary);
+    let world = h.state().model().world().clone();
+    assert_eq!(world.obstacles.len(), 3, "{:?}", h.state().model().notice);
+    let placed = world.obstacles[2].center.expect("a sphere");
+    assert_eq!(
+        placed[0], 0.0,
+        "a planar scenario's sphere is in the steering plane"
+    );
+    // Drag it 40 px up (toward +y in the side view, away from the way), in steps as a hand
+    // would.
+    h.event(E::PointerButton {
+        pos: at,
+        button: PointerButton::Primary,
+        pressed: true,
+        modifiers: Modifiers::COMMAND,
+    });
+    for i in 1..=8 {
+        h.event(E::PointerMoved(at + vec2(0.0, -5.0 * i as f32)));
+        h.run_steps(1);
+    }
+    let to = at + vec2(0.0, -40.0);
+    h.event(E::PointerButton {
+        pos: to,
+        button: PointerButton::Primary,
+        pressed: false,
+        modifiers: Modifiers::COMMAND,
+    });
+    h.run_steps(2);
+    let moved = h.state().model().world().obstacles[2]
+        .center
+        .expect("a sphere");
+    assert!(moved[1] > placed[1] + 0.5, "{placed:?} -> {moved:?}");
+    assert!(
+        (moved[2] - placed[2]).abs() < 1e-6,
+        "{placed:?} -> {moved:?}"
+    );
+    let events = &h.state().model().shown().views().history.events;
+    let edits = events
+        .iter()
+        .filter(|e| matches!(e, Event::WorldEdited { .. }))
+        .count();
+    assert!(edits >= 2, "{events:?}");
+    assert!(
+        events.iter().any(|e| matches!(e, Event::Replanned { .. })),
+        "{events:?}"
+    );
+    // Planned again at each edit (here to the same way: the sphere is clear of it).
+    let session = h.state().model().shown().session().expect("simulated");
+    assert!(
+        session.steering().replans() >= 2,
+        "{}",
+        session.steering().replans()
+    );
+    assert_eq!(plan_of(&h), first_plan);
+    // The whole screen shows the edited world: the scene the renderer draws has it.
+    assert_eq!(h.state().model().scene().obstacles.len(), 3);
+    // Right-click takes it away.
+    ctrl_click(&mut h, to, PointerButton::Secondary);
+    assert_eq!(
+        h.state().model().world().obstacles.len(),
+        2,
+        "{:?} {moved:?}",
+        h.state().model().notice
+    );
+    assert_eq!(h.state().model().scene().obstacles.len(), 2);
+    // Without Ctrl a click places nothing (the camera has the mouse).
+    h.event(E::ModifiersChanged(Modifiers::NONE));
+    for pressed in [true, false] {
+        h.event(E::PointerButton {
+            pos: at,
+            button: PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        });
+    }
+    h.run_steps(2);
+    assert_eq!(h.state().model().world().obstacles.len(), 2);
+}

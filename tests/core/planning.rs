@@ -340,3 +340,135 @@ fn a_flip_that_clears_the_way_releases_the_hold() {
     }
     assert!(session.tip_position().z > at.z + 1.0);
 }
+
+/// Step `session` at the scenario's speed until the tip is at `depth` mm (or the run ends).
+fn insert_to(
+    session: &mut needlesteer::session::Session,
+    depth: f64,
+    speed: f64,
+    trace: &mut needlesteer::events::Trace,
+) {
+    while session.tip_position().z < depth && !session.is_finished() {
+        session.step(0.05, speed, trace);
+    }
+}
+
+#[test]
+fn a_teaching_edit_moves_the_true_world_and_the_plan_follows_it() {
+    use needlesteer::events::{Event, ReplanReason, Trace};
+    use needlesteer::plant::TrialDraw;
+    use needlesteer::scenario::{self, WorldEdit};
+    use needlesteer::session::Session;
+    let sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    let mut trace = Trace::default();
+    let mut session = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0));
+    let first = session.steering().plan().expect("a plan").clone();
+    // Before the insertion: a small sphere placed just under the first plan, 75 mm deep,
+    // closer to it than the planner keeps.
+    let on_plan = first.desired(75.0).expect("the plan reaches 75 mm");
+    let add = WorldEdit::AddSphere {
+        center: [0.0, on_plan.y - 2.2, 75.0],
+        radius: 0.5,
+        margin: 0.5,
+    };
+    let edited = add.applied(&sc).expect("clear of the entry and the target");
+    session.on_world_edited(&edited, &add.describe(&sc), &mut trace);
+    let plan = session
+        .steering()
+        .plan()
+        .unwrap_or_else(|| panic!("{:?}", session.steering().no_plan()))
+        .clone();
+    assert_ne!(plan, first);
+    let widened = needlesteer::planning::planning_obstacles(&edited);
+    let clearance = plan
+        .arcs
+        .iter()
+        .map(|a| a.clearance(&widened, needlesteer::planning::CLEARANCE_SPACING))
+        .fold(f64::INFINITY, f64::min);
+    assert!(clearance >= 0.0, "{clearance}: {plan:?}");
+    // Half way: the target moved 1.5 mm up; the plan ends there and the tip lands on it.
+    insert_to(&mut session, 60.0, sc.insertion.speed, &mut trace);
+    let shift = WorldEdit::MoveTarget { x: 0.0, y: 1.5 };
+    let edited = shift.applied(&edited).expect("reachable");
+    session.on_world_edited(&edited, &shift.describe(&sc), &mut trace);
+    assert_eq!(session.target_position(), scenario::target_point(&edited));
+    let end = session
+        .steering()
+        .plan()
+        .expect("re-planned")
+        .end()
+        .unwrap();
+    assert!((end.y - 1.5).abs() < 1e-6, "{end}");
+    insert_to(&mut session, 200.0, sc.insertion.speed, &mut trace);
+    let m = session.metrics();
+    assert!(m.reached && !m.margin_entered, "{m:?}");
+    assert!(m.target_error_mm.abs() < 1.0, "{m:?}");
+    let edits = trace
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::WorldEdited { .. }))
+        .count();
+    let replans = trace
+        .events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e,
+                Event::Replanned {
+                    reason: ReplanReason::WorldEdited,
+                    ..
+                }
+            )
+        })
+        .count();
+    assert_eq!((edits, replans), (2, 2));
+    // Every obstacle taken away: no plan, the fixed target.
+    let mut bare = edited.clone();
+    let mut session = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0));
+    for index in (0..edited.obstacles.len()).rev() {
+        let cut = WorldEdit::RemoveObstacle { index };
+        bare = cut.applied(&bare).unwrap();
+        session.on_world_edited(&bare, &cut.describe(&sc), &mut trace);
+    }
+    assert!(session.steering().plan().is_none() && !session.steering().guards_obstacles());
+}
+
+#[test]
+fn an_obstacle_moved_onto_the_way_ahead_is_never_entered() {
+    use needlesteer::events::Trace;
+    use needlesteer::plant::TrialDraw;
+    use needlesteer::scenario::{self, WorldEdit, anchor};
+    use needlesteer::session::Session;
+    // Mid-insertion the clinician drags the lesion to just ahead of the tip: the plan goes
+    // around it or the guard holds the needle, and no margin is entered either way.
+    let sc = scenario::load("avoid-obstacles").unwrap().scenario;
+    for trial in 0..4 {
+        let mut trace = Trace::default();
+        let mut session = Session::new(&sc, &TrialDraw::draw(&sc, 7, trial));
+        insert_to(&mut session, 40.0, sc.insertion.speed, &mut trace);
+        let tip = session.tip_position();
+        let to = [0.0, tip.y, tip.z + 6.0];
+        assert_ne!(anchor(&sc.obstacles[0]), Some(to));
+        let drag = WorldEdit::MoveObstacle { index: 0, to };
+        let edited = drag
+            .applied(&sc)
+            .expect("clear of the entry and the target");
+        session.on_world_edited(&edited, &drag.describe(&sc), &mut trace);
+        for _ in 0..6000 {
+            session.step(0.05, sc.insertion.speed, &mut trace);
+            if session.is_finished() || session.alarm().is_some() {
+                break;
+            }
+        }
+        let m = session.metrics();
+        eprintln!(
+            "trial {trial}: reached {}, re-plans {}, guard stops {}, least clearance {:?}",
+            m.reached, m.replans, m.obstacle_stops, m.min_clearance_mm
+        );
+        assert!(!m.margin_entered, "trial {trial}: {m:?}");
+        assert!(
+            m.reached || session.alarm().is_some(),
+            "trial {trial}: neither reached nor held: {m:?}"
+        );
+    }
+}

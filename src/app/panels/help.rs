@@ -22,6 +22,14 @@ const KEYS: &[(&str, &str)] = &[
     ("F1 or ?", "this help"),
     ("drag / right-drag / wheel", "viewport: orbit / pan / zoom"),
     (
+        "Ctrl + drag",
+        "move the target (across) or an obstacle; the plan follows (simulated runs)",
+    ),
+    (
+        "Ctrl + click / right-click",
+        "place a 2 mm sphere obstacle / take an obstacle away",
+    ),
+    (
         "gamepad RT",
         "analog speed pedal (fraction of the set speed)",
     ),
