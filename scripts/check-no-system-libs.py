@@ -17,6 +17,7 @@ BUILDS_WITHOUT_SYSTEM_PACKAGES = {
     "ring": "bundled C and assembly compiled with cc",
     "lz4-sys": "bundled lz4 sources",
     "zstd-sys": "bundled zstd sources",
+    "libsqlite3-sys": "rusqlite's `bundled` feature: SQLite's amalgamation compiled with cc",
     "rayon-core": "no native library: `links` only keeps one copy in the graph",
 }
 

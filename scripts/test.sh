@@ -23,6 +23,7 @@ APT_PACKAGES=(
   libx11-6                                # tests/support/wm_close.py: a close button's message
   fonts-dejavu-core
   libopenigtlink-dev cmake g++ make       # the OpenIGTLink C++ reference library, for the link's peer test
+  chromium                                # a real browser renders the trainee's report (tests/core/teaching.rs)
 )
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
@@ -50,6 +51,8 @@ fi
 NEEDLESTEER_IGTL_PEER="$(tests/peers/build_cpp_peer.sh target/igtl-peer)"
 export NEEDLESTEER_IGTL_PEER
 export PATH="$PWD/.venv/bin:$PATH"
+NEEDLESTEER_CHROMIUM="$(command -v chromium)"
+export NEEDLESTEER_CHROMIUM
 export RERUN_ANALYTICS=off
 # The Vulkan loader and winit want a runtime dir; CI has none.
 if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then

@@ -63,4 +63,6 @@ pub mod session;
 pub mod shutdown;
 pub mod stats;
 pub mod steering;
+pub mod teaching;
 pub mod tissue;
+pub mod wall_clock;

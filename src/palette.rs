@@ -66,6 +66,8 @@ pub const TARGET: Color = Color::rgb(0.05, 0.85, 0.15);
 pub const DESIRED: Color = Color::rgb(0.45, 0.90, 0.50);
 /// An obstacle (a lesion, a vessel, bone): drawn translucent, its margin fainter still.
 pub const OBSTACLE: Color = Color::rgb(0.85, 0.22, 0.52);
+/// The controller's ghost: its path beside the trainee's, its scores beside theirs.
+pub const GHOST: Color = Color([0.80, 0.84, 0.92, 0.55]);
 /// What the mouse edits in the 3D view: the grabbed object's ring, its label's accent, the hint.
 pub const EDIT: Color = Color::rgb(1.0, 0.64, 0.10);
 /// The sliding surface s.

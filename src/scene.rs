@@ -377,6 +377,9 @@ pub struct SceneSnapshot<'a> {
     /// Which plan it is: 0 the first, one more at every re-plan (a view keeps the last few to
     /// show them fading).
     pub plan_revision: u32,
+    /// The controller's ghost on the same draws (a teaching attempt's), drawn faint; empty
+    /// when there is none.
+    pub ghost: &'a [PathPoint],
 }
 
 /// Where an ultrasound image lies: the centre of pixel (0, 0) and the steps from one column and

@@ -28,6 +28,9 @@ pub struct AppSession {
     world: Scenario,
     /// The static scene of `world`, once an edit changed it.
     edited: Option<SceneStatic>,
+    /// The speeds it was stepped at, run-length (`(dt s, speed mm/s)`): a teaching attempt's
+    /// ghost runs at them.
+    profile: Vec<(f64, f64)>,
 }
 
 impl AppSession {
@@ -44,6 +47,7 @@ impl AppSession {
             views: RunViews::new(sc.target.deflection),
             world,
             edited: None,
+            profile: Vec::new(),
         }
     }
 
@@ -88,6 +92,7 @@ impl AppSession {
         match input {
             ClinicianInput::Step { dt, speed } => {
                 self.session.step(dt, speed, &mut obs);
+                crate::teaching::push_step(&mut self.profile, dt, speed);
                 self.views.path.push_point(self.session.path_point());
                 None
             }
@@ -173,6 +178,10 @@ impl ClinicianRun for AppSession {
             return Err("the insertion has ended: reset (R) to edit the next one".into());
         }
         self.edit(edit, recorder)
+    }
+
+    fn speed_profile(&self) -> &[(f64, f64)] {
+        &self.profile
     }
 
     fn edited_world(&self) -> Option<(&Scenario, &SceneStatic)> {

@@ -79,6 +79,12 @@ pub trait ClinicianRun {
         )
     }
 
+    /// The speeds a simulated run was stepped at, run-length (`(dt s, speed mm/s)`); empty for
+    /// a linked run.
+    fn speed_profile(&self) -> &[(f64, f64)] {
+        &[]
+    }
+
     /// The world as the clinician's edits left it, and its static scene, once edited.
     fn edited_world(&self) -> Option<(&Scenario, &SceneStatic)> {
         None

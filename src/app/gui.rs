@@ -62,6 +62,8 @@ pub struct AppOptions {
     pub link: Option<crate::scenario::LinkSpec>,
     /// A recorded session folder to open for replay at start (the slider at its end).
     pub replay: Option<PathBuf>,
+    /// Teaching: the trainee, the exercise to start, the history and exercise folders.
+    pub teaching: super::teaching::TeachingOptions,
 }
 
 struct Exit {
@@ -317,6 +319,7 @@ impl GuiApp {
                 self.guidance.ui(ui, &mut self.model, &info);
             });
         self.help.ui(ui, &mut self.model, &info);
+        panels::trainee::card(&ctx, &mut self.model);
 
         self.scripting(&ctx);
         ctx.request_repaint();
@@ -369,6 +372,9 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
     }
     // Connecting turns the autopilot off; the flag asks for it explicitly.
     model.teleop.autopilot = opts.autopilot;
+    if !model.set_teaching(&opts.teaching, opts.autopilot) {
+        anyhow::bail!("{}", model.notice.clone().unwrap_or_default());
+    }
     if let Some(dir) = &opts.replay {
         if !model.open_replay(dir) {
             anyhow::bail!("--replay: {}", model.notice.clone().unwrap_or_default());

@@ -24,6 +24,7 @@ pub mod replay;
 pub mod rerun_stream;
 pub mod run_views;
 mod screenshot;
+pub mod teaching;
 pub mod tradeoff;
 mod viewport;
 mod world_drag;

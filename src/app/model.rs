@@ -17,6 +17,7 @@ use super::recording::{RecordingMeta, RecordingSummary, RecordingWriter, unix_no
 use super::replay::Replay;
 use super::rerun_stream::{LiveFrame, RerunOutput, RerunStream, StreamTarget};
 use super::run_views::Outbox;
+use super::teaching::{ActiveAttempt, AttemptResult, Teaching, TeachingOptions};
 
 /// Largest speed the slider and the pedal command, mm/s.
 pub const MAX_SPEED: f64 = 10.0;
@@ -99,8 +100,10 @@ pub struct AppModel {
     collect_outbox: bool,
     /// The link to a tracker and a robot, and the Rig panel's settings.
     pub link: AppLink,
-    /// The live run's stream to a Rerun viewer ("Stream to Rerun").
+    /// The live run's Rerun stream ("Stream to Rerun").
     rerun: RerunOutput,
+    /// Teaching: the curriculum, the trainee, the attempt under way and the last result.
+    pub teaching: Teaching,
 }
 
 impl AppModel {
@@ -139,6 +142,7 @@ impl AppModel {
                 spec: link_spec,
             },
             rerun: RerunOutput::default(),
+            teaching: Teaching::new(&TeachingOptions::default()),
         };
         m.start_recording();
         m
@@ -154,6 +158,11 @@ impl AppModel {
             trial: self.trial,
             started_unix_s: unix_now(),
             version: env!("CARGO_PKG_VERSION").to_string(),
+            exercise: self
+                .teaching
+                .attempt
+                .as_ref()
+                .map(|a| a.exercise.spec.id.clone()),
         };
         match RecordingWriter::create(
             &root,
@@ -212,6 +221,12 @@ impl AppModel {
             self.notice = Some("close the replay to edit the live run".into());
             return false;
         }
+        if self.teaching.attempt.is_some() {
+            self.notice = Some(format!(
+                "{REFUSED_EDIT}an exercise's world is the exercise's: edit it in free play"
+            ));
+            return false;
+        }
         match self.live.edit_world(edit, self.recording.as_mut()) {
             Ok(()) => {
                 if self
@@ -263,7 +278,136 @@ impl AppModel {
 
     /// The scene snapshot of the run shown: a linked run's is built from what was measured.
     pub fn snapshot(&self) -> SceneSnapshot<'_> {
-        self.shown().snapshot(self.scene())
+        let snap = self.shown().snapshot(self.scene());
+        SceneSnapshot {
+            ghost: self.ghost_path(snap.time),
+            ..snap
+        }
+    }
+
+    /// The controller's ghost path to show with the run shown at `time` s: the last attempt's
+    /// while its run is the live one, a replayed attempt's up to the slider's instant.
+    fn ghost_path(&self, time: f64) -> &[crate::scene::PathPoint] {
+        if let Some(r) = &self.replay {
+            let g = r.ghost.as_slice();
+            return &g[..g.partition_point(|p| p.time <= time + 1e-9)];
+        }
+        match &self.teaching.result {
+            Some(res) if res.trial == self.trial && !self.is_linked() => &res.outcome.ghost.path,
+            _ => &[],
+        }
+    }
+
+    /// Use `opts` for teaching (the history file, a teacher's exercise folder, the trainee);
+    /// with an exercise, start it (flown by the controller when `autopilot`).
+    pub fn set_teaching(&mut self, opts: &TeachingOptions, autopilot: bool) -> bool {
+        self.teaching = Teaching::new(opts);
+        for e in &self.teaching.curriculum.refused {
+            eprintln!("warning: exercise refused: {e}");
+        }
+        match &opts.exercise {
+            Some(id) => self.start_exercise(id, autopilot),
+            None => true,
+        }
+    }
+
+    /// Start exercise `id` for the trainee named in [`Teaching::trainee`]: its scenario in a new
+    /// run, its mode; `autopilot`: the controller flies it (marked so in the history).
+    /// Refused with a notice for an unknown exercise or without a trainee.
+    pub fn start_exercise(&mut self, id: &str, autopilot: bool) -> bool {
+        let Some(exercise) = self.teaching.curriculum.find(id).cloned() else {
+            self.notice = Some(format!(
+                "no exercise {id:?} (exercises: {})",
+                self.teaching.curriculum.ids().join(", ")
+            ));
+            return false;
+        };
+        if self.teaching.trainee.trim().is_empty() {
+            self.notice = Some("type the trainee's name first (Trainee panel)".into());
+            return false;
+        }
+        if self.is_linked() {
+            self.notice = Some("exercises run simulated: disconnect the rig first".into());
+            return false;
+        }
+        self.teaching.picked = Some(id.to_string());
+        // The reset in `replace_scenario` begins the attempt on the new run.
+        self.teaching.exercise_run = Some((exercise.clone(), autopilot));
+        self.replace_scenario(exercise.loaded.clone());
+        self.set_authority(if autopilot {
+            Authority::Automatic
+        } else {
+            exercise.spec.mode
+        });
+        self.teleop.autopilot = autopilot;
+        true
+    }
+
+    /// Score the attempt whose run just ended, run its ghost, record both and open the card.
+    fn finish_attempt(&mut self) {
+        let Some(a) = self.teaching.attempt.take() else {
+            return;
+        };
+        if a.trial != self.trial || self.is_linked() {
+            return;
+        }
+        let t0 = std::time::Instant::now();
+        let Some(session) = self.live.session() else {
+            return;
+        };
+        let views = self.live.views();
+        let score = views.score.score(
+            session.tip_position(),
+            &session.metrics(),
+            session.target_position(),
+            a.exercise.spec.pass.error_mm,
+            &views.reaction_times,
+        );
+        let outcome = crate::teaching::AttemptOutcome::of(
+            &a.exercise,
+            self.config.seed,
+            a.trial,
+            score,
+            self.live.speed_profile(),
+        );
+        let scored_in_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let trainee = self.teaching.trainee.trim().to_string();
+        let session_dir = self.recording_dir().map(Path::to_path_buf);
+        let recorded = match self.teaching.history() {
+            Some(h) => h
+                .record(&crate::teaching::NewAttempt {
+                    trainee: &trainee,
+                    exercise: &a.exercise,
+                    started_unix: a.started_unix,
+                    finished_unix: unix_now(),
+                    seed: self.config.seed,
+                    trial: a.trial,
+                    autopilot: a.autopilot,
+                    outcome: &outcome,
+                    session_dir: session_dir.as_deref(),
+                })
+                .map_err(|e| e.to_string()),
+            None => Err(self.teaching.history_error.clone().unwrap_or_default()),
+        };
+        let past = self
+            .teaching
+            .history()
+            .and_then(|h| h.attempts(Some(&trainee)).ok())
+            .unwrap_or_default()
+            .into_iter()
+            .filter(|r| r.exercise_id == a.exercise.spec.id)
+            .collect();
+        self.teaching.result = Some(AttemptResult {
+            exercise: a.exercise,
+            trainee,
+            outcome,
+            trial: a.trial,
+            autopilot: a.autopilot,
+            recorded,
+            past,
+            scored_in_ms,
+        });
+        self.teaching.card_open = true;
     }
 
     /// True while linked to a tracker and a robot.
@@ -324,6 +468,8 @@ impl AppModel {
             return false;
         }
         self.replay = None;
+        self.teaching.attempt = None;
+        self.teaching.exercise_run = None;
         self.reset_simulated();
         self.link.spec = sc.link.clone();
         let journal = self
@@ -475,6 +621,7 @@ impl AppModel {
         let dt = self.live.advance(&frame, self.recording.as_mut());
         self.app_time += dt;
         if self.live.is_finished() && !was_finished {
+            self.finish_attempt();
             self.close_recording();
         }
         // A soak repeats simulated insertions only: it never drives a robot by itself.
@@ -528,6 +675,16 @@ impl AppModel {
     fn reset_simulated(&mut self) {
         self.close_recording();
         self.trial += 1;
+        // In an exercise, the new run is a new attempt (an unfinished one is not kept).
+        if let Some((exercise, autopilot)) = self.teaching.exercise_run.clone() {
+            self.teaching.attempt = Some(ActiveAttempt {
+                exercise,
+                trial: self.trial,
+                started_unix: unix_now(),
+                autopilot,
+            });
+            self.teaching.card_open = false;
+        }
         if let Some((world, scene)) = self.live.edited_world() {
             let (world, scene) = (world.clone(), scene.clone());
             if !self.loaded.origin.ends_with("(edited)") {
@@ -558,6 +715,8 @@ impl AppModel {
     pub fn load_scenario(&mut self, spec: &str) -> bool {
         match scenario::load(spec) {
             Ok(l) => {
+                self.teaching.attempt = None;
+                self.teaching.exercise_run = None;
                 self.replace_scenario(l);
                 true
             }
@@ -580,6 +739,8 @@ impl AppModel {
 
     /// Use the design assistant's values in a new session of the current scenario.
     pub fn apply_design(&mut self) {
+        self.teaching.exercise_run = None;
+        self.teaching.attempt = None;
         let mut l = self.loaded.clone();
         self.design.apply_to(&mut l.scenario);
         l.source = l.scenario.to_toml();

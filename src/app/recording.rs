@@ -13,7 +13,7 @@
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
@@ -77,11 +77,7 @@ impl ClinicianInput {
 
 /// The kebab-case name of a controller mode.
 pub fn authority_name(a: Authority) -> &'static str {
-    match a {
-        Authority::Automatic => "automatic",
-        Authority::Advisory => "advisory",
-        Authority::Manual => "manual",
-    }
+    a.name()
 }
 
 /// Parse a controller mode name.
@@ -107,6 +103,9 @@ pub struct RecordingMeta {
     pub started_unix_s: u64,
     /// needlesteer version.
     pub version: String,
+    /// The exercise this run was an attempt at (teaching), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exercise: Option<String>,
 }
 
 /// `summary.json`, written when the run ends (or the app closes it).
@@ -158,25 +157,10 @@ struct RestRun {
     dt: f64,
 }
 
-/// UTC `YYYY-MM-DDTHH-MM-SS` of a Unix time (civil-from-days, Howard Hinnant's algorithm).
+/// UTC `YYYY-MM-DDTHH-MM-SS` of a Unix time.
 fn utc_stamp(unix: u64) -> String {
-    let days = (unix / 86_400) as i64;
-    let secs = unix % 86_400;
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}-{:02}-{:02}",
-        secs / 3600,
-        secs / 60 % 60,
-        secs % 60
-    )
+    let [y, m, d, hh, mm, ss] = crate::wall_clock::civil_utc(unix);
+    format!("{y:04}-{m:02}-{d:02}T{hh:02}-{mm:02}-{ss:02}")
 }
 
 fn slug(name: &str) -> String {
@@ -447,9 +431,7 @@ impl Drop for RecordingWriter {
 
 /// Seconds since the Unix epoch now.
 pub fn unix_now() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs())
+    crate::wall_clock::unix_now()
 }
 
 /// The default sessions folder: `$NEEDLESTEER_SESSIONS`, else `$XDG_DATA_HOME/needlesteer/sessions`,

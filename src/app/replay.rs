@@ -33,6 +33,9 @@ pub struct Replay {
     pub duration: f64,
     /// The replayed run at the slider's time.
     pub run: ReplayedRun,
+    /// An exercise attempt's ghost (the controller on the same draws at the recorded speeds),
+    /// drawn up to the slider's instant; empty for other recordings.
+    pub ghost: Vec<crate::scene::PathPoint>,
     applied: usize,
 }
 
@@ -100,6 +103,18 @@ impl Replay {
             (ReplayedRun::Simulated(Box::new(session)), duration)
         };
         let scene = SceneStatic::from_scenario(&scenario);
+        let ghost = match (&run, &meta.exercise) {
+            (ReplayedRun::Simulated(_), Some(_)) => {
+                let mut profile = Vec::new();
+                for i in &inputs {
+                    if let ClinicianInput::Step { dt, speed } = i {
+                        crate::teaching::push_step(&mut profile, *dt, *speed);
+                    }
+                }
+                crate::teaching::ghost(&scenario, meta.seed, meta.trial, &profile, 1.0).path
+            }
+            _ => Vec::new(),
+        };
         let loaded = LoadedScenario {
             scenario,
             source,
@@ -114,6 +129,7 @@ impl Replay {
             summary,
             duration,
             run,
+            ghost,
             applied: 0,
         })
     }

@@ -4,6 +4,7 @@
 
 use crate::events::{Event, Observer, Tick};
 use crate::scene::PathRecorder;
+use crate::teaching::ScoreKeeper;
 
 use super::history::History;
 use super::linked_rig::Feed;
@@ -19,6 +20,8 @@ pub struct RunViews {
     pub reaction_times: Vec<f64>,
     /// Ticks and events not yet taken by a stream (collected only while Some).
     pub outbox: Option<Outbox>,
+    /// What a teaching attempt's score needs from the ticks (path, swept area, stops).
+    pub score: ScoreKeeper,
 }
 
 /// Ticks and events kept for a consumer that takes them once per frame (the Rerun stream).
@@ -33,6 +36,7 @@ pub struct Outbox {
 /// Fans a run's output out to the path, the history, the recording and the outbox.
 pub struct Fanout<'a> {
     path: &'a mut PathRecorder,
+    score: &'a mut ScoreKeeper,
     history: &'a mut History,
     /// The recording the ticks and events also go to.
     pub recorder: Option<&'a mut RecordingWriter>,
@@ -42,6 +46,7 @@ pub struct Fanout<'a> {
 impl Observer for Fanout<'_> {
     fn on_tick(&mut self, tick: &Tick) {
         self.path.on_tick(tick);
+        self.score.on_tick(tick);
         self.history.on_tick(tick);
         if let Some(r) = self.recorder.as_deref_mut() {
             r.on_tick(tick);
@@ -70,6 +75,7 @@ impl RunViews {
             history: History::new(target_deflection),
             reaction_times: Vec::new(),
             outbox: None,
+            score: ScoreKeeper::default(),
         }
     }
 
@@ -77,6 +83,7 @@ impl RunViews {
     pub fn fanout<'a>(&'a mut self, recorder: Option<&'a mut RecordingWriter>) -> Fanout<'a> {
         Fanout {
             path: &mut self.path,
+            score: &mut self.score,
             history: &mut self.history,
             recorder,
             outbox: self.outbox.as_mut(),

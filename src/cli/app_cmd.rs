@@ -82,6 +82,21 @@ pub struct AppArgs {
     /// Link the app to a tracker and a robot (--tracker igtl://HOST:PORT …; docs/link.md).
     #[command(flatten)]
     pub link: super::LinkArgs,
+    /// Train as this trainee (teaching; docs/teaching.md).
+    #[arg(long, value_name = "NAME")]
+    pub trainee: Option<String>,
+    /// Start straight into this exercise (needs --trainee; with --autopilot the controller
+    /// flies it, and the attempt is marked so).
+    #[arg(long, value_name = "ID", requires = "trainee")]
+    pub exercise: Option<String>,
+    /// The teaching history file (default $NEEDLESTEER_DB, else
+    /// ~/.local/share/needlesteer/history.sqlite).
+    #[arg(long, value_name = "FILE")]
+    pub db: Option<PathBuf>,
+    /// A folder of a teacher's exercise files (default $NEEDLESTEER_EXERCISES, else
+    /// ~/.local/share/needlesteer/exercises).
+    #[arg(long, value_name = "DIR")]
+    pub exercises: Option<PathBuf>,
 }
 
 /// Parse `WxH`.
@@ -146,6 +161,12 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         size: parse_size(&args.size)?,
         link,
         replay: args.replay,
+        teaching: crate::app::teaching::TeachingOptions {
+            trainee: args.trainee,
+            exercise: args.exercise,
+            db: args.db,
+            exercises: args.exercises,
+        },
     };
     if let Err(e) = crate::shutdown::install() {
         eprintln!("warning: {e}; Ctrl-C will leave a linked robot to its dead-man");

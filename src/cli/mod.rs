@@ -21,6 +21,7 @@ mod rig_cmd;
 mod scenarios_cmd;
 mod simulate;
 mod sweep_cmd;
+mod trainee_cmd;
 mod trial_args;
 
 use std::process::ExitCode;
@@ -67,6 +68,8 @@ pub enum Command {
     Rig(rig_cmd::RigArgs),
     /// Replay a link journal through the controller side and check it against the live run.
     Replay(replay_cmd::ReplayArgs),
+    /// Teaching: the curriculum, trainees' attempts, their export and report (docs/teaching.md).
+    Trainee(trainee_cmd::TraineeArgs),
 }
 
 /// Parse the command line and run; errors are printed and turned into a non-zero exit code.
@@ -77,6 +80,7 @@ pub fn main() -> ExitCode {
         Some(Command::Design(args)) => design_cmd::check_design(args),
         Some(Command::Plan(args)) => plan_cmd::plan(args),
         Some(Command::Scenarios(args)) => scenarios_cmd::scenarios(args),
+        Some(Command::Trainee(args)) => trainee_cmd::trainee(args),
         Some(Command::Bench(args)) => bench_cmd::bench(args),
         Some(Command::Sweep(args)) => sweep_cmd::sweep(args),
         #[cfg(feature = "rerun-sink")]

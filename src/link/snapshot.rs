@@ -71,6 +71,7 @@ impl MeasuredView {
             target: self.target,
             plan: None,
             plan_revision: 0,
+            ghost: &[],
         }
     }
 }

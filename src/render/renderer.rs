@@ -380,6 +380,7 @@ impl SceneRenderer {
         );
         self.plans.update(snapshot);
         self.plans.lines(&mut self.scratch.lines.depth, &ds);
+        ghost_lines(&mut self.scratch.lines.depth, snapshot.ghost, &ds);
         self.buffers.lines_depth.upload(
             device,
             queue,
@@ -785,4 +786,22 @@ fn clear_op(c: [f32; 4]) -> wgpu::LoadOp<wgpu::Color> {
         b: c[2] as f64,
         a: c[3] as f64,
     })
+}
+
+/// The controller's ghost path as a faint strip beside the trainee's (every few points: it is
+/// a guide, not a measurement).
+fn ghost_lines(out: &mut Vec<LineInstance>, ghost: &[crate::scene::PathPoint], ds: &DisplaySpace) {
+    let step = (ghost.len() / 2000).max(1);
+    let color = crate::palette::GHOST.linear();
+    let mut pts: Vec<Vec3> = ghost
+        .iter()
+        .step_by(step)
+        .map(|p| ds.point(p.position))
+        .collect();
+    if ghost.len() > 1 && !(ghost.len() - 1).is_multiple_of(step) {
+        pts.extend(ghost.last().map(|p| ds.point(p.position)));
+    }
+    for w in pts.windows(2) {
+        out.push(super::lines::world(w[0], w[1], 2.0, color));
+    }
 }

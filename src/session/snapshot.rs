@@ -56,6 +56,7 @@ impl Session {
             target: session.target_position(),
             plan: session.steering().plan(),
             plan_revision: session.steering().replans(),
+            ghost: &[],
             controller: ControllerView {
                 surface: session.last_decision().map(|d| d.s),
                 switching_threshold: session.switching_threshold(),

@@ -16,6 +16,17 @@ pub enum Authority {
     Manual,
 }
 
+impl Authority {
+    /// Its name as scenario files, recordings and the history spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Authority::Automatic => "automatic",
+            Authority::Advisory => "advisory",
+            Authority::Manual => "manual",
+        }
+    }
+}
+
 /// A flip the controller asked for that waits for the clinician (advisory/manual modes).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Advice {

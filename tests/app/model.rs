@@ -899,3 +899,131 @@ fn linked_with_obstacles_the_app_draws_the_plan_the_controller_side_follows() {
     m.disconnect_link();
     drop(rig);
 }
+
+#[test]
+fn an_exercise_attempt_is_scored_against_its_ghost_kept_and_replayed_with_the_ghost() {
+    use needlesteer::app::teaching::TeachingOptions;
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let db = tmp.path().join("history.sqlite");
+    let sessions = tmp.path().join("sessions");
+    let mut m = AppModel::new(
+        scenario::load("paper-set1").expect("bundled scenario"),
+        ModelConfig {
+            sessions_dir: Some(sessions.clone()),
+            seed: 9,
+            time_scale: 8.0,
+        },
+    );
+    let opts = TeachingOptions {
+        trainee: Some("ada".into()),
+        exercise: Some("manual".into()),
+        db: Some(db.clone()),
+        exercises: Some(tmp.path().join("no-such-folder")),
+    };
+    assert!(m.set_teaching(&opts, false), "{:?}", m.notice);
+    assert_eq!(m.authority(), Authority::Manual);
+    assert_eq!(
+        m.live_loaded().scenario.name,
+        m.teaching
+            .curriculum
+            .find("manual")
+            .unwrap()
+            .loaded
+            .scenario
+            .name
+    );
+    // An edit of the exercise's world is refused.
+    assert!(!m.edit_world(needlesteer::scenario::WorldEdit::MoveTarget { x: 0.0, y: 1.0 }));
+    // The trainee holds the insert key (2 mm/s, the exercise's) and never flips.
+    assert_eq!(m.teleop.set_speed, 2.0);
+    frames_until(&mut m, HOLD, 30 * 120, |m| m.shown().is_finished());
+    let res = m.teaching.result.clone().expect("a result");
+    assert!(m.teaching.card_open);
+    assert!(
+        !res.outcome.passed && res.outcome.ghost_passed,
+        "{:?} ghost {:?}",
+        res.outcome.score,
+        res.outcome.ghost.score
+    );
+    assert_eq!(res.outcome.score.rotations, 0);
+    assert!(res.outcome.ghost.score.rotations > 0);
+    assert!(res.scored_in_ms < 500.0, "{} ms", res.scored_in_ms);
+    let id = res.recorded.clone().expect("kept");
+    assert_eq!(res.past.len(), 1);
+    assert_eq!(res.past[0].id, id);
+    // The ghost is drawn beside the trainee's path.
+    assert!(m.snapshot().ghost.len() > 10);
+    // Demo: the controller flies the next attempt, marked so; both are in the history.
+    assert!(m.start_exercise("manual", true));
+    assert_eq!(m.authority(), Authority::Automatic);
+    frames_until(&mut m, IDLE, 30 * 120, |m| m.shown().is_finished());
+    let res = m.teaching.result.clone().expect("a result");
+    assert!(
+        res.autopilot && res.outcome.passed,
+        "{:?}",
+        res.outcome.score
+    );
+    assert_eq!(res.past.len(), 2);
+    let h = needlesteer::teaching::History::open(&db).unwrap();
+    let rows = h.attempts(Some("ada")).unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(!rows[0].autopilot && rows[1].autopilot);
+    let dir = PathBuf::from(rows[0].session_dir.clone().expect("recorded"));
+    drop(m);
+    // The first attempt's replay draws its ghost up to the slider.
+    let mut r = Replay::open(&dir).expect("replay");
+    assert_eq!(r.meta.exercise.as_deref(), Some("manual"));
+    assert!(r.ghost.len() > 10);
+    r.seek(10.0);
+    let mut m = model(None);
+    assert!(m.open_replay(&dir));
+    m.seek_replay(10.0);
+    let shown = m.snapshot().ghost.len();
+    m.seek_replay(f64::INFINITY);
+    assert!(0 < shown && shown < m.snapshot().ghost.len(), "{shown}");
+}
+
+#[test]
+fn in_an_exercise_a_reset_is_a_new_attempt_and_leaving_it_ends_the_exercise() {
+    use needlesteer::app::teaching::TeachingOptions;
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let mut m = model(None);
+    let opts = TeachingOptions {
+        trainee: Some("ada".into()),
+        db: Some(tmp.path().join("h.sqlite")),
+        exercises: Some(tmp.path().join("none")),
+        ..TeachingOptions::default()
+    };
+    assert!(m.set_teaching(&opts, false));
+    m.teaching.trainee.clear();
+    assert!(
+        !m.start_exercise("first-insertion", false),
+        "a trainee is needed"
+    );
+    m.teaching.trainee = "ada".into();
+    assert!(!m.start_exercise("no-such", false));
+    assert!(
+        m.notice
+            .as_deref()
+            .is_some_and(|n| n.contains("first-insertion"))
+    );
+    assert!(m.start_exercise("first-insertion", false));
+    let first = m.teaching.attempt.as_ref().unwrap().trial;
+    // Half way, R: the unfinished attempt is dropped and a new one begins.
+    frames_until(&mut m, HOLD, 30 * 10, |_| false);
+    m.reset();
+    let second = m.teaching.attempt.as_ref().expect("a new attempt").trial;
+    assert_eq!(second, first + 1);
+    frames_until(&mut m, HOLD, 30 * 100, |m| m.shown().is_finished());
+    let res = m.teaching.result.clone().expect("scored");
+    assert_eq!(res.trial, second);
+    assert_eq!(res.past.len(), 1, "only the finished attempt is kept");
+    // After the end, R is another attempt at the same exercise.
+    m.reset();
+    assert!(m.teaching.attempt.is_some() && !m.teaching.card_open);
+    // Another scenario leaves the exercise.
+    assert!(m.load_scenario("paper-set2"));
+    assert!(m.teaching.attempt.is_none() && m.teaching.exercise_run.is_none());
+    m.reset();
+    assert!(m.teaching.attempt.is_none());
+}

@@ -31,6 +31,7 @@ fn options() -> AppOptions {
         size: [1280.0, 800.0],
         link: None,
         replay: None,
+        teaching: Default::default(),
     }
 }
 
@@ -666,4 +667,68 @@ fn with_ctrl_the_mouse_places_moves_and_takes_away_an_obstacle_and_the_plan_foll
     }
     h.run_steps(2);
     assert_eq!(h.state().model().world().obstacles.len(), 2);
+}
+
+#[test]
+fn the_trainee_panel_starts_a_demo_attempt_and_the_result_card_shows_it_next_to_the_ghost() {
+    use needlesteer::app::teaching::TeachingOptions;
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let mut model = AppModel::new(
+        scenario::load("paper-set1").expect("bundled scenario"),
+        ModelConfig {
+            sessions_dir: None,
+            seed: 3,
+            time_scale: 40.0,
+        },
+    );
+    let opts = TeachingOptions {
+        trainee: Some("ada".into()),
+        db: Some(tmp.path().join("h.sqlite")),
+        exercises: Some(tmp.path().join("none")),
+        ..TeachingOptions::default()
+    };
+    assert!(model.set_teaching(&opts, false));
+    model.teaching.picked = Some("off-centre".into());
+    let mut h = harness_of(model);
+    h.run_steps(2);
+    h.get_by_label("Demo").click();
+    h.run_steps(1);
+    assert!(h.state().model().teaching.attempt.is_some());
+    assert_eq!(
+        h.state().model().live_loaded().scenario.target.deflection,
+        3.0
+    );
+    for _ in 0..2000 {
+        if h.state().model().teaching.result.is_some() {
+            break;
+        }
+        h.run_steps(1);
+    }
+    h.run_steps(2);
+    let res = h
+        .state()
+        .model()
+        .teaching
+        .result
+        .clone()
+        .expect("the attempt ended");
+    assert!(
+        res.outcome.passed && res.autopilot,
+        "{:?}",
+        res.outcome.score
+    );
+    let texts: Vec<String> = drawn_texts(&h).into_iter().map(|d| d.text).collect();
+    for want in [
+        "PASSED",
+        "ghost",
+        "targeting error |e|",
+        "tissue damage",
+        "kept as attempt",
+    ] {
+        assert!(
+            texts.iter().any(|t| t.contains(want)),
+            "{want:?} not on screen: {texts:?}"
+        );
+    }
+    assert!(!h.state().model().snapshot().ghost.is_empty());
 }

@@ -13,3 +13,4 @@ mod polyfit;
 mod scenarios;
 mod session;
 mod steering3d;
+mod teaching;

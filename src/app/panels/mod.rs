@@ -8,6 +8,7 @@ pub mod rerun_controls;
 pub mod rig;
 pub mod side;
 pub mod top;
+pub mod trainee;
 pub mod transverse;
 pub mod ultrasound;
 

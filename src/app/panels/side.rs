@@ -75,6 +75,8 @@ impl View for SidePanel {
                     .show(ui, |ui| {
                         teleop(ui, model, frame.gamepad);
                         ui.separator();
+                        super::trainee::show(ui, model);
+                        ui.separator();
                         super::rig::show(ui, model);
                         ui.separator();
                         super::transverse::show(ui, model);
