@@ -397,6 +397,7 @@ impl AppModel {
             .into_iter()
             .filter(|r| r.exercise_id == a.exercise.spec.id)
             .collect();
+        self.teaching.forget_trainees();
         self.teaching.result = Some(AttemptResult {
             exercise: a.exercise,
             trainee,

@@ -79,7 +79,12 @@ pub struct Teaching {
     pub result: Option<AttemptResult>,
     /// The result card is shown.
     pub card_open: bool,
+    /// The trainees as last read, and when (the panel asks every frame).
+    trainees: Option<(std::time::Instant, Vec<(String, u64)>)>,
 }
+
+/// How often the panel's list of trainees is read again.
+const TRAINEES_REFRESH: std::time::Duration = std::time::Duration::from_secs(2);
 
 impl Teaching {
     /// The teaching state for `opts`: the bundled exercises and the folder's; the history is
@@ -97,6 +102,7 @@ impl Teaching {
             exercise_run: None,
             result: None,
             card_open: false,
+            trainees: None,
         }
     }
 
@@ -116,10 +122,23 @@ impl Teaching {
         self.history.as_mut()
     }
 
-    /// The trainees in the history, by name.
+    /// The trainees in the history, by name (read again every 2 s, and after an attempt).
     pub fn trainees(&mut self) -> Vec<(String, u64)> {
-        self.history()
+        if let Some((at, list)) = &self.trainees
+            && at.elapsed() < TRAINEES_REFRESH
+        {
+            return list.clone();
+        }
+        let list = self
+            .history()
             .and_then(|h| h.trainees().ok())
-            .unwrap_or_default()
+            .unwrap_or_default();
+        self.trainees = Some((std::time::Instant::now(), list.clone()));
+        list
+    }
+
+    /// Read the trainees again at the next ask (an attempt was kept).
+    pub fn forget_trainees(&mut self) {
+        self.trainees = None;
     }
 }

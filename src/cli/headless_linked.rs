@@ -126,6 +126,7 @@ pub fn stream_linked_insertion(
             _ => None,
         })
         .collect();
+    let replans = ReplanFigures::of(&log.events);
     let ms = |q: f64| stats.latency_quantile(q).map(|s| s * 1e3);
     let (robot_depth, robot_roll) = run.robot_state();
     let status = run.connections();
@@ -199,6 +200,15 @@ pub fn stream_linked_insertion(
             ms(1.0).unwrap_or(f64::NAN),
             stats.latencies.len()
         );
+        if replans.count > 0 {
+            println!(
+                "re-plans: {} over {:.1} s, median interval {:.1} ms, most in one second {}",
+                replans.count,
+                replans.span_s,
+                replans.median_interval_s * 1e3,
+                replans.most_in_a_second
+            );
+        }
     }
     if args.json {
         let out = json!({
@@ -217,6 +227,12 @@ pub fn stream_linked_insertion(
             "alarms": alarms,
             "stats": stats,
             "latency_ms": {"p50": ms(0.5), "p99": ms(0.99), "max": ms(1.0)},
+            "replans": {
+                "count": replans.count,
+                "span_s": replans.span_s,
+                "median_interval_s": replans.median_interval_s,
+                "most_in_a_second": replans.most_in_a_second,
+            },
             "connections": status,
         });
         println!("{out}");
@@ -224,5 +240,40 @@ pub fn stream_linked_insertion(
     match cause {
         Some(cause) => Err(Stopped { cause }.into()),
         None => Ok(()),
+    }
+}
+
+/// How often the controller side re-planned during a linked run.
+struct ReplanFigures {
+    count: usize,
+    /// From the first re-plan to the last, s.
+    span_s: f64,
+    /// The median time between successive re-plans, s (NaN with fewer than two).
+    median_interval_s: f64,
+    /// The most re-plans within any one second.
+    most_in_a_second: usize,
+}
+
+impl ReplanFigures {
+    fn of(events: &[Event]) -> Self {
+        let times: Vec<f64> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Replanned { time, .. } => Some(*time),
+                _ => None,
+            })
+            .collect();
+        let mut gaps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        gaps.sort_by(f64::total_cmp);
+        let most = (0..times.len())
+            .map(|i| times[i..].partition_point(|t| *t < times[i] + 1.0))
+            .max()
+            .unwrap_or(0);
+        Self {
+            count: times.len(),
+            span_s: times.last().zip(times.first()).map_or(0.0, |(b, a)| b - a),
+            median_interval_s: gaps.get(gaps.len() / 2).copied().unwrap_or(f64::NAN),
+            most_in_a_second: most,
+        }
     }
 }

@@ -99,7 +99,7 @@ impl Steering {
         // moved target, the tube): the path ahead is `look_ahead` mm long, so the tip is
         // still short of the margin at the next. Held, a new try also waits for the roll or
         // the target to change.
-        let recently = r.spec.rate > 0.0 && time - r.last_try < 1.0 / r.spec.rate;
+        let recently = r.spec.rate > 0.0 && !r.due(time);
         if recently || self.hold.as_ref().is_some_and(|h| h.tried_with == now_with) {
             return;
         }

@@ -97,7 +97,30 @@ struct Replanner {
     failing: bool,
 }
 
+/// Slack on the re-plan period, s: readings come on the tracker's clock, and a reading one
+/// period after the last try must count as due despite the rounding of the times' difference.
+const PERIOD_SLACK: f64 = 1e-6;
+
 impl Replanner {
+    /// Whether a re-plan may be tried at `time` s: re-planning is on and the last try is at
+    /// least one period (`1 / planner.rate`) ago.
+    fn due(&self, time: f64) -> bool {
+        self.spec.rate > 0.0 && time - self.last_try >= 1.0 / self.spec.rate - PERIOD_SLACK
+    }
+
+    /// A try at `time` s: the next is due one period after this period's start. Readings
+    /// come on a jittery clock (a link's), so the periods are kept in step rather than
+    /// restarted at each try: on average at most `planner.rate` tries a second, and one per
+    /// period while something asks at every reading.
+    fn tried(&mut self, time: f64) {
+        let period = 1.0 / self.spec.rate;
+        self.last_try = if self.spec.rate > 0.0 && time - self.last_try < 2.0 * period {
+            self.last_try + period
+        } else {
+            time
+        };
+    }
+
     /// What re-planning around `sc`'s obstacles needs; `None` without obstacles.
     fn for_scenario(sc: &Scenario) -> Option<Self> {
         (!sc.obstacles.is_empty()).then(|| Replanner {
@@ -467,11 +490,10 @@ impl Steering {
             .and_then(|t| self.predictor.predict(t))
             .map_or(target, |p| glam::DVec3::new(p.x, p.y, target.z));
         self.aim = Some(aim);
-        let due = self.replanner.as_ref().is_some_and(|r| {
-            r.spec.rate > 0.0
-                && (aim - r.planned_target).length() > TARGET_MOVED
-                && time - r.last_try >= 1.0 / r.spec.rate
-        });
+        let due = self
+            .replanner
+            .as_ref()
+            .is_some_and(|r| (aim - r.planned_target).length() > TARGET_MOVED && r.due(time));
         if due {
             self.replan(time, depth, aim, ReplanReason::TargetMoved, obs);
         }
@@ -570,7 +592,7 @@ impl Steering {
         let Some(r) = self.replanner.as_mut() else {
             return false;
         };
-        r.last_try = time;
+        r.tried(time);
         let problem = Problem {
             start,
             tangent,
@@ -630,7 +652,7 @@ impl Steering {
         let (Some(r), Some(est)) = (&self.replanner, self.last_estimate) else {
             return;
         };
-        if self.plan.is_none() || r.spec.rate <= 0.0 || time - r.last_try < 1.0 / r.spec.rate {
+        if self.plan.is_none() || !r.due(time) {
             return;
         }
         let want = self.desired(depth);

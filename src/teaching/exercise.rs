@@ -120,9 +120,8 @@ impl Exercise {
         }
         let source = toml::to_string_pretty(&value)
             .map_err(|e| fail(format!("the scenario cannot be written: {e}")))?;
-        let scenario =
-            Scenario::from_toml(&source, &format!("{file} ([scenario] over {})", spec.base))
-                .map_err(|e| fail(e.to_string()))?;
+        let scenario = Scenario::from_toml(&source, &format!("[scenario] over {}", spec.base))
+            .map_err(|e| fail(e.to_string()))?;
         let hash = {
             let crc = crc::Crc::<u64>::new(&crc::CRC_64_ECMA_182);
             let mut d = crc.digest();

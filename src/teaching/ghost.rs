@@ -56,8 +56,13 @@ pub fn ghost(
     let mut keeper = ScoreKeeper::new(entry);
     let mut path = vec![session.path_point()];
     for &(dt, speed) in steps {
-        // In pieces of at most TAIL_STEP, for the path's points (the arcs are exact either way).
-        let pieces = (dt / TAIL_STEP).ceil().clamp(1.0, 1e7) as u64;
+        // While it moves, in pieces of at most TAIL_STEP for the path's points (the arcs are
+        // exact either way); a rest is one step, however long.
+        let pieces = if speed > 0.0 {
+            (dt / TAIL_STEP).ceil().clamp(1.0, 1e7) as u64
+        } else {
+            1
+        };
         for _ in 0..pieces {
             if session.is_finished() {
                 break;

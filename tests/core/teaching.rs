@@ -465,3 +465,114 @@ fn the_report_renders_in_headless_chromium() {
         std::fs::copy(&shot, keep).unwrap();
     }
 }
+
+/// Run the binary with `args`: (exit code, stdout, stderr).
+fn cli(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+        .args(args)
+        .output()
+        .expect("run needlesteer");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn the_trainee_commands_list_export_report_and_refuse_bad_input_clearly() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let db = dir.path().join("h.sqlite");
+    let db = db.to_str().unwrap();
+    let (code, out, _) = cli(&["trainee", "exercises", "--json"]);
+    assert_eq!(code, 0);
+    let list: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+    let list = list.as_array().expect("a list");
+    assert_eq!(list.len(), 10);
+    for e in list {
+        for key in ["id", "title", "pass"] {
+            assert!(e.get(key).is_some_and(|v| v.is_string()), "{key} in {e}");
+        }
+    }
+    // Two processes writing at once lose nothing.
+    let spawn = |name: &str| {
+        Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+            .args([
+                "trainee",
+                "attempt",
+                "--trainee",
+                name,
+                "--exercise",
+                "off-centre",
+            ])
+            .args(["--repeat", "15", "--db", db])
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .expect("spawn")
+    };
+    let (mut a, mut b) = (spawn("ada"), spawn("grace"));
+    assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+    let (code, out, _) = cli(&["trainee", "list", "--db", db]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("ada") && out.contains("15 attempts") && out.contains("grace"),
+        "{out}"
+    );
+    let (code, out, _) = cli(&["trainee", "export", "--csv", "--db", db]);
+    assert_eq!(code, 0);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 31, "a header and 30 attempts");
+    assert!(
+        lines[0].starts_with("attempt,trainee,exercise") && lines[0].contains("ghost_error_mm")
+    );
+    let page = dir.path().join("r.html");
+    let (code, out, _) = cli(&[
+        "trainee",
+        "report",
+        "--trainee",
+        "ada",
+        "--db",
+        db,
+        "--out",
+        page.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("15 attempts of ada"), "{out}");
+    assert!(std::fs::read_to_string(&page).unwrap().contains("<svg"));
+    // Bad input: a clear error and a non-zero exit.
+    let (code, _, err) = cli(&[
+        "trainee",
+        "report",
+        "--trainee",
+        "nobody",
+        "--db",
+        db,
+        "--out",
+        "x.html",
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("no trainee \"nobody\"") && err.contains("ada"),
+        "{err}"
+    );
+    let (code, _, err) = cli(&[
+        "trainee",
+        "attempt",
+        "--trainee",
+        "ada",
+        "--exercise",
+        "nope",
+        "--db",
+        db,
+    ]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("no exercise \"nope\"") && err.contains("first-insertion"),
+        "{err}"
+    );
+    let notes = dir.path().join("notes.txt");
+    std::fs::write(&notes, "not a database, just notes\n".repeat(100)).unwrap();
+    let (code, _, err) = cli(&["trainee", "list", "--db", notes.to_str().unwrap()]);
+    assert_ne!(code, 0);
+    assert!(err.contains("not a needlesteer history"), "{err}");
+}

@@ -126,10 +126,11 @@ fn section(ui: &mut egui::Ui, model: &mut AppModel) {
 
 /// The result card, while open.
 pub fn card(ctx: &egui::Context, model: &mut AppModel) {
-    let Some(res) = model.teaching.result.clone() else {
+    let mut open = model.teaching.card_open;
+    let db = model.teaching.db_path().display().to_string();
+    let Some(res) = model.teaching.result.as_ref() else {
         return;
     };
-    let mut open = model.teaching.card_open;
     egui::Window::new(format!("Result: {}", res.exercise.spec.title))
         .open(&mut open)
         .collapsible(false)
@@ -158,10 +159,7 @@ pub fn card(ctx: &egui::Context, model: &mut AppModel) {
                 res.scored_in_ms
             ));
             match &res.recorded {
-                Ok(id) => ui.small(format!(
-                    "kept as attempt {id} in {}",
-                    model.teaching.db_path().display()
-                )),
+                Ok(id) => ui.small(format!("kept as attempt {id} in {db}")),
                 Err(e) => ui.colored_label(bad(), RichText::new(format!("not kept: {e}")).small()),
             };
             progress(ui, &res.past);
