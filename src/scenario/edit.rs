@@ -96,9 +96,13 @@ impl WorldEdit {
                 radius,
                 margin,
             } => {
-                let n = out.obstacles.len();
+                // A name no obstacle has (views key their entities by name).
+                let name = (1..)
+                    .map(|k| format!("placed {k}"))
+                    .find(|n| out.obstacles.iter().all(|o| &o.name != n))
+                    .expect("some name is free");
                 out.obstacles.push(ObstacleSpec {
-                    name: format!("placed {}", n + 1),
+                    name,
                     kind: ObstacleKind::Sphere,
                     center: Some(center),
                     radius: Some(radius),
@@ -310,5 +314,23 @@ mod tests {
             None
         );
         assert_eq!(WorldEdit::from_fields("warp", "1".split(',')), None);
+        // Placed, one taken away, placed again: every name stays its own.
+        let place = |y: f64| WorldEdit::AddSphere {
+            center: [0.0, y, 30.0],
+            radius: 0.5,
+            margin: 0.5,
+        };
+        let two = place(-6.0)
+            .applied(&sc)
+            .and_then(|s| place(6.0).applied(&s))
+            .unwrap();
+        let one = WorldEdit::RemoveObstacle { index: 2 }
+            .applied(&two)
+            .unwrap();
+        let again = place(-8.0).applied(&one).unwrap();
+        let mut names: Vec<&str> = again.obstacles.iter().map(|o| o.name.as_str()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), again.obstacles.len(), "{names:?}");
     }
 }

@@ -47,7 +47,7 @@ impl AttemptOutcome {
 }
 
 /// An attempt flown by the controller (automatic mode) at the scenario's speed schedule, in
-/// app-sized steps; returns its outcome and its speed profile.
+/// app-sized steps, and its outcome (the ghost at the same speeds).
 pub fn run_autopilot_attempt(exercise: &Exercise, seed: u64, trial: u64) -> AttemptOutcome {
     let sc = interactive(&exercise.loaded.scenario);
     let mut session = Session::new(&sc, &TrialDraw::draw(&sc, seed, trial));

@@ -171,7 +171,7 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
     h
 }
 
-/// The attempt with the smallest |error| among those that reached the target (else any).
+/// The best attempt: a passed one first, then the smallest |error|.
 fn best_attempt<'a>(tries: &[&'a AttemptRow]) -> Option<&'a AttemptRow> {
     let key = |a: &AttemptRow| {
         (

@@ -150,7 +150,7 @@ fn an_edit_of_the_world_is_streamed_the_placed_sphere_logged_and_the_event_too()
     server.stop();
     verify(&got, false);
     let rec = Recording::read(&got);
-    let placed = format!("{}/placed_3", e::WORLD_OBSTACLES);
+    let placed = format!("{}/placed_1", e::WORLD_OBSTACLES);
     assert!(
         rec.rows(&placed) >= 1,
         "{:?}",

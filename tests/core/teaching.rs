@@ -99,6 +99,12 @@ fn a_trainee_who_never_flips_in_manual_mode_scores_worse_than_the_ghost() {
     let m = s.metrics();
     let score = keeper.score(s.tip_position(), &m, s.target_position(), 2.0, &[]);
     let o = AttemptOutcome::of(&e, 4, 0, score, &profile);
+    eprintln!(
+        "never flipped: |e| {:.2} mm; the ghost: |e| {:.2} mm, {} rotations",
+        o.score.error_mm.abs(),
+        o.ghost.score.error_mm.abs(),
+        o.ghost.score.rotations
+    );
     assert_eq!(o.score.rotations, 0);
     assert_eq!(o.score.speed_corrections, 2, "{:?}", o.score);
     assert!(
