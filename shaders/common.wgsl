@@ -28,9 +28,10 @@ fn output_color(c: vec4<f32>) -> vec4<f32> {
     return c;
 }
 
-// Corner `vi` (0–35) of the tissue block's 6 faces × 2 triangles, from bit patterns: drawn by
-// the tissue pass and by the scale-up of its coarse picture while the camera moves.
-fn block_corner(vi: u32) -> vec3<f32> {
+// Corner `vi` (0–35) of the 6 faces × 2 triangles of the box `lo`–`hi`, from bit patterns. The
+// faces wind counter-clockwise seen from inside, so culling back faces keeps the far walls
+// (with the eye inside the box too).
+fn box_corner(vi: u32, lo: vec3<f32>, hi: vec3<f32>) -> vec3<f32> {
     var faces = array<vec4<u32>, 6>(
         vec4<u32>(0u, 2u, 6u, 4u), // x = min
         vec4<u32>(1u, 5u, 7u, 3u), // x = max
@@ -42,11 +43,15 @@ fn block_corner(vi: u32) -> vec3<f32> {
     var tri = array<u32, 6>(0u, 1u, 2u, 0u, 2u, 3u);
     let f = faces[vi / 6u];
     let corner = f[tri[vi % 6u]];
-    let lo = g.block_min.xyz;
-    let hi = g.block_max.xyz;
     return vec3<f32>(
         select(lo.x, hi.x, (corner & 1u) != 0u),
         select(lo.y, hi.y, (corner & 2u) != 0u),
         select(lo.z, hi.z, (corner & 4u) != 0u),
     );
+}
+
+// Corner `vi` of the tissue block: drawn by the tissue pass and by the scale-up of its coarse
+// picture while the camera moves.
+fn block_corner(vi: u32) -> vec3<f32> {
+    return box_corner(vi, g.block_min.xyz, g.block_max.xyz);
 }

@@ -290,6 +290,7 @@ impl GuiApp {
         self.last_time = Some(now);
         let input = self.read_input(&ctx);
         self.model.advance(wall_dt, &input);
+        let session_ms = t0.elapsed().as_secs_f64() * 1e3;
         self.side.tradeoff.poll();
 
         let info = FrameInfo {
@@ -327,6 +328,7 @@ impl GuiApp {
         self.last_work_ms = work;
         if let Ok(mut s) = self.stats.lock() {
             s.push(work, cpu_usage.map(|c| f64::from(c) * 1e3));
+            s.push_phases(session_ms, self.viewport.scene_ms);
             if self.fps_report
                 && let Some(line) = s.interval_report(self.model.app_time())
             {

@@ -80,6 +80,8 @@ pub const REPORT_EVERY: Duration = Duration::from_secs(60);
 pub struct FrameStats {
     start: Instant,
     work: Histogram,
+    session: Histogram,
+    scene: Histogram,
     cpu: Histogram,
     interval: Histogram,
     interval_start: Instant,
@@ -91,6 +93,8 @@ impl Default for FrameStats {
         Self {
             start: Instant::now(),
             work: Histogram::default(),
+            session: Histogram::default(),
+            scene: Histogram::default(),
             cpu: Histogram::default(),
             interval: Histogram::default(),
             interval_start: Instant::now(),
@@ -107,6 +111,13 @@ impl FrameStats {
         if let Some(c) = cpu_ms {
             self.cpu.add(c);
         }
+    }
+
+    /// Record where one frame's work went, ms: advancing the session (stepping, sensing, the
+    /// controller, re-planning) and drawing the 3D scene (render and the wait for it).
+    pub fn push_phases(&mut self, session_ms: f64, scene_ms: f64) {
+        self.session.add(session_ms);
+        self.scene.add(scene_ms);
     }
 
     /// Frames recorded.
@@ -163,6 +174,15 @@ impl FrameStats {
             self.work_percentile(50.0),
             self.work_percentile(95.0)
         );
+        if !self.session.is_empty() {
+            line += &format!(
+                " [of which session p50 {:.1}, p95 {:.1} ms; 3D scene p50 {:.1}, p95 {:.1} ms]",
+                self.session.percentile(50.0),
+                self.session.percentile(95.0),
+                self.scene.percentile(50.0),
+                self.scene.percentile(95.0)
+            );
+        }
         if !self.cpu.is_empty() {
             line += &format!(
                 " (eframe frame CPU incl. tessellation and UI paint: p50 {:.1} ms, p95 {:.1} ms)",
@@ -199,6 +219,21 @@ mod tests {
         h.add(1e9);
         assert_eq!(h.len(), 2);
         assert!(h.percentile(100.0) > 1999.0);
+    }
+
+    #[test]
+    fn the_report_says_where_the_work_went() {
+        let mut s = FrameStats::default();
+        assert!(!s.report().contains("of which"));
+        for i in 0..100 {
+            s.push(10.0, None);
+            s.push_phases(if i < 90 { 2.0 } else { 9.0 }, 8.0);
+        }
+        let line = s.report();
+        assert!(
+            line.contains("[of which session p50 2.0, p95 9.0 ms; 3D scene p50 8.0, p95 8.0 ms]"),
+            "{line}"
+        );
     }
 
     #[test]

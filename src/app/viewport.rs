@@ -43,6 +43,8 @@ pub struct Viewport {
     pub options: RenderOptions,
     /// Whether the last frame drew the scene (false: minimised, 0×0, or no GPU).
     pub drew: bool,
+    /// The last frame's time drawing the scene and waiting for it, ms (0 when it did not draw).
+    pub scene_ms: f64,
     scene_name: String,
     orbit: bool,
     /// Moving the target and the obstacles with the mouse (Ctrl held).
@@ -76,6 +78,7 @@ impl Viewport {
             preset: ViewPreset::Side,
             options,
             drew: false,
+            scene_ms: 0.0,
             scene_name: String::new(),
             orbit: false,
             drag: WorldDrag::default(),
@@ -99,6 +102,7 @@ impl Viewport {
     /// Draw the scene into `rect` and the view toolbar at the right of `strip`.
     pub fn show(&mut self, ui: &mut egui::Ui, rect: Rect, strip: Rect, model: &AppModel) {
         self.drew = false;
+        self.scene_ms = 0.0;
         if model.loaded().scenario.name != self.scene_name {
             self.scene_name = model.loaded().scenario.name.clone();
             self.camera = None;
@@ -140,6 +144,7 @@ impl Viewport {
         let Some(camera) = self.camera else { return };
         gpu.ensure_target(px);
         let Some(target) = &gpu.target else { return };
+        let started = std::time::Instant::now();
         let snapshot = model.snapshot();
         let mut encoder = gpu
             .device
@@ -165,6 +170,7 @@ impl Viewport {
             submission_index: Some(index),
             timeout: Some(std::time::Duration::from_secs(2)),
         });
+        self.scene_ms = started.elapsed().as_secs_f64() * 1e3;
         ui.painter().image(
             target.id,
             rect,

@@ -48,6 +48,23 @@ pub struct MeshVertex {
     pub color: [f32; 4],
 }
 
+/// One obstacle shell to ray-cast (an instance of `shell.wgsl`): the points within `radius`
+/// of the segment `from`–`to`, world mm (a sphere when they coincide).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct ShellInstance {
+    /// Segment start, world mm.
+    pub from: [f32; 3],
+    /// Radius, mm.
+    pub radius: f32,
+    /// Segment end, world mm.
+    pub to: [f32; 3],
+    /// Unused (keeps `color` 16-byte aligned).
+    pub pad: f32,
+    /// Linear RGBA (alpha blended).
+    pub color: [f32; 4],
+}
+
 /// An unlit translucent vertex (display space).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]

@@ -7,15 +7,11 @@ use std::collections::VecDeque;
 use glam::{DVec3, Vec3};
 
 use super::display::DisplaySpace;
-use super::gpu::{LineInstance, MeshVertex};
+use super::gpu::{LineInstance, MeshVertex, ShellInstance};
 use super::lines;
 use crate::palette;
 use crate::planning::Shape;
 use crate::scene::SceneSnapshot;
-
-/// Rows from pole to pole (even) and columns around a sphere or capsule.
-const STACKS: usize = 14;
-const SLICES: usize = 24;
 
 /// Re-plans kept behind the current plan, fading.
 const PAST_PLANS: usize = 3;
@@ -59,11 +55,18 @@ fn alert(snap: &SceneSnapshot) -> Option<usize> {
     })
 }
 
-/// Append the translucent shells of every obstacle of `snap`, and the margin of the one nearest
-/// the tip (every margin before the run starts; a software rasteriser pays for each translucent
+/// The translucent shells of every obstacle of `snap`, and the margin of the one nearest the
+/// tip (every margin before the run starts; a software rasteriser pays for each translucent
 /// pixel, and the nearest is the one that matters): the one the guard holds the needle for, or
-/// whose margin the path ahead enters, in the alarm colour.
-pub fn obstacle_shells(out: &mut Vec<MeshVertex>, snap: &SceneSnapshot, ds: &DisplaySpace) {
+/// whose margin the path ahead enters, in the alarm colour. Spheres and capsules go to
+/// `shells`, ray-cast exactly by `shell.wgsl`; a half-space's plane, cut to the block, to
+/// `planes` as triangles.
+pub fn obstacle_shells(
+    shells: &mut Vec<ShellInstance>,
+    planes: &mut Vec<MeshVertex>,
+    snap: &SceneSnapshot,
+    ds: &DisplaySpace,
+) {
     let alert = alert(snap);
     let nearest = nearest(snap);
     for (i, o) in snap.scene.obstacles.iter().enumerate() {
@@ -72,21 +75,49 @@ pub fn obstacle_shells(out: &mut Vec<MeshVertex>, snap: &SceneSnapshot, ds: &Dis
         } else {
             palette::OBSTACLE
         };
-        shell(out, ds, &o.shape, 0.0, base.with_alpha(0.75).linear());
+        shell(
+            shells,
+            planes,
+            ds,
+            &o.shape,
+            0.0,
+            base.with_alpha(0.75).linear(),
+        );
         if o.margin > 0.0 && nearest.is_none_or(|n| n == i) {
-            shell(out, ds, &o.shape, o.margin, base.with_alpha(0.18).linear());
+            shell(
+                shells,
+                planes,
+                ds,
+                &o.shape,
+                o.margin,
+                base.with_alpha(0.18).linear(),
+            );
         }
     }
 }
 
 /// The surface `grow` mm outside `shape`.
-fn shell(out: &mut Vec<MeshVertex>, ds: &DisplaySpace, shape: &Shape, grow: f64, color: [f32; 4]) {
+fn shell(
+    shells: &mut Vec<ShellInstance>,
+    planes: &mut Vec<MeshVertex>,
+    ds: &DisplaySpace,
+    shape: &Shape,
+    grow: f64,
+    color: [f32; 4],
+) {
+    let capsule = |from: DVec3, to: DVec3, radius: f64| ShellInstance {
+        from: from.as_vec3().to_array(),
+        radius: (radius + grow) as f32,
+        to: to.as_vec3().to_array(),
+        pad: 0.0,
+        color,
+    };
     match *shape {
-        Shape::Sphere { center, radius } => capsule(out, ds, center, center, radius + grow, color),
-        Shape::Capsule { from, to, radius } => capsule(out, ds, from, to, radius + grow, color),
+        Shape::Sphere { center, radius } => shells.push(capsule(center, center, radius)),
+        Shape::Capsule { from, to, radius } => shells.push(capsule(from, to, radius)),
         Shape::Halfspace { point, normal } => {
             let n = normal.normalize_or_zero();
-            plane(out, ds, point - n * grow, n, color);
+            plane(planes, ds, point - n * grow, n, color);
         }
     }
 }
@@ -100,40 +131,6 @@ fn vertex(ds: &DisplaySpace, p: DVec3, n: DVec3, color: [f32; 4]) -> MeshVertex 
         position: ds.point(p).to_array(),
         normal: dn.as_vec3().to_array(),
         color,
-    }
-}
-
-/// The points within `radius` of the segment `from`–`to` (a sphere when they coincide): the
-/// hemisphere at `to`, the cylinder between the two equators, the hemisphere at `from`.
-fn capsule(
-    out: &mut Vec<MeshVertex>,
-    ds: &DisplaySpace,
-    from: DVec3,
-    to: DVec3,
-    radius: f64,
-    color: [f32; 4],
-) {
-    let w = (to - from).try_normalize().unwrap_or(DVec3::Z);
-    let u = w.any_orthonormal_vector();
-    let v = w.cross(u);
-    // Rows 0..=STACKS/2 on `to`'s hemisphere, then the same equator and on to the pole on
-    // `from`'s: the quads between the two equators are the cylinder.
-    let row = |r: usize| -> (f64, DVec3) {
-        let half = STACKS / 2;
-        let (i, center) = if r <= half { (r, to) } else { (r - 1, from) };
-        (i as f64 / STACKS as f64 * std::f64::consts::PI, center)
-    };
-    let at = |r: usize, j: usize| {
-        let (th, center) = row(r);
-        let ph = j as f64 / SLICES as f64 * std::f64::consts::TAU;
-        let n = u * (th.sin() * ph.cos()) + v * (th.sin() * ph.sin()) + w * th.cos();
-        vertex(ds, center + n * radius, n, color)
-    };
-    for r in 0..=STACKS {
-        for j in 0..SLICES {
-            let (a, b, c, d) = (at(r, j), at(r + 1, j), at(r + 1, j + 1), at(r, j + 1));
-            out.extend_from_slice(&[a, b, c, a, c, d]);
-        }
     }
 }
 
@@ -223,33 +220,29 @@ mod tests {
     }
 
     #[test]
-    fn a_sphere_shell_lies_on_the_exaggerated_ellipsoid() {
+    fn a_sphere_and_its_margin_are_shells_of_the_grown_radius() {
         let ds = ds();
-        let mut out = Vec::new();
+        let (mut shells, mut planes) = (Vec::new(), Vec::new());
         let c = DVec3::new(0.0, 1.4, 55.0);
-        shell(
-            &mut out,
-            &ds,
-            &Shape::Sphere {
-                center: c,
-                radius: 0.8,
-            },
-            0.5,
-            [1.0; 4],
-        );
-        assert_eq!(out.len(), (STACKS + 1) * SLICES * 6);
-        for v in &out {
-            let p = ds.to_world(Vec3::from_array(v.position));
-            assert!(((p - c).length() - 1.3).abs() < 1e-4, "{p:?}");
-        }
+        let sphere = Shape::Sphere {
+            center: c,
+            radius: 0.8,
+        };
+        shell(&mut shells, &mut planes, &ds, &sphere, 0.5, [1.0; 4]);
+        assert!(planes.is_empty());
+        assert_eq!(shells.len(), 1);
+        assert_eq!(shells[0].from, shells[0].to);
+        assert_eq!(shells[0].from, c.as_vec3().to_array());
+        assert!((shells[0].radius - 1.3).abs() < 1e-6);
     }
 
     #[test]
     fn a_halfspace_is_cut_to_the_block() {
         let ds = ds();
-        let mut out = Vec::new();
+        let (mut shells, mut out) = (Vec::new(), Vec::new());
         let point = DVec3::new(0.0, -3.0, 0.0);
         shell(
+            &mut shells,
             &mut out,
             &ds,
             &Shape::Halfspace {

@@ -1,6 +1,6 @@
 //! Creation of the render pipelines (tissue, mesh, translucent mesh, flat, lines) and their shared layout.
 
-use super::gpu::{FlatVertex, Globals, LineInstance, MeshVertex};
+use super::gpu::{FlatVertex, Globals, LineInstance, MeshVertex, ShellInstance};
 
 /// Depth format of the renderer's own depth attachment.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -15,8 +15,10 @@ pub struct Pipelines {
     pub tissue: wgpu::RenderPipeline,
     /// Lit opaque meshes.
     pub mesh: wgpu::RenderPipeline,
-    /// Lit translucent meshes (the obstacles' shells): depth-tested, not depth-writing.
+    /// Lit translucent meshes (a half-space obstacle's plane): depth-tested, not depth-writing.
     pub mesh_translucent: wgpu::RenderPipeline,
+    /// The ray-cast translucent shells of spheres and capsules (one instance each).
+    pub shell: wgpu::RenderPipeline,
     /// Translucent flat geometry.
     pub flat: wgpu::RenderPipeline,
     /// Depth-tested screen-space lines.
@@ -138,6 +140,11 @@ impl Pipelines {
             include_str!("../../shaders/tissue.wgsl"),
         );
         let mesh_sm = shader(device, "mesh.wgsl", include_str!("../../shaders/mesh.wgsl"));
+        let shell_sm = shader(
+            device,
+            "shell.wgsl",
+            include_str!("../../shaders/shell.wgsl"),
+        );
         let flat_sm = shader(device, "flat.wgsl", include_str!("../../shaders/flat.wgsl"));
         let lines_sm = shader(
             device,
@@ -156,6 +163,12 @@ impl Pipelines {
             array_stride: std::mem::size_of::<FlatVertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &flat_attrs,
+        })];
+        let shell_attrs = wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4];
+        let shell_buf = [Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<ShellInstance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &shell_attrs,
         })];
         let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3, 3 => Float32, 4 => Float32x4];
         let line_buf = [Some(wgpu::VertexBufferLayout {
@@ -193,6 +206,16 @@ impl Pipelines {
             depth_compare: wgpu::CompareFunction::LessEqual,
             blend: alpha_blend(),
         });
+        let shell = build(Spec {
+            label: "shell",
+            module: &shell_sm,
+            buffers: &shell_buf,
+            // The bounding box's far walls, as the tissue pass (the eye may be inside).
+            cull: Some(wgpu::Face::Back),
+            depth_write: false,
+            depth_compare: wgpu::CompareFunction::LessEqual,
+            blend: alpha_blend(),
+        });
         let flat = build(Spec {
             label: "flat",
             module: &flat_sm,
@@ -225,6 +248,7 @@ impl Pipelines {
             tissue,
             mesh,
             mesh_translucent,
+            shell,
             flat,
             lines_depth,
             lines_overlay,

@@ -5,7 +5,7 @@ use glam::{Mat4, Vec3};
 use super::camera::Camera;
 use super::display::DisplaySpace;
 use super::geometry;
-use super::gpu::{FlatVertex, Globals, LineInstance, MAX_LAYERS, MeshVertex};
+use super::gpu::{FlatVertex, Globals, LineInstance, MAX_LAYERS, MeshVertex, ShellInstance};
 use super::image_quad::ImageQuad;
 use super::lines::LineBatch;
 use super::moving_tissue::MovingTissue;
@@ -109,7 +109,8 @@ pub struct PreparedFrame {
     tube_index_bytes: u64,
     tube_indices: u32,
     mesh_vertices: u32,
-    shell_vertices: u32,
+    shells: u32,
+    plane_vertices: u32,
     flat_vertices: u32,
     depth_lines: u32,
     overlay_lines: u32,
@@ -158,6 +159,7 @@ struct FrameBuffers {
     tube_indices: GrowBuffer,
     meshes: GrowBuffer,
     shells: GrowBuffer,
+    planes: GrowBuffer,
     flats: GrowBuffer,
     lines_depth: GrowBuffer,
     lines_overlay: GrowBuffer,
@@ -167,7 +169,8 @@ struct FrameBuffers {
 #[derive(Default)]
 struct Scratch {
     meshes: Vec<MeshVertex>,
-    shells: Vec<MeshVertex>,
+    shells: Vec<ShellInstance>,
+    planes: Vec<MeshVertex>,
     flats: Vec<FlatVertex>,
     lines: LineBatch,
 }
@@ -226,6 +229,7 @@ impl SceneRenderer {
                 tube_indices: GrowBuffer::new("needle tube indices", wgpu::BufferUsages::INDEX),
                 meshes: GrowBuffer::new("meshes", vb),
                 shells: GrowBuffer::new("obstacle shells", vb),
+                planes: GrowBuffer::new("half-space planes", vb),
                 flats: GrowBuffer::new("flat geometry", vb),
                 lines_depth: GrowBuffer::new("lines", vb),
                 lines_overlay: GrowBuffer::new("overlay lines", vb),
@@ -399,7 +403,8 @@ impl SceneRenderer {
             tube_index_bytes,
             tube_indices: self.tube.indices.len() as u32,
             mesh_vertices: self.scratch.meshes.len() as u32,
-            shell_vertices: self.scratch.shells.len() as u32,
+            shells: self.scratch.shells.len() as u32,
+            plane_vertices: self.scratch.planes.len() as u32,
             flat_vertices: self.scratch.flats.len() as u32,
             depth_lines: self.scratch.lines.depth.len() as u32,
             overlay_lines: self.scratch.lines.overlay.len() as u32,
@@ -482,10 +487,19 @@ impl SceneRenderer {
         let key = obstacles::shell_key(snapshot, ds);
         if self.shells_drawn != Some(key) {
             self.scratch.shells.clear();
-            obstacles::obstacle_shells(&mut self.scratch.shells, snapshot, ds);
+            self.scratch.planes.clear();
+            obstacles::obstacle_shells(
+                &mut self.scratch.shells,
+                &mut self.scratch.planes,
+                snapshot,
+                ds,
+            );
             self.buffers
                 .shells
                 .upload(device, queue, bytemuck::cast_slice(&self.scratch.shells));
+            self.buffers
+                .planes
+                .upload(device, queue, bytemuck::cast_slice(&self.scratch.planes));
             self.shells_drawn = Some(key);
         }
     }
@@ -597,12 +611,18 @@ impl SceneRenderer {
             pass.set_vertex_buffer(0, v);
             pass.draw(0..frame.mesh_vertices, 0..1);
         }
-        let shell_bytes =
-            u64::from(frame.shell_vertices) * std::mem::size_of::<MeshVertex>() as u64;
-        if let Some(v) = self.buffers.shells.slice(shell_bytes) {
+        let plane_bytes =
+            u64::from(frame.plane_vertices) * std::mem::size_of::<MeshVertex>() as u64;
+        if let Some(v) = self.buffers.planes.slice(plane_bytes) {
             pass.set_pipeline(&self.pipelines.mesh_translucent);
             pass.set_vertex_buffer(0, v);
-            pass.draw(0..frame.shell_vertices, 0..1);
+            pass.draw(0..frame.plane_vertices, 0..1);
+        }
+        let shell_bytes = u64::from(frame.shells) * std::mem::size_of::<ShellInstance>() as u64;
+        if let Some(v) = self.buffers.shells.slice(shell_bytes) {
+            pass.set_pipeline(&self.pipelines.shell);
+            pass.set_vertex_buffer(0, v);
+            pass.draw(0..36, 0..frame.shells);
         }
         let flat_bytes = u64::from(frame.flat_vertices) * std::mem::size_of::<FlatVertex>() as u64;
         if let Some(v) = self.buffers.flats.slice(flat_bytes) {

@@ -35,6 +35,10 @@ pub const BUNDLED: &[(&str, &str)] = &[
         include_str!("../../assets/scenarios/avoid-obstacles.toml"),
     ),
     (
+        "obstacle-field",
+        include_str!("../../assets/scenarios/obstacle-field.toml"),
+    ),
+    (
         "paper-set1-physics",
         include_str!("../../assets/scenarios/paper-set1-physics.toml"),
     ),

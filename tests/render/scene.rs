@@ -568,3 +568,130 @@ fn obstacles_and_the_plan_are_drawn_where_they_project() {
         "no straight line without a plan"
     );
 }
+
+/// The obstacle shells are ray-cast exactly (`shell.wgsl`): a sphere is the exaggerated
+/// ellipse where it projects, in the side view (orthographic) and along the needle
+/// (perspective), and a capsule is its cylinder with round ends. Probes at 0.8 of a radius
+/// from the centre or the axis are inside, at 1.25 outside.
+#[test]
+fn the_obstacle_shells_are_the_shapes_ray_cast_exactly() {
+    use needlesteer::planning::{Obstacle, Shape};
+    let options = RenderOptions::default();
+    let sc = scenario::load("paper-set1").unwrap().scenario;
+    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 10.0);
+    let mut scene = SceneStatic::from_scenario(&sc);
+    let (c, r) = (DVec3::new(1.0, 1.0, 60.0), 1.5);
+    let (from, to, rc) = (
+        DVec3::new(-1.5, -1.5, 85.0),
+        DVec3::new(-1.5, -1.5, 100.0),
+        1.5,
+    );
+    scene.obstacles = vec![
+        Obstacle {
+            name: "ball".into(),
+            shape: Shape::Sphere {
+                center: c,
+                radius: r,
+            },
+            margin: 0.0,
+        },
+        Obstacle {
+            name: "rod".into(),
+            shape: Shape::Capsule {
+                from,
+                to,
+                radius: rc,
+            },
+            margin: 0.0,
+        },
+    ];
+    let mut empty = scene.clone();
+    empty.obstacles.clear();
+    let mut ball_only = scene.clone();
+    ball_only.obstacles.truncate(1);
+    // Side and top (orthographic): both shapes, across and along. Along the needle
+    // (perspective, from above and aside): the ball alone, across the view, so no probe's ray
+    // meets the other shape behind it.
+    let views = [
+        (
+            ViewPreset::Side,
+            &scene,
+            [DVec3::Y, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z],
+        ),
+        (
+            ViewPreset::Top,
+            &scene,
+            [DVec3::X, DVec3::NEG_X, DVec3::Z, DVec3::NEG_Z],
+        ),
+        (
+            ViewPreset::AlongNeedle,
+            &ball_only,
+            [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y],
+        ),
+    ];
+    for (preset, drawn, probes) in views {
+        let camera = Camera::preset_with(preset, &scene, &options);
+        let mut off = offscreen([W, H]);
+        let mut draw = |scene: &SceneStatic| {
+            off.render(&session.snapshot(scene, &path.points), &camera, &options)
+                .expect("render");
+            Image {
+                px: off.read_rgba().expect("read back"),
+                w: W,
+                h: H,
+            }
+        };
+        let (img, bare) = (draw(drawn), draw(&empty));
+        // Drawn: the pixel differs from the same view without obstacles, towards magenta.
+        let shown = |p: DVec3| {
+            let q = camera.project(p, [W, H], &options).expect("in view");
+            let (x, y) = (q.x.round() as i64, q.y.round() as i64);
+            let (Some(a), Some(b)) = (img.at(x, y), bare.at(x, y)) else {
+                return false;
+            };
+            let magenta = |c: [i32; 3]| c[0] + c[2] - 2 * c[1];
+            magenta(a) - magenta(b) > 30
+        };
+        for u in probes {
+            assert!(
+                shown(c + u * 0.8 * r),
+                "{preset:?}: ball not drawn at 0.8 r along {u}"
+            );
+            assert!(
+                !shown(c + u * 1.25 * r),
+                "{preset:?}: ball drawn at 1.25 r along {u}"
+            );
+        }
+        if preset == ViewPreset::AlongNeedle {
+            continue;
+        }
+        let mid = (from + to) / 2.0;
+        for u in probes.into_iter().filter(|u| u.z == 0.0) {
+            assert!(
+                shown(mid + u * 0.8 * rc),
+                "{preset:?}: rod not drawn along {u}"
+            );
+            assert!(
+                !shown(mid + u * 1.25 * rc),
+                "{preset:?}: rod drawn at 1.25 r along {u}"
+            );
+        }
+        // The round ends, beyond the segment along its axis.
+        assert!(
+            shown(to + DVec3::Z * 0.8 * rc),
+            "{preset:?}: no round far end"
+        );
+        assert!(
+            !shown(to + DVec3::Z * 1.25 * rc),
+            "{preset:?}: the rod is too long"
+        );
+        assert!(
+            shown(from - DVec3::Z * 0.8 * rc),
+            "{preset:?}: no round near end"
+        );
+        assert!(
+            !shown(from - DVec3::Z * 1.25 * rc),
+            "{preset:?}: the rod starts early"
+        );
+    }
+}
