@@ -28,9 +28,10 @@ pub struct AppSession {
     world: Scenario,
     /// The static scene of `world`, once an edit changed it.
     edited: Option<SceneStatic>,
-    /// The speeds it was stepped at, run-length (`(dt s, speed mm/s)`): a teaching attempt's
-    /// ghost runs at them.
+    /// The speeds it was stepped at, run-length (`(dt s, speed mm/s)`), while `keep_profile`:
+    /// a teaching attempt's ghost runs at them.
     profile: Vec<(f64, f64)>,
+    keep_profile: bool,
 }
 
 impl AppSession {
@@ -48,6 +49,7 @@ impl AppSession {
             world,
             edited: None,
             profile: Vec::new(),
+            keep_profile: false,
         }
     }
 
@@ -92,7 +94,9 @@ impl AppSession {
         match input {
             ClinicianInput::Step { dt, speed } => {
                 self.session.step(dt, speed, &mut obs);
-                crate::teaching::push_step(&mut self.profile, dt, speed);
+                if self.keep_profile {
+                    crate::teaching::push_step(&mut self.profile, dt, speed);
+                }
                 self.views.path.push_point(self.session.path_point());
                 None
             }
@@ -184,6 +188,10 @@ impl ClinicianRun for AppSession {
         &self.profile
     }
 
+    fn keep_speed_profile(&mut self) {
+        self.keep_profile = true;
+    }
+
     fn edited_world(&self) -> Option<(&Scenario, &SceneStatic)> {
         self.edited.as_ref().map(|scene| (&self.world, scene))
     }
@@ -194,5 +202,42 @@ impl ClinicianRun for AppSession {
 
     fn session(&self) -> Option<&Session> {
         Some(&self.session)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A pedal that changes the speed every frame: only an attempt keeps the profile, so a
+    /// day-long free session does not grow by an entry a frame.
+    #[test]
+    fn only_an_attempt_keeps_the_speed_profile() {
+        let sc = crate::scenario::load("paper-set1").unwrap().scenario;
+        let mut run = AppSession::new(&sc, 1, 0);
+        let pedal = |i: u32| 1.0 + f64::from(i % 7) * 0.25;
+        for i in 0..50 {
+            run.apply(
+                ClinicianInput::Step {
+                    dt: 0.02,
+                    speed: pedal(i),
+                },
+                None,
+            );
+        }
+        assert!(run.speed_profile().is_empty());
+        run.keep_speed_profile();
+        for i in 0..50 {
+            run.apply(
+                ClinicianInput::Step {
+                    dt: 0.02,
+                    speed: pedal(i),
+                },
+                None,
+            );
+        }
+        assert_eq!(run.speed_profile().len(), 50);
+        let kept: f64 = run.speed_profile().iter().map(|(dt, _)| dt).sum();
+        assert!((kept - 1.0).abs() < 1e-9, "{kept}");
     }
 }

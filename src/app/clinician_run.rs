@@ -79,11 +79,16 @@ pub trait ClinicianRun {
         )
     }
 
-    /// The speeds a simulated run was stepped at, run-length (`(dt s, speed mm/s)`); empty for
-    /// a linked run.
+    /// The speeds a simulated run was stepped at, run-length (`(dt s, speed mm/s)`), kept
+    /// only once [`keep_speed_profile`](Self::keep_speed_profile) asked; empty for a linked run.
     fn speed_profile(&self) -> &[(f64, f64)] {
         &[]
     }
+
+    /// Keep the speeds this run is stepped at from now on: a teaching attempt's ghost runs at
+    /// them. Other runs do not keep them (an analogue pedal changes the speed every frame, and
+    /// a day-long session would grow by 16 bytes a frame). A linked run has nothing to keep.
+    fn keep_speed_profile(&mut self) {}
 
     /// The world as the clinician's edits left it, and its static scene, once edited.
     fn edited_world(&self) -> Option<(&Scenario, &SceneStatic)> {

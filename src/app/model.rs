@@ -702,6 +702,9 @@ impl AppModel {
             self.config.seed,
             self.trial,
         ));
+        if self.teaching.attempt.is_some() {
+            self.live.keep_speed_profile();
+        }
         self.set_collect_outbox(self.collect_outbox);
         self.teleop.paused = false;
         self.start_recording();
