@@ -273,7 +273,10 @@ impl AppModel {
     /// The scene snapshot of the live run (not a replay's): a linked run's is built from what
     /// was measured.
     pub fn live_snapshot(&self) -> SceneSnapshot<'_> {
-        self.live.snapshot(&self.scene)
+        SceneSnapshot {
+            ghost: self.live_ghost(),
+            ..self.live.snapshot(&self.scene)
+        }
     }
 
     /// The scene snapshot of the run shown: a linked run's is built from what was measured.
@@ -292,6 +295,11 @@ impl AppModel {
             let g = r.ghost.as_slice();
             return &g[..g.partition_point(|p| p.time <= time + 1e-9)];
         }
+        self.live_ghost()
+    }
+
+    /// The ghost of the last attempt while its run is the live one.
+    fn live_ghost(&self) -> &[crate::scene::PathPoint] {
         match &self.teaching.result {
             Some(res) if res.trial == self.trial && !self.is_linked() => &res.outcome.ghost.path,
             _ => &[],

@@ -21,6 +21,9 @@ pub const DESIRED_PATH: &str = "world/desired_path";
 pub const WORLD_OBSTACLES: &str = "world/obstacles";
 /// The plan around the obstacles, logged at every re-plan.
 pub const WORLD_PLAN: &str = "world/plan";
+/// A teaching attempt's ghost (the controller on the same draws at the trainee's speeds), faint,
+/// logged when the attempt is scored.
+pub const WORLD_GHOST: &str = "world/ghost";
 /// The needle path: a segment per 2 mm of depth or bevel change (with the side view's).
 pub const NEEDLE_PATH: &str = "world/needle/path";
 /// The needle tip: its pose (translation + frame) and arrows for the bevel side and tangent.
@@ -52,6 +55,8 @@ pub const SIDE_LABELS: &str = "side/labels";
 pub const SIDE_DESIRED_PATH: &str = "side/desired_path";
 /// The plan in the side view, logged at every re-plan.
 pub const SIDE_PLAN: &str = "side/plan";
+/// A teaching attempt's ghost in the side view.
+pub const SIDE_GHOST: &str = "side/ghost";
 /// The target and its radius (an ellipse: the radius exaggerated in y only) in the side view.
 pub const SIDE_TARGET: &str = "side/target";
 /// The needle path in the side view, coloured by bevel mode: a segment per 2 mm of depth or
@@ -72,6 +77,8 @@ pub const TOP_DESIRED_PATH: &str = "top/desired_path";
 pub const TOP_TARGET: &str = "top/target";
 /// The plan in the top view, logged at every re-plan.
 pub const TOP_PLAN: &str = "top/plan";
+/// A teaching attempt's ghost in the top view.
+pub const TOP_GHOST: &str = "top/ghost";
 /// The needle path in the top view, coloured by bevel mode.
 pub const TOP_PATH: &str = "top/needle/path";
 

@@ -6,6 +6,7 @@
 mod blueprint;
 mod colors;
 pub mod entities;
+mod ghost_log;
 mod image_log;
 mod obstacle_log;
 mod stream;

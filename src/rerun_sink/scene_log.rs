@@ -13,6 +13,7 @@ use rerun::{
 
 use super::colors::rgba;
 use super::entities as e;
+use super::ghost_log::GhostLog;
 use super::image_log::{DEFAULT_IMAGE_RATE, ImageLog};
 use super::obstacle_log::ObstacleLog;
 use super::side_log::SideLog;
@@ -78,6 +79,8 @@ pub struct SceneLogger {
     side: SideLog,
     /// The obstacles, the plan at every re-plan and the clearances.
     obstacles: ObstacleLog,
+    /// A teaching attempt's ghost, once scored.
+    ghost: GhostLog,
     /// The tip pose last logged (position, frame).
     logged_tip: Option<(glam::DVec3, glam::DMat3)>,
     /// The ultrasound plane's centre last logged.
@@ -120,6 +123,7 @@ impl SceneLogger {
             last_threshold: None,
             side: SideLog::new(),
             obstacles: ObstacleLog::default(),
+            ghost: GhostLog::default(),
             logged_tip: None,
             logged_plane: None,
             transverse_band: false,
@@ -330,6 +334,7 @@ impl SceneLogger {
         // The path, in 3D and in the side and top views, in segments of 2 mm.
         self.side.add_path(rec, snap.path)?;
         self.obstacles.log_snapshot(rec, snap)?;
+        self.ghost.log_snapshot(rec, snap)?;
         if !ticked {
             return Ok(());
         }

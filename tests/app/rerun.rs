@@ -164,3 +164,44 @@ fn an_edit_of_the_world_is_streamed_the_placed_sphere_logged_and_the_event_too()
         rec.event_lines
     );
 }
+
+#[test]
+fn an_exercise_attempts_ghost_is_streamed_once_it_is_scored() {
+    use needlesteer::app::teaching::TeachingOptions;
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let got = tmp.path().join("got.rrd");
+    let mut server = RerunServer::start(&got, &tmp.path().join("server.log"));
+    let mut m = model_of("paper-set1", 20.0);
+    let opts = TeachingOptions {
+        trainee: Some("ada".into()),
+        exercise: Some("manual".into()),
+        db: Some(tmp.path().join("history.sqlite")),
+        exercises: Some(tmp.path().join("no-such-folder")),
+    };
+    // A manual-mode trainee who holds the insert key and never flips: the ghost flips and
+    // lands elsewhere.
+    assert!(m.set_teaching(&opts, false), "{:?}", m.notice);
+    m.toggle_rerun(&StreamTarget::Connect(server.url()));
+    assert!(m.rerun().stream.is_some(), "{:?}", m.rerun().error);
+    for _ in 0..400 {
+        m.advance(0.1, &crate::model::HOLD);
+        if m.teaching.result.is_some() {
+            break;
+        }
+    }
+    assert!(m.teaching.result.is_some(), "the attempt never ended");
+    m.advance(0.1, &crate::model::HOLD);
+    assert!(m.rerun().error.is_none(), "{:?}", m.rerun().error);
+    m.toggle_rerun(&StreamTarget::Spawn);
+    server.stop();
+    verify(&got, false);
+    let rec = Recording::read(&got);
+    for entity in [e::WORLD_GHOST, e::SIDE_GHOST, e::TOP_GHOST] {
+        assert_eq!(
+            rec.rows(entity),
+            1,
+            "{entity}: {:?}",
+            rec.rows.keys().collect::<Vec<_>>()
+        );
+    }
+}
