@@ -279,6 +279,9 @@ pub struct ClearanceView {
     pub obstacle: Option<usize>,
     /// The guard holds the needle: the path ahead enters a margin and no re-plan avoids it.
     pub held: bool,
+    /// The last re-plan found no way (its reason, e.g. `blocked`), so the plan followed is an
+    /// older one: it may no longer end at the target.
+    pub plan_kept: Option<&'static str>,
 }
 
 impl ClearanceView {
@@ -294,6 +297,10 @@ impl ClearanceView {
             ahead: ahead.map(|a| a.clearance),
             obstacle: tip.map(|t| t.1).or(ahead.map(|a| a.index)),
             held: steer.obstacle_hold().is_some(),
+            plan_kept: steer
+                .plan()
+                .and(steer.no_plan())
+                .map(crate::planning::NoPlan::kind),
         })
     }
 

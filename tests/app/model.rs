@@ -1027,3 +1027,57 @@ fn in_an_exercise_a_reset_is_a_new_attempt_and_leaving_it_ends_the_exercise() {
     m.reset();
     assert!(m.teaching.attempt.is_none());
 }
+
+/// A target dragged where no plan reaches from the tip (avoid-obstacles at 37 mm: the tip runs
+/// below the lesion, and over the vessel there is no room to climb to +1 mm at the plan's
+/// curvature bound) keeps the plan in hand, and the view says so: the clinician sees why the
+/// plan did not follow the target.
+#[test]
+fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
+    use needlesteer::scenario::WorldEdit;
+    let mut m = AppModel::new(
+        scenario::load("avoid-obstacles").expect("bundled scenario"),
+        ModelConfig {
+            sessions_dir: None,
+            seed: 1,
+            time_scale: 2.0,
+        },
+    );
+    m.teleop.autopilot = true;
+    frames_until(&mut m, IDLE, 3000, |m| m.live_snapshot().depth > 20.0);
+    assert!(m.edit_world(WorldEdit::AddSphere {
+        center: [0.0, 2.0, 35.0],
+        radius: 1.0,
+        margin: 0.5,
+    }));
+    frames_until(&mut m, IDLE, 3000, |m| m.live_snapshot().depth > 37.0);
+    let end = |m: &AppModel| {
+        m.live_snapshot()
+            .plan
+            .map(|p| p.polyline(1.0).last().copied())
+    };
+    let kept = |m: &AppModel| {
+        m.live_snapshot()
+            .controller
+            .clearance
+            .and_then(|c| c.plan_kept)
+    };
+    assert_eq!(kept(&m), None);
+    let before = end(&m);
+    assert!(
+        m.edit_world(WorldEdit::MoveTarget { x: 0.0, y: 1.0 }),
+        "{:?}",
+        m.notice
+    );
+    assert_eq!(end(&m), before, "the plan in hand is kept");
+    assert_eq!(kept(&m), Some("blocked"));
+    assert!(
+        m.shown()
+            .views()
+            .history
+            .events
+            .iter()
+            .any(|e| e.describe().contains("no new plan, the last one is kept")),
+        "no warning"
+    );
+}

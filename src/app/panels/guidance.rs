@@ -424,6 +424,18 @@ fn show(
                         .color(col),
                 );
             }
+            if let Some(kept) = c.clearance.and_then(|cl| cl.plan_kept) {
+                ui.label(
+                    RichText::new(format!("no new plan ({kept}): the last one is kept"))
+                        .size(15.0)
+                        .color(amber()),
+                )
+                .on_hover_text(
+                    "No plan within the needle's curvature bound reaches the target from where the \
+                     tip is; the controller follows the plan it had. The guard still stops the \
+                     needle before any margin.",
+                );
+            }
             if let Some(cl) = c.clearance {
                 clearance_line(ui, &cl, snap.scene);
             }
