@@ -309,7 +309,7 @@ impl AppModel {
     /// Use `opts` for teaching (the history file, a teacher's exercise folder, the trainee);
     /// with an exercise, start it (flown by the controller when `autopilot`).
     pub fn set_teaching(&mut self, opts: &TeachingOptions, autopilot: bool) -> bool {
-        self.teaching = Teaching::new(opts);
+        self.teaching.reconfigure(opts);
         for e in &self.teaching.curriculum.refused {
             eprintln!("warning: exercise refused: {e}");
         }

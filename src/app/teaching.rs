@@ -81,6 +81,8 @@ pub struct Teaching {
     pub card_open: bool,
     /// The trainees as last read, and when (the panel asks every frame).
     trainees: Option<(std::time::Instant, Vec<(String, u64)>)>,
+    /// The folder the curriculum's own exercises were read from.
+    exercise_dir: PathBuf,
 }
 
 /// How often the panel's list of trainees is read again.
@@ -91,8 +93,26 @@ impl Teaching {
     /// opened when first needed.
     pub fn new(opts: &TeachingOptions) -> Self {
         let dir = opts.exercises.clone().unwrap_or_else(default_exercise_dir);
+        let curriculum = Curriculum::with_folder(&dir);
+        Self::with_curriculum(opts, dir, curriculum)
+    }
+
+    /// Make this state over for `opts`: as [`new`](Self::new), but the exercises already read
+    /// are kept when the folder is the same one (the app reads them once at start).
+    pub fn reconfigure(&mut self, opts: &TeachingOptions) {
+        let dir = opts.exercises.clone().unwrap_or_else(default_exercise_dir);
+        *self = if dir == self.exercise_dir {
+            let curriculum = std::mem::take(&mut self.curriculum);
+            Self::with_curriculum(opts, dir, curriculum)
+        } else {
+            Self::new(opts)
+        };
+    }
+
+    fn with_curriculum(opts: &TeachingOptions, dir: PathBuf, curriculum: Curriculum) -> Self {
         Self {
-            curriculum: Curriculum::with_folder(&dir),
+            exercise_dir: dir,
+            curriculum,
             trainee: opts.trainee.clone().unwrap_or_default(),
             picked: opts.exercise.clone(),
             db_path: opts.db.clone().unwrap_or_else(default_db_path),
