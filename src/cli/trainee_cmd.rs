@@ -9,8 +9,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 
 use crate::teaching::{
-    Curriculum, History, METRICS, NewAttempt, default_db_path, default_exercise_dir, report_html,
-    run_autopilot_attempt,
+    Curriculum, History, METRICS, NewAttempt, class_report_html, default_db_path,
+    default_exercise_dir, report_html, run_autopilot_attempt,
 };
 
 /// Arguments of `trainee`.
@@ -75,11 +75,16 @@ pub enum TraineeCommand {
         #[command(flatten)]
         places: Places,
     },
-    /// One trainee's report: a self-contained HTML page.
+    /// One trainee's report, or with `--all` the teacher's page across trainees: a
+    /// self-contained HTML page.
     Report {
         /// The trainee.
+        #[arg(long, required_unless_present = "all", conflicts_with = "all")]
+        trainee: Option<String>,
+        /// Every trainee: each one's state at each exercise, and each exercise's across the
+        /// class (the trainees' own attempts; the controller's demos apart).
         #[arg(long)]
-        trainee: String,
+        all: bool,
         /// The page to write.
         #[arg(long)]
         out: PathBuf,
@@ -139,10 +144,26 @@ pub fn trainee(args: TraineeArgs) -> Result<()> {
         }
         TraineeCommand::Report {
             trainee,
+            all,
             out,
             places,
         } => {
             let h = History::open(&places.db())?;
+            let Some(trainee) = trainee.filter(|_| !all) else {
+                let t0 = std::time::Instant::now();
+                let attempts = h.attempts(None)?;
+                let page = class_report_html(&attempts, &places.curriculum());
+                std::fs::write(&out, page)
+                    .with_context(|| format!("cannot write {}", out.display()))?;
+                println!(
+                    "{}: {} attempts of {} trainees in {:.0} ms",
+                    out.display(),
+                    attempts.len(),
+                    h.trainees()?.len(),
+                    t0.elapsed().as_secs_f64() * 1e3
+                );
+                return Ok(());
+            };
             if !h.has_trainee(&trainee)? {
                 let names: Vec<String> = h.trainees()?.into_iter().map(|(n, _)| n).collect();
                 bail!(

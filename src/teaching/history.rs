@@ -122,6 +122,23 @@ pub enum HistoryError {
     },
 }
 
+/// `f` again while SQLite answers busy, for up to [`BUSY_TIMEOUT`]: for the statements whose
+/// lock SQLite will not wait for (a read lock promoted while another holds the write lock).
+fn retry_busy<T>(mut f: impl FnMut() -> rusqlite::Result<T>) -> rusqlite::Result<T> {
+    let start = std::time::Instant::now();
+    loop {
+        match f() {
+            Err(e)
+                if e.sqlite_error_code() == Some(rusqlite::ErrorCode::DatabaseBusy)
+                    && start.elapsed() < BUSY_TIMEOUT =>
+            {
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            r => return r,
+        }
+    }
+}
+
 /// Turns SQLite's errors on the file at `path` into the history's.
 fn sql_error(path: &str) -> impl Fn(rusqlite::Error) -> HistoryError + Copy + '_ {
     move |source| HistoryError::Sqlite {
@@ -216,7 +233,7 @@ impl History {
             path: p.clone(),
             source,
         };
-        let conn = Connection::open_with_flags(
+        let mut conn = Connection::open_with_flags(
             path,
             OpenFlags::SQLITE_OPEN_READ_WRITE
                 | OpenFlags::SQLITE_OPEN_CREATE
@@ -224,8 +241,15 @@ impl History {
         )
         .map_err(sql)?;
         conn.busy_timeout(BUSY_TIMEOUT).map_err(sql)?;
-        // Read before anything writes: a file that is not SQLite fails here untouched.
-        let probe = conn.query_row("PRAGMA application_id", [], |r| r.get::<_, i64>(0));
+        // What the file is, read in one read transaction: another process may be creating the
+        // history this instant, and its tables must not be seen without the application id
+        // its same transaction sets. Read before anything writes: a file that is not SQLite
+        // fails here untouched.
+        let read = conn.transaction().map_err(|e| HistoryError::NotADatabase {
+            path: p.clone(),
+            reason: e.to_string(),
+        })?;
+        let probe = read.query_row("PRAGMA application_id", [], |r| r.get::<_, i64>(0));
         let app_id = match probe {
             Ok(id) => id,
             Err(e) => {
@@ -236,7 +260,7 @@ impl History {
             }
         };
         let tables: Vec<String> = {
-            let mut st = conn
+            let mut st = read
                 .prepare("SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name")
                 .map_err(|e| HistoryError::NotADatabase {
                     path: p.clone(),
@@ -260,9 +284,10 @@ impl History {
                 },
             });
         }
-        let version: i64 = conn
+        let version: i64 = read
             .query_row("PRAGMA user_version", [], |r| r.get(0))
             .map_err(sql)?;
+        read.commit().map_err(sql)?;
         if version > MIGRATIONS.len() as i64 {
             return Err(HistoryError::Newer {
                 path: p,
@@ -270,7 +295,10 @@ impl History {
                 known: MIGRATIONS.len(),
             });
         }
-        conn.query_row("PRAGMA journal_mode = WAL", [], |r| r.get::<_, String>(0))
+        // Switching to WAL promotes a read lock; while another process holds the write lock
+        // (creating the history this instant) SQLite answers busy at once rather than wait,
+        // as waiting could deadlock. So: wait here, as the busy timeout would.
+        retry_busy(|| conn.query_row("PRAGMA journal_mode = WAL", [], |r| r.get::<_, String>(0)))
             .map_err(sql)?;
         conn.execute_batch("PRAGMA foreign_keys = ON; PRAGMA synchronous = NORMAL;")
             .map_err(sql)?;

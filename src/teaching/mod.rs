@@ -4,6 +4,7 @@
 //! app's Trainee panel and the `trainee` command sit on top (`docs/teaching.md`).
 
 mod attempt;
+mod class_report;
 mod curriculum;
 mod exercise;
 mod ghost;
@@ -12,6 +13,7 @@ mod report;
 mod score;
 
 pub use attempt::{AttemptOutcome, push_step, run_autopilot_attempt};
+pub use class_report::class_report_html;
 pub use curriculum::{BUNDLED, Curriculum, data_dir, default_exercise_dir};
 pub use exercise::{Exercise, ExerciseError, ExerciseSpec, PassRule};
 pub use ghost::{GhostRun, INTERACTIVE_MAX_TIME, ghost, interactive};

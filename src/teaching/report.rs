@@ -11,20 +11,20 @@ use crate::palette;
 /// Width and height of one progress plot, px.
 const PLOT: (f64, f64) = (360.0, 150.0);
 
-fn hex(c: palette::Color) -> String {
+pub(super) fn hex(c: palette::Color) -> String {
     let [r, g, b, _] = c.srgb8();
     format!("#{r:02x}{g:02x}{b:02x}")
 }
 
 /// Escape text for HTML.
-fn esc(s: &str) -> String {
+pub(super) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
-fn when(unix: u64) -> String {
+pub(super) fn when(unix: u64) -> String {
     let [y, m, d, hh, mm, _] = crate::wall_clock::civil_utc(unix);
     format!("{y:04}-{m:02}-{d:02} {hh:02}:{mm:02}")
 }
@@ -172,7 +172,7 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
 }
 
 /// The best attempt: a passed one first, then the smallest |error|.
-fn best_attempt<'a>(tries: &[&'a AttemptRow]) -> Option<&'a AttemptRow> {
+pub(super) fn best_attempt<'a>(tries: &[&'a AttemptRow]) -> Option<&'a AttemptRow> {
     let key = |a: &AttemptRow| {
         (
             !a.passed,

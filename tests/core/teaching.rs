@@ -369,6 +369,36 @@ fn a_killed_writer_loses_at_most_the_attempt_in_progress() {
     }
 }
 
+/// Several processes opening a history that does not exist yet, at once: each sees either
+/// nothing or the whole first migration (never tables without the application id), and none is
+/// told the file is locked.
+#[test]
+fn processes_creating_one_history_at_once_all_open_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    for round in 0..12 {
+        let db = dir.path().join(format!("h{round}.sqlite"));
+        let children: Vec<_> = (0..6)
+            .map(|_| {
+                Command::new(env!("CARGO_BIN_EXE_needlesteer"))
+                    .args(["trainee", "list", "--db"])
+                    .arg(&db)
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .expect("spawn")
+            })
+            .collect();
+        for c in children {
+            let out = c.wait_with_output().expect("wait");
+            assert!(
+                out.status.success(),
+                "round {round}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+    }
+}
+
 #[test]
 fn the_report_has_the_curriculum_the_best_attempts_and_a_plot_per_metric() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -464,6 +494,28 @@ fn the_report_renders_in_headless_chromium() {
         dom.contains("id=\"curriculum\"") && dom.contains("<svg"),
         "{dom:.400}"
     );
+    // The teacher's page across trainees, as the browser builds it.
+    let class = dir.path().join("class.html");
+    std::fs::write(
+        &class,
+        needlesteer::teaching::class_report_html(&h.attempts(None).unwrap(), &c),
+    )
+    .unwrap();
+    let class_dom = Command::new(&chromium)
+        .args(["--headless", "--no-sandbox", "--disable-gpu"])
+        .arg(format!(
+            "--user-data-dir={}",
+            dir.path().join("profile3").display()
+        ))
+        .arg("--dump-dom")
+        .arg(format!("file://{}", class.display()))
+        .output()
+        .expect("run chromium");
+    let class_dom = String::from_utf8_lossy(&class_dom.stdout);
+    assert!(
+        class_dom.contains("id=\"trainees\"") && class_dom.contains("id=\"exercises\""),
+        "{class_dom:.400}"
+    );
     // It rendered: the screenshot is not blank (the tables' lines and the plots' colours).
     let png = std::fs::read(&shot).unwrap();
     assert!(png.len() > 20_000, "{} bytes: a blank page?", png.len());
@@ -545,6 +597,27 @@ fn the_trainee_commands_list_export_report_and_refuse_bad_input_clearly() {
     assert_eq!(code, 0);
     assert!(out.contains("15 attempts of ada"), "{out}");
     assert!(std::fs::read_to_string(&page).unwrap().contains("<svg"));
+    // The teacher's page across trainees: both, their attempts here all the controller's demos.
+    let class = dir.path().join("class.html");
+    let (code, out, _) = cli(&[
+        "trainee",
+        "report",
+        "--all",
+        "--db",
+        db,
+        "--out",
+        class.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("30 attempts of 2 trainees"), "{out}");
+    let class = std::fs::read_to_string(&class).unwrap();
+    assert!(
+        class.contains(">ada<") && class.contains(">grace<") && class.contains("<td>15</td>"),
+        "{class:.600}"
+    );
+    let (code, _, err) = cli(&["trainee", "report", "--db", db, "--out", "x.html"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("--trainee") || err.contains("--all"), "{err}");
     // Bad input: a clear error and a non-zero exit.
     let (code, _, err) = cli(&[
         "trainee",
