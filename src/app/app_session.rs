@@ -215,27 +215,16 @@ mod tests {
     fn only_an_attempt_keeps_the_speed_profile() {
         let sc = crate::scenario::load("paper-set1").unwrap().scenario;
         let mut run = AppSession::new(&sc, 1, 0);
-        let pedal = |i: u32| 1.0 + f64::from(i % 7) * 0.25;
-        for i in 0..50 {
-            run.apply(
-                ClinicianInput::Step {
-                    dt: 0.02,
-                    speed: pedal(i),
-                },
-                None,
-            );
-        }
+        let pedal = |run: &mut AppSession| {
+            for i in 0..50u32 {
+                let speed = 1.0 + f64::from(i % 7) * 0.25;
+                run.apply(ClinicianInput::Step { dt: 0.02, speed }, None);
+            }
+        };
+        pedal(&mut run);
         assert!(run.speed_profile().is_empty());
         run.keep_speed_profile();
-        for i in 0..50 {
-            run.apply(
-                ClinicianInput::Step {
-                    dt: 0.02,
-                    speed: pedal(i),
-                },
-                None,
-            );
-        }
+        pedal(&mut run);
         assert_eq!(run.speed_profile().len(), 50);
         let kept: f64 = run.speed_profile().iter().map(|(dt, _)| dt).sum();
         assert!((kept - 1.0).abs() < 1e-9, "{kept}");

@@ -3,10 +3,11 @@
 //! view and the side and top views (exaggerated like the path), and cleared when a new run
 //! shows none.
 
-use rerun::{Clear, LineStrips2D, LineStrips3D, RecordingStream, RecordingStreamResult};
+use rerun::{Clear, LineStrips3D, RecordingStream, RecordingStreamResult};
 
 use super::colors::rgba;
 use super::entities as e;
+use super::side_log::log_in_side_and_top;
 use crate::palette;
 use crate::scene::{PathPoint, SceneSnapshot};
 
@@ -52,20 +53,8 @@ impl GhostLog {
                 .with_colors([color])
                 .with_radii([0.1_f32]),
         )?;
-        let ex = f64::from(e::EXAGGERATION);
-        for (entity, lateral) in [(e::SIDE_GHOST, 1usize), (e::TOP_GHOST, 0usize)] {
-            let strip: Vec<[f32; 2]> = snap
-                .ghost
-                .iter()
-                .map(|p| [p.position.z as f32, (-ex * p.position[lateral]) as f32])
-                .collect();
-            rec.log(
-                entity,
-                &LineStrips2D::new([strip])
-                    .with_colors([color])
-                    .with_radii([rerun::components::Radius::new_ui_points(1.5)]),
-            )?;
-        }
+        let world: Vec<glam::DVec3> = snap.ghost.iter().map(|p| p.position).collect();
+        log_in_side_and_top(rec, [e::SIDE_GHOST, e::TOP_GHOST], &world, color, 1.5)?;
         Ok(())
     }
 }

@@ -13,6 +13,7 @@ use rerun::{
 
 use super::colors::rgba;
 use super::entities as e;
+use super::side_log::log_in_side_and_top;
 use crate::palette;
 use crate::planning::Shape;
 use crate::scene::{SceneSnapshot, SceneStatic};
@@ -181,7 +182,6 @@ impl ObstacleLog {
             let pts = snap
                 .plan
                 .map_or_else(|| vec![snap.tip.position, snap.target], |p| p.polyline(1.0));
-            let ex = f64::from(e::EXAGGERATION);
             let color = rgba(palette::DESIRED);
             rec.log(
                 e::WORLD_PLAN,
@@ -189,18 +189,7 @@ impl ObstacleLog {
                     .with_colors([color])
                     .with_radii([0.15_f32]),
             )?;
-            for (entity, lateral) in [(e::SIDE_PLAN, 1usize), (e::TOP_PLAN, 0usize)] {
-                let strip: Vec<[f32; 2]> = pts
-                    .iter()
-                    .map(|p| [p.z as f32, (-ex * p[lateral]) as f32])
-                    .collect();
-                rec.log(
-                    entity,
-                    &LineStrips2D::new([strip])
-                        .with_colors([color])
-                        .with_radii([rerun::components::Radius::new_ui_points(2.0)]),
-                )?;
-            }
+            log_in_side_and_top(rec, [e::SIDE_PLAN, e::TOP_PLAN], &pts, color, 2.0)?;
         }
         if let Some(c) = snap.controller.clearance {
             if let Some(t) = c.tip {

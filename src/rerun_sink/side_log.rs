@@ -13,7 +13,7 @@ use glam::DVec3;
 use rerun::components::{Radius, Scalar};
 use rerun::{
     AnyValues, LineStrips2D, LineStrips3D, Points2D, RecordingStream, RecordingStreamResult,
-    Scalars,
+    Rgba32, Scalars,
 };
 
 use super::colors::rgba;
@@ -32,6 +32,32 @@ const RULER_MM: f64 = 20.0;
 
 fn ui(r: f32) -> Radius {
     Radius::new_ui_points(r)
+}
+
+/// A polyline through world points `pts` (mm) in the side view (as `side`) and the top view
+/// (as `top`), exaggerated like the path: depth across, y (side) or x (top) up; `width` in UI
+/// points.
+pub(super) fn log_in_side_and_top(
+    rec: &RecordingStream,
+    [side, top]: [&str; 2],
+    pts: &[DVec3],
+    color: Rgba32,
+    width: f32,
+) -> RecordingStreamResult<()> {
+    let ex = f64::from(e::EXAGGERATION);
+    for (entity, lateral) in [(side, 1usize), (top, 0usize)] {
+        let strip: Vec<[f32; 2]> = pts
+            .iter()
+            .map(|p| [p.z as f32, (-ex * p[lateral]) as f32])
+            .collect();
+        rec.log(
+            entity,
+            &LineStrips2D::new([strip])
+                .with_colors([color])
+                .with_radii([ui(width)]),
+        )?;
+    }
+    Ok(())
 }
 
 /// The scale label of a view whose lateral `axis` ("y" or "x") is exaggerated by `ex`, as the

@@ -6,9 +6,8 @@
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
-use super::report::{best_attempt, esc, hex, when};
+use super::report::{best_attempt, esc, page_head, when};
 use super::{AttemptRow, Curriculum};
-use crate::palette;
 
 /// A trainee's attempts at each exercise, and their demos.
 #[derive(Default)]
@@ -51,20 +50,14 @@ pub fn class_report_html(attempts: &[AttemptRow], curriculum: &Curriculum) -> St
         .values()
         .map(|t| t.own.values().map(Vec::len).sum::<usize>())
         .sum();
-    let (good, bad) = (hex(palette::GOOD), hex(palette::BAD));
     let mut h = String::with_capacity(16 * 1024 + trainees.len() * curriculum.exercises.len() * 80);
+    h.push_str(&page_head(
+        "the class",
+        ".none{color:#8a9099}small{color:#5a6068}",
+    ));
     let _ = write!(
         h,
-        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <title>needlesteer: the class</title><style>\
-         body{{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:24px;color:#1d1f23}}\
-         h1{{font-size:22px}}h2{{font-size:17px;margin-top:28px}}\
-         table{{border-collapse:collapse;font-size:13px}}\
-         td,th{{border:1px solid #c8ccd2;padding:4px 8px;text-align:right}}\
-         th{{background:#eef0f3}}td.l,th.l{{text-align:left;white-space:nowrap}}\
-         .pass{{color:{good};font-weight:bold}}.fail{{color:{bad};font-weight:bold}}\
-         .none{{color:#8a9099}}small{{color:#5a6068}}</style></head><body>\
-         <h1>The class: {} trainees, {own_count} attempts of their own</h1>\
+        "<h1>The class: {} trainees, {own_count} attempts of their own</h1>\
          <p>Each cell: attempts passed of attempts made, and the best |e| at the target (mm). \
          The controller's demos are counted apart and pass nothing.</p>",
         trainees.len()

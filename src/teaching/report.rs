@@ -11,9 +11,26 @@ use crate::palette;
 /// Width and height of one progress plot, px.
 const PLOT: (f64, f64) = (360.0, 150.0);
 
-pub(super) fn hex(c: palette::Color) -> String {
+fn hex(c: palette::Color) -> String {
     let [r, g, b, _] = c.srgb8();
     format!("#{r:02x}{g:02x}{b:02x}")
+}
+
+/// A page's start up to and including `<body>`: the title (`needlesteer: TITLE`, already
+/// escaped), the pages' shared style and `extra_css`.
+pub(super) fn page_head(title: &str, extra_css: &str) -> String {
+    let (good, bad) = (hex(palette::GOOD), hex(palette::BAD));
+    format!(
+        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>needlesteer: {title}</title><style>\
+         body{{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:24px;color:#1d1f23}}\
+         h1{{font-size:22px}}h2{{font-size:17px;margin-top:28px}}\
+         table{{border-collapse:collapse;font-size:13px}}\
+         td,th{{border:1px solid #c8ccd2;padding:4px 8px;text-align:right}}\
+         th{{background:#eef0f3}}td.l,th.l{{text-align:left;white-space:nowrap}}\
+         .pass{{color:{good};font-weight:bold}}.fail{{color:{bad};font-weight:bold}}\
+         {extra_css}</style></head><body>"
+    )
 }
 
 /// Escape text for HTML.
@@ -32,25 +49,14 @@ pub(super) fn when(unix: u64) -> String {
 /// The report of `trainee`'s `attempts` (oldest first) over `curriculum`.
 pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curriculum) -> String {
     let mut h = String::with_capacity(64 * 1024 + attempts.len() * 200);
-    let (good, bad, own, ghost) = (
-        hex(palette::GOOD),
-        hex(palette::BAD),
-        hex(palette::MODE2),
-        hex(palette::THRESHOLD),
-    );
+    let (own, ghost) = (hex(palette::MODE2), hex(palette::THRESHOLD));
+    h.push_str(&page_head(
+        &format!("{}'s training", esc(trainee)),
+        ".plots{display:flex;flex-wrap:wrap;gap:12px}figure{margin:0}figcaption{font-size:12px}",
+    ));
     let _ = write!(
         h,
-        "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <title>needlesteer: {name}'s training</title><style>\
-         body{{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:24px;color:#1d1f23}}\
-         h1{{font-size:22px}}h2{{font-size:17px;margin-top:28px}}\
-         table{{border-collapse:collapse;font-size:13px}}\
-         td,th{{border:1px solid #c8ccd2;padding:4px 8px;text-align:right}}\
-         th{{background:#eef0f3}}td.l,th.l{{text-align:left;white-space:nowrap}}\
-         .pass{{color:{good};font-weight:bold}}.fail{{color:{bad};font-weight:bold}}\
-         .plots{{display:flex;flex-wrap:wrap;gap:12px}}figure{{margin:0}}\
-         figcaption{{font-size:12px}}</style></head><body>\
-         <h1>{name}: {n} attempts</h1>",
+        "<h1>{name}: {n} attempts</h1>",
         name = esc(trainee),
         n = attempts.len()
     );

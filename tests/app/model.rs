@@ -1032,8 +1032,10 @@ fn in_an_exercise_a_reset_is_a_new_attempt_and_leaving_it_ends_the_exercise() {
 /// below the lesion, and over the vessel there is no room to climb to +1 mm at the plan's
 /// curvature bound) keeps the plan in hand, and the view says so: the clinician sees why the
 /// plan did not follow the target.
-#[test]
-fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
+/// avoid-obstacles with a sphere placed above the way at 35 mm (a Ctrl-click at 20 mm) and the
+/// autopilot run on to 37 mm: the tip runs below the lesion, and from here no plan within the
+/// curvature bound climbs to +1 mm over the vessel.
+pub(crate) fn below_the_lesion_at_37_mm() -> AppModel {
     use needlesteer::scenario::WorldEdit;
     let mut m = AppModel::new(
         scenario::load("avoid-obstacles").expect("bundled scenario"),
@@ -1051,6 +1053,13 @@ fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
         margin: 0.5,
     }));
     frames_until(&mut m, IDLE, 3000, |m| m.live_snapshot().depth > 37.0);
+    m
+}
+
+#[test]
+fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
+    use needlesteer::scenario::WorldEdit;
+    let mut m = below_the_lesion_at_37_mm();
     let end = |m: &AppModel| {
         m.live_snapshot()
             .plan

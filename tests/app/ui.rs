@@ -734,37 +734,12 @@ fn the_trainee_panel_starts_a_demo_attempt_and_the_result_card_shows_it_next_to_
 }
 
 /// The overlay says when the plan in hand is an older one: a target dragged where no plan
-/// reaches from the tip (see the model test
-/// `a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so`).
+/// reaches from the tip (the model test
+/// `a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so` runs the same).
 #[test]
 fn the_overlay_says_when_no_new_plan_reaches_the_moved_target() {
-    use needlesteer::app::model::FrameInput;
     use needlesteer::scenario::WorldEdit;
-    let mut model = AppModel::new(
-        scenario::load("avoid-obstacles").expect("bundled scenario"),
-        ModelConfig {
-            sessions_dir: None,
-            seed: 1,
-            time_scale: 2.0,
-        },
-    );
-    model.teleop.autopilot = true;
-    let run_to = |m: &mut AppModel, z: f64| {
-        for _ in 0..3000 {
-            if m.live_snapshot().depth > z {
-                return;
-            }
-            m.advance(f64::from(DT), &FrameInput::default());
-        }
-        panic!("never reached {z} mm");
-    };
-    run_to(&mut model, 20.0);
-    assert!(model.edit_world(WorldEdit::AddSphere {
-        center: [0.0, 2.0, 35.0],
-        radius: 1.0,
-        margin: 0.5,
-    }));
-    run_to(&mut model, 37.0);
+    let mut model = crate::model::below_the_lesion_at_37_mm();
     model.teleop.paused = true;
     let mut h = harness_of(model);
     h.run_steps(2);
@@ -775,8 +750,6 @@ fn the_overlay_says_when_no_new_plan_reaches_the_moved_target() {
             .edit_world(WorldEdit::MoveTarget { x: 0.0, y: 1.0 })
     );
     h.run_steps(2);
-    // Blocked or unreachable, as the stepping leaves the tip (the model test's frames say
-    // blocked).
     let said = h
         .query_by_label_contains("no new plan (")
         .and_then(|n| n.value())

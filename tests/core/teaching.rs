@@ -479,17 +479,20 @@ fn the_report_renders_in_headless_chromium() {
         String::from_utf8_lossy(&out.stderr)
     );
     // The DOM as the browser built it has the tables and the plots.
-    let dom = Command::new(&chromium)
-        .args(["--headless", "--no-sandbox", "--disable-gpu"])
-        .arg(format!(
-            "--user-data-dir={}",
-            dir.path().join("profile2").display()
-        ))
-        .arg("--dump-dom")
-        .arg(format!("file://{}", page.display()))
-        .output()
-        .expect("run chromium");
-    let dom = String::from_utf8_lossy(&dom.stdout);
+    let dump_dom = |page: &Path, profile: &str| {
+        let out = Command::new(&chromium)
+            .args(["--headless", "--no-sandbox", "--disable-gpu"])
+            .arg(format!(
+                "--user-data-dir={}",
+                dir.path().join(profile).display()
+            ))
+            .arg("--dump-dom")
+            .arg(format!("file://{}", page.display()))
+            .output()
+            .expect("run chromium");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let dom = dump_dom(&page, "profile2");
     assert!(
         dom.contains("id=\"curriculum\"") && dom.contains("<svg"),
         "{dom:.400}"
@@ -501,17 +504,7 @@ fn the_report_renders_in_headless_chromium() {
         needlesteer::teaching::class_report_html(&h.attempts(None).unwrap(), &c),
     )
     .unwrap();
-    let class_dom = Command::new(&chromium)
-        .args(["--headless", "--no-sandbox", "--disable-gpu"])
-        .arg(format!(
-            "--user-data-dir={}",
-            dir.path().join("profile3").display()
-        ))
-        .arg("--dump-dom")
-        .arg(format!("file://{}", class.display()))
-        .output()
-        .expect("run chromium");
-    let class_dom = String::from_utf8_lossy(&class_dom.stdout);
+    let class_dom = dump_dom(&class, "profile3");
     assert!(
         class_dom.contains("id=\"trainees\"") && class_dom.contains("id=\"exercises\""),
         "{class_dom:.400}"
