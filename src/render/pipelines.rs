@@ -1,4 +1,5 @@
-//! Creation of the render pipelines (tissue, mesh, translucent mesh, flat, lines) and their shared layout.
+//! Creation of the render pipelines (tissue, mesh, translucent mesh, ray-cast shells, flat,
+//! lines) and their shared layout.
 
 use super::gpu::{FlatVertex, Globals, LineInstance, MeshVertex, ShellInstance};
 

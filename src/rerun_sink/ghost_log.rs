@@ -42,18 +42,13 @@ impl GhostLog {
             return Ok(());
         }
         let color = rgba(palette::GHOST);
-        let pts: Vec<[f32; 3]> = snap
-            .ghost
-            .iter()
-            .map(|p| p.position.as_vec3().to_array())
-            .collect();
+        let world: Vec<glam::DVec3> = snap.ghost.iter().map(|p| p.position).collect();
         rec.log(
             e::WORLD_GHOST,
-            &LineStrips3D::new([pts])
+            &LineStrips3D::new([world.iter().map(|p| p.as_vec3().to_array())])
                 .with_colors([color])
                 .with_radii([0.1_f32]),
         )?;
-        let world: Vec<glam::DVec3> = snap.ghost.iter().map(|p| p.position).collect();
         log_in_side_and_top(rec, [e::SIDE_GHOST, e::TOP_GHOST], &world, color, 1.5)?;
         Ok(())
     }
