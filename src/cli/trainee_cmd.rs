@@ -182,9 +182,10 @@ pub fn trainee(args: TraineeArgs) -> Result<()> {
             std::fs::write(&out, page)
                 .with_context(|| format!("cannot write {}", out.display()))?;
             println!(
-                "{}: {} attempts of {trainee} in {:.0} ms",
+                "{}: {} attempts of {trainee} ({} of them the controller's demos) in {:.0} ms",
                 out.display(),
                 attempts.len(),
+                attempts.iter().filter(|a| a.autopilot).count(),
                 t0.elapsed().as_secs_f64() * 1e3
             );
             Ok(())

@@ -1,6 +1,7 @@
 //! A trainee's report: one self-contained HTML page (no script, no external file) with the
 //! curriculum's state, the best attempt at each exercise next to its ghost, and the progress of
-//! every metric over the attempts as inline SVG plots.
+//! every metric over the attempts as inline SVG plots. Everything is of the trainee's own
+//! attempts; the controller's demos (`autopilot`) are only counted, as on the class page.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -54,15 +55,19 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
         &format!("{}'s training", esc(trainee)),
         ".plots{display:flex;flex-wrap:wrap;gap:12px}figure{margin:0}figcaption{font-size:12px}",
     ));
+    let (demos, mine): (Vec<&AttemptRow>, Vec<&AttemptRow>) =
+        attempts.iter().partition(|a| a.autopilot);
     let _ = write!(
         h,
-        "<h1>{name}: {n} attempts</h1>",
+        "<h1>{name}: {n} attempts</h1><p>{d} demos flown by the controller are counted apart \
+         (the plots draw them hollow).</p>",
         name = esc(trainee),
-        n = attempts.len()
+        n = mine.len(),
+        d = demos.len()
     );
     // The curriculum's state.
     let mut by_exercise: BTreeMap<&str, Vec<&AttemptRow>> = BTreeMap::new();
-    for a in attempts {
+    for &a in &mine {
         by_exercise
             .entry(a.exercise_id.as_str())
             .or_default()
@@ -71,7 +76,7 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
     h.push_str(
         "<h2>Curriculum</h2><table id=\"curriculum\"><tr><th class=\"l\">exercise</th>\
          <th class=\"l\">pass rule</th><th>attempts</th><th>passed</th><th>best |e| (mm)</th>\
-         <th>ghost |e| (mm)</th></tr>",
+         <th>ghost |e| (mm)</th><th>demos</th></tr>",
     );
     for ex in &curriculum.exercises {
         let tries = by_exercise
@@ -84,7 +89,7 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
         let _ = write!(
             h,
             "<tr><td class=\"l\">{}. {}</td><td class=\"l\">{}</td><td>{}</td>\
-             <td class=\"{}\">{}</td><td>{}</td><td>{}</td></tr>",
+             <td class=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             ex.spec.order,
             esc(&ex.spec.title),
             esc(&ex.pass_text()),
@@ -97,6 +102,7 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
             },
             cell(best.and_then(|a| a.metrics.get("error_mm").copied())),
             cell(best.and_then(|a| a.ghost.get("error_mm").copied())),
+            demos.iter().filter(|a| a.exercise_id == ex.spec.id).count(),
         );
     }
     h.push_str("</table>");
@@ -151,6 +157,7 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
     h.push_str("</table>");
     // Progress of every metric.
     h.push_str("<h2>Progress</h2><div class=\"plots\">");
+    let hollow: Vec<bool> = attempts.iter().map(|a| a.autopilot).collect();
     for m in METRICS {
         let own_v: Vec<(usize, f64)> = attempts
             .iter()
@@ -169,7 +176,7 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
             h,
             "<figure>{}<figcaption>{} per attempt: <span style=\"color:{own}\">you</span>, \
              <span style=\"color:{ghost}\">ghost</span></figcaption></figure>",
-            svg_plot(m.key, &own_v, &ghost_v, attempts.len(), &own, &ghost),
+            svg_plot(m.key, &own_v, &ghost_v, &hollow, &own, &ghost),
             esc(&labelled(m.label, m.unit)),
         );
     }
@@ -192,14 +199,17 @@ pub(super) fn best_attempt<'a>(tries: &[&'a AttemptRow]) -> Option<&'a AttemptRo
     })
 }
 
+/// The plot of `key` over attempts `0..hollow.len()`: the trainee's values `own` and the
+/// ghost's, each `(attempt, value)`; `hollow[i]`: attempt i was a demo.
 fn svg_plot(
     key: &str,
     own: &[(usize, f64)],
     ghost: &[(usize, f64)],
-    n: usize,
+    hollow: &[bool],
     own_color: &str,
     ghost_color: &str,
 ) -> String {
+    let n = hollow.len();
     let (w, h) = PLOT;
     let (left, right, top, bottom) = (44.0, 8.0, 8.0, 22.0);
     let all = own.iter().chain(ghost).map(|(_, v)| *v);
@@ -259,9 +269,14 @@ fn svg_plot(
     // Points only while they stay readable.
     if own.len() <= 200 {
         for (i, v) in own {
+            let fill = if hollow.get(*i).copied().unwrap_or(false) {
+                format!("fill=\"none\" stroke=\"{own_color}\"")
+            } else {
+                format!("fill=\"{own_color}\"")
+            };
             let _ = write!(
                 s,
-                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"2.5\" fill=\"{own_color}\"/>",
+                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"2.5\" {fill}/>",
                 x(*i),
                 y(*v)
             );

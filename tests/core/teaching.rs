@@ -176,6 +176,11 @@ fn a_teachers_exercise_file_gets_the_usual_messages_and_a_taken_id_is_refused() 
 }
 
 fn record(h: &mut History, trainee: &str, e: &Exercise, trial: u64) -> i64 {
+    record_as(h, trainee, e, trial, true)
+}
+
+/// As [`record`], the attempt marked the trainee's own (`autopilot` false) or a demo.
+fn record_as(h: &mut History, trainee: &str, e: &Exercise, trial: u64, autopilot: bool) -> i64 {
     let o = run_autopilot_attempt(e, 1, trial);
     h.record(&NewAttempt {
         trainee,
@@ -184,7 +189,7 @@ fn record(h: &mut History, trainee: &str, e: &Exercise, trial: u64) -> i64 {
         finished_unix: 1_800_000_060 + trial,
         seed: 1,
         trial,
-        autopilot: true,
+        autopilot,
         outcome: &o,
         session_dir: None,
     })
@@ -409,10 +414,22 @@ fn the_report_has_the_curriculum_the_best_attempts_and_a_plot_per_metric() {
         .iter()
         .enumerate()
     {
-        record(&mut h, "Ada <Lovelace> & co", c.find(id).unwrap(), i as u64);
+        record_as(
+            &mut h,
+            "Ada <Lovelace> & co",
+            c.find(id).unwrap(),
+            i as u64,
+            false,
+        );
     }
+    record(&mut h, "Ada <Lovelace> & co", c.find("layers").unwrap(), 3);
     let attempts = h.attempts(Some("Ada <Lovelace> & co")).unwrap();
     let page = report_html("Ada <Lovelace> & co", &attempts, &c);
+    // The demo is counted apart: three attempts of her own.
+    assert!(
+        page.contains(": 3 attempts</h1><p>1 demos flown by the controller"),
+        "{page:.600}"
+    );
     assert!(page.contains("Ada &lt;Lovelace&gt; &amp; co"));
     assert!(!page.contains("<Lovelace>"));
     assert!(page.contains("id=\"curriculum\"") && page.contains("id=\"best\""));
@@ -448,7 +465,7 @@ fn the_report_renders_in_headless_chromium() {
         .iter()
         .enumerate()
     {
-        record(&mut h, "ada", c.find(id).unwrap(), i as u64);
+        record_as(&mut h, "ada", c.find(id).unwrap(), i as u64, false);
     }
     let page = dir.path().join("report.html");
     std::fs::write(
@@ -588,8 +605,17 @@ fn the_trainee_commands_list_export_report_and_refuse_bad_input_clearly() {
         page.to_str().unwrap(),
     ]);
     assert_eq!(code, 0);
-    assert!(out.contains("15 attempts of ada"), "{out}");
-    assert!(std::fs::read_to_string(&page).unwrap().contains("<svg"));
+    assert!(
+        out.contains("15 attempts of ada (15 of them the controller's demos)"),
+        "{out}"
+    );
+    // `trainee attempt` flies demos: the report counts them apart.
+    let report = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        report.contains("0 attempts</h1><p>15 demos flown by the controller"),
+        "{report:.600}"
+    );
+    assert!(report.contains("<svg"), "the plots draw the demos");
     // The teacher's page across trainees: both, their attempts here all the controller's demos.
     let class = dir.path().join("class.html");
     let (code, out, _) = cli(&[
