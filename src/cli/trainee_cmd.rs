@@ -77,9 +77,10 @@ pub enum TraineeCommand {
     },
     /// One trainee's report, or with `--all` the teacher's page across trainees: a
     /// self-contained HTML page.
+    #[command(group(clap::ArgGroup::new("who").required(true).args(["trainee", "all"])))]
     Report {
         /// The trainee.
-        #[arg(long, required_unless_present = "all", conflicts_with = "all")]
+        #[arg(long)]
         trainee: Option<String>,
         /// Every trainee: each one's state at each exercise, and each exercise's across the
         /// class (the trainees' own attempts; the controller's demos apart).
@@ -155,11 +156,12 @@ pub fn trainee(args: TraineeArgs) -> Result<()> {
                 let page = class_report_html(&attempts, &places.curriculum());
                 std::fs::write(&out, page)
                     .with_context(|| format!("cannot write {}", out.display()))?;
+                let n = h.trainees()?.len();
                 println!(
-                    "{}: {} attempts of {} trainees in {:.0} ms",
+                    "{}: {} attempts of {n} trainee{} in {:.0} ms",
                     out.display(),
                     attempts.len(),
-                    h.trainees()?.len(),
+                    if n == 1 { "" } else { "s" },
                     t0.elapsed().as_secs_f64() * 1e3
                 );
                 return Ok(());

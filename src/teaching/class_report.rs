@@ -17,17 +17,9 @@ struct Trainee<'a> {
     last: u64,
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
+/// The median of `v`, `None` when it is empty.
+fn median(v: Vec<f64>) -> Option<f64> {
+    (!v.is_empty()).then(|| crate::bench::stats::median(&v))
 }
 
 fn mm(v: Option<f64>) -> String {
@@ -57,10 +49,11 @@ pub fn class_report_html(attempts: &[AttemptRow], curriculum: &Curriculum) -> St
     ));
     let _ = write!(
         h,
-        "<h1>The class: {} trainees, {own_count} attempts of their own</h1>\
+        "<h1>The class: {} trainee{}, {own_count} attempts of their own</h1>\
          <p>Each cell: attempts passed of attempts made, and the best |e| at the target (mm). \
          The controller's demos are counted apart and pass nothing.</p>",
-        trainees.len()
+        trainees.len(),
+        if trainees.len() == 1 { "" } else { "s" }
     );
     // Trainees down, exercises across.
     h.push_str(

@@ -317,6 +317,8 @@ fn the_core_imports_no_ui_gpu_or_rerun_crate() {
         "mechanics",
         "montecarlo",
         "palette",
+        "planning",
+        "plant",
         "process_memory",
         "scenario",
         "scene",
@@ -325,7 +327,9 @@ fn the_core_imports_no_ui_gpu_or_rerun_crate() {
         "shutdown",
         "stats",
         "steering",
+        "teaching",
         "tissue",
+        "wall_clock",
     ];
     const FRONT_END_CRATES: [&str; 6] = ["eframe", "egui", "egui_plot", "wgpu", "rerun", "winit"];
     let known = modules();

@@ -636,7 +636,7 @@ fn the_trainee_commands_list_export_report_and_refuse_bad_input_clearly() {
     );
     let (code, _, err) = cli(&["trainee", "report", "--db", db, "--out", "x.html"]);
     assert_ne!(code, 0);
-    assert!(err.contains("--trainee") || err.contains("--all"), "{err}");
+    assert!(err.contains("<--trainee <TRAINEE>|--all>"), "{err}");
     // Bad input: a clear error and a non-zero exit.
     let (code, _, err) = cli(&[
         "trainee",
