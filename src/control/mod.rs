@@ -108,6 +108,16 @@ pub enum Reason {
     Reorient,
     /// A constant-speed spin step toward the side the target is on (the 3D spin baseline).
     SpinTowardTarget,
+    /// The arrival law: the tip's predicted arrival with the bevel kept is within
+    /// `controller.arrival_tolerance` of the target.
+    ArrivalWithinTolerance,
+    /// The arrival law: a rotation now would overshoot the target; a later one lands on it.
+    ArrivalRotateLater,
+    /// The arrival law: no rotation lands closer than keeping the bevel does.
+    ArrivalKeepIsBest,
+    /// The arrival law: a later rotation could no longer reach the target, this one lands on
+    /// it.
+    ArrivalRotateNow,
 }
 
 /// A controller's output at one sample.

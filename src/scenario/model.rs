@@ -357,6 +357,50 @@ pub struct ControllerSpec {
         skip_serializing_if = "is_default_reorient_threshold"
     )]
     pub reorient_threshold: f64,
+    /// Which law decides the flips of `sliding` and `sliding3d`: the paper's Table I on the
+    /// surface (`paper`, the default) or the predicted arrival error (`arrival`,
+    /// `docs/arrival.md`).
+    #[serde(default, skip_serializing_if = "is_default_law")]
+    pub law: SteeringLaw,
+    /// For `law = "arrival"`: the predicted arrival error, mm, within which the bevel is kept
+    /// (the law's hysteresis band).
+    #[serde(
+        default = "default_arrival_tolerance",
+        skip_serializing_if = "is_default_arrival_tolerance"
+    )]
+    pub arrival_tolerance: f64,
+}
+
+/// Which law decides the rotations of the sliding controllers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum SteeringLaw {
+    /// The paper's: Table I's hysteresis on s = b·ė + c·e (3D: the sliding vector).
+    #[default]
+    Paper,
+    /// Flip (or roll) when the tip's predicted arrival at the target depth, kept or after a
+    /// rotation now, says so: the needle lands on the target rather than beside it.
+    Arrival,
+}
+
+impl SteeringLaw {
+    /// The name used in scenario files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            SteeringLaw::Paper => "paper",
+            SteeringLaw::Arrival => "arrival",
+        }
+    }
+}
+
+fn is_default_law(l: &SteeringLaw) -> bool {
+    *l == SteeringLaw::Paper
+}
+fn default_arrival_tolerance() -> f64 {
+    0.05
+}
+fn is_default_arrival_tolerance(v: &f64) -> bool {
+    *v == default_arrival_tolerance()
 }
 
 /// How the derivative of the deflection is estimated.
@@ -630,6 +674,8 @@ impl Default for ControllerSpec {
             duty_cycle_curvature: 0.0,
             duty_cycle_period: 1.0,
             reorient_threshold: default_reorient_threshold(),
+            law: SteeringLaw::Paper,
+            arrival_tolerance: default_arrival_tolerance(),
         }
     }
 }

@@ -3,7 +3,7 @@
 mod obstacles;
 
 use super::link::{IgtlUrl, LinkSpec};
-use super::model::{ControllerKind, RotationSpeed, Scenario};
+use super::model::{ControllerKind, RotationSpeed, Scenario, SteeringLaw};
 use super::ultrasound::UltrasoundSpec;
 
 /// One problem found in a scenario: the dotted key and what is wrong with it.
@@ -384,6 +384,28 @@ fn check_controller(c: &mut Checker, sc: &Scenario) {
         "mm",
     );
     c.range("controller.holdoff", ctl.holdoff, 0.0, 1e4, false, "s");
+    if ctl.law == SteeringLaw::Arrival
+        && !matches!(
+            ctl.kind,
+            ControllerKind::Sliding | ControllerKind::Sliding3d
+        )
+    {
+        c.fail(
+            "controller.law",
+            format!(
+                "is \"arrival\", which decides the flips of kind \"sliding\" or \"sliding3d\"; \
+                 this controller's kind has its own rule (allowed: law = \"paper\")"
+            ),
+        );
+    }
+    c.range(
+        "controller.arrival_tolerance",
+        ctl.arrival_tolerance,
+        0.0,
+        100.0,
+        false,
+        "mm",
+    );
     c.range(
         "controller.reorient_threshold",
         ctl.reorient_threshold,

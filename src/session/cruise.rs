@@ -117,7 +117,10 @@ impl Session {
         let Some(span) = self.cruise_span(t_stop) else {
             return;
         };
-        if let Some(ctl) = self.steer.controller.as_sliding()
+        if self.steer.arrival_law().is_some() {
+            // The arrival law's filter takes every reading: the general reading path.
+            self.generic_cruise(&span, obs, false);
+        } else if let Some(ctl) = self.steer.controller.as_sliding()
             && ctl.surface.kind == SurfaceKind::Time
         {
             match self.plant.needle {

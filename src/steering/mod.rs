@@ -5,12 +5,14 @@
 //! ([`crate::session::Session`]), the rig simulator over TCP and real hardware all feed it the
 //! same way. Units: mm, s, rad.
 
+mod arrival;
 mod guard;
 mod look_ahead;
 mod orders;
 mod shaft;
 mod target_predictor;
 
+pub use arrival::{ArrivalDecision, ArrivalLaw, ArrivalPrediction, Pose, funnel_is_clear};
 pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
 pub use look_ahead::{AheadView, ObstacleHold};
 pub use orders::{Advice, Authority, RollOrder};
@@ -20,7 +22,7 @@ pub use target_predictor::TargetPredictor;
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, ReplanReason, Transverse, WarningKind};
 use crate::planning::{Desired, NoPlan, Obstacle, Plan, Problem};
-use crate::scenario::{PlannerSpec, RotationDirection, Scenario};
+use crate::scenario::{PlannerSpec, RotationDirection, Scenario, SteeringLaw};
 use crate::sensing::{CaptureTruth, Estimate, Estimator, TimePolyfit};
 
 /// What the controller side made of one tracker reading.
@@ -199,7 +201,25 @@ pub struct Steering {
     hold: Option<ObstacleHold>,
     /// The tracker's latency the controller compensates, s (0: none).
     latency_compensation: f64,
+    /// The arrival law (`controller.law = "arrival"`): its tip filter replaces the estimator,
+    /// and it decides the rotations.
+    arrival: Option<ArrivalSteering>,
 }
+
+/// The arrival law as the controller side runs it: the law, the target's depth, and whether it
+/// may leave the plan in hand for the target.
+#[derive(Debug, Clone)]
+struct ArrivalSteering {
+    law: ArrivalLaw,
+    target_depth: f64,
+    /// Every path the law may take from the tip to the target clears the obstacles (always
+    /// true without a plan); checked at most every [`FUNNEL_PERIOD`] s until it is.
+    free: bool,
+    funnel_checked_at: f64,
+}
+
+/// How often the arrival law checks whether it may leave the plan for the target, s.
+const FUNNEL_PERIOD: f64 = 0.1;
 
 impl Steering {
     /// The controller side a scenario asks for, with the needle's initial bevel (planning
@@ -254,16 +274,49 @@ impl Steering {
             budget_warned: false,
             ahead: None,
             hold: None,
-            lookback: (sc.controller.kind_is_3d() && sc.sensing.behind_tip > 0.0).then(|| {
-                let k = sc.sensing.shaft_curvature.unwrap_or(sc.needle.curvature);
-                [ShaftLookback::new(sc.sensing.behind_tip, k); 2]
-            }),
+            lookback: (sc.controller.kind_is_3d()
+                && sc.sensing.behind_tip > 0.0
+                && sc.controller.law == SteeringLaw::Paper)
+                .then(|| {
+                    let k = sc.sensing.shaft_curvature.unwrap_or(sc.needle.curvature);
+                    [ShaftLookback::new(sc.sensing.behind_tip, k); 2]
+                }),
             latency_compensation: if sc.sensing.compensate_latency {
                 sc.sensing.latency
             } else {
                 0.0
             },
+            arrival: (sc.controller.law == SteeringLaw::Arrival).then(|| {
+                let roll = if sc.needle.initial_bevel >= 0 {
+                    0.0
+                } else {
+                    std::f64::consts::PI
+                };
+                ArrivalSteering {
+                    law: ArrivalLaw::for_scenario(sc, !sc.controller.kind_is_3d(), roll),
+                    target_depth: sc.insertion.depth,
+                    free: sc.obstacles.is_empty(),
+                    funnel_checked_at: f64::NEG_INFINITY,
+                }
+            }),
         }
+    }
+
+    /// The arrival law's last prediction of where the tip lands, with the law in use
+    /// (`controller.law = "arrival"`).
+    pub fn arrival_prediction(&self) -> Option<ArrivalPrediction> {
+        self.arrival.as_ref().and_then(|a| a.law.prediction())
+    }
+
+    /// The arrival law's state, with the law in use.
+    pub fn arrival_law(&self) -> Option<&ArrivalLaw> {
+        self.arrival.as_ref().map(|a| &a.law)
+    }
+
+    /// Whether the arrival law steers to the target now (not following the plan in hand):
+    /// `None` without the law.
+    pub fn arrival_is_free(&self) -> Option<bool> {
+        self.arrival.as_ref().map(|a| a.free || self.plan.is_none())
     }
 
     /// Whether the run goes to its end with nobody reading the state in between (a Monte Carlo
@@ -519,6 +572,10 @@ impl Steering {
         self.replanner = Replanner::for_scenario(sc).map(|r| Replanner { replans, ..r });
         // Indices into the old obstacles: the next reading finds them again.
         self.ahead = None;
+        if let Some(a) = self.arrival.as_mut() {
+            a.free = sc.obstacles.is_empty();
+            a.target_depth = sc.insertion.depth;
+        }
         if self.replanner.is_none() {
             (self.plan, self.no_plan, self.hold) = (None, None, None);
             return;
@@ -724,13 +781,17 @@ impl Steering {
         // Nobody reads a Monte Carlo trial's state before its end, and in the hold-off no
         // decision needs an estimate: the fits take the readings without solving (the
         // estimates after it are the same).
-        let solve = self.solves::<O>(since_sensing);
-        self.take_lateral(solve);
-        let fit = self.reading_to_fit(value, capture.z, 1);
-        let out = if solve {
-            self.estimator.push(fit, capture)
+        let out = if self.arrival.is_some() {
+            self.observe_arrival(time, value, capture)
         } else {
-            self.estimator.push_unsolved(fit, capture)
+            let solve = self.solves::<O>(since_sensing);
+            self.take_lateral(solve);
+            let fit = self.reading_to_fit(value, capture.z, 1);
+            if solve {
+                self.estimator.push(fit, capture)
+            } else {
+                self.estimator.push_unsolved(fit, capture)
+            }
         };
         let mut verdict = Verdict {
             measured: None,
@@ -787,7 +848,7 @@ impl Steering {
             } else {
                 self.predicted(est)
             };
-            self.controller.decide(&ControlInput {
+            let paper = self.controller.decide(&ControlInput {
                 time,
                 since_sensing,
                 e: est.y - want.y,
@@ -796,13 +857,128 @@ impl Steering {
                 bevel: self.bevel,
                 lateral,
                 roll: self.roll,
-            })
+            });
+            match self.arrival_decision(time, since_sensing, depth, capture.speed, O::WANTS_TICKS) {
+                Some((action, reason)) => Decision {
+                    action,
+                    reason,
+                    s: paper.s,
+                },
+                None => paper,
+            }
         });
         self.last_decision = verdict.decision;
         if let Some(d) = verdict.decision {
             verdict.order = self.apply(d, time, depth, hold, obs);
         }
         verdict
+    }
+
+    /// The arrival law takes a reading (y's `value`, and x's pending one in 3D) captured at
+    /// `capture`, `time` s being its delivery: its filter's estimates replace the estimator's.
+    fn observe_arrival(
+        &mut self,
+        time: f64,
+        value: Option<f64>,
+        capture: &CaptureTruth,
+    ) -> crate::sensing::EstimatorOutput {
+        let x = self
+            .pending_lateral
+            .take()
+            .and_then(|(v, _)| v.filter(|v| v.is_finite()));
+        let captured_at = time - self.latency_compensation;
+        let Some(a) = self.arrival.as_mut() else {
+            return crate::sensing::EstimatorOutput {
+                estimate: None,
+                rejected: false,
+            };
+        };
+        let seen = a.law.observe(
+            captured_at,
+            capture.z,
+            capture.speed,
+            value.filter(|v| v.is_finite()),
+            x,
+        );
+        let (estimate, lateral, rejected) = match seen {
+            Some((e, l, r)) => (Some(e), l, r),
+            None => (None, None, false),
+        };
+        if let Some(l) = self.lateral.as_mut() {
+            l.last_measured = x;
+            l.last_estimate = lateral;
+        }
+        crate::sensing::EstimatorOutput { estimate, rejected }
+    }
+
+    /// Where the controller steers when it steers straight at the target: where the tracker
+    /// last saw it (predicted to the tip's arrival), or where it was planned; (x, y), mm.
+    fn target_now(&self) -> glam::DVec2 {
+        match self.aim {
+            Some(p) => glam::DVec2::new(if self.lateral.is_some() { p.x } else { 0.0 }, p.y),
+            None => glam::DVec2::new(
+                self.lateral.as_ref().map_or(0.0, |l| l.target),
+                self.target_deflection,
+            ),
+        }
+    }
+
+    /// The arrival law's decision at a reading delivered at `time` s, `since_sensing` s after
+    /// sensing started, with the tip at `depth` mm inserting at `speed` mm/s: `None` without
+    /// the law, in the hold-off, or while it follows a plan (the paper's surface then decides)
+    /// because some path it could take to the target would cross an obstacle's margin.
+    /// `watched`: someone shows its prediction at every reading.
+    fn arrival_decision(
+        &mut self,
+        time: f64,
+        since_sensing: f64,
+        depth: f64,
+        speed: f64,
+        watched: bool,
+    ) -> Option<(Action, Reason)> {
+        if self.arrival.is_none() || since_sensing < self.controller.holdoff() {
+            return None;
+        }
+        let target = self.target_now();
+        let planned = self.plan.is_some();
+        let tip = self.estimated_pose(depth).map(|(p, _)| p);
+        let a = self.arrival.as_mut()?;
+        let goal = glam::DVec3::new(target.x, target.y, a.target_depth);
+        if planned && !a.free {
+            if time - a.funnel_checked_at < FUNNEL_PERIOD {
+                return None;
+            }
+            a.funnel_checked_at = time;
+            let kappa = a.law.kappa().map_or(0.0, |(k, sigma)| k + 2.0 * sigma);
+            let obstacles = self.replanner.as_ref().map_or(&[][..], |r| &r.guarded[..]);
+            a.free = tip.is_some_and(|tip| funnel_is_clear(tip, goal, kappa, obstacles));
+            if !a.free {
+                return None;
+            }
+        }
+        let planar = self.lateral.is_none();
+        let uncertainty = if self.tracked_target.is_some() {
+            self.predictor.uncertainty()
+        } else {
+            0.0
+        };
+        Some(
+            match a.law.decide(
+                depth,
+                speed,
+                self.roll,
+                target,
+                a.target_depth,
+                uncertainty,
+                watched,
+            )? {
+                ArrivalDecision::Keep(reason) => (Action::Keep, reason),
+                ArrivalDecision::Rotate(_) if planar => (Action::Flip, Reason::ArrivalRotateNow),
+                ArrivalDecision::Rotate(angle) => {
+                    (Action::Roll { angle }, Reason::ArrivalRotateNow)
+                }
+            },
+        )
     }
 
     /// What a decision means under the current authority: a rotation to carry out now, advice
@@ -900,6 +1076,9 @@ impl Steering {
             _ => PI * policy,
         };
         self.flips += 1;
+        if let Some(a) = self.arrival.as_mut() {
+            a.law.rotated(time, self.roll, self.roll + angle);
+        }
         self.roll += angle;
         self.bevel = if self.roll.cos() >= 0.0 { 1 } else { -1 };
         Some(RollOrder {

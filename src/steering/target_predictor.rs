@@ -26,6 +26,8 @@ struct Fit {
     origin: DVec3,
     /// Per axis (x, y, z): a, b, c.
     coefficients: [[f64; 3]; 3],
+    /// The RMS residual of the fit, mm.
+    rms: f64,
 }
 
 impl Fit {
@@ -75,6 +77,24 @@ impl TargetPredictor {
         self.fit.map(|f| f.at(time))
     }
 
+    /// How far the target may be from [`predict`](Self::predict)'s answer (or, with no
+    /// fit, from where it was last seen), mm: twice the fit's RMS residual, or half the range
+    /// the target was seen to move over on its widest axis; 0 while it has not been seen to
+    /// move.
+    pub fn uncertainty(&self) -> f64 {
+        if let Some(f) = &self.fit {
+            return 2.0 * f.rms;
+        }
+        let Some(first) = self.samples.front().map(|(_, p)| *p) else {
+            return 0.0;
+        };
+        let (lo, hi) = self
+            .samples
+            .iter()
+            .fold((first, first), |(lo, hi), (_, p)| (lo.min(*p), hi.max(*p)));
+        0.5 * (hi - lo).max_element()
+    }
+
     /// The best fit over the candidate periods, if it explains the motion: its amplitude at
     /// least 0.2 mm and its RMS residual at most 0.1 mm or 15 % of the amplitude.
     fn fitted(&self) -> Option<Fit> {
@@ -85,7 +105,9 @@ impl TargetPredictor {
             return None;
         }
         let (p_lo, p_hi, count) = PERIODS;
-        let mut best: Option<(f64, Fit)> = None;
+        // (ω, residual) at each grid period fitted, and the best of them.
+        let mut grid: Vec<(f64, f64)> = Vec::with_capacity(count);
+        let mut best: Option<(f64, Fit, usize)> = None;
         for i in 0..count {
             let period = p_lo * (p_hi / p_lo).powf(i as f64 / (count - 1) as f64);
             // A period is fitted only once it has been seen whole.
@@ -94,20 +116,47 @@ impl TargetPredictor {
             }
             let omega = std::f64::consts::TAU / period;
             let Some((fit, residual)) = self.fit_at(omega) else {
+                grid.push((omega, f64::INFINITY));
                 continue;
             };
-            if best.is_none_or(|(r, _)| residual < r) {
-                best = Some((residual, fit));
+            grid.push((omega, residual));
+            if best.is_none_or(|(r, _, _)| residual < r) {
+                best = Some((residual, fit, i));
             }
         }
-        let (residual, fit) = best?;
+        let (mut residual, mut fit, i) = best?;
+        // Between grid periods (7.5 % apart) the phase of a period that falls between two
+        // drifts by a radian a minute: refine ω by successive parabolas through the best three.
+        if i > 0 && i + 1 < grid.len() && grid[i - 1].1.is_finite() && grid[i + 1].1.is_finite() {
+            let mut three = [grid[i - 1], grid[i], grid[i + 1]];
+            for _ in 0..REFINE_STEPS {
+                let Some(omega) = parabola_vertex(three) else {
+                    break;
+                };
+                let Some((f, r)) = self.fit_at(omega) else {
+                    break;
+                };
+                if r < residual {
+                    (residual, fit) = (r, f);
+                }
+                // Keep the best three of the four, in order of ω.
+                let mut four = [three[0], three[1], three[2], (omega, r)];
+                four.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let worst = (0..4)
+                    .max_by(|&a, &b| four[a].1.total_cmp(&four[b].1))
+                    .expect("four");
+                let kept: Vec<(f64, f64)> =
+                    (0..4).filter(|&k| k != worst).map(|k| four[k]).collect();
+                three = [kept[0], kept[1], kept[2]];
+            }
+        }
         let amplitude = fit
             .coefficients
             .iter()
             .map(|k| k[1].hypot(k[2]))
             .fold(0.0, f64::max);
         let rms = (residual / n as f64).sqrt();
-        (amplitude >= 0.2 && rms <= 0.1_f64.max(0.15 * amplitude)).then_some(fit)
+        (amplitude >= 0.2 && rms <= 0.1_f64.max(0.15 * amplitude)).then_some(Fit { rms, ..fit })
     }
 
     /// The least-squares sinusoids at `omega` and their summed squared residual (from the
@@ -140,9 +189,27 @@ impl TargetPredictor {
             omega,
             origin,
             coefficients,
+            rms: 0.0,
         };
         Some((fit, (squares - explained).max(0.0)))
     }
+}
+
+/// Parabolic refinements of the best grid period.
+const REFINE_STEPS: usize = 3;
+
+/// The ω at the vertex of the parabola through three (ω, residual) points, if it lies within
+/// their span.
+fn parabola_vertex(p: [(f64, f64); 3]) -> Option<f64> {
+    let [(a, fa), (b, fb), (c, fc)] = p;
+    let num = (b - a).powi(2) * (fb - fc) - (b - c).powi(2) * (fb - fa);
+    let den = (b - a) * (fb - fc) - (b - c) * (fb - fa);
+    if den.abs() < 1e-300 {
+        return None;
+    }
+    let v = b - 0.5 * num / den;
+    let (lo, hi) = (a.min(c), a.max(c));
+    (v.is_finite() && v > lo && v < hi).then_some(v)
 }
 
 #[cfg(test)]
@@ -157,10 +224,10 @@ mod tests {
             let t = i as f64 * 0.05;
             p.push(t, truth(t));
         }
-        // 25 s seen: the 20 s period is in the grid to within its spacing.
+        // 25 s seen: the 20 s period, between two of the grid's, is found by the refinement.
         let ahead = p.predict(30.0).expect("a fit");
         assert!(
-            (ahead - truth(30.0)).length() < 0.6,
+            (ahead - truth(30.0)).length() < 0.05,
             "{ahead} vs {}",
             truth(30.0)
         );
