@@ -941,7 +941,9 @@ impl Steering {
         }
         let target = self.target_now();
         let planned = self.plan.is_some();
-        let tip = self.estimated_pose(depth).map(|(p, _)| p);
+        let tip = (planned && !self.arrival.as_ref()?.free)
+            .then(|| self.estimated_pose(depth).map(|(p, _)| p))
+            .flatten();
         let a = self.arrival.as_mut()?;
         let goal = glam::DVec3::new(target.x, target.y, a.target_depth);
         if planned && !a.free {

@@ -263,8 +263,10 @@ impl ArrivalLaw {
             (Some(f), Some((_, z0)), Some(mean_bend)) => {
                 let dz = depth - z0;
                 let m = DVec2::new(Self::slope_of(f, 0), Self::slope_of(f, 1));
-                let q = 1.0 + m.length_squared();
-                let g = scale * q * q.sqrt();
+                // (1 + m²)^{3/2}, the depth-domain factor of a curvature along the needle, to
+                // within 1e-6 for slopes below 0.15 (its series to m⁴; the exact power is slow).
+                let m2 = m.length_squared();
+                let g = scale * (1.0 + m2 * (1.5 + 0.375 * m2));
                 let bend = mean_bend * g;
                 match f {
                     Filter::Planar(p) => p.predict(dz, &[bend.y], &self.noise),
