@@ -236,6 +236,20 @@ impl Controller {
         }
     }
 
+    /// Whether the surface at `input` (its value `s`, mm; in 3D the sliding vector's length)
+    /// is past the Table I band s_s; false for a controller without one.
+    #[inline]
+    pub fn outside_band(&self, input: &ControlInput, s: f64) -> bool {
+        match self {
+            Controller::Sliding(c) => s.abs() > c.switching_threshold,
+            Controller::Sliding3d(c) => {
+                let (sx, sy) = c.vector(input);
+                sx * sx + sy * sy > c.switching_threshold * c.switching_threshold
+            }
+            _ => false,
+        }
+    }
+
     /// The Table I switching threshold s_s (mm) if this controller has one.
     pub fn switching_threshold(&self) -> Option<f64> {
         match self {

@@ -220,6 +220,8 @@ impl Session {
                 self.apply(d, obs);
                 let e = self.path_error();
                 self.measured.accumulator.error_sample(e);
+                // A rotation of the sliding laws is asked only past the band.
+                self.measured.accumulator.band_sample(true, self.cfg.period);
                 self.check_angle(obs);
             }
             Exit::AngleWarning => self.check_angle(obs),
@@ -299,6 +301,10 @@ impl Session {
                     if d.action != Action::Keep {
                         break Exit::Flip(d);
                     }
+                    acc.band_sample(
+                        !in_holdoff(time) && d.s.abs() > ctl.switching_threshold,
+                        period,
+                    );
                 } else {
                     fit.push_partial(Some(measured));
                     last = Some(LastTick::HeldOff(measured));

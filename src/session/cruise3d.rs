@@ -95,7 +95,7 @@ impl Session {
                 if solves_in_holdoff || since_sensing >= ctl.holdoff {
                     let ex = estimate(fx.value, fx.slope, speed);
                     let ey = estimate(fy.value, fy.slope, speed);
-                    let d = ctl.decide(&ControlInput {
+                    let input = ControlInput {
                         time,
                         since_sensing,
                         e: ey.y - y_d,
@@ -109,11 +109,19 @@ impl Session {
                             to_go: target_depth - tip.position.z,
                         }),
                         roll,
-                    });
+                    };
+                    let d = ctl.decide(&input);
                     last = Some(Last::Decided(x, y, fx, fy, d));
                     if d.action != Action::Keep {
                         break Exit::Flip(d);
                     }
+                    let (sx, sy) = ctl.vector(&input);
+                    acc.band_sample(
+                        since_sensing >= ctl.holdoff
+                            && sx * sx + sy * sy
+                                > ctl.switching_threshold * ctl.switching_threshold,
+                        period,
+                    );
                 } else {
                     last = Some(Last::Unsolved(x, y));
                 }

@@ -59,6 +59,14 @@ pub struct TrialMetrics {
     /// Times the guard's look-ahead stopped the needle before an obstacle's margin.
     #[serde(default, skip_serializing_if = "is_zero_u32")]
     pub obstacle_stops: u32,
+    /// Time the sliding surface spent past the Table I band |s| > s_s (3D: the sliding
+    /// vector's length), s: how long the paper's sliding condition did not hold.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub outside_band_s: f64,
+}
+
+fn is_zero_f64(v: &f64) -> bool {
+    *v == 0.0
 }
 
 fn is_zero_u32(v: &u32) -> bool {
@@ -74,6 +82,8 @@ pub struct MetricsAccumulator {
     pub(super) max_abs: f64,
     pub(super) max_tan_theta: f64,
     pub(super) max_x: f64,
+    /// Time of the controller ticks with the surface past the band, s.
+    pub(super) outside_band: f64,
 }
 
 impl MetricsAccumulator {
@@ -85,6 +95,15 @@ impl MetricsAccumulator {
         self.sum_sq += e * e;
         self.n += 1;
         self.max_abs = self.max_abs.max(a);
+    }
+
+    /// Record whether one controller tick's surface was past the band, the tick lasting
+    /// `period` s.
+    #[inline]
+    pub fn band_sample(&mut self, outside: bool, period: f64) {
+        if outside {
+            self.outside_band += period;
+        }
     }
 
     /// Record the pose at any instant: |tan θ| of the tip angle and out-of-plane x (mm).
@@ -103,5 +122,6 @@ impl MetricsAccumulator {
         m.path_max_abs_error_mm = self.max_abs;
         m.max_abs_angle_rad = self.max_tan_theta.atan();
         m.max_out_of_plane_mm = self.max_x;
+        m.outside_band_s = self.outside_band;
     }
 }

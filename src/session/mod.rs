@@ -510,6 +510,9 @@ impl Session {
         }
         let e = self.path_error();
         self.measured.accumulator.error_sample(e);
+        self.measured
+            .accumulator
+            .band_sample(verdict.outside_band, self.cfg.period);
         self.check_angle(obs);
         if O::WANTS_TICKS {
             let tick = self.tick(verdict.measured, verdict.estimate, verdict.decision);

@@ -94,6 +94,12 @@ impl Steering {
             self.hold = None;
             return;
         }
+        // The arrival law's way runs into a margin: the plan decides until the funnel to the
+        // target is clear again.
+        self.leave_arrival_for_the_plan(time);
+        let Some(r) = &self.replanner else {
+            return;
+        };
         let now_with = (self.roll, self.tracked_target);
         // At most `planner.rate` tries a second, whichever rule made the last one (this one, a
         // moved target, the tube): the path ahead is `look_ahead` mm long, so the tip is

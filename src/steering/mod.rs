@@ -40,6 +40,8 @@ pub struct Verdict {
     pub dropout: bool,
     /// The outlier gate refused the reading.
     pub rejected: bool,
+    /// The sliding surface (3D: the sliding vector's length) was past s_s at this decision.
+    pub outside_band: bool,
 }
 
 /// The out-of-plane channel of the controller side: x's own estimator, on the same fit as y's.
@@ -800,6 +802,7 @@ impl Steering {
             order: None,
             dropout: false,
             rejected: false,
+            outside_band: false,
         };
         match value {
             None => {
@@ -848,7 +851,7 @@ impl Steering {
             } else {
                 self.predicted(est)
             };
-            let paper = self.controller.decide(&ControlInput {
+            let input = ControlInput {
                 time,
                 since_sensing,
                 e: est.y - want.y,
@@ -857,7 +860,10 @@ impl Steering {
                 bevel: self.bevel,
                 lateral,
                 roll: self.roll,
-            });
+            };
+            let paper = self.controller.decide(&input);
+            verdict.outside_band = since_sensing >= self.controller.holdoff()
+                && self.controller.outside_band(&input, paper.s);
             match self.arrival_decision(time, since_sensing, depth, capture.speed, O::WANTS_TICKS) {
                 Some((action, reason)) => Decision {
                     action,
@@ -940,30 +946,35 @@ impl Steering {
             return None;
         }
         let target = self.target_now();
-        let planned = self.plan.is_some();
-        let tip = (planned && !self.arrival.as_ref()?.free)
-            .then(|| self.estimated_pose(depth).map(|(p, _)| p))
-            .flatten();
-        let a = self.arrival.as_mut()?;
-        let goal = glam::DVec3::new(target.x, target.y, a.target_depth);
-        if planned && !a.free {
-            if time - a.funnel_checked_at < FUNNEL_PERIOD {
-                return None;
-            }
-            a.funnel_checked_at = time;
-            let kappa = a.law.kappa().map_or(0.0, |(k, sigma)| k + 2.0 * sigma);
-            let obstacles = self.replanner.as_ref().map_or(&[][..], |r| &r.guarded[..]);
-            a.free = tip.is_some_and(|tip| funnel_is_clear(tip, goal, kappa, obstacles));
-            if !a.free {
-                return None;
-            }
-        }
-        let planar = self.lateral.is_none();
         let uncertainty = if self.tracked_target.is_some() {
             self.predictor.uncertainty()
         } else {
             0.0
         };
+        // With a plan: whether every path to the target clears the obstacles, asked again
+        // every period (the target moves, the tip runs on) and at once after the guard saw a
+        // margin ahead.
+        let checks = self.plan.is_some()
+            && self
+                .arrival
+                .as_ref()
+                .is_some_and(|a| time - a.funnel_checked_at >= FUNNEL_PERIOD);
+        let tip = checks
+            .then(|| self.estimated_pose(depth).map(|(p, _)| p))
+            .flatten();
+        let a = self.arrival.as_mut()?;
+        if checks {
+            a.funnel_checked_at = time;
+            let goal = glam::DVec3::new(target.x, target.y, a.target_depth);
+            let kappa = a.law.kappa().map_or(0.0, |(k, sigma)| k + 2.0 * sigma);
+            let obstacles = self.replanner.as_ref().map_or(&[][..], |r| &r.guarded[..]);
+            a.free =
+                tip.is_some_and(|tip| funnel_is_clear(tip, goal, kappa, uncertainty, obstacles));
+        }
+        if self.plan.is_some() && !a.free {
+            return None;
+        }
+        let planar = self.lateral.is_none();
         Some(
             match a.law.decide(
                 depth,
@@ -981,6 +992,15 @@ impl Steering {
                 }
             },
         )
+    }
+
+    /// The guard saw a margin ahead: the arrival law follows the plan again until its funnel
+    /// to the target is found clear, a period from now at the soonest.
+    fn leave_arrival_for_the_plan(&mut self, time: f64) {
+        if let Some(a) = self.arrival.as_mut() {
+            a.free = false;
+            a.funnel_checked_at = time;
+        }
     }
 
     /// What a decision means under the current authority: a rotation to carry out now, advice

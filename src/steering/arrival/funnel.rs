@@ -13,8 +13,15 @@ use crate::planning::Obstacle;
 const SPACING: f64 = 1.0;
 
 /// Whether the funnel from `tip` to `target` of curvature `kappa` clears every obstacle's
-/// margin in `obstacles`.
-pub fn funnel_is_clear(tip: DVec3, target: DVec3, kappa: f64, obstacles: &[Obstacle]) -> bool {
+/// margin in `obstacles`, the target being up to `uncertainty` mm from where it is given (the
+/// funnel widens toward it by that much).
+pub fn funnel_is_clear(
+    tip: DVec3,
+    target: DVec3,
+    kappa: f64,
+    uncertainty: f64,
+    obstacles: &[Obstacle],
+) -> bool {
     let length = target.z - tip.z;
     if length <= 0.0 {
         return true;
@@ -23,7 +30,7 @@ pub fn funnel_is_clear(tip: DVec3, target: DVec3, kappa: f64, obstacles: &[Obsta
     (0..=n).all(|i| {
         let f = i as f64 / n as f64;
         let point = tip.lerp(target, f);
-        let radius = 0.5 * kappa * (f * length) * ((1.0 - f) * length);
+        let radius = 0.5 * kappa * (f * length) * ((1.0 - f) * length) + f * uncertainty;
         obstacles.iter().all(|o| o.clearance(point) >= radius)
     })
 }
@@ -54,15 +61,17 @@ mod tests {
         // Half way the funnel of κ = 0.003 is 0.003·50·50/2 = 3.75 mm wide.
         let beside = sphere([0.0, 5.0, 70.0], 0.5);
         assert!(
-            !funnel_is_clear(tip, target, 0.003, &[beside]),
+            !funnel_is_clear(tip, target, 0.003, 0.0, &[beside]),
             "4 mm off the chord"
         );
         assert!(
-            funnel_is_clear(tip, target, 0.001, &[beside]),
+            funnel_is_clear(tip, target, 0.001, 0.0, &[beside]),
             "a needle bending less"
         );
-        // Near the target the funnel is narrow: the same sphere 3 mm before it is clear.
+        // Near the target the funnel is narrow: the same sphere 3 mm before it is clear…
         let late = sphere([0.0, 2.0, 117.0], 0.5);
-        assert!(funnel_is_clear(tip, target, 0.003, &[late]));
+        assert!(funnel_is_clear(tip, target, 0.003, 0.0, &[late]));
+        // …unless the target may be 1.5 mm off.
+        assert!(!funnel_is_clear(tip, target, 0.003, 1.5, &[late]));
     }
 }
