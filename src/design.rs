@@ -168,6 +168,145 @@ pub fn suggest(
     })
 }
 
+/// What the sliding surface leaves at the target (beyond the paper). On the surface s = 0 the
+/// error decays as exp(−(c/b)·t), so over depth with the constant b·v/c mm (the depth surface:
+/// b_z/c); it starts when the hold-off ends, so the error then is still
+/// exp(−(depth to go)/(b·v/c)) of itself at the target. The band |s| ≤ s_s and the tracker add
+/// to it; the decay is what the choice of b decides.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Residual {
+    /// The error when the controller first acts (the hold-off's end), mm.
+    pub initial_error_mm: f64,
+    /// The depth constant of the decay, mm.
+    pub depth_constant_mm: f64,
+    /// Depth from the hold-off's end to the target, mm.
+    pub depth_to_go_mm: f64,
+    /// The share of the initial error left at the target.
+    pub fraction_left: f64,
+    /// The predicted residual error at the target, mm.
+    pub residual_mm: f64,
+    /// Half the target's radius, mm: a residual past it is warned about.
+    pub bound_mm: f64,
+    /// The largest b (s) whose residual stays within the bound at this speed and c (`None`:
+    /// the initial error is within it already).
+    pub b_max_for_bound: Option<f64>,
+}
+
+impl Residual {
+    /// Whether the residual exceeds half the target's radius.
+    pub fn exceeds_bound(&self) -> bool {
+        self.residual_mm > self.bound_mm
+    }
+}
+
+/// The residual left by a surface whose decay has the depth constant `depth_constant` mm
+/// (b·v/c) from an error `initial_error` mm with `depth_to_go` mm to go, warned about past
+/// `bound` mm; `per_b` converts b (s) into the depth constant (v/c).
+pub fn residual(
+    initial_error: f64,
+    depth_constant: f64,
+    depth_to_go: f64,
+    bound: f64,
+    per_b: f64,
+) -> Residual {
+    let fraction_left = (-depth_to_go.max(0.0) / depth_constant.max(1e-12)).exp();
+    let e0 = initial_error.abs();
+    Residual {
+        initial_error_mm: e0,
+        depth_constant_mm: depth_constant,
+        depth_to_go_mm: depth_to_go.max(0.0),
+        fraction_left,
+        residual_mm: e0 * fraction_left,
+        bound_mm: bound,
+        b_max_for_bound: (e0 > bound && per_b > 0.0)
+            .then(|| depth_to_go.max(0.0) / ((e0 / bound).ln() * per_b)),
+    }
+}
+
+/// What the residual at a scenario's target depends on besides b, c, v and y_d: where the
+/// controller first acts and how far the needle has bent by then.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ResidualInput {
+    /// Depth at which the tracker first sees the tip, mm.
+    pub pre_insertion: f64,
+    /// The hold-off, s.
+    pub holdoff: f64,
+    /// The target's depth, mm.
+    pub depth: f64,
+    /// The needle's nominal curvature, 1/mm, signed by its initial bevel.
+    pub bending: f64,
+    /// The initial tip angle, rad.
+    pub initial_angle: f64,
+    /// x_d for a 3D law (0 in the plane), mm.
+    pub lateral: f64,
+    /// The target's radius, mm.
+    pub target_radius: f64,
+    /// The depth surface's b_z, mm, when the controller uses it.
+    pub b_depth: Option<f64>,
+}
+
+impl ResidualInput {
+    /// A scenario's.
+    pub fn from_scenario(sc: &Scenario) -> Self {
+        let bevel = if sc.needle.initial_bevel >= 0 {
+            1.0
+        } else {
+            -1.0
+        };
+        Self {
+            pre_insertion: sc.needle.pre_insertion,
+            holdoff: sc.controller.holdoff,
+            depth: sc.insertion.depth,
+            bending: bevel * sc.needle.curvature,
+            initial_angle: sc.needle.initial_angle,
+            lateral: if sc.controller.kind_is_3d() {
+                sc.target.lateral
+            } else {
+                0.0
+            },
+            target_radius: sc.target.radius,
+            b_depth: (sc.controller.surface == crate::scenario::SurfaceKind::Depth)
+                .then(|| sc.controller.depth_b(sc.insertion.speed)),
+        }
+    }
+
+    /// The residual with these b (s), c, speed (mm/s) and y_d (mm): the error at the hold-off's
+    /// end of a needle bending from the entry with its initial bevel, in y and (3D) x, decayed
+    /// over the depth still to go.
+    pub fn residual(&self, b: f64, c: f64, speed: f64, target_deflection: f64) -> Residual {
+        let z_h = (self.pre_insertion + speed * self.holdoff).min(self.depth);
+        let y_h = self.initial_angle.tan() * z_h + 0.5 * self.bending * z_h * z_h;
+        let e0 = self.lateral.hypot(y_h - target_deflection);
+        let depth_constant = match self.b_depth {
+            Some(bz) => bz / c,
+            None => b * speed / c,
+        };
+        residual(
+            e0,
+            depth_constant,
+            self.depth - z_h,
+            0.5 * self.target_radius,
+            speed / c,
+        )
+    }
+}
+
+/// The residual a scenario's surface leaves at its target ([`ResidualInput::residual`] at its
+/// b, c, speed and y_d).
+pub fn residual_for_scenario(sc: &Scenario) -> Residual {
+    ResidualInput::from_scenario(sc).residual(
+        sc.controller.b,
+        sc.controller.c,
+        sc.insertion.speed,
+        sc.target.deflection,
+    )
+}
+
+/// The θ* (rad) whose smallest b by eq. 11 (b = c·tan θ*/(k0·v)) is `b`.
+pub fn theta_max_for_b(b: f64, curvature: f64, speed: f64, c: f64) -> f64 {
+    (b * curvature * speed / c).atan()
+}
+
 impl DesignInput {
     /// The design inputs of a scenario (its `[design]` k0 and θ*, nominal speed, b, c, y_d, y(0) = 0).
     pub fn from_scenario(sc: &Scenario) -> Self {
@@ -239,6 +378,19 @@ mod tests {
         assert_eq!(r.eq11, Verdict::Violated);
         let r = design(paper(0.03, 600.0, 0.0));
         assert!(!r.eq20_holds);
+    }
+
+    #[test]
+    fn the_residual_is_the_decay_over_the_depth_to_go() {
+        // b/c = 15 s at 4 mm/s: a 60 mm depth constant; 99 mm to go leave e^(−1.65) = 19 %.
+        let r = residual(3.0, 60.0, 99.0, 0.5, 4.0);
+        assert!((r.fraction_left - (-1.65f64).exp()).abs() < 1e-12);
+        assert!((r.residual_mm - 3.0 * (-1.65f64).exp()).abs() < 1e-12);
+        assert!(r.exceeds_bound());
+        // The largest b leaving r/2: 3·exp(−99/(4b)) = 0.5.
+        let b = r.b_max_for_bound.expect("a bound");
+        assert!((3.0 * (-99.0 / (4.0 * b)).exp() - 0.5).abs() < 1e-9, "{b}");
+        assert_eq!(residual(0.3, 60.0, 99.0, 0.5, 4.0).b_max_for_bound, None);
     }
 
     #[test]

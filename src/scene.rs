@@ -255,6 +255,10 @@ pub struct ControllerView {
     /// Predicted error at the target depth if the bevel is kept (extrapolating the current arc
     /// from the estimated state), mm.
     pub predicted_final_error: Option<f64>,
+    /// The arrival law's prediction (`controller.law = "arrival"`): where the tip lands kept
+    /// and after a rotation now, from its tip filter on exact arcs; `None` with the paper's
+    /// law or before its first decision.
+    pub arrival: Option<crate::steering::ArrivalPrediction>,
     /// The tracker sees the tip.
     pub sensing: bool,
     /// The run is over.
@@ -584,6 +588,7 @@ mod tests {
             target: None,
             robot_depth: Some(robot),
             transverse: None,
+            arrival_kept: None,
         };
         for i in 0..100 {
             let z = 5.0 + 0.1 * f64::from(i);

@@ -2,7 +2,7 @@
 //! eq. 11, 20 and 21 (`crate::design`). No GUI types, so it is tested directly.
 //! Units: θ* rad, k0 1/mm, v mm/s, b s, c dimensionless, s_s and y_d mm.
 
-use crate::design::{DesignInput, DesignReport, Verdict, design, suggest};
+use crate::design::{DesignInput, DesignReport, ResidualInput, Verdict, design, suggest};
 use crate::scenario::{Scenario, SurfaceKind};
 
 /// How one line of the check reads.
@@ -36,6 +36,8 @@ pub struct DesignState {
     pub switching_threshold: f64,
     /// Which surface the scenario's controller uses.
     pub surface: SurfaceKind,
+    /// What the residual at the target depends on besides b, c, v and y_d.
+    pub residual: ResidualInput,
 }
 
 impl DesignState {
@@ -45,6 +47,7 @@ impl DesignState {
             input: DesignInput::from_scenario(sc),
             switching_threshold: sc.controller.switching_threshold,
             surface: sc.controller.surface,
+            residual: ResidualInput::from_scenario(sc),
         }
     }
 
@@ -127,7 +130,39 @@ impl DesignState {
                 ),
             }
         };
-        vec![eq11, eq20, eq21]
+        vec![eq11, eq20, eq21, self.residual_line()]
+    }
+
+    /// The residual at the target for the values being edited: the surface's decay over the
+    /// depth to go (`crate::design::ResidualInput`), amber past half the target's radius.
+    pub fn residual_line(&self) -> CheckLine {
+        let i = &self.input;
+        let r = self
+            .residual
+            .residual(i.b, i.c, i.speed, i.target_deflection);
+        let decay = format!(
+            "{:.2} mm at the hold-off's end × {:.0} % over {:.0} mm = {:.3} mm at the target",
+            r.initial_error_mm,
+            100.0 * r.fraction_left,
+            r.depth_to_go_mm,
+            r.residual_mm
+        );
+        if r.exceeds_bound() {
+            let hint = r
+                .b_max_for_bound
+                .map_or(String::new(), |b| format!("; b ≤ {b:.2} s leaves r/2"));
+            CheckLine {
+                label: "residual",
+                status: Status::Marginal,
+                text: format!("{decay} > r/2 = {:.2} mm{hint}", r.bound_mm),
+            }
+        } else {
+            CheckLine {
+                label: "residual",
+                status: Status::Ok,
+                text: format!("{decay} ≤ r/2 = {:.2} mm", r.bound_mm),
+            }
+        }
     }
 
     /// The safe speed band of eq. 11 and 20 (mm/s), or `None` for the depth-based surface,

@@ -3,6 +3,7 @@
 //! and (feature `figures`) Fig. 5-like PNG figures. Core code: no GUI, GPU or Rerun import.
 //! Units everywhere: mm, s, rad.
 
+pub mod accuracy;
 pub mod compare;
 #[cfg(feature = "figures")]
 pub mod figures;

@@ -178,7 +178,8 @@ pub fn table_rows(report: &BenchReport) -> Vec<TableRow> {
     rows
 }
 
-fn write_csv<T: Serialize>(path: &Path, rows: impl IntoIterator<Item = T>) -> Result<()> {
+/// Write `rows` as CSV (a header from the first row's fields) to `path`.
+pub fn write_csv<T: Serialize>(path: &Path, rows: impl IntoIterator<Item = T>) -> Result<()> {
     let mut w = csv::Writer::from_path(path)
         .with_context(|| format!("{}: cannot create", path.display()))?;
     for row in rows {
@@ -230,7 +231,8 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
     fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))
 }
 
-fn create_dir(dir: &Path) -> Result<()> {
+/// Create the output directory `dir` (and its parents), naming it in the error.
+pub fn create_dir(dir: &Path) -> Result<()> {
     fs::create_dir_all(dir)
         .with_context(|| format!("--out {}: cannot create the directory", dir.display()))
 }

@@ -9,6 +9,7 @@ use clap::Args;
 
 use super::progress_bar;
 use super::trial_args::{FigureArgs, OutputArgs, TrialArgs, check_kept};
+use crate::bench::accuracy;
 use crate::bench::compare::{self, BudgetPolicy};
 use crate::bench::{BenchSet, output, paper_sets, physics_sets, run_sets, table};
 use crate::scenario;
@@ -19,11 +20,12 @@ pub struct BenchArgs {
     /// A comma-separated list of scenario files or bundled names; `paper` stands for the six
     /// bundled Table II sets, `paper-physics` for the same sets with the physics the kinematic
     /// model lacks (`paper,paper-physics`: both), `3d` for the 3D steering grid (targets off the
-    /// plane, planar and 3D law on the same trials).
+    /// plane, planar and 3D law on the same trials), `accuracy` for where the needle lands
+    /// in the cases a clinician meets, the paper's law next to the arrival law.
     #[arg(
         long,
         conflicts_with = "compare",
-        value_name = "paper|paper-physics|3d|LIST"
+        value_name = "paper|paper-physics|3d|accuracy|LIST"
     )]
     pub sets: Option<String>,
     /// Run every controller kind (none, bang-bang, threshold, duty-cycle, sliding time- and
@@ -124,6 +126,9 @@ fn load_sets(spec: &str) -> Result<Vec<BenchSet>> {
 }
 
 fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
+    if spec.trim() == "accuracy" {
+        return run_accuracy_cmd(args, trials);
+    }
     let sets = load_sets(spec)?;
     let grid_3d = spec.trim() == "3d";
     check_kept(trials, sets.len() as u64, KEPT_HINT)?;
@@ -162,6 +167,92 @@ fn run_sets_cmd(args: &BenchArgs, trials: u64, spec: &str) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `--sets accuracy`: both laws on the same trials of every case.
+fn run_accuracy_cmd(args: &BenchArgs, trials: u64) -> Result<()> {
+    let cases = accuracy::accuracy_cases()?;
+    check_kept(trials, 2, KEPT_HINT)?;
+    let total = 2 * trials * cases.len() as u64;
+    let bar = progress_bar(total, "accuracy");
+    let started = Instant::now();
+    let rows = accuracy::run_accuracy(&cases, trials, args.run.seed, |done| bar.set_position(done));
+    let elapsed = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let met = cases
+        .iter()
+        .zip(rows.chunks(2))
+        .filter(|(_, pair)| matches!(pair, [paper, arrival] if arrival.meets_goal(paper)))
+        .count();
+    let json = serde_json::json!({
+        "trials_per_case_and_law": trials,
+        "goal": {
+            "mean_error_mm": accuracy::GOAL_MEAN_ERROR,
+            "signed_mean_mm": accuracy::GOAL_SIGNED_MEAN,
+            "rotation_ratio": accuracy::GOAL_ROTATION_RATIO,
+        },
+        "cases_meeting_the_goal": met,
+        "cases": cases.len(),
+        "rows": rows,
+        "elapsed_s": elapsed,
+    });
+    let table = accuracy::markdown(&cases, &rows);
+    if args.output.json {
+        println!("{}", serde_json::to_string_pretty(&json)?);
+    } else {
+        print!("{table}");
+        println!(
+            "\nerror: |y − y_d| for a planar law (its out-of-plane x, which it does not steer, in \
+             brackets), |(x − x_d, y − y_d)| for a 3D law.\nthe arrival law meets the goal \
+             (mean ≤ {} mm, |signed mean| ≤ {} mm per steered axis, rotations ≤ {}× the paper \
+             law's, no margin entered) in {met} of {} cases; {total} trials in {elapsed:.1} s",
+            accuracy::GOAL_MEAN_ERROR,
+            accuracy::GOAL_SIGNED_MEAN,
+            accuracy::GOAL_ROTATION_RATIO,
+            cases.len()
+        );
+    }
+    if let Some(dir) = &args.output.out {
+        output::create_dir(dir)?;
+        let mut files = vec![
+            dir.join("accuracy.csv"),
+            dir.join("accuracy.json"),
+            dir.join("accuracy.md"),
+        ];
+        output::write_csv(&files[0], &rows)?;
+        output::write_text(&files[1], &serde_json::to_string_pretty(&json)?)?;
+        output::write_text(&files[2], &table)?;
+        if !args.figures.no_figures {
+            files.extend(accuracy_figure(dir, &cases, &rows)?);
+        }
+        for f in files {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+#[cfg(feature = "figures")]
+fn accuracy_figure(
+    dir: &std::path::Path,
+    cases: &[accuracy::AccuracyCase],
+    rows: &[accuracy::AccuracyRow],
+) -> Result<Vec<PathBuf>> {
+    Ok(vec![crate::bench::figures::accuracy_figure(
+        &dir.join("figures"),
+        cases,
+        rows,
+    )?])
+}
+
+#[cfg(not(feature = "figures"))]
+fn accuracy_figure(
+    _: &std::path::Path,
+    _: &[accuracy::AccuracyCase],
+    _: &[accuracy::AccuracyRow],
+) -> Result<Vec<PathBuf>> {
+    eprintln!("note: built without the `figures` feature: no PNG figures");
+    Ok(Vec::new())
 }
 
 #[cfg(feature = "figures")]

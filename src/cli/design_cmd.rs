@@ -3,7 +3,7 @@
 use anyhow::Result;
 use clap::Args;
 
-use crate::design::{DesignInput, Verdict, design, suggest};
+use crate::design::{DesignInput, Residual, Verdict, design, suggest};
 use crate::scenario;
 
 /// Arguments of `design`. Explicit flags override the scenario's values.
@@ -119,9 +119,22 @@ pub fn check_design(args: DesignArgs) -> Result<()> {
             sc,
         )
     });
+    // The residual at the target for the scenario with these b, c and v, and for the
+    // suggested b.
+    let residuals = loaded.as_ref().map(|sc| {
+        let basis = crate::design::ResidualInput::from_scenario(sc);
+        let at = |b: f64, c: f64| basis.residual(b, c, input.speed, input.target_deflection);
+        (at(input.b, input.c), suggestion.map(|s| at(s.b, s.c)))
+    });
     if args.json {
         let mut v = serde_json::to_value(report)?;
         v["suggested"] = serde_json::to_value(suggestion)?;
+        if let Some((chosen, suggested)) = &residuals {
+            v["residual"] = serde_json::to_value(chosen)?;
+            if let Some(sug) = &mut v.get_mut("suggested").filter(|s| !s.is_null()) {
+                sug["residual"] = serde_json::to_value(suggested)?;
+            }
+        }
         if let Some((guaranteed, possible, sc)) = &reach {
             v["reach"] = serde_json::json!({
                 "offset_mm": guaranteed.offset,
@@ -203,16 +216,58 @@ pub fn check_design(args: DesignArgs) -> Result<()> {
     if let Some((guaranteed, possible, sc)) = &reach {
         print_reach(guaranteed, possible, sc, r.ratio, r.tan_theta_max);
     }
+    if let Some((chosen, _)) = &residuals {
+        print_residual("residual", input.b, chosen);
+    }
     match suggestion {
-        Some(s) => println!(
-            "  suggested for θ* = {}:  b = {:.3} s, c = {}, s_s = {:.3} mm (eq. 21 bound {:.3} mm)",
-            input.theta_max, s.b, s.c, s.switching_threshold, s.switching_threshold_max
-        ),
+        Some(s) => {
+            println!(
+                "  suggested for θ* = {}:  b = {:.3} s, c = {}, s_s = {:.3} mm (eq. 21 bound {:.3} mm)",
+                input.theta_max, s.b, s.c, s.switching_threshold, s.switching_threshold_max
+            );
+            if let Some((_, Some(r))) = &residuals {
+                print_residual("its residual", s.b, r);
+                // The suggested b is eq. 11's smallest: a smaller one needs a larger θ*.
+                if let Some(b) = r.b_max_for_bound.filter(|b| *b < s.b) {
+                    println!(
+                        "          b ≤ {b:.3} s would leave r/2, and eq. 11 allows it from θ* = {:.4} rad; \
+                         or steer with controller.law = \"arrival\" (docs/arrival.md)",
+                        crate::design::theta_max_for_b(b * 1.02, input.curvature, input.speed, s.c)
+                    );
+                }
+            }
+        }
         None => {
             println!("  no (b, c, s_s) satisfies eq. 11, 20 and 21 for this θ*, k0, v and target")
         }
     }
     Ok(())
+}
+
+/// The residual line: the error at the hold-off's end decayed over the depth to go with `b`.
+fn print_residual(label: &str, b: f64, r: &Residual) {
+    let warning = if r.exceeds_bound() {
+        match r.b_max_for_bound {
+            Some(bound) => format!(
+                "   WARNING: more than half the target's radius ({:.2} mm); b ≤ {bound:.3} s leaves at most that",
+                r.bound_mm
+            ),
+            None => format!(
+                "   WARNING: more than half the target's radius ({:.2} mm)",
+                r.bound_mm
+            ),
+        }
+    } else {
+        format!("   within half the target's radius ({:.2} mm)", r.bound_mm)
+    };
+    println!(
+        "  {label:<24} b = {b:.3} s: e = {:.3} mm at the hold-off's end decays with the depth constant {:.1} mm over the {:.1} mm to go: {:.3} mm left at the target ({:.1} %){warning}",
+        r.initial_error_mm,
+        r.depth_constant_mm,
+        r.depth_to_go_mm,
+        r.residual_mm,
+        100.0 * r.fraction_left
+    );
 }
 
 /// The target's reach from the entry pose, and the 3D law's reading of eq. 11.

@@ -179,12 +179,15 @@ fn print_summary(name: &str, seed: u64, s: &TrialStats) {
     );
     if let Some(d3) = &s.target_3d {
         println!(
-            "  3D error at the target      mean {:.3} ± {:.3} mm, max {:.3} mm (|x − x_d| {:.3}, |y − y_d| {:.3} mm)",
+            "  3D error at the target      mean {:.3} ± {:.3} mm, p95 {:.3} mm, max {:.3} mm (|x − x_d| {:.3}, |y − y_d| {:.3} mm; signed mean x {:+.3}, y {:+.3} mm)",
             d3.mean_error_mm,
             d3.std_error_mm,
+            d3.p95_error_mm,
             d3.max_error_mm,
             d3.mean_abs_lateral_error_mm,
-            d3.mean_abs_deflection_error_mm
+            d3.mean_abs_deflection_error_mm,
+            d3.mean_lateral_error_mm,
+            d3.mean_deflection_error_mm
         );
     }
     if let Some(o) = &s.obstacles {

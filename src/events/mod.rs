@@ -64,6 +64,10 @@ pub struct Tick {
     /// law, or before both axes have an estimate).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transverse: Option<Transverse>,
+    /// The arrival law's predicted error at the target's depth if the bevel is kept,
+    /// (x − x_d, y − y_d), mm (`controller.law = "arrival"`, once it decides).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arrival_kept: Option<[f64; 2]>,
 }
 
 /// What a 3D controller sees in the transverse plane, per axis (x out of the steering plane,

@@ -712,6 +712,7 @@ impl LinkedRun {
                 target: self.steer.tracked_target(),
                 robot_depth: self.robot.depth,
                 transverse: self.steer.transverse_plane(),
+                arrival_kept: self.steer.arrival_prediction().map(|a| a.kept.to_array()),
             });
         }
         if let Some(est) = verdict.estimate {

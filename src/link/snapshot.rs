@@ -145,16 +145,19 @@ impl LinkedRun {
         let yd = steer
             .tracked_target()
             .map_or(steer.target_deflection(), |t| t.y);
-        let predicted_final_error = estimate.and_then(|e| {
-            kept_bevel_deflection(
-                position.z,
-                e.y,
-                e.dy_dz,
-                self.cfg.curvature * f64::from(bevel),
-                self.target_depth(),
-            )
-            .map(|y| y - yd)
-        });
+        let predicted_final_error = match steer.arrival_prediction() {
+            Some(a) => Some(a.kept.y),
+            None => estimate.and_then(|e| {
+                kept_bevel_deflection(
+                    position.z,
+                    e.y,
+                    e.dy_dz,
+                    self.cfg.curvature * f64::from(bevel),
+                    self.target_depth(),
+                )
+                .map(|y| y - yd)
+            }),
+        };
         let guard = self.guard_output();
         let rotation_progress = self.rotating().then(|| {
             let left = (self.roll_target() - roll).abs();
@@ -193,6 +196,7 @@ impl LinkedRun {
                     _ => None,
                 }),
                 predicted_final_error,
+                arrival: steer.arrival_prediction(),
                 sensing: sample.is_some(),
                 finished: self.finish().is_some(),
                 transverse: steer.transverse_plane().map(|p| {

@@ -115,6 +115,8 @@ pub const PLOT_THRESHOLD_LOWER: &str = "plots/switching_threshold/lower";
 pub const PLOT_ERROR_TRUE: &str = "plots/deflection_error/truth";
 /// Measured deflection error (last accepted tracker reading − y_d), mm.
 pub const PLOT_ERROR_MEASURED: &str = "plots/deflection_error/measured";
+/// The arrival law's predicted error y − y_d at the target's depth with the bevel kept, mm.
+pub const PLOT_ARRIVAL_KEPT: &str = "plots/deflection_error/arrival_kept";
 /// Tip angle θ, rad.
 pub const PLOT_TIP_ANGLE: &str = "plots/tip_angle";
 /// Commanded insertion speed, mm/s.

@@ -107,6 +107,8 @@ struct Series {
     measured_point: Option<(f64, f64)>,
     /// A 3D controller's (e_x, e_y), (s_x, s_y) and the roll it ordered.
     transverse: Option<([f64; 2], [f64; 2], f64)>,
+    /// The arrival law's predicted error at the target with the bevel kept, (x, y), mm.
+    arrival_kept: Option<[f64; 2]>,
 }
 
 impl SceneLogger {
@@ -240,6 +242,13 @@ impl SceneLogger {
             &line("e true (mm)", rgba(palette::TRUTH)),
         )?;
         rec.log_static(
+            e::PLOT_ARRIVAL_KEPT,
+            &line(
+                "e at the target if kept (arrival law, mm)",
+                rgba(palette::AMBER),
+            ),
+        )?;
+        rec.log_static(
             e::PLOT_ERROR_MEASURED,
             &SeriesPoints::new()
                 .with_names(["e measured (mm)"])
@@ -354,6 +363,7 @@ impl SceneLogger {
                 .error_measured
                 .map(|m| (snap.depth, m + self.target_deflection)),
             transverse: c.transverse.map(|t| (t.error, t.surface, t.roll)),
+            arrival_kept: c.arrival.map(|a| a.kept.to_array()),
         })
     }
 
@@ -410,6 +420,7 @@ impl SceneLogger {
             target: tick.target,
             measured_point: tick.measured.map(|m| (tick.depth(), m)),
             transverse: tick.transverse.map(|t| (t.error, t.surface, t.roll)),
+            arrival_kept: tick.arrival_kept,
         })
     }
 
@@ -430,6 +441,9 @@ impl SceneLogger {
         }
         if let Some(m) = v.error_measured {
             rec.log(e::PLOT_ERROR_MEASURED, &Scalars::single(m))?;
+        }
+        if let Some([_, y]) = v.arrival_kept {
+            rec.log(e::PLOT_ARRIVAL_KEPT, &Scalars::single(y))?;
         }
         rec.log(e::PLOT_TIP_ANGLE, &Scalars::single(v.theta))?;
         rec.log(e::PLOT_SPEED, &Scalars::single(v.speed))?;
@@ -584,9 +598,25 @@ impl SceneLogger {
                 format!("{:+.3} mm", m.target_error_mm),
             ),
             (
-                "out of plane at the target",
+                if m.three_d {
+                    "x − x_d at the target"
+                } else {
+                    "out of plane at the target"
+                },
                 format!("{:+.3} mm", m.target_out_of_plane_mm),
             ),
+            (
+                "3D error at the target",
+                if m.three_d {
+                    format!(
+                        "{:.3} mm",
+                        m.target_error_mm.hypot(m.target_out_of_plane_mm)
+                    )
+                } else {
+                    "— (steered in the plane)".to_string()
+                },
+            ),
+            ("time with |s| > s_s", format!("{:.2} s", m.outside_band_s)),
             ("rotations (180°)", m.rotations.to_string()),
             (
                 "flip depths",

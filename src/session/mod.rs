@@ -599,6 +599,7 @@ impl Session {
             target: self.target_moves().then(|| self.target_position()),
             robot_depth: None,
             transverse: self.steer.transverse_plane(),
+            arrival_kept: self.steer.arrival_prediction().map(|a| a.kept.to_array()),
         }
     }
 

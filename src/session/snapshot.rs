@@ -25,10 +25,14 @@ impl Session {
             .map(|r| ((session.time() - r.start) / (r.end - r.start)).clamp(0.0, 1.0));
         let estimate = session.last_estimate();
         let k = session.current_curvature() * session.bevel() as f64;
-        let predicted_final_error = estimate.and_then(|e| {
-            kept_bevel_deflection(tip.z, e.y, e.dy_dz, k, session.target_depth())
-                .map(|y| y - session.target_deflection())
-        });
+        // The arrival law predicts it itself, on exact arcs from its filter.
+        let predicted_final_error = match session.steering().arrival_prediction() {
+            Some(a) => Some(a.kept.y),
+            None => estimate.and_then(|e| {
+                kept_bevel_deflection(tip.z, e.y, e.dy_dz, k, session.target_depth())
+                    .map(|y| y - session.target_deflection())
+            }),
+        };
         let advice = session.advice();
         let image = session.tracker().image();
         SceneSnapshot {
@@ -78,6 +82,7 @@ impl Session {
                     _ => None,
                 }),
                 predicted_final_error,
+                arrival: session.steering().arrival_prediction(),
                 sensing: session.sensing_since().is_some(),
                 finished: session.is_finished(),
                 transverse: session.steering().transverse_plane().map(|p| {

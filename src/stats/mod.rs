@@ -95,6 +95,15 @@ pub struct Target3dStats {
     pub mean_abs_lateral_error_mm: f64,
     /// Mean over trials of |y − y_d|, mm.
     pub mean_abs_deflection_error_mm: f64,
+    /// Mean over trials of x − x_d (signed: a bias to one side), mm.
+    #[serde(default)]
+    pub mean_lateral_error_mm: f64,
+    /// Mean over trials of y − y_d (signed), mm.
+    #[serde(default)]
+    pub mean_deflection_error_mm: f64,
+    /// 95th percentile of the 3D error, mm.
+    #[serde(default)]
+    pub p95_error_mm: f64,
 }
 
 /// Running sums behind [`TrialStats`]: push trials in order, then [`TrialStatsBuilder::finish`].
@@ -142,6 +151,9 @@ struct ThreeDSums {
     max: f64,
     sum_abs_x: f64,
     sum_abs_y: f64,
+    sum_x: f64,
+    sum_y: f64,
+    errors: StreamQuantile,
 }
 
 impl TrialStatsBuilder {
@@ -191,6 +203,9 @@ impl TrialStatsBuilder {
             d3.max = d3.max.max(e);
             d3.sum_abs_x += t.target_out_of_plane_mm.abs();
             d3.sum_abs_y += t.target_error_mm.abs();
+            d3.sum_x += t.target_out_of_plane_mm;
+            d3.sum_y += t.target_error_mm;
+            d3.errors.push(e);
         }
     }
 
@@ -243,6 +258,9 @@ impl TrialStatsBuilder {
                     max_error_mm: d3.max,
                     mean_abs_lateral_error_mm: d3.sum_abs_x / n,
                     mean_abs_deflection_error_mm: d3.sum_abs_y / n,
+                    mean_lateral_error_mm: d3.sum_x / n,
+                    mean_deflection_error_mm: d3.sum_y / n,
+                    p95_error_mm: d3.errors.quantile(0.95),
                 }
             }),
             obstacles: (self.obstacles.n > 0).then(|| {

@@ -15,6 +15,9 @@ const WINDOW: f64 = 60.0;
 const REFIT_EVERY: f64 = 1.0;
 /// Samples closer than this to the last one kept are not kept (breathing is slow), s.
 const SPACING: f64 = 0.2;
+/// A period is fitted once this share of it has been seen (three quarters of a sine fix its
+/// phase and period well: a target breathing with a 20 s period is predicted from 15 s on).
+const SEEN_SHARE_TO_FIT: f64 = 1.0 / 0.75;
 /// Candidate periods, s: log-spaced from the first to the last.
 const PERIODS: (f64, f64, usize) = (2.0, 60.0, 48);
 
@@ -110,8 +113,8 @@ impl TargetPredictor {
         let mut best: Option<(f64, Fit, usize)> = None;
         for i in 0..count {
             let period = p_lo * (p_hi / p_lo).powf(i as f64 / (count - 1) as f64);
-            // A period is fitted only once it has been seen whole.
-            if period > span {
+            // A period is fitted only once most of it has been seen.
+            if period > SEEN_SHARE_TO_FIT * span {
                 break;
             }
             let omega = std::f64::consts::TAU / period;

@@ -90,6 +90,22 @@ pub fn withheld_reason(alarm: Alarm, back: bool) -> &'static str {
     }
 }
 
+/// The arrival law's other prediction: where a rotation now would land the tip.
+fn arrival_after_rotation(a: &crate::steering::ArrivalPrediction) -> String {
+    let what = if (a.rotation.abs() - std::f64::consts::PI).abs() < 1e-6 {
+        "a flip".to_string()
+    } else {
+        format!("a roll of {:+.0}°", a.rotation.to_degrees())
+    };
+    format!(
+        "after {what} now: {:.2} mm off (x {:+.2}, y {:+.2}), κ {:.4} 1/mm",
+        a.rotated.length(),
+        a.rotated.x,
+        a.rotated.y,
+        a.kappa
+    )
+}
+
 /// The line shown instead of the prediction at the target during `alarm`.
 pub fn prediction_withheld(alarm: Alarm, back: bool) -> String {
     format!("prediction withheld: {}", withheld_reason(alarm, back))
@@ -448,8 +464,13 @@ fn show(
                     ui.label(RichText::new(flip_cue_withheld(a, back)).size(15.0).color(bad()));
                 }
                 (None, Some(p)) => {
-                    // In 3D the kept bevel's landing point is off both axes.
-                    let (off, text) = match c.transverse.and_then(|t| t.predicted_landing) {
+                    // In 3D the kept bevel's landing point is off both axes; the arrival law
+                    // predicts it (and after a rotation now) itself.
+                    let landing = match c.arrival {
+                        Some(a) if c.transverse.is_some() => Some([a.kept.x, a.kept.y]),
+                        _ => c.transverse.and_then(|t| t.predicted_landing),
+                    };
+                    let (off, text) = match landing {
                         Some([lx, ly]) => (
                             lx.hypot(ly),
                             format!(
@@ -461,6 +482,14 @@ fn show(
                     };
                     let pcol = if off <= r { good() } else { amber() };
                     ui.label(RichText::new(text).size(15.0).color(pcol));
+                    if let Some(a) = c.arrival.filter(|a| a.rotation != 0.0 && a.to_go > 0.0) {
+                        ui.label(RichText::new(arrival_after_rotation(&a)).size(15.0))
+                            .on_hover_text(
+                                "The arrival law rotates when waiting longer would leave the \
+                                 target out of the rotation's reach: the rotated arrival then \
+                                 lands on it (docs/arrival.md).",
+                            );
+                    }
                 }
                 (None, None) => {
                     ui.label("at target if bevel kept: —");

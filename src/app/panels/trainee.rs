@@ -153,9 +153,13 @@ pub fn card(ctx: &egui::Context, model: &mut AppModel) {
                 ));
             });
             scores(ui, &res.outcome);
+            let law = match res.exercise.loaded.scenario.controller.law {
+                crate::scenario::SteeringLaw::Paper => "the paper's sliding law",
+                crate::scenario::SteeringLaw::Arrival => "the arrival law",
+            };
             ui.small(format!(
-                "The ghost: the controller on the same needle, tissue and tracker draws at your \
-                 speed profile (drawn faint in the 3D view) · scored in {:.0} ms",
+                "The ghost: the controller ({law}) on the same needle, tissue and tracker draws \
+                 at your speed profile (drawn faint in the 3D view) · scored in {:.0} ms",
                 res.scored_in_ms
             ));
             match &res.recorded {

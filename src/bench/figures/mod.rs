@@ -2,6 +2,7 @@
 //! DejaVu Sans, compiled in from `assets/fonts/` (plotters' ab_glyph text needs a registered
 //! font; no system font is looked up). Axes are in mm.
 
+mod accuracy_plot;
 mod field_plot;
 mod fig5;
 mod grid3d_plot;
@@ -13,6 +14,7 @@ use std::sync::OnceLock;
 use anyhow::{Context, Result};
 use plotters::prelude::*;
 
+pub use accuracy_plot::accuracy_figure;
 pub use field_plot::field_figure;
 pub use fig5::{draw_set_row, set_figures};
 pub use grid3d_plot::grid3d_figure;

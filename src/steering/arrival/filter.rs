@@ -87,13 +87,6 @@ impl<const N: usize> TipFilter<N> {
         self.covariance[Self::K][Self::K].max(0.0).sqrt()
     }
 
-    /// The variance of `a`'s position extrapolated `ahead` mm along the slope.
-    pub fn extrapolated_variance(&self, a: usize, ahead: f64) -> f64 {
-        let (p, m) = (2 * a, 2 * a + 1);
-        let c = &self.covariance;
-        (c[p][p] + 2.0 * ahead * c[p][m] + ahead * ahead * c[m][m]).max(0.0)
-    }
-
     /// Advance `dz` mm of depth with each axis bending by `bend[a]` × κ (the bending
     /// direction's component on that axis, averaged over the step, times the depth-domain
     /// factor of the tissue and the tip's angle).
