@@ -2,7 +2,8 @@
 //! over 5 s, 120 mm at 2 mm/s). `cargo bench --bench monte_carlo` prints trials per second: one
 //! trial on the scalar path, 128 trials in lock-step lanes on one thread, and the whole Monte
 //! Carlo (lanes, rayon, all cores). The goal is 90,000 trials/s on two cores (docs/bench.md).
-//! Then the 3D law's scenario `steer-3d`: one trial, and the whole Monte Carlo.
+//! Then the 3D law's scenario `steer-3d`: one trial, and the whole Monte Carlo; then set 1 under
+//! the arrival law.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use needlesteer::montecarlo::simulate_trials;
@@ -40,6 +41,27 @@ fn bench(c: &mut Criterion) {
     // two cores (docs/steering3d.md).
     let sc = scenario::load("steer-3d").expect("bundled").scenario;
     let mut group = c.benchmark_group("steer-3d");
+    group.throughput(Throughput::Elements(1));
+    group.bench_function("one trial (single thread)", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i += 1;
+            Session::simulate(&sc, 1, i)
+        })
+    });
+    let n = 2048;
+    group.throughput(Throughput::Elements(n));
+    group.sample_size(10);
+    group.bench_function("2048 trials (rayon, all cores)", |b| {
+        b.iter(|| simulate_trials(&sc, 1, n, |_| {}))
+    });
+    group.finish();
+
+    // The arrival law (docs/arrival.md) on set 1: its tip filter at every reading, on the
+    // general reading path; the goal is 20,000 trials/s on two cores.
+    let mut sc = scenario::load("paper-set1").expect("bundled").scenario;
+    sc.controller.law = scenario::SteeringLaw::Arrival;
+    let mut group = c.benchmark_group("paper-set1 arrival law");
     group.throughput(Throughput::Elements(1));
     group.bench_function("one trial (single thread)", |b| {
         let mut i = 0;

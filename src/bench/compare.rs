@@ -5,7 +5,9 @@
 use serde::Serialize;
 
 use crate::montecarlo::simulate_trials;
-use crate::scenario::{ControllerKind, RotationSpeed, Scenario, SurfaceKind, violations};
+use crate::scenario::{
+    ControllerKind, RotationSpeed, Scenario, SteeringLaw, SurfaceKind, violations,
+};
 use crate::stats::TrialStats;
 
 /// Rotation speed used for duty cycling when the scenario flips instantaneously, rad/s (5π,
@@ -34,11 +36,16 @@ pub enum Variant {
     Spin3d,
     /// The 3D duty-cycled proportional baseline after Minhas et al. 2007.
     Duty3d,
+    /// The sliding controller's flips decided by the arrival law (`controller.law =
+    /// "arrival"`): the predicted landing, not the surface.
+    Arrival,
+    /// The 3D sliding controller's rolls decided by the arrival law.
+    Arrival3d,
 }
 
 impl Variant {
     /// All variants, in table order.
-    pub const ALL: [Variant; 9] = [
+    pub const ALL: [Variant; 11] = [
         Variant::None,
         Variant::BangBang,
         Variant::Threshold,
@@ -48,6 +55,8 @@ impl Variant {
         Variant::Sliding3d,
         Variant::Spin3d,
         Variant::Duty3d,
+        Variant::Arrival,
+        Variant::Arrival3d,
     ];
 
     /// Display name.
@@ -62,6 +71,8 @@ impl Variant {
             Variant::Sliding3d => "sliding3d",
             Variant::Spin3d => "spin3d (Rucker-style spin)",
             Variant::Duty3d => "duty3d (duty-cycled, proportional)",
+            Variant::Arrival => "arrival (flips to the predicted landing)",
+            Variant::Arrival3d => "arrival3d (rolls to the predicted landing)",
         }
     }
 }
@@ -130,6 +141,8 @@ pub fn variant_scenario(
     if budget == BudgetPolicy::Unlimited {
         ctl.max_rotations = u32::MAX;
     }
+    // The paper's law unless the row is the arrival law's.
+    ctl.law = SteeringLaw::Paper;
     match variant {
         Variant::None => ctl.kind = ControllerKind::None,
         Variant::BangBang => ctl.kind = ControllerKind::BangBang,
@@ -155,6 +168,14 @@ pub fn variant_scenario(
             ctl.surface = SurfaceKind::Depth;
         }
         Variant::Sliding3d => ctl.kind = ControllerKind::Sliding3d,
+        Variant::Arrival => {
+            ctl.kind = ControllerKind::Sliding;
+            ctl.law = SteeringLaw::Arrival;
+        }
+        Variant::Arrival3d => {
+            ctl.kind = ControllerKind::Sliding3d;
+            ctl.law = SteeringLaw::Arrival;
+        }
         Variant::Spin3d => {
             ctl.kind = ControllerKind::Spin3d;
             spin_at_a_finite_rate(&mut sc, "the spin baseline", "its row", notes);

@@ -243,7 +243,7 @@ impl Session {
         let period = self.cfg.period;
         let y_d = self.cfg.target_deflection;
         let tan_max = self.cfg.tan_theta_max;
-        let bevel = self.steer.bevel;
+        let bevel = self.steer.schedule.bevel;
         let mut acc = self.measured.accumulator.clone();
         let mut angle_warned = self.measured.angle_warned;
         let mut time = self.clock.time;
@@ -260,7 +260,7 @@ impl Session {
             let Some((noise, rng_slot)) = self.sensors.tracker.plain_noise() else {
                 return self.generic_cruise(span, obs, false);
             };
-            let Some(fit) = self.steer.estimator.plain_time_fit() else {
+            let Some(fit) = self.steer.estimation.estimator.plain_time_fit() else {
                 return self.generic_cruise(span, obs, false);
             };
             if !fit.is_full() && !in_holdoff(clock as f64 * period) {
@@ -321,8 +321,8 @@ impl Session {
             if let Some(LastTick::HeldOff(measured)) = last {
                 // Exactly what the general path would have kept for this tick.
                 let f = fit.current();
-                self.steer.last_measured = Some(measured);
-                self.steer.last_estimate = f.map(|f| estimate(f.value, f.slope, speed));
+                self.steer.estimation.last_measured = Some(measured);
+                self.steer.estimation.last_estimate = f.map(|f| estimate(f.value, f.slope, speed));
                 self.steer.last_decision = f.map(|f| ctl.decide(&input(time, f.value, f.slope)));
             }
         }
@@ -332,8 +332,8 @@ impl Session {
         self.measured.accumulator = acc;
         self.measured.angle_warned = angle_warned;
         if let Some(LastTick::Decided(measured, value, slope, d)) = last {
-            self.steer.last_measured = Some(measured);
-            self.steer.last_estimate = Some(estimate(value, slope, speed));
+            self.steer.estimation.last_measured = Some(measured);
+            self.steer.estimation.last_estimate = Some(estimate(value, slope, speed));
             self.steer.last_decision = Some(d);
         }
         self.finish_cruise(exit, obs);
@@ -381,6 +381,7 @@ impl Session {
             if until_full
                 && self
                     .steer
+                    .estimation
                     .estimator
                     .plain_time_fit()
                     .is_some_and(|f| f.is_full())

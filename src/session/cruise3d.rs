@@ -37,7 +37,7 @@ impl Session {
         };
         let (x_d, target_depth) = (lateral.target(), lateral.target_depth());
         let y_d = self.steer.target_deflection();
-        let (bevel, roll) = (self.steer.bevel, self.steer.roll());
+        let (bevel, roll) = (self.steer.schedule.bevel, self.steer.roll());
         let solves_in_holdoff = self.steer.solves_in_holdoff::<O>();
         let speed = self.plant.speed;
         let period = self.cfg.period;
@@ -144,14 +144,14 @@ impl Session {
             Some(Last::Decided(x, y, fx, fy, d)) => {
                 self.steer
                     .set_lateral_last(Some(x), Some(estimate(fx.value, fx.slope, speed)));
-                self.steer.last_measured = Some(y);
-                self.steer.last_estimate = Some(estimate(fy.value, fy.slope, speed));
+                self.steer.estimation.last_measured = Some(y);
+                self.steer.estimation.last_estimate = Some(estimate(fy.value, fy.slope, speed));
                 self.steer.last_decision = Some(d);
             }
             Some(Last::Unsolved(x, y)) => {
                 self.steer.set_lateral_last(Some(x), None);
-                self.steer.last_measured = Some(y);
-                self.steer.last_estimate = None;
+                self.steer.estimation.last_measured = Some(y);
+                self.steer.estimation.last_estimate = None;
                 self.steer.last_decision = None;
             }
             None => {}

@@ -43,28 +43,28 @@ pub struct ObstacleHold {
 impl Steering {
     /// The look-ahead's last finding, once there is an estimate and obstacles.
     pub fn ahead(&self) -> Option<&AheadView> {
-        self.ahead.as_ref()
+        self.route.ahead.as_ref()
     }
 
     /// Whether the controller side keeps clear of obstacles (the scenario has some).
     pub fn guards_obstacles(&self) -> bool {
-        self.replanner.is_some()
+        self.route.replanner.is_some()
     }
 
     /// Why the needle must not advance now, if the path ahead enters an obstacle's margin and
     /// no re-plan avoids it.
     pub fn obstacle_hold(&self) -> Option<&ObstacleHold> {
-        self.hold.as_ref()
+        self.route.hold.as_ref()
     }
 
     /// The rule, on a reading with the tip's estimate at `depth` mm.
     pub(super) fn check_ahead<O: Observer>(&mut self, time: f64, depth: f64, obs: &mut O) {
-        let (Some(r), Some((start, tangent))) = (&self.replanner, self.estimated_pose(depth))
+        let (Some(r), Some((start, tangent))) = (&self.route.replanner, self.estimated_pose(depth))
         else {
             return;
         };
         // The bevel kept: bending toward (−sin φ, cos φ, 0) of the roll ordered, ⟂ the tangent.
-        let (sin, cos) = self.roll.sin_cos();
+        let (sin, cos) = self.schedule.roll.sin_cos();
         let toward = glam::DVec3::new(-sin, cos, 0.0);
         let normal = (toward - tangent * toward.dot(tangent))
             .try_normalize()
@@ -79,50 +79,57 @@ impl Steering {
         let Some(found) = look_ahead(&path, &r.guarded) else {
             return;
         };
-        self.ahead = Some(AheadView {
+        self.route.ahead = Some(AheadView {
             obstacle: r.guarded[found.obstacle].name.clone(),
             index: found.obstacle,
             clearance: found.clearance,
             at: found.at,
         });
-        let release = if self.hold.is_some() {
+        let release = if self.route.hold.is_some() {
             RELEASE_CLEARANCE
         } else {
             0.0
         };
         if found.clearance >= release {
-            self.hold = None;
+            self.route.hold = None;
             return;
         }
         // The arrival law's way runs into a margin: the plan decides until the funnel to the
         // target is clear again.
         self.leave_arrival_for_the_plan(time);
-        let Some(r) = &self.replanner else {
+        let Some(r) = &self.route.replanner else {
             return;
         };
-        let now_with = (self.roll, self.tracked_target);
+        let now_with = (self.schedule.roll, self.route.tracked_target);
         // At most `planner.rate` tries a second, whichever rule made the last one (this one, a
         // moved target, the tube): the path ahead is `look_ahead` mm long, so the tip is
         // still short of the margin at the next. Held, a new try also waits for the roll or
         // the target to change.
         let recently = r.spec.rate > 0.0 && !r.due(time);
-        if recently || self.hold.as_ref().is_some_and(|h| h.tried_with == now_with) {
+        if recently
+            || self
+                .route
+                .hold
+                .as_ref()
+                .is_some_and(|h| h.tried_with == now_with)
+        {
             return;
         }
-        let target = self.aim.unwrap_or(r.planned_target);
+        let target = self.route.aim.unwrap_or(r.planned_target);
         let avoided =
             r.spec.rate > 0.0 && self.replan(time, depth, target, ReplanReason::ObstacleAhead, obs);
-        self.hold = if avoided {
+        self.route.hold = if avoided {
             None
         } else {
             let name = self
+                .route
                 .ahead
                 .as_ref()
                 .map_or_else(String::new, |a| a.obstacle.clone());
             Some(ObstacleHold {
                 obstacle: name,
                 clearance: found.clearance,
-                since: self.hold.as_ref().map_or(time, |h| h.since),
+                since: self.route.hold.as_ref().map_or(time, |h| h.since),
                 tried_with: now_with,
             })
         };

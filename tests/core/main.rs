@@ -4,6 +4,7 @@
 //! the whole crate).
 
 mod architecture;
+mod arrival;
 mod cli;
 mod design_property;
 mod lanes;

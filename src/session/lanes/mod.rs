@@ -41,6 +41,8 @@ pub fn covers(sc: &Scenario) -> bool {
         && s.latency == 0.0
         && s.derivative == DerivativeKind::Polyfit
         && sc.controller.surface == SurfaceKind::Time
+        // The lanes run the paper's law; the arrival law's filter takes the general path.
+        && sc.controller.law == crate::scenario::SteeringLaw::Paper
         && crate::control::Controller::for_scenario(sc)
             .as_sliding()
             .is_some()
@@ -142,7 +144,7 @@ impl Session {
             }
             let mut target = self.next_slot_after_now();
             if self.clock.sensing_since.is_some()
-                && let Some(fit) = self.steer.estimator.plain_time_fit()
+                && let Some(fit) = self.steer.estimation.estimator.plain_time_fit()
                 && fit.missing() > 1
             {
                 // The window fills without holes: one call up to the tick that fills it.
@@ -177,6 +179,7 @@ impl Session {
         let (noise, _) = self.sensors.tracker.plain_noise()?;
         let fit = self
             .steer
+            .estimation
             .estimator
             .plain_time_fit()
             .filter(|f| f.is_full())?;
@@ -223,7 +226,7 @@ impl Session {
         ln.clock[l] = self.clock.clock_index as f64;
         ln.time[l] = self.clock.time;
         ln.sensing_since[l] = span.sensing_since;
-        ln.bevel[l] = self.steer.bevel as f64;
+        ln.bevel[l] = self.steer.schedule.bevel as f64;
         let acc = &self.measured.accumulator;
         (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]) = (acc.sum_abs, acc.sum_sq, acc.max_abs);
         (ln.max_tan[l], ln.max_x[l]) = (acc.max_tan_theta, acc.max_x);
@@ -240,6 +243,7 @@ impl Session {
         }
         let fit = self
             .steer
+            .estimation
             .estimator
             .plain_time_fit()
             .expect("lane_span checked");
@@ -282,14 +286,19 @@ impl Session {
             .plain_noise()
             .expect("a lane's tracker");
         *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
-        let fit = self.steer.estimator.plain_time_fit().expect("a lane's fit");
+        let fit = self
+            .steer
+            .estimation
+            .estimator
+            .plain_time_fit()
+            .expect("a lane's fit");
         let data = std::array::from_fn(|j| ln.m[j][l]);
         let slot = |i: usize| ln.ring[i * LANES + l];
         fit.set_steady_state(slot, ln.head, ln.pushes[l] as usize, data);
         if ln.ticked[l] {
             let speed = self.plant.speed;
-            self.steer.last_measured = Some(ln.measured[l]);
-            self.steer.last_estimate = Some(estimate(ln.value[l], ln.slope[l], speed));
+            self.steer.estimation.last_measured = Some(ln.measured[l]);
+            self.steer.estimation.last_estimate = Some(estimate(ln.value[l], ln.slope[l], speed));
             self.steer.last_decision = Some(self.lane_decision_at(ln.value[l], ln.slope[l]));
         }
     }
@@ -311,7 +320,7 @@ impl Session {
             since,
             self.cfg.target_deflection,
             self.plant.speed,
-            self.steer.bevel,
+            self.steer.schedule.bevel,
             value,
             slope,
         ))

@@ -598,3 +598,94 @@ impl ArrivalLaw {
         self.prediction
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Set 1 with instant flips, no hold-off and a tracker that reads the tip exactly.
+    fn law() -> (ArrivalLaw, f64) {
+        let mut sc = crate::scenario::load("paper-set1")
+            .expect("bundled")
+            .scenario;
+        sc.needle.rotation_speed = crate::scenario::RotationSpeed::Instantaneous;
+        (
+            ArrivalLaw::for_scenario(&sc, true, 0.0),
+            sc.needle.curvature,
+        )
+    }
+
+    #[test]
+    fn it_flips_once_where_one_flip_lands_on_the_target_and_then_keeps() {
+        let (mut law, kappa) = law();
+        let (depth, dz, speed) = (120.0, 0.1, 2.0);
+        // The truth: from the entry straight along z, bending toward +y, on exact arcs.
+        let (mut y, mut m, mut side) = (0.0, 0.0, 1.0);
+        let mut flips = Vec::new();
+        let mut z = 0.0;
+        while z < depth - 1e-9 {
+            (y, m) = planar_arc(y, m, side * kappa, dz);
+            z += dz;
+            if z < 5.0 {
+                continue;
+            }
+            let time = z / speed;
+            law.observe(time, z, speed, Some(y), None)
+                .expect("an estimate");
+            let d = law.decide(
+                z,
+                speed,
+                if side > 0.0 {
+                    0.0
+                } else {
+                    std::f64::consts::PI
+                },
+                DVec2::ZERO,
+                depth,
+                0.0,
+                true,
+            );
+            if let Some(ArrivalDecision::Rotate(angle)) = d {
+                let from = if side > 0.0 {
+                    0.0
+                } else {
+                    std::f64::consts::PI
+                };
+                law.rotated(time, from, from + angle);
+                side = -side;
+                flips.push(z);
+            }
+        }
+        // One flip lands a needle bending from the entry on its own axis when
+        // (L − z)² = L²/2 for small angles: z = L·(1 − 1/√2) = 35.1 mm.
+        assert_eq!(flips.len(), 1, "{flips:?}");
+        assert!((34.5..36.5).contains(&flips[0]), "{flips:?}");
+        assert!(y.abs() < 0.02, "landed {y} mm off");
+        let p = law.prediction().expect("a prediction");
+        assert!(p.kept.y.abs() < 0.02, "{p:?}");
+        let (k, sigma) = law.kappa().expect("a filter");
+        assert!((k - kappa).abs() < 3.0 * sigma.max(1e-6), "{k} ± {sigma}");
+    }
+
+    #[test]
+    fn within_the_band_it_keeps_and_an_unreachable_target_is_kept_for() {
+        let (mut law, _) = law();
+        for i in 0..100 {
+            let z = 5.0 + 0.1 * f64::from(i);
+            law.observe(z / 2.0, z, 2.0, Some(0.0), None);
+        }
+        // Straight on the axis, bending toward +y: a target 30 mm up is beyond any reach…
+        let d = law.decide(15.0, 2.0, 0.0, DVec2::new(0.0, 30.0), 120.0, 0.0, true);
+        assert_eq!(d, Some(ArrivalDecision::Keep(Reason::ArrivalKeepIsBest)));
+        // …one where the kept arc lands (within the band) is kept for…
+        let kept = law.prediction().expect("a prediction").kept.y + 30.0;
+        let d = law.decide(15.0, 2.0, 0.0, DVec2::new(0.0, kept), 120.0, 0.0, true);
+        assert_eq!(
+            d,
+            Some(ArrivalDecision::Keep(Reason::ArrivalWithinTolerance))
+        );
+        // …and one below the axis is reached by a flip later, not now.
+        let d = law.decide(15.0, 2.0, 0.0, DVec2::new(0.0, -1.0), 120.0, 0.0, true);
+        assert_eq!(d, Some(ArrivalDecision::Keep(Reason::ArrivalRotateLater)));
+    }
+}

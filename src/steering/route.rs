@@ -1,0 +1,404 @@
+//! Where the controller side steers: the plan around the obstacles and its re-planning, the
+//! target where the tracker sees it and where it will be when the tip arrives, and what the
+//! guard's look-ahead found ahead.
+
+use super::*;
+
+/// What the controller side re-plans with: the obstacles (margins widened for following),
+/// the planner's settings, and where and when it planned last.
+#[derive(Debug, Clone)]
+pub(super) struct Replanner {
+    pub(super) obstacles: Vec<Obstacle>,
+    /// The obstacles with their own margins (not widened), that the guard's look-ahead keeps
+    /// clear of.
+    pub(super) guarded: Vec<Obstacle>,
+    pub(super) spec: PlannerSpec,
+    pub(super) kappa_max: f64,
+    /// The needle's nominal curvature, 1/mm: a target past the plan's bound but within one
+    /// clear arc of it is steered to directly.
+    pub(super) needle_kappa: f64,
+    pub(super) planar: bool,
+    /// The target the plan ends at, mm.
+    pub(super) planned_target: glam::DVec3,
+    /// When it last tried, s.
+    pub(super) last_try: f64,
+    /// Re-plans made.
+    pub(super) replans: u32,
+    /// The last try failed (warned once per streak).
+    pub(super) failing: bool,
+}
+
+/// Slack on the re-plan period, s: readings come on the tracker's clock, and a reading one
+/// period after the last try must count as due despite the rounding of the times' difference.
+const PERIOD_SLACK: f64 = 1e-6;
+
+impl Replanner {
+    /// Whether a re-plan may be tried at `time` s: re-planning is on and the last try is at
+    /// least one period (`1 / planner.rate`) ago.
+    pub(super) fn due(&self, time: f64) -> bool {
+        self.spec.rate > 0.0 && time - self.last_try >= 1.0 / self.spec.rate - PERIOD_SLACK
+    }
+
+    /// A try at `time` s: the next is due one period after this period's start. Readings
+    /// come on a jittery clock (a link's), so the periods are kept in step rather than
+    /// restarted at each try: on average at most `planner.rate` tries a second, and one per
+    /// period while something asks at every reading.
+    pub(super) fn tried(&mut self, time: f64) {
+        let period = 1.0 / self.spec.rate;
+        self.last_try = if self.spec.rate > 0.0 && time - self.last_try < 2.0 * period {
+            self.last_try + period
+        } else {
+            time
+        };
+    }
+
+    /// What re-planning around `sc`'s obstacles needs; `None` without obstacles.
+    pub(super) fn for_scenario(sc: &Scenario) -> Option<Self> {
+        (!sc.obstacles.is_empty()).then(|| Replanner {
+            obstacles: crate::planning::planning_obstacles(sc),
+            guarded: crate::planning::obstacles_of(&sc.obstacles),
+            spec: sc.planner,
+            kappa_max: crate::planning::kappa_max(sc),
+            needle_kappa: sc.needle.curvature,
+            planar: !sc.controller.kind_is_3d(),
+            planned_target: crate::scenario::target_point(sc),
+            last_try: f64::NEG_INFINITY,
+            replans: 0,
+            failing: false,
+        })
+    }
+}
+
+/// The plan a scenario's controller side starts with: `None` without obstacles, else the plan
+/// around them or why there is none (`planning::plan_scenario`).
+pub fn first_plan(sc: &Scenario) -> Option<Result<Plan, NoPlan>> {
+    (!sc.obstacles.is_empty()).then(|| crate::planning::plan_scenario(sc).map(|p| p.plan))
+}
+
+/// How far the tracked target may be from the plan's end before a re-plan, mm.
+const TARGET_MOVED: f64 = 0.1;
+
+/// The route's state.
+pub(super) struct Route {
+    /// The desired deflection y_d, mm (a fixed target's).
+    pub(super) target_deflection: f64,
+    /// The path planned around the obstacles: its (x, y) at each depth replaces the fixed
+    /// target in e.
+    pub(super) plan: Option<Plan>,
+    /// Why the scenario's obstacles have no plan (the controller then steers at the target).
+    pub(super) no_plan: Option<NoPlan>,
+    /// What re-planning needs, when the scenario has obstacles.
+    pub(super) replanner: Option<Replanner>,
+    /// Where the tracker last saw the target, mm (none: it is where it was planned).
+    pub(super) tracked_target: Option<glam::DVec3>,
+    /// Where the tracked target will be when the tip arrives, mm: what the controller steers
+    /// and plans to (the tracked position when its motion is not predictable).
+    pub(super) aim: Option<glam::DVec3>,
+    /// The tracked target's motion, fitted to predict `aim`.
+    pub(super) predictor: TargetPredictor,
+    /// The look-ahead's last finding: the path ahead with the bevel kept, to the obstacles.
+    pub(super) ahead: Option<AheadView>,
+    /// The look-ahead found the path ahead entering a margin that no re-plan avoids: the
+    /// needle must not advance.
+    pub(super) hold: Option<ObstacleHold>,
+}
+
+impl Route {
+    /// `sc`'s route, with its first plan (or why there is none).
+    pub(super) fn for_scenario(sc: &Scenario, first: Option<Result<Plan, NoPlan>>) -> Self {
+        let (plan, no_plan) = match first {
+            None => (None, None),
+            Some(Ok(p)) => (Some(p), None),
+            Some(Err(e)) => (None, Some(e)),
+        };
+        Self {
+            target_deflection: sc.target.deflection,
+            plan,
+            no_plan,
+            replanner: Replanner::for_scenario(sc),
+            tracked_target: None,
+            aim: None,
+            predictor: TargetPredictor::default(),
+            ahead: None,
+            hold: None,
+        }
+    }
+}
+
+impl Steering {
+    /// The path planned around the scenario's obstacles, if there is one.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.route.plan.as_ref()
+    }
+
+    /// Why the scenario's obstacles have no plan, if they have none.
+    pub fn no_plan(&self) -> Option<&NoPlan> {
+        self.route.no_plan.as_ref()
+    }
+
+    /// Follow `plan` from now on (a re-plan), or steer at the fixed target (`None`).
+    pub fn set_plan(&mut self, plan: Option<Plan>) {
+        self.route.plan = plan;
+    }
+
+    /// Where the tip should be at depth `z` (mm): on the plan, or at the target (where the
+    /// tracker last saw it, or where it was planned).
+    pub fn desired(&self, z: f64) -> Desired {
+        let fixed = match self.route.aim {
+            Some(p) => Desired {
+                x: if self.estimation.lateral.is_some() {
+                    p.x
+                } else {
+                    0.0
+                },
+                y: p.y,
+                dx_dz: 0.0,
+                dy_dz: 0.0,
+            },
+            None => Desired {
+                x: self.estimation.lateral.as_ref().map_or(0.0, |l| l.target),
+                y: self.route.target_deflection,
+                dx_dz: 0.0,
+                dy_dz: 0.0,
+            },
+        };
+        self.route
+            .plan
+            .as_ref()
+            .and_then(|p| p.desired(z))
+            .unwrap_or(fixed)
+    }
+
+    /// Re-plans made so far.
+    pub fn replans(&self) -> u32 {
+        self.route.replanner.as_ref().map_or(0, |r| r.replans)
+    }
+
+    /// Where the tracker last saw the target, mm.
+    pub fn tracked_target(&self) -> Option<glam::DVec3> {
+        self.route.tracked_target
+    }
+
+    /// Where the controller steers: where the tracked target will be when the tip arrives
+    /// (its periodic motion predicted), else where it was last seen, mm.
+    pub fn aim(&self) -> Option<glam::DVec3> {
+        self.route.aim
+    }
+
+    /// Take a tracked target position (mm) at `time` s with the tip at `depth` mm: the
+    /// controller steers to where it will be when the tip arrives ([`aim`](Self::aim)), and
+    /// with obstacles re-plans to that (at most `planner.rate` times a second) once it is more
+    /// than 0.1 mm from where the plan ends.
+    pub fn on_target<O: Observer>(
+        &mut self,
+        target: glam::DVec3,
+        time: f64,
+        depth: f64,
+        obs: &mut O,
+    ) {
+        self.route.tracked_target = Some(target);
+        self.route.predictor.push(time, target);
+        // Where it will be when the tip gets there, at the speed now.
+        let arrival =
+            (self.last_speed > 0.0).then(|| time + (target.z - depth).max(0.0) / self.last_speed);
+        let aim = arrival
+            .and_then(|t| self.route.predictor.predict(t))
+            .map_or(target, |p| glam::DVec3::new(p.x, p.y, target.z));
+        self.route.aim = Some(aim);
+        let due = self
+            .route
+            .replanner
+            .as_ref()
+            .is_some_and(|r| (aim - r.planned_target).length() > TARGET_MOVED && r.due(time));
+        if due {
+            self.replan(time, depth, aim, ReplanReason::TargetMoved, obs);
+        }
+    }
+
+    /// The world was edited (teaching, [`crate::scenario::WorldEdit`]): `sc` has the new
+    /// target and obstacles. The controller side steers to that target and plans around those
+    /// obstacles at once: from the tip's estimated pose once there is one, else from the entry
+    /// as a fresh run would. A failed re-plan keeps the plan in hand and warns; the guard's
+    /// look-ahead still holds the needle before any margin.
+    pub fn on_world_edited<O: Observer>(
+        &mut self,
+        sc: &Scenario,
+        time: f64,
+        depth: f64,
+        obs: &mut O,
+    ) {
+        self.route.target_deflection = sc.target.deflection;
+        if let Some(l) = self.estimation.lateral.as_mut() {
+            l.target = sc.target.lateral;
+        }
+        let replans = self.route.replanner.as_ref().map_or(0, |r| r.replans);
+        self.route.replanner = Replanner::for_scenario(sc).map(|r| Replanner { replans, ..r });
+        // Indices into the old obstacles: the next reading finds them again.
+        self.route.ahead = None;
+        if let Some(a) = self.arrival.as_mut() {
+            a.free = sc.obstacles.is_empty();
+            a.target_depth = sc.insertion.depth;
+        }
+        if self.route.replanner.is_none() {
+            (self.route.plan, self.route.no_plan, self.route.hold) = (None, None, None);
+            return;
+        }
+        let target = match self.route.tracked_target {
+            Some(_) => self.route.aim.unwrap_or(crate::scenario::target_point(sc)),
+            None => crate::scenario::target_point(sc),
+        };
+        if self.estimated_pose(depth).is_some() {
+            if self.replan(time, depth, target, ReplanReason::WorldEdited, obs) {
+                self.route.hold = None;
+            }
+            return;
+        }
+        if let Some(r) = self.route.replanner.as_mut() {
+            r.last_try = time;
+        }
+        match crate::planning::plan_scenario(sc) {
+            Ok(p) => {
+                obs.on_event(&Event::Replanned {
+                    time,
+                    depth,
+                    arcs: p.plan.arcs.len(),
+                    target: target.to_array(),
+                    reason: ReplanReason::WorldEdited,
+                });
+                if let Some(r) = self.route.replanner.as_mut() {
+                    r.replans += 1;
+                }
+                (self.route.plan, self.route.no_plan) = (Some(p.plan), None);
+            }
+            Err(e) => {
+                obs.on_event(&Event::Warning {
+                    time,
+                    depth,
+                    kind: WarningKind::NoPlan,
+                    message: format!(
+                        "no plan around the obstacles as edited, the controller steers \
+                         straight at the target: {e}"
+                    ),
+                });
+                (self.route.plan, self.route.no_plan) = (None, Some(e));
+            }
+        }
+    }
+
+    /// Plan again from the tip's estimated pose at `depth` to `target`; on failure the plan
+    /// in hand is kept and a warning says why (once per streak of failures). Returns whether
+    /// it found a way (a plan, or one clear arc straight at the target).
+    pub(super) fn replan<O: Observer>(
+        &mut self,
+        time: f64,
+        depth: f64,
+        target: glam::DVec3,
+        reason: ReplanReason,
+        obs: &mut O,
+    ) -> bool {
+        let Some((start, tangent)) = self.estimated_pose(depth) else {
+            return false;
+        };
+        let Some(r) = self.route.replanner.as_mut() else {
+            return false;
+        };
+        r.tried(time);
+        let problem = Problem {
+            start,
+            tangent,
+            target,
+            obstacles: &r.obstacles,
+            kappa_max: r.kappa_max,
+            planar: r.planar,
+        };
+        // The new plan (none: steer straight at the target), and why there is no plan.
+        let found = match crate::planning::plan(&problem, &r.spec) {
+            Ok(p) => Some((Some(p.plan), None)),
+            // Past the plan's bound, but one clear arc the needle can bend reaches it: steer
+            // straight at it (the fixed-target law uses all the curvature there is).
+            Err(e)
+                if crate::planning::Arc::through(start, tangent, target).is_some_and(|a| {
+                    a.kappa <= r.needle_kappa
+                        && a.clears(&r.obstacles, crate::planning::CLEARANCE_SPACING)
+                }) =>
+            {
+                Some((None, Some(e)))
+            }
+            Err(e) => {
+                if !r.failing {
+                    obs.on_event(&Event::Warning {
+                        time,
+                        depth,
+                        kind: WarningKind::NoPlan,
+                        message: format!("no new plan, the last one is kept: {e}"),
+                    });
+                }
+                r.failing = true;
+                self.route.no_plan = Some(e);
+                None
+            }
+        };
+        let Some((plan, no_plan)) = found else {
+            return false;
+        };
+        r.planned_target = target;
+        r.replans += 1;
+        r.failing = false;
+        obs.on_event(&Event::Replanned {
+            time,
+            depth,
+            arcs: plan.as_ref().map_or(0, |p| p.arcs.len()),
+            target: target.to_array(),
+            reason,
+        });
+        self.route.plan = plan;
+        self.route.no_plan = no_plan;
+        true
+    }
+
+    /// With a plan: re-plan when the estimate at `depth` is farther than `planner.tube` from
+    /// it (tried at most `planner.rate` times a second).
+    pub(super) fn check_tube<O: Observer>(&mut self, time: f64, depth: f64, obs: &mut O) {
+        let (Some(r), Some(est)) = (&self.route.replanner, self.estimation.last_estimate) else {
+            return;
+        };
+        if self.route.plan.is_none() || !r.due(time) {
+            return;
+        }
+        let want = self.desired(depth);
+        let x = self
+            .estimation
+            .lateral
+            .as_ref()
+            .and_then(|l| l.last_estimate)
+            .map_or(0.0, |e| e.y - want.x);
+        if x.hypot(est.y - want.y) > r.spec.tube {
+            let target = r.planned_target;
+            self.replan(time, depth, target, ReplanReason::LeftTheTube, obs);
+        }
+    }
+
+    /// Where the controller steers when it steers straight at the target: where the tracker
+    /// last saw it (predicted to the tip's arrival), or where it was planned; (x, y), mm.
+    pub(super) fn target_now(&self) -> glam::DVec2 {
+        match self.route.aim {
+            Some(p) => glam::DVec2::new(
+                if self.estimation.lateral.is_some() {
+                    p.x
+                } else {
+                    0.0
+                },
+                p.y,
+            ),
+            None => glam::DVec2::new(
+                self.estimation.lateral.as_ref().map_or(0.0, |l| l.target),
+                self.route.target_deflection,
+            ),
+        }
+    }
+
+    /// The desired deflection y_d, mm.
+    pub fn target_deflection(&self) -> f64 {
+        self.route.target_deflection
+    }
+}
