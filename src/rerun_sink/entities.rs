@@ -161,12 +161,13 @@ pub const SCENARIO: &str = "scenario";
 pub const SUMMARY: &str = "summary";
 
 /// Every time-series entity, in the order of the plots.
-pub const PLOTS: [&str; 9] = [
+pub const PLOTS: [&str; 10] = [
     PLOT_SURFACE,
     PLOT_THRESHOLD_UPPER,
     PLOT_THRESHOLD_LOWER,
     PLOT_ERROR_TRUE,
     PLOT_ERROR_MEASURED,
+    PLOT_ARRIVAL_KEPT,
     PLOT_TIP_ANGLE,
     PLOT_SPEED,
     PLOT_BEVEL,
