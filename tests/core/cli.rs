@@ -347,3 +347,32 @@ fn tracker_stats_characterise_the_image_tracker() {
         assert!(s[key].as_f64().is_some(), "{key}: {s}");
     }
 }
+
+#[test]
+fn design_predicts_the_residual_at_the_target_and_warns_past_half_its_radius() {
+    // Set 1 at 4 mm/s: the hold-off of 8 s ends at 37 mm, the needle bent to 0.5·κ·37² there,
+    // and b·v/c = 60 mm of decay over the 83 mm to go leaves 25 % of it: past r/2 = 0.5 mm.
+    let v = json(&[
+        "design",
+        "--scenario",
+        "paper-set1",
+        "--speed",
+        "4",
+        "--json",
+    ]);
+    let r = &v["residual"];
+    let e0 = 0.5 * 0.003 * 37.0 * 37.0;
+    let expected = e0 * (-83.0f64 / 60.0).exp();
+    let got = r["residual_mm"].as_f64().expect("residual_mm");
+    assert!((got - expected).abs() < 1e-9, "{got} vs {expected}");
+    assert_eq!(r["bound_mm"].as_f64(), Some(0.5));
+    let b_max = r["b_max_for_bound"].as_f64().expect("a bound on b");
+    assert!((e0 * (-83.0 / (4.0 * b_max)).exp() - 0.5).abs() < 1e-9);
+    assert!(v["suggested"]["residual"]["residual_mm"].as_f64().expect("suggested") < got);
+    let (code, out, _) = run(&["design", "--scenario", "paper-set1", "--speed", "4"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("WARNING: more than half the target's radius"),
+        "{out}"
+    );
+}

@@ -89,6 +89,23 @@ fn the_linked_loop_through_the_rig_reaches_the_target() {
 }
 
 #[test]
+fn the_arrival_law_through_the_rig_lands_on_the_target() {
+    // The same `Steering` as in process: its tip filter on what the rig's tracker reports, its
+    // rotations sent to the rig's robot, the rig's true tip at the end.
+    let mut sc = short_scenario();
+    sc.controller.law = needlesteer::scenario::SteeringLaw::Arrival;
+    let (run, trace, truth) = through_the_rig(&sc, 1);
+    assert!(alarms(&trace).is_empty(), "{:?}", alarms(&trace));
+    assert!(run.steering().arrival_prediction().is_some());
+    assert_eq!(truth.roll_changes as u32, run.steering().flips());
+    assert!(
+        truth.target_error_mm.abs() < 0.3,
+        "true error {}",
+        truth.target_error_mm
+    );
+}
+
+#[test]
 fn a_silent_tracker_stops_the_needle_within_stale_after_plus_one_period() {
     let peer = ScriptedPeer::start(|_, stream, stop| {
         let start = Instant::now();
