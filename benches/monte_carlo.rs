@@ -39,42 +39,34 @@ fn bench(c: &mut Criterion) {
 
     // The 3D law (x_d = 3, y_d = 2 mm) on its own tight loop; the goal is 20,000 trials/s on
     // two cores (docs/steering3d.md).
-    let sc = scenario::load("steer-3d").expect("bundled").scenario;
-    let mut group = c.benchmark_group("steer-3d");
-    group.throughput(Throughput::Elements(1));
-    group.bench_function("one trial (single thread)", |b| {
-        let mut i = 0;
-        b.iter(|| {
-            i += 1;
-            Session::simulate(&sc, 1, i)
-        })
-    });
-    let n = 2048;
-    group.throughput(Throughput::Elements(n));
-    group.sample_size(10);
-    group.bench_function("2048 trials (rayon, all cores)", |b| {
-        b.iter(|| simulate_trials(&sc, 1, n, |_| {}))
-    });
-    group.finish();
-
+    one_and_many(
+        c,
+        "steer-3d",
+        &scenario::load("steer-3d").expect("bundled").scenario,
+    );
     // The arrival law (docs/arrival.md) on set 1: its tip filter at every reading, on the
     // general reading path; the goal is 20,000 trials/s on two cores.
     let mut sc = scenario::load("paper-set1").expect("bundled").scenario;
     sc.controller.law = scenario::SteeringLaw::Arrival;
-    let mut group = c.benchmark_group("paper-set1 arrival law");
+    one_and_many(c, "paper-set1 arrival law", &sc);
+}
+
+/// One trial on one thread, and 2,048 trials on all cores, of `sc`, as the group `name`.
+fn one_and_many(c: &mut Criterion, name: &str, sc: &scenario::Scenario) {
+    let mut group = c.benchmark_group(name);
     group.throughput(Throughput::Elements(1));
     group.bench_function("one trial (single thread)", |b| {
         let mut i = 0;
         b.iter(|| {
             i += 1;
-            Session::simulate(&sc, 1, i)
+            Session::simulate(sc, 1, i)
         })
     });
     let n = 2048;
     group.throughput(Throughput::Elements(n));
     group.sample_size(10);
     group.bench_function("2048 trials (rayon, all cores)", |b| {
-        b.iter(|| simulate_trials(&sc, 1, n, |_| {}))
+        b.iter(|| simulate_trials(sc, 1, n, |_| {}))
     });
     group.finish();
 }

@@ -8,8 +8,7 @@ use serde::Serialize;
 
 use crate::montecarlo::simulate_trials;
 use crate::scenario::{
-    self, ControllerKind, MotionKind, ObstacleKind, ObstacleSpec, Scenario, ScenarioError,
-    SteeringLaw,
+    self, ControllerKind, MotionKind, ObstacleSpec, Scenario, ScenarioError, SteeringLaw,
 };
 use crate::session::TrialMetrics;
 use crate::stats::StreamQuantile;
@@ -83,17 +82,9 @@ pub fn accuracy_cases() -> Result<Vec<AccuracyCase>, ScenarioError> {
     cases.push(case("set1-3d-fast-b8", "the same with b = 8", b8));
     let mut sphere = fast(set1.clone());
     sphere.design.curvature_estimate = 0.0025;
-    sphere.obstacles.push(ObstacleSpec {
-        name: "lesion".into(),
-        kind: ObstacleKind::Sphere,
-        center: Some([0.0, 0.0, 60.0]),
-        radius: Some(1.0),
-        from: None,
-        to: None,
-        point: None,
-        normal: None,
-        margin: 0.5,
-    });
+    sphere
+        .obstacles
+        .push(ObstacleSpec::sphere("lesion", [0.0, 0.0, 60.0], 1.0, 0.5));
     cases.push(case(
         "set1-fast-sphere",
         "set 1 at 4 mm/s, hold-off 4 s, k0 0.0025, a sphere (r 1) on the line at 60 mm",

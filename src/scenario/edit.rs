@@ -101,17 +101,8 @@ impl WorldEdit {
                     .map(|k| format!("placed {k}"))
                     .find(|n| out.obstacles.iter().all(|o| &o.name != n))
                     .expect("some name is free");
-                out.obstacles.push(ObstacleSpec {
-                    name,
-                    kind: ObstacleKind::Sphere,
-                    center: Some(center),
-                    radius: Some(radius),
-                    from: None,
-                    to: None,
-                    point: None,
-                    normal: None,
-                    margin,
-                });
+                out.obstacles
+                    .push(ObstacleSpec::sphere(&name, center, radius, margin));
             }
             WorldEdit::RemoveObstacle { index } => {
                 if index >= out.obstacles.len() {

@@ -66,6 +66,21 @@ fn default_margin() -> f64 {
 }
 
 impl ObstacleSpec {
+    /// A sphere named `name` at `center` (mm) of `radius` and `margin` (mm).
+    pub fn sphere(name: &str, center: [f64; 3], radius: f64, margin: f64) -> Self {
+        Self {
+            name: name.to_string(),
+            kind: ObstacleKind::Sphere,
+            center: Some(center),
+            radius: Some(radius),
+            from: None,
+            to: None,
+            point: None,
+            normal: None,
+            margin,
+        }
+    }
+
     /// Its shape; `None` when a key its kind needs is missing or the normal is zero.
     pub fn shape(&self) -> Option<Shape> {
         let v = |a: Option<[f64; 3]>| a.map(DVec3::from_array);

@@ -33,8 +33,8 @@ fn the_accuracy_bench_runs_both_laws_on_the_same_trials_of_every_case() {
 
 #[test]
 fn the_goal_asks_each_steered_axis_and_the_rotations_against_the_paper_law() {
-    let row = |law: &'static str, three_d: bool, mean: f64, x: f64, y: f64, rotations: f64| {
-        AccuracyRow {
+    let row =
+        |law: &'static str, three_d: bool, mean: f64, x: f64, y: f64, rotations: f64| AccuracyRow {
             case: "c".into(),
             law,
             trials: 10,
@@ -47,13 +47,21 @@ fn the_goal_asks_each_steered_axis_and_the_rotations_against_the_paper_law() {
             total_roll_rad: 0.0,
             outside_band_s: 0.0,
             in_a_margin: 0,
-        }
-    };
+        };
     let paper = row("paper", true, 0.7, 0.4, 0.4, 4.0);
     assert!(row("arrival", true, 0.2, 0.04, -0.04, 6.0).meets_goal(&paper));
-    assert!(!row("arrival", true, 0.2, 0.06, 0.0, 6.0).meets_goal(&paper), "x biased");
-    assert!(!row("arrival", true, 0.2, 0.0, 0.0, 6.1).meets_goal(&paper), "rotations");
-    assert!(!row("arrival", true, 0.26, 0.0, 0.0, 2.0).meets_goal(&paper), "mean");
+    assert!(
+        !row("arrival", true, 0.2, 0.06, 0.0, 6.0).meets_goal(&paper),
+        "x biased"
+    );
+    assert!(
+        !row("arrival", true, 0.2, 0.0, 0.0, 6.1).meets_goal(&paper),
+        "rotations"
+    );
+    assert!(
+        !row("arrival", true, 0.26, 0.0, 0.0, 2.0).meets_goal(&paper),
+        "mean"
+    );
     // A planar law does not steer x: its drift there is reported, not asked.
     assert!(row("arrival", false, 0.2, 0.08, 0.01, 2.0).meets_goal(&paper));
     let mut margin = row("arrival", false, 0.1, 0.0, 0.0, 2.0);

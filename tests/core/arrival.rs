@@ -12,6 +12,16 @@ fn load(name: &str) -> Scenario {
     scenario::load(name).expect("bundled").scenario
 }
 
+/// Set 1 at 4 mm/s, hold-off 4 s, the 3D law, a target 3 mm off the plane.
+fn set1_3d_fast() -> Scenario {
+    let mut sc = load("paper-set1");
+    sc.insertion.speed = 4.0;
+    sc.controller.holdoff = 4.0;
+    sc.controller.kind = ControllerKind::Sliding3d;
+    sc.target.lateral = 3.0;
+    sc
+}
+
 fn with_law(sc: &Scenario, law: SteeringLaw) -> Scenario {
     let mut sc = sc.clone();
     sc.controller.law = law;
@@ -49,11 +59,7 @@ fn behind_the_tip_the_paper_law_lands_beside_the_target_and_the_arrival_law_on_i
 
 #[test]
 fn off_the_plane_at_4_mm_s_the_arrival_law_lands_on_the_target() {
-    let mut sc = load("paper-set1");
-    sc.insertion.speed = 4.0;
-    sc.controller.holdoff = 4.0;
-    sc.controller.kind = ControllerKind::Sliding3d;
-    sc.target.lateral = 3.0;
+    let sc = set1_3d_fast();
     let paper = simulate_trials(&with_law(&sc, SteeringLaw::Paper), 1, 16, |_| {});
     let arrival = simulate_trials(&with_law(&sc, SteeringLaw::Arrival), 1, 16, |_| {});
     let (paper_e, ..) = summary(&paper);
@@ -80,11 +86,7 @@ fn the_designs_residual_is_what_the_paper_law_leaves_at_the_target() {
     // The x error of a target 3 mm off the plane decays on the surface over the 99 mm after the
     // hold-off with b·v/c = 60 mm: the design says 19 % of it is left. The y target is where
     // the needle is at the hold-off's end, so the decay is all there is to predict.
-    let mut sc = load("paper-set1");
-    sc.insertion.speed = 4.0;
-    sc.controller.holdoff = 4.0;
-    sc.controller.kind = ControllerKind::Sliding3d;
-    sc.target.lateral = 3.0;
+    let mut sc = set1_3d_fast();
     let z_h = sc.needle.pre_insertion + 4.0 * 4.0;
     sc.target.deflection = 0.5 * sc.needle.curvature * z_h * z_h;
     let predicted = residual_for_scenario(&sc);

@@ -368,7 +368,12 @@ fn design_predicts_the_residual_at_the_target_and_warns_past_half_its_radius() {
     assert_eq!(r["bound_mm"].as_f64(), Some(0.5));
     let b_max = r["b_max_for_bound"].as_f64().expect("a bound on b");
     assert!((e0 * (-83.0 / (4.0 * b_max)).exp() - 0.5).abs() < 1e-9);
-    assert!(v["suggested"]["residual"]["residual_mm"].as_f64().expect("suggested") < got);
+    assert!(
+        v["suggested"]["residual"]["residual_mm"]
+            .as_f64()
+            .expect("suggested")
+            < got
+    );
     let (code, out, _) = run(&["design", "--scenario", "paper-set1", "--speed", "4"]);
     assert_eq!(code, 0);
     assert!(

@@ -27,17 +27,7 @@ pub fn short_scenario() -> Scenario {
 
 /// A sphere obstacle named `name` at `center` (mm) with `radius` and `margin` (mm).
 pub fn sphere(name: &str, center: [f64; 3], radius: f64, margin: f64) -> scenario::ObstacleSpec {
-    scenario::ObstacleSpec {
-        name: name.into(),
-        kind: scenario::ObstacleKind::Sphere,
-        center: Some(center),
-        radius: Some(radius),
-        margin,
-        from: None,
-        to: None,
-        point: None,
-        normal: None,
-    }
+    scenario::ObstacleSpec::sphere(name, center, radius, margin)
 }
 
 /// The scenario linked to one URL for tracker and robot.

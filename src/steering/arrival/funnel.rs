@@ -38,21 +38,10 @@ pub fn funnel_is_clear(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{ObstacleKind, ObstacleSpec};
+    use crate::scenario::ObstacleSpec;
 
     fn sphere(center: [f64; 3], radius: f64) -> Obstacle {
-        let spec = ObstacleSpec {
-            name: "s".into(),
-            kind: ObstacleKind::Sphere,
-            center: Some(center),
-            radius: Some(radius),
-            from: None,
-            to: None,
-            point: None,
-            normal: None,
-            margin: 0.5,
-        };
-        Obstacle::from_spec(&spec, 0).expect("a sphere")
+        Obstacle::from_spec(&ObstacleSpec::sphere("s", center, radius, 0.5), 0).expect("a sphere")
     }
 
     #[test]

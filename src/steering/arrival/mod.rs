@@ -379,18 +379,22 @@ impl ArrivalLaw {
         })
     }
 
+    /// The next depth after `z` where a layer starts, or `depth` if none comes before it, mm.
+    fn next_boundary(&self, z: f64, depth: f64) -> f64 {
+        self.layers
+            .iter()
+            .map(|(start, _)| *start)
+            .find(|s| *s > z + 1e-9)
+            .map_or(depth, |s| s.min(depth))
+    }
+
     /// Run `pose` bending toward `bend` from its depth to `depth` through the tissue's
     /// layers (each its own exact arc), at insertion speed `speed`, the needle's curvature
     /// `kappa`.
     fn run(&self, mut pose: Pose, bend: DVec2, kappa: f64, depth: f64, speed: f64) -> Pose {
         while pose.position.z < depth {
             let z = pose.position.z;
-            let next = self
-                .layers
-                .iter()
-                .map(|(start, _)| *start)
-                .find(|s| *s > z + 1e-9)
-                .map_or(depth, |s| s.min(depth));
+            let next = self.next_boundary(z, depth);
             pose = pose.arc_to_depth(bend, kappa * self.scale(z, speed), next);
             if pose.position.z < next - 1e-6 {
                 break;
@@ -412,12 +416,7 @@ impl ArrivalLaw {
         speed: f64,
     ) -> (f64, f64) {
         while z < depth {
-            let next = self
-                .layers
-                .iter()
-                .map(|(start, _)| *start)
-                .find(|s| *s > z + 1e-9)
-                .map_or(depth, |s| s.min(depth));
+            let next = self.next_boundary(z, depth);
             (y, slope) = planar_arc(y, slope, side * kappa * self.scale(z, speed), next - z);
             z = next;
         }
