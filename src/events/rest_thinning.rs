@@ -121,6 +121,7 @@ mod tests {
             target: None,
             robot_depth: None,
             transverse: None,
+            arrival_kept: None,
         }
     }
 

@@ -392,10 +392,9 @@ fn check_controller(c: &mut Checker, sc: &Scenario) {
     {
         c.fail(
             "controller.law",
-            format!(
-                "is \"arrival\", which decides the flips of kind \"sliding\" or \"sliding3d\"; \
+            "is \"arrival\", which decides the flips of kind \"sliding\" or \"sliding3d\"; \
                  this controller's kind has its own rule (allowed: law = \"paper\")"
-            ),
+                .to_string(),
         );
     }
     c.range(

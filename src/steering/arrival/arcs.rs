@@ -113,7 +113,12 @@ mod tests {
 
     #[test]
     fn the_planar_closed_form_is_the_spatial_arc_in_the_plane() {
-        for (slope, k) in [(0.0, 0.003), (0.05, -0.004), (-0.08, 0.01), (0.02, 0.0)] {
+        for (slope, k) in [
+            (0.0f64, 0.003f64),
+            (0.05, -0.004),
+            (-0.08, 0.01),
+            (0.02, 0.0),
+        ] {
             let start = Pose::from_slopes(0.0, 0.4, 20.0, 0.0, slope);
             let bend = DVec2::new(0.0, k.signum());
             let end = start.arc_to_depth(bend, k.abs(), 110.0);

@@ -91,6 +91,7 @@ impl<const N: usize> TipFilter<N> {
     /// direction's component on that axis, averaged over the step, times the depth-domain
     /// factor of the tissue and the tip's angle).
     #[inline]
+    #[allow(clippy::needless_range_loop)] // the state's indices are the model's
     pub fn predict(&mut self, dz: f64, bend: &[f64], noise: &ProcessNoise) {
         if dz <= 0.0 {
             return;
@@ -128,6 +129,7 @@ impl<const N: usize> TipFilter<N> {
     /// `behind` mm behind the tip on the arc that bends by `bend_now` × κ (0 behind: the tip
     /// itself). Returns false if the innovation gate refused it.
     #[inline]
+    #[allow(clippy::needless_range_loop)]
     pub fn update(
         &mut self,
         a: usize,
@@ -147,7 +149,7 @@ impl<const N: usize> TipFilter<N> {
             *v = c[i][p] - behind * c[i][m] + h_k * c[i][k];
         }
         let s = ph[p] - behind * ph[m] + h_k * ph[k] + variance;
-        if !(s > 0.0) {
+        if s.is_nan() || s <= 0.0 {
             return false;
         }
         if innovation * innovation > GATE_SIGMAS * GATE_SIGMAS * s

@@ -50,17 +50,29 @@ mod tests {
         // Half way the funnel of κ = 0.003 is 0.003·50·50/2 = 3.75 mm wide.
         let beside = sphere([0.0, 5.0, 70.0], 0.5);
         assert!(
-            !funnel_is_clear(tip, target, 0.003, 0.0, &[beside]),
+            !funnel_is_clear(tip, target, 0.003, 0.0, std::slice::from_ref(&beside)),
             "4 mm off the chord"
         );
         assert!(
-            funnel_is_clear(tip, target, 0.001, 0.0, &[beside]),
+            funnel_is_clear(tip, target, 0.001, 0.0, std::slice::from_ref(&beside)),
             "a needle bending less"
         );
         // Near the target the funnel is narrow: the same sphere 3 mm before it is clear…
         let late = sphere([0.0, 2.0, 117.0], 0.5);
-        assert!(funnel_is_clear(tip, target, 0.003, 0.0, &[late]));
+        assert!(funnel_is_clear(
+            tip,
+            target,
+            0.003,
+            0.0,
+            std::slice::from_ref(&late)
+        ));
         // …unless the target may be 1.5 mm off.
-        assert!(!funnel_is_clear(tip, target, 0.003, 1.5, &[late]));
+        assert!(!funnel_is_clear(
+            tip,
+            target,
+            0.003,
+            1.5,
+            std::slice::from_ref(&late)
+        ));
     }
 }

@@ -407,9 +407,7 @@ impl ArrivalLaw {
     /// through the tissue's layers, at insertion speed `speed`, the needle's curvature `kappa`.
     fn run_planar(
         &self,
-        mut y: f64,
-        mut slope: f64,
-        mut z: f64,
+        (mut y, mut slope, mut z): (f64, f64, f64),
         side: f64,
         kappa: f64,
         depth: f64,
@@ -441,9 +439,7 @@ impl ArrivalLaw {
         let turn = if self.planar {
             let slope = tip.tangent.y / tip.tangent.z;
             let (y, m) = self.run_planar(
-                tip.position.y,
-                slope,
-                tip.position.z,
+                (tip.position.y, slope, tip.position.z),
                 u.y.signum(),
                 kappa,
                 z_turn,
@@ -458,14 +454,14 @@ impl ArrivalLaw {
             Turn::Spatial(p) => p.straight_to_depth(target_depth).transverse() - target,
         };
         Outcomes {
-            kept: self.from_turn(&turn, u, kappa, target, target_depth, speed),
+            kept: self.landing_from(&turn, u, kappa, target, target_depth, speed),
             coast,
             turn,
         }
     }
 
     /// The error at the target's depth from `turn` on, bending toward `to` with `kappa`.
-    fn from_turn(
+    fn landing_from(
         &self,
         turn: &Turn,
         to: DVec2,
@@ -477,7 +473,7 @@ impl ArrivalLaw {
         match *turn {
             Turn::Planar(y, m, z) => DVec2::new(
                 0.0,
-                self.run_planar(y, m, z, to.y.signum(), kappa, target_depth, speed)
+                self.run_planar((y, m, z), to.y.signum(), kappa, target_depth, speed)
                     .0
                     - target.y,
             ),
@@ -537,7 +533,7 @@ impl ArrivalLaw {
         let rotated = if rotation == 0.0 {
             kept
         } else {
-            self.from_turn(&out.turn, best, kappa, target, target_depth, speed)
+            self.landing_from(&out.turn, best, kappa, target, target_depth, speed)
         };
         self.prediction = Some(ArrivalPrediction {
             to_go,
@@ -566,7 +562,7 @@ impl ArrivalLaw {
         let spread = self.kappa_sigma().hypot(self.variation * kappa);
         let weak = (kappa - 2.0 * spread).max(0.5 * kappa);
         let overshoot = self
-            .from_turn(&out.turn, best, weak, target, target_depth, speed)
+            .landing_from(&out.turn, best, weak, target, target_depth, speed)
             .dot(best)
             - uncertainty;
         if overshoot > 0.0 {
