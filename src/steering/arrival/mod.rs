@@ -214,11 +214,6 @@ impl ArrivalLaw {
         };
     }
 
-    /// Whether a rotation ordered earlier is still under way at `time` s.
-    pub fn rotating(&self, time: f64) -> bool {
-        time < self.ramp.start + self.ramp.duration
-    }
-
     /// The bending direction at time `t`.
     fn bend_at(&self, t: f64) -> DVec2 {
         if t >= self.ramp.start + self.ramp.duration {
