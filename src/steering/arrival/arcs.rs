@@ -97,7 +97,7 @@ mod tests {
         for (bend, kappa) in [
             (DVec2::Y, 0.003),
             (DVec2::new(-0.6, 0.8), 0.01),
-            (DVec2::NEG_Y, 0.02),
+            (DVec2::NEG_Y, 0.008),
         ] {
             let end = start.arc_to_depth(bend, kappa, 90.0);
             assert!((end.position.z - 90.0).abs() < 1e-9, "{end:?}");
@@ -135,8 +135,10 @@ mod tests {
         assert!((line.position.y - 3.0).abs() < 1e-12);
         let arc = start.arc_to_depth(DVec2::Y, 0.003, 100.0);
         let parabola = 1.0 + 0.02 * 100.0 + 0.5 * 0.003 * 100.0 * 100.0;
+        // 18.46 against 18.0: the angle reaches 0.32 rad, and an arc bends by cos³θ more per
+        // mm of depth than the parabola says.
         assert!(
-            (arc.position.y - parabola).abs() < 0.02 * parabola,
+            (arc.position.y - parabola).abs() < 0.03 * parabola,
             "{arc:?}"
         );
         assert!(

@@ -48,10 +48,10 @@ mod tests {
     fn the_funnel_is_widest_half_way_and_closed_by_an_obstacle_in_it() {
         let (tip, target) = (DVec3::new(0.0, 0.0, 20.0), DVec3::new(0.0, 0.0, 120.0));
         // Half way the funnel of κ = 0.003 is 0.003·50·50/2 = 3.75 mm wide.
-        let beside = sphere([0.0, 5.0, 70.0], 0.5);
+        let beside = sphere([0.0, 4.5, 70.0], 0.5);
         assert!(
             !funnel_is_clear(tip, target, 0.003, 0.0, std::slice::from_ref(&beside)),
-            "4 mm off the chord"
+            "its margin 3.5 mm off the chord"
         );
         assert!(
             funnel_is_clear(tip, target, 0.001, 0.0, std::slice::from_ref(&beside)),

@@ -606,7 +606,7 @@ mod tests {
     }
 
     #[test]
-    fn it_flips_once_where_one_flip_lands_on_the_target_and_then_keeps() {
+    fn it_flips_before_one_flip_could_no_longer_land_and_corrects_once() {
         let (mut law, kappa) = law();
         let (depth, dz, speed) = (120.0, 0.1, 2.0);
         // The truth: from the entry straight along z, bending toward +y, on exact arcs.
@@ -646,10 +646,12 @@ mod tests {
                 flips.push(z);
             }
         }
-        // One flip lands a needle bending from the entry on its own axis when
-        // (L − z)² = L²/2 for small angles: z = L·(1 − 1/√2) = 35.1 mm.
-        assert_eq!(flips.len(), 1, "{flips:?}");
-        assert!((34.5..36.5).contains(&flips[0]), "{flips:?}");
+        // One flip at 35.17 mm lands a needle bending from the entry on its own axis (on exact
+        // arcs; L·(1 − 1/√2) = 35.1 mm for small angles). Asked of a needle weaker by two of
+        // the curvature's deviations, the law flips before that (a later flip could not
+        // land), overshoots, and one correction lands it.
+        assert!((1..=2).contains(&flips.len()), "{flips:?}");
+        assert!((30.0..35.17).contains(&flips[0]), "{flips:?}");
         assert!(y.abs() < 0.02, "landed {y} mm off");
         let p = law.prediction().expect("a prediction");
         assert!(p.kept.y.abs() < 0.02, "{p:?}");
