@@ -95,6 +95,7 @@ pub(super) fn tick(sh: &Shared, ln: &mut Lanes) -> Exits {
     let mut m: [__m256d; 4] = std::array::from_fn(|j| ld!(ln.m[j]));
     let (mut sum_abs, mut sum_sq, mut max_abs) = (ld!(ln.sum_abs), ld!(ln.sum_sq), ld!(ln.max_abs));
     let (mut max_tan, mut max_x) = (ld!(ln.max_tan), ld!(ln.max_x));
+    let mut band = ld!(ln.band);
     let warned_f: [f64; LANES] = ln
         .warned
         .map(|w| if w { f64::from_bits(u64::MAX) } else { 0.0 });
@@ -257,6 +258,13 @@ pub(super) fn tick(sh: &Shared, ln: &mut Lanes) -> Exits {
         sum_abs = _mm256_blendv_pd(_mm256_add_pd(sum_abs, a), sum_abs, flip);
         sum_sq = _mm256_blendv_pd(_mm256_add_pd(sum_sq, _mm256_mul_pd(e, e)), sum_sq, flip);
         max_abs = _mm256_blendv_pd(_mm256_max_pd(a, max_abs), max_abs, flip);
+        // The time past the band after the hold-off, for lanes that keep their mode (adding
+        // +0.0 elsewhere leaves the sum as it is).
+        let outside = _mm256_andnot_pd(
+            flip,
+            _mm256_and_pd(armed, _mm256_cmp_pd::<_CMP_GT_OQ>(abs(surface), s_s)),
+        );
+        band = _mm256_add_pd(band, _mm256_and_pd(outside, period));
         let flip_mask = _mm256_movemask_pd(flip) as u8;
         count = _mm256_add_epi64(count, _mm256_andnot_si256(_mm256_castpd_si256(flip), one_i));
         // `Session::check_angle` without an event (the lanes' observer takes none): the latch
@@ -304,6 +312,7 @@ pub(super) fn tick(sh: &Shared, ln: &mut Lanes) -> Exits {
     st!(ln.max_abs, max_abs);
     st!(ln.max_tan, max_tan);
     st!(ln.max_x, max_x);
+    st!(ln.band, band);
     let w = _mm256_movemask_pd(warned);
     ln.warned = std::array::from_fn(|l| w & (1 << l) != 0);
     ln.head = head;

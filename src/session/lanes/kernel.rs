@@ -90,6 +90,8 @@ pub(super) struct Lanes {
     pub max_abs: F,
     pub max_tan: F,
     pub max_x: F,
+    /// Time past Table I's band after the hold-off, s (`TrialMetrics::outside_band_s`).
+    pub band: F,
     pub count: [u64; LANES],
     pub warned: [bool; LANES],
     /// The last tick's reading, fit value and slope (valid where `ticked`).
@@ -133,6 +135,7 @@ impl Lanes {
             max_abs: z,
             max_tan: z,
             max_x: z,
+            band: z,
             count: [0; LANES],
             warned: [false; LANES],
             measured: z,
@@ -277,6 +280,7 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
             *p += 1;
         }
         let mut flip = [false; LANES];
+        let mut outside = [false; LANES];
         for l in 0..LANES {
             let [m0, m1, m2, m3] = [ln.m[0][l], ln.m[1][l], ln.m[2][l], ln.m[3][l]];
             let n1 = m1 + c10 * m0;
@@ -301,6 +305,7 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
             let armed = !(next[l] - ln.sensing_since[l] < sh.holdoff);
             flip[l] = armed
                 && ((s > sh.s_s && ln.bevel[l] != -1.0) || (s < -sh.s_s && ln.bevel[l] != 1.0));
+            outside[l] = armed && s.abs() > sh.s_s;
         }
         ln.ticked = [true; LANES];
         // The error sample and the angle latch (`Session::check_angle` without an event: the
@@ -315,6 +320,9 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
             ln.sum_sq[l] += e * e;
             ln.count[l] += 1;
             ln.max_abs[l] = ln.max_abs[l].max(a);
+            if outside[l] {
+                ln.band[l] += sh.period;
+            }
             if !ln.warned[l] && tan[l] > sh.tan_max {
                 ln.warned[l] = true;
             } else if tan[l] < tan_warn_off {

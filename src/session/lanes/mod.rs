@@ -230,6 +230,7 @@ impl Session {
         let acc = &self.measured.accumulator;
         (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]) = (acc.sum_abs, acc.sum_sq, acc.max_abs);
         (ln.max_tan[l], ln.max_x[l]) = (acc.max_tan_theta, acc.max_x);
+        ln.band[l] = acc.outside_band;
         ln.count[l] = acc.n as u64;
         ln.warned[l] = self.measured.angle_warned;
         ln.ticked[l] = false;
@@ -278,6 +279,7 @@ impl Session {
         let acc = &mut self.measured.accumulator;
         (acc.sum_abs, acc.sum_sq, acc.max_abs) = (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]);
         (acc.max_tan_theta, acc.max_x) = (ln.max_tan[l], ln.max_x[l]);
+        acc.outside_band = ln.band[l];
         acc.n = ln.count[l] as u32;
         self.measured.angle_warned = ln.warned[l];
         let (_, rng) = self
