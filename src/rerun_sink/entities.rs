@@ -115,7 +115,8 @@ pub const PLOT_THRESHOLD_LOWER: &str = "plots/switching_threshold/lower";
 pub const PLOT_ERROR_TRUE: &str = "plots/deflection_error/truth";
 /// Measured deflection error (last accepted tracker reading − y_d), mm.
 pub const PLOT_ERROR_MEASURED: &str = "plots/deflection_error/measured";
-/// The arrival law's predicted error y − y_d at the target's depth with the bevel kept, mm.
+/// The arrival law's predicted error y − y_d at the target's depth with the bevel kept, mm
+/// (in the runs of `controller.law = "arrival"` only, so not in [`PLOTS`]).
 pub const PLOT_ARRIVAL_KEPT: &str = "plots/deflection_error/arrival_kept";
 /// Tip angle θ, rad.
 pub const PLOT_TIP_ANGLE: &str = "plots/tip_angle";
@@ -161,13 +162,12 @@ pub const SCENARIO: &str = "scenario";
 pub const SUMMARY: &str = "summary";
 
 /// Every time-series entity, in the order of the plots.
-pub const PLOTS: [&str; 10] = [
+pub const PLOTS: [&str; 9] = [
     PLOT_SURFACE,
     PLOT_THRESHOLD_UPPER,
     PLOT_THRESHOLD_LOWER,
     PLOT_ERROR_TRUE,
     PLOT_ERROR_MEASURED,
-    PLOT_ARRIVAL_KEPT,
     PLOT_TIP_ANGLE,
     PLOT_SPEED,
     PLOT_BEVEL,

@@ -87,6 +87,8 @@ pub struct SceneLogger {
     logged_plane: Option<glam::DVec3>,
     /// The transverse view's s_s circle went out.
     transverse_band: bool,
+    /// The arrival law's prediction was styled (with its first value: only its runs have it).
+    arrival_styled: bool,
 }
 
 /// The time-series values of one tracker tick.
@@ -129,6 +131,7 @@ impl SceneLogger {
             logged_tip: None,
             logged_plane: None,
             transverse_band: false,
+            arrival_styled: false,
         }
     }
 
@@ -240,13 +243,6 @@ impl SceneLogger {
         rec.log_static(
             e::PLOT_ERROR_TRUE,
             &line("e true (mm)", rgba(palette::TRUTH)),
-        )?;
-        rec.log_static(
-            e::PLOT_ARRIVAL_KEPT,
-            &line(
-                "e at the target if kept (arrival law, mm)",
-                rgba(palette::AMBER),
-            ),
         )?;
         rec.log_static(
             e::PLOT_ERROR_MEASURED,
@@ -427,6 +423,16 @@ impl SceneLogger {
     fn log_series(&mut self, v: &Series) -> RecordingStreamResult<()> {
         if let Some((depth, y)) = v.measured_point {
             self.side.add_measured(depth, y);
+        }
+        if v.arrival_kept.is_some() && !self.arrival_styled {
+            self.arrival_styled = true;
+            self.rec.log_static(
+                e::PLOT_ARRIVAL_KEPT,
+                &SeriesLines::new()
+                    .with_names(["e at the target if kept (arrival law, mm)"])
+                    .with_colors([rgba(palette::AMBER)])
+                    .with_widths([1.5_f32]),
+            )?;
         }
         let rec = &self.rec;
         if let Some(s) = v.surface {
