@@ -91,6 +91,14 @@ pub struct SceneLogger {
     arrival_styled: bool,
 }
 
+/// A plot's line style: its name and colour.
+fn line(name: &str, color: Rgba32) -> SeriesLines {
+    SeriesLines::new()
+        .with_names([name])
+        .with_colors([color])
+        .with_widths([1.5_f32])
+}
+
 /// The time-series values of one tracker tick.
 struct Series {
     surface: Option<f64>,
@@ -225,12 +233,6 @@ impl SceneLogger {
                 .with_fill_mode(FillMode::Solid),
         )?;
 
-        let line = |name: &str, color: Rgba32| {
-            SeriesLines::new()
-                .with_names([name])
-                .with_colors([color])
-                .with_widths([1.5_f32])
-        };
         rec.log_static(e::PLOT_SURFACE, &line("s (mm)", rgba(palette::SURFACE)))?;
         rec.log_static(
             e::PLOT_THRESHOLD_UPPER,
@@ -428,10 +430,10 @@ impl SceneLogger {
             self.arrival_styled = true;
             self.rec.log_static(
                 e::PLOT_ARRIVAL_KEPT,
-                &SeriesLines::new()
-                    .with_names(["e at the target if kept (arrival law, mm)"])
-                    .with_colors([rgba(palette::AMBER)])
-                    .with_widths([1.5_f32]),
+                &line(
+                    "e at the target if kept (arrival law, mm)",
+                    rgba(palette::AMBER),
+                ),
             )?;
         }
         let rec = &self.rec;

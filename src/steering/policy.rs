@@ -12,7 +12,8 @@ pub(super) struct ArrivalSteering {
     pub(super) law: ArrivalLaw,
     pub(super) target_depth: f64,
     /// Every path the law may take from the tip to the target clears the obstacles (always
-    /// true without a plan); checked at most every [`FUNNEL_PERIOD`] s until it is.
+    /// true without a plan); checked every [`FUNNEL_PERIOD`] s, and cleared when the guard
+    /// sees a margin ahead.
     pub(super) free: bool,
     pub(super) funnel_checked_at: f64,
 }
