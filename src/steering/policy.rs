@@ -52,14 +52,6 @@ impl Steering {
         self.arrival.as_ref().map(|a| &a.law)
     }
 
-    /// Whether the arrival law steers to the target now (not following the plan in hand):
-    /// `None` without the law.
-    pub fn arrival_is_free(&self) -> Option<bool> {
-        self.arrival
-            .as_ref()
-            .map(|a| a.free || self.route.plan.is_none())
-    }
-
     /// The arrival law's decision at a reading delivered at `time` s, `since_sensing` s after
     /// sensing started, with the tip at `depth` mm inserting at `speed` mm/s: `None` without
     /// the law, in the hold-off, or while it follows a plan (the paper's surface then decides)
