@@ -106,7 +106,9 @@ impl<const N: usize> TipFilter<N> {
         }
         // P ← F·P·Fᵀ with F = I + Σ_a (dz at (p, m), c1 at (p, K), c2 at (m, K)): the rows,
         // then the columns (the axes touch disjoint rows and read only their own m and K).
-        let c = &mut self.covariance;
+        // On a copy, written back once: the update that follows reads it from registers, not
+        // through stores it would wait on.
+        let mut c = self.covariance;
         for a in 0..Self::AXES {
             let (p, m) = (2 * a, 2 * a + 1);
             let (c1, c2) = (bend[a] * half_dz2, bend[a] * dz);
@@ -123,6 +125,7 @@ impl<const N: usize> TipFilter<N> {
             c[m][m] += noise.slope * dz;
         }
         c[k][k] += noise.curvature * dz;
+        self.covariance = c;
     }
 
     /// Take a reading `value` (mm) of axis `a` with variance `variance`, of the shaft
@@ -143,7 +146,7 @@ impl<const N: usize> TipFilter<N> {
         let predicted = self.state[p] - behind * self.state[m] + h_k * self.state[k];
         let innovation = value - predicted;
         // P·hᵀ, with h = 1 at p, −L at m, h_k at K.
-        let c = &self.covariance;
+        let c = self.covariance;
         let mut ph = [0.0; N];
         for (i, v) in ph.iter_mut().enumerate() {
             *v = c[i][p] - behind * c[i][m] + h_k * c[i][k];
@@ -163,13 +166,14 @@ impl<const N: usize> TipFilter<N> {
         for i in 0..N {
             self.state[i] += ph[i] * inv * innovation;
         }
-        let c = &mut self.covariance;
+        let mut c = self.covariance;
         for i in 0..N {
             let gi = ph[i] * inv;
             for j in 0..N {
                 c[i][j] -= gi * ph[j];
             }
         }
+        self.covariance = c;
         true
     }
 }
