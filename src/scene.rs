@@ -221,7 +221,7 @@ pub struct TipView {
 }
 
 /// The controller's values, for plots and guidance.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ControllerView {
     /// Sliding surface s, mm.
     pub surface: Option<f64>,
@@ -271,7 +271,7 @@ pub struct ControllerView {
 }
 
 /// How near the tip and its path ahead are to the obstacles' margins, mm (negative: inside).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ClearanceView {
     /// The true tip's clearance to the nearest margin (`None` on a linked rig: no truth).
     pub tip: Option<f64>,
@@ -283,9 +283,21 @@ pub struct ClearanceView {
     pub obstacle: Option<usize>,
     /// The guard holds the needle: the path ahead enters a margin and no re-plan avoids it.
     pub held: bool,
-    /// The last re-plan found no way (its reason, e.g. `blocked`), so the plan followed is an
-    /// older one: it may no longer end at the target.
-    pub plan_kept: Option<&'static str>,
+    /// The planner's last answer was a refusal: what it found, and what to change.
+    pub refusal: Option<RefusalView>,
+}
+
+/// The planner found no plan: from the start (the controller steers straight at the target)
+/// or at the last re-plan (the plan followed is an older one, which may no longer end at the
+/// target).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefusalView {
+    /// The reason in two words (`NoPlan::kind`, e.g. `blocked`).
+    pub kind: &'static str,
+    /// An older plan is kept (else there is none).
+    pub kept: bool,
+    /// What to change in the scenario, naming the key and by how much.
+    pub remedy: String,
 }
 
 impl ClearanceView {
@@ -301,10 +313,11 @@ impl ClearanceView {
             ahead: ahead.map(|a| a.clearance),
             obstacle: tip.map(|t| t.1).or(ahead.map(|a| a.index)),
             held: steer.obstacle_hold().is_some(),
-            plan_kept: steer
-                .plan()
-                .and(steer.no_plan())
-                .map(crate::planning::NoPlan::kind),
+            refusal: steer.no_plan().map(|why| RefusalView {
+                kind: why.kind(),
+                kept: steer.plan().is_some(),
+                remedy: steer.no_plan_remedy().unwrap_or_default(),
+            }),
         })
     }
 

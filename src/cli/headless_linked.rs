@@ -6,8 +6,8 @@ use anyhow::Result;
 use serde_json::json;
 
 use super::headless_args::HeadlessArgs;
-use super::interrupt::Stopped;
-use crate::events::{Event, Observer};
+use super::interrupt::{HELD, Stopped, TIMED_OUT, Unfinished};
+use crate::events::{Alarm, Event, Observer};
 use crate::link::{LinkedFinish, LinkedRun};
 use crate::rerun_sink::{self, OpenSinks};
 use crate::scenario::Scenario;
@@ -184,6 +184,7 @@ pub fn stream_linked_insertion(
         eprintln!("warning: {p}");
     }
     let cause = run.stop_cause();
+    let unfinished = unfinished(finish, run.alarm(), run.steering(), sc.max_time());
     if let Some(c) = cause {
         eprintln!(
             "  stopped: {}: speed 0 sent with the roll held at {:.3} rad (robot at {} mm), connections closed",
@@ -224,6 +225,13 @@ pub fn stream_linked_insertion(
             "duration_s": run.time(),
             "stop_cause": cause,
             "stop_reason": cause.map(|c| c.describe()),
+            "alarm_at_end": run.alarm(),
+            "unfinished_reason": unfinished.as_ref().map(|u| u.reason.clone()),
+            "exit_code": match (&cause, &unfinished) {
+                (Some(c), _) => c.exit_code(),
+                (None, Some(u)) => u.code,
+                (None, None) => 0,
+            },
             "alarms": alarms,
             "stats": stats,
             "latency_ms": {"p50": ms(0.5), "p99": ms(0.99), "max": ms(1.0)},
@@ -237,10 +245,43 @@ pub fn stream_linked_insertion(
         });
         println!("{out}");
     }
-    match cause {
-        Some(cause) => Err(Stopped { cause }.into()),
-        None => Ok(()),
+    match (cause, unfinished) {
+        (Some(cause), _) => Err(Stopped { cause }.into()),
+        (None, Some(u)) => Err(u.into()),
+        (None, None) => Ok(()),
     }
+}
+
+/// Why a run that finished as `finish` with `alarm` in force did not reach the target depth,
+/// and its exit status (`None`: it did, or it was stopped from outside, which has its own).
+fn unfinished(
+    finish: LinkedFinish,
+    alarm: Option<Alarm>,
+    steer: &crate::steering::Steering,
+    max_time: f64,
+) -> Option<Unfinished> {
+    if finish != LinkedFinish::TimedOut {
+        return None;
+    }
+    let ran_out = format!("insertion.max_time ({max_time:.1} s) ran out before the target depth");
+    Some(match (alarm, steer.obstacle_hold()) {
+        (Some(Alarm::ObstacleAhead), Some(hold)) => Unfinished {
+            code: HELD,
+            reason: format!(
+                "stopped by the guard: the path ahead enters the margin of obstacle \"{}\" \
+                 ({:.2} mm) and no plan avoids it; held from {:.1} s until {ran_out}",
+                hold.obstacle, hold.clearance, hold.since
+            ),
+        },
+        (Some(a), _) => Unfinished {
+            code: HELD,
+            reason: format!("{}: held until {ran_out}", a.message()),
+        },
+        (None, _) => Unfinished {
+            code: TIMED_OUT,
+            reason: format!("timed out: {ran_out}"),
+        },
+    })
 }
 
 /// How often the controller side re-planned during a linked run.

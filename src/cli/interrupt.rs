@@ -43,3 +43,21 @@ pub struct Stopped {
     /// Why.
     pub cause: shutdown::StopCause,
 }
+
+/// The error a linked command returns after a run that ended without reaching the target
+/// depth (and printed what it had): the process exits with `code` (docs/link.md, *Exit
+/// status*), the reason on one line.
+#[derive(Debug, thiserror::Error)]
+#[error("{reason}")]
+pub struct Unfinished {
+    /// The exit status: [`TIMED_OUT`], or [`HELD`] when an alarm held the needle at the end.
+    pub code: u8,
+    /// Why, in one line.
+    pub reason: String,
+}
+
+/// Exit status of a linked run that timed out (`insertion.max_time`) with no alarm in force.
+pub const TIMED_OUT: u8 = 3;
+/// Exit status of a linked run that timed out while an alarm held the needle (the guard before
+/// an obstacle, a stale tracker or robot).
+pub const HELD: u8 = 4;

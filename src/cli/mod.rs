@@ -97,6 +97,13 @@ pub fn main() -> ExitCode {
             eprintln!("{e}");
             ExitCode::from(130)
         }
+        Err(e) if e.is::<interrupt::Unfinished>() => {
+            eprintln!("error: {e}");
+            e.downcast_ref::<interrupt::Unfinished>()
+                .map_or(ExitCode::from(interrupt::TIMED_OUT), |u| {
+                    ExitCode::from(u.code)
+                })
+        }
         Err(e) if e.is::<interrupt::Stopped>() => {
             eprintln!("{e}");
             e.downcast_ref::<interrupt::Stopped>()

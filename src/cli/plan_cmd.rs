@@ -33,7 +33,12 @@ pub fn plan(args: PlanArgs) -> Result<()> {
         "{}: the scenario has no [[obstacles]]: the controller steers straight at the target",
         args.scenario
     );
-    let planned = planning::plan_scenario(&sc).map_err(|e| anyhow::anyhow!("no plan: {e}"))?;
+    let planned = planning::plan_scenario(&sc).map_err(|e| {
+        anyhow::anyhow!(
+            "no plan: {e}\n  to plan: {}",
+            planning::RefusalKeys::of(&sc).remedy(&e)
+        )
+    })?;
     let p = &planned.plan;
     if args.json {
         println!(

@@ -53,6 +53,13 @@ pub fn replay(args: ReplayArgs) -> Result<()> {
         .zip(&replayed)
         .position(|(a, b)| a != b)
         .or((recorded.len() != replayed.len()).then(|| recorded.len().min(replayed.len())));
+    // A run ends with a finish (the target depth, the time limit, a stop from outside) or a
+    // stop of the motion (the app's run left): a journal that holds neither was cut short.
+    let complete = run.finish().is_some()
+        || matches!(
+            records.last(),
+            Some(LinkRecord::StopMotion { .. } | LinkRecord::Halt { .. })
+        );
     let flips = run.steering().flips();
     let final_error = run
         .last_sample()
@@ -72,6 +79,7 @@ pub fn replay(args: ReplayArgs) -> Result<()> {
                 "commands_recorded": recorded.len(),
                 "commands_replayed": replayed.len(),
                 "first_difference": first_difference,
+                "complete": complete,
                 "finish": run.finish(),
                 "rotations": flips,
                 "alarms": alarms,
@@ -98,6 +106,14 @@ pub fn replay(args: ReplayArgs) -> Result<()> {
                 None => ", all equal to the live run's".to_string(),
                 Some(i) => format!(", the first difference at command {}", i + 1),
             }
+        );
+    }
+    if !complete {
+        eprintln!(
+            "warning: {} ends before the run did (no finish, no stop: cut short by a crash or a \
+             full disk?); the replay covers the {:.1} s it holds",
+            args.journal.display(),
+            records.iter().map(LinkRecord::time).fold(0.0, f64::max)
         );
     }
     if let Some(i) = first_difference {

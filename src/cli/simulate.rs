@@ -45,8 +45,10 @@ pub fn simulate(args: SimulateArgs) -> Result<()> {
         && let Err(why) = crate::planning::plan_scenario(sc)
     {
         eprintln!(
-            "{}: no plan around the obstacles, the controller steers straight at the target: {why}",
-            args.scenario
+            "{}: no plan around the obstacles, the controller steers straight at the target: \
+             {why}; to plan: {}",
+            args.scenario,
+            crate::planning::RefusalKeys::of(sc).remedy(&why)
         );
     }
     let trials = args.run.trials_or(sc.monte_carlo.trials)?;

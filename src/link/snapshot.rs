@@ -13,7 +13,7 @@ use crate::session::TrialMetrics;
 
 /// The owned part of a linked run's snapshot (everything but the static scene and the path), for
 /// a front end that builds its snapshot on another thread.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct MeasuredView {
     /// Seconds since the run started.
     pub time: f64,
@@ -67,7 +67,7 @@ impl MeasuredView {
             ultrasound_center: DVec3::new(0.0, 0.0, self.plane_z.unwrap_or(self.depth)),
             ultrasound: None,
             image,
-            controller: self.controller,
+            controller: self.controller.clone(),
             target: self.target,
             plan: None,
             plan_revision: 0,

@@ -7,6 +7,7 @@ mod lattice;
 mod look_ahead;
 mod plan;
 mod problem;
+mod refusal;
 mod rrt;
 mod shape;
 
@@ -16,6 +17,7 @@ pub use lattice::{HEADING_CELL, LATERAL_CELL, SLICE};
 pub use look_ahead::{Ahead, look_ahead};
 pub use plan::{CLEARANCE_SPACING, Desired, Plan};
 pub use problem::{Problem, reaches};
+pub use refusal::RefusalKeys;
 pub use rrt::{NoPlan, Planned, plan};
 pub use shape::{Obstacle, Shape, fingerprint, nearest, obstacles_of, plane_in_box};
 
@@ -80,9 +82,16 @@ pub fn plan_scenario(sc: &Scenario) -> Result<Planned, NoPlan> {
             })
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .expect("an obstacle is in the way");
+        let o = std::slice::from_ref(&obstacles[i]);
+        let steps = (first.length / CLEARANCE_SPACING).ceil().max(1.0) as usize;
+        let enters_at = (0..=steps)
+            .map(|k| (k as f64 * CLEARANCE_SPACING).min(first.length))
+            .find(|&s| o[0].clearance(first.point(s)) < 0.0)
+            .unwrap_or(first.length);
         return Err(NoPlan::CommittedBlocked {
             obstacle: obstacles[i].name.clone(),
             length: first.length,
+            enters_at,
         });
     }
     let mut planned = plan(

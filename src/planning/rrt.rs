@@ -33,6 +33,12 @@ pub enum NoPlan {
         needed: f64,
         /// κ_max, 1/mm.
         available: f64,
+        /// Where the plan would start, mm.
+        from: DVec3,
+        /// The tip's unit tangent there.
+        tangent: DVec3,
+        /// The target, mm.
+        target: DVec3,
     },
     /// The start is inside an obstacle's margin.
     #[error("the tip is inside the margin of obstacle {obstacle} ({clearance:.2} mm)")]
@@ -61,6 +67,8 @@ pub enum NoPlan {
         obstacle: String,
         /// The committed arc's length, mm.
         length: f64,
+        /// How far along it first enters the margin, mm.
+        enters_at: f64,
     },
     /// The tree's node budget was spent, or it stopped growing, without a path: the way is
     /// blocked or narrower than the tree found.
@@ -151,12 +159,18 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
         return Err(NoPlan::Unreachable {
             needed: f64::INFINITY,
             available: p.kappa_max,
+            from: p.start,
+            tangent: p.tangent,
+            target: p.target,
         });
     };
     if direct.kappa > p.kappa_max {
         return Err(NoPlan::Unreachable {
             needed: direct.kappa,
             available: p.kappa_max,
+            from: p.start,
+            tangent: p.tangent,
+            target: p.target,
         });
     }
     let done = |arcs: Vec<Arc>, nodes: usize| Planned {

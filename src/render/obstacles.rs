@@ -43,13 +43,13 @@ pub fn shell_key(snap: &SceneSnapshot, ds: &DisplaySpace) -> ShellKey {
 
 /// The obstacle nearest the tip (or its path ahead), whose margin is drawn.
 fn nearest(snap: &SceneSnapshot) -> Option<usize> {
-    snap.controller.clearance.and_then(|c| c.obstacle)
+    snap.controller.clearance.as_ref().and_then(|c| c.obstacle)
 }
 
 /// The obstacle the guard holds the needle for, or whose margin the tip or the path ahead
 /// enters.
 fn alert(snap: &SceneSnapshot) -> Option<usize> {
-    snap.controller.clearance.and_then(|c| {
+    snap.controller.clearance.as_ref().and_then(|c| {
         let entering = c.held || c.ahead.is_some_and(|a| a < 0.0) || c.tip.is_some_and(|t| t < 0.0);
         c.obstacle.filter(|_| entering)
     })

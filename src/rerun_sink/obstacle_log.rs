@@ -191,7 +191,7 @@ impl ObstacleLog {
             )?;
             log_in_side_and_top(rec, [e::SIDE_PLAN, e::TOP_PLAN], &pts, color, 2.0)?;
         }
-        if let Some(c) = snap.controller.clearance {
+        if let Some(c) = &snap.controller.clearance {
             if let Some(t) = c.tip {
                 rec.log(e::PLOT_CLEARANCE_TIP, &Scalars::single(t))?;
             }

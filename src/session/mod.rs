@@ -394,20 +394,6 @@ impl Session {
                 time: self.clock.time,
                 depth: self.plant.needle.z(),
             });
-            if O::WANTS_EVENTS
-                && self.steer.plan().is_none()
-                && let Some(why) = self.steer.no_plan()
-            {
-                obs.on_event(&Event::Warning {
-                    time: self.clock.time,
-                    depth: self.plant.needle.z(),
-                    kind: WarningKind::NoPlan,
-                    message: format!(
-                        "no plan around the obstacles, the controller steers straight at the \
-                         target: {why}"
-                    ),
-                });
-            }
         }
         if self.clock.sensing_since.is_none() {
             if O::WANTS_TICKS {

@@ -155,6 +155,7 @@ impl Steering {
         hold: bool,
         obs: &mut O,
     ) -> Verdict {
+        self.warn_refusal_once(time, depth, obs);
         let advancing = capture.speed > 0.0;
         let hold = hold || !advancing;
         // Nobody reads a Monte Carlo trial's state before its end, and in the hold-off no

@@ -26,6 +26,8 @@ pub(super) struct Replanner {
     pub(super) replans: u32,
     /// The last try failed (warned once per streak).
     pub(super) failing: bool,
+    /// The scenario's keys a refusal names.
+    pub(super) keys: crate::planning::RefusalKeys,
 }
 
 /// Slack on the re-plan period, s: readings come on the tracker's clock, and a reading one
@@ -65,6 +67,7 @@ impl Replanner {
             last_try: f64::NEG_INFINITY,
             replans: 0,
             failing: false,
+            keys: crate::planning::RefusalKeys::of(sc),
         })
     }
 }
@@ -101,6 +104,8 @@ pub(super) struct Route {
     /// The look-ahead found the path ahead entering a margin that no re-plan avoids: the
     /// needle must not advance.
     pub(super) hold: Option<ObstacleHold>,
+    /// The first plan's refusal was warned about (at the first reading).
+    pub(super) refusal_warned: bool,
 }
 
 impl Route {
@@ -121,6 +126,7 @@ impl Route {
             predictor: TargetPredictor::default(),
             ahead: None,
             hold: None,
+            refusal_warned: false,
         }
     }
 }
@@ -134,6 +140,41 @@ impl Steering {
     /// Why the scenario's obstacles have no plan, if they have none.
     pub fn no_plan(&self) -> Option<&NoPlan> {
         self.route.no_plan.as_ref()
+    }
+
+    /// What to change in the scenario so that the planner finds a plan where it last found
+    /// none: the key and by how much ([`crate::planning::RefusalKeys::remedy`]).
+    pub fn no_plan_remedy(&self) -> Option<String> {
+        let (r, why) = self
+            .route
+            .replanner
+            .as_ref()
+            .zip(self.route.no_plan.as_ref())?;
+        Some(r.keys.remedy(why))
+    }
+
+    /// At the first reading: a scenario whose obstacles have no plan says so, with what to
+    /// change, the same on every front end (the controller side is where it is known).
+    pub(super) fn warn_refusal_once<O: Observer>(&mut self, time: f64, depth: f64, obs: &mut O) {
+        if self.route.refusal_warned || !O::WANTS_EVENTS {
+            return;
+        }
+        self.route.refusal_warned = true;
+        if self.route.plan.is_some() {
+            return;
+        }
+        let (Some(why), Some(remedy)) = (self.route.no_plan.as_ref(), self.no_plan_remedy()) else {
+            return;
+        };
+        obs.on_event(&Event::Warning {
+            time,
+            depth,
+            kind: WarningKind::NoPlan,
+            message: format!(
+                "no plan around the obstacles, the controller steers straight at the target: \
+                 {why}; to plan: {remedy}"
+            ),
+        });
     }
 
     /// Follow `plan` from now on (a re-plan), or steer at the fixed target (`None`).
@@ -277,7 +318,11 @@ impl Steering {
                     kind: WarningKind::NoPlan,
                     message: format!(
                         "no plan around the obstacles as edited, the controller steers \
-                         straight at the target: {e}"
+                         straight at the target: {e}; to plan: {}",
+                        self.route
+                            .replanner
+                            .as_ref()
+                            .map_or(String::new(), |r| r.keys.remedy(&e))
                     ),
                 });
                 (self.route.plan, self.route.no_plan) = (None, Some(e));
@@ -326,11 +371,16 @@ impl Steering {
             }
             Err(e) => {
                 if !r.failing {
+                    let now = if self.route.plan.is_some() {
+                        "no new plan, the last one is kept"
+                    } else {
+                        "no plan from here, the controller steers straight at the target"
+                    };
                     obs.on_event(&Event::Warning {
                         time,
                         depth,
                         kind: WarningKind::NoPlan,
-                        message: format!("no new plan, the last one is kept: {e}"),
+                        message: format!("{now}: {e}; to plan: {}", r.keys.remedy(&e)),
                     });
                 }
                 r.failing = true;

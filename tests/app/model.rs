@@ -1069,7 +1069,9 @@ fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
         m.live_snapshot()
             .controller
             .clearance
-            .and_then(|c| c.plan_kept)
+            .and_then(|c| c.refusal)
+            .filter(|r| r.kept)
+            .map(|r| (r.kind, r.remedy))
     };
     assert_eq!(kept(&m), None);
     let before = end(&m);
@@ -1079,7 +1081,9 @@ fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
         m.notice
     );
     assert_eq!(end(&m), before, "the plan in hand is kept");
-    assert_eq!(kept(&m), Some("blocked"));
+    let (kind, remedy) = kept(&m).expect("the plan in hand is kept, and the overlay says so");
+    assert_eq!(kind, "blocked");
+    assert!(remedy.contains("planner.clearance"), "{remedy}");
     assert!(
         m.shown()
             .views()

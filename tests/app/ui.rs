@@ -755,4 +755,10 @@ fn the_overlay_says_when_no_new_plan_reaches_the_moved_target() {
         .and_then(|n| n.value())
         .unwrap_or_default();
     assert!(said.ends_with("): the last one is kept"), "{said:?}");
+    // Under it, the scenario key to change.
+    let remedy = h
+        .query_by_label_contains("to plan: ")
+        .and_then(|n| n.value())
+        .unwrap_or_default();
+    assert!(remedy.contains("planner.clearance"), "{remedy:?}");
 }

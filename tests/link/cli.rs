@@ -195,3 +195,69 @@ fn bad_link_flags_are_refused_with_the_allowed_range() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// Paper set 1 at 4 mm/s with a ball on the needle's path at 62 mm: no plan (the target needs
+/// more than the needle bends after the committed arc), and the guard stops the needle before
+/// the ball at about 55 mm; the time runs out at 18 s.
+fn held_before_a_ball() -> needlesteer::scenario::Scenario {
+    let mut sc = needlesteer::scenario::load("paper-set1")
+        .expect("bundled")
+        .scenario;
+    sc.insertion.speed = 4.0;
+    sc.insertion.max_time = Some(18.0);
+    sc.obstacles = vec![needlesteer::scenario::ObstacleSpec::sphere(
+        "ball",
+        [0.0, 3.7, 62.0],
+        1.5,
+        0.5,
+    )];
+    sc
+}
+
+#[test]
+fn a_linked_run_held_by_the_guard_warns_no_plan_at_the_start_and_exits_4_with_the_reason() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenario = dir.path().join("held.toml");
+    std::fs::write(&scenario, held_before_a_ball().to_toml()).expect("scenario");
+    let (rig, _err, url) = spawn_rig(&scenario, &["--once"]);
+    let out = needlesteer()
+        .arg("headless")
+        .arg("--scenario")
+        .arg(&scenario)
+        .args(["--tracker", &url, "--json"])
+        .output()
+        .expect("headless");
+    let _ = rig.wait_with_output();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stderr}");
+    // The refusal, with the key to change, when the tracker first sees the tip, as `simulate`
+    // says it; never "the last one is kept", as there never was one.
+    let sees = stderr
+        .find("tracker sees the tip")
+        .expect("sensing started");
+    let warned = stderr
+        .find("WARNING: no plan around the obstacles")
+        .unwrap_or_else(|| panic!("no NoPlan warning at the start: {stderr}"));
+    assert!(warned > sees, "{stderr}");
+    assert!(
+        stderr[warned..].contains("design.curvature_estimate"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("the last one is kept"), "{stderr}");
+    // The reason on the last line.
+    let last = stderr.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("error: stopped by the guard") && last.contains("\"ball\""),
+        "{last}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(json["finish"], "timed-out", "{json}");
+    assert_eq!(json["alarm_at_end"], "obstacle-ahead", "{json}");
+    assert_eq!(json["exit_code"], 4, "{json}");
+    assert!(
+        json["unfinished_reason"]
+            .as_str()
+            .is_some_and(|r| r.contains("insertion.max_time")),
+        "{json}"
+    );
+}

@@ -165,10 +165,32 @@ fn headless_journals_and_replay_checks_every_command_against_it() {
     assert_eq!(replayed["commands_replayed"], replayed["commands_recorded"]);
     assert_eq!(replayed["rotations"], live["rotations"]);
     assert_eq!(replayed["finish"], "target-reached");
+    assert_eq!(replayed["complete"], true);
+    assert!(!stderr.contains("ends before the run did"), "{stderr}");
     assert_eq!(
         replayed["final_measured_error_mm"],
         live["final_measured_error_mm"]
     );
+
+    // Cut in half (a crash, a full disk): what it holds is replayed, and it says that the
+    // journal ends before the run did.
+    let records = needlesteer::link::journal::read_journal(&journal).expect("read");
+    let cut = dir.path().join("cut.jsonl");
+    let mut half = Vec::new();
+    write_records(&mut half, &records[..records.len() / 2]).expect("write");
+    std::fs::write(&cut, half).expect("write");
+    let out = needlesteer()
+        .arg("replay")
+        .arg(&cut)
+        .arg("--json")
+        .output()
+        .expect("replay");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let replayed: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(replayed["complete"], false, "{replayed}");
+    assert_eq!(replayed["first_difference"], serde_json::Value::Null);
+    assert!(stderr.contains("ends before the run did"), "{stderr}");
 
     // Not a journal: a clear error, not a panic.
     let bad = dir.path().join("bad.jsonl");

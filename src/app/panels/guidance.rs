@@ -350,7 +350,7 @@ fn show(
         return;
     }
     let snap = model.snapshot();
-    let c = snap.controller;
+    let c = snap.controller.clone();
     let advice = c.advice_pending && model.authority() != Authority::Automatic;
     let cue = flip_cue(&snap, advice);
     let target_z = snap.scene.target.z;
@@ -440,20 +440,11 @@ fn show(
                         .color(col),
                 );
             }
-            if let Some(kept) = c.clearance.and_then(|cl| cl.plan_kept) {
-                ui.label(
-                    RichText::new(format!("no new plan ({kept}): the last one is kept"))
-                        .size(15.0)
-                        .color(amber()),
-                )
-                .on_hover_text(
-                    "No plan within the needle's curvature bound reaches the target from where the \
-                     tip is; the controller follows the plan it had. The guard still stops the \
-                     needle before any margin.",
-                );
+            if let Some(refusal) = c.clearance.as_ref().and_then(|cl| cl.refusal.as_ref()) {
+                refusal_lines(ui, refusal);
             }
-            if let Some(cl) = c.clearance {
-                clearance_line(ui, &cl, snap.scene);
+            if let Some(cl) = &c.clearance {
+                clearance_line(ui, cl, snap.scene);
             }
             match (withheld, c.predicted_final_error) {
                 // The estimate behind it is from before the alarm: not shown as current.
@@ -689,6 +680,37 @@ fn link_state(p: &egui::Painter, rect: Rect, model: &AppModel) {
             "LINK: waiting for the robot's first state report",
             None,
             amber(),
+        );
+    }
+}
+
+/// The planner's refusal in the readout: what the controller does without a new plan, and
+/// (smaller, under it) the scenario key to change; the hover says what that means.
+fn refusal_lines(ui: &mut egui::Ui, refusal: &crate::scene::RefusalView) {
+    let (line, hover) = if refusal.kept {
+        (
+            format!("no new plan ({}): the last one is kept", refusal.kind),
+            "No plan within the needle's curvature bound reaches the target from where the tip \
+             is; the controller follows the plan it had. The guard still stops the needle before \
+             any margin.",
+        )
+    } else {
+        (
+            format!(
+                "no plan ({}): steering straight at the target",
+                refusal.kind
+            ),
+            "The planner found no way around the obstacles; the controller steers straight at \
+             the target. The guard still stops the needle before any margin.",
+        )
+    };
+    ui.label(RichText::new(line).size(15.0).color(amber()))
+        .on_hover_text(hover);
+    if !refusal.remedy.is_empty() {
+        ui.label(
+            RichText::new(format!("to plan: {}", refusal.remedy))
+                .size(12.0)
+                .color(amber()),
         );
     }
 }
