@@ -755,10 +755,11 @@ fn the_overlay_says_when_no_new_plan_reaches_the_moved_target() {
         .and_then(|n| n.value())
         .unwrap_or_default();
     assert!(said.ends_with("): the last one is kept"), "{said:?}");
-    // Under it, the scenario key to change.
+    // Under it, the scenario key to change (the event log's warning holds it too).
     let remedy = h
-        .query_by_label_contains("to plan: ")
-        .and_then(|n| n.value())
+        .query_all_by_label_contains("to plan: ")
+        .filter_map(|n| n.value())
+        .find(|v| v.starts_with("to plan: "))
         .unwrap_or_default();
     assert!(remedy.contains("planner.clearance"), "{remedy:?}");
 }
