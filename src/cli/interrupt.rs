@@ -60,4 +60,5 @@ pub struct Unfinished {
 pub const TIMED_OUT: u8 = 3;
 /// Exit status of a linked run that timed out while an alarm held the needle (the guard before
 /// an obstacle, a stale tracker or robot).
+#[cfg_attr(not(feature = "rerun-sink"), allow(dead_code))] // linked headless needs the sink
 pub const HELD: u8 = 4;
