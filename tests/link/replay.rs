@@ -148,15 +148,20 @@ fn headless_journals_and_replay_checks_every_command_against_it() {
     );
     let live: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
     let _ = rig.wait_with_output();
-    let out = needlesteer()
-        .arg("replay")
-        .arg(&journal)
-        .arg("--json")
-        .output()
-        .expect("replay");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    let replayed: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    // `replay FILE --json`, which must succeed: its JSON and its standard error.
+    let replay = |file: &std::path::Path| {
+        let out = needlesteer()
+            .arg("replay")
+            .arg(file)
+            .arg("--json")
+            .output()
+            .expect("replay");
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{stderr}");
+        let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        (json, stderr)
+    };
+    let (replayed, stderr) = replay(&journal);
     assert_eq!(replayed["first_difference"], serde_json::Value::Null);
     assert!(
         replayed["commands_replayed"].as_u64().unwrap_or(0) > 100,
@@ -179,15 +184,7 @@ fn headless_journals_and_replay_checks_every_command_against_it() {
     let mut half = Vec::new();
     write_records(&mut half, &records[..records.len() / 2]).expect("write");
     std::fs::write(&cut, half).expect("write");
-    let out = needlesteer()
-        .arg("replay")
-        .arg(&cut)
-        .arg("--json")
-        .output()
-        .expect("replay");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    let replayed: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let (replayed, stderr) = replay(&cut);
     assert_eq!(replayed["complete"], false, "{replayed}");
     assert_eq!(replayed["first_difference"], serde_json::Value::Null);
     assert!(stderr.contains("ends before the run did"), "{stderr}");
