@@ -6,7 +6,8 @@
 //! dropout, an outlier, a warning, ticks wanted by the observer).
 //!
 //! The tightest one (sliding controller, time-domain fit, noise-only tracker) keeps the tip, the
-//! generator and the metric sums in locals so they live in registers across the loop.
+//! generator and the metric sums in locals so they live in registers across the loop; the 3D
+//! law's is in `cruise3d.rs`, the arrival law's in `cruise_arrival.rs`.
 
 use rand_distr::{Distribution, StandardNormal};
 
@@ -27,6 +28,7 @@ pub(super) trait Tip: Copy {
     fn advance(&mut self, a: &ArcStep);
     fn y(&self) -> f64;
     fn x(&self) -> f64;
+    fn z(&self) -> f64;
     fn tan_theta(&self) -> f64;
 }
 
@@ -46,6 +48,10 @@ impl Tip for PlanarTip {
     #[inline(always)]
     fn x(&self) -> f64 {
         0.0
+    }
+    #[inline(always)]
+    fn z(&self) -> f64 {
+        self.z
     }
     #[inline(always)]
     fn tan_theta(&self) -> f64 {
@@ -71,6 +77,10 @@ impl Tip for SpatialTip {
         self.position.x
     }
     #[inline(always)]
+    fn z(&self) -> f64 {
+        self.position.z
+    }
+    #[inline(always)]
     fn tan_theta(&self) -> f64 {
         self.frame.z_axis.y / self.frame.z_axis.z
     }
@@ -80,8 +90,9 @@ impl Tip for SpatialTip {
 pub(super) enum Exit {
     /// A limit, a boundary or a fit that is not in its steady state: nothing to do.
     Limit,
-    /// The controller wants a flip at the current tick.
-    Flip(Decision),
+    /// The controller wants a rotation at the current tick; whether s was outside the band
+    /// there (a rotation of the paper's sliding laws is asked only past it).
+    Flip(Decision, bool),
     /// The angle warning fires at the current tick.
     AngleWarning,
 }
@@ -118,8 +129,7 @@ impl Session {
             return;
         };
         if self.steer.arrival_law().is_some() {
-            // The arrival law's filter takes every reading: the general reading path.
-            self.generic_cruise(&span, obs, false);
+            self.arrival_cruise(&span, obs);
         } else if let Some(ctl) = self.steer.controller.as_sliding()
             && ctl.surface.kind == SurfaceKind::Time
         {
@@ -216,12 +226,13 @@ impl Session {
     pub(super) fn finish_cruise<O: Observer>(&mut self, exit: Exit, obs: &mut O) {
         match exit {
             Exit::Limit => {}
-            Exit::Flip(d) => {
+            Exit::Flip(d, outside_band) => {
                 self.apply(d, obs);
                 let e = self.path_error();
                 self.measured.accumulator.error_sample(e);
-                // A rotation of the sliding laws is asked only past the band.
-                self.measured.accumulator.band_sample(true, self.cfg.period);
+                self.measured
+                    .accumulator
+                    .band_sample(outside_band, self.cfg.period);
                 self.check_angle(obs);
             }
             Exit::AngleWarning => self.check_angle(obs),
@@ -299,7 +310,7 @@ impl Session {
                     let d = ctl.decide(&input(time, f.value, f.slope));
                     last = Some(LastTick::Decided(measured, f.value, f.slope, d));
                     if d.action != Action::Keep {
-                        break Exit::Flip(d);
+                        break Exit::Flip(d, true);
                     }
                     acc.band_sample(
                         !in_holdoff(time) && d.s.abs() > ctl.switching_threshold,

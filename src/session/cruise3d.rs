@@ -113,7 +113,7 @@ impl Session {
                     let d = ctl.decide(&input);
                     last = Some(Last::Decided(x, y, fx, fy, d));
                     if d.action != Action::Keep {
-                        break Exit::Flip(d);
+                        break Exit::Flip(d, true);
                     }
                     let (sx, sy) = ctl.vector(&input);
                     acc.band_sample(

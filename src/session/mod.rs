@@ -8,6 +8,7 @@
 
 mod cruise;
 mod cruise3d;
+mod cruise_arrival;
 pub mod lanes;
 mod metrics;
 mod snapshot;

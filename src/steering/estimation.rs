@@ -239,6 +239,7 @@ impl Steering {
 
     /// The arrival law takes a reading (y's `value`, and x's pending one in 3D) captured at
     /// `capture`, `time` s being its delivery: its filter's estimates replace the estimator's.
+    #[inline]
     pub(super) fn observe_arrival(
         &mut self,
         time: f64,

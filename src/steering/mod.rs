@@ -218,45 +218,117 @@ impl Steering {
             self.check_tube(time, capture.z, obs);
             self.check_ahead(time, capture.z, obs);
         }
-        let want = self.desired(capture.z);
-        let lateral = self
-            .estimation
-            .lateral
-            .as_ref()
-            .and_then(|l| self.lateral_input(l.target_depth - depth, &want, capture.speed));
-        verdict.decision = out.estimate.map(|est| {
-            let est = if self.estimation.lateral.is_some() {
-                self.at_tip(est, 1)
-            } else {
-                self.predicted(est)
-            };
-            let input = ControlInput {
+        if let Some(est) = out.estimate {
+            let (d, outside) = self.decision_on(
+                est,
                 time,
                 since_sensing,
-                e: est.y - want.y,
-                de_dt: est.dy_dt - want.dy_dz * capture.speed,
-                de_dz: est.dy_dz - want.dy_dz,
-                bevel: self.schedule.bevel,
-                lateral,
-                roll: self.schedule.roll,
-            };
-            let paper = self.controller.decide(&input);
-            verdict.outside_band = since_sensing >= self.controller.holdoff()
-                && self.controller.outside_band(&input, paper.s);
-            match self.arrival_decision(time, since_sensing, depth, capture.speed, O::WANTS_TICKS) {
-                Some((action, reason)) => Decision {
-                    action,
-                    reason,
-                    s: paper.s,
-                },
-                None => paper,
-            }
-        });
+                depth,
+                capture.speed,
+                O::WANTS_TICKS,
+            );
+            verdict.decision = Some(d);
+            verdict.outside_band = outside;
+        }
         self.last_decision = verdict.decision;
         if let Some(d) = verdict.decision {
             verdict.order = self.apply(d, time, depth, hold, obs);
         }
         verdict
+    }
+
+    /// The decision on estimate `est` of a reading at `time` s, `since_sensing` s after the
+    /// tracker first saw the tip, with the tip at `depth` mm inserting at `speed` mm/s (the
+    /// controller's, or the arrival law's when it decides), and whether s is outside the
+    /// band. `watched`: someone shows the arrival prediction.
+    #[inline]
+    fn decision_on(
+        &mut self,
+        est: Estimate,
+        time: f64,
+        since_sensing: f64,
+        depth: f64,
+        speed: f64,
+        watched: bool,
+    ) -> (Decision, bool) {
+        // At the reading's capture depth (the tip's on a rig may be a later one).
+        let want = self.desired(self.last_depth);
+        let lateral = self
+            .estimation
+            .lateral
+            .as_ref()
+            .and_then(|l| self.lateral_input(l.target_depth - depth, &want, speed));
+        let est = if self.estimation.lateral.is_some() {
+            self.at_tip(est, 1)
+        } else {
+            self.predicted(est)
+        };
+        let input = ControlInput {
+            time,
+            since_sensing,
+            e: est.y - want.y,
+            de_dt: est.dy_dt - want.dy_dz * speed,
+            de_dz: est.dy_dz - want.dy_dz,
+            bevel: self.schedule.bevel,
+            lateral,
+            roll: self.schedule.roll,
+        };
+        let paper = self.controller.decide(&input);
+        let outside = since_sensing >= self.controller.holdoff()
+            && self.controller.outside_band(&input, paper.s);
+        let decision = match self.arrival_decision(time, since_sensing, depth, speed, watched) {
+            Some((action, reason)) => Decision {
+                action,
+                reason,
+                s: paper.s,
+            },
+            None => paper,
+        };
+        (decision, outside)
+    }
+
+    /// The arrival law's reading `value` (found, finite) on the session's tight loop: exactly
+    /// what [`on_reading`](Self::on_reading) does with it for a planar law with no plan, no
+    /// tracked target, no latency, automatic flips and the needle advancing, but the carrying
+    /// out of a rotation, which the caller does with [`apply`](Self::apply) when the decision
+    /// is not to keep. Returns the decision (none before the filter has a state), whether s is
+    /// outside the band and whether the filter's gate refused the reading.
+    #[inline]
+    pub(crate) fn on_arrival_reading<O: Observer>(
+        &mut self,
+        time: f64,
+        since_sensing: f64,
+        value: f64,
+        capture: &CaptureTruth,
+        obs: &mut O,
+    ) -> (Option<Decision>, bool, bool) {
+        let depth = capture.z;
+        self.warn_refusal_once(time, depth, obs);
+        let out = self.observe_arrival(time, Some(value), capture);
+        if out.rejected {
+            obs.on_event(&Event::OutlierRejected { time, depth, value });
+        }
+        self.estimation.last_measured = (!out.rejected).then_some(value);
+        self.estimation.last_estimate = out.estimate;
+        self.last_depth = depth;
+        self.last_speed = capture.speed;
+        let decided = out.estimate.map(|est| {
+            self.decision_on(
+                est,
+                time,
+                since_sensing,
+                depth,
+                capture.speed,
+                O::WANTS_TICKS,
+            )
+        });
+        let decision = decided.map(|(d, _)| d);
+        self.last_decision = decision;
+        (
+            decision,
+            decided.is_some_and(|(_, outside)| outside),
+            out.rejected,
+        )
     }
 
     /// The latest decision.

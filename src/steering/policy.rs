@@ -57,6 +57,7 @@ impl Steering {
     /// the law, in the hold-off, or while it follows a plan (the paper's surface then decides)
     /// because some path it could take to the target would cross an obstacle's margin.
     /// `watched`: someone shows its prediction at every reading.
+    #[inline]
     pub(super) fn arrival_decision(
         &mut self,
         time: f64,

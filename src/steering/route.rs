@@ -279,6 +279,7 @@ impl Steering {
         if let Some(a) = self.arrival.as_mut() {
             a.free = sc.obstacles.is_empty();
             a.target_depth = sc.insertion.depth;
+            a.law.reconsider();
         }
         if self.route.replanner.is_none() {
             (self.route.plan, self.route.no_plan, self.route.hold) = (None, None, None);

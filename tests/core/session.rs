@@ -347,6 +347,11 @@ fn fast_path_gives_bit_identical_results_to_the_general_path() {
         sc.controller.kind = kind;
         cases.push((format!("steer-3d {kind:?}"), sc));
     }
+    for name in ["paper-set1", "steer-3d"] {
+        let mut sc = load(name);
+        sc.controller.law = scenario::SteeringLaw::Arrival;
+        cases.push((format!("{name} arrival law"), sc));
+    }
     for (name, mut sc) in cases {
         for (dropout, outliers, gate) in [(0.0, 0.0, 0.0), (0.1, 0.02, 1.0)] {
             sc.sensing.dropout = dropout;

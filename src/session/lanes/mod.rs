@@ -112,7 +112,8 @@ pub fn simulate_range(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<Trial
             s.unload_lane(ln, l);
             if exits.flip & bit != 0 {
                 let d = s.lane_decision();
-                s.finish_cruise(Exit::Flip(d), &mut ());
+                // A rotation of the paper's law is asked only past the band.
+                s.finish_cruise(Exit::Flip(d, true), &mut ());
             } else {
                 s.general_tick();
             }

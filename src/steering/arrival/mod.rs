@@ -241,6 +241,7 @@ impl ArrivalLaw {
     /// mm/s: `y` and (in 3D) `x` as read (`None`: not found). Returns the estimates after it,
     /// y's then x's (x's `None` in the plane), or `None` before the first reading found the
     /// tip. `rejected` says whether the gate refused y.
+    #[inline(always)] // its estimates then stay in registers for the decision that reads them
     pub fn observe(
         &mut self,
         time: f64,
@@ -254,7 +255,8 @@ impl ArrivalLaw {
         let scale = self.scale(depth, speed);
         let (var_y, var_x) = (self.variance[0], self.variance[1]);
         let mean_bend = self.at.map(|(t0, _)| self.mean_bend(t0, time));
-        let filter = match (&mut self.filter, self.at, mean_bend) {
+        // The step from the last reading to this one: depth and bending (none at the first).
+        let (filter, step) = match (&mut self.filter, self.at, mean_bend) {
             (Some(f), Some((_, z0)), Some(mean_bend)) => {
                 let dz = depth - z0;
                 let m = DVec2::new(Self::slope_of(f, 0), Self::slope_of(f, 1));
@@ -262,12 +264,7 @@ impl ArrivalLaw {
                 // within 1e-6 for slopes below 0.15 (its series to m⁴; the exact power is slow).
                 let m2 = m.length_squared();
                 let g = scale * (1.0 + m2 * (1.5 + 0.375 * m2));
-                let bend = mean_bend * g;
-                match f {
-                    Filter::Planar(p) => p.predict(dz, &[bend.y], &self.noise),
-                    Filter::Spatial(s) => s.predict(dz, &[bend.x, bend.y], &self.noise),
-                }
-                f
+                (f, Some((dz, mean_bend * g)))
             }
             _ => {
                 let first = y?;
@@ -301,40 +298,48 @@ impl ArrivalLaw {
                     ))
                 });
                 self.at = Some((time, depth));
-                self.filter.as_mut().expect("just made")
+                (self.filter.as_mut().expect("just made"), None)
             }
         };
         let g_now = scale * bend_now;
-        let mut rejected = false;
-        match filter {
-            Filter::Planar(p) => {
-                if let Some(v) = y.filter(|v| v.is_finite()) {
-                    rejected = !p.update(0, v, var_y, behind, g_now.y);
-                }
-            }
-            Filter::Spatial(s) => {
-                if let Some(v) = x.filter(|v| v.is_finite()) {
-                    s.update(0, v, var_x, behind, g_now.x);
-                }
-                if let Some(v) = y.filter(|v| v.is_finite()) {
-                    rejected = !s.update(1, v, var_y, behind, g_now.y);
-                }
-            }
-        }
-        self.at = Some((time, depth));
+        let (y, x) = (y.filter(|v| v.is_finite()), x.filter(|v| v.is_finite()));
+        let noise = &self.noise;
         let estimate = |p: f64, m: f64| Estimate {
             y: p,
             dy_dt: m * speed,
             dy_dz: m,
         };
-        Some(match filter {
-            Filter::Planar(p) => (estimate(p.position(0), p.slope(0)), None, rejected),
-            Filter::Spatial(s) => (
-                estimate(s.position(1), s.slope(1)),
-                Some(estimate(s.position(0), s.slope(0))),
-                rejected,
-            ),
-        })
+        // The step and the update on a copy of the filter, written back once: the update and
+        // the estimates read the predicted state from registers.
+        let out = match filter {
+            Filter::Planar(kept) => {
+                let mut f = *kept;
+                if let Some((dz, bend)) = step {
+                    f.predict(dz, &[bend.y], noise);
+                }
+                let rejected = y.is_some_and(|v| !f.update(0, v, var_y, behind, g_now.y));
+                *kept = f;
+                (estimate(f.position(0), f.slope(0)), None, rejected)
+            }
+            Filter::Spatial(kept) => {
+                let mut f = *kept;
+                if let Some((dz, bend)) = step {
+                    f.predict(dz, &[bend.x, bend.y], noise);
+                }
+                if let Some(v) = x {
+                    f.update(0, v, var_x, behind, g_now.x);
+                }
+                let rejected = y.is_some_and(|v| !f.update(1, v, var_y, behind, g_now.y));
+                *kept = f;
+                (
+                    estimate(f.position(1), f.slope(1)),
+                    Some(estimate(f.position(0), f.slope(0))),
+                    rejected,
+                )
+            }
+        };
+        self.at = Some((time, depth));
+        Some(out)
     }
 
     /// Slope of axis `a` (0: x, 1: y) in the filter (x is 0 in the plane).
@@ -479,10 +484,11 @@ impl ArrivalLaw {
     /// Decide at a reading delivered with the tip at `depth` mm, inserting at `speed` mm/s,
     /// the ordered roll `roll` (rad), to land on `target` (x, y at the depth `target_depth`),
     /// which may be `uncertainty` mm from there (a moving target). In the plane only flips are
-    /// considered. `watched`: someone shows the prediction, so it is made at every reading;
-    /// else a reading far from any change of decision keeps the last one (the predictions
-    /// change by less than the margin it had).
+    /// considered. A reading far from any change of decision keeps the last one (the
+    /// predictions change by less than the margin it had), watched or not; `watched`: someone
+    /// shows the prediction, so it is made at every reading all the same.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)] // most readings keep the last decision: that answer costs no call
     pub fn decide(
         &mut self,
         depth: f64,
@@ -493,13 +499,36 @@ impl ArrivalLaw {
         uncertainty: f64,
         watched: bool,
     ) -> Option<ArrivalDecision> {
-        if let Some((until, reason)) = self.kept_until
-            && !watched
-            && depth < until
-        {
-            return Some(ArrivalDecision::Keep(reason));
+        // A decision kept to a depth holds whether or not someone watches (a watched run and
+        // a Monte Carlo trial of the same draw steer alike); watched, the prediction is still
+        // made at every reading, for the display.
+        let kept = self
+            .kept_until
+            .filter(|(until, _)| depth < *until)
+            .map(|(_, reason)| reason);
+        if kept.is_some() && !watched {
+            return kept.map(ArrivalDecision::Keep);
         }
-        self.kept_until = None;
+        self.predict_and_decide(depth, speed, roll, target, target_depth, uncertainty, kept)
+    }
+
+    /// [`decide`](Self::decide) past a kept decision's depth, or watched: the prediction made,
+    /// and the decision (`kept`'s reason while one is kept).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    fn predict_and_decide(
+        &mut self,
+        depth: f64,
+        speed: f64,
+        roll: f64,
+        target: DVec2,
+        target_depth: f64,
+        uncertainty: f64,
+        kept: Option<Reason>,
+    ) -> Option<ArrivalDecision> {
+        if kept.is_none() {
+            self.kept_until = None;
+        }
         let (tip, kappa) = self.tip()?;
         let u = DVec2::from(bending_direction(roll));
         // Where the tip is when a rotation ordered now has turned half way (its effect is then
@@ -524,19 +553,23 @@ impl ArrivalLaw {
         } else {
             wrap_angle(roll_toward(best.x, best.y) - roll)
         };
-        let kept = out.kept;
+        let kept_landing = out.kept;
         let rotated = if rotation == 0.0 {
-            kept
+            kept_landing
         } else {
             self.landing_from(&out.turn, best, kappa, target, target_depth, speed)
         };
         self.prediction = Some(ArrivalPrediction {
             to_go,
-            kept,
+            kept: kept_landing,
             rotated,
             rotation,
             kappa,
         });
+        if let Some(reason) = kept {
+            return Some(ArrivalDecision::Keep(reason));
+        }
+        let kept = kept_landing;
         let kept_miss = kept.length();
         // A needle that keeps its bevel lands where it is predicted to; only the estimate
         // moves that, by far less than the band in a reading or two.
@@ -581,6 +614,12 @@ impl ArrivalLaw {
     /// The filter's standard deviation of the curvature, 1/mm.
     fn kappa_sigma(&self) -> f64 {
         self.kappa().map_or(0.0, |(_, s)| s)
+    }
+
+    /// Forget the decision kept to a depth: the next reading decides afresh (the world was
+    /// edited, so the margins it was kept by no longer hold).
+    pub fn reconsider(&mut self) {
+        self.kept_until = None;
     }
 
     /// The last prediction.
@@ -671,12 +710,15 @@ mod tests {
         assert_eq!(d, Some(ArrivalDecision::Keep(Reason::ArrivalKeepIsBest)));
         // …one where the kept arc lands (within the band) is kept for…
         let kept = law.prediction().expect("a prediction").kept.y + 30.0;
+        // (Each probe moves the target: the decision kept for the last one no longer holds.)
+        law.reconsider();
         let d = law.decide(15.0, 2.0, 0.0, DVec2::new(0.0, kept), 120.0, 0.0, true);
         assert_eq!(
             d,
             Some(ArrivalDecision::Keep(Reason::ArrivalWithinTolerance))
         );
         // …and one below the axis is reached by a flip later, not now.
+        law.reconsider();
         let d = law.decide(15.0, 2.0, 0.0, DVec2::new(0.0, -1.0), 120.0, 0.0, true);
         assert_eq!(d, Some(ArrivalDecision::Keep(Reason::ArrivalRotateLater)));
     }
