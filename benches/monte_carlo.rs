@@ -3,7 +3,7 @@
 //! trial on the scalar path, 128 trials in lock-step lanes on one thread, and the whole Monte
 //! Carlo (lanes, rayon, all cores). The goal is 90,000 trials/s on two cores (docs/bench.md).
 //! Then the 3D law's scenario `steer-3d`: one trial, and the whole Monte Carlo; then set 1 under
-//! the arrival law.
+//! the arrival law; then `obstacle-field` (obstacles, a breathing target, re-planning).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use needlesteer::montecarlo::simulate_trials;
@@ -43,16 +43,22 @@ fn bench(c: &mut Criterion) {
         c,
         "steer-3d",
         &scenario::load("steer-3d").expect("bundled").scenario,
+        2048,
     );
     // The arrival law (docs/arrival.md) on set 1: its tip filter at every reading, on the
     // general reading path; the goal is 20,000 trials/s on two cores.
     let mut sc = scenario::load("paper-set1").expect("bundled").scenario;
     sc.controller.law = scenario::SteeringLaw::Arrival;
-    one_and_many(c, "paper-set1 arrival law", &sc);
+    one_and_many(c, "paper-set1 arrival law", &sc, 2048);
+    // Among obstacles, a breathing target: the target's fit every second, the guard's
+    // look-ahead at every reading and a re-plan about every 5 s; the goal is 500 trials/s on
+    // two cores (docs/planning.md).
+    let sc = scenario::load("obstacle-field").expect("bundled").scenario;
+    one_and_many(c, "obstacle-field", &sc, 256);
 }
 
-/// One trial on one thread, and 2,048 trials on all cores, of `sc`, as the group `name`.
-fn one_and_many(c: &mut Criterion, name: &str, sc: &scenario::Scenario) {
+/// One trial on one thread, and `n` trials on all cores, of `sc`, as the group `name`.
+fn one_and_many(c: &mut Criterion, name: &str, sc: &scenario::Scenario, n: u64) {
     let mut group = c.benchmark_group(name);
     group.throughput(Throughput::Elements(1));
     group.bench_function("one trial (single thread)", |b| {
@@ -62,10 +68,9 @@ fn one_and_many(c: &mut Criterion, name: &str, sc: &scenario::Scenario) {
             Session::simulate(sc, 1, i)
         })
     });
-    let n = 2048;
     group.throughput(Throughput::Elements(n));
     group.sample_size(10);
-    group.bench_function("2048 trials (rayon, all cores)", |b| {
+    group.bench_function(format!("{n} trials (rayon, all cores)"), |b| {
         b.iter(|| simulate_trials(sc, 1, n, |_| {}))
     });
     group.finish();

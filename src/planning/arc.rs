@@ -126,14 +126,15 @@ impl Arc {
     pub fn clearance(&self, obstacles: &[Obstacle], spacing: f64) -> f64 {
         let (n, h) = self.samples(spacing);
         let mid = self.point(self.length / 2.0);
+        let mut points = LazyPoints::new(self, n, h);
         let mut least = f64::INFINITY;
         for o in obstacles {
             // Every sample is within length/2 of the midpoint: none is nearer than this.
             if o.clearance(mid) - self.length / 2.0 >= least {
                 continue;
             }
-            for i in 0..=n {
-                least = least.min(o.clearance(self.point(i as f64 * h)));
+            for p in points.get() {
+                least = least.min(o.clearance(*p));
             }
         }
         least - h / 2.0
@@ -145,9 +146,10 @@ impl Arc {
     pub fn clears(&self, obstacles: &[Obstacle], spacing: f64) -> bool {
         let (n, h) = self.samples(spacing);
         let mid = self.point(self.length / 2.0);
+        let mut points = LazyPoints::new(self, n, h);
         obstacles.iter().all(|o| {
             o.clearance(mid) - self.length / 2.0 >= h / 2.0
-                || (0..=n).all(|i| o.clearance(self.point(i as f64 * h)) >= h / 2.0)
+                || points.get().iter().all(|p| o.clearance(*p) >= h / 2.0)
         })
     }
 
@@ -157,9 +159,10 @@ impl Arc {
         (n, self.length / n as f64)
     }
 
-    /// Along the tangent and toward the normal, `s` mm along it.
+    /// Along the tangent and toward the normal, `s` mm along it (what [`point`](Self::point)
+    /// adds to the start).
     #[inline]
-    fn offsets(&self, s: f64) -> (f64, f64) {
+    pub(crate) fn offsets(&self, s: f64) -> (f64, f64) {
         let k = self.kappa;
         if k < STRAIGHT {
             return (s, 0.5 * k * s * s);
@@ -174,6 +177,34 @@ fn any_normal(t: DVec3) -> DVec3 {
     (DVec3::Y - t * t.y)
         .try_normalize()
         .unwrap_or_else(|| (DVec3::X - t * t.x).normalize())
+}
+
+/// The samples of an arc, `h` mm apart, made at the first obstacle that needs them and then
+/// kept for the others (the same points, so the same clearances).
+struct LazyPoints<'a> {
+    arc: &'a Arc,
+    n: usize,
+    h: f64,
+    points: Vec<DVec3>,
+}
+
+impl<'a> LazyPoints<'a> {
+    fn new(arc: &'a Arc, n: usize, h: f64) -> Self {
+        Self {
+            arc,
+            n,
+            h,
+            points: Vec::new(),
+        }
+    }
+
+    fn get(&mut self) -> &[DVec3] {
+        if self.points.is_empty() {
+            let (arc, h) = (self.arc, self.h);
+            self.points = (0..=self.n).map(|i| arc.point(i as f64 * h)).collect();
+        }
+        &self.points
+    }
 }
 
 #[cfg(test)]

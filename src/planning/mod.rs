@@ -14,7 +14,7 @@ mod shape;
 pub use arc::Arc;
 pub use field::{FieldSpec, random_field};
 pub use lattice::{HEADING_CELL, LATERAL_CELL, SLICE};
-pub use look_ahead::{Ahead, look_ahead};
+pub use look_ahead::{Ahead, AheadSamples, look_ahead, look_ahead_with};
 pub use plan::{CLEARANCE_SPACING, Desired, Plan};
 pub use problem::{Problem, reaches};
 pub use refusal::RefusalKeys;

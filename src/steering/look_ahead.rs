@@ -7,7 +7,7 @@
 
 use super::Steering;
 use crate::events::{Observer, ReplanReason};
-use crate::planning::{Arc, look_ahead};
+use crate::planning::{Arc, look_ahead_with};
 
 /// How far clear the path ahead must be before a hold is released, mm: at rest the estimate
 /// moves by the tracker's noise only, and a hold should not flicker with it.
@@ -76,7 +76,7 @@ impl Steering {
             kappa: r.needle_kappa,
             length: r.spec.look_ahead,
         };
-        let Some(found) = look_ahead(&path, &r.guarded) else {
+        let Some(found) = look_ahead_with(&path, &r.guarded, &r.ahead_samples) else {
             return;
         };
         self.route.ahead = Some(AheadView {

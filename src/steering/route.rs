@@ -28,6 +28,9 @@ pub(super) struct Replanner {
     pub(super) failing: bool,
     /// The scenario's keys a refusal names.
     pub(super) keys: crate::planning::RefusalKeys,
+    /// Where the guard's look-ahead (the needle's curvature, `planner.look_ahead` long) is
+    /// sampled.
+    pub(super) ahead_samples: crate::planning::AheadSamples,
 }
 
 /// Slack on the re-plan period, s: readings come on the tracker's clock, and a reading one
@@ -68,6 +71,13 @@ impl Replanner {
             replans: 0,
             failing: false,
             keys: crate::planning::RefusalKeys::of(sc),
+            ahead_samples: crate::planning::AheadSamples::of(&crate::planning::Arc {
+                start: glam::DVec3::ZERO,
+                tangent: glam::DVec3::Z,
+                normal: glam::DVec3::Y,
+                kappa: sc.needle.curvature,
+                length: sc.planner.look_ahead,
+            }),
         })
     }
 }

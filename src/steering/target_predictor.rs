@@ -46,10 +46,29 @@ impl Fit {
     }
 }
 
+/// The angular frequency of grid period `i`, rad/s.
+fn grid_omega(i: usize) -> f64 {
+    let (p_lo, p_hi, count) = PERIODS;
+    let period = p_lo * (p_hi / p_lo).powf(i as f64 / (count - 1) as f64);
+    std::f64::consts::TAU / period
+}
+
+/// [`grid_omega`] of each grid period, computed once.
+fn grid_omegas() -> &'static [f64; PERIODS.2] {
+    static OMEGAS: std::sync::OnceLock<[f64; PERIODS.2]> = std::sync::OnceLock::new();
+    OMEGAS.get_or_init(|| std::array::from_fn(grid_omega))
+}
+
+/// (sin ωt, cos ωt) of one sample's time at each grid period's ω.
+type Phases = [(f64, f64); PERIODS.2];
+
 /// The tracked target's recent positions and the motion fitted to them.
 #[derive(Debug, Clone, Default)]
 pub struct TargetPredictor {
     samples: VecDeque<(f64, DVec3)>,
+    /// Each sample's phases at the grid's periods, made once when it is taken: every refit of
+    /// the window reuses them (the same products, so the same fits, bit for bit).
+    phases: VecDeque<Phases>,
     fit: Option<Fit>,
     fitted_at: Option<f64>,
 }
@@ -65,8 +84,12 @@ impl TargetPredictor {
             return;
         }
         self.samples.push_back((time, position));
+        let omegas = grid_omegas();
+        self.phases
+            .push_back(std::array::from_fn(|i| (omegas[i] * time).sin_cos()));
         while self.samples.front().is_some_and(|(t, _)| time - t > WINDOW) {
             self.samples.pop_front();
+            self.phases.pop_front();
         }
         if self.fitted_at.is_none_or(|f| time - f >= REFIT_EVERY) {
             self.fit = self.fitted();
@@ -108,6 +131,7 @@ impl TargetPredictor {
             return None;
         }
         let (p_lo, p_hi, count) = PERIODS;
+        let window = Window::of(&self.samples)?;
         // (ω, residual) at each grid period fitted, and the best of them.
         let mut grid: Vec<(f64, f64)> = Vec::with_capacity(count);
         let mut best: Option<(f64, Fit, usize)> = None;
@@ -117,8 +141,8 @@ impl TargetPredictor {
             if period > SEEN_SHARE_TO_FIT * span {
                 break;
             }
-            let omega = std::f64::consts::TAU / period;
-            let Some((fit, residual)) = self.fit_at(omega) else {
+            let omega = grid_omegas()[i];
+            let Some((fit, residual)) = self.fit_at(omega, Some(i), &window) else {
                 grid.push((omega, f64::INFINITY));
                 continue;
             };
@@ -136,7 +160,7 @@ impl TargetPredictor {
                 let Some(omega) = parabola_vertex(three) else {
                     break;
                 };
-                let Some((f, r)) = self.fit_at(omega) else {
+                let Some((f, r)) = self.fit_at(omega, None, &window) else {
                     break;
                 };
                 if r < residual {
@@ -162,39 +186,77 @@ impl TargetPredictor {
         (amplitude >= 0.2 && rms <= 0.1_f64.max(0.15 * amplitude)).then_some(Fit { rms, ..fit })
     }
 
-    /// The least-squares sinusoids at `omega` and their summed squared residual (from the
-    /// normal equations: Σv² − kᵀ·Aᵀv per axis, with no second pass over the samples).
-    fn fit_at(&self, omega: f64) -> Option<(Fit, f64)> {
-        // Normal equations of [1, sin, cos], shared by the three axes.
-        let mut m = nalgebra::Matrix3::<f64>::zeros();
-        let mut rhs = [nalgebra::Vector3::<f64>::zeros(); 3];
-        let mut squares = 0.0;
-        let origin = self.samples.front()?.1;
-        for (t, p) in &self.samples {
-            let p = *p - origin;
-            let (s, c) = (omega * t).sin_cos();
-            let row = nalgebra::Vector3::new(1.0, s, c);
-            m += row * row.transpose();
-            for (k, v) in [p.x, p.y, p.z].into_iter().enumerate() {
-                rhs[k] += row * v;
+    /// The least-squares sinusoids at `omega` (grid period `grid`'s, whose phases are kept,
+    /// or another) and their summed squared residual (from the normal equations: Σv² −
+    /// kᵀ·Aᵀv per axis, with no second pass over the samples). `window`: the samples relative
+    /// to the first kept, and their summed squares.
+    fn fit_at(&self, omega: f64, grid: Option<usize>, window: &Window) -> Option<(Fit, f64)> {
+        // Normal equations of [1, sin, cos], shared by the three axes: the six sums of the
+        // symmetric matrix (each term as the outer product makes it: 1·s is s, s·c is c·s)
+        // and, per axis, Σv, Σs·v, Σc·v.
+        let (mut n, mut sum_s, mut sum_c) = (0.0, 0.0, 0.0);
+        let (mut sum_ss, mut sum_sc, mut sum_cc) = (0.0, 0.0, 0.0);
+        let mut sums = [[0.0; 3]; 3];
+        for (k, (p, (t, _))) in window.relative.iter().zip(&self.samples).enumerate() {
+            let (s, c) = match grid {
+                Some(i) => self.phases[k][i],
+                None => (omega * t).sin_cos(),
+            };
+            n += 1.0;
+            sum_s += s;
+            sum_c += c;
+            sum_ss += s * s;
+            sum_sc += s * c;
+            sum_cc += c * c;
+            for (axis, v) in [p.x, p.y, p.z].into_iter().enumerate() {
+                let r = &mut sums[axis];
+                r[0] += v;
+                r[1] += s * v;
+                r[2] += c * v;
             }
-            squares += p.length_squared();
         }
+        let m = nalgebra::Matrix3::new(
+            n, sum_s, sum_c, sum_s, sum_ss, sum_sc, sum_c, sum_sc, sum_cc,
+        );
         let chol = m.cholesky()?;
         let mut coefficients = [[0.0; 3]; 3];
         let mut explained = 0.0;
         for k in 0..3 {
-            let sol = chol.solve(&rhs[k]);
-            explained += sol.dot(&rhs[k]);
+            let rhs = nalgebra::Vector3::from(sums[k]);
+            let sol = chol.solve(&rhs);
+            explained += sol.dot(&rhs);
             coefficients[k] = [sol[0], sol[1], sol[2]];
         }
         let fit = Fit {
             omega,
-            origin,
+            origin: window.origin,
             coefficients,
             rms: 0.0,
         };
-        Some((fit, (squares - explained).max(0.0)))
+        Some((fit, (window.squares - explained).max(0.0)))
+    }
+}
+
+/// The samples as every fit of one refit takes them.
+struct Window {
+    /// The first kept position, mm: the others are relative to it.
+    origin: DVec3,
+    /// Each sample's position less the origin, mm.
+    relative: Vec<DVec3>,
+    /// Σ |relative|², mm².
+    squares: f64,
+}
+
+impl Window {
+    fn of(samples: &VecDeque<(f64, DVec3)>) -> Option<Self> {
+        let origin = samples.front()?.1;
+        let relative: Vec<DVec3> = samples.iter().map(|(_, p)| *p - origin).collect();
+        let squares = relative.iter().fold(0.0, |acc, p| acc + p.length_squared());
+        Some(Self {
+            origin,
+            relative,
+            squares,
+        })
     }
 }
 
