@@ -86,6 +86,30 @@ impl Tip for SpatialTip {
     }
 }
 
+/// One period on from `tip` along `arc` and the plain tracker's reading there (its noise
+/// `noise` drawn from a copy of `rng`), exactly as the general loop makes them: the tip, the
+/// true y, the reading and the generator after the draw; `None` for a reading that is not
+/// finite (the general loop then takes the tick).
+#[inline(always)]
+pub(super) fn advanced_and_read<T: Tip>(
+    tip: T,
+    arc: &ArcStep,
+    rng: &crate::sensing::rng::Xoshiro256pp,
+    noise: f64,
+) -> Option<(T, f64, f64, crate::sensing::rng::Xoshiro256pp)> {
+    let mut moved = tip;
+    moved.advance(arc);
+    let y = moved.y();
+    let mut measured = y;
+    let mut drawn = rng.clone();
+    if noise > 0.0 {
+        let g: f64 = StandardNormal.sample(&mut drawn);
+        measured += noise * g;
+    }
+    // Cannot be other than finite with validated noise.
+    measured.is_finite().then_some((moved, y, measured, drawn))
+}
+
 /// Why a tight loop handed back.
 pub(super) enum Exit {
     /// A limit, a boundary or a fit that is not in its steady state: nothing to do.
@@ -288,19 +312,11 @@ impl Session {
                     // The general loop solves the fit until the window is full.
                     break Exit::Limit;
                 }
-                let mut moved = tip;
-                moved.advance(&span.arc);
-                let y = moved.y();
-                let mut measured = y;
-                let mut drawn = rng.clone();
-                if noise > 0.0 {
-                    let g: f64 = StandardNormal.sample(&mut drawn);
-                    measured += noise * g;
-                }
-                if !measured.is_finite() {
-                    // Cannot happen with validated noise; the general loop takes this tick.
+                let Some((moved, y, measured, drawn)) =
+                    advanced_and_read(tip, &span.arc, &rng, noise)
+                else {
                     break Exit::Limit;
-                }
+                };
                 (tip, rng) = (moved, drawn);
                 time = next_clock;
                 clock += 1;

@@ -6,10 +6,8 @@
 //!
 //! [`Steering::on_arrival_reading`]: crate::steering::Steering::on_arrival_reading
 
-use rand_distr::{Distribution, StandardNormal};
-
 use super::Session;
-use super::cruise::{Exit, Span, Tip};
+use super::cruise::{Exit, Span, Tip, advanced_and_read};
 use crate::control::Action;
 use crate::events::Observer;
 use crate::plant::Needle;
@@ -57,19 +55,11 @@ impl Session {
                 if next_clock >= span.limit || tip.z_after(&span.arc) >= span.boundary {
                     break Exit::Limit;
                 }
-                let mut moved = tip;
-                Tip::advance(&mut moved, &span.arc);
-                let y = Tip::y(&moved);
-                let mut measured = y;
-                let mut drawn = rng.clone();
-                if noise > 0.0 {
-                    let g: f64 = StandardNormal.sample(&mut drawn);
-                    measured += noise * g;
-                }
-                if !measured.is_finite() {
-                    // Cannot happen with validated noise; the general loop takes this tick.
+                let Some((moved, y, measured, drawn)) =
+                    advanced_and_read(tip, &span.arc, &rng, noise)
+                else {
                     break Exit::Limit;
-                }
+                };
                 (tip, rng) = (moved, drawn);
                 time = next_clock;
                 clock += 1;
