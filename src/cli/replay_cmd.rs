@@ -48,11 +48,6 @@ pub fn replay(args: ReplayArgs) -> Result<()> {
         }
         replayed.extend(run.replay(r, &mut trace).iter().map(bits));
     }
-    let first_difference = recorded
-        .iter()
-        .zip(&replayed)
-        .position(|(a, b)| a != b)
-        .or((recorded.len() != replayed.len()).then(|| recorded.len().min(replayed.len())));
     // A run ends with a finish (the target depth, the time limit, a stop from outside) or a
     // stop of the motion (the app's run left): a journal that holds neither was cut short.
     let complete = run.finish().is_some()
@@ -60,6 +55,15 @@ pub fn replay(args: ReplayArgs) -> Result<()> {
             records.last(),
             Some(LinkRecord::StopMotion { .. } | LinkRecord::Halt { .. })
         );
+    // A journal cut short may end between an input and the command it caused: the replay's
+    // commands past the last one recorded are not a difference then.
+    let cut_after_input = !complete && replayed.len() > recorded.len();
+    let first_difference = recorded
+        .iter()
+        .zip(&replayed)
+        .position(|(a, b)| a != b)
+        .or((recorded.len() != replayed.len() && !cut_after_input)
+            .then(|| recorded.len().min(replayed.len())));
     let flips = run.steering().flips();
     let final_error = run
         .last_sample()
@@ -78,6 +82,11 @@ pub fn replay(args: ReplayArgs) -> Result<()> {
                 "duration_s": records.iter().map(LinkRecord::time).fold(0.0, f64::max),
                 "commands_recorded": recorded.len(),
                 "commands_replayed": replayed.len(),
+                "commands_past_the_end": if cut_after_input {
+                    replayed.len() - recorded.len()
+                } else {
+                    0
+                },
                 "first_difference": first_difference,
                 "complete": complete,
                 "finish": run.finish(),
@@ -100,9 +109,17 @@ pub fn replay(args: ReplayArgs) -> Result<()> {
             flips,
             alarms,
             final_error.map_or("?".into(), |e| format!("{e:+.3}")),
-            replayed.len(),
+            if cut_after_input {
+                recorded.len()
+            } else {
+                replayed.len()
+            },
             recorded.len(),
             match first_difference {
+                None if cut_after_input => format!(
+                    ", all equal to the live run's ({} more past the journal's end)",
+                    replayed.len() - recorded.len()
+                ),
                 None => ", all equal to the live run's".to_string(),
                 Some(i) => format!(", the first difference at command {}", i + 1),
             }

@@ -177,14 +177,22 @@ fn headless_journals_and_replay_checks_every_command_against_it() {
         live["final_measured_error_mm"]
     );
 
-    // Cut in half (a crash, a full disk): what it holds is replayed, and it says that the
-    // journal ends before the run did.
+    // Cut about half way (a crash, a full disk), between an input and the command it caused:
+    // what it holds is replayed, the command past its end is no difference, and it says that
+    // the journal ends before the run did.
     let records = needlesteer::link::journal::read_journal(&journal).expect("read");
     let cut = dir.path().join("cut.jsonl");
+    let at = (records.len() / 2..records.len())
+        .find(|&k| matches!(records[k], LinkRecord::Sent { .. }))
+        .expect("a command in the second half");
     let mut half = Vec::new();
-    write_records(&mut half, &records[..records.len() / 2]).expect("write");
+    write_records(&mut half, &records[..at]).expect("write");
     std::fs::write(&cut, half).expect("write");
     let (replayed, stderr) = replay(&cut);
+    assert!(
+        replayed["commands_past_the_end"].as_u64().unwrap_or(0) >= 1,
+        "{replayed}"
+    );
     assert_eq!(replayed["complete"], false, "{replayed}");
     assert_eq!(replayed["first_difference"], serde_json::Value::Null);
     assert!(stderr.contains("ends before the run did"), "{stderr}");
