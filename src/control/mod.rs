@@ -222,6 +222,18 @@ impl Controller {
         }
     }
 
+    /// The value s (mm) that [`decide`](Self::decide) would report at `input`, without its
+    /// decision: the pure sliding laws compute only their surface; a law with a state of its
+    /// own decides (so its state moves as it would).
+    #[inline]
+    pub fn surface_value(&mut self, input: &ControlInput) -> f64 {
+        match self {
+            Controller::Sliding(c) => c.surface.value(input),
+            Controller::Sliding3d(c) => c.vector(input).1,
+            other => other.decide(input).s,
+        }
+    }
+
     /// How long after the tracker first sees the tip the controller only keeps, s: no
     /// decision of its needs an estimate before then.
     pub fn holdoff(&self) -> f64 {

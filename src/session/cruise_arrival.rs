@@ -8,7 +8,6 @@
 
 use super::Session;
 use super::cruise::{Exit, Span, Tip, advanced_and_read};
-use crate::control::Action;
 use crate::events::Observer;
 use crate::plant::Needle;
 use crate::sensing::CaptureTruth;
@@ -70,19 +69,21 @@ impl Session {
                     tan_theta: Tip::tan_theta(&tip),
                     speed,
                 };
-                let (decision, outside_band, refused) = self.steer.on_arrival_reading(
+                let step = self.steer.on_arrival_reading(
                     time,
                     time - span.sensing_since,
                     measured,
                     &capture,
                     obs,
                 );
-                rejected += u32::from(refused);
-                if let Some(d) = decision.filter(|d| d.action != Action::Keep) {
-                    break Exit::Flip(d, outside_band);
+                rejected += u32::from(step.refused);
+                if step.acts
+                    && let Some(d) = self.steer.last_decision()
+                {
+                    break Exit::Flip(d, step.outside_band);
                 }
                 acc.error_sample(y - y_d);
-                acc.band_sample(outside_band, period);
+                acc.band_sample(step.outside_band, period);
                 let tan = Tip::tan_theta(&tip).abs();
                 if !angle_warned && tan > tan_max {
                     break Exit::AngleWarning;

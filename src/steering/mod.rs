@@ -251,6 +251,36 @@ impl Steering {
         speed: f64,
         watched: bool,
     ) -> (Decision, bool) {
+        let input = self.control_input(est, time, since_sensing, depth, speed);
+        // Where the arrival law decides, the paper's law gives only its s (the pure laws' full
+        // decision is not made).
+        let decision = match self.arrival_decision(time, since_sensing, depth, speed, watched) {
+            Some((action, reason)) => Decision {
+                action,
+                reason,
+                s: self.controller.surface_value(&input),
+            },
+            None => self.controller.decide(&input),
+        };
+        (decision, self.outside_band(&input, decision.s))
+    }
+
+    /// Whether s (mm) at `input` is outside the band (never in the hold-off).
+    #[inline]
+    fn outside_band(&self, input: &ControlInput, s: f64) -> bool {
+        input.since_sensing >= self.controller.holdoff() && self.controller.outside_band(input, s)
+    }
+
+    /// The controller's input on estimate `est` (see [`decision_on`](Self::decision_on)).
+    #[inline]
+    fn control_input(
+        &self,
+        est: Estimate,
+        time: f64,
+        since_sensing: f64,
+        depth: f64,
+        speed: f64,
+    ) -> ControlInput {
         // At the reading's capture depth (the tip's on a rig may be a later one).
         let want = self.desired(self.last_depth);
         let lateral = self
@@ -263,7 +293,7 @@ impl Steering {
         } else {
             self.predicted(est)
         };
-        let input = ControlInput {
+        ControlInput {
             time,
             since_sensing,
             e: est.y - want.y,
@@ -272,27 +302,18 @@ impl Steering {
             bevel: self.schedule.bevel,
             lateral,
             roll: self.schedule.roll,
-        };
-        let paper = self.controller.decide(&input);
-        let outside = since_sensing >= self.controller.holdoff()
-            && self.controller.outside_band(&input, paper.s);
-        let decision = match self.arrival_decision(time, since_sensing, depth, speed, watched) {
-            Some((action, reason)) => Decision {
-                action,
-                reason,
-                s: paper.s,
-            },
-            None => paper,
-        };
-        (decision, outside)
+        }
     }
 
     /// The arrival law's reading `value` (found, finite) on the session's tight loop: exactly
     /// what [`on_reading`](Self::on_reading) does with it for a planar law with no plan, no
     /// tracked target, no latency, automatic flips and the needle advancing, but the carrying
     /// out of a rotation, which the caller does with [`apply`](Self::apply) when the decision
-    /// is not to keep. Returns the decision (none before the filter has a state), whether s is
-    /// outside the band and whether the filter's gate refused the reading.
+    /// is not to keep. Returns whether the decision (kept as [`last_decision`]
+    /// (Self::last_decision), none before the filter has a state) is to act, whether s is
+    /// outside the band and whether the filter's gate refused the reading: three flags, not
+    /// the decision itself, since a struct handed back through memory at every reading costs
+    /// the loop a stalled load.
     #[inline]
     pub(crate) fn on_arrival_reading<O: Observer>(
         &mut self,
@@ -301,7 +322,7 @@ impl Steering {
         value: f64,
         capture: &CaptureTruth,
         obs: &mut O,
-    ) -> (Option<Decision>, bool, bool) {
+    ) -> ArrivalStep {
         let depth = capture.z;
         self.warn_refusal_once(time, depth, obs);
         let out = self.observe_arrival(time, Some(value), capture);
@@ -312,23 +333,35 @@ impl Steering {
         self.estimation.last_estimate = out.estimate;
         self.last_depth = depth;
         self.last_speed = capture.speed;
-        let decided = out.estimate.map(|est| {
-            self.decision_on(
-                est,
-                time,
-                since_sensing,
-                depth,
-                capture.speed,
-                O::WANTS_TICKS,
-            )
-        });
-        let decision = decided.map(|(d, _)| d);
-        self.last_decision = decision;
-        (
-            decision,
-            decided.is_some_and(|(_, outside)| outside),
-            out.rejected,
-        )
+        let mut step = ArrivalStep {
+            acts: false,
+            outside_band: false,
+            refused: out.rejected,
+        };
+        let Some(est) = out.estimate else {
+            self.last_decision = None;
+            return step;
+        };
+        // Each branch writes its own decision: one value merged from two would be built on
+        // the stack and copied, a stalled load at every reading.
+        let speed = capture.speed;
+        let input = self.control_input(est, time, since_sensing, depth, speed);
+        let s = match self.arrival_decision(time, since_sensing, depth, speed, O::WANTS_TICKS) {
+            Some((action, reason)) => {
+                let s = self.controller.surface_value(&input);
+                step.acts = action != Action::Keep;
+                self.last_decision = Some(Decision { action, reason, s });
+                s
+            }
+            None => {
+                let d = self.controller.decide(&input);
+                step.acts = d.action != Action::Keep;
+                self.last_decision = Some(d);
+                d.s
+            }
+        };
+        step.outside_band = self.outside_band(&input, s);
+        step
     }
 
     /// The latest decision.
@@ -340,6 +373,17 @@ impl Steering {
     pub fn switching_threshold(&self) -> Option<f64> {
         self.controller.switching_threshold()
     }
+}
+
+/// What the tight loop needs of one reading (see [`Steering::on_arrival_reading`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ArrivalStep {
+    /// The decision is to act (not to keep the bevel).
+    pub(crate) acts: bool,
+    /// s was outside the band.
+    pub(crate) outside_band: bool,
+    /// The filter's gate refused the reading.
+    pub(crate) refused: bool,
 }
 
 /// The component on axis `axis` (0: x, 1: y) of the bending direction at roll `roll`, rad.
