@@ -11,11 +11,13 @@
 //!
 //! 1. **Inputs and utilities**: [`scenario`] (the TOML a run is made of, validated),
 //!    [`palette`], [`shutdown`] (signals and panics as one stop request), [`process_memory`],
-//!    [`gray_jpeg`].
+//!    [`gray_jpeg`], [`wall_clock`] (Unix seconds and their UTC date, for recordings and the
+//!    teaching history).
 //! 2. **Models**: [`kinematics`] (the needle tip's exact arcs), [`tissue`] (layers and their
 //!    curvature), [`mechanics`] (the physics beyond the kinematic model), [`sensing`] (the
 //!    trackers and the estimators), [`control`] (the flip controllers), [`design`] (eq. 11, 20
-//!    and 21: the gains and s_s).
+//!    and 21: the gains and s_s), [`planning`] (obstacles, exact arcs, the planner and why it
+//!    refuses).
 //! 3. **The event vocabulary**: [`events`] ([`events::Tick`], [`events::Event`],
 //!    [`events::Observer`], [`events::Alarm`]), spoken by every insertion and heard by every
 //!    sink.
@@ -27,8 +29,9 @@
 //!    time; its Monte Carlo lanes), [`link`] (the controller side on OpenIGTLink, on
 //!    the wall clock, its journal and replay, and `rig`, the simulated tracker and robot), and
 //!    [`insertion`], the one interface a front end drives either through.
-//! 7. **Runs of many trials**: [`montecarlo`], [`stats`] (one set of metric names),
-//!    [`bench`](mod@bench) (the paper's experiments and beyond).
+//! 7. **Runs of many trials**: [`montecarlo`], [`stats`] (one set of metric names, the one
+//!    percentile and median), [`bench`](mod@bench) (the paper's experiments and beyond), and
+//!    [`teaching`] (exercises, scores, the ghost and the history of attempts).
 //! 8. **Front ends**, behind cargo features: `render` (wgpu + WGSL), `rerun_sink` (the Rerun
 //!    stream), `app` (the clinician's egui app), and [`cli`] (the command line over all of
 //!    them).

@@ -91,15 +91,9 @@ pub struct LinkedStats {
 }
 
 impl LinkedStats {
-    /// The `q` quantile (0–1) of the sample-to-command latency, s.
+    /// The `q` quantile (0–1, nearest rank) of the sample-to-command latency, s.
     pub fn latency_quantile(&self, q: f64) -> Option<f64> {
-        if self.latencies.is_empty() {
-            return None;
-        }
-        let mut v = self.latencies.clone();
-        v.sort_by(f64::total_cmp);
-        let i = ((v.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
-        v.get(i).copied()
+        (!self.latencies.is_empty()).then(|| crate::stats::percentile(&self.latencies, q))
     }
 }
 

@@ -11,10 +11,12 @@
 //! up to 65 536 trials, then within 0.1 %), so a summary of any number of trials can
 //! stream; the result is bit-identical for the same trials in the same order.
 
+mod order;
 mod quantile;
 
 use serde::{Deserialize, Serialize};
 
+pub use order::{median, percentile};
 pub use quantile::{EXACT_LIMIT, RELATIVE_WIDTH, StreamQuantile};
 
 use crate::session::TrialMetrics;

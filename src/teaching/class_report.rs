@@ -19,7 +19,7 @@ struct Trainee<'a> {
 
 /// The median of `v`, `None` when it is empty.
 fn median(v: Vec<f64>) -> Option<f64> {
-    (!v.is_empty()).then(|| crate::bench::stats::median(&v))
+    (!v.is_empty()).then(|| crate::stats::median(&v))
 }
 
 fn mm(v: Option<f64>) -> String {

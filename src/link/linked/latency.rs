@@ -22,8 +22,7 @@ impl LinkedRun {
         if v.len() < LATENCY_SAMPLES {
             return;
         }
-        v.sort_by(f64::total_cmp);
-        let median = v[v.len() / 2];
+        let median = crate::stats::median(v);
         self.latency_samples = None;
         self.stats.latency_measured_s = Some(median);
         if (0.0..=LATENCY_PLAUSIBLE).contains(&median) {
