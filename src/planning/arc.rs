@@ -9,6 +9,10 @@ use super::shape::Obstacle;
 /// Below this curvature (1/mm) an arc is computed as a straight line.
 const STRAIGHT: f64 = 1e-9;
 
+/// How near the truth an arc's clearance is found, mm: [`Arc::clearance`] is a lower bound
+/// within it, and [`Arc::clears`] refuses only arcs that come within it of a margin.
+pub const CLEARANCE_TOLERANCE: f64 = 0.01;
+
 /// One constant-curvature arc, mm and 1/mm.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Arc {
@@ -120,37 +124,113 @@ impl Arc {
             .then_some(s.clamp(0.0, self.length))
     }
 
-    /// A lower bound on the clearance of every point of the arc to `obstacles`, mm, from
-    /// samples at most `spacing` mm apart: a signed distance changes by at most the distance
-    /// moved, so no point between two samples is closer than theirs less half the spacing.
+    /// The clearance of the arc to `obstacles`, mm: the least over every point of it, as a
+    /// lower bound within [`CLEARANCE_TOLERANCE`] of the truth. From samples at most `spacing`
+    /// mm apart, refined where it matters: a signed distance changes by at most the distance
+    /// moved, so between two samples h mm apart with clearances a and b no point is nearer
+    /// than (a + b − h)/2, and an interval whose bound could be the least is halved until it
+    /// is within the tolerance (Piyavskii's bound for a 1-Lipschitz function).
     pub fn clearance(&self, obstacles: &[Obstacle], spacing: f64) -> f64 {
         let (n, h) = self.samples(spacing);
         let mid = self.point(self.length / 2.0);
         let mut points = LazyPoints::new(self, n, h);
         let mut least = f64::INFINITY;
         for o in obstacles {
-            // Every sample is within length/2 of the midpoint: none is nearer than this.
+            // Every point is within length/2 of the midpoint: none is nearer than this.
             if o.clearance(mid) - self.length / 2.0 >= least {
                 continue;
             }
-            for p in points.get() {
-                least = least.min(o.clearance(*p));
-            }
+            let values: Vec<f64> = points.get().iter().map(|p| o.clearance(*p)).collect();
+            least = least.min(self.least_of(o, &values, h, least));
         }
-        least - h / 2.0
+        least
     }
 
-    /// Whether [`clearance`](Self::clearance) at `spacing` is ≥ 0, found faster: an obstacle
-    /// farther from the midpoint than half the length and half the spacing is skipped, and
-    /// the first sample nearer than half the spacing ends it.
+    /// Whether [`clearance`](Self::clearance) is ≥ 0: every point of the arc keeps out of
+    /// every margin, to within [`CLEARANCE_TOLERANCE`] (an arc nearer than that to touching
+    /// is refused). Faster than the clearance itself: an obstacle farther from the midpoint
+    /// than half the length is skipped, a sample inside a margin ends it, and an interval is
+    /// halved only while its bound is below zero.
     pub fn clears(&self, obstacles: &[Obstacle], spacing: f64) -> bool {
+        self.blocked_by(obstacles, spacing).is_none()
+    }
+
+    /// The index of the first of `obstacles` whose margin the arc enters (as
+    /// [`clears`](Self::clears) finds it), `None` if it clears them all.
+    pub fn blocked_by(&self, obstacles: &[Obstacle], spacing: f64) -> Option<usize> {
         let (n, h) = self.samples(spacing);
         let mid = self.point(self.length / 2.0);
         let mut points = LazyPoints::new(self, n, h);
-        obstacles.iter().all(|o| {
-            o.clearance(mid) - self.length / 2.0 >= h / 2.0
-                || points.get().iter().all(|p| o.clearance(*p) >= h / 2.0)
-        })
+        obstacles
+            .iter()
+            .position(|o| !self.keeps_out_of(o, mid, &mut points, h))
+    }
+
+    /// Whether the arc, its midpoint `mid` and its samples `points` `h` mm apart, keeps out of
+    /// `o`'s margin.
+    fn keeps_out_of(&self, o: &Obstacle, mid: DVec3, points: &mut LazyPoints, h: f64) -> bool {
+        if o.clearance(mid) - self.length / 2.0 >= 0.0 {
+            return true;
+        }
+        let pts = points.get();
+        let mut before = o.clearance(pts[0]);
+        if before < 0.0 {
+            return false;
+        }
+        for (i, p) in pts.iter().enumerate().skip(1) {
+            let after = o.clearance(*p);
+            if after < 0.0
+                || (before + after < h
+                    && !self.interval_clears(o, (i - 1) as f64 * h, h, before, after))
+            {
+                return false;
+            }
+            before = after;
+        }
+        true
+    }
+
+    /// Whether the `h` mm of the arc from `s` (its ends' clearances to `o` `a` and `b`, both
+    /// ≥ 0) keep out of `o`'s margin, halving the interval while its bound is below zero.
+    fn interval_clears(&self, o: &Obstacle, s: f64, h: f64, a: f64, b: f64) -> bool {
+        if a + b >= h {
+            return true;
+        }
+        if h <= CLEARANCE_TOLERANCE {
+            return false;
+        }
+        let half = h / 2.0;
+        let m = o.clearance(self.point(s + half));
+        m >= 0.0
+            && self.interval_clears(o, s, half, a, m)
+            && self.interval_clears(o, s + half, half, m, b)
+    }
+
+    /// The least clearance to `o` of the arc sampled `h` mm apart with clearances `values`, as
+    /// a lower bound within [`CLEARANCE_TOLERANCE`]; intervals that cannot hold anything below
+    /// `known` (a least already found elsewhere) are not refined.
+    fn least_of(&self, o: &Obstacle, values: &[f64], h: f64, known: f64) -> f64 {
+        let mut best = values.iter().copied().fold(known, f64::min);
+        let mut bound = f64::INFINITY;
+        let mut open: Vec<(f64, f64, f64, f64)> = values
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| (i as f64 * h, h, w[0], w[1]))
+            .collect();
+        while let Some((s, len, a, b)) = open.pop() {
+            let lower = 0.5 * (a + b - len);
+            if lower >= best - CLEARANCE_TOLERANCE {
+                bound = bound.min(lower.min(best));
+                continue;
+            }
+            let half = len / 2.0;
+            let m = o.clearance(self.point(s + half));
+            best = best.min(m);
+            open.push((s, half, a, m));
+            open.push((s + half, half, m, b));
+        }
+        // Below every sample found, and within the tolerance of the least of them.
+        bound.min(best).max(best - CLEARANCE_TOLERANCE)
     }
 
     /// How many intervals of at most `spacing` mm cover it, and their length.
@@ -260,32 +340,64 @@ mod tests {
     }
 
     #[test]
-    fn the_clearance_bound_is_never_above_the_true_one() {
-        let sphere = Obstacle {
-            name: "s".into(),
-            shape: super::super::Shape::Sphere {
-                center: DVec3::new(0.0, 3.0, 50.0),
-                radius: 1.0,
-            },
-            margin: 0.5,
-        };
-        let arc = Arc::through(DVec3::ZERO, DVec3::Z, DVec3::new(0.0, 0.4, 100.0)).unwrap();
-        // The arc's closest point to the centre, found finely.
-        let truth = (0..=100_000)
-            .map(|i| sphere.clearance(arc.point(arc.length * i as f64 / 100_000.0)))
-            .fold(f64::INFINITY, f64::min);
-        for spacing in [0.1, 0.5, 2.0, 10.0] {
-            let bound = arc.clearance(std::slice::from_ref(&sphere), spacing);
-            assert!(bound <= truth + 1e-12, "{spacing}: {bound} > {truth}");
-            assert!(
-                bound >= truth - spacing,
-                "{spacing}: {bound} far below {truth}"
+    fn the_clearance_is_found_within_its_tolerance_and_clears_agrees_with_the_truth() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut grazing = 0;
+        for case in 0..300 {
+            let q = DVec3::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-4.0..4.0),
+                rng.random_range(20.0..100.0),
             );
-            assert_eq!(
-                arc.clears(std::slice::from_ref(&sphere), spacing),
-                bound >= 0.0,
-                "{spacing}"
-            );
+            let arc = Arc::through(DVec3::ZERO, DVec3::Z, q).unwrap();
+            // An obstacle whose margin comes within ±0.3 mm of the arc at a random point.
+            let s = rng.random_range(0.0..arc.length);
+            let near = arc.point(s);
+            let away = (arc.normal * rng.random_range(-1.0..1.0)
+                + DVec3::X * rng.random_range(-1.0..1.0))
+            .normalize_or(DVec3::X);
+            let radius = rng.random_range(0.3..1.2);
+            let gap = rng.random_range(-0.3..0.3);
+            let shape = if case % 2 == 0 {
+                super::super::Shape::Sphere {
+                    center: near + away * (radius + 0.5 + gap),
+                    radius,
+                }
+            } else {
+                let c = near + away * (radius + 0.5 + gap);
+                let axis = away.cross(arc.tangent_at(s)).normalize_or(DVec3::X) * 4.0;
+                super::super::Shape::Capsule {
+                    from: c - axis,
+                    to: c + axis,
+                    radius,
+                }
+            };
+            let o = [Obstacle {
+                name: "o".into(),
+                shape,
+                margin: 0.5,
+            }];
+            let truth = (0..=200_000)
+                .map(|i| o[0].clearance(arc.point(arc.length * i as f64 / 200_000.0)))
+                .fold(f64::INFINITY, f64::min);
+            for spacing in [0.5, 2.0] {
+                let bound = arc.clearance(&o, spacing);
+                assert!(bound <= truth + 1e-9, "{case}: {bound} > {truth}");
+                assert!(
+                    bound >= truth - CLEARANCE_TOLERANCE - 1e-9,
+                    "{case}: {bound} far below {truth}"
+                );
+                let clears = arc.clears(&o, spacing);
+                assert!(!clears || truth >= -1e-9, "{case}: clears at {truth}");
+                assert!(
+                    clears || truth < CLEARANCE_TOLERANCE,
+                    "{case}: refused at {truth}"
+                );
+            }
+            grazing += usize::from(truth.abs() < 0.25);
         }
+        // Most cases are the ones the old bound got wrong: within half a spacing of touching.
+        assert!(grazing > 150, "{grazing}");
     }
 }

@@ -24,13 +24,23 @@ pub const LATERAL_CELL: f64 = 0.1;
 pub const HEADING_CELL: f64 = 0.002;
 
 /// How the lattice search ended without a path.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum LatticeEnd {
     /// No pose of the lattice is left that can still reach the target: blocked at this
     /// resolution. `poses`: how many it expanded.
-    Blocked { poses: usize },
+    Blocked {
+        /// Poses expanded.
+        poses: usize,
+        /// How often each obstacle refused an arc.
+        hits: Vec<u32>,
+    },
     /// The time budget ran out first.
-    OutOfTime { poses: usize },
+    OutOfTime {
+        /// Poses expanded.
+        poses: usize,
+        /// How often each obstacle refused an arc.
+        hits: Vec<u32>,
+    },
 }
 
 struct Pose {
@@ -60,15 +70,27 @@ fn merged(arcs: Vec<Arc>) -> Vec<Arc> {
     out
 }
 
+/// How far past the first slice with a way to the target the search goes on for others, mm.
+pub const WINDOW: f64 = 10.0;
+
 /// Search the plane of `p`'s start tangent and the lateral axis for arcs around the obstacles.
-/// Returns the arcs from the start to the target and the poses expanded.
+/// Returns the ways found (each the arcs from the start to the target: every one from the
+/// first slice that has one and the [`WINDOW`] mm after it) and the poses expanded.
 pub fn search(
     p: &Problem,
     time_budget: f64,
     began: Instant,
-) -> Result<(Vec<Arc>, usize), LatticeEnd> {
+) -> Result<(Vec<Vec<Arc>>, usize), LatticeEnd> {
     let obstacles = p.obstacles;
-    let clear = |a: &Arc| a.clears(obstacles, CLEARANCE_SPACING);
+    // How often each obstacle refused an arc: those that close the way.
+    let mut hits = vec![0u32; obstacles.len()];
+    let clear = |a: &Arc, hits: &mut Vec<u32>| match a.blocked_by(obstacles, CLEARANCE_SPACING) {
+        Some(i) => {
+            hits[i] += 1;
+            false
+        }
+        None => true,
+    };
     let across = (DVec3::Y - p.tangent * p.tangent.y)
         .try_normalize()
         .unwrap_or(DVec3::X);
@@ -100,19 +122,30 @@ pub fn search(
     };
     let mut depth = p.start.z;
     let mut expanded = 0usize;
+    let mut found = Vec::new();
+    let mut first_found: Option<f64> = None;
     while !frontier.is_empty() {
         if began.elapsed().as_secs_f64() > time_budget {
-            return Err(LatticeEnd::OutOfTime { poses: expanded });
+            return Err(LatticeEnd::OutOfTime {
+                poses: expanded,
+                hits,
+            });
         }
-        // Each pose of this slice: the last arc, then one slice on with each curvature.
+        // Each pose of this slice: the last arc. The paths that end here are candidates; the
+        // search goes on `WINDOW` mm past the first for others (the caller keeps the one that
+        // keeps farthest from the margins: the needle follows it with an error).
         for &i in &frontier {
             let (q, t) = (poses[i].position, poses[i].tangent);
             if let Some(last) = Arc::through(q, t, p.target)
                 && last.kappa <= p.kappa_max
-                && clear(&last)
+                && clear(&last, &mut hits)
             {
-                return Ok((path_to(&poses, i, last), expanded));
+                found.push(path_to(&poses, i, last));
+                first_found.get_or_insert(depth);
             }
+        }
+        if first_found.is_some_and(|z| depth >= z + WINDOW) {
+            break;
         }
         let next = depth + SLICE;
         if next >= p.target.z {
@@ -139,7 +172,7 @@ pub fn search(
                 };
                 let arc = probe.cut(s);
                 let (end, end_tangent) = (arc.end(), arc.end_tangent());
-                if !reaches(end, end_tangent, p.target, p.kappa_max) || !clear(&arc) {
+                if !reaches(end, end_tangent, p.target, p.kappa_max) || !clear(&arc, &mut hits) {
                     continue;
                 }
                 let key = cell(end, end_tangent);
@@ -159,5 +192,12 @@ pub fn search(
         frontier = following;
         depth = next;
     }
-    Err(LatticeEnd::Blocked { poses: expanded })
+    if found.is_empty() {
+        Err(LatticeEnd::Blocked {
+            poses: expanded,
+            hits,
+        })
+    } else {
+        Ok((found, expanded))
+    }
 }

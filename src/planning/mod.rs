@@ -11,7 +11,7 @@ mod refusal;
 mod rrt;
 mod shape;
 
-pub use arc::Arc;
+pub use arc::{Arc, CLEARANCE_TOLERANCE};
 pub use field::{FieldSpec, random_field};
 pub use lattice::{HEADING_CELL, LATERAL_CELL, SLICE};
 pub use look_ahead::{Ahead, AheadSamples, look_ahead, look_ahead_with};

@@ -33,6 +33,8 @@ pub struct RefusalKeys {
     pub time_budget: f64,
     /// `planner.max_nodes`.
     pub max_nodes: usize,
+    /// `planner.max_samples`.
+    pub max_samples: usize,
 }
 
 impl RefusalKeys {
@@ -54,7 +56,23 @@ impl RefusalKeys {
             initial_bevel: if sc.needle.initial_bevel >= 0 { 1 } else { -1 },
             time_budget: sc.planner.time_budget,
             max_nodes: sc.planner.max_nodes,
+            max_samples: sc.planner.max_samples,
         }
+    }
+
+    /// " (most often \"a\" (margin m mm), …)" for the obstacles `closing`; nothing for none.
+    fn named(&self, closing: &[String]) -> String {
+        if closing.is_empty() {
+            return String::new();
+        }
+        let names: Vec<String> = closing
+            .iter()
+            .map(|n| match self.margin(n) {
+                Some(m) => format!("\"{n}\" (margin {m:.2} mm)"),
+                None => format!("\"{n}\""),
+            })
+            .collect();
+        format!(" (most often {})", names.join(", "))
     }
 
     /// The margin of obstacle `name`, mm, as the scenario gives it.
@@ -130,10 +148,20 @@ impl RefusalKeys {
                     -self.initial_bevel
                 )
             }
-            NoPlan::Blocked { .. } | NoPlan::NotFound { .. } => format!(
-                "every way found enters a margin: lower the obstacles' margins or \
-                 planner.clearance (now {:.2} mm, added to each), or move the target",
+            NoPlan::Blocked { closing, .. } => format!(
+                "every way found enters a margin{}: lower the margins or planner.clearance \
+                 (now {:.2} mm, added to each), or move the target",
+                self.named(closing),
                 self.clearance
+            ),
+            NoPlan::NotFound { closing, .. } => format!(
+                "every way the tree tried enters a margin{}: lower the margins or \
+                 planner.clearance (now {:.2} mm, added to each), move the target, or let it \
+                 search longer (planner.max_samples, now {}; planner.max_nodes, now {})",
+                self.named(closing),
+                self.clearance,
+                self.max_samples,
+                self.max_nodes
             ),
             NoPlan::OutOfTime { .. } => format!(
                 "raise planner.time_budget (now {:.3} s), or lower planner.clearance (now {:.2} \

@@ -72,18 +72,31 @@ pub enum NoPlan {
     },
     /// The tree's node budget was spent, or it stopped growing, without a path: the way is
     /// blocked or narrower than the tree found.
-    #[error("no path found in {nodes} nodes: the way is blocked or too narrow")]
+    #[error(
+        "no path found in {nodes} nodes ({samples} samples): the way is blocked or too \
+         narrow{}",
+        closed_by(.closing)
+    )]
     NotFound {
         /// Nodes grown.
         nodes: usize,
+        /// Samples drawn.
+        samples: usize,
+        /// The obstacles that refused the search's arcs most often, the most first (at most
+        /// three): those that close the way.
+        closing: Vec<String>,
     },
     /// In the plane, no path of the lattice's arcs (switching at its slice depths) gets round
     /// the obstacles: the way is blocked at that resolution.
     #[error(
         "blocked: no path in the plane gets round the obstacles (searched {poses} poses at \
-         {slice} mm slices, cells {lateral} mm × {heading} rad)"
+         {slice} mm slices, cells {lateral} mm × {heading} rad){}",
+        closed_by(.closing)
     )]
     Blocked {
+        /// The obstacles that refused the lattice's arcs most often, the most first (at most
+        /// three).
+        closing: Vec<String>,
         /// Poses expanded.
         poses: usize,
         /// The lattice's slice depth, mm.
@@ -94,13 +107,42 @@ pub enum NoPlan {
         heading: f64,
     },
     /// The time budget was spent first.
-    #[error("no path found within the time budget ({seconds:.3} s, {nodes} nodes)")]
+    #[error(
+        "no path found within the time budget ({seconds:.3} s, {nodes} nodes){}",
+        closed_by(.closing)
+    )]
     OutOfTime {
         /// Nodes grown.
         nodes: usize,
         /// The budget, s.
         seconds: f64,
+        /// The obstacles that refused the search's arcs most often (as for `NotFound`).
+        closing: Vec<String>,
     },
+}
+
+/// "; closed by a, b" for the names `closing`, nothing for none.
+fn closed_by(closing: &[String]) -> String {
+    if closing.is_empty() {
+        return String::new();
+    }
+    let names: Vec<String> = closing.iter().map(|n| format!("\"{n}\"")).collect();
+    format!(
+        "; the arcs it tried were refused most often by {}",
+        names.join(", ")
+    )
+}
+
+/// The names of the (at most three) obstacles with the most `hits`, the most first (the first
+/// of equals); none with no hit.
+pub(super) fn closing(obstacles: &[super::shape::Obstacle], hits: &[u32]) -> Vec<String> {
+    let mut order: Vec<usize> = (0..hits.len()).filter(|&i| hits[i] > 0).collect();
+    order.sort_by(|&a, &b| hits[b].cmp(&hits[a]).then(a.cmp(&b)));
+    order
+        .into_iter()
+        .take(3)
+        .map(|i| obstacles[i].name.clone())
+        .collect()
 }
 
 impl NoPlan {
@@ -181,22 +223,29 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
     if clear(&direct) {
         return Ok(done(vec![direct], 0));
     }
+    use super::lattice::{self, LatticeEnd};
+    if !p.planar {
+        // In 3D the planar answer first: the lattice in the plane of the start's tangent and
+        // the lateral axis, its last arc to the target in any plane. Where it finds a way that
+        // is a 3D way; where it finds none, a way may still leave the plane, and the tree looks.
+        if let Ok((ways, poses)) = lattice::search(p, spec.time_budget, began) {
+            return Ok(done(widest(p, ways, &clear), poses));
+        }
+    }
     if p.planar {
-        use super::lattice::{self, LatticeEnd};
         return match lattice::search(p, spec.time_budget, began) {
-            Ok((arcs, poses)) => {
-                let arcs = shortened(p, &arcs, &clear).unwrap_or(arcs);
-                Ok(done(arcs, poses))
-            }
-            Err(LatticeEnd::Blocked { poses }) => Err(NoPlan::Blocked {
+            Ok((ways, poses)) => Ok(done(widest(p, ways, &clear), poses)),
+            Err(LatticeEnd::Blocked { poses, hits }) => Err(NoPlan::Blocked {
+                closing: closing(obstacles, &hits),
                 poses,
                 slice: lattice::SLICE,
                 lateral: lattice::LATERAL_CELL,
                 heading: lattice::HEADING_CELL,
             }),
-            Err(LatticeEnd::OutOfTime { poses }) => Err(NoPlan::OutOfTime {
+            Err(LatticeEnd::OutOfTime { poses, hits }) => Err(NoPlan::OutOfTime {
                 nodes: poses,
                 seconds: spec.time_budget,
+                closing: closing(obstacles, &hits),
             }),
         };
     }
@@ -214,11 +263,27 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
         parent: 0,
         arc: None,
     }];
+    let mut slabs = Slabs::new(p.start.z);
+    slabs.insert(0, p.start.z);
     // The tree has stopped growing: every reachable way is blocked (or too narrow for it).
     let stall_limit = 2000;
     let mut since_growth = 0;
+    // How often each obstacle refused an arc the tree tried: those that close the way.
+    let mut hits = vec![0u32; obstacles.len()];
+    let refused = |a: &Arc, hits: &mut Vec<u32>| match a.blocked_by(obstacles, CLEARANCE_SPACING) {
+        Some(i) => {
+            hits[i] += 1;
+            true
+        }
+        None => false,
+    };
+    let mut samples = 0;
     for iteration in 0.. {
-        if nodes.len() >= spec.max_nodes || since_growth >= stall_limit {
+        samples = iteration;
+        if nodes.len() >= spec.max_nodes
+            || since_growth >= stall_limit
+            || iteration >= spec.max_samples
+        {
             break;
         }
         since_growth += 1;
@@ -226,6 +291,7 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
             return Err(NoPlan::OutOfTime {
                 nodes: nodes.len(),
                 seconds: spec.time_budget,
+                closing: closing(obstacles, &hits),
             });
         }
         let q = if rng.random::<f64>() < spec.goal_bias {
@@ -245,17 +311,7 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
                 continue;
             }
         };
-        let Some(from) = nodes
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| reaches(n.position, n.tangent, q, p.kappa_max))
-            .min_by(|a, b| {
-                let da = (q - a.1.position).length_squared();
-                let db = (q - b.1.position).length_squared();
-                da.total_cmp(&db)
-            })
-            .map(|(i, _)| i)
-        else {
+        let Some(from) = slabs.nearest_reaching(&nodes, q, p.kappa_max) else {
             continue;
         };
         let n = &nodes[from];
@@ -264,10 +320,14 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
         };
         let arc = arc.cut(spec.step);
         let (end, end_tangent) = (arc.end(), arc.end_tangent());
-        if arc.length < 1e-6 || !reaches(end, end_tangent, p.target, p.kappa_max) || !clear(&arc) {
+        if arc.length < 1e-6
+            || !reaches(end, end_tangent, p.target, p.kappa_max)
+            || refused(&arc, &mut hits)
+        {
             continue;
         }
         since_growth = 0;
+        slabs.insert(nodes.len(), end.z);
         nodes.push(Node {
             position: end,
             tangent: end_tangent,
@@ -276,7 +336,7 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
         });
         if let Some(last) = Arc::through(end, end_tangent, p.target)
             && last.kappa <= p.kappa_max
-            && clear(&last)
+            && !refused(&last, &mut hits)
         {
             let mut arcs = vec![last];
             let mut at = nodes.len() - 1;
@@ -290,7 +350,110 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
             return Ok(done(arcs, grown));
         }
     }
-    Err(NoPlan::NotFound { nodes: nodes.len() })
+    Err(NoPlan::NotFound {
+        nodes: nodes.len(),
+        samples,
+        closing: closing(obstacles, &hits),
+    })
+}
+
+/// Depth of one slab of the tree's index, mm.
+const SLAB: f64 = 2.0;
+
+/// The tree's nodes indexed by depth slab, for the nearest node that can reach a sample: a
+/// node farther in depth than the best distance found cannot be nearer, so the slabs are
+/// visited outward from the sample's and the search ends at the first slab too far away. The
+/// node chosen is the linear scan's (the nearest, the first of equals), in far fewer tests.
+struct Slabs {
+    origin: f64,
+    nodes: Vec<Vec<usize>>,
+}
+
+impl Slabs {
+    fn new(origin: f64) -> Self {
+        Self {
+            origin,
+            nodes: Vec::new(),
+        }
+    }
+
+    fn slab(&self, z: f64) -> usize {
+        ((z - self.origin) / SLAB).floor().max(0.0) as usize
+    }
+
+    fn insert(&mut self, index: usize, z: f64) {
+        let s = self.slab(z);
+        if self.nodes.len() <= s {
+            self.nodes.resize_with(s + 1, Vec::new);
+        }
+        self.nodes[s].push(index);
+    }
+
+    /// The index of the nearest of `nodes` that reaches `q` with κ ≤ `kappa_max`, the lowest
+    /// index among equals.
+    fn nearest_reaching(&self, nodes: &[Node], q: DVec3, kappa_max: f64) -> Option<usize> {
+        let home = self.slab(q.z).min(self.nodes.len().saturating_sub(1));
+        let mut best: Option<(f64, usize)> = None;
+        // How far in depth slab `s` is from q at the least.
+        let gap = |s: usize| {
+            let (lo, hi) = (
+                self.origin + s as f64 * SLAB,
+                self.origin + (s + 1) as f64 * SLAB,
+            );
+            (lo - q.z).max(q.z - hi).max(0.0)
+        };
+        let visit = |s: usize, best: &mut Option<(f64, usize)>| {
+            for &i in &self.nodes[s] {
+                let n = &nodes[i];
+                let d = (q - n.position).length_squared();
+                let better = best.is_none_or(|(bd, bi)| d < bd || (d == bd && i < bi));
+                if better && reaches(n.position, n.tangent, q, kappa_max) {
+                    *best = Some((d, i));
+                }
+            }
+        };
+        let too_far = |s: usize, best: &Option<(f64, usize)>| {
+            best.is_some_and(|(bd, _)| {
+                let g = gap(s);
+                g * g > bd
+            })
+        };
+        visit(home, &mut best);
+        let (mut down, mut up) = (home, home + 1);
+        loop {
+            let can_down = down > 0 && !too_far(down - 1, &best);
+            let can_up = up < self.nodes.len() && !too_far(up, &best);
+            if !can_down && !can_up {
+                break;
+            }
+            if can_down {
+                down -= 1;
+                visit(down, &mut best);
+            }
+            if can_up {
+                visit(up, &mut best);
+                up += 1;
+            }
+        }
+        best.map(|(_, i)| i)
+    }
+}
+
+/// Of the lattice's `ways`, each shortened, the one whose least clearance to the margins is
+/// the greatest (the first of equals).
+fn widest(p: &Problem, ways: Vec<Vec<Arc>>, clear: &dyn Fn(&Arc) -> bool) -> Vec<Arc> {
+    let mut best: Option<(f64, Vec<Arc>)> = None;
+    for way in ways {
+        let arcs = shortened(p, &way, clear).unwrap_or(way);
+        let clearance = arcs
+            .iter()
+            .map(|a| a.clearance(p.obstacles, CLEARANCE_SPACING))
+            .fold(f64::INFINITY, f64::min);
+        if best.as_ref().is_none_or(|(c, _)| clearance > *c) {
+            best = Some((clearance, arcs));
+        }
+    }
+    best.expect("at least one way").1
 }
 
 /// `arcs` up to the first pose from which one clear, steerable arc reaches the target, and

@@ -178,6 +178,10 @@ pub struct PlannerSpec {
     pub seed: u64,
     /// Most tree nodes before it gives up, the deterministic budget.
     pub max_nodes: usize,
+    /// Most samples the tree draws before it gives up (deterministic, like `max_nodes`; a
+    /// tree that grows but never reaches the target is stopped by it long before the time
+    /// budget).
+    pub max_samples: usize,
     /// Most wall-clock time for one plan, s; reported when it runs out first.
     pub time_budget: f64,
     /// Longest arc one extension of the tree adds, mm.
@@ -208,6 +212,7 @@ impl Default for PlannerSpec {
             curvature_safety: 0.9,
             seed: 1,
             max_nodes: 3000,
+            max_samples: 15_000,
             time_budget: 0.5,
             step: 10.0,
             goal_bias: 0.2,

@@ -1076,7 +1076,7 @@ fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
     assert_eq!(kept(&m), None);
     let before = end(&m);
     assert!(
-        m.edit_world(WorldEdit::MoveTarget { x: 0.0, y: 1.0 }),
+        m.edit_world(WorldEdit::MoveTarget { x: 0.0, y: -2.0 }),
         "{:?}",
         m.notice
     );

@@ -747,7 +747,7 @@ fn the_overlay_says_when_no_new_plan_reaches_the_moved_target() {
     assert!(
         h.state_mut()
             .model_mut()
-            .edit_world(WorldEdit::MoveTarget { x: 0.0, y: 1.0 })
+            .edit_world(WorldEdit::MoveTarget { x: 0.0, y: -2.0 })
     );
     h.run_steps(2);
     let said = h

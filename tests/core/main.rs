@@ -10,6 +10,7 @@ mod design_property;
 mod lanes;
 mod mechanics;
 mod planning;
+mod planning_brute_force;
 mod polyfit;
 mod scenarios;
 mod session;

@@ -92,7 +92,7 @@ fn where_there_is_no_way_it_says_why() {
     let wall = [sphere("wall", DVec3::new(0.0, 0.0, 60.0), 20.0)];
     let blocked = planning::plan(&problem(&wall, target, false), &spec);
     assert!(
-        matches!(blocked, Err(NoPlan::NotFound { .. })),
+        matches!(&blocked, Err(NoPlan::NotFound { closing, .. }) if closing == &["wall"]),
         "{blocked:?}"
     );
     // In the plane the lattice search shows it: blocked, not merely not found.
@@ -102,6 +102,34 @@ fn where_there_is_no_way_it_says_why() {
         "{flat:?}"
     );
     assert!(flat.unwrap_err().to_string().starts_with("blocked"));
+    // In the plane, a way closed by two of three obstacles names those two, the one ahead of
+    // the target not at all (the search never gets there; in 3D a way goes round them).
+    let closed = [
+        sphere("upper", DVec3::new(0.0, 1.6, 50.0), 1.5),
+        sphere("lower", DVec3::new(0.0, -1.6, 50.0), 1.5),
+        sphere("beyond", DVec3::new(0.0, 6.0, 100.0), 0.5),
+    ];
+    {
+        let answer = planning::plan(&problem(&closed, target, true), &spec);
+        let closing = match &answer {
+            Err(NoPlan::Blocked { closing, .. } | NoPlan::NotFound { closing, .. }) => closing,
+            other => panic!("{other:?}"),
+        };
+        let mut names = closing.clone();
+        names.sort();
+        assert_eq!(names, ["lower", "upper"], "{answer:?}");
+        assert!(answer.unwrap_err().to_string().contains("\"upper\""));
+    }
+    // The tree's sample budget bounds a search that grows but never gets through.
+    let few = PlannerSpec {
+        max_samples: 50,
+        ..spec
+    };
+    let early = planning::plan(&problem(&wall, target, false), &few);
+    assert!(
+        matches!(early, Err(NoPlan::NotFound { samples, .. }) if samples <= 50),
+        "{early:?}"
+    );
     let far = DVec3::new(0.0, 30.0, 120.0);
     let out = planning::plan(&problem(&[], far, false), &spec);
     assert!(

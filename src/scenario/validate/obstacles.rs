@@ -135,6 +135,14 @@ pub(super) fn check_planner(c: &mut Checker, sc: &Scenario) {
         false,
         "nodes",
     );
+    c.range(
+        "planner.max_samples",
+        p.max_samples as f64,
+        1.0,
+        100_000_000.0,
+        false,
+        "samples",
+    );
     c.range("planner.time_budget", p.time_budget, 0.0, 60.0, true, "s");
     c.range("planner.step", p.step, 0.0, 200.0, true, "mm");
     c.range("planner.goal_bias", p.goal_bias, 0.0, 1.0, false, "");
