@@ -6,8 +6,8 @@
 //!
 //! # The crate in layers
 //!
-//! Each layer uses only the layers above it; no two modules import each other (checked by
-//! `tests/core/architecture.rs`; the map with the data flow is `docs/architecture.md`).
+//! Each layer uses only its own and the layers above it, and no two modules import each other
+//! (both checked by `tests/core/architecture.rs`; the map with the data flow is `docs/architecture.md`).
 //!
 //! 1. **Inputs and utilities**: [`scenario`] (the TOML a run is made of, validated),
 //!    [`palette`], [`shutdown`] (signals and panics as one stop request), [`process_memory`],
@@ -20,7 +20,8 @@
 //!    refuses).
 //! 3. **The event vocabulary**: [`events`] ([`events::Tick`], [`events::Event`],
 //!    [`events::Observer`], [`events::Alarm`]), spoken by every insertion and heard by every
-//!    sink.
+//!    sink; [`trial_metrics`] (what one insertion measured, whoever moved the needle) and
+//!    [`stats`] (the metrics of many, under one set of names; the one percentile and median).
 //! 4. **The controller side**: [`steering`] (estimate → decision → flip, the budget, the
 //!    clinician's authority, the speed guard), whoever moves the needle.
 //! 5. **What is shown**: [`scene`] (the renderer-agnostic snapshot every view reads).
@@ -29,9 +30,8 @@
 //!    time; its Monte Carlo lanes), [`link`] (the controller side on OpenIGTLink, on
 //!    the wall clock, its journal and replay, and `rig`, the simulated tracker and robot), and
 //!    [`insertion`], the one interface a front end drives either through.
-//! 7. **Runs of many trials**: [`montecarlo`], [`stats`] (one set of metric names, the one
-//!    percentile and median), [`bench`](mod@bench) (the paper's experiments and beyond), and
-//!    [`teaching`] (exercises, scores, the ghost and the history of attempts).
+//! 7. **Runs of many trials**: [`montecarlo`], [`bench`](mod@bench) (the paper's experiments
+//!    and beyond), and [`teaching`] (exercises, scores, the ghost and the history of attempts).
 //! 8. **Front ends**, behind cargo features: `render` (wgpu + WGSL), `rerun_sink` (the Rerun
 //!    stream), `app` (the clinician's egui app), and [`cli`] (the command line over all of
 //!    them).
@@ -68,4 +68,5 @@ pub mod stats;
 pub mod steering;
 pub mod teaching;
 pub mod tissue;
+pub mod trial_metrics;
 pub mod wall_clock;

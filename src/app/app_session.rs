@@ -8,7 +8,7 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialMetrics};
 use crate::steering::Authority;
 
-use super::clinician_run::{ClinicianFrame, ClinicianRun};
+use super::clinician_run::{ClinicianRun, RunInput};
 use super::recording::{ClinicianInput, RecordingWriter};
 use super::run_views::RunViews;
 
@@ -143,7 +143,7 @@ impl ClinicianRun for AppSession {
         self.session.is_finished()
     }
 
-    fn advance(&mut self, frame: &ClinicianFrame, recorder: Option<&mut RecordingWriter>) -> f64 {
+    fn advance(&mut self, frame: &RunInput, recorder: Option<&mut RecordingWriter>) -> f64 {
         let dt = (frame.wall_dt.max(0.0) * frame.time_scale).min(MAX_FRAME_STEP);
         if !frame.paused && !self.session.is_finished() && dt > 0.0 {
             self.apply(

@@ -13,13 +13,13 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialMetrics};
 use crate::steering::Authority;
 
-use super::linked_rig::LinkStatus;
+use super::link_worker::LinkStatus;
 use super::recording::RecordingWriter;
 use super::run_views::RunViews;
 
 /// The clinician's input to a run for one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ClinicianFrame {
+pub struct RunInput {
     /// Wall-clock seconds since the last frame.
     pub wall_dt: f64,
     /// Simulated seconds per wall-clock second (a simulation's; a linked run's clock is the
@@ -51,7 +51,7 @@ pub trait ClinicianRun {
     /// One frame of the clinician's input; ticks and events go to the views and to
     /// `recorder`. Returns the run seconds the frame stood for (a simulation's scaled time, a
     /// linked run's wall time).
-    fn advance(&mut self, frame: &ClinicianFrame, recorder: Option<&mut RecordingWriter>) -> f64;
+    fn advance(&mut self, frame: &RunInput, recorder: Option<&mut RecordingWriter>) -> f64;
 
     /// The clinician flips now. Returns the reaction time to advice, when known at once (a
     /// linked run's comes back with its next report).

@@ -14,7 +14,7 @@ use crate::scenario;
 use crate::steering::Authority;
 
 use super::gamepad::Gamepad;
-use super::model::{AppModel, FrameInput, ModelConfig};
+use super::model::{AppModel, ModelConfig, OperatorControls};
 use super::panels::guidance::GuidanceOverlay;
 use super::panels::help::HelpWindow;
 use super::panels::plots::PlotsPanel;
@@ -169,7 +169,7 @@ impl GuiApp {
         }
     }
 
-    fn read_input(&mut self, ctx: &egui::Context) -> FrameInput {
+    fn read_input(&mut self, ctx: &egui::Context) -> OperatorControls {
         let pad = self.gamepad.poll();
         self.gamepad_status = self.gamepad.status().to_string();
         let typing = ctx.egui_wants_keyboard_input();
@@ -205,7 +205,7 @@ impl GuiApp {
         if autopilot {
             self.model.teleop.autopilot = !self.model.teleop.autopilot;
         }
-        FrameInput {
+        OperatorControls {
             insert_held: insert,
             pedal: pad.pedal,
             flip: flip || pad.flip,

@@ -1,5 +1,5 @@
 //! A live linked run as the app drives it, behind [`ClinicianRun`]: the link's worker
-//! ([`LinkedRig`], on its own thread), its newest status, and the views' data its ticks and
+//! ([`LinkWorker`], on its own thread), its newest status, and the views' data its ticks and
 //! events fill. There is no truth here: the summary and the snapshot are what was measured.
 
 use std::sync::Arc;
@@ -9,24 +9,24 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::TrialMetrics;
 use crate::steering::Authority;
 
-use super::clinician_run::{ClinicianFrame, ClinicianRun};
-use super::linked_rig::{LinkStatus, LinkedRig};
+use super::clinician_run::{ClinicianRun, RunInput};
+use super::link_worker::{LinkStatus, LinkWorker};
 use super::recording::RecordingWriter;
 use super::run_views::RunViews;
 
 /// The app's live run over the link.
 pub struct LiveLinkedRun {
-    rig: LinkedRig,
+    worker: LinkWorker,
     status: LinkStatus,
     views: RunViews,
 }
 
 impl LiveLinkedRun {
-    /// The run of a started `rig`, drawn toward deflection `target_deflection` (mm).
-    pub fn new(rig: LinkedRig, target_deflection: f64) -> Self {
+    /// The run of a started link worker `worker`, drawn toward deflection `target_deflection` (mm).
+    pub fn new(worker: LinkWorker, target_deflection: f64) -> Self {
         Self {
-            status: rig.status(),
-            rig,
+            status: worker.status(),
+            worker,
             views: RunViews::new(target_deflection),
         }
     }
@@ -49,31 +49,27 @@ impl ClinicianRun for LiveLinkedRun {
         self.status.finish.is_some()
     }
 
-    fn advance(
-        &mut self,
-        frame: &ClinicianFrame,
-        mut recorder: Option<&mut RecordingWriter>,
-    ) -> f64 {
+    fn advance(&mut self, frame: &RunInput, mut recorder: Option<&mut RecordingWriter>) -> f64 {
         if frame.pressed && !frame.paused {
-            self.rig.press();
+            self.worker.press();
         }
-        self.rig
+        self.worker
             .request(if frame.paused { 0.0 } else { frame.speed });
-        for feed in self.rig.drain() {
+        for feed in self.worker.drain() {
             self.views.absorb(feed, recorder.as_deref_mut());
         }
-        self.status = self.rig.status();
+        self.status = self.worker.status();
         frame.wall_dt.max(0.0)
     }
 
     fn flip(&mut self, _recorder: Option<&mut RecordingWriter>) -> Option<f64> {
         // The reaction time comes back with the worker's next report.
-        self.rig.flip();
+        self.worker.flip();
         None
     }
 
     fn set_authority(&mut self, authority: Authority, _recorder: Option<&mut RecordingWriter>) {
-        self.rig.set_authority(authority);
+        self.worker.set_authority(authority);
     }
 
     fn snapshot<'a>(&'a self, scene: &'a SceneStatic) -> SceneSnapshot<'a> {
@@ -81,7 +77,7 @@ impl ClinicianRun for LiveLinkedRun {
     }
 
     fn stop(&mut self) {
-        self.rig.stop();
+        self.worker.stop();
     }
 
     fn summary(&self) -> (bool, TrialMetrics) {
@@ -100,7 +96,7 @@ impl ClinicianRun for LiveLinkedRun {
     }
 
     fn link_urls(&self) -> Option<(&str, &str)> {
-        Some((self.rig.tracker.as_str(), self.rig.robot.as_str()))
+        Some((self.worker.tracker.as_str(), self.worker.robot.as_str()))
     }
 
     fn received_image(&self) -> Option<Arc<ReceivedImage>> {

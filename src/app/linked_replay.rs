@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use anyhow::Result;
 
-use super::clinician_run::{ClinicianFrame, ClinicianRun};
+use super::clinician_run::{ClinicianRun, RunInput};
 use super::recording::RecordingWriter;
 use super::run_views::RunViews;
 use crate::link::journal::read_journal;
@@ -109,7 +109,7 @@ impl ClinicianRun for LinkedPlayback {
     }
 
     /// A replay moves only with its slider.
-    fn advance(&mut self, _frame: &ClinicianFrame, _recorder: Option<&mut RecordingWriter>) -> f64 {
+    fn advance(&mut self, _frame: &RunInput, _recorder: Option<&mut RecordingWriter>) -> f64 {
         0.0
     }
 

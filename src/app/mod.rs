@@ -3,7 +3,7 @@
 //! asks for confirmation (advisory) or only advises (manual). Units: mm, s, rad.
 //!
 //! The state lives in [`model::AppModel`] (no GUI types, driven directly by the tests); the
-//! GUI (`gui`, `panels`, `viewport`) only reads it and feeds it one [`model::FrameInput`] per
+//! GUI (`gui`, `panels`, `viewport`) only reads it and feeds it one [`model::OperatorControls`] per
 //! frame. The session runs on simulated time advanced by each frame's wall-clock time: it
 //! never waits for a frame.
 
@@ -12,10 +12,10 @@ pub mod clinician_run;
 pub mod design_check;
 pub mod gamepad;
 pub mod gui;
-pub mod history;
+pub mod link_worker;
 pub mod linked_live;
 pub mod linked_replay;
-pub mod linked_rig;
+pub mod live_plots;
 pub mod model;
 mod panels;
 pub mod perf;

@@ -1,6 +1,6 @@
 //! The app's state without any GUI type: the scenario, the live run, teleoperation of the
 //! insertion speed, the controller mode, recording and replay. The GUI reads it and feeds it
-//! one [`FrameInput`] per frame; the tests drive it directly. Units: mm, s, rad.
+//! one [`OperatorControls`] per frame; the tests drive it directly. Units: mm, s, rad.
 
 use std::path::{Path, PathBuf};
 
@@ -9,10 +9,10 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::steering::Authority;
 
 use super::app_session::AppSession;
-use super::clinician_run::{ClinicianFrame, ClinicianRun};
+use super::clinician_run::{ClinicianRun, RunInput};
 use super::design_check::DesignState;
+use super::link_worker::{LinkStatus, LinkWorker};
 use super::linked_live::LiveLinkedRun;
-use super::linked_rig::{LinkStatus, LinkedRig};
 use super::recording::{RecordingMeta, RecordingSummary, RecordingWriter, unix_now};
 use super::replay::Replay;
 use super::rerun_stream::{LiveFrame, RerunOutput, RerunStream, StreamTarget};
@@ -28,9 +28,9 @@ pub const REPEAT_REST_S: f64 = 10.0;
 /// How the notice of a refused edit of the world begins.
 const REFUSED_EDIT: &str = "not moved: ";
 
-/// The operator's input during one frame.
+/// What the operator's controls read during one frame (keys, pedal, flip button).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct FrameInput {
+pub struct OperatorControls {
     /// Insert key (Up/W) held: insert at the set speed.
     pub insert_held: bool,
     /// Gamepad pedal (right trigger), 0–1 of the set speed; None when no gamepad.
@@ -484,7 +484,7 @@ impl AppModel {
         let journal = self
             .recording_dir()
             .map(|d| d.join(crate::link::JOURNAL_FILE));
-        match LinkedRig::start(&sc, self.authority, journal.as_deref()) {
+        match LinkWorker::start(&sc, self.authority, journal.as_deref()) {
             Ok(rig) => {
                 self.link.tracker_url = rig.tracker.clone();
                 self.link.robot_url = rig.robot.clone();
@@ -536,7 +536,7 @@ impl AppModel {
     }
 
     /// Speed the session is commanded this frame, mm/s.
-    pub fn commanded_speed(&self, input: &FrameInput) -> f64 {
+    pub fn commanded_speed(&self, input: &OperatorControls) -> f64 {
         let (finished, time) = (self.live.is_finished(), self.live.time());
         if self.teleop.paused || finished || self.replay.is_some() {
             return 0.0;
@@ -555,7 +555,7 @@ impl AppModel {
     }
 
     /// Advance the live session by one frame of `wall_dt` seconds (scaled to simulated time).
-    pub fn advance(&mut self, wall_dt: f64, input: &FrameInput) {
+    pub fn advance(&mut self, wall_dt: f64, input: &OperatorControls) {
         self.advance_run(wall_dt, input);
         self.stream_frame();
     }
@@ -607,10 +607,10 @@ impl AppModel {
         }
     }
 
-    fn advance_run(&mut self, wall_dt: f64, input: &FrameInput) {
+    fn advance_run(&mut self, wall_dt: f64, input: &OperatorControls) {
         // A replay holds the live run: the clinician's input goes to the replay's slider only.
         let input = if self.replay.is_some() {
-            FrameInput::default()
+            OperatorControls::default()
         } else {
             *input
         };
@@ -618,7 +618,7 @@ impl AppModel {
             self.flip();
         }
         let pressing = input.insert_held || input.pedal.unwrap_or(0.0) > 0.02;
-        let frame = ClinicianFrame {
+        let frame = RunInput {
             wall_dt,
             time_scale: self.config.time_scale,
             speed: self.commanded_speed(&input),

@@ -1,4 +1,4 @@
-//! What the app draws of a run, whoever moves the needle: the needle path, the plot history
+//! What the app draws of a run, whoever moves the needle: the needle path, the live plots
 //! and the reaction times, filled from the run's ticks and events, and the outbox a stream
 //! takes them from once per frame.
 
@@ -6,8 +6,8 @@ use crate::events::{Event, Observer, Tick};
 use crate::scene::PathRecorder;
 use crate::teaching::ScoreKeeper;
 
-use super::history::History;
-use super::linked_rig::Feed;
+use super::link_worker::Feed;
+use super::live_plots::LivePlots;
 use super::recording::RecordingWriter;
 
 /// The views' data of one run.
@@ -15,7 +15,7 @@ pub struct RunViews {
     /// The needle path for the renderer.
     pub path: PathRecorder,
     /// Plot samples and events.
-    pub history: History,
+    pub plots: LivePlots,
     /// Reaction times to advised flips, s.
     pub reaction_times: Vec<f64>,
     /// Ticks and events not yet taken by a stream (collected only while Some).
@@ -33,11 +33,11 @@ pub struct Outbox {
     pub events: Vec<Event>,
 }
 
-/// Fans a run's output out to the path, the history, the recording and the outbox.
+/// Fans a run's output out to the path, the live plots, the recording and the outbox.
 pub struct Fanout<'a> {
     path: &'a mut PathRecorder,
     score: &'a mut ScoreKeeper,
-    history: &'a mut History,
+    plots: &'a mut LivePlots,
     /// The recording the ticks and events also go to.
     pub recorder: Option<&'a mut RecordingWriter>,
     outbox: Option<&'a mut Outbox>,
@@ -47,7 +47,7 @@ impl Observer for Fanout<'_> {
     fn on_tick(&mut self, tick: &Tick) {
         self.path.on_tick(tick);
         self.score.on_tick(tick);
-        self.history.on_tick(tick);
+        self.plots.on_tick(tick);
         if let Some(r) = self.recorder.as_deref_mut() {
             r.on_tick(tick);
         }
@@ -57,7 +57,7 @@ impl Observer for Fanout<'_> {
     }
     fn on_event(&mut self, event: &Event) {
         self.path.on_event(event);
-        self.history.on_event(event);
+        self.plots.on_event(event);
         if let Some(r) = self.recorder.as_deref_mut() {
             r.on_event(event);
         }
@@ -72,7 +72,7 @@ impl RunViews {
     pub fn new(target_deflection: f64) -> Self {
         Self {
             path: PathRecorder::new(),
-            history: History::new(target_deflection),
+            plots: LivePlots::new(target_deflection),
             reaction_times: Vec::new(),
             outbox: None,
             score: ScoreKeeper::default(),
@@ -84,7 +84,7 @@ impl RunViews {
         Fanout {
             path: &mut self.path,
             score: &mut self.score,
-            history: &mut self.history,
+            plots: &mut self.plots,
             recorder,
             outbox: self.outbox.as_mut(),
         }

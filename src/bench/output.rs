@@ -13,7 +13,7 @@ use super::report::BenchReport;
 use super::stats::COLUMNS;
 use super::sweep::SweepResult;
 use super::table;
-use crate::session::TrialMetrics;
+use crate::trial_metrics::TrialMetrics;
 
 /// One trial as a CSV row (flip depths joined with `;`). Units: mm, rad, s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

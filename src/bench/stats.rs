@@ -6,8 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::session::TrialMetrics;
 pub use crate::stats::{median, percentile};
+use crate::trial_metrics::TrialMetrics;
 
 /// How each column is computed, and why (printed under the bench's table and stored in its JSON).
 pub const COLUMNS: &[(&str, &str)] = &[

@@ -47,7 +47,7 @@ fn check(name: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
 }
 
 /// Run `design`.
-pub fn check_design(args: DesignArgs) -> Result<()> {
+pub fn run(args: DesignArgs) -> Result<()> {
     let loaded = match &args.scenario {
         Some(spec) => Some(scenario::load(spec)?.scenario),
         None => None,

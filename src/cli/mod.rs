@@ -77,7 +77,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate::simulate(args),
-        Some(Command::Design(args)) => design_cmd::check_design(args),
+        Some(Command::Design(args)) => design_cmd::run(args),
         Some(Command::Plan(args)) => plan_cmd::plan(args),
         Some(Command::Scenarios(args)) => scenarios_cmd::scenarios(args),
         Some(Command::Trainee(args)) => trainee_cmd::trainee(args),

@@ -14,8 +14,8 @@ use super::trial_args::{OutputArgs, TrialArgs, check_kept};
 use crate::bench::output::{TrialCsvWriter, write_text};
 use crate::montecarlo::for_each_chunk;
 use crate::scenario;
-use crate::session::TrialMetrics;
 use crate::stats::{TrialStats, TrialStatsBuilder};
+use crate::trial_metrics::TrialMetrics;
 
 /// Runs of at most this many trials print one line per trial.
 const TABLE_TRIALS: u64 = 20;

@@ -9,7 +9,7 @@ use crate::scene::{
     ControllerView, PathPoint, SceneSnapshot, SceneStatic, TipView, TransverseView,
     UltrasoundImage, kept_bevel_deflection,
 };
-use crate::session::TrialMetrics;
+use crate::trial_metrics::TrialMetrics;
 
 /// The owned part of a linked run's snapshot (everything but the static scene and the path), for
 /// a front end that builds its snapshot on another thread.

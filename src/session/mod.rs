@@ -10,7 +10,6 @@ mod cruise;
 mod cruise3d;
 mod cruise_arrival;
 pub mod lanes;
-mod metrics;
 mod snapshot;
 pub mod stepping;
 
@@ -18,7 +17,9 @@ use std::collections::VecDeque;
 
 use glam::{DMat3, DVec3};
 
-pub use metrics::{MetricsAccumulator, TrialMetrics};
+// A trial's metrics live below the session and the link (both report them); here for the
+// paths that name them with the session.
+pub use crate::trial_metrics::{MetricsAccumulator, TrialMetrics};
 
 use crate::control::Decision;
 use crate::events::{Event, Observer, Tick, WarningKind};

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 pub use order::{median, percentile};
 pub use quantile::{EXACT_LIMIT, RELATIVE_WIDTH, StreamQuantile};
 
-use crate::session::TrialMetrics;
+use crate::trial_metrics::TrialMetrics;
 
 /// The metrics of a run of trials (errors in mm, angles in rad). Key definitions: docs/metrics.md.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]

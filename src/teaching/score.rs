@@ -6,7 +6,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use crate::events::{Event, Observer, Tick};
-use crate::session::TrialMetrics;
+use crate::trial_metrics::TrialMetrics;
 
 /// One scored quantity: its key (the database's and the report's), its label, its unit and
 /// whether less is better.

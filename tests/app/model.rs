@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use needlesteer::app::design_check::Status;
-use needlesteer::app::model::{AppModel, FrameInput, ModelConfig, REPEAT_REST_S};
+use needlesteer::app::model::{AppModel, ModelConfig, OperatorControls, REPEAT_REST_S};
 use needlesteer::app::recording::RecordingSummary;
 use needlesteer::app::replay::Replay;
 use needlesteer::events::Event;
@@ -30,12 +30,12 @@ fn model(dir: Option<&Path>) -> AppModel {
 }
 
 const FRAME: f64 = 1.0 / 30.0;
-pub(crate) const HOLD: FrameInput = FrameInput {
+pub(crate) const HOLD: OperatorControls = OperatorControls {
     insert_held: true,
     pedal: None,
     flip: false,
 };
-const IDLE: FrameInput = FrameInput {
+const IDLE: OperatorControls = OperatorControls {
     insert_held: false,
     pedal: None,
     flip: false,
@@ -44,7 +44,7 @@ const IDLE: FrameInput = FrameInput {
 /// Run frames until `done` or `max_frames` (bounded).
 fn frames_until(
     m: &mut AppModel,
-    input: FrameInput,
+    input: OperatorControls,
     max_frames: usize,
     done: impl Fn(&AppModel) -> bool,
 ) -> usize {
@@ -77,7 +77,7 @@ fn holding_the_insert_key_advances_at_the_set_speed_and_release_stops() {
     for _ in 0..30 {
         m.advance(
             FRAME,
-            &FrameInput {
+            &OperatorControls {
                 insert_held: false,
                 pedal: Some(0.5),
                 flip: false,
@@ -116,7 +116,7 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
     let flips = m
         .shown()
         .views()
-        .history
+        .plots
         .events
         .iter()
         .filter(|e| matches!(e, Event::FlipStarted { .. }))
@@ -125,18 +125,18 @@ fn autopilot_runs_a_full_insertion_with_flips_in_the_event_list() {
         flips >= 2,
         "the controller flips during the insertion ({flips} flips)"
     );
-    assert_eq!(flips, m.shown().views().history.flips.len());
+    assert_eq!(flips, m.shown().views().plots.flips.len());
     assert!(
         m.shown()
             .views()
-            .history
+            .plots
             .events
             .iter()
             .any(|e| matches!(e, Event::TargetReached { .. }))
     );
     // Plot data: every tracker tick (20 Hz for 60 s) folded into depth columns, at most one
     // column per 0.05 mm of the path.
-    let h = &m.shown().views().history;
+    let h = &m.shown().views().plots;
     assert!(h.ticks > 1000, "{} ticks", h.ticks);
     let depth = m.snapshot().tip.position.z;
     assert!(
@@ -169,7 +169,7 @@ fn advisory_mode_waits_for_the_confirmation_and_records_the_reaction_time() {
         "advisory mode must not flip on its own"
     );
     assert!(sim(&m).advice().is_some());
-    m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
+    m.advance(FRAME, &OperatorControls { flip: true, ..IDLE });
     assert_eq!(sim(&m).flips(), flips + 1);
     let rt = m
         .shown()
@@ -235,7 +235,7 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     for _ in 0..15 {
         m.advance(FRAME, &IDLE);
     }
-    m.advance(FRAME, &FrameInput { flip: true, ..IDLE });
+    m.advance(FRAME, &OperatorControls { flip: true, ..IDLE });
     m.set_authority(Authority::Automatic);
     frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().is_finished());
     assert!(m.shown().is_finished());
@@ -308,13 +308,13 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
         m.advance(FRAME, &HOLD);
     }
     let (columns, points) = (
-        m.shown().views().history.columns.len(),
+        m.shown().views().plots.columns.len(),
         m.shown().views().path.points.len(),
     );
     for _ in 0..30 * 3600 {
         m.advance(FRAME, &IDLE);
     }
-    let h = &m.shown().views().history;
+    let h = &m.shown().views().plots;
     assert!(h.ticks > 72_000, "{} ticks", h.ticks);
     assert!(
         h.columns.len() <= columns + 1,
@@ -338,7 +338,7 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
     frames_until(&mut m, IDLE, 30 * 300, |m| m.shown().is_finished());
     assert!(m.shown().is_finished());
     let live = sim(&m).metrics();
-    let (live_time, live_ticks) = (m.shown().time(), m.shown().views().history.ticks);
+    let (live_time, live_ticks) = (m.shown().time(), m.shown().views().plots.ticks);
     drop(m);
     // ticks.csv: every tick in motion, one a second at rest (with the rest's last one).
     let ticks = std::fs::read_to_string(dir.join("ticks.csv")).expect("ticks");
@@ -351,7 +351,7 @@ fn an_idle_hour_stays_small_in_memory_and_on_disk_and_replays_exactly() {
     assert!(r.inputs.len() < 2000, "{} inputs", r.inputs.len());
     r.seek_end();
     assert_eq!(r.shown().time(), live_time, "bit-identical time");
-    assert_eq!(r.shown().views().history.ticks, live_ticks);
+    assert_eq!(r.shown().views().plots.ticks, live_ticks);
     assert_eq!(
         r.shown().session().expect("a simulated replay").metrics(),
         live
@@ -386,7 +386,7 @@ fn repeated_insertions_reset_between_runs_and_keep_memory_per_run() {
     assert!(m.trial() >= 3, "trial {}", m.trial());
     assert!(m.teleop.autopilot, "the autopilot drives every run");
     assert!(
-        m.shown().views().history.ticks < 2000,
+        m.shown().views().plots.ticks < 2000,
         "the history is the current run's"
     );
     let finished = std::fs::read_dir(tmp.path())
@@ -484,7 +484,7 @@ pub(crate) fn linked_model_with(
 /// Wall-clock frames (the linked rig runs on the wall clock) until `done`, at most `secs`.
 pub(crate) fn wall_frames(
     m: &mut AppModel,
-    input: FrameInput,
+    input: OperatorControls,
     secs: f64,
     done: impl Fn(&AppModel) -> bool,
 ) {
@@ -519,7 +519,7 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     assert!(
         m.shown()
             .views()
-            .history
+            .plots
             .columns
             .iter()
             .all(|c| c.high.error_true.is_none())
@@ -540,7 +540,7 @@ fn linked_the_app_shows_what_is_measured_and_stale_data_waits_for_a_new_press() 
     let st = m.link_status().expect("status");
     assert_eq!(st.alarm, None);
     assert!(st.speed_sent > 0.0);
-    assert!(m.shown().views().history.events.iter().any(|e| matches!(
+    assert!(m.shown().views().plots.events.iter().any(|e| matches!(
         e,
         Event::Alarm {
             alarm: Alarm::TrackerStale,
@@ -576,7 +576,7 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
         "the linked run reached the target"
     );
     wall_frames(&mut m, IDLE, 0.3, |_| false);
-    let live_events = m.shown().views().history.events.clone();
+    let live_events = m.shown().views().plots.events.clone();
     let live_points: Vec<_> = m.shown().views().path.points.clone();
     assert!(
         live_events.iter().any(|e| matches!(e, Event::Alarm { .. }))
@@ -600,7 +600,7 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
     let duration = m.replay().expect("replay").duration;
     assert!(m.replay().is_some_and(|r| r.linked().is_some()));
     m.seek_replay(duration + 1.0);
-    assert_eq!(m.shown().views().history.events, live_events, "the events");
+    assert_eq!(m.shown().views().plots.events, live_events, "the events");
     // Bit for bit (the first points' s is NaN, which `==` never equals).
     assert_eq!(
         format!("{:?}", m.shown().views().path.points),
@@ -628,10 +628,10 @@ fn a_linked_session_replays_from_its_folder_and_the_slider_seeks_both_ways() {
     );
     // Back to the middle: part of it; forward again: all of it.
     m.seek_replay(duration / 2.0);
-    assert!(m.shown().views().history.events.len() < live_events.len());
+    assert!(m.shown().views().plots.events.len() < live_events.len());
     assert!(m.snapshot().depth < end_depth);
     m.seek_replay(duration + 1.0);
-    assert_eq!(m.shown().views().history.events, live_events);
+    assert_eq!(m.shown().views().plots.events, live_events);
 }
 
 #[test]
@@ -757,7 +757,7 @@ fn the_app_stops_before_an_obstacle_and_a_flip_clears_the_way() {
     );
     let c = m.snapshot().controller.clearance.unwrap();
     assert!(c.ahead.unwrap() < 0.0 && c.tip.unwrap() > 0.0, "{c:?}");
-    m.advance(FRAME, &FrameInput { flip: true, ..HOLD });
+    m.advance(FRAME, &OperatorControls { flip: true, ..HOLD });
     let freed = frames_until(&mut m, HOLD, 300, |m| !held(m));
     assert!(freed < 300, "still held after the flip");
     frames_until(&mut m, HOLD, 120, |_| false);
@@ -1087,7 +1087,7 @@ fn a_dragged_target_no_plan_reaches_keeps_the_plan_and_says_so() {
     assert!(
         m.shown()
             .views()
-            .history
+            .plots
             .events
             .iter()
             .any(|e| e.describe().contains("no new plan, the last one is kept")),

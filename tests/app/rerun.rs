@@ -5,7 +5,7 @@
 #![cfg(feature = "gui")]
 
 use crate::rerun_cli::{Recording, RerunServer, verify};
-use needlesteer::app::model::{AppModel, FrameInput, ModelConfig};
+use needlesteer::app::model::{AppModel, ModelConfig, OperatorControls};
 use needlesteer::app::rerun_stream::{RerunStream, StreamTarget};
 use needlesteer::rerun_sink::entities as e;
 use needlesteer::scenario;
@@ -39,13 +39,13 @@ fn an_autopilot_run_streams_every_tick_to_a_rerun_server() {
     assert!(m.rerun().stream.is_some(), "{:?}", m.rerun().error);
     let mut frames = 0;
     while !m.shown().is_finished() && frames < 5_000 {
-        m.advance(0.1, &FrameInput::default());
+        m.advance(0.1, &OperatorControls::default());
         assert!(m.rerun().error.is_none(), "{:?}", m.rerun().error);
         frames += 1;
     }
     assert!(m.shown().is_finished());
-    let ticks = m.shown().views().history.ticks;
-    let surface_ticks = m.shown().views().history.surface_ticks;
+    let ticks = m.shown().views().plots.ticks;
+    let surface_ticks = m.shown().views().plots.surface_ticks;
     assert!(ticks > 1000, "{ticks} ticks");
     m.toggle_rerun(&StreamTarget::Spawn);
     assert!(
@@ -88,7 +88,7 @@ fn an_unreachable_viewer_is_a_clear_error() {
     assert_eq!(m.rerun().error.as_deref(), Some(err.as_str()));
     assert!(err.contains(&url) || err.contains("viewer"), "{err}");
     // The app model is unaffected and keeps running.
-    m.advance(1.0, &FrameInput::default());
+    m.advance(1.0, &OperatorControls::default());
     assert!(m.snapshot().tip.position.z > 0.0);
 }
 
@@ -135,7 +135,7 @@ fn an_edit_of_the_world_is_streamed_the_placed_sphere_logged_and_the_event_too()
     m.toggle_rerun(&StreamTarget::Connect(server.url()));
     assert!(m.rerun().stream.is_some(), "{:?}", m.rerun().error);
     for _ in 0..20 {
-        m.advance(0.1, &FrameInput::default());
+        m.advance(0.1, &OperatorControls::default());
     }
     assert!(m.edit_world(WorldEdit::AddSphere {
         center: [0.0, 5.0, 40.0],
@@ -143,7 +143,7 @@ fn an_edit_of_the_world_is_streamed_the_placed_sphere_logged_and_the_event_too()
         margin: 0.5,
     }));
     for _ in 0..20 {
-        m.advance(0.1, &FrameInput::default());
+        m.advance(0.1, &OperatorControls::default());
     }
     assert!(m.rerun().error.is_none(), "{:?}", m.rerun().error);
     m.toggle_rerun(&StreamTarget::Spawn);

@@ -117,7 +117,7 @@ fn the_autopilot_key_runs_an_insertion_with_flips_and_space_pauses_it() {
     assert!(run.is_finished(), "the insertion ends at the target depth");
     let flips = run
         .views()
-        .history
+        .plots
         .events
         .iter()
         .filter(|e| matches!(e, Event::FlipStarted { .. }))
@@ -533,7 +533,7 @@ fn advisory_mode_with_the_3d_controller_advises_a_roll_angle_and_f_carries_it_ou
         .model()
         .shown()
         .views()
-        .history
+        .plots
         .events
         .iter()
         .rev()
@@ -626,7 +626,7 @@ fn with_ctrl_the_mouse_places_moves_and_takes_away_an_obstacle_and_the_plan_foll
         (moved[2] - placed[2]).abs() < 1e-6,
         "{placed:?} -> {moved:?}"
     );
-    let events = &h.state().model().shown().views().history.events;
+    let events = &h.state().model().shown().views().plots.events;
     let edits = events
         .iter()
         .filter(|e| matches!(e, Event::WorldEdited { .. }))

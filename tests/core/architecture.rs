@@ -351,3 +351,84 @@ fn the_core_imports_no_ui_gpu_or_rerun_crate() {
         assert!(known.contains_key(&vec![c.to_string()]), "no module {c}");
     }
 }
+
+/// The layers of `src/lib.rs`'s map, top first: a module may use its own layer and those above.
+const LAYERS: &[&[&str]] = &[
+    &[
+        "scenario",
+        "palette",
+        "shutdown",
+        "process_memory",
+        "gray_jpeg",
+        "wall_clock",
+    ],
+    &[
+        "kinematics",
+        "tissue",
+        "mechanics",
+        "sensing",
+        "control",
+        "design",
+        "planning",
+    ],
+    &["events", "trial_metrics", "stats"],
+    &["steering"],
+    &["scene"],
+    &["plant", "session", "link", "insertion"],
+    &["montecarlo", "bench", "teaching"],
+    &["render", "rerun_sink", "app", "cli"],
+];
+
+/// Each use of a module of a lower layer than the user's (after [`LAYERS`]), and each
+/// top-level module on no layer.
+fn layer_violations(known: &BTreeMap<Module, String>) -> Vec<String> {
+    let layer_of = |m: &str| LAYERS.iter().position(|l| l.contains(&m));
+    let mut wrong: Vec<String> = known
+        .keys()
+        .filter_map(|m| m.first())
+        .collect::<BTreeSet<_>>()
+        .into_iter()
+        .filter(|t| layer_of(t).is_none())
+        .map(|t| format!("{t} is on no layer of the map"))
+        .collect();
+    for (m, deps) in imports(known) {
+        let Some(la) = m.first().and_then(|a| layer_of(a)) else {
+            continue;
+        };
+        for d in deps.iter().filter_map(|d| d.first()) {
+            if let Some(ld) = layer_of(d)
+                && ld > la
+            {
+                wrong.push(format!(
+                    "{} (layer {}) uses {d} (layer {})",
+                    name(&m),
+                    la + 1,
+                    ld + 1
+                ));
+            }
+        }
+    }
+    wrong
+}
+
+#[test]
+fn each_layer_uses_only_its_own_and_the_layers_above_it() {
+    let mut known = modules();
+    let wrong = layer_violations(&known);
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    // A planted use of the app from the scenario layer, and a module on no layer, are found.
+    known.insert(
+        vec!["scenario".into(), "planted".into()],
+        "use crate::app::gui::run;".into(),
+    );
+    known.insert(vec!["unmapped".into()], String::new());
+    let planted = layer_violations(&known);
+    assert_eq!(
+        planted,
+        [
+            "unmapped is on no layer of the map",
+            "scenario::planted (layer 1) uses app (layer 8)"
+        ],
+        "{planted:?}"
+    );
+}

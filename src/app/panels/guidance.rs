@@ -184,7 +184,7 @@ pub fn warnings(model: &AppModel) -> Vec<String> {
     }
     if run
         .views()
-        .history
+        .plots
         .last_dropout
         .is_some_and(|t| snap.time - t < 1.0)
     {

@@ -74,10 +74,10 @@ fn depth_plot<'a>(
 fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let ss = model.loaded().scenario.controller.switching_threshold;
-    let pts = run.views().history.depth_series(|s| s.surface);
+    let pts = run.views().plots.depth_series(|s| s.surface);
     let flips: Vec<[f64; 2]> = run
         .views()
-        .history
+        .plots
         .flips
         .iter()
         .map(|f| [f.depth, f.surface])
@@ -111,9 +111,9 @@ fn surface_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
 fn error_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let r = model.scene().target_radius;
-    let truth = run.views().history.depth_series(|s| s.error_true);
-    let meas = run.views().history.depth_series(|s| s.error_measured);
-    let lateral = run.views().history.depth_series(|s| s.lateral_error);
+    let truth = run.views().plots.depth_series(|s| s.error_true);
+    let meas = run.views().plots.depth_series(|s| s.error_measured);
+    let lateral = run.views().plots.depth_series(|s| s.lateral_error);
     depth_plot("plot_e", w, h, "error e (mm)", model, 2.0 * r).show(ui, |p| {
         p.span(
             Span::new("target ±r", -r..=r)
@@ -145,7 +145,7 @@ fn angle_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let tmax = model.scene().theta_max.to_degrees();
     let pts = run
         .views()
-        .history
+        .plots
         .depth_series(|s| Some(s.theta.to_degrees()));
     depth_plot("plot_theta", w, h, "θ (deg)", model, 1.3 * tmax).show(ui, |p| {
         p.hline(HLine::new("±θ*", tmax).color(bad()));
@@ -164,7 +164,7 @@ fn lag_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     let run = model.shown();
     let pts = run
         .views()
-        .history
+        .plots
         .depth_series(|s| s.roll_lag.map(f64::to_degrees));
     depth_plot("plot_roll_lag", w, h, "base − tip roll (deg)", model, 5.0).show(ui, |p| {
         p.line(
@@ -185,7 +185,7 @@ fn phase_plot(ui: &mut egui::Ui, model: &AppModel, w: f32, h: f32) {
     };
     let c = ctl.c;
     let ss = ctl.switching_threshold;
-    let traj = run.views().history.trajectory(|s| {
+    let traj = run.views().plots.trajectory(|s| {
         let e = s.error_estimated?;
         let r = if depth { s.error_slope? } else { s.error_rate? };
         Some([e, r])

@@ -264,7 +264,7 @@ fn design(ui: &mut egui::Ui, model: &mut AppModel, tradeoff_view: &mut TradeoffV
 
 fn events(ui: &mut egui::Ui, model: &AppModel) {
     ui.heading("Events");
-    let ev = &model.shown().views().history.events;
+    let ev = &model.shown().views().plots.events;
     egui::ScrollArea::vertical()
         .id_salt("events")
         .max_height(160.0)

@@ -6,11 +6,11 @@ use std::time::{Duration, Instant};
 
 use glam::DVec3;
 
-use super::super::client::{RobotReport, TrackerSample};
-use super::super::command::NeedleCommand;
-use super::super::journal::{JournalSink, LinkRecord, create_journal_file};
 use super::LinkedRun;
 use crate::events::Observer;
+use crate::link::client::{RobotReport, TrackerSample};
+use crate::link::command::NeedleCommand;
+use crate::link::journal::{JournalSink, LinkRecord, create_journal_file};
 use crate::scenario::Scenario;
 use crate::steering::Resume;
 

@@ -1,8 +1,8 @@
 //! The tracker's latency measured from its timestamps when the clocks are synced
 //! (`link.clock_synced`): the median of arrival − acquisition over the first samples.
 
-use super::super::client::TrackerSample;
 use super::{LATENCY_PLAUSIBLE, LATENCY_SAMPLES, LinkedRun};
+use crate::link::client::TrackerSample;
 
 impl LinkedRun {
     /// With synced clocks, the latency from the first samples' stamps, then compensated once.

@@ -2,9 +2,9 @@
 //! is dropped: speed 0 at the roll target, then the connections closed after the peers read it
 //! (docs/link.md, "Stopping").
 
-use super::super::journal::LinkRecord;
 use super::{CLOSE_LINGER, LinkedFinish, LinkedRun};
 use crate::events::{Event, Observer};
+use crate::link::journal::LinkRecord;
 use crate::shutdown::StopCause;
 
 impl LinkedRun {

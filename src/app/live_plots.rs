@@ -127,7 +127,7 @@ impl DepthColumn {
 
 /// Plot columns, flip markers and the latest events of one run.
 #[derive(Debug, Clone, Default)]
-pub struct History {
+pub struct LivePlots {
     /// Desired deflection y_d, mm (to turn readings into errors).
     pub target_deflection: f64,
     /// The ticks folded by depth, in the order they came.
@@ -159,7 +159,7 @@ pub struct FlipMark {
     pub surface: f64,
 }
 
-impl History {
+impl LivePlots {
     /// An empty history for a target at deflection `y_d` (mm).
     pub fn new(target_deflection: f64) -> Self {
         Self {
@@ -207,7 +207,7 @@ impl History {
     }
 }
 
-impl Observer for History {
+impl Observer for LivePlots {
     fn on_tick(&mut self, tick: &Tick) {
         let yd = self.target_deflection;
         let s = PlotSample {
@@ -273,7 +273,7 @@ mod tests {
 
     #[test]
     fn a_needle_at_rest_keeps_one_column_with_its_extremes() {
-        let mut h = History::new(0.0);
+        let mut h = LivePlots::new(0.0);
         for i in 0..100_000 {
             h.push(sample(0.0, (f64::from(i) * 0.7).sin()));
         }
@@ -287,7 +287,7 @@ mod tests {
 
     #[test]
     fn a_moving_needle_keeps_every_tick_a_column_apart() {
-        let mut h = History::new(0.0);
+        let mut h = LivePlots::new(0.0);
         for i in 0..1000 {
             h.push(sample(f64::from(i) * 0.1, f64::from(i)));
         }
@@ -299,7 +299,7 @@ mod tests {
 
     #[test]
     fn the_event_list_is_a_ring() {
-        let mut h = History::new(0.0);
+        let mut h = LivePlots::new(0.0);
         for i in 0..EVENTS_KEPT + 10 {
             h.on_event(&Event::Dropout {
                 time: i as f64,

@@ -1,4 +1,5 @@
-//! Per-trial metrics (the columns behind the paper's Table II). Errors are the true
+//! Per-trial metrics (the columns behind the paper's Table II), of a simulated session and a
+//! linked run alike. Errors are the true
 //! e = y − y_d sampled at every controller tick from sensing start to the target depth.
 
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! The app's linked rig: a [`LinkedRun`] on its own thread, so the command heartbeat and the
+//! The app's link worker: a [`LinkedRun`] on its own thread, so the command heartbeat and the
 //! safety guard keep their period whatever the frame rate (a minimised window, a slow frame),
 //! and the UI never waits on the network. The UI hands it the clinician's speed, presses,
 //! flips and mode changes, and takes back ticks, events and the latest measured view.
@@ -100,7 +100,7 @@ impl Observer for FeedObserver<'_> {
 }
 
 /// A linked run owned by a worker thread.
-pub struct LinkedRig {
+pub struct LinkWorker {
     controls: Arc<Mutex<Controls>>,
     feed: Receiver<Feed>,
     thread: Option<JoinHandle<()>>,
@@ -114,7 +114,7 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-impl LinkedRig {
+impl LinkWorker {
     /// Connect `sc` (its `[link]` table names the tracker and robot) in the background. Motion
     /// resumes after a stale-data alarm only on a new press ([`press`](Self::press)). With
     /// `journal`, what the controller side takes in is written there for replay (`link.jsonl.gz`).
@@ -192,7 +192,7 @@ impl LinkedRig {
     }
 }
 
-impl LinkedRig {
+impl LinkWorker {
     /// Stop: the worker sends speed 0 with the roll held, closes the connections and ends
     /// (waited for here). Dropping the rig does the same.
     pub fn stop(&mut self) {
@@ -203,7 +203,7 @@ impl LinkedRig {
     }
 }
 
-impl Drop for LinkedRig {
+impl Drop for LinkWorker {
     fn drop(&mut self) {
         self.stop();
     }
