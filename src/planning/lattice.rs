@@ -7,7 +7,7 @@
 //! of [`super::rrt`] could never say. Deterministic; exact arcs throughout, the cells only
 //! decide which poses to keep.
 
-use std::collections::HashMap;
+use std::collections::HashSet;
 use std::time::Instant;
 
 use glam::DVec3;
@@ -81,45 +81,8 @@ pub fn search(
     time_budget: f64,
     began: Instant,
 ) -> Result<(Vec<Vec<Arc>>, usize), LatticeEnd> {
-    let obstacles = p.obstacles;
-    // How often each obstacle refused an arc: those that close the way.
-    let mut hits = vec![0u32; obstacles.len()];
-    let clear = |a: &Arc, hits: &mut Vec<u32>| match a.blocked_by(obstacles, CLEARANCE_SPACING) {
-        Some(i) => {
-            hits[i] += 1;
-            false
-        }
-        None => true,
-    };
-    let across = (DVec3::Y - p.tangent * p.tangent.y)
-        .try_normalize()
-        .unwrap_or(DVec3::X);
-    // The plane's normal: an in-plane tangent τ bends toward ±(m × τ).
-    let m = p.tangent.cross(across);
-    let cell = |q: DVec3, t: DVec3| {
-        let lateral = (q - p.start).dot(across);
-        let heading = t.dot(across).atan2(t.dot(p.tangent));
-        (
-            (lateral / LATERAL_CELL).round() as i64,
-            (heading / HEADING_CELL).round() as i64,
-        )
-    };
-    let mut poses = vec![Pose {
-        position: p.start,
-        tangent: p.tangent,
-        parent: 0,
-        arc: None,
-    }];
+    let mut lattice = Lattice::new(p);
     let mut frontier = vec![0usize];
-    let path_to = |poses: &[Pose], mut at: usize, last: Arc| {
-        let mut arcs = vec![last];
-        while let Some(a) = poses[at].arc {
-            arcs.push(a);
-            at = poses[at].parent;
-        }
-        arcs.reverse();
-        merged(arcs)
-    };
     let mut depth = p.start.z;
     let mut expanded = 0usize;
     let mut found = Vec::new();
@@ -128,21 +91,16 @@ pub fn search(
         if began.elapsed().as_secs_f64() > time_budget {
             return Err(LatticeEnd::OutOfTime {
                 poses: expanded,
-                hits,
+                hits: lattice.hits,
             });
         }
-        // Each pose of this slice: the last arc. The paths that end here are candidates; the
-        // search goes on `WINDOW` mm past the first for others (the caller keeps the one that
-        // keeps farthest from the margins: the needle follows it with an error).
-        for &i in &frontier {
-            let (q, t) = (poses[i].position, poses[i].tangent);
-            if let Some(last) = Arc::through(q, t, p.target)
-                && last.kappa <= p.kappa_max
-                && clear(&last, &mut hits)
-            {
-                found.push(path_to(&poses, i, last));
-                first_found.get_or_insert(depth);
-            }
+        // The paths that end at this slice are candidates; the search goes on `WINDOW` mm past
+        // the first for others (the caller keeps the one that keeps farthest from the
+        // margins: the needle follows it with an error).
+        let before = found.len();
+        lattice.ways_from(&frontier, &mut found);
+        if found.len() > before {
+            first_found.get_or_insert(depth);
         }
         if first_found.is_some_and(|z| depth >= z + WINDOW) {
             break;
@@ -151,12 +109,107 @@ pub fn search(
         if next >= p.target.z {
             break;
         }
-        let mut cells: HashMap<(i64, i64), usize> = HashMap::new();
+        expanded += frontier.len();
+        frontier = lattice.slice_on(&frontier, next);
+        depth = next;
+    }
+    if found.is_empty() {
+        Err(LatticeEnd::Blocked {
+            poses: expanded,
+            hits: lattice.hits,
+        })
+    } else {
+        Ok((found, expanded))
+    }
+}
+
+/// The lattice of one search: its poses, the plane it lies in and what refused its arcs.
+struct Lattice<'a> {
+    p: &'a Problem<'a>,
+    /// The lateral axis of the plane.
+    across: DVec3,
+    /// The plane's normal: an in-plane tangent τ bends toward ±(normal × τ).
+    normal: DVec3,
+    poses: Vec<Pose>,
+    /// How often each obstacle refused an arc: those that close the way.
+    hits: Vec<u32>,
+}
+
+impl<'a> Lattice<'a> {
+    fn new(p: &'a Problem<'a>) -> Self {
+        let across = (DVec3::Y - p.tangent * p.tangent.y)
+            .try_normalize()
+            .unwrap_or(DVec3::X);
+        Self {
+            p,
+            across,
+            normal: p.tangent.cross(across),
+            poses: vec![Pose {
+                position: p.start,
+                tangent: p.tangent,
+                parent: 0,
+                arc: None,
+            }],
+            hits: vec![0; p.obstacles.len()],
+        }
+    }
+
+    /// Whether `a` clears every margin (counting the obstacle that refuses it).
+    fn clear(&mut self, a: &Arc) -> bool {
+        match a.blocked_by(self.p.obstacles, CLEARANCE_SPACING) {
+            Some(i) => {
+                self.hits[i] += 1;
+                false
+            }
+            None => true,
+        }
+    }
+
+    /// The cell of a pose at `q` heading along `t`: lateral offset and heading, rounded.
+    fn cell(&self, q: DVec3, t: DVec3) -> (i64, i64) {
+        let lateral = (q - self.p.start).dot(self.across);
+        let heading = t.dot(self.across).atan2(t.dot(self.p.tangent));
+        (
+            (lateral / LATERAL_CELL).round() as i64,
+            (heading / HEADING_CELL).round() as i64,
+        )
+    }
+
+    /// The arcs from the start to pose `at`, then `last`, each run on one circle joined.
+    fn path_to(&self, mut at: usize, last: Arc) -> Vec<Arc> {
+        let mut arcs = vec![last];
+        while let Some(a) = self.poses[at].arc {
+            arcs.push(a);
+            at = self.poses[at].parent;
+        }
+        arcs.reverse();
+        merged(arcs)
+    }
+
+    /// Each pose of `frontier` whose one arc to the target is clear and within the bound: its
+    /// way, added to `found`.
+    fn ways_from(&mut self, frontier: &[usize], found: &mut Vec<Vec<Arc>>) {
+        for &i in frontier {
+            let (q, t) = (self.poses[i].position, self.poses[i].tangent);
+            if let Some(last) = Arc::through(q, t, self.p.target)
+                && last.kappa <= self.p.kappa_max
+                && self.clear(&last)
+            {
+                found.push(self.path_to(i, last));
+            }
+        }
+    }
+
+    /// The poses one slice on from `frontier`, at depth `next`: straight and bending hardest
+    /// either way from each, those that clear every margin and can still reach the target, one
+    /// per cell.
+    fn slice_on(&mut self, frontier: &[usize], next: f64) -> Vec<usize> {
+        let p = self.p;
+        let mut cells: HashSet<(i64, i64)> = HashSet::new();
         let mut following = Vec::new();
-        for &i in &frontier {
-            expanded += 1;
-            let (q, t) = (poses[i].position, poses[i].tangent);
-            let side = m.cross(t).normalize();
+        for &i in frontier {
+            let (q, t) = (self.poses[i].position, self.poses[i].tangent);
+            let side = self.normal.cross(t).normalize();
             // Straight first: where two poses share a cell, the one kept has bent the least,
             // and keeps the most curvature for what comes after (a target that moves).
             for (kappa, normal) in [(0.0, side), (p.kappa_max, side), (p.kappa_max, -side)] {
@@ -172,32 +225,21 @@ pub fn search(
                 };
                 let arc = probe.cut(s);
                 let (end, end_tangent) = (arc.end(), arc.end_tangent());
-                if !reaches(end, end_tangent, p.target, p.kappa_max) || !clear(&arc, &mut hits) {
+                if !reaches(end, end_tangent, p.target, p.kappa_max) || !self.clear(&arc) {
                     continue;
                 }
-                let key = cell(end, end_tangent);
-                if cells.contains_key(&key) {
+                if !cells.insert(self.cell(end, end_tangent)) {
                     continue;
                 }
-                poses.push(Pose {
+                self.poses.push(Pose {
                     position: end,
                     tangent: end_tangent,
                     parent: i,
                     arc: Some(arc),
                 });
-                cells.insert(key, poses.len() - 1);
-                following.push(poses.len() - 1);
+                following.push(self.poses.len() - 1);
             }
         }
-        frontier = following;
-        depth = next;
-    }
-    if found.is_empty() {
-        Err(LatticeEnd::Blocked {
-            poses: expanded,
-            hits,
-        })
-    } else {
-        Ok((found, expanded))
+        following
     }
 }

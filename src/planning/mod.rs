@@ -5,6 +5,7 @@ mod arc;
 mod field;
 mod lattice;
 mod look_ahead;
+mod no_plan;
 mod plan;
 mod problem;
 mod refusal;

@@ -14,151 +14,13 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::arc::Arc;
+use super::lattice::{self, LatticeEnd};
+pub use super::no_plan::NoPlan;
+use super::no_plan::closing;
 use super::plan::{CLEARANCE_SPACING, Plan};
 use super::problem::{Problem, reaches};
 use super::shape::nearest;
 use crate::scenario::PlannerSpec;
-
-/// Why there is no plan.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum NoPlan {
-    /// No arc with κ ≤ κ_max reaches the target from the start (nor does any path: bending
-    /// hardest from the start gets farthest off the tangent).
-    #[error(
-        "the target is not reachable: it needs κ = {needed:.5} 1/mm, the plan may bend at most \
-         {available:.5} 1/mm"
-    )]
-    Unreachable {
-        /// The curvature of the one arc to it, 1/mm (∞: it is not ahead).
-        needed: f64,
-        /// κ_max, 1/mm.
-        available: f64,
-        /// Where the plan would start, mm.
-        from: DVec3,
-        /// The tip's unit tangent there.
-        tangent: DVec3,
-        /// The target, mm.
-        target: DVec3,
-    },
-    /// The start is inside an obstacle's margin.
-    #[error("the tip is inside the margin of obstacle {obstacle} ({clearance:.2} mm)")]
-    StartBlocked {
-        /// The obstacle's name.
-        obstacle: String,
-        /// The start's clearance, mm (negative).
-        clearance: f64,
-    },
-    /// The target is inside an obstacle's margin.
-    #[error("the target is inside the margin of obstacle {obstacle} ({clearance:.2} mm)")]
-    TargetBlocked {
-        /// The obstacle's name.
-        obstacle: String,
-        /// The target's clearance, mm (negative).
-        clearance: f64,
-    },
-    /// The arc the needle runs before the controller may roll it (the pre-insertion and the
-    /// hold-off, bending toward the initial bevel) enters an obstacle's margin.
-    #[error(
-        "the first {length:.1} mm, which the needle runs toward its initial bevel before the \
-         controller may roll it, enter the margin of obstacle {obstacle}"
-    )]
-    CommittedBlocked {
-        /// The obstacle's name.
-        obstacle: String,
-        /// The committed arc's length, mm.
-        length: f64,
-        /// How far along it first enters the margin, mm.
-        enters_at: f64,
-    },
-    /// The tree's node budget was spent, or it stopped growing, without a path: the way is
-    /// blocked or narrower than the tree found.
-    #[error(
-        "no path found in {nodes} nodes ({samples} samples): the way is blocked or too \
-         narrow{}",
-        closed_by(.closing)
-    )]
-    NotFound {
-        /// Nodes grown.
-        nodes: usize,
-        /// Samples drawn.
-        samples: usize,
-        /// The obstacles that refused the search's arcs most often, the most first (at most
-        /// three): those that close the way.
-        closing: Vec<String>,
-    },
-    /// In the plane, no path of the lattice's arcs (switching at its slice depths) gets round
-    /// the obstacles: the way is blocked at that resolution.
-    #[error(
-        "blocked: no path in the plane gets round the obstacles (searched {poses} poses at \
-         {slice} mm slices, cells {lateral} mm × {heading} rad){}",
-        closed_by(.closing)
-    )]
-    Blocked {
-        /// The obstacles that refused the lattice's arcs most often, the most first (at most
-        /// three).
-        closing: Vec<String>,
-        /// Poses expanded.
-        poses: usize,
-        /// The lattice's slice depth, mm.
-        slice: f64,
-        /// Its cells' lateral size, mm.
-        lateral: f64,
-        /// Its cells' heading size, rad.
-        heading: f64,
-    },
-    /// The time budget was spent first.
-    #[error(
-        "no path found within the time budget ({seconds:.3} s, {nodes} nodes){}",
-        closed_by(.closing)
-    )]
-    OutOfTime {
-        /// Nodes grown.
-        nodes: usize,
-        /// The budget, s.
-        seconds: f64,
-        /// The obstacles that refused the search's arcs most often (as for `NotFound`).
-        closing: Vec<String>,
-    },
-}
-
-/// "; closed by a, b" for the names `closing`, nothing for none.
-fn closed_by(closing: &[String]) -> String {
-    if closing.is_empty() {
-        return String::new();
-    }
-    let names: Vec<String> = closing.iter().map(|n| format!("\"{n}\"")).collect();
-    format!(
-        "; the arcs it tried were refused most often by {}",
-        names.join(", ")
-    )
-}
-
-/// The names of the (at most three) obstacles with the most `hits`, the most first (the first
-/// of equals); none with no hit.
-pub(super) fn closing(obstacles: &[super::shape::Obstacle], hits: &[u32]) -> Vec<String> {
-    let mut order: Vec<usize> = (0..hits.len()).filter(|&i| hits[i] > 0).collect();
-    order.sort_by(|&a, &b| hits[b].cmp(&hits[a]).then(a.cmp(&b)));
-    order
-        .into_iter()
-        .take(3)
-        .map(|i| obstacles[i].name.clone())
-        .collect()
-}
-
-impl NoPlan {
-    /// The reason in two words, for counts.
-    pub fn kind(&self) -> &'static str {
-        match self {
-            NoPlan::Unreachable { .. } => "unreachable",
-            NoPlan::StartBlocked { .. } => "start blocked",
-            NoPlan::TargetBlocked { .. } => "target blocked",
-            NoPlan::CommittedBlocked { .. } => "committed arc blocked",
-            NoPlan::NotFound { .. } => "not found",
-            NoPlan::Blocked { .. } => "blocked",
-            NoPlan::OutOfTime { .. } => "out of time",
-        }
-    }
-}
 
 /// A plan and what it took.
 #[derive(Debug, Clone, PartialEq)]
@@ -182,6 +44,34 @@ struct Node {
 pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
     let began = Instant::now();
     let p = problem;
+    let direct = direct_arc(p)?;
+    let clear = |a: &Arc| a.clears(p.obstacles, CLEARANCE_SPACING);
+    let done = |arcs: Vec<Arc>, nodes: usize| Planned {
+        plan: Plan::new(arcs, p.kappa_max, p.obstacles),
+        nodes,
+        seconds: began.elapsed().as_secs_f64(),
+    };
+    if clear(&direct) {
+        return Ok(done(vec![direct], 0));
+    }
+    // In the plane the lattice's answer is the answer. In 3D the planar answer comes first:
+    // the lattice in the plane of the start's tangent and the lateral axis, its last arc to the
+    // target in any plane; a way it finds is a 3D way, and where it finds none a way may still
+    // leave the plane, and the tree looks.
+    match lattice::search(p, spec.time_budget, began) {
+        Ok((ways, poses)) => return Ok(done(widest(p, ways, &clear), poses)),
+        Err(end) if p.planar => return Err(lattice_refusal(p, spec, end)),
+        Err(_) => {}
+    }
+    let (arcs, grown) = grow_tree(p, spec, began)?;
+    let arcs = shortened(p, &arcs, &clear).unwrap_or_else(|| truncated(p, arcs, &clear));
+    Ok(done(arcs, grown))
+}
+
+/// The one arc from the start to the target, or why no plan can be: the start or the target
+/// inside a margin, or the target beyond the curvature bound (bending hardest from the start
+/// gets farthest off the tangent, so no path does better).
+fn direct_arc(p: &Problem) -> Result<Arc, NoPlan> {
     let obstacles = p.obstacles;
     let blocked = |q: DVec3| nearest(obstacles, q).filter(|(c, _)| *c < 0.0);
     if let Some((clearance, i)) = blocked(p.start) {
@@ -196,60 +86,43 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
             clearance,
         });
     }
-    let clear = |a: &Arc| a.clears(obstacles, CLEARANCE_SPACING);
-    let Some(direct) = Arc::through(p.start, p.tangent, p.target) else {
-        return Err(NoPlan::Unreachable {
-            needed: f64::INFINITY,
-            available: p.kappa_max,
-            from: p.start,
-            tangent: p.tangent,
-            target: p.target,
-        });
+    let unreachable = |needed: f64| NoPlan::Unreachable {
+        needed,
+        available: p.kappa_max,
+        from: p.start,
+        tangent: p.tangent,
+        target: p.target,
     };
+    let direct =
+        Arc::through(p.start, p.tangent, p.target).ok_or_else(|| unreachable(f64::INFINITY))?;
     if direct.kappa > p.kappa_max {
-        return Err(NoPlan::Unreachable {
-            needed: direct.kappa,
-            available: p.kappa_max,
-            from: p.start,
-            tangent: p.tangent,
-            target: p.target,
-        });
+        return Err(unreachable(direct.kappa));
     }
-    let done = |arcs: Vec<Arc>, nodes: usize| Planned {
-        plan: Plan::new(arcs, p.kappa_max, obstacles),
-        nodes,
-        seconds: began.elapsed().as_secs_f64(),
-    };
-    if clear(&direct) {
-        return Ok(done(vec![direct], 0));
-    }
-    use super::lattice::{self, LatticeEnd};
-    if !p.planar {
-        // In 3D the planar answer first: the lattice in the plane of the start's tangent and
-        // the lateral axis, its last arc to the target in any plane. Where it finds a way that
-        // is a 3D way; where it finds none, a way may still leave the plane, and the tree looks.
-        if let Ok((ways, poses)) = lattice::search(p, spec.time_budget, began) {
-            return Ok(done(widest(p, ways, &clear), poses));
-        }
-    }
-    if p.planar {
-        return match lattice::search(p, spec.time_budget, began) {
-            Ok((ways, poses)) => Ok(done(widest(p, ways, &clear), poses)),
-            Err(LatticeEnd::Blocked { poses, hits }) => Err(NoPlan::Blocked {
-                closing: closing(obstacles, &hits),
-                poses,
-                slice: lattice::SLICE,
-                lateral: lattice::LATERAL_CELL,
-                heading: lattice::HEADING_CELL,
-            }),
-            Err(LatticeEnd::OutOfTime { poses, hits }) => Err(NoPlan::OutOfTime {
-                nodes: poses,
-                seconds: spec.time_budget,
-                closing: closing(obstacles, &hits),
-            }),
-        };
-    }
+    Ok(direct)
+}
 
+/// The lattice's end without a way, as the planar answer.
+fn lattice_refusal(p: &Problem, spec: &PlannerSpec, end: LatticeEnd) -> NoPlan {
+    match end {
+        LatticeEnd::Blocked { poses, hits } => NoPlan::Blocked {
+            closing: closing(p.obstacles, &hits),
+            poses,
+            slice: lattice::SLICE,
+            lateral: lattice::LATERAL_CELL,
+            heading: lattice::HEADING_CELL,
+        },
+        LatticeEnd::OutOfTime { poses, hits } => NoPlan::OutOfTime {
+            nodes: poses,
+            seconds: spec.time_budget,
+            closing: closing(p.obstacles, &hits),
+        },
+    }
+}
+
+/// The tree (module doc), grown until one of its nodes reaches the target with one clear arc:
+/// the tree's arcs to it and that arc, and the nodes grown; or why it stopped.
+fn grow_tree(p: &Problem, spec: &PlannerSpec, began: Instant) -> Result<(Vec<Arc>, usize), NoPlan> {
+    let obstacles = p.obstacles;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
     let depth = p.target.z - p.start.z;
     // Across the start's tangent: in the plane, the steering plane's direction; in 3D, two.
@@ -345,9 +218,7 @@ pub fn plan(problem: &Problem, spec: &PlannerSpec) -> Result<Planned, NoPlan> {
                 at = nodes[at].parent;
             }
             arcs.reverse();
-            let grown = nodes.len();
-            let arcs = shortened(p, &arcs, &clear).unwrap_or_else(|| truncated(p, arcs, &clear));
-            return Ok(done(arcs, grown));
+            return Ok((arcs, nodes.len()));
         }
     }
     Err(NoPlan::NotFound {
