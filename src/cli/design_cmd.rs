@@ -52,7 +52,19 @@ pub fn run(args: DesignArgs) -> Result<()> {
         Some(spec) => Some(scenario::load(spec)?.scenario),
         None => None,
     };
-    let mut input = match &loaded {
+    let input = input_of(&args, loaded.as_ref())?;
+    let outcome = Outcome::of(input, loaded.as_ref());
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&outcome.json()?)?);
+    } else {
+        outcome.print();
+    }
+    Ok(())
+}
+
+/// The inputs: the scenario's (or the defaults), each flag given taking its place, checked.
+fn input_of(args: &DesignArgs, loaded: Option<&scenario::Scenario>) -> Result<DesignInput> {
+    let mut input = match loaded {
         Some(sc) => DesignInput::from_scenario(sc),
         None => DesignInput {
             theta_max: 0.03,
@@ -104,29 +116,57 @@ pub fn run(args: DesignArgs) -> Result<()> {
         "mm",
     )?;
 
-    let report = design(input);
-    let suggestion = suggest(
-        input.theta_max,
-        input.curvature,
-        input.speed,
-        input.target_deflection,
-        input.initial_deflection,
-    );
-    let reach = loaded.as_ref().map(|sc| {
-        (
-            scenario::reach(sc, input.curvature),
-            scenario::reach(sc, sc.needle.curvature),
-            sc,
-        )
-    });
-    // The residual at the target for the scenario with these b, c and v, and for the
-    // suggested b.
-    let residuals = loaded.as_ref().map(|sc| {
-        let basis = crate::design::ResidualInput::from_scenario(sc);
-        let at = |b: f64, c: f64| basis.residual(b, c, input.speed, input.target_deflection);
-        (at(input.b, input.c), suggestion.map(|s| at(s.b, s.c)))
-    });
-    if args.json {
+    Ok(input)
+}
+
+/// What `design` says of its inputs: the report, the suggestion and, with a scenario, the
+/// reach and the residuals.
+struct Outcome<'a> {
+    input: DesignInput,
+    report: crate::design::DesignReport,
+    suggestion: Option<crate::design::Suggestion>,
+    reach: Option<(scenario::Reach, scenario::Reach, &'a scenario::Scenario)>,
+    /// The residual for the chosen b and c, and for the suggested ones.
+    residuals: Option<(Residual, Option<Residual>)>,
+}
+
+impl<'a> Outcome<'a> {
+    fn of(input: DesignInput, loaded: Option<&'a scenario::Scenario>) -> Self {
+        let report = design(input);
+        let suggestion = suggest(
+            input.theta_max,
+            input.curvature,
+            input.speed,
+            input.target_deflection,
+            input.initial_deflection,
+        );
+        let reach = loaded.map(|sc| {
+            (
+                scenario::reach(sc, input.curvature),
+                scenario::reach(sc, sc.needle.curvature),
+                sc,
+            )
+        });
+        // The residual at the target for the scenario with these b, c and v, and for the
+        // suggested b.
+        let residuals = loaded.map(|sc| {
+            let basis = crate::design::ResidualInput::from_scenario(sc);
+            let at = |b: f64, c: f64| basis.residual(b, c, input.speed, input.target_deflection);
+            (at(input.b, input.c), suggestion.map(|s| at(s.b, s.c)))
+        });
+        Self {
+            input,
+            report,
+            suggestion,
+            reach,
+            residuals,
+        }
+    }
+
+    /// The JSON object of `design --json`.
+    fn json(&self) -> Result<serde_json::Value> {
+        let (report, suggestion, residuals, reach) =
+            (self.report, self.suggestion, &self.residuals, &self.reach);
         let mut v = serde_json::to_value(report)?;
         v["suggested"] = serde_json::to_value(suggestion)?;
         if let Some((chosen, suggested)) = &residuals {
@@ -155,93 +195,109 @@ pub fn run(args: DesignArgs) -> Result<()> {
                     .then_some(sc.controller.reorient_threshold),
             });
         }
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(());
+        Ok(v)
     }
-    let r = &report;
-    println!(
-        "Design for θ* = {} rad, k0 = {} 1/mm, v = {} mm/s, b = {} s, c = {}, y_d = {} mm, y(0) = {} mm",
-        input.theta_max,
-        input.curvature,
-        input.speed,
-        input.b,
-        input.c,
-        input.target_deflection,
-        input.initial_deflection
-    );
-    println!("  ratio b·k0·v/c           {:.5}", r.ratio);
-    let eq11 = match r.eq11 {
-        Verdict::Holds => "holds".to_string(),
-        Verdict::Marginal => format!(
-            "MARGINAL: fails by {:.3} % (holds in the small-angle form ratio ≥ θ*, as the paper's choice does)",
-            100.0 * (1.0 - r.ratio / r.tan_theta_max)
-        ),
-        Verdict::Violated => format!(
-            "VIOLATED: need b > {:.3} s",
-            r.tan_theta_max * input.c / (input.curvature * input.speed)
-        ),
-    };
-    println!("  eq. 11  ratio > tan θ* = {:.5}   {eq11}", r.tan_theta_max);
-    println!(
-        "  eq. 20  ratio < 1                 {}",
-        if r.eq20_holds {
-            "holds".to_string()
-        } else {
-            format!(
-                "VIOLATED: need b < {:.3} s",
-                input.c / (input.curvature * input.speed)
-            )
-        }
-    );
-    println!(
-        "  s(0) = c·(y(0) − y_d)             {:+.4} mm",
-        r.initial_surface
-    );
-    if r.switching_threshold_max > 0.0 {
-        println!("  eq. 21  s_s ≤ {:.4} mm", r.switching_threshold_max);
-    } else {
-        println!(
-            "  eq. 21  no s_s > 0 keeps |θ| ≤ θ*: |s(0)| is {:.4} mm too large (start closer or raise θ*)",
-            -r.switching_threshold_max
+
+    /// The report as text.
+    fn print(&self) {
+        let (input, report, suggestion, residuals, reach) = (
+            self.input,
+            &self.report,
+            self.suggestion,
+            &self.residuals,
+            &self.reach,
         );
-    }
-    println!(
-        "  whole-run angle bound             s_s ≤ b·v·sin θ* = {:.4} mm (the steady switching cycle swings |θ| to asin(s_s/(b·v)); eq. 21 covers only the first interval)",
-        r.switching_threshold_max_cycle
-    );
-    println!(
-        "  safe speed band (eq. 11 and 20)   [{:.4}, {:.4}] mm/s",
-        r.speed_min, r.speed_max
-    );
-    if let Some((guaranteed, possible, sc)) = &reach {
-        print_reach(guaranteed, possible, sc, r.ratio, r.tan_theta_max);
-    }
-    if let Some((chosen, _)) = &residuals {
-        print_residual("residual", input.b, chosen);
-    }
-    match suggestion {
-        Some(s) => {
+        let r = report;
+        println!(
+            "Design for θ* = {} rad, k0 = {} 1/mm, v = {} mm/s, b = {} s, c = {}, y_d = {} mm, y(0) = {} mm",
+            input.theta_max,
+            input.curvature,
+            input.speed,
+            input.b,
+            input.c,
+            input.target_deflection,
+            input.initial_deflection
+        );
+        println!("  ratio b·k0·v/c           {:.5}", r.ratio);
+        let eq11 = match r.eq11 {
+            Verdict::Holds => "holds".to_string(),
+            Verdict::Marginal => format!(
+                "MARGINAL: fails by {:.3} % (holds in the small-angle form ratio ≥ θ*, as the paper's choice does)",
+                100.0 * (1.0 - r.ratio / r.tan_theta_max)
+            ),
+            Verdict::Violated => format!(
+                "VIOLATED: need b > {:.3} s",
+                r.tan_theta_max * input.c / (input.curvature * input.speed)
+            ),
+        };
+        println!("  eq. 11  ratio > tan θ* = {:.5}   {eq11}", r.tan_theta_max);
+        println!(
+            "  eq. 20  ratio < 1                 {}",
+            if r.eq20_holds {
+                "holds".to_string()
+            } else {
+                format!(
+                    "VIOLATED: need b < {:.3} s",
+                    input.c / (input.curvature * input.speed)
+                )
+            }
+        );
+        println!(
+            "  s(0) = c·(y(0) − y_d)             {:+.4} mm",
+            r.initial_surface
+        );
+        if r.switching_threshold_max > 0.0 {
+            println!("  eq. 21  s_s ≤ {:.4} mm", r.switching_threshold_max);
+        } else {
             println!(
-                "  suggested for θ* = {}:  b = {:.3} s, c = {}, s_s = {:.3} mm (eq. 21 bound {:.3} mm)",
-                input.theta_max, s.b, s.c, s.switching_threshold, s.switching_threshold_max
+                "  eq. 21  no s_s > 0 keeps |θ| ≤ θ*: |s(0)| is {:.4} mm too large (start closer or raise θ*)",
+                -r.switching_threshold_max
             );
-            if let Some((_, Some(r))) = &residuals {
-                print_residual("its residual", s.b, r);
-                // The suggested b is eq. 11's smallest: a smaller one needs a larger θ*.
-                if let Some(b) = r.b_max_for_bound.filter(|b| *b < s.b) {
-                    println!(
-                        "          b ≤ {b:.3} s would leave r/2, and eq. 11 allows it from θ* = {:.4} rad; \
-                         or steer with controller.law = \"arrival\" (docs/arrival.md)",
-                        crate::design::theta_max_for_b(b * 1.02, input.curvature, input.speed, s.c)
-                    );
+        }
+        println!(
+            "  whole-run angle bound             s_s ≤ b·v·sin θ* = {:.4} mm (the steady switching cycle swings |θ| to asin(s_s/(b·v)); eq. 21 covers only the first interval)",
+            r.switching_threshold_max_cycle
+        );
+        println!(
+            "  safe speed band (eq. 11 and 20)   [{:.4}, {:.4}] mm/s",
+            r.speed_min, r.speed_max
+        );
+        if let Some((guaranteed, possible, sc)) = &reach {
+            print_reach(guaranteed, possible, sc, r.ratio, r.tan_theta_max);
+        }
+        if let Some((chosen, _)) = &residuals {
+            print_residual("residual", input.b, chosen);
+        }
+        match suggestion {
+            Some(s) => {
+                println!(
+                    "  suggested for θ* = {}:  b = {:.3} s, c = {}, s_s = {:.3} mm (eq. 21 bound {:.3} mm)",
+                    input.theta_max, s.b, s.c, s.switching_threshold, s.switching_threshold_max
+                );
+                if let Some((_, Some(r))) = &residuals {
+                    print_residual("its residual", s.b, r);
+                    // The suggested b is eq. 11's smallest: a smaller one needs a larger θ*.
+                    if let Some(b) = r.b_max_for_bound.filter(|b| *b < s.b) {
+                        println!(
+                            "          b ≤ {b:.3} s would leave r/2, and eq. 11 allows it from θ* = {:.4} rad; \
+                             or steer with controller.law = \"arrival\" (docs/arrival.md)",
+                            crate::design::theta_max_for_b(
+                                b * 1.02,
+                                input.curvature,
+                                input.speed,
+                                s.c
+                            )
+                        );
+                    }
                 }
             }
-        }
-        None => {
-            println!("  no (b, c, s_s) satisfies eq. 11, 20 and 21 for this θ*, k0, v and target")
+            None => {
+                println!(
+                    "  no (b, c, s_s) satisfies eq. 11, 20 and 21 for this θ*, k0, v and target"
+                )
+            }
         }
     }
-    Ok(())
 }
 
 /// The residual line: the error at the hold-off's end decayed over the depth to go with `b`.
