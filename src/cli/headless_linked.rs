@@ -57,67 +57,18 @@ pub fn stream_linked_insertion(
         run.journal_to(path).map_err(anyhow::Error::msg)?;
     }
     args.link.inject_faults()?;
-    let mut log = EventLog::default();
-    let stopped_early = |e: String| match shutdown::requested() {
-        Some(cause) => {
-            eprintln!("  {e}: nothing was commanded");
-            anyhow::Error::new(Stopped { cause })
-        }
-        None => anyhow::Error::msg(e),
-    };
-    let finish = match sinks {
-        None => {
-            run.wait_connected().map_err(stopped_early)?;
-            crate::insertion::run_to_end(&mut run, &mut log).map_err(anyhow::Error::msg)?;
-            run.finish().unwrap_or(LinkedFinish::TimedOut)
-        }
-        Some(sinks) => {
-            for v in &sinks.viewers {
-                if let Some(loss) = v.loss() {
-                    eprintln!(
-                        "warning: {}: {loss}; running anyway (--keep-going)",
-                        v.label
-                    );
-                } else {
-                    eprintln!("  streaming to {}", v.label);
-                }
-            }
-            run.wait_connected().map_err(stopped_early)?;
-            let (finish, outcome, events) =
-                rerun_sink::stream_linked(sc, text, origin, &mut run, sinks, args.image_rate)
-                    .map_err(anyhow::Error::msg)?;
-            log.events = events;
-            for f in &outcome.files {
-                eprintln!("  saved {f}");
-            }
-            for v in &outcome.viewers {
-                match &v.loss {
-                    None => eprintln!("  {}: {} messages delivered", v.label, v.handed_over),
-                    Some(loss) => eprintln!(
-                        "warning: {} stopped receiving: {loss}; it missed {} messages",
-                        v.label, v.missed
-                    ),
-                }
-            }
-            if let Err(e) = &outcome.flush {
-                eprintln!("warning: not every sink confirmed the end of the stream: {e}");
-            }
-            finish
-        }
-    };
+    let (finish, events) = drive(args, sc, text, origin, sinks, &mut run)?;
     let stats = run.stats().clone();
     let last = run.last_sample();
     let final_error = last.map(|s| s.position.y - sc.target.deflection);
-    let flip_depths: Vec<f64> = log
-        .events
+    let flip_depths: Vec<f64> = events
         .iter()
         .filter_map(|e| match e {
             Event::FlipStarted { depth, .. } => Some(*depth),
             _ => None,
         })
         .collect();
-    let alarms: Vec<serde_json::Value> = log
-        .events
+    let alarms: Vec<serde_json::Value> = events
         .iter()
         .filter_map(|e| match e {
             Event::Alarm { time, depth, alarm } => {
@@ -126,63 +77,11 @@ pub fn stream_linked_insertion(
             _ => None,
         })
         .collect();
-    let replans = ReplanFigures::of(&log.events);
+    let replans = ReplanFigures::of(&events);
     let ms = |q: f64| stats.latency_quantile(q).map(|s| s * 1e3);
     let (robot_depth, robot_roll) = run.robot_state();
     let status = run.connections();
-    eprintln!(
-        "  {}: measured error {} mm, {} rotations, {} tracker samples, {} commands sent, {} alarms",
-        match finish {
-            LinkedFinish::TargetReached => "target depth reached",
-            LinkedFinish::TimedOut => "timed out",
-            LinkedFinish::Stopped => "stopped",
-        },
-        final_error.map_or("?".into(), |e| format!("{e:+.3}")),
-        run.steering().flips(),
-        stats.tracker_samples,
-        stats.commands_sent,
-        stats.alarms
-    );
-    if stats.images > 0 {
-        eprintln!(
-            "  ultrasound: {} frames, needle found in {}, {} refused{}",
-            stats.images,
-            stats.image_detections,
-            stats.images_refused,
-            stats
-                .last_image_problem
-                .as_ref()
-                .map_or(String::new(), |p| format!(" (last: {p})"))
-        );
-    }
-    for c in &status {
-        eprintln!(
-            "  {} ({}): {} messages, {} corrupt, {} unknown, {} reconnects",
-            c.url,
-            c.roles.join("+"),
-            c.counts.messages,
-            c.counts.corrupt(),
-            c.counts.unknown_type,
-            c.counts.connects.saturating_sub(1)
-        );
-    }
-    if let Some(e) = run.journal_error() {
-        eprintln!("warning: {e}");
-    }
-    if stats.latency_compensated_s > 0.0 {
-        eprintln!(
-            "  tracker latency compensated: {:.1} ms{}",
-            stats.latency_compensated_s * 1e3,
-            if stats.latency_measured_s.is_some() {
-                " (measured from the timestamps)"
-            } else {
-                ""
-            }
-        );
-    }
-    if let Some(p) = &stats.latency_problem {
-        eprintln!("warning: {p}");
-    }
+    print_summary(&run, finish, final_error);
     let cause = run.stop_cause();
     let unfinished = unfinished(finish, run.alarm(), run.steering(), sc.max_time());
     if let Some(c) = cause {
@@ -250,6 +149,127 @@ pub fn stream_linked_insertion(
         (None, Some(u)) => Err(u.into()),
         (None, None) => Ok(()),
     }
+}
+
+/// The run's summary on standard error: how it ended, the ultrasound, each connection, the
+/// journal and the latency compensation.
+fn print_summary(run: &LinkedRun, finish: LinkedFinish, final_error: Option<f64>) {
+    let stats = run.stats();
+    let status = run.connections();
+    eprintln!(
+        "  {}: measured error {} mm, {} rotations, {} tracker samples, {} commands sent, {} alarms",
+        match finish {
+            LinkedFinish::TargetReached => "target depth reached",
+            LinkedFinish::TimedOut => "timed out",
+            LinkedFinish::Stopped => "stopped",
+        },
+        final_error.map_or("?".into(), |e| format!("{e:+.3}")),
+        run.steering().flips(),
+        stats.tracker_samples,
+        stats.commands_sent,
+        stats.alarms
+    );
+    if stats.images > 0 {
+        eprintln!(
+            "  ultrasound: {} frames, needle found in {}, {} refused{}",
+            stats.images,
+            stats.image_detections,
+            stats.images_refused,
+            stats
+                .last_image_problem
+                .as_ref()
+                .map_or(String::new(), |p| format!(" (last: {p})"))
+        );
+    }
+    for c in &status {
+        eprintln!(
+            "  {} ({}): {} messages, {} corrupt, {} unknown, {} reconnects",
+            c.url,
+            c.roles.join("+"),
+            c.counts.messages,
+            c.counts.corrupt(),
+            c.counts.unknown_type,
+            c.counts.connects.saturating_sub(1)
+        );
+    }
+    if let Some(e) = run.journal_error() {
+        eprintln!("warning: {e}");
+    }
+    if stats.latency_compensated_s > 0.0 {
+        eprintln!(
+            "  tracker latency compensated: {:.1} ms{}",
+            stats.latency_compensated_s * 1e3,
+            if stats.latency_measured_s.is_some() {
+                " (measured from the timestamps)"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(p) = &stats.latency_problem {
+        eprintln!("warning: {p}");
+    }
+}
+
+/// Connect `run` and drive it to its end, streaming it to `sinks` if there are any: how it
+/// finished and its events.
+fn drive(
+    args: &HeadlessArgs,
+    sc: &Scenario,
+    text: &str,
+    origin: &str,
+    sinks: Option<OpenSinks>,
+    run: &mut LinkedRun,
+) -> Result<(LinkedFinish, Vec<Event>)> {
+    let mut log = EventLog::default();
+    let stopped_early = |e: String| match shutdown::requested() {
+        Some(cause) => {
+            eprintln!("  {e}: nothing was commanded");
+            anyhow::Error::new(Stopped { cause })
+        }
+        None => anyhow::Error::msg(e),
+    };
+    let finish = match sinks {
+        None => {
+            run.wait_connected().map_err(stopped_early)?;
+            crate::insertion::run_to_end(run, &mut log).map_err(anyhow::Error::msg)?;
+            run.finish().unwrap_or(LinkedFinish::TimedOut)
+        }
+        Some(sinks) => {
+            for v in &sinks.viewers {
+                if let Some(loss) = v.loss() {
+                    eprintln!(
+                        "warning: {}: {loss}; running anyway (--keep-going)",
+                        v.label
+                    );
+                } else {
+                    eprintln!("  streaming to {}", v.label);
+                }
+            }
+            run.wait_connected().map_err(stopped_early)?;
+            let (finish, outcome, events) =
+                rerun_sink::stream_linked(sc, text, origin, run, sinks, args.image_rate)
+                    .map_err(anyhow::Error::msg)?;
+            log.events = events;
+            for f in &outcome.files {
+                eprintln!("  saved {f}");
+            }
+            for v in &outcome.viewers {
+                match &v.loss {
+                    None => eprintln!("  {}: {} messages delivered", v.label, v.handed_over),
+                    Some(loss) => eprintln!(
+                        "warning: {} stopped receiving: {loss}; it missed {} messages",
+                        v.label, v.missed
+                    ),
+                }
+            }
+            if let Err(e) = &outcome.flush {
+                eprintln!("warning: not every sink confirmed the end of the stream: {e}");
+            }
+            finish
+        }
+    };
+    Ok((finish, log.events))
 }
 
 /// Why a run that finished as `finish` with `alarm` in force did not reach the target depth,

@@ -339,6 +339,42 @@ impl View for GuidanceOverlay {
     }
 }
 
+/// What the guidance says, decided from the model before anything is drawn.
+struct Guidance {
+    /// The alarm in force.
+    alarm: Option<Alarm>,
+    /// The alarm whose data the guidance would be drawn from (not the obstacle's hold: there
+    /// the data is fresh, and a flip may be what clears the way).
+    withheld: Option<Alarm>,
+    /// The data the alarm is about is back (the alarm waits for the clinician).
+    back: bool,
+    /// How old the newest tracker sample is, while it is stale: the measured error is the last
+    /// one, not the tip's now.
+    tracker_age: Option<f64>,
+    /// The flip cue.
+    cue: FlipCue,
+    /// The warnings on the right.
+    warnings: Vec<String>,
+}
+
+impl Guidance {
+    fn of(model: &AppModel, snap: &SceneSnapshot<'_>) -> Self {
+        let advice = snap.controller.advice_pending && model.authority() != Authority::Automatic;
+        let alarm = alarm_in_force(model);
+        let sample_age = model.link_status().and_then(|s| s.sample_age);
+        let stale_after = model.link_spec().stale_after;
+        let back = alarm.is_some_and(|a| data_back(a, sample_age, stale_after));
+        Self {
+            alarm,
+            withheld: alarm.filter(|a| a.withholds_guidance()),
+            back,
+            tracker_age: sample_age.filter(|_| alarm == Some(Alarm::TrackerStale) && !back),
+            cue: flip_cue(snap, advice),
+            warnings: warnings(model),
+        }
+    }
+}
+
 fn show(
     ui: &mut egui::Ui,
     rect: Rect,
@@ -350,163 +386,219 @@ fn show(
         return;
     }
     let snap = model.snapshot();
-    let c = snap.controller.clone();
-    let advice = c.advice_pending && model.authority() != Authority::Automatic;
-    let cue = flip_cue(&snap, advice);
-    let target_z = snap.scene.target.z;
-    let depth = snap.depth;
-    let tip_roll = snap.tip.roll;
-    let base_roll = snap.tip.base_roll;
-    let tip_bevel = snap.tip.bevel;
-    let target_shift = snap.target - snap.scene.target;
-    let r = snap.scene.target_radius;
-    let warn = warnings(model);
-    let alarm = alarm_in_force(model);
-    // The alarms whose data the guidance would be drawn from (not the obstacle's hold: there
-    // the data is fresh, and a flip may be what clears the way).
-    let withheld = alarm.filter(|a| a.withholds_guidance());
-    let sample_age = model.link_status().and_then(|s| s.sample_age);
-    let stale_after = model.link_spec().stale_after;
-    let back = alarm.is_some_and(|a| data_back(a, sample_age, stale_after));
-    // The newest tracker sample is old: the measured error is the last one, not the tip's now.
-    let tracker_age = sample_age.filter(|_| alarm == Some(Alarm::TrackerStale) && !back);
+    let g = Guidance::of(model, &snap);
     let panel = Rect::from_min_size(rect.min + Vec2::new(10.0, 10.0), Vec2::new(300.0, 250.0));
     let mut child = ui.new_child(egui::UiBuilder::new().max_rect(panel));
     egui::Frame::new()
         .fill(ui_color(palette::OVERLAY_BOX))
         .corner_radius(6.0)
         .inner_margin(10.0)
-        .show(&mut child, |ui| {
-            ui.set_width(280.0);
-            ui.label(
-                RichText::new(format!("depth {depth:5.1} / {target_z:.0} mm"))
-                    .size(22.0)
-                    .strong()
-                    .color(Color32::WHITE),
-            );
-            ui.label(
-                RichText::new(format!("to target {:5.1} mm", (target_z - depth).max(0.0)))
-                    .size(16.0),
-            );
-            // On a linked rig there is no truth: the headline is the measured error.
-            let (headline, word) = match c.error_true {
-                Some(e) => (Some(e), "error"),
-                None => (c.error_measured, "measured error"),
-            };
-            let ecol = match headline.map(f64::abs) {
-                _ if tracker_age.is_some() => Color32::GRAY,
-                Some(a) if a <= r => good(),
-                Some(a) if a <= 2.0 * r => amber(),
-                Some(_) => bad(),
-                None => Color32::GRAY,
-            };
-            ui.label(
-                RichText::new(match headline {
-                    Some(e) => format!("{word} {e:+.2} mm"),
-                    None => format!("{word} —"),
-                })
-                .size(20.0)
-                .color(ecol)
-                .strong(),
-            );
-            if let Some(age) = tracker_age {
-                ui.label(
-                    RichText::new(format!("last measured {age:.1} s ago"))
-                        .size(15.0)
-                        .color(bad()),
-                );
-            }
-            if let (Some(m), Some(_)) = (c.error_measured, c.error_true) {
-                ui.label(format!("measured {m:+.2} mm"));
-            }
-            // A 3D controller: the error has two axes; the headline is y's.
-            if let Some(t) = &c.transverse {
-                let [ex, ey] = t.error;
-                ui.label(
-                    RichText::new(format!(
-                        "3D error {:.2} mm (x {ex:+.2}, y {ey:+.2})",
-                        ex.hypot(ey)
-                    ))
-                    .size(15.0),
-                );
-            }
-            // Among obstacles the controller follows the plan: how far off it the tip is.
-            if let Some(want) = snap.plan.and_then(|p| p.desired(depth)) {
-                let off = snap.tip.position.y - want.y;
-                let col = if off.abs() <= r { good() } else { amber() };
-                ui.label(
-                    RichText::new(format!("off the plan {off:+.2} mm"))
-                        .size(15.0)
-                        .color(col),
-                );
-            }
-            if let Some(refusal) = c.clearance.as_ref().and_then(|cl| cl.refusal.as_ref()) {
-                refusal_lines(ui, refusal);
-            }
-            if let Some(cl) = &c.clearance {
-                clearance_line(ui, cl, snap.scene);
-            }
-            match (withheld, c.predicted_final_error) {
-                // The estimate behind it is from before the alarm: not shown as current.
-                (Some(a), _) => {
-                    ui.label(RichText::new(prediction_withheld(a, back)).size(15.0).color(bad()));
-                    // Where the flip cue would be it could collide with the warnings: here, with
-                    // the other withheld line.
-                    ui.label(RichText::new(flip_cue_withheld(a, back)).size(15.0).color(bad()));
-                }
-                (None, Some(p)) => {
-                    // In 3D the kept bevel's landing point is off both axes; the arrival law
-                    // predicts it (and after a rotation now) itself.
-                    let landing = match c.arrival {
-                        Some(a) if c.transverse.is_some() => Some([a.kept.x, a.kept.y]),
-                        _ => c.transverse.and_then(|t| t.predicted_landing),
-                    };
-                    let (off, text) = match landing {
-                        Some([lx, ly]) => (
-                            lx.hypot(ly),
-                            format!(
-                                "at target if bevel kept: {:.2} mm off (x {lx:+.2}, y {ly:+.2})",
-                                lx.hypot(ly)
-                            ),
-                        ),
-                        None => (p.abs(), format!("at target if bevel kept: {p:+.2} mm")),
-                    };
-                    let pcol = if off <= r { good() } else { amber() };
-                    ui.label(RichText::new(text).size(15.0).color(pcol));
-                    if let Some(a) = c.arrival.filter(|a| a.rotation != 0.0 && a.to_go > 0.0) {
-                        ui.label(RichText::new(arrival_after_rotation(&a)).size(15.0))
-                            .on_hover_text(
-                                "The arrival law rotates when waiting longer would leave the \
-                                 target out of the rotation's reach: the rotated arrival then \
-                                 lands on it (docs/arrival.md).",
-                            );
-                    }
-                }
-                (None, None) => {
-                    ui.label("at target if bevel kept: —");
-                }
-            }
-            ui.label(RichText::new(format!("flips {} / {}", c.flips, c.budget)).size(15.0));
-            if target_shift.length() > 1e-3 {
-                ui.label(
-                    RichText::new(format!(
-                        "target moved by the tissue: y {:+.2} mm, x {:+.2} mm; the tip is {:+.2} mm from it",
-                        target_shift.y,
-                        target_shift.x,
-                        snap.tip.position.y - snap.target.y
-                    ))
-                    .color(amber()),
-                );
-            }
-            if let Some(rt) = last_reaction {
-                ui.small(format!("last reaction time {rt:.2} s"));
-            }
-        });
-    // Bevel glyph and flip cue to the right of the panel.
+        .show(&mut child, |ui| readout(ui, &snap, &g, last_reaction));
     let p = ui.painter_at(rect);
+    bevel_beside(&p, panel, &snap);
+    let c = &snap.controller;
+    let (withheld, cue) = (g.withheld, g.cue);
+    let blink = (ui.input(|i| i.time) * 3.0).fract() < 0.6;
+    let (text, col) = match (cue, withheld) {
+        // A rotation under way is the robot's state: shown while the robot's data is fresh.
+        (FlipCue::Flipping(f), Some(a)) if robot_data_fresh(a) => {
+            (format!("FLIPPING {:.0} %", 100.0 * f), amber())
+        }
+        // Withheld (said in the readout box): no cue from the data before the alarm.
+        (_, Some(_)) => (String::new(), Color32::WHITE),
+        (cue, None) => cue_text(cue, model.authority(), blink, c.advised_roll),
+    };
+    if !text.is_empty() {
+        p.text(
+            Pos2::new(rect.center().x + 60.0, rect.top() + 16.0),
+            Align2::CENTER_TOP,
+            text,
+            FontId::proportional(30.0),
+            col,
+        );
+    }
+    for (i, w) in g.warnings.iter().enumerate() {
+        p.text(
+            Pos2::new(rect.right() - 12.0, rect.top() + 14.0 + 20.0 * i as f32),
+            Align2::RIGHT_TOP,
+            format!("! {w}"),
+            FontId::proportional(15.0),
+            amber(),
+        );
+    }
+    link_state(&p, rect, model);
+    if !model.is_linked()
+        && let Some(a) = g.alarm
+    {
+        let (headline, resume) = alarm_banner_text(a, model.teleop.autopilot, false);
+        banner(&p, rect, &headline, resume.as_deref(), bad());
+    }
+    let room = strip.width() - 40.0 - crate::app::viewport::TOOLBAR_WIDTH;
+    let g = Rect::from_min_size(
+        Pos2::new(strip.left() + 20.0, strip.top() + 28.0),
+        Vec2::new(room.clamp(160.0, 520.0), 16.0),
+    );
+    gauge(ui, g, model);
+}
+
+/// The readout box: depth, the error (measured, 3D, off the plan), the plan's refusal and
+/// clearance, the arrival predictions (or why they are withheld), the flips, a target the
+/// tissue moved and the last reaction time.
+fn readout(ui: &mut egui::Ui, snap: &SceneSnapshot<'_>, g: &Guidance, last_reaction: Option<f64>) {
+    let c = &snap.controller;
+    let (depth, target_z, r) = (snap.depth, snap.scene.target.z, snap.scene.target_radius);
+    let (tracker_age, withheld, back) = (g.tracker_age, g.withheld, g.back);
+    let target_shift = snap.target - snap.scene.target;
+    ui.set_width(280.0);
+    ui.label(
+        RichText::new(format!("depth {depth:5.1} / {target_z:.0} mm"))
+            .size(22.0)
+            .strong()
+            .color(Color32::WHITE),
+    );
+    ui.label(RichText::new(format!("to target {:5.1} mm", (target_z - depth).max(0.0))).size(16.0));
+    // On a linked rig there is no truth: the headline is the measured error.
+    let (headline, word) = match c.error_true {
+        Some(e) => (Some(e), "error"),
+        None => (c.error_measured, "measured error"),
+    };
+    let ecol = match headline.map(f64::abs) {
+        _ if tracker_age.is_some() => Color32::GRAY,
+        Some(a) if a <= r => good(),
+        Some(a) if a <= 2.0 * r => amber(),
+        Some(_) => bad(),
+        None => Color32::GRAY,
+    };
+    ui.label(
+        RichText::new(match headline {
+            Some(e) => format!("{word} {e:+.2} mm"),
+            None => format!("{word} —"),
+        })
+        .size(20.0)
+        .color(ecol)
+        .strong(),
+    );
+    if let Some(age) = tracker_age {
+        ui.label(
+            RichText::new(format!("last measured {age:.1} s ago"))
+                .size(15.0)
+                .color(bad()),
+        );
+    }
+    if let (Some(m), Some(_)) = (c.error_measured, c.error_true) {
+        ui.label(format!("measured {m:+.2} mm"));
+    }
+    // A 3D controller: the error has two axes; the headline is y's.
+    if let Some(t) = &c.transverse {
+        let [ex, ey] = t.error;
+        ui.label(
+            RichText::new(format!(
+                "3D error {:.2} mm (x {ex:+.2}, y {ey:+.2})",
+                ex.hypot(ey)
+            ))
+            .size(15.0),
+        );
+    }
+    // Among obstacles the controller follows the plan: how far off it the tip is.
+    if let Some(want) = snap.plan.and_then(|p| p.desired(depth)) {
+        let off = snap.tip.position.y - want.y;
+        let col = if off.abs() <= r { good() } else { amber() };
+        ui.label(
+            RichText::new(format!("off the plan {off:+.2} mm"))
+                .size(15.0)
+                .color(col),
+        );
+    }
+    if let Some(refusal) = c.clearance.as_ref().and_then(|cl| cl.refusal.as_ref()) {
+        refusal_lines(ui, refusal);
+    }
+    if let Some(cl) = &c.clearance {
+        clearance_line(ui, cl, snap.scene);
+    }
+    arrival_lines(ui, c, withheld, back, r);
+    ui.label(RichText::new(format!("flips {} / {}", c.flips, c.budget)).size(15.0));
+    if target_shift.length() > 1e-3 {
+        ui.label(
+            RichText::new(format!(
+                "target moved by the tissue: y {:+.2} mm, x {:+.2} mm; the tip is {:+.2} mm from it",
+                target_shift.y,
+                target_shift.x,
+                snap.tip.position.y - snap.target.y
+            ))
+            .color(amber()),
+        );
+    }
+    if let Some(rt) = last_reaction {
+        ui.small(format!("last reaction time {rt:.2} s"));
+    }
+}
+
+/// What the tip lands at if the bevel is kept (and after a rotation now, for the arrival law),
+/// or why that is withheld under `withheld`.
+fn arrival_lines(
+    ui: &mut egui::Ui,
+    c: &crate::scene::ControllerView,
+    withheld: Option<Alarm>,
+    back: bool,
+    r: f64,
+) {
+    match (withheld, c.predicted_final_error) {
+        // The estimate behind it is from before the alarm: not shown as current.
+        (Some(a), _) => {
+            ui.label(
+                RichText::new(prediction_withheld(a, back))
+                    .size(15.0)
+                    .color(bad()),
+            );
+            // Where the flip cue would be it could collide with the warnings: here, with
+            // the other withheld line.
+            ui.label(
+                RichText::new(flip_cue_withheld(a, back))
+                    .size(15.0)
+                    .color(bad()),
+            );
+        }
+        (None, Some(p)) => {
+            // In 3D the kept bevel's landing point is off both axes; the arrival law
+            // predicts it (and after a rotation now) itself.
+            let landing = match c.arrival {
+                Some(a) if c.transverse.is_some() => Some([a.kept.x, a.kept.y]),
+                _ => c.transverse.and_then(|t| t.predicted_landing),
+            };
+            let (off, text) = match landing {
+                Some([lx, ly]) => (
+                    lx.hypot(ly),
+                    format!(
+                        "at target if bevel kept: {:.2} mm off (x {lx:+.2}, y {ly:+.2})",
+                        lx.hypot(ly)
+                    ),
+                ),
+                None => (p.abs(), format!("at target if bevel kept: {p:+.2} mm")),
+            };
+            let pcol = if off <= r { good() } else { amber() };
+            ui.label(RichText::new(text).size(15.0).color(pcol));
+            if let Some(a) = c.arrival.filter(|a| a.rotation != 0.0 && a.to_go > 0.0) {
+                ui.label(RichText::new(arrival_after_rotation(&a)).size(15.0))
+                    .on_hover_text(
+                        "The arrival law rotates when waiting longer would leave the \
+                         target out of the rotation's reach: the rotated arrival then \
+                         lands on it (docs/arrival.md).",
+                    );
+            }
+        }
+        (None, None) => {
+            ui.label("at target if bevel kept: —");
+        }
+    }
+}
+
+/// The bevel glyph to the right of the panel, the motor's roll over it when the shaft's
+/// torsion holds the tip back, and what the bevel is.
+fn bevel_beside(p: &egui::Painter, panel: Rect, snap: &SceneSnapshot<'_>) {
+    let (tip_roll, base_roll, tip_bevel) = (snap.tip.roll, snap.tip.base_roll, snap.tip.bevel);
     let gc = Pos2::new(panel.right() + 50.0, panel.top() + 50.0);
     let lag = base_roll - tip_roll;
-    bevel_glyph(&p, gc, 30.0, tip_roll, tip_bevel);
+    bevel_glyph(p, gc, 30.0, tip_roll, tip_bevel);
     if lag.abs() > 1e-4 {
         // The motor's roll, thin, over the tip's: the shaft's torsion holds the tip back.
         let dir = Vec2::new(base_roll.sin() as f32, -(base_roll.cos() as f32));
@@ -536,47 +628,6 @@ fn show(
             amber(),
         );
     }
-    let blink = (ui.input(|i| i.time) * 3.0).fract() < 0.6;
-    let (text, col) = match (cue, withheld) {
-        // A rotation under way is the robot's state: shown while the robot's data is fresh.
-        (FlipCue::Flipping(f), Some(a)) if robot_data_fresh(a) => {
-            (format!("FLIPPING {:.0} %", 100.0 * f), amber())
-        }
-        // Withheld (said in the readout box): no cue from the data before the alarm.
-        (_, Some(_)) => (String::new(), Color32::WHITE),
-        (cue, None) => cue_text(cue, model.authority(), blink, c.advised_roll),
-    };
-    if !text.is_empty() {
-        p.text(
-            Pos2::new(rect.center().x + 60.0, rect.top() + 16.0),
-            Align2::CENTER_TOP,
-            text,
-            FontId::proportional(30.0),
-            col,
-        );
-    }
-    for (i, w) in warn.iter().enumerate() {
-        p.text(
-            Pos2::new(rect.right() - 12.0, rect.top() + 14.0 + 20.0 * i as f32),
-            Align2::RIGHT_TOP,
-            format!("! {w}"),
-            FontId::proportional(15.0),
-            amber(),
-        );
-    }
-    link_state(&p, rect, model);
-    if !model.is_linked()
-        && let Some(a) = alarm
-    {
-        let (headline, resume) = alarm_banner_text(a, model.teleop.autopilot, false);
-        banner(&p, rect, &headline, resume.as_deref(), bad());
-    }
-    let room = strip.width() - 40.0 - crate::app::viewport::TOOLBAR_WIDTH;
-    let g = Rect::from_min_size(
-        Pos2::new(strip.left() + 20.0, strip.top() + 28.0),
-        Vec2::new(room.clamp(160.0, 520.0), 16.0),
-    );
-    gauge(ui, g, model);
 }
 
 /// True when `alarm` leaves the robot's own reports fresh (its roll: a rotation under way).

@@ -278,37 +278,8 @@ fn serve(
     listener: &TcpListener,
     shared: &Arc<Shared>,
 ) -> RigSummary {
-    let mut sc = sc.clone();
-    sc.sensing.dropout = (sc.sensing.dropout + opts.dropout).clamp(0.0, 1.0);
-    let mut plant = RigPlant::new(&sc, &TrialDraw::draw(&sc, opts.seed, opts.trial));
-    let tip_device = sc.link.tip_device.clone();
-    let target_device = sc.link.target_device.clone();
-    let tracks_target = !sc.target.motion.is_none();
-    let image_device = sc.link.image_device.clone();
-    let identity = Frames::from_row_major(&IDENTITY_4X4).ok();
-    let base_device = sc.link.base_device.clone();
-    let command_device = sc.link.command_device.clone();
-    let max_speed = sc.link.max_speed;
-    let tracker_period = 1.0 / sc.sensing.rate;
-    let robot_period = 1.0 / opts.robot_rate.max(1.0);
-    let latency = sc.sensing.latency;
-    let step = 0.001;
-
+    let mut rig = RigLoop::new(sc, opts);
     let started = Instant::now();
-    let mut summary = RigSummary::default();
-    let mut next_id = 0u64;
-    let epoch = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64());
-    let mut sim_t = 0.0f64;
-    let mut tracker = Clock::new(tracker_period);
-    let mut robot = Clock::new(robot_period);
-    let mut moved = false;
-    let mut moving_time = 0.0f64;
-    let mut in_flight: VecDeque<(f64, Vec<u8>)> = VecDeque::new();
-    let mut applied = (0.0f64, plant.roll());
-    let mut deadman_tripped = false;
-    let mut silent_since: Option<f64> = None;
     loop {
         if shared.stop.load(Ordering::Acquire) {
             break;
@@ -324,26 +295,106 @@ fn serve(
         {
             break;
         }
-        // New clients.
+        rig.accept_clients(listener, shared);
+        // The plant catches up with the wall clock in 1 ms steps; inside a step it moves exactly
+        // to each tracker and robot instant.
+        while rig.sim_t + STEP <= elapsed {
+            rig.step(opts, shared);
+        }
+        std::thread::sleep(Duration::from_micros(500));
+    }
+    for c in lock(&shared.clients).drain(..) {
+        let _ = c.writer.shutdown(Shutdown::Both);
+        let _ = c.id;
+    }
+    rig.finish(shared, started)
+}
+
+/// The rig's simulated plant stepped in wall-clock steps of this length, s.
+const STEP: f64 = 0.001;
+
+/// The rig's state between steps: the plant, its clocks, the frames on their way and the
+/// summary so far.
+struct RigLoop {
+    sc: Scenario,
+    plant: RigPlant,
+    /// Whether the target moves on its own (then it is tracked too).
+    tracks_target: bool,
+    /// The image plane's frame (identity), when images are sent.
+    identity: Option<Frames>,
+    max_speed: f64,
+    tracker_period: f64,
+    latency: f64,
+    /// Unix seconds at the rig's start: its clock's stamps are this plus the simulated time.
+    epoch: f64,
+    sim_t: f64,
+    tracker: Clock,
+    robot: Clock,
+    /// Whether the needle has moved yet (the tracker's clock starts with the motion).
+    moved: bool,
+    /// Seconds spent moving.
+    moving_time: f64,
+    /// Frames sent at their due time (the tracker's latency).
+    in_flight: VecDeque<(f64, Vec<u8>)>,
+    /// The speed and roll applied.
+    applied: (f64, f64),
+    deadman_tripped: bool,
+    /// Since when the tracker is silent (`--tracker-stops-after`).
+    silent_since: Option<f64>,
+    next_id: u64,
+    summary: RigSummary,
+}
+
+impl RigLoop {
+    fn new(sc: &Scenario, opts: &RigOptions) -> Self {
+        let mut sc = sc.clone();
+        sc.sensing.dropout = (sc.sensing.dropout + opts.dropout).clamp(0.0, 1.0);
+        let plant = RigPlant::new(&sc, &TrialDraw::draw(&sc, opts.seed, opts.trial));
+        let roll = plant.roll();
+        Self {
+            tracks_target: !sc.target.motion.is_none(),
+            identity: Frames::from_row_major(&IDENTITY_4X4).ok(),
+            max_speed: sc.link.max_speed,
+            tracker_period: 1.0 / sc.sensing.rate,
+            latency: sc.sensing.latency,
+            epoch: std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64()),
+            sim_t: 0.0,
+            tracker: Clock::new(1.0 / sc.sensing.rate),
+            robot: Clock::new(1.0 / opts.robot_rate.max(1.0)),
+            moved: false,
+            moving_time: 0.0,
+            in_flight: VecDeque::new(),
+            applied: (0.0, roll),
+            deadman_tripped: false,
+            silent_since: None,
+            next_id: 0,
+            summary: RigSummary::default(),
+            plant,
+            sc,
+        }
+    }
+
+    /// Take every client waiting on `listener` (up to [`MAX_CLIENTS`]), each read on a thread
+    /// of its own.
+    fn accept_clients(&mut self, listener: &TcpListener, shared: &Arc<Shared>) {
         loop {
             match listener.accept() {
                 Ok((stream, _)) if lock(&shared.clients).len() >= MAX_CLIENTS => {
-                    summary.refused_clients += 1;
+                    self.summary.refused_clients += 1;
                     let _ = stream.shutdown(Shutdown::Both);
                 }
                 Ok((stream, _)) => {
-                    next_id += 1;
-                    summary.clients += 1;
+                    self.next_id += 1;
+                    self.summary.clients += 1;
                     let _ = stream.set_nodelay(true);
                     let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
                     if let Ok(writer) = stream.try_clone() {
-                        lock(&shared.clients).push(Client {
-                            id: next_id,
-                            writer,
-                        });
+                        let id = self.next_id;
+                        lock(&shared.clients).push(Client { id, writer });
                         let s = Arc::clone(shared);
-                        let dev = command_device.clone();
-                        let id = next_id;
+                        let dev = self.sc.link.command_device.clone();
                         let _ = std::thread::Builder::new()
                             .name(format!("rig client {id}"))
                             .spawn(move || read_commands(&s, stream, &dev, id));
@@ -353,159 +404,179 @@ fn serve(
                 Err(_) => break,
             }
         }
-        // The plant catches up with the wall clock in 1 ms steps; inside a step it moves exactly
-        // to each tracker and robot instant.
-        while sim_t + step <= elapsed {
-            let now = Instant::now();
-            let cmd = *lock(&shared.command);
-            let (speed, roll) = match cmd {
-                Some((at, c)) if now.duration_since(at).as_secs_f64() <= opts.deadman => {
-                    deadman_tripped = false;
-                    (c.speed.clamp(0.0, max_speed), c.roll)
-                }
-                Some(_) => {
-                    if !deadman_tripped {
-                        deadman_tripped = true;
-                        summary.deadman_stops += 1;
-                    }
-                    (0.0, applied.1)
-                }
-                None => (0.0, applied.1),
-            };
-            if roll != applied.1 {
-                summary.roll_changes += 1;
+    }
+
+    /// The speed and roll to apply now: the last command while it is fresh, else a stop with
+    /// the roll held (the dead-man).
+    fn command_now(&mut self, opts: &RigOptions, shared: &Shared) -> (f64, f64) {
+        let now = Instant::now();
+        let command = *lock(&shared.command);
+        match command {
+            Some((at, c)) if now.duration_since(at).as_secs_f64() <= opts.deadman => {
+                self.deadman_tripped = false;
+                (c.speed.clamp(0.0, self.max_speed), c.roll)
             }
-            applied = (speed, roll);
-            summary.max_speed_applied = summary.max_speed_applied.max(speed);
-            if speed > 0.0 && !moved {
-                // The tracker's clock starts with the motion, as a simulated session's does.
-                moved = true;
-                tracker.restart(sim_t);
+            Some(_) => {
+                if !self.deadman_tripped {
+                    self.deadman_tripped = true;
+                    self.summary.deadman_stops += 1;
+                }
+                (0.0, self.applied.1)
             }
-            let step_end = sim_t + step;
-            loop {
-                let t_next = tracker.next().min(robot.next()).min(step_end);
-                plant.advance(t_next - sim_t, speed, roll);
-                if speed > 0.0 {
-                    moving_time += t_next - sim_t;
+            None => (0.0, self.applied.1),
+        }
+    }
+
+    /// One step of [`STEP`] s: the command applied, the plant moved exactly to each tracker and
+    /// robot instant inside it, and what is due sent.
+    fn step(&mut self, opts: &RigOptions, shared: &Shared) {
+        let (speed, roll) = self.command_now(opts, shared);
+        if roll != self.applied.1 {
+            self.summary.roll_changes += 1;
+        }
+        self.applied = (speed, roll);
+        self.summary.max_speed_applied = self.summary.max_speed_applied.max(speed);
+        if speed > 0.0 && !self.moved {
+            // The tracker's clock starts with the motion, as a simulated session's does.
+            self.moved = true;
+            self.tracker.restart(self.sim_t);
+        }
+        let step_end = self.sim_t + STEP;
+        loop {
+            let t_next = self.tracker.next().min(self.robot.next()).min(step_end);
+            self.plant.advance(t_next - self.sim_t, speed, roll);
+            if speed > 0.0 {
+                self.moving_time += t_next - self.sim_t;
+            }
+            self.sim_t = t_next;
+            if self.sim_t >= self.tracker.next() {
+                self.tracker.tick();
+                self.tracker_instant(opts);
+            }
+            while self
+                .in_flight
+                .front()
+                .is_some_and(|(due, _)| *due <= self.sim_t)
+            {
+                if let Some((_, frame)) = self.in_flight.pop_front() {
+                    broadcast(shared, &frame);
+                    self.summary.tracker_frames += 1;
                 }
-                sim_t = t_next;
-                if sim_t >= tracker.next() {
-                    tracker.tick();
-                    if silent_since.is_none()
-                        && opts.tracker_stops_after.is_some_and(|s| moving_time >= s)
-                    {
-                        silent_since = Some(sim_t);
-                    }
-                    let stopped = silent_since.is_some_and(|since| {
-                        opts.tracker_silent_for
-                            .is_none_or(|len| sim_t - since < len)
-                    });
-                    plant.follow_tip();
-                    if plant.visible() && !stopped {
-                        // Dropouts (the scenario's plus --dropout) come from the tracker model.
-                        match plant.measure() {
-                            Some(y) => {
-                                let mut p = plant.tip();
-                                p.y = y;
-                                p.x = plant.measure_lateral();
-                                let f = plant.frame();
-                                let rot = [
-                                    f.x_axis.x, f.x_axis.y, f.x_axis.z, f.y_axis.x, f.y_axis.y,
-                                    f.y_axis.z, f.z_axis.x, f.z_axis.y, f.z_axis.z,
-                                ]
-                                .map(|v| v as f32);
-                                let t = Transform::from_rotation_translation(
-                                    rot,
-                                    [p.x as f32, p.y as f32, p.z as f32],
-                                );
-                                // Stamped with the capture instant on the rig's clock.
-                                let stamp = Timestamp::from_secs_f64(epoch + sim_t);
-                                // A target that moves on its own is tracked too (a marker at
-                                // the lesion), sent before the tip's pose: the session hands
-                                // it to the controller side before each reading.
-                                if tracks_target {
-                                    let q = plant.target();
-                                    let pose = Transform::from_rotation_translation(
-                                        [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-                                        [q.x as f32, q.y as f32, q.z as f32],
-                                    );
-                                    if let Some(frame) =
-                                        transform_frame(&target_device, pose, stamp)
-                                    {
-                                        summary.target_frames += 1;
-                                        in_flight.push_back((sim_t + latency, frame));
-                                    }
-                                }
-                                if let Some(frame) = transform_frame(&tip_device, t, stamp) {
-                                    in_flight.push_back((sim_t + latency, frame));
-                                }
-                                if let (Some(dev), Some(frames)) = (&image_device, &identity)
-                                    && let Some(frame) = image_message(
-                                        &mut plant,
-                                        tracker_period,
-                                        &sc.ultrasound,
-                                        frames,
-                                        dev,
-                                        stamp,
-                                    )
-                                {
-                                    summary.image_frames += 1;
-                                    in_flight.push_back((sim_t + latency, frame));
-                                }
-                            }
-                            None => summary.tracker_dropouts += 1,
-                        }
-                    }
-                }
-                while in_flight.front().is_some_and(|(due, _)| *due <= sim_t) {
-                    if let Some((_, frame)) = in_flight.pop_front() {
-                        broadcast(shared, &frame);
-                        summary.tracker_frames += 1;
-                    }
-                }
-                if sim_t >= robot.next() {
-                    robot.tick();
-                    let r = plant.roll();
-                    let (c, s) = (r.cos() as f32, r.sin() as f32);
-                    let t = Transform::from_rotation_translation(
-                        [c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0],
-                        [0.0, 0.0, plant.inserted() as f32],
-                    );
-                    let stamp = Timestamp::from_secs_f64(epoch + sim_t);
-                    if let Some(frame) = transform_frame(&base_device, t, stamp) {
-                        broadcast(shared, &frame);
-                        summary.robot_frames += 1;
-                    }
-                }
-                if sim_t >= step_end {
-                    break;
-                }
+            }
+            if self.sim_t >= self.robot.next() {
+                self.robot.tick();
+                self.robot_instant(shared);
+            }
+            if self.sim_t >= step_end {
+                break;
             }
         }
-        std::thread::sleep(Duration::from_micros(500));
     }
-    for c in lock(&shared.clients).drain(..) {
-        let _ = c.writer.shutdown(Shutdown::Both);
-        let _ = c.id;
+
+    /// A tracker instant: unless the tracker is silent or drops the reading, the tip's pose
+    /// (and a moving target's, and an image) queued to go out after the latency.
+    fn tracker_instant(&mut self, opts: &RigOptions) {
+        let sim_t = self.sim_t;
+        if self.silent_since.is_none()
+            && opts
+                .tracker_stops_after
+                .is_some_and(|s| self.moving_time >= s)
+        {
+            self.silent_since = Some(sim_t);
+        }
+        let stopped = self.silent_since.is_some_and(|since| {
+            opts.tracker_silent_for
+                .is_none_or(|len| sim_t - since < len)
+        });
+        self.plant.follow_tip();
+        if !self.plant.visible() || stopped {
+            return;
+        }
+        // Dropouts (the scenario's plus --dropout) come from the tracker model.
+        let Some(y) = self.plant.measure() else {
+            self.summary.tracker_dropouts += 1;
+            return;
+        };
+        let mut p = self.plant.tip();
+        p.y = y;
+        p.x = self.plant.measure_lateral();
+        let f = self.plant.frame();
+        let rot = [
+            f.x_axis.x, f.x_axis.y, f.x_axis.z, f.y_axis.x, f.y_axis.y, f.y_axis.z, f.z_axis.x,
+            f.z_axis.y, f.z_axis.z,
+        ]
+        .map(|v| v as f32);
+        let t = Transform::from_rotation_translation(rot, [p.x as f32, p.y as f32, p.z as f32]);
+        // Stamped with the capture instant on the rig's clock.
+        let stamp = Timestamp::from_secs_f64(self.epoch + sim_t);
+        let due = sim_t + self.latency;
+        // A target that moves on its own is tracked too (a marker at the lesion), sent before
+        // the tip's pose: the session hands it to the controller side before each reading.
+        if self.tracks_target {
+            let q = self.plant.target();
+            let pose = Transform::from_rotation_translation(
+                [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                [q.x as f32, q.y as f32, q.z as f32],
+            );
+            if let Some(frame) = transform_frame(&self.sc.link.target_device, pose, stamp) {
+                self.summary.target_frames += 1;
+                self.in_flight.push_back((due, frame));
+            }
+        }
+        if let Some(frame) = transform_frame(&self.sc.link.tip_device, t, stamp) {
+            self.in_flight.push_back((due, frame));
+        }
+        if let (Some(dev), Some(frames)) = (&self.sc.link.image_device, &self.identity)
+            && let Some(frame) = image_message(
+                &mut self.plant,
+                self.tracker_period,
+                &self.sc.ultrasound,
+                frames,
+                dev,
+                stamp,
+            )
+        {
+            self.summary.image_frames += 1;
+            self.in_flight.push_back((due, frame));
+        }
     }
-    let tip = plant.tip();
-    if let Some((at, c)) = *lock(&shared.command) {
-        summary.last_command = Some(c);
-        summary.last_command_at_s = Some(at.saturating_duration_since(started).as_secs_f64());
+
+    /// A robot instant: its pose (insertion depth and roll) sent at once.
+    fn robot_instant(&mut self, shared: &Shared) {
+        let r = self.plant.roll();
+        let (c, s) = (r.cos() as f32, r.sin() as f32);
+        let t = Transform::from_rotation_translation(
+            [c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0],
+            [0.0, 0.0, self.plant.inserted() as f32],
+        );
+        let stamp = Timestamp::from_secs_f64(self.epoch + self.sim_t);
+        if let Some(frame) = transform_frame(&self.sc.link.base_device, t, stamp) {
+            broadcast(shared, &frame);
+            self.summary.robot_frames += 1;
+        }
     }
-    summary.speed_at_end = applied.0;
-    summary.commands = shared.commands.load(Ordering::Acquire);
-    summary.malformed_commands = shared.malformed.load(Ordering::Acquire);
-    summary.dropped_messages = shared.dropped.load(Ordering::Acquire);
-    summary.duration_s = started.elapsed().as_secs_f64();
-    summary.tip_mm = tip.to_array();
-    let target = plant.target();
-    summary.target_mm = target.to_array();
-    summary.target_error_mm = tip.y - target.y;
-    summary.inserted_mm = plant.inserted();
-    summary.roll_rad = plant.roll();
-    summary
+
+    /// The summary at the end, with the last command and the plant's final state.
+    fn finish(mut self, shared: &Shared, started: Instant) -> RigSummary {
+        let summary = &mut self.summary;
+        let tip = self.plant.tip();
+        if let Some((at, c)) = *lock(&shared.command) {
+            summary.last_command = Some(c);
+            summary.last_command_at_s = Some(at.saturating_duration_since(started).as_secs_f64());
+        }
+        summary.speed_at_end = self.applied.0;
+        summary.commands = shared.commands.load(Ordering::Acquire);
+        summary.malformed_commands = shared.malformed.load(Ordering::Acquire);
+        summary.dropped_messages = shared.dropped.load(Ordering::Acquire);
+        summary.duration_s = started.elapsed().as_secs_f64();
+        summary.tip_mm = tip.to_array();
+        let target = self.plant.target();
+        summary.target_mm = target.to_array();
+        summary.target_error_mm = tip.y - target.y;
+        summary.inserted_mm = self.plant.inserted();
+        summary.roll_rad = self.plant.roll();
+        self.summary
+    }
 }
 
 fn read_commands(shared: &Shared, mut stream: TcpStream, device: &str, id: u64) {
