@@ -1,5 +1,5 @@
 //! The one interface the app drives a live insertion through, whoever moves the needle: the
-//! simulated session in process ([`AppSession`](super::app_session::AppSession)), a tracker
+//! simulated session in process ([`SimulatedRun`](super::simulated_run::SimulatedRun)), a tracker
 //! and a robot over the link ([`LiveLinkedRun`](super::linked_live::LiveLinkedRun)), and the
 //! replays of either. The model hands it the clinician's frame (speed, presses, flips, mode)
 //! and reads back the snapshot, the views' data and the summary; it never asks which kind it

@@ -7,7 +7,6 @@
 //! frame. The session runs on simulated time advanced by each frame's wall-clock time: it
 //! never waits for a frame.
 
-pub mod app_session;
 pub mod clinician_run;
 pub mod design_check;
 pub mod gamepad;
@@ -24,6 +23,7 @@ pub mod replay;
 pub mod rerun_stream;
 pub mod run_views;
 mod screenshot;
+pub mod simulated_run;
 pub mod teaching;
 pub mod tradeoff;
 mod viewport;

@@ -8,7 +8,6 @@ use crate::scenario::{self, LoadedScenario, Scenario};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::steering::Authority;
 
-use super::app_session::AppSession;
 use super::clinician_run::{ClinicianRun, RunInput};
 use super::design_check::DesignState;
 use super::link_worker::{LinkStatus, LinkWorker};
@@ -17,6 +16,7 @@ use super::recording::{RecordingMeta, RecordingSummary, RecordingWriter, unix_no
 use super::replay::Replay;
 use super::rerun_stream::{LiveFrame, RerunOutput, RerunStream, StreamTarget};
 use super::run_views::Outbox;
+use super::simulated_run::SimulatedRun;
 use super::teaching::{ActiveAttempt, AttemptResult, Teaching, TeachingOptions};
 
 /// Largest speed the slider and the pedal command, mm/s.
@@ -110,7 +110,7 @@ impl AppModel {
     /// A model with `loaded` as the scenario.
     pub fn new(loaded: LoadedScenario, config: ModelConfig) -> Self {
         let sc = &loaded.scenario;
-        let live = Box::new(AppSession::new(sc, config.seed, 0));
+        let live = Box::new(SimulatedRun::new(sc, config.seed, 0));
         let link_tracker = sc
             .link
             .tracker
@@ -705,7 +705,7 @@ impl AppModel {
         }
         // Dropping a linked run's worker sends speed 0 with the roll held and closes the
         // connections before the new run starts.
-        self.live = Box::new(AppSession::new(
+        self.live = Box::new(SimulatedRun::new(
             &self.loaded.scenario,
             self.config.seed,
             self.trial,

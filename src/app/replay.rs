@@ -10,10 +10,10 @@ use anyhow::{Context, Result};
 use crate::scenario::{LoadedScenario, Scenario};
 use crate::scene::SceneStatic;
 
-use super::app_session::AppSession;
 use super::clinician_run::ClinicianRun;
 use super::linked_replay::LinkedPlayback;
 use super::recording::{ClinicianInput, RecordingMeta, RecordingSummary};
+use super::simulated_run::SimulatedRun;
 
 /// A recorded session opened for replay.
 pub struct Replay {
@@ -42,7 +42,7 @@ pub struct Replay {
 /// What a recording replays.
 pub enum ReplayedRun {
     /// A simulated session, rebuilt from the scenario, the seed and the clinician's inputs.
-    Simulated(Box<AppSession>),
+    Simulated(Box<SimulatedRun>),
     /// A linked session's journal, replayed through the controller side.
     Linked(Box<LinkedPlayback>),
 }
@@ -99,7 +99,7 @@ impl Replay {
             let duration = linked.duration;
             (ReplayedRun::Linked(Box::new(linked)), duration)
         } else {
-            let session = AppSession::new(&scenario, meta.seed, meta.trial);
+            let session = SimulatedRun::new(&scenario, meta.seed, meta.trial);
             (ReplayedRun::Simulated(Box::new(session)), duration)
         };
         let scene = SceneStatic::from_scenario(&scenario);
@@ -163,7 +163,7 @@ impl Replay {
             ReplayedRun::Simulated(session) => session,
         };
         if t < session.session.time() {
-            **session = AppSession::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
+            **session = SimulatedRun::new(&self.loaded.scenario, self.meta.seed, self.meta.trial);
             self.applied = 0;
         }
         while let Some(&input) = self.inputs.get(self.applied) {

@@ -116,127 +116,142 @@ pub enum TraineeCommand {
 pub fn trainee(args: TraineeArgs) -> Result<()> {
     match args.command {
         TraineeCommand::Exercises { json, places } => exercises(&places.curriculum(), json),
-        TraineeCommand::List { places } => {
-            let h = History::open(&places.db())?;
-            let t = h.trainees()?;
-            if t.is_empty() {
-                println!("no trainees yet in {}", places.db().display());
-            }
-            for (name, n) in t {
-                println!("{name:<24} {n} attempts");
-            }
-            Ok(())
-        }
-        TraineeCommand::Export { csv, out, places } => {
-            if !csv {
-                bail!("say the format: `trainee export --csv` (the only one)");
-            }
-            let h = History::open(&places.db())?;
-            let mut w: Box<dyn Write> = match &out {
-                Some(p) => Box::new(std::io::BufWriter::new(
-                    std::fs::File::create(p)
-                        .with_context(|| format!("cannot write {}", p.display()))?,
-                )),
-                None => Box::new(std::io::stdout().lock()),
-            };
-            export_csv(&h, &mut w)?;
-            w.flush()?;
-            Ok(())
-        }
+        TraineeCommand::List { places } => list(&places),
+        TraineeCommand::Export { csv, out, places } => export(csv, out.as_deref(), &places),
         TraineeCommand::Report {
             trainee,
             all,
             out,
             places,
-        } => {
-            let h = History::open(&places.db())?;
-            let Some(trainee) = trainee.filter(|_| !all) else {
-                let t0 = std::time::Instant::now();
-                let attempts = h.attempts(None)?;
-                let page = class_report_html(&attempts, &places.curriculum());
-                std::fs::write(&out, page)
-                    .with_context(|| format!("cannot write {}", out.display()))?;
-                let n = h.trainees()?.len();
-                println!(
-                    "{}: {} attempts of {n} trainee{} in {:.0} ms",
-                    out.display(),
-                    attempts.len(),
-                    if n == 1 { "" } else { "s" },
-                    t0.elapsed().as_secs_f64() * 1e3
-                );
-                return Ok(());
-            };
-            if !h.has_trainee(&trainee)? {
-                let names: Vec<String> = h.trainees()?.into_iter().map(|(n, _)| n).collect();
-                bail!(
-                    "no trainee {trainee:?} in {} (trainees: {})",
-                    places.db().display(),
-                    if names.is_empty() {
-                        "none".into()
-                    } else {
-                        names.join(", ")
-                    }
-                );
-            }
-            let t0 = std::time::Instant::now();
-            let attempts = h.attempts(Some(&trainee))?;
-            let page = report_html(&trainee, &attempts, &places.curriculum());
-            std::fs::write(&out, page)
-                .with_context(|| format!("cannot write {}", out.display()))?;
-            println!(
-                "{}: {} attempts of {trainee} ({} of them the controller's demos) in {:.0} ms",
-                out.display(),
-                attempts.len(),
-                attempts.iter().filter(|a| a.autopilot).count(),
-                t0.elapsed().as_secs_f64() * 1e3
-            );
-            Ok(())
-        }
+        } => report(trainee, all, &out, &places),
         TraineeCommand::Attempt {
             trainee,
             exercise,
             repeat,
             seed,
             places,
-        } => {
-            let c = places.curriculum();
-            let Some(ex) = c.find(&exercise) else {
-                bail!(
-                    "no exercise {exercise:?} (exercises: {})",
-                    c.ids().join(", ")
-                );
-            };
-            if trainee.trim().is_empty() {
-                bail!("--trainee is empty: give a name");
-            }
-            let mut h = History::open(&places.db())?;
-            for trial in 0..repeat {
-                let started = crate::teaching::unix_now();
-                let outcome = run_autopilot_attempt(ex, seed, trial);
-                let id = h.record(&NewAttempt {
-                    trainee: &trainee,
-                    exercise: ex,
-                    started_unix: started,
-                    finished_unix: crate::teaching::unix_now(),
-                    seed,
-                    trial,
-                    autopilot: true,
-                    outcome: &outcome,
-                    session_dir: None,
-                })?;
-                println!(
-                    "attempt {id}: {} trial {trial}: |e| {:.3} mm, {} rotations, damage {:.0} mm², {} (ghost {:.3} mm)",
-                    ex.spec.id,
-                    outcome.score.error_mm.abs(),
-                    outcome.score.rotations,
-                    outcome.score.tissue_damage_mm2,
-                    if outcome.passed { "passed" } else { "failed" },
-                    outcome.ghost.score.error_mm.abs(),
-                );
-            }
-            Ok(())
-        }
+        } => attempt(&trainee, &exercise, repeat, seed, &places),
     }
+}
+
+/// `trainee list`: each trainee with the number of attempts.
+fn list(places: &Places) -> Result<()> {
+    let h = History::open(&places.db())?;
+    let t = h.trainees()?;
+    if t.is_empty() {
+        println!("no trainees yet in {}", places.db().display());
+    }
+    for (name, n) in t {
+        println!("{name:<24} {n} attempts");
+    }
+    Ok(())
+}
+
+/// `trainee export --csv`: every attempt, to `out` or standard output.
+fn export(csv: bool, out: Option<&std::path::Path>, places: &Places) -> Result<()> {
+    if !csv {
+        bail!("say the format: `trainee export --csv` (the only one)");
+    }
+    let h = History::open(&places.db())?;
+    let mut w: Box<dyn Write> = match out {
+        Some(p) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(p).with_context(|| format!("cannot write {}", p.display()))?,
+        )),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    export_csv(&h, &mut w)?;
+    w.flush()?;
+    Ok(())
+}
+
+/// `trainee report`: one trainee's page, or the class page (`all`, or no trainee), to `out`.
+fn report(
+    trainee: Option<String>,
+    all: bool,
+    out: &std::path::Path,
+    places: &Places,
+) -> Result<()> {
+    let h = History::open(&places.db())?;
+    let Some(trainee) = trainee.filter(|_| !all) else {
+        let t0 = std::time::Instant::now();
+        let attempts = h.attempts(None)?;
+        let page = class_report_html(&attempts, &places.curriculum());
+        std::fs::write(out, page).with_context(|| format!("cannot write {}", out.display()))?;
+        let n = h.trainees()?.len();
+        println!(
+            "{}: {} attempts of {n} trainee{} in {:.0} ms",
+            out.display(),
+            attempts.len(),
+            if n == 1 { "" } else { "s" },
+            t0.elapsed().as_secs_f64() * 1e3
+        );
+        return Ok(());
+    };
+    if !h.has_trainee(&trainee)? {
+        let names: Vec<String> = h.trainees()?.into_iter().map(|(n, _)| n).collect();
+        bail!(
+            "no trainee {trainee:?} in {} (trainees: {})",
+            places.db().display(),
+            if names.is_empty() {
+                "none".into()
+            } else {
+                names.join(", ")
+            }
+        );
+    }
+    let t0 = std::time::Instant::now();
+    let attempts = h.attempts(Some(&trainee))?;
+    let page = report_html(&trainee, &attempts, &places.curriculum());
+    std::fs::write(out, page).with_context(|| format!("cannot write {}", out.display()))?;
+    println!(
+        "{}: {} attempts of {trainee} ({} of them the controller's demos) in {:.0} ms",
+        out.display(),
+        attempts.len(),
+        attempts.iter().filter(|a| a.autopilot).count(),
+        t0.elapsed().as_secs_f64() * 1e3
+    );
+    Ok(())
+}
+
+/// `trainee attempt`: `repeat` demo attempts of `exercise` by the controller, recorded for
+/// `trainee`.
+fn attempt(trainee: &str, exercise: &str, repeat: u64, seed: u64, places: &Places) -> Result<()> {
+    let c = places.curriculum();
+    let Some(ex) = c.find(exercise) else {
+        bail!(
+            "no exercise {exercise:?} (exercises: {})",
+            c.ids().join(", ")
+        );
+    };
+    if trainee.trim().is_empty() {
+        bail!("--trainee is empty: give a name");
+    }
+    let mut h = History::open(&places.db())?;
+    for trial in 0..repeat {
+        let started = crate::teaching::unix_now();
+        let outcome = run_autopilot_attempt(ex, seed, trial);
+        let id = h.record(&NewAttempt {
+            trainee,
+            exercise: ex,
+            started_unix: started,
+            finished_unix: crate::teaching::unix_now(),
+            seed,
+            trial,
+            autopilot: true,
+            outcome: &outcome,
+            session_dir: None,
+        })?;
+        println!(
+            "attempt {id}: {} trial {trial}: |e| {:.3} mm, {} rotations, damage {:.0} mm², {} (ghost {:.3} mm)",
+            ex.spec.id,
+            outcome.score.error_mm.abs(),
+            outcome.score.rotations,
+            outcome.score.tissue_damage_mm2,
+            if outcome.passed { "passed" } else { "failed" },
+            outcome.ghost.score.error_mm.abs(),
+        );
+    }
+    Ok(())
 }
 
 fn exercises(c: &Curriculum, json: bool) -> Result<()> {

@@ -55,6 +55,14 @@ pub fn class_report_html(attempts: &[AttemptRow], curriculum: &Curriculum) -> St
         trainees.len(),
         if trainees.len() == 1 { "" } else { "s" }
     );
+    trainees_table(&mut h, &trainees, curriculum);
+    exercises_table(&mut h, &trainees, curriculum);
+    h.push_str("</table></body></html>\n");
+    h
+}
+
+/// Trainees down, exercises across: each cell the passes of the attempts made and the best |e|.
+fn trainees_table(h: &mut String, trainees: &BTreeMap<&str, Trainee>, curriculum: &Curriculum) {
     // Trainees down, exercises across.
     h.push_str(
         "<h2>Trainees</h2><table id=\"trainees\"><tr><th class=\"l\">trainee</th>\
@@ -69,7 +77,7 @@ pub fn class_report_html(attempts: &[AttemptRow], curriculum: &Curriculum) -> St
         );
     }
     h.push_str("<th>demos</th><th class=\"l\">last attempt</th></tr>");
-    for (name, t) in &trainees {
+    for (name, t) in trainees {
         let passed = curriculum
             .exercises
             .iter()
@@ -109,6 +117,11 @@ pub fn class_report_html(attempts: &[AttemptRow], curriculum: &Curriculum) -> St
         );
     }
     h.push_str("</table>");
+}
+
+/// Each exercise across the class: who tried and passed it, and the medians of the best |e|
+/// and of the ghost's.
+fn exercises_table(h: &mut String, trainees: &BTreeMap<&str, Trainee>, curriculum: &Curriculum) {
     // Each exercise across the class.
     h.push_str(
         "<h2>Exercises</h2><table id=\"exercises\"><tr><th class=\"l\">exercise</th>\
@@ -155,8 +168,6 @@ pub fn class_report_html(attempts: &[AttemptRow], curriculum: &Curriculum) -> St
             mm(ghost_e)
         );
     }
-    h.push_str("</table></body></html>\n");
-    h
 }
 
 #[cfg(test)]

@@ -73,6 +73,21 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
             .or_default()
             .push(a);
     }
+    curriculum_table(&mut h, curriculum, &by_exercise, &demos);
+    best_table(&mut h, curriculum, &by_exercise);
+    progress_plots(&mut h, attempts, &own, &ghost);
+    h.push_str("</div></body></html>\n");
+    h
+}
+
+/// The curriculum's state: each exercise with its attempts, passes, best |e|, its ghost's and
+/// the demos.
+fn curriculum_table(
+    h: &mut String,
+    curriculum: &Curriculum,
+    by_exercise: &BTreeMap<&str, Vec<&AttemptRow>>,
+    demos: &[&AttemptRow],
+) {
     h.push_str(
         "<h2>Curriculum</h2><table id=\"curriculum\"><tr><th class=\"l\">exercise</th>\
          <th class=\"l\">pass rule</th><th>attempts</th><th>passed</th><th>best |e| (mm)</th>\
@@ -106,6 +121,15 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
         );
     }
     h.push_str("</table>");
+}
+
+/// The best attempt at each exercise against its ghost, in the curriculum's order, then any
+/// exercise it no longer has.
+fn best_table(
+    h: &mut String,
+    curriculum: &Curriculum,
+    by_exercise: &BTreeMap<&str, Vec<&AttemptRow>>,
+) {
     // The best attempt at each exercise against its ghost.
     h.push_str("<h2>Best attempts against the controller's ghost</h2><table id=\"best\"><tr><th class=\"l\">exercise</th><th class=\"l\">when</th>");
     for m in METRICS {
@@ -155,6 +179,11 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
         }
     }
     h.push_str("</table>");
+}
+
+/// Every metric's progress per attempt, the trainee's and the ghost's (in colours `own` and
+/// `ghost`; demos hollow).
+fn progress_plots(h: &mut String, attempts: &[AttemptRow], own: &str, ghost: &str) {
     // Progress of every metric.
     h.push_str("<h2>Progress</h2><div class=\"plots\">");
     let hollow: Vec<bool> = attempts.iter().map(|a| a.autopilot).collect();
@@ -176,12 +205,10 @@ pub fn report_html(trainee: &str, attempts: &[AttemptRow], curriculum: &Curricul
             h,
             "<figure>{}<figcaption>{} per attempt: <span style=\"color:{own}\">you</span>, \
              <span style=\"color:{ghost}\">ghost</span></figcaption></figure>",
-            svg_plot(m.key, &own_v, &ghost_v, &hollow, &own, &ghost),
+            svg_plot(m.key, &own_v, &ghost_v, &hollow, own, ghost),
             esc(&labelled(m.label, m.unit)),
         );
     }
-    h.push_str("</div></body></html>\n");
-    h
 }
 
 /// The best attempt: a passed one first, then the smallest |error|.

@@ -12,14 +12,14 @@ use super::clinician_run::{ClinicianRun, RunInput};
 use super::recording::{ClinicianInput, RecordingWriter};
 use super::run_views::RunViews;
 
-/// Longest interactive session, s (24 h).
+/// Longest interactive run, s (24 h).
 pub const INTERACTIVE_MAX_TIME: f64 = 86_400.0;
 
 /// Longest simulated step one frame may take, s (a frame after the machine slept).
 const MAX_FRAME_STEP: f64 = 60.0;
 
-/// A session with its views' data.
-pub struct AppSession {
+/// A simulated run as the app shows it: the session with its views' data.
+pub struct SimulatedRun {
     /// The session.
     pub session: Session,
     /// Its path, plots and reaction times.
@@ -34,7 +34,7 @@ pub struct AppSession {
     keep_profile: bool,
 }
 
-impl AppSession {
+impl SimulatedRun {
     /// A fresh run of trial `trial` of `sc` under master seed `seed`. The clinician may pause
     /// for as long as they like: the scenario's `insertion.max_time` (meant for unattended
     /// runs) is raised to [`INTERACTIVE_MAX_TIME`] unless it is already longer.
@@ -126,7 +126,7 @@ impl AppSession {
     }
 }
 
-impl ClinicianRun for AppSession {
+impl ClinicianRun for SimulatedRun {
     fn views(&self) -> &RunViews {
         &self.views
     }
@@ -214,8 +214,8 @@ mod tests {
     #[test]
     fn only_an_attempt_keeps_the_speed_profile() {
         let sc = crate::scenario::load("paper-set1").unwrap().scenario;
-        let mut run = AppSession::new(&sc, 1, 0);
-        let pedal = |run: &mut AppSession| {
+        let mut run = SimulatedRun::new(&sc, 1, 0);
+        let pedal = |run: &mut SimulatedRun| {
             for i in 0..50u32 {
                 let speed = 1.0 + f64::from(i % 7) * 0.25;
                 run.apply(ClinicianInput::Step { dt: 0.02, speed }, None);
