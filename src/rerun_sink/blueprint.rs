@@ -126,6 +126,16 @@ fn view2d(name: String, origin: &str, bounds: Option<Bounds>) -> Node {
 /// target band, then θ, speed, bevel, out of plane (and roll) as tabs, then the summary, the
 /// events and the scenario as tabs.
 fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
+    split(
+        ContainerKind::Horizontal,
+        &[1.45, 1.0],
+        vec![left_column(scene), right_column(scene, hints)],
+    )
+}
+
+/// The side view (large) above the top view, the 3D view, the ultrasound image and (in 3D)
+/// the transverse view.
+fn left_column(scene: &SceneStatic) -> Node {
     let mid = (scene.block_depth / 2.0) as f32;
     let h = scene.half_extent as f32;
     let reach = (scene.block_depth as f32).max(4.0 * h);
@@ -180,11 +190,16 @@ fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
         });
         lower_shares.push(0.9);
     }
-    let left = split(
+    split(
         ContainerKind::Vertical,
         &[2.1, 1.0],
         vec![side, split(ContainerKind::Horizontal, &lower_shares, lower)],
-    );
+    )
+}
+
+/// s with ±s_s, e with the target band, the other plots as tabs, and the summary, the events
+/// and the scenario as tabs.
+fn right_column(scene: &SceneStatic, hints: &LayoutHints) -> Node {
     let s_range = hints
         .switching_threshold
         .filter(|ss| ss.is_finite() && *ss > 0.0)
@@ -234,7 +249,7 @@ fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
             view("TextDocument", "Scenario", &[&format!("/{}", e::SCENARIO)]),
         ],
     );
-    let right = split(
+    split(
         ContainerKind::Vertical,
         &[1.15, 1.15, 0.85, 0.85],
         vec![
@@ -253,8 +268,7 @@ fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
             split(ContainerKind::Tabs, &[], more),
             texts,
         ],
-    );
-    split(ContainerKind::Horizontal, &[1.45, 1.0], vec![left, right])
+    )
 }
 
 /// Writes nodes into a blueprint stream with deterministic ids.
