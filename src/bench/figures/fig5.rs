@@ -70,6 +70,12 @@ pub fn draw_set_row<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &SetDa
 fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace) -> Result<()> {
     let h = area.dim_in_pixel().1;
     let (top, bottom) = area.split_vertically((h as f64 * 0.74) as u32);
+    draw_deflection(&top, t)?;
+    draw_bevel_pattern(&bottom, t)
+}
+
+/// One trial's deflection: the readings, y_d, the tip and its flips, with a legend.
+fn draw_deflection<DB: DrawingBackend>(top: &DrawingArea<DB, Shift>, t: &TrialTrace) -> Result<()> {
     let ys = t
         .points
         .iter()
@@ -77,7 +83,7 @@ fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace)
         .chain(t.points.iter().filter_map(|p| p.measured))
         .chain([t.target_deflection]);
     let y_range = padded(ys, 1.0);
-    let mut chart = ChartBuilder::on(&top)
+    let mut chart = ChartBuilder::on(top)
         .caption(
             format!(
                 "trial {}: deflection, {} flips, |e(L)| = {:.2} mm",
@@ -145,8 +151,15 @@ fn draw_trial<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, t: &TrialTrace)
         .border_style(GREY_600)
         .draw()
         .map_err(plot_err)?;
+    Ok(())
+}
 
-    let mut pattern = ChartBuilder::on(&bottom)
+/// The bevel's state (±1) along the trial, as steps.
+fn draw_bevel_pattern<DB: DrawingBackend>(
+    bottom: &DrawingArea<DB, Shift>,
+    t: &TrialTrace,
+) -> Result<()> {
+    let mut pattern = ChartBuilder::on(bottom)
         .margin_left(8)
         .margin_right(8)
         .margin_bottom(4)
