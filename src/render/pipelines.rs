@@ -2,6 +2,7 @@
 //! lines) and their shared layout.
 
 use super::gpu::{FlatVertex, Globals, LineInstance, MeshVertex, ShellInstance};
+use wgpu::VertexStepMode as Step;
 
 /// Depth format of the renderer's own depth attachment.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -112,22 +113,36 @@ pub(super) fn build_pipeline(
     })
 }
 
+/// The layout of the one uniform every pipeline reads, [`Globals`].
+fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("needlesteer globals"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Globals>() as u64),
+            },
+            count: None,
+        }],
+    })
+}
+
+/// A vertex buffer of `T`s with `attributes`, stepped per vertex or per instance.
+fn buffer<T>(attributes: &[wgpu::VertexAttribute], step: Step) -> wgpu::VertexBufferLayout<'_> {
+    wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<T>() as u64,
+        step_mode: step,
+        attributes,
+    }
+}
+
 impl Pipelines {
     /// Build every pipeline for colour `format` and `sample_count` samples.
     pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat, sample_count: u32) -> Self {
-        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("needlesteer globals"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Globals>() as u64),
-                },
-                count: None,
-            }],
-        });
+        let globals_layout = globals_layout(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("needlesteer layout"),
             bind_group_layouts: &[Some(&globals_layout)],
@@ -154,29 +169,13 @@ impl Pipelines {
         );
 
         let mesh_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
-        let mesh_buf = [Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<MeshVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &mesh_attrs,
-        })];
+        let mesh_buf = [Some(buffer::<MeshVertex>(&mesh_attrs, Step::Vertex))];
         let flat_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x4];
-        let flat_buf = [Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<FlatVertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &flat_attrs,
-        })];
+        let flat_buf = [Some(buffer::<FlatVertex>(&flat_attrs, Step::Vertex))];
         let shell_attrs = wgpu::vertex_attr_array![0 => Float32x4, 1 => Float32x4, 2 => Float32x4];
-        let shell_buf = [Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<ShellInstance>() as u64,
-            step_mode: wgpu::VertexStepMode::Instance,
-            attributes: &shell_attrs,
-        })];
+        let shell_buf = [Some(buffer::<ShellInstance>(&shell_attrs, Step::Instance))];
         let line_attrs = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3, 3 => Float32, 4 => Float32x4];
-        let line_buf = [Some(wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<LineInstance>() as u64,
-            step_mode: wgpu::VertexStepMode::Instance,
-            attributes: &line_attrs,
-        })];
+        let line_buf = [Some(buffer::<LineInstance>(&line_attrs, Step::Instance))];
 
         let tissue = build(Spec {
             label: "tissue",
