@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-pub use crate::stats::{median, percentile};
+use crate::stats::{median, percentile};
 use crate::trial_metrics::TrialMetrics;
 
 /// How each column is computed, and why (printed under the bench's table and stored in its JSON).

@@ -4,11 +4,11 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::stats::percentile;
 use crate::events::{Event, Observer, Tick};
 use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
 use crate::session::{Session, TrialMetrics};
+use crate::stats::percentile;
 
 /// One point of a traced trial.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -85,11 +85,11 @@ pub fn summarize(trials: u64, frames: u64, all: &[(f64, f64)]) -> TrackerStats {
     let mean = all.iter().map(|e| e.0).sum::<f64>() / nf;
     let std = (all.iter().map(|e| (e.0 - mean).powi(2)).sum::<f64>() / nf).sqrt();
     let mut dev: Vec<f64> = all.iter().map(|e| e.0).collect();
-    let median = super::stats::median(&dev);
+    let median = crate::stats::median(&dev);
     for d in &mut dev {
         *d = (*d - median).abs();
     }
-    let sigma = 1.4826 * super::stats::median(&dev);
+    let sigma = 1.4826 * crate::stats::median(&dev);
     let inliers: Vec<&(f64, f64)> = all
         .iter()
         .filter(|e| (e.0 - median).abs() <= OUTLIER_SIGMAS * sigma.max(1e-9))

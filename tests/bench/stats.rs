@@ -1,9 +1,10 @@
 //! The metrics of a run ([`TrialStats`]) on hand-made trial results: each key's definition, and the
 //! bounded-memory quantile behind the p95.
 
-use needlesteer::bench::stats::{BatchStats, median, percentile};
+use needlesteer::bench::stats::BatchStats;
 use needlesteer::session::TrialMetrics;
 use needlesteer::stats::TrialStats;
+use needlesteer::stats::{median, percentile};
 
 fn trial(
     i: u64,

@@ -351,17 +351,18 @@ impl RigLoop {
         sc.sensing.dropout = (sc.sensing.dropout + opts.dropout).clamp(0.0, 1.0);
         let plant = RigPlant::new(&sc, &TrialDraw::draw(&sc, opts.seed, opts.trial));
         let roll = plant.roll();
+        let tracker_period = 1.0 / sc.sensing.rate;
         Self {
             tracks_target: !sc.target.motion.is_none(),
             identity: Frames::from_row_major(&IDENTITY_4X4).ok(),
             max_speed: sc.link.max_speed,
-            tracker_period: 1.0 / sc.sensing.rate,
+            tracker_period,
             latency: sc.sensing.latency,
             epoch: std::time::SystemTime::now()
                 .duration_since(std::time::UNIX_EPOCH)
                 .map_or(0.0, |d| d.as_secs_f64()),
             sim_t: 0.0,
-            tracker: Clock::new(1.0 / sc.sensing.rate),
+            tracker: Clock::new(tracker_period),
             robot: Clock::new(1.0 / opts.robot_rate.max(1.0)),
             moved: false,
             moving_time: 0.0,
