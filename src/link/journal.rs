@@ -34,6 +34,10 @@ pub enum LinkRecord {
         /// How motion resumed after a latched alarm (the app: on a press; headless: after fresh
         /// data). With the scenario, all a replay needs.
         resume: Resume,
+        /// Re-plans were answered off the control thread, each taken at its
+        /// [`LinkRecord::PlanAnswered`] (false in journals written before: planned at once).
+        #[serde(default)]
+        plans_off_thread: bool,
     },
     /// A tracker sample as the controller side took it (for ultrasound frames: the shape fit's
     /// sample), in the insertion frame.
@@ -111,6 +115,14 @@ pub enum LinkRecord {
         /// The frame, its pixels a JPEG.
         image: Box<JournalImage>,
     },
+    /// The planner's thread answered re-plan `id` and the controller side took the answer (a
+    /// replay plans the same request then, on its own thread).
+    PlanAnswered {
+        /// ns since the start.
+        at_ns: u64,
+        /// The request's id ([`crate::planning::PlanRequest::id`]).
+        id: u64,
+    },
     /// A command went out (an output: a replay checks its own against these).
     Sent {
         /// ns since the start.
@@ -135,6 +147,7 @@ impl LinkRecord {
             | LinkRecord::StopMotion { at_ns }
             | LinkRecord::Halt { at_ns, .. }
             | LinkRecord::Image { at_ns, .. }
+            | LinkRecord::PlanAnswered { at_ns, .. }
             | LinkRecord::Sent { at_ns, .. } => Some(at_ns),
         }
     }

@@ -1,5 +1,6 @@
 //! Planning around obstacles (`docs/planning.md`): the obstacles' geometry, constant-curvature
-//! arcs in closed form, the plan they make and the planner that finds one. Core: no UI import.
+//! arcs in closed form, the plan they make, the planner that finds one and the thread that
+//! answers re-plans off the control loop. Core: no UI import.
 
 mod arc;
 mod field;
@@ -9,6 +10,7 @@ mod no_plan;
 mod plan;
 mod problem;
 mod refusal;
+mod request;
 mod rrt;
 mod shape;
 
@@ -19,6 +21,7 @@ pub use look_ahead::{Ahead, AheadSamples, look_ahead, look_ahead_with};
 pub use plan::{CLEARANCE_SPACING, Desired, Plan};
 pub use problem::{Problem, reaches};
 pub use refusal::RefusalKeys;
+pub use request::{PlanAnswer, PlanRequest, PlanWorker};
 pub use rrt::{NoPlan, Planned, plan};
 pub use shape::{Obstacle, Shape, fingerprint, nearest, obstacles_of, plane_in_box};
 

@@ -6,6 +6,7 @@
 //! stops it: the session in process, the speed guard of a linked rig.
 
 use super::Steering;
+use super::route::Replanned;
 use crate::events::{Observer, ReplanReason};
 use crate::planning::{Arc, look_ahead_with};
 
@@ -116,22 +117,42 @@ impl Steering {
             return;
         }
         let target = self.route.aim.unwrap_or(r.planned_target);
-        let avoided =
-            r.spec.rate > 0.0 && self.replan(time, depth, target, ReplanReason::ObstacleAhead, obs);
-        self.route.hold = if avoided {
-            None
+        let replanned = if r.spec.rate > 0.0 {
+            self.replan(time, depth, target, ReplanReason::ObstacleAhead, obs)
         } else {
-            let name = self
-                .route
-                .ahead
-                .as_ref()
-                .map_or_else(String::new, |a| a.obstacle.clone());
-            Some(ObstacleHold {
-                obstacle: name,
-                clearance: found.clearance,
-                since: self.route.hold.as_ref().map_or(time, |h| h.since),
-                tried_with: now_with,
-            })
+            Replanned::Refused
         };
+        match replanned {
+            Replanned::Found => self.route.hold = None,
+            // The answer decides (`Steering::on_plan_answer`); the tip is still short of the
+            // margin, as after a try made recently.
+            Replanned::Asked => {}
+            // Refused, or asked of the planner at least one period ago and not answered yet:
+            // the tip may not go on towards the margin on a way nobody has checked.
+            Replanned::Refused | Replanned::Pending => self.hold_if_ahead_enters(time, now_with),
+        }
+    }
+
+    /// Hold the needle if the look-ahead's last finding enters a margin (kept from `since` if
+    /// already held), after a try with the roll and tracked target `tried_with`.
+    pub(super) fn hold_if_ahead_enters(
+        &mut self,
+        time: f64,
+        tried_with: (f64, Option<glam::DVec3>),
+    ) {
+        let release = if self.route.hold.is_some() {
+            RELEASE_CLEARANCE
+        } else {
+            0.0
+        };
+        let Some(a) = self.route.ahead.as_ref().filter(|a| a.clearance < release) else {
+            return;
+        };
+        self.route.hold = Some(ObstacleHold {
+            obstacle: a.obstacle.clone(),
+            clearance: a.clearance,
+            since: self.route.hold.as_ref().map_or(time, |h| h.since),
+            tried_with,
+        });
     }
 }

@@ -27,7 +27,7 @@ pub use target_predictor::TargetPredictor;
 
 use crate::control::{Action, ControlInput, Controller, Decision, LateralInput, Reason};
 use crate::events::{Event, Observer, ReplanReason, Transverse, WarningKind};
-use crate::planning::{Desired, NoPlan, Obstacle, Plan, Problem};
+use crate::planning::{Desired, NoPlan, Obstacle, Plan, PlanAnswer, PlanRequest};
 use crate::scenario::{PlannerSpec, RotationDirection, Scenario, SteeringLaw};
 use crate::sensing::{CaptureTruth, Estimate, Estimator, TimePolyfit};
 

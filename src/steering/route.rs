@@ -8,7 +8,8 @@ use super::*;
 /// the planner's settings, and where and when it planned last.
 #[derive(Debug, Clone)]
 pub(super) struct Replanner {
-    pub(super) obstacles: Vec<Obstacle>,
+    /// Shared with the requests that carry them to the planner ([`PlanRequest`]).
+    pub(super) obstacles: std::sync::Arc<[Obstacle]>,
     /// The obstacles with their own margins (not widened), that the guard's look-ahead keeps
     /// clear of.
     pub(super) guarded: Vec<Obstacle>,
@@ -60,7 +61,7 @@ impl Replanner {
     /// What re-planning around `sc`'s obstacles needs; `None` without obstacles.
     pub(super) fn for_scenario(sc: &Scenario) -> Option<Self> {
         (!sc.obstacles.is_empty()).then(|| Replanner {
-            obstacles: crate::planning::planning_obstacles(sc),
+            obstacles: crate::planning::planning_obstacles(sc).into(),
             guarded: crate::planning::obstacles_of(&sc.obstacles),
             spec: sc.planner,
             kappa_max: crate::planning::kappa_max(sc),
@@ -116,6 +117,46 @@ pub(super) struct Route {
     pub(super) hold: Option<ObstacleHold>,
     /// The first plan's refusal was warned about (at the first reading).
     pub(super) refusal_warned: bool,
+    /// Re-plans answered elsewhere ([`Steering::defer_replans`]); `None`: planned at once.
+    pub(super) deferred: Option<Deferred>,
+}
+
+/// Re-plans handed to whoever plans off the control thread: the request not yet taken, and
+/// the one being answered.
+#[derive(Debug, Default)]
+pub(super) struct Deferred {
+    /// Requests made, for their ids.
+    made: u64,
+    /// The newest request, until its owner takes it ([`Steering::take_plan_request`]).
+    outbox: Option<PlanRequest>,
+    /// The request being answered: one at a time.
+    in_flight: Option<InFlight>,
+}
+
+/// What the controller side remembers of a request being answered.
+#[derive(Debug, Clone)]
+struct InFlight {
+    id: u64,
+    target: glam::DVec3,
+    reason: ReplanReason,
+    /// The roll and tracked target when it was asked (a hold that follows a refusal waits
+    /// for one of them to change, as it does after a refusal planned at once).
+    asked_with: (f64, Option<glam::DVec3>),
+}
+
+/// What a re-plan came to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Replanned {
+    /// A way was found (a plan, or one clear arc straight at the target).
+    Found,
+    /// No way from here (or no pose or obstacles to plan from or around).
+    Refused,
+    /// Asked of the planner off the control thread just now; the answer comes later
+    /// ([`Steering::on_plan_answer`]).
+    Asked,
+    /// Not asked: the planner off the control thread is still answering the last request,
+    /// made at least one re-plan period ago (a try is made at most once a period).
+    Pending,
 }
 
 impl Route {
@@ -137,6 +178,7 @@ impl Route {
             ahead: None,
             hold: None,
             refusal_warned: false,
+            deferred: None,
         }
     }
 }
@@ -189,6 +231,7 @@ impl Steering {
 
     /// Follow `plan` from now on (a re-plan), or steer at the fixed target (`None`).
     pub fn set_plan(&mut self, plan: Option<Plan>) {
+        self.withdraw_replan();
         self.route.plan = plan;
     }
 
@@ -284,6 +327,7 @@ impl Steering {
         }
         let replans = self.route.replanner.as_ref().map_or(0, |r| r.replans);
         self.route.replanner = Replanner::for_scenario(sc).map(|r| Replanner { replans, ..r });
+        self.withdraw_replan();
         // Indices into the old obstacles: the next reading finds them again.
         self.route.ahead = None;
         if let Some(a) = self.arrival.as_mut() {
@@ -300,7 +344,8 @@ impl Steering {
             None => crate::scenario::target_point(sc),
         };
         if self.estimated_pose(depth).is_some() {
-            if self.replan(time, depth, target, ReplanReason::WorldEdited, obs) {
+            if self.replan(time, depth, target, ReplanReason::WorldEdited, obs) == Replanned::Found
+            {
                 self.route.hold = None;
             }
             return;
@@ -342,8 +387,8 @@ impl Steering {
     }
 
     /// Plan again from the tip's estimated pose at `depth` to `target`; on failure the plan
-    /// in hand is kept and a warning says why (once per streak of failures). Returns whether
-    /// it found a way (a plan, or one clear arc straight at the target).
+    /// in hand is kept and a warning says why (once per streak of failures). Re-plans
+    /// [deferred](Self::defer_replans) are asked and answered later, one at a time.
     pub(super) fn replan<O: Observer>(
         &mut self,
         time: f64,
@@ -351,36 +396,71 @@ impl Steering {
         target: glam::DVec3,
         reason: ReplanReason,
         obs: &mut O,
-    ) -> bool {
+    ) -> Replanned {
         let Some((start, tangent)) = self.estimated_pose(depth) else {
-            return false;
+            return Replanned::Refused;
         };
         let Some(r) = self.route.replanner.as_mut() else {
-            return false;
+            return Replanned::Refused;
         };
+        if self
+            .route
+            .deferred
+            .as_ref()
+            .is_some_and(|d| d.in_flight.is_some())
+        {
+            return Replanned::Pending;
+        }
         r.tried(time);
-        let problem = Problem {
+        let mut request = PlanRequest {
+            id: 0,
             start,
             tangent,
             target,
-            obstacles: &r.obstacles,
+            obstacles: r.obstacles.clone(),
             kappa_max: r.kappa_max,
+            needle_kappa: r.needle_kappa,
             planar: r.planar,
+            spec: r.spec,
         };
-        // The new plan (none: steer straight at the target), and why there is no plan.
-        let found = match crate::planning::plan(&problem, &r.spec) {
-            Ok(p) => Some((Some(p.plan), None)),
+        let asked_with = (self.schedule.roll, self.route.tracked_target);
+        let Some(d) = self.route.deferred.as_mut() else {
+            let answer = request.answer();
+            return self.take_answer(answer, time, depth, target, reason, obs);
+        };
+        d.made += 1;
+        request.id = d.made;
+        d.in_flight = Some(InFlight {
+            id: d.made,
+            target,
+            reason,
+            asked_with,
+        });
+        d.outbox = Some(request);
+        Replanned::Asked
+    }
+
+    /// A re-plan's answer, planned at once or off the control thread: the plan (or the target
+    /// straight ahead) is followed from now on, or the plan in hand is kept and a warning
+    /// says why (once per streak of failures).
+    fn take_answer<O: Observer>(
+        &mut self,
+        answer: PlanAnswer,
+        time: f64,
+        depth: f64,
+        target: glam::DVec3,
+        reason: ReplanReason,
+        obs: &mut O,
+    ) -> Replanned {
+        let Some(r) = self.route.replanner.as_mut() else {
+            return Replanned::Refused;
+        };
+        let (plan, no_plan) = match answer {
+            PlanAnswer::Plan(p) => (Some(p), None),
             // Past the plan's bound, but one clear arc the needle can bend reaches it: steer
             // straight at it (the fixed-target law uses all the curvature there is).
-            Err(e)
-                if crate::planning::Arc::through(start, tangent, target).is_some_and(|a| {
-                    a.kappa <= r.needle_kappa
-                        && a.clears(&r.obstacles, crate::planning::CLEARANCE_SPACING)
-                }) =>
-            {
-                Some((None, Some(e)))
-            }
-            Err(e) => {
+            PlanAnswer::Straight(e) => (None, Some(e)),
+            PlanAnswer::Refused(e) => {
                 if !r.failing {
                     let now = if self.route.plan.is_some() {
                         "no new plan, the last one is kept"
@@ -396,11 +476,8 @@ impl Steering {
                 }
                 r.failing = true;
                 self.route.no_plan = Some(e);
-                None
+                return Replanned::Refused;
             }
-        };
-        let Some((plan, no_plan)) = found else {
-            return false;
         };
         r.planned_target = target;
         r.replans += 1;
@@ -414,7 +491,81 @@ impl Steering {
         });
         self.route.plan = plan;
         self.route.no_plan = no_plan;
-        true
+        Replanned::Found
+    }
+
+    /// Plan off the control thread from now on: a re-plan becomes a request for the owner to
+    /// take ([`take_plan_request`](Self::take_plan_request)), answer where it likes (a
+    /// [`crate::planning::PlanWorker`]) and hand back ([`on_plan_answer`](Self::on_plan_answer)),
+    /// so a reading never waits for the planner. Until the answer comes the plan in hand is
+    /// followed; the guard's look-ahead holds the needle before a margin if the answer takes
+    /// longer than one re-plan period (`1 / planner.rate`).
+    pub fn defer_replans(&mut self) {
+        self.route.deferred.get_or_insert_with(Deferred::default);
+    }
+
+    /// Whether re-plans are answered off the control thread ([`defer_replans`](Self::defer_replans)).
+    pub fn plans_deferred(&self) -> bool {
+        self.route.deferred.is_some()
+    }
+
+    /// Plan at once again (a replay of a run that did): the default.
+    pub fn plan_replans_at_once(&mut self) {
+        self.route.deferred = None;
+    }
+
+    /// The newest re-plan asked for and not yet taken (with [`defer_replans`](Self::defer_replans)).
+    pub fn take_plan_request(&mut self) -> Option<PlanRequest> {
+        self.route.deferred.as_mut()?.outbox.take()
+    }
+
+    /// Whether a re-plan is being answered off the control thread.
+    pub fn replan_pending(&self) -> bool {
+        self.route
+            .deferred
+            .as_ref()
+            .is_some_and(|d| d.in_flight.is_some())
+    }
+
+    /// The answer to request `id` ([`take_plan_request`](Self::take_plan_request)), taken at
+    /// `time` s with the tip at `depth` mm: applied as a re-plan made at once would have
+    /// been, now. An answer to a request since withdrawn (the world was edited, a plan set)
+    /// is dropped.
+    pub fn on_plan_answer<O: Observer>(
+        &mut self,
+        id: u64,
+        answer: PlanAnswer,
+        time: f64,
+        depth: f64,
+        obs: &mut O,
+    ) {
+        let Some(d) = self.route.deferred.as_mut() else {
+            return;
+        };
+        if d.in_flight.as_ref().is_none_or(|f| f.id != id) {
+            return;
+        }
+        let Some(asked) = d.in_flight.take() else {
+            return;
+        };
+        let found = self.take_answer(answer, time, depth, asked.target, asked.reason, obs);
+        match (asked.reason, found) {
+            (ReplanReason::ObstacleAhead | ReplanReason::WorldEdited, Replanned::Found) => {
+                self.route.hold = None;
+            }
+            (ReplanReason::ObstacleAhead, Replanned::Refused) => {
+                self.hold_if_ahead_enters(time, asked.asked_with);
+            }
+            _ => {}
+        }
+    }
+
+    /// Withdraw the re-plan being answered: its answer no longer fits (new obstacles, a plan
+    /// set from outside).
+    fn withdraw_replan(&mut self) {
+        if let Some(d) = self.route.deferred.as_mut() {
+            (d.outbox, d.in_flight) = (None, None);
+        }
     }
 
     /// With a plan: re-plan when the estimate at `depth` is farther than `planner.tube` from
@@ -461,5 +612,138 @@ impl Steering {
     /// The desired deflection y_d, mm.
     pub fn target_deflection(&self) -> f64 {
         self.route.target_deflection
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::events::Trace;
+
+    /// A lesion just above the straight line at 70 mm, the bevel bending toward it and the
+    /// readings along that line: 20 mm before it the look-ahead meets its margin, and the
+    /// controller side re-plans below it.
+    fn steering() -> Steering {
+        let mut sc = crate::scenario::load("avoid-obstacles").unwrap().scenario;
+        sc.controller.holdoff = 0.0;
+        sc.sensing.derivative = crate::scenario::DerivativeKind::Exact;
+        sc.needle.initial_bevel = 1;
+        sc.planner.look_ahead = 20.0;
+        sc.planner.clearance = 0.3;
+        sc.obstacles.truncate(1);
+        sc.obstacles[0].center = Some([0.0, 0.8, 70.0]);
+        sc.obstacles[0].radius = Some(0.5);
+        sc.obstacles[0].margin = 0.3;
+        assert!(crate::scenario::violations(&sc).is_empty());
+        let mut s = Steering::with_first_plan(&sc, None);
+        s.route.plan = None;
+        s
+    }
+
+    /// Reading `k`: 0.05 s apart, the tip on the straight line at 2 mm/s from 30 mm.
+    fn read(s: &mut Steering, k: u32, obs: &mut Trace) -> (f64, f64) {
+        let (t, z) = (f64::from(k) * 0.05, 30.0 + f64::from(k) * 0.1);
+        let capture = CaptureTruth {
+            z,
+            y: 0.0,
+            tan_theta: 0.0,
+            speed: 2.0,
+        };
+        s.on_reading(t, t, z, Some(0.0), &capture, true, obs);
+        (t, z)
+    }
+
+    fn tried(obs: &Trace) -> bool {
+        obs.events.iter().any(|e| {
+            matches!(e, Event::Replanned { .. })
+                || matches!(
+                    e,
+                    Event::Warning {
+                        kind: WarningKind::NoPlan,
+                        ..
+                    }
+                )
+        })
+    }
+
+    #[test]
+    fn a_deferred_re_plan_is_asked_where_one_at_once_is_made_and_its_answer_is_the_same() {
+        let (mut now, mut later) = (steering(), steering());
+        later.defer_replans();
+        let (mut a, mut b) = (Trace::default(), Trace::default());
+        for k in 0..200 {
+            read(&mut now, k, &mut a);
+            let (t, z) = read(&mut later, k, &mut b);
+            let request = later.take_plan_request();
+            assert_eq!(request.is_some(), tried(&a), "reading {k}");
+            let Some(request) = request else {
+                continue;
+            };
+            assert!(later.replan_pending() && !tried(&b), "asked, not planned");
+            later.on_plan_answer(request.id, request.answer(), t, z, &mut b);
+            assert!(!later.replan_pending());
+            assert_eq!(later.plan(), now.plan());
+            assert_eq!(b.events, a.events, "the same re-plan, at the same reading");
+            assert_eq!(later.obstacle_hold(), now.obstacle_hold());
+            assert!(now.plan().is_some(), "{:?}", a.events);
+            return;
+        }
+        panic!("no re-plan in 20 mm: {:?}", a.events);
+    }
+
+    #[test]
+    fn an_unanswered_re_plan_holds_the_needle_after_one_period_and_its_answer_releases_it() {
+        let mut s = steering();
+        s.defer_replans();
+        let mut obs = Trace::default();
+        let mut k = 0;
+        let (request, asked_at) = loop {
+            let (t, _) = read(&mut s, k, &mut obs);
+            k += 1;
+            if let Some(r) = s.take_plan_request() {
+                break (r, t);
+            }
+            assert!(k < 200, "no re-plan asked");
+        };
+        // Asked, the tip still short of the margin: it goes on as after a recent try.
+        assert!(s.obstacle_hold().is_none());
+        let (t, z) = loop {
+            let (t, z) = read(&mut s, k, &mut obs);
+            k += 1;
+            if s.obstacle_hold().is_some() {
+                break (t, z);
+            }
+            assert!(
+                t < asked_at + 1.0,
+                "never held while the planner was silent"
+            );
+        };
+        // Not before one re-plan period (1 / planner.rate = 0.1 s) has passed unanswered.
+        assert!(
+            t >= asked_at + 0.1 - 1e-9,
+            "held at {t}, asked at {asked_at}"
+        );
+        assert!(s.take_plan_request().is_none(), "one request at a time");
+        let answer = request.answer();
+        assert!(answer.found_a_way(), "{answer:?}");
+        s.on_plan_answer(request.id, answer, t, z, &mut obs);
+        assert!(s.obstacle_hold().is_none() && s.plan().is_some());
+    }
+
+    #[test]
+    fn an_answer_to_a_withdrawn_request_is_dropped() {
+        let mut s = steering();
+        s.defer_replans();
+        let mut obs = Trace::default();
+        for k in 0..200 {
+            let (t, z) = read(&mut s, k, &mut obs);
+            if let Some(request) = s.take_plan_request() {
+                s.set_plan(None);
+                s.on_plan_answer(request.id, request.answer(), t, z, &mut obs);
+                assert!(s.plan().is_none() && !tried(&obs));
+                return;
+            }
+        }
+        panic!("no re-plan asked");
     }
 }

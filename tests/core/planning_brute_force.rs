@@ -257,11 +257,12 @@ fn spec() -> PlannerSpec {
 }
 
 #[test]
-fn where_the_brute_force_finds_a_way_with_a_cell_to_spare_the_planner_plans() {
+fn where_the_brute_force_finds_a_way_with_a_cell_to_spare_the_planner_plans_in_the_plane_and_in_3d()
+{
     let fields: Vec<Field> =
         serde_json::from_str(&std::fs::read_to_string(FIXTURE).expect("the fixture")).unwrap();
     assert_eq!(fields.len(), 300);
-    let (mut ways, mut missed) = (0, Vec::new());
+    let (mut ways, mut missed, mut missed_3d) = (0, Vec::new(), Vec::new());
     for f in &fields {
         assert_eq!(
             f.obstacles,
@@ -316,6 +317,12 @@ fn where_the_brute_force_finds_a_way_with_a_cell_to_spare_the_planner_plans() {
             if let Err(e) = answer {
                 missed.push((f.seed, e));
             }
+            // A way in the plane is a way in 3D: the 3D planner (a 3D controller's) finds
+            // one too.
+            let in_3d = planning::plan(&Problem { planar: false, ..p }, &spec());
+            if let Err(e) = in_3d {
+                missed_3d.push((f.seed, e));
+            }
         } else {
             assert!(
                 matches!(answer, Ok(_) | Err(NoPlan::Blocked { .. })),
@@ -328,6 +335,11 @@ fn where_the_brute_force_finds_a_way_with_a_cell_to_spare_the_planner_plans() {
         missed.is_empty(),
         "{} of {ways} ways missed: {missed:?}",
         missed.len()
+    );
+    assert!(
+        missed_3d.is_empty(),
+        "{} of {ways} ways missed in 3D: {missed_3d:?}",
+        missed_3d.len()
     );
     // Both answers occur: the fields test the planner's "blocked" as well as its plans.
     assert!(

@@ -657,6 +657,97 @@ fn the_guard_stops_a_linked_needle_before_an_obstacle_no_plan_avoids() {
     );
 }
 
+/// Re-planning off the control thread (issue 38): a re-plan the planner needs 1.5 s for (3D,
+/// an obstacle just before the target that no arc gets round, the tree free to grow everywhere
+/// else until the time budget) does not stop
+/// the command heartbeat; the look-ahead holds the needle once the answer is a period late,
+/// and the refusal keeps it held.
+#[test]
+fn the_command_heartbeat_goes_on_while_the_planner_works() {
+    use needlesteer::link::LinkRecord;
+    let mut sc = short_scenario();
+    sc.controller.kind = needlesteer::scenario::ControllerKind::Sliding3d;
+    let before = sc.insertion.depth - 4.0;
+    sc.obstacles = vec![sphere(
+        "bone",
+        [0.0, sc.target.deflection, before],
+        1.5,
+        0.5,
+    )];
+    sc.planner.time_budget = 1.5;
+    // The look-ahead meets the margin 20 mm before it, where the target is still in reach.
+    sc.planner.look_ahead = 20.0;
+    sc.planner.max_nodes = 1_000_000;
+    sc.planner.max_samples = 100_000_000;
+    assert!(needlesteer::scenario::violations(&sc).is_empty());
+    let rig = Rig::start(&sc, &rig_options()).expect("rig");
+    let mut run =
+        LinkedRun::new(&linked_to(sc.clone(), rig.addr()), Resume::AfterFresh).expect("run");
+    run.keep_records();
+    run.wait_connected().expect("connected");
+    let mut trace = Trace::default();
+    let mut records = Vec::new();
+    let end = Instant::now() + Duration::from_secs(20);
+    while Instant::now() < end
+        && !records
+            .iter()
+            .any(|r| matches!(r, LinkRecord::PlanAnswered { .. }))
+    {
+        run.pump(sc.insertion.speed, Duration::from_millis(20), &mut trace);
+        records.extend(run.take_records());
+    }
+    pump_for(&mut run, sc.insertion.speed, 0.5, &mut trace);
+    records.extend(run.take_records());
+    let _ = rig.stop();
+    let answered = records
+        .iter()
+        .find_map(|r| match r {
+            LinkRecord::PlanAnswered { at_ns, .. } => Some(*at_ns),
+            _ => None,
+        })
+        .expect("the planner answered");
+    let sent: Vec<u64> = records
+        .iter()
+        .filter_map(|r| match r {
+            LinkRecord::Sent { at_ns, .. } => Some(*at_ns),
+            _ => None,
+        })
+        .collect();
+    // Commands went out all the while the planner worked (a plan on the control thread
+    // would leave a gap of 1.5 s).
+    let widest = sent.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0);
+    assert!(
+        widest < 500_000_000,
+        "a {} ms gap between commands",
+        widest / 1_000_000
+    );
+    let during = sent
+        .iter()
+        .filter(|&&t| t + 1_000_000_000 < answered)
+        .count();
+    assert!(
+        during > 5,
+        "{during} commands in the second before the answer"
+    );
+    // Held before the answer came, and still held after the refusal.
+    let alarm_at = trace.events.iter().find_map(|e| match e {
+        Event::Alarm {
+            alarm: Alarm::ObstacleAhead,
+            time,
+            ..
+        } => Some(*time),
+        _ => None,
+    });
+    let alarm_at = alarm_at.expect("the obstacle's alarm");
+    assert!(
+        alarm_at * 1e9 < answered as f64,
+        "held at {alarm_at} s, answered at {answered} ns: {:?}",
+        trace.events
+    );
+    assert_eq!(run.alarm(), Some(Alarm::ObstacleAhead));
+    assert_eq!(run.guard_output().map(|g| g.speed), Some(0.0));
+}
+
 /// A tracked moving target through the rig (issue 24): the rig's tracker sends where the target
 /// is (`TargetToReference`), the controller side steers to it, and the needle lands on the moved
 /// target; a run that does not listen for it lands where the target was.

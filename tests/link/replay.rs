@@ -113,6 +113,7 @@ fn a_journal_cut_short_by_a_crash_reads_to_its_last_whole_line() {
             wall: 1.5e9,
             scenario: Box::new(short_scenario()),
             resume: Resume::OnPress,
+            plans_off_thread: false,
         },
         LinkRecord::Release { at_ns: 10 },
     ];
@@ -339,6 +340,13 @@ fn a_tracked_moving_target_among_obstacles_replays_bit_for_bit() {
         .filter(|r| matches!(r, LinkRecord::Target { .. }))
         .count();
     assert!(targets > 50, "{targets} target records");
+    // Its re-plans were answered off the control thread, each answer taken at its record.
+    assert!(
+        records
+            .iter()
+            .any(|r| matches!(r, LinkRecord::PlanAnswered { .. })),
+        "no re-plan answered"
+    );
     let mut file = Vec::new();
     write_records(&mut file, &records).expect("write");
     let read = read_records(file.as_slice()).expect("read");

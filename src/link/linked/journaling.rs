@@ -21,6 +21,10 @@ impl LinkedRun {
     pub fn replayer(sc: &Scenario, resume: Resume) -> Self {
         let mut run = Self::with_client(sc, resume, None);
         run.replay.now = Some(run.clock.started);
+        // As a live run among obstacles does; a journal that planned at once says so first.
+        if run.steer.guards_obstacles() {
+            run.steer.defer_replans();
+        }
         run
     }
 
@@ -59,7 +63,8 @@ impl LinkedRun {
             sink.push(LinkRecord::Started {
                 wall: self.clock.started_wall,
                 scenario: self.scenario.clone(),
-                resume: self.guard.resume(),
+                resume: self.speed_guard.guard.resume(),
+                plans_off_thread: self.steer.plans_deferred(),
             });
             self.journal = Some(sink);
         }
@@ -88,7 +93,16 @@ impl LinkedRun {
         self.replay.now = Some(r.at_ns().map_or(self.now(), at));
         self.replay.sent.clear();
         match r {
-            LinkRecord::Started { wall, .. } => self.clock.started_wall = *wall,
+            LinkRecord::Started {
+                wall,
+                plans_off_thread,
+                ..
+            } => {
+                self.clock.started_wall = *wall;
+                if !plans_off_thread {
+                    self.steer.plan_replans_at_once();
+                }
+            }
             LinkRecord::Tracker {
                 at_ns,
                 acquired,
@@ -140,8 +154,10 @@ impl LinkedRun {
                 self.images.journaled = Some(image.clone());
                 self.images.shown = std::cell::OnceCell::new();
             }
+            LinkRecord::PlanAnswered { id, .. } => self.replay_plan_answer(*id, obs),
             LinkRecord::Sent { .. } => {}
         }
+        self.hand_over_plan_request();
         std::mem::take(&mut self.replay.sent)
     }
 }

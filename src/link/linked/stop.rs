@@ -14,7 +14,7 @@ impl LinkedRun {
     /// connections are closed after each peer read it. The run finishes as
     /// [`LinkedFinish::Stopped`] with a [`Event::Stopped`]. Idempotent.
     pub fn halt<O: Observer>(&mut self, cause: StopCause, obs: &mut O) {
-        if self.closed {
+        if self.ending.closed {
             return;
         }
         let now = self.now();
@@ -22,8 +22,8 @@ impl LinkedRun {
             at_ns: run.ns(now),
             cause,
         });
-        self.stop_cause.get_or_insert(cause);
-        self.finish = Some(LinkedFinish::Stopped);
+        self.ending.stop_cause.get_or_insert(cause);
+        self.ending.finish = Some(LinkedFinish::Stopped);
         self.stop_motion();
         if let Some(j) = self.journal.as_mut() {
             j.flush();
@@ -31,7 +31,7 @@ impl LinkedRun {
         if let Some(c) = self.client.as_mut() {
             c.close(CLOSE_LINGER);
         }
-        self.closed = true;
+        self.ending.closed = true;
         let depth = self.depth_now();
         obs.on_event(&Event::Stopped {
             time: self.secs(now),
@@ -42,7 +42,7 @@ impl LinkedRun {
 
     /// Why the run was stopped from outside, if it was ([`halt`](Self::halt)).
     pub fn stop_cause(&self) -> Option<StopCause> {
-        self.stop_cause
+        self.ending.stop_cause
     }
 }
 
@@ -50,12 +50,12 @@ impl Drop for LinkedRun {
     /// However the run ends (a front end that returns, a panic unwinding through its owner),
     /// the robot gets speed 0 before the connections close, not the dead-man's 0.5 s of motion.
     fn drop(&mut self) {
-        if !self.closed && self.client.is_some() {
+        if !self.ending.closed && self.client.is_some() {
             self.stop_motion();
             if let Some(c) = self.client.as_mut() {
                 c.close(CLOSE_LINGER);
             }
-            self.closed = true;
+            self.ending.closed = true;
         }
         if let Some(j) = self.journal.as_mut() {
             j.flush();
