@@ -78,20 +78,32 @@ pub struct AppLink {
     spec: crate::scenario::LinkSpec,
 }
 
+/// The live run's recording: its folder's writer, and why the last one could not be written.
+#[derive(Default)]
+struct Recorder {
+    writer: Option<RecordingWriter>,
+    warning: Option<String>,
+}
+
+/// What each new live run is given: its trial of the scenario's seed and who flips.
+#[derive(Debug, Clone, Copy)]
+struct RunSettings {
+    trial: u64,
+    authority: Authority,
+}
+
 /// The app's state.
 pub struct AppModel {
     loaded: LoadedScenario,
     scene: SceneStatic,
     /// The live run: a simulated session, or a tracker and a robot over the link.
     live: Box<dyn ClinicianRun>,
-    recording: Option<RecordingWriter>,
-    recording_warning: Option<String>,
+    recording: Recorder,
     config: ModelConfig,
-    trial: u64,
+    next_run: RunSettings,
     /// How the clinician inserts: the set speed, the autopilot, the pause, the soak.
     pub teleop: Teleop,
     app_time: f64,
-    authority: Authority,
     /// The design assistant's values.
     pub design: DesignState,
     /// The last error to show (a scenario that failed to load, a replay that failed to open).
@@ -127,12 +139,13 @@ impl AppModel {
             design: DesignState::from_scenario(sc),
             loaded,
             live,
-            recording: None,
-            recording_warning: None,
+            recording: Recorder::default(),
             config,
-            trial: 0,
+            next_run: RunSettings {
+                trial: 0,
+                authority: Authority::Automatic,
+            },
             app_time: 0.0,
-            authority: Authority::Automatic,
             notice: None,
             replay: None,
             collect_outbox: false,
@@ -155,7 +168,7 @@ impl AppModel {
         let meta = RecordingMeta {
             origin: self.loaded.origin.clone(),
             seed: self.config.seed,
-            trial: self.trial,
+            trial: self.next_run.trial,
             started_unix_s: unix_now(),
             version: env!("CARGO_PKG_VERSION").to_string(),
             exercise: self
@@ -171,12 +184,12 @@ impl AppModel {
             &meta,
         ) {
             Ok(r) => {
-                self.recording_warning = None;
-                self.recording = Some(r);
+                self.recording.warning = None;
+                self.recording.writer = Some(r);
             }
             Err(e) => {
-                self.recording = None;
-                self.recording_warning =
+                self.recording.writer = None;
+                self.recording.warning =
                     Some(format!("not recording: {e:#} (tried {})", root.display()));
             }
         }
@@ -184,7 +197,7 @@ impl AppModel {
 
     fn close_recording(&mut self) {
         let (finished, metrics) = self.live.summary();
-        if let Some(r) = self.recording.as_mut() {
+        if let Some(r) = self.recording.writer.as_mut() {
             r.finish(&RecordingSummary {
                 finished,
                 metrics,
@@ -227,7 +240,7 @@ impl AppModel {
             ));
             return false;
         }
-        match self.live.edit_world(edit, self.recording.as_mut()) {
+        match self.live.edit_world(edit, self.recording.writer.as_mut()) {
             Ok(()) => {
                 if self
                     .notice
@@ -301,7 +314,9 @@ impl AppModel {
     /// The ghost of the last attempt while its run is the live one.
     fn live_ghost(&self) -> &[crate::scene::PathPoint] {
         match &self.teaching.result {
-            Some(res) if res.trial == self.trial && !self.is_linked() => &res.outcome.ghost.path,
+            Some(res) if res.trial == self.next_run.trial && !self.is_linked() => {
+                &res.outcome.ghost.path
+            }
             _ => &[],
         }
     }
@@ -356,7 +371,7 @@ impl AppModel {
         let Some(a) = self.teaching.attempt.take() else {
             return;
         };
-        if a.trial != self.trial || self.is_linked() {
+        if a.trial != self.next_run.trial || self.is_linked() {
             return;
         }
         let t0 = std::time::Instant::now();
@@ -484,7 +499,7 @@ impl AppModel {
         let journal = self
             .recording_dir()
             .map(|d| d.join(crate::link::JOURNAL_FILE));
-        match LinkWorker::start(&sc, self.authority, journal.as_deref()) {
+        match LinkWorker::start(&sc, self.next_run.authority, journal.as_deref()) {
             Ok(rig) => {
                 self.link.tracker_url = rig.tracker.clone();
                 self.link.robot_url = rig.robot.clone();
@@ -510,12 +525,13 @@ impl AppModel {
 
     /// The controller mode.
     pub fn authority(&self) -> Authority {
-        self.authority
+        self.next_run.authority
     }
 
     /// The session folder being written, if recording.
     pub fn recording_dir(&self) -> Option<&Path> {
         self.recording
+            .writer
             .as_ref()
             .filter(|r| r.error().is_none())
             .map(|r| r.dir())
@@ -523,8 +539,9 @@ impl AppModel {
 
     /// Why the run is not (or no longer) recorded, if so.
     pub fn recording_warning(&self) -> Option<String> {
-        self.recording_warning.clone().or_else(|| {
+        self.recording.warning.clone().or_else(|| {
             self.recording
+                .writer
                 .as_ref()
                 .and_then(|r| r.error().map(str::to_string))
         })
@@ -568,7 +585,7 @@ impl AppModel {
             s.stop();
             return;
         }
-        match RerunStream::start(target, &self.loaded, self.live_scene(), self.trial) {
+        match RerunStream::start(target, &self.loaded, self.live_scene(), self.next_run.trial) {
             Ok(s) => {
                 self.set_collect_outbox(true);
                 self.rerun.stream = Some(s);
@@ -591,7 +608,7 @@ impl AppModel {
         };
         let outbox = self.take_outbox();
         let frame = LiveFrame {
-            trial: self.trial,
+            trial: self.next_run.trial,
             loaded: &self.loaded,
             scene: self.live_scene(),
             outbox: &outbox,
@@ -627,7 +644,7 @@ impl AppModel {
         };
         self.teleop.was_pressing = pressing;
         let was_finished = self.live.is_finished();
-        let dt = self.live.advance(&frame, self.recording.as_mut());
+        let dt = self.live.advance(&frame, self.recording.writer.as_mut());
         self.app_time += dt;
         if self.live.is_finished() && !was_finished {
             self.finish_attempt();
@@ -646,7 +663,7 @@ impl AppModel {
                 self.teleop.autopilot = true;
             }
         }
-        if let Some(r) = self.recording.as_mut() {
+        if let Some(r) = self.recording.writer.as_mut() {
             r.maybe_flush();
         }
     }
@@ -657,14 +674,14 @@ impl AppModel {
         if self.replay.is_some() {
             return None;
         }
-        self.live.flip(self.recording.as_mut())
+        self.live.flip(self.recording.writer.as_mut())
     }
 
     /// Change who flips.
     pub fn set_authority(&mut self, a: Authority) {
-        if a != self.authority {
-            self.authority = a;
-            self.live.set_authority(a, self.recording.as_mut());
+        if a != self.next_run.authority {
+            self.next_run.authority = a;
+            self.live.set_authority(a, self.recording.writer.as_mut());
         }
     }
 
@@ -683,12 +700,12 @@ impl AppModel {
     /// `scenario.toml` has it); loading the scenario again starts from the file.
     fn reset_simulated(&mut self) {
         self.close_recording();
-        self.trial += 1;
+        self.next_run.trial += 1;
         // In an exercise, the new run is a new attempt (an unfinished one is not kept).
         if let Some((exercise, autopilot)) = self.teaching.exercise_run.clone() {
             self.teaching.attempt = Some(ActiveAttempt {
                 exercise,
-                trial: self.trial,
+                trial: self.next_run.trial,
                 started_unix: unix_now(),
                 autopilot,
             });
@@ -708,7 +725,7 @@ impl AppModel {
         self.live = Box::new(SimulatedRun::new(
             &self.loaded.scenario,
             self.config.seed,
-            self.trial,
+            self.next_run.trial,
         ));
         if self.teaching.attempt.is_some() {
             self.live.keep_speed_profile();
@@ -716,9 +733,9 @@ impl AppModel {
         self.set_collect_outbox(self.collect_outbox);
         self.teleop.paused = false;
         self.start_recording();
-        if self.authority != Authority::Automatic {
+        if self.next_run.authority != Authority::Automatic {
             self.live
-                .set_authority(self.authority, self.recording.as_mut());
+                .set_authority(self.next_run.authority, self.recording.writer.as_mut());
         }
     }
 
@@ -799,7 +816,7 @@ impl AppModel {
 
     /// The live run's number: 0 for the first, +1 at every reset or scenario change.
     pub fn trial(&self) -> u64 {
-        self.trial
+        self.next_run.trial
     }
 
     /// Collect the live run's ticks and events for [`AppModel::take_outbox`] (a stream).

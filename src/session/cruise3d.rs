@@ -68,23 +68,12 @@ impl Session {
                 if next_clock >= span.limit || tip.z_after(&span.arc) >= span.boundary {
                     break Exit::Limit;
                 }
-                let mut moved = tip;
-                moved.advance(&span.arc);
-                let (mut drawn_y, mut drawn_x) = (gen_y.clone(), gen_x.clone());
-                let mut y = moved.y();
-                if noise_y > 0.0 {
-                    let g: f64 = StandardNormal.sample(&mut drawn_y);
-                    y += noise_y * g;
-                }
-                let mut x = moved.x();
-                if noise_x > 0.0 {
-                    let g: f64 = StandardNormal.sample(&mut drawn_x);
-                    x += noise_x * g;
-                }
-                if !y.is_finite() || !x.is_finite() {
+                let Some((moved, y, x, drawn_y, drawn_x)) =
+                    advanced_and_read_both(tip, &span.arc, (&gen_y, noise_y), (&gen_x, noise_x))
+                else {
                     // Cannot happen with validated noise; the general loop takes this tick.
                     break Exit::Limit;
-                }
+                };
                 (tip, gen_y, gen_x) = (moved, drawn_y, drawn_x);
                 time = next_clock;
                 clock += 1;
@@ -140,6 +129,13 @@ impl Session {
         self.clock.clock_index = clock;
         self.measured.accumulator = acc;
         self.measured.angle_warned = angle_warned;
+        self.leave_last(last, speed);
+        self.finish_cruise(exit, obs);
+    }
+
+    /// What the loop's last tick leaves for the display state: the readings, the estimates and
+    /// the decision, as the general loop leaves them.
+    fn leave_last(&mut self, last: Option<Last>, speed: f64) {
         match last {
             Some(Last::Decided(x, y, fx, fy, d)) => {
                 self.steer
@@ -156,6 +152,31 @@ impl Session {
             }
             None => {}
         }
-        self.finish_cruise(exit, obs);
     }
+}
+
+/// The tip advanced along `arc` and read on y and x by their Gaussian trackers (each a
+/// generator and its σ): the moved tip, the readings and the generators after their draws;
+/// `None` for a non-finite reading.
+#[inline]
+fn advanced_and_read_both<R: rand::Rng + Clone>(
+    tip: SpatialTip,
+    arc: &crate::kinematics::ArcStep,
+    (gen_y, noise_y): (&R, f64),
+    (gen_x, noise_x): (&R, f64),
+) -> Option<(SpatialTip, f64, f64, R, R)> {
+    let mut moved = tip;
+    moved.advance(arc);
+    let (mut drawn_y, mut drawn_x) = (gen_y.clone(), gen_x.clone());
+    let mut y = moved.y();
+    if noise_y > 0.0 {
+        let g: f64 = StandardNormal.sample(&mut drawn_y);
+        y += noise_y * g;
+    }
+    let mut x = moved.x();
+    if noise_x > 0.0 {
+        let g: f64 = StandardNormal.sample(&mut drawn_x);
+        x += noise_x * g;
+    }
+    (y.is_finite() && x.is_finite()).then_some((moved, y, x, drawn_y, drawn_x))
 }

@@ -313,11 +313,8 @@ fn serve(
 /// The rig's simulated plant stepped in wall-clock steps of this length, s.
 const STEP: f64 = 0.001;
 
-/// The rig's state between steps: the plant, its clocks, the frames on their way and the
-/// summary so far.
-struct RigLoop {
-    sc: Scenario,
-    plant: RigPlant,
+/// What the rig keeps fixed from its start: from the scenario, and its clock's epoch.
+struct RigSettings {
     /// Whether the target moves on its own (then it is tracked too).
     tracks_target: bool,
     /// The image plane's frame (identity), when images are sent.
@@ -327,6 +324,14 @@ struct RigLoop {
     latency: f64,
     /// Unix seconds at the rig's start: its clock's stamps are this plus the simulated time.
     epoch: f64,
+}
+
+/// The rig's state between steps: the plant, its clocks, the frames on their way and the
+/// summary so far.
+struct RigLoop {
+    sc: Scenario,
+    plant: RigPlant,
+    fixed: RigSettings,
     sim_t: f64,
     tracker: Clock,
     robot: Clock,
@@ -353,14 +358,16 @@ impl RigLoop {
         let roll = plant.roll();
         let tracker_period = 1.0 / sc.sensing.rate;
         Self {
-            tracks_target: !sc.target.motion.is_none(),
-            identity: Frames::from_row_major(&IDENTITY_4X4).ok(),
-            max_speed: sc.link.max_speed,
-            tracker_period,
-            latency: sc.sensing.latency,
-            epoch: std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0.0, |d| d.as_secs_f64()),
+            fixed: RigSettings {
+                tracks_target: !sc.target.motion.is_none(),
+                identity: Frames::from_row_major(&IDENTITY_4X4).ok(),
+                max_speed: sc.link.max_speed,
+                tracker_period,
+                latency: sc.sensing.latency,
+                epoch: std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map_or(0.0, |d| d.as_secs_f64()),
+            },
             sim_t: 0.0,
             tracker: Clock::new(tracker_period),
             robot: Clock::new(1.0 / opts.robot_rate.max(1.0)),
@@ -415,7 +422,7 @@ impl RigLoop {
         match command {
             Some((at, c)) if now.duration_since(at).as_secs_f64() <= opts.deadman => {
                 self.deadman_tripped = false;
-                (c.speed.clamp(0.0, self.max_speed), c.roll)
+                (c.speed.clamp(0.0, self.fixed.max_speed), c.roll)
             }
             Some(_) => {
                 if !self.deadman_tripped {
@@ -509,11 +516,11 @@ impl RigLoop {
         .map(|v| v as f32);
         let t = Transform::from_rotation_translation(rot, [p.x as f32, p.y as f32, p.z as f32]);
         // Stamped with the capture instant on the rig's clock.
-        let stamp = Timestamp::from_secs_f64(self.epoch + sim_t);
-        let due = sim_t + self.latency;
+        let stamp = Timestamp::from_secs_f64(self.fixed.epoch + sim_t);
+        let due = sim_t + self.fixed.latency;
         // A target that moves on its own is tracked too (a marker at the lesion), sent before
         // the tip's pose: the session hands it to the controller side before each reading.
-        if self.tracks_target {
+        if self.fixed.tracks_target {
             let q = self.plant.target();
             let pose = Transform::from_rotation_translation(
                 [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
@@ -527,10 +534,10 @@ impl RigLoop {
         if let Some(frame) = transform_frame(&self.sc.link.tip_device, t, stamp) {
             self.in_flight.push_back((due, frame));
         }
-        if let (Some(dev), Some(frames)) = (&self.sc.link.image_device, &self.identity)
+        if let (Some(dev), Some(frames)) = (&self.sc.link.image_device, &self.fixed.identity)
             && let Some(frame) = image_message(
                 &mut self.plant,
-                self.tracker_period,
+                self.fixed.tracker_period,
                 &self.sc.ultrasound,
                 frames,
                 dev,
@@ -550,7 +557,7 @@ impl RigLoop {
             [c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0],
             [0.0, 0.0, self.plant.inserted() as f32],
         );
-        let stamp = Timestamp::from_secs_f64(self.epoch + self.sim_t);
+        let stamp = Timestamp::from_secs_f64(self.fixed.epoch + self.sim_t);
         if let Some(frame) = transform_frame(&self.sc.link.base_device, t, stamp) {
             broadcast(shared, &frame);
             self.summary.robot_frames += 1;

@@ -109,6 +109,21 @@ impl RollRamp {
     }
 }
 
+/// What the arrival law knows of the needle, the tissue and the actuator (from the scenario).
+#[derive(Debug, Clone)]
+struct Known {
+    /// The needle's nominal curvature, 1/mm, and its relative uncertainty.
+    nominal_kappa: f64,
+    kappa_spread: f64,
+    /// (start depth mm, curvature scale) of each tissue layer.
+    layers: Vec<(f64, f64)>,
+    speed_law: Option<SpeedCurvature>,
+    /// The actuator's roll speed, rad/s (infinite: instantaneous).
+    rotation_rate: f64,
+    /// The tissue's relative variation of curvature along depth.
+    variation: f64,
+}
+
 /// The arrival law's state: the tip filter, what it knows of the needle and the tissue, and
 /// the rotation under way.
 #[derive(Debug, Clone)]
@@ -120,17 +135,9 @@ pub struct ArrivalLaw {
     variance: [f64; 2],
     /// How far behind the tip the tracker reads, mm.
     behind: f64,
-    /// The needle's nominal curvature, 1/mm, and its relative uncertainty.
-    nominal_kappa: f64,
-    kappa_spread: f64,
-    /// (start depth mm, curvature scale) of each tissue layer.
-    layers: Vec<(f64, f64)>,
-    speed_law: Option<SpeedCurvature>,
-    /// The actuator's roll speed, rad/s (infinite: instantaneous).
-    rotation_rate: f64,
+    /// What it knows of the needle, the tissue and the actuator.
+    known: Known,
     noise: ProcessNoise,
-    /// The tissue's relative variation of curvature along depth.
-    variation: f64,
     ramp: RollRamp,
     /// Capture time (s) and depth (mm) of the filter's state.
     at: Option<(f64, f64)>,
@@ -152,16 +159,19 @@ impl ArrivalLaw {
             tolerance: sc.controller.arrival_tolerance,
             variance: [noise_y * noise_y, noise_x * noise_x],
             behind: sc.sensing.behind_tip.max(0.0),
-            nominal_kappa: sc.needle.curvature,
-            kappa_spread: (2.0 * sc.monte_carlo.curvature_std).clamp(0.1, 0.5),
-            layers: sc
-                .tissue
-                .layers
-                .iter()
-                .map(|l| (l.start, l.curvature_scale))
-                .collect(),
-            speed_law: SpeedCurvature::for_scenario(sc),
-            rotation_rate: sc.needle.rotation_speed.rad_per_s(),
+            known: Known {
+                nominal_kappa: sc.needle.curvature,
+                kappa_spread: (2.0 * sc.monte_carlo.curvature_std).clamp(0.1, 0.5),
+                layers: sc
+                    .tissue
+                    .layers
+                    .iter()
+                    .map(|l| (l.start, l.curvature_scale))
+                    .collect(),
+                speed_law: SpeedCurvature::for_scenario(sc),
+                rotation_rate: sc.needle.rotation_speed.rad_per_s(),
+                variation: sc.tissue.variation_std.max(0.0),
+            },
             noise: ProcessNoise {
                 slope: 1e-8,
                 // A tissue whose curvature varies along depth (`tissue.variation_std` over
@@ -171,7 +181,6 @@ impl ArrivalLaw {
                     / sc.tissue.variation_length.max(1.0))
                 .max(1e-12 * (sc.needle.curvature / 0.003).powi(2)),
             },
-            variation: sc.tissue.variation_std.max(0.0),
             ramp: RollRamp {
                 start: 0.0,
                 duration: 0.0,
@@ -188,19 +197,20 @@ impl ArrivalLaw {
     /// The curvature scale of the tissue at depth `z` times the speed law at `speed`.
     fn scale(&self, z: f64, speed: f64) -> f64 {
         let layer = self
+            .known
             .layers
             .iter()
             .rev()
             .find(|(start, _)| *start <= z)
             .map_or(1.0, |(_, s)| *s);
-        layer * self.speed_law.map_or(1.0, |l| l.factor(speed))
+        layer * self.known.speed_law.map_or(1.0, |l| l.factor(speed))
     }
 
     /// A rotation from roll `from` to `to` (rad) ordered at `time` s: the tip turns at the
     /// actuator's speed from then on.
     pub fn rotated(&mut self, time: f64, from: f64, to: f64) {
-        let duration = if self.rotation_rate.is_finite() && self.rotation_rate > 0.0 {
-            (to - from).abs() / self.rotation_rate
+        let duration = if self.known.rotation_rate.is_finite() && self.known.rotation_rate > 0.0 {
+            (to - from).abs() / self.known.rotation_rate
         } else {
             0.0
         };
@@ -268,13 +278,13 @@ impl ArrivalLaw {
             }
             _ => {
                 let first = y?;
-                let kappa = self.nominal_kappa;
+                let kappa = self.known.nominal_kappa;
                 // Bent from the entry with the bevel it started with.
                 let slope = bend_now * (kappa * scale * depth);
                 let at_tip =
                     |r: f64, u: f64, m: f64| r + behind * m - 0.5 * u * kappa * behind * behind;
                 let y0 = at_tip(first, bend_now.y, slope.y);
-                let spread = self.kappa_spread * kappa;
+                let spread = self.known.kappa_spread * kappa;
                 let slope_sigma = 0.01 + 0.5 * spread * depth;
                 let position_sigma = 3.0 * var_y.sqrt();
                 self.filter = Some(if self.planar {
@@ -381,7 +391,8 @@ impl ArrivalLaw {
 
     /// The next depth after `z` where a layer starts, or `depth` if none comes before it, mm.
     fn next_boundary(&self, z: f64, depth: f64) -> f64 {
-        self.layers
+        self.known
+            .layers
             .iter()
             .map(|(start, _)| *start)
             .find(|s| *s > z + 1e-9)
@@ -534,8 +545,8 @@ impl ArrivalLaw {
         // Where the tip is when a rotation ordered now has turned half way (its effect is then
         // that of an instant flip there).
         let flip_angle = std::f64::consts::PI;
-        let half_turn = if self.rotation_rate.is_finite() && self.rotation_rate > 0.0 {
-            0.5 * flip_angle / self.rotation_rate
+        let half_turn = if self.known.rotation_rate.is_finite() && self.known.rotation_rate > 0.0 {
+            0.5 * flip_angle / self.known.rotation_rate
         } else {
             0.0
         };
@@ -587,7 +598,7 @@ impl ArrivalLaw {
         // deviations and a target as far along that side as it may be: a rotation that
         // overshoots is corrected by the next, one that falls short leaves the target out of
         // reach for good.
-        let spread = self.kappa_sigma().hypot(self.variation * kappa);
+        let spread = self.kappa_sigma().hypot(self.known.variation * kappa);
         let weak = (kappa - 2.0 * spread).max(0.5 * kappa);
         let overshoot = self
             .landing_from(&out.turn, best, weak, target, target_depth, speed)
