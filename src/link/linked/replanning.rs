@@ -44,8 +44,11 @@ impl LinkedRun {
     }
 
     /// Take the planner's answer if it is ready: journaled, then applied now. A run whose
-    /// planner's thread is gone answers its request here.
+    /// planner's thread is gone answers its request here. A run that has ended takes none.
     pub(super) fn take_plan_answer<O: Observer>(&mut self, obs: &mut O) {
+        if self.ending.finish.is_some() {
+            return;
+        }
         self.hand_over_plan_request();
         let answer = match &self.planner {
             Some(w) => w.try_answer(),
