@@ -660,8 +660,9 @@ fn the_guard_stops_a_linked_needle_before_an_obstacle_no_plan_avoids() {
 /// Re-planning off the control thread (issue 38): a re-plan the planner needs 1.5 s for (3D,
 /// an obstacle just before the target that no arc gets round, the tree free to grow everywhere
 /// else until the time budget) does not stop
-/// the command heartbeat; the look-ahead holds the needle once the answer is a period late,
-/// and the refusal keeps it held.
+/// the command heartbeat; the look-ahead holds the needle once the answer is a period late.
+/// (That a refusal keeps the needle held is
+/// `the_guard_stops_a_linked_needle_before_an_obstacle_no_plan_avoids`.)
 #[test]
 fn the_command_heartbeat_goes_on_while_the_planner_works() {
     use needlesteer::link::LinkRecord;
@@ -729,7 +730,7 @@ fn the_command_heartbeat_goes_on_while_the_planner_works() {
         during > 5,
         "{during} commands in the second before the answer"
     );
-    // Held before the answer came, and still held after the refusal.
+    // Held before the answer came.
     let alarm_at = trace.events.iter().find_map(|e| match e {
         Event::Alarm {
             alarm: Alarm::ObstacleAhead,
@@ -744,8 +745,6 @@ fn the_command_heartbeat_goes_on_while_the_planner_works() {
         "held at {alarm_at} s, answered at {answered} ns: {:?}",
         trace.events
     );
-    assert_eq!(run.alarm(), Some(Alarm::ObstacleAhead));
-    assert_eq!(run.guard_output().map(|g| g.speed), Some(0.0));
 }
 
 /// A tracked moving target through the rig (issue 24): the rig's tracker sends where the target
