@@ -400,17 +400,12 @@ impl Steering {
         let Some((start, tangent)) = self.estimated_pose(depth) else {
             return Replanned::Refused;
         };
+        if self.replan_pending() {
+            return Replanned::Pending;
+        }
         let Some(r) = self.route.replanner.as_mut() else {
             return Replanned::Refused;
         };
-        if self
-            .route
-            .deferred
-            .as_ref()
-            .is_some_and(|d| d.in_flight.is_some())
-        {
-            return Replanned::Pending;
-        }
         r.tried(time);
         let mut request = PlanRequest {
             id: 0,
