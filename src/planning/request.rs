@@ -110,10 +110,11 @@ impl PlanWorker {
         Ok(Self { requests, answers })
     }
 
-    /// Ask for a plan; the answer comes from [`try_answer`](Self::try_answer). Returns false
-    /// when the planner's thread is gone (it panicked): the caller then plans itself.
-    pub fn submit(&self, request: PlanRequest) -> bool {
-        self.requests.send(request).is_ok()
+    /// Ask for a plan; the answer comes from [`try_answer`](Self::try_answer). Hands the
+    /// request back when the planner's thread is gone (it panicked): the caller then plans
+    /// itself.
+    pub fn submit(&self, request: PlanRequest) -> Option<PlanRequest> {
+        self.requests.send(request).err().map(|e| e.0)
     }
 
     /// The newest answer that is ready, with its request's id; never blocks.
@@ -169,7 +170,7 @@ mod tests {
         let worker = PlanWorker::start().unwrap();
         let r = request(7, vec![sphere(0.0, 50.0)]);
         let here = r.answer();
-        assert!(worker.submit(r));
+        assert!(worker.submit(r).is_none());
         let (id, there) = worker.wait_answer(Duration::from_secs(10)).unwrap();
         assert_eq!(id, 7);
         match (here, there) {

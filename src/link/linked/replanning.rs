@@ -34,7 +34,7 @@ impl LinkedRun {
         };
         match &self.planner {
             Some(w) if self.replay.now.is_none() => {
-                if !w.submit(request.clone()) {
+                if let Some(request) = w.submit(request) {
                     self.planner = None;
                     self.replay.plan_request = Some(request);
                 }
