@@ -3,7 +3,7 @@
 //! trial on the scalar path, 128 trials in lock-step lanes on one thread, and the whole Monte
 //! Carlo (lanes, rayon, all cores). The goal is 90,000 trials/s on two cores (docs/bench.md).
 //! Then the 3D law's scenario `steer-3d`: one trial, and the whole Monte Carlo; then set 1 under
-//! the arrival law; then `obstacle-field` (obstacles, a breathing target, re-planning).
+//! the arrival law (one trial, and the whole Monte Carlo in its lanes); then `obstacle-field` (obstacles, a breathing target, re-planning).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use needlesteer::montecarlo::simulate_trials;
@@ -45,8 +45,9 @@ fn bench(c: &mut Criterion) {
         &scenario::load("steer-3d").expect("bundled").scenario,
         2048,
     );
-    // The arrival law (docs/arrival.md) on set 1: its tip filter at every reading, on the
-    // general reading path; the goal is 20,000 trials/s on two cores.
+    // The arrival law (docs/arrival.md) on set 1: its tip filter at every reading, in lanes of
+    // its own (one trial alone: the scalar tight loop); the goal is 20,000 trials/s on two
+    // cores.
     let mut sc = scenario::load("paper-set1").expect("bundled").scenario;
     sc.controller.law = scenario::SteeringLaw::Arrival;
     one_and_many(c, "paper-set1 arrival law", &sc, 2048);

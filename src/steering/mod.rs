@@ -17,6 +17,7 @@ mod shaft;
 mod target_predictor;
 
 pub use arrival::{ArrivalDecision, ArrivalLaw, ArrivalPrediction, Pose, funnel_is_clear};
+pub(crate) use arrival::{ArrivalLaneConstants, TipFilter};
 pub use estimation::Lateral;
 pub use guard::{GuardChange, GuardInput, GuardLimits, GuardOutput, Resume, SpeedGuard};
 pub use look_ahead::{AheadView, ObstacleHold};

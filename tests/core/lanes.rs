@@ -2,7 +2,7 @@
 //! for bit, for the scenarios they cover and (trial by trial) for those they do not.
 
 use needlesteer::montecarlo;
-use needlesteer::scenario::{self, RotationSpeed, Scenario, SurfaceKind};
+use needlesteer::scenario::{self, RotationSpeed, Scenario, SteeringLaw, SurfaceKind};
 use needlesteer::session::{Session, TrialMetrics, lanes};
 
 fn one_by_one(sc: &Scenario, seed: u64, n: u64) -> Vec<TrialMetrics> {
@@ -68,6 +68,49 @@ fn lanes_cover_the_kernels_edge_cases() {
         assert_eq!(
             lanes::simulate_range(&sc, 11, 0..n),
             one_by_one(&sc, 11, n),
+            "{what}"
+        );
+    }
+}
+
+#[test]
+fn the_arrival_laws_lanes_give_every_trial_of_simulate_bit_for_bit() {
+    let arrival = |name: &str| {
+        let mut sc = scenario::load(name).unwrap().scenario;
+        sc.controller.law = SteeringLaw::Arrival;
+        sc
+    };
+    let mut cases: Vec<(String, Scenario)> = ["paper-set1", "paper-set3", "paper-set5"]
+        .into_iter()
+        .map(|n| (n.to_string(), arrival(n)))
+        .collect();
+    // Two tissue layers: each lane leaves at the boundary, and the law's scale changes there.
+    cases.push(("teaching (two layers)".into(), arrival("teaching")));
+    // No noise: no draws; heavy noise: the filter's gate refuses readings (the general loop
+    // takes them), many ziggurat rejections.
+    let mut sc = arrival("paper-set1");
+    sc.sensing.noise = 0.0;
+    cases.push(("no noise".into(), sc));
+    let mut sc = arrival("paper-set1");
+    sc.sensing.noise = 3.0;
+    cases.push(("heavy noise".into(), sc));
+    // No hold-off, a small budget (rotations the schedule refuses), a low angle limit.
+    let mut sc = arrival("paper-set1");
+    sc.controller.holdoff = 0.0;
+    sc.controller.max_rotations = 1;
+    sc.design.theta_max = 0.01;
+    cases.push(("edge".into(), sc));
+    // A speed schedule with a pause, and a time limit that ends the trials early.
+    let mut sc = arrival("clinician-varying-speed");
+    sc.controller.surface = SurfaceKind::Time;
+    sc.insertion.max_time = Some(30.0);
+    cases.push(("schedule and time-out".into(), sc));
+    for (what, sc) in cases {
+        assert!(lanes::covers(&sc), "{what}");
+        let n = 18;
+        assert_eq!(
+            lanes::simulate_range(&sc, 7, 0..n),
+            one_by_one(&sc, 7, n),
             "{what}"
         );
     }

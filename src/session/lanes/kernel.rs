@@ -20,7 +20,7 @@ use crate::sensing::rng::Xoshiro256pp;
 /// Trials per lock-step batch: one AVX2 register of f64.
 pub const LANES: usize = 4;
 
-type F = [f64; LANES];
+pub(super) type F = [f64; LANES];
 
 /// What every lane shares: the scenario's constants.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -163,10 +163,57 @@ impl Exits {
     }
 }
 
-fn mask(b: [bool; LANES]) -> u8 {
+pub(super) fn mask(b: [bool; LANES]) -> u8 {
     b.iter()
         .enumerate()
         .fold(0, |m, (l, &x)| m | ((x as u8) << l))
+}
+
+/// Each lane's reading of `y_new` (the true y after the tick) with the Gaussian tracker's noise
+/// `noise`, drawn from the generators `rng`: the generators after the draws and the readings,
+/// exactly as `advanced_and_read` makes them lane by lane.
+#[inline(always)]
+pub(super) fn readings(noise: f64, rng: &[[u64; LANES]; 4], y_new: &F) -> ([[u64; LANES]; 4], F) {
+    let mut s = *rng;
+    let mut measured = *y_new;
+    if noise > 0.0 {
+        let mut bits = [0u64; LANES];
+        for l in 0..LANES {
+            bits[l] = s[0][l]
+                .wrapping_add(s[3][l])
+                .rotate_left(23)
+                .wrapping_add(s[0][l]);
+            let t = s[1][l] << 17;
+            s[2][l] ^= s[0][l];
+            s[3][l] ^= s[1][l];
+            s[1][l] ^= s[2][l];
+            s[0][l] ^= s[3][l];
+            s[2][l] ^= t;
+            s[3][l] = s[3][l].rotate_left(45);
+        }
+        let mut g = [0.0; LANES];
+        let mut accepted = [false; LANES];
+        for l in 0..LANES {
+            (g[l], accepted[l]) = ziggurat::candidate(bits[l]);
+        }
+        if !accepted.iter().all(|&a| a) {
+            for l in 0..LANES {
+                if !accepted[l] {
+                    // The tail or wedge test: rand_distr itself, from the state before.
+                    let mut r = Xoshiro256pp::from_state(std::array::from_fn(|k| rng[k][l]));
+                    g[l] = StandardNormal.sample(&mut r);
+                    let st = r.state();
+                    for k in 0..4 {
+                        s[k][l] = st[k];
+                    }
+                }
+            }
+        }
+        for l in 0..LANES {
+            measured[l] = y_new[l] + noise * g[l];
+        }
+    }
+    (s, measured)
 }
 
 /// The loop lane by lane: the reference the AVX2 kernel is tested against, and the kernel on
@@ -192,45 +239,7 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
         for l in 0..LANES {
             y_new[l] = ln.py[l] + (ln.zy[l] * ln.along[l] + ln.yy[l] * ln.toward[l]);
         }
-        let mut s = ln.rng;
-        let mut measured = y_new;
-        if sh.noise > 0.0 {
-            let mut bits = [0u64; LANES];
-            for l in 0..LANES {
-                bits[l] = s[0][l]
-                    .wrapping_add(s[3][l])
-                    .rotate_left(23)
-                    .wrapping_add(s[0][l]);
-                let t = s[1][l] << 17;
-                s[2][l] ^= s[0][l];
-                s[3][l] ^= s[1][l];
-                s[1][l] ^= s[2][l];
-                s[0][l] ^= s[3][l];
-                s[2][l] ^= t;
-                s[3][l] = s[3][l].rotate_left(45);
-            }
-            let mut g = [0.0; LANES];
-            let mut accepted = [false; LANES];
-            for l in 0..LANES {
-                (g[l], accepted[l]) = ziggurat::candidate(bits[l]);
-            }
-            if !accepted.iter().all(|&a| a) {
-                for l in 0..LANES {
-                    if !accepted[l] {
-                        // The tail or wedge test: rand_distr itself, from the state before.
-                        let mut r = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
-                        g[l] = StandardNormal.sample(&mut r);
-                        let st = r.state();
-                        for k in 0..4 {
-                            s[k][l] = st[k];
-                        }
-                    }
-                }
-            }
-            for l in 0..LANES {
-                measured[l] = y_new[l] + sh.noise * g[l];
-            }
-        }
+        let (s, measured) = readings(sh.noise, &ln.rng, &y_new);
         for l in 0..LANES {
             before[l] |= !measured[l].is_finite();
         }
@@ -377,7 +386,7 @@ mod tests {
         let mut b = ln;
         let (mut flips, mut stops) = (0, 0);
         for _ in 0..40 {
-            let ea = super::super::tick_lanes(&sh, &mut a);
+            let ea = super::super::paper::tick_lanes(&sh, &mut a);
             let eb = tick_portable(&sh, &mut b);
             assert!(ea.any());
             assert_eq!(ea, eb);

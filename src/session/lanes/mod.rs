@@ -1,51 +1,36 @@
 //! Lock-step Monte Carlo: trials run [`LANES`] at a time, each in its own [`Session`], with
-//! their steady ticks (the bulk of a trial: sensing, fit full, no rotation) taken together by a
-//! vector kernel. A lane that reaches an event (a flip, the angle warning, its stop, a layer,
-//! the fit's recomputation) is handed to the general loop until it can cruise again, while the
-//! others stay loaded; a finished lane takes the next trial. Every trial's metrics are those of
+//! their steady ticks (the bulk of a trial) taken together by a vector kernel. A lane that
+//! reaches an event (a flip, the angle warning, its stop, a layer, a reading the kernel does
+//! not take) is handed to the general loop until it can cruise again, while the others stay
+//! loaded; a finished lane takes the next trial. Every trial's metrics are those of
 //! [`Session::simulate`] to the last bit (tested), so the lanes are only faster.
 //!
-//! Scenarios the kernel does not cover (planar needle, image tracker, dropouts, outliers,
-//! latency, other controllers or surfaces) run trial by trial.
+//! Two kernels: the paper's law (sensing, fit full, no rotation: `paper.rs`, `kernel.rs`,
+//! `avx2.rs`) and the arrival law (its tip filter, the rotation over: `arrival.rs`,
+//! `arrival_kernel.rs`). Scenarios neither covers (planar needle, image tracker, dropouts,
+//! outliers, latency, other controllers or surfaces) run trial by trial.
 
+mod arrival;
+mod arrival_kernel;
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 mod kernel;
+mod paper;
 mod ziggurat;
 
 use std::ops::Range;
 
-use glam::DVec3;
-
+use kernel::Exits;
 pub use kernel::LANES;
-use kernel::{Exits, Lanes, Shared};
 
-use super::cruise::{Exit, Span, control_input, estimate};
+use super::cruise::{Exit, Span};
 use super::{Session, TrialMetrics};
-use crate::control::SlidingController;
-use crate::plant::{Needle, TrialDraw};
-use crate::scenario::{DerivativeKind, RotationSpeed, Scenario, SensingKind, SurfaceKind};
-use crate::sensing::rng::Xoshiro256pp;
+use crate::plant::TrialDraw;
+use crate::scenario::Scenario;
 
 /// True when trials of `sc` can run in lock-step lanes.
 pub fn covers(sc: &Scenario) -> bool {
-    let s = &sc.sensing;
-    sc.obstacles.is_empty()
-        && sc.target.motion.is_none()
-        && crate::mechanics::Mechanics::for_scenario(sc).is_off()
-        && matches!(sc.needle.rotation_speed, RotationSpeed::Finite(_))
-        && s.kind == SensingKind::Noise
-        && s.dropout == 0.0
-        && s.outlier_rate == 0.0
-        && s.outlier_gate == 0.0
-        && s.latency == 0.0
-        && s.derivative == DerivativeKind::Polyfit
-        && sc.controller.surface == SurfaceKind::Time
-        // The lanes run the paper's law; the arrival law's filter takes the general path.
-        && sc.controller.law == crate::scenario::SteeringLaw::Paper
-        && crate::control::Controller::for_scenario(sc)
-            .as_sliding()
-            .is_some()
+    paper::covers(sc) || arrival::covers(sc)
 }
 
 /// Trials `trials` of `sc` under master seed `seed`, in order: for each, exactly what
@@ -61,13 +46,50 @@ pub fn simulate_range(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<Trial
             })
             .collect();
     }
-    if !covers(sc) {
-        return trials.map(|i| Session::simulate(sc, seed, i)).collect();
+    if paper::covers(sc) {
+        drive::<paper::PaperKernel>(sc, seed, trials)
+    } else if arrival::covers(sc) {
+        drive::<arrival::ArrivalKernel>(sc, seed, trials)
+    } else {
+        trials.map(|i| Session::simulate(sc, seed, i)).collect()
     }
+}
+
+/// The sessions in the lanes, each with its trial's position in the range.
+type Slots = [Option<(usize, Session)>; LANES];
+
+/// A lock-step kernel and what it needs of a session.
+trait Kernel {
+    /// What every lane of a batch shares (trials that differ run on the general loop).
+    type Shared: PartialEq;
+    /// The lanes' state.
+    type Lanes;
+    /// The span and the shared constants, if `s` can tick in a lane now.
+    fn ready(s: &mut Session) -> Option<(Span, Self::Shared)>;
+    /// Where the general loop may run to before `s` is asked again whether it is ready (at
+    /// least one tick on).
+    fn catch_up_to(s: &mut Session) -> f64 {
+        s.next_slot_after_now()
+    }
+    /// Empty lanes for a batch sharing `sh`.
+    fn lanes(sh: &Self::Shared) -> Self::Lanes;
+    /// Copy `s`'s cruising state into lane `l`.
+    fn load(s: &mut Session, ln: &mut Self::Lanes, l: usize, span: &Span);
+    /// Take lane `l`'s state back into `s`.
+    fn unload(s: &mut Session, ln: &Self::Lanes, l: usize);
+    /// Tick every lane until one leaves (the sessions are there for decisions the kernel
+    /// hands back to them).
+    fn tick(sh: &Self::Shared, ln: &mut Self::Lanes, slots: &mut Slots) -> Exits;
+    /// The flip lane `l`'s last tick asked for, once unloaded into `s`.
+    fn flip(s: &Session, ln: &Self::Lanes, l: usize) -> Exit;
+}
+
+/// Run `trials` of `sc` in lanes of kernel `K`.
+fn drive<K: Kernel>(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<TrialMetrics> {
     let mut out: Vec<Option<TrialMetrics>> = vec![None; (trials.end - trials.start) as usize];
-    let mut shared: Option<Shared> = None;
-    let mut lanes: Option<Lanes> = None;
-    let mut slots: [Option<(usize, Session)>; LANES] = Default::default();
+    let mut shared: Option<K::Shared> = None;
+    let mut lanes: Option<K::Lanes> = None;
+    let mut slots: Slots = Default::default();
     let mut next = trials.start;
     loop {
         for (l, slot) in slots.iter_mut().enumerate() {
@@ -75,11 +97,11 @@ pub fn simulate_range(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<Trial
                 let pos = (next - trials.start) as usize;
                 let mut s = Session::new(sc, &TrialDraw::draw(sc, seed, next));
                 next += 1;
-                match s.run_until_lane_ready() {
-                    Some((span, sh)) if shared.is_none_or(|known| known == sh) => {
-                        let ln = lanes.get_or_insert_with(|| Lanes::new(sh.window));
+                match run_until_ready::<K>(&mut s) {
+                    Some((span, sh)) if shared.as_ref().is_none_or(|known| *known == sh) => {
+                        let ln = lanes.get_or_insert_with(|| K::lanes(&sh));
                         shared = Some(sh);
-                        s.load_lane(ln, l, &span);
+                        K::load(&mut s, ln, l, &span);
                         *slot = Some((pos, s));
                     }
                     Some(_) => out[pos] = Some(s.run_to_end(&mut ())),
@@ -94,36 +116,40 @@ pub fn simulate_range(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<Trial
             // Fewer trials left than lanes: the general loop finishes them.
             for (l, slot) in slots.iter_mut().enumerate() {
                 if let Some((pos, mut s)) = slot.take() {
-                    s.unload_lane(ln, l);
+                    K::unload(&mut s, ln, l);
                     out[pos] = Some(s.run_to_end(&mut ()));
                 }
             }
             break;
         }
-        let exits = tick_lanes(sh, ln);
+        let exits = K::tick(sh, ln, &mut slots);
         for (l, slot) in slots.iter_mut().enumerate() {
             let bit = 1 << l;
             if (exits.before | exits.flip) & bit == 0 {
                 continue;
             }
-            let Some((pos, mut s)) = slot.take() else {
+            // In place: a session is large, and moving it in and out of its slot at every
+            // exit would cost more than the general loop's tick.
+            let Some((pos, s)) = slot.as_mut() else {
                 continue;
             };
-            s.unload_lane(ln, l);
+            K::unload(s, ln, l);
             if exits.flip & bit != 0 {
-                let d = s.lane_decision();
-                // A rotation of the paper's law is asked only past the band.
-                s.finish_cruise(Exit::Flip(d, true), &mut ());
+                let exit = K::flip(s, ln, l);
+                s.finish_cruise(exit, &mut ());
             } else {
                 s.general_tick();
             }
-            match s.run_until_lane_ready() {
-                Some((span, lane_sh)) if lane_sh == *sh => {
-                    s.load_lane(ln, l, &span);
-                    *slot = Some((pos, s));
+            match run_until_ready::<K>(s) {
+                Some((span, lane_sh)) if lane_sh == *sh => K::load(s, ln, l, &span),
+                ready => {
+                    let pos = *pos;
+                    let (_, mut s) = slot.take().expect("just used");
+                    out[pos] = Some(match ready {
+                        Some(_) => s.run_to_end(&mut ()),
+                        None => s.metrics(),
+                    });
                 }
-                Some(_) => out[pos] = Some(s.run_to_end(&mut ())),
-                None => out[pos] = Some(s.metrics()),
             }
         }
     }
@@ -132,30 +158,22 @@ pub fn simulate_range(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<Trial
         .collect()
 }
 
-impl Session {
-    /// Run on the general loop (and the scalar fast path while the fit fills) until the session
-    /// can tick in a lane: returns what the lane needs, or `None` once the run has ended.
-    fn run_until_lane_ready(&mut self) -> Option<(Span, Shared)> {
-        loop {
-            if self.is_finished() {
-                return None;
-            }
-            if let Some(ready) = self.lane_span() {
-                return Some(ready);
-            }
-            let mut target = self.next_slot_after_now();
-            if self.clock.sensing_since.is_some()
-                && let Some(fit) = self.steer.estimation.estimator.plain_time_fit()
-                && fit.missing() > 1
-            {
-                // The window fills without holes: one call up to the tick that fills it.
-                target =
-                    (self.clock.clock_index + fit.missing() as u64 - 1) as f64 * self.cfg.period;
-            }
-            self.advance_to(target.max(self.next_slot_after_now()), &mut ());
+/// Run `s` on the general loop until it can tick in a lane of `K`: what the lane needs, or
+/// `None` once the run has ended.
+fn run_until_ready<K: Kernel>(s: &mut Session) -> Option<(Span, K::Shared)> {
+    loop {
+        if s.is_finished() {
+            return None;
         }
+        if let Some(ready) = K::ready(s) {
+            return Some(ready);
+        }
+        let target = K::catch_up_to(s);
+        s.advance_to(target.max(s.next_slot_after_now()), &mut ());
     }
+}
 
+impl Session {
     /// The general loop's next steps up to and including the next tracker tick.
     fn general_tick(&mut self) {
         self.advance_to(self.next_slot_after_now(), &mut ());
@@ -170,172 +188,4 @@ impl Session {
         }
         k as f64 * self.cfg.period
     }
-
-    /// The tight loop's span and the lane constants, if this session can tick in a lane now.
-    fn lane_span(&mut self) -> Option<(Span, Shared)> {
-        if !matches!(self.plant.needle, Needle::Spatial(_)) {
-            return None;
-        }
-        let ctl = self.sliding_time_controller()?;
-        let (noise, _) = self.sensors.tracker.plain_noise()?;
-        let fit = self
-            .steer
-            .estimation
-            .estimator
-            .plain_time_fit()
-            .filter(|f| f.is_full())?;
-        let shared = Shared {
-            period: self.cfg.period,
-            y_d: self.cfg.target_deflection,
-            tan_max: self.cfg.tan_theta_max,
-            b: ctl.surface.b,
-            c: ctl.surface.c,
-            s_s: ctl.switching_threshold,
-            holdoff: ctl.holdoff,
-            noise,
-            coef: fit.shift_coefs(),
-            rows: fit.full_rows(),
-            window: fit.window_samples(),
-            recompute_every: fit.recompute_every(),
-        };
-        // The same stop as `run_to_end`'s.
-        let span = self.cruise_span(self.cfg.max_time + self.cfg.period)?;
-        Some((span, shared))
-    }
-
-    fn sliding_time_controller(&self) -> Option<SlidingController> {
-        self.steer
-            .controller
-            .as_sliding()
-            .filter(|c| c.surface.kind == SurfaceKind::Time)
-    }
-
-    /// Copy this session's cruising state into lane `l`.
-    fn load_lane(&mut self, ln: &mut Lanes, l: usize, span: &Span) {
-        let Needle::Spatial(tip) = self.plant.needle else {
-            unreachable!("lane_span admits spatial needles only");
-        };
-        let (p, y, z) = (tip.position, tip.frame.y_axis, tip.frame.z_axis);
-        (ln.px[l], ln.py[l], ln.pz[l]) = (p.x, p.y, p.z);
-        (ln.yx[l], ln.yy[l], ln.yz[l]) = (y.x, y.y, y.z);
-        (ln.zx[l], ln.zy[l], ln.zz[l]) = (z.x, z.y, z.z);
-        let a = span.arc;
-        (ln.along[l], ln.toward[l], ln.cos_phi[l], ln.sin_phi[l]) =
-            (a.along, a.toward, a.cos_phi, a.sin_phi);
-        ln.limit[l] = span.limit;
-        ln.boundary[l] = span.boundary;
-        ln.clock[l] = self.clock.clock_index as f64;
-        ln.time[l] = self.clock.time;
-        ln.sensing_since[l] = span.sensing_since;
-        ln.bevel[l] = self.steer.schedule.bevel as f64;
-        let acc = &self.measured.accumulator;
-        (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]) = (acc.sum_abs, acc.sum_sq, acc.max_abs);
-        (ln.max_tan[l], ln.max_x[l]) = (acc.max_tan_theta, acc.max_x);
-        ln.band[l] = acc.outside_band;
-        ln.count[l] = acc.n as u64;
-        ln.warned[l] = self.measured.angle_warned;
-        ln.ticked[l] = false;
-        let (_, rng) = self
-            .sensors
-            .tracker
-            .plain_noise()
-            .expect("lane_span checked");
-        for (k, w) in rng.state().into_iter().enumerate() {
-            ln.rng[k][l] = w;
-        }
-        let fit = self
-            .steer
-            .estimation
-            .estimator
-            .plain_time_fit()
-            .expect("lane_span checked");
-        let (ring, head, pushes, data) = fit.steady_state();
-        let n = ring.len();
-        // Rotate the ring so that its newest slot is the lanes' common head: slot i goes to
-        // (i + d) mod n.
-        let d = (ln.head + n - head) % n;
-        let (wrap, rest) = ring.split_at(n - d);
-        for (to, v) in ln.ring[d * LANES + l..].iter_mut().step_by(LANES).zip(wrap) {
-            *to = *v;
-        }
-        for (to, v) in ln.ring[l..].iter_mut().step_by(LANES).zip(rest) {
-            *to = *v;
-        }
-        ln.pushes[l] = pushes as u64;
-        for (j, m) in data.into_iter().enumerate() {
-            ln.m[j][l] = m;
-        }
-    }
-
-    /// Take lane `l`'s state back, as the tight loop leaves it.
-    fn unload_lane(&mut self, ln: &Lanes, l: usize) {
-        let Needle::Spatial(tip) = &mut self.plant.needle else {
-            unreachable!("lanes hold spatial needles only");
-        };
-        tip.position = DVec3::new(ln.px[l], ln.py[l], ln.pz[l]);
-        tip.frame.y_axis = DVec3::new(ln.yx[l], ln.yy[l], ln.yz[l]);
-        tip.frame.z_axis = DVec3::new(ln.zx[l], ln.zy[l], ln.zz[l]);
-        self.clock.time = ln.time[l];
-        self.clock.clock_index = ln.clock[l] as u64;
-        let acc = &mut self.measured.accumulator;
-        (acc.sum_abs, acc.sum_sq, acc.max_abs) = (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]);
-        (acc.max_tan_theta, acc.max_x) = (ln.max_tan[l], ln.max_x[l]);
-        acc.outside_band = ln.band[l];
-        acc.n = ln.count[l] as u32;
-        self.measured.angle_warned = ln.warned[l];
-        let (_, rng) = self
-            .sensors
-            .tracker
-            .plain_noise()
-            .expect("a lane's tracker");
-        *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
-        let fit = self
-            .steer
-            .estimation
-            .estimator
-            .plain_time_fit()
-            .expect("a lane's fit");
-        let data = std::array::from_fn(|j| ln.m[j][l]);
-        let slot = |i: usize| ln.ring[i * LANES + l];
-        fit.set_steady_state(slot, ln.head, ln.pushes[l] as usize, data);
-        if ln.ticked[l] {
-            let speed = self.plant.speed;
-            self.steer.estimation.last_measured = Some(ln.measured[l]);
-            self.steer.estimation.last_estimate = Some(estimate(ln.value[l], ln.slope[l], speed));
-            self.steer.last_decision = Some(self.lane_decision_at(ln.value[l], ln.slope[l]));
-        }
-    }
-
-    /// The controller's decision on the last lane tick (kept in `last_decision`).
-    fn lane_decision(&self) -> crate::control::Decision {
-        self.steer
-            .last_decision
-            .expect("a lane that asks for a flip has ticked")
-    }
-
-    fn lane_decision_at(&self, value: f64, slope: f64) -> crate::control::Decision {
-        let ctl = self
-            .sliding_time_controller()
-            .expect("lanes run the sliding controller");
-        let since = self.clock.sensing_since.expect("lanes run while sensing");
-        ctl.decide(&control_input(
-            self.clock.time,
-            since,
-            self.cfg.target_deflection,
-            self.plant.speed,
-            self.steer.schedule.bevel,
-            value,
-            slope,
-        ))
-    }
-}
-
-/// Tick every lane until one leaves, with AVX2 where the CPU has it.
-fn tick_lanes(sh: &Shared, ln: &mut Lanes) -> Exits {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { avx2::tick(sh, ln) };
-    }
-    kernel::tick_portable(sh, ln)
 }

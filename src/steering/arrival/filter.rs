@@ -36,6 +36,10 @@ impl<const N: usize> TipFilter<N> {
     pub const AXES: usize = (N - 1) / 2;
     /// Index of the curvature in the state.
     const K: usize = N - 1;
+    /// Innovations past this many standard deviations are refused.
+    pub(crate) const GATE_SIGMAS: f64 = GATE_SIGMAS;
+    /// Refusals in a row after which a reading is taken all the same.
+    pub(crate) const MAX_REFUSED: u32 = MAX_REFUSED;
 
     /// A filter with each axis at `positions[a]` (σ `position_sigma`) and slope `slopes[a]`
     /// (σ `slope_sigma`), the curvature `kappa` (σ `kappa_sigma`).
@@ -85,6 +89,21 @@ impl<const N: usize> TipFilter<N> {
     /// The curvature's standard deviation, 1/mm.
     pub fn kappa_sigma(&self) -> f64 {
         self.covariance[Self::K][Self::K].max(0.0).sqrt()
+    }
+
+    /// The filter's numbers: state, covariance and refusals in a row (for lock-step lanes,
+    /// which run the same arithmetic on several trials' filters at once).
+    pub(crate) fn parts(&self) -> ([f64; N], [[f64; N]; N], u32) {
+        (self.state, self.covariance, self.refused_in_a_row)
+    }
+
+    /// A filter with [`parts`](Self::parts)' numbers.
+    pub(crate) fn from_parts(state: [f64; N], covariance: [[f64; N]; N], refused: u32) -> Self {
+        Self {
+            state,
+            covariance,
+            refused_in_a_row: refused,
+        }
     }
 
     /// Advance `dz` mm of depth with each axis bending by `bend[a]` × κ (the bending

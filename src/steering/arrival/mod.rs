@@ -19,10 +19,12 @@
 mod arcs;
 mod filter;
 mod funnel;
+mod lane;
 
 pub use arcs::{Pose, planar_arc};
 pub use filter::{ProcessNoise, TipFilter};
 pub use funnel::funnel_is_clear;
+pub(crate) use lane::ArrivalLaneConstants;
 
 use glam::DVec2;
 
