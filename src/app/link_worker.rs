@@ -209,6 +209,9 @@ impl Drop for LinkWorker {
     }
 }
 
+/// Not a call of `insertion::drive`: between pumps the clinician's presses, flips and changes of
+/// authority reach the run (a pace only says the next step), and the worker goes on after the
+/// run ends, keeping the zero-speed heartbeat until the clinician disconnects.
 fn worker(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
     let mut window: (Instant, u64) = (Instant::now(), 0);
     let mut rate = 0.0;

@@ -63,7 +63,8 @@ impl LinkedPlayback {
         self.run.time()
     }
 
-    /// Replay to `t` s into the session (from the start again when going back).
+    /// Replay to `t` s into the session (from the start again when going back). Not a call of
+    /// `insertion::drive`: what moves the run is its journal's records, each as it was taken.
     pub fn seek(&mut self, t: f64) {
         if self.applied > 0 && t < self.run.time() {
             self.run = LinkedRun::replayer(&self.scenario, self.resume);

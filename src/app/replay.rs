@@ -156,7 +156,9 @@ impl Replay {
     }
 
     /// Move to time `t` (s): forward by applying inputs (a linked session: journal records),
-    /// backward by re-running.
+    /// backward by re-running. Not a call of `insertion::drive`: what moves the run is the
+    /// clinician's recorded inputs (steps, presses, flips, authority, edits of the world), not a
+    /// pace of steps.
     pub fn seek(&mut self, t: f64) {
         let session = match &mut self.run {
             ReplayedRun::Linked(linked) => return linked.seek(t),

@@ -6,6 +6,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
+use crate::insertion;
 use crate::plant::TrialDraw;
 use crate::render::{Camera, Offscreen, RenderOptions, ViewPreset};
 use crate::scenario;
@@ -151,7 +152,7 @@ pub fn render(args: RenderArgs) -> Result<()> {
         Some(d) => d,
         None => f64::INFINITY,
     };
-    let (session, path) = stepping::run_to_depth(sc, seed, depth);
+    let (session, path) = insertion::run_to_depth(sc, seed, depth);
     let snapshot = session.snapshot(&scene, &path.points);
     let mut off = Offscreen::new(size)?;
     off.render(&snapshot, &camera, &options)?;

@@ -17,7 +17,7 @@ use super::scene_log::SceneLogger;
 use super::setup::{OpenSinks, ViewerHandle};
 use super::viewer_sink::ViewerLoss;
 use crate::events::{Event, Observer, Tick};
-use crate::insertion::Insertion;
+use crate::insertion::{Insertion, Schedule, drive};
 use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
 use crate::scene::{PathRecorder, SceneSnapshot, SceneStatic};
@@ -398,21 +398,27 @@ pub(super) fn stream_insertion<I: Insertion>(
         .log_snapshot(&insertion.snapshot(scene, &path.points), false)
         .map_err(log_failed)?;
     let pacer = Pacer::start(pacing);
-    while !insertion.is_finished() {
-        insertion.step_scheduled(&mut (&mut path, &mut step))?;
-        step.log_events(&mut out.logger, &mut out.tally, |e| {
-            seen(e);
-            events.push(e.clone());
-        })?;
-        // The exact end point (and any instant a step ends between ticks) joins the path.
-        if let Some(p) = insertion.path_point() {
-            path.push_point(p);
-        }
-        let now = insertion.time();
-        let snap = insertion.snapshot(scene, &path.points);
-        out.log_step(&mut step, &snap)?;
-        pacer.wait_for(now);
-    }
+    let mut heard = (&mut path, &mut step);
+    drive(
+        insertion,
+        &mut Schedule,
+        &mut heard,
+        |insertion, (path, step)| {
+            step.log_events(&mut out.logger, &mut out.tally, |e| {
+                seen(e);
+                events.push(e.clone());
+            })?;
+            // The exact end point (and any instant a step ends between ticks) joins the path.
+            if let Some(p) = insertion.path_point() {
+                path.push_point(p);
+            }
+            let now = insertion.time();
+            let snap = insertion.snapshot(scene, &path.points);
+            out.log_step(step, &snap)?;
+            pacer.wait_for(now);
+            Ok(())
+        },
+    )?;
     insertion.stop();
     let snap = insertion.snapshot(scene, &path.points);
     let metrics = insertion.metrics(&events);

@@ -190,7 +190,10 @@ impl Session {
         Session::new(sc, &TrialDraw::draw(sc, seed, index)).run_to_end(&mut ())
     }
 
-    /// Run to the end with the scenario's speed schedule; returns the trial's metrics.
+    /// Run to the end with the scenario's speed schedule; returns the trial's metrics. The
+    /// Monte Carlo's fast path, a loop of its own: the session sits below `insertion`, whose
+    /// driver steps it, and runs here unwatched in steps as long as the run (the hold-off's
+    /// fits need no solves).
     pub fn run_to_end<O: Observer>(&mut self, obs: &mut O) -> TrialMetrics {
         self.clock.scheduled = true;
         // Run to its end unwatched, no state in between is read: the hold-off's fits need no

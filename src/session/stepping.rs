@@ -1,13 +1,12 @@
-//! Stepping a simulated session tick by tick: the next instant it can emit a tick, one step to
-//! it ([`Session::advance_one_tick`], what [`crate::insertion::Insertion`] steps a session by)
-//! and a run to a depth with its path (the renderer and the benches). The Monte Carlo fast path
-//! is `Session::run_to_end`; the app steps by the clinician's frames through `Session::step`.
+//! Stepping a simulated session tick by tick: the next instant it can emit a tick and one step
+//! to it ([`Session::advance_one_tick`], what [`crate::insertion::Insertion`] steps a session by
+//! at the schedule; the driver of runs is `insertion::drive`). The Monte Carlo fast path is
+//! `Session::run_to_end`; the app steps by the clinician's frames through `Session::step`.
 //! Units: mm, s.
 
 use crate::events::Observer;
 use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
-use crate::scene::PathRecorder;
 use crate::session::Session;
 
 /// The next instant after `t` (s) at which the session can emit a tick: a tracker clock slot
@@ -41,29 +40,6 @@ impl Session {
         }
         Ok(())
     }
-}
-
-/// Trial 0 of `sc` under `seed`, run with the scenario's speed schedule until the tip reaches
-/// `depth_mm` (or the run ends), with its recorded path. The last path point is the exact tip.
-pub fn run_to_depth(sc: &Scenario, seed: u64, depth_mm: f64) -> (Session, PathRecorder) {
-    let mut session = Session::new(sc, &TrialDraw::draw(sc, seed, 0));
-    let mut path = PathRecorder::new();
-    let period = 1.0 / sc.sensing.rate.max(1e-3);
-    let max_time = sc.max_time();
-    while !session.is_finished() && session.tip_position().z < depth_mm && session.time() < max_time
-    {
-        let z = session.tip_position().z;
-        let v = sc.scheduled_speed(session.time());
-        // Land on the depth rather than overshoot by up to one tracker period.
-        let dt = if v > 1e-9 {
-            ((depth_mm - z) / v).clamp(1e-6, period)
-        } else {
-            period
-        };
-        session.advance_to(session.time() + dt, &mut path);
-    }
-    path.push_point(session.path_point());
-    (session, path)
 }
 
 /// The end time (s) of a full run of trial 0 of `sc` under `seed`.

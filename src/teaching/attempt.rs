@@ -3,6 +3,7 @@
 //! (`--autopilot`, `trainee attempt`) is flown by the controller itself, for demos and tests,
 //! and is marked so in the history.
 
+use crate::insertion::{Step, drive};
 use crate::plant::TrialDraw;
 use crate::session::Session;
 use crate::steering::Authority;
@@ -55,11 +56,19 @@ pub fn run_autopilot_attempt(exercise: &Exercise, seed: u64, trial: u64) -> Atte
     let mut keeper = ScoreKeeper::new(session.tip_position());
     let mut profile: Vec<(f64, f64)> = Vec::new();
     let end = exercise.loaded.scenario.max_time();
-    while !session.is_finished() && session.time() < end {
-        let speed = sc.scheduled_speed(session.time());
-        session.step(AUTOPILOT_STEP, speed, &mut keeper);
-        push_step(&mut profile, AUTOPILOT_STEP, speed);
-    }
+    // The app's frames, at the speed the schedule gives: what the ghost will fly again.
+    let mut autopilot = |s: &Session| {
+        (s.time() < end).then(|| {
+            let speed = sc.scheduled_speed(s.time());
+            push_step(&mut profile, AUTOPILOT_STEP, speed);
+            Step::Commanded {
+                dt: AUTOPILOT_STEP,
+                speed,
+            }
+        })
+    };
+    drive(&mut session, &mut autopilot, &mut keeper, |_, _| Ok(()))
+        .expect("a session's steps always move");
     let metrics = session.metrics();
     let score = keeper.score(
         session.tip_position(),

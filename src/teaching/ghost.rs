@@ -2,6 +2,7 @@
 //! tracker draws (the same seed and trial), steered by the controller in automatic mode at the
 //! trainee's own speed profile, and scored by the same [`ScoreKeeper`].
 
+use crate::insertion::{Pace, Step, drive};
 use crate::plant::TrialDraw;
 use crate::scenario::Scenario;
 use crate::scene::PathPoint;
@@ -55,31 +56,17 @@ pub fn ghost(
     let entry = session.tip_position();
     let mut keeper = ScoreKeeper::new(entry);
     let mut path = vec![session.path_point()];
-    for &(dt, speed) in steps {
-        // While it moves, in pieces of at most TAIL_STEP for the path's points (the arcs are
-        // exact either way); a rest is one step, however long.
-        let pieces = if speed > 0.0 {
-            (dt / TAIL_STEP).ceil().clamp(1.0, 1e7) as u64
-        } else {
-            1
-        };
-        for _ in 0..pieces {
-            if session.is_finished() {
-                break;
-            }
-            session.step(dt / pieces as f64, speed, &mut keeper);
-            path.push(session.path_point());
-        }
-    }
-    let tail_end = session.time() + TAIL_MAX;
-    while !session.is_finished() && session.time() < tail_end {
-        let speed = match sc.scheduled_speed(session.time()) {
-            v if v > 0.0 => v,
-            _ => sc.insertion.speed.max(0.5),
-        };
-        session.step(TAIL_STEP, speed, &mut keeper);
-        path.push(session.path_point());
-    }
+    let mut pace = GhostPace {
+        sc: &sc,
+        steps: steps.iter(),
+        piece: (0.0, 0.0, 0),
+        tail_end: None,
+    };
+    drive(&mut session, &mut pace, &mut keeper, |s, _| {
+        path.push(s.path_point());
+        Ok(())
+    })
+    .expect("a session's steps always move");
     let metrics = session.metrics();
     let score = keeper.score(
         session.tip_position(),
@@ -92,5 +79,48 @@ pub fn ghost(
         metrics,
         score,
         path,
+    }
+}
+
+/// The ghost's speeds: the trainee's steps, each while it moves in pieces of at most
+/// [`TAIL_STEP`] for the path's points (the arcs are exact either way; a rest is one step,
+/// however long), then the scenario's schedule (at least 0.5 mm/s) for up to [`TAIL_MAX`].
+struct GhostPace<'a, I: Iterator<Item = &'a (f64, f64)>> {
+    sc: &'a Scenario,
+    steps: I,
+    /// The trainee's step being run: each piece's length, its speed and the pieces left.
+    piece: (f64, f64, u64),
+    /// When the tail ends, s, once the trainee's steps have run out.
+    tail_end: Option<f64>,
+}
+
+impl<'a, I: Iterator<Item = &'a (f64, f64)>> Pace<Session> for GhostPace<'a, I> {
+    fn next(&mut self, s: &Session) -> Option<Step> {
+        while self.piece.2 == 0 && self.tail_end.is_none() {
+            match self.steps.next() {
+                Some(&(dt, speed)) => {
+                    let pieces = if speed > 0.0 {
+                        (dt / TAIL_STEP).ceil().clamp(1.0, 1e7) as u64
+                    } else {
+                        1
+                    };
+                    self.piece = (dt / pieces as f64, speed, pieces);
+                }
+                None => self.tail_end = Some(s.time() + TAIL_MAX),
+            }
+        }
+        if self.piece.2 > 0 {
+            self.piece.2 -= 1;
+            let (dt, speed, _) = self.piece;
+            return Some(Step::Commanded { dt, speed });
+        }
+        let tail_end = self.tail_end?;
+        (s.time() < tail_end).then(|| Step::Commanded {
+            dt: TAIL_STEP,
+            speed: match self.sc.scheduled_speed(s.time()) {
+                v if v > 0.0 => v,
+                _ => self.sc.insertion.speed.max(0.5),
+            },
+        })
     }
 }

@@ -7,6 +7,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use glam::{DVec3, Vec2};
+use needlesteer::insertion;
 use needlesteer::link::Frames;
 use needlesteer::link::igtl::{Content, Image, encode_content};
 use needlesteer::link::image_frame::{image_of_gray, transverse_frame};
@@ -15,7 +16,6 @@ use needlesteer::scenario::{self, UltrasoundSpec};
 use needlesteer::scene::{ImagePixels, SceneSnapshot, SceneStatic, UltrasoundImage};
 use needlesteer::sensing::image::TransverseFrame;
 use needlesteer::sensing::image::bmode::{PlaneContent, Window, synthesize};
-use needlesteer::session::stepping;
 
 const W: u32 = 640;
 const H: u32 = 360;
@@ -148,7 +148,7 @@ fn a_received_frame_is_drawn_where_its_matrix_puts_it_and_a_wrong_calibration_sh
     let sc = scenario::load("paper-set1").expect("bundled").scenario;
     let spec = sc.ultrasound.clone();
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 60.0);
+    let (session, path) = insertion::run_to_depth(&sc, sc.monte_carlo.seed, 60.0);
     let base = SceneSnapshot {
         ultrasound_center: DVec3::new(0.0, 0.0, PLANE_Z),
         ..session.snapshot(&scene, &path.points)
@@ -244,7 +244,7 @@ fn a_tilted_calibration_tilts_the_drawn_frame() {
     let sc = scenario::load("paper-set1").expect("bundled").scenario;
     let spec = sc.ultrasound.clone();
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 60.0);
+    let (session, path) = insertion::run_to_depth(&sc, sc.monte_carlo.seed, 60.0);
     let base = session.snapshot(&scene, &path.points);
     let options = RenderOptions {
         exaggeration: 1.0,
@@ -330,7 +330,7 @@ fn a_synthetic_probe_frame_over_the_link_lies_on_the_needle_unless_miscalibrated
     let sc = scenario::load("paper-set1").expect("bundled").scenario;
     let p = UltrasoundSpec::default();
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 80.0);
+    let (session, path) = insertion::run_to_depth(&sc, sc.monte_carlo.seed, 80.0);
     let plane_z = 70.0;
     let at = path
         .points

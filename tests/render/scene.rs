@@ -5,11 +5,11 @@
 #![cfg(feature = "render")]
 
 use glam::{DVec3, Vec2};
+use needlesteer::insertion;
 use needlesteer::process_memory::resident_mb;
 use needlesteer::render::{Camera, Offscreen, RenderError, RenderOptions, ViewPreset};
 use needlesteer::scenario;
 use needlesteer::scene::{SceneSnapshot, SceneStatic};
-use needlesteer::session::stepping;
 
 const W: u32 = 640;
 const H: u32 = 360;
@@ -69,7 +69,7 @@ fn render(
 ) -> (Image, Camera, Vec<DVec3>, SceneStatic) {
     let sc = scenario::load(sc_name).expect("bundled scenario").scenario;
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, depth);
+    let (session, path) = insertion::run_to_depth(&sc, sc.monte_carlo.seed, depth);
     let snapshot = session.snapshot(&scene, &path.points);
     let camera = Camera::preset_with(preset, &scene, options);
     let mut off = offscreen([W, H]);
@@ -266,7 +266,7 @@ fn an_empty_scene_is_background_only() {
     let mut scene = SceneStatic::from_scenario(&sc);
     scene.layers.clear();
     scene.target_radius = 0.0;
-    let (session, _) = stepping::run_to_depth(&sc, 1, 0.0);
+    let (session, _) = insertion::run_to_depth(&sc, 1, 0.0);
     let snapshot = SceneSnapshot {
         path: &[],
         ..session.snapshot(&scene, &[])
@@ -309,7 +309,7 @@ fn zero_size_is_refused_and_resize_to_zero_and_back_works() {
     off.resize([200, 120]).unwrap();
     let sc = scenario::load("paper-set1").unwrap().scenario;
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = stepping::run_to_depth(&sc, 1, 20.0);
+    let (session, path) = insertion::run_to_depth(&sc, 1, 20.0);
     let snapshot = session.snapshot(&scene, &path.points);
     let camera = Camera::preset(ViewPreset::Side, &scene);
     let options = RenderOptions::default();
@@ -373,7 +373,7 @@ fn the_cached_tissue_pass_gives_the_same_pixels_and_follows_the_camera() {
     let top = Camera::preset_with(ViewPreset::Top, &scene, &options);
     let mut off = offscreen([W, H]);
     let mut frame = |depth: f64, camera: &Camera| {
-        let (session, path) = stepping::run_to_depth(&sc, 1, depth);
+        let (session, path) = insertion::run_to_depth(&sc, 1, depth);
         let snapshot = session.snapshot(&scene, &path.points);
         off.render(&snapshot, camera, &options).unwrap();
         let r = off.renderer();
@@ -441,7 +441,7 @@ fn the_image_tracker_frame_is_drawn_at_the_probe_plane_and_uploaded_once_per_fra
         .replace("[sensing]", "[sensing]\nkind = \"image\"");
     let sc = needlesteer::scenario::Scenario::from_toml(&text, "image.toml").unwrap();
     let scene = SceneStatic::from_scenario(&sc);
-    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 70.0);
+    let (session, path) = insertion::run_to_depth(&sc, sc.monte_carlo.seed, 70.0);
     let snapshot = session.snapshot(&scene, &path.points);
     assert!(snapshot.ultrasound.is_some());
     let with = RenderOptions::default();
@@ -483,7 +483,7 @@ fn orbiting_frames_keep_memory_flat() {
     let scene = SceneStatic::from_scenario(&sc);
     let options = RenderOptions::default();
     let mut camera = Camera::preset_with(ViewPreset::Side, &scene, &options);
-    let (session, path) = stepping::run_to_depth(&sc, 1, 60.0);
+    let (session, path) = insertion::run_to_depth(&sc, 1, 60.0);
     let snapshot = session.snapshot(&scene, &path.points);
     let mut off = offscreen([W, H]);
     let mut orbit = |frames: u32| {
@@ -513,7 +513,7 @@ fn orbiting_frames_keep_memory_flat() {
 fn obstacles_and_the_plan_are_drawn_where_they_project() {
     let options = RenderOptions::default();
     let sc = scenario::load("avoid-obstacles").unwrap().scenario;
-    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 40.0);
+    let (session, path) = insertion::run_to_depth(&sc, sc.monte_carlo.seed, 40.0);
     let with = SceneStatic::from_scenario(&sc);
     let mut without = with.clone();
     without.obstacles.clear();
@@ -578,7 +578,7 @@ fn the_obstacle_shells_are_the_shapes_ray_cast_exactly() {
     use needlesteer::planning::{Obstacle, Shape};
     let options = RenderOptions::default();
     let sc = scenario::load("paper-set1").unwrap().scenario;
-    let (session, path) = stepping::run_to_depth(&sc, sc.monte_carlo.seed, 10.0);
+    let (session, path) = insertion::run_to_depth(&sc, sc.monte_carlo.seed, 10.0);
     let mut scene = SceneStatic::from_scenario(&sc);
     let (c, r) = (DVec3::new(1.0, 1.0, 60.0), 1.5);
     let (from, to, rc) = (

@@ -84,7 +84,8 @@ trait Kernel {
     fn flip(s: &Session, ln: &Self::Lanes, l: usize) -> Exit;
 }
 
-/// Run `trials` of `sc` in lanes of kernel `K`.
+/// Run `trials` of `sc` in lanes of kernel `K`. Not a call of `insertion::drive`: four sessions
+/// step at once, each handed to the general loop at its events (bit for bit `Session::simulate`).
 fn drive<K: Kernel>(sc: &Scenario, seed: u64, trials: Range<u64>) -> Vec<TrialMetrics> {
     let mut out: Vec<Option<TrialMetrics>> = vec![None; (trials.end - trials.start) as usize];
     let mut shared: Option<K::Shared> = None;

@@ -1,9 +1,16 @@
 //! One interface for an insertion in progress, whoever moves the needle: the simulated
 //! [`Session`] on simulated time and the [`LinkedRun`] on the wall clock (a rig or a real
-//! robot). A front end written against [`Insertion`] drives either: the Rerun stream does
-//! (`rerun_sink`), and [`run_to_end`] is the plain loop. The controller side is the same
-//! `Steering` in both, so what differs is only who moves the needle and what is known of it
-//! (the truth in simulation, the measurements over the link).
+//! robot), and one driver for both ([`drive`], `drive.rs`): a [`Pace`] says each [`Step`], the
+//! run takes it, observers hear its ticks and events. Every loop that moves a run to its end
+//! or to a depth is a call of it (the Rerun stream, [`run_to_end`], [`run_to_depth`], the
+//! teaching attempt and its ghost; `docs/architecture.md` names the few that are not, and
+//! why). The controller side is the same `Steering` in both, so what differs is only who moves
+//! the needle and what is known of it (the truth in simulation, the measurements over the
+//! link).
+
+mod drive;
+
+pub use drive::{Pace, Schedule, Step, drive, run_to_depth, run_to_end};
 
 use std::time::Duration;
 
@@ -21,10 +28,9 @@ pub trait Insertion {
     /// Seconds since the insertion started (simulated, or the wall clock of a linked run).
     fn time(&self) -> f64;
 
-    /// One step at the scenario's speed schedule: a session to its next tracker tick (or its
-    /// end), a linked run for [`LINKED_STEP`] of its speed profile. Ticks and events go to
-    /// `obs`; an error means time did not move (a bug, reported, not hidden).
-    fn step_scheduled<O: Observer>(&mut self, obs: &mut O) -> Result<(), String>;
+    /// Take one step (see [`Step`]). Ticks and events go to `obs`; an error means time did
+    /// not move (a bug, reported, not hidden).
+    fn take_step<O: Observer>(&mut self, step: Step, obs: &mut O) -> Result<(), String>;
 
     /// What is to be shown now (a linked run's with its newest received ultrasound frame).
     fn snapshot<'a>(&'a self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a>;
@@ -46,22 +52,23 @@ pub trait Insertion {
     fn metrics(&self, events: &[Event]) -> TrialMetrics;
 }
 
-/// Step `insertion` to its end at the scenario's speed schedule, then stop it.
-pub fn run_to_end<I: Insertion, O: Observer>(insertion: &mut I, obs: &mut O) -> Result<(), String> {
-    while !insertion.is_finished() {
-        insertion.step_scheduled(obs)?;
-    }
-    insertion.stop();
-    Ok(())
-}
-
 impl Insertion for Session {
     fn time(&self) -> f64 {
         Session::time(self)
     }
 
-    fn step_scheduled<O: Observer>(&mut self, obs: &mut O) -> Result<(), String> {
-        self.advance_one_tick(obs)
+    fn take_step<O: Observer>(&mut self, step: Step, obs: &mut O) -> Result<(), String> {
+        match step {
+            Step::Scheduled => self.advance_one_tick(obs),
+            Step::ScheduledUntil(t) => {
+                self.advance_to(t, obs);
+                Ok(())
+            }
+            Step::Commanded { dt, speed } => {
+                Session::step(self, dt, speed, obs);
+                Ok(())
+            }
+        }
     }
 
     fn snapshot<'a>(&'a self, scene: &'a SceneStatic, path: &'a [PathPoint]) -> SceneSnapshot<'a> {
@@ -88,8 +95,16 @@ impl Insertion for LinkedRun {
         LinkedRun::time(self)
     }
 
-    fn step_scheduled<O: Observer>(&mut self, obs: &mut O) -> Result<(), String> {
-        self.step_profile(LINKED_STEP, obs);
+    fn take_step<O: Observer>(&mut self, step: Step, obs: &mut O) -> Result<(), String> {
+        match step {
+            Step::Scheduled => self.step_profile(LINKED_STEP, obs),
+            Step::ScheduledUntil(t) => {
+                self.step_profile(Duration::from_secs_f64((t - self.time()).max(0.0)), obs)
+            }
+            Step::Commanded { dt, speed } => {
+                self.pump(speed, Duration::from_secs_f64(dt.max(0.0)), obs)
+            }
+        }
         Ok(())
     }
 
