@@ -21,8 +21,8 @@ use super::panels::plots::PlotsPanel;
 use super::panels::side::SidePanel;
 use super::panels::top::TopBar;
 use super::panels::{self, FrameInfo, View};
-use super::perf::FrameStats;
-use super::viewport::Viewport;
+use super::view::perf::FrameStats;
+use super::view::viewport::Viewport;
 
 /// Longest wall-clock time one frame advances the session by, s.
 const MAX_FRAME_DT: f64 = 1.0;
@@ -251,7 +251,7 @@ impl GuiApp {
             Some(rx) => rx.try_recv().ok(),
         };
         if let Some(img) = received {
-            if let Err(e) = super::screenshot::save_png(&path, &img) {
+            if let Err(e) = super::record::screenshot::save_png(&path, &img) {
                 eprintln!("error: --screenshot {}: {e:#}", path.display());
             }
             self.close(ctx);

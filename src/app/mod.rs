@@ -7,26 +7,15 @@
 //! frame. The session runs on simulated time advanced by each frame's wall-clock time: it
 //! never waits for a frame.
 
-pub mod clinician_run;
 pub mod design_check;
 pub mod gamepad;
 pub mod gui;
-pub mod link_worker;
-pub mod linked_live;
-pub mod linked_replay;
-pub mod live_plots;
 pub mod model;
 mod panels;
-pub mod perf;
-pub mod recording;
-pub mod replay;
-pub mod rerun_stream;
-pub mod run_views;
-mod screenshot;
-pub mod simulated_run;
+pub mod record;
+pub mod run;
 pub mod teaching;
 pub mod tradeoff;
-mod viewport;
-mod world_drag;
+mod view;
 
 pub use gui::{AppOptions, open_window};

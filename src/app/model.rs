@@ -8,15 +8,15 @@ use crate::scenario::{self, LoadedScenario, Scenario};
 use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::steering::Authority;
 
-use super::clinician_run::{ClinicianRun, RunInput};
 use super::design_check::DesignState;
-use super::link_worker::{LinkStatus, LinkWorker};
-use super::linked_live::LiveLinkedRun;
-use super::recording::{RecordingMeta, RecordingSummary, RecordingWriter, unix_now};
-use super::replay::Replay;
-use super::rerun_stream::{LiveFrame, RerunOutput, RerunStream, StreamTarget};
-use super::run_views::Outbox;
-use super::simulated_run::SimulatedRun;
+use super::record::recording::{RecordingMeta, RecordingSummary, RecordingWriter, unix_now};
+use super::record::replay::Replay;
+use super::record::rerun_stream::{LiveFrame, RerunOutput, RerunStream, StreamTarget};
+use super::run::clinician_run::{ClinicianRun, RunInput};
+use super::run::link_worker::{LinkStatus, LinkWorker};
+use super::run::linked_live::LiveLinkedRun;
+use super::run::run_views::Outbox;
+use super::run::simulated_run::SimulatedRun;
 use super::teaching::{ActiveAttempt, AttemptResult, Teaching, TeachingOptions};
 
 /// Largest speed the slider and the pedal command, mm/s.

@@ -153,7 +153,7 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         } else {
             Some(
                 args.sessions_dir
-                    .unwrap_or_else(crate::app::recording::default_sessions_dir),
+                    .unwrap_or_else(crate::app::record::recording::default_sessions_dir),
             )
         },
         time_scale: args.time_scale,

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use needlesteer::app::design_check::Status;
 use needlesteer::app::model::{AppModel, ModelConfig, OperatorControls, REPEAT_REST_S};
-use needlesteer::app::recording::RecordingSummary;
-use needlesteer::app::replay::Replay;
+use needlesteer::app::record::recording::RecordingSummary;
+use needlesteer::app::record::replay::Replay;
 use needlesteer::events::Event;
 use needlesteer::scenario;
 use needlesteer::steering::Authority;

@@ -6,7 +6,7 @@
 
 use crate::rerun_cli::{Recording, RerunServer, verify};
 use needlesteer::app::model::{AppModel, ModelConfig, OperatorControls};
-use needlesteer::app::rerun_stream::{RerunStream, StreamTarget};
+use needlesteer::app::record::rerun_stream::{RerunStream, StreamTarget};
 use needlesteer::rerun_sink::entities as e;
 use needlesteer::scenario;
 

@@ -433,7 +433,7 @@ fn show(
         let (headline, resume) = alarm_banner_text(a, model.teleop.autopilot, false);
         banner(&p, rect, &headline, resume.as_deref(), bad());
     }
-    let room = strip.width() - 40.0 - crate::app::viewport::TOOLBAR_WIDTH;
+    let room = strip.width() - 40.0 - crate::app::view::viewport::TOOLBAR_WIDTH;
     let g = Rect::from_min_size(
         Pos2::new(strip.left() + 20.0, strip.top() + 28.0),
         Vec2::new(room.clamp(160.0, 520.0), 16.0),

@@ -4,7 +4,7 @@
 use eframe::egui::{self, RichText};
 
 use crate::app::model::AppModel;
-use crate::app::rerun_stream::StreamTarget;
+use crate::app::record::rerun_stream::StreamTarget;
 
 use super::{bad, good};
 

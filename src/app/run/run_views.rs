@@ -6,9 +6,9 @@ use crate::events::{Event, Observer, Tick};
 use crate::scene::PathRecorder;
 use crate::teaching::ScoreKeeper;
 
-use super::link_worker::Feed;
-use super::live_plots::LivePlots;
-use super::recording::RecordingWriter;
+use crate::app::record::recording::RecordingWriter;
+use crate::app::run::link_worker::Feed;
+use crate::app::run::live_plots::LivePlots;
 
 /// The views' data of one run.
 pub struct RunViews {

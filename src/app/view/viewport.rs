@@ -11,8 +11,8 @@ use crate::render::{
     Camera, OFFSCREEN_FORMAT, RenderOptions, SceneRenderer, ViewPreset, target_texture,
 };
 
-use super::model::AppModel;
-use super::world_drag::{ViewGeometry, WorldDrag};
+use crate::app::model::AppModel;
+use crate::app::view::world_drag::{ViewGeometry, WorldDrag};
 use crate::scenario::WorldEdit;
 
 /// Width of the view toolbar (presets, exaggeration, ribbon), logical px.
@@ -133,7 +133,7 @@ impl Viewport {
                 "no GPU render state: the 3D view needs eframe's wgpu renderer\n\
                  (software Vulkan: apt-get install mesa-vulkan-drivers libvulkan1)",
                 egui::FontId::proportional(16.0),
-                super::panels::amber(),
+                crate::app::panels::amber(),
             );
             return;
         };
@@ -247,7 +247,7 @@ impl Viewport {
              to reset the view · drawn by the GPU scene renderer on {adapter}"
         );
         egui::Frame::new()
-            .fill(super::panels::ui_color(crate::palette::OVERLAY_BOX))
+            .fill(crate::app::panels::ui_color(crate::palette::OVERLAY_BOX))
             .corner_radius(5.0)
             .inner_margin(4.0)
             .show(&mut child, |ui| {
@@ -267,7 +267,7 @@ impl Viewport {
                     let label = if (e - 1.0).abs() < 1e-3 {
                         RichText::new("true scale").color(Color32::WHITE)
                     } else {
-                        RichText::new(format!("y,x ×{e:.0}")).color(super::panels::amber())
+                        RichText::new(format!("y,x ×{e:.0}")).color(crate::app::panels::amber())
                     };
                     ui.label(label).on_hover_text(
                         "The deflection (y) and out-of-plane (x) axes are drawn exaggerated; \

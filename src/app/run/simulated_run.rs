@@ -8,9 +8,9 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialMetrics};
 use crate::steering::Authority;
 
-use super::clinician_run::{ClinicianRun, RunInput};
-use super::recording::{ClinicianInput, RecordingWriter};
-use super::run_views::RunViews;
+use crate::app::record::recording::{ClinicianInput, RecordingWriter};
+use crate::app::run::clinician_run::{ClinicianRun, RunInput};
+use crate::app::run::run_views::RunViews;
 
 /// Longest interactive run, s (24 h).
 pub const INTERACTIVE_MAX_TIME: f64 = 86_400.0;

@@ -9,9 +9,9 @@ use std::sync::Arc;
 
 use anyhow::Result;
 
-use super::clinician_run::{ClinicianRun, RunInput};
-use super::recording::RecordingWriter;
-use super::run_views::RunViews;
+use crate::app::record::recording::RecordingWriter;
+use crate::app::run::clinician_run::{ClinicianRun, RunInput};
+use crate::app::run::run_views::RunViews;
 use crate::link::journal::read_journal;
 use crate::link::{LinkRecord, LinkedRun, MeasuredView, ReceivedImage};
 use crate::scenario::Scenario;

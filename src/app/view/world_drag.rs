@@ -7,7 +7,7 @@
 use eframe::egui::{self, Pos2, Rect, Stroke};
 use glam::{DVec3, Vec2};
 
-use super::panels::ui_color;
+use crate::app::panels::ui_color;
 use crate::palette;
 use crate::render::{Camera, RenderOptions};
 use crate::scenario::{PLACED_RADIUS, Scenario, WorldEdit, anchor};

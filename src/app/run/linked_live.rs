@@ -9,10 +9,10 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::TrialMetrics;
 use crate::steering::Authority;
 
-use super::clinician_run::{ClinicianRun, RunInput};
-use super::link_worker::{LinkStatus, LinkWorker};
-use super::recording::RecordingWriter;
-use super::run_views::RunViews;
+use crate::app::record::recording::RecordingWriter;
+use crate::app::run::clinician_run::{ClinicianRun, RunInput};
+use crate::app::run::link_worker::{LinkStatus, LinkWorker};
+use crate::app::run::run_views::RunViews;
 
 /// The app's live run over the link.
 pub struct LiveLinkedRun {

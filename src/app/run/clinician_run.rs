@@ -1,6 +1,6 @@
 //! The one interface the app drives a live insertion through, whoever moves the needle: the
-//! simulated session in process ([`SimulatedRun`](super::simulated_run::SimulatedRun)), a tracker
-//! and a robot over the link ([`LiveLinkedRun`](super::linked_live::LiveLinkedRun)), and the
+//! simulated session in process ([`SimulatedRun`](crate::app::run::simulated_run::SimulatedRun)), a tracker
+//! and a robot over the link ([`LiveLinkedRun`](crate::app::run::linked_live::LiveLinkedRun)), and the
 //! replays of either. The model hands it the clinician's frame (speed, presses, flips, mode)
 //! and reads back the snapshot, the views' data and the summary; it never asks which kind it
 //! holds except for what only one kind has (the truth of a simulation, a link's status).
@@ -13,9 +13,9 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::{Session, TrialMetrics};
 use crate::steering::Authority;
 
-use super::link_worker::LinkStatus;
-use super::recording::RecordingWriter;
-use super::run_views::RunViews;
+use crate::app::record::recording::RecordingWriter;
+use crate::app::run::link_worker::LinkStatus;
+use crate::app::run::run_views::RunViews;
 
 /// The clinician's input to a run for one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

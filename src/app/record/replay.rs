@@ -10,10 +10,10 @@ use anyhow::{Context, Result};
 use crate::scenario::{LoadedScenario, Scenario};
 use crate::scene::SceneStatic;
 
-use super::clinician_run::ClinicianRun;
-use super::linked_replay::LinkedPlayback;
-use super::recording::{ClinicianInput, RecordingMeta, RecordingSummary};
-use super::simulated_run::SimulatedRun;
+use crate::app::record::linked_replay::LinkedPlayback;
+use crate::app::record::recording::{ClinicianInput, RecordingMeta, RecordingSummary};
+use crate::app::run::clinician_run::ClinicianRun;
+use crate::app::run::simulated_run::SimulatedRun;
 
 /// A recorded session opened for replay.
 pub struct Replay {

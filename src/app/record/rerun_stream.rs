@@ -5,7 +5,7 @@
 
 use crate::rerun_sink::{self, APPLICATION_ID, LayoutHints, SceneLogger, SinkRequest, send_layout};
 
-use super::run_views::Outbox;
+use crate::app::run::run_views::Outbox;
 use crate::scenario::LoadedScenario;
 use crate::scene::{SceneSnapshot, SceneStatic};
 
