@@ -76,7 +76,7 @@ pub const SURFACE: Color = Color::rgb(0.95, 0.72, 0.10);
 pub const THRESHOLD: Color = Color::rgb(0.50, 0.50, 0.56);
 /// The tip angle θ.
 pub const TIP_ANGLE: Color = Color::rgb(0.55, 0.35, 0.95);
-/// The out-of-plane deflection x.
+/// The lateral deflection x.
 pub const OUT_OF_PLANE: Color = Color::rgb(0.80, 0.30, 0.55);
 /// The roll of the needle's base (the motor); the tip's roll is drawn in [`TRUTH`].
 pub const BASE_ROLL: Color = Color::rgb(0.60, 0.45, 0.25);

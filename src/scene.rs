@@ -1,7 +1,7 @@
 //! The renderer-agnostic scene snapshot: what is to be shown of a session (tissue, needle path,
 //! tip and bevel, target, desired path, ultrasound plane, controller values). Built once per
 //! frame from the session and read by every view: the wgpu renderer, the Rerun sink, the app's
-//! guidance overlay. World axes: x out of plane, y deflection, z insertion depth; all mm.
+//! guidance overlay. World axes: x lateral, y deflection, z insertion depth; all mm.
 
 use std::borrow::Cow;
 

@@ -17,9 +17,10 @@ pub struct TrialMetrics {
     pub flip_depths_mm: Vec<f64>,
     /// Signed targeting error y − y_d at the target depth, mm.
     pub target_error_mm: f64,
-    /// Out-of-plane error x − x_d at the target depth, mm (x itself for a target in the
+    /// Lateral error x − x_d at the target depth, mm (x itself for a target in the
     /// plane).
-    pub target_out_of_plane_mm: f64,
+    #[serde(alias = "target_out_of_plane_mm")]
+    pub target_lateral_mm: f64,
     /// The trial steered in 3D (`Scenario::is_3d`): its statistics add the 3D targeting error.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub three_d: bool,
@@ -31,8 +32,9 @@ pub struct TrialMetrics {
     pub path_max_abs_error_mm: f64,
     /// Largest |θ|, rad.
     pub max_abs_angle_rad: f64,
-    /// Largest |x| (out of plane), mm.
-    pub max_out_of_plane_mm: f64,
+    /// Largest |x| (lateral), mm.
+    #[serde(alias = "max_out_of_plane_mm")]
+    pub max_lateral_mm: f64,
     /// Sum of |axial rotation angles|, rad (a proxy for tissue trauma).
     pub total_rotation_rad: f64,
     /// Simulated duration, s.
@@ -107,7 +109,7 @@ impl MetricsAccumulator {
         }
     }
 
-    /// Record the pose at any instant: |tan θ| of the tip angle and out-of-plane x (mm).
+    /// Record the pose at any instant: |tan θ| of the tip angle and lateral x (mm).
     #[inline]
     pub fn pose_sample(&mut self, abs_tan_theta: f64, x: f64) {
         self.max_tan_theta = self.max_tan_theta.max(abs_tan_theta);
@@ -122,7 +124,7 @@ impl MetricsAccumulator {
         m.path_rmse_mm = (self.sum_sq / n).sqrt();
         m.path_max_abs_error_mm = self.max_abs;
         m.max_abs_angle_rad = self.max_tan_theta.atan();
-        m.max_out_of_plane_mm = self.max_x;
+        m.max_lateral_mm = self.max_x;
         m.outside_band_s = self.outside_band;
     }
 }

@@ -50,7 +50,7 @@ pub struct AppOptions {
     /// Soak: repeat autopilot insertions, resetting between them.
     pub repeat_insertions: bool,
     /// Session folders go here; None = do not record.
-    pub sessions_dir: Option<PathBuf>,
+    pub recordings_dir: Option<PathBuf>,
     /// Simulated seconds per wall-clock second.
     pub time_scale: f64,
     /// Master seed.
@@ -60,7 +60,7 @@ pub struct AppOptions {
     /// The `[link]` table to start linked with (the scenario's, with the command line's flags
     /// applied); None: start simulated.
     pub link: Option<crate::scenario::LinkSpec>,
-    /// A recorded session folder to open for replay at start (the slider at its end).
+    /// A recorded recording folder to open for replay at start (the slider at its end).
     pub replay: Option<PathBuf>,
     /// Teaching: the trainee, the exercise to start, the history and exercise folders.
     pub teaching: super::teaching::TeachingOptions,
@@ -146,7 +146,7 @@ impl GuiApp {
         let gamepad = Gamepad::new();
         Self {
             top: TopBar::default(),
-            side: SidePanel::new(opts.sessions_dir.clone()),
+            side: SidePanel::new(opts.recordings_dir.clone()),
             plots: PlotsPanel,
             guidance: GuidanceOverlay::default(),
             help: HelpWindow::default(),
@@ -357,7 +357,7 @@ pub fn open_window(opts: AppOptions) -> Result<()> {
     let mut model = AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: opts.sessions_dir.clone(),
+            recordings_dir: opts.recordings_dir.clone(),
             seed: opts.seed,
             time_scale: opts.time_scale,
         },

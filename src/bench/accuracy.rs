@@ -133,7 +133,7 @@ pub struct AccuracyRow {
     /// Trials.
     pub trials: u64,
     /// The law steers in 3D: the error is |(x − x_d, y − y_d)|; in the plane it is |y − y_d|
-    /// (|e(L)|, the paper's), the out-of-plane x a planar law does not steer reported apart.
+    /// (|e(L)|, the paper's), the lateral x a planar law does not steer reported apart.
     pub three_d: bool,
     /// Mean over trials of the error at the target depth, mm.
     pub mean_error_mm: f64,
@@ -162,7 +162,7 @@ impl AccuracyRow {
         let mut mean = 0.0;
         for t in trials {
             let e = if three_d {
-                t.target_error_mm.hypot(t.target_out_of_plane_mm)
+                t.target_error_mm.hypot(t.target_lateral_mm)
             } else {
                 t.target_error_mm.abs()
             };
@@ -177,7 +177,7 @@ impl AccuracyRow {
             three_d,
             mean_error_mm: mean,
             p95_error_mm: p95.quantile(0.95),
-            signed_x_mm: avg(|t| t.target_out_of_plane_mm),
+            signed_x_mm: avg(|t| t.target_lateral_mm),
             signed_y_mm: avg(|t| t.target_error_mm),
             rotations: avg(|t| t.rotations as f64),
             total_roll_rad: avg(|t| t.total_rotation_rad),
@@ -243,7 +243,7 @@ pub fn markdown(cases: &[AccuracyCase], rows: &[AccuracyRow]) -> String {
             } else {
                 String::new()
             };
-            // A planar law's x is its out-of-plane drift: shown, not steered.
+            // A planar law's x is its lateral drift: shown, not steered.
             let x = if row.three_d {
                 format!("{:+.3}", row.signed_x_mm)
             } else {

@@ -71,13 +71,13 @@ fn errors_3d(trials: &[crate::session::TrialMetrics]) -> (f64, f64, f64, f64) {
     let n = trials.len().max(1) as f64;
     let e: Vec<f64> = trials
         .iter()
-        .map(|t| t.target_error_mm.hypot(t.target_out_of_plane_mm))
+        .map(|t| t.target_error_mm.hypot(t.target_lateral_mm))
         .collect();
     let mean = e.iter().sum::<f64>() / n;
     let sd = (e.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n).sqrt();
     let ex = trials
         .iter()
-        .map(|t| t.target_out_of_plane_mm.abs())
+        .map(|t| t.target_lateral_mm.abs())
         .sum::<f64>()
         / n;
     let ey = trials.iter().map(|t| t.target_error_mm.abs()).sum::<f64>() / n;

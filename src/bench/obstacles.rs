@@ -188,7 +188,7 @@ fn run_field(sc: &Scenario, trials: u64, seed: u64, motions: &[TargetMotionSpec]
 
 fn error_of(t: &TrialMetrics) -> f64 {
     if t.three_d {
-        t.target_error_mm.hypot(t.target_out_of_plane_mm)
+        t.target_error_mm.hypot(t.target_lateral_mm)
     } else {
         t.target_error_mm.abs()
     }

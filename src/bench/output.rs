@@ -28,8 +28,9 @@ pub struct TrialRow {
     pub rotations: u32,
     /// Signed targeting error, mm.
     pub target_error_mm: f64,
-    /// Out-of-plane x at the target, mm.
-    pub target_out_of_plane_mm: f64,
+    /// Lateral x at the target, mm.
+    #[serde(alias = "target_out_of_plane_mm")]
+    pub target_lateral_mm: f64,
     /// Mean |e| along the insertion, mm.
     pub path_mean_abs_error_mm: f64,
     /// RMS of e along the insertion, mm.
@@ -39,7 +40,8 @@ pub struct TrialRow {
     /// Max |θ|, rad.
     pub max_abs_angle_rad: f64,
     /// Max |x|, mm.
-    pub max_out_of_plane_mm: f64,
+    #[serde(alias = "max_out_of_plane_mm")]
+    pub max_lateral_mm: f64,
     /// Total axial rotation, rad.
     pub total_rotation_rad: f64,
     /// Duration, s.
@@ -67,12 +69,12 @@ impl TrialRow {
             reached: t.reached,
             rotations: t.rotations,
             target_error_mm: t.target_error_mm,
-            target_out_of_plane_mm: t.target_out_of_plane_mm,
+            target_lateral_mm: t.target_lateral_mm,
             path_mean_abs_error_mm: t.path_mean_abs_error_mm,
             path_rmse_mm: t.path_rmse_mm,
             path_max_abs_error_mm: t.path_max_abs_error_mm,
             max_abs_angle_rad: t.max_abs_angle_rad,
-            max_out_of_plane_mm: t.max_out_of_plane_mm,
+            max_lateral_mm: t.max_lateral_mm,
             total_rotation_rad: t.total_rotation_rad,
             duration_s: t.duration_s,
             samples: t.samples,

@@ -55,13 +55,15 @@ pub struct AppArgs {
     /// prints resident memory and frame work every wall-clock minute (docs/app.md).
     #[arg(long, value_enum, value_name = "KIND")]
     pub soak: Option<Soak>,
-    /// Folder for the session recordings (default $NEEDLESTEER_SESSIONS or ~/.local/share/needlesteer/sessions).
-    #[arg(long, value_name = "DIR")]
-    pub sessions_dir: Option<PathBuf>,
+    /// Folder for the recordings (default $NEEDLESTEER_RECORDINGS or
+    /// ~/.local/share/needlesteer/sessions; `--sessions-dir` and $NEEDLESTEER_SESSIONS, their
+    /// names before, still work).
+    #[arg(long, value_name = "DIR", alias = "sessions-dir")]
+    pub recordings_dir: Option<PathBuf>,
     /// Do not record the session.
     #[arg(long)]
     pub no_record: bool,
-    /// Open a recorded session folder (simulated or linked) for replay at start, the time
+    /// Open a recorded recording folder (simulated or linked) for replay at start, the time
     /// slider at its end.
     #[arg(long, value_name = "DIR")]
     pub replay: Option<PathBuf>,
@@ -148,12 +150,12 @@ pub fn open_app(args: AppArgs) -> Result<()> {
         screenshot: args.screenshot,
         fps_report: args.fps_report || args.soak.is_some(),
         orbit_camera: args.orbit_camera,
-        sessions_dir: if args.no_record {
+        recordings_dir: if args.no_record {
             None
         } else {
             Some(
-                args.sessions_dir
-                    .unwrap_or_else(crate::app::record::recording::default_sessions_dir),
+                args.recordings_dir
+                    .unwrap_or_else(crate::app::record::recording::default_recordings_dir),
             )
         },
         time_scale: args.time_scale,

@@ -202,7 +202,7 @@ fn run_accuracy_cmd(args: &BenchArgs, trials: u64) -> Result<()> {
     } else {
         print!("{table}");
         println!(
-            "\nerror: |y − y_d| for a planar law (its out-of-plane x, which it does not steer, in \
+            "\nerror: |y − y_d| for a planar law (its lateral x, which it does not steer, in \
              brackets), |(x − x_d, y − y_d)| for a 3D law.\nthe arrival law meets the goal \
              (mean ≤ {} mm, |signed mean| ≤ {} mm per steered axis, rotations ≤ {}× the paper \
              law's, no margin entered) in {met} of {} cases; {total} trials in {elapsed:.1} s",

@@ -142,8 +142,8 @@ fn print_outcome(o: &StreamOutcome, args: &HeadlessArgs) {
     let error = if m.three_d {
         format!(
             "3D error {:.3} mm (x − x_d {:+.3}, y − y_d {:+.3})",
-            m.target_error_mm.hypot(m.target_out_of_plane_mm),
-            m.target_out_of_plane_mm,
+            m.target_error_mm.hypot(m.target_lateral_mm),
+            m.target_lateral_mm,
             m.target_error_mm
         )
     } else {

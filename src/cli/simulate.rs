@@ -155,7 +155,7 @@ fn print_trials(trials: &[TrialMetrics]) {
             t.path_rmse_mm,
             t.path_max_abs_error_mm,
             t.max_abs_angle_rad,
-            t.max_out_of_plane_mm,
+            t.max_lateral_mm,
             depths.join(" ")
         );
     }
@@ -216,10 +216,7 @@ fn print_summary(name: &str, seed: u64, s: &TrialStats) {
         "  max |θ|                     {:.4} rad",
         s.max_abs_angle_rad
     );
-    println!(
-        "  max out-of-plane |x|        {:.4} mm",
-        s.max_out_of_plane_mm
-    );
+    println!("  max lateral |x|             {:.4} mm", s.max_lateral_mm);
     println!(
         "  mean total rotation         {:.1} rad",
         s.mean_total_rotation_rad

@@ -239,7 +239,7 @@ fn attempt(trainee: &str, exercise: &str, repeat: u64, seed: u64, places: &Place
             trial,
             autopilot: true,
             outcome: &outcome,
-            session_dir: None,
+            recording_dir: None,
         })?;
         println!(
             "attempt {id}: {} trial {trial}: |e| {:.3} mm, {} rotations, damage {:.0} mm², {} (ghost {:.3} mm)",

@@ -35,14 +35,14 @@ pub struct ControlInput {
     pub de_dz: f64,
     /// The bevel side the needle has, or is rotating to (+1 / −1).
     pub bevel: i8,
-    /// The out-of-plane channel (x), for the 3D controller; `None` where it is not measured.
+    /// The lateral channel (x), for the 3D controller; `None` where it is not measured.
     pub lateral: Option<LateralInput>,
     /// The roll the controller side believes the bevel has (or is rolling to), rad: 0 bends
     /// toward +y, and a roll φ right-handed about +z bends toward (−sin φ, cos φ).
     pub roll: f64,
 }
 
-/// The estimated out-of-plane error at one sample.
+/// The estimated lateral error at one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LateralInput {
     /// e_x = x − x_d, mm.

@@ -22,7 +22,7 @@ use crate::shutdown::StopCause;
 pub struct Tick {
     /// Simulated time, s.
     pub time: f64,
-    /// Tip position (x out of plane, y deflection, z depth), mm.
+    /// Tip position (x lateral, y deflection, z depth), mm.
     pub position: DVec3,
     /// Tip angle θ in the y–z plane, rad.
     pub theta: f64,
@@ -215,8 +215,9 @@ pub enum Event {
         depth: f64,
         /// Signed targeting error y − y_d at the target depth, mm.
         error: f64,
-        /// Out-of-plane x at the target depth, mm.
-        out_of_plane: f64,
+        /// Lateral x at the target depth, mm (`out_of_plane` in files written before).
+        #[serde(alias = "out_of_plane")]
+        lateral: f64,
     },
     /// A linked rig's safety guard stopped the needle.
     Alarm {
@@ -376,9 +377,9 @@ impl Event {
                 time,
                 depth,
                 error,
-                out_of_plane,
+                lateral,
             } => format!(
-                "{time:7.2} s  {depth:6.1} mm  target depth reached: error {error:+.3} mm, out of plane {out_of_plane:+.3} mm"
+                "{time:7.2} s  {depth:6.1} mm  target depth reached: error {error:+.3} mm, lateral {lateral:+.3} mm"
             ),
             Event::Alarm { time, depth, alarm } => {
                 format!("{time:7.2} s  {depth:6.1} mm  ALARM: {}", alarm.message())

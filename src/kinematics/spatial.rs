@@ -3,7 +3,7 @@
 //! rolls about its z axis when the needle base is rotated. Between events the body twist is
 //! constant, so the motion is the exact exponential of that twist.
 //!
-//! World axes: x out of plane (mm), y deflection (mm), z insertion depth (mm).
+//! World axes: x lateral (mm), y deflection (mm), z insertion depth (mm).
 
 use glam::{DMat3, DVec3};
 

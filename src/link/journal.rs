@@ -17,7 +17,7 @@ use crate::scenario::Scenario;
 use crate::shutdown::StopCause;
 use crate::steering::{Authority, Resume};
 
-/// File name of the journal in an app session folder.
+/// File name of the journal in an app recording folder.
 pub const JOURNAL_FILE: &str = "link.jsonl.gz";
 
 /// One record of the journal.

@@ -16,7 +16,7 @@ pub struct TrialDraw {
     pub initial_angle: f64,
     /// Curvature scale for the whole trial.
     pub curvature_scale: f64,
-    /// Out-of-plane offset of the entry point, mm.
+    /// Lateral offset of the entry point, mm.
     pub initial_lateral: f64,
     /// Initial yaw (tangent toward +x), rad.
     pub initial_yaw: f64,

@@ -120,17 +120,38 @@ pub struct Plant {
     pub(crate) arcs: ArcCache,
     /// The physics beyond the kinematic model that the scenario turns on.
     pub(crate) mech: Mechanics,
+    /// What the actuator is: where its roll starts and how fast it turns.
+    actuator: Actuator,
+    /// What the ultrasound image plane sees of the tissue.
+    imaging: Imaging,
+    /// The true target.
+    target: TrueTarget,
+}
+
+/// The actuator's fixed properties.
+#[derive(Debug, Clone, Copy)]
+struct Actuator {
     /// The base's roll at the start: 0 for bevel side +1, π for −1.
     initial_roll: f64,
-    /// The actuator's roll speed, rad/s (infinite: flips are instantaneous).
+    /// The roll speed, rad/s (infinite: flips are instantaneous).
     rotation_rate: f64,
+}
+
+/// What the image plane sees: each tissue layer's echogenicity, the plane's place.
+#[derive(Debug, Clone)]
+struct Imaging {
     /// Echogenicity of each tissue layer (the image plane's brightness).
     layer_echogenicity: Vec<f64>,
     /// How far the image plane sits behind the tip, mm.
     plane_offset: f64,
+}
+
+/// The true target: where it was planned and how it moves on its own.
+#[derive(Debug, Clone, Copy)]
+struct TrueTarget {
     /// The planned target (x_d, y_d, depth), mm.
-    target: DVec3,
-    /// How the true target moves on its own (`[target.motion]`).
+    planned: DVec3,
+    /// How it moves on its own (`[target.motion]`).
     motion: crate::scenario::TargetMotionSpec,
 }
 
@@ -184,17 +205,23 @@ impl Plant {
             cut_speed: speed,
             arcs: ArcCache::default(),
             mech: Mechanics::for_scenario(sc),
-            initial_roll,
-            rotation_rate: sc.needle.rotation_speed.rad_per_s(),
-            layer_echogenicity: sc
-                .tissue
-                .layers
-                .iter()
-                .map(|l| echogenicity(&l.name))
-                .collect(),
-            plane_offset: sc.ultrasound.plane_offset,
-            target: DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth),
-            motion: sc.target.motion,
+            actuator: Actuator {
+                initial_roll,
+                rotation_rate: sc.needle.rotation_speed.rad_per_s(),
+            },
+            imaging: Imaging {
+                layer_echogenicity: sc
+                    .tissue
+                    .layers
+                    .iter()
+                    .map(|l| echogenicity(&l.name))
+                    .collect(),
+                plane_offset: sc.ultrasound.plane_offset,
+            },
+            target: TrueTarget {
+                planned: DVec3::new(sc.target.lateral, sc.target.deflection, sc.insertion.depth),
+                motion: sc.target.motion,
+            },
         }
     }
 
@@ -203,10 +230,10 @@ impl Plant {
     /// (`target.bevel_force`), mm. The one place the simulated world moves it: the session and
     /// the rig both ask here.
     pub fn target_at(&self, time: f64) -> DVec3 {
-        let moved = if self.motion.is_none() {
-            self.target
+        let moved = if self.target.motion.is_none() {
+            self.target.planned
         } else {
-            self.target + self.motion.offset(time, self.needle.z())
+            self.target.planned + self.target.motion.offset(time, self.needle.z())
         };
         match &self.mech.push {
             Some(push) => {
@@ -220,12 +247,12 @@ impl Plant {
     /// Move the true target's planned position to `p`, mm (a teaching edit): its own motion
     /// and the bevel's push go on from there.
     pub fn set_target(&mut self, p: DVec3) {
-        self.target = p;
+        self.target.planned = p;
     }
 
     /// Whether the true target moves (on its own or pushed by the bevel).
     pub fn target_moves(&self) -> bool {
-        self.mech.push.is_some() || !self.motion.is_none()
+        self.mech.push.is_some() || !self.target.motion.is_none()
     }
 
     /// Set the insertion speed, mm/s (negative or non-finite: 0).
@@ -370,8 +397,12 @@ impl Plant {
     /// The bevel side at cumulative base roll `roll`, rad: the initial side while the roll is
     /// within a quarter turn of an even number of half turns from the start.
     pub fn bevel_at(&self, roll: f64) -> i8 {
-        let initial = if self.initial_roll == 0.0 { 1 } else { -1 };
-        if (roll - self.initial_roll).cos() >= 0.0 {
+        let initial = if self.actuator.initial_roll == 0.0 {
+            1
+        } else {
+            -1
+        };
+        if (roll - self.actuator.initial_roll).cos() >= 0.0 {
             initial
         } else {
             -initial
@@ -395,7 +426,7 @@ impl Plant {
         )
     }
 
-    /// The out-of-plane x the Gaussian tracker looks at, mm: the tip's, or the shaft's
+    /// The lateral x the Gaussian tracker looks at, mm: the tip's, or the shaft's
     /// `sensing.behind_tip` mm behind it, on the arc the tip is on (its frame's bending
     /// direction, at the curvature it was cut with). The planar model has x = 0.
     pub fn sensed_lateral(&self) -> f64 {
@@ -420,9 +451,13 @@ impl Plant {
 
     /// Echogenicity of the tissue layer at the image plane, `plane_offset` mm behind the tip.
     pub fn echogenicity_at_the_plane(&self) -> f64 {
-        let plane = (self.needle.z() - self.plane_offset).max(0.0);
+        let plane = (self.needle.z() - self.imaging.plane_offset).max(0.0);
         let layer = self.profile.segments()[self.profile.index_at(plane)].layer;
-        self.layer_echogenicity.get(layer).copied().unwrap_or(1.0)
+        self.imaging
+            .layer_echogenicity
+            .get(layer)
+            .copied()
+            .unwrap_or(1.0)
     }
 
     /// The needle model and its pose.
@@ -467,7 +502,7 @@ impl Plant {
 
     /// The actuator's roll speed, rad/s (infinite: instantaneous flips).
     pub fn rotation_rate(&self) -> f64 {
-        self.rotation_rate
+        self.actuator.rotation_rate
     }
 
     /// The tissue's curvature profile.

@@ -33,7 +33,7 @@ impl Needle {
         }
     }
 
-    /// Out-of-plane x, mm (0 for the planar model).
+    /// Lateral x, mm (0 for the planar model).
     #[inline]
     pub fn x(&self) -> f64 {
         match self {

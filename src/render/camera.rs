@@ -11,7 +11,7 @@ use crate::scene::SceneStatic;
 pub enum ViewPreset {
     /// Side view of the y–z plane: depth to the right, deflection up (orthographic).
     Side,
-    /// Top view of the x–z plane: depth to the right, out-of-plane x up (orthographic).
+    /// Top view of the x–z plane: depth to the right, lateral x up (orthographic).
     Top,
     /// From behind the entry point along the needle, slightly from above and aside (perspective).
     AlongNeedle,

@@ -1,7 +1,7 @@
 //! The GPU scene renderer (wgpu + WGSL): draws a [`crate::scene::SceneSnapshot`] into a texture.
 //!
 //! The same [`SceneRenderer`] draws the app's 3D viewport and the offscreen PNG of
-//! `needlesteer render` ([`Offscreen`]). World units are mm (x out of plane, y deflection,
+//! `needlesteer render` ([`Offscreen`]). World units are mm (x lateral, y deflection,
 //! z insertion depth); the y and x axes are drawn exaggerated by
 //! [`RenderOptions::exaggeration`] (the "display space"), z is never scaled.
 //!

@@ -3,7 +3,7 @@
 /// Render options (units: mm, px; colours linear RGBA).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RenderOptions {
-    /// Visual scale of the y (deflection) and x (out-of-plane) axes; z (depth) is never scaled.
+    /// Visual scale of the y (deflection) and x (lateral) axes; z (depth) is never scaled.
     /// Default 10.0; 1.0 is true scale. Values are clamped to 0.1–1000.
     pub exaggeration: f32,
     /// Draw the sliding-surface ribbon (height s along the path) and the ±s_s band.

@@ -213,7 +213,7 @@ fn labels(
         }
     }
 
-    // Deflection / out-of-plane ruler along the entry face, for whichever axis is on screen.
+    // Deflection / lateral ruler along the entry face, for whichever axis is on screen.
     let step = grid_step_mm(e) as f64;
     for (axis, name) in [(DVec3::Y, "Y MM"), (DVec3::X, "X MM")] {
         let other = if axis == DVec3::Y { DVec3::X } else { DVec3::Y };

@@ -1,7 +1,7 @@
 //! The default viewer layout, sent with every recording, for a 1600×900 viewer: the 2D side view
 //! (deflection exaggerated, as in the app) large on the left, the top view and the 3D view below
 //! it; on the right s with ±s_s (a fixed ±4 s_s range, as the app's) and e with the target band,
-//! then θ, speed, bevel and out of plane as tabs, then the summary, events and scenario as tabs.
+//! then θ, speed, bevel and lateral as tabs, then the summary, events and scenario as tabs.
 //! Plot legends are hidden (titles name the series); the blueprint and selection panels start
 //! collapsed.
 //!
@@ -123,7 +123,7 @@ fn view2d(name: String, origin: &str, bounds: Option<Bounds>) -> Node {
 
 /// The layout for a scene, for a 1600×900 viewer: on the left the side view (large) above the
 /// top view and the 3D view (and the ultrasound image); on the right s with ±s_s and e with the
-/// target band, then θ, speed, bevel, out of plane (and roll) as tabs, then the summary, the
+/// target band, then θ, speed, bevel, lateral (and roll) as tabs, then the summary, the
 /// events and the scenario as tabs.
 fn layout(scene: &SceneStatic, hints: &LayoutHints) -> Node {
     split(
@@ -146,7 +146,7 @@ fn left_column(scene: &SceneStatic) -> Node {
         Some(view_bounds(scene, true)),
     );
     let top = view2d(
-        format!("Top: depth z →, out of plane x ({})", scale_label("x", ex)),
+        format!("Top: depth z →, lateral x ({})", scale_label("x", ex)),
         e::TOP,
         Some(view_bounds(scene, false)),
     );
@@ -208,10 +208,7 @@ fn right_column(scene: &SceneStatic, hints: &LayoutHints) -> Node {
         plot("θ (rad)", &[&format!("/{}", e::PLOT_TIP_ANGLE)]),
         plot("speed (mm/s)", &[&format!("/{}", e::PLOT_SPEED)]),
         plot("bevel ±1", &[&format!("/{}", e::PLOT_BEVEL)]),
-        plot(
-            "out of plane x (mm)",
-            &[&format!("/{}", e::PLOT_OUT_OF_PLANE)],
-        ),
+        plot("lateral x (mm)", &[&format!("/{}", e::PLOT_LATERAL)]),
     ];
     if scene.torsion {
         more.push(plot("roll base, tip (rad)", &["/plots/roll/**"]));

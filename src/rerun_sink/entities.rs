@@ -6,7 +6,7 @@ pub const TIMELINE_TIME: &str = "time";
 /// Timeline of insertion depth (a sequence timeline in integer micrometres).
 pub const TIMELINE_DEPTH: &str = "depth";
 
-/// Root of the 3D scene; carries the view coordinates (x forward/out of plane, y up, z right).
+/// Root of the 3D scene; carries the view coordinates (x forward/lateral, y up, z right).
 pub const WORLD: &str = "world";
 /// Prefix of the tissue layer boxes: `world/tissue/<layer>`.
 pub const TISSUE: &str = "world/tissue";
@@ -69,7 +69,7 @@ pub const SIDE_FLIPS: &str = "side/flips";
 /// The final tip with the targeting error as its label (at the end).
 pub const SIDE_FINAL: &str = "side/final";
 
-/// Root of the 2D top view: depth z across, out-of-plane x up (view y = −[`EXAGGERATION`]·x).
+/// Root of the 2D top view: depth z across, lateral x up (view y = −[`EXAGGERATION`]·x).
 pub const TOP: &str = "top";
 /// The straight line x = 0 (the plane of the desired path) in the top view (static).
 pub const TOP_DESIRED_PATH: &str = "top/desired_path";
@@ -124,8 +124,8 @@ pub const PLOT_TIP_ANGLE: &str = "plots/tip_angle";
 pub const PLOT_SPEED: &str = "plots/insertion_speed";
 /// Bevel side, ±1.
 pub const PLOT_BEVEL: &str = "plots/bevel";
-/// Out-of-plane tip position x, mm.
-pub const PLOT_OUT_OF_PLANE: &str = "plots/out_of_plane";
+/// Lateral tip position x, mm.
+pub const PLOT_LATERAL: &str = "plots/lateral";
 /// Roll of the needle's base (the motor), rad; logged when the shaft twists (`needle.torsion`).
 pub const PLOT_ROLL_BASE: &str = "plots/roll/base";
 /// Roll of the tip, rad; logged when the shaft twists (`needle.torsion`).
@@ -171,7 +171,7 @@ pub const PLOTS: [&str; 9] = [
     PLOT_TIP_ANGLE,
     PLOT_SPEED,
     PLOT_BEVEL,
-    PLOT_OUT_OF_PLANE,
+    PLOT_LATERAL,
 ];
 
 /// The entity path part for a tissue layer name: lower case ASCII letters, digits and `_`

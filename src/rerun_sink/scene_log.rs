@@ -108,7 +108,7 @@ struct Series {
     theta: f64,
     speed: f64,
     bevel: i8,
-    out_of_plane: f64,
+    lateral: f64,
     /// (base, tip) roll, rad, when the shaft twists.
     roll: Option<(f64, f64)>,
     /// Where the target is now, when the tissue moves it.
@@ -191,7 +191,7 @@ impl SceneLogger {
         self.target_deflection = scene.target.y;
         self.torsion = scene.torsion;
         let rec = &self.rec;
-        // x out of plane (into the screen), y deflection up, z depth to the right: right-handed.
+        // x lateral (into the screen), y deflection up, z depth to the right: right-handed.
         rec.log_static(e::WORLD, &ViewCoordinates::FUR())?;
         let h = scene.half_extent as f32;
         for (i, layer) in scene.layers.iter().enumerate() {
@@ -264,7 +264,7 @@ impl SceneLogger {
                 .with_interpolation_mode(InterpolationMode::StepAfter),
         )?;
         rec.log_static(
-            e::PLOT_OUT_OF_PLANE,
+            e::PLOT_LATERAL,
             &line("x (mm)", rgba(palette::OUT_OF_PLANE)),
         )?;
         if scene.torsion {
@@ -354,7 +354,7 @@ impl SceneLogger {
             theta: c.theta,
             speed: c.speed,
             bevel: tip.bevel,
-            out_of_plane: tip.position.x,
+            lateral: tip.position.x,
             roll: snap.scene.torsion.then_some((tip.base_roll, tip.roll)),
             target: snap.scene.target_moves.then_some(snap.target),
             measured_point: c
@@ -411,7 +411,7 @@ impl SceneLogger {
             theta: tick.theta,
             speed: tick.speed,
             bevel: tick.bevel,
-            out_of_plane: tick.position.x,
+            lateral: tick.position.x,
             roll: self
                 .torsion
                 .then(|| (tick.roll, tick.tip_roll.unwrap_or(tick.roll))),
@@ -469,7 +469,7 @@ impl SceneLogger {
                     .with_labels(["target now (moved by the tissue)"]),
             )?;
         }
-        rec.log(e::PLOT_OUT_OF_PLANE, &Scalars::single(v.out_of_plane))?;
+        rec.log(e::PLOT_LATERAL, &Scalars::single(v.lateral))?;
         if let Some((error, surface, roll)) = v.transverse {
             self.log_transverse(error, surface, roll, v.threshold)?;
         }
@@ -609,17 +609,14 @@ impl SceneLogger {
                 if m.three_d {
                     "x − x_d at the target"
                 } else {
-                    "out of plane at the target"
+                    "lateral at the target"
                 },
-                format!("{:+.3} mm", m.target_out_of_plane_mm),
+                format!("{:+.3} mm", m.target_lateral_mm),
             ),
             (
                 "3D error at the target",
                 if m.three_d {
-                    format!(
-                        "{:.3} mm",
-                        m.target_error_mm.hypot(m.target_out_of_plane_mm)
-                    )
+                    format!("{:.3} mm", m.target_error_mm.hypot(m.target_lateral_mm))
                 } else {
                     "— (steered in the plane)".to_string()
                 },
@@ -638,10 +635,7 @@ impl SceneLogger {
             ("RMSE", format!("{:.3} mm", m.path_rmse_mm)),
             ("max |e|", format!("{:.3} mm", m.path_max_abs_error_mm)),
             ("max |θ|", format!("{:.4} rad", m.max_abs_angle_rad)),
-            (
-                "max |x| (out of plane)",
-                format!("{:.4} mm", m.max_out_of_plane_mm),
-            ),
+            ("max |x| (lateral)", format!("{:.4} mm", m.max_lateral_mm)),
             ("total rotation", format!("{:.2} rad", m.total_rotation_rad)),
             ("duration", format!("{:.2} s", m.duration_s)),
             ("controller ticks", m.samples.to_string()),

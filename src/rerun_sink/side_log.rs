@@ -1,5 +1,5 @@
 //! The 2D side and top views of a recording: the needle path against the desired path and the
-//! target, the deflection (side) and the out-of-plane motion (top) exaggerated like the app's
+//! target, the deflection (side) and the lateral motion (top) exaggerated like the app's
 //! scene ([`e::EXAGGERATION`], labelled "y ×10" / "x ×10"), the tracker's measured points and
 //! the flips. The 2D view's y axis points down, so a view point is (z, −e·y) (side) or
 //! (z, −e·x) (top); depth is true scale.

@@ -13,9 +13,9 @@ pub const PLACED_RADIUS: f64 = 2.0;
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WorldEdit {
-    /// The target to `x` (out of plane) and `y` (deflection) at its depth, mm.
+    /// The target to `x` (lateral) and `y` (deflection) at its depth, mm.
     MoveTarget {
-        /// Out of plane, mm (0 for a planar controller).
+        /// Lateral, mm (0 for a planar controller).
         x: f64,
         /// Deflection, mm.
         y: f64,

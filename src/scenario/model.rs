@@ -55,7 +55,7 @@ pub struct Scenario {
 /// Axial rotation speed: a finite rate in rad/s or `"inf"` for instantaneous flips.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RotationSpeed {
-    /// Finite rate, rad/s: flips take π / rate seconds and the tip drifts out of plane.
+    /// Finite rate, rad/s: flips take π / rate seconds and the tip drifts laterally.
     Finite(f64),
     /// Instantaneous flips: the model is exactly the paper's planar unicycle.
     Instantaneous,
@@ -100,7 +100,7 @@ impl<'de> Deserialize<'de> for RotationSpeed {
 }
 
 /// Which way successive 180° flips turn the needle base. During a flip the bevel sweeps through
-/// ±x, so the tip drifts out of plane toward the side it sweeps.
+/// ±x, so the tip drifts laterally toward the side it sweeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum RotationDirection {
@@ -142,7 +142,7 @@ pub struct NeedleSpec {
     /// turns with the base).
     #[serde(default)]
     pub torsion: TorsionSpec,
-    /// Out-of-plane offset x(0) of the entry point, mm.
+    /// Lateral offset x(0) of the entry point, mm.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub initial_lateral: f64,
     /// Initial yaw, rad: the tangent turned toward +x about the y axis (0: in the y–z plane).
@@ -257,7 +257,7 @@ pub struct TargetSpec {
     /// Desired deflection y_d at the target depth, mm.
     #[serde(default)]
     pub deflection: f64,
-    /// Desired out-of-plane position x_d at the target depth, mm (0: in the steering plane).
+    /// Desired lateral position x_d at the target depth, mm (0: in the steering plane).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub lateral: f64,
     /// Radius of the drawn target, mm.
@@ -439,7 +439,7 @@ pub struct SensingSpec {
     /// Gaussian noise std on y, mm.
     #[serde(default = "default_noise")]
     pub noise: f64,
-    /// Gaussian noise std on x, mm (the out-of-plane coordinate of the cross-section; default
+    /// Gaussian noise std on x, mm (the lateral coordinate of the cross-section; default
     /// `noise`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub noise_x: Option<f64>,
@@ -510,7 +510,7 @@ pub struct MonteCarloSpec {
     /// Relative std of the per-trial curvature scale.
     #[serde(default)]
     pub curvature_std: f64,
-    /// Std of the entry point's out-of-plane offset, mm.
+    /// Std of the entry point's lateral offset, mm.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub initial_lateral_std: f64,
     /// Std of the initial yaw, rad.

@@ -19,7 +19,7 @@ pub enum Tracker {
     Image(Box<ImageTracker>),
 }
 
-/// The Gaussian tracker's out-of-plane axis: its noise std (mm) and its own generator, so the
+/// The Gaussian tracker's lateral axis: its noise std (mm) and its own generator, so the
 /// in-plane readings are drawn exactly as without it.
 #[derive(Debug, Clone)]
 pub struct LateralNoise {
@@ -104,7 +104,7 @@ impl Tracker {
         }
     }
 
-    /// The out-of-plane coordinate of the reading [`measure`](Self::measure) just took, mm:
+    /// The lateral coordinate of the reading [`measure`](Self::measure) just took, mm:
     /// the Gaussian model's x with `lateral`'s noise, or the image's shape fit of x(z)
     /// extrapolated to the tip, as its y is (the same frame's fit). `None`: not found.
     pub fn measure_lateral(&mut self, x_true: f64, lateral: &mut LateralNoise) -> Option<f64> {

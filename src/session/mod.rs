@@ -683,7 +683,7 @@ impl Session {
             time: self.clock.time,
             depth: self.plant.needle.z(),
             error,
-            out_of_plane: self.plant.needle.x(),
+            lateral: self.plant.needle.x(),
         });
     }
 
@@ -709,7 +709,7 @@ impl Session {
     fn close_metrics(&mut self) {
         let target = self.target_position();
         self.measured.metrics.target_error_mm = self.plant.needle.y() - target.y;
-        self.measured.metrics.target_out_of_plane_mm = self.plant.needle.x() - target.x;
+        self.measured.metrics.target_lateral_mm = self.plant.needle.x() - target.x;
         self.measured.metrics.duration_s = self.clock.time;
         self.measured.accumulator.fill(&mut self.measured.metrics);
         self.fill_clearance_into_metrics();
@@ -730,7 +730,7 @@ impl Session {
         if self.measured.finish.is_none() {
             let target = self.target_position();
             m.target_error_mm = self.plant.needle.y() - target.y;
-            m.target_out_of_plane_mm = self.plant.needle.x() - target.x;
+            m.target_lateral_mm = self.plant.needle.x() - target.x;
             m.duration_s = self.clock.time;
             self.measured.accumulator.fill(&mut m);
             if !self.measured.obstacles.is_empty() {

@@ -58,8 +58,9 @@ pub struct TrialStats {
     pub mean_total_rotation_rad: f64,
     /// Largest |θ| over all trials, rad.
     pub max_abs_angle_rad: f64,
-    /// Largest out-of-plane |x| over all trials, mm.
-    pub max_out_of_plane_mm: f64,
+    /// Largest lateral |x| over all trials, mm.
+    #[serde(alias = "max_out_of_plane_mm")]
+    pub max_lateral_mm: f64,
     /// For trials steered in 3D: the targeting error in the transverse plane.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub target_3d: Option<Target3dStats>,
@@ -128,7 +129,7 @@ pub struct TrialStatsBuilder {
     target_max_abs: f64,
     sum_total_rotation: f64,
     max_abs_angle: f64,
-    max_out_of_plane: f64,
+    max_lateral: f64,
     three_d: ThreeDSums,
     obstacles: ObstacleSums,
 }
@@ -185,7 +186,7 @@ impl TrialStatsBuilder {
         self.target_max_abs = self.target_max_abs.max(a);
         self.sum_total_rotation += t.total_rotation_rad;
         self.max_abs_angle = self.max_abs_angle.max(t.max_abs_angle_rad);
-        self.max_out_of_plane = self.max_out_of_plane.max(t.max_out_of_plane_mm);
+        self.max_lateral = self.max_lateral.max(t.max_lateral_mm);
         if let Some(c) = t.min_clearance_mm {
             let o = &mut self.obstacles;
             o.min = if o.n == 0 { c } else { o.min.min(c) };
@@ -197,15 +198,15 @@ impl TrialStatsBuilder {
         }
         if t.three_d {
             let d3 = &mut self.three_d;
-            let e = t.target_error_mm.hypot(t.target_out_of_plane_mm);
+            let e = t.target_error_mm.hypot(t.target_lateral_mm);
             d3.n += 1;
             let d = e - d3.mean;
             d3.mean += d / d3.n as f64;
             d3.m2 += d * (e - d3.mean);
             d3.max = d3.max.max(e);
-            d3.sum_abs_x += t.target_out_of_plane_mm.abs();
+            d3.sum_abs_x += t.target_lateral_mm.abs();
             d3.sum_abs_y += t.target_error_mm.abs();
-            d3.sum_x += t.target_out_of_plane_mm;
+            d3.sum_x += t.target_lateral_mm;
             d3.sum_y += t.target_error_mm;
             d3.errors.push(e);
         }
@@ -250,7 +251,7 @@ impl TrialStatsBuilder {
             target_mean_error_mm: self.sum_target / n,
             mean_total_rotation_rad: self.sum_total_rotation / n,
             max_abs_angle_rad: self.max_abs_angle,
-            max_out_of_plane_mm: self.max_out_of_plane,
+            max_lateral_mm: self.max_lateral,
             target_3d: (self.three_d.n > 0).then(|| {
                 let d3 = &self.three_d;
                 let n = d3.n as f64;

@@ -4,7 +4,7 @@
 
 use super::*;
 
-/// The out-of-plane channel of the controller side: x's own estimator, on the same fit as y's.
+/// The lateral channel of the controller side: x's own estimator, on the same fit as y's.
 #[derive(Debug, Clone)]
 pub struct Lateral {
     pub(super) estimator: Estimator,
@@ -42,7 +42,7 @@ pub(crate) struct Estimation {
     pub(crate) estimator: Estimator,
     pub(crate) last_estimate: Option<Estimate>,
     pub(crate) last_measured: Option<f64>,
-    /// The out-of-plane channel, for a 3D controller.
+    /// The lateral channel, for a 3D controller.
     pub(super) lateral: Option<Lateral>,
     /// For a 3D controller with a tracker behind the tip: each axis's carry from the shaft to
     /// the tip, x then y.
@@ -155,7 +155,7 @@ impl Steering {
         self.estimation.lateral.is_some()
     }
 
-    /// The out-of-plane channel, for a 3D controller.
+    /// The lateral channel, for a 3D controller.
     pub fn lateral(&self) -> Option<&Lateral> {
         self.estimation.lateral.as_ref()
     }

@@ -189,7 +189,7 @@ mod tests {
             autopilot,
             passed,
             ghost_passed: true,
-            session_dir: None,
+            recording_dir: None,
             metrics: [("error_mm".to_string(), error)].into(),
             ghost: [("error_mm".to_string(), 0.1)].into(),
         }

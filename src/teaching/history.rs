@@ -171,8 +171,9 @@ pub struct NewAttempt<'a> {
     pub autopilot: bool,
     /// Its score and the ghost's.
     pub outcome: &'a AttemptOutcome,
-    /// Its session folder (the recording), if it was recorded.
-    pub session_dir: Option<&'a Path>,
+    /// Its recording folder, if it was recorded (the history's column `session_dir`, named so
+    /// before recordings were).
+    pub recording_dir: Option<&'a Path>,
 }
 
 /// One recorded attempt.
@@ -204,8 +205,8 @@ pub struct AttemptRow {
     pub passed: bool,
     /// The ghost passed.
     pub ghost_passed: bool,
-    /// Its session folder.
-    pub session_dir: Option<String>,
+    /// Its recording folder (the column `session_dir`).
+    pub recording_dir: Option<String>,
     /// The trainee's metrics by key.
     pub metrics: BTreeMap<String, f64>,
     /// The ghost's metrics by key.
@@ -394,7 +395,7 @@ impl History {
                 a.autopilot,
                 a.outcome.passed,
                 a.outcome.ghost_passed,
-                a.session_dir.map(|d| d.display().to_string()),
+                a.recording_dir.map(|d| d.display().to_string()),
             ],
         )
         .map_err(sql)?;
@@ -459,7 +460,7 @@ impl History {
                     autopilot: r.get(10)?,
                     passed: r.get(11)?,
                     ghost_passed: r.get(12)?,
-                    session_dir: r.get(13)?,
+                    recording_dir: r.get(13)?,
                     metrics: BTreeMap::new(),
                     ghost: BTreeMap::new(),
                 })

@@ -74,7 +74,7 @@ pub const METRICS: &[MetricInfo] = &[
 pub struct Score {
     /// The tip reached the target depth.
     pub reached: bool,
-    /// Targeting error at the target depth, mm (signed: y − y_d; out of plane folded in for a
+    /// Targeting error at the target depth, mm (signed: y − y_d; lateral folded in for a
     /// 3D target as the distance).
     pub error_mm: f64,
     /// Whether |error| is within the exercise's tolerance.
@@ -217,7 +217,7 @@ impl ScoreKeeper {
         let error = if metrics.three_d {
             metrics
                 .target_error_mm
-                .hypot(metrics.target_out_of_plane_mm)
+                .hypot(metrics.target_lateral_mm)
                 .copysign(metrics.target_error_mm)
         } else {
             metrics.target_error_mm

@@ -122,7 +122,7 @@ fn last_complete_tick(path: &Path) -> Option<f64> {
         .ok()
 }
 
-fn session_dir(root: &Path) -> Option<PathBuf> {
+fn recording_dir(root: &Path) -> Option<PathBuf> {
     std::fs::read_dir(root)
         .ok()?
         .filter_map(|e| e.ok())
@@ -137,7 +137,7 @@ fn recording_survives_a_kill() {
     let root = tmp.path().join("sessions");
     let mut child = xvfb(&[
         "--autopilot",
-        "--sessions-dir",
+        "--recordings-dir",
         root.to_str().expect("utf8"),
         "--exit-after",
         "120",
@@ -151,7 +151,7 @@ fn recording_survives_a_kill() {
     // Watch ticks.csv grow while the app runs: each growth is a flush.
     let mut seen: Vec<(Instant, f64)> = Vec::new();
     while t0.elapsed() < Duration::from_secs(90) {
-        if let Some(t) = session_dir(&root).and_then(|d| last_complete_tick(&d.join("ticks.csv")))
+        if let Some(t) = recording_dir(&root).and_then(|d| last_complete_tick(&d.join("ticks.csv")))
             && seen.last().is_none_or(|&(_, last)| t > last)
         {
             seen.push((Instant::now(), t));
@@ -176,7 +176,7 @@ fn recording_survives_a_kill() {
         .map(|w| (w[1].0 - w[0].0).as_secs_f64())
         .collect();
     assert!(gaps.iter().all(|&g| g < 1.3), "flush gaps {gaps:?}");
-    let dir = session_dir(&root).expect("session folder");
+    let dir = recording_dir(&root).expect("recording folder");
     assert!(
         !dir.join("summary.json").exists(),
         "the run was killed mid-way: no summary"

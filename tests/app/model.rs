@@ -22,7 +22,7 @@ fn model(dir: Option<&Path>) -> AppModel {
     AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: dir.map(Path::to_path_buf),
+            recordings_dir: dir.map(Path::to_path_buf),
             seed: 7,
             time_scale: 1.0,
         },
@@ -290,10 +290,10 @@ fn replay_of_a_recorded_session_reproduces_its_final_metrics() {
     );
 }
 
-/// Bytes of every file in a session folder.
+/// Bytes of every file in a recording folder.
 fn folder_bytes(dir: &Path) -> u64 {
     std::fs::read_dir(dir)
-        .expect("session folder")
+        .expect("recording folder")
         .map(|e| e.expect("entry").metadata().expect("metadata").len())
         .sum()
 }
@@ -365,7 +365,7 @@ fn repeated_insertions_reset_between_runs_and_keep_memory_per_run() {
     let mut m = AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: Some(tmp.path().to_path_buf()),
+            recordings_dir: Some(tmp.path().to_path_buf()),
             seed: 7,
             time_scale: 100.0,
         },
@@ -470,7 +470,7 @@ pub(crate) fn linked_model_with(
     let mut m = AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: dir.map(Path::to_path_buf),
+            recordings_dir: dir.map(Path::to_path_buf),
             seed: 7,
             time_scale: 1.0,
         },
@@ -736,7 +736,7 @@ fn the_app_stops_before_an_obstacle_and_a_flip_clears_the_way() {
     let mut m = AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 1,
             time_scale: 4.0,
         },
@@ -773,7 +773,7 @@ fn edits_of_the_world_are_recorded_replay_exactly_and_stay_for_the_next_run() {
     let mut m = AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: Some(tmp.path().to_path_buf()),
+            recordings_dir: Some(tmp.path().to_path_buf()),
             seed: 5,
             time_scale: 4.0,
         },
@@ -874,7 +874,7 @@ fn linked_with_obstacles_the_app_draws_the_plan_the_controller_side_follows() {
     let mut m = AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 7,
             time_scale: 1.0,
         },
@@ -909,7 +909,7 @@ fn an_exercise_attempt_is_scored_against_its_ghost_kept_and_replayed_with_the_gh
     let mut m = AppModel::new(
         scenario::load("paper-set1").expect("bundled scenario"),
         ModelConfig {
-            sessions_dir: Some(sessions.clone()),
+            recordings_dir: Some(sessions.clone()),
             seed: 9,
             time_scale: 8.0,
         },
@@ -968,7 +968,7 @@ fn an_exercise_attempt_is_scored_against_its_ghost_kept_and_replayed_with_the_gh
     let rows = h.attempts(Some("ada")).unwrap();
     assert_eq!(rows.len(), 2);
     assert!(!rows[0].autopilot && rows[1].autopilot);
-    let dir = PathBuf::from(rows[0].session_dir.clone().expect("recorded"));
+    let dir = PathBuf::from(rows[0].recording_dir.clone().expect("recorded"));
     drop(m);
     // The first attempt's replay draws its ghost up to the slider.
     let mut r = Replay::open(&dir).expect("replay");
@@ -1040,7 +1040,7 @@ pub(crate) fn below_the_lesion_at_37_mm() -> AppModel {
     let mut m = AppModel::new(
         scenario::load("avoid-obstacles").expect("bundled scenario"),
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 1,
             time_scale: 2.0,
         },

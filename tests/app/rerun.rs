@@ -19,7 +19,7 @@ fn model_of(spec: &str, time_scale: f64) -> AppModel {
     let mut m = AppModel::new(
         scenario::load(spec).expect("bundled scenario"),
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 5,
             time_scale,
         },

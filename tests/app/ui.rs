@@ -25,7 +25,7 @@ fn options() -> AppOptions {
         fps_report: false,
         orbit_camera: false,
         repeat_insertions: false,
-        sessions_dir: None,
+        recordings_dir: None,
         time_scale: 1.0,
         seed: 3,
         size: [1280.0, 800.0],
@@ -40,7 +40,7 @@ fn harness(time_scale: f64) -> Harness<'static, GuiApp> {
     let model = AppModel::new(
         scenario::load(&opts.scenario).expect("bundled scenario"),
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: opts.seed,
             time_scale,
         },
@@ -258,7 +258,7 @@ fn linked_stale_data_the_whole_screen_agrees_and_the_banner_reads_whole() {
     let mut model = AppModel::new(
         loaded,
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 7,
             time_scale: 1.0,
         },
@@ -462,7 +462,7 @@ fn a_3d_scenario_shows_the_transverse_view_and_a_planar_one_does_not() {
         AppModel::new(
             scenario::load(name).expect("bundled scenario"),
             ModelConfig {
-                sessions_dir: None,
+                recordings_dir: None,
                 seed: 3,
                 time_scale: 20.0,
             },
@@ -491,7 +491,7 @@ fn advisory_mode_with_the_3d_controller_advises_a_roll_angle_and_f_carries_it_ou
     let mut model = AppModel::new(
         scenario::load("steer-3d").expect("bundled scenario"),
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 3,
             time_scale: 4.0,
         },
@@ -571,7 +571,7 @@ fn with_ctrl_the_mouse_places_moves_and_takes_away_an_obstacle_and_the_plan_foll
     let model = AppModel::new(
         scenario::load("avoid-obstacles").expect("bundled scenario"),
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 3,
             time_scale: 1.0,
         },
@@ -676,7 +676,7 @@ fn the_trainee_panel_starts_a_demo_attempt_and_the_result_card_shows_it_next_to_
     let mut model = AppModel::new(
         scenario::load("paper-set1").expect("bundled scenario"),
         ModelConfig {
-            sessions_dir: None,
+            recordings_dir: None,
             seed: 3,
             time_scale: 40.0,
         },

@@ -33,8 +33,8 @@ fn summary(trials: &[TrialMetrics]) -> (f64, f64, f64, f64) {
     let n = trials.len() as f64;
     let mean = |f: &dyn Fn(&TrialMetrics) -> f64| trials.iter().map(f).sum::<f64>() / n;
     (
-        mean(&|t| t.target_error_mm.hypot(t.target_out_of_plane_mm)),
-        mean(&|t| t.target_out_of_plane_mm),
+        mean(&|t| t.target_error_mm.hypot(t.target_lateral_mm)),
+        mean(&|t| t.target_lateral_mm),
         mean(&|t| t.target_error_mm),
         mean(&|t| f64::from(t.rotations)),
     )

@@ -104,7 +104,7 @@ fn simulate_json_has_the_documented_fields() {
         "path_rmse_mm",
         "path_max_abs_error_mm",
         "max_abs_angle_rad",
-        "max_out_of_plane_mm",
+        "max_lateral_mm",
     ] {
         assert!(!trials[0][key].is_null(), "{key}");
     }

@@ -145,7 +145,7 @@ fn spatial_model_with_instantaneous_flips_reduces_exactly_to_planar() {
         assert!((a - b).abs() < 1e-9);
     }
     assert!((mp.target_error_mm - ms.target_error_mm).abs() < 1e-9);
-    assert_eq!(ms.max_out_of_plane_mm, 0.0);
+    assert_eq!(ms.max_lateral_mm, 0.0);
     assert_eq!(tp.ticks.len(), ts.ticks.len());
     for (a, b) in tp.ticks.iter().zip(&ts.ticks) {
         assert!((a.position - b.position).length() < 1e-9);
@@ -170,22 +170,18 @@ fn finite_rotation_drifts_out_of_plane_and_direction_policy_matters() {
     assert!(same.rotations >= 4, "{}", same.rotations);
     // Every policy drifts during a flip; alternating sweeps the same side each time and
     // accumulates, same-way and balanced cancel pairwise.
+    assert!(alt.max_lateral_mm > 0.05, "{}", alt.max_lateral_mm);
     assert!(
-        alt.max_out_of_plane_mm > 0.05,
-        "{}",
-        alt.max_out_of_plane_mm
+        same.max_lateral_mm < alt.max_lateral_mm,
+        "{} vs {}",
+        same.max_lateral_mm,
+        alt.max_lateral_mm
     );
     assert!(
-        same.max_out_of_plane_mm < alt.max_out_of_plane_mm,
+        bal.max_lateral_mm < alt.max_lateral_mm,
         "{} vs {}",
-        same.max_out_of_plane_mm,
-        alt.max_out_of_plane_mm
-    );
-    assert!(
-        bal.max_out_of_plane_mm < alt.max_out_of_plane_mm,
-        "{} vs {}",
-        bal.max_out_of_plane_mm,
-        alt.max_out_of_plane_mm
+        bal.max_lateral_mm,
+        alt.max_lateral_mm
     );
     // Cable wind-up: same-way winds up half a turn per flip; the others stay within one turn.
     let pi = std::f64::consts::PI;

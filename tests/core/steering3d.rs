@@ -59,9 +59,9 @@ fn it_reaches_a_target_off_the_plane_that_the_planar_law_misses() {
     for index in 0..n {
         let m = Session::simulate(&sc, 7, index);
         assert!(m.reached && m.three_d);
-        sum_3d += m.target_error_mm.hypot(m.target_out_of_plane_mm);
+        sum_3d += m.target_error_mm.hypot(m.target_lateral_mm);
         let p = Session::simulate(&planar, 7, index);
-        sum_planar += p.target_error_mm.hypot(p.target_out_of_plane_mm);
+        sum_planar += p.target_error_mm.hypot(p.target_lateral_mm);
     }
     let (mean_3d, mean_planar) = (sum_3d / n as f64, sum_planar / n as f64);
     // Measured: 0.15 mm against 3.0 (the planar law leaves x where the drift puts it).
@@ -147,7 +147,7 @@ fn mean_error_and_roll(sc: &Scenario, n: u64) -> (f64, f64) {
     for index in 0..n {
         let m = Session::simulate(sc, 7, index);
         assert!(m.reached && m.three_d);
-        sum += m.target_error_mm.hypot(m.target_out_of_plane_mm);
+        sum += m.target_error_mm.hypot(m.target_lateral_mm);
         roll += m.total_rotation_rad;
     }
     (sum / n as f64, roll / n as f64)

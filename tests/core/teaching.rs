@@ -191,7 +191,7 @@ fn record_as(h: &mut History, trainee: &str, e: &Exercise, trial: u64, autopilot
         trial,
         autopilot,
         outcome: &o,
-        session_dir: None,
+        recording_dir: None,
     })
     .expect("record")
 }
@@ -312,7 +312,7 @@ fn two_writers_at_once_lose_nothing() {
                         trial,
                         autopilot: true,
                         outcome: &o,
-                        session_dir: None,
+                        recording_dir: None,
                     })
                     .expect("record while the other writes");
                 }

@@ -526,7 +526,7 @@ fn the_side_view_holds_the_exaggerated_path_the_target_and_the_flips() {
     let all = print_all(&rrd);
     for needle in [
         "Side: depth z →, deflection y ↑ (y ×10)",
-        "Top: depth z →, out of plane x (x ×10)",
+        "Top: depth z →, lateral x (x ×10)",
         "/side",
         "/top",
         "VisualBounds2D",

@@ -489,7 +489,7 @@ fn an_off_plane_target_through_the_rig_matches_the_in_process_run() {
         .hypot(truth.tip_mm[0] - sc.target.lateral);
     let local_3d = in_process
         .target_error_mm
-        .hypot(in_process.target_out_of_plane_mm);
+        .hypot(in_process.target_lateral_mm);
     eprintln!(
         "3D through the rig: {a} rolls, 3D error {linked_3d:.4} mm; in process: {b} rolls, {local_3d:.4} mm"
     );

@@ -53,8 +53,8 @@ pub struct OperatorControls {
 /// How the app was configured.
 #[derive(Debug, Clone)]
 pub struct ModelConfig {
-    /// Where session folders go; None = do not record.
-    pub sessions_dir: Option<PathBuf>,
+    /// Where recording folders go; None = do not record.
+    pub recordings_dir: Option<PathBuf>,
     /// Master seed of the random draws.
     pub seed: u64,
     /// Simulated seconds per wall-clock second (1 = real time).
@@ -317,7 +317,7 @@ impl AppModel {
         }
     }
 
-    /// Start the scenario again (a new session folder); keeps the mode and the set speed. A
+    /// Start the scenario again (a new recording folder); keeps the mode and the set speed. A
     /// linked run starts a new linked session with the same tracker and robot.
     pub fn reset(&mut self) {
         if self.is_linked() {
@@ -328,7 +328,7 @@ impl AppModel {
     }
 
     /// Close the live run (a linked robot stops as its worker goes) and start a simulated one.
-    /// The world as the clinician edited it stays for the next run (the new session folder's
+    /// The world as the clinician edited it stays for the next run (the new recording folder's
     /// `scenario.toml` has it); loading the scenario again starts from the file.
     fn reset_simulated(&mut self) {
         self.close_recording();

@@ -4,7 +4,7 @@ use super::*;
 
 impl AppModel {
     pub(super) fn start_recording(&mut self) {
-        let Some(root) = self.config.sessions_dir.clone() else {
+        let Some(root) = self.config.recordings_dir.clone() else {
             return;
         };
         let meta = RecordingMeta {
@@ -48,7 +48,7 @@ impl AppModel {
         }
     }
 
-    /// The session folder being written, if recording.
+    /// The recording folder being written, if recording.
     pub fn recording_dir(&self) -> Option<&Path> {
         self.recording
             .writer

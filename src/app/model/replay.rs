@@ -8,7 +8,7 @@ impl AppModel {
         self.replay.as_ref()
     }
 
-    /// Open a recorded session folder for replay (the live run is kept, paused).
+    /// Open a recorded recording folder for replay (the live run is kept, paused).
     pub fn open_replay(&mut self, dir: &Path) -> bool {
         match Replay::open(dir) {
             Ok(r) => {

@@ -97,7 +97,7 @@ impl AppModel {
         );
         let scored_in_ms = t0.elapsed().as_secs_f64() * 1e3;
         let trainee = self.teaching.trainee.trim().to_string();
-        let session_dir = self.recording_dir().map(Path::to_path_buf);
+        let recording_dir = self.recording_dir().map(Path::to_path_buf);
         let recorded = match self.teaching.history() {
             Some(h) => h
                 .record(&crate::teaching::NewAttempt {
@@ -109,7 +109,7 @@ impl AppModel {
                     trial: a.trial,
                     autopilot: a.autopilot,
                     outcome: &outcome,
-                    session_dir: session_dir.as_deref(),
+                    recording_dir: recording_dir.as_deref(),
                 })
                 .map_err(|e| e.to_string()),
             None => Err(self.teaching.history_error.clone().unwrap_or_default()),

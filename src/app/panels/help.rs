@@ -18,7 +18,7 @@ const KEYS: &[(&str, &str)] = &[
         "F",
         "flip the bevel (confirm advice in advisory mode; manual mode)",
     ),
-    ("R", "reset: a new session (and session folder)"),
+    ("R", "reset: a new session (and recording folder)"),
     ("F1 or ?", "this help"),
     ("drag / right-drag / wheel", "viewport: orbit / pan / zoom"),
     (

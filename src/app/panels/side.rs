@@ -16,7 +16,7 @@ use crate::app::tradeoff::TradeoffView;
 /// The side panel's state: the replay controls, the Rerun stream and the trade-off view.
 pub struct SidePanel {
     /// Sessions folder (for the recordings list).
-    sessions_dir: Option<PathBuf>,
+    recordings_dir: Option<PathBuf>,
     /// Text field: recording folder to open.
     replay_text: String,
     /// Replay slider position, s.
@@ -32,14 +32,14 @@ pub struct SidePanel {
     sessions: Option<(std::time::Instant, Vec<PathBuf>)>,
 }
 
-/// How often the recordings list re-reads the sessions folder.
+/// How often the recordings list re-reads the recordings folder.
 const SESSIONS_REFRESH: std::time::Duration = std::time::Duration::from_secs(2);
 
 impl SidePanel {
-    /// A side panel listing the recordings under `sessions_dir`.
-    pub fn new(sessions_dir: Option<PathBuf>) -> Self {
+    /// A side panel listing the recordings under `recordings_dir`.
+    pub fn new(recordings_dir: Option<PathBuf>) -> Self {
         Self {
-            sessions_dir,
+            recordings_dir,
             replay_text: String::new(),
             replay_time: 0.0,
             rerun: RerunControls::default(),
@@ -50,7 +50,7 @@ impl SidePanel {
     }
 
     fn newest_sessions(&mut self) -> Vec<PathBuf> {
-        let Some(root) = &self.sessions_dir else {
+        let Some(root) = &self.recordings_dir else {
             return Vec::new();
         };
         match &self.sessions {
@@ -327,7 +327,7 @@ impl SidePanel {
                 ui.horizontal(|ui| {
                     ui.add(
                         egui::TextEdit::singleline(&mut self.replay_text)
-                            .hint_text("session folder")
+                            .hint_text("recording folder")
                             .desired_width(170.0),
                     );
                     if ui.button("Replay").clicked() && !self.replay_text.trim().is_empty() {

@@ -1,4 +1,4 @@
-//! Replaying a linked session folder: its link journal (`link.jsonl.gz`, what the controller side
+//! Replaying a linked recording folder: its link journal (`link.jsonl.gz`, what the controller side
 //! took in) through a replayer of the same controller side, with no connection. The ticks and
 //! events feed the replay's [`RunViews`] (path, plots, event list) as the live feed did; the
 //! slider seeks forward by applying records and backward by starting again (replaying a

@@ -1,4 +1,4 @@
-//! Recording a session as it happens: a session folder with the scenario copy
+//! Recording a session as it happens: a recording folder with the scenario copy
 //! (`scenario.toml`), `meta.json`, the ticks (`ticks.csv`), the events (`events.jsonl`), the
 //! clinician's inputs (`inputs.csv`, enough to replay the run exactly) and, at the end,
 //! `summary.json`. Files are flushed at least every `FLUSH_PERIOD`, so a crash loses at most
@@ -134,7 +134,7 @@ enum AppEvent<'a> {
     },
 }
 
-/// Writes one session folder as the run goes.
+/// Writes one recording folder as the run goes.
 pub struct RecordingWriter {
     dir: PathBuf,
     ticks: BufWriter<File>,
@@ -182,7 +182,7 @@ fn slug(name: &str) -> String {
 }
 
 impl RecordingWriter {
-    /// Create a new session folder under `root` and write the scenario copy and meta.
+    /// Create a new recording folder under `root` and write the scenario copy and meta.
     pub fn create(
         root: &Path,
         scenario_name: &str,
@@ -190,7 +190,7 @@ impl RecordingWriter {
         meta: &RecordingMeta,
     ) -> Result<Self> {
         fs::create_dir_all(root)
-            .with_context(|| format!("cannot create the sessions folder {}", root.display()))?;
+            .with_context(|| format!("cannot create the recordings folder {}", root.display()))?;
         let base = format!("{}-{}", utc_stamp(meta.started_unix_s), slug(scenario_name));
         let mut dir = root.join(&base);
         let mut n = 2;
@@ -199,7 +199,7 @@ impl RecordingWriter {
             n += 1;
         }
         fs::create_dir(&dir)
-            .with_context(|| format!("cannot create the session folder {}", dir.display()))?;
+            .with_context(|| format!("cannot create the recording folder {}", dir.display()))?;
         let open = |name: &str| -> Result<BufWriter<File>> {
             let p = dir.join(name);
             Ok(BufWriter::new(File::create(&p).with_context(|| {
@@ -228,7 +228,7 @@ impl RecordingWriter {
         })
     }
 
-    /// The session folder.
+    /// The recording folder.
     pub fn dir(&self) -> &Path {
         &self.dir
     }
@@ -434,11 +434,15 @@ pub fn unix_now() -> u64 {
     crate::wall_clock::unix_now()
 }
 
-/// The default sessions folder: `$NEEDLESTEER_SESSIONS`, else `$XDG_DATA_HOME/needlesteer/sessions`,
-/// else `~/.local/share/needlesteer/sessions`, else `./sessions`.
-pub fn default_sessions_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("NEEDLESTEER_SESSIONS") {
-        return PathBuf::from(d);
+/// The default recordings folder: `$NEEDLESTEER_RECORDINGS` (or `$NEEDLESTEER_SESSIONS`, its
+/// name before), else `$XDG_DATA_HOME/needlesteer/sessions`, else
+/// `~/.local/share/needlesteer/sessions`, else `./sessions`. The folder on disk keeps its name
+/// from before recordings were called so, where earlier recordings are.
+pub fn default_recordings_dir() -> PathBuf {
+    for var in ["NEEDLESTEER_RECORDINGS", "NEEDLESTEER_SESSIONS"] {
+        if let Some(d) = std::env::var_os(var) {
+            return PathBuf::from(d);
+        }
     }
     if let Some(d) = std::env::var_os("XDG_DATA_HOME") {
         return PathBuf::from(d).join("needlesteer/sessions");

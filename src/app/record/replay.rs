@@ -1,4 +1,4 @@
-//! Replaying a recorded session folder: the scenario copy, seed and the clinician's inputs
+//! Replaying a recorded recording folder: the scenario copy, seed and the clinician's inputs
 //! rebuild the session exactly; a time slider seeks by re-running from the start (a whole
 //! insertion takes milliseconds), so the scene, plots and guidance follow the slider.
 
@@ -48,7 +48,7 @@ pub enum ReplayedRun {
 }
 
 impl Replay {
-    /// Open a session folder.
+    /// Open a recording folder.
     pub fn open(dir: &Path) -> Result<Self> {
         let read = |name: &str| -> Result<String> {
             let p = dir.join(name);

@@ -38,7 +38,7 @@ pub struct PlotSample {
     pub theta: f64,
     /// How far the tip's roll lags the base's, rad (`None` where the tip's roll is unknown).
     pub roll_lag: Option<f64>,
-    /// A 3D controller's estimated out-of-plane error e_x = x − x_d, mm.
+    /// A 3D controller's estimated lateral error e_x = x − x_d, mm.
     pub lateral_error: Option<f64>,
 }
 

@@ -270,7 +270,7 @@ impl Viewport {
                         RichText::new(format!("y,x ×{e:.0}")).color(crate::app::panels::amber())
                     };
                     ui.label(label).on_hover_text(
-                        "The deflection (y) and out-of-plane (x) axes are drawn exaggerated; \
+                        "The deflection (y) and lateral (x) axes are drawn exaggerated; \
                          depth (z) is true scale",
                     );
                     if ui

@@ -34,7 +34,7 @@ fn cells(sets: &[BenchSet], report: &BenchReport) -> Vec<Cell> {
             let error = result
                 .trials
                 .iter()
-                .map(|t| t.target_error_mm.hypot(t.target_out_of_plane_mm))
+                .map(|t| t.target_error_mm.hypot(t.target_lateral_mm))
                 .sum::<f64>()
                 / n;
             Cell {

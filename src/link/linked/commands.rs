@@ -135,7 +135,7 @@ impl LinkedRun {
                     time: t,
                     depth,
                     error: e,
-                    out_of_plane: self.tracker.last.map_or(f64::NAN, |s| s.position.x),
+                    lateral: self.tracker.last.map_or(f64::NAN, |s| s.position.x),
                 });
             } else if t >= self.cfg.max_time {
                 self.ending.finish = Some(LinkedFinish::TimedOut);

@@ -176,7 +176,7 @@ impl RigPlant {
         self.sensor.measure(self.plant.sensed_deflection()).value()
     }
 
-    /// The reading's out-of-plane x, mm: with the tracker's x noise in a scenario steered in
+    /// The reading's lateral x, mm: with the tracker's x noise in a scenario steered in
     /// 3D, the true x otherwise.
     pub fn measure_lateral(&mut self) -> f64 {
         let x = self.plant.sensed_lateral();
