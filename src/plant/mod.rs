@@ -95,31 +95,31 @@ impl ArcCache {
     }
 }
 
-/// The needle in its tissue with its actuator: the truth every tracker samples.
-///
-/// The fields are the crate's so the session's fast paths can keep the tip in registers; they
-/// change only through the plant's methods and those paths (which do the same arithmetic).
+/// The needle in its tissue with its actuator: the truth every tracker samples. It changes only
+/// through its methods: [`step`](Self::step) (up to [`next_change_after`](Self::next_change_after)),
+/// the rotations, the speed; the session's fast paths take the tip out with
+/// [`needle_mut`](Self::needle_mut) to keep it in registers and put it back (the same arithmetic).
 pub struct Plant {
-    pub(crate) needle: Needle,
+    needle: Needle,
     /// The bevel side the needle has or is rotating to: +1 (mode 1, bending toward +y at
     /// roll 0) or −1.
-    pub(crate) bevel: i8,
+    bevel: i8,
     /// Cumulative roll of the base (what the motor turned), rad.
-    pub(crate) roll: f64,
+    roll: f64,
     /// The tip's roll, rad: the base's `roll` unless the shaft twists (`needle.torsion`).
-    pub(crate) tip_roll: f64,
-    pub(crate) rotation: Option<Rotation>,
-    pub(crate) profile: TissueProfile,
+    tip_roll: f64,
+    rotation: Option<Rotation>,
+    profile: TissueProfile,
     /// The profile segment at the tip, and the depth where it ends.
-    pub(crate) segment: usize,
-    pub(crate) segment_end: f64,
+    segment: usize,
+    segment_end: f64,
     /// Insertion speed now, mm/s.
-    pub(crate) speed: f64,
+    speed: f64,
     /// The latest positive insertion speed, mm/s: the speed the shaft at the tip was cut at.
     cut_speed: f64,
-    pub(crate) arcs: ArcCache,
+    arcs: ArcCache,
     /// The physics beyond the kinematic model that the scenario turns on.
-    pub(crate) mech: Mechanics,
+    mech: Mechanics,
     /// What the actuator is: where its roll starts and how fast it turns.
     actuator: Actuator,
     /// What the ultrasound image plane sees of the tissue.
@@ -281,6 +281,48 @@ impl Plant {
         match self.rotation {
             Some(r) if time >= r.tip_start => r.rate,
             _ => 0.0,
+        }
+    }
+
+    /// The earliest instant after `time` s at which the plant itself changes how it moves: its
+    /// rotation's end, or its tip starting to turn behind the base (a twisting shaft). A step
+    /// ([`step`](Self::step)) must not run past it.
+    #[inline]
+    pub fn next_change_after(&self, time: f64) -> Option<f64> {
+        let r = self.rotation?;
+        Some(if r.tip_start > time {
+            r.tip_start.min(r.end)
+        } else {
+            r.end
+        })
+    }
+
+    /// Whether time moves anything: the needle inserting, or a rotation under way (which turns
+    /// the needle even while it stands).
+    #[inline]
+    pub fn moves(&self) -> bool {
+        self.speed > 0.0 || self.rotation.is_some()
+    }
+
+    /// One step of `dt` s from `time`, up to [`next_change_after`](Self::next_change_after):
+    /// [`move_within`](Self::move_within) `boundary`, or nothing when nothing moves. The one
+    /// step of the plant, for the session on simulated time and the rig on the wall clock.
+    #[inline]
+    pub fn step(&mut self, dt: f64, time: f64, boundary: f64) -> Moved {
+        if dt > 0.0 && self.moves() {
+            self.move_within(dt, time, boundary)
+        } else {
+            Moved::Whole
+        }
+    }
+
+    /// End the rotation if `time` s is at or past its end: the rotation that ended.
+    #[inline]
+    pub fn end_rotation_due(&mut self, time: f64) -> Option<Rotation> {
+        if self.rotation.is_some_and(|r| time >= r.end) {
+            self.rotation.take()
+        } else {
+            None
         }
     }
 
@@ -460,62 +502,100 @@ impl Plant {
             .unwrap_or(1.0)
     }
 
+    /// The needle, to move it in a fast path that does [`step`](Self::step)'s arithmetic (the
+    /// session's tight loops and lanes keep the tip in locals and put it back).
+    #[inline]
+    pub(crate) fn needle_mut(&mut self) -> &mut Needle {
+        &mut self.needle
+    }
+
+    /// Where the tissue segment at the tip ends, mm (the next layer, or a change of the
+    /// tissue's curvature).
+    #[inline]
+    pub fn segment_end(&self) -> f64 {
+        self.segment_end
+    }
+
+    /// One period's arc of `length` mm at curvature `kappa` (1/mm), from the plant's cache.
+    #[inline]
+    pub(crate) fn arc(&mut self, kappa: f64, length: f64) -> crate::kinematics::ArcStep {
+        *self.arcs.get(kappa, length)
+    }
+
     /// The needle model and its pose.
+    #[inline]
     pub fn needle(&self) -> &Needle {
         &self.needle
     }
 
     /// Tip position (x, y, z), mm.
+    #[inline]
     pub fn tip(&self) -> DVec3 {
         self.needle.position()
     }
 
     /// Tip frame (columns x_b, y_b = bevel side, z_b = tangent).
+    #[inline]
     pub fn frame(&self) -> DMat3 {
         self.needle.frame(self.bevel)
     }
 
     /// The bevel side the needle has or is rotating to.
+    #[inline]
     pub fn bevel(&self) -> i8 {
         self.bevel
     }
 
     /// Cumulative roll of the base, rad.
+    #[inline]
     pub fn roll(&self) -> f64 {
         self.roll
     }
 
     /// Cumulative roll of the tip, rad (lags the base's with `needle.torsion`).
+    #[inline]
     pub fn tip_roll(&self) -> f64 {
         self.tip_roll
     }
 
+    /// Whether a rotation is under way (no copy of it, for the tight loops' checks).
+    #[inline]
+    pub fn is_rotating(&self) -> bool {
+        self.rotation.is_some()
+    }
+
     /// The rotation under way.
+    #[inline]
     pub fn rotation(&self) -> Option<Rotation> {
         self.rotation
     }
 
     /// Insertion speed now, mm/s.
+    #[inline]
     pub fn speed(&self) -> f64 {
         self.speed
     }
 
     /// The actuator's roll speed, rad/s (infinite: instantaneous flips).
+    #[inline]
     pub fn rotation_rate(&self) -> f64 {
         self.actuator.rotation_rate
     }
 
     /// The tissue's curvature profile.
+    #[inline]
     pub fn profile(&self) -> &TissueProfile {
         &self.profile
     }
 
     /// Index of the tissue layer at the tip.
+    #[inline]
     pub fn layer(&self) -> usize {
         self.profile.segments()[self.segment].layer
     }
 
     /// The physics beyond the kinematic model that this plant runs.
+    #[inline]
     pub fn mechanics(&self) -> &Mechanics {
         &self.mech
     }

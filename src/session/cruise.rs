@@ -157,13 +157,13 @@ impl Session {
         } else if let Some(ctl) = self.steer.controller.as_sliding()
             && ctl.surface.kind == SurfaceKind::Time
         {
-            match self.plant.needle {
+            match *self.plant.needle() {
                 Needle::Planar(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Planar),
                 Needle::Spatial(tip) => self.sliding_cruise(tip, ctl, &span, obs, Needle::Spatial),
             }
         } else if let Controller::Sliding3d(ctl) = self.steer.controller
             && ctl.surface.kind == SurfaceKind::Time
-            && let Needle::Spatial(tip) = self.plant.needle
+            && let Needle::Spatial(tip) = *self.plant.needle()
         {
             self.sliding3d_cruise(tip, ctl, &span, obs);
         } else {
@@ -176,8 +176,8 @@ impl Session {
     /// starts sensing there).
     fn pre_sensing_cruise(&mut self, t_stop: f64) {
         if !self.clock.at_clock
-            || self.plant.rotation.is_some()
-            || self.plant.speed <= 0.0
+            || self.plant.is_rotating()
+            || self.plant.speed() <= 0.0
             || !self.sensors.pending.is_empty()
             || self.sensors.tracker.image().is_some()
         {
@@ -186,20 +186,21 @@ impl Session {
         let (limit, arc) = self.whole_periods(t_stop);
         let stop_depth = self
             .plant
-            .segment_end
+            .segment_end()
             .min(self.cfg.target_depth)
             .min(self.cfg.pre_insertion);
         loop {
             let next_clock = self.clock.clock_index as f64 * self.cfg.period;
-            if next_clock >= limit || self.plant.needle.z_after(&arc) >= stop_depth {
+            if next_clock >= limit || self.plant.needle().z_after(&arc) >= stop_depth {
                 return;
             }
-            self.plant.needle.advance_arc(&arc);
+            self.plant.needle_mut().advance_arc(&arc);
             self.clock.time = next_clock;
             self.clock.clock_index += 1;
-            self.measured
-                .accumulator
-                .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
+            self.measured.accumulator.pose_sample(
+                self.plant.needle().tan_theta().abs(),
+                self.plant.needle().x(),
+            );
         }
     }
 
@@ -208,12 +209,12 @@ impl Session {
     /// with the Gaussian tracker at the tip.
     pub(super) fn cruise_span(&mut self, t_stop: f64) -> Option<Span> {
         if !self.clock.at_clock
-            || self.plant.rotation.is_some()
+            || self.plant.is_rotating()
             || self.cfg.latency > 0.0
             || self.steer.authority() != Authority::Automatic
-            || self.plant.speed <= 0.0
+            || self.plant.speed() <= 0.0
             || self.sensors.tracker.image().is_some()
-            || self.plant.mech.behind_tip.is_some()
+            || self.plant.mechanics().behind_tip.is_some()
         {
             return None;
         }
@@ -221,7 +222,7 @@ impl Session {
         let (limit, arc) = self.whole_periods(t_stop);
         Some(Span {
             limit,
-            boundary: self.plant.segment_end.min(self.cfg.target_depth),
+            boundary: self.plant.segment_end().min(self.cfg.target_depth),
             arc,
             sensing_since,
         })
@@ -237,11 +238,11 @@ impl Session {
             limit = limit.min(step.at);
         }
         let kappa = self.kappa_now();
-        let k = match self.plant.needle {
-            Needle::Planar(_) => kappa * self.plant.bevel as f64,
+        let k = match *self.plant.needle() {
+            Needle::Planar(_) => kappa * self.plant.bevel() as f64,
             Needle::Spatial(_) => kappa,
         };
-        let arc = *self.plant.arcs.get(k, self.plant.speed * self.cfg.period);
+        let arc = self.plant.arc(k, self.plant.speed() * self.cfg.period);
         (limit, arc)
     }
 
@@ -274,7 +275,7 @@ impl Session {
         obs: &mut O,
         wrap: fn(T) -> Needle,
     ) {
-        let speed = self.plant.speed;
+        let speed = self.plant.speed();
         let period = self.cfg.period;
         let y_d = self.cfg.target_deflection;
         let tan_max = self.cfg.tan_theta_max;
@@ -353,7 +354,7 @@ impl Session {
                 self.steer.last_decision = f.map(|f| ctl.decide(&input(time, f.value, f.slope)));
             }
         }
-        self.plant.needle = wrap(tip);
+        *self.plant.needle_mut() = wrap(tip);
         self.clock.time = time;
         self.clock.clock_index = clock;
         self.measured.accumulator = acc;
@@ -377,31 +378,32 @@ impl Session {
     ) {
         loop {
             let next_clock = self.clock.clock_index as f64 * self.cfg.period;
-            if next_clock >= span.limit || self.plant.needle.z_after(&span.arc) >= span.boundary {
+            if next_clock >= span.limit || self.plant.needle().z_after(&span.arc) >= span.boundary {
                 return;
             }
-            self.plant.needle.advance_arc(&span.arc);
+            self.plant.needle_mut().advance_arc(&span.arc);
             self.clock.time = next_clock;
             self.clock.clock_index += 1;
-            self.measured
-                .accumulator
-                .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
+            self.measured.accumulator.pose_sample(
+                self.plant.needle().tan_theta().abs(),
+                self.plant.needle().x(),
+            );
             let truth = CaptureTruth {
-                z: self.plant.needle.z(),
-                y: self.plant.needle.y(),
-                tan_theta: self.plant.needle.tan_theta(),
-                speed: self.plant.speed,
+                z: self.plant.needle().z(),
+                y: self.plant.needle().y(),
+                tan_theta: self.plant.needle().tan_theta(),
+                speed: self.plant.speed(),
             };
             // Only the Gaussian tracker cruises (the image tracker returns above): no frame timing.
             let reading = self.sensors.tracker.measure(truth.y, 0.0, 1.0);
             let lateral = self.lateral_reading(reading);
-            let (bevel, flips) = (self.plant.bevel, self.steer.flips());
+            let (bevel, flips) = (self.plant.bevel(), self.steer.flips());
             // Exactly what the general loop does with a reading.
             self.deliver(reading, truth, lateral, obs);
             // A flip (or a spin) changes the arc: hand back to the general loop.
-            if self.plant.bevel != bevel
+            if self.plant.bevel() != bevel
                 || self.steer.flips() != flips
-                || self.plant.rotation.is_some()
+                || self.plant.is_rotating()
             {
                 return;
             }

@@ -39,7 +39,7 @@ impl Session {
         let y_d = self.steer.target_deflection();
         let (bevel, roll) = (self.steer.schedule.bevel, self.steer.roll());
         let solves_in_holdoff = self.steer.solves_in_holdoff::<O>();
-        let speed = self.plant.speed;
+        let speed = self.plant.speed();
         let period = self.cfg.period;
         let tan_max = self.cfg.tan_theta_max;
         let mut acc = self.measured.accumulator.clone();
@@ -124,7 +124,7 @@ impl Session {
             };
             (*rng_y, *rng_x) = (gen_y, gen_x);
         }
-        self.plant.needle = Needle::Spatial(tip);
+        *self.plant.needle_mut() = Needle::Spatial(tip);
         self.clock.time = time;
         self.clock.clock_index = clock;
         self.measured.accumulator = acc;

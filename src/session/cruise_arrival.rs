@@ -16,7 +16,7 @@ impl Session {
     /// Run whole periods of the arrival law up to `span`'s limits; anything the loop does not
     /// cover goes to the generic fast path.
     pub(super) fn arrival_cruise<O: Observer>(&mut self, span: &Span, obs: &mut O) {
-        match self.plant.needle {
+        match *self.plant.needle() {
             Needle::Planar(tip) => self.arrival_cruise_with(tip, span, obs, Needle::Planar),
             Needle::Spatial(tip) => self.arrival_cruise_with(tip, span, obs, Needle::Spatial),
         }
@@ -34,7 +34,7 @@ impl Session {
         if self.steer.wants_lateral() || self.sensors.lateral.is_some() {
             return self.generic_cruise(span, obs, false);
         }
-        let speed = self.plant.speed;
+        let speed = self.plant.speed();
         let period = self.cfg.period;
         let y_d = self.cfg.target_deflection;
         let tan_max = self.cfg.tan_theta_max;
@@ -93,7 +93,7 @@ impl Session {
             };
             *rng_slot = rng;
         }
-        self.plant.needle = wrap(tip);
+        *self.plant.needle_mut() = wrap(tip);
         self.clock.time = time;
         self.clock.clock_index = clock;
         self.measured.accumulator = acc;

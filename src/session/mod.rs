@@ -242,11 +242,8 @@ impl Session {
             if let Some(p) = self.sensors.pending.front() {
                 earlier(p.deliver_at);
             }
-            if let Some(r) = &self.plant.rotation {
-                earlier(r.end);
-                if r.tip_start > self.clock.time {
-                    earlier(r.tip_start);
-                }
+            if let Some(t) = self.plant.next_change_after(self.clock.time) {
+                earlier(t);
             }
             let next_step = if self.clock.scheduled {
                 self.cfg.schedule.get(self.clock.schedule_index).copied()
@@ -264,15 +261,12 @@ impl Session {
                 t_next - self.clock.time
             };
             self.clock.at_clock = false;
-            if dt > 0.0 && self.plant.speed > 0.0 && !self.move_or_stop_at_boundary(dt, obs) {
+            // A rotation turns the needle even while it stands (the rig's plant does the same).
+            if dt > 0.0 && self.plant.moves() && !self.move_or_stop_at_boundary(dt, obs) {
                 continue;
             }
             self.clock.time = t_next;
-            if let Some(r) = self.plant.rotation
-                && self.clock.time >= r.end
-            {
-                self.finish_rotation(obs);
-            }
+            self.finish_rotation(obs);
             if let Some(s) = next_step
                 && self.clock.time >= s.at
             {
@@ -297,11 +291,12 @@ impl Session {
     /// Move `dt` s; returns false (having moved only up to it) if a boundary was met first.
     #[inline]
     fn move_or_stop_at_boundary<O: Observer>(&mut self, dt: f64, obs: &mut O) -> bool {
-        let boundary = self.plant.segment_end.min(self.cfg.target_depth);
-        let moved = self.plant.move_within(dt, self.clock.time, boundary);
-        self.measured
-            .accumulator
-            .pose_sample(self.plant.needle.tan_theta().abs(), self.plant.needle.x());
+        let boundary = self.plant.segment_end().min(self.cfg.target_depth);
+        let moved = self.plant.step(dt, self.clock.time, boundary);
+        self.measured.accumulator.pose_sample(
+            self.plant.needle().tan_theta().abs(),
+            self.plant.needle().x(),
+        );
         if !self.measured.obstacles.is_empty() {
             self.sample_clearance();
         }
@@ -314,7 +309,7 @@ impl Session {
         } else if let Some(layer) = self.plant.enter_next_segment() {
             obs.on_event(&Event::LayerEntered {
                 time: self.clock.time,
-                depth: self.plant.needle.z(),
+                depth: self.plant.needle().z(),
                 layer: self.cfg.layer_names[layer].clone(),
             });
         }
@@ -325,14 +320,14 @@ impl Session {
     #[inline]
     pub(super) fn path_error(&self) -> f64 {
         match self.steer.plan() {
-            None => self.plant.needle.y() - self.cfg.target_deflection,
-            Some(_) => self.plant.needle.y() - self.steer.desired(self.plant.needle.z()).y,
+            None => self.plant.needle().y() - self.cfg.target_deflection,
+            Some(_) => self.plant.needle().y() - self.steer.desired(self.plant.needle().z()).y,
         }
     }
 
     /// Take the tip's clearance to the obstacles into the metrics.
     fn sample_clearance(&mut self) {
-        let tip = self.plant.needle.position();
+        let tip = self.plant.needle().position();
         if let Some((c, _)) = crate::planning::nearest(&self.measured.obstacles, tip) {
             self.measured.least_clearance = self.measured.least_clearance.min(c);
         }
@@ -357,7 +352,7 @@ impl Session {
 
     /// The physics beyond the kinematic model that this session runs.
     pub fn mechanics(&self) -> &Mechanics {
-        &self.plant.mech
+        self.plant.mechanics()
     }
 
     /// Echogenicity of the tissue layer at the image plane (1 for the Gaussian tracker, which
@@ -371,33 +366,33 @@ impl Session {
 
     /// What the x estimator may use of the truth: x as its `y`, dx/dz as its `tan_theta`.
     fn lateral_truth(&self) -> CaptureTruth {
-        let tangent = self.plant.needle.frame(self.plant.bevel).z_axis;
+        let tangent = self.plant.needle().frame(self.plant.bevel()).z_axis;
         CaptureTruth {
-            z: self.plant.needle.z(),
-            y: self.plant.needle.x(),
+            z: self.plant.needle().z(),
+            y: self.plant.needle().x(),
             tan_theta: tangent.x / tangent.z,
-            speed: self.plant.speed,
+            speed: self.plant.speed(),
         }
     }
 
     fn truth(&self) -> CaptureTruth {
         CaptureTruth {
-            z: self.plant.needle.z(),
-            y: self.plant.needle.y(),
-            tan_theta: self.plant.needle.tan_theta(),
-            speed: self.plant.speed,
+            z: self.plant.needle().z(),
+            y: self.plant.needle().y(),
+            tan_theta: self.plant.needle().tan_theta(),
+            speed: self.plant.speed(),
         }
     }
 
     fn on_clock<O: Observer>(&mut self, obs: &mut O) {
         self.sensors
             .tracker
-            .observe_tip(self.plant.needle.position());
-        if self.clock.sensing_since.is_none() && self.plant.needle.z() >= self.cfg.pre_insertion {
+            .observe_tip(self.plant.needle().position());
+        if self.clock.sensing_since.is_none() && self.plant.needle().z() >= self.cfg.pre_insertion {
             self.clock.sensing_since = Some(self.clock.time);
             obs.on_event(&Event::SensingStarted {
                 time: self.clock.time,
-                depth: self.plant.needle.z(),
+                depth: self.plant.needle().z(),
             });
         }
         if self.clock.sensing_since.is_none() {
@@ -455,7 +450,7 @@ impl Session {
         let lateral = self
             .steer
             .wants_lateral()
-            .then(|| (Some(self.plant.needle.x()), self.lateral_truth()));
+            .then(|| (Some(self.plant.needle().x()), self.lateral_truth()));
         self.deliver(reading, truth, lateral, obs);
     }
 
@@ -474,17 +469,17 @@ impl Session {
         if !self.cfg.motion.is_none() {
             // A tracked target: the controller side sees where it is now.
             let target = self.target_position();
-            let depth = self.plant.needle.z();
+            let depth = self.plant.needle().z();
             self.steer.on_target(target, self.clock.time, depth, obs);
         }
         let since_sensing = self.clock.time - self.clock.sensing_since.unwrap_or(self.clock.time);
         let verdict = self.steer.on_reading(
             self.clock.time,
             since_sensing,
-            self.plant.needle.z(),
+            self.plant.needle().z(),
             reading.value(),
             &captured,
-            self.plant.rotation.is_some(),
+            self.plant.is_rotating(),
             obs,
         );
         if verdict.dropout {
@@ -523,11 +518,11 @@ impl Session {
     /// The guard's hold before an obstacle began or ended: stop the needle with an alarm, or
     /// go on at the speed asked for meanwhile.
     fn on_obstacle_hold<O: Observer>(&mut self, obs: &mut O) {
-        let (time, depth) = (self.clock.time, self.plant.needle.z());
+        let (time, depth) = (self.clock.time, self.plant.needle().z());
         let alarm = crate::events::Alarm::ObstacleAhead;
         match self.clock.held.take() {
             None => {
-                self.clock.held = Some(self.plant.speed);
+                self.clock.held = Some(self.plant.speed());
                 self.plant.set_speed(0.0);
                 self.measured.metrics.obstacle_stops += 1;
                 obs.on_event(&Event::Alarm { time, depth, alarm });
@@ -544,7 +539,7 @@ impl Session {
     /// and obstacles move at once, and the controller side steers and plans to them
     /// ([`Steering::on_world_edited`]).
     pub fn on_world_edited<O: Observer>(&mut self, edited: &Scenario, change: &str, obs: &mut O) {
-        let (time, depth) = (self.clock.time, self.plant.needle.z());
+        let (time, depth) = (self.clock.time, self.plant.needle().z());
         obs.on_event(&Event::WorldEdited {
             time,
             depth,
@@ -572,15 +567,15 @@ impl Session {
     ) -> Tick {
         Tick {
             time: self.clock.time,
-            position: self.plant.needle.position(),
-            theta: self.plant.needle.theta(),
-            roll: self.plant.roll,
-            tip_roll: Some(self.plant.tip_roll),
-            bevel: self.plant.bevel,
-            rotating: self.plant.rotation.is_some(),
-            speed: self.plant.speed,
+            position: self.plant.needle().position(),
+            theta: self.plant.needle().theta(),
+            roll: self.plant.roll(),
+            tip_roll: Some(self.plant.tip_roll()),
+            bevel: self.plant.bevel(),
+            rotating: self.plant.is_rotating(),
+            speed: self.plant.speed(),
             // To the target, as every view shows it (they do not draw a plan yet).
-            error: Some(self.plant.needle.y() - self.cfg.target_deflection),
+            error: Some(self.plant.needle().y() - self.cfg.target_deflection),
             sensed: self.clock.sensing_since.is_some(),
             measured,
             estimate,
@@ -595,7 +590,7 @@ impl Session {
     }
 
     fn check_angle<O: Observer>(&mut self, obs: &mut O) {
-        let tan = self.plant.needle.tan_theta().abs();
+        let tan = self.plant.needle().tan_theta().abs();
         if !self.measured.angle_warned && tan > self.cfg.tan_theta_max {
             self.measured.angle_warned = true;
             if !O::WANTS_EVENTS {
@@ -604,7 +599,7 @@ impl Session {
             let theta = tan.atan();
             obs.on_event(&Event::Warning {
                 time: self.clock.time,
-                depth: self.plant.needle.z(),
+                depth: self.plant.needle().z(),
                 kind: WarningKind::AngleLimit,
                 message: format!(
                     "|θ| = {theta:.4} rad exceeds θ* = {:.4} rad",
@@ -618,10 +613,10 @@ impl Session {
 
     /// Ask the controller side what a decision means now, and carry out any rotation.
     fn apply<O: Observer>(&mut self, d: Decision, obs: &mut O) {
-        let rotating = self.plant.rotation.is_some();
+        let rotating = self.plant.is_rotating();
         if let Some(order) =
             self.steer
-                .apply(d, self.clock.time, self.plant.needle.z(), rotating, obs)
+                .apply(d, self.clock.time, self.plant.needle().z(), rotating, obs)
         {
             self.execute(order, obs);
         }
@@ -629,7 +624,7 @@ impl Session {
 
     /// The actuator carries out a rotation the controller side ordered.
     fn execute<O: Observer>(&mut self, order: RollOrder, obs: &mut O) {
-        let depth = self.plant.needle.z();
+        let depth = self.plant.needle().z();
         let duration = order
             .spin_duration
             .unwrap_or(order.angle.abs() / self.plant.rotation_rate());
@@ -661,12 +656,13 @@ impl Session {
         }
     }
 
+    /// End the rotation if it is due now.
     fn finish_rotation<O: Observer>(&mut self, obs: &mut O) {
-        if let Some(r) = self.plant.end_rotation() {
+        if let Some(r) = self.plant.end_rotation_due(self.clock.time) {
             obs.on_event(&Event::FlipFinished {
                 number: r.number,
                 time: self.clock.time,
-                depth: self.plant.needle.z(),
+                depth: self.plant.needle().z(),
             });
         }
     }
@@ -677,13 +673,13 @@ impl Session {
         // The path's last sample is to y_d like the others; the targeting error is to where
         // the target is now (the same unless the tissue moved it).
         self.measured.accumulator.error_sample(self.path_error());
-        let error = self.plant.needle.y() - self.target_position().y;
+        let error = self.plant.needle().y() - self.target_position().y;
         self.close_metrics();
         obs.on_event(&Event::TargetReached {
             time: self.clock.time,
-            depth: self.plant.needle.z(),
+            depth: self.plant.needle().z(),
             error,
-            lateral: self.plant.needle.x(),
+            lateral: self.plant.needle().x(),
         });
     }
 
@@ -695,12 +691,12 @@ impl Session {
         }
         obs.on_event(&Event::Warning {
             time: self.clock.time,
-            depth: self.plant.needle.z(),
+            depth: self.plant.needle().z(),
             kind: WarningKind::TimedOut,
             message: format!(
                 "insertion.max_time = {:.1} s ran out at {:.1} mm of {:.1} mm",
                 self.cfg.max_time,
-                self.plant.needle.z(),
+                self.plant.needle().z(),
                 self.cfg.target_depth
             ),
         });
@@ -708,8 +704,8 @@ impl Session {
 
     fn close_metrics(&mut self) {
         let target = self.target_position();
-        self.measured.metrics.target_error_mm = self.plant.needle.y() - target.y;
-        self.measured.metrics.target_lateral_mm = self.plant.needle.x() - target.x;
+        self.measured.metrics.target_error_mm = self.plant.needle().y() - target.y;
+        self.measured.metrics.target_lateral_mm = self.plant.needle().x() - target.x;
         self.measured.metrics.duration_s = self.clock.time;
         self.measured.accumulator.fill(&mut self.measured.metrics);
         self.fill_clearance_into_metrics();
@@ -729,8 +725,8 @@ impl Session {
         let mut m = self.measured.metrics.clone();
         if self.measured.finish.is_none() {
             let target = self.target_position();
-            m.target_error_mm = self.plant.needle.y() - target.y;
-            m.target_lateral_mm = self.plant.needle.x() - target.x;
+            m.target_error_mm = self.plant.needle().y() - target.y;
+            m.target_lateral_mm = self.plant.needle().x() - target.x;
             m.duration_s = self.clock.time;
             self.measured.accumulator.fill(&mut m);
             if !self.measured.obstacles.is_empty() {
@@ -764,12 +760,12 @@ impl Session {
     /// reaction time to the advice (s) if there was one, or `None` when no flip happened
     /// (a rotation is in progress, the budget is spent or the run is over).
     pub fn clinician_flip<O: Observer>(&mut self, obs: &mut O) -> Option<Option<f64>> {
-        if self.measured.finish.is_some() || self.plant.rotation.is_some() {
+        if self.measured.finish.is_some() || self.plant.is_rotating() {
             return None;
         }
         let (order, reaction) =
             self.steer
-                .clinician_flip(self.clock.time, self.plant.needle.z(), obs)?;
+                .clinician_flip(self.clock.time, self.plant.needle().z(), obs)?;
         self.execute(order, obs);
         Some(reaction)
     }
@@ -793,35 +789,35 @@ impl Session {
     }
     /// The needle model and its pose.
     pub fn needle(&self) -> &Needle {
-        &self.plant.needle
+        self.plant.needle()
     }
     /// Tip position (x, y, z), mm.
     pub fn tip_position(&self) -> DVec3 {
-        self.plant.needle.position()
+        self.plant.needle().position()
     }
     /// Tip frame (columns x_b, y_b = bevel side, z_b = tangent).
     pub fn tip_frame(&self) -> DMat3 {
-        self.plant.needle.frame(self.plant.bevel)
+        self.plant.needle().frame(self.plant.bevel())
     }
     /// Bevel side the needle has or is rotating to.
     pub fn bevel(&self) -> i8 {
-        self.plant.bevel
+        self.plant.bevel()
     }
     /// Axial roll of the base (what the motor turned), rad.
     pub fn roll(&self) -> f64 {
-        self.plant.roll
+        self.plant.roll()
     }
     /// Axial roll of the tip, rad: the base's roll unless the shaft twists (`needle.torsion`).
     pub fn tip_roll(&self) -> f64 {
-        self.plant.tip_roll
+        self.plant.tip_roll()
     }
     /// The rotation in progress.
     pub fn rotation(&self) -> Option<Rotation> {
-        self.plant.rotation
+        self.plant.rotation()
     }
     /// Commanded speed, mm/s.
     pub fn speed(&self) -> f64 {
-        self.plant.speed
+        self.plant.speed()
     }
     /// Flips started so far.
     pub fn flips(&self) -> u32 {
@@ -877,7 +873,7 @@ impl Session {
     }
     /// The tissue's curvature profile.
     pub fn profile(&self) -> &TissueProfile {
-        &self.plant.profile
+        self.plant.profile()
     }
     /// Index of the tissue layer at the tip.
     pub fn current_layer(&self) -> usize {

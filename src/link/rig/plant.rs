@@ -90,18 +90,12 @@ impl RigPlant {
         }
         let end = self.time + dt.max(0.0);
         while self.time < end {
-            let mut until = end;
-            if let Some(r) = self.plant.rotation() {
-                until = until.min(r.end);
-                if r.tip_start > self.time {
-                    until = until.min(r.tip_start);
-                }
-            }
-            let step = until - self.time;
-            let moved = match self
+            let until = self
                 .plant
-                .move_within(step, self.time, self.plant.segment_end)
-            {
+                .next_change_after(self.time)
+                .map_or(end, |t| t.min(end));
+            let step = until - self.time;
+            let moved = match self.plant.step(step, self.time, self.plant.segment_end()) {
                 Moved::Whole => step,
                 Moved::ToBoundary(tb) => {
                     self.plant.enter_next_segment();
@@ -114,9 +108,7 @@ impl RigPlant {
             } else {
                 until
             };
-            if self.plant.rotation().is_some_and(|r| self.time >= r.end) {
-                self.plant.end_rotation();
-            }
+            self.plant.end_rotation_due(self.time);
         }
     }
 
@@ -281,6 +273,40 @@ mod tests {
     }
 
     #[test]
+    fn a_rotation_turns_the_needle_while_it_stands() {
+        // The rig: stopped, a half turn ordered; after it the bevel bends the other way, and
+        // the tip has not moved.
+        let sc = bundled("paper-set1").unwrap();
+        let mut p = plant(&sc);
+        p.advance(3.0, 2.0, 0.0);
+        let (tip, frame) = (p.tip(), p.plant.needle().frame(p.plant.bevel()));
+        p.advance(1.0, 0.0, std::f64::consts::PI);
+        let after = p.plant.needle().frame(p.plant.bevel());
+        assert!((p.tip() - tip).length() < 1e-12, "the tip stood still");
+        assert!((p.roll() - std::f64::consts::PI).abs() < 1e-12);
+        assert!(
+            (after.y_axis + frame.y_axis).length() < 1e-9,
+            "the bending direction turned half way round: {frame:?} → {after:?}"
+        );
+        // The session, stopped while the clinician flips: the same (before, its plant did not
+        // turn while the needle stood, and the flip was lost).
+        use crate::session::Session;
+        use crate::steering::Authority;
+        let mut s = Session::new(&sc, &TrialDraw::draw(&sc, 1, 0));
+        s.set_authority(Authority::Manual);
+        s.step(6.0, 2.0, &mut ());
+        let (before, at) = (s.tip_frame(), s.tip_position());
+        assert!(s.clinician_flip(&mut ()).is_some(), "the flip was taken");
+        s.step(2.0, 0.0, &mut ());
+        let after = s.tip_frame();
+        assert!((s.tip_position() - at).length() < 1e-12);
+        assert!(
+            (after.y_axis + before.y_axis).length() < 1e-9,
+            "{before:?} → {after:?}"
+        );
+    }
+
+    #[test]
     fn the_tracker_sees_the_tip_only_past_the_pre_insertion() {
         let sc = bundled("paper-set1").unwrap();
         let mut p = plant(&sc);
@@ -331,14 +357,21 @@ mod tests {
 
     #[test]
     fn the_rig_and_the_session_give_the_same_tip_for_the_same_commands() {
-        let cases = ["paper-set1", "paper-set1-physics", "teaching"]
-            .into_iter()
-            .flat_map(|name| {
-                let sc = bundled(name).unwrap();
-                let mut flips_at_once = sc.clone();
-                flips_at_once.needle.rotation_speed = RotationSpeed::Instantaneous;
-                [(name, sc), (name, flips_at_once)]
-            });
+        // clinician-varying-speed pauses, and its controller flips while the needle stands:
+        // both plants turn it then.
+        let cases = [
+            "paper-set1",
+            "paper-set1-physics",
+            "teaching",
+            "clinician-varying-speed",
+        ]
+        .into_iter()
+        .flat_map(|name| {
+            let sc = bundled(name).unwrap();
+            let mut flips_at_once = sc.clone();
+            flips_at_once.needle.rotation_speed = RotationSpeed::Instantaneous;
+            [(name, sc), (name, flips_at_once)]
+        });
         for (name, sc) in cases {
             let name = format!("{name} ({:?})", sc.needle.rotation_speed);
             let (worst, ticks, flips) = worst_tip_gap(&sc);

@@ -43,7 +43,7 @@ impl Kernel for ArrivalKernel {
 
     fn ready(s: &mut Session) -> Option<(Span, ArrivalShared)> {
         // What `Session::cruise` asks before the arrival law's tight loop, and that loop itself.
-        if !matches!(s.plant.needle, Needle::Spatial(_))
+        if !matches!(s.plant.needle(), Needle::Spatial(_))
             || !s.measured.obstacles.is_empty()
             || s.steer.plan().is_some()
             || !s.cfg.motion.is_none()
@@ -54,13 +54,15 @@ impl Kernel for ArrivalKernel {
         }
         let span = s.cruise_span(s.cfg.max_time + s.cfg.period)?;
         let (noise, _) = s.sensors.tracker.plain_noise()?;
-        let lane = s.steer.arrival_lane(s.plant.needle.z(), s.plant.speed)?;
+        let lane = s
+            .steer
+            .arrival_lane(s.plant.needle().z(), s.plant.speed())?;
         let shared = ArrivalShared {
             period: s.cfg.period,
             y_d: s.cfg.target_deflection,
             tan_max: s.cfg.tan_theta_max,
             noise,
-            speed: s.plant.speed,
+            speed: s.plant.speed(),
             law: lane.constants,
         };
         Some((span, shared))
@@ -71,7 +73,7 @@ impl Kernel for ArrivalKernel {
     }
 
     fn load(s: &mut Session, ln: &mut ArrivalLanes, l: usize, span: &Span) {
-        let Needle::Spatial(tip) = s.plant.needle else {
+        let Needle::Spatial(tip) = *s.plant.needle() else {
             unreachable!("ready admits spatial needles only");
         };
         let (p, y, z) = (tip.position, tip.frame.y_axis, tip.frame.z_axis);
@@ -99,7 +101,7 @@ impl Kernel for ArrivalKernel {
         }
         let lane = s
             .steer
-            .arrival_lane(tip.position.z, s.plant.speed)
+            .arrival_lane(tip.position.z, s.plant.speed())
             .expect("ready checked");
         let (state, cov, refused) = lane.filter.parts();
         for (i, row) in cov.iter().enumerate() {
@@ -118,7 +120,7 @@ impl Kernel for ArrivalKernel {
     }
 
     fn unload(s: &mut Session, ln: &ArrivalLanes, l: usize) {
-        let Needle::Spatial(tip) = &mut s.plant.needle else {
+        let Needle::Spatial(tip) = s.plant.needle_mut() else {
             unreachable!("lanes hold spatial needles only");
         };
         tip.position = DVec3::new(ln.px[l], ln.py[l], ln.pz[l]);
@@ -149,7 +151,7 @@ impl Kernel for ArrivalKernel {
                 ln.time[l],
                 ln.at_depth[l],
                 ln.measured[l],
-                s.plant.speed,
+                s.plant.speed(),
                 decision,
             )
         });
@@ -190,7 +192,7 @@ mod tests {
             s.steer.arrival_law(),
             s.steer.last_estimate(),
             s.steer.last_decision(),
-            s.plant.needle,
+            s.plant.needle(),
             s.clock.clock_index,
             s.metrics()
         )

@@ -79,7 +79,7 @@ impl Kernel for PaperKernel {
 impl Session {
     /// The tight loop's span and the lane constants, if this session can tick in a lane now.
     fn lane_span(&mut self) -> Option<(Span, Shared)> {
-        if !matches!(self.plant.needle, Needle::Spatial(_)) {
+        if !matches!(self.plant.needle(), Needle::Spatial(_)) {
             return None;
         }
         let ctl = self.sliding_time_controller()?;
@@ -118,7 +118,7 @@ impl Session {
 
     /// Copy this session's cruising state into lane `l`.
     fn load_lane(&mut self, ln: &mut Lanes, l: usize, span: &Span) {
-        let Needle::Spatial(tip) = self.plant.needle else {
+        let Needle::Spatial(tip) = *self.plant.needle() else {
             unreachable!("lane_span admits spatial needles only");
         };
         let (p, y, z) = (tip.position, tip.frame.y_axis, tip.frame.z_axis);
@@ -175,7 +175,7 @@ impl Session {
 
     /// Take lane `l`'s state back, as the tight loop leaves it.
     fn unload_lane(&mut self, ln: &Lanes, l: usize) {
-        let Needle::Spatial(tip) = &mut self.plant.needle else {
+        let Needle::Spatial(tip) = self.plant.needle_mut() else {
             unreachable!("lanes hold spatial needles only");
         };
         tip.position = DVec3::new(ln.px[l], ln.py[l], ln.pz[l]);
@@ -205,7 +205,7 @@ impl Session {
         let slot = |i: usize| ln.ring[i * LANES + l];
         fit.set_steady_state(slot, ln.head, ln.pushes[l] as usize, data);
         if ln.ticked[l] {
-            let speed = self.plant.speed;
+            let speed = self.plant.speed();
             self.steer.estimation.last_measured = Some(ln.measured[l]);
             self.steer.estimation.last_estimate = Some(estimate(ln.value[l], ln.slope[l], speed));
             self.steer.last_decision = Some(self.lane_decision_at(ln.value[l], ln.slope[l]));
@@ -228,7 +228,7 @@ impl Session {
             self.clock.time,
             since,
             self.cfg.target_deflection,
-            self.plant.speed,
+            self.plant.speed(),
             self.steer.schedule.bevel,
             value,
             slope,
