@@ -15,19 +15,26 @@
 mod camera;
 mod display;
 mod error;
+mod flat_renderer;
 mod font;
 mod geometry;
 mod gpu;
+mod grow_buffer;
 mod image_quad;
+mod line_renderer;
 mod lines;
+mod mesh_renderer;
 mod moving_tissue;
+mod obstacle_renderer;
 mod obstacles;
 mod offscreen;
 mod options;
 mod overlay;
 mod pipelines;
 mod renderer;
+mod tissue_pass;
 mod tube;
+mod tube_renderer;
 
 pub use camera::{Camera, ViewPreset};
 pub use display::DisplaySpace;

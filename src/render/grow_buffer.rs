@@ -1,0 +1,63 @@
+//! A GPU buffer that grows (to the next power of two) when more data arrives: each primitive's
+//! renderer keeps its own and reuses it frame after frame.
+
+/// A growable GPU buffer.
+pub(super) struct GrowBuffer {
+    buffer: Option<wgpu::Buffer>,
+    capacity: u64,
+    usage: wgpu::BufferUsages,
+    label: &'static str,
+}
+
+impl GrowBuffer {
+    /// An empty buffer for `usage` (copies into it are added).
+    pub(super) fn new(label: &'static str, usage: wgpu::BufferUsages) -> Self {
+        Self {
+            buffer: None,
+            capacity: 0,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            label,
+        }
+    }
+
+    /// Make room for `bytes`; returns true if the buffer was (re)created (contents lost).
+    pub(super) fn reserve(&mut self, device: &wgpu::Device, bytes: u64) -> bool {
+        if self.buffer.is_some() && bytes <= self.capacity {
+            return false;
+        }
+        let capacity = bytes.max(4096).next_power_of_two();
+        self.buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(self.label),
+            size: capacity,
+            usage: self.usage,
+            mapped_at_creation: false,
+        }));
+        self.capacity = capacity;
+        true
+    }
+
+    /// Replace the contents with `data`.
+    pub(super) fn upload(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8]) {
+        self.reserve(device, data.len() as u64);
+        if let Some(b) = &self.buffer
+            && !data.is_empty()
+        {
+            queue.write_buffer(b, 0, data);
+        }
+    }
+
+    /// Write `data` at byte `offset` (the buffer holds it: [`reserve`](Self::reserve) first).
+    pub(super) fn write_at(&self, queue: &wgpu::Queue, offset: u64, data: &[u8]) {
+        if let Some(b) = &self.buffer {
+            queue.write_buffer(b, offset, data);
+        }
+    }
+
+    /// The first `bytes` of the buffer, if it has any.
+    pub(super) fn slice(&self, bytes: u64) -> Option<wgpu::BufferSlice<'_>> {
+        self.buffer
+            .as_ref()
+            .filter(|_| bytes > 0)
+            .map(|b| b.slice(..bytes))
+    }
+}
