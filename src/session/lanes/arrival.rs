@@ -77,24 +77,29 @@ impl Kernel for ArrivalKernel {
             unreachable!("ready admits spatial needles only");
         };
         let (p, y, z) = (tip.position, tip.frame.y_axis, tip.frame.z_axis);
-        (ln.px[l], ln.py[l], ln.pz[l]) = (p.x, p.y, p.z);
-        (ln.yx[l], ln.yy[l], ln.yz[l]) = (y.x, y.y, y.z);
-        (ln.zx[l], ln.zy[l], ln.zz[l]) = (z.x, z.y, z.z);
+        (ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]) = (p.x, p.y, p.z);
+        (ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]) = (y.x, y.y, y.z);
+        (ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]) = (z.x, z.y, z.z);
         let a = span.arc;
-        (ln.along[l], ln.toward[l], ln.cos_phi[l], ln.sin_phi[l]) =
-            (a.along, a.toward, a.cos_phi, a.sin_phi);
-        ln.limit[l] = span.limit;
-        ln.boundary[l] = span.boundary;
-        ln.clock[l] = s.clock.clock_index as f64;
-        ln.time[l] = s.clock.time;
-        ln.sensing_since[l] = span.sensing_since;
+        (
+            ln.span.along[l],
+            ln.span.toward[l],
+            ln.span.cos_phi[l],
+            ln.span.sin_phi[l],
+        ) = (a.along, a.toward, a.cos_phi, a.sin_phi);
+        ln.span.limit[l] = span.limit;
+        ln.span.boundary[l] = span.boundary;
+        ln.span.clock[l] = s.clock.clock_index as f64;
+        ln.span.time[l] = s.clock.time;
+        ln.span.sensing_since[l] = span.sensing_since;
         let acc = &s.measured.accumulator;
-        (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]) = (acc.sum_abs, acc.sum_sq, acc.max_abs);
-        (ln.max_tan[l], ln.max_x[l]) = (acc.max_tan_theta, acc.max_x);
-        ln.band[l] = acc.outside_band;
-        ln.count[l] = acc.n as u64;
-        ln.warned[l] = s.measured.angle_warned;
-        ln.ticked[l] = false;
+        (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]) =
+            (acc.sum_abs, acc.sum_sq, acc.max_abs);
+        (ln.sums.max_tan[l], ln.sums.max_x[l]) = (acc.max_tan_theta, acc.max_x);
+        ln.sums.band[l] = acc.outside_band;
+        ln.sums.count[l] = acc.n as u64;
+        ln.sums.warned[l] = s.measured.angle_warned;
+        ln.last.ticked[l] = false;
         let (_, rng) = s.sensors.tracker.plain_noise().expect("ready checked");
         for (k, w) in rng.state().into_iter().enumerate() {
             ln.rng[k][l] = w;
@@ -105,52 +110,53 @@ impl Kernel for ArrivalKernel {
             .expect("ready checked");
         let (state, cov, refused) = lane.filter.parts();
         for (i, row) in cov.iter().enumerate() {
-            ln.state[i][l] = state[i];
+            ln.filter.state[i][l] = state[i];
             for (j, v) in row.iter().enumerate() {
-                ln.cov[i][j][l] = *v;
+                ln.filter.cov[i][j][l] = *v;
             }
         }
-        ln.refused[l] = refused;
-        ln.at_depth[l] = lane.at_depth;
-        ln.scale[l] = lane.scale;
-        (ln.layer_start[l], ln.layer_end[l]) = (lane.layer_start, lane.layer_end);
-        ln.bend[l] = lane.bend;
-        ln.bend_now[l] = lane.scale * lane.bend;
-        (ln.kept_until[l], ln.kept_reason[l]) = (lane.kept_until, lane.kept_reason);
+        ln.filter.refused[l] = refused;
+        ln.filter.at_depth[l] = lane.at_depth;
+        ln.layer.scale[l] = lane.scale;
+        (ln.layer.layer_start[l], ln.layer.layer_end[l]) = (lane.layer_start, lane.layer_end);
+        ln.layer.bend[l] = lane.bend;
+        ln.layer.bend_now[l] = lane.scale * lane.bend;
+        (ln.kept.kept_until[l], ln.kept.kept_reason[l]) = (lane.kept_until, lane.kept_reason);
     }
 
     fn unload(s: &mut Session, ln: &ArrivalLanes, l: usize) {
         let Needle::Spatial(tip) = s.plant.needle_mut() else {
             unreachable!("lanes hold spatial needles only");
         };
-        tip.position = DVec3::new(ln.px[l], ln.py[l], ln.pz[l]);
-        tip.frame.y_axis = DVec3::new(ln.yx[l], ln.yy[l], ln.yz[l]);
-        tip.frame.z_axis = DVec3::new(ln.zx[l], ln.zy[l], ln.zz[l]);
-        s.clock.time = ln.time[l];
-        s.clock.clock_index = ln.clock[l] as u64;
+        tip.position = DVec3::new(ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]);
+        tip.frame.y_axis = DVec3::new(ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]);
+        tip.frame.z_axis = DVec3::new(ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]);
+        s.clock.time = ln.span.time[l];
+        s.clock.clock_index = ln.span.clock[l] as u64;
         let acc = &mut s.measured.accumulator;
-        (acc.sum_abs, acc.sum_sq, acc.max_abs) = (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]);
-        (acc.max_tan_theta, acc.max_x) = (ln.max_tan[l], ln.max_x[l]);
-        acc.outside_band = ln.band[l];
-        acc.n = ln.count[l] as u32;
-        s.measured.angle_warned = ln.warned[l];
+        (acc.sum_abs, acc.sum_sq, acc.max_abs) =
+            (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]);
+        (acc.max_tan_theta, acc.max_x) = (ln.sums.max_tan[l], ln.sums.max_x[l]);
+        acc.outside_band = ln.sums.band[l];
+        acc.n = ln.sums.count[l] as u32;
+        s.measured.angle_warned = ln.sums.warned[l];
         let (_, rng) = s.sensors.tracker.plain_noise().expect("a lane's tracker");
         *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
         let filter = TipFilter::from_parts(
-            std::array::from_fn(|i| ln.state[i][l]),
-            std::array::from_fn(|i| std::array::from_fn(|j| ln.cov[i][j][l])),
-            ln.refused[l],
+            std::array::from_fn(|i| ln.filter.state[i][l]),
+            std::array::from_fn(|i| std::array::from_fn(|j| ln.filter.cov[i][j][l])),
+            ln.filter.refused[l],
         );
-        let last = ln.ticked[l].then(|| {
+        let last = ln.last.ticked[l].then(|| {
             let decision = Decision {
-                action: ln.action[l],
-                reason: ln.reason[l],
-                s: ln.s[l],
+                action: ln.last.action[l],
+                reason: ln.last.reason[l],
+                s: ln.last.s[l],
             };
             (
-                ln.time[l],
-                ln.at_depth[l],
-                ln.measured[l],
+                ln.span.time[l],
+                ln.filter.at_depth[l],
+                ln.last.measured[l],
                 s.plant.speed(),
                 decision,
             )
@@ -175,7 +181,7 @@ impl Kernel for ArrivalKernel {
             .last_decision
             .expect("a lane that asks for a rotation has ticked");
         debug_assert_ne!(d.action, Action::Keep);
-        Exit::Flip(d, ln.outside[l])
+        Exit::Flip(d, ln.last.outside[l])
     }
 }
 

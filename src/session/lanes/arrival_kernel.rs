@@ -14,6 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::kernel::{Exits, F, LANES, mask, readings};
+use super::lane_state::{LaneSpans, LaneSums, LaneTips};
 use crate::control::{Action, Reason};
 use crate::steering::{ArrivalLaneConstants, TipFilter};
 
@@ -53,56 +54,61 @@ pub(super) struct LaneReading {
 /// keeps (depth mm, −∞ for none, and reason).
 pub(super) type LaneDecision = (Action, Reason, f64, Reason);
 
-/// The lanes' state, one entry per lane: the tip (position p, body axes y and z), one period's
-/// arc, the stop time and depth, the clock, the generators, the filter, the layer's scale, the
-/// kept decision, the metric sums and the last tick's reading and decision.
-#[derive(Debug, Clone)]
+/// The lanes' state, structure-of-arrays by concern: the tips, their spans, the generators,
+/// the filters, the layers, the kept decisions, the metric sums and the last tick.
+#[derive(Debug, Clone, Default)]
 pub(super) struct ArrivalLanes {
-    pub px: F,
-    pub py: F,
-    pub pz: F,
-    pub yx: F,
-    pub yy: F,
-    pub yz: F,
-    pub zx: F,
-    pub zy: F,
-    pub zz: F,
-    pub along: F,
-    pub toward: F,
-    pub cos_phi: F,
-    pub sin_phi: F,
-    pub limit: F,
-    pub boundary: F,
-    /// The next clock slot's index, as a float (exact below 2^53).
-    pub clock: F,
-    pub time: F,
-    pub sensing_since: F,
+    pub tip: LaneTips,
+    pub span: LaneSpans,
     /// Generator state word k of each lane.
     pub rng: [[u64; LANES]; 4],
-    /// The filter: state (y, dy/dz, κ) and covariance, refusals in a row, its reading's depth.
+    pub filter: LaneFilters,
+    pub layer: LaneLayers,
+    pub kept: LaneKept,
+    pub sums: LaneSums,
+    pub last: LaneDecisions,
+}
+
+/// Each lane's tip filter: state (y, dy/dz, κ), covariance, refusals in a row, and the depth
+/// of its last reading.
+#[derive(Debug, Clone, Default)]
+pub(super) struct LaneFilters {
     pub state: [F; 3],
     pub cov: [[F; 3]; 3],
     pub refused: [u32; LANES],
     pub at_depth: F,
-    /// The layer: its scale and depths, the bending direction's y and the scale times it.
+}
+
+/// Each lane's layer: its scale and depths, the bending direction's y and the scale times it.
+#[derive(Debug, Clone, Default)]
+pub(super) struct LaneLayers {
     pub scale: F,
     pub layer_start: F,
     pub layer_end: F,
     pub bend: F,
     pub bend_now: F,
-    /// The kept decision: its depth (−∞: none) and reason.
+}
+
+/// Each lane's kept decision: its depth (−∞: none) and reason.
+#[derive(Debug, Clone)]
+pub(super) struct LaneKept {
     pub kept_until: F,
     pub kept_reason: [Reason; LANES],
-    pub sum_abs: F,
-    pub sum_sq: F,
-    pub max_abs: F,
-    pub max_tan: F,
-    pub max_x: F,
-    /// Time past Table I's band after the hold-off, s.
-    pub band: F,
-    pub count: [u64; LANES],
-    pub warned: [bool; LANES],
-    /// The last tick's reading, s, decision and band (valid where `ticked`).
+}
+
+impl Default for LaneKept {
+    fn default() -> Self {
+        Self {
+            kept_until: [0.0; LANES],
+            kept_reason: [Reason::Holdoff; LANES],
+        }
+    }
+}
+
+/// Each lane's last tick: the reading, s, the decision and whether s was past the band (valid
+/// where `ticked`).
+#[derive(Debug, Clone)]
+pub(super) struct LaneDecisions {
     pub measured: F,
     pub s: F,
     pub action: [Action; LANES],
@@ -111,56 +117,23 @@ pub(super) struct ArrivalLanes {
     pub ticked: [bool; LANES],
 }
 
-impl ArrivalLanes {
-    /// Empty lanes.
-    pub fn new() -> Self {
-        let z = [0.0; LANES];
+impl Default for LaneDecisions {
+    fn default() -> Self {
         Self {
-            px: z,
-            py: z,
-            pz: z,
-            yx: z,
-            yy: z,
-            yz: z,
-            zx: z,
-            zy: z,
-            zz: z,
-            along: z,
-            toward: z,
-            cos_phi: z,
-            sin_phi: z,
-            limit: z,
-            boundary: z,
-            clock: z,
-            time: z,
-            sensing_since: z,
-            rng: [[0; LANES]; 4],
-            state: [z; 3],
-            cov: [[z; 3]; 3],
-            refused: [0; LANES],
-            at_depth: z,
-            scale: z,
-            layer_start: z,
-            layer_end: z,
-            bend: z,
-            bend_now: z,
-            kept_until: z,
-            kept_reason: [Reason::Holdoff; LANES],
-            sum_abs: z,
-            sum_sq: z,
-            max_abs: z,
-            max_tan: z,
-            max_x: z,
-            band: z,
-            count: [0; LANES],
-            warned: [false; LANES],
-            measured: z,
-            s: z,
+            measured: [0.0; LANES],
+            s: [0.0; LANES],
             action: [Action::Keep; LANES],
             reason: [Reason::Holdoff; LANES],
             outside: [false; LANES],
             ticked: [false; LANES],
         }
+    }
+}
+
+impl ArrivalLanes {
+    /// Empty lanes.
+    pub fn new() -> Self {
+        Self::default()
     }
 }
 
@@ -206,31 +179,33 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
         let mut depth = [0.0; LANES];
         let mut before = [false; LANES];
         for l in 0..LANES {
-            next[l] = ln.clock[l] * sh.period;
-            depth[l] = ln.pz[l] + (ln.zz[l] * ln.along[l] + ln.yz[l] * ln.toward[l]);
-            before[l] = next[l] >= ln.limit[l]
-                || depth[l] >= ln.boundary[l]
-                || depth[l] >= ln.layer_end[l]
-                || depth[l] < ln.layer_start[l];
+            next[l] = ln.span.clock[l] * sh.period;
+            depth[l] =
+                ln.tip.pz[l] + (ln.tip.zz[l] * ln.span.along[l] + ln.tip.yz[l] * ln.span.toward[l]);
+            before[l] = next[l] >= ln.span.limit[l]
+                || depth[l] >= ln.span.boundary[l]
+                || depth[l] >= ln.layer.layer_end[l]
+                || depth[l] < ln.layer.layer_start[l];
         }
         let mut y_new = [0.0; LANES];
         for l in 0..LANES {
-            y_new[l] = ln.py[l] + (ln.zy[l] * ln.along[l] + ln.yy[l] * ln.toward[l]);
+            y_new[l] =
+                ln.tip.py[l] + (ln.tip.zy[l] * ln.span.along[l] + ln.tip.yy[l] * ln.span.toward[l]);
         }
         let (rng, measured) = readings(sh.noise, &ln.rng, &y_new);
         // The filter's step (`ArrivalLaw::observe`, `TipFilter::predict`) on copies.
         // Written entry by entry from the lanes' own (a copy of the whole covariance is a call
         // to memcpy at every tick).
-        let mut st = ln.state;
-        let o = &ln.cov;
+        let mut st = ln.filter.state;
+        let o = &ln.filter.cov;
         let mut c = [[[0.0; LANES]; 3]; 3];
         let mut dz = [0.0; LANES];
         for l in 0..LANES {
-            dz[l] = depth[l] - ln.at_depth[l];
+            dz[l] = depth[l] - ln.filter.at_depth[l];
             let m = st[1][l];
             let m2 = 0.0 * 0.0 + m * m;
-            let g = ln.scale[l] * (1.0 + m2 * (1.5 + 0.375 * m2));
-            let by = ln.bend[l] * g;
+            let g = ln.layer.scale[l] * (1.0 + m2 * (1.5 + 0.375 * m2));
+            let by = ln.layer.bend[l] * g;
             let (dz, kappa) = (dz[l], st[2][l]);
             let half_dz2 = 0.5 * dz * dz;
             st[0][l] += st[1][l] * dz + by * kappa * half_dz2;
@@ -257,7 +232,7 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
         let mut innovation = [0.0; LANES];
         for l in 0..LANES {
             let behind = k.behind.min(depth[l].max(0.0));
-            let h_k = 0.5 * ln.bend_now[l] * behind * behind;
+            let h_k = 0.5 * ln.layer.bend_now[l] * behind * behind;
             let predicted = st[0][l] - behind * st[1][l] + h_k * st[2][l];
             innovation[l] = measured[l] - predicted;
             for i in 0..3 {
@@ -267,7 +242,7 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
             let refused = s.is_nan()
                 || s <= 0.0
                 || (innovation[l] * innovation[l] > GATE_SIGMAS * GATE_SIGMAS * s
-                    && ln.refused[l] < MAX_REFUSED);
+                    && ln.filter.refused[l] < MAX_REFUSED);
             // No depth gained (NaN too): the filter would skip its step.
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             let still = !(dz[l] > 0.0);
@@ -285,27 +260,32 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
         ln.rng = rng;
         for l in 0..LANES {
             let (y_b, z_b) = (
-                [ln.yx[l], ln.yy[l], ln.yz[l]],
-                [ln.zx[l], ln.zy[l], ln.zz[l]],
+                [ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]],
+                [ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]],
             );
-            let (a, t, co, si) = (ln.along[l], ln.toward[l], ln.cos_phi[l], ln.sin_phi[l]);
-            ln.px[l] += z_b[0] * a + y_b[0] * t;
-            ln.py[l] += z_b[1] * a + y_b[1] * t;
-            ln.pz[l] += z_b[2] * a + y_b[2] * t;
-            ln.zx[l] = z_b[0] * co + y_b[0] * si;
-            ln.zy[l] = z_b[1] * co + y_b[1] * si;
-            ln.zz[l] = z_b[2] * co + y_b[2] * si;
-            ln.yx[l] = y_b[0] * co - z_b[0] * si;
-            ln.yy[l] = y_b[1] * co - z_b[1] * si;
-            ln.yz[l] = y_b[2] * co - z_b[2] * si;
-            ln.time[l] = next[l];
-            ln.clock[l] += 1.0;
+            let (a, t, co, si) = (
+                ln.span.along[l],
+                ln.span.toward[l],
+                ln.span.cos_phi[l],
+                ln.span.sin_phi[l],
+            );
+            ln.tip.px[l] += z_b[0] * a + y_b[0] * t;
+            ln.tip.py[l] += z_b[1] * a + y_b[1] * t;
+            ln.tip.pz[l] += z_b[2] * a + y_b[2] * t;
+            ln.tip.zx[l] = z_b[0] * co + y_b[0] * si;
+            ln.tip.zy[l] = z_b[1] * co + y_b[1] * si;
+            ln.tip.zz[l] = z_b[2] * co + y_b[2] * si;
+            ln.tip.yx[l] = y_b[0] * co - z_b[0] * si;
+            ln.tip.yy[l] = y_b[1] * co - z_b[1] * si;
+            ln.tip.yz[l] = y_b[2] * co - z_b[2] * si;
+            ln.span.time[l] = next[l];
+            ln.span.clock[l] += 1.0;
         }
         let mut tan = [0.0; LANES];
         for l in 0..LANES {
-            tan[l] = (ln.zy[l] / ln.zz[l]).abs();
-            ln.max_tan[l] = ln.max_tan[l].max(tan[l]);
-            ln.max_x[l] = ln.max_x[l].max(ln.px[l].abs());
+            tan[l] = (ln.tip.zy[l] / ln.tip.zz[l]).abs();
+            ln.sums.max_tan[l] = ln.sums.max_tan[l].max(tan[l]);
+            ln.sums.max_x[l] = ln.sums.max_x[l].max(ln.tip.px[l].abs());
         }
         for l in 0..LANES {
             for i in 0..3 {
@@ -314,65 +294,67 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
             for i in 0..3 {
                 let gi = ph[i][l] * inv[l];
                 for j in 0..3 {
-                    ln.cov[i][j][l] = c[i][j][l] - gi * ph[j][l];
+                    ln.filter.cov[i][j][l] = c[i][j][l] - gi * ph[j][l];
                 }
             }
         }
-        ln.state = st;
-        ln.refused = [0; LANES];
-        ln.at_depth = depth;
-        ln.measured = measured;
-        ln.ticked = [true; LANES];
+        ln.filter.state = st;
+        ln.filter.refused = [0; LANES];
+        ln.filter.at_depth = depth;
+        ln.last.measured = measured;
+        ln.last.ticked = [true; LANES];
         // The paper's s on the filter's estimate, and the decision.
         let mut armed = [false; LANES];
         for l in 0..LANES {
             let e = st[0][l] - k.want_y;
             let de_dt = st[1][l] * speed - 0.0 * speed;
-            ln.s[l] = k.b * de_dt + k.c * e;
+            ln.last.s[l] = k.b * de_dt + k.c * e;
             // Exactly the controller side's `since < holdoff`, negated.
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            let past = !(next[l] - ln.sensing_since[l] < k.holdoff);
+            let past = !(next[l] - ln.span.sensing_since[l] < k.holdoff);
             armed[l] = past;
-            ln.outside[l] = past && ln.s[l].abs() > k.s_s;
+            ln.last.outside[l] = past && ln.last.s[l].abs() > k.s_s;
         }
         let mut flip = [false; LANES];
         for l in 0..LANES {
-            (ln.action[l], ln.reason[l]) = if !armed[l] {
+            (ln.last.action[l], ln.last.reason[l]) = if !armed[l] {
                 (Action::Keep, Reason::Holdoff)
-            } else if depth[l] < ln.kept_until[l] {
-                (Action::Keep, ln.kept_reason[l])
+            } else if depth[l] < ln.kept.kept_until[l] {
+                (Action::Keep, ln.kept.kept_reason[l])
             } else {
                 let reading = LaneReading {
                     state: [st[0][l], st[1][l], st[2][l]],
-                    covariance: std::array::from_fn(|i| std::array::from_fn(|j| ln.cov[i][j][l])),
+                    covariance: std::array::from_fn(|i| {
+                        std::array::from_fn(|j| ln.filter.cov[i][j][l])
+                    }),
                     time: next[l],
-                    since: next[l] - ln.sensing_since[l],
+                    since: next[l] - ln.span.sensing_since[l],
                     depth: depth[l],
                 };
                 let (action, reason, until, kept) = decide(l, &reading);
-                (ln.kept_until[l], ln.kept_reason[l]) = (until, kept);
+                (ln.kept.kept_until[l], ln.kept.kept_reason[l]) = (until, kept);
                 (action, reason)
             };
-            flip[l] = ln.action[l] != Action::Keep;
+            flip[l] = ln.last.action[l] != Action::Keep;
         }
         // The error sample, the band and the angle latch, for lanes that keep their mode.
         for l in 0..LANES {
             if flip[l] {
                 continue;
             }
-            let e = ln.py[l] - sh.y_d;
+            let e = ln.tip.py[l] - sh.y_d;
             let a = e.abs();
-            ln.sum_abs[l] += a;
-            ln.sum_sq[l] += e * e;
-            ln.count[l] += 1;
-            ln.max_abs[l] = ln.max_abs[l].max(a);
-            if ln.outside[l] {
-                ln.band[l] += sh.period;
+            ln.sums.sum_abs[l] += a;
+            ln.sums.sum_sq[l] += e * e;
+            ln.sums.count[l] += 1;
+            ln.sums.max_abs[l] = ln.sums.max_abs[l].max(a);
+            if ln.last.outside[l] {
+                ln.sums.band[l] += sh.period;
             }
-            if !ln.warned[l] && tan[l] > sh.tan_max {
-                ln.warned[l] = true;
+            if !ln.sums.warned[l] && tan[l] > sh.tan_max {
+                ln.sums.warned[l] = true;
             } else if tan[l] < tan_warn_off {
-                ln.warned[l] = false;
+                ln.sums.warned[l] = false;
             }
         }
         let flip = mask(flip);
@@ -410,22 +392,26 @@ mod tests {
         };
         let mut ln = ArrivalLanes::new();
         for l in 0..LANES {
-            ln.zz[l] = 1.0;
-            ln.yy[l] = 1.0;
-            ln.pz[l] = 20.0;
-            ln.along[l] = 0.1;
-            ln.toward[l] = 1e-4 * (l as f64 + 1.0);
-            ln.cos_phi[l] = (0.002f64 * (l as f64 + 1.0)).cos();
-            ln.sin_phi[l] = (0.002f64 * (l as f64 + 1.0)).sin();
-            ln.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
-            (ln.boundary[l], ln.layer_start[l], ln.layer_end[l]) = (1e9, 0.0, 1e9);
-            ln.at_depth[l] = 19.9;
-            (ln.scale[l], ln.bend[l], ln.bend_now[l]) = (1.0, 1.0, 1.0);
-            ln.state[2][l] = 0.003;
+            ln.tip.zz[l] = 1.0;
+            ln.tip.yy[l] = 1.0;
+            ln.tip.pz[l] = 20.0;
+            ln.span.along[l] = 0.1;
+            ln.span.toward[l] = 1e-4 * (l as f64 + 1.0);
+            ln.span.cos_phi[l] = (0.002f64 * (l as f64 + 1.0)).cos();
+            ln.span.sin_phi[l] = (0.002f64 * (l as f64 + 1.0)).sin();
+            ln.span.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
+            (
+                ln.span.boundary[l],
+                ln.layer.layer_start[l],
+                ln.layer.layer_end[l],
+            ) = (1e9, 0.0, 1e9);
+            ln.filter.at_depth[l] = 19.9;
+            (ln.layer.scale[l], ln.layer.bend[l], ln.layer.bend_now[l]) = (1.0, 1.0, 1.0);
+            ln.filter.state[2][l] = 0.003;
             for i in 0..3 {
-                ln.cov[i][i][l] = [0.01, 1e-4, 4e-7][i];
+                ln.filter.cov[i][i][l] = [0.01, 1e-4, 4e-7][i];
             }
-            ln.kept_until[l] = f64::NEG_INFINITY;
+            ln.kept.kept_until[l] = f64::NEG_INFINITY;
             let st = Xoshiro256pp::seed_from_u64(l as u64).state();
             for (k, w) in st.into_iter().enumerate() {
                 ln.rng[k][l] = w;
@@ -461,12 +447,12 @@ mod tests {
             // Take the flips as done and move the stops on, so both go on.
             for l in 0..LANES {
                 if ea.flip & (1 << l) != 0 {
-                    a.bend[l] = -a.bend[l];
-                    b.bend[l] = -b.bend[l];
+                    a.layer.bend[l] = -a.layer.bend[l];
+                    b.layer.bend[l] = -b.layer.bend[l];
                 }
                 if ea.before & (1 << l) != 0 {
-                    a.limit[l] += 1.25;
-                    b.limit[l] += 1.25;
+                    a.span.limit[l] += 1.25;
+                    b.span.limit[l] += 1.25;
                 }
             }
         }

@@ -81,34 +81,39 @@ pub(super) fn tick(sh: &Shared, ln: &mut Lanes) -> Exits {
     let low_byte = _mm256_set1_epi64x(0xff);
     let exponent = _mm256_set1_epi64x((1023 + 1) << 52);
 
-    let (mut px, mut py, mut pz) = (ld!(ln.px), ld!(ln.py), ld!(ln.pz));
-    let (mut yx, mut yy, mut yz) = (ld!(ln.yx), ld!(ln.yy), ld!(ln.yz));
-    let (mut zx, mut zy, mut zz) = (ld!(ln.zx), ld!(ln.zy), ld!(ln.zz));
-    let (along, toward) = (ld!(ln.along), ld!(ln.toward));
-    let (cos_phi, sin_phi) = (ld!(ln.cos_phi), ld!(ln.sin_phi));
-    let (limit, boundary) = (ld!(ln.limit), ld!(ln.boundary));
-    let (sensing_since, bevel) = (ld!(ln.sensing_since), ld!(ln.bevel));
-    let mut clock = ld!(ln.clock);
+    let (mut px, mut py, mut pz) = (ld!(ln.tip.px), ld!(ln.tip.py), ld!(ln.tip.pz));
+    let (mut yx, mut yy, mut yz) = (ld!(ln.tip.yx), ld!(ln.tip.yy), ld!(ln.tip.yz));
+    let (mut zx, mut zy, mut zz) = (ld!(ln.tip.zx), ld!(ln.tip.zy), ld!(ln.tip.zz));
+    let (along, toward) = (ld!(ln.span.along), ld!(ln.span.toward));
+    let (cos_phi, sin_phi) = (ld!(ln.span.cos_phi), ld!(ln.span.sin_phi));
+    let (limit, boundary) = (ld!(ln.span.limit), ld!(ln.span.boundary));
+    let (sensing_since, bevel) = (ld!(ln.span.sensing_since), ld!(ln.bevel));
+    let mut clock = ld!(ln.span.clock);
     // SAFETY: each `ln.rng[k]` is four contiguous u64.
     let mut s: [__m256i; 4] =
         std::array::from_fn(|k| unsafe { _mm256_loadu_si256(ln.rng[k].as_ptr().cast()) });
-    let mut m: [__m256d; 4] = std::array::from_fn(|j| ld!(ln.m[j]));
-    let (mut sum_abs, mut sum_sq, mut max_abs) = (ld!(ln.sum_abs), ld!(ln.sum_sq), ld!(ln.max_abs));
-    let (mut max_tan, mut max_x) = (ld!(ln.max_tan), ld!(ln.max_x));
-    let mut band = ld!(ln.band);
+    let mut m: [__m256d; 4] = std::array::from_fn(|j| ld!(ln.fit.m[j]));
+    let (mut sum_abs, mut sum_sq, mut max_abs) = (
+        ld!(ln.sums.sum_abs),
+        ld!(ln.sums.sum_sq),
+        ld!(ln.sums.max_abs),
+    );
+    let (mut max_tan, mut max_x) = (ld!(ln.sums.max_tan), ld!(ln.sums.max_x));
+    let mut band = ld!(ln.sums.band);
     let warned_f: [f64; LANES] = ln
+        .sums
         .warned
         .map(|w| if w { f64::from_bits(u64::MAX) } else { 0.0 });
     let mut warned = ld!(warned_f);
     let mut ticked = false;
     // SAFETY (loads below): each array is four contiguous u64.
-    let mut pushes = unsafe { _mm256_loadu_si256(ln.pushes.as_ptr().cast()) };
-    let mut count = unsafe { _mm256_loadu_si256(ln.count.as_ptr().cast()) };
+    let mut pushes = unsafe { _mm256_loadu_si256(ln.fit.pushes.as_ptr().cast()) };
+    let mut count = unsafe { _mm256_loadu_si256(ln.sums.count.as_ptr().cast()) };
     let recompute_every = _mm256_set1_epi64x(sh.recompute_every as i64);
     let one_i = _mm256_set1_epi64x(1);
-    let mut head = ln.head;
-    assert_eq!(ln.ring.len(), n * LANES);
-    let ring = ln.ring.as_mut_ptr();
+    let mut head = ln.fit.head;
+    assert_eq!(ln.fit.ring.len(), n * LANES);
+    let ring = ln.fit.ring.as_mut_ptr();
 
     let exits = loop {
         let next = _mm256_mul_pd(clock, period);
@@ -234,9 +239,9 @@ pub(super) fn tick(sh: &Shared, ln: &mut Lanes) -> Exits {
         };
         let (value, slope) = (dot(r0), dot(r1));
         // Stored, not carried: fewer registers to spill.
-        st!(ln.measured, measured);
-        st!(ln.value, value);
-        st!(ln.slope, slope);
+        st!(ln.last.measured, measured);
+        st!(ln.last.value, value);
+        st!(ln.last.slope, slope);
         // `SlidingController::decide` on the time surface, and Table I.
         let surface = _mm256_add_pd(
             _mm256_mul_pd(b, slope),
@@ -286,43 +291,46 @@ pub(super) fn tick(sh: &Shared, ln: &mut Lanes) -> Exits {
         }
     };
 
-    st!(ln.px, px);
-    st!(ln.py, py);
-    st!(ln.pz, pz);
-    st!(ln.yx, yx);
-    st!(ln.yy, yy);
-    st!(ln.yz, yz);
-    st!(ln.zx, zx);
-    st!(ln.zy, zy);
-    st!(ln.zz, zz);
-    st!(ln.clock, clock);
+    st!(ln.tip.px, px);
+    st!(ln.tip.py, py);
+    st!(ln.tip.pz, pz);
+    st!(ln.tip.yx, yx);
+    st!(ln.tip.yy, yy);
+    st!(ln.tip.yz, yz);
+    st!(ln.tip.zx, zx);
+    st!(ln.tip.zy, zy);
+    st!(ln.tip.zz, zz);
+    st!(ln.span.clock, clock);
     if ticked {
         // The last tick's time: (clock − 1)·period is exactly the product it was computed as.
-        st!(ln.time, _mm256_mul_pd(_mm256_sub_pd(clock, one), period));
+        st!(
+            ln.span.time,
+            _mm256_mul_pd(_mm256_sub_pd(clock, one), period)
+        );
     }
     for (k, v) in s.into_iter().enumerate() {
         // SAFETY: four u64.
         unsafe { _mm256_storeu_si256(ln.rng[k].as_mut_ptr().cast(), v) };
     }
     for (j, v) in m.into_iter().enumerate() {
-        st!(ln.m[j], v);
+        st!(ln.fit.m[j], v);
     }
-    st!(ln.sum_abs, sum_abs);
-    st!(ln.sum_sq, sum_sq);
-    st!(ln.max_abs, max_abs);
-    st!(ln.max_tan, max_tan);
-    st!(ln.max_x, max_x);
-    st!(ln.band, band);
+    st!(ln.sums.sum_abs, sum_abs);
+    st!(ln.sums.sum_sq, sum_sq);
+    st!(ln.sums.max_abs, max_abs);
+    st!(ln.sums.max_tan, max_tan);
+    st!(ln.sums.max_x, max_x);
+    st!(ln.sums.band, band);
     let w = _mm256_movemask_pd(warned);
-    ln.warned = std::array::from_fn(|l| w & (1 << l) != 0);
-    ln.head = head;
+    ln.sums.warned = std::array::from_fn(|l| w & (1 << l) != 0);
+    ln.fit.head = head;
     // SAFETY: four u64 each.
     unsafe {
-        _mm256_storeu_si256(ln.pushes.as_mut_ptr().cast(), pushes);
-        _mm256_storeu_si256(ln.count.as_mut_ptr().cast(), count);
+        _mm256_storeu_si256(ln.fit.pushes.as_mut_ptr().cast(), pushes);
+        _mm256_storeu_si256(ln.sums.count.as_mut_ptr().cast(), count);
     }
     if ticked {
-        ln.ticked = [true; LANES];
+        ln.last.ticked = [true; LANES];
     }
     exits
 }

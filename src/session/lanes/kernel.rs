@@ -14,6 +14,7 @@
 
 use rand_distr::{Distribution, StandardNormal};
 
+use super::lane_state::{LaneSpans, LaneSums, LaneTips};
 use super::ziggurat;
 use crate::sensing::rng::Xoshiro256pp;
 
@@ -51,33 +52,23 @@ pub(super) struct Shared {
     pub recompute_every: u64,
 }
 
-/// The lanes' state, one array entry per lane: the tip (position p, body axes y and z), one
-/// period's arc, the stop time and depth, the clock, the controller's inputs, the generators,
-/// the fit, the metric sums and the last tick's reading and fit.
+/// The lanes' state, structure-of-arrays by concern: the tips, their spans, the bevels, the
+/// generators, the fits, the metric sums and the last tick's reading and fit.
 #[derive(Debug, Clone)]
 pub(super) struct Lanes {
-    pub px: F,
-    pub py: F,
-    pub pz: F,
-    pub yx: F,
-    pub yy: F,
-    pub yz: F,
-    pub zx: F,
-    pub zy: F,
-    pub zz: F,
-    pub along: F,
-    pub toward: F,
-    pub cos_phi: F,
-    pub sin_phi: F,
-    pub limit: F,
-    pub boundary: F,
-    /// The next clock slot's index, as a float (exact below 2^53).
-    pub clock: F,
-    pub time: F,
-    pub sensing_since: F,
+    pub tip: LaneTips,
+    pub span: LaneSpans,
     pub bevel: F,
     /// Generator state word k of each lane.
     pub rng: [[u64; LANES]; 4],
+    pub fit: LaneFits,
+    pub sums: LaneSums,
+    pub last: LaneFitTicks,
+}
+
+/// Each lane's time fit in its steady state.
+#[derive(Debug, Clone)]
+pub(super) struct LaneFits {
     /// Fit moment j of each lane.
     pub m: [F; 4],
     /// The fits' rings, interleaved: slot i of lane l is `ring[i * LANES + l]`. The lanes share
@@ -85,16 +76,11 @@ pub(super) struct Lanes {
     pub ring: Vec<f64>,
     pub head: usize,
     pub pushes: [u64; LANES],
-    pub sum_abs: F,
-    pub sum_sq: F,
-    pub max_abs: F,
-    pub max_tan: F,
-    pub max_x: F,
-    /// Time past Table I's band after the hold-off, s (`TrialMetrics::outside_band_s`).
-    pub band: F,
-    pub count: [u64; LANES],
-    pub warned: [bool; LANES],
-    /// The last tick's reading, fit value and slope (valid where `ticked`).
+}
+
+/// Each lane's last tick: the reading, the fit's value and slope (valid where `ticked`).
+#[derive(Debug, Clone, Default)]
+pub(super) struct LaneFitTicks {
     pub measured: F,
     pub value: F,
     pub slope: F,
@@ -104,44 +90,19 @@ pub(super) struct Lanes {
 impl Lanes {
     /// Empty lanes for fits of `window` samples.
     pub fn new(window: usize) -> Self {
-        let z = [0.0; LANES];
         Self {
-            px: z,
-            py: z,
-            pz: z,
-            yx: z,
-            yy: z,
-            yz: z,
-            zx: z,
-            zy: z,
-            zz: z,
-            along: z,
-            toward: z,
-            cos_phi: z,
-            sin_phi: z,
-            limit: z,
-            boundary: z,
-            clock: z,
-            time: z,
-            sensing_since: z,
-            bevel: z,
+            tip: LaneTips::default(),
+            span: LaneSpans::default(),
+            bevel: [0.0; LANES],
             rng: [[0; LANES]; 4],
-            m: [z; 4],
-            ring: vec![0.0; window * LANES],
-            head: 0,
-            pushes: [0; LANES],
-            sum_abs: z,
-            sum_sq: z,
-            max_abs: z,
-            max_tan: z,
-            max_x: z,
-            band: z,
-            count: [0; LANES],
-            warned: [false; LANES],
-            measured: z,
-            value: z,
-            slope: z,
-            ticked: [false; LANES],
+            fit: LaneFits {
+                m: [[0.0; LANES]; 4],
+                ring: vec![0.0; window * LANES],
+                head: 0,
+                pushes: [0; LANES],
+            },
+            sums: LaneSums::default(),
+            last: LaneFitTicks::default(),
         }
     }
 }
@@ -228,16 +189,18 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
         let mut next = [0.0; LANES];
         let mut before = [false; LANES];
         for l in 0..LANES {
-            next[l] = ln.clock[l] * sh.period;
-            let z_after = ln.pz[l] + (ln.zz[l] * ln.along[l] + ln.yz[l] * ln.toward[l]);
-            before[l] = next[l] >= ln.limit[l]
-                || z_after >= ln.boundary[l]
-                || ln.pushes[l] + 1 == sh.recompute_every;
+            next[l] = ln.span.clock[l] * sh.period;
+            let z_after =
+                ln.tip.pz[l] + (ln.tip.zz[l] * ln.span.along[l] + ln.tip.yz[l] * ln.span.toward[l]);
+            before[l] = next[l] >= ln.span.limit[l]
+                || z_after >= ln.span.boundary[l]
+                || ln.fit.pushes[l] + 1 == sh.recompute_every;
         }
         // The tip after the tick (y only: the reading needs it) and the reading.
         let mut y_new = [0.0; LANES];
         for l in 0..LANES {
-            y_new[l] = ln.py[l] + (ln.zy[l] * ln.along[l] + ln.yy[l] * ln.toward[l]);
+            y_new[l] =
+                ln.tip.py[l] + (ln.tip.zy[l] * ln.span.along[l] + ln.tip.yy[l] * ln.span.toward[l]);
         }
         let (s, measured) = readings(sh.noise, &ln.rng, &y_new);
         for l in 0..LANES {
@@ -254,44 +217,54 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
         ln.rng = s;
         for l in 0..LANES {
             let (y_b, z_b) = (
-                [ln.yx[l], ln.yy[l], ln.yz[l]],
-                [ln.zx[l], ln.zy[l], ln.zz[l]],
+                [ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]],
+                [ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]],
             );
-            let (a, t, c, si) = (ln.along[l], ln.toward[l], ln.cos_phi[l], ln.sin_phi[l]);
-            ln.px[l] += z_b[0] * a + y_b[0] * t;
-            ln.py[l] += z_b[1] * a + y_b[1] * t;
-            ln.pz[l] += z_b[2] * a + y_b[2] * t;
-            ln.zx[l] = z_b[0] * c + y_b[0] * si;
-            ln.zy[l] = z_b[1] * c + y_b[1] * si;
-            ln.zz[l] = z_b[2] * c + y_b[2] * si;
-            ln.yx[l] = y_b[0] * c - z_b[0] * si;
-            ln.yy[l] = y_b[1] * c - z_b[1] * si;
-            ln.yz[l] = y_b[2] * c - z_b[2] * si;
-            ln.time[l] = next[l];
-            ln.clock[l] += 1.0;
+            let (a, t, c, si) = (
+                ln.span.along[l],
+                ln.span.toward[l],
+                ln.span.cos_phi[l],
+                ln.span.sin_phi[l],
+            );
+            ln.tip.px[l] += z_b[0] * a + y_b[0] * t;
+            ln.tip.py[l] += z_b[1] * a + y_b[1] * t;
+            ln.tip.pz[l] += z_b[2] * a + y_b[2] * t;
+            ln.tip.zx[l] = z_b[0] * c + y_b[0] * si;
+            ln.tip.zy[l] = z_b[1] * c + y_b[1] * si;
+            ln.tip.zz[l] = z_b[2] * c + y_b[2] * si;
+            ln.tip.yx[l] = y_b[0] * c - z_b[0] * si;
+            ln.tip.yy[l] = y_b[1] * c - z_b[1] * si;
+            ln.tip.yz[l] = y_b[2] * c - z_b[2] * si;
+            ln.span.time[l] = next[l];
+            ln.span.clock[l] += 1.0;
         }
         let mut tan = [0.0; LANES];
         for l in 0..LANES {
-            tan[l] = (ln.zy[l] / ln.zz[l]).abs();
-            ln.max_tan[l] = ln.max_tan[l].max(tan[l]);
-            ln.max_x[l] = ln.max_x[l].max(ln.px[l].abs());
+            tan[l] = (ln.tip.zy[l] / ln.tip.zz[l]).abs();
+            ln.sums.max_tan[l] = ln.sums.max_tan[l].max(tan[l]);
+            ln.sums.max_x[l] = ln.sums.max_x[l].max(ln.tip.px[l].abs());
         }
         // The fit (`TimePolyfit::push_full`).
-        ln.head += 1;
-        if ln.head == n {
-            ln.head = 0;
+        ln.fit.head += 1;
+        if ln.fit.head == n {
+            ln.fit.head = 0;
         }
-        let slots = &mut ln.ring[ln.head * LANES..(ln.head + 1) * LANES];
+        let slots = &mut ln.fit.ring[ln.fit.head * LANES..(ln.fit.head + 1) * LANES];
         let mut leaving = [0.0; LANES];
         leaving.copy_from_slice(slots);
         slots.copy_from_slice(&measured);
-        for p in &mut ln.pushes {
+        for p in &mut ln.fit.pushes {
             *p += 1;
         }
         let mut flip = [false; LANES];
         let mut outside = [false; LANES];
         for l in 0..LANES {
-            let [m0, m1, m2, m3] = [ln.m[0][l], ln.m[1][l], ln.m[2][l], ln.m[3][l]];
+            let [m0, m1, m2, m3] = [
+                ln.fit.m[0][l],
+                ln.fit.m[1][l],
+                ln.fit.m[2][l],
+                ln.fit.m[3][l],
+            ];
             let n1 = m1 + c10 * m0;
             let n2 = m2 + c20 * m0 + c21 * m1;
             let n3 = m3 + c30 * m0 + c31 * m1 + c32 * m2;
@@ -301,41 +274,46 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
                 n2 - leaving[l],
                 n3 - leaving[l],
             ];
-            (ln.m[0][l], ln.m[1][l], ln.m[2][l], ln.m[3][l]) = (d[0], d[1], d[2], d[3]);
+            (
+                ln.fit.m[0][l],
+                ln.fit.m[1][l],
+                ln.fit.m[2][l],
+                ln.fit.m[3][l],
+            ) = (d[0], d[1], d[2], d[3]);
             let value = r0[0] * d[0] + r0[1] * d[1] + r0[2] * d[2] + r0[3] * d[3];
             let slope = r1[0] * d[0] + r1[1] * d[1] + r1[2] * d[2] + r1[3] * d[3];
-            ln.measured[l] = measured[l];
-            ln.value[l] = value;
-            ln.slope[l] = slope;
+            ln.last.measured[l] = measured[l];
+            ln.last.value[l] = value;
+            ln.last.slope[l] = slope;
             // `SlidingController::decide` on the time surface, and Table I.
             let s = sh.b * slope + sh.c * (value - sh.y_d);
             // Exactly the controller's `since < holdoff`, negated (true for NaN, as there).
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            let armed = !(next[l] - ln.sensing_since[l] < sh.holdoff);
+            let armed = !(next[l] - ln.span.sensing_since[l] < sh.holdoff);
             flip[l] = armed
                 && ((s > sh.s_s && ln.bevel[l] != -1.0) || (s < -sh.s_s && ln.bevel[l] != 1.0));
             outside[l] = armed && s.abs() > sh.s_s;
         }
-        ln.ticked = [true; LANES];
+        ln.last.ticked = [true; LANES];
         // The error sample and the angle latch (`Session::check_angle` without an event: the
         // lanes' observer takes none), for lanes that keep their mode.
         for l in 0..LANES {
             if flip[l] {
                 continue;
             }
-            let e = ln.py[l] - sh.y_d;
+            let e = ln.tip.py[l] - sh.y_d;
             let a = e.abs();
-            ln.sum_abs[l] += a;
-            ln.sum_sq[l] += e * e;
-            ln.count[l] += 1;
-            ln.max_abs[l] = ln.max_abs[l].max(a);
+            ln.sums.sum_abs[l] += a;
+            ln.sums.sum_sq[l] += e * e;
+            ln.sums.count[l] += 1;
+            ln.sums.max_abs[l] = ln.sums.max_abs[l].max(a);
             if outside[l] {
-                ln.band[l] += sh.period;
+                ln.sums.band[l] += sh.period;
             }
-            if !ln.warned[l] && tan[l] > sh.tan_max {
-                ln.warned[l] = true;
+            if !ln.sums.warned[l] && tan[l] > sh.tan_max {
+                ln.sums.warned[l] = true;
             } else if tan[l] < tan_warn_off {
-                ln.warned[l] = false;
+                ln.sums.warned[l] = false;
             }
         }
         let flip = mask(flip);
@@ -368,14 +346,14 @@ mod tests {
         };
         let mut ln = Lanes::new(8);
         for l in 0..LANES {
-            ln.zz[l] = 1.0;
-            ln.yy[l] = 1.0;
-            ln.along[l] = 0.1;
-            ln.toward[l] = 1e-4 * (l as f64 + 1.0);
-            ln.cos_phi[l] = (0.002f64 * (l as f64 + 1.0)).cos();
-            ln.sin_phi[l] = (0.002f64 * (l as f64 + 1.0)).sin();
-            ln.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
-            ln.boundary[l] = 1e9;
+            ln.tip.zz[l] = 1.0;
+            ln.tip.yy[l] = 1.0;
+            ln.span.along[l] = 0.1;
+            ln.span.toward[l] = 1e-4 * (l as f64 + 1.0);
+            ln.span.cos_phi[l] = (0.002f64 * (l as f64 + 1.0)).cos();
+            ln.span.sin_phi[l] = (0.002f64 * (l as f64 + 1.0)).sin();
+            ln.span.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
+            ln.span.boundary[l] = 1e9;
             ln.bevel[l] = 1.0;
             let st = Xoshiro256pp::seed_from_u64(l as u64).state();
             for (k, w) in st.into_iter().enumerate() {
@@ -399,8 +377,8 @@ mod tests {
                     b.bevel[l] = -b.bevel[l];
                 }
                 if ea.before & (1 << l) != 0 {
-                    a.limit[l] += 1.25;
-                    b.limit[l] += 1.25;
+                    a.span.limit[l] += 1.25;
+                    b.span.limit[l] += 1.25;
                 }
             }
         }

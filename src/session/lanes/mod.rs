@@ -15,6 +15,7 @@ mod arrival_kernel;
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 mod kernel;
+mod lane_state;
 mod paper;
 mod ziggurat;
 

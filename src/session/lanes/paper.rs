@@ -122,25 +122,30 @@ impl Session {
             unreachable!("lane_span admits spatial needles only");
         };
         let (p, y, z) = (tip.position, tip.frame.y_axis, tip.frame.z_axis);
-        (ln.px[l], ln.py[l], ln.pz[l]) = (p.x, p.y, p.z);
-        (ln.yx[l], ln.yy[l], ln.yz[l]) = (y.x, y.y, y.z);
-        (ln.zx[l], ln.zy[l], ln.zz[l]) = (z.x, z.y, z.z);
+        (ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]) = (p.x, p.y, p.z);
+        (ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]) = (y.x, y.y, y.z);
+        (ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]) = (z.x, z.y, z.z);
         let a = span.arc;
-        (ln.along[l], ln.toward[l], ln.cos_phi[l], ln.sin_phi[l]) =
-            (a.along, a.toward, a.cos_phi, a.sin_phi);
-        ln.limit[l] = span.limit;
-        ln.boundary[l] = span.boundary;
-        ln.clock[l] = self.clock.clock_index as f64;
-        ln.time[l] = self.clock.time;
-        ln.sensing_since[l] = span.sensing_since;
+        (
+            ln.span.along[l],
+            ln.span.toward[l],
+            ln.span.cos_phi[l],
+            ln.span.sin_phi[l],
+        ) = (a.along, a.toward, a.cos_phi, a.sin_phi);
+        ln.span.limit[l] = span.limit;
+        ln.span.boundary[l] = span.boundary;
+        ln.span.clock[l] = self.clock.clock_index as f64;
+        ln.span.time[l] = self.clock.time;
+        ln.span.sensing_since[l] = span.sensing_since;
         ln.bevel[l] = self.steer.schedule.bevel as f64;
         let acc = &self.measured.accumulator;
-        (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]) = (acc.sum_abs, acc.sum_sq, acc.max_abs);
-        (ln.max_tan[l], ln.max_x[l]) = (acc.max_tan_theta, acc.max_x);
-        ln.band[l] = acc.outside_band;
-        ln.count[l] = acc.n as u64;
-        ln.warned[l] = self.measured.angle_warned;
-        ln.ticked[l] = false;
+        (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]) =
+            (acc.sum_abs, acc.sum_sq, acc.max_abs);
+        (ln.sums.max_tan[l], ln.sums.max_x[l]) = (acc.max_tan_theta, acc.max_x);
+        ln.sums.band[l] = acc.outside_band;
+        ln.sums.count[l] = acc.n as u64;
+        ln.sums.warned[l] = self.measured.angle_warned;
+        ln.last.ticked[l] = false;
         let (_, rng) = self
             .sensors
             .tracker
@@ -159,17 +164,21 @@ impl Session {
         let n = ring.len();
         // Rotate the ring so that its newest slot is the lanes' common head: slot i goes to
         // (i + d) mod n.
-        let d = (ln.head + n - head) % n;
+        let d = (ln.fit.head + n - head) % n;
         let (wrap, rest) = ring.split_at(n - d);
-        for (to, v) in ln.ring[d * LANES + l..].iter_mut().step_by(LANES).zip(wrap) {
+        for (to, v) in ln.fit.ring[d * LANES + l..]
+            .iter_mut()
+            .step_by(LANES)
+            .zip(wrap)
+        {
             *to = *v;
         }
-        for (to, v) in ln.ring[l..].iter_mut().step_by(LANES).zip(rest) {
+        for (to, v) in ln.fit.ring[l..].iter_mut().step_by(LANES).zip(rest) {
             *to = *v;
         }
-        ln.pushes[l] = pushes as u64;
+        ln.fit.pushes[l] = pushes as u64;
         for (j, m) in data.into_iter().enumerate() {
-            ln.m[j][l] = m;
+            ln.fit.m[j][l] = m;
         }
     }
 
@@ -178,17 +187,18 @@ impl Session {
         let Needle::Spatial(tip) = self.plant.needle_mut() else {
             unreachable!("lanes hold spatial needles only");
         };
-        tip.position = DVec3::new(ln.px[l], ln.py[l], ln.pz[l]);
-        tip.frame.y_axis = DVec3::new(ln.yx[l], ln.yy[l], ln.yz[l]);
-        tip.frame.z_axis = DVec3::new(ln.zx[l], ln.zy[l], ln.zz[l]);
-        self.clock.time = ln.time[l];
-        self.clock.clock_index = ln.clock[l] as u64;
+        tip.position = DVec3::new(ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]);
+        tip.frame.y_axis = DVec3::new(ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]);
+        tip.frame.z_axis = DVec3::new(ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]);
+        self.clock.time = ln.span.time[l];
+        self.clock.clock_index = ln.span.clock[l] as u64;
         let acc = &mut self.measured.accumulator;
-        (acc.sum_abs, acc.sum_sq, acc.max_abs) = (ln.sum_abs[l], ln.sum_sq[l], ln.max_abs[l]);
-        (acc.max_tan_theta, acc.max_x) = (ln.max_tan[l], ln.max_x[l]);
-        acc.outside_band = ln.band[l];
-        acc.n = ln.count[l] as u32;
-        self.measured.angle_warned = ln.warned[l];
+        (acc.sum_abs, acc.sum_sq, acc.max_abs) =
+            (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]);
+        (acc.max_tan_theta, acc.max_x) = (ln.sums.max_tan[l], ln.sums.max_x[l]);
+        acc.outside_band = ln.sums.band[l];
+        acc.n = ln.sums.count[l] as u32;
+        self.measured.angle_warned = ln.sums.warned[l];
         let (_, rng) = self
             .sensors
             .tracker
@@ -201,14 +211,16 @@ impl Session {
             .estimator
             .plain_time_fit()
             .expect("a lane's fit");
-        let data = std::array::from_fn(|j| ln.m[j][l]);
-        let slot = |i: usize| ln.ring[i * LANES + l];
-        fit.set_steady_state(slot, ln.head, ln.pushes[l] as usize, data);
-        if ln.ticked[l] {
+        let data = std::array::from_fn(|j| ln.fit.m[j][l]);
+        let slot = |i: usize| ln.fit.ring[i * LANES + l];
+        fit.set_steady_state(slot, ln.fit.head, ln.fit.pushes[l] as usize, data);
+        if ln.last.ticked[l] {
             let speed = self.plant.speed();
-            self.steer.estimation.last_measured = Some(ln.measured[l]);
-            self.steer.estimation.last_estimate = Some(estimate(ln.value[l], ln.slope[l], speed));
-            self.steer.last_decision = Some(self.lane_decision_at(ln.value[l], ln.slope[l]));
+            self.steer.estimation.last_measured = Some(ln.last.measured[l]);
+            self.steer.estimation.last_estimate =
+                Some(estimate(ln.last.value[l], ln.last.slope[l], speed));
+            self.steer.last_decision =
+                Some(self.lane_decision_at(ln.last.value[l], ln.last.slope[l]));
         }
     }
 
