@@ -8,9 +8,10 @@ impl AppModel {
         self.live.link_urls().is_some()
     }
 
-    /// Whether the run shown is a linked one: live while linked, or a linked session's replay.
+    /// Whether the run shown is a linked one, live or replayed: what it shows was measured,
+    /// with no simulated truth behind it.
     pub fn shows_linked_run(&self) -> bool {
-        self.shown().is_measured()
+        self.shown().session().is_none()
     }
 
     /// The newest ultrasound frame of the linked run shown: live, the newest received; in a

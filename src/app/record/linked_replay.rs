@@ -130,10 +130,6 @@ impl ClinicianRun for LinkedPlayback {
         (self.is_finished(), self.view().metrics(self.run.finish()))
     }
 
-    fn is_measured(&self) -> bool {
-        true
-    }
-
     fn received_image(&self) -> Option<Arc<ReceivedImage>> {
         self.run.received_image().cloned()
     }

@@ -103,13 +103,8 @@ pub trait ClinicianRun {
     /// measured over a link.
     fn summary(&self) -> (bool, TrialMetrics);
 
-    /// Whether what is shown was measured (a linked run, live or replayed) rather than
-    /// simulated.
-    fn is_measured(&self) -> bool {
-        false
-    }
-
-    /// The simulated session, with its truth (its tracker's frames), if this is one.
+    /// The simulated session, with its truth (its tracker's frames), if this is one: `None`
+    /// means what is shown was measured (a linked run, live or replayed).
     fn session(&self) -> Option<&Session> {
         None
     }

@@ -10,10 +10,15 @@ use std::time::{Duration, Instant};
 
 use crate::events::Alarm;
 use crate::events::{Event, Observer, Tick};
+use crate::insertion::{Insertion, Step};
 use crate::link::{ConnectionStatus, LinkedFinish, LinkedRun, MeasuredView, ReceivedImage};
 use crate::scenario::Scenario;
 use crate::scene::{PathPoint, SceneSnapshot, SceneStatic};
 use crate::steering::Authority;
+
+/// How long one pump of the worker lasts, s (its loop then reads the clinician's controls
+/// again).
+const PUMP_STEP_S: f64 = 0.005;
 use crate::steering::Resume;
 
 /// What the worker reports to the UI.
@@ -209,7 +214,7 @@ impl Drop for LinkWorker {
     }
 }
 
-/// Not a call of `insertion::drive`: between pumps the clinician's presses, flips and changes of
+/// Not a call of `insertion::drive` (each step is one `Insertion::take_step`): between pumps the clinician's presses, flips and changes of
 /// authority reach the run (a pace only says the next step), and the worker goes on after the
 /// run ends, keeping the zero-speed heartbeat until the clinician disconnects.
 fn worker(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
@@ -240,7 +245,13 @@ fn worker(mut run: LinkedRun, controls: &Mutex<Controls>, tx: &Sender<Feed>) {
         if flip && let Some(reaction) = run.clinician_flip(&mut obs) {
             let _ = tx.send(Feed::Flipped(reaction));
         }
-        run.pump(requested, Duration::from_millis(5), &mut obs);
+        // One step through the run interface: 5 ms of the pump at the clinician's speed.
+        let step = Step::Commanded {
+            dt: PUMP_STEP_S,
+            speed: requested,
+        };
+        // A linked run's steps cannot fail (the pump returns after its budget).
+        let _ = run.take_step(step, &mut obs);
         let samples = run.stats().tracker_samples;
         let elapsed = window.0.elapsed().as_secs_f64();
         if elapsed >= 1.0 {

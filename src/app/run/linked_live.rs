@@ -87,10 +87,6 @@ impl ClinicianRun for LiveLinkedRun {
         )
     }
 
-    fn is_measured(&self) -> bool {
-        true
-    }
-
     fn link_status(&self) -> Option<&LinkStatus> {
         Some(&self.status)
     }

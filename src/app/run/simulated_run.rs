@@ -2,6 +2,7 @@
 //! reaction times), advanced together, behind [`ClinicianRun`]. Used for the live session and
 //! for a simulated recording's replay.
 
+use crate::insertion::{Insertion, Step};
 use crate::plant::TrialDraw;
 use crate::scenario::{Scenario, WorldEdit};
 use crate::scene::{SceneSnapshot, SceneStatic};
@@ -93,7 +94,11 @@ impl SimulatedRun {
         let mut obs = self.views.fanout(recorder);
         match input {
             ClinicianInput::Step { dt, speed } => {
-                self.session.step(dt, speed, &mut obs);
+                // Through the one run interface, as every driver steps a run.
+                let step = Step::Commanded { dt, speed };
+                self.session
+                    .take_step(step, &mut obs)
+                    .expect("a session's steps always move");
                 if self.keep_profile {
                     crate::teaching::push_step(&mut self.profile, dt, speed);
                 }
