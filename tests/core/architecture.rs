@@ -432,3 +432,92 @@ fn each_layer_uses_only_its_own_and_the_layers_above_it() {
         "{planted:?}"
     );
 }
+
+/// The layers of docs/architecture.md's table (`| N. … | `a`, `b` | … |`), top first.
+fn documented_layers(doc: &str) -> Vec<Vec<String>> {
+    let section = doc
+        .split("## The modules in layers")
+        .nth(1)
+        .and_then(|s| s.split("\n## ").next())
+        .unwrap_or("");
+    section
+        .lines()
+        .filter_map(|l| {
+            let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+            let first = cells.get(1)?;
+            first
+                .split('.')
+                .next()?
+                .parse::<usize>()
+                .ok()
+                .map(|_| cells.get(2).copied().unwrap_or(""))
+        })
+        .map(|modules| {
+            modules
+                .split(',')
+                .map(|m| m.trim().trim_matches('`').to_string())
+                .filter(|m| !m.is_empty())
+                .collect()
+        })
+        .collect()
+}
+
+/// What is wrong between the maps: docs/architecture.md's layer table against [`LAYERS`], and
+/// `src/lib.rs`'s modules against both and against its own doc comment's map.
+fn map_mismatches(doc: &str, lib: &str) -> Vec<String> {
+    let mut wrong = Vec::new();
+    let documented = documented_layers(doc);
+    let checked: Vec<Vec<String>> = LAYERS
+        .iter()
+        .map(|l| l.iter().map(|m| m.to_string()).collect())
+        .collect();
+    if documented != checked {
+        wrong.push(format!(
+            "docs/architecture.md's layers {documented:?} are not the test's {checked:?}"
+        ));
+    }
+    let map: String = lib
+        .lines()
+        .filter(|l| l.starts_with("//!"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    for l in lib.lines() {
+        let Some(m) = l
+            .trim()
+            .strip_prefix("pub mod ")
+            .or_else(|| l.trim().strip_prefix("mod "))
+            .and_then(|r| r.strip_suffix(';'))
+        else {
+            continue;
+        };
+        if !checked.iter().any(|layer| layer.iter().any(|x| x == m)) {
+            wrong.push(format!("{m} is on no layer of docs/architecture.md"));
+        }
+        if !map.contains(&format!("`{m}`")) {
+            wrong.push(format!("{m} is not in src/lib.rs's map"));
+        }
+    }
+    wrong
+}
+
+#[test]
+fn the_maps_name_every_module_on_its_layer() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let doc = std::fs::read_to_string(format!("{root}/docs/architecture.md")).unwrap();
+    let lib = std::fs::read_to_string(format!("{root}/src/lib.rs")).unwrap();
+    let wrong = map_mismatches(&doc, &lib);
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+    // A module added to lib.rs but to neither map, and a layer reordered in the doc, are found.
+    let planted_lib = format!("{lib}\npub mod planted;\n");
+    let planted_doc = doc.replacen("| 5. what is shown", "| 5. what is shown, moved", 1);
+    let swapped = planted_doc.replacen("`scene` |", "`steering` |", 1);
+    let found = map_mismatches(&swapped, &planted_lib);
+    assert!(
+        found.iter().any(|w| w.contains("planted is on no layer"))
+            && found
+                .iter()
+                .any(|w| w.contains("planted is not in src/lib.rs's map"))
+            && found.iter().any(|w| w.contains("are not the test's")),
+        "{found:?}"
+    );
+}

@@ -13,8 +13,8 @@
 // Lane loops index several arrays with the same lane: the index form is the vector form.
 #![allow(clippy::needless_range_loop)]
 
-use super::kernel::{Exits, F, LANES, mask, readings};
-use super::lane_state::{LaneSpans, LaneSums, LaneTips};
+use super::kernel::{Exits, mask, readings};
+use super::lane_state::{F, LANES, LaneSpans, LaneSums, LaneTips};
 use crate::control::{Action, Reason};
 use crate::steering::{ArrivalLaneConstants, TipFilter};
 

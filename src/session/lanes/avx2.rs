@@ -8,7 +8,8 @@ use std::arch::x86_64::*;
 
 use rand_distr::{Distribution, StandardNormal};
 
-use super::kernel::{Exits, LANES, Lanes, Shared};
+use super::kernel::{Exits, Lanes, Shared};
+use super::lane_state::LANES;
 use super::ziggurat::ZIG_NORM_X;
 use crate::sensing::rng::Xoshiro256pp;
 

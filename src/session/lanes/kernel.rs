@@ -14,14 +14,10 @@
 
 use rand_distr::{Distribution, StandardNormal};
 
+use super::lane_state::{F, LANES};
 use super::lane_state::{LaneSpans, LaneSums, LaneTips};
 use super::ziggurat;
 use crate::sensing::rng::Xoshiro256pp;
-
-/// Trials per lock-step batch: one AVX2 register of f64.
-pub const LANES: usize = 4;
-
-pub(super) type F = [f64; LANES];
 
 /// What every lane shares: the scenario's constants.
 #[derive(Debug, Clone, Copy, PartialEq)]

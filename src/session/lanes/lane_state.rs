@@ -1,7 +1,11 @@
 //! The lane state both kernels share, structure-of-arrays (one entry per lane): the tips, the
 //! spans they cruise, and the metric sums.
 
-use super::kernel::F;
+/// Trials per lock-step batch: one AVX2 register of f64.
+pub const LANES: usize = 4;
+
+/// One f64 per lane.
+pub(super) type F = [f64; LANES];
 
 /// Each lane's tip: position p and body axes y and z.
 #[derive(Debug, Clone, Default)]
@@ -42,6 +46,6 @@ pub(super) struct LaneSums {
     pub max_x: F,
     /// Time past Table I's band after the hold-off, s (`TrialMetrics::outside_band_s`).
     pub band: F,
-    pub count: [u64; super::kernel::LANES],
-    pub warned: [bool; super::kernel::LANES],
+    pub count: [u64; LANES],
+    pub warned: [bool; LANES],
 }

@@ -22,7 +22,7 @@ mod ziggurat;
 use std::ops::Range;
 
 use kernel::Exits;
-pub use kernel::LANES;
+pub use lane_state::LANES;
 
 use super::cruise::{Exit, Span};
 use super::{Session, TrialMetrics};

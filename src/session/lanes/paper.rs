@@ -3,7 +3,8 @@
 
 use glam::DVec3;
 
-use super::kernel::{self, Exits, LANES, Lanes, Shared};
+use super::kernel::{self, Exits, Lanes, Shared};
+use super::lane_state::LANES;
 use super::{Kernel, Slots};
 use crate::control::SlidingController;
 use crate::plant::Needle;
