@@ -697,7 +697,7 @@ fn linked_with_ultrasound_frames_the_app_gets_the_probe_frame_and_its_plane_and_
         .expect("sessions")
         .map(|e| e.expect("entry").path())
         .find(|d| d.join(needlesteer::link::JOURNAL_FILE).exists())
-        .expect("the linked session's folder");
+        .expect("the linked run's folder");
     assert!(m.open_replay(&session), "{:?}", m.notice);
     assert!(m.shows_linked_run());
     m.seek_replay(0.0);

@@ -15,7 +15,7 @@ impl AppModel {
     }
 
     /// The newest ultrasound frame of the linked run shown: live, the newest received; in a
-    /// linked session's replay, the newest its journal kept at the slider's instant.
+    /// linked run's replay, the newest its journal kept at the slider's instant.
     pub fn received_image(&self) -> Option<std::sync::Arc<crate::link::ReceivedImage>> {
         self.shown().received_image()
     }

@@ -318,7 +318,7 @@ impl AppModel {
     }
 
     /// Start the scenario again (a new recording folder); keeps the mode and the set speed. A
-    /// linked run starts a new linked session with the same tracker and robot.
+    /// linked run starts a new linked run with the same tracker and robot.
     pub fn reset(&mut self) {
         if self.is_linked() {
             self.connect_link();

@@ -11,10 +11,10 @@ use super::{amber, bad, good};
 pub fn show(ui: &mut egui::Ui, model: &mut AppModel) {
     ui.heading("Rig");
     if model.replay().is_some_and(|r| r.linked().is_some()) {
-        // The view shows a linked session's journal; this panel is about the live rig.
+        // The view shows a linked run's journal; this panel is about the live rig.
         ui.label(
             RichText::new(
-                "replaying a linked session: what its tracker and robot reported, from its \
+                "replaying a linked run: what its tracker and robot reported, from its \
                  journal. Below: the live rig.",
             )
             .color(amber())

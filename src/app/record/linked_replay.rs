@@ -19,7 +19,7 @@ use crate::scene::{SceneSnapshot, SceneStatic};
 use crate::session::TrialMetrics;
 use crate::steering::{Authority, Resume};
 
-/// A linked session's journal opened for replay.
+/// A linked run's journal opened for replay.
 pub struct LinkedPlayback {
     records: Vec<LinkRecord>,
     scenario: Scenario,

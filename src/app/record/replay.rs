@@ -43,7 +43,7 @@ pub struct Replay {
 pub enum ReplayedRun {
     /// A simulated session, rebuilt from the scenario, the seed and the clinician's inputs.
     Simulated(Box<SimulatedRun>),
-    /// A linked session's journal, replayed through the controller side.
+    /// A linked run's journal, replayed through the controller side.
     Linked(Box<LinkedPlayback>),
 }
 
@@ -142,7 +142,7 @@ impl Replay {
         }
     }
 
-    /// A linked session's journal replay, if this is one.
+    /// A linked run's journal replay, if this is one.
     pub fn linked(&self) -> Option<&LinkedPlayback> {
         match &self.run {
             ReplayedRun::Linked(l) => Some(l.as_ref()),
@@ -150,12 +150,12 @@ impl Replay {
         }
     }
 
-    /// Replayed time, s (simulated; for a linked session, since the run started).
+    /// Replayed time, s (simulated; for a linked run, since the run started).
     pub fn time(&self) -> f64 {
         self.shown().time()
     }
 
-    /// Move to time `t` (s): forward by applying inputs (a linked session: journal records),
+    /// Move to time `t` (s): forward by applying inputs (a linked run: journal records),
     /// backward by re-running. Not a call of `insertion::drive`: what moves the run is the
     /// clinician's recorded inputs (steps, presses, flips, authority, edits of the world), not a
     /// pace of steps.

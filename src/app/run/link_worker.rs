@@ -133,7 +133,7 @@ impl LinkWorker {
         if let Some(path) = journal
             && let Err(e) = run.journal_to(path)
         {
-            eprintln!("warning: {e}: this linked session cannot be replayed");
+            eprintln!("warning: {e}: this linked run cannot be replayed");
         }
         run.set_authority(authority);
         let controls = Arc::new(Mutex::new(Controls {

@@ -46,12 +46,12 @@ pub fn flip_cue(snap: &SceneSnapshot<'_>, advice: bool) -> FlipCue {
 }
 
 /// The alarm in force on the run the view shows: a linked run's guard (the live one, or a
-/// linked session's replay at the slider's instant), or in a simulation the hold before an
+/// linked run's replay at the slider's instant), or in a simulation the hold before an
 /// obstacle that the snapshot reports. While a data alarm stands, the overlay withholds what it
 /// would derive from the tracked data.
 pub fn alarm_in_force(model: &AppModel) -> Option<Alarm> {
     if let Some(linked) = model.replay().and_then(|r| r.linked()) {
-        // A linked session's replay: the alarm the live run had at the slider's instant.
+        // A linked run's replay: the alarm the live run had at the slider's instant.
         return linked.run().alarm();
     }
     if model.is_linked() && model.replay().is_none() {
