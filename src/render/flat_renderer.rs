@@ -67,11 +67,7 @@ impl FlatRenderer {
 
     /// Draw them (translucent).
     pub(super) fn draw(&self, pass: &mut wgpu::RenderPass<'_>, p: &Pipelines, d: &FlatDraw) {
-        let bytes = u64::from(d.vertices) * std::mem::size_of::<FlatVertex>() as u64;
-        if let Some(v) = self.buffer.slice(bytes) {
-            pass.set_pipeline(&p.flat);
-            pass.set_vertex_buffer(0, v);
-            pass.draw(0..d.vertices, 0..1);
-        }
+        self.buffer
+            .draw::<FlatVertex>(pass, &p.flat, d.vertices, None);
     }
 }

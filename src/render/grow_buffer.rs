@@ -60,4 +60,25 @@ impl GrowBuffer {
             .filter(|_| bytes > 0)
             .map(|b| b.slice(..bytes))
     }
+
+    /// Draw the first `count` elements of `T` it holds with `pipeline`: as vertices, or, with
+    /// `instance_vertices`, as instances of that many vertices each. Nothing when empty.
+    pub(super) fn draw<T>(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        pipeline: &wgpu::RenderPipeline,
+        count: u32,
+        instance_vertices: Option<u32>,
+    ) {
+        let bytes = u64::from(count) * std::mem::size_of::<T>() as u64;
+        let Some(v) = self.slice(bytes) else {
+            return;
+        };
+        pass.set_pipeline(pipeline);
+        pass.set_vertex_buffer(0, v);
+        match instance_vertices {
+            Some(n) => pass.draw(0..n, 0..count),
+            None => pass.draw(0..count, 0..1),
+        }
+    }
 }

@@ -75,17 +75,11 @@ impl LineRenderer {
 
     /// Draw the depth-tested lines, then the overlay's.
     pub(super) fn draw(&self, pass: &mut wgpu::RenderPass<'_>, p: &Pipelines, d: &LineDraw) {
-        let stride = std::mem::size_of::<LineInstance>() as u64;
-        for (buf, count, pipeline) in [
-            (&self.depth, d.depth, &p.lines_depth),
-            (&self.overlay, d.overlay, &p.lines_overlay),
-        ] {
-            if let Some(v) = buf.slice(u64::from(count) * stride) {
-                pass.set_pipeline(pipeline);
-                pass.set_vertex_buffer(0, v);
-                pass.draw(0..6, 0..count);
-            }
-        }
+        // A line is a quad of 6 vertices per instance.
+        self.depth
+            .draw::<LineInstance>(pass, &p.lines_depth, d.depth, Some(6));
+        self.overlay
+            .draw::<LineInstance>(pass, &p.lines_overlay, d.overlay, Some(6));
     }
 }
 

@@ -71,11 +71,7 @@ impl MeshRenderer {
 
     /// Draw them (opaque, depth-tested).
     pub(super) fn draw(&self, pass: &mut wgpu::RenderPass<'_>, p: &Pipelines, d: &MeshDraw) {
-        let bytes = u64::from(d.vertices) * std::mem::size_of::<MeshVertex>() as u64;
-        if let Some(v) = self.buffer.slice(bytes) {
-            pass.set_pipeline(&p.mesh);
-            pass.set_vertex_buffer(0, v);
-            pass.draw(0..d.vertices, 0..1);
-        }
+        self.buffer
+            .draw::<MeshVertex>(pass, &p.mesh, d.vertices, None);
     }
 }

@@ -66,17 +66,10 @@ impl ObstacleRenderer {
 
     /// Draw the planes, then the shells (both translucent, after the opaque geometry).
     pub(super) fn draw(&self, pass: &mut wgpu::RenderPass<'_>, p: &Pipelines, d: &ObstacleDraw) {
-        let plane_bytes = u64::from(d.plane_vertices) * std::mem::size_of::<MeshVertex>() as u64;
-        if let Some(v) = self.plane_buffer.slice(plane_bytes) {
-            pass.set_pipeline(&p.mesh_translucent);
-            pass.set_vertex_buffer(0, v);
-            pass.draw(0..d.plane_vertices, 0..1);
-        }
-        let shell_bytes = u64::from(d.shells) * std::mem::size_of::<ShellInstance>() as u64;
-        if let Some(v) = self.shell_buffer.slice(shell_bytes) {
-            pass.set_pipeline(&p.shell);
-            pass.set_vertex_buffer(0, v);
-            pass.draw(0..36, 0..d.shells);
-        }
+        self.plane_buffer
+            .draw::<MeshVertex>(pass, &p.mesh_translucent, d.plane_vertices, None);
+        // A shell is a box of 36 vertices around the obstacle, ray-cast in its fragments.
+        self.shell_buffer
+            .draw::<ShellInstance>(pass, &p.shell, d.shells, Some(36));
     }
 }

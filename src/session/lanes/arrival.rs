@@ -2,15 +2,13 @@
 //! tracker, the planar law's tip filter after its rotation, the paper's sliding controller on
 //! the time surface beside it for s and the band).
 
-use glam::DVec3;
-
 use super::arrival_kernel::{self, ArrivalLanes, ArrivalShared, LaneDecision, LaneReading};
 use super::kernel::Exits;
+use super::lane_state::SharedLanes;
 use super::{Kernel, Slots};
 use crate::control::{Action, Decision};
 use crate::plant::Needle;
 use crate::scenario::{Scenario, SensingKind, SteeringLaw, SurfaceKind};
-use crate::sensing::rng::Xoshiro256pp;
 use crate::session::Session;
 use crate::session::cruise::{Exit, Span};
 use crate::steering::TipFilter;
@@ -73,40 +71,12 @@ impl Kernel for ArrivalKernel {
     }
 
     fn load(s: &mut Session, ln: &mut ArrivalLanes, l: usize, span: &Span) {
-        let Needle::Spatial(tip) = *s.plant.needle() else {
-            unreachable!("ready admits spatial needles only");
-        };
-        let (p, y, z) = (tip.position, tip.frame.y_axis, tip.frame.z_axis);
-        (ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]) = (p.x, p.y, p.z);
-        (ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]) = (y.x, y.y, y.z);
-        (ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]) = (z.x, z.y, z.z);
-        let a = span.arc;
-        (
-            ln.span.along[l],
-            ln.span.toward[l],
-            ln.span.cos_phi[l],
-            ln.span.sin_phi[l],
-        ) = (a.along, a.toward, a.cos_phi, a.sin_phi);
-        ln.span.limit[l] = span.limit;
-        ln.span.boundary[l] = span.boundary;
-        ln.span.clock[l] = s.clock.clock_index as f64;
-        ln.span.time[l] = s.clock.time;
-        ln.span.sensing_since[l] = span.sensing_since;
-        let acc = &s.measured.accumulator;
-        (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]) =
-            (acc.sum_abs, acc.sum_sq, acc.max_abs);
-        (ln.sums.max_tan[l], ln.sums.max_x[l]) = (acc.max_tan_theta, acc.max_x);
-        ln.sums.band[l] = acc.outside_band;
-        ln.sums.count[l] = acc.n as u64;
-        ln.sums.warned[l] = s.measured.angle_warned;
+        ln.load_shared(s, l, span);
         ln.last.ticked[l] = false;
-        let (_, rng) = s.sensors.tracker.plain_noise().expect("ready checked");
-        for (k, w) in rng.state().into_iter().enumerate() {
-            ln.rng[k][l] = w;
-        }
+        let z = s.plant.needle().z();
         let lane = s
             .steer
-            .arrival_lane(tip.position.z, s.plant.speed())
+            .arrival_lane(z, s.plant.speed())
             .expect("ready checked");
         let (state, cov, refused) = lane.filter.parts();
         for (i, row) in cov.iter().enumerate() {
@@ -125,23 +95,7 @@ impl Kernel for ArrivalKernel {
     }
 
     fn unload(s: &mut Session, ln: &ArrivalLanes, l: usize) {
-        let Needle::Spatial(tip) = s.plant.needle_mut() else {
-            unreachable!("lanes hold spatial needles only");
-        };
-        tip.position = DVec3::new(ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]);
-        tip.frame.y_axis = DVec3::new(ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]);
-        tip.frame.z_axis = DVec3::new(ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]);
-        s.clock.time = ln.span.time[l];
-        s.clock.clock_index = ln.span.clock[l] as u64;
-        let acc = &mut s.measured.accumulator;
-        (acc.sum_abs, acc.sum_sq, acc.max_abs) =
-            (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]);
-        (acc.max_tan_theta, acc.max_x) = (ln.sums.max_tan[l], ln.sums.max_x[l]);
-        acc.outside_band = ln.sums.band[l];
-        acc.n = ln.sums.count[l] as u32;
-        s.measured.angle_warned = ln.sums.warned[l];
-        let (_, rng) = s.sensors.tracker.plain_noise().expect("a lane's tracker");
-        *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
+        ln.unload_shared(s, l);
         let filter = TipFilter::from_parts(
             std::array::from_fn(|i| ln.filter.state[i][l]),
             std::array::from_fn(|i| std::array::from_fn(|j| ln.filter.cov[i][j][l])),

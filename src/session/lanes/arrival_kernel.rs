@@ -14,7 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::kernel::{Exits, mask, readings};
-use super::lane_state::{F, LANES, LaneSpans, LaneSums, LaneTips};
+use super::lane_state::{F, LANES, LaneRngs, LaneSpans, LaneSums, LaneTips, SharedLanes};
 use crate::control::{Action, Reason};
 use crate::steering::{ArrivalLaneConstants, TipFilter};
 
@@ -130,6 +130,16 @@ impl Default for LaneDecisions {
     }
 }
 
+impl SharedLanes for ArrivalLanes {
+    fn shared_mut(&mut self) -> (&mut LaneTips, &mut LaneSpans, &mut LaneSums, &mut LaneRngs) {
+        (&mut self.tip, &mut self.span, &mut self.sums, &mut self.rng)
+    }
+
+    fn shared(&self) -> (&LaneTips, &LaneSpans, &LaneSums, &LaneRngs) {
+        (&self.tip, &self.span, &self.sums, &self.rng)
+    }
+}
+
 impl ArrivalLanes {
     /// Empty lanes.
     pub fn new() -> Self {
@@ -176,22 +186,16 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
     loop {
         // Before the tick: may every lane take it? The tip's depth after it, and the reading.
         let mut next = [0.0; LANES];
-        let mut depth = [0.0; LANES];
+        let depth = ln.tip.z_after(&ln.span);
         let mut before = [false; LANES];
         for l in 0..LANES {
             next[l] = ln.span.clock[l] * sh.period;
-            depth[l] =
-                ln.tip.pz[l] + (ln.tip.zz[l] * ln.span.along[l] + ln.tip.yz[l] * ln.span.toward[l]);
             before[l] = next[l] >= ln.span.limit[l]
                 || depth[l] >= ln.span.boundary[l]
                 || depth[l] >= ln.layer.layer_end[l]
                 || depth[l] < ln.layer.layer_start[l];
         }
-        let mut y_new = [0.0; LANES];
-        for l in 0..LANES {
-            y_new[l] =
-                ln.tip.py[l] + (ln.tip.zy[l] * ln.span.along[l] + ln.tip.yy[l] * ln.span.toward[l]);
-        }
+        let y_new = ln.tip.y_after(&ln.span);
         let (rng, measured) = readings(sh.noise, &ln.rng, &y_new);
         // The filter's step (`ArrivalLaw::observe`, `TipFilter::predict`) on copies.
         // Written entry by entry from the lanes' own (a copy of the whole covariance is a call
@@ -258,35 +262,8 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
         }
         // Every lane takes the tick.
         ln.rng = rng;
-        for l in 0..LANES {
-            let (y_b, z_b) = (
-                [ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]],
-                [ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]],
-            );
-            let (a, t, co, si) = (
-                ln.span.along[l],
-                ln.span.toward[l],
-                ln.span.cos_phi[l],
-                ln.span.sin_phi[l],
-            );
-            ln.tip.px[l] += z_b[0] * a + y_b[0] * t;
-            ln.tip.py[l] += z_b[1] * a + y_b[1] * t;
-            ln.tip.pz[l] += z_b[2] * a + y_b[2] * t;
-            ln.tip.zx[l] = z_b[0] * co + y_b[0] * si;
-            ln.tip.zy[l] = z_b[1] * co + y_b[1] * si;
-            ln.tip.zz[l] = z_b[2] * co + y_b[2] * si;
-            ln.tip.yx[l] = y_b[0] * co - z_b[0] * si;
-            ln.tip.yy[l] = y_b[1] * co - z_b[1] * si;
-            ln.tip.yz[l] = y_b[2] * co - z_b[2] * si;
-            ln.span.time[l] = next[l];
-            ln.span.clock[l] += 1.0;
-        }
-        let mut tan = [0.0; LANES];
-        for l in 0..LANES {
-            tan[l] = (ln.tip.zy[l] / ln.tip.zz[l]).abs();
-            ln.sums.max_tan[l] = ln.sums.max_tan[l].max(tan[l]);
-            ln.sums.max_x[l] = ln.sums.max_x[l].max(ln.tip.px[l].abs());
-        }
+        ln.tip.advance(&mut ln.span, &next);
+        let tan = ln.sums.pose_sample(&ln.tip);
         for l in 0..LANES {
             for i in 0..3 {
                 st[i][l] += ph[i][l] * inv[l] * innovation[l];
@@ -343,19 +320,15 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
                 continue;
             }
             let e = ln.tip.py[l] - sh.y_d;
-            let a = e.abs();
-            ln.sums.sum_abs[l] += a;
-            ln.sums.sum_sq[l] += e * e;
-            ln.sums.count[l] += 1;
-            ln.sums.max_abs[l] = ln.sums.max_abs[l].max(a);
-            if ln.last.outside[l] {
-                ln.sums.band[l] += sh.period;
-            }
-            if !ln.sums.warned[l] && tan[l] > sh.tan_max {
-                ln.sums.warned[l] = true;
-            } else if tan[l] < tan_warn_off {
-                ln.sums.warned[l] = false;
-            }
+            ln.sums.tick_sample(
+                l,
+                e,
+                ln.last.outside[l],
+                sh.period,
+                tan[l],
+                sh.tan_max,
+                tan_warn_off,
+            );
         }
         let flip = mask(flip);
         if flip != 0 {

@@ -15,7 +15,7 @@
 use rand_distr::{Distribution, StandardNormal};
 
 use super::lane_state::{F, LANES};
-use super::lane_state::{LaneSpans, LaneSums, LaneTips};
+use super::lane_state::{LaneRngs, LaneSpans, LaneSums, LaneTips, SharedLanes};
 use super::ziggurat;
 use crate::sensing::rng::Xoshiro256pp;
 
@@ -81,6 +81,16 @@ pub(super) struct LaneFitTicks {
     pub value: F,
     pub slope: F,
     pub ticked: [bool; LANES],
+}
+
+impl SharedLanes for Lanes {
+    fn shared_mut(&mut self) -> (&mut LaneTips, &mut LaneSpans, &mut LaneSums, &mut LaneRngs) {
+        (&mut self.tip, &mut self.span, &mut self.sums, &mut self.rng)
+    }
+
+    fn shared(&self) -> (&LaneTips, &LaneSpans, &LaneSums, &LaneRngs) {
+        (&self.tip, &self.span, &self.sums, &self.rng)
+    }
 }
 
 impl Lanes {
@@ -184,20 +194,15 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
         // Before the tick: may every lane take it?
         let mut next = [0.0; LANES];
         let mut before = [false; LANES];
+        let z_after = ln.tip.z_after(&ln.span);
         for l in 0..LANES {
             next[l] = ln.span.clock[l] * sh.period;
-            let z_after =
-                ln.tip.pz[l] + (ln.tip.zz[l] * ln.span.along[l] + ln.tip.yz[l] * ln.span.toward[l]);
             before[l] = next[l] >= ln.span.limit[l]
-                || z_after >= ln.span.boundary[l]
+                || z_after[l] >= ln.span.boundary[l]
                 || ln.fit.pushes[l] + 1 == sh.recompute_every;
         }
         // The tip after the tick (y only: the reading needs it) and the reading.
-        let mut y_new = [0.0; LANES];
-        for l in 0..LANES {
-            y_new[l] =
-                ln.tip.py[l] + (ln.tip.zy[l] * ln.span.along[l] + ln.tip.yy[l] * ln.span.toward[l]);
-        }
+        let y_new = ln.tip.y_after(&ln.span);
         let (s, measured) = readings(sh.noise, &ln.rng, &y_new);
         for l in 0..LANES {
             before[l] |= !measured[l].is_finite();
@@ -211,35 +216,8 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
         }
         // Every lane takes the tick.
         ln.rng = s;
-        for l in 0..LANES {
-            let (y_b, z_b) = (
-                [ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]],
-                [ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]],
-            );
-            let (a, t, c, si) = (
-                ln.span.along[l],
-                ln.span.toward[l],
-                ln.span.cos_phi[l],
-                ln.span.sin_phi[l],
-            );
-            ln.tip.px[l] += z_b[0] * a + y_b[0] * t;
-            ln.tip.py[l] += z_b[1] * a + y_b[1] * t;
-            ln.tip.pz[l] += z_b[2] * a + y_b[2] * t;
-            ln.tip.zx[l] = z_b[0] * c + y_b[0] * si;
-            ln.tip.zy[l] = z_b[1] * c + y_b[1] * si;
-            ln.tip.zz[l] = z_b[2] * c + y_b[2] * si;
-            ln.tip.yx[l] = y_b[0] * c - z_b[0] * si;
-            ln.tip.yy[l] = y_b[1] * c - z_b[1] * si;
-            ln.tip.yz[l] = y_b[2] * c - z_b[2] * si;
-            ln.span.time[l] = next[l];
-            ln.span.clock[l] += 1.0;
-        }
-        let mut tan = [0.0; LANES];
-        for l in 0..LANES {
-            tan[l] = (ln.tip.zy[l] / ln.tip.zz[l]).abs();
-            ln.sums.max_tan[l] = ln.sums.max_tan[l].max(tan[l]);
-            ln.sums.max_x[l] = ln.sums.max_x[l].max(ln.tip.px[l].abs());
-        }
+        ln.tip.advance(&mut ln.span, &next);
+        let tan = ln.sums.pose_sample(&ln.tip);
         // The fit (`TimePolyfit::push_full`).
         ln.fit.head += 1;
         if ln.fit.head == n {
@@ -298,19 +276,15 @@ pub(super) fn tick_portable(sh: &Shared, ln: &mut Lanes) -> Exits {
                 continue;
             }
             let e = ln.tip.py[l] - sh.y_d;
-            let a = e.abs();
-            ln.sums.sum_abs[l] += a;
-            ln.sums.sum_sq[l] += e * e;
-            ln.sums.count[l] += 1;
-            ln.sums.max_abs[l] = ln.sums.max_abs[l].max(a);
-            if outside[l] {
-                ln.sums.band[l] += sh.period;
-            }
-            if !ln.sums.warned[l] && tan[l] > sh.tan_max {
-                ln.sums.warned[l] = true;
-            } else if tan[l] < tan_warn_off {
-                ln.sums.warned[l] = false;
-            }
+            ln.sums.tick_sample(
+                l,
+                e,
+                outside[l],
+                sh.period,
+                tan[l],
+                sh.tan_max,
+                tan_warn_off,
+            );
         }
         let flip = mask(flip);
         if flip != 0 {

@@ -1,15 +1,12 @@
 //! The paper's law in lanes: the [`Kernel`] glue of `kernel.rs` and `avx2.rs` (spatial tip,
 //! Gaussian tracker, full time fit, sliding controller on the time surface).
 
-use glam::DVec3;
-
 use super::kernel::{self, Exits, Lanes, Shared};
-use super::lane_state::LANES;
+use super::lane_state::{LANES, SharedLanes};
 use super::{Kernel, Slots};
 use crate::control::SlidingController;
 use crate::plant::Needle;
 use crate::scenario::{DerivativeKind, RotationSpeed, Scenario, SensingKind, SurfaceKind};
-use crate::sensing::rng::Xoshiro256pp;
 use crate::session::Session;
 use crate::session::cruise::{Exit, Span, control_input, estimate};
 
@@ -119,42 +116,9 @@ impl Session {
 
     /// Copy this session's cruising state into lane `l`.
     fn load_lane(&mut self, ln: &mut Lanes, l: usize, span: &Span) {
-        let Needle::Spatial(tip) = *self.plant.needle() else {
-            unreachable!("lane_span admits spatial needles only");
-        };
-        let (p, y, z) = (tip.position, tip.frame.y_axis, tip.frame.z_axis);
-        (ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]) = (p.x, p.y, p.z);
-        (ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]) = (y.x, y.y, y.z);
-        (ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]) = (z.x, z.y, z.z);
-        let a = span.arc;
-        (
-            ln.span.along[l],
-            ln.span.toward[l],
-            ln.span.cos_phi[l],
-            ln.span.sin_phi[l],
-        ) = (a.along, a.toward, a.cos_phi, a.sin_phi);
-        ln.span.limit[l] = span.limit;
-        ln.span.boundary[l] = span.boundary;
-        ln.span.clock[l] = self.clock.clock_index as f64;
-        ln.span.time[l] = self.clock.time;
-        ln.span.sensing_since[l] = span.sensing_since;
+        ln.load_shared(self, l, span);
         ln.bevel[l] = self.steer.schedule.bevel as f64;
-        let acc = &self.measured.accumulator;
-        (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]) =
-            (acc.sum_abs, acc.sum_sq, acc.max_abs);
-        (ln.sums.max_tan[l], ln.sums.max_x[l]) = (acc.max_tan_theta, acc.max_x);
-        ln.sums.band[l] = acc.outside_band;
-        ln.sums.count[l] = acc.n as u64;
-        ln.sums.warned[l] = self.measured.angle_warned;
         ln.last.ticked[l] = false;
-        let (_, rng) = self
-            .sensors
-            .tracker
-            .plain_noise()
-            .expect("lane_span checked");
-        for (k, w) in rng.state().into_iter().enumerate() {
-            ln.rng[k][l] = w;
-        }
         let fit = self
             .steer
             .estimation
@@ -185,27 +149,7 @@ impl Session {
 
     /// Take lane `l`'s state back, as the tight loop leaves it.
     fn unload_lane(&mut self, ln: &Lanes, l: usize) {
-        let Needle::Spatial(tip) = self.plant.needle_mut() else {
-            unreachable!("lanes hold spatial needles only");
-        };
-        tip.position = DVec3::new(ln.tip.px[l], ln.tip.py[l], ln.tip.pz[l]);
-        tip.frame.y_axis = DVec3::new(ln.tip.yx[l], ln.tip.yy[l], ln.tip.yz[l]);
-        tip.frame.z_axis = DVec3::new(ln.tip.zx[l], ln.tip.zy[l], ln.tip.zz[l]);
-        self.clock.time = ln.span.time[l];
-        self.clock.clock_index = ln.span.clock[l] as u64;
-        let acc = &mut self.measured.accumulator;
-        (acc.sum_abs, acc.sum_sq, acc.max_abs) =
-            (ln.sums.sum_abs[l], ln.sums.sum_sq[l], ln.sums.max_abs[l]);
-        (acc.max_tan_theta, acc.max_x) = (ln.sums.max_tan[l], ln.sums.max_x[l]);
-        acc.outside_band = ln.sums.band[l];
-        acc.n = ln.sums.count[l] as u32;
-        self.measured.angle_warned = ln.sums.warned[l];
-        let (_, rng) = self
-            .sensors
-            .tracker
-            .plain_noise()
-            .expect("a lane's tracker");
-        *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| ln.rng[k][l]));
+        ln.unload_shared(self, l);
         let fit = self
             .steer
             .estimation
