@@ -1,8 +1,8 @@
 //! The one driver of a run: [`drive`] asks a [`Pace`] for each [`Step`], the run takes it and
 //! the observers hear its ticks and events, until the pace ends the drive or the run ends. The
 //! paces of needlesteer's loops live with them: [`Schedule`] (the scenario's speed schedule, tick
-//! by tick: [`run_to_end`], the Rerun stream), the landing on a depth ([`run_to_depth`]: the
-//! renderer, the benches), the teaching autopilot and the ghost's replay of a trainee's speeds
+//! by tick: [`run_to_end`], the Rerun stream), the landing on a depth ([`run_to_depth`]:
+//! `needlesteer render`, the render tests), the teaching autopilot and the ghost's replay of a trainee's speeds
 //! (`teaching`). A closure `FnMut(&I) -> Option<Step>` is a pace too.
 
 use super::Insertion;

@@ -23,6 +23,20 @@ use crate::session::{Session, TrialMetrics};
 /// keeps the command heartbeat meanwhile).
 pub const LINKED_STEP: Duration = Duration::from_millis(20);
 
+/// The longest one step of a linked run waits, s: a step asked for longer (or for no finite
+/// time) pumps this long, and the driver asks again.
+const LONGEST_LINKED_STEP_S: f64 = 60.0;
+
+/// A linked run's step of `seconds`, as a pump's budget: 0 for none (or NaN), at most
+/// [`LONGEST_LINKED_STEP_S`].
+fn budget(seconds: f64) -> Duration {
+    Duration::from_secs_f64(if seconds > 0.0 {
+        seconds.min(LONGEST_LINKED_STEP_S)
+    } else {
+        0.0
+    })
+}
+
 /// An insertion in progress.
 pub trait Insertion {
     /// Seconds since the insertion started (simulated, or the wall clock of a linked run).
@@ -98,12 +112,8 @@ impl Insertion for LinkedRun {
     fn take_step<O: Observer>(&mut self, step: Step, obs: &mut O) -> Result<(), String> {
         match step {
             Step::Scheduled => self.step_profile(LINKED_STEP, obs),
-            Step::ScheduledUntil(t) => {
-                self.step_profile(Duration::from_secs_f64((t - self.time()).max(0.0)), obs)
-            }
-            Step::Commanded { dt, speed } => {
-                self.pump(speed, Duration::from_secs_f64(dt.max(0.0)), obs)
-            }
+            Step::ScheduledUntil(t) => self.step_profile(budget(t - self.time()), obs),
+            Step::Commanded { dt, speed } => self.pump(speed, budget(dt), obs),
         }
         Ok(())
     }
@@ -135,5 +145,19 @@ impl Insertion for LinkedRun {
                 .collect(),
             ..self.measured_view().metrics(self.finish())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_linked_steps_budget_is_bounded_whatever_it_is_asked() {
+        assert_eq!(budget(0.005), Duration::from_millis(5));
+        assert_eq!(budget(-1.0), Duration::ZERO);
+        assert_eq!(budget(f64::NAN), Duration::ZERO);
+        assert_eq!(budget(f64::INFINITY), Duration::from_secs(60));
+        assert_eq!(budget(1e300), Duration::from_secs(60));
     }
 }
