@@ -340,7 +340,6 @@ pub(super) fn ticks<D: FnMut(usize, &LaneReading) -> LaneDecision>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sensing::rng::Xoshiro256pp;
 
     #[test]
     fn the_vector_and_portable_builds_agree() {
@@ -364,20 +363,10 @@ mod tests {
             },
         };
         let mut ln = ArrivalLanes::new();
+        super::super::lane_state::test_lanes(&mut ln.tip, &mut ln.span, &mut ln.rng);
         for l in 0..LANES {
-            ln.tip.zz[l] = 1.0;
-            ln.tip.yy[l] = 1.0;
             ln.tip.pz[l] = 20.0;
-            ln.span.along[l] = 0.1;
-            ln.span.toward[l] = 1e-4 * (l as f64 + 1.0);
-            ln.span.cos_phi[l] = (0.002f64 * (l as f64 + 1.0)).cos();
-            ln.span.sin_phi[l] = (0.002f64 * (l as f64 + 1.0)).sin();
-            ln.span.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
-            (
-                ln.span.boundary[l],
-                ln.layer.layer_start[l],
-                ln.layer.layer_end[l],
-            ) = (1e9, 0.0, 1e9);
+            (ln.layer.layer_start[l], ln.layer.layer_end[l]) = (0.0, 1e9);
             ln.filter.at_depth[l] = 19.9;
             (ln.layer.scale[l], ln.layer.bend[l], ln.layer.bend_now[l]) = (1.0, 1.0, 1.0);
             ln.filter.state[2][l] = 0.003;
@@ -385,10 +374,6 @@ mod tests {
                 ln.filter.cov[i][i][l] = [0.01, 1e-4, 4e-7][i];
             }
             ln.kept.kept_until[l] = f64::NEG_INFINITY;
-            let st = Xoshiro256pp::seed_from_u64(l as u64).state();
-            for (k, w) in st.into_iter().enumerate() {
-                ln.rng[k][l] = w;
-            }
         }
         // A stand-in for the sessions: rotate when the estimate is past 0.05 mm, else keep
         // for 0.3 mm.

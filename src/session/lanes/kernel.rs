@@ -315,21 +315,8 @@ mod tests {
             recompute_every: 1 << 30,
         };
         let mut ln = Lanes::new(8);
-        for l in 0..LANES {
-            ln.tip.zz[l] = 1.0;
-            ln.tip.yy[l] = 1.0;
-            ln.span.along[l] = 0.1;
-            ln.span.toward[l] = 1e-4 * (l as f64 + 1.0);
-            ln.span.cos_phi[l] = (0.002f64 * (l as f64 + 1.0)).cos();
-            ln.span.sin_phi[l] = (0.002f64 * (l as f64 + 1.0)).sin();
-            ln.span.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
-            ln.span.boundary[l] = 1e9;
-            ln.bevel[l] = 1.0;
-            let st = Xoshiro256pp::seed_from_u64(l as u64).state();
-            for (k, w) in st.into_iter().enumerate() {
-                ln.rng[k][l] = w;
-            }
-        }
+        super::super::lane_state::test_lanes(&mut ln.tip, &mut ln.span, &mut ln.rng);
+        ln.bevel = [1.0; LANES];
         let mut a = ln.clone();
         let mut b = ln;
         let (mut flips, mut stops) = (0, 0);

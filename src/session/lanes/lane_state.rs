@@ -210,3 +210,22 @@ pub(super) trait SharedLanes {
         *rng = Xoshiro256pp::from_state(std::array::from_fn(|k| rngs[k][l]));
     }
 }
+
+/// The lanes both kernels' agreement tests start from: tips along z with their bevel up, each
+/// lane on its own slightly curved arc with its own stop, its own generator.
+#[cfg(test)]
+#[allow(clippy::needless_range_loop)] // the lanes' index is the arrays'
+pub(super) fn test_lanes(tip: &mut LaneTips, span: &mut LaneSpans, rngs: &mut LaneRngs) {
+    for l in 0..LANES {
+        let k = l as f64 + 1.0;
+        (tip.zz[l], tip.yy[l]) = (1.0, 1.0);
+        (span.along[l], span.toward[l]) = (0.1, 1e-4 * k);
+        (span.cos_phi[l], span.sin_phi[l]) = ((0.002 * k).cos(), (0.002 * k).sin());
+        span.limit[l] = 0.05 * (30.0 + 10.0 * l as f64);
+        span.boundary[l] = 1e9;
+        let st = Xoshiro256pp::seed_from_u64(l as u64).state();
+        for (w, word) in st.into_iter().enumerate() {
+            rngs[w][l] = word;
+        }
+    }
+}
